@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.20)
+project(elgen VERSION 0.1.0 LANGUAGES CXX)
+
+# elgen: a symbolic-to-numeric Lagrangian code generator.
+#   generator/  library elgen_core (GiNaC + CLN) and the program `elgen`
+#   runtime/    library elgen_runtime (Eigen only) and the program `elsim`
+#   models/     shipped model files, generated into the build tree by elgen_add_model
+#   generated/  committed snapshots of the generated code (target update_generated)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ELGEN_BUILD_TESTS "Build the tests" ON)
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GINAC REQUIRED IMPORTED_TARGET ginac>=1.7)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(toml11 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings for our own code; generated code is held to -Wall -Wextra -Werror.
+set(ELGEN_WARNINGS -Wall -Wextra -Wpedantic)
+set(ELGEN_GENERATED_WARNINGS -Wall -Wextra -Werror)
+
+add_subdirectory(generator)
+add_subdirectory(runtime)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(elgenFunctions)
+
+# The shipped models: each model file becomes a library target elgen_model_<name>.
+file(GLOB ELGEN_SHIPPED_MODELS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/*.toml)
+list(SORT ELGEN_SHIPPED_MODELS)
+set(ELGEN_SHIPPED_MODEL_NAMES "")
+set(ELGEN_SHIPPED_MODEL_HEADERS "")
+foreach(model_file IN LISTS ELGEN_SHIPPED_MODELS)
+  get_filename_component(model_name ${model_file} NAME_WE)
+  elgen_add_model(elgen_model_${model_name} MODEL ${model_file})
+  list(APPEND ELGEN_SHIPPED_MODEL_NAMES ${model_name})
+  list(APPEND ELGEN_SHIPPED_MODEL_HEADERS ${CMAKE_CURRENT_BINARY_DIR}/generated/${model_name}.hpp)
+endforeach()
+
+add_subdirectory(runtime/elsim)
+
+# update_generated: refresh the committed snapshots in generated/ from the build tree.
+add_custom_target(update_generated
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_SOURCE_DIR}/generated
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${ELGEN_SHIPPED_MODEL_HEADERS}
+          ${CMAKE_CURRENT_SOURCE_DIR}/generated/
+  DEPENDS ${ELGEN_SHIPPED_MODEL_HEADERS}
+  COMMENT "Refreshing the committed snapshots in generated/"
+  VERBATIM)
+
+if(ELGEN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installation and the CMake package: find_package(elgen) gives elgen::elgen, elgen::runtime
+# and elgen_add_model().
+include(CMakePackageConfigHelpers)
+install(TARGETS elgen elgen_runtime EXPORT elgenTargets
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
+configure_package_config_file(cmake/elgenConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/elgenConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/elgenConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/elgenConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/elgenConfigVersion.cmake
+              cmake/elgenFunctions.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)

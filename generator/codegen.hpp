@@ -1,0 +1,20 @@
+#pragma once
+// Emission of a model's C++ header: a struct elgen::models::<name> with compile-time sizes and
+// names and static functions of (t, y, u, p) as CSE'd straight-line code. Same model, same bytes.
+
+#include <string>
+
+#include "euler_lagrange.hpp"
+#include "model.hpp"
+
+namespace elgen {
+
+// The banner's version strings, exposed for tests.
+std::string generator_version();
+std::string ginac_version();
+
+// The complete header <name>.hpp. `model_text` is the model file's content (hashed into the
+// banner so a snapshot names exactly what it came from).
+std::string generate_header(const model& m, const derivation& d, const std::string& model_text);
+
+}  // namespace elgen

@@ -1,0 +1,193 @@
+#include "cpp_printer.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <vector>
+
+namespace elgen {
+namespace {
+
+std::string text(const GiNaC::ex& e) {
+  std::ostringstream s;
+  s << e;
+  return s.str();
+}
+
+std::string parenthesize(const std::string& s, bool yes) { return yes ? "(" + s + ")" : s; }
+
+bool is_negative_term(const GiNaC::ex& e) {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return GiNaC::ex_to<GiNaC::numeric>(e).is_negative();
+  if (GiNaC::is_a<GiNaC::mul>(e)) {
+    const GiNaC::ex c = e.op(e.nops() - 1);
+    return GiNaC::is_a<GiNaC::numeric>(c) && GiNaC::ex_to<GiNaC::numeric>(c).is_negative();
+  }
+  return false;
+}
+
+std::string integer_literal(const GiNaC::numeric& n) {
+  std::ostringstream s;
+  s << n;
+  return s.str() + ".0";
+}
+
+}  // namespace
+
+std::string cpp_printer::literal(double value) {
+  if (value == std::floor(value) && std::fabs(value) < 1e15) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f", value);
+    return buf;
+  }
+  for (int digits = 15; digits <= 17; ++digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, value);
+    if (std::strtod(buf, nullptr) == value) {
+      std::string s = buf;
+      if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+      return s;
+    }
+  }
+  return "0.0";  // not reached
+}
+
+std::string cpp_printer::print_numeric(const GiNaC::numeric& x, int context) const {
+  if (!x.is_real()) throw print_error("cannot print the complex number " + text(x));
+  std::string s;
+  bool compound = false;
+  if (x.is_integer()) {
+    s = integer_literal(x);
+  } else if (x.is_rational()) {
+    s = integer_literal(x.numer()) + "/" + integer_literal(x.denom());
+    compound = true;
+  } else {
+    s = literal(x.to_double());
+  }
+  const bool negative = x.is_negative();
+  // -2.0 in a product or as a factor, 1.0/3.0 as a factor: parenthesise.
+  return parenthesize(s, (negative && context >= 1) || (compound && context >= 2));
+}
+
+std::string cpp_printer::print(const GiNaC::ex& e, int context) const {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return print_numeric(GiNaC::ex_to<GiNaC::numeric>(e), context);
+  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+    const auto it = names_.find(e);
+    if (it == names_.end()) throw print_error("no C++ name for the symbol '" + text(e) + "'");
+    return it->second;
+  }
+  if (GiNaC::is_a<GiNaC::constant>(e)) {
+    if (e.is_equal(GiNaC::Pi)) return literal(M_PI);
+    throw print_error("cannot print the constant '" + text(e) + "'");
+  }
+  if (GiNaC::is_a<GiNaC::add>(e)) {
+    std::string s;
+    for (std::size_t i = 0; i < e.nops(); ++i) {
+      const GiNaC::ex term = e.op(i);
+      if (i == 0) {
+        s = print(term, is_negative_term(term) ? 0 : 1);
+      } else if (is_negative_term(term)) {
+        s += " - " + print(-term, 2);
+      } else {
+        s += " + " + print(term, 1);
+      }
+    }
+    return parenthesize(s, context >= 2);
+  }
+  if (GiNaC::is_a<GiNaC::mul>(e)) return print_mul(e, context);
+  if (GiNaC::is_a<GiNaC::power>(e)) {
+    if (!GiNaC::is_a<GiNaC::numeric>(e.op(1)))
+      return "std::pow(" + print(e.op(0), 0) + ", " + print(e.op(1), 0) + ")";
+    return print_power(e.op(0), GiNaC::ex_to<GiNaC::numeric>(e.op(1)), context);
+  }
+  if (GiNaC::is_a<GiNaC::function>(e)) return print_function(e);
+  throw print_error("cannot print '" + text(e) + "' as C++");
+}
+
+std::string cpp_printer::print_mul(const GiNaC::ex& e, int context) const {
+  GiNaC::numeric coefficient = 1;
+  std::vector<GiNaC::ex> numerator, denominator;
+  for (std::size_t i = 0; i < e.nops(); ++i) {
+    const GiNaC::ex f = e.op(i);
+    if (GiNaC::is_a<GiNaC::numeric>(f)) {
+      coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
+    } else if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+               GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative()) {
+      denominator.push_back(GiNaC::pow(f.op(0), -f.op(1)));
+    } else {
+      numerator.push_back(f);
+    }
+  }
+  const bool negative = coefficient.is_negative();
+  const GiNaC::numeric magnitude = GiNaC::abs(coefficient);
+  std::vector<std::string> top, bottom;
+  if (magnitude.is_rational() && !magnitude.is_integer()) {
+    if (magnitude.numer() != 1) top.push_back(integer_literal(magnitude.numer()));
+    bottom.push_back(integer_literal(magnitude.denom()));
+  } else if (magnitude != 1) {
+    top.push_back(print_numeric(magnitude, 2));
+  }
+  for (const auto& f : numerator) top.push_back(print(f, 2));
+  for (const auto& f : denominator) bottom.push_back(print(f, 2));
+  std::string s;
+  for (std::size_t i = 0; i < top.size(); ++i) s += (i ? "*" : "") + top[i];
+  if (top.empty()) s = "1.0";
+  if (!bottom.empty()) {
+    std::string b;
+    for (std::size_t i = 0; i < bottom.size(); ++i) b += (i ? "*" : "") + bottom[i];
+    s += "/" + parenthesize(b, bottom.size() > 1 || b.find('*') != std::string::npos ||
+                                   b.find('/') != std::string::npos);
+  }
+  if (negative) return parenthesize("-" + s, context >= 1);
+  return parenthesize(s, context >= 3 && (top.size() + bottom.size() > 1));
+}
+
+std::string cpp_printer::print_power(const GiNaC::ex& base, const GiNaC::numeric& exponent,
+                                     int context) const {
+  const std::string b = print(base, 3);
+  if (exponent.is_negative()) {
+    const std::string positive = print_power(base, -exponent, 2);
+    return parenthesize("1.0/" + parenthesize(positive, positive.find_first_of("*/") != std::string::npos),
+                        context >= 2);
+  }
+  if (exponent.is_integer()) {
+    const int n = exponent.to_int();
+    if (n == 1) return b;
+    if (n <= 4) {
+      std::string s = b;
+      for (int i = 1; i < n; ++i) s += "*" + b;
+      return parenthesize(s, context >= 3);
+    }
+    return "std::pow(" + print(base, 0) + ", " + std::to_string(n) + ")";
+  }
+  if (exponent == GiNaC::numeric(1, 2)) return "std::sqrt(" + print(base, 0) + ")";
+  if (exponent.is_rational() && exponent.denom() == 2 && exponent.numer() <= 7) {
+    // x^(3/2) = x*sqrt(x)
+    const int whole = (exponent.numer().to_int() - 1) / 2;
+    std::string s;
+    for (int i = 0; i < whole; ++i) s += b + "*";
+    return parenthesize(s + "std::sqrt(" + print(base, 0) + ")", context >= 3);
+  }
+  if (exponent.is_rational() && exponent == GiNaC::numeric(1, 3))
+    return "std::cbrt(" + print(base, 0) + ")";
+  return "std::pow(" + print(base, 0) + ", " + literal(exponent.to_double()) + ")";
+}
+
+std::string cpp_printer::print_function(const GiNaC::ex& e) const {
+  static const std::map<std::string, std::string> cpp_names = {
+      {"sin", "std::sin"},     {"cos", "std::cos"},     {"tan", "std::tan"},
+      {"exp", "std::exp"},     {"log", "std::log"},     {"asin", "std::asin"},
+      {"acos", "std::acos"},   {"atan", "std::atan"},   {"atan2", "std::atan2"},
+      {"sinh", "std::sinh"},   {"cosh", "std::cosh"},   {"tanh", "std::tanh"},
+      {"asinh", "std::asinh"}, {"acosh", "std::acosh"}, {"atanh", "std::atanh"},
+      {"abs", "std::fabs"}};
+  const std::string name = GiNaC::ex_to<GiNaC::function>(e).get_name();
+  const auto it = cpp_names.find(name);
+  if (it == cpp_names.end())
+    throw print_error("the function '" + name + "' has no C++ counterpart in generated code");
+  std::string s = it->second + "(";
+  for (std::size_t i = 0; i < e.nops(); ++i) s += (i ? ", " : "") + print(e.op(i), 0);
+  return s + ")";
+}
+
+}  // namespace elgen

@@ -1,0 +1,86 @@
+// elgen: derive a model's equations and generate its C++.
+//   elgen derive MODEL.toml [--format text|latex|json]
+//   elgen generate MODEL.toml --output-dir DIR
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "codegen.hpp"
+#include "cpp_printer.hpp"
+#include "euler_lagrange.hpp"
+#include "model.hpp"
+#include "model_error.hpp"
+#include "report.hpp"
+
+namespace {
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Writes only when the content changes, through a temporary file, so a build never sees a
+// half-written header and an unchanged model does not trigger recompilation.
+void write_if_changed(const std::filesystem::path& path, const std::string& content) {
+  if (std::filesystem::exists(path) && read_text(path.string()) == content) return;
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << content;
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"elgen " + elgen::generator_version() +
+               ": derives Euler-Lagrange equations from a model file and generates C++"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "elgen " + elgen::generator_version() + " (GiNaC " +
+                                        elgen::ginac_version() + ")");
+
+  std::string model_path, format = "text", output_dir;
+  CLI::App* derive = app.add_subcommand("derive", "print the derived equations");
+  derive->add_option("model", model_path, "model file (TOML)")->required();
+  derive->add_option("--format", format, "text, latex or json")
+      ->check(CLI::IsMember({"text", "latex", "json"}));
+
+  CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
+  generate->add_option("model", model_path, "model file (TOML)")->required();
+  generate->add_option("--output-dir", output_dir, "directory for <name>.hpp")->required();
+
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    const elgen::model m = elgen::read_model(model_path);
+    const elgen::derivation d = elgen::derive(m);
+    elgen::check_mass_matrix(m, d);
+    if (derive->parsed()) {
+      const auto f = format == "json"    ? elgen::report_format::json
+                     : format == "latex" ? elgen::report_format::latex
+                                         : elgen::report_format::text;
+      std::cout << elgen::derivation_report(m, d, f);
+      return 0;
+    }
+    const std::string header = elgen::generate_header(m, d, read_text(model_path));
+    std::filesystem::create_directories(output_dir);
+    write_if_changed(std::filesystem::path(output_dir) / (m.name + ".hpp"), header);
+    return 0;
+  } catch (const elgen::model_error& e) {
+    std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const elgen::print_error& e) {
+    std::cerr << model_path << ": cannot generate C++: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << model_path << ": " << e.what() << "\n";
+    return 1;
+  }
+}

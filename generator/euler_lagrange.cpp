@@ -1,0 +1,167 @@
+#include "euler_lagrange.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <sstream>
+
+#include "expression.hpp"
+#include "model_error.hpp"
+
+namespace elgen {
+
+GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
+  GiNaC::ex d = e.diff(m.t);
+  for (const auto& c : m.coordinates) d += e.diff(c.q) * c.q_dot + e.diff(c.q_dot) * c.q_ddot;
+  for (const auto& c : m.controls) d += e.diff(c.u) * c.u_dot + e.diff(c.u_dot) * c.u_ddot;
+  return d;
+}
+
+std::size_t expression_size(const GiNaC::ex& e) {
+  std::size_t n = 1;
+  for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
+  return n;
+}
+
+GiNaC::exmap initial_point(const model& m) {
+  GiNaC::exmap point;
+  for (const auto& p : m.parameters) point[p.symbol] = GiNaC::numeric(p.value);
+  for (const auto& c : m.coordinates) {
+    point[c.q] = GiNaC::numeric(c.initial);
+    point[c.q_dot] = GiNaC::numeric(c.velocity);
+  }
+  for (const auto& c : m.controls) {
+    point[c.u] = GiNaC::numeric(c.initial);
+    point[c.u_dot] = 0;
+  }
+  point[m.t] = 0;
+  return point;
+}
+
+GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
+  const GiNaC::ex expanded = GiNaC::expand(e);
+  const GiNaC::ex w = GiNaC::wild();
+  const GiNaC::ex rewritten = GiNaC::expand(expanded.subs(
+      GiNaC::pow(GiNaC::cos(w), 2) == 1 - GiNaC::pow(GiNaC::sin(w), 2), GiNaC::subs_options::algebraic));
+  return expression_size(rewritten) <= expression_size(expanded) ? rewritten : expanded;
+}
+
+namespace {
+
+// Controls are constant between events: their velocities and accelerations vanish.
+GiNaC::exmap constant_controls(const model& m) {
+  GiNaC::exmap s;
+  for (const auto& c : m.controls) {
+    s[c.u_dot] = 0;
+    s[c.u_ddot] = 0;
+  }
+  return s;
+}
+
+// Solves M x = f by Cramer's rule with cofactors, for n <= 3.
+std::vector<GiNaC::ex> solve_small(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& f) {
+  const std::size_t n = M.rows();
+  const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
+  std::vector<GiNaC::ex> x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    GiNaC::matrix Mk = M;
+    for (std::size_t i = 0; i < n; ++i) Mk(i, k) = f[i];
+    x[k] = GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det);
+  }
+  return x;
+}
+
+}  // namespace
+
+derivation derive(const model& m, const derive_options& options) {
+  derivation d;
+  const std::size_t n = m.n();
+  const GiNaC::exmap still = constant_controls(m);
+  d.lagrangian = simplify_trigonometry(m.lagrangian);
+  const GiNaC::ex& L = d.lagrangian;
+
+  d.mass_matrix = GiNaC::matrix(n, n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& c = m.coordinates[k];
+    const GiNaC::ex p = L.diff(c.q_dot);
+    d.dL_dqdot.push_back(p.subs(still));
+    d.ddt_dL_dqdot.push_back(total_time_derivative(m, p).subs(still));
+    d.dL_dq.push_back(L.diff(c.q).subs(still));
+    d.dD_dqdot.push_back(m.dissipation.diff(c.q_dot).subs(still));
+    d.residual.push_back(d.ddt_dL_dqdot[k] - d.dL_dq[k] + d.dD_dqdot[k] -
+                         m.generalized_forces[k].subs(still));
+    d.momenta.push_back(simplify_trigonometry(d.dL_dqdot[k]));
+    for (std::size_t j = 0; j < n; ++j)
+      d.mass_matrix(k, j) = p.diff(m.coordinates[j].q_dot).subs(still);
+  }
+  // f = M q̈ − residual; the residual is linear in q̈ with coefficients M, so f is the residual
+  // at q̈ = 0 with its sign changed. The subtraction below is exact.
+  GiNaC::exmap no_acceleration;
+  for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    d.forcing.push_back(simplify_trigonometry(-d.residual[k].subs(no_acceleration)));
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplify_trigonometry(d.mass_matrix(k, j));
+
+  GiNaC::ex E = -L;
+  for (std::size_t k = 0; k < n; ++k) E += m.coordinates[k].q_dot * L.diff(m.coordinates[k].q_dot);
+  d.energy = simplify_trigonometry(E.subs(still));
+
+  for (std::size_t k = 0; k < n; ++k) {
+    if (d.dL_dq[k].is_zero() && m.generalized_forces[k].is_zero() && d.dD_dqdot[k].is_zero())
+      d.cyclic.push_back(k);
+  }
+
+  if (n <= options.max_closed_form_coordinates) {
+    std::vector<GiNaC::ex> acc = solve_small(d.mass_matrix, d.forcing);
+    std::size_t size_mf = 0, size_acc = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      size_mf += expression_size(d.forcing[k]);
+      for (std::size_t j = 0; j < n; ++j) size_mf += expression_size(d.mass_matrix(k, j));
+      size_acc += expression_size(acc[k]);
+    }
+    if (static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(size_mf))
+      d.accelerations = std::move(acc);
+  }
+  return d;
+}
+
+void check_mass_matrix(const model& m, const derivation& d) {
+  const std::size_t n = m.n();
+  const GiNaC::exmap point = initial_point(m);
+  Eigen::MatrixXd M(n, n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      try {
+        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+            to_double(d.mass_matrix(i, j).subs(point));
+      } catch (const std::exception&) {
+        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = std::nan("");
+      }
+    }
+  const int line = m.lagrangian_line > 0 ? m.lagrangian_line
+                   : m.bodies.empty()    ? 1
+                                         : m.bodies.front().line;
+  for (std::size_t i = 0; i < n; ++i) {
+    bool zero_row = true;
+    for (std::size_t j = 0; j < n; ++j) zero_row = zero_row && M(i, j) == 0.0;
+    if (zero_row)
+      throw model_error(m.file, line, "mass matrix",
+                        "singular at the initial state: coordinate '" + m.coordinates[i].name +
+                            "' has no kinetic energy (row " + std::to_string(i + 1) +
+                            " of M is zero)");
+  }
+  if (!M.allFinite())
+    throw model_error(m.file, line, "mass matrix",
+                      "is not finite at the initial state with the default parameters");
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M);
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  const double smallest = eig.eigenvalues().minCoeff();
+  if (smallest <= 1e-12 * largest) {
+    std::ostringstream s;
+    s << "singular at the initial state (smallest eigenvalue " << smallest << ", largest "
+      << largest << "): the kinetic energy must be positive definite in the velocities";
+    throw model_error(m.file, line, "mass matrix", s.str());
+  }
+}
+
+}  // namespace elgen

@@ -1,0 +1,62 @@
+#pragma once
+// The derivation: Euler–Lagrange equations written with plain symbols (q, q_dot, q_ddot, t are
+// independent; the total time derivative is the chain rule written out), split into
+// M(q, t) q_ddot = f(q, q_dot, t), with momenta, the Jacobi energy integral, the cyclic
+// coordinates and, for small systems, explicit accelerations.
+
+#include <ginac/ginac.h>
+
+#include <optional>
+#include <vector>
+
+#include "model.hpp"
+
+namespace elgen {
+
+struct derivation {
+  GiNaC::ex lagrangian;
+
+  // Steps, per coordinate k (controls held constant: u_dot = u_ddot = 0 after differentiation).
+  std::vector<GiNaC::ex> dL_dqdot;      // ∂L/∂q̇_k = p_k
+  std::vector<GiNaC::ex> ddt_dL_dqdot;  // d/dt ∂L/∂q̇_k (contains q_ddot)
+  std::vector<GiNaC::ex> dL_dq;         // ∂L/∂q_k
+  std::vector<GiNaC::ex> dD_dqdot;      // ∂D/∂q̇_k (Rayleigh dissipation)
+  std::vector<GiNaC::ex> residual;      // d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q  (= 0 on motions)
+
+  GiNaC::matrix mass_matrix;            // M_jk = ∂²L/∂q̇_j∂q̇_k
+  std::vector<GiNaC::ex> forcing;       // f = M q̈ − residual, with controls constant
+  std::vector<GiNaC::ex> momenta;       // p_k = ∂L/∂q̇_k
+  GiNaC::ex energy;                     // Σ q̇ ∂L/∂q̇ − L
+  std::optional<std::vector<GiNaC::ex>> accelerations;  // q̈ = M⁻¹ f when compact
+  std::vector<std::size_t> cyclic;      // indices of cyclic coordinates (p_k conserved)
+};
+
+struct derive_options {
+  // Closed-form accelerations are emitted for at most this many coordinates and when their
+  // size stays below `acceleration_size_factor` times the size of M and f together.
+  std::size_t max_closed_form_coordinates = 3;
+  double acceleration_size_factor = 3.0;
+};
+
+derivation derive(const model& m, const derive_options& options = {});
+
+// The total time derivative of `e` along a motion: ∂e/∂t + Σ ∂e/∂q q̇ + ∂e/∂q̇ q̈ (coordinates
+// and controls).
+GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
+
+// Expands and rewrites cos(x)^2 as 1 - sin(x)^2 where that makes the expression smaller, so
+// that sin^2 + cos^2 from point-mass kinetic energies collapses.
+GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
+
+// Number of nodes in the expression tree: a measure of printed size.
+std::size_t expression_size(const GiNaC::ex& e);
+
+// Substitution of the model's parameters by their default values and of the state by the
+// initial state (for checks at the initial state).
+GiNaC::exmap initial_point(const model& m);
+
+// Throws model_error when M is not positive definite at the initial state with default
+// parameters (a coordinate without kinetic energy, or a singular mass matrix).
+void check_mass_matrix(const model& m, const derivation& d);
+
+}  // namespace elgen

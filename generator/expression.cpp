@@ -1,0 +1,137 @@
+#include "expression.hpp"
+
+#include <cctype>
+#include <sstream>
+
+namespace elgen {
+namespace {
+
+bool is_identifier_char(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+}
+
+// Removes GiNaC's location decorations ("GiNaC: parse error at line 0, column 0: ",
+// the trailing "[function(file:line)]") so the message speaks of the expression only.
+std::string clean_parser_message(const std::string& what) {
+  std::string m = what;
+  const auto bracket = m.find("\n[");
+  if (bracket != std::string::npos) m = m.substr(0, bracket);
+  const std::string marker = "column ";
+  const auto col = m.find(marker);
+  if (col != std::string::npos) {
+    const auto colon = m.find(": ", col);
+    if (colon != std::string::npos) m = m.substr(colon + 2);
+  }
+  while (!m.empty() && std::isspace(static_cast<unsigned char>(m.back()))) m.pop_back();
+  return m;
+}
+
+}  // namespace
+
+GiNaC::numeric exact_decimal(const std::string& text) {
+  std::string s = text;
+  bool negative = false;
+  std::size_t i = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) {
+    negative = s[i] == '-';
+    ++i;
+  }
+  std::string digits;
+  long exponent = 0;
+  bool seen_point = false;
+  for (; i < s.size(); ++i) {
+    const char c = s[i];
+    if (std::isdigit(static_cast<unsigned char>(c))) {
+      digits += c;
+      if (seen_point) --exponent;
+    } else if (c == '.' && !seen_point) {
+      seen_point = true;
+    } else if (c == '_') {
+      continue;  // TOML digit separators
+    } else if (c == 'e' || c == 'E') {
+      exponent += std::stol(s.substr(i + 1));
+      break;
+    } else {
+      throw expression_error("'" + text + "' is not a decimal number");
+    }
+  }
+  if (digits.empty()) throw expression_error("'" + text + "' is not a decimal number");
+  GiNaC::numeric value(digits.c_str());
+  const GiNaC::numeric ten(10);
+  value *= GiNaC::pow(ten, GiNaC::numeric(exponent));
+  return negative ? -value : value;
+}
+
+std::string exact_decimals(const std::string& text) {
+  std::string out;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const char c = text[i];
+    const bool starts_number =
+        (std::isdigit(static_cast<unsigned char>(c)) ||
+         (c == '.' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1])))) &&
+        (i == 0 || !is_identifier_char(text[i - 1]));
+    if (!starts_number) {
+      out += c;
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    bool decimal = false;
+    while (j < text.size() && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
+    if (j < text.size() && text[j] == '.') {
+      decimal = true;
+      ++j;
+      while (j < text.size() && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
+    }
+    if (j < text.size() && (text[j] == 'e' || text[j] == 'E')) {
+      std::size_t k = j + 1;
+      if (k < text.size() && (text[k] == '+' || text[k] == '-')) ++k;
+      if (k < text.size() && std::isdigit(static_cast<unsigned char>(text[k]))) {
+        decimal = true;
+        j = k;
+        while (j < text.size() && std::isdigit(static_cast<unsigned char>(text[j]))) ++j;
+      }
+    }
+    const std::string literal = text.substr(i, j - i);
+    if (decimal) {
+      std::ostringstream s;
+      s << "(" << exact_decimal(literal) << ")";
+      out += s.str();
+    } else {
+      out += literal;
+    }
+    i = j;
+  }
+  return out;
+}
+
+GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table) {
+  bool blank = true;
+  for (char c : text) blank = blank && std::isspace(static_cast<unsigned char>(c));
+  if (blank) throw expression_error("the expression is empty");
+  GiNaC::parser reader(table, /*strict=*/true);
+  try {
+    return reader(exact_decimals(text));
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    const std::string unknown = "symbol \"";
+    const auto pos = what.find(unknown);
+    if (what.find("not found") != std::string::npos && pos != std::string::npos) {
+      const auto end = what.find('"', pos + unknown.size());
+      throw expression_error("unknown symbol '" +
+                             what.substr(pos + unknown.size(), end - pos - unknown.size()) +
+                             "' in \"" + text + "\"");
+    }
+    throw expression_error("\"" + text + "\" does not parse: " + clean_parser_message(what));
+  }
+}
+
+double to_double(const GiNaC::ex& value) {
+  const GiNaC::ex v = GiNaC::evalf(value);
+  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real())
+    throw expression_error("is not a real number");
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+}  // namespace elgen

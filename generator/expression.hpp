@@ -1,0 +1,32 @@
+#pragma once
+// Parsing of model expressions: GiNaC's parser with one strict symbol table per model, and
+// decimal literals read exactly (0.5 -> 1/2), so that derivations stay exact.
+
+#include <ginac/ginac.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace elgen {
+
+// Raised when an expression does not parse or names an unknown symbol; the message is meant
+// for users ("unknown symbol 'z'", "does not parse: unexpected token '*'").
+class expression_error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Rewrites every decimal literal of `text` as an exact rational in parentheses:
+// "0.659*x" -> "(659/1000)*x", "1e-3" -> "(1/1000)". Integers are left alone.
+std::string exact_decimals(const std::string& text);
+
+// Parses `text` with the symbols of `table` only (strict: an unknown name is an error).
+GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table);
+
+// The exact rational value of a decimal string such as "-0.5" or "2.5e-3".
+GiNaC::numeric exact_decimal(const std::string& text);
+
+// The numeric value of a constant expression (no symbols left after substitution), or throws.
+double to_double(const GiNaC::ex& value);
+
+}  // namespace elgen

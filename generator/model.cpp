@@ -1,0 +1,522 @@
+#include "model.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <toml.hpp>
+
+#include "expression.hpp"
+#include "model_error.hpp"
+
+namespace elgen {
+namespace {
+
+using toml_value = toml::value;
+
+int line_of(const toml_value& v) { return static_cast<int>(v.location().line()); }
+
+// The entries of a table in the order they are written in the file (toml11 keeps tables
+// unordered; the order of coordinates is part of the model).
+std::vector<std::pair<std::string, const toml_value*>> in_file_order(const toml_value& table) {
+  std::vector<std::pair<std::string, const toml_value*>> entries;
+  for (const auto& [key, value] : table.as_table()) entries.emplace_back(key, &value);
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+    const auto la = a.second->location(), lb = b.second->location();
+    if (la.line() != lb.line()) return la.line() < lb.line();
+    if (la.column() != lb.column()) return la.column() < lb.column();
+    return a.first < b.first;
+  });
+  return entries;
+}
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+  });
+}
+
+std::string type_name(const toml_value& v) {
+  std::ostringstream s;
+  s << v.type();
+  return s.str();
+}
+
+const std::set<std::string>& reserved_names() {
+  static const std::set<std::string> names = {
+      // time, constants and functions of expressions
+      "t", "Pi", "Euler", "Catalan", "I", "dt", "sin", "cos", "tan", "exp", "log", "sqrt", "abs",
+      "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "pow",
+      "step", "csgn", "tgamma", "lgamma", "zeta", "psi", "eta", "Li2", "Li", "H", "G", "S",
+      "binomial", "factorial", "beta", "conjugate", "real_part", "imag_part", "sqrtfn",
+      // CSV columns and names of generated code
+      "time", "energy", "std", "y", "u", "p", "out", "model",
+      // C++ keywords that a physicist might pick
+      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
+      "case", "catch", "char", "class", "compl", "const", "constexpr", "const_cast", "continue",
+      "decltype", "default", "delete", "do", "double", "dynamic_cast", "else", "enum", "explicit",
+      "export", "extern", "false", "float", "for", "friend", "goto", "if", "inline", "int", "long",
+      "mutable", "namespace", "new", "noexcept", "not", "not_eq", "nullptr", "operator", "or",
+      "or_eq", "private", "protected", "public", "register", "reinterpret_cast", "return",
+      "short", "signed", "sizeof", "static", "static_assert", "static_cast", "struct", "switch",
+      "template", "this", "thread_local", "throw", "true", "try", "typedef", "typeid",
+      "typename", "union", "unsigned", "using", "virtual", "void", "volatile", "wchar_t",
+      "while", "xor", "xor_eq"};
+  return names;
+}
+
+class reader {
+ public:
+  reader(std::string file) : file_(std::move(file)) {}
+
+  model read(const std::string& text) {
+    toml_value root;
+    try {
+      std::istringstream in(text);
+      root = toml::parse(in, file_);
+    } catch (const toml::syntax_error& e) {
+      throw model_error(file_, static_cast<int>(e.location().line()), "TOML syntax error",
+                        first_line_of(e.what()));
+    } catch (const toml::exception& e) {
+      throw model_error(file_, static_cast<int>(e.location().line()), "TOML error",
+                        first_line_of(e.what()));
+    }
+    if (!root.is_table() || root.as_table().empty())
+      throw model_error(file_, 1, "model file",
+                        "the file is empty: a model needs at least 'name', [coordinates] and a "
+                        "Lagrangian");
+
+    m_.file = file_;
+    m_.table["t"] = m_.t;
+    m_.table["Pi"] = GiNaC::Pi;
+    check_top_level(root);
+    read_header(root);
+    read_parameters(root);
+    read_coordinates(root);
+    read_controls(root);
+    check_derived_names();
+    read_lagrangian(root);
+    read_forces(root);
+    read_outputs(root);
+    return std::move(m_);
+  }
+
+ private:
+  static std::string first_line_of(const std::string& what) {
+    std::string s = what;
+    const auto nl = s.find('\n');
+    if (nl != std::string::npos) s = s.substr(0, nl);
+    // toml11 prefixes "[error] " to its messages.
+    const std::string prefix = "[error] ";
+    if (s.rfind(prefix, 0) == 0) s = s.substr(prefix.size());
+    return s;
+  }
+
+  [[noreturn]] void fail(int line, const std::string& item, const std::string& rule) const {
+    throw model_error(file_, line, item, rule);
+  }
+
+  void check_top_level(const toml_value& root) {
+    static const std::set<std::string> known = {"name",     "title",       "description",
+                                                "parameters", "coordinates", "controls",
+                                                "lagrangian", "body",        "forces",
+                                                "outputs"};
+    static const std::set<std::string> later = {"event", "expect", "experiment"};
+    for (const auto& [key, value] : in_file_order(root)) {
+      if (later.count(key))
+        fail(line_of(*value), "[[" + key + "]]",
+             "'" + key + "' tables are not supported by this version of elgen");
+      if (!known.count(key))
+        fail(line_of(*value), "'" + key + "'",
+             "unknown top-level key; expected one of name, title, description, [parameters], "
+             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs]");
+    }
+  }
+
+  std::string string_at(const toml_value& table, const std::string& key, const std::string& item,
+                        bool required) {
+    if (!table.contains(key)) {
+      if (required) fail(1, item, "is required");
+      return {};
+    }
+    const toml_value& v = table.at(key);
+    if (!v.is_string())
+      fail(line_of(v), item, "must be a string, not " + type_name(v));
+    return v.as_string().str;
+  }
+
+  void read_header(const toml_value& root) {
+    m_.name = string_at(root, "name", "name", true);
+    const int line = line_of(root.at("name"));
+    if (!is_identifier(m_.name))
+      fail(line, "name '" + m_.name + "'", "must be a C++ identifier (letters, digits, '_')");
+    std::string stem = file_;
+    const auto slash = stem.find_last_of('/');
+    if (slash != std::string::npos) stem = stem.substr(slash + 1);
+    const auto dot = stem.rfind('.');
+    if (dot != std::string::npos) stem = stem.substr(0, dot);
+    if (stem != m_.name)
+      fail(line, "name '" + m_.name + "'", "must equal the file name's stem '" + stem + "'");
+    m_.title = string_at(root, "title", "title", false);
+    if (m_.title.empty()) m_.title = m_.name;
+    m_.description = string_at(root, "description", "description", false);
+  }
+
+  // A name declared by the model: an identifier, not reserved, not declared twice.
+  void declare(const std::string& name, const std::string& kind, int line) {
+    const std::string item = kind + " '" + name + "'";
+    if (!is_identifier(name))
+      fail(line, item, "a name must be an identifier (letters, digits, '_', not starting with a "
+                       "digit)");
+    if (name.back() == '_')
+      fail(line, item, "names ending in '_' are reserved for generated code");
+    if (is_reserved_name(name))
+      fail(line, item, "'" + name + "' is reserved (a function, constant, keyword or column name)");
+    const auto it = declared_.find(name);
+    if (it != declared_.end())
+      fail(line, item,
+           "duplicate name: already declared as a " + it->second.first + " on line " +
+               std::to_string(it->second.second));
+    declared_[name] = {kind, line};
+  }
+
+  const toml_value* table_at(const toml_value& root, const std::string& key) {
+    if (!root.contains(key)) return nullptr;
+    const toml_value& v = root.at(key);
+    if (!v.is_table()) fail(line_of(v), "[" + key + "]", "must be a table, not " + type_name(v));
+    return &v;
+  }
+
+  double number(const toml_value& v, const std::string& item, const std::string& what) {
+    if (v.is_integer()) return static_cast<double>(v.as_integer());
+    if (v.is_floating()) return v.as_floating();
+    if (v.is_string()) {
+      // A constant expression such as "Pi/4" is a number too.
+      GiNaC::symtab constants;
+      constants["Pi"] = GiNaC::Pi;
+      try {
+        return to_double(parse_expression(v.as_string().str, constants));
+      } catch (const expression_error&) {
+      }
+    }
+    fail(line_of(v), item,
+         "non-numeric " + what + " " + value_text(v) +
+             ": write a number or a constant expression such as \"Pi/4\"");
+  }
+
+  static std::string value_text(const toml_value& v) {
+    if (v.is_string()) return "\"" + v.as_string().str + "\"";
+    std::ostringstream s;
+    s << v;
+    std::string out = s.str();
+    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+    return out;
+  }
+
+  void read_parameters(const toml_value& root) {
+    const toml_value* params = table_at(root, "parameters");
+    if (!params) return;
+    for (const auto& [name, value] : in_file_order(*params)) {
+      declare(name, "parameter", line_of(*value));
+      parameter p;
+      p.name = name;
+      p.symbol = GiNaC::realsymbol(name);
+      p.line = line_of(*value);
+      p.value = number(*value, "parameter '" + name + "'", "default");
+      m_.table[name] = p.symbol;
+      m_.parameters.push_back(std::move(p));
+    }
+  }
+
+  // `x = 0.3` or `x = { initial = 0.3, velocity = 0 }`
+  void read_state_entry(const toml_value& v, const std::string& item, bool with_velocity,
+                        double& initial, double& velocity) {
+    if (!v.is_table()) {
+      initial = number(v, item, "initial value");
+      return;
+    }
+    for (const auto& [key, entry] : in_file_order(v)) {
+      if (key == "initial")
+        initial = number(*entry, item, "initial value");
+      else if (key == "velocity" && with_velocity)
+        velocity = number(*entry, item, "initial velocity");
+      else
+        fail(line_of(*entry), item,
+             "unknown key '" + key + "'; expected " +
+                 (with_velocity ? "'initial' and 'velocity'" : "'initial'"));
+    }
+  }
+
+  void read_coordinates(const toml_value& root) {
+    const toml_value* coords = table_at(root, "coordinates");
+    if (!coords || coords->as_table().empty())
+      fail(coords ? line_of(*coords) : 1, "[coordinates]",
+           "a model needs at least one generalized coordinate");
+    for (const auto& [name, value] : in_file_order(*coords)) {
+      const int line = line_of(*value);
+      declare(name, "coordinate", line);
+      coordinate c;
+      c.name = name;
+      c.line = line;
+      c.q = GiNaC::realsymbol(name);
+      c.q_dot = GiNaC::realsymbol(name + "_dot");
+      c.q_ddot = GiNaC::realsymbol(name + "_ddot");
+      read_state_entry(*value, "coordinate '" + name + "'", true, c.initial, c.velocity);
+      m_.table[name] = c.q;
+      m_.table[name + "_dot"] = c.q_dot;
+      m_.coordinates.push_back(std::move(c));
+    }
+  }
+
+  void read_controls(const toml_value& root) {
+    const toml_value* controls = table_at(root, "controls");
+    if (!controls) return;
+    for (const auto& [name, value] : in_file_order(*controls)) {
+      const int line = line_of(*value);
+      declare(name, "control", line);
+      control c;
+      c.name = name;
+      c.line = line;
+      c.u = GiNaC::realsymbol(name);
+      c.u_dot = GiNaC::realsymbol(name + "_dot");
+      c.u_ddot = GiNaC::realsymbol(name + "_ddot");
+      double unused = 0;
+      read_state_entry(*value, "control '" + name + "'", false, c.initial, unused);
+      m_.table[name] = c.u;
+      m_.table[name + "_dot"] = c.u_dot;
+      m_.controls.push_back(std::move(c));
+    }
+  }
+
+  // `x` and a parameter `x_dot` would name the same thing twice.
+  void check_derived_names() {
+    auto check = [&](const std::string& base, const std::string& kind) {
+      for (const std::string suffix : {"_dot", "_ddot"}) {
+        const auto it = declared_.find(base + suffix);
+        if (it != declared_.end())
+          fail(it->second.second, it->second.first + " '" + base + suffix + "'",
+               "name clash: '" + base + suffix + "' is the " +
+                   (suffix == std::string("_dot") ? "velocity" : "acceleration") + " of " + kind +
+                   " '" + base + "'");
+      }
+    };
+    for (const auto& c : m_.coordinates) check(c.name, "coordinate");
+    for (const auto& c : m_.controls) check(c.name, "control");
+  }
+
+  // Parses an expression of the model; `allow_velocities` is false for positions.
+  GiNaC::ex expression(const toml_value& v, const std::string& item, bool allow_velocities) {
+    if (!v.is_string() && !v.is_integer() && !v.is_floating())
+      fail(line_of(v), item, "must be an expression in a string, not " + type_name(v));
+    const std::string text = v.is_string() ? v.as_string().str : value_text(v);
+    GiNaC::ex e;
+    try {
+      e = parse_expression(text, m_.table);
+    } catch (const expression_error& err) {
+      std::string rule = err.what();
+      for (const auto& c : m_.coordinates)
+        if (rule.find("'" + c.name + "_ddot'") != std::string::npos)
+          rule += " (accelerations may not appear in a model's expressions)";
+      fail(line_of(v), item, rule);
+    }
+    if (!allow_velocities) {
+      for (const auto& c : m_.coordinates)
+        if (e.has(c.q_dot))
+          fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
+      for (const auto& c : m_.controls)
+        if (e.has(c.u_dot))
+          fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
+    }
+    return e;
+  }
+
+  GiNaC::ex time_derivative_of_position(const GiNaC::ex& r) const {
+    GiNaC::ex d = r.diff(m_.t);
+    for (const auto& c : m_.coordinates) d += r.diff(c.q) * c.q_dot;
+    for (const auto& c : m_.controls) d += r.diff(c.u) * c.u_dot;
+    return d;
+  }
+
+  void read_lagrangian(const toml_value& root) {
+    const toml_value* lag = table_at(root, "lagrangian");
+    const bool has_bodies = root.contains("body");
+    std::map<std::string, const toml_value*> given;
+    if (lag) {
+      m_.lagrangian_line = line_of(*lag);
+      for (const auto& [key, value] : in_file_order(*lag)) {
+        if (key != "L" && key != "T" && key != "V" && key != "gravity")
+          fail(line_of(*value), "[lagrangian] " + key,
+               "unknown key; expected L, or T and V, or gravity (with [[body]])");
+        given[key] = value;
+      }
+    }
+    auto line_at = [&](const std::string& key) { return line_of(*given.at(key)); };
+    const bool has_L = given.count("L"), has_T = given.count("T"), has_V = given.count("V");
+    if (!has_L && !has_T && !has_bodies)
+      fail(lag ? m_.lagrangian_line : 1, "[lagrangian]",
+           "missing Lagrangian: give L = \"...\", or T = \"...\" and V = \"...\", or [[body]] "
+           "point masses");
+    if (has_L && (has_T || has_V))
+      fail(line_at(has_T ? "T" : "V"), "[lagrangian]",
+           "conflicting Lagrangian: L is given, so T and V must not be");
+    if (has_L && has_bodies)
+      fail(line_at("L"), "[lagrangian]",
+           "conflicting Lagrangian: L is given and [[body]] masses too; use one of them");
+    if (has_T && has_bodies)
+      fail(line_at("T"), "[lagrangian]",
+           "conflicting Lagrangian: [[body]] masses give T, so T must not be given (V adds a "
+           "potential)");
+    if (given.count("gravity") && !has_bodies)
+      fail(line_at("gravity"), "[lagrangian] gravity", "gravity applies to [[body]] masses only");
+
+    if (has_L) {
+      m_.form = lagrangian_form::lagrangian;
+      m_.lagrangian = expression(*given.at("L"), "[lagrangian] L", true);
+      m_.lagrangian_text.push_back("L = " + given.at("L")->as_string().str);
+      m_.kinetic = m_.potential = GiNaC::ex();
+      return;
+    }
+    GiNaC::ex V = 0;
+    if (has_V) {
+      V = expression(*given.at("V"), "[lagrangian] V", true);
+    }
+    if (has_T) {
+      m_.form = lagrangian_form::kinetic_potential;
+      m_.kinetic = expression(*given.at("T"), "[lagrangian] T", true);
+      m_.potential = V;
+      m_.lagrangian = m_.kinetic - m_.potential;
+      m_.lagrangian_text.push_back("T = " + given.at("T")->as_string().str);
+      m_.lagrangian_text.push_back("V = " + (has_V ? given.at("V")->as_string().str : "0"));
+      return;
+    }
+    // Point masses.
+    m_.form = lagrangian_form::bodies;
+    const toml_value& bodies = root.at("body");
+    if (!bodies.is_array())
+      fail(line_of(bodies), "[[body]]", "must be an array of tables ([[body]])");
+    if (given.count("gravity")) {
+      m_.gravity = expression(*given.at("gravity"), "[lagrangian] gravity", false);
+    } else if (m_.table.count("g") && declared_.at("g").first == "parameter") {
+      m_.gravity = m_.table.at("g");
+    } else {
+      fail(line_of(bodies), "[[body]]",
+           "point masses need gravity: declare a parameter 'g' or write gravity = \"...\" in "
+           "[lagrangian] (\"0\" for none)");
+    }
+    GiNaC::ex T = 0, Vb = 0;
+    std::size_t dimension = 0;
+    int index = 0;
+    for (const toml_value& b : bodies.as_array()) {
+      ++index;
+      const std::string item = "body " + std::to_string(index);
+      if (!b.is_table()) fail(line_of(b), item, "must be a table with 'mass' and 'position'");
+      body bd;
+      bd.line = line_of(b);
+      for (const auto& [key, value] : in_file_order(b))
+        if (key != "mass" && key != "position" && key != "name")
+          fail(line_of(*value), item, "unknown key '" + key + "'; expected 'mass' and 'position'");
+      if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
+      if (!b.contains("position")) fail(bd.line, item, "'position' is required");
+      bd.mass = expression(b.at("mass"), item + " mass", false);
+      bd.mass_text = value_text(b.at("mass"));
+      const toml_value& pos = b.at("position");
+      if (!pos.is_array())
+        fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions");
+      const auto& comps = pos.as_array();
+      if (comps.size() != 2 && comps.size() != 3)
+        fail(line_of(pos), item + " position",
+             "has " + std::to_string(comps.size()) +
+                 " components; a position has 2 or 3 (the last one is up)");
+      if (dimension != 0 && comps.size() != dimension)
+        fail(line_of(pos), item + " position",
+             "has " + std::to_string(comps.size()) + " components, but body 1 has " +
+                 std::to_string(dimension) + "; all bodies live in the same space");
+      dimension = comps.size();
+      GiNaC::ex speed2 = 0;
+      for (std::size_t k = 0; k < comps.size(); ++k) {
+        const GiNaC::ex r = expression(comps[k], item + " position[" + std::to_string(k) + "]", false);
+        bd.position.push_back(r);
+        bd.position_text.push_back(comps[k].is_string() ? comps[k].as_string().str
+                                                         : value_text(comps[k]));
+        const GiNaC::ex v = time_derivative_of_position(r);
+        speed2 += v * v;
+      }
+      T += bd.mass * speed2 / 2;
+      Vb += bd.mass * m_.gravity * bd.position.back();
+      m_.bodies.push_back(std::move(bd));
+    }
+    if (m_.bodies.empty()) fail(line_of(bodies), "[[body]]", "no point masses are given");
+    m_.kinetic = T;
+    m_.potential = Vb + V;
+    m_.lagrangian = m_.kinetic - m_.potential;
+    if (has_V) m_.lagrangian_text.push_back("V = " + given.at("V")->as_string().str + " (added)");
+  }
+
+  void read_forces(const toml_value& root) {
+    m_.dissipation = 0;
+    m_.generalized_forces.assign(m_.n(), GiNaC::ex(0));
+    m_.force_text.assign(m_.n(), std::string());
+    const toml_value* forces = table_at(root, "forces");
+    if (!forces) return;
+    m_.forces_line = line_of(*forces);
+    for (const auto& [key, value] : in_file_order(*forces)) {
+      if (key == "dissipation") {
+        m_.dissipation = expression(*value, "[forces] dissipation", true);
+        m_.dissipation_text = value_text(*value);
+        continue;
+      }
+      const auto it = std::find_if(m_.coordinates.begin(), m_.coordinates.end(),
+                                   [&](const coordinate& c) { return c.name == key; });
+      if (it == m_.coordinates.end()) {
+        const bool is_control = std::any_of(m_.controls.begin(), m_.controls.end(),
+                                            [&](const control& c) { return c.name == key; });
+        fail(line_of(*value), "[forces] " + key,
+             is_control ? "'" + key + "' is a control: it is prescribed, so a force on it has "
+                                       "no effect"
+                        : "'" + key + "' is not a coordinate; [forces] holds 'dissipation' and "
+                                      "generalized forces named by coordinate");
+      }
+      const std::size_t k = static_cast<std::size_t>(it - m_.coordinates.begin());
+      m_.generalized_forces[k] = expression(*value, "[forces] " + key, true);
+      m_.force_text[k] = value_text(*value);
+    }
+  }
+
+  void read_outputs(const toml_value& root) {
+    const toml_value* outputs = table_at(root, "outputs");
+    if (!outputs) return;
+    for (const auto& [name, value] : in_file_order(*outputs)) {
+      declare(name, "output", line_of(*value));
+      named_expression out;
+      out.name = name;
+      out.line = line_of(*value);
+      out.value = expression(*value, "output '" + name + "'", true);
+      out.text = value_text(*value);
+      m_.outputs.push_back(std::move(out));
+    }
+  }
+
+  std::string file_;
+  model m_;
+  std::map<std::string, std::pair<std::string, int>> declared_;  // name -> (kind, line)
+};
+
+}  // namespace
+
+bool is_reserved_name(const std::string& name) { return reserved_names().count(name) > 0; }
+
+model parse_model(const std::string& text, const std::string& file) {
+  return reader(file).read(text);
+}
+
+model read_model(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw model_error(path, 0, "", "cannot open the model file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_model(text.str(), path);
+}
+
+}  // namespace elgen

@@ -1,0 +1,92 @@
+#pragma once
+// A model as read from its TOML file: names, symbols, expressions and defaults, validated.
+// Every symbol of a model lives in one symbol table (`model::table`); symbols are created in a
+// fixed order (t, parameters, coordinates, controls) so that GiNaC's term order, and with it
+// every printed result, is the same on every run.
+
+#include <ginac/ginac.h>
+
+#include <string>
+#include <vector>
+
+namespace elgen {
+
+struct parameter {
+  std::string name;
+  GiNaC::realsymbol symbol;
+  double value = 0;  // default value, used in generated code only
+  int line = 0;
+};
+
+struct coordinate {
+  std::string name;
+  GiNaC::realsymbol q, q_dot, q_ddot;
+  double initial = 0;
+  double velocity = 0;
+  int line = 0;
+};
+
+struct control {
+  std::string name;
+  GiNaC::realsymbol u, u_dot, u_ddot;
+  double initial = 0;
+  int line = 0;
+};
+
+struct body {
+  GiNaC::ex mass;
+  std::vector<GiNaC::ex> position;  // 2 or 3 components, the last one is up
+  std::string mass_text;
+  std::vector<std::string> position_text;
+  int line = 0;
+};
+
+struct named_expression {
+  std::string name;
+  GiNaC::ex value;
+  std::string text;  // as written in the model file
+  int line = 0;
+};
+
+enum class lagrangian_form { lagrangian, kinetic_potential, bodies };
+
+struct model {
+  std::string file;  // as given to the reader, used in messages
+  std::string name, title, description;
+
+  GiNaC::realsymbol t{"t"};
+  std::vector<parameter> parameters;
+  std::vector<coordinate> coordinates;
+  std::vector<control> controls;
+
+  lagrangian_form form = lagrangian_form::lagrangian;
+  GiNaC::ex lagrangian;  // L = T - V, assembled from whichever form the file uses
+  GiNaC::ex kinetic, potential;  // T and V (for the L form: T and V are not separated)
+  std::vector<std::string> lagrangian_text;  // the lines as written, "L = ..." etc.
+  std::vector<body> bodies;
+  GiNaC::ex gravity;
+  int lagrangian_line = 0;
+
+  GiNaC::ex dissipation;                   // Rayleigh function D(q, q_dot, t)
+  std::vector<GiNaC::ex> generalized_forces;  // Q_k, one per coordinate
+  std::string dissipation_text;
+  std::vector<std::string> force_text;     // per coordinate, empty when absent
+  int forces_line = 0;
+
+  std::vector<named_expression> outputs;
+
+  GiNaC::symtab table;  // every name an expression of this model may use
+
+  std::size_t n() const { return coordinates.size(); }
+};
+
+// Reads and validates a model file; throws model_error naming file, line, item and rule.
+model read_model(const std::string& path);
+
+// The same from text already in memory; `file` is the name used in messages.
+model parse_model(const std::string& text, const std::string& file);
+
+// Names a model may not use for its own items (functions, constants, generated-code names).
+bool is_reserved_name(const std::string& name);
+
+}  // namespace elgen

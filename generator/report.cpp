@@ -1,0 +1,192 @@
+#include "report.hpp"
+
+#include <sstream>
+
+namespace elgen {
+
+std::string to_latex(const GiNaC::ex& e) {
+  std::ostringstream s;
+  s << GiNaC::latex << e;
+  return s.str();
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+namespace {
+
+std::string str(const GiNaC::ex& e) {
+  std::ostringstream s;
+  s << e;
+  return s.str();
+}
+
+std::string text_report(const model& m, const derivation& d) {
+  std::ostringstream o;
+  const std::size_t n = m.n();
+  o << m.name << ": " << m.title << "\n";
+  if (!m.description.empty()) o << m.description << "\n";
+  o << "\ncoordinates:";
+  for (const auto& c : m.coordinates) o << " " << c.name;
+  o << "\n";
+  if (!m.controls.empty()) {
+    o << "controls (constant between events):";
+    for (const auto& c : m.controls) o << " " << c.name;
+    o << "\n";
+  }
+  o << "parameters:";
+  for (const auto& p : m.parameters) o << " " << p.name << " = " << p.value;
+  o << "\n\nLagrangian:\n  L = " << d.lagrangian << "\n";
+  o << "\nEuler-Lagrange equations (d/dt dL/dq_dot - dL/dq + dD/dq_dot - Q = 0):\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "  " << m.coordinates[k].name << ": " << d.residual[k] << " = 0\n";
+  o << "\nM q_ddot = f with\n";
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      o << "  M[" << m.coordinates[i].name << "," << m.coordinates[j].name
+        << "] = " << d.mass_matrix(i, j) << "\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "  f[" << m.coordinates[k].name << "] = " << d.forcing[k] << "\n";
+  if (d.accelerations) {
+    o << "\naccelerations:\n";
+    for (std::size_t k = 0; k < n; ++k)
+      o << "  " << m.coordinates[k].name << "_ddot = " << (*d.accelerations)[k] << "\n";
+  } else {
+    o << "\naccelerations: not in closed form (the runtime solves M q_ddot = f)\n";
+  }
+  o << "\nmomenta:\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "  p_" << m.coordinates[k].name << " = " << d.momenta[k] << "\n";
+  o << "\nenergy:\n  E = " << d.energy << "\n";
+  o << "\ncyclic coordinates:";
+  if (d.cyclic.empty()) o << " none";
+  o << "\n";
+  for (std::size_t k : d.cyclic)
+    o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << d.momenta[k]
+      << " is conserved\n";
+  o << "\nevents: none\n";
+  return o.str();
+}
+
+std::string latex_report(const model& m, const derivation& d) {
+  std::ostringstream o;
+  const std::size_t n = m.n();
+  o << "% " << m.name << ": " << m.title << " (elgen derive)\n";
+  o << "\\begin{align*}\n  L &= " << to_latex(d.lagrangian) << "\n\\end{align*}\n";
+  o << "Euler--Lagrange equations:\n\\begin{align*}\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "  " << to_latex(d.residual[k]) << " &= 0" << (k + 1 < n ? " \\\\" : "") << "\n";
+  o << "\\end{align*}\n";
+  o << "Mass matrix and forcing, $M\\ddot q = f$:\n\\begin{align*}\n  M &= \\begin{pmatrix}\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    o << "    ";
+    for (std::size_t j = 0; j < n; ++j) o << (j ? " & " : "") << to_latex(d.mass_matrix(i, j));
+    o << (i + 1 < n ? " \\\\" : "") << "\n";
+  }
+  o << "  \\end{pmatrix} \\\\\n  f &= \\begin{pmatrix}\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "    " << to_latex(d.forcing[k]) << (k + 1 < n ? " \\\\" : "") << "\n";
+  o << "  \\end{pmatrix}\n\\end{align*}\n";
+  if (d.accelerations) {
+    o << "Accelerations:\n\\begin{align*}\n";
+    for (std::size_t k = 0; k < n; ++k)
+      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << to_latex((*d.accelerations)[k])
+        << (k + 1 < n ? " \\\\" : "") << "\n";
+    o << "\\end{align*}\n";
+  }
+  o << "Momenta and energy:\n\\begin{align*}\n";
+  for (std::size_t k = 0; k < n; ++k)
+    o << "  p_{" << to_latex(m.coordinates[k].q) << "} &= " << to_latex(d.momenta[k]) << " \\\\\n";
+  o << "  E &= " << to_latex(d.energy) << "\n\\end{align*}\n";
+  for (std::size_t k : d.cyclic)
+    o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{"
+      << to_latex(m.coordinates[k].q) << "}$ is conserved.\n";
+  return o.str();
+}
+
+std::string json_report(const model& m, const derivation& d) {
+  std::ostringstream o;
+  const std::size_t n = m.n();
+  auto list = [&](const std::vector<std::string>& items) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < items.size(); ++i) s += (i ? ", " : "") + json_string(items[i]);
+    return s + "]";
+  };
+  std::vector<std::string> coords, controls;
+  for (const auto& c : m.coordinates) coords.push_back(c.name);
+  for (const auto& c : m.controls) controls.push_back(c.name);
+  o << "{\n  \"name\": " << json_string(m.name) << ",\n";
+  o << "  \"title\": " << json_string(m.title) << ",\n";
+  o << "  \"coordinates\": " << list(coords) << ",\n";
+  o << "  \"controls\": " << list(controls) << ",\n";
+  o << "  \"parameters\": {";
+  for (std::size_t i = 0; i < m.parameters.size(); ++i) {
+    std::ostringstream v;
+    v.precision(17);
+    v << m.parameters[i].value;
+    o << (i ? ", " : "") << json_string(m.parameters[i].name) << ": " << v.str();
+  }
+  o << "},\n  \"lagrangian\": " << json_string(str(d.lagrangian)) << ",\n";
+  o << "  \"mass_matrix\": [";
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<std::string> row;
+    for (std::size_t j = 0; j < n; ++j) row.push_back(str(d.mass_matrix(i, j)));
+    o << (i ? ", " : "") << list(row);
+  }
+  o << "],\n";
+  std::vector<std::string> f, p, el;
+  for (std::size_t k = 0; k < n; ++k) {
+    f.push_back(str(d.forcing[k]));
+    p.push_back(str(d.momenta[k]));
+    el.push_back(str(d.residual[k]));
+  }
+  o << "  \"forcing\": " << list(f) << ",\n";
+  o << "  \"euler_lagrange\": " << list(el) << ",\n";
+  if (d.accelerations) {
+    o << "  \"accelerations\": {";
+    for (std::size_t k = 0; k < n; ++k)
+      o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": "
+        << json_string(str((*d.accelerations)[k]));
+    o << "},\n";
+  }
+  o << "  \"momenta\": {";
+  for (std::size_t k = 0; k < n; ++k)
+    o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << json_string(p[k]);
+  o << "},\n  \"energy\": " << json_string(str(d.energy)) << ",\n";
+  std::vector<std::string> cyclic;
+  for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
+  o << "  \"cyclic\": " << list(cyclic) << ",\n";
+  o << "  \"events\": []\n}\n";
+  return o.str();
+}
+
+}  // namespace
+
+std::string derivation_report(const model& m, const derivation& d, report_format format) {
+  switch (format) {
+    case report_format::text: return text_report(m, d);
+    case report_format::latex: return latex_report(m, d);
+    case report_format::json: return json_report(m, d);
+  }
+  return {};
+}
+
+}  // namespace elgen

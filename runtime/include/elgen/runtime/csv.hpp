@@ -1,0 +1,27 @@
+#pragma once
+// CSV output: numbers written so that they read back exactly (%.17g).
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace elgen::runtime {
+
+class csv_writer {
+ public:
+  // Opens `path` ("-" for standard output); throws std::runtime_error when it cannot.
+  explicit csv_writer(const std::string& path);
+  ~csv_writer();
+  csv_writer(const csv_writer&) = delete;
+  csv_writer& operator=(const csv_writer&) = delete;
+
+  void header(const std::vector<std::string>& columns);
+  void row(const double* values, std::size_t n);
+  void flush();
+
+ private:
+  std::FILE* file_ = nullptr;
+  bool owned_ = false;
+};
+
+}  // namespace elgen::runtime

@@ -1,0 +1,351 @@
+#pragma once
+// Embedded Runge–Kutta pairs with dense output and Hairer's step-size control:
+// Dormand–Prince 5(4) (as in Hairer's DOPRI5) and 8(5,3) (as in DOP853), after
+// E. Hairer, S. P. Nørsett, G. Wanner, Solving Ordinary Differential Equations I, 2nd ed.,
+// Springer 1993, sections II.4-II.6 and II.10.
+//
+// A System has `static constexpr int dimension` and
+// `void operator()(double t, const vector& y, vector& dydt) const`. State vectors are
+// fixed-size Eigen vectors: a step allocates nothing and calls nothing virtually.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include "elgen/runtime/tableaus.hpp"
+
+namespace elgen::runtime {
+
+enum class method { dopri5, dop853 };
+
+const char* method_name(method m);
+
+struct integrator_options {
+  double rtol = 1e-10;
+  double atol = 1e-10;
+  double initial_step = 0;  // 0: chosen by Hairer's starting-step algorithm
+  double max_step = std::numeric_limits<double>::infinity();
+  double fixed_step = 0;    // > 0: no step control, every step of this size (order studies)
+  std::size_t max_steps = 50'000'000;
+};
+
+enum class step_status {
+  accepted,             // a step was taken; t() moved on
+  finished,             // t() == t_end
+  step_size_underflow,  // the step size fell below the resolution of t
+  non_finite,           // the right-hand side or the state became NaN or infinite
+  too_many_steps,
+};
+
+struct integrator_stats {
+  std::size_t accepted = 0;
+  std::size_t rejected = 0;
+  std::size_t evaluations = 0;
+};
+
+namespace detail {
+
+template <class Vector>
+double error_norm(const Vector& error, const Vector& y0, const Vector& y1, double rtol, double atol) {
+  const Vector scale = (atol + rtol * y0.cwiseAbs().cwiseMax(y1.cwiseAbs()).array()).matrix();
+  return std::sqrt((error.cwiseQuotient(scale)).squaredNorm() / static_cast<double>(error.size()));
+}
+
+}  // namespace detail
+
+// The 5(4) pair: 7 stages, first same as last, 4th-order continuous extension.
+template <class System>
+class dopri5_stages {
+ public:
+  static constexpr int N = System::dimension;
+  using vector = Eigen::Matrix<double, N, 1>;
+  static constexpr int order = 5;        // order of the propagated solution
+  static constexpr double beta = 0.04;   // Lund stabilisation of the step controller
+  static constexpr double expo = 0.2 - beta * 0.75;
+  static constexpr double fac_min = 0.2, fac_max = 10.0, safety = 0.9;
+
+  // One attempt from (t, y) with f0 = f(t, y); writes y_new, f_new and returns the error norm.
+  double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
+                 vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
+    using namespace dopri5_tableau;
+    k1_ = f0;
+    y_stage_ = y + h * (a21 * k1_);
+    f(t + c2 * h, y_stage_, k2_);
+    y_stage_ = y + h * (a31 * k1_ + a32 * k2_);
+    f(t + c3 * h, y_stage_, k3_);
+    y_stage_ = y + h * (a41 * k1_ + a42 * k2_ + a43 * k3_);
+    f(t + c4 * h, y_stage_, k4_);
+    y_stage_ = y + h * (a51 * k1_ + a52 * k2_ + a53 * k3_ + a54 * k4_);
+    f(t + c5 * h, y_stage_, k5_);
+    y_stage_ = y + h * (a61 * k1_ + a62 * k2_ + a63 * k3_ + a64 * k4_ + a65 * k5_);
+    f(t + h, y_stage_, k6_);
+    y_new = y + h * (a71 * k1_ + a73 * k3_ + a74 * k4_ + a75 * k5_ + a76 * k6_);
+    f(t + h, y_new, f_new);
+    evals += 6;
+    error_ = h * (e1 * k1_ + e3 * k3_ + e4 * k4_ + e5 * k5_ + e6 * k6_ + e7 * f_new);
+    return detail::error_norm(error_, y, y_new, o.rtol, o.atol);
+  }
+
+  // Called once a step is accepted, before dense() is used in it.
+  void prepare_dense(const System&, double, const vector& y, double h, const vector& y_new,
+                     const vector& f_new, std::size_t&) {
+    using namespace dopri5_tableau;
+    r1_ = y;
+    const vector ydiff = y_new - y;
+    r2_ = ydiff;
+    r3_ = h * k1_ - ydiff;
+    r4_ = ydiff - h * f_new - r3_;
+    r5_ = h * (d1 * k1_ + d3 * k3_ + d4 * k4_ + d5 * k5_ + d6 * k6_ + d7 * f_new);
+  }
+
+  void dense(double theta, vector& out) const {
+    const double theta1 = 1.0 - theta;
+    out = r1_ + theta * (r2_ + theta1 * (r3_ + theta * (r4_ + theta1 * r5_)));
+  }
+
+ private:
+  vector k1_, k2_, k3_, k4_, k5_, k6_, y_stage_, error_;
+  vector r1_, r2_, r3_, r4_, r5_;
+};
+
+// The 8(5,3) pair: 12 stages, error from the 5th- and 3rd-order embedded solutions, a
+// 7th-order continuous extension from three more stages, computed only when asked for.
+template <class System>
+class dop853_stages {
+ public:
+  static constexpr int N = System::dimension;
+  using vector = Eigen::Matrix<double, N, 1>;
+  static constexpr int order = 8;
+  static constexpr double beta = 0.0;
+  static constexpr double expo = 1.0 / 8.0 - beta * 0.2;
+  static constexpr double fac_min = 0.333, fac_max = 6.0, safety = 0.9;
+
+  double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
+                 vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
+    using namespace dop853_tableau;
+    k_[0] = f0;
+    for (int s = 1; s < 12; ++s) {
+      y_stage_ = y;
+      for (int j = 0; j < s; ++j)
+        if (a[s][j] != 0.0) y_stage_ += (h * a[s][j]) * k_[j];
+      f(t + c[s] * h, y_stage_, k_[s]);
+    }
+    evals += 11;
+    vector sum = vector::Zero(y.size());
+    error5_ = vector::Zero(y.size());
+    error3_ = vector::Zero(y.size());
+    for (int j = 0; j < 12; ++j) {
+      if (b[j] != 0.0) sum += b[j] * k_[j];
+      if (e5[j] != 0.0) error5_ += e5[j] * k_[j];
+      if (er3[j] != 0.0) error3_ += er3[j] * k_[j];
+    }
+    y_new = y + h * sum;
+    // Hairer's DOP853 error: |h| err5² / sqrt(n (err5² + 0.01 err3²)) in the scaled norm.
+    const vector scale = (o.atol + o.rtol * y.cwiseAbs().cwiseMax(y_new.cwiseAbs()).array()).matrix();
+    const double err5 = error5_.cwiseQuotient(scale).squaredNorm();
+    const double err3 = error3_.cwiseQuotient(scale).squaredNorm();
+    double deno = err5 + 0.01 * err3;
+    if (deno <= 0.0) deno = 1.0;
+    (void)f_new;
+    return std::abs(h) * err5 / std::sqrt(deno * static_cast<double>(y.size()));
+  }
+
+  void prepare_dense(const System& f, double t, const vector& y, double h, const vector& y_new,
+                     const vector& f_new, std::size_t& evals) {
+    using namespace dop853_tableau;
+    k_[12] = f_new;
+    for (int s = 13; s < 16; ++s) {
+      y_stage_ = y;
+      for (int j = 0; j < s; ++j)
+        if (a[s][j] != 0.0) y_stage_ += (h * a[s][j]) * k_[j];
+      f(t + c[s] * h, y_stage_, k_[s]);
+    }
+    evals += 3;
+    y_old_ = y;
+    const vector delta = y_new - y;
+    r_[0] = delta;
+    r_[1] = h * k_[0] - delta;
+    r_[2] = 2.0 * delta - h * (f_new + k_[0]);
+    for (int i = 0; i < 4; ++i) {
+      r_[3 + i] = vector::Zero(y.size());
+      for (int j = 0; j < 16; ++j)
+        if (d[i][j] != 0.0) r_[3 + i] += d[i][j] * k_[j];
+      r_[3 + i] *= h;
+    }
+  }
+
+  void dense(double theta, vector& out) const {
+    const double theta1 = 1.0 - theta;
+    out = r_[6];
+    out *= theta;
+    out += r_[5];
+    out *= theta1;
+    out += r_[4];
+    out *= theta;
+    out += r_[3];
+    out *= theta1;
+    out += r_[2];
+    out *= theta;
+    out += r_[1];
+    out *= theta1;
+    out += r_[0];
+    out *= theta;
+    out += y_old_;
+  }
+
+  // The DOP853 step needs f(t + h, y_new) only after acceptance.
+  static constexpr bool evaluates_f_new = false;
+
+ private:
+  vector k_[16];
+  vector y_stage_, error5_, error3_, y_old_;
+  vector r_[7];
+};
+
+// Integrates a System with one of the pairs above; step() advances by one accepted step.
+template <class System, template <class> class Stages>
+class integrator {
+ public:
+  static constexpr int N = System::dimension;
+  using vector = Eigen::Matrix<double, N, 1>;
+  using stages = Stages<System>;
+
+  integrator(const System& system, const integrator_options& options)
+      : f_(system), o_(options) {}
+
+  // Starts at (t0, y0) towards t_end > t0.
+  void start(double t0, const vector& y0, double t_end) {
+    t_ = t_old_ = t0;
+    t_end_ = t_end;
+    y_ = y_old_ = y0;
+    f_(t_, y_, f0_);
+    ++stats_.evaluations;
+    dense_ready_ = true;
+    dense_constant_ = true;
+    facold_ = 1e-4;
+    last_rejected_ = false;
+    h_ = o_.fixed_step > 0 ? o_.fixed_step : o_.initial_step > 0 ? o_.initial_step : initial_step();
+    h_ = std::min(h_, o_.max_step);
+  }
+
+  step_status step() {
+    if (t_ >= t_end_) return step_status::finished;
+    if (stats_.accepted + stats_.rejected >= o_.max_steps) return step_status::too_many_steps;
+    if (!y_.allFinite() || !f0_.allFinite()) return step_status::non_finite;
+    int non_finite_attempts = 0;
+    while (true) {
+      if (stats_.accepted + stats_.rejected >= o_.max_steps) return step_status::too_many_steps;
+      double h = h_;
+      bool last = false;
+      if (t_ + h >= t_end_ || (t_end_ - (t_ + h)) <= 1e-12 * std::abs(t_end_ - t_)) {
+        h = t_end_ - t_;
+        last = true;
+      }
+      if (0.1 * std::abs(h) <= std::abs(t_) * std::numeric_limits<double>::epsilon() || h <= 0.0)
+        return step_status::step_size_underflow;
+      const double err = stepper_.attempt(f_, t_, y_, f0_, h, y_new_, f_new_, o_, stats_.evaluations);
+      if (!std::isfinite(err) || !y_new_.allFinite()) {
+        // Shrink and retry: a step into a region where the right-hand side is undefined.
+        ++stats_.rejected;
+        if (++non_finite_attempts > 60 || o_.fixed_step > 0) return step_status::non_finite;
+        h_ = 0.1 * h;
+        last_rejected_ = true;
+        continue;
+      }
+      const bool accept = o_.fixed_step > 0 || err <= 1.0;
+      if (accept) {
+        if (!stepper_evaluated_f_new()) {
+          f_(t_ + h, y_new_, f_new_);
+          ++stats_.evaluations;
+        }
+        ++stats_.accepted;
+        t_old_ = t_;
+        y_old_ = y_;
+        h_used_ = h;
+        t_ = last ? t_end_ : t_ + h;
+        f0_old_ = f0_;
+        std::swap(y_, y_new_);
+        f0_ = f_new_;
+        dense_ready_ = false;
+        dense_constant_ = false;
+        if (o_.fixed_step > 0) {
+          h_ = o_.fixed_step;
+        } else {
+          const double fac11 = std::pow(err, stages::expo);
+          double fac = fac11 / std::pow(facold_, stages::beta);
+          fac = std::clamp(fac / stages::safety, 1.0 / stages::fac_max, 1.0 / stages::fac_min);
+          double h_new = h / fac;
+          facold_ = std::max(err, 1e-4);
+          if (last_rejected_) h_new = std::min(h_new, h);
+          h_ = std::min(h_new, o_.max_step);
+        }
+        last_rejected_ = false;
+        return step_status::accepted;
+      }
+      const double fac11 = std::pow(err, stages::expo);
+      h_ = h / std::min(1.0 / stages::fac_min, fac11 / stages::safety);
+      ++stats_.rejected;
+      last_rejected_ = true;
+    }
+  }
+
+  double t() const { return t_; }
+  double t_previous() const { return t_old_; }
+  const vector& y() const { return y_; }
+  const vector& dydt() const { return f0_; }
+  const integrator_stats& stats() const { return stats_; }
+  double next_step_size() const { return h_; }
+
+  // The continuous extension on [t_previous(), t()].
+  void dense(double t, vector& out) {
+    if (dense_constant_) {
+      out = y_;
+      return;
+    }
+    if (!dense_ready_) {
+      stepper_.prepare_dense(f_, t_old_, y_old_, h_used_, y_, f0_, stats_.evaluations);
+      dense_ready_ = true;
+    }
+    stepper_.dense((t - t_old_) / h_used_, out);
+  }
+
+ private:
+  static constexpr bool stepper_evaluated_f_new() {
+    if constexpr (std::is_same_v<stages, dop853_stages<System>>) return false;
+    else return true;
+  }
+
+  double initial_step() {
+    const vector scale = (o_.atol + o_.rtol * y_.cwiseAbs().array()).matrix();
+    const double dnf = f0_.cwiseQuotient(scale).squaredNorm();
+    const double dny = y_.cwiseQuotient(scale).squaredNorm();
+    double h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : std::sqrt(dny / dnf) * 0.01;
+    h = std::min({h, o_.max_step, t_end_ - t_});
+    const vector y1 = y_ + h * f0_;
+    vector f1;
+    f_(t_ + h, y1, f1);
+    ++stats_.evaluations;
+    const double der2 = (f1 - f0_).cwiseQuotient(scale).norm() / h;
+    const double der12 = std::max(std::abs(der2), std::sqrt(dnf));
+    const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3)
+                                     : std::pow(0.01 / der12, 1.0 / stages::order);
+    return std::min({100.0 * h, h1, o_.max_step});
+  }
+
+  const System& f_;
+  integrator_options o_;
+  stages stepper_;
+  double t_ = 0, t_old_ = 0, t_end_ = 0, h_ = 0, h_used_ = 0, facold_ = 1e-4;
+  bool last_rejected_ = false, dense_ready_ = false, dense_constant_ = true;
+  vector y_, y_old_, y_new_, f0_, f0_old_, f_new_;
+  integrator_stats stats_;
+};
+
+template <class System>
+using dopri5 = integrator<System, dopri5_stages>;
+template <class System>
+using dop853 = integrator<System, dop853_stages>;
+
+}  // namespace elgen::runtime

@@ -1,0 +1,63 @@
+#include <cmath>
+#include <stdexcept>
+
+#include "elgen/runtime/csv.hpp"
+#include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/simulation.hpp"
+
+namespace elgen::runtime {
+
+const char* method_name(method m) { return m == method::dopri5 ? "dopri5" : "dop853"; }
+
+const char* outcome_name(outcome o) {
+  switch (o) {
+    case outcome::completed: return "completed";
+    case outcome::step_size_underflow: return "step size underflow";
+    case outcome::non_finite: return "non-finite state";
+    case outcome::too_many_steps: return "too many steps";
+    case outcome::singular_mass_matrix: return "singular mass matrix";
+  }
+  return "unknown";
+}
+
+std::string check_run_options(const run_options& o) {
+  if (!std::isfinite(o.t_start) || !std::isfinite(o.t_end)) return "the time span must be finite";
+  if (!(o.t_end > o.t_start)) return "--t-end must be greater than the start time";
+  if (!(o.integrator.rtol > 0) || !std::isfinite(o.integrator.rtol))
+    return "--rtol must be a positive number";
+  if (o.integrator.rtol < 1e-15) return "--rtol below 1e-15 cannot be met in double precision";
+  if (!(o.integrator.atol > 0) || !std::isfinite(o.integrator.atol))
+    return "--atol must be a positive number";
+  if (!std::isfinite(o.sample_dt) || o.sample_dt < 0) return "--sample-dt must be >= 0";
+  if (o.integrator.fixed_step < 0) return "the fixed step must be >= 0";
+  return {};
+}
+
+csv_writer::csv_writer(const std::string& path) {
+  if (path == "-") {
+    file_ = stdout;
+  } else {
+    file_ = std::fopen(path.c_str(), "w");
+    owned_ = true;
+    if (!file_) throw std::runtime_error("cannot open '" + path + "' for writing");
+  }
+}
+
+csv_writer::~csv_writer() {
+  if (owned_ && file_) std::fclose(file_);
+}
+
+void csv_writer::header(const std::vector<std::string>& columns) {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    std::fprintf(file_, "%s%s", i ? "," : "", columns[i].c_str());
+  std::fputc('\n', file_);
+}
+
+void csv_writer::row(const double* values, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) std::fprintf(file_, "%s%.17g", i ? "," : "", values[i]);
+  std::fputc('\n', file_);
+}
+
+void csv_writer::flush() { std::fflush(file_); }
+
+}  // namespace elgen::runtime
