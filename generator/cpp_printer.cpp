@@ -4,7 +4,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
+#include <algorithm>
 #include <vector>
+
+#include "canonical.hpp"
 
 namespace elgen {
 namespace {
@@ -81,16 +84,25 @@ std::string cpp_printer::print(const GiNaC::ex& e, int context) const {
     throw print_error("cannot print the constant '" + text(e) + "'");
   }
   if (GiNaC::is_a<GiNaC::add>(e)) {
-    std::string s;
+    // Terms in a canonical order (by kind, then by their printed magnitude), numbers last.
+    struct term {
+      std::string key, magnitude;
+      bool negative;
+    };
+    std::vector<term> terms;
     for (std::size_t i = 0; i < e.nops(); ++i) {
-      const GiNaC::ex term = e.op(i);
-      if (i == 0) {
-        s = print(term, is_negative_term(term) ? 0 : 1);
-      } else if (is_negative_term(term)) {
-        s += " - " + print(-term, 2);
-      } else {
-        s += " + " + print(term, 1);
-      }
+      const GiNaC::ex t = e.op(i);
+      const bool negative = is_negative_term(t);
+      const std::string magnitude = print(negative ? -t : t, negative ? 2 : 1);
+      terms.push_back({std::to_string(kind_rank(t)) + magnitude, magnitude, negative});
+    }
+    std::sort(terms.begin(), terms.end(), [](const term& a, const term& b) { return a.key < b.key; });
+    std::string s;
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+      if (i == 0)
+        s = terms[i].negative ? "-" + terms[i].magnitude : terms[i].magnitude;
+      else
+        s += (terms[i].negative ? " - " : " + ") + terms[i].magnitude;
     }
     return parenthesize(s, context >= 2);
   }
@@ -108,7 +120,17 @@ std::string cpp_printer::print_mul(const GiNaC::ex& e, int context) const {
   GiNaC::numeric coefficient = 1;
   std::vector<GiNaC::ex> numerator, denominator;
   for (std::size_t i = 0; i < e.nops(); ++i) {
-    const GiNaC::ex f = e.op(i);
+    GiNaC::ex f = e.op(i);
+    // A sum factor is printed with its canonical sign, the sign moving to the coefficient.
+    if (GiNaC::is_a<GiNaC::add>(f) && leads_negative(f, order_)) {
+      f = -f;
+      coefficient = -coefficient;
+    } else if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::add>(f.op(0)) &&
+               GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+               GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer() && leads_negative(f.op(0), order_)) {
+      if (GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_odd()) coefficient = -coefficient;
+      f = GiNaC::power(-f.op(0), f.op(1)).hold();
+    }
     if (GiNaC::is_a<GiNaC::numeric>(f)) {
       coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
     } else if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
@@ -127,8 +149,20 @@ std::string cpp_printer::print_mul(const GiNaC::ex& e, int context) const {
   } else if (magnitude != 1) {
     top.push_back(print_numeric(magnitude, 2));
   }
-  for (const auto& f : numerator) top.push_back(print(f, 2));
-  for (const auto& f : denominator) bottom.push_back(print(f, 2));
+  // Factors in a canonical order: by kind, then by their printed form.
+  auto sorted = [&](const std::vector<GiNaC::ex>& factors) {
+    std::vector<std::pair<std::string, std::string>> keyed;
+    for (const auto& f : factors) {
+      const std::string p = print(f, 2);
+      keyed.emplace_back(std::to_string(kind_rank(f)) + p, p);
+    }
+    std::sort(keyed.begin(), keyed.end());
+    std::vector<std::string> out;
+    for (auto& k : keyed) out.push_back(std::move(k.second));
+    return out;
+  };
+  for (auto& f : sorted(numerator)) top.push_back(std::move(f));
+  for (auto& f : sorted(denominator)) bottom.push_back(std::move(f));
   std::string s;
   for (std::size_t i = 0; i < top.size(); ++i) s += (i ? "*" : "") + top[i];
   if (top.empty()) s = "1.0";

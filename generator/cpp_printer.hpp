@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "canonical.hpp"
+
 namespace elgen {
 
 class print_error : public std::runtime_error {
@@ -37,6 +39,7 @@ class cpp_printer {
   std::string print_function(const GiNaC::ex& e) const;
 
   std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> names_;
+  mutable canonical_order order_;
 };
 
 }  // namespace elgen

@@ -2,6 +2,8 @@
 
 #include <map>
 
+#include "canonical.hpp"
+
 namespace elgen {
 namespace {
 
@@ -28,7 +30,7 @@ class eliminator {
   void count(const GiNaC::ex& e) {
     if (is_atom(e)) return;
     if (++counts_[e] > 1) return;  // its children were counted on the first visit
-    for (std::size_t i = 0; i < e.nops(); ++i) count(e.op(i));
+    for (std::size_t i : order_.operand_order(e)) count(e.op(i));
     // The printer writes x^2 as x*x: a compound base must be named.
     if (GiNaC::is_a<GiNaC::power>(e) && !is_atom(e.op(0))) must_name_.insert({e.op(0), true});
     // A function's compound argument is named for readability.
@@ -43,20 +45,25 @@ class eliminator {
     if (done != named_.end()) return done->second;
     GiNaC::ex rebuilt = e;
     if (e.nops() > 0) {
-      GiNaC::exvector ops;
+      // Operands are visited in canonical order, so temporaries are numbered the same way in
+      // every process.
+      GiNaC::exvector ops(e.nops());
       bool changed = false;
-      for (std::size_t i = 0; i < e.nops(); ++i) {
-        ops.push_back(rewrite(e.op(i)));
-        changed = changed || !ops.back().is_equal(e.op(i));
+      for (std::size_t i : order_.operand_order(e)) {
+        ops[i] = rewrite(e.op(i));
+        changed = changed || !ops[i].is_equal(e.op(i));
       }
       if (changed) rebuilt = rebuild(e, ops);
     }
     const bool shared = counts_[e] > 1 || GiNaC::is_a<GiNaC::function>(e) || must_name_.count(e);
     if (!shared || is_trivial(e)) return rebuilt;
     GiNaC::symbol s(prefix_ + std::to_string(result_.temporaries.size()));
-    result_.temporaries.emplace_back(s, rebuilt);
-    named_[e] = s;
-    return s;
+    // A sum is named with its canonical sign (see leads_negative): s = −X and X -> −s.
+    const bool flip = GiNaC::is_a<GiNaC::add>(rebuilt) && leads_negative(rebuilt, order_);
+    result_.temporaries.emplace_back(s, flip ? GiNaC::ex(-rebuilt) : rebuilt);
+    const GiNaC::ex replacement = flip ? GiNaC::ex(-s) : GiNaC::ex(s);
+    named_[e] = replacement;
+    return replacement;
   }
 
   cse_result take(std::vector<GiNaC::ex> outputs) {
@@ -88,9 +95,10 @@ class eliminator {
   }
 
   std::string prefix_;
+  canonical_order order_;
   ex_count counts_;
   std::map<GiNaC::ex, bool, GiNaC::ex_is_less> must_name_;
-  std::map<GiNaC::ex, GiNaC::ex, GiNaC::ex_is_less> named_;
+  std::map<GiNaC::ex, GiNaC::ex, GiNaC::ex_is_less> named_;  // node -> ±temporary
   cse_result result_;
 };
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "canonical.hpp"
 #include "expression.hpp"
 #include "model_error.hpp"
 
@@ -17,6 +18,8 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
 }
 
 std::size_t expression_size(const GiNaC::ex& e) {
+  // Numbers do not count, so that a size does not depend on the sign GiNaC gives a sum.
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return 0;
   std::size_t n = 1;
   for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
   return n;
@@ -37,11 +40,29 @@ GiNaC::exmap initial_point(const model& m) {
   return point;
 }
 
+namespace {
+
+// cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2), everywhere: after expansion the result
+// is the unique polynomial in sin and cos with cos of degree at most one.
+struct reduce_cosine_powers : GiNaC::map_function {
+  GiNaC::ex operator()(const GiNaC::ex& e) override {
+    if (GiNaC::is_a<GiNaC::power>(e) && GiNaC::is_a<GiNaC::numeric>(e.op(1)) &&
+        GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_pos_integer() && GiNaC::is_a<GiNaC::function>(e.op(0)) &&
+        GiNaC::ex_to<GiNaC::function>(e.op(0)).get_name() == "cos") {
+      const int n = GiNaC::ex_to<GiNaC::numeric>(e.op(1)).to_int();
+      const GiNaC::ex arg = e.op(0).op(0).map(*this);
+      return GiNaC::pow(GiNaC::cos(arg), n % 2) * GiNaC::pow(1 - GiNaC::pow(GiNaC::sin(arg), 2), n / 2);
+    }
+    return e.map(*this);
+  }
+};
+
+}  // namespace
+
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
   const GiNaC::ex expanded = GiNaC::expand(e);
-  const GiNaC::ex w = GiNaC::wild();
-  const GiNaC::ex rewritten = GiNaC::expand(expanded.subs(
-      GiNaC::pow(GiNaC::cos(w), 2) == 1 - GiNaC::pow(GiNaC::sin(w), 2), GiNaC::subs_options::algebraic));
+  reduce_cosine_powers reduce;
+  const GiNaC::ex rewritten = GiNaC::expand(reduce(expanded));
   return expression_size(rewritten) <= expression_size(expanded) ? rewritten : expanded;
 }
 
@@ -57,15 +78,22 @@ GiNaC::exmap constant_controls(const model& m) {
   return s;
 }
 
+// n/d with numerator and denominator simplified separately.
+GiNaC::ex canonical_fraction(const GiNaC::ex& fraction) {
+  const GiNaC::ex nd = GiNaC::numer_denom(fraction);
+  return simplify_trigonometry(nd.op(0)) / simplify_trigonometry(nd.op(1));
+}
+
 // Solves M x = f by Cramer's rule with cofactors, for n <= 3.
 std::vector<GiNaC::ex> solve_small(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& f) {
   const std::size_t n = M.rows();
   const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
+  if (GiNaC::normal(det).is_zero()) return {};  // singular everywhere: no closed form
   std::vector<GiNaC::ex> x(n);
   for (std::size_t k = 0; k < n; ++k) {
     GiNaC::matrix Mk = M;
     for (std::size_t i = 0; i < n; ++i) Mk(i, k) = f[i];
-    x[k] = GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det);
+    x[k] = canonical_fraction(GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det));
   }
   return x;
 }
@@ -112,14 +140,19 @@ derivation derive(const model& m, const derive_options& options) {
   }
 
   if (n <= options.max_closed_form_coordinates) {
-    std::vector<GiNaC::ex> acc = solve_small(d.mass_matrix, d.forcing);
+    std::vector<GiNaC::ex> acc;
+    try {
+      acc = solve_small(d.mass_matrix, d.forcing);
+    } catch (const std::exception&) {
+      acc.clear();  // e.g. a division by zero: no closed form, the runtime solves
+    }
     std::size_t size_mf = 0, size_acc = 0;
     for (std::size_t k = 0; k < n; ++k) {
       size_mf += expression_size(d.forcing[k]);
       for (std::size_t j = 0; j < n; ++j) size_mf += expression_size(d.mass_matrix(k, j));
-      size_acc += expression_size(acc[k]);
+      if (k < acc.size()) size_acc += expression_size(acc[k]);
     }
-    if (static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(size_mf))
+    if (acc.size() == n && static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(size_mf))
       d.accelerations = std::move(acc);
   }
   return d;

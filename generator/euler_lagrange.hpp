@@ -48,7 +48,7 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
 // that sin^2 + cos^2 from point-mass kinetic energies collapses.
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 
-// Number of nodes in the expression tree: a measure of printed size.
+// Number of non-numeric nodes in the expression tree: a measure of printed size.
 std::size_t expression_size(const GiNaC::ex& e);
 
 // Substitution of the model's parameters by their default values and of the state by the

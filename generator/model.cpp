@@ -49,10 +49,8 @@ const std::set<std::string>& reserved_names() {
       // time, constants and functions of expressions
       "t", "Pi", "Euler", "Catalan", "I", "dt", "sin", "cos", "tan", "exp", "log", "sqrt", "abs",
       "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "pow",
-      "step", "csgn", "tgamma", "lgamma", "zeta", "psi", "eta", "Li2", "Li", "H", "G", "S",
-      "binomial", "factorial", "beta", "conjugate", "real_part", "imag_part", "sqrtfn",
       // CSV columns and names of generated code
-      "time", "energy", "std", "y", "u", "p", "out", "model",
+      "time", "energy", "std",
       // C++ keywords that a physicist might pick
       "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
       "case", "catch", "char", "class", "compl", "const", "constexpr", "const_cast", "continue",

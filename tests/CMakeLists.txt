@@ -1,1 +1,50 @@
-# tests
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# elgen_add_test(<name> SOURCES ... LIBS ...): a GoogleTest executable, its tests discovered.
+function(elgen_add_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;LIBS")
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gmock GTest::gtest_main ${ARG_LIBS})
+  target_compile_options(${name} PRIVATE ${ELGEN_GENERATED_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    ELGEN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+    ELGEN_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
+endfunction()
+
+set(all_models "")
+foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
+  list(APPEND all_models elgen_model_${name})
+endforeach()
+
+elgen_add_test(expression_test SOURCES expression_test.cpp LIBS elgen::core)
+elgen_add_test(model_test SOURCES model_test.cpp LIBS elgen::core)
+elgen_add_test(cpp_printer_test SOURCES cpp_printer_test.cpp LIBS elgen::core)
+elgen_add_test(cse_test SOURCES cse_test.cpp LIBS elgen::core)
+elgen_add_test(euler_lagrange_test SOURCES euler_lagrange_test.cpp LIBS elgen::core)
+elgen_add_test(codegen_test SOURCES codegen_test.cpp LIBS elgen::core elgen::runtime ${all_models})
+elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime)
+elgen_add_test(physics_test SOURCES physics_test.cpp LIBS elgen::core elgen::runtime ${all_models})
+elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
+target_compile_definitions(cli_test PRIVATE
+  ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
+add_dependencies(cli_test elgen elsim)
+
+# The committed snapshots in generated/ must equal what the build generates.
+foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
+  add_test(NAME generated_snapshot_is_current.${name}
+    COMMAND ${CMAKE_COMMAND} -E compare_files
+            ${PROJECT_BINARY_DIR}/generated/${name}.hpp ${PROJECT_SOURCE_DIR}/generated/${name}.hpp)
+endforeach()
+
+# Same model, same bytes: two separate runs of elgen.
+add_test(NAME generation_is_deterministic
+  COMMAND ${CMAKE_COMMAND} -DELGEN=$<TARGET_FILE:elgen> -DMODELS=${PROJECT_SOURCE_DIR}/models
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/determinism -P ${CMAKE_CURRENT_SOURCE_DIR}/determinism.cmake)
+
+# An external project: cmake --install, then find_package(elgen) and elgen_add_model.
+add_test(NAME external_project_uses_installed_elgen
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external)
+set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600)

@@ -34,7 +34,8 @@ struct usage_error : std::runtime_error {
 // "name=value" -> (index into names, value).
 std::pair<std::size_t, double> assignment(const std::string& option, const std::string& text,
                                           const std::vector<std::string>& names,
-                                          const std::string& what, const std::string& model) {
+                                          const std::string& what, const std::string& plural,
+                                          const std::string& model) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
     throw usage_error(option + " " + text + ": expected name=value");
@@ -42,7 +43,7 @@ std::pair<std::size_t, double> assignment(const std::string& option, const std::
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end())
     throw usage_error(option + " " + text + ": '" + name + "' is not " + what + " of model '" +
-                      model + "' (" + what + "s: " + join(names) + ")");
+                      model + "' (" + plural + ": " + join(names) + ")");
   double value = 0;
   if (!parse_number(value_text, value))
     throw usage_error(option + " " + text + ": '" + value_text + "' is not a finite number");
@@ -100,7 +101,7 @@ int main(int argc, char** argv) {
                                            : elgen::runtime::method::dop853;
   try {
     for (const auto& p : params) {
-      const auto [k, v] = assignment("--param", p, model.parameters, "a parameter", model.name);
+      const auto [k, v] = assignment("--param", p, model.parameters, "a parameter", "parameters", model.name);
       request.parameters[k] = v;
     }
     std::vector<std::string> state_names = model.coordinates;
@@ -108,7 +109,8 @@ int main(int argc, char** argv) {
     state_names.insert(state_names.end(), model.controls.begin(), model.controls.end());
     for (const auto& s : initials) {
       const auto [k, v] =
-          assignment("--initial", s, state_names, "a coordinate, velocity or control", model.name);
+          assignment("--initial", s, state_names, "a coordinate, velocity or control",
+                     "state variables", model.name);
       if (k < request.state.size())
         request.state[k] = v;
       else

@@ -106,8 +106,10 @@ class dopri5_stages {
   }
 
  private:
-  vector k1_, k2_, k3_, k4_, k5_, k6_, y_stage_, error_;
-  vector r1_, r2_, r3_, r4_, r5_;
+  vector k1_ = vector::Zero(), k2_ = vector::Zero(), k3_ = vector::Zero(), k4_ = vector::Zero(),
+         k5_ = vector::Zero(), k6_ = vector::Zero(), y_stage_ = vector::Zero(), error_ = vector::Zero();
+  vector r1_ = vector::Zero(), r2_ = vector::Zero(), r3_ = vector::Zero(), r4_ = vector::Zero(),
+         r5_ = vector::Zero();
 };
 
 // The 8(5,3) pair: 12 stages, error from the 5th- and 3rd-order embedded solutions, a
@@ -198,9 +200,15 @@ class dop853_stages {
   // The DOP853 step needs f(t + h, y_new) only after acceptance.
   static constexpr bool evaluates_f_new = false;
 
+  dop853_stages() {
+    for (auto& k : k_) k.setZero();
+    for (auto& r : r_) r.setZero();
+  }
+
  private:
   vector k_[16];
-  vector y_stage_, error5_, error3_, y_old_;
+  vector y_stage_ = vector::Zero(), error5_ = vector::Zero(), error3_ = vector::Zero(),
+         y_old_ = vector::Zero();
   vector r_[7];
 };
 
@@ -239,7 +247,8 @@ class integrator {
       if (stats_.accepted + stats_.rejected >= o_.max_steps) return step_status::too_many_steps;
       double h = h_;
       bool last = false;
-      if (t_ + h >= t_end_ || (t_end_ - (t_ + h)) <= 1e-12 * std::abs(t_end_ - t_)) {
+      // As in Hairer's codes: stretch the last step by up to 1% rather than leave a sliver.
+      if (t_ + 1.01 * h >= t_end_) {
         h = t_end_ - t_;
         last = true;
       }
@@ -265,7 +274,6 @@ class integrator {
         y_old_ = y_;
         h_used_ = h;
         t_ = last ? t_end_ : t_ + h;
-        f0_old_ = f0_;
         std::swap(y_, y_new_);
         f0_ = f_new_;
         dense_ready_ = false;
@@ -339,7 +347,8 @@ class integrator {
   stages stepper_;
   double t_ = 0, t_old_ = 0, t_end_ = 0, h_ = 0, h_used_ = 0, facold_ = 1e-4;
   bool last_rejected_ = false, dense_ready_ = false, dense_constant_ = true;
-  vector y_, y_old_, y_new_, f0_, f0_old_, f_new_;
+  vector y_ = vector::Zero(), y_old_ = vector::Zero(), y_new_ = vector::Zero(), f0_ = vector::Zero(),
+         f_new_ = vector::Zero();
   integrator_stats stats_;
 };
 

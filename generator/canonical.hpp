@@ -1,0 +1,36 @@
+#pragma once
+// A canonical order of expressions that does not depend on GiNaC's internal term order.
+// GiNaC orders the operands of sums and products by hash values that vary from process to
+// process (they mix in the addresses of type information), so anything we print or number by
+// traversal must be ordered by this key instead: same model, same bytes.
+
+#include <ginac/ginac.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace elgen {
+
+class canonical_order {
+ public:
+  // A string determined by the expression's mathematics and symbol names alone.
+  const std::string& key(const GiNaC::ex& e);
+
+  // The operands of `e` (indices into e.op) in canonical order.
+  std::vector<std::size_t> operand_order(const GiNaC::ex& e);
+
+ private:
+  std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> memo_;
+};
+
+// GiNaC chooses the sign of a sum inside a product or power by its internal (per-process)
+// order: −(a − b)·c or (b − a)·c. Printing and CSE use this to choose it canonically instead.
+// True when the sum's canonically first term, ignoring signs, has a negative coefficient.
+bool leads_negative(const GiNaC::ex& sum, canonical_order& order);
+
+// Rank of an expression's kind in printed products: symbols, powers, functions, products,
+// sums; numbers last in sums.
+int kind_rank(const GiNaC::ex& e);
+
+}  // namespace elgen

@@ -1,0 +1,145 @@
+// The command lines: results and messages of elgen and elsim.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+using ::testing::HasSubstr;
+
+namespace {
+
+struct run_result {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+run_result run(const std::string& command) {
+  const std::string full = command + " 2>&1";
+  FILE* pipe = popen(full.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), out};
+}
+
+const std::string elgen = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
+
+std::string temp_path(const std::string& name) {
+  return std::string(::testing::TempDir()) + "/" + name;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST(elgen_cli, derive_prints_text_latex_and_json) {
+  const auto text = run(elgen + " derive " + models + "/spherical_pendulum.toml");
+  EXPECT_EQ(text.status, 0) << text.output;
+  EXPECT_THAT(text.output, HasSubstr("cyclic coordinates:"));
+  EXPECT_THAT(text.output, HasSubstr("phi: p_phi = "));
+  const auto latex = run(elgen + " derive " + models + "/simple_pendulum.toml --format latex");
+  EXPECT_EQ(latex.status, 0);
+  EXPECT_THAT(latex.output, HasSubstr("\\begin{align*}"));
+  EXPECT_THAT(latex.output, HasSubstr("\\sin(\\theta)"));
+  const auto json = run(elgen + " derive " + models + "/orthogonal_pendulum.toml --format json");
+  EXPECT_EQ(json.status, 0);
+  for (const char* key : {"\"name\": \"orthogonal_pendulum\"", "\"coordinates\": [\"theta1\", \"theta2\"]",
+                          "\"controls\": []", "\"parameters\": {\"g\": 9.8", "\"lagrangian\":",
+                          "\"mass_matrix\": [[", "\"forcing\": [", "\"accelerations\": {\"theta1\":",
+                          "\"momenta\": {", "\"energy\":", "\"events\": []"})
+    EXPECT_THAT(json.output, HasSubstr(key));
+}
+
+TEST(elgen_cli, model_errors_name_the_file_and_line) {
+  const std::string bad = temp_path("bad_model.toml");
+  std::ofstream(bad) << "name = \"bad_model\"\n[coordinates]\nx = 0\n[lagrangian]\nL = \"x_dot^2 + y\"\n";
+  const auto r = run(elgen + " derive " + bad);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.output, HasSubstr("bad_model.toml:5: [lagrangian] L: unknown symbol 'y'"));
+  const auto g = run(elgen + " generate " + bad + " --output-dir " + temp_path("out"));
+  EXPECT_EQ(g.status, 1);
+}
+
+TEST(elgen_cli, generate_writes_the_header) {
+  const std::string dir = temp_path("gen");
+  const auto r = run(elgen + " generate " + models + "/simple_pendulum.toml --output-dir " + dir);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(read_file(dir + "/simple_pendulum.hpp"), HasSubstr("struct simple_pendulum {"));
+}
+
+TEST(elsim_cli, lists_every_shipped_model) {
+  const auto r = run(elsim + " --list");
+  EXPECT_EQ(r.status, 0);
+  for (const char* m : {"simple_pendulum", "double_pendulum", "spherical_pendulum",
+                        "damped_driven_pendulum", "planar_chain", "orthogonal_pendulum"})
+    EXPECT_THAT(r.output, HasSubstr(m));
+}
+
+TEST(elsim_cli, writes_the_trajectory_csv) {
+  const std::string csv = temp_path("traj.csv");
+  const auto r = run(elsim + " orthogonal_pendulum --t-end 1 --sample-dt 0.25 --rtol 1e-9 --atol 1e-9"
+                             " --method dopri5 --output " + csv + " --param m1=50 --initial theta1=-0.4"
+                             " --initial theta2_dot=-1.5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(read_file(csv));
+  std::string header, first, line, last;
+  std::getline(lines, header);
+  std::getline(lines, first);
+  int rows = 1;
+  while (std::getline(lines, line)) last = line, ++rows;
+  EXPECT_EQ(header, "time,theta1,theta2,theta1_dot,theta2_dot,energy,height");
+  EXPECT_THAT(first, ::testing::StartsWith("0,-0.40000000000000002,1.2566606,0.047522000000000002,-1.5,"));
+  EXPECT_EQ(rows, 5);  // 0, 0.25, 0.5, 0.75, 1
+  EXPECT_THAT(last, ::testing::StartsWith("1,"));
+  EXPECT_THAT(r.output, HasSubstr("orthogonal_pendulum: completed at t = 1"));
+}
+
+TEST(elsim_cli, last_row_is_at_t_end_even_off_the_sample_grid) {
+  const std::string csv = temp_path("traj2.csv");
+  const auto r = run(elsim + " simple_pendulum --t-end 0.35 --sample-dt 0.1 --output " + csv);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string text = read_file(csv);
+  EXPECT_THAT(text, HasSubstr("\n0.30000000000000004,"));
+  EXPECT_THAT(text, HasSubstr("\n0.34999999999999998,"));
+}
+
+TEST(elsim_cli, bad_arguments_get_clear_messages) {
+  struct {
+    std::string args, message;
+  } cases[] = {
+      {"no_such_model", "unknown model 'no_such_model' (models: "},
+      {"simple_pendulum --param x=1", "--param x=1: 'x' is not a parameter of model 'simple_pendulum' (parameters: g, l, m)"},
+      {"simple_pendulum --param g=abc", "--param g=abc: 'abc' is not a finite number"},
+      {"simple_pendulum --param g", "--param g: expected name=value"},
+      {"simple_pendulum --initial phi=1", "'phi' is not a coordinate, velocity or control of model 'simple_pendulum'"},
+      {"simple_pendulum --t-end -1", "--t-end must be greater than the start time"},
+      {"simple_pendulum --rtol 0", "--rtol must be a positive number"},
+      {"simple_pendulum --atol -1", "--atol must be a positive number"},
+      {"simple_pendulum --method euler", "--method"},
+      {"simple_pendulum --t-end abc", "--t-end"},
+      {"simple_pendulum --output /nonexistent/dir/x.csv", "cannot open '/nonexistent/dir/x.csv' for writing"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run(elsim + " " + c.args);
+    EXPECT_NE(r.status, 0) << c.args;
+    EXPECT_THAT(r.output, HasSubstr(c.message)) << c.args;
+  }
+}
+
+TEST(elsim_cli, a_singular_start_stops_with_a_message) {
+  // θ = 0 puts the spherical pendulum on its axis, where M = diag(m l², m l² sin²θ) is singular.
+  const auto r = run(elsim + " spherical_pendulum --initial theta=0 --output /dev/null");
+  EXPECT_EQ(r.status, 3);
+  EXPECT_THAT(r.output, HasSubstr("singular"));
+}

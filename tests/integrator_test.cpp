@@ -1,0 +1,192 @@
+// The integrators on problems with known solutions: orders, dense output, failures.
+#include "elgen/runtime/integrator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace elgen::runtime;
+
+namespace {
+
+// y1' = y2, y2' = −sin(y1) … a pendulum, and the Kepler problem with eccentricity 0.5 whose
+// solution after one period is the initial state.
+struct kepler {
+  static constexpr int dimension = 4;
+  using vector = Eigen::Matrix<double, 4, 1>;
+  void operator()(double, const vector& y, vector& d) const {
+    const double r2 = y[0] * y[0] + y[1] * y[1];
+    const double r3 = r2 * std::sqrt(r2);
+    d << y[2], y[3], -y[0] / r3, -y[1] / r3;
+  }
+  static vector initial(double e = 0.5) {
+    return vector(1 - e, 0, 0, std::sqrt((1 + e) / (1 - e)));
+  }
+};
+
+struct exponential {
+  static constexpr int dimension = 1;
+  using vector = Eigen::Matrix<double, 1, 1>;
+  void operator()(double, const vector& y, vector& d) const { d = y; }
+};
+
+// y' = y², y(0) = 1: blows up at t = 1.
+struct blow_up {
+  static constexpr int dimension = 1;
+  using vector = Eigen::Matrix<double, 1, 1>;
+  void operator()(double, const vector& y, vector& d) const { d[0] = y[0] * y[0]; }
+};
+
+// y' = sqrt(y - 1): NaN once y < 1, which the solution y = 1 − t reaches … defined only for y ≥ 1.
+struct nan_rhs {
+  static constexpr int dimension = 1;
+  using vector = Eigen::Matrix<double, 1, 1>;
+  void operator()(double t, const vector&, vector& d) const { d[0] = t < 0.5 ? 1.0 : std::nan(""); }
+};
+
+template <template <class> class Stages, class System>
+typename System::vector solve(const System& s, typename System::vector y0, double t_end,
+                              integrator_options o, integrator_stats* stats = nullptr) {
+  integrator<System, Stages> ode(s, o);
+  ode.start(0, y0, t_end);
+  step_status st;
+  while ((st = ode.step()) == step_status::accepted) {
+  }
+  EXPECT_EQ(st, step_status::finished);
+  EXPECT_DOUBLE_EQ(ode.t(), t_end);
+  if (stats) *stats = ode.stats();
+  return ode.y();
+}
+
+// Fixed steps of T/N and T/(2N) over one period: log2 of the error ratio is the order.
+template <template <class> class Stages>
+double fixed_step_order(int N) {
+  const kepler k;
+  const double period = 2 * M_PI;
+  integrator_options o;
+  double errors[2];
+  for (int i = 0; i < 2; ++i) {
+    o.fixed_step = period / (i == 0 ? N : 2 * N);
+    errors[i] = (solve<Stages>(k, kepler::initial(0.2), period, o) - kepler::initial(0.2)).norm();
+  }
+  return std::log2(errors[0] / errors[1]);
+}
+
+}  // namespace
+
+TEST(integrator, dopri5_has_order_5) {
+  const double p = fixed_step_order<dopri5_stages>(200);
+  EXPECT_NEAR(p, 5.0, 0.3);
+}
+
+TEST(integrator, dop853_has_order_8) {
+  const double p = fixed_step_order<dop853_stages>(50);
+  EXPECT_NEAR(p, 8.0, 0.4);
+}
+
+TEST(integrator, global_error_follows_the_tolerance) {
+  // With local error control the global error is about proportional to the tolerance: a
+  // tolerance 1/16 as large gives an error 1/16 as large, within a factor 2.5 either way.
+  const kepler k;
+  for (int m = 0; m < 2; ++m) {
+    double errors[2];
+    for (int i = 0; i < 2; ++i) {
+      integrator_options o;
+      o.rtol = o.atol = i == 0 ? 1e-8 : 1e-8 / 16;
+      const auto y = m == 0 ? solve<dopri5_stages>(k, kepler::initial(), 2 * M_PI, o)
+                            : solve<dop853_stages>(k, kepler::initial(), 2 * M_PI, o);
+      errors[i] = (y - kepler::initial()).norm();
+    }
+    const double ratio = errors[0] / errors[1];
+    EXPECT_GT(ratio, 16 / 2.5) << (m ? "dop853" : "dopri5");
+    EXPECT_LT(ratio, 16 * 2.5) << (m ? "dop853" : "dopri5");
+  }
+}
+
+TEST(integrator, meets_tight_tolerances) {
+  const kepler k;
+  integrator_options o;
+  o.rtol = o.atol = 1e-13;
+  EXPECT_LT((solve<dop853_stages>(k, kepler::initial(), 2 * M_PI, o) - kepler::initial()).norm(), 1e-10);
+  const exponential e;
+  const auto y = solve<dopri5_stages>(e, exponential::vector(1.0), 3.0, o);
+  EXPECT_NEAR(y[0] / std::exp(3.0), 1.0, 1e-11);
+}
+
+template <template <class> class Stages>
+void check_dense_output(double tolerance) {
+  const exponential e;
+  integrator_options o;
+  o.rtol = o.atol = 1e-12;
+  integrator<exponential, Stages> ode(e, o);
+  ode.start(0, exponential::vector(1.0), 2.0);
+  double worst = 0;
+  while (ode.step() == step_status::accepted) {
+    for (int i = 0; i <= 10; ++i) {
+      const double t = ode.t_previous() + (ode.t() - ode.t_previous()) * i / 10.0;
+      exponential::vector y;
+      ode.dense(t, y);
+      worst = std::max(worst, std::abs(y[0] / std::exp(t) - 1));
+    }
+  }
+  EXPECT_LT(worst, tolerance);
+}
+
+TEST(integrator, dense_output_is_accurate_inside_steps) {
+  check_dense_output<dopri5_stages>(1e-10);
+  check_dense_output<dop853_stages>(1e-11);
+}
+
+TEST(integrator, dense_output_interpolates_the_step_ends) {
+  const kepler k;
+  integrator_options o;
+  integrator<kepler, dop853_stages> ode(k, o);
+  ode.start(0, kepler::initial(), 1.0);
+  kepler::vector y_prev = kepler::initial(), y;
+  while (ode.step() == step_status::accepted) {
+    ode.dense(ode.t_previous(), y);
+    EXPECT_LT((y - y_prev).norm(), 1e-15);
+    ode.dense(ode.t(), y);
+    EXPECT_LT((y - ode.y()).norm(), 1e-14);
+    y_prev = ode.y();
+  }
+}
+
+TEST(integrator, reports_step_size_underflow_at_a_blow_up) {
+  const blow_up b;
+  integrator_options o;
+  integrator<blow_up, dopri5_stages> ode(b, o);
+  ode.start(0, blow_up::vector(1.0), 2.0);
+  step_status st;
+  while ((st = ode.step()) == step_status::accepted) {
+  }
+  EXPECT_TRUE(st == step_status::step_size_underflow || st == step_status::non_finite);
+  EXPECT_LT(ode.t(), 1.0);
+  EXPECT_GT(ode.t(), 0.99);
+}
+
+TEST(integrator, reports_a_non_finite_right_hand_side) {
+  const nan_rhs s;
+  integrator_options o;
+  integrator<nan_rhs, dop853_stages> ode(s, o);
+  ode.start(0, nan_rhs::vector(0.0), 2.0);
+  step_status st;
+  while ((st = ode.step()) == step_status::accepted) {
+  }
+  EXPECT_TRUE(st == step_status::non_finite || st == step_status::step_size_underflow);
+  EXPECT_LE(ode.t(), 0.5);
+  EXPECT_TRUE(ode.y().allFinite());  // the last good state is kept
+}
+
+TEST(integrator, stops_after_max_steps) {
+  const kepler k;
+  integrator_options o;
+  o.max_steps = 5;
+  integrator<kepler, dopri5_stages> ode(k, o);
+  ode.start(0, kepler::initial(), 100.0);
+  step_status st;
+  int accepted = 0;
+  while ((st = ode.step()) == step_status::accepted) ++accepted;
+  EXPECT_EQ(st, step_status::too_many_steps);
+  EXPECT_LE(accepted, 5);
+}

@@ -1,0 +1,262 @@
+// Reading and validating model files: every rule broken gets a message with file, line, item.
+#include "model.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "euler_lagrange.hpp"
+#include "model_error.hpp"
+
+using namespace elgen;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::testing::ThrowsMessage;
+
+namespace {
+
+const char* pendulum = R"toml(name = "m"
+[parameters]
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 0.5, velocity = -1 }
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+)toml";
+
+// Reads `text` as models/m.toml and returns the message it fails with.
+std::string error_of(const std::string& text) {
+  try {
+    model m = parse_model(text, "models/m.toml");
+    check_mass_matrix(m, derive(m));
+  } catch (const model_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+std::string with(const std::string& before, const std::string& after) {
+  std::string s = pendulum;
+  const auto pos = s.find(before);
+  EXPECT_NE(pos, std::string::npos) << before;
+  return s.replace(pos, before.size(), after);
+}
+
+}  // namespace
+
+TEST(read_model, reads_a_valid_model_in_file_order) {
+  const model m = parse_model(R"toml(name = "m"
+title = "T"
+[parameters]
+zeta = 1
+alpha = "Pi/4"
+[coordinates]
+z = 0.1
+a = { initial = 0.2, velocity = 0.3 }
+[controls]
+u = { initial = 0.7 }
+[lagrangian]
+T = "1/2*(z_dot^2 + a_dot^2)"
+V = "zeta*z^2 + alpha*a^2 + u"
+[outputs]
+s = "z + a"
+)toml", "m.toml");
+  ASSERT_EQ(m.parameters.size(), 2u);
+  EXPECT_EQ(m.parameters[0].name, "zeta");
+  EXPECT_EQ(m.parameters[1].name, "alpha");
+  EXPECT_DOUBLE_EQ(m.parameters[1].value, M_PI / 4);
+  ASSERT_EQ(m.coordinates.size(), 2u);
+  EXPECT_EQ(m.coordinates[0].name, "z");
+  EXPECT_EQ(m.coordinates[1].name, "a");
+  EXPECT_DOUBLE_EQ(m.coordinates[0].initial, 0.1);
+  EXPECT_DOUBLE_EQ(m.coordinates[1].velocity, 0.3);
+  ASSERT_EQ(m.controls.size(), 1u);
+  EXPECT_DOUBLE_EQ(m.controls[0].initial, 0.7);
+  EXPECT_EQ(m.title, "T");
+  ASSERT_EQ(m.outputs.size(), 1u);
+}
+
+TEST(read_model, decimals_in_expressions_are_exact) {
+  const model m = parse_model(with("1/2*l^2", "0.5*l^2").replace(0, 0, ""), "m.toml");
+  const GiNaC::ex l = m.table.at("l"), w = m.table.at("theta_dot");
+  // The coefficient of theta_dot^2 is exactly l^2/2, not 0.5 in floating point.
+  EXPECT_TRUE((m.lagrangian.coeff(w, 2) - GiNaC::pow(l, 2) / 2).is_zero()) << m.lagrangian;
+  const model scientific = parse_model(with("g*l*cos", "98e-1*l*cos"), "m.toml");
+  EXPECT_TRUE((scientific.lagrangian.coeff(GiNaC::cos(scientific.table.at("theta")), 1) -
+               GiNaC::numeric(49, 5) * scientific.table.at("l")).is_zero());
+}
+
+TEST(model_errors, unknown_symbol) {
+  EXPECT_EQ(error_of(with("g*l*cos(theta)", "g*l*cos(phi)")),
+            "models/m.toml:8: [lagrangian] L: unknown symbol 'phi' in \"1/2*l^2*theta_dot^2 + "
+            "g*l*cos(phi)\"");
+}
+
+TEST(model_errors, acceleration_in_an_expression) {
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "theta_ddot")),
+              AllOf(HasSubstr("m.toml:8"), HasSubstr("unknown symbol 'theta_ddot'"),
+                    HasSubstr("accelerations may not appear")));
+}
+
+TEST(model_errors, duplicate_name) {
+  EXPECT_EQ(error_of(with("[coordinates]\n", "[coordinates]\ng = 0.1\n")),
+            "models/m.toml:6: coordinate 'g': duplicate name: already declared as a parameter on "
+            "line 3");
+}
+
+TEST(model_errors, name_clash_with_a_velocity) {
+  EXPECT_EQ(error_of(with("l = 1.5\n", "l = 1.5\ntheta_dot = 2\n")),
+            "models/m.toml:5: parameter 'theta_dot': name clash: 'theta_dot' is the velocity of "
+            "coordinate 'theta'");
+}
+
+TEST(model_errors, reserved_name) {
+  EXPECT_THAT(error_of(with("l = 1.5\n", "l = 1.5\nsin = 2\n")),
+              AllOf(HasSubstr("m.toml:5: parameter 'sin'"), HasSubstr("reserved")));
+  EXPECT_THAT(error_of(with("l = 1.5\n", "l = 1.5\nt = 2\n")),
+              HasSubstr("m.toml:5: parameter 't': 't' is reserved"));
+}
+
+TEST(model_errors, missing_lagrangian) {
+  EXPECT_EQ(error_of(with("L = \"1/2*l^2*theta_dot^2 + g*l*cos(theta)\"\n", "")),
+            "models/m.toml:7: [lagrangian]: missing Lagrangian: give L = \"...\", or T = \"...\" "
+            "and V = \"...\", or [[body]] point masses");
+  EXPECT_THAT(error_of(with("[lagrangian]\nL = \"1/2*l^2*theta_dot^2 + g*l*cos(theta)\"\n", "")),
+              AllOf(HasSubstr("m.toml:1: [lagrangian]: missing Lagrangian")));
+}
+
+TEST(model_errors, conflicting_lagrangian) {
+  EXPECT_EQ(error_of(with("L = \"", "T = \"theta_dot^2\"\nL = \"")),
+            "models/m.toml:8: [lagrangian]: conflicting Lagrangian: L is given, so T and V must "
+            "not be");
+  EXPECT_THAT(error_of(std::string(pendulum) +
+                       "[[body]]\nmass = \"1\"\nposition = [\"l*sin(theta)\", \"-l*cos(theta)\"]\n"),
+              AllOf(HasSubstr("m.toml:8: [lagrangian]"),
+                    HasSubstr("L is given and [[body]] masses too")));
+}
+
+TEST(model_errors, body_position_of_the_wrong_length) {
+  const std::string bodies = R"toml(name = "m"
+[parameters]
+g = 9.8
+[coordinates]
+x = 0
+[[body]]
+mass = "1"
+position = ["x"]
+)toml";
+  EXPECT_EQ(error_of(bodies),
+            "models/m.toml:8: body 1 position: has 1 components; a position has 2 or 3 (the last "
+            "one is up)");
+  const std::string mixed = R"toml(name = "m"
+[parameters]
+g = 9.8
+[coordinates]
+x = 0
+[[body]]
+mass = "1"
+position = ["x", "0"]
+[[body]]
+mass = "1"
+position = ["x", "0", "1"]
+)toml";
+  EXPECT_THAT(error_of(mixed), AllOf(HasSubstr("m.toml:11: body 2 position"),
+                                     HasSubstr("all bodies live in the same space")));
+}
+
+TEST(model_errors, body_position_must_not_depend_on_velocities) {
+  const std::string text = R"toml(name = "m"
+[parameters]
+g = 9.8
+[coordinates]
+x = 0
+[[body]]
+mass = "1"
+position = ["x_dot", "0"]
+)toml";
+  EXPECT_THAT(error_of(text), AllOf(HasSubstr("m.toml:8: body 1 position[0]"),
+                                    HasSubstr("may not depend on the velocity 'x_dot'")));
+}
+
+TEST(model_errors, bodies_without_gravity) {
+  const std::string text = R"toml(name = "m"
+[coordinates]
+x = 0
+[[body]]
+mass = "1"
+position = ["x", "0"]
+)toml";
+  EXPECT_THAT(error_of(text), AllOf(HasSubstr("m.toml:4: [[body]]"),
+                                    HasSubstr("declare a parameter 'g' or write gravity")));
+}
+
+TEST(model_errors, non_numeric_default) {
+  EXPECT_EQ(error_of(with("l = 1.5", "l = \"long\"")),
+            "models/m.toml:4: parameter 'l': non-numeric default \"long\": write a number or a "
+            "constant expression such as \"Pi/4\"");
+  EXPECT_THAT(error_of(with("l = 1.5", "l = true")),
+              HasSubstr("m.toml:4: parameter 'l': non-numeric default true"));
+  EXPECT_THAT(error_of(with("initial = 0.5", "initial = \"g\"")),
+              HasSubstr("m.toml:6: coordinate 'theta': non-numeric initial value \"g\""));
+}
+
+TEST(model_errors, toml_syntax_error) {
+  EXPECT_THAT(error_of(with("l = 1.5", "l = = 1.5")),
+              AllOf(HasSubstr("models/m.toml:4: TOML syntax error")));
+  EXPECT_THAT(error_of(with("[coordinates]", "[coordinates")),
+              AllOf(HasSubstr("models/m.toml:5: TOML syntax error")));
+}
+
+TEST(model_errors, empty_file) {
+  EXPECT_THAT(error_of(""), HasSubstr("models/m.toml:1: model file: the file is empty"));
+  EXPECT_THAT(error_of("# only a comment\n\n"), HasSubstr("the file is empty"));
+}
+
+TEST(model_errors, expression_that_does_not_parse) {
+  EXPECT_EQ(error_of(with("g*l*cos(theta)", "g*l*cos(theta")),
+            "models/m.toml:8: [lagrangian] L: \"1/2*l^2*theta_dot^2 + g*l*cos(theta\" does not "
+            "parse: expected ')' or ',' in argument list, got: EOF");
+}
+
+TEST(model_errors, singular_mass_matrix) {
+  EXPECT_EQ(error_of(with("1/2*l^2*theta_dot^2 + ", "")),
+            "models/m.toml:7: mass matrix: singular at the initial state: coordinate 'theta' has "
+            "no kinetic energy (row 1 of M is zero)");
+  // Positive definite elsewhere, singular at the initial state.
+  EXPECT_THAT(error_of(with("1/2*l^2*theta_dot^2", "1/2*l^2*sin(theta)^2*theta_dot^2")
+                           .replace(std::string(pendulum).find("initial = 0.5"), 13, "initial = 0")),
+              AllOf(HasSubstr("m.toml:7: mass matrix"), HasSubstr("singular at the initial state")));
+  // Negative kinetic energy is not a mass matrix either.
+  EXPECT_THAT(error_of(with("1/2*l^2*theta_dot^2", "-1/2*l^2*theta_dot^2")),
+              HasSubstr("m.toml:7: mass matrix: singular at the initial state (smallest eigenvalue"));
+}
+
+TEST(model_errors, name_must_match_the_file) {
+  EXPECT_EQ(error_of(with("name = \"m\"", "name = \"other\"")),
+            "models/m.toml:1: name 'other': must equal the file name's stem 'm'");
+  EXPECT_THAT(error_of(with("name = \"m\"", "name = \"2m\"")),
+              HasSubstr("must be a C++ identifier"));
+  EXPECT_THAT(error_of(with("name = \"m\"\n", "")), HasSubstr("name: is required"));
+}
+
+TEST(model_errors, unknown_keys_and_forces) {
+  EXPECT_THAT(error_of(std::string(pendulum) + "[force]\ntheta = \"1\"\n"),
+              AllOf(HasSubstr("m.toml:9: 'force': unknown top-level key")));
+  EXPECT_THAT(error_of(std::string(pendulum) + "[forces]\nphi = \"1\"\n"),
+              AllOf(HasSubstr("m.toml:10: [forces] phi: 'phi' is not a coordinate")));
+  EXPECT_THAT(error_of(with("velocity = -1", "speed = -1")),
+              HasSubstr("m.toml:6: coordinate 'theta': unknown key 'speed'"));
+  EXPECT_THAT(error_of(with("[coordinates]\ntheta = { initial = 0.5, velocity = -1 }\n",
+                            "[coordinates]\n")),
+              HasSubstr("[coordinates]: a model needs at least one generalized coordinate"));
+}
+
+TEST(model_errors, events_are_refused_until_supported) {
+  EXPECT_THAT(error_of(std::string(pendulum) + "[[event]]\nname = \"e\"\n"),
+              HasSubstr("m.toml:9: [[event]]: 'event' tables are not supported"));
+}
+
+TEST(read_model, missing_file) {
+  EXPECT_THAT([] { read_model("/nonexistent/x.toml"); },
+              ThrowsMessage<model_error>(HasSubstr("/nonexistent/x.toml: cannot open")));
+}

@@ -1,0 +1,206 @@
+// Physics as the backbone: invariants, known periods, independent expansions.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "damped_driven_pendulum.hpp"
+#include "double_pendulum.hpp"
+#include "elgen/runtime/simulation.hpp"
+#include "orthogonal_pendulum.hpp"
+#include "simple_pendulum.hpp"
+#include "spherical_pendulum.hpp"
+#include "test_support.hpp"
+
+using namespace elgen::runtime;
+namespace models = elgen::models;
+
+namespace {
+
+template <class Model>
+std::vector<std::pair<double, typename lagrangian_system<Model>::vector>> trajectory(
+    const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0,
+    double t_end, double tol, method m = method::dop853, double dt = 0.01) {
+  run_options o;
+  o.t_end = t_end;
+  o.sample_dt = dt;
+  o.integration = m;
+  o.integrator.rtol = o.integrator.atol = tol;
+  std::vector<std::pair<double, typename lagrangian_system<Model>::vector>> rows;
+  const run_result r = simulate(s, y0, o, [&](double t, const auto& y) { rows.emplace_back(t, y); });
+  EXPECT_EQ(r.status, outcome::completed) << r.message;
+  return rows;
+}
+
+template <class Model>
+typename lagrangian_system<Model>::vector default_state() {
+  typename lagrangian_system<Model>::vector y;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
+  return y;
+}
+
+}  // namespace
+
+TEST(physics, orthogonal_pendulum_conserves_energy_over_experiment_a) {
+  using op = models::orthogonal_pendulum;
+  const lagrangian_system<op> s;  // experiment (a): defaults of the model file
+  for (method m : {method::dop853, method::dopri5}) {
+    const auto rows = trajectory(s, default_state<op>(), 20.0, 1e-12, m);
+    ASSERT_DOUBLE_EQ(rows.back().first, 20.0);
+    const double E0 = s.energy(0, rows.front().second);
+    double worst = 0;
+    for (const auto& [t, y] : rows) worst = std::max(worst, std::abs(s.energy(t, y) - E0) / std::abs(E0));
+    EXPECT_LT(worst, 1e-10) << method_name(m);
+  }
+}
+
+TEST(physics, damped_pendulum_energy_decreases_monotonically) {
+  using dp = models::damped_driven_pendulum;
+  lagrangian_system<dp> s;
+  s.p[4] = 0.0;  // A = 0: no drive, only the dissipation −c θ'
+  auto y0 = default_state<dp>();
+  y0[0] = 2.0;
+  const auto rows = trajectory(s, y0, 20.0, 1e-12);
+  double previous = s.energy(0, y0);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double E = s.energy(rows[i].first, rows[i].second);
+    EXPECT_LT(E, previous + 1e-12) << "t = " << rows[i].first;
+    previous = E;
+  }
+  // and it loses most of what it had above the bottom (−m g l).
+  EXPECT_LT(previous - (-9.8), 0.05 * (s.energy(0, y0) + 9.8));
+}
+
+TEST(physics, simple_pendulum_period_at_large_amplitude_is_the_elliptic_one) {
+  using sp = models::simple_pendulum;
+  const lagrangian_system<sp> s;
+  const double g = sp::default_parameters[0], l = sp::default_parameters[1];
+  const double theta0 = 2.5;
+  const double expected = 4 * std::sqrt(l / g) * std::comp_ellint_1(std::sin(theta0 / 2));
+  lagrangian_system<sp>::vector y0(theta0, 0.0);
+  integrator_options o;
+  o.rtol = o.atol = 1e-13;
+  dop853<lagrangian_system<sp>> ode(s, o);
+  ode.start(0, y0, 1.6 * expected);
+  std::vector<double> downward;  // times where θ crosses 0 going down
+  lagrangian_system<sp>::vector y;
+  double theta_before = theta0;
+  while (ode.step() == step_status::accepted) {
+    if (theta_before > 0 && ode.y()[0] <= 0) {
+      double a = ode.t_previous(), b = ode.t();
+      for (int i = 0; i < 200 && b - a > 0; ++i) {
+        const double mid = 0.5 * (a + b);
+        if (mid <= a || mid >= b) break;
+        ode.dense(mid, y);
+        (y[0] > 0 ? a : b) = mid;
+      }
+      downward.push_back(0.5 * (a + b));
+    }
+    theta_before = ode.y()[0];
+  }
+  ASSERT_EQ(downward.size(), 2u);
+  EXPECT_NEAR((downward[1] - downward[0]) / expected, 1.0, 1e-9);
+  EXPECT_NEAR(downward[0] / (expected / 4), 1.0, 1e-9);
+}
+
+TEST(physics, spherical_pendulum_conserves_its_azimuthal_momentum) {
+  using sph = models::spherical_pendulum;
+  static_assert(sph::n_cyclic == 1);
+  const lagrangian_system<sph> s;
+  const auto rows = trajectory(s, default_state<sph>(), 10.0, 1e-12);
+  auto p_phi = [&](double t, const lagrangian_system<sph>::vector& y) {
+    std::array<double, 2> p{};
+    sph::momenta(t, y.data(), s.u.data(), s.p.data(), p.data());
+    return p[sph::cyclic_coordinates[0]];
+  };
+  const double p0 = p_phi(0, rows.front().second);
+  ASSERT_GT(std::abs(p0), 0.1);
+  double worst = 0;
+  for (const auto& [t, y] : rows) worst = std::max(worst, std::abs(p_phi(t, y) - p0) / std::abs(p0));
+  EXPECT_LT(worst, 1e-10);
+  // The polar angle really moves (the test is not trivially about a conical orbit).
+  double lo = 10, hi = -10;
+  for (const auto& [t, y] : rows) lo = std::min(lo, y[0]), hi = std::max(hi, y[0]);
+  EXPECT_GT(hi - lo, 0.1);
+}
+
+TEST(physics, orthogonal_pendulum_accelerations_agree_with_a_hand_derivation_of_5_3_and_5_4) {
+  // Expanding the time derivatives of (5.3) and (5.4) by hand:
+  //   (m1+m2) l1² θ1'' + m2 l1 l2 s1 s2 θ2'' = −m2 l1 l2 s1 c2 θ2'² − (m1+m2) g l1 s1
+  //   m2 l1 l2 s1 s2 θ1'' + m2 l2² θ2''      = −m2 l1 l2 c1 s2 θ1'² − m2 g l2 s2
+  // solved by Cramer's rule.
+  using op = models::orthogonal_pendulum;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-3, 3), speed(-2, 2), param(0.5, 2);
+  for (int i = 0; i < 200; ++i) {
+    const double g = param(rng) * 9.8, m1 = param(rng), m2 = param(rng), l1 = param(rng), l2 = param(rng);
+    const double th1 = angle(rng), th2 = angle(rng), w1 = speed(rng), w2 = speed(rng);
+    const double s1 = std::sin(th1), c1 = std::cos(th1), s2 = std::sin(th2), c2 = std::cos(th2);
+    const double a11 = (m1 + m2) * l1 * l1, a12 = m2 * l1 * l2 * s1 * s2, a22 = m2 * l2 * l2;
+    const double b1 = -m2 * l1 * l2 * s1 * c2 * w2 * w2 - (m1 + m2) * g * l1 * s1;
+    const double b2 = -m2 * l1 * l2 * c1 * s2 * w1 * w1 - m2 * g * l2 * s2;
+    const double det = a11 * a22 - a12 * a12;
+    const double hand[2] = {(b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det};
+    const double y[4] = {th1, th2, w1, w2}, p[5] = {g, m1, m2, l1, l2};
+    double generated[2];
+    op::accelerations(0, y, nullptr, p, generated);
+    for (int k = 0; k < 2; ++k) {
+      const double scale = std::abs(hand[0]) + std::abs(hand[1]);
+      EXPECT_LT(std::abs(generated[k] - hand[k]) / scale, 1e-12) << "point " << i << " k " << k;
+    }
+  }
+}
+
+namespace {
+
+// The planar double pendulum's accelerations as found in textbooks, typed in independently of
+// the derivation, as GiNaC expressions of the state symbols.
+std::vector<GiNaC::ex> textbook_double_pendulum(const std::vector<GiNaC::ex>& y, double g, double m1,
+                                                double m2, double l1, double l2) {
+  using GiNaC::cos;
+  using GiNaC::sin;
+  const GiNaC::ex d = y[0] - y[1];
+  const GiNaC::ex den = 2 * m1 + m2 - m2 * cos(2 * d);
+  const GiNaC::ex a1 = (-g * (2 * m1 + m2) * sin(y[0]) - m2 * g * sin(y[0] - 2 * y[1]) -
+                        2 * sin(d) * m2 * (y[3] * y[3] * l2 + y[2] * y[2] * l1 * cos(d))) /
+                       (l1 * den);
+  const GiNaC::ex a2 = (2 * sin(d) *
+                        (y[2] * y[2] * l1 * (m1 + m2) + g * (m1 + m2) * cos(y[0]) +
+                         y[3] * y[3] * l2 * m2 * cos(d))) /
+                       (l2 * den);
+  return {y[2], y[3], a1, a2};
+}
+
+}  // namespace
+
+TEST(physics, double_pendulum_short_time_trajectory_matches_its_taylor_expansion) {
+  using dbl = models::double_pendulum;
+  const lagrangian_system<dbl> s;
+  const auto y0 = default_state<dbl>();
+  const double h_end = 0.05;
+  // Picard iteration on truncated power series in h, at 40 digits: each pass gains one order.
+  elgen::testing::precision_guard digits(40);
+  const GiNaC::realsymbol h("h");
+  const int order = 22;
+  std::vector<GiNaC::ex> series(4);
+  for (int i = 0; i < 4; ++i) series[i] = GiNaC::numeric(y0[i]);
+  const double g = dbl::default_parameters[0], m1 = dbl::default_parameters[1],
+               m2 = dbl::default_parameters[2], l1 = dbl::default_parameters[3],
+               l2 = dbl::default_parameters[4];
+  for (int pass = 0; pass < order; ++pass) {
+    const auto f = textbook_double_pendulum(series, g, m1, m2, l1, l2);
+    std::vector<GiNaC::ex> next(4);
+    for (int i = 0; i < 4; ++i) {
+      const GiNaC::ex poly = GiNaC::series_to_poly(f[i].series(h == 0, order));
+      next[i] = GiNaC::expand(GiNaC::numeric(y0[i]) + GiNaC::integral(h, 0, h, poly).eval_integ());
+    }
+    series = next;
+  }
+  const auto rows = trajectory(s, y0, h_end, 1e-14, method::dop853, 0.01);
+  for (const auto& [t, y] : rows) {
+    for (int i = 0; i < 4; ++i) {
+      const double taylor = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(series[i].subs(h == t))).to_double();
+      EXPECT_NEAR(y[i], taylor, 1e-12) << "t = " << t << " component " << i;
+    }
+  }
+}
