@@ -4,7 +4,7 @@ add_library(elgen_core STATIC
   euler_lagrange.cpp
   canonical.cpp
   cse.cpp
-  cpp_printer.cpp
+  printer.cpp
   codegen.cpp
   report.cpp)
 add_library(elgen::core ALIAS elgen_core)

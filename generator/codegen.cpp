@@ -5,7 +5,7 @@
 #include <set>
 #include <sstream>
 
-#include "cpp_printer.hpp"
+#include "printer.hpp"
 #include "cse.hpp"
 
 #ifndef ELGEN_VERSION
@@ -130,15 +130,15 @@ class emitter {
       coords.push_back(c.name);
       velocities.push_back(c.name + "_dot");
     }
-    for (const auto& c : m_.coordinates) state.push_back(cpp_printer::literal(c.initial));
-    for (const auto& c : m_.coordinates) state.push_back(cpp_printer::literal(c.velocity));
+    for (const auto& c : m_.coordinates) state.push_back(expression_printer::literal(c.initial));
+    for (const auto& c : m_.coordinates) state.push_back(expression_printer::literal(c.velocity));
     for (const auto& c : m_.controls) {
       controls.push_back(c.name);
-      cvalues.push_back(cpp_printer::literal(c.initial));
+      cvalues.push_back(expression_printer::literal(c.initial));
     }
     for (const auto& p : m_.parameters) {
       params.push_back(p.name);
-      pvalues.push_back(cpp_printer::literal(p.value));
+      pvalues.push_back(expression_printer::literal(p.value));
     }
     for (const auto& out : m_.outputs) outputs.push_back(out.name);
     for (std::size_t k : d_.cyclic) cyclic.push_back(std::to_string(k));
@@ -195,7 +195,7 @@ class emitter {
       if (!in.source.empty()) o << "    const double " << in.name << " = " << in.source << ";\n";
     }
     for (const auto& [s, v] : r.temporaries) spelling[s] = s.get_name() + "_";
-    const cpp_printer printer(spelling);
+    const expression_printer printer(dialect::cpp, spelling);
     for (const auto& [s, v] : r.temporaries)
       o << "    const double " << s.get_name() << "_ = " << printer.print(v) << ";\n";
     std::size_t index = 0;

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "codegen.hpp"
-#include "cpp_printer.hpp"
+#include "printer.hpp"
 #include "euler_lagrange.hpp"
 #include "model.hpp"
 #include "model_error.hpp"

@@ -111,13 +111,15 @@ derivation derive(const model& m, const derive_options& options) {
   for (std::size_t k = 0; k < n; ++k) {
     const auto& c = m.coordinates[k];
     const GiNaC::ex p = L.diff(c.q_dot);
-    d.dL_dqdot.push_back(p.subs(still));
-    d.ddt_dL_dqdot.push_back(total_time_derivative(m, p).subs(still));
-    d.dL_dq.push_back(L.diff(c.q).subs(still));
-    d.dD_dqdot.push_back(m.dissipation.diff(c.q_dot).subs(still));
-    d.residual.push_back(d.ddt_dL_dqdot[k] - d.dL_dq[k] + d.dD_dqdot[k] -
-                         m.generalized_forces[k].subs(still));
-    d.momenta.push_back(simplify_trigonometry(d.dL_dqdot[k]));
+    // Every step expanded and rewritten: polynomials in sin and cos print the same way in
+    // every process, whatever grouping the chain rule left.
+    d.dL_dqdot.push_back(simplify_trigonometry(p.subs(still)));
+    d.ddt_dL_dqdot.push_back(simplify_trigonometry(total_time_derivative(m, p).subs(still)));
+    d.dL_dq.push_back(simplify_trigonometry(L.diff(c.q).subs(still)));
+    d.dD_dqdot.push_back(simplify_trigonometry(m.dissipation.diff(c.q_dot).subs(still)));
+    d.residual.push_back(simplify_trigonometry(d.ddt_dL_dqdot[k] - d.dL_dq[k] + d.dD_dqdot[k] -
+                                               m.generalized_forces[k].subs(still)));
+    d.momenta.push_back(d.dL_dqdot[k]);
     for (std::size_t j = 0; j < n; ++j)
       d.mass_matrix(k, j) = p.diff(m.coordinates[j].q_dot).subs(still);
   }

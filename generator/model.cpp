@@ -1,6 +1,7 @@
 #include "model.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
@@ -189,7 +190,11 @@ class reader {
 
   double number(const toml_value& v, const std::string& item, const std::string& what) {
     if (v.is_integer()) return static_cast<double>(v.as_integer());
-    if (v.is_floating()) return v.as_floating();
+    if (v.is_floating()) {
+      if (!std::isfinite(v.as_floating()))
+        fail(line_of(v), item, what + " " + value_text(v) + " is not a finite number");
+      return v.as_floating();
+    }
     if (v.is_string()) {
       // A constant expression such as "Pi/4" is a number too.
       GiNaC::symtab constants;

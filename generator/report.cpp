@@ -2,13 +2,13 @@
 
 #include <sstream>
 
+#include "printer.hpp"
+
 namespace elgen {
 
-std::string to_latex(const GiNaC::ex& e) {
-  std::ostringstream s;
-  s << GiNaC::latex << e;
-  return s.str();
-}
+std::string to_latex(const GiNaC::ex& e) { return expression_printer(dialect::latex).print(e); }
+
+std::string to_text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
 
 std::string json_string(const std::string& s) {
   std::string out = "\"";
@@ -33,11 +33,7 @@ std::string json_string(const std::string& s) {
 
 namespace {
 
-std::string str(const GiNaC::ex& e) {
-  std::ostringstream s;
-  s << e;
-  return s.str();
-}
+std::string str(const GiNaC::ex& e) { return to_text(e); }
 
 std::string text_report(const model& m, const derivation& d) {
   std::ostringstream o;
@@ -54,33 +50,33 @@ std::string text_report(const model& m, const derivation& d) {
   }
   o << "parameters:";
   for (const auto& p : m.parameters) o << " " << p.name << " = " << p.value;
-  o << "\n\nLagrangian:\n  L = " << d.lagrangian << "\n";
+  o << "\n\nLagrangian:\n  L = " << str(d.lagrangian) << "\n";
   o << "\nEuler-Lagrange equations (d/dt dL/dq_dot - dL/dq + dD/dq_dot - Q = 0):\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  " << m.coordinates[k].name << ": " << d.residual[k] << " = 0\n";
+    o << "  " << m.coordinates[k].name << ": " << str(d.residual[k]) << " = 0\n";
   o << "\nM q_ddot = f with\n";
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j)
       o << "  M[" << m.coordinates[i].name << "," << m.coordinates[j].name
-        << "] = " << d.mass_matrix(i, j) << "\n";
+        << "] = " << str(d.mass_matrix(i, j)) << "\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  f[" << m.coordinates[k].name << "] = " << d.forcing[k] << "\n";
+    o << "  f[" << m.coordinates[k].name << "] = " << str(d.forcing[k]) << "\n";
   if (d.accelerations) {
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << m.coordinates[k].name << "_ddot = " << (*d.accelerations)[k] << "\n";
+      o << "  " << m.coordinates[k].name << "_ddot = " << str((*d.accelerations)[k]) << "\n";
   } else {
     o << "\naccelerations: not in closed form (the runtime solves M q_ddot = f)\n";
   }
   o << "\nmomenta:\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  p_" << m.coordinates[k].name << " = " << d.momenta[k] << "\n";
-  o << "\nenergy:\n  E = " << d.energy << "\n";
+    o << "  p_" << m.coordinates[k].name << " = " << str(d.momenta[k]) << "\n";
+  o << "\nenergy:\n  E = " << str(d.energy) << "\n";
   o << "\ncyclic coordinates:";
   if (d.cyclic.empty()) o << " none";
   o << "\n";
   for (std::size_t k : d.cyclic)
-    o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << d.momenta[k]
+    o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << str(d.momenta[k])
       << " is conserved\n";
   o << "\nevents: none\n";
   return o.str();

@@ -51,7 +51,7 @@ TEST(elgen_cli, derive_prints_text_latex_and_json) {
   const auto latex = run(elgen + " derive " + models + "/simple_pendulum.toml --format latex");
   EXPECT_EQ(latex.status, 0);
   EXPECT_THAT(latex.output, HasSubstr("\\begin{align*}"));
-  EXPECT_THAT(latex.output, HasSubstr("\\sin(\\theta)"));
+  EXPECT_THAT(latex.output, HasSubstr("\\sin\\left(\\theta\\right)"));
   const auto json = run(elgen + " derive " + models + "/orthogonal_pendulum.toml --format json");
   EXPECT_EQ(json.status, 0);
   for (const char* key : {"\"name\": \"orthogonal_pendulum\"", "\"coordinates\": [\"theta1\", \"theta2\"]",

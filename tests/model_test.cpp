@@ -200,6 +200,13 @@ TEST(model_errors, non_numeric_default) {
               HasSubstr("m.toml:6: coordinate 'theta': non-numeric initial value \"g\""));
 }
 
+TEST(model_errors, non_finite_default) {
+  EXPECT_THAT(error_of(with("l = 1.5", "l = inf")),
+              HasSubstr("m.toml:4: parameter 'l': default inf is not a finite number"));
+  EXPECT_THAT(error_of(with("velocity = -1", "velocity = nan")),
+              HasSubstr("m.toml:6: coordinate 'theta': initial velocity nan is not a finite number"));
+}
+
 TEST(model_errors, toml_syntax_error) {
   EXPECT_THAT(error_of(with("l = 1.5", "l = = 1.5")),
               AllOf(HasSubstr("models/m.toml:4: TOML syntax error")));

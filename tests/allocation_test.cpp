@@ -1,0 +1,55 @@
+// The integrator's inner loop allocates nothing: counted with a replaced global operator new.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/system.hpp"
+#include "orthogonal_pendulum.hpp"
+#include "planar_chain.hpp"
+
+namespace {
+std::atomic<long> allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace elgen::runtime;
+
+template <class Model, template <class> class Stages>
+long allocations_while_stepping() {
+  const lagrangian_system<Model> system;
+  typename lagrangian_system<Model>::vector y0, y;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = Model::default_state[i];
+  integrator_options o;
+  integrator<lagrangian_system<Model>, Stages> ode(system, o);
+  ode.start(0, y0, 5.0);
+  const long before = allocations.load();
+  int steps = 0;
+  while (ode.step() == step_status::accepted) {
+    ode.dense(0.5 * (ode.t_previous() + ode.t()), y);
+    ++steps;
+  }
+  EXPECT_GT(steps, 10);
+  return allocations.load() - before;
+}
+
+TEST(allocation, closed_form_accelerations_step_without_allocating) {
+  static_assert(elgen::models::orthogonal_pendulum::has_accelerations);
+  EXPECT_EQ((allocations_while_stepping<elgen::models::orthogonal_pendulum, dop853_stages>()), 0);
+  EXPECT_EQ((allocations_while_stepping<elgen::models::orthogonal_pendulum, dopri5_stages>()), 0);
+}
+
+TEST(allocation, ldlt_solves_step_without_allocating) {
+  static_assert(!elgen::models::planar_chain::has_accelerations);
+  EXPECT_EQ((allocations_while_stepping<elgen::models::planar_chain, dop853_stages>()), 0);
+  EXPECT_EQ((allocations_while_stepping<elgen::models::planar_chain, dopri5_stages>()), 0);
+}
