@@ -24,6 +24,7 @@ struct spherical_pendulum {
   static constexpr std::size_t n_parameters = 3;
   static constexpr std::size_t n_outputs = 1;
   static constexpr std::size_t n_cyclic = 1;
+  static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta", "phi"}};
@@ -129,6 +130,60 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double s0_ = std::cos(theta);
     out_[0] = -l*s0_;
+  }
+
+  // Events, in the order of the model file (simultaneous events are applied in this order).
+  static constexpr std::array<const char*, n_events> event_names{{}};
+  static constexpr std::array<int, n_events> event_directions{{}};
+  static constexpr std::array<bool, n_events> event_terminal{{}};
+  static constexpr std::array<bool, n_events> event_has_condition{{}};
+  static constexpr std::array<bool, n_events> event_has_set{{}};
+  static constexpr std::array<bool, n_events> event_has_impact{{}};
+  static constexpr std::array<bool, n_events> event_has_reset{{}};
+  static constexpr std::array<bool, n_events> event_configuration_jumps{{}};
+  static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
+  static constexpr std::array<bool, n_events> event_is_observer{{}};
+
+  // Guards g_k(t, y, u): event k fires where g_k crosses zero.
+  static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
+  }
+
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).
+  static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, double* /*g_dot_*/) {
+  }
+
+  // Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.
+  static void control_coupling(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*B_*/) {
+  }
+
+  // Whether event k's 'if' holds (true when it has none).
+  static bool event_condition(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return true;
+  }
+
+  // Controls after event k's 'set' (writes only the controls it sets).
+  static void event_controls(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*u_out_*/) {
+    return;
+  }
+
+  // Configuration q+ after event k's control move, in closed form.
+  static void event_configuration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*q_out_*/) {
+    return;
+  }
+
+  // Gradient dg_k/dq of event k's guard (impacts).
+  static void guard_gradient(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*G_*/) {
+    return;
+  }
+
+  // Restitution coefficient of event k's impact.
+  static double event_restitution(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
+  }
+
+  // Explicit reset of event k, from the pre-event state (writes only what it names).
+  static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
+    return;
   }
 
 };

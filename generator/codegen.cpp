@@ -1,6 +1,8 @@
 #include "codegen.hpp"
 
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <iomanip>
 #include <set>
 #include <sstream>
@@ -63,7 +65,7 @@ struct input {
 
 class emitter {
  public:
-  emitter(const model& m, const derivation& d) : m_(m), d_(d) {
+  emitter(const model& m, const derivation& d, const events_derivation& e) : m_(m), d_(d), e_(e) {
     const std::size_t n = m.n();
     inputs_.push_back({m.t, "t", "", "t"});
     for (std::size_t k = 0; k < n; ++k)
@@ -76,6 +78,9 @@ class emitter {
     for (std::size_t k = 0; k < m.parameters.size(); ++k)
       inputs_.push_back({m.parameters[k].symbol, m.parameters[k].name,
                          "p_[" + std::to_string(k) + "]", "p_"});
+    for (std::size_t k = 0; k < n; ++k)
+      inputs_.push_back({m.coordinates[k].q_ddot, m.coordinates[k].name + "_ddot",
+                         "dydt_[" + std::to_string(n + k) + "]", "dydt_"});
   }
 
   std::string header(const std::string& model_text) const {
@@ -110,6 +115,7 @@ class emitter {
     o << "  static constexpr std::size_t n_parameters = " << m_.parameters.size() << ";\n";
     o << "  static constexpr std::size_t n_outputs = " << m_.outputs.size() << ";\n";
     o << "  static constexpr std::size_t n_cyclic = " << d_.cyclic.size() << ";\n";
+    o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
     o << "  static constexpr bool has_accelerations = " << (d_.accelerations ? "true" : "false")
       << ";\n\n";
     auto names = [&](const std::string& field, const std::string& size,
@@ -169,61 +175,62 @@ class emitter {
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
     function(o, "Named outputs, in the order of output_names.", "outputs", {{"out_", outs}});
+    events(o);
     o << "};\n\n}  // namespace elgen::models\n";
     return o.str();
   }
 
  private:
-  using block = std::pair<std::string, std::vector<GiNaC::ex>>;
 
-  // Body of a function: aliases of the inputs used, temporaries, then assignments.
-  // Returns the set of arguments used.
-  std::set<std::string> body(std::ostringstream& o, const std::vector<block>& blocks,
-                             const std::string& scalar_return) const {
-    std::vector<GiNaC::ex> all;
-    for (const auto& b : blocks) all.insert(all.end(), b.second.begin(), b.second.end());
-    const cse_result r = eliminate_common_subexpressions(all, "s");
+  // Aliases of the inputs used, then the temporaries, at `indent`; returns the printed values
+  // of `exprs` and adds the arguments they read to `arguments`.
+  std::vector<std::string> block(std::ostringstream& o, const std::vector<GiNaC::ex>& exprs,
+                                 const std::string& indent, std::set<std::string>& arguments) const {
+    const cse_result r = eliminate_common_subexpressions(exprs, "s");
     std::set<GiNaC::ex, GiNaC::ex_is_less> used;
     for (const auto& [s, v] : r.temporaries) collect_symbols(v, used);
     for (const auto& e : r.outputs) collect_symbols(e, used);
     std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> spelling;
-    std::set<std::string> arguments;
     for (const auto& in : inputs_) {
       spelling[in.symbol] = in.name;
       if (!used.count(in.symbol)) continue;
       arguments.insert(in.argument);
-      if (!in.source.empty()) o << "    const double " << in.name << " = " << in.source << ";\n";
+      if (!in.source.empty()) o << indent << "const double " << in.name << " = " << in.source << ";\n";
     }
     for (const auto& [s, v] : r.temporaries) spelling[s] = s.get_name() + "_";
     const expression_printer printer(dialect::cpp, spelling);
     for (const auto& [s, v] : r.temporaries)
-      o << "    const double " << s.get_name() << "_ = " << printer.print(v) << ";\n";
-    std::size_t index = 0;
-    for (const auto& [target, exprs] : blocks) {
-      for (std::size_t i = 0; i < exprs.size(); ++i) {
-        const std::string value = printer.print(r.outputs[index++]);
-        if (scalar_return.empty())
-          o << "    " << target << "[" << i << "] = " << value << ";\n";
-        else
-          o << "    return " << value << ";\n";
-      }
-    }
-    return arguments;
+      o << indent << "const double " << s.get_name() << "_ = " << printer.print(v) << ";\n";
+    std::vector<std::string> printed;
+    for (const auto& e : r.outputs) printed.push_back(printer.print(e));
+    return printed;
+  }
+
+  static std::string arg(const std::set<std::string>& used, const std::string& type,
+                         const std::string& name) {
+    return type + (used.count(name) ? name : "/*" + name + "*/");
   }
 
   static std::string signature(const std::set<std::string>& used) {
-    auto arg = [&](const std::string& type, const std::string& name) {
-      return type + (used.count(name) ? name : "/*" + name + "*/");
-    };
-    return arg("double ", "t") + ", " + arg("const double* ", "y_") + ", " +
-           arg("const double* ", "u_") + ", " + arg("const double* ", "p_");
+    return arg(used, "double ", "t") + ", " + arg(used, "const double* ", "y_") + ", " +
+           arg(used, "const double* ", "u_") + ", " + arg(used, "const double* ", "p_");
   }
 
+  using output_block = std::pair<std::string, std::vector<GiNaC::ex>>;
+
   void function(std::ostringstream& o, const std::string& doc, const std::string& fname,
-                const std::vector<block>& blocks) const {
+                const std::vector<output_block>& blocks, bool with_rates = false) const {
     std::ostringstream b;
-    const std::set<std::string> used = body(b, blocks, "");
+    std::set<std::string> used;
+    std::vector<GiNaC::ex> all;
+    for (const auto& bl : blocks) all.insert(all.end(), bl.second.begin(), bl.second.end());
+    const std::vector<std::string> values = block(b, all, "    ", used);
+    std::size_t index = 0;
+    for (const auto& [target, exprs] : blocks)
+      for (std::size_t i = 0; i < exprs.size(); ++i)
+        b << "    " << target << "[" << i << "] = " << values[index++] << ";\n";
     o << "  // " << doc << "\n  static void " << fname << "(" << signature(used);
+    if (with_rates) o << ", " << arg(used, "const double* ", "dydt_");
     for (const auto& [target, exprs] : blocks)
       o << ", double* " << (exprs.empty() ? "/*" + target + "*/" : target);
     o << ") {\n" << b.str() << "  }\n\n";
@@ -232,20 +239,197 @@ class emitter {
   void scalar_function(std::ostringstream& o, const std::string& doc, const std::string& fname,
                        const GiNaC::ex& value) const {
     std::ostringstream b;
-    const std::set<std::string> used = body(b, {{"", {value}}}, "return");
+    std::set<std::string> used;
+    const std::vector<std::string> values = block(b, {value}, "    ", used);
     o << "  // " << doc << "\n  static double " << fname << "(" << signature(used) << ") {\n"
-      << b.str() << "  }\n\n";
+      << b.str() << "    return " << values[0] << ";\n  }\n\n";
+  }
+
+  // A function of the event index k: `switch (k)` with one CSE'd case per event that `emits`
+  // something. `kind` is "void" (writes `target`), "double" or "bool" (returns).
+  struct event_case {
+    std::vector<GiNaC::ex> exprs;
+    std::vector<std::size_t> indices;  // for void: where each value goes in `target`
+    std::function<std::string(const std::vector<std::string>&)> result;  // for bool
+  };
+
+  void event_function(std::ostringstream& o, const std::string& doc, const std::string& fname,
+                      const std::string& kind, const std::string& target,
+                      const std::vector<std::optional<event_case>>& cases) const {
+    std::ostringstream b;
+    std::set<std::string> used;
+    bool any = false;
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      if (!cases[k]) continue;
+      any = true;
+      b << "      case " << k << ": {  // " << m_.events[k].name << "\n";
+      const std::vector<std::string> values = block(b, cases[k]->exprs, "        ", used);
+      if (kind == "void") {
+        for (std::size_t i = 0; i < values.size(); ++i)
+          b << "        " << target << "[" << cases[k]->indices[i] << "] = " << values[i] << ";\n";
+        b << "        return;\n";
+      } else if (kind == "double") {
+        b << "        return " << values[0] << ";\n";
+      } else {
+        b << "        return " << cases[k]->result(values) << ";\n";
+      }
+      b << "      }\n";
+    }
+    const std::string fallback = kind == "void" ? "return;" : kind == "double" ? "return 0.0;" : "return true;";
+    o << "  // " << doc << "\n  static " << kind << " " << fname << "("
+      << (any ? "std::size_t k" : "std::size_t /*k*/") << ", " << signature(used);
+    if (kind == "void") o << ", double* " << (any ? target : "/*" + target + "*/");
+    o << ") {\n";
+    if (any) o << "    switch (k) {\n" << b.str() << "      default:\n        break;\n    }\n";
+    o << "    " << fallback << "\n  }\n\n";
+  }
+
+  // The C++ of a condition whose comparisons' sides are values[next], values[next + 1], ...
+  static std::string condition_cpp(const condition& c, const std::vector<std::string>& values,
+                                   std::size_t& next) {
+    if (c.type == condition::kind::compare) {
+      const std::string lhs = values[next++], rhs = values[next++];
+      return "(" + lhs + " " + c.op + " " + rhs + ")";
+    }
+    std::string s;
+    for (std::size_t i = 0; i < c.parts.size(); ++i)
+      s += (i ? (c.type == condition::kind::all ? " && " : " || ") : "") + condition_cpp(c.parts[i], values, next);
+    return "(" + s + ")";
+  }
+
+  static void condition_sides(const condition& c, std::vector<GiNaC::ex>& out) {
+    if (c.type == condition::kind::compare) {
+      out.push_back(c.lhs);
+      out.push_back(c.rhs);
+      return;
+    }
+    for (const auto& p : c.parts) condition_sides(p, out);
+  }
+
+  void events(std::ostringstream& o) const {
+    const std::size_t n = m_.n(), k_events = m_.events.size();
+    std::vector<std::string> names, directions, terminal, has_condition, has_set, has_impact,
+        has_reset, jumps, closed, observer;
+    auto flag = [](bool b) { return std::string(b ? "true" : "false"); };
+    for (std::size_t k = 0; k < k_events; ++k) {
+      const event& ev = m_.events[k];
+      const event_derivation& ed = e_.events[k];
+      names.push_back(quoted(ev.name));
+      directions.push_back(ev.direction == crossing::rising ? "1" : ev.direction == crossing::falling ? "-1" : "0");
+      terminal.push_back(flag(ev.terminal));
+      has_condition.push_back(flag(ev.has_condition));
+      has_set.push_back(flag(!ev.set.empty()));
+      has_impact.push_back(flag(ev.has_impact));
+      has_reset.push_back(flag(!ev.reset.empty()));
+      jumps.push_back(flag(ed.configuration_jumps));
+      closed.push_back(flag(ed.closed_form));
+      observer.push_back(flag(ev.is_observer()));
+    }
+    auto array = [&](const std::string& type, const std::string& field, const std::vector<std::string>& v) {
+      o << "  static constexpr std::array<" << type << ", n_events> " << field << "{{";
+      for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+      o << "}};\n";
+    };
+    o << "  // Events, in the order of the model file (simultaneous events are applied in this order).\n";
+    array("const char*", "event_names", names);
+    array("int", "event_directions", directions);  // +1 rising, -1 falling, 0 both
+    array("bool", "event_terminal", terminal);
+    array("bool", "event_has_condition", has_condition);
+    array("bool", "event_has_set", has_set);
+    array("bool", "event_has_impact", has_impact);
+    array("bool", "event_has_reset", has_reset);
+    array("bool", "event_configuration_jumps", jumps);
+    array("bool", "event_configuration_closed_form", closed);
+    array("bool", "event_is_observer", observer);
+    o << "\n";
+    std::vector<GiNaC::ex> guards, rates;
+    for (std::size_t k = 0; k < k_events; ++k) {
+      guards.push_back(m_.events[k].guard);
+      rates.push_back(e_.events[k].guard_rate);
+    }
+    function(o, "Guards g_k(t, y, u): event k fires where g_k crosses zero.", "guards", {{"g_", guards}});
+    function(o, "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).", "guard_rates",
+             {{"g_dot_", rates}}, true);
+    std::vector<GiNaC::ex> B;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < m_.controls.size(); ++c) B.push_back(e_.coupling(i, c));
+    function(o, "Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.", "control_coupling", {{"B_", B}});
+
+    std::vector<std::optional<event_case>> conditions, sets, configurations, gradients, restitutions, resets;
+    for (std::size_t k = 0; k < k_events; ++k) {
+      const event& ev = m_.events[k];
+      const event_derivation& ed = e_.events[k];
+      conditions.emplace_back();
+      if (ev.has_condition) {
+        event_case c;
+        condition_sides(ev.when, c.exprs);
+        const condition cond = ev.when;
+        c.result = [cond](const std::vector<std::string>& values) {
+          std::size_t next = 0;
+          return condition_cpp(cond, values, next);
+        };
+        conditions.back() = c;
+      }
+      sets.emplace_back();
+      if (!ev.set.empty()) {
+        event_case c;
+        for (const auto& [idx, value] : ev.set) {
+          c.exprs.push_back(value);
+          c.indices.push_back(idx);
+        }
+        sets.back() = c;
+      }
+      configurations.emplace_back();
+      if (ed.configuration_jumps && ed.closed_form) {
+        event_case c;
+        for (std::size_t i = 0; i < n; ++i) {
+          c.exprs.push_back(ed.q_after[i]);
+          c.indices.push_back(i);
+        }
+        configurations.back() = c;
+      }
+      gradients.emplace_back();
+      restitutions.emplace_back();
+      if (ev.has_impact) {
+        event_case g;
+        for (std::size_t i = 0; i < n; ++i) {
+          g.exprs.push_back(ed.guard_gradient[i]);
+          g.indices.push_back(i);
+        }
+        gradients.back() = g;
+        event_case r;
+        r.exprs.push_back(ev.restitution);
+        restitutions.back() = r;
+      }
+      resets.emplace_back();
+      if (!ev.reset.empty()) {
+        event_case c;
+        for (const auto& [idx, value] : ev.reset) {
+          c.exprs.push_back(value);
+          c.indices.push_back(idx);
+        }
+        resets.back() = c;
+      }
+    }
+    event_function(o, "Whether event k's 'if' holds (true when it has none).", "event_condition", "bool", "", conditions);
+    event_function(o, "Controls after event k's 'set' (writes only the controls it sets).", "event_controls", "void", "u_out_", sets);
+    event_function(o, "Configuration q+ after event k's control move, in closed form.", "event_configuration", "void", "q_out_", configurations);
+    event_function(o, "Gradient dg_k/dq of event k's guard (impacts).", "guard_gradient", "void", "G_", gradients);
+    event_function(o, "Restitution coefficient of event k's impact.", "event_restitution", "double", "", restitutions);
+    event_function(o, "Explicit reset of event k, from the pre-event state (writes only what it names).", "event_reset", "void", "y_out_", resets);
   }
 
   const model& m_;
   const derivation& d_;
+  const events_derivation& e_;
   std::vector<input> inputs_;
 };
 
 }  // namespace
 
-std::string generate_header(const model& m, const derivation& d, const std::string& model_text) {
-  return emitter(m, d).header(model_text);
+std::string generate_header(const model& m, const derivation& d, const events_derivation& e,
+                            const std::string& model_text) {
+  return emitter(m, d, e).header(model_text);
 }
 
 }  // namespace elgen

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "euler_lagrange.hpp"
+#include "events.hpp"
 #include "model.hpp"
 
 namespace elgen {
@@ -15,6 +16,7 @@ std::string ginac_version();
 
 // The complete header <name>.hpp. `model_text` is the model file's content (hashed into the
 // banner so a snapshot names exactly what it came from).
-std::string generate_header(const model& m, const derivation& d, const std::string& model_text);
+std::string generate_header(const model& m, const derivation& d, const events_derivation& e,
+                            const std::string& model_text);
 
 }  // namespace elgen

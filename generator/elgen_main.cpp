@@ -62,14 +62,15 @@ int main(int argc, char** argv) {
     const elgen::model m = elgen::read_model(model_path);
     const elgen::derivation d = elgen::derive(m);
     elgen::check_mass_matrix(m, d);
+    const elgen::events_derivation e = elgen::derive_events(m, d);
     if (derive->parsed()) {
       const auto f = format == "json"    ? elgen::report_format::json
                      : format == "latex" ? elgen::report_format::latex
                                          : elgen::report_format::text;
-      std::cout << elgen::derivation_report(m, d, f);
+      std::cout << elgen::derivation_report(m, d, e, f);
       return 0;
     }
-    const std::string header = elgen::generate_header(m, d, read_text(model_path));
+    const std::string header = elgen::generate_header(m, d, e, read_text(model_path));
     std::filesystem::create_directories(output_dir);
     write_if_changed(std::filesystem::path(output_dir) / (m.name + ".hpp"), header);
     return 0;

@@ -99,6 +99,7 @@ class reader {
     read_lagrangian(root);
     read_forces(root);
     read_outputs(root);
+    read_events(root);
     return std::move(m_);
   }
 
@@ -121,8 +122,8 @@ class reader {
     static const std::set<std::string> known = {"name",     "title",       "description",
                                                 "parameters", "coordinates", "controls",
                                                 "lagrangian", "body",        "forces",
-                                                "outputs"};
-    static const std::set<std::string> later = {"event", "expect", "experiment"};
+                                                "outputs",    "event"};
+    static const std::set<std::string> later = {"expect", "experiment"};
     for (const auto& [key, value] : in_file_order(root)) {
       if (later.count(key))
         fail(line_of(*value), "[[" + key + "]]",
@@ -130,7 +131,7 @@ class reader {
       if (!known.count(key))
         fail(line_of(*value), "'" + key + "'",
              "unknown top-level key; expected one of name, title, description, [parameters], "
-             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs]");
+             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]]");
     }
   }
 
@@ -498,6 +499,159 @@ class reader {
       out.value = expression(*value, "output '" + name + "'", true);
       out.text = value_text(*value);
       m_.outputs.push_back(std::move(out));
+    }
+  }
+
+  // condition := conjunction ('||' conjunction)*; conjunction := atom ('&&' atom)*;
+  // atom := '(' condition ')' | expression relop expression.
+  condition parse_condition(const std::string& text, int line, const std::string& item) {
+    auto trim = [](std::string s) {
+      const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+      return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+    };
+    const std::string t = trim(text);
+    if (t.empty()) fail(line, item, "the condition is empty");
+    // Split at top-level || (lowest precedence), then &&.
+    for (const std::string sep : {"||", "&&"}) {
+      std::vector<std::string> pieces;
+      int depth = 0;
+      std::size_t start = 0;
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        if (t[i] == '(') ++depth;
+        if (t[i] == ')') --depth;
+        if (depth == 0 && t.compare(i, 2, sep) == 0) {
+          pieces.push_back(t.substr(start, i - start));
+          start = i + 2;
+          ++i;
+        }
+      }
+      if (pieces.empty()) continue;
+      pieces.push_back(t.substr(start));
+      condition c;
+      c.type = sep == "||" ? condition::kind::any : condition::kind::all;
+      for (const auto& piece : pieces) c.parts.push_back(parse_condition(piece, line, item));
+      return c;
+    }
+    // One comparison, or a parenthesised condition.
+    int depth = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] == '(') ++depth;
+      if (t[i] == ')') --depth;
+      if (depth != 0) continue;
+      for (const std::string op : {"<=", ">=", "==", "!=", "<", ">"}) {
+        if (t.compare(i, op.size(), op) != 0) continue;
+        condition c;
+        c.op = op;
+        const std::string lhs = t.substr(0, i), rhs = t.substr(i + op.size());
+        try {
+          c.lhs = parse_expression(lhs, m_.table);
+          c.rhs = parse_expression(rhs, m_.table);
+        } catch (const expression_error& e) {
+          fail(line, item, e.what());
+        }
+        return c;
+      }
+    }
+    if (t.front() == '(' && t.back() == ')') return parse_condition(t.substr(1, t.size() - 2), line, item);
+    fail(line, item, "\"" + text + "\" is not a condition: compare with <, <=, >, >=, ==, != and join with && and ||");
+  }
+
+  // The index of a state variable (q, then q_dot) named `name`, or -1.
+  long state_index(const std::string& name) const {
+    for (std::size_t k = 0; k < m_.n(); ++k) {
+      if (m_.coordinates[k].name == name) return static_cast<long>(k);
+      if (m_.coordinates[k].name + "_dot" == name) return static_cast<long>(m_.n() + k);
+    }
+    return -1;
+  }
+
+  long control_index(const std::string& name) const {
+    for (std::size_t k = 0; k < m_.controls.size(); ++k)
+      if (m_.controls[k].name == name) return static_cast<long>(k);
+    return -1;
+  }
+
+  void read_events(const toml_value& root) {
+    if (!root.contains("event")) return;
+    const toml_value& events = root.at("event");
+    if (!events.is_array()) fail(line_of(events), "[[event]]", "must be an array of tables ([[event]])");
+    std::set<std::string> names;
+    int index = 0;
+    for (const toml_value& e : events.as_array()) {
+      ++index;
+      if (!e.is_table()) fail(line_of(e), "event " + std::to_string(index), "must be a table");
+      event ev;
+      ev.line = line_of(e);
+      ev.name = e.contains("name") ? string_at(e, "name", "event " + std::to_string(index) + " name", true) : "";
+      if (ev.name.empty()) fail(ev.line, "event " + std::to_string(index), "'name' is required");
+      if (!is_identifier(ev.name))
+        fail(line_of(e.at("name")), "event '" + ev.name + "'", "an event name must be an identifier");
+      if (!names.insert(ev.name).second)
+        fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
+      const std::string item = "event '" + ev.name + "'";
+      for (const auto& [key, value] : in_file_order(e)) {
+        static const std::set<std::string> keys = {"name",  "when",   "direction", "if",
+                                                   "reset", "set",    "impact",    "terminal"};
+        if (!keys.count(key))
+          fail(line_of(*value), item,
+               "unknown key '" + key + "'; expected name, when, direction, if, reset, set, impact, terminal");
+      }
+      if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
+      ev.guard = expression(e.at("when"), item + " when", true);
+      ev.guard_text = value_text(e.at("when"));
+      if (e.contains("direction")) {
+        const std::string d = string_at(e, "direction", item + " direction", true);
+        if (d == "rising") ev.direction = crossing::rising;
+        else if (d == "falling") ev.direction = crossing::falling;
+        else if (d == "both") ev.direction = crossing::both;
+        else fail(line_of(e.at("direction")), item, "direction '" + d + "' must be rising, falling or both");
+      }
+      if (e.contains("if")) {
+        const std::string c = string_at(e, "if", item + " if", true);
+        ev.has_condition = true;
+        ev.condition_text = c;
+        ev.when = parse_condition(c, line_of(e.at("if")), item + " if");
+      }
+      auto assignments = [&](const std::string& key) {
+        std::vector<std::pair<std::string, const toml_value*>> out;
+        if (!e.contains(key)) return out;
+        const toml_value& t = e.at(key);
+        if (!t.is_table()) fail(line_of(t), item, "'" + key + "' must be a table such as { x = \"...\" }");
+        return in_file_order(t);
+      };
+      for (const auto& [name, value] : assignments("reset")) {
+        const long k = state_index(name);
+        if (k < 0) {
+          const bool is_control = control_index(name) >= 0;
+          fail(line_of(*value), item,
+               "'reset' names '" + name + "', which is not a coordinate or velocity" +
+                   (is_control ? " (a control jumps with 'set')" : ""));
+        }
+        ev.reset.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " reset " + name, true));
+      }
+      for (const auto& [name, value] : assignments("set")) {
+        const long k = control_index(name);
+        if (k < 0) fail(line_of(*value), item, "'set' names '" + name + "', which is not a control");
+        ev.set.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " set " + name, true));
+      }
+      if (e.contains("impact")) {
+        const toml_value& imp = e.at("impact");
+        if (!imp.is_table() || !imp.contains("restitution"))
+          fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
+        for (const auto& [key, value] : in_file_order(imp))
+          if (key != "restitution") fail(line_of(*value), item, "unknown key '" + key + "' in 'impact'");
+        ev.has_impact = true;
+        ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
+        for (const auto& c : m_.coordinates)
+          if (ev.guard.has(c.q_dot))
+            fail(line_of(e.at("when")), item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
+      }
+      if (e.contains("terminal")) {
+        const toml_value& term = e.at("terminal");
+        if (!term.is_boolean()) fail(line_of(term), item, "'terminal' must be true or false");
+        ev.terminal = term.as_boolean();
+      }
+      m_.events.push_back(std::move(ev));
     }
   }
 

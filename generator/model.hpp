@@ -48,6 +48,38 @@ struct named_expression {
   int line = 0;
 };
 
+// A condition such as "theta2 > 0 && theta1_dot < 0": comparisons joined by && and ||.
+struct condition {
+  enum class kind { compare, all, any } type = kind::compare;
+  std::string op;            // for compare: <, <=, >, >=, ==, !=
+  GiNaC::ex lhs, rhs;        // for compare
+  std::vector<condition> parts;  // for all / any
+};
+
+enum class crossing { rising, falling, both };
+
+// An [[event]]: a guard g whose zero crossings in `direction` (and where `condition` holds)
+// apply the effects, in this order: set (controls jump; the free coordinates jump as derived
+// from [dL/dq_dot] = 0), impact (Newton's law along dg/dq), reset (explicit values, all
+// evaluated on the pre-event state, overriding the derived ones), then terminal.
+struct event {
+  std::string name;
+  int line = 0;
+  GiNaC::ex guard;
+  std::string guard_text;
+  crossing direction = crossing::both;
+  bool has_condition = false;
+  condition when;
+  std::string condition_text;
+  std::vector<std::pair<std::size_t, GiNaC::ex>> reset;  // state index (q then q_dot) -> value
+  std::vector<std::pair<std::size_t, GiNaC::ex>> set;    // control index -> value
+  bool has_impact = false;
+  GiNaC::ex restitution;
+  bool terminal = false;
+
+  bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
+};
+
 enum class lagrangian_form { lagrangian, kinetic_potential, bodies };
 
 struct model {
@@ -74,6 +106,7 @@ struct model {
   int forces_line = 0;
 
   std::vector<named_expression> outputs;
+  std::vector<event> events;
 
   GiNaC::symtab table;  // every name an expression of this model may use
 

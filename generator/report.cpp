@@ -35,7 +35,11 @@ namespace {
 
 std::string str(const GiNaC::ex& e) { return to_text(e); }
 
-std::string text_report(const model& m, const derivation& d) {
+const char* direction_name(crossing c) {
+  return c == crossing::rising ? "rising" : c == crossing::falling ? "falling" : "both";
+}
+
+std::string text_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
   const std::size_t n = m.n();
   o << m.name << ": " << m.title << "\n";
@@ -78,11 +82,21 @@ std::string text_report(const model& m, const derivation& d) {
   for (std::size_t k : d.cyclic)
     o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << str(d.momenta[k])
       << " is conserved\n";
-  o << "\nevents: none\n";
+  o << "\nevents:";
+  if (m.events.empty()) o << " none";
+  o << "\n";
+  for (std::size_t k = 0; k < m.events.size(); ++k) {
+    const event& ev = m.events[k];
+    o << "  " << ev.name << ": when " << str(ev.guard) << " crosses 0 (" << direction_name(ev.direction) << ")";
+    if (ev.has_condition) o << " if " << ev.condition_text;
+    o << (ev.terminal ? ", terminal" : "") << (ev.is_observer() ? ", observer" : "") << "\n";
+    for (const auto& [var, value] : e.events[k].jump) o << "    " << var << "+ = " << str(value) << "\n";
+    for (const auto& note : e.events[k].notes) o << "    (" << note << ")\n";
+  }
   return o.str();
 }
 
-std::string latex_report(const model& m, const derivation& d) {
+std::string latex_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
   const std::size_t n = m.n();
   o << "% " << m.name << ": " << m.title << " (elgen derive)\n";
@@ -112,13 +126,26 @@ std::string latex_report(const model& m, const derivation& d) {
   for (std::size_t k = 0; k < n; ++k)
     o << "  p_{" << to_latex(m.coordinates[k].q) << "} &= " << to_latex(d.momenta[k]) << " \\\\\n";
   o << "  E &= " << to_latex(d.energy) << "\n\\end{align*}\n";
+  for (std::size_t k = 0; k < m.events.size(); ++k) {
+    o << "Event " << m.events[k].name << ": $" << to_latex(m.events[k].guard) << " = 0$";
+    if (e.events[k].jump.empty()) {
+      o << ".\n";
+      continue;
+    }
+    o << "\n\\begin{align*}\n";
+    const auto& jump = e.events[k].jump;
+    for (std::size_t i = 0; i < jump.size(); ++i)
+      o << "  " << expression_printer::latex_name(jump[i].first) << "^{+} &= " << to_latex(jump[i].second)
+        << (i + 1 < jump.size() ? " \\\\" : "") << "\n";
+    o << "\\end{align*}\n";
+  }
   for (std::size_t k : d.cyclic)
     o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{"
       << to_latex(m.coordinates[k].q) << "}$ is conserved.\n";
   return o.str();
 }
 
-std::string json_report(const model& m, const derivation& d) {
+std::string json_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
   const std::size_t n = m.n();
   auto list = [&](const std::vector<std::string>& items) {
@@ -170,17 +197,30 @@ std::string json_report(const model& m, const derivation& d) {
   std::vector<std::string> cyclic;
   for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
   o << "  \"cyclic\": " << list(cyclic) << ",\n";
-  o << "  \"events\": []\n}\n";
+  o << "  \"events\": [";
+  for (std::size_t k = 0; k < m.events.size(); ++k) {
+    const event& ev = m.events[k];
+    o << (k ? ",\n    " : "\n    ") << "{\"name\": " << json_string(ev.name) << ", \"guard\": "
+      << json_string(str(ev.guard)) << ", \"direction\": " << json_string(direction_name(ev.direction));
+    if (ev.has_condition) o << ", \"if\": " << json_string(ev.condition_text);
+    o << ", \"terminal\": " << (ev.terminal ? "true" : "false") << ", \"jump\": {";
+    const auto& jump = e.events[k].jump;
+    for (std::size_t i = 0; i < jump.size(); ++i)
+      o << (i ? ", " : "") << json_string(jump[i].first) << ": " << json_string(str(jump[i].second));
+    o << "}}";
+  }
+  o << (m.events.empty() ? "]\n}\n" : "\n  ]\n}\n");
   return o.str();
 }
 
 }  // namespace
 
-std::string derivation_report(const model& m, const derivation& d, report_format format) {
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e,
+                              report_format format) {
   switch (format) {
-    case report_format::text: return text_report(m, d);
-    case report_format::latex: return latex_report(m, d);
-    case report_format::json: return json_report(m, d);
+    case report_format::text: return text_report(m, d, e);
+    case report_format::latex: return latex_report(m, d, e);
+    case report_format::json: return json_report(m, d, e);
   }
   return {};
 }

@@ -4,13 +4,15 @@
 #include <string>
 
 #include "euler_lagrange.hpp"
+#include "events.hpp"
 #include "model.hpp"
 
 namespace elgen {
 
 enum class report_format { text, latex, json };
 
-std::string derivation_report(const model& m, const derivation& d, report_format format);
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e,
+                              report_format format);
 
 // An expression in LaTeX, with coordinates as \theta_{1}, velocities as \dot{\theta}_{1}.
 std::string to_latex(const GiNaC::ex& e);

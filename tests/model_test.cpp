@@ -258,9 +258,57 @@ TEST(model_errors, unknown_keys_and_forces) {
               HasSubstr("[coordinates]: a model needs at least one generalized coordinate"));
 }
 
-TEST(model_errors, events_are_refused_until_supported) {
-  EXPECT_THAT(error_of(std::string(pendulum) + "[[event]]\nname = \"e\"\n"),
-              HasSubstr("m.toml:9: [[event]]: 'event' tables are not supported"));
+TEST(model_errors, event_rules) {
+  const std::string base = std::string(pendulum) + "[controls]\nu = 0\n[[event]]\nname = \"e\"\n";
+  // [[event]] is on line 11, its name on 12; the next line is 13.
+  EXPECT_THAT(error_of(base), HasSubstr("m.toml:11: event 'e': 'when' (the guard expression) is required"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { psi = \"1\" }\n"),
+              HasSubstr("m.toml:14: event 'e': 'reset' names 'psi', which is not a coordinate or velocity"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { u = \"1\" }\n"),
+              HasSubstr("(a control jumps with 'set')"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nset = { theta = \"1\" }\n"),
+              HasSubstr("m.toml:14: event 'e': 'set' names 'theta', which is not a control"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\ndirection = \"up\"\n"),
+              HasSubstr("m.toml:14: event 'e': direction 'up' must be rising, falling or both"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nif = \"theta\"\n"),
+              HasSubstr("m.toml:14: event 'e' if: \"theta\" is not a condition"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nif = \"theta > zz\"\n"),
+              HasSubstr("m.toml:14: event 'e' if: unknown symbol 'zz'"));
+  EXPECT_THAT(error_of(base + "when = \"theta_dot\"\nimpact = { restitution = \"1\" }\n"),
+              HasSubstr("m.toml:13: event 'e': an impact needs a guard of the configuration only"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nterminal = \"yes\"\n"),
+              HasSubstr("m.toml:14: event 'e': 'terminal' must be true or false"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { theta = \"1\" }\n[[event]]\nname = \"e\"\nwhen = \"theta\"\n"),
+              HasSubstr("m.toml:16: event 'e': duplicate event name"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nsize = 2\n"),
+              HasSubstr("m.toml:14: event 'e': unknown key 'size'"));
+}
+
+TEST(read_model, reads_events) {
+  const model m = parse_model(std::string(pendulum) + R"toml([controls]
+u = 0
+[[event]]
+name = "e"
+when = "theta - 0.1"
+direction = "rising"
+if = "theta_dot > 0 && (u < 1 || theta > 2)"
+reset = { theta_dot = "-theta_dot" }
+set = { u = "1" }
+terminal = true
+)toml", "m.toml");
+  ASSERT_EQ(m.events.size(), 1u);
+  const event& e = m.events[0];
+  EXPECT_EQ(e.name, "e");
+  EXPECT_EQ(e.direction, crossing::rising);
+  EXPECT_TRUE(e.terminal);
+  ASSERT_TRUE(e.has_condition);
+  EXPECT_EQ(e.when.type, condition::kind::all);
+  ASSERT_EQ(e.when.parts.size(), 2u);
+  EXPECT_EQ(e.when.parts[1].type, condition::kind::any);
+  ASSERT_EQ(e.reset.size(), 1u);
+  EXPECT_EQ(e.reset[0].first, 1u);  // theta_dot is state index n + 0
+  ASSERT_EQ(e.set.size(), 1u);
+  EXPECT_FALSE(e.is_observer());
 }
 
 TEST(read_model, missing_file) {

@@ -70,6 +70,9 @@ int main(int argc, char** argv) {
   app.add_option("--sample-dt", options.sample_dt,
                  "output interval (default 0.01; 0: every accepted step)");
   app.add_option("--output", output, "trajectory CSV file (default: standard output)");
+  std::string events;
+  app.add_option("--events", events, "event log CSV file (default: none)");
+  app.add_option("--max-events", options.max_events, "stop after this many events (default 1000000)");
   app.add_option("--method", method, "dopri5 or dop853 (default)")
       ->check(CLI::IsMember({"dopri5", "dop853"}));
   CLI11_PARSE(app, argc, argv);
@@ -97,6 +100,7 @@ int main(int argc, char** argv) {
   request.state = model.default_state;
   request.controls = model.default_controls;
   request.output = output;
+  request.events = events;
   options.integration = method == "dopri5" ? elgen::runtime::method::dopri5
                                            : elgen::runtime::method::dop853;
   try {
@@ -132,11 +136,15 @@ int main(int argc, char** argv) {
   }
   const auto& r = summary.result;
   std::fprintf(stderr,
-               "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows; "
-               "energy %.12g -> %.12g\n",
+               "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "
+               "%zu events; energy %.12g -> %.12g\n",
                model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop,
                r.stats.accepted, r.stats.rejected, r.stats.evaluations, summary.rows,
-               summary.energy_start, summary.energy_end);
+               summary.events, summary.energy_start, summary.energy_end);
+  if (r.status == elgen::runtime::outcome::terminal_event) {
+    std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
+    return 0;
+  }
   if (r.status != elgen::runtime::outcome::completed) {
     std::fprintf(stderr, "elsim: %s: the run stopped: %s (the output up to there is kept)\n",
                  model.name.c_str(), r.message.c_str());

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,12 +19,14 @@ struct run_request {
   std::vector<double> controls;
   elgen::runtime::run_options options;
   std::string output = "-";        // trajectory CSV path, "-" for standard output
+  std::string events;              // event log CSV path, empty for none
 };
 
 struct run_summary {
   elgen::runtime::run_result result;
   double energy_start = 0, energy_end = 0;
   std::size_t rows = 0;
+  std::size_t events = 0;
 };
 
 struct model_entry {
@@ -55,19 +58,44 @@ run_summary run_model(const run_request& request) {
   summary.energy_start = system.energy(request.options.t_start, y0);
   constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs;
   std::array<double, width> row{};
-  auto sink = [&](double t, const typename system_t::vector& y) {
+  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u) {
     std::size_t k = 0;
     row[k++] = t;
     for (std::size_t i = 0; i < Model::n_state; ++i) row[k++] = y[static_cast<Eigen::Index>(i)];
-    for (std::size_t i = 0; i < Model::n_controls; ++i) row[k++] = system.u[i];
-    row[k++] = system.energy(t, y);
+    for (std::size_t i = 0; i < Model::n_controls; ++i) row[k++] = u[i];
+    row[k++] = Model::energy(t, y.data(), u.data(), system.p.data());
     summary.energy_end = row[k - 1];
-    if constexpr (Model::n_outputs > 0) Model::outputs(t, y.data(), system.u.data(), system.p.data(), row.data() + k);
+    if constexpr (Model::n_outputs > 0) Model::outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
     csv.row(row.data(), width);
     ++summary.rows;
   };
-  summary.result = elgen::runtime::simulate(system, y0, request.options, sink);
+
+  // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
+  std::optional<elgen::runtime::csv_writer> events;
+  std::vector<std::string> state_names;
+  for (const char* c : Model::coordinate_names) state_names.emplace_back(c);
+  for (const char* c : Model::velocity_names) state_names.emplace_back(c);
+  for (const char* c : Model::control_names) state_names.emplace_back(c);
+  if (!request.events.empty()) {
+    events.emplace(request.events);
+    std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
+    for (const auto& s : state_names) header.push_back(s);
+    for (const auto& s : state_names) header.push_back(s + "_before");
+    events->header(header);
+  }
+  auto log = [&](const elgen::runtime::event_record<Model>& e) {
+    ++summary.events;
+    if (!events) return;
+    std::vector<double> values;
+    for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_after[i]);
+    for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_before[i]);
+    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values);
+  };
+  summary.result = elgen::runtime::simulate(system, y0, request.options, sink, log);
   csv.flush();
+  if (events) events->flush();
   return summary;
 }
 

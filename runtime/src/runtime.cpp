@@ -12,6 +12,9 @@ const char* method_name(method m) { return m == method::dopri5 ? "dopri5" : "dop
 const char* outcome_name(outcome o) {
   switch (o) {
     case outcome::completed: return "completed";
+    case outcome::terminal_event: return "terminal event";
+    case outcome::too_many_events: return "too many events";
+    case outcome::event_storm: return "event storm";
     case outcome::step_size_underflow: return "step size underflow";
     case outcome::non_finite: return "non-finite state";
     case outcome::too_many_steps: return "too many steps";
@@ -30,6 +33,7 @@ std::string check_run_options(const run_options& o) {
     return "--atol must be a positive number";
   if (!std::isfinite(o.sample_dt) || o.sample_dt < 0) return "--sample-dt must be >= 0";
   if (o.integrator.fixed_step < 0) return "the fixed step must be >= 0";
+  if (o.max_events == 0) return "--max-events must be at least 1";
   return {};
 }
 
@@ -55,6 +59,14 @@ void csv_writer::header(const std::vector<std::string>& columns) {
 
 void csv_writer::row(const double* values, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) std::fprintf(file_, "%s%.17g", i ? "," : "", values[i]);
+  std::fputc('\n', file_);
+}
+
+void csv_writer::event_row(std::size_t index, double time, const std::string& label,
+                           double energy_before, double energy_after,
+                           const std::vector<double>& values) {
+  std::fprintf(file_, "%zu,%.17g,%s,%.17g,%.17g", index, time, label.c_str(), energy_before, energy_after);
+  for (double v : values) std::fprintf(file_, ",%.17g", v);
   std::fputc('\n', file_);
 }
 

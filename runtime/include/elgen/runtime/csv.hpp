@@ -12,11 +12,15 @@ class csv_writer {
   // Opens `path` ("-" for standard output); throws std::runtime_error when it cannot.
   explicit csv_writer(const std::string& path);
   ~csv_writer();
+  csv_writer(csv_writer&& other) noexcept : file_(other.file_), owned_(other.owned_) { other.file_ = nullptr; }
   csv_writer(const csv_writer&) = delete;
   csv_writer& operator=(const csv_writer&) = delete;
 
   void header(const std::vector<std::string>& columns);
   void row(const double* values, std::size_t n);
+  // index,time,label,energy_before,energy_after,values...
+  void event_row(std::size_t index, double time, const std::string& label, double energy_before,
+                 double energy_after, const std::vector<double>& values);
   void flush();
 
  private:

@@ -238,6 +238,15 @@ class integrator {
     h_ = std::min(h_, o_.max_step);
   }
 
+  // Starts again from (t0, y0) after a discontinuity (an event), trying `step` first (0: chosen
+  // anew); the statistics go on accumulating.
+  void restart(double t0, const vector& y0, double step) {
+    const double saved = o_.initial_step;
+    o_.initial_step = o_.fixed_step > 0 ? 0 : step;
+    start(t0, y0, t_end_);
+    o_.initial_step = saved;
+  }
+
   step_status step() {
     if (t_ >= t_end_) return step_status::finished;
     if (stats_.accepted + stats_.rejected >= o_.max_steps) return step_status::too_many_steps;

@@ -1,9 +1,24 @@
 #pragma once
-// A sampled run of a generated model: integrate from the initial state to t_end, handing the
-// state to a sink every sample_dt (from the dense output) and at the end. Numerical failures
-// end the run with an outcome and a message; what was computed until then has been delivered.
+// A run of a generated model: integrate from the initial state to t_end, handing the state to
+// a sink every sample_dt (from the dense output) and at the end, and handling the model's
+// events. Numerical failures end the run with an outcome and a message; what was computed until
+// then has been delivered.
+//
+// Events (see docs in README): after every accepted step each guard g_k is examined on the
+// dense output over a few pieces of the step, with its rate dg_k/dt, so that two crossings
+// inside one step and tangential touches are seen, not only sign changes at the step ends.
+// Crossings are located by bracketing to a few ulps of t. Crossings closer than a few ulps are
+// simultaneous and applied in the order of the model file, each on the state left by the one
+// before and only if its `if` holds there. After an event its guard's side is taken from the
+// post-event state (from the guard's rate where the guard is zero there), so an event never
+// re-fires on the state its own reset produced.
 
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -12,7 +27,16 @@
 
 namespace elgen::runtime {
 
-enum class outcome { completed, step_size_underflow, non_finite, too_many_steps, singular_mass_matrix };
+enum class outcome {
+  completed,
+  terminal_event,
+  step_size_underflow,
+  non_finite,
+  too_many_steps,
+  singular_mass_matrix,
+  too_many_events,
+  event_storm,
+};
 
 const char* outcome_name(outcome o);
 
@@ -22,25 +46,138 @@ struct run_options {
   double sample_dt = 0.01;  // <= 0: one row per accepted step
   method integration = method::dop853;
   integrator_options integrator;
+  std::size_t max_events = 1'000'000;
+  // An event storm: this many consecutive events less than a few ulps apart in time.
+  std::size_t storm_events = 50;
 };
 
 struct run_result {
   outcome status = outcome::completed;
   std::string message;  // empty when completed
   double t_stop = 0;    // where the run ended
+  std::size_t events = 0;
   integrator_stats stats;
 };
 
 // Validates options; returns an empty string when they are usable, else what is wrong.
 std::string check_run_options(const run_options& o);
 
-// Sink: void(double t, const vector& y) for each sample, in increasing t.
-template <class Model, template <class> class Stages, class Sink>
-run_result simulate_with(const lagrangian_system<Model>& system,
-                         const typename lagrangian_system<Model>::vector& y0,
-                         const run_options& options, Sink&& sink) {
+// One row of the event log.
+template <class Model>
+struct event_record {
+  using vector = typename lagrangian_system<Model>::vector;
+  using controls = typename lagrangian_system<Model>::controls;
+  std::size_t index = 0;  // 1, 2, ... over the run
+  double time = 0;
+  std::size_t event = 0;  // index into Model::event_names
+  std::string label;      // the event's name, or "grazing:<name>"
+  double energy_before = 0, energy_after = 0;
+  vector y_before, y_after;
+  controls u_before{}, u_after{};
+};
+
+namespace detail {
+
+inline int sign_of(double x) { return x > 0 ? 1 : x < 0 ? -1 : 0; }
+
+template <class Model>
+class event_engine {
+ public:
   using system_t = lagrangian_system<Model>;
   using vector = typename system_t::vector;
+  static constexpr std::size_t K = Model::n_events;
+  static constexpr int n = system_t::n;
+  static constexpr int pieces = 4;  // per step, for crossings and touches inside a step
+
+  explicit event_engine(system_t& s) : s_(s) {}
+
+  void guards(double t, const vector& y, std::array<double, K>& g) const {
+    Model::guards(t, y.data(), s_.u.data(), s_.p.data(), g.data());
+  }
+  void rates(double t, const vector& y, std::array<double, K>& r) const {
+    vector dy;
+    s_(t, y, dy);
+    Model::guard_rates(t, y.data(), s_.u.data(), s_.p.data(), dy.data(), r.data());
+  }
+
+  // The side of each guard at (t, y): its sign, or its rate's where it is (nearly) zero.
+  void sides(double t, const vector& y, std::array<int, K>& side) const {
+    std::array<double, K> g{}, r{};
+    guards(t, y, g);
+    rates(t, y, r);
+    for (std::size_t k = 0; k < K; ++k) side[k] = side_of(g[k], r[k], t);
+  }
+
+  static int side_of(double g, double rate, double t) {
+    const double tiny = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)) * std::abs(rate);
+    if (std::abs(g) > tiny || rate == 0.0) return sign_of(g);
+    return sign_of(rate);
+  }
+
+ private:
+  system_t& s_;
+};
+
+// The configuration after a sudden move of the controls from u (in the system) to u_after,
+// where no closed form was derived: dq/ds = −M(q, u(s))^-1 B(q, u(s)) (u_after − u) along
+// u(s) = u + s (u_after − u), s in [0, 1], integrated with the 8(5,3) pair at tight tolerance.
+// The right-hand side dq/ds of a sudden control move (see move_configuration).
+template <class Model>
+struct move_path {
+  static constexpr int n = static_cast<int>(Model::n_coordinates);
+  static constexpr int nc = static_cast<int>(Model::n_controls);
+  static constexpr int dimension = n;
+  using vector = Eigen::Matrix<double, n, 1>;
+  const lagrangian_system<Model>* s;
+  double t;
+  typename lagrangian_system<Model>::controls u0, u1;
+  void operator()(double sigma, const vector& q, vector& dq) const {
+    typename lagrangian_system<Model>::controls u{};
+    for (std::size_t c = 0; c < Model::n_controls; ++c) u[c] = u0[c] + sigma * (u1[c] - u0[c]);
+    typename lagrangian_system<Model>::vector y = lagrangian_system<Model>::vector::Zero();
+    y.template head<n>() = q;
+    Eigen::Matrix<double, n, n> M;
+    Model::mass_matrix(t, y.data(), u.data(), s->p.data(), M.data());
+    Eigen::Matrix<double, n, nc, (nc > 1 ? Eigen::RowMajor : Eigen::ColMajor)> B;
+    Model::control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
+    Eigen::Matrix<double, nc, 1> du;
+    for (std::size_t c = 0; c < Model::n_controls; ++c) du[static_cast<Eigen::Index>(c)] = u1[c] - u0[c];
+    dq = -M.ldlt().solve(B * du);
+  }
+};
+
+// The configuration after a sudden move of the controls from u (in the system) to u_after,
+// where no closed form was derived: dq/ds = −M(q, u(s))^-1 B(q, u(s)) (u_after − u) along
+// u(s) = u + s (u_after − u), s in [0, 1], integrated with the 8(5,3) pair at tight tolerance.
+template <class Model>
+Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1> move_configuration(
+    const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& y,
+    const typename lagrangian_system<Model>::controls& u_after) {
+  constexpr int n = static_cast<int>(Model::n_coordinates);
+  using path = move_path<Model>;
+  const path p{&s, t, s.u, u_after};
+  integrator_options o;
+  o.rtol = o.atol = 1e-13;
+  integrator<path, dop853_stages> ode(p, o);
+  ode.start(0.0, y.template head<n>(), 1.0);
+  while (ode.step() == step_status::accepted) {
+  }
+  return ode.y();
+}
+
+}  // namespace detail
+
+// Sink: void(double t, const vector& y, const controls& u) for each sample, in increasing t.
+// Log: void(const event_record<Model>&) for each event applied or observed, and each grazing.
+template <class Model, template <class> class Stages, class Sink, class Log>
+run_result simulate_with(const lagrangian_system<Model>& initial_system,
+                         const typename lagrangian_system<Model>::vector& y0,
+                         const run_options& options, Sink&& sink, Log&& log) {
+  using system_t = lagrangian_system<Model>;
+  using vector = typename system_t::vector;
+  constexpr std::size_t K = Model::n_events;
+  constexpr int n = system_t::n;
+  system_t system = initial_system;  // controls change at events
   run_result result;
   result.t_stop = options.t_start;
   if (!system.mass_matrix_positive_definite(options.t_start, y0)) {
@@ -50,17 +187,35 @@ run_result simulate_with(const lagrangian_system<Model>& system,
   }
   integrator<system_t, Stages> ode(system, options.integrator);
   ode.start(options.t_start, y0, options.t_end);
-  sink(options.t_start, y0);
+  sink(options.t_start, y0, system.u);
   const double dt = options.sample_dt;
   std::size_t next_sample = 1;
   vector y;
-  while (true) {
-    const step_status s = ode.step();
-    if (s == step_status::finished) break;
-    if (s != step_status::accepted) {
+  auto samples_before = [&](double t_limit, bool inclusive) {
+    if (dt <= 0) return;
+    while (true) {
+      const double ts = options.t_start + static_cast<double>(next_sample) * dt;
+      if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= options.t_end) break;
+      ode.dense(ts, y);
+      sink(ts, y, system.u);
+      ++next_sample;
+    }
+  };
+
+  detail::event_engine<Model> engine(system);
+  std::array<int, K> side{};
+  if constexpr (K > 0) engine.sides(options.t_start, y0, side);
+  std::size_t storm_run = 0;
+  double last_event_time = -std::numeric_limits<double>::infinity();
+  bool stopped = false;
+
+  while (!stopped) {
+    const step_status st = ode.step();
+    if (st == step_status::finished) break;
+    if (st != step_status::accepted) {
       std::ostringstream m;
       m.precision(17);
-      switch (s) {
+      switch (st) {
         case step_status::step_size_underflow:
           result.status = outcome::step_size_underflow;
           m << "step size underflow at t = " << ode.t() << " (step " << ode.next_step_size() << ")";
@@ -77,32 +232,282 @@ run_result simulate_with(const lagrangian_system<Model>& system,
       result.message = m.str();
       break;
     }
-    if (dt > 0) {
-      while (true) {
-        const double ts = options.t_start + static_cast<double>(next_sample) * dt;
-        if (ts >= ode.t() || ts >= options.t_end) break;
-        ode.dense(ts, y);
-        sink(ts, y);
-        ++next_sample;
+
+    if constexpr (K > 0) {
+      // Scan (a, b] of this step for the earliest crossing or touch of any guard.
+      double a = ode.t_previous();
+      const double b = ode.t();
+      bool restarted = false;
+      while (!restarted && !stopped) {
+        struct found {
+          double time;
+          std::size_t k;
+          bool grazing;
+        };
+        std::optional<found> first;
+        auto guard_at = [&](std::size_t k, double t) {
+          ode.dense(t, y);
+          std::array<double, K> g{};
+          engine.guards(t, y, g);
+          return g[k];
+        };
+        auto rate_at = [&](std::size_t k, double t) {
+          ode.dense(t, y);
+          std::array<double, K> r{};
+          engine.rates(t, y, r);
+          return r[k];
+        };
+        // Locates the sign change of f in [lo, hi] (f(lo) on side s, f(hi) not) to a few ulps;
+        // returns the right end (the first point on the far side or at zero).
+        auto locate = [&](auto&& f, double lo, double hi, int s) {
+          double flo = f(lo), fhi = f(hi);
+          for (int it = 0; it < 200; ++it) {
+            if (!(hi - lo > 2 * std::numeric_limits<double>::epsilon() * std::max(std::abs(lo), std::abs(hi)) &&
+                  hi - lo > std::numeric_limits<double>::min()))
+              break;
+            // Illinois-style secant with a bisection every third iteration.
+            double mid = (it % 3 == 2 || flo == fhi) ? 0.5 * (lo + hi) : hi - fhi * (hi - lo) / (fhi - flo);
+            if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+            if (!(mid > lo && mid < hi)) break;
+            const double fm = f(mid);
+            if (detail::sign_of(fm) == s) {
+              lo = mid;
+              flo = fm;
+            } else {
+              hi = mid;
+              fhi = fm;
+            }
+          }
+          return hi;
+        };
+        std::array<double, K> g_prev{}, r_prev{};
+        double t_prev_piece = a;
+        {
+          ode.dense(a, y);
+          engine.guards(a, y, g_prev);
+          engine.rates(a, y, r_prev);
+        }
+        for (int piece = 1; piece <= detail::event_engine<Model>::pieces && !first; ++piece) {
+          const double tp = piece == detail::event_engine<Model>::pieces
+                                ? b
+                                : a + (b - a) * piece / detail::event_engine<Model>::pieces;
+          if (!(tp > t_prev_piece)) continue;
+          std::array<double, K> g{}, r{};
+          ode.dense(tp, y);
+          engine.guards(tp, y, g);
+          engine.rates(tp, y, r);
+          for (std::size_t k = 0; k < K; ++k) {
+            const int s = side[k];
+            if (s == 0) continue;
+            std::optional<found> here;
+            if (detail::sign_of(g[k]) != s) {
+              const double tc = locate([&](double t) { return guard_at(k, t); }, t_prev_piece, tp, s);
+              here = found{tc, k, false};
+            } else if (r_prev[k] * s < 0 && r[k] * s > 0) {
+              // Moving towards zero and away again: a minimum of |g| inside; find it.
+              const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, -s);
+              const double gm = guard_at(k, tm);
+              const double tiny = 1e3 * std::numeric_limits<double>::epsilon() *
+                                  std::max({1.0, std::abs(g_prev[k]), std::abs(g[k])});
+              if (detail::sign_of(gm) != s && std::abs(gm) > tiny) {
+                const double tc = locate([&](double t) { return guard_at(k, t); }, t_prev_piece, tm, s);
+                here = found{tc, k, false};
+              } else if (std::abs(gm) <= tiny) {
+                here = found{tm, k, true};
+              }
+            }
+            if (here && (!first || here->time < first->time)) first = here;
+          }
+          g_prev = g;
+          r_prev = r;
+          t_prev_piece = tp;
+        }
+        if (!first) break;  // nothing more in this step
+
+        const double te = first->time;
+        samples_before(te, false);
+        ode.dense(te, y);
+        // Everything crossing within a few ulps of te is simultaneous, in model-file order.
+        const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
+        std::array<bool, K> crossing{};
+        crossing[first->k] = !first->grazing;
+        if (first->grazing) {
+          event_record<Model> rec;
+          rec.index = ++result.events;
+          rec.time = te;
+          rec.event = first->k;
+          rec.label = std::string("grazing:") + Model::event_names[first->k];
+          rec.y_before = rec.y_after = y;
+          rec.u_before = rec.u_after = system.u;
+          rec.energy_before = rec.energy_after = system.energy(te, y);
+          log(rec);
+        }
+        {
+          std::array<double, K> g{};
+          engine.guards(te, y, g);
+          for (std::size_t k = 0; k < K; ++k)
+            if (k != first->k && side[k] != 0 && detail::sign_of(g[k]) != side[k]) crossing[k] = true;
+          // Crossings just after te, inside the window, are simultaneous too.
+          if (te + window <= b) {
+            vector y2;
+            ode.dense(std::min(b, te + window), y2);
+            std::array<double, K> g2{};
+            engine.guards(te + window, y2, g2);
+            for (std::size_t k = 0; k < K; ++k)
+              if (side[k] != 0 && detail::sign_of(g2[k]) != side[k] && detail::sign_of(g[k]) == side[k])
+                crossing[k] = true;
+          }
+        }
+        vector state = y;
+        bool changed = false;
+        for (std::size_t k = 0; k < K && !stopped; ++k) {
+          if (!crossing[k]) continue;
+          const int from = side[k];
+          const int dir = Model::event_directions[k];
+          const bool rising = from < 0;
+          if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
+          if (Model::event_has_condition[k] &&
+              !Model::event_condition(k, te, state.data(), system.u.data(), system.p.data()))
+            continue;
+          event_record<Model> rec;
+          rec.index = ++result.events;
+          rec.time = te;
+          rec.event = k;
+          rec.label = Model::event_names[k];
+          rec.y_before = state;
+          rec.u_before = system.u;
+          rec.energy_before = system.energy(te, state);
+          vector after = state;
+          auto u_after = system.u;
+          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k]) {
+            Model::event_controls(k, te, state.data(), system.u.data(), system.p.data(), u_after.data());
+            Eigen::Matrix<double, n, 1> q_after = state.template head<n>();
+            if (Model::event_configuration_jumps[k]) {
+              if (Model::event_configuration_closed_form[k]) {
+                Model::event_configuration(k, te, state.data(), system.u.data(), system.p.data(), q_after.data());
+              } else {
+                q_after = detail::move_configuration<Model>(system, te, state, u_after);
+              }
+            }
+            // Momenta are continuous: M(q+, u+) q_dot+ = p- − c(q+, u+).
+            std::array<double, n> p_before{}, c_after{};
+            Model::momenta(te, state.data(), system.u.data(), system.p.data(), p_before.data());
+            vector at_rest = vector::Zero();
+            at_rest.template head<n>() = q_after;
+            Model::momenta(te, at_rest.data(), u_after.data(), system.p.data(), c_after.data());
+            Eigen::Matrix<double, n, n> M;
+            Model::mass_matrix(te, at_rest.data(), u_after.data(), system.p.data(), M.data());
+            Eigen::Matrix<double, n, 1> rhs;
+            for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
+            after.template head<n>() = q_after;
+            after.template tail<n>() = M.ldlt().solve(rhs);
+          }
+          if (Model::event_has_impact[k]) {
+            // Newton's law along G = dg/dq: q_dot+ = q_dot- − (1+e)(G q_dot-) M^-1 G^T / (G M^-1 G^T).
+            Eigen::Matrix<double, n, 1> G;
+            Model::guard_gradient(k, te, after.data(), u_after.data(), system.p.data(), G.data());
+            const double e = Model::event_restitution(k, te, after.data(), u_after.data(), system.p.data());
+            Eigen::Matrix<double, n, n> M;
+            Model::mass_matrix(te, after.data(), u_after.data(), system.p.data(), M.data());
+            const Eigen::Matrix<double, n, 1> w = M.ldlt().solve(G);
+            const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
+            after.template tail<n>() = v - (1 + e) * G.dot(v) / G.dot(w) * w;
+          }
+          if (Model::event_has_reset[k])
+            Model::event_reset(k, te, state.data(), system.u.data(), system.p.data(), after.data());
+          system.u = u_after;
+          rec.y_after = after;
+          rec.u_after = u_after;
+          rec.energy_after = system.energy(te, after);
+          state = after;
+          changed = changed || !Model::event_is_observer[k];
+          log(rec);
+          // Storms and limits.
+          if (te - last_event_time <= window) {
+            if (++storm_run >= options.storm_events) {
+              result.status = outcome::event_storm;
+              std::ostringstream m;
+              m.precision(17);
+              m << options.storm_events << " events within a few ulps of t = " << te
+                << ": events come faster than the integrator can resolve (last: " << Model::event_names[k] << ")";
+              result.message = m.str();
+              stopped = true;
+            }
+          } else {
+            storm_run = 0;
+          }
+          last_event_time = te;
+          if (!stopped && result.events >= options.max_events) {
+            result.status = outcome::too_many_events;
+            result.message = "more than --max-events = " + std::to_string(options.max_events) + " events";
+            stopped = true;
+          }
+          if (!stopped && Model::event_terminal[k]) {
+            result.status = outcome::terminal_event;
+            result.message = std::string("terminal event '") + Model::event_names[k] + "'";
+            stopped = true;
+          }
+        }
+        if (stopped) {
+          result.t_stop = te;
+          result.stats = ode.stats();
+          sink(te, state, system.u);
+          return result;
+        }
+        if (changed) {
+          // Restart the integration from the post-event state.
+          if (te >= options.t_end) {
+            result.t_stop = te;
+            result.stats = ode.stats();
+            sink(te, state, system.u);
+            return result;
+          }
+          ode.restart(te, state, std::min(ode.next_step_size(), options.t_end - te));
+          engine.sides(te, state, side);
+          restarted = true;
+        } else {
+          // Nothing changed the state: go on scanning the rest of the step.
+          std::array<double, K> g{}, r{};
+          engine.guards(te, y, g);
+          engine.rates(te, y, r);
+          for (std::size_t k = 0; k < K; ++k)
+            if (crossing[k] || (first->grazing && k == first->k))
+              side[k] = first->grazing && k == first->k ? side[k] : detail::event_engine<Model>::side_of(g[k], r[k], te);
+          a = te;
+          if (!(a < b)) break;
+        }
       }
-    } else if (ode.t() < options.t_end) {
-      sink(ode.t(), ode.y());
+      if (restarted) continue;
     }
+    samples_before(ode.t(), false);
+    if (dt <= 0 && ode.t() < options.t_end) sink(ode.t(), ode.y(), system.u);
   }
   result.t_stop = ode.t();
   result.stats = ode.stats();
   // Always a last row where the run ended (t_end when completed).
-  sink(ode.t(), ode.y());
+  sink(ode.t(), ode.y(), system.u);
   return result;
 }
 
+template <class Model, class Sink, class Log>
+run_result simulate(const lagrangian_system<Model>& system,
+                    const typename lagrangian_system<Model>::vector& y0, const run_options& options,
+                    Sink&& sink, Log&& log) {
+  if (options.integration == method::dopri5)
+    return simulate_with<Model, dopri5_stages>(system, y0, options, sink, log);
+  return simulate_with<Model, dop853_stages>(system, y0, options, sink, log);
+}
+
+// Without an event log; the sink may take (t, y) or (t, y, u).
 template <class Model, class Sink>
 run_result simulate(const lagrangian_system<Model>& system,
                     const typename lagrangian_system<Model>::vector& y0, const run_options& options,
                     Sink&& sink) {
-  if (options.integration == method::dopri5)
-    return simulate_with<Model, dopri5_stages>(system, y0, options, sink);
-  return simulate_with<Model, dop853_stages>(system, y0, options, sink);
+  auto adapted = [&](double t, const auto& y, const auto& u) {
+    if constexpr (std::is_invocable_v<Sink&, double, decltype(y), decltype(u)>) sink(t, y, u);
+    else sink(t, y);
+  };
+  return simulate(system, y0, options, adapted, [](const auto&) {});
 }
 
 }  // namespace elgen::runtime

@@ -1,0 +1,204 @@
+#include "events.hpp"
+
+#include <sstream>
+
+#include "model_error.hpp"
+#include "printer.hpp"
+
+namespace elgen {
+namespace {
+
+std::string text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
+
+// Solves M x = b symbolically (n <= 3), or returns nothing.
+std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
+  const std::size_t n = M.rows();
+  if (n > 3) return std::nullopt;
+  const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
+  if (GiNaC::normal(det).is_zero()) return std::nullopt;
+  std::vector<GiNaC::ex> x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    GiNaC::matrix Mk = M;
+    for (std::size_t i = 0; i < n; ++i) Mk(i, k) = b[i];
+    x[k] = GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det);
+  }
+  return x;
+}
+
+// The first term of `e` (expanded) that contains any of `symbols`.
+std::string offending_term(const GiNaC::ex& e, const std::vector<GiNaC::ex>& symbols) {
+  const GiNaC::ex x = GiNaC::expand(e);
+  auto has_any = [&](const GiNaC::ex& t) {
+    for (const auto& s : symbols)
+      if (t.has(s)) return true;
+    return false;
+  };
+  if (GiNaC::is_a<GiNaC::add>(x)) {
+    std::string best;
+    for (std::size_t i = 0; i < x.nops(); ++i)
+      if (has_any(x.op(i))) {
+        const std::string t = text(x.op(i));
+        if (best.empty() || t < best) best = t;
+      }
+    return best;
+  }
+  return text(x);
+}
+
+}  // namespace
+
+events_derivation derive_events(const model& m, const derivation& d) {
+  events_derivation out;
+  const std::size_t n = m.n(), nc = m.controls.size();
+  out.coupling = GiNaC::matrix(n, nc);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t c = 0; c < nc; ++c)
+      out.coupling(i, c) = simplify_trigonometry(m.lagrangian.diff(m.coordinates[i].q_dot).diff(m.controls[c].u_dot));
+
+  for (const event& ev : m.events) {
+    event_derivation ed;
+    const std::string item = "event '" + ev.name + "'";
+    ed.guard_rate = simplify_trigonometry(total_time_derivative(m, ev.guard));
+    for (const auto& c : m.coordinates) ed.guard_gradient.push_back(simplify_trigonometry(ev.guard.diff(c.q)));
+
+    // Values of the set controls after the event (expressions of the pre-event state).
+    std::vector<GiNaC::ex> u_after;
+    for (const auto& c : m.controls) u_after.push_back(c.u);
+    for (const auto& [k, value] : ev.set) u_after[k] = value;
+
+    if (!ev.set.empty()) {
+      // Boundedness of dL/dq (and of the forces) during the move.
+      std::vector<GiNaC::ex> moved_rates;
+      for (const auto& [k, value] : ev.set) moved_rates.push_back(m.controls[k].u_dot);
+      bool coupled = false;
+      for (const auto& [k, value] : ev.set)
+        for (std::size_t i = 0; i < n; ++i) coupled = coupled || !out.coupling(i, k).is_zero();
+      ed.configuration_jumps = coupled;
+      // During the move q_dot = w − A^-1 B u_dot with w bounded: substitute and look for u_dot.
+      GiNaC::exmap during;
+      std::vector<GiNaC::ex> unbounded = moved_rates;
+      if (coupled) {
+        std::vector<GiNaC::ex> Bu(n, GiNaC::ex(0));
+        for (std::size_t i = 0; i < n; ++i)
+          for (const auto& [k, value] : ev.set) Bu[i] += out.coupling(i, k) * m.controls[k].u_dot;
+        const auto drift = solve_symbolic(d.mass_matrix, Bu);
+        if (drift) {
+          for (std::size_t i = 0; i < n; ++i) during[m.coordinates[i].q_dot] = m.coordinates[i].q_dot - (*drift)[i];
+        } else {
+          for (const auto& c : m.coordinates) unbounded.push_back(c.q_dot);  // sufficient check
+        }
+      }
+      auto check_bounded = [&](const GiNaC::ex& e, const std::string& what) {
+        const GiNaC::ex x = GiNaC::normal(e.subs(during));
+        for (const auto& s : unbounded) {
+          if (!x.has(s)) continue;
+          std::string moved;
+          for (std::size_t j = 0; j < ev.set.size(); ++j)
+            moved += (j ? ", '" : "'") + m.controls[ev.set[j].first].name + "'";
+          throw model_error(
+              m.file, ev.line, item,
+              what + " contains " + offending_term(e.subs(during), unbounded) +
+                  ", which is unbounded during a sudden move of " + moved +
+                  ": the jump condition [dL/dq_dot] = 0 does not hold; use an explicit 'reset' "
+                  "or a finite-time move");
+        }
+      };
+      for (std::size_t i = 0; i < n; ++i) {
+        check_bounded(m.lagrangian.diff(m.coordinates[i].q), "dL/d" + m.coordinates[i].name);
+        check_bounded(m.generalized_forces[i], "the force on " + m.coordinates[i].name);
+        check_bounded(m.dissipation.diff(m.coordinates[i].q_dot), "dD/d" + m.coordinates[i].name + "_dot");
+      }
+
+      // Configuration after the move.
+      ed.q_after.clear();
+      for (const auto& c : m.coordinates) ed.q_after.push_back(c.q);
+      if (coupled) {
+        // dq/ds along u(s) = u- + s (u+ − u-), s in [0, 1]: −A^-1 B Δu.
+        // Δu as placeholders, so that the path substitution below leaves them alone.
+        GiNaC::realsymbol s("s_");
+        std::vector<GiNaC::realsymbol> delta(nc);
+        GiNaC::exmap deltas;
+        for (const auto& [k, value] : ev.set) deltas[delta[k]] = value - m.controls[k].u;
+        std::vector<GiNaC::ex> rhs(n, GiNaC::ex(0));
+        for (std::size_t i = 0; i < n; ++i)
+          for (const auto& [k, value] : ev.set) rhs[i] -= out.coupling(i, k) * delta[k];
+        auto rate = solve_symbolic(d.mass_matrix, rhs);
+        bool depends_on_q = !rate.has_value();
+        if (rate)
+          for (const auto& r : *rate)
+            for (const auto& c : m.coordinates) depends_on_q = depends_on_q || r.has(c.q);
+        if (!depends_on_q) {
+          GiNaC::exmap path;
+          for (const auto& [k, value] : ev.set) path[m.controls[k].u] = m.controls[k].u + s * delta[k];
+          for (std::size_t i = 0; i < n && ed.closed_form; ++i) {
+            const GiNaC::ex integrand = (*rate)[i].subs(path);
+            const GiNaC::ex integral = GiNaC::integral(s, 0, 1, integrand).eval_integ();
+            if (GiNaC::is_a<GiNaC::integral>(integral) || integral.has(s)) ed.closed_form = false;
+            else ed.q_after[i] = m.coordinates[i].q + simplify_trigonometry(GiNaC::normal(integral.subs(deltas)));
+          }
+        } else {
+          ed.closed_form = false;
+        }
+        if (!ed.closed_form)
+          ed.notes.push_back("the configuration after the move comes from a quadrature of dq/du = -M^-1 B in the runtime");
+      }
+      // Velocities after the move, for display: A(q+, u+)^-1 (p- − c(q+, u+)).
+      GiNaC::exmap after;
+      for (std::size_t c = 0; c < nc; ++c) after[m.controls[c].u] = u_after[c];
+      if (ed.closed_form)
+        for (std::size_t i = 0; i < n; ++i) after[m.coordinates[i].q] = ed.q_after[i];
+      GiNaC::exmap rest;
+      for (const auto& c : m.coordinates) rest[c.q_dot] = 0;
+      std::vector<GiNaC::ex> rhs;
+      for (std::size_t i = 0; i < n; ++i)
+        rhs.push_back(d.momenta[i] - d.momenta[i].subs(rest).subs(after, GiNaC::subs_options::no_pattern));
+      GiNaC::matrix A(n, n);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j) A(i, j) = d.mass_matrix(i, j).subs(after, GiNaC::subs_options::no_pattern);
+      for (const auto& [k, value] : ev.set) ed.jump.emplace_back(m.controls[k].name, value);
+      if (ed.closed_form)
+        for (std::size_t i = 0; i < n; ++i)
+          if (!ed.q_after[i].is_equal(m.coordinates[i].q)) ed.jump.emplace_back(m.coordinates[i].name, ed.q_after[i]);
+      if (ed.closed_form) {
+        if (const auto v = solve_symbolic(A, rhs)) {
+          for (std::size_t i = 0; i < n; ++i) {
+            const GiNaC::ex vi = simplify_trigonometry(GiNaC::normal((*v)[i]));
+            if (!GiNaC::normal(vi - m.coordinates[i].q_dot).is_zero())
+              ed.jump.emplace_back(m.coordinates[i].name + "_dot", vi);
+          }
+        } else {
+          ed.notes.push_back("the velocities after the move solve M(q+, u+) q_dot+ = p- - c(q+, u+)");
+        }
+      }
+    }
+    if (ev.has_impact) {
+      // q_dot+ = q_dot- − (1+e) (G q_dot-) M^-1 G^T / (G M^-1 G^T)
+      const auto MiG = solve_symbolic(d.mass_matrix, ed.guard_gradient);
+      if (MiG) {
+        GiNaC::ex GMiG = 0, Gv = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          GMiG += ed.guard_gradient[i] * (*MiG)[i];
+          Gv += ed.guard_gradient[i] * m.coordinates[i].q_dot;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+          const GiNaC::ex vi = GiNaC::normal(m.coordinates[i].q_dot - (1 + ev.restitution) * Gv * (*MiG)[i] / GMiG);
+          if (!GiNaC::normal(vi - m.coordinates[i].q_dot).is_zero())
+            ed.jump.emplace_back(m.coordinates[i].name + "_dot", vi);
+        }
+      } else {
+        ed.notes.push_back("impact: q_dot+ = q_dot- - (1+e) (G q_dot-) M^-1 G^T / (G M^-1 G^T), G = dg/dq");
+      }
+    }
+    for (const auto& [k, value] : ev.reset) {
+      const std::string name = k < n ? m.coordinates[k].name : m.coordinates[k - n].name + "_dot";
+      bool replaced = false;
+      for (auto& [var, expr] : ed.jump)
+        if (var == name) expr = value, replaced = true;
+      if (!replaced) ed.jump.emplace_back(name, value);
+    }
+    out.events.push_back(std::move(ed));
+  }
+  return out;
+}
+
+}  // namespace elgen
