@@ -18,6 +18,12 @@ foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
   list(APPEND all_models elgen_model_${name})
 endforeach()
 
+# Models only the tests use, generated into the build tree like the shipped ones.
+foreach(name clock reverser)
+  elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+endforeach()
+
 elgen_add_test(expression_test SOURCES expression_test.cpp LIBS elgen::core)
 elgen_add_test(model_test SOURCES model_test.cpp LIBS elgen::core)
 elgen_add_test(printer_test SOURCES printer_test.cpp LIBS elgen::core)
@@ -27,6 +33,8 @@ elgen_add_test(codegen_test SOURCES codegen_test.cpp LIBS elgen::core elgen::run
 elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime)
 elgen_add_test(physics_test SOURCES physics_test.cpp LIBS elgen::core elgen::runtime ${all_models})
 elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime elgen_model_orthogonal_pendulum elgen_model_planar_chain)
+elgen_add_test(events_test SOURCES events_test.cpp
+  LIBS elgen::core elgen::runtime test_model_clock test_model_reverser ${all_models})
 elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")

@@ -82,7 +82,9 @@ TEST(elsim_cli, lists_every_shipped_model) {
   const auto r = run(elsim + " --list");
   EXPECT_EQ(r.status, 0);
   for (const char* m : {"simple_pendulum", "double_pendulum", "spherical_pendulum",
-                        "damped_driven_pendulum", "planar_chain", "orthogonal_pendulum"})
+                        "damped_driven_pendulum", "planar_chain", "orthogonal_pendulum",
+                        "seated_swing", "standing_swing", "furze_pivot", "furze_pivot_impact",
+                        "bouncing_ball", "double_pendulum_wall"})
     EXPECT_THAT(r.output, HasSubstr(m));
 }
 
@@ -135,6 +137,44 @@ TEST(elsim_cli, bad_arguments_get_clear_messages) {
     EXPECT_NE(r.status, 0) << c.args;
     EXPECT_THAT(r.output, HasSubstr(c.message)) << c.args;
   }
+}
+
+TEST(elsim_cli, writes_the_event_log) {
+  const std::string events = temp_path("events.csv"), traj = temp_path("traj3.csv");
+  const auto r = run(elsim + " seated_swing --t-end 4 --output " + traj + " --events " + events);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(read_file(events));
+  std::string header, first;
+  std::getline(lines, header);
+  std::getline(lines, first);
+  EXPECT_EQ(header, "index,time,event,energy_before,energy_after,theta,theta_dot,phi,theta_before,"
+                    "theta_dot_before,phi_before");
+  EXPECT_THAT(first, ::testing::StartsWith("1,"));
+  EXPECT_THAT(first, HasSubstr(",sit_up,"));
+  EXPECT_THAT(read_file(traj), ::testing::StartsWith("time,theta,theta_dot,phi,energy,tension\n"));
+}
+
+TEST(elsim_cli, max_events_stops_with_a_message_and_keeps_the_output) {
+  const std::string traj = temp_path("traj4.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 3 --max-events 2 --output " + traj);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_THAT(r.output, HasSubstr("the run stopped: more than --max-events = 2 events"));
+  EXPECT_THAT(read_file(traj), HasSubstr("\n0.5,"));  // rows up to the stop are kept
+}
+
+TEST(elsim_cli, impacts_accumulating_at_a_zeno_point_stop_with_a_message) {
+  // The bouncing ball reaches its Zeno point near t = 4.07: the run stops there, on the floor.
+  const std::string traj = temp_path("traj5.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 5 --output " + traj);
+  EXPECT_EQ(r.status, 3);
+  EXPECT_THAT(r.output, ::testing::AnyOf(HasSubstr("(a Zeno point)"),
+                                         HasSubstr("events come faster than the integrator can resolve")));
+  std::istringstream lines(read_file(traj));
+  std::string line, last;
+  while (std::getline(lines, line)) last = line;
+  EXPECT_THAT(last, ::testing::StartsWith("4.06578556307"));
+  const double z = std::stod(last.substr(last.find(',') + 1));
+  EXPECT_GT(z, -1e-12);  // not through the floor
 }
 
 TEST(elsim_cli, a_singular_start_stops_with_a_message) {

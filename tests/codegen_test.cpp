@@ -1,5 +1,6 @@
 // Generated C++ of every shipped model against GiNaC's evaluation of the derived expressions.
 #include "codegen.hpp"
+#include "events.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,7 +9,13 @@
 #include <cln/real.h>
 #include <cln/rational.h>
 
+#include "bouncing_ball.hpp"
 #include "damped_driven_pendulum.hpp"
+#include "double_pendulum_wall.hpp"
+#include "furze_pivot.hpp"
+#include "furze_pivot_impact.hpp"
+#include "seated_swing.hpp"
+#include "standing_swing.hpp"
 #include "double_pendulum.hpp"
 #include "orthogonal_pendulum.hpp"
 #include "planar_chain.hpp"
@@ -33,6 +40,7 @@ void compare_with_ginac(int points = 40) {
   precision_guard digits(40);
   const model m = read_model(model_path(Model::name));
   const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
   constexpr std::size_t n = Model::n_coordinates;
   static_assert(Model::n_state == 2 * n);
   ASSERT_EQ(m.n(), n);
@@ -99,6 +107,37 @@ void compare_with_ginac(int points = 40) {
       Model::accelerations(t, y.data(), u.data(), p.data(), qdd.data());
       check("accelerations", qdd.data(), *d.accelerations);
     }
+    if constexpr (Model::n_events > 0) {
+      // Guards, their rates (with random accelerations) and the closed-form jump maps.
+      std::array<double, Model::n_events> g{}, rate{};
+      std::array<double, Model::n_state> dydt{};
+      for (std::size_t k = 0; k < n; ++k) {
+        dydt[k] = y[n + k];
+        dydt[n + k] = speed(rng);
+        at[m.coordinates[k].q_ddot] = exact(dydt[n + k]);
+      }
+      Model::guards(t, y.data(), u.data(), p.data(), g.data());
+      Model::guard_rates(t, y.data(), u.data(), p.data(), dydt.data(), rate.data());
+      std::vector<GiNaC::ex> guards, rates;
+      for (std::size_t k = 0; k < Model::n_events; ++k) {
+        guards.push_back(m.events[k].guard);
+        rates.push_back(e.events[k].guard_rate);
+      }
+      check("guards", g.data(), guards);
+      check("guard_rates", rate.data(), rates);
+      for (std::size_t k = 0; k < Model::n_events; ++k) {
+        if (Model::event_configuration_jumps[k] && Model::event_configuration_closed_form[k]) {
+          std::array<double, n> q{};
+          Model::event_configuration(k, t, y.data(), u.data(), p.data(), q.data());
+          check("event_configuration", q.data(), e.events[k].q_after);
+        }
+        if (Model::event_has_impact[k]) {
+          std::array<double, n> G{};
+          Model::guard_gradient(k, t, y.data(), u.data(), p.data(), G.data());
+          check("guard_gradient", G.data(), e.events[k].guard_gradient);
+        }
+      }
+    }
     if constexpr (Model::n_outputs > 0) {
       std::array<double, Model::n_outputs> out{};
       Model::outputs(t, y.data(), u.data(), p.data(), out.data());
@@ -120,6 +159,15 @@ TEST(generated_code, damped_driven_pendulum_agrees_with_ginac) {
 TEST(generated_code, planar_chain_agrees_with_ginac) { compare_with_ginac<models::planar_chain>(); }
 TEST(generated_code, orthogonal_pendulum_agrees_with_ginac) {
   compare_with_ginac<models::orthogonal_pendulum>();
+}
+
+TEST(generated_code, bouncing_ball_agrees_with_ginac) { compare_with_ginac<models::bouncing_ball>(); }
+TEST(generated_code, seated_swing_agrees_with_ginac) { compare_with_ginac<models::seated_swing>(); }
+TEST(generated_code, standing_swing_agrees_with_ginac) { compare_with_ginac<models::standing_swing>(); }
+TEST(generated_code, furze_pivot_agrees_with_ginac) { compare_with_ginac<models::furze_pivot>(); }
+TEST(generated_code, furze_pivot_impact_agrees_with_ginac) { compare_with_ginac<models::furze_pivot_impact>(); }
+TEST(generated_code, double_pendulum_wall_agrees_with_ginac) {
+  compare_with_ginac<models::double_pendulum_wall>();
 }
 
 TEST(generated_code, exposes_names_and_defaults) {

@@ -47,8 +47,8 @@ struct run_options {
   method integration = method::dop853;
   integrator_options integrator;
   std::size_t max_events = 1'000'000;
-  // An event storm: this many consecutive events less than a few ulps apart in time.
-  std::size_t storm_events = 50;
+  // An event storm: this many consecutive events less than 1000 ulps of t apart.
+  std::size_t storm_events = 20;
 };
 
 struct run_result {
@@ -395,7 +395,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             vector at_rest = vector::Zero();
             at_rest.template head<n>() = q_after;
             Model::momenta(te, at_rest.data(), u_after.data(), system.p.data(), c_after.data());
-            Eigen::Matrix<double, n, n> M;
+            Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
             Model::mass_matrix(te, at_rest.data(), u_after.data(), system.p.data(), M.data());
             Eigen::Matrix<double, n, 1> rhs;
             for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
@@ -404,18 +404,50 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           }
           if (Model::event_has_impact[k]) {
             // Newton's law along G = dg/dq: q_dot+ = q_dot- − (1+e)(G q_dot-) M^-1 G^T / (G M^-1 G^T).
-            Eigen::Matrix<double, n, 1> G;
+            Eigen::Matrix<double, n, 1> G = Eigen::Matrix<double, n, 1>::Zero();
             Model::guard_gradient(k, te, after.data(), u_after.data(), system.p.data(), G.data());
             const double e = Model::event_restitution(k, te, after.data(), u_after.data(), system.p.data());
-            Eigen::Matrix<double, n, n> M;
+            Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
             Model::mass_matrix(te, after.data(), u_after.data(), system.p.data(), M.data());
             const Eigen::Matrix<double, n, 1> w = M.ldlt().solve(G);
             const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
+            if (!(from * G.dot(v) < 0)) {
+              // The normal velocity vanished or points away: impacts have accumulated (a Zeno
+              // point); applying Newton's law would send the body through the stop.
+              result.status = outcome::event_storm;
+              std::ostringstream m;
+              m.precision(17);
+              m << "impacts of '" << Model::event_names[k] << "' accumulate at t = " << te
+                << ": the normal velocity " << G.dot(v)
+                << " no longer approaches the stop (a Zeno point); the run stops here";
+              result.message = m.str();
+              stopped = true;
+              break;
+            }
             after.template tail<n>() = v - (1 + e) * G.dot(v) / G.dot(w) * w;
           }
           if (Model::event_has_reset[k])
             Model::event_reset(k, te, state.data(), system.u.data(), system.p.data(), after.data());
           system.u = u_after;
+          if ((Model::event_has_reset[k] || Model::event_has_impact[k]) && dir != 0) {
+            // A stop (reset or impact with a direction) must send the motion back: if the state
+            // it produced goes on through the guard, impacts have accumulated (a Zeno point) and
+            // integrating on would pass through the stop.
+            std::array<double, K> g_after{}, r_after{};
+            engine.guards(te, after, g_after);
+            engine.rates(te, after, r_after);
+            if (detail::event_engine<Model>::side_of(g_after[k], r_after[k], te) == -from) {
+              result.status = outcome::event_storm;
+              std::ostringstream m;
+              m.precision(17);
+              m << "after '" << Model::event_names[k] << "' at t = " << te
+                << " the motion goes on through its guard: impacts accumulate here (a Zeno point); "
+                   "the run stops rather than pass through the stop";
+              result.message = m.str();
+              stopped = true;
+              break;
+            }
+          }
           rec.y_after = after;
           rec.u_after = u_after;
           rec.energy_after = system.energy(te, after);
@@ -423,12 +455,12 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           changed = changed || !Model::event_is_observer[k];
           log(rec);
           // Storms and limits.
-          if (te - last_event_time <= window) {
+          if (te - last_event_time <= 125 * window) {
             if (++storm_run >= options.storm_events) {
               result.status = outcome::event_storm;
               std::ostringstream m;
               m.precision(17);
-              m << options.storm_events << " events within a few ulps of t = " << te
+              m << options.storm_events << " events less than 1000 ulps apart up to t = " << te
                 << ": events come faster than the integrator can resolve (last: " << Model::event_names[k] << ")";
               result.message = m.str();
               stopped = true;

@@ -1,0 +1,330 @@
+// Events: location, order, directions, conditions, grazing, terminal events, the jump
+// conditions of sudden control moves and derived impacts, against closed forms.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bouncing_ball.hpp"
+#include "clock.hpp"
+#include "double_pendulum_wall.hpp"
+#include "elgen/runtime/simulation.hpp"
+#include "events.hpp"
+#include "expression.hpp"
+#include "model_error.hpp"
+#include "reverser.hpp"
+#include "seated_swing.hpp"
+#include "standing_swing.hpp"
+
+using namespace elgen::runtime;
+namespace models = elgen::models;
+using ::testing::HasSubstr;
+
+namespace {
+
+template <class Model>
+struct run_log {
+  using vector = typename lagrangian_system<Model>::vector;
+  run_result result;
+  std::vector<event_record<Model>> events;
+  std::vector<std::pair<double, vector>> rows;
+};
+
+template <class Model>
+run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0,
+                   run_options o) {
+  run_log<Model> out;
+  out.result = simulate(
+      s, y0, o, [&](double t, const auto& y, const auto&) { out.rows.emplace_back(t, y); },
+      [&](const event_record<Model>& e) { out.events.push_back(e); });
+  return out;
+}
+
+template <class Model>
+typename lagrangian_system<Model>::vector default_state() {
+  typename lagrangian_system<Model>::vector y;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
+  return y;
+}
+
+// Event times located to a few ulps of t.
+bool within_ulps(double t, double expected, double ulps = 8) {
+  return std::abs(t - expected) <= ulps * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(expected));
+}
+
+}  // namespace
+
+TEST(events, every_crossing_in_order_with_directions_conditions_and_touches) {
+  using clock = models::clock;
+  const lagrangian_system<clock> s;
+  run_options o;
+  o.t_end = 2.0;
+  o.sample_dt = 0.05;
+  o.integrator.fixed_step = 0.25;  // x(t) = t; step boundaries at 0.25, 0.5, ...
+  const auto log = run(s, default_state<clock>(), o);
+  struct expected {
+    const char* label;
+    double time;
+  };
+  const std::vector<expected> want = {
+      {"double", 0.3},        {"double", 0.301},       // twice inside one step
+      {"grazing:touch", 0.4},                          // touched, not applied
+      {"boundary", 0.5},                               // exactly at a step boundary
+      {"first_of_two", 0.6},  {"second_of_two", 0.7},  // two guards in one step
+      {"same_a", 1.0},        {"same_b", 1.0},         // simultaneous: file order
+      {"stop", 1.2},                                   // terminal
+  };
+  ASSERT_EQ(log.events.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(log.events[i].label, want[i].label) << i;
+    EXPECT_TRUE(within_ulps(log.events[i].time, want[i].time)) << want[i].label << " at " << log.events[i].time;
+    EXPECT_EQ(log.events[i].index, i + 1);
+  }
+  EXPECT_EQ(log.result.status, outcome::terminal_event);
+  EXPECT_THAT(log.result.message, HasSubstr("terminal event 'stop'"));
+  EXPECT_TRUE(within_ulps(log.result.t_stop, 1.2));
+  // The touch was not applied and 'blocked', 'wrong_way' did not fire: x = t throughout.
+  for (const auto& [t, y] : log.rows) {
+    EXPECT_NEAR(y[0], t, 1e-14);
+    EXPECT_DOUBLE_EQ(y[1], 1.0);
+  }
+  EXPECT_TRUE(within_ulps(log.rows.back().first, 1.2));  // the last row is where it stopped
+}
+
+TEST(events, the_same_crossings_with_adaptive_steps) {
+  using clock = models::clock;
+  const lagrangian_system<clock> s;
+  run_options o;
+  o.t_end = 2.0;
+  const auto log = run(s, default_state<clock>(), o);
+  std::vector<std::string> labels;
+  for (const auto& e : log.events) labels.push_back(e.label);
+  EXPECT_EQ(labels, (std::vector<std::string>{"double", "double", "grazing:touch", "boundary", "first_of_two",
+                                              "second_of_two", "same_a", "same_b", "stop"}));
+}
+
+TEST(events, an_event_does_not_refire_on_the_state_its_reset_produced) {
+  using rev = models::reverser;
+  const lagrangian_system<rev> s;
+  run_options o;
+  o.t_end = 3.0;
+  const auto log = run(s, default_state<rev>(), o);
+  ASSERT_EQ(log.events.size(), 1u);
+  EXPECT_TRUE(within_ulps(log.events[0].time, 1.0));
+  EXPECT_DOUBLE_EQ(log.events[0].y_after[1], -1.0);
+  EXPECT_NEAR(log.rows.back().second[0], -1.0, 1e-12);  // x(3) = 1 − (3 − 1)
+}
+
+TEST(events, max_events_stops_the_run_and_keeps_the_output) {
+  using ball = models::bouncing_ball;
+  const lagrangian_system<ball> s;
+  run_options o;
+  o.t_end = 3.0;
+  o.max_events = 3;
+  const auto log = run(s, default_state<ball>(), o);
+  EXPECT_EQ(log.result.status, outcome::too_many_events);
+  EXPECT_THAT(log.result.message, HasSubstr("more than --max-events = 3"));
+  EXPECT_EQ(log.events.size(), 3u);
+  EXPECT_DOUBLE_EQ(log.rows.back().first, log.events.back().time);
+}
+
+TEST(events, bouncing_ball_impacts_follow_the_closed_form) {
+  using ball = models::bouncing_ball;
+  const lagrangian_system<ball> s;
+  const double g = s.p[0], e = s.p[2], h0 = ball::default_state[0];
+  const double v1 = std::sqrt(2 * g * h0);
+  std::vector<double> times{std::sqrt(2 * h0 / g)}, speeds{e * v1};
+  for (int k = 1; k < 20; ++k) {
+    times.push_back(times.back() + 2 * speeds.back() / g);
+    speeds.push_back(e * speeds.back());
+  }
+  run_options o;
+  o.t_end = times.back() + 0.01;
+  o.integrator.rtol = o.integrator.atol = 1e-13;
+  const auto log = run(s, default_state<ball>(), o);
+  ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+  ASSERT_EQ(log.events.size(), 20u);
+  for (std::size_t k = 0; k < 20; ++k) {
+    EXPECT_NEAR(log.events[k].time / times[k], 1.0, 1e-12) << "impact " << k + 1;
+    const double height = log.events[k].y_after[1] * log.events[k].y_after[1] / (2 * g);  // apex after it
+    const double expected = speeds[k] * speeds[k] / (2 * g);
+    EXPECT_NEAR(height / expected, 1.0, 1e-12) << "height after impact " << k + 1;
+    EXPECT_LT(std::abs(log.events[k].y_before[0]), 1e-12);  // on the floor
+  }
+}
+
+TEST(events, seated_swing_gains_a2_over_l2_plus_a2_phi_star_each_half_swing) {
+  using sw = models::seated_swing;
+  const lagrangian_system<sw> s;
+  const double l = s.p[2], a = s.p[3], phi_star = s.p[4];
+  const double gain = a * a / (l * l + a * a) * phi_star;  // (3.5)
+  // From the generated jump map.
+  const double y[2] = {0.3, 0.0}, u0[1] = {0.0};
+  double q[1] = {0};
+  sw::event_configuration(0, 0.0, y, u0, s.p.data(), q);  // lean_back: phi 0 -> phi_star
+  EXPECT_NEAR(q[0] - 0.3, gain, 1e-15);
+  // From a simulation: the amplitude after each move grows by the gain.
+  run_options o;
+  o.t_end = 16.0;
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<sw>(), o);
+  ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+  std::vector<double> amplitudes;
+  for (const auto& e : log.events)
+    if (e.u_after[0] != e.u_before[0]) amplitudes.push_back(std::abs(e.y_after[0]));
+  ASSERT_GE(amplitudes.size(), 6u);
+  for (std::size_t k = 1; k < amplitudes.size(); ++k)
+    EXPECT_NEAR(amplitudes[k] - amplitudes[k - 1], gain, 1e-10) << "half swing " << k;
+  // Between moves the velocity is continuous at the turning points (p = 0 before and after).
+  for (const auto& e : log.events) EXPECT_LT(std::abs(e.y_after[1]), 1e-12);
+}
+
+TEST(events, standing_swing_amplitudes_follow_4_5) {
+  using st = models::standing_swing;
+  const lagrangian_system<st> s;
+  const double l = s.p[2], h = s.p[3], alpha = s.p[4];
+  const double ratio3 = std::pow((l - alpha * h) / (l - h), 3);
+  run_options o;
+  o.t_end = 12.0;
+  o.integrator.rtol = o.integrator.atol = 1e-13;
+  const auto log = run(s, default_state<st>(), o);
+  ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+  std::vector<double> amplitudes{st::default_state[0]};
+  for (const auto& e : log.events)
+    if (e.label == "squat") amplitudes.push_back(std::abs(e.y_before[0]));
+  ASSERT_GE(amplitudes.size(), 5u);
+  for (std::size_t k = 1; k < amplitudes.size(); ++k)
+    EXPECT_NEAR((1 - std::cos(amplitudes[k])) / (ratio3 * (1 - std::cos(amplitudes[k - 1]))), 1.0, 1e-9)
+        << "half swing " << k;
+  // (4.4) at every stand-up: theta_dot+ = (L_sq/L_st)^2 theta_dot-.
+  for (const auto& e : log.events) {
+    if (e.label == "stand") {
+      EXPECT_NEAR(e.y_after[1] / e.y_before[1], std::pow((l - alpha * h) / (l - h), 2), 1e-12);
+    }
+  }
+}
+
+TEST(events, standing_swing_turnover_threshold_4_6_is_bracketed) {
+  using st = models::standing_swing;
+  const double l = st::default_parameters[2], alpha = 0.5;
+  const double c = std::pow(2.0, -1.0 / 3.0);
+  const double h_critical = (1 - c) / (1 - c * alpha) * l;  // (4.6)
+  // From the widest swing the rope allows (theta = pi/2 at rest, squatting), one half swing
+  // reaches the top exactly when h passes the threshold.
+  auto reaches_top = [&](double h) {
+    lagrangian_system<st> s;
+    s.p[3] = h;
+    s.p[4] = alpha;
+    s.u[0] = l - alpha * h;
+    lagrangian_system<st>::vector y0(M_PI / 2, 0.0);
+    run_options o;
+    o.t_end = 8.0;
+    o.sample_dt = 0.001;
+    o.integrator.rtol = o.integrator.atol = 1e-12;
+    const auto log = run(s, y0, o);
+    double first_turn = o.t_end;
+    for (const auto& e : log.events)
+      if (e.label == "squat") {
+        first_turn = e.time;
+        break;
+      }
+    for (const auto& [t, y] : log.rows)
+      if (t <= first_turn && y[0] < -M_PI) return true;
+    return false;
+  };
+  EXPECT_FALSE(reaches_top(h_critical * (1 - 1e-3)));
+  EXPECT_TRUE(reaches_top(h_critical * (1 + 1e-3)));
+}
+
+namespace {
+
+// G = d(x2 − d)/dq for the double pendulum against the wall, by hand.
+Eigen::Vector2d wall_gradient(const Eigen::Vector4d& y, double l1, double l2) {
+  return {l1 * std::cos(y[0]), l2 * std::cos(y[1])};
+}
+
+}  // namespace
+
+TEST(events, derived_impact_conserves_energy_when_elastic) {
+  using dw = models::double_pendulum_wall;
+  lagrangian_system<dw> s;
+  s.p[6] = 1.0;  // e = 1
+  run_options o;
+  o.t_end = 10.0;
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<dw>(), o);
+  ASSERT_GE(log.events.size(), 2u);
+  for (const auto& e : log.events) {
+    EXPECT_NEAR(e.energy_after / e.energy_before, 1.0, 1e-12);
+    // and the normal velocity is reversed: the lower mass leaves the wall.
+    const Eigen::Vector2d G = wall_gradient(e.y_after, s.p[3], s.p[4]);
+    EXPECT_NEAR(G.dot(e.y_after.tail<2>()) / G.dot(e.y_before.tail<2>()), -1.0, 1e-12);
+  }
+}
+
+TEST(events, derived_impact_loses_the_predicted_energy_and_keeps_the_orthogonal_momentum) {
+  using dw = models::double_pendulum_wall;
+  const lagrangian_system<dw> s;
+  const double e = s.p[6], l1 = s.p[3], l2 = s.p[4];
+  run_options o;
+  o.t_end = 10.0;
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<dw>(), o);
+  ASSERT_GE(log.events.size(), 1u);
+  for (const auto& ev : log.events) {
+    const Eigen::Vector4d before = ev.y_before, after = ev.y_after;
+    Eigen::Matrix2d M;
+    dw::mass_matrix(ev.time, before.data(), nullptr, s.p.data(), M.data());
+    const Eigen::Vector2d G = wall_gradient(before, l1, l2), v = before.tail<2>(), w = after.tail<2>();
+    // Kinetic energy lost by a Newton impact: (1 − e²)/2 (G v)² / (G M^-1 G^T).
+    const double predicted = (1 - e * e) / 2 * std::pow(G.dot(v), 2) / G.dot(M.inverse() * G);
+    EXPECT_NEAR((ev.energy_before - ev.energy_after) / predicted, 1.0, 1e-10);
+    // The normal velocity is reversed and scaled by e.
+    EXPECT_NEAR(G.dot(w) / G.dot(v), -e, 1e-12);
+    // The momentum change M (w − v) is along G: no component orthogonal to it.
+    const Eigen::Vector2d dp = M * (w - v), orthogonal(G[1], -G[0]);
+    EXPECT_LT(std::abs(orthogonal.dot(dp)), 1e-12 * (M * v).norm());
+    // The configuration does not jump.
+    EXPECT_EQ(after.head<2>(), before.head<2>());
+  }
+}
+
+TEST(events, a_move_that_makes_dL_dq_unbounded_is_refused) {
+  const std::string text = R"toml(name = "m"
+[coordinates]
+theta = 0.1
+[controls]
+phi = 0
+[lagrangian]
+L = "1/2*theta_dot^2 + theta*theta_dot*phi_dot + 1/2*phi_dot^2 - 1/2*theta^2"
+[[event]]
+name = "move"
+when = "theta"
+set = { phi = "1" }
+)toml";
+  const elgen::model m = elgen::parse_model(text, "models/m.toml");
+  const elgen::derivation d = elgen::derive(m);
+  try {
+    elgen::derive_events(m, d);
+    FAIL() << "the model was accepted";
+  } catch (const elgen::model_error& e) {
+    EXPECT_THAT(std::string(e.what()),
+                ::testing::AllOf(HasSubstr("models/m.toml:8: event 'move': dL/dtheta contains "),
+                                 HasSubstr("phi_dot"),
+                                 HasSubstr("unbounded during a sudden move of 'phi'"),
+                                 HasSubstr("use an explicit 'reset' or a finite-time move")));
+  }
+}
+
+TEST(events, a_move_with_a_bounded_dL_dq_is_accepted_with_its_jump) {
+  // The seated swing's derived jump map is (3.5) with momentum continuity.
+  const elgen::model m = elgen::read_model(std::string(ELGEN_MODELS_DIR) + "/seated_swing.toml");
+  const elgen::derivation d = elgen::derive(m);
+  const elgen::events_derivation e = elgen::derive_events(m, d);
+  ASSERT_EQ(e.events.size(), 2u);
+  EXPECT_TRUE(e.events[0].configuration_jumps);
+  EXPECT_TRUE(e.events[0].closed_form);
+  const GiNaC::ex expected = elgen::parse_expression("theta + a^2/(l^2+a^2)*(phi_star - phi)", m.table);
+  EXPECT_TRUE(GiNaC::normal(e.events[0].q_after[0] - expected).is_zero()) << e.events[0].q_after[0];
+}
