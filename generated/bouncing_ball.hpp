@@ -58,6 +58,13 @@ struct bouncing_ball {
     f_[0] = -g*m;
   }
 
+  // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
+  static void forcing_moving(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* f_) {
+    const double g = p_[0];
+    const double m = p_[1];
+    f_[0] = -g*m;
+  }
+
   // Accelerations q_ddot = M^-1 f in closed form.
   static void accelerations(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double g = p_[0];
@@ -95,6 +102,7 @@ struct bouncing_ball {
   static constexpr std::array<bool, n_events> event_configuration_jumps{{false}};
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{true}};
   static constexpr std::array<bool, n_events> event_is_observer{{false}};
+  static constexpr std::array<bool, n_events> event_has_move{{false}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, double* g_) {
@@ -156,6 +164,11 @@ struct bouncing_ball {
   // Explicit reset of event k, from the pre-event state (writes only what it names).
   static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
     return;
+  }
+
+  // Duration of event k's finite-time control move (0: a sudden jump).
+  static double event_move_duration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
   }
 
 };

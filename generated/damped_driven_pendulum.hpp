@@ -77,6 +77,22 @@ struct damped_driven_pendulum {
     f_[0] = A*s1_ - c*theta_dot - g*l*m*s2_;
   }
 
+  // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
+  static void forcing_moving(double t, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* f_) {
+    const double theta = y_[0];
+    const double theta_dot = y_[1];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double c = p_[3];
+    const double A = p_[4];
+    const double w = p_[5];
+    const double s0_ = t*w;
+    const double s1_ = std::cos(s0_);
+    const double s2_ = std::sin(theta);
+    f_[0] = A*s1_ - c*theta_dot - g*l*m*s2_;
+  }
+
   // Accelerations q_ddot = M^-1 f in closed form.
   static void accelerations(double t, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
@@ -132,6 +148,7 @@ struct damped_driven_pendulum {
   static constexpr std::array<bool, n_events> event_configuration_jumps{{}};
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
   static constexpr std::array<bool, n_events> event_is_observer{{}};
+  static constexpr std::array<bool, n_events> event_has_move{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
@@ -173,6 +190,11 @@ struct damped_driven_pendulum {
   // Explicit reset of event k, from the pre-event state (writes only what it names).
   static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
     return;
+  }
+
+  // Duration of event k's finite-time control move (0: a sudden jump).
+  static double event_move_duration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
   }
 
 };

@@ -99,6 +99,25 @@ struct orthogonal_pendulum {
     f_[1] = -g*l2*m2*s2_ - l1*l2*m2*s2_*s5_*theta1_dot*theta1_dot;
   }
 
+  // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
+  static void forcing_moving(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* f_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta1_dot = y_[2];
+    const double theta2_dot = y_[3];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double s0_ = std::sin(theta1);
+    const double s1_ = std::cos(theta2);
+    const double s2_ = std::sin(theta2);
+    const double s3_ = std::cos(theta1);
+    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - l1*l2*m2*s0_*s1_*theta2_dot*theta2_dot;
+    f_[1] = -g*l2*m2*s2_ - l1*l2*m2*s2_*s3_*theta1_dot*theta1_dot;
+  }
+
   // Accelerations q_ddot = M^-1 f in closed form.
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta1 = y_[0];
@@ -183,6 +202,7 @@ struct orthogonal_pendulum {
   static constexpr std::array<bool, n_events> event_configuration_jumps{{}};
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
   static constexpr std::array<bool, n_events> event_is_observer{{}};
+  static constexpr std::array<bool, n_events> event_has_move{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
@@ -224,6 +244,11 @@ struct orthogonal_pendulum {
   // Explicit reset of event k, from the pre-event state (writes only what it names).
   static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
     return;
+  }
+
+  // Duration of event k's finite-time control move (0: a sudden jump).
+  static double event_move_duration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
   }
 
 };

@@ -142,6 +142,35 @@ struct planar_chain {
     f_[2] = -g*l3*m3*s7_ - l1*l3*m3*s13_*s1_*s7_ + l1*l3*m3*s13_*s3_*s6_ - l2*l3*m3*s11_*s2_*s7_ + l2*l3*m3*s11_*s4_*s6_;
   }
 
+  // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
+  static void forcing_moving(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* f_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta3 = y_[2];
+    const double theta1_dot = y_[3];
+    const double theta2_dot = y_[4];
+    const double theta3_dot = y_[5];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double m3 = p_[3];
+    const double l1 = p_[4];
+    const double l2 = p_[5];
+    const double l3 = p_[6];
+    const double s0_ = std::sin(theta1);
+    const double s1_ = theta2_dot*theta2_dot;
+    const double s2_ = std::cos(theta1);
+    const double s3_ = std::sin(theta2);
+    const double s4_ = std::cos(theta2);
+    const double s5_ = theta3_dot*theta3_dot;
+    const double s6_ = std::sin(theta3);
+    const double s7_ = std::cos(theta3);
+    const double s8_ = theta1_dot*theta1_dot;
+    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - g*l1*m3*s0_ - l1*l2*m2*s0_*s1_*s4_ + l1*l2*m2*s1_*s2_*s3_ - l1*l2*m3*s0_*s1_*s4_ + l1*l2*m3*s1_*s2_*s3_ - l1*l3*m3*s0_*s5_*s7_ + l1*l3*m3*s2_*s5_*s6_;
+    f_[1] = -g*l2*m2*s3_ - g*l2*m3*s3_ + l1*l2*m2*s0_*s4_*s8_ - l1*l2*m2*s2_*s3_*s8_ + l1*l2*m3*s0_*s4_*s8_ - l1*l2*m3*s2_*s3_*s8_ - l2*l3*m3*s3_*s5_*s7_ + l2*l3*m3*s4_*s5_*s6_;
+    f_[2] = -g*l3*m3*s6_ + l1*l3*m3*s0_*s7_*s8_ - l1*l3*m3*s2_*s6_*s8_ + l2*l3*m3*s1_*s3_*s7_ - l2*l3*m3*s1_*s4_*s6_;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta1 = y_[0];
@@ -212,6 +241,7 @@ struct planar_chain {
   static constexpr std::array<bool, n_events> event_configuration_jumps{{}};
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
   static constexpr std::array<bool, n_events> event_is_observer{{}};
+  static constexpr std::array<bool, n_events> event_has_move{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
@@ -253,6 +283,11 @@ struct planar_chain {
   // Explicit reset of event k, from the pre-event state (writes only what it names).
   static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
     return;
+  }
+
+  // Duration of event k's finite-time control move (0: a sudden jump).
+  static double event_move_duration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
   }
 
 };

@@ -65,6 +65,16 @@ struct simple_pendulum {
     f_[0] = -g*l*m*s0_;
   }
 
+  // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
+  static void forcing_moving(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* f_) {
+    const double theta = y_[0];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double s0_ = std::sin(theta);
+    f_[0] = -g*l*m*s0_;
+  }
+
   // Accelerations q_ddot = M^-1 f in closed form.
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
@@ -114,6 +124,7 @@ struct simple_pendulum {
   static constexpr std::array<bool, n_events> event_configuration_jumps{{}};
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
   static constexpr std::array<bool, n_events> event_is_observer{{}};
+  static constexpr std::array<bool, n_events> event_has_move{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
@@ -155,6 +166,11 @@ struct simple_pendulum {
   // Explicit reset of event k, from the pre-event state (writes only what it names).
   static void event_reset(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*y_out_*/) {
     return;
+  }
+
+  // Duration of event k's finite-time control move (0: a sudden jump).
+  static double event_move_duration(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
   }
 
 };

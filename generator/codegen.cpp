@@ -81,6 +81,10 @@ class emitter {
     for (std::size_t k = 0; k < n; ++k)
       inputs_.push_back({m.coordinates[k].q_ddot, m.coordinates[k].name + "_ddot",
                          "dydt_[" + std::to_string(n + k) + "]", "dydt_"});
+    for (std::size_t k = 0; k < m.controls.size(); ++k) {
+      inputs_.push_back({m.controls[k].u_dot, m.controls[k].name + "_dot", "ud_[" + std::to_string(k) + "]", "ud_"});
+      inputs_.push_back({m.controls[k].u_ddot, m.controls[k].name + "_ddot", "udd_[" + std::to_string(k) + "]", "udd_"});
+    }
   }
 
   std::string header(const std::string& model_text) const {
@@ -169,6 +173,8 @@ class emitter {
     function(o, "Forcing f(q, q_dot, t) of M q_ddot = f.", "forcing", {{"f_", d_.forcing}});
     function(o, "M and f together, sharing their common subexpressions.",
              "mass_matrix_and_forcing", {{"M_", M}, {"f_", d_.forcing}});
+    function(o, "Forcing while the controls move (finite-time moves), given u_dot and u_ddot.",
+             "forcing_moving", {{"f_", d_.forcing_moving}}, false, true);
     if (d_.accelerations)
       function(o, "Accelerations q_ddot = M^-1 f in closed form.", "accelerations",
                {{"q_ddot_", *d_.accelerations}});
@@ -219,7 +225,8 @@ class emitter {
   using output_block = std::pair<std::string, std::vector<GiNaC::ex>>;
 
   void function(std::ostringstream& o, const std::string& doc, const std::string& fname,
-                const std::vector<output_block>& blocks, bool with_rates = false) const {
+                const std::vector<output_block>& blocks, bool with_rates = false,
+                bool with_control_rates = false) const {
     std::ostringstream b;
     std::set<std::string> used;
     std::vector<GiNaC::ex> all;
@@ -231,6 +238,8 @@ class emitter {
         b << "    " << target << "[" << i << "] = " << values[index++] << ";\n";
     o << "  // " << doc << "\n  static void " << fname << "(" << signature(used);
     if (with_rates) o << ", " << arg(used, "const double* ", "dydt_");
+    if (with_control_rates)
+      o << ", " << arg(used, "const double* ", "ud_") << ", " << arg(used, "const double* ", "udd_");
     for (const auto& [target, exprs] : blocks)
       o << ", double* " << (exprs.empty() ? "/*" + target + "*/" : target);
     o << ") {\n" << b.str() << "  }\n\n";
@@ -341,6 +350,9 @@ class emitter {
     array("bool", "event_configuration_jumps", jumps);
     array("bool", "event_configuration_closed_form", closed);
     array("bool", "event_is_observer", observer);
+    std::vector<std::string> moves;
+    for (const auto& ev : m_.events) moves.push_back(flag(ev.has_move));
+    array("bool", "event_has_move", moves);
     o << "\n";
     std::vector<GiNaC::ex> guards, rates;
     for (std::size_t k = 0; k < k_events; ++k) {
@@ -417,6 +429,16 @@ class emitter {
     event_function(o, "Gradient dg_k/dq of event k's guard (impacts).", "guard_gradient", "void", "G_", gradients);
     event_function(o, "Restitution coefficient of event k's impact.", "event_restitution", "double", "", restitutions);
     event_function(o, "Explicit reset of event k, from the pre-event state (writes only what it names).", "event_reset", "void", "y_out_", resets);
+    std::vector<std::optional<event_case>> durations;
+    for (const auto& ev : m_.events) {
+      durations.emplace_back();
+      if (ev.has_move) {
+        event_case c;
+        c.exprs.push_back(ev.move_duration);
+        durations.back() = c;
+      }
+    }
+    event_function(o, "Duration of event k's finite-time control move (0: a sudden jump).", "event_move_duration", "double", "", durations);
   }
 
   const model& m_;

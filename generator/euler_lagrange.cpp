@@ -129,6 +129,15 @@ derivation derive(const model& m, const derive_options& options) {
   for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
   for (std::size_t k = 0; k < n; ++k)
     d.forcing.push_back(simplify_trigonometry(-d.residual[k].subs(no_acceleration)));
+  // With moving controls (finite-time moves) the u_dot and u_ddot terms stay.
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& c = m.coordinates[k];
+    const GiNaC::ex p = L.diff(c.q_dot);
+    const GiNaC::ex residual = total_time_derivative(m, p) - L.diff(c.q) + m.dissipation.diff(c.q_dot) -
+                               m.generalized_forces[k];
+    d.forcing_moving.push_back(m.controls.empty() ? d.forcing[k]
+                                                  : simplify_trigonometry(-residual.subs(no_acceleration)));
+  }
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplify_trigonometry(d.mass_matrix(k, j));
 

@@ -25,6 +25,7 @@ struct derivation {
 
   GiNaC::matrix mass_matrix;            // M_jk = ∂²L/∂q̇_j∂q̇_k
   std::vector<GiNaC::ex> forcing;       // f = M q̈ − residual, with controls constant
+  std::vector<GiNaC::ex> forcing_moving;  // the same with the controls' u_dot and u_ddot kept
   std::vector<GiNaC::ex> momenta;       // p_k = ∂L/∂q̇_k
   GiNaC::ex energy;                     // Σ q̇ ∂L/∂q̇ − L
   std::optional<std::vector<GiNaC::ex>> accelerations;  // q̈ = M⁻¹ f when compact

@@ -66,7 +66,13 @@ events_derivation derive_events(const model& m, const derivation& d) {
     for (const auto& c : m.controls) u_after.push_back(c.u);
     for (const auto& [k, value] : ev.set) u_after[k] = value;
 
-    if (!ev.set.empty()) {
+    if (ev.has_move) {
+      // A finite-time move: the controls follow a smooth profile and the equations of motion
+      // keep their u_dot and u_ddot terms; nothing jumps.
+      for (const auto& [k, value] : ev.set) ed.jump.emplace_back(m.controls[k].name, value);
+      ed.notes.push_back("a finite move over " + text(ev.move_duration) +
+                         " (quintic smoothstep profile); q and q_dot do not jump");
+    } else if (!ev.set.empty()) {
       // Boundedness of dL/dq (and of the forces) during the move.
       std::vector<GiNaC::ex> moved_rates;
       for (const auto& [k, value] : ev.set) moved_rates.push_back(m.controls[k].u_dot);

@@ -590,11 +590,11 @@ class reader {
         fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
       const std::string item = "event '" + ev.name + "'";
       for (const auto& [key, value] : in_file_order(e)) {
-        static const std::set<std::string> keys = {"name",  "when",   "direction", "if",
-                                                   "reset", "set",    "impact",    "terminal"};
+        static const std::set<std::string> keys = {"name",   "when",   "direction", "if",   "reset",
+                                                   "set",    "impact", "terminal",  "move"};
         if (!keys.count(key))
           fail(line_of(*value), item,
-               "unknown key '" + key + "'; expected name, when, direction, if, reset, set, impact, terminal");
+               "unknown key '" + key + "'; expected name, when, direction, if, reset, set, impact, terminal, move");
       }
       if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
       ev.guard = expression(e.at("when"), item + " when", true);
@@ -645,6 +645,16 @@ class reader {
         for (const auto& c : m_.coordinates)
           if (ev.guard.has(c.q_dot))
             fail(line_of(e.at("when")), item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
+      }
+      if (e.contains("move")) {
+        const toml_value& mv = e.at("move");
+        if (!mv.is_table() || !mv.contains("duration"))
+          fail(line_of(mv), item, "'move' must be a table { duration = \"...\" }");
+        for (const auto& [key, value] : in_file_order(mv))
+          if (key != "duration") fail(line_of(*value), item, "unknown key '" + key + "' in 'move'");
+        if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
+        ev.has_move = true;
+        ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
       }
       if (e.contains("terminal")) {
         const toml_value& term = e.at("terminal");

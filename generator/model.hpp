@@ -76,6 +76,8 @@ struct event {
   bool has_impact = false;
   GiNaC::ex restitution;
   bool terminal = false;
+  bool has_move = false;       // set over a finite time: move = { duration = "tau" }
+  GiNaC::ex move_duration;
 
   bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
 };

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
+#include <sstream>
 #include <vector>
 
 #include "bouncing_ball.hpp"
@@ -15,6 +17,8 @@
 #include "model_error.hpp"
 #include "reverser.hpp"
 #include "seated_swing.hpp"
+#include "seated_swing_move.hpp"
+#include "slider.hpp"
 #include "standing_swing.hpp"
 
 using namespace elgen::runtime;
@@ -327,4 +331,60 @@ TEST(events, a_move_with_a_bounded_dL_dq_is_accepted_with_its_jump) {
   EXPECT_TRUE(e.events[0].closed_form);
   const GiNaC::ex expected = elgen::parse_expression("theta + a^2/(l^2+a^2)*(phi_star - phi)", m.table);
   EXPECT_TRUE(GiNaC::normal(e.events[0].q_after[0] - expected).is_zero()) << e.events[0].q_after[0];
+}
+
+TEST(events, a_configuration_jump_without_closed_form_is_integrated_by_quadrature) {
+  using sl = models::slider;
+  static_assert(sl::event_configuration_jumps[0] && !sl::event_configuration_closed_form[0]);
+  const lagrangian_system<sl> s;
+  run_options o;
+  o.t_end = 1.0;
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<sl>(), o);
+  ASSERT_EQ(log.events.size(), 1u);
+  const auto& e = log.events[0];
+  const double u0 = e.u_before[0], u1 = e.u_after[0];
+  EXPECT_DOUBLE_EQ(u1, u0 + 1);
+  // dx/du = −cos(u): x+ = x- − (sin(u+) − sin(u-)); the momentum x_dot + cos(u) u_dot is
+  // continuous with u_dot = 0 on both sides, so x_dot does not jump.
+  EXPECT_NEAR(e.y_after[0], e.y_before[0] - (std::sin(u1) - std::sin(u0)), 1e-12);
+  EXPECT_NEAR(e.y_after[1], e.y_before[1], 1e-14);
+}
+
+TEST(events, finite_moves_converge_to_the_derived_jump_as_their_duration_shrinks) {
+  // The seated swinger leaning back over tau (controls on a smoothstep, the equations keeping
+  // their phi_dot and phi_ddot terms) against the sudden move of the derived jump map.
+  using sudden = models::seated_swing;
+  using finite = models::seated_swing_move;
+  static_assert(finite::event_has_move[0] && !sudden::event_has_move[0]);
+  run_options o;
+  o.t_end = 4.0;  // after the first lean-back (t ≈ 3.23)
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto reference = run(lagrangian_system<sudden>(), default_state<sudden>(), o);
+  ASSERT_EQ(reference.result.status, outcome::completed);
+  ASSERT_EQ(reference.events.size(), 2u);
+  const auto y_ref = reference.rows.back().second;
+  std::vector<double> errors;
+  const std::vector<double> durations = {0.04, 0.02, 0.01, 0.005};
+  for (double tau : durations) {
+    lagrangian_system<finite> s;
+    s.p[5] = tau;
+    const auto log = run(s, default_state<finite>(), o);
+    ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+    ASSERT_EQ(log.events.size(), 2u);
+    EXPECT_DOUBLE_EQ(log.events[1].y_after[0], log.events[1].y_before[0]);  // nothing jumps
+    errors.push_back((log.rows.back().second - y_ref).norm());
+  }
+  std::ostringstream orders;
+  for (std::size_t i = 1; i < errors.size(); ++i) {
+    const double order = std::log2(errors[i - 1] / errors[i]);
+    orders << (i > 1 ? ", " : "") << order;
+    EXPECT_GT(order, 0.8) << "tau " << durations[i];
+    EXPECT_LT(order, 2.5) << "tau " << durations[i];
+  }
+  ::testing::Test::RecordProperty("observed_orders", orders.str());
+  std::cout << "finite move -> sudden jump: errors";
+  for (double e : errors) std::cout << " " << e;
+  std::cout << "; observed orders " << orders.str() << "\n";
+  EXPECT_LT(errors.back(), 1e-2);
 }

@@ -240,10 +240,13 @@ class integrator {
 
   // Starts again from (t0, y0) after a discontinuity (an event), trying `step` first (0: chosen
   // anew); the statistics go on accumulating.
-  void restart(double t0, const vector& y0, double step) {
+  void restart(double t0, const vector& y0, double step) { restart(t0, y0, step, t_end_); }
+
+  // The same towards a new end time.
+  void restart(double t0, const vector& y0, double step, double t_end) {
     const double saved = o_.initial_step;
-    o_.initial_step = o_.fixed_step > 0 ? 0 : step;
-    start(t0, y0, t_end_);
+    o_.initial_step = o_.fixed_step > 0 ? 0 : std::min(step, t_end - t0);
+    start(t0, y0, t_end);
     o_.initial_step = saved;
   }
 

@@ -191,13 +191,18 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
   const double dt = options.sample_dt;
   std::size_t next_sample = 1;
   vector y;
+  auto controls_now = [&](double t) {
+    typename system_t::controls value{}, rate{}, acceleration{};
+    system.controls_at(t, value, rate, acceleration);
+    return value;
+  };
   auto samples_before = [&](double t_limit, bool inclusive) {
     if (dt <= 0) return;
     while (true) {
       const double ts = options.t_start + static_cast<double>(next_sample) * dt;
       if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= options.t_end) break;
       ode.dense(ts, y);
-      sink(ts, y, system.u);
+      sink(ts, y, controls_now(ts));
       ++next_sample;
     }
   };
@@ -211,7 +216,21 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
 
   while (!stopped) {
     const step_status st = ode.step();
-    if (st == step_status::finished) break;
+    if (st == step_status::finished) {
+      if constexpr (Model::n_controls > 0) {
+        if (system.move.active && ode.t() < options.t_end) {
+          // The end of a finite-time move: the controls stay at their new values.
+          samples_before(ode.t(), false);
+          system.u = system.move.to;
+          system.move.active = false;
+          const vector state = ode.y();
+          ode.restart(ode.t(), state, ode.next_step_size(), options.t_end);
+          if constexpr (K > 0) engine.sides(ode.t(), state, side);
+          continue;
+        }
+      }
+      break;
+    }
     if (st != step_status::accepted) {
       std::ostringstream m;
       m.precision(17);
@@ -233,7 +252,9 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
       break;
     }
 
-    if constexpr (K > 0) {
+    bool moving = false;
+    if constexpr (Model::n_controls > 0) moving = system.move.active;
+    if constexpr (K > 0) if (!moving) {
       // Scan (a, b] of this step for the earliest crossing or touch of any guard.
       double a = ode.t_previous();
       const double b = ode.t();
@@ -379,7 +400,20 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           rec.energy_before = system.energy(te, state);
           vector after = state;
           auto u_after = system.u;
-          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k]) {
+          bool starts_move = false;
+          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k] && Model::event_has_move[k]) {
+            Model::event_controls(k, te, state.data(), system.u.data(), system.p.data(), u_after.data());
+            const double duration = Model::event_move_duration(k, te, state.data(), system.u.data(), system.p.data());
+            if (duration > 0) {
+              system.move.active = true;
+              system.move.t0 = te;
+              system.move.duration = duration;
+              system.move.from = system.u;
+              system.move.to = u_after;
+              starts_move = true;
+            }
+          }
+          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k] && !starts_move) {
             Model::event_controls(k, te, state.data(), system.u.data(), system.p.data(), u_after.data());
             Eigen::Matrix<double, n, 1> q_after = state.template head<n>();
             if (Model::event_configuration_jumps[k]) {
@@ -428,7 +462,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           }
           if (Model::event_has_reset[k])
             Model::event_reset(k, te, state.data(), system.u.data(), system.p.data(), after.data());
-          system.u = u_after;
+          if (!starts_move) system.u = u_after;
           if ((Model::event_has_reset[k] || Model::event_has_impact[k]) && dir != 0) {
             // A stop (reset or impact with a direction) must send the motion back: if the state
             // it produced goes on through the guard, impacts have accumulated (a Zeno point) and
@@ -494,7 +528,10 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             sink(te, state, system.u);
             return result;
           }
-          ode.restart(te, state, std::min(ode.next_step_size(), options.t_end - te));
+          double end = options.t_end;
+          if constexpr (Model::n_controls > 0)
+            if (system.move.active) end = std::min(end, system.move.t0 + system.move.duration);
+          ode.restart(te, state, ode.next_step_size(), end);
           engine.sides(te, state, side);
           restarted = true;
         } else {

@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 
 namespace elgen::runtime {
@@ -21,8 +22,47 @@ struct lagrangian_system {
   parameters p = Model::default_parameters;
   controls u = Model::default_controls;
 
+  // A finite-time control move from `from` to `to` over [t0, t0 + duration], along the quintic
+  // smoothstep S(s) = 10 s^3 − 15 s^4 + 6 s^5 (zero rate and acceleration at both ends).
+  struct control_move {
+    bool active = false;
+    double t0 = 0, duration = 1;
+    controls from{}, to{};
+  };
+  control_move move;
+
+  // The controls and their first two derivatives at t (constant when no move is active).
+  void controls_at(double t, controls& value, controls& rate, controls& acceleration) const {
+    if (!move.active) {
+      value = u;
+      rate.fill(0.0);
+      acceleration.fill(0.0);
+      return;
+    }
+    const double s = std::clamp((t - move.t0) / move.duration, 0.0, 1.0);
+    const double S = s * s * s * (10 + s * (-15 + 6 * s));
+    const double dS = 30 * s * s * (1 - s) * (1 - s) / move.duration;
+    const double ddS = 60 * s * (1 - s) * (1 - 2 * s) / (move.duration * move.duration);
+    for (std::size_t c = 0; c < Model::n_controls; ++c) {
+      const double delta = move.to[c] - move.from[c];
+      value[c] = move.from[c] + delta * S;
+      rate[c] = delta * dS;
+      acceleration[c] = delta * ddS;
+    }
+  }
+
   void operator()(double t, const vector& y, vector& dydt) const {
     dydt.template head<n>() = y.template tail<n>();
+    if (Model::n_controls > 0 && move.active) {
+      controls value{}, rate{}, acceleration{};
+      controls_at(t, value, rate, acceleration);
+      Eigen::Matrix<double, n, n> M;
+      Eigen::Matrix<double, n, 1> f;
+      Model::mass_matrix(t, y.data(), value.data(), p.data(), M.data());
+      Model::forcing_moving(t, y.data(), value.data(), p.data(), rate.data(), acceleration.data(), f.data());
+      dydt.template tail<n>() = M.ldlt().solve(f);
+      return;
+    }
     if constexpr (Model::has_accelerations) {
       Model::accelerations(t, y.data(), u.data(), p.data(), dydt.data() + n);
     } else {
