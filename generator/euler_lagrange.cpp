@@ -84,21 +84,22 @@ GiNaC::ex canonical_fraction(const GiNaC::ex& fraction) {
   return simplify_trigonometry(nd.op(0)) / simplify_trigonometry(nd.op(1));
 }
 
-// Solves M x = f by Cramer's rule with cofactors, for n <= 3.
-std::vector<GiNaC::ex> solve_small(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& f) {
+
+}  // namespace
+
+std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
   const std::size_t n = M.rows();
+  if (n > 3) return std::nullopt;
   const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
-  if (GiNaC::normal(det).is_zero()) return {};  // singular everywhere: no closed form
+  if (GiNaC::normal(det).is_zero()) return std::nullopt;  // singular everywhere
   std::vector<GiNaC::ex> x(n);
   for (std::size_t k = 0; k < n; ++k) {
     GiNaC::matrix Mk = M;
-    for (std::size_t i = 0; i < n; ++i) Mk(i, k) = f[i];
+    for (std::size_t i = 0; i < n; ++i) Mk(i, k) = b[i];
     x[k] = canonical_fraction(GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det));
   }
   return x;
 }
-
-}  // namespace
 
 derivation derive(const model& m, const derive_options& options) {
   derivation d;
@@ -153,7 +154,7 @@ derivation derive(const model& m, const derive_options& options) {
   if (n <= options.max_closed_form_coordinates) {
     std::vector<GiNaC::ex> acc;
     try {
-      acc = solve_small(d.mass_matrix, d.forcing);
+      if (auto x = solve_symbolic(d.mass_matrix, d.forcing)) acc = std::move(*x);
     } catch (const std::exception&) {
       acc.clear();  // e.g. a division by zero: no closed form, the runtime solves
     }

@@ -49,6 +49,10 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
 // that sin^2 + cos^2 from point-mass kinetic energies collapses.
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 
+// Solves M x = b by Cramer's rule for n <= 3, each component a simplified fraction; nothing
+// for larger or everywhere-singular M.
+std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b);
+
 // Number of non-numeric nodes in the expression tree: a measure of printed size.
 std::size_t expression_size(const GiNaC::ex& e);
 

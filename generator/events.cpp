@@ -10,21 +10,6 @@ namespace {
 
 std::string text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
 
-// Solves M x = b symbolically (n <= 3), or returns nothing.
-std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
-  const std::size_t n = M.rows();
-  if (n > 3) return std::nullopt;
-  const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
-  if (GiNaC::normal(det).is_zero()) return std::nullopt;
-  std::vector<GiNaC::ex> x(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    GiNaC::matrix Mk = M;
-    for (std::size_t i = 0; i < n; ++i) Mk(i, k) = b[i];
-    x[k] = GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det);
-  }
-  return x;
-}
-
 // The first term of `e` (expanded) that contains any of `symbols`.
 std::string offending_term(const GiNaC::ex& e, const std::vector<GiNaC::ex>& symbols) {
   const GiNaC::ex x = GiNaC::expand(e);

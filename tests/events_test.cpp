@@ -12,6 +12,7 @@
 #include "clock.hpp"
 #include "double_pendulum_wall.hpp"
 #include "elgen/runtime/simulation.hpp"
+#include "runtime_support.hpp"
 #include "events.hpp"
 #include "expression.hpp"
 #include "model_error.hpp"
@@ -22,6 +23,7 @@
 #include "standing_swing.hpp"
 
 using namespace elgen::runtime;
+using elgen::testing::default_state;
 namespace models = elgen::models;
 using ::testing::HasSubstr;
 
@@ -45,12 +47,6 @@ run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_
   return out;
 }
 
-template <class Model>
-typename lagrangian_system<Model>::vector default_state() {
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
-  return y;
-}
 
 // Event times located to a few ulps of t.
 bool within_ulps(double t, double expected, double ulps = 8) {

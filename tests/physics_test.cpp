@@ -7,12 +7,14 @@
 #include "damped_driven_pendulum.hpp"
 #include "double_pendulum.hpp"
 #include "elgen/runtime/simulation.hpp"
+#include "runtime_support.hpp"
 #include "orthogonal_pendulum.hpp"
 #include "simple_pendulum.hpp"
 #include "spherical_pendulum.hpp"
 #include "test_support.hpp"
 
 using namespace elgen::runtime;
+using elgen::testing::default_state;
 namespace models = elgen::models;
 
 namespace {
@@ -32,12 +34,6 @@ std::vector<std::pair<double, typename lagrangian_system<Model>::vector>> trajec
   return rows;
 }
 
-template <class Model>
-typename lagrangian_system<Model>::vector default_state() {
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
-  return y;
-}
 
 }  // namespace
 
