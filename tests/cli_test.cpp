@@ -162,19 +162,19 @@ TEST(elsim_cli, max_events_stops_with_a_message_and_keeps_the_output) {
   EXPECT_THAT(read_file(traj), HasSubstr("\n0.5,"));  // rows up to the stop are kept
 }
 
-TEST(elsim_cli, impacts_accumulating_at_a_zeno_point_stop_with_a_message) {
-  // The bouncing ball reaches its Zeno point near t = 4.07: the run stops there, on the floor.
-  const std::string traj = temp_path("traj5.csv");
-  const auto r = run(elsim + " bouncing_ball --t-end 5 --output " + traj);
-  EXPECT_EQ(r.status, 3);
-  EXPECT_THAT(r.output, ::testing::AnyOf(HasSubstr("(a Zeno point)"),
-                                         HasSubstr("events come faster than the integrator can resolve")));
+TEST(elsim_cli, impacts_accumulating_at_a_zeno_point_end_the_run_there) {
+  // The bouncing ball reaches its Zeno point near t = 4.07: the run ends there, on the floor.
+  const std::string traj = temp_path("traj5.csv"), events = temp_path("events5.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 5 --output " + traj + " --events " + events);
+  EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.output, HasSubstr("impacts of 'floor' accumulate (Zeno) at t = 4.06578556"));
   std::istringstream lines(read_file(traj));
   std::string line, last;
   while (std::getline(lines, line)) last = line;
   EXPECT_THAT(last, ::testing::StartsWith("4.06578556307"));
   const double z = std::stod(last.substr(last.find(',') + 1));
   EXPECT_GT(z, -1e-12);  // not through the floor
+  EXPECT_THAT(read_file(events), HasSubstr(",zeno:floor,"));
 }
 
 TEST(elsim_cli, a_singular_start_stops_with_a_message) {

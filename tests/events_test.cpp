@@ -11,7 +11,9 @@
 #include "bouncing_ball.hpp"
 #include "clock.hpp"
 #include "double_pendulum_wall.hpp"
+#include "growing_bounces.hpp"
 #include "elgen/runtime/simulation.hpp"
+#include "furze_pivot.hpp"
 #include "runtime_support.hpp"
 #include "events.hpp"
 #include "expression.hpp"
@@ -383,4 +385,60 @@ TEST(events, finite_moves_converge_to_the_derived_jump_as_their_duration_shrinks
   for (double e : errors) std::cout << " " << e;
   std::cout << "; observed orders " << orders.str() << "\n";
   EXPECT_LT(errors.back(), 1e-2);
+}
+
+TEST(zeno, bouncing_ball_stops_at_the_accumulation_time_of_the_closed_form) {
+  using ball = models::bouncing_ball;
+  for (double e : {0.5, 0.9}) {
+    lagrangian_system<ball> s;
+    s.p[2] = e;
+    const double g = s.p[0], h0 = ball::default_state[0];
+    const double t0 = std::sqrt(2 * h0 / g), v0 = e * std::sqrt(2 * g * h0);  // first impact, rebound
+    const double t_inf = t0 + 2 * v0 / (g * (1 - e));
+    run_options o;
+    o.t_end = 30.0;
+    o.integrator.rtol = o.integrator.atol = 1e-10;
+    const auto log = run(s, default_state<ball>(), o);
+    ASSERT_EQ(log.result.status, outcome::zeno) << log.result.message;
+    EXPECT_NEAR(log.result.t_stop / t_inf, 1.0, 1e-10) << "e = " << e;
+    // The remainder was tiny and its error bound smaller still compared with the tolerance.
+    EXPECT_LT(log.result.zeno_remainder, 100 * o.integrator.rtol * t_inf);
+    EXPECT_LT(log.result.zeno_error, 1e-3 * log.result.zeno_remainder + 1e-15);
+    ASSERT_FALSE(log.events.empty());
+    EXPECT_EQ(log.events.back().label, "zeno:floor");
+    EXPECT_NEAR(log.events.back().time / t_inf, 1.0, 1e-10);
+    // At the limit the ball lies on the floor at rest.
+    EXPECT_LT(std::abs(log.rows.back().second[0]), 1e-12);
+    EXPECT_EQ(log.rows.back().second[1], 0.0);
+    EXPECT_GT(log.result.zeno_impacts, 20u);
+  }
+}
+
+TEST(zeno, flights_that_shrink_and_grow_again_are_not_a_zeno_sequence) {
+  using gb = models::growing_bounces;
+  const lagrangian_system<gb> s;
+  run_options o;
+  o.t_end = 6.0;
+  const auto log = run(s, default_state<gb>(), o);
+  EXPECT_EQ(log.result.status, outcome::completed) << log.result.message;
+  ASSERT_GE(log.events.size(), 6u);
+  // The flights did shrink at first and grow later.
+  std::vector<double> flights;
+  for (std::size_t i = 1; i < log.events.size(); ++i) flights.push_back(log.events[i].time - log.events[i - 1].time);
+  EXPECT_LT(flights[1], flights[0]);
+  EXPECT_GT(flights.back(), flights[flights.size() - 2]);
+  for (const auto& e : log.events) EXPECT_EQ(e.label, "floor");
+}
+
+TEST(zeno, the_pivot_with_buffers_stops_at_its_first_accumulation_without_passing_a_buffer) {
+  using fp = models::furze_pivot;
+  const lagrangian_system<fp> s;
+  run_options o;
+  o.t_end = 20.0;
+  o.sample_dt = 0.001;
+  const auto log = run(s, default_state<fp>(), o);
+  ASSERT_EQ(log.result.status, outcome::zeno) << log.result.message;
+  EXPECT_EQ(log.events.back().label, "zeno:lower_buffer");
+  const double theta_star = s.p[5];
+  for (const auto& [t, y] : log.rows) EXPECT_LE(std::abs(y[0]), theta_star + 1e-9) << "t = " << t;
 }

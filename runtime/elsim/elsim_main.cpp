@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
                model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop,
                r.stats.accepted, r.stats.rejected, r.stats.evaluations, summary.rows,
                summary.events, summary.energy_start, summary.energy_end);
-  if (r.status == elgen::runtime::outcome::terminal_event) {
+  if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {
     std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
     return 0;
   }

@@ -15,6 +15,7 @@ const char* outcome_name(outcome o) {
     case outcome::terminal_event: return "terminal event";
     case outcome::too_many_events: return "too many events";
     case outcome::event_storm: return "event storm";
+    case outcome::zeno: return "Zeno";
     case outcome::step_size_underflow: return "step size underflow";
     case outcome::non_finite: return "non-finite state";
     case outcome::too_many_steps: return "too many steps";

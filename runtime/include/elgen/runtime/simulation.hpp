@@ -21,6 +21,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
@@ -36,6 +37,7 @@ enum class outcome {
   singular_mass_matrix,
   too_many_events,
   event_storm,
+  zeno,            // impacts accumulate: the run stops at the estimated accumulation time
 };
 
 const char* outcome_name(outcome o);
@@ -49,6 +51,9 @@ struct run_options {
   std::size_t max_events = 1'000'000;
   // An event storm: this many consecutive events less than 1000 ulps of t apart.
   std::size_t storm_events = 20;
+  // Zeno detection: a stop's impacts form a geometric sequence (flight times and rebound speeds
+  // shrinking by consistent ratios) whose remaining tail is below zeno_tail * rtol * max(1, |t|).
+  double zeno_tail = 100;
 };
 
 struct run_result {
@@ -57,6 +62,10 @@ struct run_result {
   double t_stop = 0;    // where the run ended
   std::size_t events = 0;
   integrator_stats stats;
+  // For outcome::zeno: the event, how many impacts of its geometric sequence were resolved, the
+  // estimated remainder t_inf − t_last and a bound on its error.
+  std::size_t zeno_event = 0, zeno_impacts = 0;
+  double zeno_remainder = 0, zeno_error = 0;
 };
 
 // Validates options; returns an empty string when they are usable, else what is wrong.
@@ -211,6 +220,8 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
   std::array<int, K> side{};
   if constexpr (K > 0) engine.sides(options.t_start, y0, side);
   std::size_t storm_run = 0;
+  // Per stop event: times and rebound speeds of its consecutive firings.
+  std::array<std::vector<std::pair<double, double>>, K> firings{};
   double last_event_time = -std::numeric_limits<double>::infinity();
   bool stopped = false;
 
@@ -322,8 +333,20 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             if (s == 0) continue;
             std::optional<found> here;
             if (detail::sign_of(g[k]) != s) {
-              const double tc = locate([&](double t) { return guard_at(k, t); }, t_prev_piece, tp, s);
-              here = found{tc, k, false};
+              double lo = t_prev_piece;
+              if (detail::sign_of(g_prev[k]) != s) {
+                // The piece starts numerically on the far side (a guard at zero after an event,
+                // its side taken from the rate): the crossing follows the turn of g, if any.
+                lo = -1;
+                if (r_prev[k] * s > 0 && r[k] * s < 0) {
+                  const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, s);
+                  if (detail::sign_of(guard_at(k, tm)) == s) lo = tm;
+                }
+              }
+              if (lo >= 0) {
+                const double tc = locate([&](double t) { return guard_at(k, t); }, lo, tp, s);
+                here = found{tc, k, false};
+              }
             } else if (r_prev[k] * s < 0 && r[k] * s > 0) {
               // Moving towards zero and away again: a minimum of |g| inside; find it.
               const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, -s);
@@ -486,6 +509,91 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           rec.u_after = u_after;
           rec.energy_after = system.energy(te, after);
           state = after;
+          if ((Model::event_has_reset[k] || Model::event_has_impact[k]) && dir != 0) {
+            // Zeno: the firings of this stop, uninterrupted by others, shrinking geometrically.
+            for (std::size_t j = 0; j < K; ++j)
+              if (j != k) firings[j].clear();
+            std::array<double, K> r_after{};
+            engine.rates(te, after, r_after);
+            auto& f = firings[k];
+            f.emplace_back(te, std::abs(r_after[k]));
+            if (f.size() > 6) f.erase(f.begin());
+            if (f.size() == 6) {
+              bool geometric = true;
+              double rho_last = 0, rho_spread = 0;
+              for (std::size_t i = 2; i < f.size(); ++i) {
+                const double d0 = f[i - 1].first - f[i - 2].first, d1 = f[i].first - f[i - 1].first;
+                const double rho = d1 / d0, sigma = f[i].second / f[i - 1].second;
+                geometric = geometric && d0 > 0 && rho > 0 && rho < 0.999 && sigma > 0 && sigma < 0.999;
+                if (i > 2) rho_spread = std::max(rho_spread, std::abs(rho - rho_last));
+                rho_last = rho;
+              }
+              geometric = geometric && rho_spread <= 0.05 * rho_last;
+              const double last_flight = f[5].first - f[4].first;
+              const double remainder = last_flight * rho_last / (1 - rho_last);
+              const double limit = options.zeno_tail * options.integrator.rtol * std::max(1.0, std::abs(te));
+              if (geometric && remainder <= limit) {
+                // Step to the limit: rebound speed zero (an M-orthogonal projection of the
+                // velocity onto the stop's tangent space), configuration continuous.
+                Eigen::Matrix<double, n, 1> G = Eigen::Matrix<double, n, 1>::Zero();
+                std::array<double, K> g_unused{};
+                (void)g_unused;
+                vector probe = after;
+                for (int i = 0; i < n; ++i) {
+                  // dg/dq by the guard's rate along unit velocities (works for resets and impacts).
+                  probe.template tail<n>().setZero();
+                  probe[n + i] = 1.0;
+                  vector dy;
+                  system(te, probe, dy);
+                  dy.template head<n>() = probe.template tail<n>();
+                  std::array<double, K> rate{};
+                  Model::guard_rates(te, probe.data(), system.u.data(), system.p.data(), dy.data(), rate.data());
+                  vector rest = probe;
+                  rest.template tail<n>().setZero();
+                  vector dy0;
+                  system(te, rest, dy0);
+                  dy0.template head<n>().setZero();
+                  std::array<double, K> rate0{};
+                  Model::guard_rates(te, rest.data(), system.u.data(), system.p.data(), dy0.data(), rate0.data());
+                  G[i] = rate[k] - rate0[k];
+                }
+                Eigen::Matrix<double, n, n> M;
+                Model::mass_matrix(te, after.data(), system.u.data(), system.p.data(), M.data());
+                const Eigen::Matrix<double, n, 1> w = M.ldlt().solve(G);
+                const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
+                vector limit_state = after;
+                limit_state.template tail<n>() = v - G.dot(v) / G.dot(w) * w;
+                const double t_inf = te + remainder;
+                event_record<Model> z;
+                z.index = ++result.events;
+                z.time = t_inf;
+                z.event = k;
+                z.label = std::string("zeno:") + Model::event_names[k];
+                z.y_before = after;
+                z.y_after = limit_state;
+                z.u_before = z.u_after = system.u;
+                z.energy_before = rec.energy_after;
+                z.energy_after = system.energy(t_inf, limit_state);
+                log(rec);
+                log(z);
+                result.status = outcome::zeno;
+                result.zeno_event = k;
+                result.zeno_impacts = rec.index;
+                result.zeno_remainder = remainder;
+                result.zeno_error = remainder * rho_spread / (1 - rho_last);
+                std::ostringstream m;
+                m.precision(12);
+                m << "impacts of '" << Model::event_names[k] << "' accumulate (Zeno) at t = " << t_inf
+                  << " after " << rec.index << " events; estimated remainder " << remainder
+                  << " (ratio " << rho_last << ", error below " << result.zeno_error << ")";
+                result.message = m.str();
+                result.t_stop = t_inf;
+                result.stats = ode.stats();
+                sink(t_inf, limit_state, system.u);
+                return result;
+              }
+            }
+          }
           changed = changed || !Model::event_is_observer[k];
           log(rec);
           // Storms and limits.
