@@ -103,6 +103,7 @@ struct bouncing_ball {
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{true}};
   static constexpr std::array<bool, n_events> event_is_observer{{false}};
   static constexpr std::array<bool, n_events> event_has_move{{false}};
+  static constexpr std::array<bool, n_events> event_can_stick{{true}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, double* g_) {
@@ -154,6 +155,18 @@ struct bouncing_ball {
       case 0: {  // floor
         const double e = p_[2];
         return e;
+      }
+      default:
+        break;
+    }
+    return 0.0;
+  }
+
+  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).
+  static double guard_curvature(std::size_t k, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    switch (k) {
+      case 0: {  // floor
+        return 0.0;
       }
       default:
         break;

@@ -149,6 +149,7 @@ struct damped_driven_pendulum {
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{}};
   static constexpr std::array<bool, n_events> event_is_observer{{}};
   static constexpr std::array<bool, n_events> event_has_move{{}};
+  static constexpr std::array<bool, n_events> event_can_stick{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
@@ -184,6 +185,11 @@ struct damped_driven_pendulum {
 
   // Restitution coefficient of event k's impact.
   static double event_restitution(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
+  }
+
+  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).
+  static double guard_curvature(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
     return 0.0;
   }
 

@@ -213,6 +213,7 @@ struct double_pendulum_wall {
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{true}};
   static constexpr std::array<bool, n_events> event_is_observer{{false}};
   static constexpr std::array<bool, n_events> event_has_move{{false}};
+  static constexpr std::array<bool, n_events> event_can_stick{{true}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* g_) {
@@ -284,6 +285,26 @@ struct double_pendulum_wall {
       case 0: {  // wall
         const double e = p_[6];
         return e;
+      }
+      default:
+        break;
+    }
+    return 0.0;
+  }
+
+  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).
+  static double guard_curvature(std::size_t k, double /*t*/, const double* y_, const double* /*u_*/, const double* p_) {
+    switch (k) {
+      case 0: {  // wall
+        const double theta1 = y_[0];
+        const double theta2 = y_[1];
+        const double theta1_dot = y_[2];
+        const double theta2_dot = y_[3];
+        const double l1 = p_[3];
+        const double l2 = p_[4];
+        const double s0_ = std::sin(theta1);
+        const double s1_ = std::sin(theta2);
+        return -l1*s0_*theta1_dot*theta1_dot - l2*s1_*theta2_dot*theta2_dot;
       }
       default:
         break;

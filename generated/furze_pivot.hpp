@@ -196,6 +196,7 @@ struct furze_pivot {
   static constexpr std::array<bool, n_events> event_configuration_closed_form{{true, true}};
   static constexpr std::array<bool, n_events> event_is_observer{{false, false}};
   static constexpr std::array<bool, n_events> event_has_move{{false, false}};
+  static constexpr std::array<bool, n_events> event_can_stick{{true, true}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* g_) {
@@ -232,12 +233,41 @@ struct furze_pivot {
   }
 
   // Gradient dg_k/dq of event k's guard (impacts).
-  static void guard_gradient(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*G_*/) {
+  static void guard_gradient(std::size_t k, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* G_) {
+    switch (k) {
+      case 0: {  // upper_buffer
+        G_[0] = 1.0;
+        G_[1] = 0.0;
+        return;
+      }
+      case 1: {  // lower_buffer
+        G_[0] = 1.0;
+        G_[1] = 0.0;
+        return;
+      }
+      default:
+        break;
+    }
     return;
   }
 
   // Restitution coefficient of event k's impact.
   static double event_restitution(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    return 0.0;
+  }
+
+  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).
+  static double guard_curvature(std::size_t k, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+    switch (k) {
+      case 0: {  // upper_buffer
+        return 0.0;
+      }
+      case 1: {  // lower_buffer
+        return 0.0;
+      }
+      default:
+        break;
+    }
     return 0.0;
   }
 

@@ -350,9 +350,11 @@ class emitter {
     array("bool", "event_configuration_jumps", jumps);
     array("bool", "event_configuration_closed_form", closed);
     array("bool", "event_is_observer", observer);
-    std::vector<std::string> moves;
+    std::vector<std::string> moves, sticks;
     for (const auto& ev : m_.events) moves.push_back(flag(ev.has_move));
+    for (const auto& ed : e_.events) sticks.push_back(flag(ed.can_stick));
     array("bool", "event_has_move", moves);
+    array("bool", "event_can_stick", sticks);
     o << "\n";
     std::vector<GiNaC::ex> guards, rates;
     for (std::size_t k = 0; k < k_events; ++k) {
@@ -367,7 +369,8 @@ class emitter {
       for (std::size_t c = 0; c < m_.controls.size(); ++c) B.push_back(e_.coupling(i, c));
     function(o, "Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.", "control_coupling", {{"B_", B}});
 
-    std::vector<std::optional<event_case>> conditions, sets, configurations, gradients, restitutions, resets;
+    std::vector<std::optional<event_case>> conditions, sets, configurations, gradients, restitutions, resets,
+        curvatures;
     for (std::size_t k = 0; k < k_events; ++k) {
       const event& ev = m_.events[k];
       const event_derivation& ed = e_.events[k];
@@ -402,13 +405,21 @@ class emitter {
       }
       gradients.emplace_back();
       restitutions.emplace_back();
-      if (ev.has_impact) {
+      curvatures.emplace_back();
+      if (ev.has_impact || ed.can_stick) {
         event_case g;
         for (std::size_t i = 0; i < n; ++i) {
           g.exprs.push_back(ed.guard_gradient[i]);
           g.indices.push_back(i);
         }
         gradients.back() = g;
+      }
+      if (ed.can_stick) {
+        event_case c;
+        c.exprs.push_back(ed.curvature);
+        curvatures.back() = c;
+      }
+      if (ev.has_impact) {
         event_case r;
         r.exprs.push_back(ev.restitution);
         restitutions.back() = r;
@@ -428,6 +439,8 @@ class emitter {
     event_function(o, "Configuration q+ after event k's control move, in closed form.", "event_configuration", "void", "q_out_", configurations);
     event_function(o, "Gradient dg_k/dq of event k's guard (impacts).", "guard_gradient", "void", "G_", gradients);
     event_function(o, "Restitution coefficient of event k's impact.", "event_restitution", "double", "", restitutions);
+    event_function(o, "d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).",
+                   "guard_curvature", "double", "", curvatures);
     event_function(o, "Explicit reset of event k, from the pre-event state (writes only what it names).", "event_reset", "void", "y_out_", resets);
     std::vector<std::optional<event_case>> durations;
     for (const auto& ev : m_.events) {

@@ -45,6 +45,20 @@ events_derivation derive_events(const model& m, const derivation& d) {
     const std::string item = "event '" + ev.name + "'";
     ed.guard_rate = simplify_trigonometry(total_time_derivative(m, ev.guard));
     for (const auto& c : m.coordinates) ed.guard_gradient.push_back(simplify_trigonometry(ev.guard.diff(c.q)));
+    bool configuration_guard = true;
+    for (const auto& c : m.coordinates) configuration_guard = configuration_guard && !ev.guard.has(c.q_dot);
+    for (const auto& c : m.controls) configuration_guard = configuration_guard && !ev.guard.has(c.u_dot);
+    ed.can_stick = configuration_guard && (ev.has_impact || (!ev.reset.empty() && ev.direction != crossing::both)) &&
+                   ev.set.empty();
+    if (ed.can_stick) {
+      GiNaC::exmap no_acceleration;
+      for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
+      for (const auto& c : m.controls) {
+        no_acceleration[c.u_dot] = 0;
+        no_acceleration[c.u_ddot] = 0;
+      }
+      ed.curvature = simplify_trigonometry(total_time_derivative(m, ed.guard_rate).subs(no_acceleration));
+    }
 
     // Values of the set controls after the event (expressions of the pre-event state).
     std::vector<GiNaC::ex> u_after;

@@ -21,7 +21,11 @@ namespace elgen {
 
 struct event_derivation {
   GiNaC::ex guard_rate;                    // dg/dt along a motion, with q_ddot symbols
-  std::vector<GiNaC::ex> guard_gradient;   // dg/dq (impacts)
+  std::vector<GiNaC::ex> guard_gradient;   // dg/dq (impacts, contact)
+  // A stop (impact, or reset with a direction, on a guard of q and t) can hold its guard at zero
+  // after impacts accumulate: M q_ddot = f + G^T lambda with G q_ddot + curvature = 0.
+  bool can_stick = false;
+  GiNaC::ex curvature;                     // d²g/dt² at q_ddot = 0
   // Sudden control moves:
   bool configuration_jumps = false;        // B != 0 for a moved control
   bool closed_form = true;                 // q+ below is valid (else: runtime quadrature)

@@ -148,7 +148,7 @@ TEST(elsim_cli, writes_the_event_log) {
   std::getline(lines, header);
   std::getline(lines, first);
   EXPECT_EQ(header, "index,time,event,energy_before,energy_after,theta,theta_dot,phi,theta_before,"
-                    "theta_dot_before,phi_before");
+                    "theta_dot_before,phi_before,zeno_impacts,zeno_remainder");
   EXPECT_THAT(first, ::testing::StartsWith("1,"));
   EXPECT_THAT(first, HasSubstr(",sit_up,"));
   EXPECT_THAT(read_file(traj), ::testing::StartsWith("time,theta,theta_dot,phi,energy,tension\n"));
@@ -162,11 +162,12 @@ TEST(elsim_cli, max_events_stops_with_a_message_and_keeps_the_output) {
   EXPECT_THAT(read_file(traj), HasSubstr("\n0.5,"));  // rows up to the stop are kept
 }
 
-TEST(elsim_cli, impacts_accumulating_at_a_zeno_point_end_the_run_there) {
-  // The bouncing ball reaches its Zeno point near t = 4.07: the run ends there, on the floor.
+TEST(elsim_cli, zeno_stop_ends_the_run_at_the_accumulation_point) {
+  // The bouncing ball reaches its Zeno point near t = 4.07: with --zeno stop the run ends there.
   const std::string traj = temp_path("traj5.csv"), events = temp_path("events5.csv");
-  const auto r = run(elsim + " bouncing_ball --t-end 5 --output " + traj + " --events " + events);
+  const auto r = run(elsim + " bouncing_ball --t-end 5 --zeno stop --output " + traj + " --events " + events);
   EXPECT_EQ(r.status, 0);
+  EXPECT_THAT(r.output, HasSubstr("bouncing_ball: Zeno at t = 4.06578556"));
   EXPECT_THAT(r.output, HasSubstr("impacts of 'floor' accumulate (Zeno) at t = 4.06578556"));
   std::istringstream lines(read_file(traj));
   std::string line, last;
@@ -175,6 +176,26 @@ TEST(elsim_cli, impacts_accumulating_at_a_zeno_point_end_the_run_there) {
   const double z = std::stod(last.substr(last.find(',') + 1));
   EXPECT_GT(z, -1e-12);  // not through the floor
   EXPECT_THAT(read_file(events), HasSubstr(",zeno:floor,"));
+}
+
+TEST(elsim_cli, zeno_follow_keeps_the_ball_on_the_floor_and_logs_the_contact_force) {
+  const std::string traj = temp_path("traj6.csv"), events = temp_path("events6.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 5 --output " + traj + " --events " + events);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("bouncing_ball: completed at t = 5"));
+  const std::string text = read_file(traj);
+  EXPECT_THAT(text, ::testing::StartsWith("time,z,z_dot,energy,contact_force\n"));
+  std::istringstream lines(text);
+  std::string line, last;
+  while (std::getline(lines, line)) last = line;
+  EXPECT_THAT(last, ::testing::StartsWith("5,"));
+  EXPECT_THAT(last, ::testing::EndsWith(",9.8000000000000007"));  // lambda = m g
+  const std::string log = read_file(events);
+  EXPECT_THAT(log, HasSubstr(",zeno_impacts,zeno_remainder\n"));
+  EXPECT_THAT(log, ::testing::ContainsRegex(",zeno:floor,.*,8[0-9],[0-9.e-]+\n"));
+  const auto bad = run(elsim + " bouncing_ball --zeno maybe");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_THAT(bad.output, HasSubstr("--zeno"));
 }
 
 TEST(elsim_cli, a_singular_start_stops_with_a_message) {

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "clock.hpp"
 #include "double_pendulum_wall.hpp"
 #include "growing_bounces.hpp"
+#include "lifted_ball.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "furze_pivot.hpp"
 #include "runtime_support.hpp"
@@ -37,6 +39,7 @@ struct run_log {
   run_result result;
   std::vector<event_record<Model>> events;
   std::vector<std::pair<double, vector>> rows;
+  std::vector<double> contact_force;  // per row
 };
 
 template <class Model>
@@ -44,7 +47,11 @@ run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_
                    run_options o) {
   run_log<Model> out;
   out.result = simulate(
-      s, y0, o, [&](double t, const auto& y, const auto&) { out.rows.emplace_back(t, y); },
+      s, y0, o,
+      [&](double t, const auto& y, const auto&, double lambda) {
+        out.rows.emplace_back(t, y);
+        out.contact_force.push_back(lambda);
+      },
       [&](const event_record<Model>& e) { out.events.push_back(e); });
   return out;
 }
@@ -398,6 +405,7 @@ TEST(zeno, bouncing_ball_stops_at_the_accumulation_time_of_the_closed_form) {
     run_options o;
     o.t_end = 30.0;
     o.integrator.rtol = o.integrator.atol = 1e-10;
+    o.zeno_follow = false;  // --zeno stop
     const auto log = run(s, default_state<ball>(), o);
     ASSERT_EQ(log.result.status, outcome::zeno) << log.result.message;
     EXPECT_NEAR(log.result.t_stop / t_inf, 1.0, 1e-10) << "e = " << e;
@@ -430,12 +438,95 @@ TEST(zeno, flights_that_shrink_and_grow_again_are_not_a_zeno_sequence) {
   for (const auto& e : log.events) EXPECT_EQ(e.label, "floor");
 }
 
-TEST(zeno, the_pivot_with_buffers_stops_at_its_first_accumulation_without_passing_a_buffer) {
+TEST(zeno, a_ball_that_comes_to_rest_stays_on_the_floor_with_lambda_mg) {
+  using ball = models::bouncing_ball;
+  for (double e : {0.5, 0.9}) {
+    lagrangian_system<ball> s;
+    s.p[2] = e;
+    const double g = s.p[0], m = s.p[1], h0 = ball::default_state[0];
+    const double t_inf = std::sqrt(2 * h0 / g) + 2 * e * std::sqrt(2 * g * h0) / (g * (1 - e));
+    run_options o;
+    o.t_end = t_inf + 5;
+    o.integrator.rtol = o.integrator.atol = 1e-10;
+    const auto log = run(s, default_state<ball>(), o);
+    ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+    // The accumulation is logged with the impacts resolved before it and the remainder.
+    const auto zeno = std::find_if(log.events.begin(), log.events.end(),
+                                   [](const auto& ev) { return ev.label == "zeno:floor"; });
+    ASSERT_NE(zeno, log.events.end());
+    EXPECT_NEAR(zeno->time / t_inf, 1.0, 1e-10);
+    EXPECT_GT(zeno->zeno_impacts, 20u);
+    EXPECT_GT(zeno->zeno_remainder, 0.0);
+    EXPECT_EQ(log.events.back().label, "zeno:floor");  // never released
+    for (std::size_t i = 0; i < log.rows.size(); ++i) {
+      const auto& [t, y] = log.rows[i];
+      if (t <= t_inf) continue;
+      EXPECT_LT(std::abs(y[0]), 1e-12) << "t = " << t;
+      EXPECT_LT(std::abs(y[1]), 1e-12) << "t = " << t;
+      EXPECT_NEAR(log.contact_force[i] / (m * g), 1.0, 1e-10) << "t = " << t;
+    }
+  }
+}
+
+TEST(zeno, a_ball_lifted_off_the_floor_leaves_when_the_contact_force_vanishes) {
+  using lb = models::lifted_ball;
+  const lagrangian_system<lb> s;
+  const double g = s.p[0], m = s.p[1], A = s.p[2];
+  run_options o;
+  o.t_end = 5.0;
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<lb>(), o);
+  ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+  const auto release = std::find_if(log.events.begin(), log.events.end(),
+                                    [](const auto& ev) { return ev.label == "release:floor"; });
+  ASSERT_NE(release, log.events.end());
+  ASSERT_NE(release, log.events.begin());
+  EXPECT_EQ(std::prev(release)->label, "zeno:floor");
+  EXPECT_NEAR(release->time / (g / A), 1.0, 1e-8);  // lambda = m (g − A t) = 0
+  // While in contact the force is m (g − A t); after the release the ball lifts off.
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
+    const auto& [t, y] = log.rows[i];
+    if (t > std::prev(release)->time + 1e-6 && t < release->time - 1e-6) {
+      EXPECT_NEAR(log.contact_force[i], m * (g - A * t), 1e-9 * m * g) << "t = " << t;
+    }
+    if (t > release->time + 0.1) {
+      EXPECT_GT(y[0], 0.0);
+      EXPECT_EQ(log.contact_force[i], 0.0);
+    }
+  }
+}
+
+TEST(zeno, the_pivot_with_buffers_runs_to_t_20_through_its_accumulations) {
   using fp = models::furze_pivot;
   const lagrangian_system<fp> s;
   run_options o;
   o.t_end = 20.0;
   o.sample_dt = 0.001;
+  const auto log = run(s, default_state<fp>(), o);
+  ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+  const double theta_star = s.p[5];
+  double worst = 0;
+  for (const auto& [t, y] : log.rows) worst = std::max(worst, std::abs(y[0]) - theta_star);
+  EXPECT_LT(worst, 1e-9);
+  std::size_t zenos = 0;
+  for (std::size_t i = 0; i < log.events.size(); ++i) {
+    const std::string& label = log.events[i].label;
+    if (label.rfind("zeno:", 0) != 0) continue;
+    ++zenos;
+    // Each accumulation is followed by a release of the same buffer (before the run ends).
+    ASSERT_LT(i + 1, log.events.size()) << "stuck at the end";
+    EXPECT_EQ(log.events[i + 1].label, "release:" + label.substr(5));
+  }
+  EXPECT_GE(zenos, 1u);
+}
+
+TEST(zeno, stop_mode_ends_the_pivot_at_its_first_accumulation_without_passing_a_buffer) {
+  using fp = models::furze_pivot;
+  const lagrangian_system<fp> s;
+  run_options o;
+  o.t_end = 20.0;
+  o.sample_dt = 0.001;
+  o.zeno_follow = false;
   const auto log = run(s, default_state<fp>(), o);
   ASSERT_EQ(log.result.status, outcome::zeno) << log.result.message;
   EXPECT_EQ(log.events.back().label, "zeno:lower_buffer");

@@ -73,6 +73,9 @@ int main(int argc, char** argv) {
   std::string events;
   app.add_option("--events", events, "event log CSV file (default: none)");
   app.add_option("--max-events", options.max_events, "stop after this many events (default 1000000)");
+  std::string zeno = "follow";
+  app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
+      ->check(CLI::IsMember({"follow", "stop"}));
   app.add_option("--method", method, "dopri5 or dop853 (default)")
       ->check(CLI::IsMember({"dopri5", "dop853"}));
   CLI11_PARSE(app, argc, argv);
@@ -101,6 +104,7 @@ int main(int argc, char** argv) {
   request.controls = model.default_controls;
   request.output = output;
   request.events = events;
+  options.zeno_follow = zeno == "follow";
   options.integration = method == "dopri5" ? elgen::runtime::method::dopri5
                                            : elgen::runtime::method::dop853;
   try {

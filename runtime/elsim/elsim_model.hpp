@@ -52,13 +52,19 @@ run_summary run_model(const run_request& request) {
   for (const char* c : Model::control_names) columns.emplace_back(c);
   columns.emplace_back("energy");
   for (const char* c : Model::output_names) columns.emplace_back(c);
+  // Models whose stops can hold a contact get its force (0 while free).
+  bool sticks = false;
+  for (bool b : Model::event_can_stick) sticks = sticks || b;
+  if (sticks) columns.emplace_back("contact_force");
   csv.header(columns);
 
   run_summary summary;
   summary.energy_start = system.energy(request.options.t_start, y0);
-  constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs;
+  constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs + 1;
+  const std::size_t used = width - (sticks ? 0 : 1);
   std::array<double, width> row{};
-  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u) {
+  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
+                  double contact_force) {
     std::size_t k = 0;
     row[k++] = t;
     for (std::size_t i = 0; i < Model::n_state; ++i) row[k++] = y[static_cast<Eigen::Index>(i)];
@@ -66,7 +72,8 @@ run_summary run_model(const run_request& request) {
     row[k++] = Model::energy(t, y.data(), u.data(), system.p.data());
     summary.energy_end = row[k - 1];
     if constexpr (Model::n_outputs > 0) Model::outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
-    csv.row(row.data(), width);
+    row[width - 1] = contact_force;
+    csv.row(row.data(), used);
     ++summary.rows;
   };
 
@@ -81,6 +88,8 @@ run_summary run_model(const run_request& request) {
     std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
     for (const auto& s : state_names) header.push_back(s);
     for (const auto& s : state_names) header.push_back(s + "_before");
+    header.push_back("zeno_impacts");
+    header.push_back("zeno_remainder");
     events->header(header);
   }
   auto log = [&](const elgen::runtime::event_record<Model>& e) {
@@ -91,7 +100,8 @@ run_summary run_model(const run_request& request) {
     for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_after[i]);
     for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
     for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_before[i]);
-    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values);
+    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values,
+                      e.label.rfind("zeno:", 0) == 0, e.zeno_impacts, e.zeno_remainder);
   };
   summary.result = elgen::runtime::simulate(system, y0, request.options, sink, log);
   csv.flush();

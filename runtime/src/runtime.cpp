@@ -65,10 +65,14 @@ void csv_writer::row(const double* values, std::size_t n) {
 
 void csv_writer::event_row(std::size_t index, double time, const std::string& label,
                            double energy_before, double energy_after,
-                           const std::vector<double>& values) {
+                           const std::vector<double>& values, bool zeno, std::size_t zeno_impacts,
+                           double zeno_remainder) {
   std::fprintf(file_, "%zu,%.17g,%s,%.17g,%.17g", index, time, label.c_str(), energy_before, energy_after);
   for (double v : values) std::fprintf(file_, ",%.17g", v);
-  std::fputc('\n', file_);
+  if (zeno)
+    std::fprintf(file_, ",%zu,%.17g\n", zeno_impacts, zeno_remainder);
+  else
+    std::fputs(",,\n", file_);
 }
 
 void csv_writer::flush() { std::fflush(file_); }

@@ -286,7 +286,7 @@ class integrator {
         y_old_ = y_;
         h_used_ = h;
         t_ = last ? t_end_ : t_ + h;
-        std::swap(y_, y_new_);
+        y_ = y_new_;
         f0_ = f_new_;
         dense_ready_ = false;
         dense_constant_ = false;

@@ -54,6 +54,9 @@ struct run_options {
   // Zeno detection: a stop's impacts form a geometric sequence (flight times and rebound speeds
   // shrinking by consistent ratios) whose remaining tail is below zeno_tail * rtol * max(1, |t|).
   double zeno_tail = 100;
+  // At a Zeno point: follow (hold the stop's guard at zero until its contact force changes
+  // sign, then release) or stop the run there.
+  bool zeno_follow = true;
 };
 
 struct run_result {
@@ -83,6 +86,10 @@ struct event_record {
   double energy_before = 0, energy_after = 0;
   vector y_before, y_after;
   controls u_before{}, u_after{};
+  // For zeno:<event> rows: the impacts of the geometric sequence resolved before the limit, and
+  // the estimated remainder t_inf − t_last.
+  std::size_t zeno_impacts = 0;
+  double zeno_remainder = 0;
 };
 
 namespace detail {
@@ -151,7 +158,7 @@ struct move_path {
     Model::control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
     Eigen::Matrix<double, nc, 1> du;
     for (std::size_t c = 0; c < Model::n_controls; ++c) du[static_cast<Eigen::Index>(c)] = u1[c] - u0[c];
-    dq = -M.ldlt().solve(B * du);
+    dq = -spd_solver<n>(M).solve(B * du);
   }
 };
 
@@ -196,10 +203,16 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
   }
   integrator<system_t, Stages> ode(system, options.integrator);
   ode.start(options.t_start, y0, options.t_end);
-  sink(options.t_start, y0, system.u);
   const double dt = options.sample_dt;
   std::size_t next_sample = 1;
   vector y;
+  auto emit = [&](double t, const vector& state, const typename system_t::controls& u) {
+    const double lambda = system.contact.active ? system.contact_force(t, state) : 0.0;
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const typename system_t::controls&, double>)
+      sink(t, state, u, lambda);
+    else
+      sink(t, state, u);
+  };
   auto controls_now = [&](double t) {
     typename system_t::controls value{}, rate{}, acceleration{};
     system.controls_at(t, value, rate, acceleration);
@@ -211,12 +224,14 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
       const double ts = options.t_start + static_cast<double>(next_sample) * dt;
       if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= options.t_end) break;
       ode.dense(ts, y);
-      sink(ts, y, controls_now(ts));
+      emit(ts, y, controls_now(ts));
       ++next_sample;
     }
   };
 
+  emit(options.t_start, y0, system.u);
   detail::event_engine<Model> engine(system);
+  int contact_side = 0;  // the allowed side of the stop in contact
   std::array<int, K> side{};
   if constexpr (K > 0) engine.sides(options.t_start, y0, side);
   std::size_t storm_run = 0;
@@ -362,6 +377,17 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             }
             if (here && (!first || here->time < first->time)) first = here;
           }
+          if (system.contact.active) {
+            // Release where the contact force stops pushing the body onto the allowed side.
+            auto push = [&](double t) {
+              ode.dense(t, y);
+              return contact_side * system.contact_force(t, y);
+            };
+            if (push(tp) <= 0 && push(t_prev_piece) > 0) {
+              const double tr = locate(push, t_prev_piece, tp, 1);
+              if (!first || tr < first->time) first = found{tr, K, false};
+            }
+          }
           g_prev = g;
           r_prev = r;
           t_prev_piece = tp;
@@ -371,6 +397,27 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
         const double te = first->time;
         samples_before(te, false);
         ode.dense(te, y);
+        if (first->k == K) {
+          // Release: free flight again from the stop, on its allowed side.
+          const std::size_t kc = system.contact.event;
+          event_record<Model> rel;
+          rel.index = ++result.events;
+          rel.time = te;
+          rel.event = kc;
+          rel.label = std::string("release:") + Model::event_names[kc];
+          rel.y_before = rel.y_after = y;
+          rel.u_before = rel.u_after = system.u;
+          rel.energy_before = rel.energy_after = system.energy(te, y);
+          log(rel);
+          system.contact.active = false;
+          firings[kc].clear();
+          const vector state = y;
+          ode.restart(te, state, ode.next_step_size(), options.t_end);
+          engine.sides(te, state, side);
+          side[kc] = contact_side;
+          restarted = true;
+          continue;
+        }
         // Everything crossing within a few ulps of te is simultaneous, in model-file order.
         const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
         std::array<bool, K> crossing{};
@@ -404,6 +451,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
         }
         vector state = y;
         bool changed = false;
+        double t_restart = te;  // a Zeno point moves the restart to the accumulation time
         for (std::size_t k = 0; k < K && !stopped; ++k) {
           if (!crossing[k]) continue;
           const int from = side[k];
@@ -457,7 +505,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             Eigen::Matrix<double, n, 1> rhs;
             for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
             after.template head<n>() = q_after;
-            after.template tail<n>() = M.ldlt().solve(rhs);
+            after.template tail<n>() = spd_solver<n>(M).solve(rhs);
           }
           if (Model::event_has_impact[k]) {
             // Newton's law along G = dg/dq: q_dot+ = q_dot- − (1+e)(G q_dot-) M^-1 G^T / (G M^-1 G^T).
@@ -466,7 +514,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
             const double e = Model::event_restitution(k, te, after.data(), u_after.data(), system.p.data());
             Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
             Model::mass_matrix(te, after.data(), u_after.data(), system.p.data(), M.data());
-            const Eigen::Matrix<double, n, 1> w = M.ldlt().solve(G);
+            const Eigen::Matrix<double, n, 1> w = spd_solver<n>(M).solve(G);
             const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
             if (!(from * G.dot(v) < 0)) {
               // The normal velocity vanished or points away: impacts have accumulated (a Zeno
@@ -559,7 +607,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                 }
                 Eigen::Matrix<double, n, n> M;
                 Model::mass_matrix(te, after.data(), system.u.data(), system.p.data(), M.data());
-                const Eigen::Matrix<double, n, 1> w = M.ldlt().solve(G);
+                const Eigen::Matrix<double, n, 1> w = spd_solver<n>(M).solve(G);
                 const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
                 vector limit_state = after;
                 limit_state.template tail<n>() = v - G.dot(v) / G.dot(w) * w;
@@ -574,8 +622,33 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                 z.u_before = z.u_after = system.u;
                 z.energy_before = rec.energy_after;
                 z.energy_after = system.energy(t_inf, limit_state);
+                z.zeno_impacts = rec.index;
+                z.zeno_remainder = remainder;
                 log(rec);
                 log(z);
+                if (options.zeno_follow && Model::event_can_stick[k]) {
+                  // Hold the guard at zero from the accumulation time on, unless the contact
+                  // force would pull: then the body leaves at once.
+                  state = limit_state;
+                  t_restart = t_inf;
+                  contact_side = from;
+                  system.contact.active = true;
+                  system.contact.event = k;
+                  if (!(contact_side * system.contact_force(t_inf, limit_state) > 0)) {
+                    system.contact.active = false;
+                    event_record<Model> rel = z;
+                    rel.index = ++result.events;
+                    rel.label = std::string("release:") + Model::event_names[k];
+                    rel.y_before = limit_state;
+                    rel.energy_before = rel.energy_after;
+                    rel.zeno_impacts = 0;
+                    rel.zeno_remainder = 0;
+                    log(rel);
+                  }
+                  f.clear();
+                  changed = true;
+                  break;
+                }
                 result.status = outcome::zeno;
                 result.zeno_event = k;
                 result.zeno_impacts = rec.index;
@@ -589,7 +662,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                 result.message = m.str();
                 result.t_stop = t_inf;
                 result.stats = ode.stats();
-                sink(t_inf, limit_state, system.u);
+                emit(t_inf, limit_state, system.u);
                 return result;
               }
             }
@@ -625,22 +698,23 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
         if (stopped) {
           result.t_stop = te;
           result.stats = ode.stats();
-          sink(te, state, system.u);
+          emit(te, state, system.u);
           return result;
         }
         if (changed) {
           // Restart the integration from the post-event state.
-          if (te >= options.t_end) {
-            result.t_stop = te;
+          if (t_restart >= options.t_end) {
+            result.t_stop = t_restart;
             result.stats = ode.stats();
-            sink(te, state, system.u);
+            emit(t_restart, state, system.u);
             return result;
           }
           double end = options.t_end;
           if constexpr (Model::n_controls > 0)
             if (system.move.active) end = std::min(end, system.move.t0 + system.move.duration);
-          ode.restart(te, state, ode.next_step_size(), end);
-          engine.sides(te, state, side);
+          ode.restart(t_restart, state, ode.next_step_size(), end);
+          engine.sides(t_restart, state, side);
+          if (system.contact.active) side[system.contact.event] = 0;  // held at zero
           restarted = true;
         } else {
           // Nothing changed the state: go on scanning the rest of the step.
@@ -657,12 +731,12 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
       if (restarted) continue;
     }
     samples_before(ode.t(), false);
-    if (dt <= 0 && ode.t() < options.t_end) sink(ode.t(), ode.y(), system.u);
+    if (dt <= 0 && ode.t() < options.t_end) emit(ode.t(), ode.y(), system.u);
   }
   result.t_stop = ode.t();
   result.stats = ode.stats();
   // Always a last row where the run ended (t_end when completed).
-  sink(ode.t(), ode.y(), system.u);
+  emit(ode.t(), ode.y(), system.u);
   return result;
 }
 

@@ -11,6 +11,24 @@
 
 namespace elgen::runtime {
 
+// Solves with a symmetric positive definite n x n matrix: LDLT, or a division when n = 1
+// (which also keeps GCC's array-bounds analysis quiet about Eigen's 1 x 1 LDLT).
+template <int n>
+class spd_solver {
+ public:
+  explicit spd_solver(const Eigen::Matrix<double, n, n>& M) : M_(M) {
+    if constexpr (n > 1) ldlt_.compute(M);
+  }
+  Eigen::Matrix<double, n, 1> solve(const Eigen::Matrix<double, n, 1>& b) const {
+    if constexpr (n == 1) return b / M_(0, 0);
+    else return ldlt_.solve(b);
+  }
+
+ private:
+  Eigen::Matrix<double, n, n> M_;
+  Eigen::LDLT<Eigen::Matrix<double, n, n>> ldlt_;
+};
+
 template <class Model>
 struct lagrangian_system {
   static constexpr int n = static_cast<int>(Model::n_coordinates);
@@ -51,8 +69,40 @@ struct lagrangian_system {
     }
   }
 
+  // Persistent contact with a stop (after impacts accumulated): the guard of event `event` is
+  // held at zero by a force lambda along its gradient, M q_ddot = f + G^T lambda,
+  // G q_ddot + curvature = 0.
+  struct contact_state {
+    bool active = false;
+    std::size_t event = 0;
+  };
+  contact_state contact;
+
+  // lambda of the contact at (t, y); writes the constrained accelerations when asked.
+  double contact_force(double t, const vector& y, Eigen::Matrix<double, n, 1>* q_ddot = nullptr) const {
+    Eigen::Matrix<double, n, n> M;
+    Eigen::Matrix<double, n, 1> f, G = Eigen::Matrix<double, n, 1>::Zero();
+    Model::mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
+    double gamma = 0;
+    if constexpr (Model::n_events > 0) {
+      Model::guard_gradient(contact.event, t, y.data(), u.data(), p.data(), G.data());
+      gamma = Model::guard_curvature(contact.event, t, y.data(), u.data(), p.data());
+    }
+    const spd_solver<n> solver(M);
+    const Eigen::Matrix<double, n, 1> free = solver.solve(f), w = solver.solve(G);
+    const double lambda = -(gamma + G.dot(free)) / G.dot(w);
+    if (q_ddot) *q_ddot = free + lambda * w;
+    return lambda;
+  }
+
   void operator()(double t, const vector& y, vector& dydt) const {
     dydt.template head<n>() = y.template tail<n>();
+    if (contact.active) {
+      Eigen::Matrix<double, n, 1> q_ddot;
+      contact_force(t, y, &q_ddot);
+      dydt.template tail<n>() = q_ddot;
+      return;
+    }
     if (Model::n_controls > 0 && move.active) {
       controls value{}, rate{}, acceleration{};
       controls_at(t, value, rate, acceleration);
@@ -60,7 +110,7 @@ struct lagrangian_system {
       Eigen::Matrix<double, n, 1> f;
       Model::mass_matrix(t, y.data(), value.data(), p.data(), M.data());
       Model::forcing_moving(t, y.data(), value.data(), p.data(), rate.data(), acceleration.data(), f.data());
-      dydt.template tail<n>() = M.ldlt().solve(f);
+      dydt.template tail<n>() = spd_solver<n>(M).solve(f);
       return;
     }
     if constexpr (Model::has_accelerations) {
@@ -69,7 +119,7 @@ struct lagrangian_system {
       Eigen::Matrix<double, n, n> M;  // symmetric: row- and column-major agree
       Eigen::Matrix<double, n, 1> f;
       Model::mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
-      dydt.template tail<n>() = M.ldlt().solve(f);
+      dydt.template tail<n>() = spd_solver<n>(M).solve(f);
     }
   }
 
