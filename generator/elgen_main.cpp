@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "check.hpp"
 #include "codegen.hpp"
 #include "printer.hpp"
 #include "euler_lagrange.hpp"
@@ -56,6 +57,11 @@ int main(int argc, char** argv) {
   generate->add_option("model", model_path, "model file (TOML)")->required();
   generate->add_option("--output-dir", output_dir, "directory for <name>.hpp")->required();
 
+  std::string check_format = "text";
+  CLI::App* check = app.add_subcommand("check", "compare the model's [[expect]] entries with the derivation");
+  check->add_option("model", model_path, "model file (TOML)")->required();
+  check->add_option("--format", check_format, "text or json")->check(CLI::IsMember({"text", "json"}));
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -63,6 +69,13 @@ int main(int argc, char** argv) {
     const elgen::derivation d = elgen::derive(m);
     elgen::check_mass_matrix(m, d);
     const elgen::events_derivation e = elgen::derive_events(m, d);
+    if (check->parsed()) {
+      const auto results = elgen::check_expectations(m, d, e);
+      std::cout << elgen::check_report(results, check_format == "json");
+      for (const auto& r : results)
+        if (r.unexpected()) return 1;
+      return 0;
+    }
     if (derive->parsed()) {
       const auto f = format == "json"    ? elgen::report_format::json
                      : format == "latex" ? elgen::report_format::latex

@@ -100,6 +100,7 @@ class reader {
     read_forces(root);
     read_outputs(root);
     read_events(root);
+    read_expectations(root);
     return std::move(m_);
   }
 
@@ -122,8 +123,8 @@ class reader {
     static const std::set<std::string> known = {"name",     "title",       "description",
                                                 "parameters", "coordinates", "controls",
                                                 "lagrangian", "body",        "forces",
-                                                "outputs",    "event"};
-    static const std::set<std::string> later = {"expect", "experiment"};
+                                                "outputs",    "event",       "expect"};
+    static const std::set<std::string> later = {"experiment"};
     for (const auto& [key, value] : in_file_order(root)) {
       if (later.count(key))
         fail(line_of(*value), "[[" + key + "]]",
@@ -662,6 +663,33 @@ class reader {
         ev.terminal = term.as_boolean();
       }
       m_.events.push_back(std::move(ev));
+    }
+  }
+
+  void read_expectations(const toml_value& root) {
+    if (!root.contains("expect")) return;
+    const toml_value& list = root.at("expect");
+    if (!list.is_array()) fail(line_of(list), "[[expect]]", "must be an array of tables ([[expect]])");
+    int index = 0;
+    for (const toml_value& e : list.as_array()) {
+      ++index;
+      const std::string item = "expect " + std::to_string(index);
+      if (!e.is_table()) fail(line_of(e), item, "must be a table with what, value and source");
+      expectation x;
+      x.line = line_of(e);
+      for (const auto& [key, value] : in_file_order(e))
+        if (key != "what" && key != "value" && key != "source" && key != "expected")
+          fail(line_of(*value), item, "unknown key '" + key + "'; expected what, value, source, expected");
+      x.what = string_at(e, "what", item + " what", true);
+      x.value = string_at(e, "value", item + " value", true);
+      x.source = e.contains("source") ? string_at(e, "source", item + " source", false) : item;
+      if (e.contains("expected")) {
+        const std::string v = string_at(e, "expected", item + " expected", true);
+        if (v != "differs" && v != "agrees")
+          fail(line_of(e.at("expected")), item, "expected = \"" + v + "\" must be \"differs\" or \"agrees\"");
+        x.expected_differs = v == "differs";
+      }
+      m_.expectations.push_back(std::move(x));
     }
   }
 

@@ -82,6 +82,16 @@ struct event {
   bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
 };
 
+// An [[expect]] entry: a hand-derived result that `elgen check` compares with the derivation.
+struct expectation {
+  std::string what;    // acceleration.<q>, equation.<q>, momentum.<q>, energy,
+                       // mass_matrix.<i>.<j>, jump.<event>.<variable>, output.<name>
+  std::string value;   // as written; parsed by the checker (it may use dt(...) and q_ddot)
+  std::string source;
+  bool expected_differs = false;
+  int line = 0;
+};
+
 enum class lagrangian_form { lagrangian, kinetic_potential, bodies };
 
 struct model {
@@ -109,6 +119,7 @@ struct model {
 
   std::vector<named_expression> outputs;
   std::vector<event> events;
+  std::vector<expectation> expectations;
 
   GiNaC::symtab table;  // every name an expression of this model may use
 

@@ -78,6 +78,38 @@ TEST(elgen_cli, generate_writes_the_header) {
   EXPECT_THAT(read_file(dir + "/simple_pendulum.hpp"), HasSubstr("struct simple_pendulum {"));
 }
 
+TEST(elgen_cli, check_prints_verdicts_and_exits_1_on_an_unexpected_difference) {
+  const std::string good = temp_path("good_check.toml"), bad = temp_path("bad_check.toml");
+  const std::string model = R"toml([parameters]
+g = 9.8
+l = 1
+[coordinates]
+theta = 0.1
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+[[expect]]
+what = "equation.theta"
+value = "l*theta_ddot + g*sin(theta) = 0"
+source = "book (2.1)"
+[[expect]]
+what = "acceleration.theta"
+value = "g/l*sin(theta)"
+source = "student"
+)toml";
+  std::ofstream(good) << "name = \"good_check\"\n" << model << "expected = \"differs\"\n";
+  std::ofstream(bad) << "name = \"bad_check\"\n" << model;
+  const auto ok = run(elgen + " check " + good);
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  EXPECT_THAT(ok.output, HasSubstr("book (2.1): equation.theta: agrees\n"));
+  EXPECT_THAT(ok.output, HasSubstr("student: acceleration.theta: differs (as expected)\n"));
+  EXPECT_THAT(ok.output, HasSubstr("difference (hand - generated) = 2*g*sin(theta)/l"));
+  const auto fails = run(elgen + " check " + bad);
+  EXPECT_EQ(fails.status, 1);
+  const auto json = run(elgen + " check " + bad + " --format json");
+  EXPECT_EQ(json.status, 1);
+  EXPECT_THAT(json.output, HasSubstr("\"unexpected\": true"));
+}
+
 TEST(elsim_cli, lists_every_shipped_model) {
   const auto r = run(elsim + " --list");
   EXPECT_EQ(r.status, 0);

@@ -1,0 +1,334 @@
+#include "check.hpp"
+
+#include <random>
+#include <sstream>
+
+#include "expression.hpp"
+#include "printer.hpp"
+#include "report.hpp"
+
+namespace elgen {
+namespace {
+
+std::string text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
+
+bool is_identifier_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
+
+// Parses `text` with dt(...) replaced by the total time derivative of its argument.
+GiNaC::ex parse_with_dt(const model& m, const std::string& input, const GiNaC::symtab& table) {
+  std::string s = input;
+  GiNaC::symtab local = table;
+  GiNaC::exmap placeholders;
+  int count = 0;
+  while (true) {
+    std::size_t pos = std::string::npos;
+    for (std::size_t i = 0; i + 2 < s.size(); ++i)
+      if (s.compare(i, 3, "dt(") == 0 && (i == 0 || !is_identifier_char(s[i - 1]))) pos = i;  // last
+    if (pos == std::string::npos) break;
+    int depth = 0;
+    std::size_t end = pos + 2;
+    for (; end < s.size(); ++end) {
+      if (s[end] == '(') ++depth;
+      if (s[end] == ')' && --depth == 0) break;
+    }
+    if (end >= s.size()) throw expression_error("unbalanced parentheses in dt(...) of \"" + input + "\"");
+    const std::string inner = s.substr(pos + 3, end - pos - 3);
+    const GiNaC::ex arg = parse_expression(inner, local).subs(placeholders);
+    const std::string name = "dt_value_" + std::to_string(count++) + "_";
+    GiNaC::realsymbol placeholder(name);
+    local[name] = placeholder;
+    placeholders[placeholder] = total_time_derivative(m, arg);
+    s = s.substr(0, pos) + name + s.substr(end + 1);
+  }
+  return parse_expression(s, local).subs(placeholders);
+}
+
+GiNaC::symtab check_table(const model& m) {
+  GiNaC::symtab t = m.table;
+  for (const auto& c : m.coordinates) t[c.name + "_ddot"] = c.q_ddot;
+  for (const auto& c : m.controls) t[c.name + "_ddot"] = c.u_ddot;
+  return t;
+}
+
+GiNaC::exmap random_point(const model& m, std::mt19937_64& rng) {
+  std::uniform_int_distribution<long> d(1, 999999);
+  auto uniform = [&](long lo, long hi) {
+    return GiNaC::numeric(lo) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(hi - lo);
+  };
+  GiNaC::exmap p;
+  for (const auto& q : m.parameters) p[q.symbol] = GiNaC::numeric(1, 2) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(3, 2);
+  for (const auto& c : m.coordinates) {
+    p[c.q] = uniform(-3, 3);
+    p[c.q_dot] = uniform(-2, 2);
+  }
+  for (const auto& c : m.controls) {
+    p[c.u] = uniform(-1, 1);
+    p[c.u_dot] = 0;
+    p[c.u_ddot] = 0;
+  }
+  p[m.t] = uniform(0, 5);
+  return p;
+}
+
+GiNaC::numeric evaluate(const GiNaC::ex& e, const GiNaC::exmap& at) {
+  const GiNaC::ex v = GiNaC::evalf(e.subs(at));
+  if (!GiNaC::is_a<GiNaC::numeric>(v)) throw expression_error("does not evaluate to a number: " + text(v));
+  return GiNaC::ex_to<GiNaC::numeric>(v);
+}
+
+// The accelerations at a point, by solving M q_ddot = f in arbitrary precision.
+GiNaC::exmap accelerations_at(const model& m, const derivation& d, const GiNaC::exmap& at) {
+  const std::size_t n = m.n();
+  GiNaC::matrix M(n, n), f(n, 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    f(i, 0) = evaluate(d.forcing[i], at);
+    for (std::size_t j = 0; j < n; ++j) M(i, j) = evaluate(d.mass_matrix(i, j), at);
+  }
+  const GiNaC::matrix a = M.inverse().mul(f);
+  GiNaC::exmap out;
+  for (std::size_t i = 0; i < n; ++i) out[m.coordinates[i].q_ddot] = a(i, 0);
+  return out;
+}
+
+std::string point_text(const model& m, const GiNaC::exmap& at) {
+  std::ostringstream s;
+  s.precision(6);
+  bool first = true;
+  auto put = [&](const std::string& name, const GiNaC::ex& symbol) {
+    const auto it = at.find(symbol);
+    if (it == at.end()) return;
+    s << (first ? "" : ", ") << name << " = " << GiNaC::ex_to<GiNaC::numeric>(it->second).to_double();
+    first = false;
+  };
+  for (const auto& c : m.coordinates) put(c.name, c.q);
+  for (const auto& c : m.coordinates) put(c.name + "_dot", c.q_dot);
+  for (const auto& c : m.controls) put(c.name, c.u);
+  for (const auto& p : m.parameters) put(p.name, p.symbol);
+  put("t", m.t);
+  return s.str();
+}
+
+std::string number_text(const GiNaC::numeric& x) {
+  std::ostringstream s;
+  s.precision(20);
+  s << x.to_double();
+  if (x.is_real()) {
+    std::ostringstream full;
+    full << GiNaC::ex(x);
+    const std::string f = full.str();
+    return f.size() > 40 ? f.substr(0, 40) : f;
+  }
+  return s.str();
+}
+
+std::size_t index_of(const model& m, const std::string& token) {
+  for (std::size_t k = 0; k < m.n(); ++k)
+    if (m.coordinates[k].name == token) return k;
+  try {
+    const long i = std::stol(token);
+    if (i >= 1 && static_cast<std::size_t>(i) <= m.n()) return static_cast<std::size_t>(i - 1);
+  } catch (const std::exception&) {
+  }
+  throw expression_error("'" + token + "' is not a coordinate (or an index from 1 to " + std::to_string(m.n()) + ")");
+}
+
+std::vector<std::string> split(const std::string& s, char c) {
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == c) {
+      parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  parts.push_back(cur);
+  return parts;
+}
+
+}  // namespace
+
+check_result check_one(const model& m, const derivation& d, const events_derivation& e,
+                       const std::string& what, const std::string& value, const check_options& options) {
+  check_result r;
+  r.what = what;
+  r.value = value;
+  try {
+    const GiNaC::symtab table = check_table(m);
+    const std::vector<std::string> parts = split(what, '.');
+    const std::string kind = parts[0];
+    bool equation = false;
+    GiNaC::ex hand, derived;
+    std::optional<GiNaC::ex> closed_form_derived;  // when the derived side needs no numeric solve
+    if (kind == "equation" && parts.size() == 2) {
+      index_of(m, parts[1]);
+      std::vector<std::size_t> eqs;
+      int depth = 0;
+      for (std::size_t i = 0; i < value.size(); ++i) {
+        if (value[i] == '(') ++depth;
+        if (value[i] == ')') --depth;
+        if (depth == 0 && value[i] == '=' && (i == 0 || (value[i - 1] != '<' && value[i - 1] != '>' && value[i - 1] != '!' && value[i - 1] != '=')) &&
+            (i + 1 >= value.size() || value[i + 1] != '='))
+          eqs.push_back(i);
+      }
+      if (eqs.size() != 1) throw expression_error("an equation needs exactly one '=': \"" + value + "\"");
+      hand = parse_with_dt(m, value.substr(0, eqs[0]), table) - parse_with_dt(m, value.substr(eqs[0] + 1), table);
+      equation = true;
+    } else {
+      hand = parse_with_dt(m, value, table);
+      if (kind == "acceleration" && parts.size() == 2) {
+        const std::size_t k = index_of(m, parts[1]);
+        derived = m.coordinates[k].q_ddot;  // replaced by the dynamics below
+        equation = false;
+        if (d.accelerations) closed_form_derived = (*d.accelerations)[k];
+      } else if (kind == "momentum" && parts.size() == 2) {
+        closed_form_derived = d.momenta[index_of(m, parts[1])];
+      } else if (kind == "energy" && parts.size() == 1) {
+        closed_form_derived = d.energy;
+      } else if (kind == "mass_matrix" && parts.size() == 3) {
+        closed_form_derived = d.mass_matrix(index_of(m, parts[1]), index_of(m, parts[2]));
+      } else if (kind == "output" && parts.size() == 2) {
+        const auto it = std::find_if(m.outputs.begin(), m.outputs.end(), [&](const auto& o) { return o.name == parts[1]; });
+        if (it == m.outputs.end()) throw expression_error("'" + parts[1] + "' is not an output");
+        closed_form_derived = it->value;
+      } else if (kind == "jump" && parts.size() == 3) {
+        const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
+        if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event");
+        const auto& jump = e.events[static_cast<std::size_t>(it - m.events.begin())].jump;
+        const auto j = std::find_if(jump.begin(), jump.end(), [&](const auto& p) { return p.first == parts[2]; });
+        if (j == jump.end())
+          throw expression_error("event '" + parts[1] + "' has no derived closed-form jump of '" + parts[2] + "'");
+        closed_form_derived = j->second;
+      } else {
+        throw expression_error("'" + what + "' is not something to check: use acceleration.<q>, equation.<q>, "
+                               "momentum.<q>, energy, mass_matrix.<i>.<j>, jump.<event>.<variable> or output.<name>");
+      }
+      if (closed_form_derived) derived = *closed_form_derived;
+    }
+    // The quantity that must vanish, on the derived dynamics.
+    const GiNaC::ex difference = hand - derived;
+    GiNaC::exmap dynamics;
+    const bool has_closed_accelerations = d.accelerations.has_value();
+    if (has_closed_accelerations)
+      for (std::size_t k = 0; k < m.n(); ++k) dynamics[m.coordinates[k].q_ddot] = (*d.accelerations)[k];
+    for (const auto& c : m.controls) {
+      dynamics[c.u_dot] = 0;
+      dynamics[c.u_ddot] = 0;
+    }
+    bool needs_solve = false;
+    for (const auto& c : m.coordinates) needs_solve = needs_solve || difference.has(c.q_ddot);
+    if (!needs_solve || has_closed_accelerations) {
+      const GiNaC::ex on_dynamics = difference.subs(dynamics);
+      if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero()) {
+        r.outcome = check_result::verdict::agrees;
+        r.detail = "agrees";
+        return r;
+      }
+    }
+    // Arbitrary precision at random points.
+    const long saved = GiNaC::Digits;
+    GiNaC::Digits = options.digits;
+    std::mt19937_64 rng(20261212);
+    bool agree = true;
+    GiNaC::exmap witness;
+    GiNaC::numeric witness_hand, witness_derived;
+    for (int i = 0; i < options.points && agree; ++i) {
+      GiNaC::exmap at = random_point(m, rng);
+      GiNaC::exmap full = at;
+      if (needs_solve) {
+        const GiNaC::exmap acc = accelerations_at(m, d, at);
+        full.insert(acc.begin(), acc.end());
+      }
+      const GiNaC::numeric h = evaluate(hand, full), g = evaluate(derived, full);
+      // Relative to the sizes involved: the terms of an equation, or the two values.
+      GiNaC::numeric scale = std::max(GiNaC::abs(h), GiNaC::abs(g));
+      if (equation && GiNaC::is_a<GiNaC::add>(GiNaC::expand(hand))) {
+        const GiNaC::ex terms = GiNaC::expand(hand);
+        scale = 0;
+        for (std::size_t t = 0; t < terms.nops(); ++t) scale = std::max(scale, GiNaC::abs(evaluate(terms.op(t), full)));
+      }
+      const GiNaC::numeric diff = GiNaC::abs(h - g);
+      const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(options.digits - 15)));
+      if (diff > tolerance * scale && diff > tolerance) {
+        agree = false;
+        witness = full;
+        witness_hand = h;
+        witness_derived = g;
+      }
+    }
+    GiNaC::Digits = saved;
+    if (agree) {
+      r.outcome = check_result::verdict::agrees_numerically;
+      r.detail = "agrees numerically (" + std::to_string(options.points) + " points, " +
+                 std::to_string(options.digits) + " digits)";
+      return r;
+    }
+    r.outcome = check_result::verdict::differs;
+    r.detail = "differs";
+    r.point = point_text(m, witness);
+    r.hand_value = number_text(witness_hand);
+    r.derived_value = number_text(witness_derived);
+    GiNaC::ex simplest = difference;
+    if (!needs_solve || has_closed_accelerations) {
+      const GiNaC::ex on = difference.subs(dynamics);
+      const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
+      GiNaC::ex b = a;
+      try {
+        b = GiNaC::factor(a);
+      } catch (const std::exception&) {
+      }
+      simplest = expression_size(b) < expression_size(a) ? b : a;
+    }
+    r.difference = text(simplest);
+  } catch (const std::exception& ex) {
+    r.outcome = check_result::verdict::error;
+    r.detail = std::string("cannot check: ") + ex.what();
+  }
+  return r;
+}
+
+std::vector<check_result> check_expectations(const model& m, const derivation& d,
+                                             const events_derivation& e, const check_options& options) {
+  std::vector<check_result> out;
+  for (const auto& x : m.expectations) {
+    check_result r = check_one(m, d, e, x.what, x.value, options);
+    r.source = x.source;
+    r.expected_differs = x.expected_differs;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::string check_report(const std::vector<check_result>& results, bool json) {
+  std::ostringstream o;
+  if (json) {
+    o << "[";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const auto& r = results[i];
+      o << (i ? ",\n " : "\n ") << "{\"source\": " << json_string(r.source) << ", \"what\": " << json_string(r.what)
+        << ", \"value\": " << json_string(r.value) << ", \"verdict\": " << json_string(r.detail)
+        << ", \"expected_differs\": " << (r.expected_differs ? "true" : "false")
+        << ", \"unexpected\": " << (r.unexpected() ? "true" : "false");
+      if (r.outcome == check_result::verdict::differs)
+        o << ", \"witness\": {\"point\": " << json_string(r.point) << ", \"hand\": " << json_string(r.hand_value)
+          << ", \"derived\": " << json_string(r.derived_value) << ", \"difference\": " << json_string(r.difference) << "}";
+      o << "}";
+    }
+    o << (results.empty() ? "]\n" : "\n]\n");
+    return o.str();
+  }
+  for (const auto& r : results) {
+    o << r.source << ": " << r.what << ": " << r.detail;
+    if (r.outcome == check_result::verdict::differs && r.expected_differs) o << " (as expected)";
+    o << "\n";
+    if (r.outcome == check_result::verdict::differs) {
+      o << "  at " << r.point << ":\n";
+      o << "    hand-derived = " << r.hand_value << "\n    generated    = " << r.derived_value << "\n";
+      o << "    difference (hand - generated) = " << r.difference << "\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace elgen

@@ -1,0 +1,49 @@
+#pragma once
+// `elgen check`: hand-derived results ([[expect]] entries) against the derivation.
+// An expression agrees when it equals the derived one; an equation ("lhs = rhs", with dt(...)
+// the total time derivative and q_ddot allowed) agrees when it holds identically on the derived
+// dynamics (the accelerations substituted), so rearranged or rescaled forms agree. Agreement is
+// decided symbolically where GiNaC can (normal forms after rewriting cos^2 as 1 - sin^2), else
+// by evaluation at random points in CLN arbitrary precision; never in double precision.
+
+#include <string>
+#include <vector>
+
+#include "euler_lagrange.hpp"
+#include "events.hpp"
+#include "model.hpp"
+
+namespace elgen {
+
+struct check_options {
+  int points = 12;    // random points for the numerical decision
+  long digits = 60;   // decimal digits of the evaluation
+};
+
+struct check_result {
+  enum class verdict { agrees, agrees_numerically, differs, error };
+  std::string source, what, value;
+  verdict outcome = verdict::error;
+  bool expected_differs = false;
+  std::string detail;       // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"
+  // For `differs`: a witness point, both values there and the simplest difference found.
+  std::string point, hand_value, derived_value, difference;
+
+  bool unexpected() const {
+    return (outcome == verdict::differs || outcome == verdict::error) && !expected_differs;
+  }
+};
+
+std::vector<check_result> check_expectations(const model& m, const derivation& d,
+                                             const events_derivation& e,
+                                             const check_options& options = {});
+
+// One comparison, for tests and for entries built in code: `what` and `value` as in [[expect]].
+check_result check_one(const model& m, const derivation& d, const events_derivation& e,
+                       const std::string& what, const std::string& value,
+                       const check_options& options = {});
+
+// `<source>: <what>: <verdict>` lines (with the witness below a `differs`), or JSON.
+std::string check_report(const std::vector<check_result>& results, bool json);
+
+}  // namespace elgen

@@ -1,0 +1,128 @@
+// elgen check: hand-derived forms against the derivation, decided exactly where GiNaC can and
+// at high precision where it cannot, with witnesses for what differs.
+#include "check.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+using namespace elgen;
+using ::testing::HasSubstr;
+using verdict = check_result::verdict;
+
+namespace {
+
+struct fixture {
+  model m;
+  derivation d;
+  events_derivation e;
+  explicit fixture(const std::string& name)
+      : m(read_model(elgen::testing::model_path(name))), d(derive(m)), e(derive_events(m, d)) {}
+  check_result check(const std::string& what, const std::string& value) const {
+    return check_one(m, d, e, what, value);
+  }
+};
+
+bool agrees(const check_result& r) {
+  return r.outcome == verdict::agrees || r.outcome == verdict::agrees_numerically;
+}
+
+}  // namespace
+
+TEST(check, an_equation_agrees_in_any_arrangement) {
+  const fixture f("simple_pendulum");
+  for (const char* form : {"m*l^2*theta_ddot = -m*g*l*sin(theta)",            // as derived
+                           "m*l^2*theta_ddot + m*g*l*sin(theta) = 0",         // terms moved
+                           "2*m*l^2*theta_ddot = -2*m*g*l*sin(theta)",        // multiplied by 2
+                           "l^2*theta_ddot = -g*l*sin(theta)",                // divided by m
+                           "dt(m*l^2*theta_dot) = -m*g*l*sin(theta)"}) {      // with dt(...)
+    const check_result r = f.check("equation.theta", form);
+    EXPECT_TRUE(agrees(r)) << form << ": " << r.detail;
+  }
+}
+
+TEST(check, wrong_sign_coefficient_or_missing_term_differ_with_a_witness) {
+  const fixture f("double_pendulum");
+  // M11 = (m1+m2) l1², M12 = m2 l1 l2 cos(θ1−θ2): a wrong coefficient and a missing term.
+  const check_result coefficient = f.check("mass_matrix.1.1", "(m1+2*m2)*l1^2");
+  ASSERT_EQ(coefficient.outcome, verdict::differs) << coefficient.detail;
+  EXPECT_NE(coefficient.hand_value, coefficient.derived_value);
+  EXPECT_EQ(coefficient.difference, "m2*l1^2");  // the simplest form of hand − derived
+  EXPECT_THAT(coefficient.point, HasSubstr("theta1 = "));
+  const check_result missing = f.check("mass_matrix.theta1.theta1", "m1*l1^2");
+  ASSERT_EQ(missing.outcome, verdict::differs);
+  EXPECT_EQ(missing.difference, "-m2*l1^2");
+  const fixture s("simple_pendulum");
+  const check_result sign = s.check("equation.theta", "m*l^2*theta_ddot = m*g*l*sin(theta)");
+  ASSERT_EQ(sign.outcome, verdict::differs);
+  // On the dynamics the wrong equation leaves m l² θ'' − m g l sinθ = −2 m g l sinθ over.
+  EXPECT_EQ(sign.difference, "-2*g*l*m*sin(theta)");
+  const check_result energy = s.check("energy", "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)");
+  ASSERT_EQ(energy.outcome, verdict::differs);
+  EXPECT_EQ(energy.difference, "2*g*l*m*cos(theta)");
+}
+
+TEST(check, identities_the_normal_form_misses_still_agree) {
+  const fixture f("double_pendulum");
+  // The derivation has cos θ1 cos θ2 + sin θ1 sin θ2; this is cos(θ1 − θ2).
+  const check_result r = f.check("mass_matrix.1.2", "m2*l1*l2*cos(theta1 - theta2)");
+  EXPECT_TRUE(agrees(r)) << r.detail;
+  const fixture s("simple_pendulum");
+  // sin² + cos² = 1 and a double angle: −m g l cosθ = −m g l (2 cos²(θ/2) − 1).
+  const check_result pythagoras =
+      s.check("energy", "1/2*m*l^2*theta_dot^2*(sin(theta)^2 + cos(theta)^2) - m*g*l*cos(theta)");
+  EXPECT_TRUE(agrees(pythagoras)) << pythagoras.detail;
+  const check_result double_angle =
+      s.check("energy", "1/2*m*l^2*theta_dot^2 - m*g*l*(2*cos(theta/2)^2 - 1)");
+  EXPECT_TRUE(agrees(double_angle)) << double_angle.detail;
+  EXPECT_EQ(double_angle.detail, "agrees numerically (12 points, 60 digits)");
+  const check_result sine = f.check("output.x2", "l1*sin(theta1) + 2*l2*sin(theta2/2)*cos(theta2/2)");
+  EXPECT_TRUE(agrees(sine)) << sine.detail;
+}
+
+TEST(check, a_relative_difference_of_1e_20_is_told_apart) {
+  const fixture s("simple_pendulum");
+  const check_result r = s.check("momentum.theta", "(1 + 10^(-20))*m*l^2*theta_dot");
+  EXPECT_EQ(r.outcome, verdict::differs) << r.detail;
+  const check_result same = s.check("momentum.theta", "(1 + 0*10^(-20))*m*l^2*theta_dot");
+  EXPECT_EQ(same.outcome, verdict::agrees);
+}
+
+TEST(check, accelerations_are_checked_against_the_dynamics_even_without_a_closed_form) {
+  const fixture c("planar_chain");
+  ASSERT_FALSE(c.d.accelerations.has_value());
+  // The chain's first equation, M q'' − f with the derived M and f, must agree; twice it too.
+  std::string lhs;
+  const auto text = [](const GiNaC::ex& e) { std::ostringstream s; s << e; return s.str(); };
+  for (std::size_t j = 0; j < 3; ++j)
+    lhs += (j ? " + (" : "(") + text(c.d.mass_matrix(0, j)) + ")*" + c.m.coordinates[j].name + "_ddot";
+  const check_result r = c.check("equation.theta1", lhs + " = " + text(c.d.forcing[0]));
+  EXPECT_TRUE(agrees(r)) << r.detail;
+  const check_result wrong = c.check("equation.theta1", lhs + " = 0");
+  EXPECT_EQ(wrong.outcome, verdict::differs);
+}
+
+TEST(check, reports_and_exit_rules) {
+  const fixture s("simple_pendulum");
+  check_result good = s.check("energy", "1/2*m*l^2*theta_dot^2 - m*g*l*cos(theta)");
+  good.source = "book (1)";
+  check_result bad = s.check("energy", "m*l^2*theta_dot^2 - m*g*l*cos(theta)");
+  bad.source = "student";
+  check_result marked = bad;
+  marked.expected_differs = true;
+  EXPECT_FALSE(good.unexpected());
+  EXPECT_TRUE(bad.unexpected());
+  EXPECT_FALSE(marked.unexpected());
+  const std::string text = check_report({good, bad, marked}, false);
+  EXPECT_THAT(text, HasSubstr("book (1): energy: agrees\n"));
+  EXPECT_THAT(text, HasSubstr("student: energy: differs\n  at theta = "));
+  EXPECT_THAT(text, HasSubstr("differs (as expected)"));
+  EXPECT_THAT(text, HasSubstr("difference (hand - generated) = "));
+  const std::string json = check_report({good, bad}, true);
+  EXPECT_THAT(json, HasSubstr("\"verdict\": \"agrees\""));
+  EXPECT_THAT(json, HasSubstr("\"witness\": {\"point\": "));
+  const check_result nonsense = s.check("velocity.theta", "1");
+  EXPECT_EQ(nonsense.outcome, verdict::error);
+  EXPECT_THAT(nonsense.detail, HasSubstr("is not something to check"));
+}
