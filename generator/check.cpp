@@ -1,5 +1,6 @@
 #include "check.hpp"
 
+#include <functional>
 #include <random>
 #include <sstream>
 
@@ -147,6 +148,25 @@ std::vector<std::string> split(const std::string& s, char c) {
   return parts;
 }
 
+// GiNaC factors polynomials in symbols: functions such as sin(theta) stand in as symbols.
+GiNaC::ex factor_polynomial(const GiNaC::ex& e) {
+  GiNaC::exmap to_symbols, back;
+  int count = 0;
+  std::function<void(const GiNaC::ex&)> collect = [&](const GiNaC::ex& x) {
+    if (GiNaC::is_a<GiNaC::function>(x)) {
+      if (!to_symbols.count(x)) {
+        GiNaC::realsymbol s("f" + std::to_string(count++) + "_");
+        to_symbols[x] = s;
+        back[s] = x;
+      }
+      return;
+    }
+    for (std::size_t i = 0; i < x.nops(); ++i) collect(x.op(i));
+  };
+  collect(e);
+  return GiNaC::factor(e.subs(to_symbols)).subs(back);
+}
+
 }  // namespace
 
 check_result check_one(const model& m, const derivation& d, const events_derivation& e,
@@ -271,14 +291,18 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     r.derived_value = number_text(witness_derived);
     GiNaC::ex simplest = difference;
     if (!needs_solve || has_closed_accelerations) {
+      // Numerator and denominator rewritten (cos^2 -> 1 - sin^2) and factored separately.
       const GiNaC::ex on = difference.subs(dynamics);
       const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
-      GiNaC::ex b = a;
+      const GiNaC::ex nd = GiNaC::numer_denom(a);
+      GiNaC::ex num = simplify_trigonometry(nd.op(0)), den = simplify_trigonometry(nd.op(1));
       try {
-        b = GiNaC::factor(a);
+        num = factor_polynomial(num);
+        den = factor_polynomial(den);
       } catch (const std::exception&) {
       }
-      simplest = expression_size(b) < expression_size(a) ? b : a;
+      const GiNaC::ex b = num / den;
+      simplest = expression_size(b) <= expression_size(a) ? b : a;
     }
     r.difference = text(simplest);
   } catch (const std::exception& ex) {
