@@ -215,8 +215,21 @@ class reader {
     if (v.is_string()) return "\"" + v.as_string().str + "\"";
     std::ostringstream s;
     s << v;
-    std::string out = s.str();
-    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+    // One line: arrays and tables print over several lines.
+    std::string out;
+    for (char c : s.str()) {
+      if (c == '\n') {
+        if (!out.empty() && out.back() != ' ' && out.back() != '[' && out.back() != '{') out += ' ';
+        continue;
+      }
+      out += c;
+    }
+    while (!out.empty() && (out.back() == ' ' || out.back() == ',')) out.pop_back();
+    // toml11 leaves a trailing comma before a closing bracket: "[1, 2, ]".
+    for (const std::string tail : {", ]", ", }"}) {
+      std::size_t pos;
+      while ((pos = out.find(tail)) != std::string::npos) out.erase(pos, 2);
+    }
     return out;
   }
 
@@ -379,7 +392,7 @@ class reader {
     if (has_L) {
       m_.form = lagrangian_form::lagrangian;
       m_.lagrangian = expression(*given.at("L"), "[lagrangian] L", true);
-      m_.lagrangian_text.push_back("L = " + given.at("L")->as_string().str);
+      m_.lagrangian_text.push_back("L = " + value_text(*given.at("L")));
       m_.kinetic = m_.potential = GiNaC::ex();
       return;
     }
@@ -392,8 +405,8 @@ class reader {
       m_.kinetic = expression(*given.at("T"), "[lagrangian] T", true);
       m_.potential = V;
       m_.lagrangian = m_.kinetic - m_.potential;
-      m_.lagrangian_text.push_back("T = " + given.at("T")->as_string().str);
-      m_.lagrangian_text.push_back("V = " + (has_V ? given.at("V")->as_string().str : "0"));
+      m_.lagrangian_text.push_back("T = " + value_text(*given.at("T")));
+      m_.lagrangian_text.push_back("V = " + (has_V ? value_text(*given.at("V")) : std::string("0")));
       return;
     }
     // Point masses.
@@ -456,7 +469,7 @@ class reader {
     m_.kinetic = T;
     m_.potential = Vb + V;
     m_.lagrangian = m_.kinetic - m_.potential;
-    if (has_V) m_.lagrangian_text.push_back("V = " + given.at("V")->as_string().str + " (added)");
+    if (has_V) m_.lagrangian_text.push_back("V = " + value_text(*given.at("V")) + " (added)");
   }
 
   void read_forces(const toml_value& root) {

@@ -200,6 +200,17 @@ TEST(model_errors, non_numeric_default) {
               HasSubstr("m.toml:6: coordinate 'theta': non-numeric initial value \"g\""));
 }
 
+TEST(model_errors, values_of_the_wrong_kind) {
+  EXPECT_EQ(error_of(with("initial = 0.5", "initial = [1, 2]")),
+            "models/m.toml:6: coordinate 'theta': non-numeric initial value [1, 2]: write a number or a "
+            "constant expression such as \"Pi/4\"");
+  // A number is a (constant) Lagrangian: accepted, and then its mass matrix is singular.
+  EXPECT_THAT(error_of(with("L = \"1/2*l^2*theta_dot^2 + g*l*cos(theta)\"", "L = 5")),
+              HasSubstr("m.toml:7: mass matrix: singular at the initial state"));
+  EXPECT_THAT(error_of(with("L = \"1/2*l^2*theta_dot^2 + g*l*cos(theta)\"", "L = true")),
+              HasSubstr("m.toml:8: [lagrangian] L: must be an expression in a string, not boolean"));
+}
+
 TEST(model_errors, non_finite_default) {
   EXPECT_THAT(error_of(with("l = 1.5", "l = inf")),
               HasSubstr("m.toml:4: parameter 'l': default inf is not a finite number"));
