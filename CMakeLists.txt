@@ -15,6 +15,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ELGEN_BUILD_TESTS "Build the tests" ON)
+option(ELGEN_BUILD_BENCH "Build the benchmarks (scripts/bench)" OFF)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -59,6 +60,9 @@ add_custom_target(update_generated
 if(ELGEN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(ELGEN_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()
 
 # Installation and the CMake package: find_package(elgen) gives elgen::elgen, elgen::runtime

@@ -1,0 +1,102 @@
+// Benchmark 1 of the performance issue: one evaluation of the first-order right-hand side,
+// generated against a careful hand-written implementation with the same arithmetic (closed form
+// for the orthogonal double pendulum, M and f then LDLT for the chains).
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include "chain10.hpp"
+#include "chain2.hpp"
+#include "chain3.hpp"
+#include "chain4.hpp"
+#include "chain5.hpp"
+#include "chain6.hpp"
+#include "chain7.hpp"
+#include "chain8.hpp"
+#include "chain9.hpp"
+#include "elgen/runtime/system.hpp"
+#include "orthogonal_pendulum.hpp"
+
+namespace {
+
+template <class Model>
+void generated(benchmark::State& state) {
+  using system_t = elgen::runtime::lagrangian_system<Model>;
+  const system_t s;
+  typename system_t::vector y, dy;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = 0.1 + 0.05 * static_cast<double>(i);
+  for (auto _ : state) {
+    s(0.0, y, dy);
+    benchmark::DoNotOptimize(dy);
+    benchmark::ClobberMemory();
+    y[0] += 1e-12;
+  }
+}
+
+// Hand-written: (5.3)/(5.4) solved by Cramer's rule.
+void hand_orthogonal(benchmark::State& state) {
+  const double g = 9.8, m1 = 60, m2 = 80, l1 = 2, l2 = 2.5;
+  Eigen::Vector4d y(0.1, 0.15, 0.2, 0.25), dy;
+  for (auto _ : state) {
+    const double s1 = std::sin(y[0]), c1 = std::cos(y[0]), s2 = std::sin(y[1]), c2 = std::cos(y[1]);
+    const double a11 = (m1 + m2) * l1 * l1, a12 = m2 * l1 * l2 * s1 * s2, a22 = m2 * l2 * l2;
+    const double b1 = -m2 * l1 * l2 * s1 * c2 * y[3] * y[3] - (m1 + m2) * g * l1 * s1;
+    const double b2 = -m2 * l1 * l2 * c1 * s2 * y[2] * y[2] - m2 * g * l2 * s2;
+    const double det = a11 * a22 - a12 * a12;
+    dy << y[2], y[3], (b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det;
+    benchmark::DoNotOptimize(dy);
+    benchmark::ClobberMemory();
+    y[0] += 1e-12;
+  }
+}
+
+// Hand-written chain: M_ij = l_i l_j cos(θi − θj) Σ_{k ≥ max(i,j)} m_k,
+// f_i = −l_i Σ_j l_j sin(θi − θj) θj'² Σ_{k ≥ max(i,j)} m_k − g l_i sin θi Σ_{k ≥ i} m_k.
+template <int N>
+void hand_chain(benchmark::State& state) {
+  Eigen::Matrix<double, 2 * N, 1> y, dy;
+  for (int i = 0; i < 2 * N; ++i) y[i] = 0.1 + 0.05 * i;
+  const double g = 9.8;
+  double mass_tail[N];  // Σ_{k ≥ i} m_k with all m = 1, l = 1
+  for (int i = 0; i < N; ++i) mass_tail[i] = N - i;
+  for (auto _ : state) {
+    double s[N], c[N];
+    for (int i = 0; i < N; ++i) s[i] = std::sin(y[i]), c[i] = std::cos(y[i]);
+    Eigen::Matrix<double, N, N> M;
+    Eigen::Matrix<double, N, 1> f;
+    for (int i = 0; i < N; ++i) {
+      f[i] = -g * s[i] * mass_tail[i];
+      for (int j = 0; j < N; ++j) {
+        const double mt = mass_tail[std::max(i, j)];
+        const double cij = c[i] * c[j] + s[i] * s[j], sij = s[i] * c[j] - c[i] * s[j];
+        M(i, j) = cij * mt;
+        f[i] -= sij * y[N + j] * y[N + j] * mt;
+      }
+    }
+    dy.template head<N>() = y.template tail<N>();
+    dy.template tail<N>() = M.ldlt().solve(f);
+    benchmark::DoNotOptimize(dy);
+    benchmark::ClobberMemory();
+    y[0] += 1e-12;
+  }
+}
+
+}  // namespace
+
+BENCHMARK(generated<elgen::models::orthogonal_pendulum>)->Name("rhs/orthogonal_pendulum/generated");
+BENCHMARK(hand_orthogonal)->Name("rhs/orthogonal_pendulum/hand");
+#define CHAIN(N)                                                                 \
+  BENCHMARK(generated<elgen::models::chain##N>)->Name("rhs/chain" #N "/generated"); \
+  BENCHMARK(hand_chain<N>)->Name("rhs/chain" #N "/hand");
+CHAIN(2)
+CHAIN(3)
+CHAIN(4)
+CHAIN(5)
+CHAIN(6)
+CHAIN(7)
+CHAIN(8)
+CHAIN(9)
+CHAIN(10)
+
+BENCHMARK_MAIN();
