@@ -235,6 +235,9 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
   std::array<int, K> side{};
   if constexpr (K > 0) engine.sides(options.t_start, y0, side);
   std::size_t storm_run = 0;
+  // Guard values and rates at the end of the last step scanned without events.
+  double t_carry = std::numeric_limits<double>::quiet_NaN();
+  std::array<double, K> g_carry{}, r_carry{};
   // Per stop event: times and rebound speeds of its consecutive firings.
   std::array<std::vector<std::pair<double, double>>, K> firings{};
   double last_event_time = -std::numeric_limits<double>::infinity();
@@ -329,7 +332,11 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
         };
         std::array<double, K> g_prev{}, r_prev{};
         double t_prev_piece = a;
-        {
+        if (a == t_carry) {
+          // The previous step ended here with nothing to apply: its last values still hold.
+          g_prev = g_carry;
+          r_prev = r_carry;
+        } else {
           ode.dense(a, y);
           engine.guards(a, y, g_prev);
           engine.rates(a, y, r_prev);
@@ -392,7 +399,12 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           r_prev = r;
           t_prev_piece = tp;
         }
-        if (!first) break;  // nothing more in this step
+        if (!first) {
+          t_carry = b;
+          g_carry = g_prev;
+          r_carry = r_prev;
+          break;  // nothing more in this step
+        }
 
         const double te = first->time;
         samples_before(te, false);
