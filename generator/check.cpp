@@ -11,8 +11,6 @@
 namespace elgen {
 namespace {
 
-std::string text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
-
 bool is_identifier_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
 
 // Parses `text` with dt(...) replaced by the total time derivative of its argument.
@@ -73,7 +71,7 @@ GiNaC::exmap random_point(const model& m, std::mt19937_64& rng) {
 
 GiNaC::numeric evaluate(const GiNaC::ex& e, const GiNaC::exmap& at) {
   const GiNaC::ex v = GiNaC::evalf(e.subs(at));
-  if (!GiNaC::is_a<GiNaC::numeric>(v)) throw expression_error("does not evaluate to a number: " + text(v));
+  if (!GiNaC::is_a<GiNaC::numeric>(v)) throw expression_error("does not evaluate to a number: " + to_text(v));
   return GiNaC::ex_to<GiNaC::numeric>(v);
 }
 
@@ -304,7 +302,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
       const GiNaC::ex b = num / den;
       simplest = expression_size(b) <= expression_size(a) ? b : a;
     }
-    r.difference = text(simplest);
+    r.difference = to_text(simplest);
   } catch (const std::exception& ex) {
     r.outcome = check_result::verdict::error;
     r.detail = std::string("cannot check: ") + ex.what();

@@ -4,11 +4,10 @@
 
 #include "model_error.hpp"
 #include "printer.hpp"
+#include "report.hpp"
 
 namespace elgen {
 namespace {
-
-std::string text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
 
 // The first term of `e` (expanded) that contains any of `symbols`.
 std::string offending_term(const GiNaC::ex& e, const std::vector<GiNaC::ex>& symbols) {
@@ -22,12 +21,12 @@ std::string offending_term(const GiNaC::ex& e, const std::vector<GiNaC::ex>& sym
     std::string best;
     for (std::size_t i = 0; i < x.nops(); ++i)
       if (has_any(x.op(i))) {
-        const std::string t = text(x.op(i));
+        const std::string t = to_text(x.op(i));
         if (best.empty() || t < best) best = t;
       }
     return best;
   }
-  return text(x);
+  return to_text(x);
 }
 
 }  // namespace
@@ -69,7 +68,7 @@ events_derivation derive_events(const model& m, const derivation& d) {
       // A finite-time move: the controls follow a smooth profile and the equations of motion
       // keep their u_dot and u_ddot terms; nothing jumps.
       for (const auto& [k, value] : ev.set) ed.jump.emplace_back(m.controls[k].name, value);
-      ed.notes.push_back("a finite move over " + text(ev.move_duration) +
+      ed.notes.push_back("a finite move over " + to_text(ev.move_duration) +
                          " (quintic smoothstep profile); q and q_dot do not jump");
     } else if (!ev.set.empty()) {
       // Boundedness of dL/dq (and of the forces) during the move.

@@ -596,8 +596,6 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                 // Step to the limit: rebound speed zero (an M-orthogonal projection of the
                 // velocity onto the stop's tangent space), configuration continuous.
                 Eigen::Matrix<double, n, 1> G = Eigen::Matrix<double, n, 1>::Zero();
-                std::array<double, K> g_unused{};
-                (void)g_unused;
                 vector probe = after;
                 for (int i = 0; i < n; ++i) {
                   // dg/dq by the guard's rate along unit velocities (works for resets and impacts).
