@@ -49,7 +49,7 @@ GiNaC::symtab check_table(const model& m) {
   return t;
 }
 
-GiNaC::exmap random_point(const model& m, std::mt19937_64& rng) {
+GiNaC::exmap random_point(const model& m, std::mt19937_64& rng, bool control_rates) {
   std::uniform_int_distribution<long> d(1, 999999);
   auto uniform = [&](long lo, long hi) {
     return GiNaC::numeric(lo) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(hi - lo);
@@ -62,7 +62,7 @@ GiNaC::exmap random_point(const model& m, std::mt19937_64& rng) {
   }
   for (const auto& c : m.controls) {
     p[c.u] = uniform(-1, 1);
-    p[c.u_dot] = 0;
+    p[c.u_dot] = control_rates ? uniform(-2, 2) : GiNaC::ex(0);
     p[c.u_ddot] = 0;
   }
   p[m.t] = uniform(0, 5);
@@ -165,37 +165,145 @@ GiNaC::ex factor_polynomial(const GiNaC::ex& e) {
   return GiNaC::factor(e.subs(to_symbols)).subs(back);
 }
 
+// The position of the one '=' of an equation (not part of <=, >=, !=, ==).
+std::size_t equals_sign(const std::string& value) {
+  std::vector<std::size_t> eqs;
+  int depth = 0;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    if (value[i] == '(' || value[i] == '[') ++depth;
+    if (value[i] == ')' || value[i] == ']') --depth;
+    if (depth == 0 && value[i] == '=' &&
+        (i == 0 || (value[i - 1] != '<' && value[i - 1] != '>' && value[i - 1] != '!' && value[i - 1] != '=')) &&
+        (i + 1 >= value.size() || value[i + 1] != '='))
+      eqs.push_back(i);
+  }
+  if (eqs.size() != 1) throw expression_error("an equation needs exactly one '=': \"" + value + "\"");
+  return eqs[0];
+}
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
+}
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
+  for (char c : s)
+    if (!is_identifier_char(c)) return false;
+  return true;
+}
+
+// Replaces each [expr] (the jump expr+ - expr- of an event) by a placeholder symbol whose value
+// is expr evaluated after the event minus expr before it.
+std::string replace_jump_brackets(const model& m, const std::string& input, GiNaC::symtab& table,
+                                  const GiNaC::exmap& local, GiNaC::exmap& values, const GiNaC::exmap& after) {
+  std::string s = input;
+  int count = 0;
+  while (true) {
+    const std::size_t open = s.find('[');
+    if (open == std::string::npos) break;
+    const std::size_t close = s.find(']', open);
+    if (close == std::string::npos) throw expression_error("unbalanced '[' in \"" + input + "\"");
+    const GiNaC::ex inner = parse_with_dt(m, s.substr(open + 1, close - open - 1), table).subs(local);
+    const std::string name = "jump_value_" + std::to_string(count++) + "_";
+    GiNaC::realsymbol placeholder(name);
+    table[name] = placeholder;
+    values[placeholder] = inner.subs(after, GiNaC::subs_options::no_pattern) - inner;
+    s = s.substr(0, open) + "(" + name + ")" + s.substr(close + 1);
+  }
+  if (s.find(']') != std::string::npos) throw expression_error("unbalanced ']' in \"" + input + "\"");
+  return s;
+}
+
 }  // namespace
 
 check_result check_one(const model& m, const derivation& d, const events_derivation& e,
-                       const std::string& what, const std::string& value, const check_options& options) {
+                       const std::string& what, const std::string& value, const check_options& options,
+                       const std::vector<std::pair<std::string, std::string>>& where,
+                       const std::vector<std::pair<std::string, std::string>>& given) {
   check_result r;
   r.what = what;
   r.value = value;
+  if (what == "statement") {
+    r.outcome = check_result::verdict::not_checked;
+    r.detail = "not checked (a statement of a kind elgen does not derive)";
+    return r;
+  }
   try {
-    const GiNaC::symtab table = check_table(m);
+    GiNaC::symtab table = check_table(m);
+    // Local names of the hand derivation, each substituted by its definition.
+    GiNaC::exmap local;
+    for (const auto& [name, text] : where) {
+      if (table.count(name)) throw expression_error("'where' name '" + name + "' is already a name of the model");
+      const GiNaC::ex definition = parse_with_dt(m, text, table).subs(local);
+      GiNaC::realsymbol symbol(name);
+      table[name] = symbol;
+      local[symbol] = definition;
+    }
+    const auto parse = [&](const std::string& text) { return parse_with_dt(m, text, table).subs(local); };
+    // Assumptions of the hand derivation: state variables given as expressions of the others.
+    std::vector<std::pair<GiNaC::ex, GiNaC::ex>> assumed;
+    GiNaC::exmap assumptions;
+    for (const auto& [name, text] : given) {
+      bool state = false;
+      for (const auto& c : m.coordinates) state = state || name == c.name || name == c.name + "_dot";
+      for (const auto& c : m.controls) state = state || name == c.name;
+      if (!state) throw expression_error("'given' names '" + name + "', which is not a coordinate, velocity or control");
+      const GiNaC::ex value_given = parse(text);
+      assumed.emplace_back(m.table.at(name), value_given);
+      assumptions[m.table.at(name)] = value_given;
+    }
     const std::vector<std::string> parts = split(what, '.');
     const std::string kind = parts[0];
     bool equation = false;
+    bool keep_control_rates = false;
     GiNaC::ex hand, derived;
     std::optional<GiNaC::ex> closed_form_derived;  // when the derived side needs no numeric solve
     if (kind == "equation" && parts.size() == 2) {
       index_of(m, parts[1]);
-      std::vector<std::size_t> eqs;
-      int depth = 0;
-      for (std::size_t i = 0; i < value.size(); ++i) {
-        if (value[i] == '(') ++depth;
-        if (value[i] == ')') --depth;
-        if (depth == 0 && value[i] == '=' && (i == 0 || (value[i - 1] != '<' && value[i - 1] != '>' && value[i - 1] != '!' && value[i - 1] != '=')) &&
-            (i + 1 >= value.size() || value[i + 1] != '='))
-          eqs.push_back(i);
+      const std::size_t eq = equals_sign(value);
+      hand = parse(value.substr(0, eq)) - parse(value.substr(eq + 1));
+      equation = true;
+    } else if (kind == "conserved" && parts.size() == 1) {
+      // "expr" or "expr = C" with C a new name: the total time derivative vanishes on motions.
+      std::string text = value;
+      if (value.find('=') != std::string::npos) {
+        const std::size_t eq = equals_sign(value);
+        std::string lhs = trim(value.substr(0, eq)), rhs = trim(value.substr(eq + 1));
+        if (is_identifier(lhs) && !table.count(lhs)) std::swap(lhs, rhs);
+        if (!is_identifier(rhs) || table.count(rhs))
+          throw expression_error("a conservation law is \"expression = C\" with C a new name for the constant");
+        text = lhs;
       }
-      if (eqs.size() != 1) throw expression_error("an equation needs exactly one '=': \"" + value + "\"");
-      hand = parse_with_dt(m, value.substr(0, eqs[0]), table) - parse_with_dt(m, value.substr(eqs[0] + 1), table);
+      hand = total_time_derivative(m, parse(text));
+      closed_form_derived = GiNaC::ex(0);
+      derived = 0;
+      equation = true;
+    } else if (kind == "jump" && parts.size() == 2) {
+      // An equation between jumps [x] = x+ - x- of the event, e.g. "[theta] = a^2/(l^2+a^2)*[phi]".
+      const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
+      if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event");
+      const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
+      if (!ed.closed_form) throw expression_error("event '" + parts[1] + "' has no closed-form jump map");
+      GiNaC::exmap after;
+      for (const auto& [var, expr] : ed.jump) {
+        const auto s = m.table.find(var);
+        if (s != m.table.end()) after[s->second] = expr;
+      }
+      GiNaC::exmap values;
+      const std::string text = replace_jump_brackets(m, value, table, local, values, after);
+      const std::size_t eq = equals_sign(text);
+      hand = (parse(text.substr(0, eq)) - parse(text.substr(eq + 1))).subs(values);
+      closed_form_derived = GiNaC::ex(0);
+      derived = 0;
       equation = true;
     } else {
-      hand = parse_with_dt(m, value, table);
-      if (kind == "acceleration" && parts.size() == 2) {
+      hand = parse(value);
+      if (kind == "lagrangian" && parts.size() == 1) {
+        closed_form_derived = d.lagrangian;
+        keep_control_rates = true;
+      } else if (kind == "acceleration" && parts.size() == 2) {
         const std::size_t k = index_of(m, parts[1]);
         derived = m.coordinates[k].q_ddot;  // replaced by the dynamics below
         equation = false;
@@ -219,8 +327,9 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
           throw expression_error("event '" + parts[1] + "' has no derived closed-form jump of '" + parts[2] + "'");
         closed_form_derived = j->second;
       } else {
-        throw expression_error("'" + what + "' is not something to check: use acceleration.<q>, equation.<q>, "
-                               "momentum.<q>, energy, mass_matrix.<i>.<j>, jump.<event>.<variable> or output.<name>");
+        throw expression_error("'" + what + "' is not something to check: use lagrangian, acceleration.<q>, "
+                               "equation.<q>, momentum.<q>, energy, conserved, mass_matrix.<i>.<j>, "
+                               "jump.<event>, jump.<event>.<variable>, output.<name> or statement");
       }
       if (closed_form_derived) derived = *closed_form_derived;
     }
@@ -230,14 +339,15 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     const bool has_closed_accelerations = d.accelerations.has_value();
     if (has_closed_accelerations)
       for (std::size_t k = 0; k < m.n(); ++k) dynamics[m.coordinates[k].q_ddot] = (*d.accelerations)[k];
-    for (const auto& c : m.controls) {
-      dynamics[c.u_dot] = 0;
-      dynamics[c.u_ddot] = 0;
-    }
+    if (!keep_control_rates)
+      for (const auto& c : m.controls) {
+        dynamics[c.u_dot] = 0;
+        dynamics[c.u_ddot] = 0;
+      }
     bool needs_solve = false;
     for (const auto& c : m.coordinates) needs_solve = needs_solve || difference.has(c.q_ddot);
     if (!needs_solve || has_closed_accelerations) {
-      const GiNaC::ex on_dynamics = difference.subs(dynamics);
+      const GiNaC::ex on_dynamics = difference.subs(dynamics).subs(assumptions);
       if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero()) {
         r.outcome = check_result::verdict::agrees;
         r.detail = "agrees";
@@ -252,7 +362,8 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     GiNaC::exmap witness;
     GiNaC::numeric witness_hand, witness_derived;
     for (int i = 0; i < options.points && agree; ++i) {
-      GiNaC::exmap at = random_point(m, rng);
+      GiNaC::exmap at = random_point(m, rng, keep_control_rates);
+      for (const auto& [symbol, value_given] : assumed) at[symbol] = evaluate(value_given, at);
       GiNaC::exmap full = at;
       if (needs_solve) {
         const GiNaC::exmap acc = accelerations_at(m, d, at);
@@ -290,7 +401,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     GiNaC::ex simplest = difference;
     if (!needs_solve || has_closed_accelerations) {
       // Numerator and denominator rewritten (cos^2 -> 1 - sin^2) and factored separately.
-      const GiNaC::ex on = difference.subs(dynamics);
+      const GiNaC::ex on = difference.subs(dynamics).subs(assumptions);
       const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
       const GiNaC::ex nd = GiNaC::numer_denom(a);
       GiNaC::ex num = simplify_trigonometry(nd.op(0)), den = simplify_trigonometry(nd.op(1));
@@ -314,8 +425,9 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
                                              const events_derivation& e, const check_options& options) {
   std::vector<check_result> out;
   for (const auto& x : m.expectations) {
-    check_result r = check_one(m, d, e, x.what, x.value, options);
+    check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given);
     r.source = x.source;
+    r.note = x.note;
     r.expected_differs = x.expected_differs;
     out.push_back(std::move(r));
   }
@@ -332,6 +444,7 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
         << ", \"value\": " << json_string(r.value) << ", \"verdict\": " << json_string(r.detail)
         << ", \"expected_differs\": " << (r.expected_differs ? "true" : "false")
         << ", \"unexpected\": " << (r.unexpected() ? "true" : "false");
+      if (!r.note.empty()) o << ", \"note\": " << json_string(r.note);
       if (r.outcome == check_result::verdict::differs)
         o << ", \"witness\": {\"point\": " << json_string(r.point) << ", \"hand\": " << json_string(r.hand_value)
           << ", \"derived\": " << json_string(r.derived_value) << ", \"difference\": " << json_string(r.difference) << "}";

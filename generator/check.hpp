@@ -21,8 +21,8 @@ struct check_options {
 };
 
 struct check_result {
-  enum class verdict { agrees, agrees_numerically, differs, error };
-  std::string source, what, value;
+  enum class verdict { agrees, agrees_numerically, differs, error, not_checked };
+  std::string source, what, value, note;
   verdict outcome = verdict::error;
   bool expected_differs = false;
   std::string detail;       // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"
@@ -38,10 +38,14 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
                                              const events_derivation& e,
                                              const check_options& options = {});
 
-// One comparison, for tests and for entries built in code: `what` and `value` as in [[expect]].
+// One comparison, for tests and for entries built in code: `what`, `value`, `where` (local
+// names, substituted in order) and `given` (state variables fixed by the hand derivation's
+// assumptions, e.g. length = l - alpha*h before standing up) as in [[expect]].
 check_result check_one(const model& m, const derivation& d, const events_derivation& e,
                        const std::string& what, const std::string& value,
-                       const check_options& options = {});
+                       const check_options& options = {},
+                       const std::vector<std::pair<std::string, std::string>>& where = {},
+                       const std::vector<std::pair<std::string, std::string>>& given = {});
 
 // `<source>: <what>: <verdict>` lines (with the witness below a `differs`), or JSON.
 std::string check_report(const std::vector<check_result>& results, bool json);

@@ -101,6 +101,7 @@ class reader {
     read_outputs(root);
     read_events(root);
     read_expectations(root);
+    read_experiments(root);
     return std::move(m_);
   }
 
@@ -123,16 +124,14 @@ class reader {
     static const std::set<std::string> known = {"name",     "title",       "description",
                                                 "parameters", "coordinates", "controls",
                                                 "lagrangian", "body",        "forces",
-                                                "outputs",    "event",       "expect"};
-    static const std::set<std::string> later = {"experiment"};
+                                                "outputs",    "event",       "expect",
+                                                "experiment"};
     for (const auto& [key, value] : in_file_order(root)) {
-      if (later.count(key))
-        fail(line_of(*value), "[[" + key + "]]",
-             "'" + key + "' tables are not supported by this version of elgen");
       if (!known.count(key))
         fail(line_of(*value), "'" + key + "'",
              "unknown top-level key; expected one of name, title, description, [parameters], "
-             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]]");
+             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]], "
+             "[[expect]], [[experiment]]");
     }
   }
 
@@ -691,8 +690,10 @@ class reader {
       expectation x;
       x.line = line_of(e);
       for (const auto& [key, value] : in_file_order(e))
-        if (key != "what" && key != "value" && key != "source" && key != "expected")
-          fail(line_of(*value), item, "unknown key '" + key + "'; expected what, value, source, expected");
+        if (key != "what" && key != "value" && key != "source" && key != "expected" && key != "where" &&
+            key != "given" && key != "note")
+          fail(line_of(*value), item,
+               "unknown key '" + key + "'; expected what, value, source, expected, where, given, note");
       x.what = string_at(e, "what", item + " what", true);
       x.value = string_at(e, "value", item + " value", true);
       x.source = e.contains("source") ? string_at(e, "source", item + " source", false) : item;
@@ -702,7 +703,154 @@ class reader {
           fail(line_of(e.at("expected")), item, "expected = \"" + v + "\" must be \"differs\" or \"agrees\"");
         x.expected_differs = v == "differs";
       }
+      x.note = string_at(e, "note", item + " note", false);
+      if (e.contains("where")) {
+        const toml_value& w = e.at("where");
+        if (!w.is_table()) fail(line_of(w), item, "'where' must be a table of names, e.g. where = { D = \"m1 + m2\" }");
+        for (const auto& [name, value] : in_file_order(w)) {
+          if (!is_identifier(name) || is_reserved_name(name) || name.back() == '_')
+            fail(line_of(*value), item, "'where' name '" + name + "' must be an identifier that is not reserved");
+          if (declared_.count(name))
+            fail(line_of(*value), item,
+                 "'where' name '" + name + "' is already the model's " + declared_.at(name).first +
+                     " '" + name + "'; pick another local name");
+          if (!value->is_string())
+            fail(line_of(*value), item, "'where' value of '" + name + "' must be an expression in a string");
+          x.where.emplace_back(name, value->as_string().str);
+        }
+      }
+      if (e.contains("given")) {
+        const toml_value& g = e.at("given");
+        if (!g.is_table()) fail(line_of(g), item, "'given' must be a table, e.g. given = { length = \"l - h\" }");
+        for (const auto& [name, value] : in_file_order(g)) {
+          if (!is_column(name) || name == "time" || name == "energy" || name == "contact_force" ||
+              std::any_of(m_.outputs.begin(), m_.outputs.end(), [&](const auto& o) { return o.name == name; }))
+            fail(line_of(*value), item, "'given' names '" + name + "', which is not a coordinate, velocity or control");
+          if (!value->is_string())
+            fail(line_of(*value), item, "'given' value of '" + name + "' must be an expression in a string");
+          x.given.emplace_back(name, value->as_string().str);
+        }
+      }
       m_.expectations.push_back(std::move(x));
+    }
+  }
+
+  // Trajectory columns an experiment may plot.
+  bool is_column(const std::string& c) const {
+    if (c == "time" || c == "energy" || c == "contact_force") return true;
+    for (const auto& q : m_.coordinates)
+      if (c == q.name || c == q.name + "_dot") return true;
+    for (const auto& u : m_.controls)
+      if (c == u.name) return true;
+    for (const auto& o : m_.outputs)
+      if (c == o.name) return true;
+    return false;
+  }
+
+  void read_experiments(const toml_value& root) {
+    if (!root.contains("experiment")) return;
+    const toml_value& list = root.at("experiment");
+    if (!list.is_array()) fail(line_of(list), "[[experiment]]", "must be an array of tables ([[experiment]])");
+    for (const toml_value& e : list.as_array()) {
+      if (!e.is_table()) fail(line_of(e), "[[experiment]]", "must be a table");
+      experiment x;
+      x.line = line_of(e);
+      x.name = string_at(e, "name", "[[experiment]] name", true);
+      const std::string item = "experiment '" + x.name + "'";
+      if (!is_identifier(x.name)) fail(line_of(e.at("name")), item, "a name must be an identifier");
+      for (const auto& other : m_.experiments)
+        if (other.name == x.name)
+          fail(line_of(e.at("name")), item, "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
+      x.title = string_at(e, "title", item + " title", false);
+      bool has_t_end = false;
+      for (const auto& [key, value] : in_file_order(e)) {
+        const int line = line_of(*value);
+        if (key == "name" || key == "title") continue;
+        if (key == "t_end") {
+          x.t_end = number(*value, item, "t_end");
+          if (!(x.t_end > 0)) fail(line, item, "t_end must be positive");
+          has_t_end = true;
+        } else if (key == "sample_dt" || key == "rtol" || key == "atol") {
+          const double v = number(*value, item, key);
+          if (!(v > 0)) fail(line, item, key + " must be positive");
+          (key == "sample_dt" ? x.sample_dt : key == "rtol" ? x.rtol : x.atol) = v;
+        } else if (key == "method") {
+          x.method = string_at(e, "method", item + " method", true);
+          if (x.method != "dopri5" && x.method != "dop853")
+            fail(line, item, "method \"" + x.method + "\" must be dopri5 or dop853");
+        } else if (key == "parameters") {
+          if (!value->is_table()) fail(line, item, "'parameters' must be a table, e.g. { m1 = 60 }");
+          for (const auto& [name, v] : in_file_order(*value)) {
+            const bool known = std::any_of(m_.parameters.begin(), m_.parameters.end(),
+                                           [&](const parameter& p) { return p.name == name; });
+            if (!known) fail(line_of(*v), item, "'" + name + "' is not a parameter of the model");
+            x.parameters.emplace_back(name, number(*v, item, "value of '" + name + "'"));
+          }
+        } else if (key == "initial") {
+          if (!value->is_table()) fail(line, item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
+          for (const auto& [name, v] : in_file_order(*value)) {
+            bool known = false;
+            for (const auto& q : m_.coordinates) known = known || name == q.name || name == q.name + "_dot";
+            for (const auto& u : m_.controls) known = known || name == u.name;
+            if (!known) fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
+            x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
+          }
+        } else if (key == "plots") {
+          if (!value->is_array()) fail(line, item, "'plots' must be an array of tables { x = \"...\", y = [\"...\"] }");
+          for (const toml_value& p : value->as_array()) {
+            if (!p.is_table()) fail(line_of(p), item, "each plot must be a table { x = \"...\", y = [\"...\"] }");
+            plot pl;
+            pl.line = line_of(p);
+            for (const auto& [pk, pv] : in_file_order(p)) {
+              if (pk == "x") {
+                pl.x = string_at(p, "x", item + " plot x", true);
+              } else if (pk == "title") {
+                pl.title = string_at(p, "title", item + " plot title", true);
+              } else if (pk == "y") {
+                if (pv->is_string()) {
+                  pl.y.push_back(pv->as_string().str);
+                } else if (pv->is_array()) {
+                  for (const toml_value& c : pv->as_array()) {
+                    if (!c.is_string()) fail(line_of(c), item, "plot y must list column names as strings");
+                    pl.y.push_back(c.as_string().str);
+                  }
+                } else {
+                  fail(line_of(*pv), item, "plot y must be a column name or a list of them");
+                }
+              } else {
+                fail(line_of(*pv), item, "unknown key '" + pk + "' in a plot; expected x, y, title");
+              }
+            }
+            if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
+            std::vector<std::string> columns = pl.y;
+            columns.push_back(pl.x);
+            for (const auto& c : columns)
+              if (!is_column(c))
+                fail(pl.line, item,
+                     "plot column '" + c + "' is not time, a coordinate, a velocity, a control, energy, "
+                     "an output or contact_force");
+            x.plots.push_back(std::move(pl));
+          }
+        } else {
+          fail(line, item,
+               "unknown key '" + key + "'; expected name, title, parameters, initial, t_end, sample_dt, "
+               "rtol, atol, method, plots");
+        }
+      }
+      if (!has_t_end) fail(x.line, item, "t_end is required");
+      if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
+      if (x.plots.empty()) {
+        plot series;
+        for (const auto& q : m_.coordinates) series.y.push_back(q.name);
+        x.plots.push_back(series);
+        for (const auto& q : m_.coordinates) {
+          plot phase;
+          phase.x = q.name;
+          phase.y = {q.name + "_dot"};
+          x.plots.push_back(phase);
+        }
+      }
+      m_.experiments.push_back(std::move(x));
     }
   }
 

@@ -89,6 +89,35 @@ struct expectation {
   std::string value;   // as written; parsed by the checker (it may use dt(...) and q_ddot)
   std::string source;
   bool expected_differs = false;
+  // Local names of the hand derivation (`where = { D = "m1 + m2 - ..." }`), in file order: the
+  // value is read with these substituted, so a printed equation can be typed as printed.
+  std::vector<std::pair<std::string, std::string>> where;
+  // State variables fixed by the hand derivation's assumptions (`given = { length = "l - h" }`).
+  std::vector<std::pair<std::string, std::string>> given;
+  std::string note;    // shown beside the verdict in worksheets
+  int line = 0;
+};
+
+// One figure of an experiment: columns of the trajectory (time, coordinates, velocities,
+// controls, energy, outputs, contact_force) against `x`; x other than time is a phase portrait.
+struct plot {
+  std::string x = "time";
+  std::vector<std::string> y;
+  std::string title;
+  int line = 0;
+};
+
+// An [[experiment]]: a run of the model that a worksheet shows (parameters and initial values
+// override the model's defaults).
+struct experiment {
+  std::string name, title;
+  std::vector<std::pair<std::string, double>> parameters;  // parameter -> value
+  std::vector<std::pair<std::string, double>> initial;     // q, q_dot or control -> value
+  double t_end = 0;
+  double sample_dt = 0;   // 0: t_end / 2000
+  double rtol = 1e-10, atol = 1e-10;
+  std::string method = "dop853";
+  std::vector<plot> plots;  // empty: the coordinates against time and each phase portrait
   int line = 0;
 };
 
@@ -120,6 +149,7 @@ struct model {
   std::vector<named_expression> outputs;
   std::vector<event> events;
   std::vector<expectation> expectations;
+  std::vector<experiment> experiments;
 
   GiNaC::symtab table;  // every name an expression of this model may use
 

@@ -126,3 +126,54 @@ TEST(check, reports_and_exit_rules) {
   EXPECT_EQ(nonsense.outcome, verdict::error);
   EXPECT_THAT(nonsense.detail, HasSubstr("is not something to check"));
 }
+
+TEST(check, lagrangians_conservation_laws_and_local_names) {
+  const fixture s("seated_swing");
+  // L with the body's rate phi_dot: the phi_dot terms are compared too.
+  EXPECT_EQ(s.check("lagrangian", "1/2*m*((l^2+a^2)*theta_dot^2 - 2*a^2*theta_dot*phi_dot + a^2*phi_dot^2) + m*g*l*cos(theta)").outcome,
+            verdict::agrees);
+  const check_result no_rate = s.check("lagrangian", "1/2*m*(l^2+a^2)*theta_dot^2 + m*g*l*cos(theta)");
+  ASSERT_EQ(no_rate.outcome, verdict::differs);
+  EXPECT_THAT(no_rate.difference, HasSubstr("phi_dot"));
+  // A conserved quantity, with or without a name for its constant; a wrong one differs.
+  EXPECT_EQ(s.check("conserved", "1/2*theta_dot^2 - g*l/(l^2+a^2)*cos(theta) = E").outcome, verdict::agrees);
+  EXPECT_EQ(s.check("conserved", "E = 1/2*theta_dot^2 - g*l/(l^2+a^2)*cos(theta)").outcome, verdict::agrees);
+  EXPECT_EQ(s.check("conserved", "1/2*theta_dot^2 - g/l*cos(theta)").outcome, verdict::differs);
+  EXPECT_EQ(s.check("conserved", "theta_dot = l").outcome, verdict::error);  // l is not a new name
+  // Local names of a hand derivation.
+  EXPECT_EQ(check_one(s.m, s.d, s.e, "acceleration.theta", "-g*l*sin(theta)/J", {}, {{"J", "l^2 + a^2"}}).outcome,
+            verdict::agrees);
+  EXPECT_EQ(check_one(s.m, s.d, s.e, "acceleration.theta", "-g*l*sin(theta)/J", {}, {{"J", "l^2"}}).outcome,
+            verdict::differs);
+  EXPECT_EQ(check_one(s.m, s.d, s.e, "acceleration.theta", "1", {}, {{"l", "2"}}).outcome, verdict::error);
+}
+
+TEST(check, jump_equations_with_brackets_and_assumptions) {
+  const fixture s("seated_swing");
+  for (const char* event : {"jump.lean_back", "jump.sit_up"}) {
+    EXPECT_EQ(s.check(event, "[theta] = a^2/(l^2+a^2)*[phi]").outcome, verdict::agrees) << event;
+    EXPECT_EQ(s.check(event, "(l^2+a^2)*[theta] - a^2*[phi] = 0").outcome, verdict::agrees) << event;
+    const check_result wrong = s.check(event, "[theta] = a^2/l^2*[phi]");
+    EXPECT_EQ(wrong.outcome, verdict::differs) << event;
+  }
+  EXPECT_EQ(s.check("jump.lean_back", "[theta_dot] = 0").outcome, verdict::agrees);
+  EXPECT_EQ(s.check("jump.nowhere", "[theta] = 0").outcome, verdict::error);
+  const fixture st("standing_swing");
+  // [L^2 theta_dot] = 0 with L the control 'length'; (4.4) holds for a squatting child only.
+  EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand", "[L^2*theta_dot] = 0", {}, {{"L", "length"}}).outcome,
+            verdict::agrees);
+  EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand", "[L*theta_dot] = 0", {}, {{"L", "length"}}).outcome,
+            verdict::differs);
+  const std::vector<std::pair<std::string, std::string>> lengths{{"L_st", "l - h"}, {"L_sq", "l - alpha*h"}};
+  EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^2*theta_dot", {}, lengths).outcome,
+            verdict::differs);  // at any length before standing
+  EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^2*theta_dot", {}, lengths,
+                      {{"length", "l - alpha*h"}}).outcome,
+            verdict::agrees);
+  EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^3*theta_dot", {}, lengths,
+                      {{"length", "l - alpha*h"}}).outcome,
+            verdict::differs);
+  const check_result statement = st.check("statement", "anything at all");
+  EXPECT_EQ(statement.outcome, verdict::not_checked);
+  EXPECT_FALSE(statement.unexpected());
+}

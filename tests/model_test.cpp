@@ -295,6 +295,41 @@ TEST(model_errors, event_rules) {
               HasSubstr("m.toml:14: event 'e': unknown key 'size'"));
 }
 
+TEST(model_errors, expect_and_experiment_rules) {
+  const std::string base = std::string(pendulum);  // 8 lines
+  EXPECT_THAT(error_of(base + "[[expect]]\nwhat = \"energy\"\nvalue = \"1\"\nwhere = { l = \"2\" }\n"),
+              HasSubstr("m.toml:12: expect 1: 'where' name 'l' is already the model's parameter 'l'"));
+  EXPECT_THAT(error_of(base + "[[expect]]\nwhat = \"energy\"\nvalue = \"1\"\ngiven = { g = \"2\" }\n"),
+              HasSubstr("m.toml:12: expect 1: 'given' names 'g', which is not a coordinate, velocity or control"));
+  const std::string experiment = base + "[[experiment]]\nname = \"a\"\n";
+  EXPECT_THAT(error_of(experiment), HasSubstr("m.toml:9: experiment 'a': t_end is required"));
+  EXPECT_THAT(error_of(experiment + "t_end = -1\n"), HasSubstr("m.toml:11: experiment 'a': t_end must be positive"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\nparameters = { zz = 1 }\n"),
+              HasSubstr("m.toml:12: experiment 'a': 'zz' is not a parameter of the model"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\ninitial = { g = 1 }\n"),
+              HasSubstr("m.toml:12: experiment 'a': 'g' is not a coordinate, a velocity or a control"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\nplots = [ { y = [\"height\"] } ]\n"),
+              HasSubstr("m.toml:12: experiment 'a': plot column 'height' is not time, a coordinate"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\nmethod = \"euler\"\n"),
+              HasSubstr("m.toml:12: experiment 'a': method \"euler\" must be dopri5 or dop853"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\ncolour = 1\n"), HasSubstr("m.toml:12: experiment 'a': unknown key 'colour'"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\n[[experiment]]\nname = \"a\"\nt_end = 2\n"),
+              HasSubstr("m.toml:13: experiment 'a': duplicate experiment name (first on line 9)"));
+  // A valid experiment with the default plots: the coordinate, then its phase portrait.
+  const model m = parse_model(experiment + "t_end = 2\nparameters = { g = 1.5 }\ninitial = { theta_dot = 0.25 }\n",
+                              "models/m.toml");
+  ASSERT_EQ(m.experiments.size(), 1u);
+  const elgen::experiment& x = m.experiments[0];
+  EXPECT_EQ(x.t_end, 2.0);
+  EXPECT_EQ(x.sample_dt, 0.001);
+  ASSERT_EQ(x.parameters.size(), 1u);
+  EXPECT_EQ(x.parameters[0].second, 1.5);
+  EXPECT_EQ(x.initial[0].first, "theta_dot");
+  ASSERT_EQ(x.plots.size(), 2u);
+  EXPECT_EQ(x.plots[1].x, "theta");
+  EXPECT_EQ(x.plots[1].y, std::vector<std::string>{"theta_dot"});
+}
+
 TEST(read_model, reads_events) {
   const model m = parse_model(std::string(pendulum) + R"toml([controls]
 u = 0
