@@ -57,6 +57,17 @@ add_custom_target(update_generated
   COMMENT "Refreshing the committed snapshots in generated/"
   VERBATIM)
 
+# worksheets: the founding models' worksheets (Markdown, SVG figures, CSV data) in worksheets/,
+# committed; the runs use elsim and the figures gnuplot.
+set(ELGEN_WORKSHEET_MODELS seated_swing standing_swing orthogonal_pendulum furze_pivot)
+add_custom_target(worksheets
+  COMMAND ${CMAKE_COMMAND} -DELGEN=$<TARGET_FILE:elgen> -DELSIM=$<TARGET_FILE:elsim>
+          -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT_DIR=${CMAKE_CURRENT_SOURCE_DIR}/worksheets
+          "-DMODELS=${ELGEN_WORKSHEET_MODELS}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/worksheets.cmake
+  DEPENDS elgen elsim
+  COMMENT "Writing the worksheets in worksheets/"
+  VERBATIM)
+
 if(ELGEN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -8,7 +8,8 @@ add_library(elgen_core STATIC
   codegen.cpp
   report.cpp
   events.cpp
-  check.cpp)
+  check.cpp
+  worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(elgen_core PUBLIC PkgConfig::GINAC PRIVATE Eigen3::Eigen toml11::toml11)

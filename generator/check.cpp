@@ -162,7 +162,19 @@ GiNaC::ex factor_polynomial(const GiNaC::ex& e) {
     for (std::size_t i = 0; i < x.nops(); ++i) collect(x.op(i));
   };
   collect(e);
-  return GiNaC::factor(e.subs(to_symbols)).subs(back);
+  // Each factor expanded: GiNaC's grouping inside a factor follows its per-process term order,
+  // an expanded sum prints canonically.
+  std::function<GiNaC::ex(const GiNaC::ex&)> tidy = [&](const GiNaC::ex& x) -> GiNaC::ex {
+    if (GiNaC::is_a<GiNaC::mul>(x)) {
+      GiNaC::ex product = 1;
+      for (std::size_t i = 0; i < x.nops(); ++i) product *= tidy(x.op(i));
+      return product;
+    }
+    if (GiNaC::is_a<GiNaC::power>(x)) return GiNaC::pow(tidy(x.op(0)), x.op(1));
+    if (GiNaC::is_a<GiNaC::add>(x)) return simplify_trigonometry(GiNaC::expand(x));
+    return x;
+  };
+  return tidy(GiNaC::factor(e.subs(to_symbols)).subs(back));
 }
 
 // The position of the one '=' of an equation (not part of <=, >=, !=, ==).

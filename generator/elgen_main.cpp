@@ -1,6 +1,8 @@
 // elgen: derive a model's equations and generate its C++.
 //   elgen derive MODEL.toml [--format text|latex|json]
 //   elgen generate MODEL.toml --output-dir DIR
+//   elgen check MODEL.toml [--format text|json]
+//   elgen worksheet MODEL.toml --output-dir DIR [--simulator PROGRAM] [--no-experiments]
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -15,6 +17,7 @@
 #include "model.hpp"
 #include "model_error.hpp"
 #include "report.hpp"
+#include "worksheet.hpp"
 
 namespace {
 
@@ -36,6 +39,30 @@ void write_if_changed(const std::filesystem::path& path, const std::string& cont
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }
   std::filesystem::rename(tmp, path);
+}
+
+std::string capture(const std::string& command) {
+  std::string out;
+  if (FILE* p = popen(command.c_str(), "r")) {
+    char buf[4096];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+    pclose(p);
+  }
+  return out;
+}
+
+// The simulator for worksheets: --simulator, else elsim beside this program (installed) or in
+// the build tree, else elsim on PATH.
+std::string find_simulator(const std::string& given) {
+  if (!given.empty()) return given;
+  std::error_code ec;
+  const auto self = std::filesystem::canonical("/proc/self/exe", ec);
+  if (!ec) {
+    for (const auto& candidate : {self.parent_path() / "elsim", self.parent_path().parent_path() / "runtime" / "elsim" / "elsim"})
+      if (std::filesystem::exists(candidate)) return candidate.string();
+  }
+  return capture("command -v elsim 2>/dev/null").empty() ? "" : "elsim";
 }
 
 }  // namespace
@@ -62,6 +89,15 @@ int main(int argc, char** argv) {
   check->add_option("model", model_path, "model file (TOML)")->required();
   check->add_option("--format", check_format, "text or json")->check(CLI::IsMember({"text", "json"}));
 
+  std::string simulator;
+  bool no_experiments = false;
+  CLI::App* worksheet = app.add_subcommand("worksheet", "write a Markdown worksheet with figures");
+  worksheet->add_option("model", model_path, "model file (TOML)")->required();
+  worksheet->add_option("--output-dir", output_dir, "directory for <name>.md and its figures")->required();
+  worksheet->add_option("--simulator", simulator,
+                        "program with elsim's command line that knows the model (default: elsim)");
+  worksheet->add_flag("--no-experiments", no_experiments, "do not run the [[experiment]] entries");
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -75,6 +111,31 @@ int main(int argc, char** argv) {
       for (const auto& r : results)
         if (r.unexpected()) return 1;
       return 0;
+    }
+    if (worksheet->parsed()) {
+      elgen::worksheet_options options;
+      options.output_dir = output_dir;
+      options.model_file = model_path;
+      options.run_experiments = !no_experiments;
+      options.simulator = find_simulator(simulator);
+      if (options.run_experiments && !m.experiments.empty() && !options.simulator.empty()) {
+        // The simulator must know this model (elsim knows the models it was built with).
+        const std::string list = capture(elgen::shell_words({options.simulator, "--list"}) + " 2>/dev/null");
+        bool known = false;
+        std::istringstream lines(list);
+        for (std::string line; std::getline(lines, line);) known = known || line.substr(0, line.find('\t')) == m.name;
+        if (!known) {
+          std::cerr << model_path << ": the simulator '" << options.simulator << "' does not know model '" << m.name
+                    << "'; add the model file to models/ and rebuild elsim, or give --simulator\n";
+          options.simulator.clear();
+        }
+      }
+      const auto results = elgen::check_expectations(m, d, e);
+      const elgen::worksheet_result r = elgen::write_worksheet(m, d, e, results, options);
+      for (const auto& p : r.problems) std::cerr << model_path << ": " << p << "\n";
+      std::cout << r.markdown_path << "\n";
+      for (const auto& f : r.figures) std::cout << f << "\n";
+      return r.problems.empty() && (options.simulator.size() || !options.run_experiments || m.experiments.empty()) ? 0 : 1;
     }
     if (derive->parsed()) {
       const auto f = format == "json"    ? elgen::report_format::json

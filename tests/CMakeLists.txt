@@ -40,6 +40,11 @@ elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(cli_test elgen elsim)
+elgen_add_test(worksheet_test SOURCES worksheet_test.cpp LIBS elgen::core)
+target_compile_definitions(worksheet_test PRIVATE
+  ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>" ELGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
+add_dependencies(worksheet_test elgen elsim)
 
 # The committed snapshots in generated/ must equal what the build generates.
 foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)

@@ -1,0 +1,652 @@
+#include "worksheet.hpp"
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "codegen.hpp"
+#include "printer.hpp"
+#include "report.hpp"
+
+namespace elgen {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---- text helpers -----------------------------------------------------------------------
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  return out + "'";
+}
+
+// Runs a shell command; returns its exit status (-1 when it could not run or was killed).
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  if (status == -1 || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
+std::string number(double x, int digits = 10) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  return buf;
+}
+
+// Inline math inside a Markdown table: '|' would end the cell.
+std::string cell_math(const std::string& latex) {
+  std::string out;
+  for (char c : latex) {
+    if (c == '|') out += "\\vert ";
+    else out += c;
+  }
+  return "$" + out + "$";
+}
+
+std::string cell_code(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += "\\|";
+    else if (c == '`') out += "'";
+    else out += c;
+  }
+  return "`" + out + "`";
+}
+
+std::string name_latex(const std::string& name) { return expression_printer::latex_name(name); }
+
+// A plain-text block of `key = expression` lines, folded under the math.
+class plain_block {
+ public:
+  void add(const std::string& key, const GiNaC::ex& e) { lines_.push_back(key + " = " + to_text(e)); }
+  std::string str() const {
+    if (lines_.empty()) return "";
+    std::string s = "<details><summary>plain text</summary>\n\n```text\n";
+    for (const auto& l : lines_) s += l + "\n";
+    return s + "```\n\n</details>\n\n";
+  }
+
+ private:
+  std::vector<std::string> lines_;
+};
+
+// ---- CSV --------------------------------------------------------------------------------
+
+struct csv_table {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  long column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<long>(it - header.begin());
+  }
+};
+
+csv_table read_csv(const fs::path& p) {
+  csv_table t;
+  std::ifstream in(p);
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream s(line);
+    while (std::getline(s, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    if (first) t.header = cells;
+    else t.rows.push_back(cells);
+    first = false;
+  }
+  return t;
+}
+
+double to_number(const std::string& s) {
+  try {
+    return std::stod(s);
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+// ---- model names ------------------------------------------------------------------------
+
+long coordinate_index(const model& m, const std::string& token) {
+  for (std::size_t k = 0; k < m.n(); ++k)
+    if (m.coordinates[k].name == token) return static_cast<long>(k);
+  try {
+    const long i = std::stol(token);
+    if (i >= 1 && static_cast<std::size_t>(i) <= m.n()) return i - 1;
+  } catch (const std::exception&) {
+  }
+  return -1;
+}
+
+std::vector<std::string> split(const std::string& s, char c) {
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == c) {
+      parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  parts.push_back(cur);
+  return parts;
+}
+
+const char* direction_name(crossing c) {
+  return c == crossing::rising ? "rising" : c == crossing::falling ? "falling" : "both";
+}
+
+// The generated side of an [[expect]] entry, in LaTeX (empty when there is none to show).
+std::string generated_form(const model& m, const derivation& d, const events_derivation& e, const std::string& what) {
+  const std::vector<std::string> p = split(what, '.');
+  const std::string& kind = p[0];
+  const long k = p.size() > 1 ? coordinate_index(m, p[1]) : -1;
+  if (kind == "lagrangian" && p.size() == 1) return "L = " + to_latex(d.lagrangian);
+  if (kind == "energy" && p.size() == 1) return "E = " + to_latex(d.energy);
+  if (kind == "acceleration" && k >= 0) {
+    const std::string lhs = to_latex(m.coordinates[static_cast<std::size_t>(k)].q_ddot) + " = ";
+    if (d.accelerations) return lhs + to_latex((*d.accelerations)[static_cast<std::size_t>(k)]);
+    return lhs + "(M^{-1} f)_{" + std::to_string(k + 1) + "}";
+  }
+  if (kind == "equation" && k >= 0) return to_latex(d.residual[static_cast<std::size_t>(k)]) + " = 0";
+  if (kind == "momentum" && k >= 0)
+    return "p_{" + name_latex(m.coordinates[static_cast<std::size_t>(k)].name) + "} = " +
+           to_latex(d.momenta[static_cast<std::size_t>(k)]);
+  if (kind == "mass_matrix" && p.size() == 3) {
+    const long j = coordinate_index(m, p[2]);
+    if (k >= 0 && j >= 0)
+      return "M_{" + std::to_string(k + 1) + std::to_string(j + 1) + "} = " +
+             to_latex(d.mass_matrix(static_cast<unsigned>(k), static_cast<unsigned>(j)));
+  }
+  if (kind == "output" && p.size() == 2)
+    for (const auto& o : m.outputs)
+      if (o.name == p[1]) return name_latex(o.name) + " = " + to_latex(o.value);
+  if (kind == "jump" && (p.size() == 2 || p.size() == 3))
+    for (std::size_t i = 0; i < m.events.size(); ++i) {
+      if (m.events[i].name != p[1]) continue;
+      std::string out;
+      for (const auto& [var, value] : e.events[i].jump) {
+        if (p.size() == 3 && var != p[2]) continue;
+        out += (out.empty() ? "" : ",\\; ") + name_latex(var) + "^{+} = " + to_latex(value);
+      }
+      return out;
+    }
+  if (kind == "conserved") return "\\tfrac{d}{dt}(\\ldots) \\text{ on the derived motion}";
+  return "";
+}
+
+// ---- sections ---------------------------------------------------------------------------
+
+void model_section(std::ostream& o, const model& m) {
+  o << "## 1. The model\n\n";
+  o << "| coordinate | initial value | initial velocity |\n|---|---|---|\n";
+  for (const auto& c : m.coordinates)
+    o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " | "
+      << number(c.velocity) << " |\n";
+  o << "\n";
+  if (!m.controls.empty()) {
+    o << "Controls (prescribed, constant between events):\n\n| control | initial value |\n|---|---|\n";
+    for (const auto& c : m.controls) o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " |\n";
+    o << "\n";
+  }
+  if (!m.parameters.empty()) {
+    o << "| parameter | value |\n|---|---|\n";
+    for (const auto& p : m.parameters) o << "| $" << name_latex(p.name) << "$ (`" << p.name << "`) | " << number(p.value) << " |\n";
+    o << "\n";
+  }
+  if (m.form == lagrangian_form::bodies) {
+    o << "Point masses ($T = \\sum \\tfrac12 m |\\dot r|^2$, $V = \\sum m\\,g\\,z$ with $z$ the last component):\n\n";
+    o << "| mass | position |\n|---|---|\n";
+    for (const auto& b : m.bodies) {
+      std::string pos;
+      for (const auto& x : b.position) pos += (pos.empty() ? "" : ",\\; ") + to_latex(x);
+      o << "| " << cell_math(to_latex(b.mass)) << " | " << cell_math("\\left(" + pos + "\\right)") << " |\n";
+    }
+    o << "\n";
+  } else {
+    o << "As written in the model file:\n\n```text\n";
+    for (const auto& l : m.lagrangian_text) o << l << "\n";
+    o << "```\n\n";
+  }
+  if (!m.dissipation.is_zero() || std::any_of(m.force_text.begin(), m.force_text.end(), [](const std::string& s) { return !s.empty(); })) {
+    o << "Forces:\n\n";
+    if (!m.dissipation.is_zero()) o << "$$D = " << to_latex(m.dissipation) << "$$\n\n";
+    for (std::size_t k = 0; k < m.n(); ++k)
+      if (!m.generalized_forces[k].is_zero())
+        o << "$$Q_{" << name_latex(m.coordinates[k].name) << "} = " << to_latex(m.generalized_forces[k]) << "$$\n\n";
+  }
+  if (!m.outputs.empty()) {
+    o << "| output | definition |\n|---|---|\n";
+    for (const auto& x : m.outputs) o << "| `" << x.name << "` | " << cell_math(to_latex(x.value)) << " |\n";
+    o << "\n";
+  }
+  if (!m.events.empty()) {
+    o << "| event | guard $g$ | crossing | condition | effect |\n|---|---|---|---|---|\n";
+    for (const auto& ev : m.events) {
+      std::string effect;
+      auto add = [&](const std::string& s) { effect += (effect.empty() ? "" : "; ") + s; };
+      for (const auto& [k, value] : ev.set) add("set " + cell_math(name_latex(m.controls[k].name) + " \\to " + to_latex(value)));
+      if (ev.has_move) add("over " + cell_math(to_latex(ev.move_duration)));
+      if (ev.has_impact) add("impact, restitution " + cell_math(to_latex(ev.restitution)));
+      for (const auto& [k, value] : ev.reset) {
+        const std::string var = k < m.n() ? m.coordinates[k].name : m.coordinates[k - m.n()].name + "_dot";
+        add("reset " + cell_math(name_latex(var) + " \\to " + to_latex(value)));
+      }
+      if (ev.terminal) add("stop");
+      if (effect.empty()) add("recorded only");
+      o << "| `" << ev.name << "` | " << cell_math(to_latex(ev.guard)) << " | " << direction_name(ev.direction) << " | "
+        << (ev.has_condition ? cell_code(ev.condition_text) : "") << " | " << effect << " |\n";
+    }
+    o << "\n";
+  }
+}
+
+void derivation_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e) {
+  o << "## 2. The derivation\n\n";
+  o << "The Lagrangian $L = T - V$"
+    << (m.controls.empty() ? "" : " (the controls' rates are kept here; after differentiating they are zero between events)")
+    << ":\n\n$$L = " << to_latex(d.lagrangian) << "$$\n\n";
+  plain_block lagrangian;
+  lagrangian.add("L", d.lagrangian);
+  o << lagrangian.str();
+  for (std::size_t k = 0; k < m.n(); ++k) {
+    const auto& c = m.coordinates[k];
+    const std::string q = name_latex(c.name), qd = to_latex(c.q_dot);
+    o << "### Coordinate $" << q << "$\n\n";
+    o << "$$\\frac{\\partial L}{\\partial " << qd << "} = " << to_latex(d.dL_dqdot[k]) << "$$\n\n";
+    o << "$$\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} = " << to_latex(d.ddt_dL_dqdot[k]) << "$$\n\n";
+    o << "$$\\frac{\\partial L}{\\partial " << q << "} = " << to_latex(d.dL_dq[k]) << "$$\n\n";
+    plain_block b;
+    b.add("dL/d" + c.name + "_dot", d.dL_dqdot[k]);
+    b.add("d/dt dL/d" + c.name + "_dot", d.ddt_dL_dqdot[k]);
+    b.add("dL/d" + c.name, d.dL_dq[k]);
+    std::string extra;
+    if (!d.dD_dqdot[k].is_zero()) {
+      o << "$$\\frac{\\partial D}{\\partial " << qd << "} = " << to_latex(d.dD_dqdot[k]) << "$$\n\n";
+      b.add("dD/d" + c.name + "_dot", d.dD_dqdot[k]);
+      extra += " + \\frac{\\partial D}{\\partial " + qd + "}";
+    }
+    if (!m.generalized_forces[k].is_zero()) {
+      o << "$$Q_{" << q << "} = " << to_latex(m.generalized_forces[k]) << "$$\n\n";
+      b.add("Q_" + c.name, m.generalized_forces[k]);
+      extra += " - Q_{" + q + "}";
+    }
+    o << "Euler–Lagrange equation $\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} - \\frac{\\partial L}{\\partial " << q
+      << "}" << extra << " = 0$:\n\n$$" << to_latex(d.residual[k]) << " = 0$$\n\n";
+    b.add("EL_" + c.name, d.residual[k]);
+    o << b.str();
+  }
+  o << "### $M(q)\\,\\ddot q = f$\n\n";
+  plain_block mf;
+  for (std::size_t i = 0; i < m.n(); ++i)
+    for (std::size_t j = i; j < m.n(); ++j) {
+      o << "$$M_{" << name_latex(m.coordinates[i].name) << "\\," << name_latex(m.coordinates[j].name)
+        << "} = " << to_latex(d.mass_matrix(i, j)) << "$$\n\n";
+      mf.add("M[" + m.coordinates[i].name + "," + m.coordinates[j].name + "]", d.mass_matrix(i, j));
+    }
+  if (m.n() > 1) o << "($M$ is symmetric.)\n\n";
+  for (std::size_t i = 0; i < m.n(); ++i) {
+    o << "$$f_{" << name_latex(m.coordinates[i].name) << "} = " << to_latex(d.forcing[i]) << "$$\n\n";
+    mf.add("f[" + m.coordinates[i].name + "]", d.forcing[i]);
+  }
+  o << mf.str();
+  o << "### Accelerations\n\n";
+  if (d.accelerations) {
+    plain_block acc;
+    for (std::size_t k = 0; k < m.n(); ++k) {
+      o << "$$" << to_latex(m.coordinates[k].q_ddot) << " = " << to_latex((*d.accelerations)[k]) << "$$\n\n";
+      acc.add(m.coordinates[k].name + "_ddot", (*d.accelerations)[k]);
+    }
+    o << acc.str();
+  } else {
+    o << "Not written in closed form (too many coordinates or too large); the generated code solves "
+         "$M\\ddot q = f$ at each evaluation.\n\n";
+  }
+  o << "### Energy and momenta\n\n";
+  o << "Energy (Jacobi integral $E = \\sum_k \\dot q_k\\,\\partial L/\\partial\\dot q_k - L$"
+    << (m.dissipation.is_zero() ? "" : ", not conserved under dissipation") << "):\n\n$$E = " << to_latex(d.energy) << "$$\n\n";
+  plain_block em;
+  em.add("E", d.energy);
+  for (std::size_t k = 0; k < m.n(); ++k) {
+    o << "$$p_{" << name_latex(m.coordinates[k].name) << "} = " << to_latex(d.momenta[k]) << "$$\n\n";
+    em.add("p_" + m.coordinates[k].name, d.momenta[k]);
+  }
+  if (d.cyclic.empty()) {
+    o << "No coordinate is cyclic, so no momentum is conserved by itself.\n\n";
+  } else {
+    o << "Cyclic coordinates (their momenta are conserved):";
+    for (std::size_t k : d.cyclic) o << " $" << name_latex(m.coordinates[k].name) << "$";
+    o << ".\n\n";
+  }
+  o << em.str();
+  if (!m.events.empty()) {
+    o << "### Events and their jump maps\n\n";
+    o << "Values after an event ($^{+}$) as functions of the state before it; a sudden move of a "
+         "control conserves the momenta, $[\\partial L/\\partial\\dot q] = 0$.\n\n";
+    for (std::size_t i = 0; i < m.events.size(); ++i) {
+      const auto& ev = m.events[i];
+      o << "**" << ev.name << "**: when $" << to_latex(ev.guard) << "$ crosses zero (" << direction_name(ev.direction) << ")"
+        << (ev.has_condition ? " if `" + ev.condition_text + "`" : "") << ".\n\n";
+      plain_block jb;
+      for (const auto& [var, value] : e.events[i].jump) {
+        o << "$$" << name_latex(var) << "^{+} = " << to_latex(value) << "$$\n\n";
+        jb.add("jump " + ev.name + " " + var, value);
+      }
+      if (e.events[i].jump.empty() && ev.is_observer()) o << "Nothing jumps (the event is recorded only).\n\n";
+      for (const auto& note : e.events[i].notes) o << "Note: " << note << ".\n\n";
+      o << jb.str();
+    }
+  }
+}
+
+void checks_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e,
+                    const std::vector<check_result>& checks) {
+  o << "## 3. Hand-derived against generated\n\n";
+  if (checks.empty()) {
+    o << "The model file has no `[[expect]]` entries.\n\n";
+    return;
+  }
+  std::size_t agree = 0, differ = 0, expected = 0, unchecked = 0, errors = 0;
+  for (const auto& r : checks) {
+    switch (r.outcome) {
+      case check_result::verdict::agrees:
+      case check_result::verdict::agrees_numerically: ++agree; break;
+      case check_result::verdict::differs: ++differ; expected += r.expected_differs ? 1 : 0; break;
+      case check_result::verdict::not_checked: ++unchecked; break;
+      case check_result::verdict::error: ++errors; break;
+    }
+  }
+  o << checks.size() << " entries: " << agree << " agree, " << differ << " differ";
+  if (differ) o << " (" << expected << " marked as expected)";
+  if (unchecked) o << ", " << unchecked << " not checked";
+  if (errors) o << ", " << errors << " could not be checked";
+  o << ".\n\n";
+  o << "| # | source | quantity | hand-derived | generated | verdict |\n|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < checks.size(); ++i) {
+    const auto& r = checks[i];
+    const expectation* x = i < m.expectations.size() ? &m.expectations[i] : nullptr;
+    std::string hand = cell_code(r.value);
+    if (x)
+      for (const auto& [name, text] : x->where) hand += " with " + cell_code(name + " = " + text);
+    if (x)
+      for (const auto& [name, text] : x->given) hand += " given " + cell_code(name + " = " + text);
+    const std::string gen = generated_form(m, d, e, r.what);
+    std::string verdict = r.detail;
+    if (r.outcome == check_result::verdict::differs) verdict = "**differs**" + std::string(r.expected_differs ? " (as expected)" : "");
+    if (!r.note.empty()) verdict += "; " + r.note;
+    std::string verdict_cell;
+    for (char c : verdict) verdict_cell += c == '|' ? std::string("\\|") : std::string(1, c);
+    o << "| " << i + 1 << " | " << r.source << " | `" << r.what << "` | " << hand << " | "
+      << (gen.empty() ? "—" : cell_math(gen)) << " | " << verdict_cell << " |\n";
+  }
+  o << "\n";
+  for (std::size_t i = 0; i < checks.size(); ++i) {
+    const auto& r = checks[i];
+    if (r.outcome != check_result::verdict::differs) continue;
+    o << "**#" << i + 1 << " " << r.source << "** differs: at " << r.point << " the hand-derived form is "
+      << r.hand_value << " and the generated one " << r.derived_value << ". The difference (hand − generated) is\n\n";
+    o << "```text\n" << r.difference << "\n```\n\n";
+  }
+}
+
+// ---- experiments ------------------------------------------------------------------------
+
+std::string gnuplot_string(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else out += c;
+  }
+  return out + "'";
+}
+
+// The gnuplot script of one figure; event markers where the event log has the columns.
+std::string figure_script(const plot& p, const std::string& svg, const std::string& trajectory,
+                          const std::string& events, const csv_table& event_log, const std::string& caption) {
+  std::ostringstream s;
+  s << "set terminal svg size 760,420 dynamic noenhanced font 'sans,12' background '#ffffff'\n"
+    << "set output " << gnuplot_string(svg) << "\n"
+    << "set datafile separator ','\n"
+    << "set grid\nset key outside right top\n"
+    << "set title " << gnuplot_string(caption) << "\n"
+    << "set xlabel " << gnuplot_string(p.x) << "\n";
+  std::string ylabel;
+  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + y;
+  s << "set ylabel " << gnuplot_string(ylabel) << "\n";
+  s << "plot ";
+  bool first = true;
+  for (const auto& y : p.y) {
+    s << (first ? "" : ", \\\n     ") << gnuplot_string(trajectory) << " using " << gnuplot_string(p.x) << ":"
+      << gnuplot_string(y) << " with lines lw 1.5 title " << gnuplot_string(y);
+    first = false;
+  }
+  if (!event_log.rows.empty()) {
+    for (const auto& y : p.y) {
+      std::string x_col = p.x, y_col = y == "energy" ? "energy_after" : y;
+      if (p.x != "time") x_col = p.x + "_before", y_col = (y == "energy" ? "energy" : y) + "_before";
+      if (event_log.column(x_col) < 0 || event_log.column(y_col) < 0) continue;
+      s << ", \\\n     " << gnuplot_string(events) << " using " << gnuplot_string(x_col) << ":" << gnuplot_string(y_col)
+        << " with points pt 7 ps 0.5 lc rgb '#d62728' title " << gnuplot_string("events (" + y + ")");
+    }
+  }
+  s << "\n";
+  return s.str();
+}
+
+// The list of state names as in the event log, with a changed-value summary for one row.
+std::string event_changes(const csv_table& log, const std::vector<std::string>& row) {
+  std::string out;
+  for (std::size_t c = 5; c < log.header.size(); ++c) {
+    const std::string& name = log.header[c];
+    if (name.size() > 7 && name.compare(name.size() - 7, 7, "_before") == 0) continue;
+    if (name == "zeno_impacts" || name == "zeno_remainder") continue;
+    const long b = log.column(name + "_before");
+    if (b < 0 || static_cast<std::size_t>(b) >= row.size() || c >= row.size()) continue;
+    const double after = to_number(row[c]), before = to_number(row[static_cast<std::size_t>(b)]);
+    if (after == before) continue;
+    out += (out.empty() ? "" : ", ") + std::string("`") + name + "` " + number(before, 6) + " → " + number(after, 6);
+  }
+  return out.empty() ? "—" : out;
+}
+
+experiment_output run_experiment(const model& m, const experiment& x, const worksheet_options& options,
+                                 std::vector<std::string>& figures_written) {
+  experiment_output out;
+  const fs::path dir(options.output_dir);
+  const std::string stem = m.name + "_" + x.name;
+  out.trajectory_csv = stem + ".csv";
+  out.events_csv = m.events.empty() ? "" : stem + "_events.csv";
+  std::string cmd = shell_quote(options.simulator) + " " + shell_quote(m.name);
+  for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
+  for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
+  cmd += " --t-end " + number(x.t_end, 17) + " --sample-dt " + number(x.sample_dt, 17) + " --rtol " +
+         number(x.rtol, 17) + " --atol " + number(x.atol, 17) + " --method " + x.method;
+  cmd += " --output " + shell_quote((dir / out.trajectory_csv).string());
+  if (!out.events_csv.empty()) cmd += " --events " + shell_quote((dir / out.events_csv).string());
+  const fs::path log = dir / (stem + ".log");
+  cmd += " 2> " + shell_quote(log.string());
+  const int status = run(cmd);
+  std::string report = read_file(log);
+  fs::remove(log);
+  while (!report.empty() && report.back() == '\n') report.pop_back();
+  out.run_summary = report;
+  if (status != 0 && status != 3) {
+    out.problem = "the simulator '" + options.simulator + "' failed (exit status " + std::to_string(status) +
+                  "): " + (report.empty() ? "no message" : report);
+    return out;
+  }
+  const csv_table events = out.events_csv.empty() ? csv_table{} : read_csv(dir / out.events_csv);
+  for (std::size_t k = 0; k < x.plots.size(); ++k) {
+    const plot& p = x.plots[k];
+    const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
+    std::string caption = p.title;
+    if (caption.empty()) {
+      for (const auto& y : p.y) caption += (caption.empty() ? "" : ", ") + y;
+      caption += p.x == "time" ? " against time" : " against " + p.x + " (phase portrait)";
+    }
+    const std::string script = figure_script(p, (dir / svg).string(), (dir / out.trajectory_csv).string(),
+                                             out.events_csv.empty() ? "" : (dir / out.events_csv).string(), events, caption);
+    const fs::path script_path = dir / (stem + "_" + std::to_string(k + 1) + ".gp");
+    {
+      std::ofstream f(script_path, std::ios::binary);
+      f << script;
+    }
+    const int gp = run(shell_quote(options.gnuplot) + " " + shell_quote(script_path.string()) + " 2> " +
+                       shell_quote((dir / (stem + ".gnuplot.log")).string()));
+    const std::string gp_log = read_file(dir / (stem + ".gnuplot.log"));
+    fs::remove(dir / (stem + ".gnuplot.log"));
+    fs::remove(script_path);
+    if (gp != 0 || !fs::exists(dir / svg)) {
+      out.problem = "gnuplot ('" + options.gnuplot + "') could not draw " + svg + (gp_log.empty() ? "" : ": " + gp_log) +
+                    " (install Debian's gnuplot-nox)";
+      return out;
+    }
+    out.figures.emplace_back(svg, caption);
+    figures_written.push_back((dir / svg).string());
+  }
+  return out;
+}
+
+void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r,
+                        const fs::path& dir) {
+  o << "### " << (x.title.empty() ? "Experiment " + x.name : x.title) << "\n\n";
+  std::map<std::string, double> values;
+  for (const auto& p : m.parameters) values[p.name] = p.value;
+  for (const auto& [k, v] : x.parameters) values[k] = v;
+  o << "Parameters: ";
+  for (std::size_t i = 0; i < m.parameters.size(); ++i)
+    o << (i ? ", $" : "$") << name_latex(m.parameters[i].name) << " = " << number(values[m.parameters[i].name]) << "$";
+  o << ".\n\nInitial state: ";
+  std::map<std::string, double> initial;
+  for (const auto& c : m.coordinates) initial[c.name] = c.initial, initial[c.name + "_dot"] = c.velocity;
+  for (const auto& c : m.controls) initial[c.name] = c.initial;
+  for (const auto& [k, v] : x.initial) initial[k] = v;
+  for (std::size_t i = 0; i < m.n(); ++i) {
+    const auto& c = m.coordinates[i];
+    o << (i ? ", $" : "$") << name_latex(c.name) << " = " << number(initial[c.name]) << "$, $" << to_latex(c.q_dot)
+      << " = " << number(initial[c.name + "_dot"]) << "$";
+  }
+  for (const auto& c : m.controls) o << ", $" << name_latex(c.name) << " = " << number(initial[c.name]) << "$";
+  o << ".\n\n$0 \\le t \\le " << number(x.t_end) << "$, " << x.method << ", rtol = atol = " << number(x.rtol)
+    << (x.atol != x.rtol ? " / " + number(x.atol) : "") << ", samples every " << number(x.sample_dt) << ".\n\n";
+  if (!r.problem.empty()) {
+    o << "**Not run:** " << r.problem << "\n\n";
+    return;
+  }
+  o << "Run: `" << r.run_summary << "`\n\n";
+  o << "Data: [" << r.trajectory_csv << "](" << r.trajectory_csv << ")";
+  if (!r.events_csv.empty()) o << ", events: [" << r.events_csv << "](" << r.events_csv << ")";
+  o << ".\n\n";
+  for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
+  if (r.events_csv.empty()) return;
+  const csv_table log = read_csv(dir / r.events_csv);
+  if (log.rows.empty()) {
+    o << "No event fired.\n\n";
+    return;
+  }
+  std::map<std::string, std::size_t> counts;
+  for (const auto& row : log.rows)
+    if (row.size() > 2) ++counts[row[2]];
+  o << log.rows.size() << " events:";
+  bool first = true;
+  for (const auto& [name, n] : counts) {
+    o << (first ? " " : ", ") << "`" << name << "` " << n;
+    first = false;
+  }
+  o << ".\n\n";
+  const std::size_t shown = std::min<std::size_t>(log.rows.size(), 24);
+  o << "| # | time | event | energy before | energy after | changes |\n|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < shown; ++i) {
+    const auto& row = log.rows[i];
+    if (row.size() < 5) continue;
+    o << "| " << row[0] << " | " << number(to_number(row[1]), 12) << " | `" << row[2] << "` | "
+      << number(to_number(row[3]), 8) << " | " << number(to_number(row[4]), 8) << " | " << event_changes(log, row) << " |\n";
+  }
+  if (shown < log.rows.size())
+    o << "\n(" << log.rows.size() - shown << " more in [" << r.events_csv << "](" << r.events_csv << ").)\n";
+  o << "\n";
+}
+
+}  // namespace
+
+worksheet_result write_worksheet(const model& m, const derivation& d, const events_derivation& e,
+                                 const std::vector<check_result>& checks, const worksheet_options& options) {
+  worksheet_result result;
+  const fs::path dir(options.output_dir);
+  fs::create_directories(dir);
+  std::ostringstream o;
+  o << "# " << m.title << "\n\n";
+  o << "<!-- Generated by elgen " << generator_version() << " (GiNaC " << ginac_version() << ") from "
+    << (options.model_file.empty() ? m.file : options.model_file) << ": do not edit; rerun `elgen worksheet`. -->\n\n";
+  if (!m.description.empty()) o << m.description << "\n\n";
+  o << "Model `" << m.name << "`. Every expression below is derived by elgen from the model file; each "
+       "derivation step has its plain-text form (GiNaC syntax) folded under it.\n\n";
+  model_section(o, m);
+  derivation_section(o, m, d, e);
+  checks_section(o, m, d, e, checks);
+  o << "## 4. Experiments\n\n";
+  if (m.experiments.empty()) o << "The model file lists no `[[experiment]]`.\n\n";
+  for (const auto& x : m.experiments) {
+    experiment_output r;
+    if (!options.run_experiments) {
+      r.problem = "experiments were not asked for (--no-experiments)";
+    } else if (options.simulator.empty()) {
+      r.problem = "no simulator program that knows model '" + m.name + "' (give --simulator)";
+    } else {
+      r = run_experiment(m, x, options, result.figures);
+    }
+    if (!r.problem.empty() && options.run_experiments) result.problems.push_back("experiment '" + x.name + "': " + r.problem);
+    experiment_section(o, m, x, r, dir);
+  }
+  std::string text = o.str();
+  while (text.size() > 1 && text[text.size() - 1] == '\n' && text[text.size() - 2] == '\n') text.pop_back();
+  result.markdown_path = (dir / (m.name + ".md")).string();
+  std::ofstream out(result.markdown_path, std::ios::binary);
+  out << text;
+  if (!out) result.problems.push_back("cannot write " + result.markdown_path);
+  return result;
+}
+
+std::string shell_words(const std::vector<std::string>& words) {
+  std::string out;
+  for (const auto& w : words) out += (out.empty() ? "" : " ") + shell_quote(w);
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> worksheet_plain_text(const std::string& markdown) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(markdown);
+  std::string line;
+  bool in_summary = false, in_block = false;
+  while (std::getline(in, line)) {
+    if (line.find("<summary>plain text</summary>") != std::string::npos) in_summary = true;
+    else if (in_summary && line == "```text") in_block = true;
+    else if (in_block && line == "```") in_block = in_summary = false;
+    else if (in_block) {
+      const auto eq = line.find(" = ");
+      if (eq != std::string::npos) out.emplace_back(line.substr(0, eq), line.substr(eq + 3));
+    }
+  }
+  return out;
+}
+
+}  // namespace elgen

@@ -1,0 +1,49 @@
+#pragma once
+// `elgen worksheet`: a Markdown worksheet (math in $...$ and $$...$$) with SVG figures beside it:
+// the model, the derivation step by step, the [[expect]] entries with their verdicts, and the
+// [[experiment]] runs (simulated by a simulator program such as elsim, drawn with gnuplot).
+// Every derived expression also appears in a "plain text" block in GiNaC syntax, one
+// `key = expression` per line, so that scripts and tests can read the worksheet back.
+
+#include <string>
+#include <vector>
+
+#include "check.hpp"
+#include "euler_lagrange.hpp"
+#include "events.hpp"
+#include "model.hpp"
+
+namespace elgen {
+
+struct worksheet_options {
+  std::string output_dir;
+  std::string simulator;        // program with elsim's command line that knows the model
+  std::string gnuplot = "gnuplot";
+  bool run_experiments = true;
+  std::string model_file;       // as shown in the banner (e.g. models/seated_swing.toml)
+};
+
+struct worksheet_result {
+  std::string markdown_path;
+  std::vector<std::string> figures;   // paths of the SVG files written
+  std::vector<std::string> problems;  // what could not be done (the worksheet says so too)
+};
+
+worksheet_result write_worksheet(const model& m, const derivation& d, const events_derivation& e,
+                                 const std::vector<check_result>& checks, const worksheet_options& options);
+
+// The Markdown alone, for the given experiment outputs (used by write_worksheet).
+struct experiment_output {
+  std::string trajectory_csv, events_csv;  // file names relative to the worksheet
+  std::string run_summary;                 // the simulator's report line
+  std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
+  std::string problem;                     // non-empty: not run, and why
+};
+
+// Words quoted for /bin/sh and joined by spaces.
+std::string shell_words(const std::vector<std::string>& words);
+
+// Reads `key = expression` lines of the worksheet's plain-text blocks.
+std::vector<std::pair<std::string, std::string>> worksheet_plain_text(const std::string& markdown);
+
+}  // namespace elgen

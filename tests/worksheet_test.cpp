@@ -1,0 +1,263 @@
+// elgen worksheet: the founding worksheets build with valid figures, their derived equations
+// read back equal the derivation, the committed copies are current, and a missing simulator or
+// plotter is reported without losing the rest of the worksheet.
+#include "worksheet.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "expression.hpp"
+#include "test_support.hpp"
+
+using namespace elgen;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> founding = {"seated_swing", "standing_swing", "orthogonal_pendulum", "furze_pivot"};
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::path(ELGEN_TEST_WORK_DIR) / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// Builds the founding worksheets into `dir` the way the `worksheets` target does.
+void build_founding(const fs::path& dir) {
+  std::string models;
+  for (const auto& m : founding) models += (models.empty() ? "" : ";") + m;
+  const std::string cmd = std::string("cmake -DELGEN=") + ELGEN_EXE + " -DELSIM=" + ELSIM_EXE +
+                          " -DSOURCE_DIR=" + ELGEN_SOURCE_DIR + " -DOUTPUT_DIR=" + dir.string() + " '-DMODELS=" +
+                          models + "' -P " + ELGEN_SOURCE_DIR + "/cmake/worksheets.cmake > " +
+                          (dir / "build.log").string() + " 2>&1";
+  ASSERT_EQ(run(cmd), 0) << read(dir / "build.log");
+}
+
+// Well-formed XML, in the small subset an SVG file uses: balanced tags, quoted attributes.
+std::string xml_problem(const std::string& s) {
+  std::vector<std::string> open;
+  std::size_t i = 0;
+  while ((i = s.find('<', i)) != std::string::npos) {
+    if (s.compare(i, 4, "<!--") == 0) {
+      const auto end = s.find("-->", i);
+      if (end == std::string::npos) return "unterminated comment";
+      i = end + 3;
+      continue;
+    }
+    if (s.compare(i, 9, "<![CDATA[") == 0) {
+      const auto end = s.find("]]>", i);
+      if (end == std::string::npos) return "unterminated CDATA";
+      i = end + 3;
+      continue;
+    }
+    std::size_t end = i + 1;
+    char quote = 0;
+    for (; end < s.size(); ++end) {
+      if (quote) {
+        if (s[end] == quote) quote = 0;
+      } else if (s[end] == '"' || s[end] == '\'') {
+        quote = s[end];
+      } else if (s[end] == '>') {
+        break;
+      }
+    }
+    if (end >= s.size()) return "unterminated tag at " + std::to_string(i);
+    const std::string tag = s.substr(i + 1, end - i - 1);
+    i = end + 1;
+    if (tag.empty()) return "empty tag";
+    if (tag[0] == '?' || tag[0] == '!') continue;
+    if (tag[0] == '/') {
+      const std::string name = tag.substr(1, tag.find_first_of(" \t\n") - 1);
+      if (open.empty() || open.back() != name)
+        return "</" + name + "> closes <" + (open.empty() ? std::string("nothing") : open.back()) + ">";
+      open.pop_back();
+      continue;
+    }
+    if (tag.back() == '/') continue;
+    open.push_back(tag.substr(0, tag.find_first_of(" \t\n")));
+  }
+  if (!open.empty()) return "<" + open.back() + "> is never closed";
+  return "";
+}
+
+// The number of coordinate pairs in the longest path of the SVG: a plotted curve has many.
+std::size_t longest_path(const std::string& svg) {
+  std::size_t best = 0, i = 0;
+  while ((i = svg.find(" d='", i)) != std::string::npos || (i = svg.find(" d=\"", i)) != std::string::npos) {
+    const char quote = svg[i + 3];
+    const auto end = svg.find(quote, i + 4);
+    const std::string d = svg.substr(i + 4, end - i - 4);
+    std::size_t points = 0;
+    for (char c : d) points += (c == ',') ? 1 : 0;
+    best = std::max(best, points);
+    i = end;
+  }
+  return best;
+}
+
+std::vector<std::string> links(const std::string& markdown, const std::string& extension) {
+  std::vector<std::string> out;
+  const std::regex link("\\]\\(([^)]+\\." + extension + ")\\)");
+  for (auto it = std::sregex_iterator(markdown.begin(), markdown.end(), link); it != std::sregex_iterator(); ++it)
+    out.push_back((*it)[1]);
+  return out;
+}
+
+// Every plain-text line of the worksheet, parsed, against the derivation.
+void expect_plain_text_equals_derivation(const model& m, const derivation& d, const events_derivation& e,
+                                         const std::string& markdown) {
+  std::map<std::string, GiNaC::ex> derived;
+  derived["L"] = d.lagrangian;
+  derived["E"] = d.energy;
+  for (std::size_t k = 0; k < m.n(); ++k) {
+    const std::string q = m.coordinates[k].name;
+    derived["dL/d" + q + "_dot"] = d.dL_dqdot[k];
+    derived["d/dt dL/d" + q + "_dot"] = d.ddt_dL_dqdot[k];
+    derived["dL/d" + q] = d.dL_dq[k];
+    if (!d.dD_dqdot[k].is_zero()) derived["dD/d" + q + "_dot"] = d.dD_dqdot[k];
+    if (!m.generalized_forces[k].is_zero()) derived["Q_" + q] = m.generalized_forces[k];
+    derived["EL_" + q] = d.residual[k];
+    derived["f[" + q + "]"] = d.forcing[k];
+    derived["p_" + q] = d.momenta[k];
+    if (d.accelerations) derived[q + "_ddot"] = (*d.accelerations)[k];
+    for (std::size_t j = k; j < m.n(); ++j) derived["M[" + q + "," + m.coordinates[j].name + "]"] = d.mass_matrix(k, j);
+  }
+  for (std::size_t i = 0; i < m.events.size(); ++i)
+    for (const auto& [var, value] : e.events[i].jump) derived["jump " + m.events[i].name + " " + var] = value;
+
+  GiNaC::symtab table = m.table;
+  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
+  for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  const auto lines = worksheet_plain_text(markdown);
+  std::set<std::string> seen;
+  for (const auto& [key, text] : lines) {
+    const auto it = derived.find(key);
+    ASSERT_NE(it, derived.end()) << m.name << ": unexpected key '" << key << "'";
+    const GiNaC::ex parsed = parse_expression(text, table);
+    EXPECT_TRUE(GiNaC::normal(parsed - it->second).is_zero()) << m.name << ": " << key << " = " << text;
+    seen.insert(key);
+  }
+  for (const auto& [key, value] : derived) EXPECT_TRUE(seen.count(key)) << m.name << ": the worksheet lacks " << key;
+}
+
+}  // namespace
+
+TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
+  const fs::path dir = scratch("founding");
+  build_founding(dir);
+  for (const auto& name : founding) {
+    const std::string md = read(dir / (name + ".md"));
+    ASSERT_FALSE(md.empty()) << name;
+    EXPECT_THAT(md, HasSubstr("## 3. Hand-derived against generated"));
+    EXPECT_THAT(md, HasSubstr("## 4. Experiments"));
+    EXPECT_THAT(md, ::testing::Not(HasSubstr("Not run")));
+    const auto figures = links(md, "svg");
+    EXPECT_GE(figures.size(), 3u) << name;
+    for (const auto& f : figures) {
+      const std::string svg = read(dir / f);
+      ASSERT_FALSE(svg.empty()) << f << " is missing";
+      EXPECT_EQ(svg.rfind("<?xml", 0), 0u) << f;
+      EXPECT_THAT(svg, HasSubstr("<svg"));
+      EXPECT_EQ(xml_problem(svg), "") << f;
+      EXPECT_GE(longest_path(svg), 100u) << f << " has no plotted curve";
+    }
+    for (const auto& c : links(md, "csv")) {
+      const std::string csv = read(dir / c);
+      EXPECT_GE(std::count(csv.begin(), csv.end(), '\n'), 2) << c;
+    }
+  }
+  // Hybrid models list their events; every one of them fired in the experiment.
+  const std::string fp = read(dir / "furze_pivot.md");
+  EXPECT_THAT(fp, HasSubstr("| # | time | event | energy before | energy after | changes |"));
+  EXPECT_THAT(fp, HasSubstr("`lower_buffer`"));
+  const std::string ss = read(dir / "seated_swing.md");
+  EXPECT_THAT(ss, HasSubstr("`lean_back`"));
+  EXPECT_THAT(ss, HasSubstr("`sit_up`"));
+  // The verdicts of the printed equations are the worksheet's content.
+  const std::string op = read(dir / "orthogonal_pendulum.md");
+  EXPECT_THAT(op, HasSubstr("| paper (5.5) | `acceleration.theta1` |"));
+  EXPECT_THAT(op, HasSubstr("g*sin(theta2)^2*sin(theta1)*(m1 - m2)/(l1*(m1 + m2 - m2*sin(theta1)^2*sin(theta2)^2))"));
+  EXPECT_THAT(op, HasSubstr("| paper (5.3) | `equation.theta1` |"));
+}
+
+TEST(worksheet, the_committed_worksheets_are_current) {
+  const fs::path dir = scratch("current");
+  build_founding(dir);
+  const fs::path committed = fs::path(ELGEN_SOURCE_DIR) / "worksheets";
+  for (const auto& name : founding) {
+    const std::string fresh = read(dir / (name + ".md"));
+    EXPECT_EQ(read(committed / (name + ".md")), fresh)
+        << "worksheets/" << name << ".md is stale: run cmake --build build --target worksheets";
+    for (const auto& f : links(fresh, "svg")) EXPECT_TRUE(fs::exists(committed / f)) << "worksheets/" << f;
+    for (const auto& f : links(fresh, "csv")) EXPECT_TRUE(fs::exists(committed / f)) << "worksheets/" << f;
+  }
+}
+
+TEST(worksheet, derived_equations_read_back_from_the_markdown_equal_the_derivation) {
+  // Every shipped model, experiments aside.
+  for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR)) {
+    if (entry.path().extension() != ".toml") continue;
+    const model m = read_model(entry.path().string());
+    const derivation d = derive(m);
+    const events_derivation e = derive_events(m, d);
+    worksheet_options options;
+    options.output_dir = scratch("readback").string();
+    options.run_experiments = false;
+    const worksheet_result r = write_worksheet(m, d, e, check_expectations(m, d, e), options);
+    EXPECT_TRUE(r.problems.empty());
+    expect_plain_text_equals_derivation(m, d, e, read(r.markdown_path));
+  }
+}
+
+TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do) {
+  const fs::path dir = scratch("cli");
+  // A shipped model with an experiment of its own.
+  std::string text = read(elgen::testing::model_path("simple_pendulum"));
+  text += "\n[[experiment]]\nname = \"swing\"\nt_end = 5\ninitial = { theta = 1.0 }\n"
+          "plots = [ { y = [\"theta\", \"theta_dot\"] } ]\n";
+  fs::create_directories(dir / "in");
+  std::ofstream(dir / "in" / "simple_pendulum.toml") << text;
+  const std::string base = std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / "simple_pendulum.toml").string();
+  ASSERT_EQ(run(base + " --output-dir " + (dir / "ok").string() + " --simulator " + ELSIM_EXE + " > /dev/null"), 0);
+  const std::string md = read(dir / "ok" / "simple_pendulum.md");
+  EXPECT_THAT(md, HasSubstr("![theta, theta_dot against time](simple_pendulum_swing_1.svg)"));
+  EXPECT_THAT(md, HasSubstr("simple_pendulum: completed at t = 5"));
+  EXPECT_EQ(xml_problem(read(dir / "ok" / "simple_pendulum_swing_1.svg")), "");
+  // A simulator that does not exist: the worksheet is written, the experiment says why not.
+  const std::string err = (dir / "err.txt").string();
+  EXPECT_EQ(run(base + " --output-dir " + (dir / "bad").string() + " --simulator /nonexistent/elsim > /dev/null 2> " + err), 1);
+  EXPECT_THAT(read(err), HasSubstr("does not know model 'simple_pendulum'"));
+  EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("**Not run:**"));
+  EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("## 2. The derivation"));
+  // Without experiments nothing is missing.
+  EXPECT_EQ(run(base + " --output-dir " + (dir / "none").string() + " --no-experiments > /dev/null"), 0);
+  // A model elsim was not built with.
+  std::string other = text;
+  other.replace(other.find("name = \"simple_pendulum\""), 24, "name = \"my_pendulum\"");
+  std::ofstream(dir / "in" / "my_pendulum.toml") << other;
+  EXPECT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / "my_pendulum.toml").string() + " --output-dir " +
+                (dir / "mine").string() + " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            1);
+  EXPECT_THAT(read(err), HasSubstr("the simulator '" + std::string(ELSIM_EXE) + "' does not know model 'my_pendulum'"));
+  EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("no simulator program that knows model 'my_pendulum'"));
+}
