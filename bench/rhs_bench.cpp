@@ -51,31 +51,42 @@ void hand_orthogonal(benchmark::State& state) {
   }
 }
 
-// Hand-written chain: M_ij = l_i l_j cos(θi − θj) Σ_{k ≥ max(i,j)} m_k,
-// f_i = −l_i Σ_j l_j sin(θi − θj) θj'² Σ_{k ≥ max(i,j)} m_k − g l_i sin θi Σ_{k ≥ i} m_k.
+// Hand-written chain, for any masses and lengths read at run time like the generated code's
+// parameters (g, m1, l1, m2, l2, ...): M_ij = l_i l_j cos(θi − θj) Σ_{k ≥ max(i,j)} m_k,
+// f_i = −l_i Σ_j l_j sin(θi − θj) θj'² Σ_{k ≥ max(i,j)} m_k − g l_i sin θi Σ_{k ≥ i} m_k,
+// with the angle differences from one sin/cos per angle, then the same LDLT solve.
 template <int N>
+void hand_chain_rhs(const double* p, const Eigen::Matrix<double, 2 * N, 1>& y, Eigen::Matrix<double, 2 * N, 1>& dy) {
+  const double g = p[0];
+  double l[N], tail[N], s[N], c[N], w2[N];
+  for (int i = 0; i < N; ++i) l[i] = p[2 + 2 * i];
+  tail[N - 1] = p[1 + 2 * (N - 1)];
+  for (int i = N - 2; i >= 0; --i) tail[i] = tail[i + 1] + p[1 + 2 * i];
+  for (int i = 0; i < N; ++i) s[i] = std::sin(y[i]), c[i] = std::cos(y[i]), w2[i] = y[N + i] * y[N + i];
+  Eigen::Matrix<double, N, N> M;
+  Eigen::Matrix<double, N, 1> f;
+  for (int i = 0; i < N; ++i) {
+    M(i, i) = l[i] * l[i] * tail[i];
+    double fi = -g * s[i] * tail[i];
+    for (int j = 0; j < N; ++j) {
+      if (j == i) continue;
+      const double mt = l[j] * tail[std::max(i, j)];
+      if (j > i) M(i, j) = M(j, i) = l[i] * mt * (c[i] * c[j] + s[i] * s[j]);
+      fi -= mt * (s[i] * c[j] - c[i] * s[j]) * w2[j];
+    }
+    f[i] = l[i] * fi;
+  }
+  dy.template head<N>() = y.template tail<N>();
+  dy.template tail<N>() = M.ldlt().solve(f);
+}
+
+template <int N, class Model>
 void hand_chain(benchmark::State& state) {
   Eigen::Matrix<double, 2 * N, 1> y, dy;
   for (int i = 0; i < 2 * N; ++i) y[i] = 0.1 + 0.05 * i;
-  const double g = 9.8;
-  double mass_tail[N];  // Σ_{k ≥ i} m_k with all m = 1, l = 1
-  for (int i = 0; i < N; ++i) mass_tail[i] = N - i;
+  const auto p = Model::default_parameters;
   for (auto _ : state) {
-    double s[N], c[N];
-    for (int i = 0; i < N; ++i) s[i] = std::sin(y[i]), c[i] = std::cos(y[i]);
-    Eigen::Matrix<double, N, N> M;
-    Eigen::Matrix<double, N, 1> f;
-    for (int i = 0; i < N; ++i) {
-      f[i] = -g * s[i] * mass_tail[i];
-      for (int j = 0; j < N; ++j) {
-        const double mt = mass_tail[std::max(i, j)];
-        const double cij = c[i] * c[j] + s[i] * s[j], sij = s[i] * c[j] - c[i] * s[j];
-        M(i, j) = cij * mt;
-        f[i] -= sij * y[N + j] * y[N + j] * mt;
-      }
-    }
-    dy.template head<N>() = y.template tail<N>();
-    dy.template tail<N>() = M.ldlt().solve(f);
+    hand_chain_rhs<N>(p.data(), y, dy);
     benchmark::DoNotOptimize(dy);
     benchmark::ClobberMemory();
     y[0] += 1e-12;
@@ -88,7 +99,7 @@ BENCHMARK(generated<elgen::models::orthogonal_pendulum>)->Name("rhs/orthogonal_p
 BENCHMARK(hand_orthogonal)->Name("rhs/orthogonal_pendulum/hand");
 #define CHAIN(N)                                                                 \
   BENCHMARK(generated<elgen::models::chain##N>)->Name("rhs/chain" #N "/generated"); \
-  BENCHMARK(hand_chain<N>)->Name("rhs/chain" #N "/hand");
+  BENCHMARK(hand_chain<N, elgen::models::chain##N>)->Name("rhs/chain" #N "/hand");
 CHAIN(2)
 CHAIN(3)
 CHAIN(4)

@@ -84,7 +84,8 @@ struct bouncing_ball {
     const double z_dot = y_[1];
     const double g = p_[0];
     const double m = p_[1];
-    return g*m*z + m*z_dot*z_dot/2.0;
+    const double sf0_ = g*z + z_dot*z_dot/2.0;
+    return m*sf0_;
   }
 
   // Named outputs, in the order of output_names.

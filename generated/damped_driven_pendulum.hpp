@@ -106,7 +106,8 @@ struct damped_driven_pendulum {
     const double s0_ = t*w;
     const double s1_ = std::cos(s0_);
     const double s2_ = std::sin(theta);
-    q_ddot_[0] = (A*s1_ - c*theta_dot - g*l*m*s2_)/(m*l*l);
+    const double sf0_ = A*s1_ - c*theta_dot - g*l*m*s2_;
+    q_ddot_[0] = sf0_/(m*l*l);
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -125,7 +126,8 @@ struct damped_driven_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    return -g*l*m*s0_ + m*l*l*theta_dot*theta_dot/2.0;
+    const double sf0_ = g*s0_ - l*theta_dot*theta_dot/2.0;
+    return -l*m*sf0_;
   }
 
   // Named outputs, in the order of output_names.

@@ -45,15 +45,16 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = l1*l1;
+    const double sf0_ = m1 + m2;
     const double s1_ = std::cos(theta1);
     const double s2_ = std::cos(theta2);
     const double s3_ = std::sin(theta1);
     const double s4_ = std::sin(theta2);
-    const double s5_ = l1*l2*m2*s1_*s2_ + l1*l2*m2*s3_*s4_;
-    M_[0] = m1*s0_ + m2*s0_;
-    M_[1] = s5_;
-    M_[2] = s5_;
+    const double sf1_ = s1_*s2_ + s3_*s4_;
+    const double s6_ = l1*l2*m2*sf1_;
+    M_[0] = sf0_*l1*l1;
+    M_[1] = s6_;
+    M_[2] = s6_;
     M_[3] = m2*l2*l2;
   }
 
@@ -68,14 +69,16 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = theta2_dot*theta2_dot;
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::sin(theta2);
-    const double s4_ = std::cos(theta2);
-    const double s5_ = theta1_dot*theta1_dot;
-    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - l1*l2*m2*s0_*s1_*s4_ + l1*l2*m2*s1_*s2_*s3_;
-    f_[1] = -g*l2*m2*s3_ + l1*l2*m2*s0_*s4_*s5_ - l1*l2*m2*s2_*s3_*s5_;
+    const double s0_ = std::cos(theta1);
+    const double s1_ = std::sin(theta2);
+    const double s2_ = std::cos(theta2);
+    const double s3_ = std::sin(theta1);
+    const double sf0_ = s0_*s1_ - s2_*s3_;
+    const double sf1_ = g*s3_ - l2*sf0_*theta2_dot*theta2_dot;
+    const double sf2_ = g*m1*s3_ + m2*sf1_;
+    const double sf3_ = g*s1_ + l1*sf0_*theta1_dot*theta1_dot;
+    f_[0] = -l1*sf2_;
+    f_[1] = -l2*m2*sf3_;
   }
 
   // M and f together, sharing their common subexpressions.
@@ -89,20 +92,23 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = l1*l1;
+    const double sf0_ = m1 + m2;
     const double s1_ = std::cos(theta1);
     const double s2_ = std::cos(theta2);
     const double s3_ = std::sin(theta1);
     const double s4_ = std::sin(theta2);
-    const double s5_ = l1*l2*m2*s1_*s2_ + l1*l2*m2*s3_*s4_;
-    const double s6_ = theta2_dot*theta2_dot;
-    const double s7_ = theta1_dot*theta1_dot;
-    M_[0] = m1*s0_ + m2*s0_;
-    M_[1] = s5_;
-    M_[2] = s5_;
+    const double sf1_ = s1_*s2_ + s3_*s4_;
+    const double sf2_ = s1_*s4_ - s2_*s3_;
+    const double sf3_ = g*s3_ - l2*sf2_*theta2_dot*theta2_dot;
+    const double sf4_ = g*m1*s3_ + m2*sf3_;
+    const double sf5_ = g*s4_ + l1*sf2_*theta1_dot*theta1_dot;
+    const double s10_ = l1*l2*m2*sf1_;
+    M_[0] = sf0_*l1*l1;
+    M_[1] = s10_;
+    M_[2] = s10_;
     M_[3] = m2*l2*l2;
-    f_[0] = -g*l1*m1*s3_ - g*l1*m2*s3_ + l1*l2*m2*s1_*s4_*s6_ - l1*l2*m2*s2_*s3_*s6_;
-    f_[1] = -g*l2*m2*s4_ - l1*l2*m2*s1_*s4_*s7_ + l1*l2*m2*s2_*s3_*s7_;
+    f_[0] = -l1*sf4_;
+    f_[1] = -l2*m2*sf5_;
   }
 
   // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
@@ -116,14 +122,16 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = theta2_dot*theta2_dot;
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::sin(theta2);
-    const double s4_ = std::cos(theta2);
-    const double s5_ = theta1_dot*theta1_dot;
-    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - l1*l2*m2*s0_*s1_*s4_ + l1*l2*m2*s1_*s2_*s3_;
-    f_[1] = -g*l2*m2*s3_ + l1*l2*m2*s0_*s4_*s5_ - l1*l2*m2*s2_*s3_*s5_;
+    const double s0_ = std::cos(theta1);
+    const double s1_ = std::sin(theta2);
+    const double s2_ = std::cos(theta2);
+    const double s3_ = std::sin(theta1);
+    const double sf0_ = s0_*s1_ - s2_*s3_;
+    const double sf1_ = g*s3_ - l2*sf0_*theta2_dot*theta2_dot;
+    const double sf2_ = g*m1*s3_ + m2*sf1_;
+    const double sf3_ = g*s1_ + l1*sf0_*theta1_dot*theta1_dot;
+    f_[0] = -l1*sf2_;
+    f_[1] = -l2*m2*sf3_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -137,18 +145,36 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
+    const double s0_ = std::sin(theta2);
     const double s1_ = s0_*s0_;
-    const double s2_ = std::sin(theta2);
-    const double s3_ = s2_*s2_;
+    const double sf0_ = 2.0*s1_ - 1.0;
+    const double s3_ = std::sin(theta1);
     const double s4_ = std::cos(theta1);
     const double s5_ = std::cos(theta2);
-    const double s6_ = -2.0*l1*m2*s0_*s2_*s4_*s5_ - 2.0*l1*m2*s1_*s3_ + l1*m1 + l1*m2*s1_ + l1*m2*s3_;
-    const double s7_ = theta1_dot*theta1_dot;
-    const double s8_ = theta2_dot*theta2_dot;
-    const double s9_ = -2.0*l2*m2*s0_*s2_*s4_*s5_ - 2.0*l2*m2*s1_*s3_ + l2*m1 + l2*m2*s1_ + l2*m2*s3_;
-    q_ddot_[0] = -(-2.0*l1*m2*s0_*s3_*s4_*s7_ + 2.0*l1*m2*s1_*s2_*s5_*s7_ + g*m1*s0_ + g*m2*s0_ - g*m2*s0_*s3_ - g*m2*s2_*s4_*s5_ + l1*m2*s0_*s4_*s7_ - l1*m2*s2_*s5_*s7_ + l2*m2*s0_*s5_*s8_ - l2*m2*s2_*s4_*s8_)/s6_;
-    q_ddot_[1] = (-2.0*l2*m2*s0_*s3_*s4_*s8_ + 2.0*l2*m2*s1_*s2_*s5_*s8_ + g*m1*s0_*s4_*s5_ + g*m1*s1_*s2_ - g*m1*s2_ + g*m2*s0_*s4_*s5_ + g*m2*s1_*s2_ - g*m2*s2_ + l1*m1*s0_*s5_*s7_ - l1*m1*s2_*s4_*s7_ + l1*m2*s0_*s5_*s7_ - l1*m2*s2_*s4_*s7_ + l2*m2*s0_*s4_*s8_ - l2*m2*s2_*s5_*s8_)/s9_;
+    const double sf1_ = 2.0*s0_*s4_*s5_ + s3_*sf0_;
+    const double sf2_ = s1_ - s3_*sf1_;
+    const double sf3_ = m1 + m2*sf2_;
+    const double sf4_ = -2.0*s0_*s3_*s5_ + s4_*sf0_;
+    const double sf5_ = s1_ - 1.0;
+    const double s11_ = theta1_dot*theta1_dot;
+    const double s12_ = theta2_dot*theta2_dot;
+    const double sf6_ = g*sf5_ + l1*s11_*sf4_ - l2*s12_*s5_;
+    const double sf7_ = g*s5_ + l2*s12_;
+    const double s15_ = l1*s11_*s5_;
+    const double sf8_ = s15_ + s4_*sf7_;
+    const double sf9_ = s0_*sf8_ + s3_*sf6_;
+    const double sf10_ = g*m1*s3_ - m2*sf9_;
+    const double sf11_ = s0_*s3_ + s4_*s5_;
+    const double sf12_ = s15_ + g*sf11_ - l2*s12_*sf4_;
+    const double sf13_ = g + l1*s11_*s4_ + l2*s12_*s5_;
+    const double sf14_ = -s0_*sf13_ + s3_*sf12_;
+    const double sf15_ = s0_ - s3_*sf11_;
+    const double sf16_ = s0_*s4_ - s3_*s5_;
+    const double sf17_ = g*sf15_ + l1*s11_*sf16_;
+    const double sf18_ = m1*sf17_ - m2*sf14_;
+    const double s27_ = 1.0/sf3_;
+    q_ddot_[0] = -s27_*sf10_/l1;
+    q_ddot_[1] = -s27_*sf18_/l2;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -165,9 +191,12 @@ struct double_pendulum_wall {
     const double s1_ = std::cos(theta2);
     const double s2_ = std::sin(theta1);
     const double s3_ = std::sin(theta2);
-    const double s4_ = l1*l1;
-    p_out_[0] = l1*l2*m2*s0_*s1_*theta2_dot + l1*l2*m2*s2_*s3_*theta2_dot + m1*s4_*theta1_dot + m2*s4_*theta1_dot;
-    p_out_[1] = l1*l2*m2*s0_*s1_*theta1_dot + l1*l2*m2*s2_*s3_*theta1_dot + m2*theta2_dot*l2*l2;
+    const double sf0_ = s0_*s1_ + s2_*s3_;
+    const double sf1_ = l1*theta1_dot + l2*sf0_*theta2_dot;
+    const double sf2_ = l1*m1*theta1_dot + m2*sf1_;
+    const double sf3_ = l1*sf0_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf2_;
+    p_out_[1] = l2*m2*sf3_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -185,9 +214,14 @@ struct double_pendulum_wall {
     const double s1_ = std::cos(theta2);
     const double s2_ = std::sin(theta1);
     const double s3_ = std::sin(theta2);
-    const double s4_ = l1*l1;
-    const double s5_ = theta1_dot*theta1_dot;
-    return -g*l1*m1*s0_ - g*l1*m2*s0_ - g*l2*m2*s1_ + l1*l2*m2*s0_*s1_*theta1_dot*theta2_dot + l1*l2*m2*s2_*s3_*theta1_dot*theta2_dot + m1*s4_*s5_/2.0 + m2*l2*l2*theta2_dot*theta2_dot/2.0 + m2*s4_*s5_/2.0;
+    const double sf0_ = s0_*s1_ + s2_*s3_;
+    const double sf1_ = l1*theta1_dot/2.0 + l2*sf0_*theta2_dot;
+    const double s6_ = g*s0_;
+    const double sf2_ = s6_ - sf1_*theta1_dot;
+    const double sf3_ = s6_ - l1*theta1_dot*theta1_dot/2.0;
+    const double sf4_ = m1*sf3_ + m2*sf2_;
+    const double sf5_ = g*s1_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf4_ - l2*m2*sf5_;
   }
 
   // Named outputs, in the order of output_names.

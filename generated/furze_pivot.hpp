@@ -45,11 +45,11 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = l1*l1;
+    const double sf0_ = m1 + m2;
     const double s1_ = std::sin(theta1);
     const double s2_ = std::sin(theta2);
     const double s3_ = l1*l2*m2*s1_*s2_;
-    M_[0] = m1*s0_ + m2*s0_;
+    M_[0] = sf0_*l1*l1;
     M_[1] = s3_;
     M_[2] = s3_;
     M_[3] = m2*l2*l2;
@@ -66,12 +66,15 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
+    const double sf0_ = m1 + m2;
     const double s1_ = std::cos(theta2);
-    const double s2_ = std::sin(theta2);
+    const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
     const double s3_ = std::cos(theta1);
-    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - l1*l2*m2*s0_*s1_*theta2_dot*theta2_dot;
-    f_[1] = -g*l2*m2*s2_ - l1*l2*m2*s2_*s3_*theta1_dot*theta1_dot;
+    const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
+    const double s5_ = std::sin(theta1);
+    const double s6_ = std::sin(theta2);
+    f_[0] = -l1*s5_*sf1_;
+    f_[1] = -l2*m2*s6_*sf2_;
   }
 
   // M and f together, sharing their common subexpressions.
@@ -85,18 +88,20 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = l1*l1;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
-    const double s3_ = l1*l2*m2*s1_*s2_;
-    const double s4_ = std::cos(theta2);
-    const double s5_ = std::cos(theta1);
-    M_[0] = m1*s0_ + m2*s0_;
-    M_[1] = s3_;
-    M_[2] = s3_;
+    const double sf0_ = m1 + m2;
+    const double s1_ = std::cos(theta2);
+    const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
+    const double s3_ = std::cos(theta1);
+    const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
+    const double s5_ = std::sin(theta1);
+    const double s6_ = std::sin(theta2);
+    const double s7_ = l1*l2*m2*s5_*s6_;
+    M_[0] = sf0_*l1*l1;
+    M_[1] = s7_;
+    M_[2] = s7_;
     M_[3] = m2*l2*l2;
-    f_[0] = -g*l1*m1*s1_ - g*l1*m2*s1_ - l1*l2*m2*s1_*s4_*theta2_dot*theta2_dot;
-    f_[1] = -g*l2*m2*s2_ - l1*l2*m2*s2_*s5_*theta1_dot*theta1_dot;
+    f_[0] = -l1*s5_*sf1_;
+    f_[1] = -l2*m2*s6_*sf2_;
   }
 
   // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
@@ -110,12 +115,15 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
+    const double sf0_ = m1 + m2;
     const double s1_ = std::cos(theta2);
-    const double s2_ = std::sin(theta2);
+    const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
     const double s3_ = std::cos(theta1);
-    f_[0] = -g*l1*m1*s0_ - g*l1*m2*s0_ - l1*l2*m2*s0_*s1_*theta2_dot*theta2_dot;
-    f_[1] = -g*l2*m2*s2_ - l1*l2*m2*s2_*s3_*theta1_dot*theta1_dot;
+    const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
+    const double s5_ = std::sin(theta1);
+    const double s6_ = std::sin(theta2);
+    f_[0] = -l1*s5_*sf1_;
+    f_[1] = -l2*m2*s6_*sf2_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -133,14 +141,21 @@ struct furze_pivot {
     const double s1_ = s0_*s0_;
     const double s2_ = std::sin(theta2);
     const double s3_ = s2_*s2_;
-    const double s4_ = l1*m1 + l1*m2 - l1*m2*s1_*s3_;
-    const double s5_ = theta1_dot*theta1_dot;
-    const double s6_ = std::cos(theta1);
-    const double s7_ = theta2_dot*theta2_dot;
-    const double s8_ = std::cos(theta2);
-    const double s9_ = l2*m1 + l2*m2 - l2*m2*s1_*s3_;
-    q_ddot_[0] = -(g*m1*s0_ + g*m2*s0_ - g*m2*s0_*s3_ - l1*m2*s0_*s3_*s5_*s6_ + l2*m2*s0_*s7_*s8_)/s4_;
-    q_ddot_[1] = (g*m1*s1_*s2_ - g*m1*s2_ + g*m2*s1_*s2_ - g*m2*s2_ - l1*m1*s2_*s5_*s6_ - l1*m2*s2_*s5_*s6_ + l2*m2*s1_*s2_*s7_*s8_)/s9_;
+    const double sf0_ = s1_*s3_ - 1.0;
+    const double sf1_ = m1 - m2*sf0_;
+    const double sf2_ = s3_ - 1.0;
+    const double s7_ = theta1_dot*theta1_dot;
+    const double s8_ = std::cos(theta1);
+    const double s9_ = theta2_dot*theta2_dot;
+    const double s10_ = std::cos(theta2);
+    const double sf3_ = g*sf2_ + l1*s3_*s7_*s8_ - l2*s10_*s9_;
+    const double sf4_ = g*m1 - m2*sf3_;
+    const double sf5_ = s1_ - 1.0;
+    const double sf6_ = m1 + m2;
+    const double sf7_ = g*sf5_*sf6_ - l1*s7_*s8_*sf6_ + l2*m2*s10_*s1_*s9_;
+    const double s16_ = 1.0/sf1_;
+    q_ddot_[0] = -s0_*s16_*sf4_/l1;
+    q_ddot_[1] = s16_*s2_*sf7_/l2;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -153,11 +168,13 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double s2_ = l1*l1;
-    p_out_[0] = l1*l2*m2*s0_*s1_*theta2_dot + m1*s2_*theta1_dot + m2*s2_*theta1_dot;
-    p_out_[1] = l1*l2*m2*s0_*s1_*theta1_dot + m2*theta2_dot*l2*l2;
+    const double sf0_ = m1 + m2;
+    const double s1_ = std::sin(theta1);
+    const double s2_ = std::sin(theta2);
+    const double sf1_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
+    const double sf2_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf1_;
+    p_out_[1] = l2*m2*sf2_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -171,13 +188,17 @@ struct furze_pivot {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::cos(theta1);
-    const double s1_ = std::cos(theta2);
-    const double s2_ = std::sin(theta1);
-    const double s3_ = std::sin(theta2);
-    const double s4_ = l1*l1;
-    const double s5_ = theta1_dot*theta1_dot;
-    return -g*l1*m1*s0_ - g*l1*m2*s0_ - g*l2*m2*s1_ + l1*l2*m2*s2_*s3_*theta1_dot*theta2_dot + m1*s4_*s5_/2.0 + m2*l2*l2*theta2_dot*theta2_dot/2.0 + m2*s4_*s5_/2.0;
+    const double s0_ = std::sin(theta1);
+    const double s1_ = std::sin(theta2);
+    const double sf0_ = l1*theta1_dot/2.0 + l2*s0_*s1_*theta2_dot;
+    const double s3_ = std::cos(theta1);
+    const double s4_ = g*s3_;
+    const double sf1_ = s4_ - sf0_*theta1_dot;
+    const double sf2_ = s4_ - l1*theta1_dot*theta1_dot/2.0;
+    const double sf3_ = m1*sf2_ + m2*sf1_;
+    const double s8_ = std::cos(theta2);
+    const double sf4_ = g*s8_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf3_ - l2*m2*sf4_;
   }
 
   // Named outputs, in the order of output_names.

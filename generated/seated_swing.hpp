@@ -42,7 +42,8 @@ struct seated_swing {
     const double m = p_[0];
     const double l = p_[2];
     const double a = p_[3];
-    M_[0] = m*a*a + m*l*l;
+    const double sf0_ = a*a + l*l;
+    M_[0] = m*sf0_;
   }
 
   // Forcing f(q, q_dot, t) of M q_ddot = f.
@@ -62,9 +63,10 @@ struct seated_swing {
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
-    const double s0_ = std::sin(theta);
-    M_[0] = m*a*a + m*l*l;
-    f_[0] = -g*l*m*s0_;
+    const double sf0_ = a*a + l*l;
+    const double s1_ = std::sin(theta);
+    M_[0] = m*sf0_;
+    f_[0] = -g*l*m*s1_;
   }
 
   // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
@@ -76,7 +78,8 @@ struct seated_swing {
     const double a = p_[3];
     const double phi_ddot = udd_[0];
     const double s0_ = std::sin(theta);
-    f_[0] = -g*l*m*s0_ + m*phi_ddot*a*a;
+    const double sf0_ = g*l*s0_ - phi_ddot*a*a;
+    f_[0] = -m*sf0_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -85,9 +88,9 @@ struct seated_swing {
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
-    const double s0_ = a*a + l*l;
+    const double sf0_ = a*a + l*l;
     const double s1_ = std::sin(theta);
-    q_ddot_[0] = -g*l*s1_/s0_;
+    q_ddot_[0] = -g*l*s1_/sf0_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -96,7 +99,8 @@ struct seated_swing {
     const double m = p_[0];
     const double l = p_[2];
     const double a = p_[3];
-    p_out_[0] = m*theta_dot*a*a + m*theta_dot*l*l;
+    const double sf0_ = a*a + l*l;
+    p_out_[0] = m*sf0_*theta_dot;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -109,7 +113,9 @@ struct seated_swing {
     const double a = p_[3];
     const double s0_ = std::cos(theta);
     const double s1_ = theta_dot*theta_dot;
-    return -g*l*m*s0_ + m*s1_*a*a/2.0 + m*s1_*l*l/2.0;
+    const double sf0_ = g*s0_ - l*s1_/2.0;
+    const double sf1_ = l*sf0_ - s1_*a*a/2.0;
+    return -m*sf1_;
   }
 
   // Named outputs, in the order of output_names.
@@ -120,10 +126,10 @@ struct seated_swing {
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
-    const double s0_ = l*l;
-    const double s1_ = s0_ + a*a;
-    const double s2_ = std::cos(theta);
-    out_[0] = g*m*s0_*s2_/s1_ + l*m*theta_dot*theta_dot;
+    const double sf0_ = a*a + l*l;
+    const double s1_ = std::cos(theta);
+    const double sf1_ = theta_dot*theta_dot + g*l*s1_/sf0_;
+    out_[0] = l*m*sf1_;
   }
 
   // Events, in the order of the model file (simultaneous events are applied in this order).
@@ -206,9 +212,10 @@ struct seated_swing {
         const double a = p_[3];
         const double phi_star = p_[4];
         const double s0_ = a*a;
-        const double s1_ = s0_ + l*l;
-        const double s2_ = 1.0/s1_;
-        q_out_[0] = theta - phi*s0_*s2_ + phi_star*s0_*s2_;
+        const double sf0_ = s0_ + l*l;
+        const double s2_ = 1.0/sf0_;
+        const double sf1_ = phi*s2_ - phi_star*s2_;
+        q_out_[0] = theta - s0_*sf1_;
         return;
       }
       case 1: {  // sit_up
@@ -217,8 +224,8 @@ struct seated_swing {
         const double l = p_[2];
         const double a = p_[3];
         const double s0_ = a*a;
-        const double s1_ = s0_ + l*l;
-        q_out_[0] = theta - phi*s0_/s1_;
+        const double sf0_ = s0_ + l*l;
+        q_out_[0] = theta - phi*s0_/sf0_;
         return;
       }
       default:

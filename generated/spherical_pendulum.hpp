@@ -58,11 +58,11 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::sin(theta);
-    const double s1_ = l*l;
-    const double s2_ = std::cos(theta);
-    f_[0] = -g*l*m*s0_ + m*s0_*s1_*s2_*phi_dot*phi_dot;
-    f_[1] = -2.0*m*phi_dot*s0_*s1_*s2_*theta_dot;
+    const double s0_ = std::cos(theta);
+    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double s2_ = std::sin(theta);
+    f_[0] = -l*m*s2_*sf0_;
+    f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
 
   // M and f together, sharing their common subexpressions.
@@ -73,15 +73,16 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = l*l;
-    const double s1_ = std::sin(theta);
-    const double s2_ = std::cos(theta);
-    M_[0] = m*s0_;
+    const double s0_ = std::cos(theta);
+    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double s2_ = l*l;
+    const double s3_ = std::sin(theta);
+    M_[0] = m*s2_;
     M_[1] = 0.0;
     M_[2] = 0.0;
-    M_[3] = m*s0_*s1_*s1_;
-    f_[0] = -g*l*m*s1_ + m*s0_*s1_*s2_*phi_dot*phi_dot;
-    f_[1] = -2.0*m*phi_dot*s0_*s1_*s2_*theta_dot;
+    M_[3] = m*s2_*s3_*s3_;
+    f_[0] = -l*m*s3_*sf0_;
+    f_[1] = -2.0*m*phi_dot*s0_*s2_*s3_*theta_dot;
   }
 
   // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
@@ -92,11 +93,11 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::sin(theta);
-    const double s1_ = l*l;
-    const double s2_ = std::cos(theta);
-    f_[0] = -g*l*m*s0_ + m*s0_*s1_*s2_*phi_dot*phi_dot;
-    f_[1] = -2.0*m*phi_dot*s0_*s1_*s2_*theta_dot;
+    const double s0_ = std::cos(theta);
+    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double s2_ = std::sin(theta);
+    f_[0] = -l*m*s2_*sf0_;
+    f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -106,10 +107,11 @@ struct spherical_pendulum {
     const double phi_dot = y_[3];
     const double g = p_[0];
     const double l = p_[1];
-    const double s0_ = std::sin(theta);
-    const double s1_ = std::cos(theta);
-    q_ddot_[0] = -(g*s0_ - l*s0_*s1_*phi_dot*phi_dot)/l;
-    q_ddot_[1] = -2.0*phi_dot*s1_*theta_dot/s0_;
+    const double s0_ = std::cos(theta);
+    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double s2_ = std::sin(theta);
+    q_ddot_[0] = -s2_*sf0_/l;
+    q_ddot_[1] = -2.0*phi_dot*s0_*theta_dot/s2_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -133,10 +135,11 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::cos(theta);
-    const double s1_ = l*l;
-    const double s2_ = std::sin(theta);
-    return -g*l*m*s0_ + m*s1_*phi_dot*phi_dot*s2_*s2_/2.0 + m*s1_*theta_dot*theta_dot/2.0;
+    const double s0_ = std::sin(theta);
+    const double sf0_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
+    const double s2_ = std::cos(theta);
+    const double sf1_ = g*s2_ - l*sf0_;
+    return -l*m*sf1_;
   }
 
   // Named outputs, in the order of output_names.

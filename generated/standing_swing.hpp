@@ -74,7 +74,8 @@ struct standing_swing {
     const double g = p_[1];
     const double length_dot = ud_[0];
     const double s0_ = std::sin(theta);
-    f_[0] = -2.0*length*length_dot*m*theta_dot - g*length*m*s0_;
+    const double sf0_ = 2.0*length_dot*theta_dot + g*s0_;
+    f_[0] = -length*m*sf0_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -102,7 +103,8 @@ struct standing_swing {
     const double m = p_[0];
     const double g = p_[1];
     const double s0_ = std::cos(theta);
-    return -g*length*m*s0_ + m*length*length*theta_dot*theta_dot/2.0;
+    const double sf0_ = g*s0_ - length*theta_dot*theta_dot/2.0;
+    return -length*m*sf0_;
   }
 
   // Named outputs, in the order of output_names.
@@ -113,7 +115,8 @@ struct standing_swing {
     const double m = p_[0];
     const double g = p_[1];
     const double s0_ = std::cos(theta);
-    out_[0] = g*m*s0_ + length*m*theta_dot*theta_dot;
+    const double sf0_ = g*s0_ + length*theta_dot*theta_dot;
+    out_[0] = m*sf0_;
   }
 
   // Events, in the order of the model file (simultaneous events are applied in this order).

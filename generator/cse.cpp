@@ -23,9 +23,197 @@ bool is_trivial(const GiNaC::ex& e) {
 
 using ex_count = std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less>;
 
+// The multiplicative factors of a term with positive integer exponents: base -> exponent.
+std::map<GiNaC::ex, long, GiNaC::ex_is_less> factors_of(const GiNaC::ex& term) {
+  std::map<GiNaC::ex, long, GiNaC::ex_is_less> out;
+  auto add = [&](const GiNaC::ex& f) {
+    if (GiNaC::is_a<GiNaC::numeric>(f)) return;
+    if (GiNaC::is_a<GiNaC::power>(f)) {
+      const GiNaC::ex x = f.op(1);
+      if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
+        out[f.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x).to_long();
+      return;
+    }
+    out[f] += 1;
+  };
+  if (GiNaC::is_a<GiNaC::mul>(term))
+    for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
+  else
+    add(term);
+  return out;
+}
+
+// Sums rewritten to need fewer operations: a greedy multivariate Horner scheme (the factor in
+// most terms goes out first, ties by canonical key), then the factors common to every term of
+// a sum go out too, so a*c*S + b*d*S becomes S*(a*c + b*d).
+// Every sum that ends up inside a product, power or function becomes a named temporary with
+// its canonical sign (leads_negative): GiNaC would otherwise choose the sign and numeric content
+// of a sum inside a product by its per-process term order. Decisions depend on the mathematics
+// and the canonical order only, so the result is the same in every process.
+class sum_factorer {
+ public:
+  sum_factorer(canonical_order& order, std::string prefix) : order_(order), prefix_(std::move(prefix)) {}
+
+  GiNaC::ex operator()(const GiNaC::ex& e) {
+    if (GiNaC::is_a<GiNaC::add>(e)) return sum(e);  // a top-level sum stays a sum
+    return factored(e);
+  }
+
+  // The temporaries standing for sums, in creation order (each uses only earlier ones).
+  const std::vector<std::pair<GiNaC::symbol, GiNaC::ex>>& definitions() const { return definitions_; }
+
+ private:
+  std::vector<GiNaC::ex> operands(const GiNaC::ex& e) {
+    std::vector<GiNaC::ex> out;
+    for (std::size_t i : order_.operand_order(e)) out.push_back(e.op(i));
+    return out;
+  }
+
+  // A sum, Horner-factored, as a sum (not named).
+  GiNaC::ex sum(const GiNaC::ex& e) {
+    const auto done = sums_.find(e);
+    if (done != sums_.end()) return done->second;
+    const GiNaC::ex out = horner(operands(e), 0);
+    sums_.emplace(e, out);
+    return out;
+  }
+
+  // ±t for a sum (t a named temporary), the expression itself otherwise.
+  GiNaC::ex named(const GiNaC::ex& x) {
+    if (!GiNaC::is_a<GiNaC::add>(x)) return x;
+    const bool flip = leads_negative(x, order_);
+    const GiNaC::ex value = flip ? GiNaC::ex(-x) : x;
+    auto it = names_.find(value);
+    if (it == names_.end()) {
+      GiNaC::symbol t(prefix_ + std::to_string(definitions_.size()));
+      definitions_.emplace_back(t, value);
+      it = names_.emplace(value, t).first;
+    }
+    return flip ? GiNaC::ex(-it->second) : GiNaC::ex(it->second);
+  }
+
+  // Any expression inside a product, power or function: its sums factored and named.
+  GiNaC::ex factored(const GiNaC::ex& e) {
+    if (is_atom(e)) return e;
+    const auto done = memo_.find(e);
+    if (done != memo_.end()) return done->second;
+    GiNaC::ex out;
+    if (GiNaC::is_a<GiNaC::add>(e)) {
+      out = named(sum(e));
+    } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+      out = 1;
+      for (const auto& f : operands(e)) out *= factored(f);
+    } else if (GiNaC::is_a<GiNaC::power>(e)) {
+      out = GiNaC::pow(factored(e.op(0)), e.op(1));
+    } else if (GiNaC::is_a<GiNaC::function>(e)) {
+      GiNaC::exvector args;
+      for (std::size_t i = 0; i < e.nops(); ++i) args.push_back(e.op(i));
+      GiNaC::exvector done_args(args.size());
+      for (std::size_t i : order_.operand_order(e)) done_args[i] = factored(args[i]);
+      struct replace : GiNaC::map_function {
+        const GiNaC::exvector& ops;
+        std::size_t next = 0;
+        explicit replace(const GiNaC::exvector& o) : ops(o) {}
+        GiNaC::ex operator()(const GiNaC::ex&) override { return ops[next++]; }
+      } r(done_args);
+      out = e.map(r);
+    } else {
+      out = e;
+    }
+    memo_.emplace(e, out);
+    return out;
+  }
+
+  GiNaC::ex plain_sum(const std::vector<GiNaC::ex>& terms) {
+    GiNaC::ex s = 0;
+    for (const auto& t : terms) s += factored(t);
+    return s;
+  }
+
+  GiNaC::ex horner(const std::vector<GiNaC::ex>& terms, int depth) {
+    if (terms.size() < 2 || depth > 64) return plain_sum(terms);
+    ex_count count;
+    for (const auto& t : terms)
+      for (const auto& [base, power] : factors_of(t)) ++count[base];
+    const GiNaC::ex* best = nullptr;
+    std::size_t best_count = 1;
+    for (const auto& [base, n] : count) {
+      if (n < 2 || n < best_count) continue;
+      if (n > best_count || !best || order_.key(base) < order_.key(*best)) {
+        best = &base;
+        best_count = n;
+      }
+    }
+    if (!best) return plain_sum(terms);
+    const GiNaC::ex base = *best;
+    std::vector<GiNaC::ex> with, without;
+    for (const auto& t : terms) {
+      if (factors_of(t).count(base)) with.push_back(t / base);
+      else without.push_back(t);
+    }
+    // The terms without the factor: a common factor of all of them goes out as well.
+    GiNaC::ex product = factored(base) * factor_out_common(with, depth);
+    if (without.empty()) return product;
+    const GiNaC::ex rest = horner(without, depth + 1);
+    // product + rest: when every term shares a factor (a named sum, typically), it goes out.
+    const GiNaC::ex total = product + rest;
+    if (!GiNaC::is_a<GiNaC::add>(total)) return total;
+    std::vector<GiNaC::ex> parts;
+    for (std::size_t i : order_.operand_order(total)) parts.push_back(total.op(i));
+    std::map<GiNaC::ex, long, GiNaC::ex_is_less> common = factors_of(parts[0]);
+    for (std::size_t i = 1; i < parts.size() && !common.empty(); ++i) {
+      const auto f = factors_of(parts[i]);
+      for (auto it = common.begin(); it != common.end();) {
+        const auto j = f.find(it->first);
+        if (j == f.end()) it = common.erase(it);
+        else it->second = std::min(it->second, j->second), ++it;
+      }
+    }
+    if (common.empty()) return total;
+    GiNaC::ex factor = 1, inner = 0;
+    for (const auto& [b, power] : common) factor *= GiNaC::pow(b, power);
+    for (const auto& part : parts) inner += part / factor;
+    return factor * named(inner);
+  }
+
+  // Σ terms as F * Σ (terms / F) with F the factors every term has, the inner sum named.
+  GiNaC::ex factor_out_common(const std::vector<GiNaC::ex>& terms, int depth) {
+    if (terms.size() < 2) return plain_sum(terms);
+    std::map<GiNaC::ex, long, GiNaC::ex_is_less> common = factors_of(terms[0]);
+    for (std::size_t i = 1; i < terms.size() && !common.empty(); ++i) {
+      const auto f = factors_of(terms[i]);
+      for (auto it = common.begin(); it != common.end();) {
+        const auto j = f.find(it->first);
+        if (j == f.end()) {
+          it = common.erase(it);
+        } else {
+          it->second = std::min(it->second, j->second);
+          ++it;
+        }
+      }
+    }
+    GiNaC::ex factor = 1, outside = 1;
+    for (const auto& [base, power] : common) {
+      factor *= GiNaC::pow(base, power);
+      outside *= GiNaC::pow(factored(base), power);
+    }
+    std::vector<GiNaC::ex> rest;
+    for (const auto& t : terms) rest.push_back(t / factor);
+    return outside * named(horner(rest, depth + 1));
+  }
+
+  canonical_order& order_;
+  std::string prefix_;
+  std::map<GiNaC::ex, GiNaC::ex, GiNaC::ex_is_less> memo_, sums_;
+  std::map<GiNaC::ex, GiNaC::symbol, GiNaC::ex_is_less> names_;
+  std::vector<std::pair<GiNaC::symbol, GiNaC::ex>> definitions_;
+};
+
 class eliminator {
  public:
   explicit eliminator(std::string prefix) : prefix_(std::move(prefix)) {}
+
+  canonical_order& order() { return order_; }
 
   void count(const GiNaC::ex& e) {
     if (is_atom(e)) return;
@@ -65,6 +253,9 @@ class eliminator {
     named_[e] = replacement;
     return replacement;
   }
+
+  // A temporary defined outside (a named sum), placed after the temporaries its value uses.
+  void define(const GiNaC::symbol& s, const GiNaC::ex& value) { result_.temporaries.emplace_back(s, value); }
 
   cse_result take(std::vector<GiNaC::ex> outputs) {
     result_.outputs = std::move(outputs);
@@ -107,10 +298,16 @@ class eliminator {
 cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
                                            const std::string& prefix) {
   eliminator el(prefix);
-  for (const auto& e : expressions) el.count(e);
+  sum_factorer factor(el.order(), prefix + "f");
+  std::vector<GiNaC::ex> factored;
+  factored.reserve(expressions.size());
+  for (const auto& e : expressions) factored.push_back(factor(e));
+  for (const auto& [t, value] : factor.definitions()) el.count(value);
+  for (const auto& e : factored) el.count(e);
+  for (const auto& [t, value] : factor.definitions()) el.define(t, el.rewrite(value));
   std::vector<GiNaC::ex> outputs;
   outputs.reserve(expressions.size());
-  for (const auto& e : expressions) outputs.push_back(el.rewrite(e));
+  for (const auto& e : factored) outputs.push_back(el.rewrite(e));
   return el.take(std::move(outputs));
 }
 

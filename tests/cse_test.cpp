@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 using namespace elgen;
 using GiNaC::ex;
 
@@ -26,7 +28,31 @@ TEST(cse, shared_subexpressions_are_computed_once) {
     if (GiNaC::is_a<GiNaC::function>(value) && value.has(GiNaC::sin(GiNaC::wild()))) ++sin_temporaries;
   EXPECT_EQ(sin_temporaries, 1);
   ASSERT_EQ(r.outputs.size(), in.size());
-  for (std::size_t i = 0; i < in.size(); ++i) EXPECT_TRUE((expand_back(r, r.outputs[i]) - in[i]).is_zero()) << i;
+  for (std::size_t i = 0; i < in.size(); ++i)
+    EXPECT_TRUE(GiNaC::expand(expand_back(r, r.outputs[i]) - in[i]).is_zero()) << i;
+}
+
+TEST(cse, sums_are_factored_before_they_are_shared) {
+  GiNaC::realsymbol a("a"), b("b"), c("c"), d("d"), m2("m2"), m3("m3");
+  // a*c*(m2+m3) + b*d*(m2+m3), expanded: factored back, with m2 + m3 computed once.
+  const ex in = GiNaC::expand(a * c * (m2 + m3) + b * d * (m2 + m3));
+  const ex other = GiNaC::expand(a * (m2 + m3));
+  const cse_result r = eliminate_common_subexpressions({in, other}, "s");
+  int sums = 0;
+  for (const auto& [sym, value] : r.temporaries)
+    if (value.is_equal(m2 + m3)) ++sums;
+  EXPECT_EQ(sums, 1);
+  EXPECT_TRUE(GiNaC::expand(expand_back(r, r.outputs[0]) - in).is_zero());
+  EXPECT_TRUE(GiNaC::expand(expand_back(r, r.outputs[1]) - other).is_zero());
+  // Multiplications left: fewer than the expanded form's 4 products of 3 factors (8).
+  std::function<int(const ex&)> products = [&](const ex& e) {
+    int n = GiNaC::is_a<GiNaC::mul>(e) ? static_cast<int>(e.nops()) - 1 : 0;
+    for (std::size_t i = 0; i < e.nops(); ++i) n += products(e.op(i));
+    return n;
+  };
+  int total = products(r.outputs[0]);
+  for (const auto& [sym, value] : r.temporaries) total += products(value);
+  EXPECT_LE(total, 4);
 }
 
 TEST(cse, temporaries_come_in_dependency_order) {

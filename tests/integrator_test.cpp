@@ -1,5 +1,6 @@
 // The integrators on problems with known solutions: orders, dense output, failures.
 #include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/system.hpp"
 
 #include <gtest/gtest.h>
 
@@ -189,4 +190,23 @@ TEST(integrator, stops_after_max_steps) {
   while ((st = ode.step()) == step_status::accepted) ++accepted;
   EXPECT_EQ(st, step_status::too_many_steps);
   EXPECT_LE(accepted, 5);
+}
+
+TEST(spd_solver, solves_positive_definite_systems_and_falls_back_on_others) {
+  // A random SPD matrix (B B^T + I) of size 6: the unpivoted LDL^T against Eigen's LDLT.
+  Eigen::Matrix<double, 6, 6> B;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) B(i, j) = std::sin(1.0 + i * 7 + j * 3);
+  const Eigen::Matrix<double, 6, 6> M = B * B.transpose() + Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix<double, 6, 1> b;
+  for (int i = 0; i < 6; ++i) b[i] = 1.0 + i;
+  const Eigen::Matrix<double, 6, 1> x = elgen::runtime::spd_solver<6>(M).solve(b);
+  EXPECT_LT((M * x - b).norm(), 1e-12 * b.norm());
+  // Symmetric but indefinite (a negative second pivot): the pivoting fallback still solves it.
+  Eigen::Matrix3d S;
+  S << 1, 2, 0, 2, 1, 0, 0, 0, 5;
+  const Eigen::Vector3d c(1, 2, 3);
+  const Eigen::Vector3d z = elgen::runtime::spd_solver<3>(S).solve(c);
+  EXPECT_LT((S * z - c).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(elgen::runtime::spd_solver<1>(Eigen::Matrix<double, 1, 1>(4.0)).solve(Eigen::Matrix<double, 1, 1>(2.0))[0], 0.5);
 }

@@ -1,6 +1,6 @@
 #pragma once
 // The first-order system y' = (q_dot, q_ddot) of a generated model: q_ddot from the generated
-// closed form when there is one, else M q_ddot = f solved with Eigen's LDLT on fixed-size
+// closed form when there is one, else M q_ddot = f solved by an LDL^T factorization on fixed-size
 // matrices (no allocation, no virtual call).
 
 #include <Eigen/Cholesky>
@@ -8,25 +8,56 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <optional>
 
 namespace elgen::runtime {
 
-// Solves with a symmetric positive definite n x n matrix: LDLT, or a division when n = 1
-// (which also keeps GCC's array-bounds analysis quiet about Eigen's 1 x 1 LDLT).
+// Solves with a symmetric positive definite n x n matrix: M = L D L^T without pivoting (stable
+// for SPD matrices, and about twice as fast as Eigen's pivoting LDLT for the small fixed sizes of
+// mechanical models); a matrix that is not numerically positive definite falls back to the
+// pivoting LDLT. A division when n = 1.
 template <int n>
 class spd_solver {
  public:
-  explicit spd_solver(const Eigen::Matrix<double, n, n>& M) : M_(M) {
-    if constexpr (n > 1) ldlt_.compute(M);
+  explicit spd_solver(const Eigen::Matrix<double, n, n>& M) : A_(M) {
+    if constexpr (n > 1) {
+      for (int j = 0; j < n && !pivoting_; ++j) {
+        double d = A_(j, j);
+        for (int k = 0; k < j; ++k) d -= A_(j, k) * A_(j, k) * A_(k, k);
+        if (!(d > 0)) {
+          pivoting_ = true;
+          break;
+        }
+        A_(j, j) = d;
+        const double inverse = 1.0 / d;
+        for (int i = j + 1; i < n; ++i) {
+          double s = A_(i, j);
+          for (int k = 0; k < j; ++k) s -= A_(i, k) * A_(j, k) * A_(k, k);
+          A_(i, j) = s * inverse;
+        }
+      }
+      if (pivoting_) ldlt_.emplace(M);
+    }
   }
   Eigen::Matrix<double, n, 1> solve(const Eigen::Matrix<double, n, 1>& b) const {
-    if constexpr (n == 1) return b / M_(0, 0);
-    else return ldlt_.solve(b);
+    if constexpr (n == 1) {
+      return b / A_(0, 0);
+    } else {
+      if (pivoting_) return ldlt_->solve(b);
+      Eigen::Matrix<double, n, 1> x = b;
+      for (int i = 0; i < n; ++i)
+        for (int k = 0; k < i; ++k) x[i] -= A_(i, k) * x[k];
+      for (int i = 0; i < n; ++i) x[i] /= A_(i, i);
+      for (int i = n - 1; i >= 0; --i)
+        for (int k = i + 1; k < n; ++k) x[i] -= A_(k, i) * x[k];
+      return x;
+    }
   }
 
  private:
-  Eigen::Matrix<double, n, n> M_;
-  Eigen::LDLT<Eigen::Matrix<double, n, n>> ldlt_;
+  Eigen::Matrix<double, n, n> A_;  // L below the diagonal, D on it
+  std::optional<Eigen::LDLT<Eigen::Matrix<double, n, n>>> ldlt_;  // only when needed
+  bool pivoting_ = false;
 };
 
 template <class Model>
