@@ -33,3 +33,9 @@ endforeach()
 add_executable(bench_rhs rhs_bench.cpp)
 target_link_libraries(bench_rhs PRIVATE benchmark::benchmark elgen_model_orthogonal_pendulum ${chain_targets})
 target_compile_options(bench_rhs PRIVATE -O3 -march=native)
+
+# Benchmark 2: work against precision, elgen's integrators and Boost.Odeint's (header-only).
+find_package(Boost REQUIRED)
+add_executable(bench_integration integration_bench.cpp)
+target_link_libraries(bench_integration PRIVATE benchmark::benchmark Boost::boost elgen_model_orthogonal_pendulum)
+target_compile_options(bench_integration PRIVATE -O3 -march=native)
