@@ -39,3 +39,12 @@ find_package(Boost REQUIRED)
 add_executable(bench_integration integration_bench.cpp)
 target_link_libraries(bench_integration PRIVATE benchmark::benchmark Boost::boost elgen_model_orthogonal_pendulum)
 target_compile_options(bench_integration PRIVATE -O3 -march=native)
+
+# Benchmark 3: events, elgen against Odeint with a hand-made event loop and SUNDIALS CVODE.
+find_library(SUNDIALS_CVODE sundials_cvode REQUIRED)
+find_library(SUNDIALS_NVECSERIAL sundials_nvecserial REQUIRED)
+find_library(SUNDIALS_FIXEDPOINT sundials_sunnonlinsolfixedpoint REQUIRED)
+add_executable(bench_events events_bench.cpp)
+target_link_libraries(bench_events PRIVATE benchmark::benchmark Boost::boost elgen_model_furze_pivot
+  ${SUNDIALS_CVODE} ${SUNDIALS_NVECSERIAL} ${SUNDIALS_FIXEDPOINT})
+target_compile_options(bench_events PRIVATE -O3 -march=native)

@@ -52,6 +52,16 @@ inline std::map<std::string, measurement> run_all(int argc, char** argv, int rep
   return reporter.results;
 }
 
+// True when every name has a measurement (a --benchmark_filter may leave some out).
+inline bool complete(const std::map<std::string, measurement>& r, const std::vector<std::string>& names) {
+  for (const auto& n : names)
+    if (!r.count(n)) {
+      std::printf("(partial run: %s was not measured; no table)\n", n.c_str());
+      return false;
+    }
+  return true;
+}
+
 inline std::string fmt(const char* format, double x) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, x);

@@ -145,6 +145,10 @@ double time_at(const std::vector<std::pair<double, double>>& points, double erro
 int main(int argc, char** argv) {
   register_all();
   const auto r = bench::run_all(argc, argv, 5);
+  std::vector<std::string> expected;
+  for (const char* n : names)
+    for (int k = 0; k < 4; ++k) expected.push_back(std::string(n) + "/" + std::to_string(k));
+  if (!bench::complete(r, expected)) return 0;
   auto at = [&](int method, int k) { return r.at(std::string(names[method]) + "/" + std::to_string(k)); };
   const lstate& ref = the_reference();
   const lstate looser = reference(1e-16L);
