@@ -3,7 +3,7 @@ find_package(benchmark REQUIRED)
 
 # Planar chains of N = 2..10 point masses, written as model files at configure time.
 set(chain_targets "")
-foreach(N RANGE 2 10)
+foreach(N RANGE 2 12)
   set(text "name = \"chain${N}\"\ntitle = \"Planar chain of ${N} point masses\"\n\n[parameters]\ng = 9.8\n")
   foreach(i RANGE 1 ${N})
     string(APPEND text "m${i} = 1.0\nl${i} = 1.0\n")

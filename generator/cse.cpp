@@ -130,11 +130,30 @@ class sum_factorer {
     return s;
   }
 
+  // A term with its factors (base -> exponent), kept up to date as factors go out.
+  struct entry {
+    GiNaC::ex term;
+    std::map<GiNaC::ex, long, GiNaC::ex_is_less> factors;
+  };
+
   GiNaC::ex horner(const std::vector<GiNaC::ex>& terms, int depth) {
-    if (terms.size() < 2 || depth > 64) return plain_sum(terms);
+    std::vector<entry> entries;
+    entries.reserve(terms.size());
+    for (const auto& t : terms) entries.push_back({t, factors_of(t)});
+    return horner(std::move(entries), depth);
+  }
+
+  GiNaC::ex plain_sum(const std::vector<entry>& entries) {
+    GiNaC::exvector terms;
+    for (const auto& e : entries) terms.push_back(factored(e.term));
+    return GiNaC::add(terms);
+  }
+
+  GiNaC::ex horner(std::vector<entry> entries, int depth) {
+    if (entries.size() < 2 || depth > 64) return plain_sum(entries);
     ex_count count;
-    for (const auto& t : terms)
-      for (const auto& [base, power] : factors_of(t)) ++count[base];
+    for (const auto& e : entries)
+      for (const auto& [base, power] : e.factors) ++count[base];
     const GiNaC::ex* best = nullptr;
     std::size_t best_count = 1;
     for (const auto& [base, n] : count) {
@@ -144,17 +163,25 @@ class sum_factorer {
         best_count = n;
       }
     }
-    if (!best) return plain_sum(terms);
+    if (!best) return plain_sum(entries);
     const GiNaC::ex base = *best;
-    std::vector<GiNaC::ex> with, without;
-    for (const auto& t : terms) {
-      if (factors_of(t).count(base)) with.push_back(t / base);
-      else without.push_back(t);
+    std::vector<entry> with, without;
+    std::vector<GiNaC::ex> with_terms;
+    for (auto& e : entries) {
+      const auto it = e.factors.find(base);
+      if (it == e.factors.end()) {
+        without.push_back(std::move(e));
+        continue;
+      }
+      e.term = e.term / base;
+      if (--it->second == 0) e.factors.erase(it);
+      with_terms.push_back(e.term);
+      with.push_back(std::move(e));
     }
-    // The terms without the factor: a common factor of all of them goes out as well.
-    GiNaC::ex product = factored(base) * factor_out_common(with, depth);
+    // The terms with the factor: a common factor of all of them goes out as well.
+    GiNaC::ex product = factored(base) * factor_out_common(with_terms, depth);
     if (without.empty()) return product;
-    const GiNaC::ex rest = horner(without, depth + 1);
+    const GiNaC::ex rest = horner(std::move(without), depth + 1);
     // product + rest: when every term shares a factor (a named sum, typically), it goes out.
     const GiNaC::ex total = product + rest;
     if (!GiNaC::is_a<GiNaC::add>(total)) return total;

@@ -102,7 +102,9 @@ int main(int argc, char** argv) {
 
   try {
     const elgen::model m = elgen::read_model(model_path);
-    const elgen::derivation d = elgen::derive(m);
+    elgen::derive_options derive_options;
+    derive_options.steps = !generate->parsed();  // the generated code needs no intermediate steps
+    const elgen::derivation d = elgen::derive(m, derive_options);
     elgen::check_mass_matrix(m, d);
     const elgen::events_derivation e = elgen::derive_events(m, d);
     if (check->parsed()) {

@@ -1,5 +1,9 @@
 #include "euler_lagrange.hpp"
 
+#include <algorithm>
+#include <map>
+#include <stdexcept>
+
 #include <Eigen/Dense>
 #include <cmath>
 #include <sstream>
@@ -11,9 +15,13 @@
 namespace elgen {
 
 GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
-  GiNaC::ex d = e.diff(m.t);
-  for (const auto& c : m.coordinates) d += e.diff(c.q) * c.q_dot + e.diff(c.q_dot) * c.q_ddot;
-  for (const auto& c : m.controls) d += e.diff(c.u) * c.u_dot + e.diff(c.u_dot) * c.u_ddot;
+  // Only the symbols e contains: differentiating by the others builds zeros for nothing.
+  GiNaC::ex d = e.has(m.t) ? e.diff(m.t) : GiNaC::ex(0);
+  auto add = [&](const GiNaC::realsymbol& x, const GiNaC::ex& rate) {
+    if (e.has(x)) d += e.diff(x) * rate;
+  };
+  for (const auto& c : m.coordinates) add(c.q, c.q_dot), add(c.q_dot, c.q_ddot);
+  for (const auto& c : m.controls) add(c.u, c.u_dot), add(c.u_dot, c.u_ddot);
   return d;
 }
 
@@ -105,50 +113,140 @@ derivation derive(const model& m, const derive_options& options) {
   derivation d;
   const std::size_t n = m.n();
   const GiNaC::exmap still = constant_controls(m);
-  d.lagrangian = simplify_trigonometry(m.lagrangian);
+  const bool bodies = m.form == lagrangian_form::bodies;
+  // The expanded L is shown (steps) and differentiated (L given as an expression); point-mass
+  // models get their equations from the positions instead.
+  d.lagrangian = options.steps || !bodies ? simplify_trigonometry(m.lagrangian) : m.lagrangian;
   const GiNaC::ex& L = d.lagrangian;
 
-  d.mass_matrix = GiNaC::matrix(n, n);
+  // The Euler-Lagrange residual d/dt dL/dq_dot - dL/dq + dD/dq_dot - Q with the controls' rates
+  // kept, and the momenta. For point masses, T = sum m |r_dot|^2 / 2 gives
+  //   d/dt dT/dq_dot_k - dT/dq_k = sum m (dr/dq_k) . r_ddot,   dT/dq_dot_k = sum m (dr/dq_k) . r_dot
+  // (Lagrange's form of Newton's law), far smaller intermediate expressions than expanding T.
+  std::vector<GiNaC::ex> residual_moving(n), momenta(n);
+  if (bodies) {
+    const GiNaC::ex rest = -m.potential;  // L = T + rest
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& c = m.coordinates[k];
+      residual_moving[k] = total_time_derivative(m, rest.diff(c.q_dot)) - rest.diff(c.q);
+      momenta[k] = rest.diff(c.q_dot);
+    }
+    for (const auto& b : m.bodies) {
+      std::vector<GiNaC::ex> velocity, acceleration;
+      for (const auto& x : b.position) {
+        velocity.push_back(total_time_derivative(m, x));
+        acceleration.push_back(total_time_derivative(m, velocity.back()));
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        GiNaC::ex along_a = 0, along_v = 0;
+        for (std::size_t i = 0; i < b.position.size(); ++i) {
+          const GiNaC::ex J = b.position[i].diff(m.coordinates[k].q);
+          if (J.is_zero()) continue;
+          along_a += J * acceleration[i];
+          along_v += J * velocity[i];
+        }
+        residual_moving[k] += b.mass * along_a;
+        momenta[k] += b.mass * along_v;
+      }
+    }
+  } else {
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& c = m.coordinates[k];
+      const GiNaC::ex p = L.diff(c.q_dot);
+      residual_moving[k] = total_time_derivative(m, p) - L.diff(c.q);
+      momenta[k] = p;
+    }
+  }
   for (std::size_t k = 0; k < n; ++k) {
     const auto& c = m.coordinates[k];
-    const GiNaC::ex p = L.diff(c.q_dot);
-    // Every step expanded and rewritten: polynomials in sin and cos print the same way in
-    // every process, whatever grouping the chain rule left.
-    d.dL_dqdot.push_back(simplify_trigonometry(p.subs(still)));
-    d.ddt_dL_dqdot.push_back(simplify_trigonometry(total_time_derivative(m, p).subs(still)));
-    d.dL_dq.push_back(simplify_trigonometry(L.diff(c.q).subs(still)));
-    d.dD_dqdot.push_back(simplify_trigonometry(m.dissipation.diff(c.q_dot).subs(still)));
-    d.residual.push_back(simplify_trigonometry(d.ddt_dL_dqdot[k] - d.dL_dq[k] + d.dD_dqdot[k] -
-                                               m.generalized_forces[k].subs(still)));
-    d.momenta.push_back(d.dL_dqdot[k]);
-    for (std::size_t j = 0; j < n; ++j)
-      d.mass_matrix(k, j) = p.diff(m.coordinates[j].q_dot).subs(still);
+    residual_moving[k] += m.dissipation.diff(c.q_dot) - m.generalized_forces[k];
+    d.residual.push_back(simplify_trigonometry(residual_moving[k].subs(still)));
+    d.momenta.push_back(simplify_trigonometry(momenta[k].subs(still)));
   }
-  // f = M q̈ − residual; the residual is linear in q̈ with coefficients M, so f is the residual
-  // at q̈ = 0 with its sign changed. The subtraction below is exact.
+  // The steps, for display: every one expanded and rewritten, so that polynomials in sin and cos
+  // print the same way in every process, whatever grouping the chain rule left.
+  if (options.steps)
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& c = m.coordinates[k];
+      const GiNaC::ex p = L.diff(c.q_dot);
+      d.dL_dqdot.push_back(d.momenta[k]);
+      d.ddt_dL_dqdot.push_back(simplify_trigonometry(total_time_derivative(m, p).subs(still)));
+      d.dL_dq.push_back(simplify_trigonometry(L.diff(c.q).subs(still)));
+      d.dD_dqdot.push_back(simplify_trigonometry(m.dissipation.diff(c.q_dot).subs(still)));
+    }
+  // M_kj is the coefficient of q_ddot_j in residual k (the residual is linear in q_ddot), and
+  // f = M q_ddot - residual is the residual at q_ddot = 0 with its sign changed: exact.
+  // One pass over the terms of each (expanded) residual sorts them by the q_ddot they contain.
+  std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less> acceleration_index;
+  for (std::size_t j = 0; j < n; ++j) acceleration_index[m.coordinates[j].q_ddot] = j;
+  auto acceleration_of = [&](const GiNaC::ex& term) -> long {
+    if (GiNaC::is_a<GiNaC::symbol>(term)) {
+      const auto it = acceleration_index.find(term);
+      return it == acceleration_index.end() ? -1 : static_cast<long>(it->second);
+    }
+    if (GiNaC::is_a<GiNaC::mul>(term))
+      for (std::size_t i = 0; i < term.nops(); ++i) {
+        const auto it = acceleration_index.find(term.op(i));
+        if (it != acceleration_index.end()) return static_cast<long>(it->second);
+      }
+    return -1;
+  };
   GiNaC::exmap no_acceleration;
   for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
-  for (std::size_t k = 0; k < n; ++k)
-    d.forcing.push_back(simplify_trigonometry(-d.residual[k].subs(no_acceleration)));
-  // With moving controls (finite-time moves) the u_dot and u_ddot terms stay.
+  d.mass_matrix = GiNaC::matrix(n, n);
   for (std::size_t k = 0; k < n; ++k) {
-    const auto& c = m.coordinates[k];
-    const GiNaC::ex p = L.diff(c.q_dot);
-    const GiNaC::ex residual = total_time_derivative(m, p) - L.diff(c.q) + m.dissipation.diff(c.q_dot) -
-                               m.generalized_forces[k];
-    d.forcing_moving.push_back(m.controls.empty() ? d.forcing[k]
-                                                  : simplify_trigonometry(-residual.subs(no_acceleration)));
+    const GiNaC::ex& r = d.residual[k];
+    const bool linear_terms = GiNaC::is_a<GiNaC::add>(r);
+    std::vector<GiNaC::exvector> row(n);
+    GiNaC::exvector rest;
+    for (std::size_t i = 0; i < (linear_terms ? r.nops() : 1); ++i) {
+      const GiNaC::ex term = linear_terms ? r.op(i) : r;
+      const long j = acceleration_of(term);
+      if (j < 0) {
+        rest.push_back(term);
+      } else {
+        const GiNaC::ex& a = m.coordinates[static_cast<std::size_t>(j)].q_ddot;
+        row[static_cast<std::size_t>(j)].push_back(term / a);
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplify_trigonometry(GiNaC::add(row[j]));
+    const GiNaC::ex f = -GiNaC::add(rest);
+    // Terms not linear in a single q_ddot (never for an Euler-Lagrange residual) would break the
+    // split; check it.
+    for (const auto& c : m.coordinates)
+      if (f.has(c.q_ddot)) throw std::logic_error("residual not linear in q_ddot");
+    d.forcing.push_back(simplify_trigonometry(f));
   }
+  // With moving controls (finite-time moves) the u_dot and u_ddot terms stay.
   for (std::size_t k = 0; k < n; ++k)
-    for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplify_trigonometry(d.mass_matrix(k, j));
+    d.forcing_moving.push_back(m.controls.empty() ? d.forcing[k]
+                                                  : simplify_trigonometry(-residual_moving[k].subs(no_acceleration)));
 
-  GiNaC::ex E = -L;
-  for (std::size_t k = 0; k < n; ++k) E += m.coordinates[k].q_dot * L.diff(m.coordinates[k].q_dot);
+  GiNaC::ex E = -m.lagrangian;
+  for (std::size_t k = 0; k < n; ++k) E += m.coordinates[k].q_dot * momenta[k];
   d.energy = simplify_trigonometry(E.subs(still));
 
+  // Cyclic: dL/dq_k vanishes identically (and no force or dissipation acts on q_k). A value at
+  // an arbitrary point that is not zero settles "not cyclic" without expanding dL/dq_k.
+  const GiNaC::exmap probe = [&] {
+    GiNaC::exmap at;
+    int i = 0;
+    auto next = [&] { return GiNaC::numeric(37 + 11 * (i++), 97); };
+    for (const auto& p : m.parameters) at[p.symbol] = next();
+    for (const auto& c : m.coordinates) at[c.q] = next(), at[c.q_dot] = next();
+    for (const auto& c : m.controls) at[c.u] = next(), at[c.u_dot] = 0, at[c.u_ddot] = 0;
+    at[m.t] = next();
+    return at;
+  }();
   for (std::size_t k = 0; k < n; ++k) {
-    if (d.dL_dq[k].is_zero() && m.generalized_forces[k].is_zero() && d.dD_dqdot[k].is_zero())
-      d.cyclic.push_back(k);
+    const auto& c = m.coordinates[k];
+    if (!m.generalized_forces[k].is_zero() || !m.dissipation.diff(c.q_dot).is_zero()) continue;
+    // L independent of q_k leaves every residual independent of it: one that is not settles it.
+    if (std::any_of(d.residual.begin(), d.residual.end(), [&](const GiNaC::ex& r) { return r.has(c.q); })) continue;
+    const GiNaC::ex dLdq = m.lagrangian.diff(c.q).subs(still);
+    const GiNaC::ex value = GiNaC::evalf(dLdq.subs(probe));
+    if (GiNaC::is_a<GiNaC::numeric>(value) && !value.is_zero()) continue;
+    if (GiNaC::normal(simplify_trigonometry(dLdq)).is_zero()) d.cyclic.push_back(k);
   }
 
   if (n <= options.max_closed_form_coordinates) {

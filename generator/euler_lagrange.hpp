@@ -37,6 +37,9 @@ struct derive_options {
   // size stays below `acceleration_size_factor` times the size of M and f together.
   std::size_t max_closed_form_coordinates = 3;
   double acceleration_size_factor = 3.0;
+  // The intermediate steps (dL_dqdot, ddt_dL_dqdot, dL_dq, dD_dqdot) and L expanded, for
+  // reports and worksheets; code generation does without them.
+  bool steps = true;
 };
 
 derivation derive(const model& m, const derive_options& options = {});
