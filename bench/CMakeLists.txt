@@ -48,3 +48,8 @@ add_executable(bench_events events_bench.cpp)
 target_link_libraries(bench_events PRIVATE benchmark::benchmark Boost::boost elgen_model_furze_pivot
   ${SUNDIALS_CVODE} ${SUNDIALS_NVECSERIAL} ${SUNDIALS_FIXEDPOINT})
 target_compile_options(bench_events PRIVATE -O3 -march=native)
+
+# Benchmark 4: derivation and code generation in process (SymPy's side: bench/peers/).
+add_executable(bench_derive derive_bench.cpp)
+target_link_libraries(bench_derive PRIVATE benchmark::benchmark elgen::core)
+target_compile_definitions(bench_derive PRIVATE ELGEN_BENCH_MODELS="${CMAKE_CURRENT_BINARY_DIR}/models")

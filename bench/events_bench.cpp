@@ -303,6 +303,7 @@ int main(int argc, char** argv) {
                   impacts.c_str(), x.counters.at("t_reached"), x.counters.at("error"));
     }
   }
-  std::printf("\n");
+  // For benchmark 5 (scripts/bench): elgen's buffered run at 1e-10, in seconds.
+  std::printf("\n<!-- elgen_buffered_run_seconds %.9g -->\n", r.at(std::string(names[0]) + "/1").time * 1e-3);
   return 0;
 }

@@ -185,6 +185,7 @@ int main(int argc, char** argv) {
         std::printf("| %s at %.0e (error %.1e) | %.1f | %.1f | %.2f | %s |\n", names[m], tolerances[k], e, t, best, best / t,
                     best <= t ? "met" : "not met");
     }
-  std::printf("\n");
+  // For benchmark 5 (scripts/bench): elgen's DOP853 run at 1e-10, in seconds.
+  std::printf("\n<!-- elgen_smooth_run_seconds %.9g -->\n", at(1, 2).time * 1e-6);
   return 0;
 }

@@ -249,7 +249,12 @@ derivation derive(const model& m, const derive_options& options) {
     if (GiNaC::normal(simplify_trigonometry(dLdq)).is_zero()) d.cyclic.push_back(k);
   }
 
-  if (n <= options.max_closed_form_coordinates) {
+  std::size_t input_size = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    input_size += expression_size(d.forcing[k]);
+    for (std::size_t j = 0; j < n; ++j) input_size += expression_size(d.mass_matrix(k, j));
+  }
+  if (n <= options.max_closed_form_coordinates && input_size <= options.max_closed_form_input_size) {
     std::vector<GiNaC::ex> acc;
     try {
       if (auto x = solve_symbolic(d.mass_matrix, d.forcing)) acc = std::move(*x);

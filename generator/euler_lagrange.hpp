@@ -37,6 +37,9 @@ struct derive_options {
   // size stays below `acceleration_size_factor` times the size of M and f together.
   std::size_t max_closed_form_coordinates = 3;
   double acceleration_size_factor = 3.0;
+  // ... and only tried when M and f together are at most this size (expression_size): Cramer's
+  // rule on larger systems costs seconds in normal() and gives results too large to use.
+  std::size_t max_closed_form_input_size = 250;
   // The intermediate steps (dL_dqdot, ddt_dL_dqdot, dL_dq, dD_dqdot) and L expanded, for
   // reports and worksheets; code generation does without them.
   bool steps = true;
