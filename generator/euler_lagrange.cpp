@@ -86,6 +86,59 @@ GiNaC::exmap constant_controls(const model& m) {
   return s;
 }
 
+// The monomial factors (base -> least exponent) every term of an expanded sum has.
+std::map<GiNaC::ex, GiNaC::numeric, GiNaC::ex_is_less> monomial_content(const GiNaC::ex& e) {
+  auto factors = [](const GiNaC::ex& term) {
+    std::map<GiNaC::ex, GiNaC::numeric, GiNaC::ex_is_less> f;
+    auto add = [&](const GiNaC::ex& x) {
+      if (GiNaC::is_a<GiNaC::numeric>(x)) return;
+      if (GiNaC::is_a<GiNaC::power>(x) && GiNaC::is_a<GiNaC::numeric>(x.op(1)) &&
+          GiNaC::ex_to<GiNaC::numeric>(x.op(1)).is_pos_integer())
+        f[x.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x.op(1));
+      else
+        f[x] += 1;
+    };
+    if (GiNaC::is_a<GiNaC::mul>(term))
+      for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
+    else
+      add(term);
+    return f;
+  };
+  const bool sum = GiNaC::is_a<GiNaC::add>(e);
+  auto common = factors(sum ? e.op(0) : e);
+  for (std::size_t i = 1; sum && i < e.nops() && !common.empty(); ++i) {
+    const auto f = factors(e.op(i));
+    for (auto it = common.begin(); it != common.end();) {
+      const auto j = f.find(it->first);
+      if (j == f.end()) {
+        it = common.erase(it);
+      } else {
+        if (j->second < it->second) it->second = j->second;
+        ++it;
+      }
+    }
+  }
+  return common;
+}
+
+}  // namespace
+
+// num / den with their common monomial and integer content cancelled, each side expanded.
+GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den) {
+  if (num.is_zero()) return 0;
+  const auto a = monomial_content(num), b = monomial_content(den);
+  GiNaC::ex common = 1;
+  for (const auto& [base, power] : a) {
+    const auto it = b.find(base);
+    if (it != b.end()) common *= GiNaC::pow(base, power < it->second ? power : it->second);
+  }
+  const GiNaC::numeric content = GiNaC::gcd(num.integer_content(), den.integer_content());
+  const GiNaC::ex c = common * content;
+  return simplify_trigonometry(GiNaC::expand(num / c)) / simplify_trigonometry(GiNaC::expand(den / c));
+}
+
+namespace {
+
 // n/d with numerator and denominator simplified separately.
 GiNaC::ex canonical_fraction(const GiNaC::ex& fraction) {
   const GiNaC::ex nd = GiNaC::numer_denom(fraction);
@@ -98,13 +151,24 @@ GiNaC::ex canonical_fraction(const GiNaC::ex& fraction) {
 std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
   const std::size_t n = M.rows();
   if (n > 3) return std::nullopt;
-  const GiNaC::ex det = M.determinant(GiNaC::determinant_algo::laplace);
+  const GiNaC::ex det = simplify_trigonometry(M.determinant(GiNaC::determinant_algo::laplace));
   if (GiNaC::normal(det).is_zero()) return std::nullopt;  // singular everywhere
+  // With entries polynomial in the coordinates' sines and cosines (expanded), det_k / det needs
+  // no polynomial gcd (which costs most of a derivation): the monomial and integer content
+  // common to numerator and denominator is cancelled, which is what the gcd finds for
+  // mechanical systems. Anything else (rational entries) goes through normal().
+  const auto polynomial = [](const GiNaC::ex& e) {
+    const GiNaC::ex nd = GiNaC::numer_denom(e);
+    return nd.op(1).is_equal(1) || GiNaC::is_a<GiNaC::numeric>(nd.op(1));
+  };
+  bool plain = polynomial(det);
+  for (std::size_t i = 0; i < n && plain; ++i) plain = polynomial(b[i]);
   std::vector<GiNaC::ex> x(n);
   for (std::size_t k = 0; k < n; ++k) {
     GiNaC::matrix Mk = M;
     for (std::size_t i = 0; i < n; ++i) Mk(i, k) = b[i];
-    x[k] = canonical_fraction(GiNaC::normal(Mk.determinant(GiNaC::determinant_algo::laplace) / det));
+    const GiNaC::ex num = simplify_trigonometry(Mk.determinant(GiNaC::determinant_algo::laplace));
+    x[k] = plain ? cancel_content(num, det) : canonical_fraction(GiNaC::normal(num / det));
   }
   return x;
 }

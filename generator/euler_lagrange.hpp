@@ -59,6 +59,9 @@ GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 // for larger or everywhere-singular M.
 std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b);
 
+// num / den with the monomial and integer content common to both (expanded) sides cancelled.
+GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den);
+
 // Number of non-numeric nodes in the expression tree: a measure of printed size.
 std::size_t expression_size(const GiNaC::ex& e);
 
