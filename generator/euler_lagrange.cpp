@@ -53,12 +53,15 @@ namespace {
 // cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2), everywhere: after expansion the result
 // is the unique polynomial in sin and cos with cos of degree at most one.
 struct reduce_cosine_powers : GiNaC::map_function {
+  bool changed = false;
   GiNaC::ex operator()(const GiNaC::ex& e) override {
+    if (GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::numeric>(e)) return e;
     if (GiNaC::is_a<GiNaC::power>(e) && GiNaC::is_a<GiNaC::numeric>(e.op(1)) &&
         GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_pos_integer() && GiNaC::is_a<GiNaC::function>(e.op(0)) &&
         GiNaC::ex_to<GiNaC::function>(e.op(0)).get_name() == "cos") {
       const int n = GiNaC::ex_to<GiNaC::numeric>(e.op(1)).to_int();
       const GiNaC::ex arg = e.op(0).op(0).map(*this);
+      changed = true;
       return GiNaC::pow(GiNaC::cos(arg), n % 2) * GiNaC::pow(1 - GiNaC::pow(GiNaC::sin(arg), 2), n / 2);
     }
     return e.map(*this);
@@ -70,7 +73,9 @@ struct reduce_cosine_powers : GiNaC::map_function {
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
   const GiNaC::ex expanded = GiNaC::expand(e);
   reduce_cosine_powers reduce;
-  const GiNaC::ex rewritten = GiNaC::expand(reduce(expanded));
+  const GiNaC::ex reduced = reduce(expanded);
+  if (!reduce.changed) return expanded;  // no power of a cosine: nothing to rewrite
+  const GiNaC::ex rewritten = GiNaC::expand(reduced);
   return expression_size(rewritten) <= expression_size(expanded) ? rewritten : expanded;
 }
 
