@@ -32,6 +32,7 @@ add_subdirectory(generator)
 add_subdirectory(runtime)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+set(ELGEN_ELSIM_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/runtime/elsim" CACHE INTERNAL "elsim's sources")
 include(elgenFunctions)
 
 # The shipped models: each model file becomes a library target elgen_model_<name>.
@@ -85,6 +86,7 @@ install(TARGETS elgen elgen_runtime EXPORT elgenTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES runtime/elsim/elsim_main.cpp runtime/elsim/elsim_model.hpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
 install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
 configure_package_config_file(cmake/elgenConfig.cmake.in

@@ -40,11 +40,14 @@ elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(cli_test elgen elsim)
+# A model outside models/ gets its worksheet through elgen_add_worksheet (one-model simulator).
+elgen_add_worksheet(test_worksheet_stopped_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/stopped_pendulum.toml)
 elgen_add_test(worksheet_test SOURCES worksheet_test.cpp LIBS elgen::core)
 target_compile_definitions(worksheet_test PRIVATE
+  STOPPED_PENDULUM_SIMULATOR="$<TARGET_FILE:test_worksheet_stopped_pendulum_simulator>"
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>" ELGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
-add_dependencies(worksheet_test elgen elsim)
+add_dependencies(worksheet_test elgen elsim test_worksheet_stopped_pendulum_simulator)
 
 # The committed snapshots in generated/ must equal what the build generates.
 foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)

@@ -261,3 +261,35 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   EXPECT_THAT(read(err), HasSubstr("the simulator '" + std::string(ELSIM_EXE) + "' does not know model 'my_pendulum'"));
   EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("no simulator program that knows model 'my_pendulum'"));
 }
+
+TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet) {
+  // tests/models/stopped_pendulum.toml is not in models/: elsim does not know it, the one-model
+  // simulator that elgen_add_worksheet builds does.
+  const fs::path dir = scratch("any_model");
+  const std::string model = std::string(ELGEN_TEST_DIR) + "/models/stopped_pendulum.toml";
+  const std::string err = (dir / "err.txt").string();
+  EXPECT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model + " --output-dir " + (dir / "elsim").string() +
+                " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            1);
+  EXPECT_THAT(read(err), HasSubstr("does not know model 'stopped_pendulum'"));
+  ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model + " --output-dir " + dir.string() + " --simulator " +
+                STOPPED_PENDULUM_SIMULATOR + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  const std::string md = read(dir / "stopped_pendulum.md");
+  EXPECT_THAT(md, HasSubstr("| hand | `acceleration.theta` |"));
+  EXPECT_THAT(md, HasSubstr("`stop`"));  // the event table
+  const auto figures = links(md, "svg");
+  ASSERT_EQ(figures.size(), 2u);
+  for (const auto& f : figures) {
+    const std::string svg = read(dir / f);
+    EXPECT_EQ(xml_problem(svg), "") << f;
+    EXPECT_GE(longest_path(svg), 100u) << f;
+  }
+  // The impacts of the event log: theta_dot reverses with restitution e = 0.8 at theta = -0.3.
+  std::ifstream log(dir / "stopped_pendulum_bounces_events.csv");
+  std::string header, row;
+  std::getline(log, header);
+  ASSERT_TRUE(std::getline(log, row));
+  EXPECT_THAT(row, HasSubstr(",stop,"));
+}
