@@ -77,4 +77,41 @@ bool leads_negative(const GiNaC::ex& sum, canonical_order& order) {
   return coefficient_of(first).is_negative();
 }
 
+factor_powers factors_of(const GiNaC::ex& term) {
+  factor_powers out;
+  auto add = [&](const GiNaC::ex& f) {
+    if (GiNaC::is_a<GiNaC::numeric>(f)) return;
+    if (GiNaC::is_a<GiNaC::power>(f)) {
+      const GiNaC::ex x = f.op(1);
+      if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
+        out[f.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x).to_long();
+      return;
+    }
+    out[f] += 1;
+  };
+  if (GiNaC::is_a<GiNaC::mul>(term))
+    for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
+  else
+    add(term);
+  return out;
+}
+
+factor_powers common_factors(const std::vector<GiNaC::ex>& terms) {
+  if (terms.empty()) return {};
+  factor_powers common = factors_of(terms[0]);
+  for (std::size_t i = 1; i < terms.size() && !common.empty(); ++i) {
+    const factor_powers f = factors_of(terms[i]);
+    for (auto it = common.begin(); it != common.end();) {
+      const auto j = f.find(it->first);
+      if (j == f.end()) {
+        it = common.erase(it);
+      } else {
+        it->second = std::min(it->second, j->second);
+        ++it;
+      }
+    }
+  }
+  return common;
+}
+
 }  // namespace elgen

@@ -29,6 +29,14 @@ class canonical_order {
 // True when the sum's canonically first term, ignoring signs, has a negative coefficient.
 bool leads_negative(const GiNaC::ex& sum, canonical_order& order);
 
+// The factors of a product with positive integer exponents, numbers left out: base -> exponent
+// (x^2*sin(y)*3 -> {x: 2, sin(y): 1}); a non-product is its own single factor.
+using factor_powers = std::map<GiNaC::ex, long, GiNaC::ex_is_less>;
+factor_powers factors_of(const GiNaC::ex& term);
+
+// The factors every one of `terms` has, with their least exponents.
+factor_powers common_factors(const std::vector<GiNaC::ex>& terms);
+
 // Rank of an expression's kind in printed products: symbols, powers, functions, products,
 // sums; numbers last in sums.
 int kind_rank(const GiNaC::ex& e);

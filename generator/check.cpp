@@ -121,29 +121,10 @@ std::string number_text(const GiNaC::numeric& x) {
 }
 
 std::size_t index_of(const model& m, const std::string& token) {
-  for (std::size_t k = 0; k < m.n(); ++k)
-    if (m.coordinates[k].name == token) return k;
-  try {
-    const long i = std::stol(token);
-    if (i >= 1 && static_cast<std::size_t>(i) <= m.n()) return static_cast<std::size_t>(i - 1);
-  } catch (const std::exception&) {
-  }
-  throw expression_error("'" + token + "' is not a coordinate (or an index from 1 to " + std::to_string(m.n()) + ")");
-}
-
-std::vector<std::string> split(const std::string& s, char c) {
-  std::vector<std::string> parts;
-  std::string cur;
-  for (char ch : s) {
-    if (ch == c) {
-      parts.push_back(cur);
-      cur.clear();
-    } else {
-      cur += ch;
-    }
-  }
-  parts.push_back(cur);
-  return parts;
+  const long k = coordinate_index(m, token);
+  if (k < 0)
+    throw expression_error("'" + token + "' is not a coordinate (or an index from 1 to " + std::to_string(m.n()) + ")");
+  return static_cast<std::size_t>(k);
 }
 
 // GiNaC factors polynomials in symbols: functions such as sin(theta) stand in as symbols.
@@ -266,7 +247,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
       assumed.emplace_back(m.table.at(name), value_given);
       assumptions[m.table.at(name)] = value_given;
     }
-    const std::vector<std::string> parts = split(what, '.');
+    const std::vector<std::string> parts = split_what(what);
     const std::string kind = parts[0];
     bool equation = false;
     bool keep_control_rates = false;
@@ -431,6 +412,27 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     r.detail = std::string("cannot check: ") + ex.what();
   }
   return r;
+}
+
+long coordinate_index(const model& m, const std::string& token) {
+  for (std::size_t k = 0; k < m.n(); ++k)
+    if (m.coordinates[k].name == token) return static_cast<long>(k);
+  try {
+    std::size_t used = 0;
+    const long i = std::stol(token, &used);
+    if (used == token.size() && i >= 1 && static_cast<std::size_t>(i) <= m.n()) return i - 1;
+  } catch (const std::exception&) {
+  }
+  return -1;
+}
+
+std::vector<std::string> split_what(const std::string& what) {
+  std::vector<std::string> parts(1);
+  for (char ch : what) {
+    if (ch == '.') parts.emplace_back();
+    else parts.back() += ch;
+  }
+  return parts;
 }
 
 std::vector<check_result> check_expectations(const model& m, const derivation& d,

@@ -47,6 +47,12 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
                        const std::vector<std::pair<std::string, std::string>>& where = {},
                        const std::vector<std::pair<std::string, std::string>>& given = {});
 
+// The coordinate a part of `what` names, by name or 1-based index; -1 for none.
+long coordinate_index(const model& m, const std::string& token);
+
+// `what` split at '.': "jump.lean_back.theta" -> {"jump", "lean_back", "theta"}.
+std::vector<std::string> split_what(const std::string& what);
+
 // `<source>: <what>: <verdict>` lines (with the witness below a `differs`), or JSON.
 std::string check_report(const std::vector<check_result>& results, bool json);
 

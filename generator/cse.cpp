@@ -23,26 +23,6 @@ bool is_trivial(const GiNaC::ex& e) {
 
 using ex_count = std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less>;
 
-// The multiplicative factors of a term with positive integer exponents: base -> exponent.
-std::map<GiNaC::ex, long, GiNaC::ex_is_less> factors_of(const GiNaC::ex& term) {
-  std::map<GiNaC::ex, long, GiNaC::ex_is_less> out;
-  auto add = [&](const GiNaC::ex& f) {
-    if (GiNaC::is_a<GiNaC::numeric>(f)) return;
-    if (GiNaC::is_a<GiNaC::power>(f)) {
-      const GiNaC::ex x = f.op(1);
-      if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
-        out[f.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x).to_long();
-      return;
-    }
-    out[f] += 1;
-  };
-  if (GiNaC::is_a<GiNaC::mul>(term))
-    for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
-  else
-    add(term);
-  return out;
-}
-
 // Sums rewritten to need fewer operations: a greedy multivariate Horner scheme (the factor in
 // most terms goes out first, ties by canonical key), then the factors common to every term of
 // a sum go out too, so a*c*S + b*d*S becomes S*(a*c + b*d).
@@ -133,7 +113,7 @@ class sum_factorer {
   // A term with its factors (base -> exponent), kept up to date as factors go out.
   struct entry {
     GiNaC::ex term;
-    std::map<GiNaC::ex, long, GiNaC::ex_is_less> factors;
+    factor_powers factors;
   };
 
   GiNaC::ex horner(const std::vector<GiNaC::ex>& terms, int depth) {
@@ -187,15 +167,7 @@ class sum_factorer {
     if (!GiNaC::is_a<GiNaC::add>(total)) return total;
     std::vector<GiNaC::ex> parts;
     for (std::size_t i : order_.operand_order(total)) parts.push_back(total.op(i));
-    std::map<GiNaC::ex, long, GiNaC::ex_is_less> common = factors_of(parts[0]);
-    for (std::size_t i = 1; i < parts.size() && !common.empty(); ++i) {
-      const auto f = factors_of(parts[i]);
-      for (auto it = common.begin(); it != common.end();) {
-        const auto j = f.find(it->first);
-        if (j == f.end()) it = common.erase(it);
-        else it->second = std::min(it->second, j->second), ++it;
-      }
-    }
+    const factor_powers common = common_factors(parts);
     if (common.empty()) return total;
     GiNaC::ex factor = 1, inner = 0;
     for (const auto& [b, power] : common) factor *= GiNaC::pow(b, power);
@@ -206,19 +178,7 @@ class sum_factorer {
   // Σ terms as F * Σ (terms / F) with F the factors every term has, the inner sum named.
   GiNaC::ex factor_out_common(const std::vector<GiNaC::ex>& terms, int depth) {
     if (terms.size() < 2) return plain_sum(terms);
-    std::map<GiNaC::ex, long, GiNaC::ex_is_less> common = factors_of(terms[0]);
-    for (std::size_t i = 1; i < terms.size() && !common.empty(); ++i) {
-      const auto f = factors_of(terms[i]);
-      for (auto it = common.begin(); it != common.end();) {
-        const auto j = f.find(it->first);
-        if (j == f.end()) {
-          it = common.erase(it);
-        } else {
-          it->second = std::min(it->second, j->second);
-          ++it;
-        }
-      }
-    }
+    const factor_powers common = common_factors(terms);
     GiNaC::ex factor = 1, outside = 1;
     for (const auto& [base, power] : common) {
       factor *= GiNaC::pow(base, power);

@@ -91,51 +91,24 @@ GiNaC::exmap constant_controls(const model& m) {
   return s;
 }
 
-// The monomial factors (base -> least exponent) every term of an expanded sum has.
-std::map<GiNaC::ex, GiNaC::numeric, GiNaC::ex_is_less> monomial_content(const GiNaC::ex& e) {
-  auto factors = [](const GiNaC::ex& term) {
-    std::map<GiNaC::ex, GiNaC::numeric, GiNaC::ex_is_less> f;
-    auto add = [&](const GiNaC::ex& x) {
-      if (GiNaC::is_a<GiNaC::numeric>(x)) return;
-      if (GiNaC::is_a<GiNaC::power>(x) && GiNaC::is_a<GiNaC::numeric>(x.op(1)) &&
-          GiNaC::ex_to<GiNaC::numeric>(x.op(1)).is_pos_integer())
-        f[x.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x.op(1));
-      else
-        f[x] += 1;
-    };
-    if (GiNaC::is_a<GiNaC::mul>(term))
-      for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
-    else
-      add(term);
-    return f;
-  };
-  const bool sum = GiNaC::is_a<GiNaC::add>(e);
-  auto common = factors(sum ? e.op(0) : e);
-  for (std::size_t i = 1; sum && i < e.nops() && !common.empty(); ++i) {
-    const auto f = factors(e.op(i));
-    for (auto it = common.begin(); it != common.end();) {
-      const auto j = f.find(it->first);
-      if (j == f.end()) {
-        it = common.erase(it);
-      } else {
-        if (j->second < it->second) it->second = j->second;
-        ++it;
-      }
-    }
-  }
-  return common;
-}
-
 }  // namespace
 
 // num / den with their common monomial and integer content cancelled, each side expanded.
 GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den) {
   if (num.is_zero()) return 0;
-  const auto a = monomial_content(num), b = monomial_content(den);
+  const auto terms = [](const GiNaC::ex& e) {
+    std::vector<GiNaC::ex> t;
+    if (GiNaC::is_a<GiNaC::add>(e))
+      for (std::size_t i = 0; i < e.nops(); ++i) t.push_back(e.op(i));
+    else
+      t.push_back(e);
+    return t;
+  };
+  const factor_powers a = common_factors(terms(num)), b = common_factors(terms(den));
   GiNaC::ex common = 1;
   for (const auto& [base, power] : a) {
     const auto it = b.find(base);
-    if (it != b.end()) common *= GiNaC::pow(base, power < it->second ? power : it->second);
+    if (it != b.end()) common *= GiNaC::pow(base, std::min(power, it->second));
   }
   const GiNaC::numeric content = GiNaC::gcd(num.integer_content(), den.integer_content());
   const GiNaC::ex c = common * content;

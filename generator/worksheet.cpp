@@ -125,39 +125,13 @@ double to_number(const std::string& s) {
 
 // ---- model names ------------------------------------------------------------------------
 
-long coordinate_index(const model& m, const std::string& token) {
-  for (std::size_t k = 0; k < m.n(); ++k)
-    if (m.coordinates[k].name == token) return static_cast<long>(k);
-  try {
-    const long i = std::stol(token);
-    if (i >= 1 && static_cast<std::size_t>(i) <= m.n()) return i - 1;
-  } catch (const std::exception&) {
-  }
-  return -1;
-}
-
-std::vector<std::string> split(const std::string& s, char c) {
-  std::vector<std::string> parts;
-  std::string cur;
-  for (char ch : s) {
-    if (ch == c) {
-      parts.push_back(cur);
-      cur.clear();
-    } else {
-      cur += ch;
-    }
-  }
-  parts.push_back(cur);
-  return parts;
-}
-
 const char* direction_name(crossing c) {
   return c == crossing::rising ? "rising" : c == crossing::falling ? "falling" : "both";
 }
 
 // The generated side of an [[expect]] entry, in LaTeX (empty when there is none to show).
 std::string generated_form(const model& m, const derivation& d, const events_derivation& e, const std::string& what) {
-  const std::vector<std::string> p = split(what, '.');
+  const std::vector<std::string> p = split_what(what);
   const std::string& kind = p[0];
   const long k = p.size() > 1 ? coordinate_index(m, p[1]) : -1;
   if (kind == "lagrangian" && p.size() == 1) return "L = " + to_latex(d.lagrangian);
