@@ -17,6 +17,7 @@
 #include <cmath>
 
 #include "bench_support.hpp"
+#include "reference.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "furze_pivot.hpp"
 
@@ -46,16 +47,11 @@ vec initial_state() {
 }
 
 // ---- reference ---------------------------------------------------------------------------
-using lstate = std::array<long double, 4>;
+using bench::lstate;
 void rhs_long(const lstate& y, lstate& dy, long double) {
-  const long double g = parameter("g"), m1 = parameter("m1"), m2 = parameter("m2"), l1 = parameter("l1"),
-                    l2 = parameter("l2");
-  const long double s1 = std::sin(y[0]), c1 = std::cos(y[0]), s2 = std::sin(y[1]), c2 = std::cos(y[1]);
-  const long double a11 = (m1 + m2) * l1 * l1, a12 = m2 * l1 * l2 * s1 * s2, a22 = m2 * l2 * l2;
-  const long double b1 = -m2 * l1 * l2 * s1 * c2 * y[3] * y[3] - (m1 + m2) * g * l1 * s1;
-  const long double b2 = -m2 * l1 * l2 * c1 * s2 * y[2] * y[2] - m2 * g * l2 * s2;
-  const long double det = a11 * a22 - a12 * a12;
-  dy = {y[2], y[3], (b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det};
+  static const bench::orthogonal_parameters p{parameter("g"), parameter("m1"), parameter("m2"), parameter("l1"),
+                                              parameter("l2")};
+  bench::orthogonal_rhs(p, y, dy);
 }
 
 // Which buffer a step from a to b crosses: lower (theta1 + theta* falls through 0), upper

@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "bench_support.hpp"
+#include "reference.hpp"
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
 #include "orthogonal_pendulum.hpp"
@@ -30,17 +31,9 @@ vec initial_state() {
   return y;
 }
 
-// The reference: the equations (5.3)/(5.4) solved by Cramer's rule, in long double.
-using lstate = std::array<long double, 4>;
-void rhs_long(const lstate& y, lstate& dy, long double) {
-  const long double g = 9.8L, m1 = 60, m2 = 80, l1 = 2, l2 = 2.5L;
-  const long double s1 = std::sin(y[0]), c1 = std::cos(y[0]), s2 = std::sin(y[1]), c2 = std::cos(y[1]);
-  const long double a11 = (m1 + m2) * l1 * l1, a12 = m2 * l1 * l2 * s1 * s2, a22 = m2 * l2 * l2;
-  const long double b1 = -m2 * l1 * l2 * s1 * c2 * y[3] * y[3] - (m1 + m2) * g * l1 * s1;
-  const long double b2 = -m2 * l1 * l2 * c1 * s2 * y[2] * y[2] - m2 * g * l2 * s2;
-  const long double det = a11 * a22 - a12 * a12;
-  dy = {y[2], y[3], (b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det};
-}
+// The reference: (5.3)/(5.4) in long double with experiment (a)'s parameters.
+using bench::lstate;
+void rhs_long(const lstate& y, lstate& dy, long double) { bench::orthogonal_rhs({9.8L, 60, 80, 2, 2.5L}, y, dy); }
 
 lstate reference(long double tol) {
   const vec y0 = initial_state();
