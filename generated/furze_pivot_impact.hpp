@@ -137,25 +137,25 @@ struct furze_pivot_impact {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = s0_*s0_;
-    const double s2_ = std::sin(theta2);
-    const double s3_ = s2_*s2_;
-    const double sf0_ = s1_*s3_ - 1.0;
-    const double sf1_ = m1 - m2*sf0_;
-    const double sf2_ = s3_ - 1.0;
-    const double s7_ = theta1_dot*theta1_dot;
-    const double s8_ = std::cos(theta1);
-    const double s9_ = theta2_dot*theta2_dot;
-    const double s10_ = std::cos(theta2);
-    const double sf3_ = g*sf2_ + l1*s3_*s7_*s8_ - l2*s10_*s9_;
-    const double sf4_ = g*m1 - m2*sf3_;
-    const double sf5_ = s1_ - 1.0;
-    const double sf6_ = m1 + m2;
-    const double sf7_ = g*sf5_*sf6_ - l1*s7_*s8_*sf6_ + l2*m2*s10_*s1_*s9_;
-    const double s16_ = 1.0/sf1_;
-    q_ddot_[0] = -s0_*s16_*sf4_/l1;
-    q_ddot_[1] = s16_*s2_*sf7_/l2;
+    const double sf0_ = m1 + m2;
+    const double s1_ = std::sin(theta1);
+    const double s2_ = s1_*s1_;
+    const double s3_ = std::sin(theta2);
+    const double s4_ = s3_*s3_;
+    const double sf3_ = s2_*s4_ - 1.0;
+    const double sf4_ = m1 - m2*sf3_;
+    const double sf5_ = s4_ - 1.0;
+    const double s8_ = theta1_dot*theta1_dot;
+    const double s9_ = std::cos(theta1);
+    const double s10_ = theta2_dot*theta2_dot;
+    const double s11_ = std::cos(theta2);
+    const double sf6_ = g*sf5_ + l1*s4_*s8_*s9_ - l2*s10_*s11_;
+    const double sf7_ = g*m1 - m2*sf6_;
+    const double sf8_ = s2_ - 1.0;
+    const double sf9_ = g*sf0_*sf8_ - l1*s8_*s9_*sf0_ + l2*m2*s10_*s11_*s2_;
+    const double s16_ = 1.0/sf4_;
+    q_ddot_[0] = -s16_*s1_*sf7_/l1;
+    q_ddot_[1] = s16_*s3_*sf9_/l2;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -171,10 +171,10 @@ struct furze_pivot_impact {
     const double sf0_ = m1 + m2;
     const double s1_ = std::sin(theta1);
     const double s2_ = std::sin(theta2);
-    const double sf1_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
-    const double sf2_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf1_;
-    p_out_[1] = l2*m2*sf2_;
+    const double sf10_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
+    const double sf11_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf10_;
+    p_out_[1] = l2*m2*sf11_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -190,15 +190,15 @@ struct furze_pivot_impact {
     const double l2 = p_[4];
     const double s0_ = std::sin(theta1);
     const double s1_ = std::sin(theta2);
-    const double sf0_ = l1*theta1_dot/2.0 + l2*s0_*s1_*theta2_dot;
+    const double sf12_ = l1*theta1_dot/2.0 + l2*s0_*s1_*theta2_dot;
     const double s3_ = std::cos(theta1);
     const double s4_ = g*s3_;
-    const double sf1_ = s4_ - sf0_*theta1_dot;
-    const double sf2_ = s4_ - l1*theta1_dot*theta1_dot/2.0;
-    const double sf3_ = m1*sf2_ + m2*sf1_;
+    const double sf13_ = s4_ - sf12_*theta1_dot;
+    const double sf14_ = s4_ - l1*theta1_dot*theta1_dot/2.0;
+    const double sf15_ = m1*sf14_ + m2*sf13_;
     const double s8_ = std::cos(theta2);
-    const double sf4_ = g*s8_ - l2*theta2_dot*theta2_dot/2.0;
-    return -l1*sf3_ - l2*m2*sf4_;
+    const double sf16_ = g*s8_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf15_ - l2*m2*sf16_;
   }
 
   // Named outputs, in the order of output_names.

@@ -78,8 +78,8 @@ struct seated_swing {
     const double a = p_[3];
     const double phi_ddot = udd_[0];
     const double s0_ = std::sin(theta);
-    const double sf0_ = g*l*s0_ - phi_ddot*a*a;
-    f_[0] = -m*sf0_;
+    const double sf1_ = g*l*s0_ - phi_ddot*a*a;
+    f_[0] = -m*sf1_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -113,9 +113,9 @@ struct seated_swing {
     const double a = p_[3];
     const double s0_ = std::cos(theta);
     const double s1_ = theta_dot*theta_dot;
-    const double sf0_ = g*s0_ - l*s1_/2.0;
-    const double sf1_ = l*sf0_ - s1_*a*a/2.0;
-    return -m*sf1_;
+    const double sf2_ = g*s0_ - l*s1_/2.0;
+    const double sf3_ = l*sf2_ - s1_*a*a/2.0;
+    return -m*sf3_;
   }
 
   // Named outputs, in the order of output_names.
@@ -128,8 +128,8 @@ struct seated_swing {
     const double a = p_[3];
     const double sf0_ = a*a + l*l;
     const double s1_ = std::cos(theta);
-    const double sf1_ = theta_dot*theta_dot + g*l*s1_/sf0_;
-    out_[0] = l*m*sf1_;
+    const double sf4_ = theta_dot*theta_dot + g*l*s1_/sf0_;
+    out_[0] = l*m*sf4_;
   }
 
   // Events, in the order of the model file (simultaneous events are applied in this order).
@@ -214,8 +214,8 @@ struct seated_swing {
         const double s0_ = a*a;
         const double sf0_ = s0_ + l*l;
         const double s2_ = 1.0/sf0_;
-        const double sf1_ = phi*s2_ - phi_star*s2_;
-        q_out_[0] = theta - s0_*sf1_;
+        const double sf5_ = phi*s2_ - phi_star*s2_;
+        q_out_[0] = theta - s0_*sf5_;
         return;
       }
       case 1: {  // sit_up

@@ -136,10 +136,10 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::sin(theta);
-    const double sf0_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
+    const double sf1_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
     const double s2_ = std::cos(theta);
-    const double sf1_ = g*s2_ - l*sf0_;
-    return -l*m*sf1_;
+    const double sf2_ = g*s2_ - l*sf1_;
+    return -l*m*sf2_;
   }
 
   // Named outputs, in the order of output_names.

@@ -192,7 +192,7 @@ class emitter {
   // of `exprs` and adds the arguments they read to `arguments`.
   std::vector<std::string> block(std::ostringstream& o, const std::vector<GiNaC::ex>& exprs,
                                  const std::string& indent, std::set<std::string>& arguments) const {
-    const cse_result r = eliminate_common_subexpressions(exprs, "s");
+    const cse_result r = eliminate_common_subexpressions(exprs, "s", &factoring_);
     std::set<GiNaC::ex, GiNaC::ex_is_less> used;
     for (const auto& [s, v] : r.temporaries) collect_symbols(v, used);
     for (const auto& e : r.outputs) collect_symbols(e, used);
@@ -458,6 +458,8 @@ class emitter {
   const derivation& d_;
   const events_derivation& e_;
   std::vector<input> inputs_;
+  // Sums factored once for all the functions of the header (M and f appear in several).
+  mutable factoring_cache factoring_{"s"};
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "cse.hpp"
 
 #include <map>
+#include <set>
 
 #include "canonical.hpp"
 
@@ -282,16 +283,51 @@ class eliminator {
 
 }  // namespace
 
+struct factoring_cache::state {
+  canonical_order order;
+  sum_factorer factorer;
+  explicit state(const std::string& prefix) : factorer(order, prefix + "f") {}
+};
+
+factoring_cache::factoring_cache(const std::string& prefix) : state_(std::make_unique<state>(prefix)) {}
+factoring_cache::~factoring_cache() = default;
+
+namespace {
+
+void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>& out) {
+  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+    out.insert(e);
+    return;
+  }
+  for (std::size_t i = 0; i < e.nops(); ++i) collect_symbols(e.op(i), out);
+}
+
+}  // namespace
+
 cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
-                                           const std::string& prefix) {
+                                           const std::string& prefix, factoring_cache* cache) {
   eliminator el(prefix);
-  sum_factorer factor(el.order(), prefix + "f");
+  std::unique_ptr<sum_factorer> own;
+  if (!cache) own = std::make_unique<sum_factorer>(el.order(), prefix + "f");
+  sum_factorer& factor = cache ? cache->state_->factorer : *own;
   std::vector<GiNaC::ex> factored;
   factored.reserve(expressions.size());
   for (const auto& e : expressions) factored.push_back(factor(e));
-  for (const auto& [t, value] : factor.definitions()) el.count(value);
+  // The named sums these expressions use, directly or through other named sums.
+  const auto& definitions = factor.definitions();
+  std::set<GiNaC::ex, GiNaC::ex_is_less> used;
+  for (const auto& e : factored) collect_symbols(e, used);
+  std::vector<bool> needed(definitions.size(), false);
+  for (std::size_t i = definitions.size(); i-- > 0;) {
+    if (!used.count(definitions[i].first)) continue;
+    needed[i] = true;
+    collect_symbols(definitions[i].second, used);  // definitions only use earlier ones
+  }
+  for (std::size_t i = 0; i < definitions.size(); ++i)
+    if (needed[i]) el.count(definitions[i].second);
   for (const auto& e : factored) el.count(e);
-  for (const auto& [t, value] : factor.definitions()) el.define(t, el.rewrite(value));
+  for (std::size_t i = 0; i < definitions.size(); ++i)
+    if (needed[i]) el.define(definitions[i].first, el.rewrite(definitions[i].second));
   std::vector<GiNaC::ex> outputs;
   outputs.reserve(expressions.size());
   for (const auto& e : factored) outputs.push_back(el.rewrite(e));
