@@ -180,13 +180,6 @@ std::string trim(const std::string& s) {
   return s.substr(a, s.find_last_not_of(" \t") - a + 1);
 }
 
-bool is_identifier(const std::string& s) {
-  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return false;
-  for (char c : s)
-    if (!is_identifier_char(c)) return false;
-  return true;
-}
-
 // Replaces each [expr] (the jump expr+ - expr- of an event) by a placeholder symbol whose value
 // is expr evaluated after the event minus expr before it.
 std::string replace_jump_brackets(const model& m, const std::string& input, GiNaC::symtab& table,

@@ -166,6 +166,7 @@ derivation derive(const model& m, const derive_options& options) {
   //   d/dt dT/dq_dot_k - dT/dq_k = sum m (dr/dq_k) . r_ddot,   dT/dq_dot_k = sum m (dr/dq_k) . r_dot
   // (Lagrange's form of Newton's law), far smaller intermediate expressions than expanding T.
   std::vector<GiNaC::ex> residual_moving(n), momenta(n);
+  std::vector<GiNaC::ex> ddt_p(n), dL_dq(n);  // the steps, when L itself is differentiated
   if (bodies) {
     const GiNaC::ex rest = -m.potential;  // L = T + rest
     for (std::size_t k = 0; k < n; ++k) {
@@ -194,9 +195,10 @@ derivation derive(const model& m, const derive_options& options) {
   } else {
     for (std::size_t k = 0; k < n; ++k) {
       const auto& c = m.coordinates[k];
-      const GiNaC::ex p = L.diff(c.q_dot);
-      residual_moving[k] = total_time_derivative(m, p) - L.diff(c.q);
-      momenta[k] = p;
+      momenta[k] = L.diff(c.q_dot);
+      ddt_p[k] = total_time_derivative(m, momenta[k]);
+      dL_dq[k] = L.diff(c.q);
+      residual_moving[k] = ddt_p[k] - dL_dq[k];
     }
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -210,10 +212,13 @@ derivation derive(const model& m, const derive_options& options) {
   if (options.steps)
     for (std::size_t k = 0; k < n; ++k) {
       const auto& c = m.coordinates[k];
-      const GiNaC::ex p = L.diff(c.q_dot);
+      if (bodies) {  // the residual came from the positions: the steps of L are extra work
+        ddt_p[k] = total_time_derivative(m, L.diff(c.q_dot));
+        dL_dq[k] = L.diff(c.q);
+      }
       d.dL_dqdot.push_back(d.momenta[k]);
-      d.ddt_dL_dqdot.push_back(simplify_trigonometry(total_time_derivative(m, p).subs(still)));
-      d.dL_dq.push_back(simplify_trigonometry(L.diff(c.q).subs(still)));
+      d.ddt_dL_dqdot.push_back(simplify_trigonometry(ddt_p[k].subs(still)));
+      d.dL_dq.push_back(simplify_trigonometry(dL_dq[k].subs(still)));
       d.dD_dqdot.push_back(simplify_trigonometry(m.dissipation.diff(c.q_dot).subs(still)));
     }
   // M_kj is the coefficient of q_ddot_j in residual k (the residual is linear in q_ddot), and

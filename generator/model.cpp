@@ -32,13 +32,6 @@ std::vector<std::pair<std::string, const toml_value*>> in_file_order(const toml_
   return entries;
 }
 
-bool is_identifier(const std::string& s) {
-  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
-  });
-}
-
 std::string type_name(const toml_value& v) {
   std::ostringstream s;
   s << v.type();
@@ -723,8 +716,7 @@ class reader {
         const toml_value& g = e.at("given");
         if (!g.is_table()) fail(line_of(g), item, "'given' must be a table, e.g. given = { length = \"l - h\" }");
         for (const auto& [name, value] : in_file_order(g)) {
-          if (!is_column(name) || name == "time" || name == "energy" || name == "contact_force" ||
-              std::any_of(m_.outputs.begin(), m_.outputs.end(), [&](const auto& o) { return o.name == name; }))
+          if (!is_state_variable(name))
             fail(line_of(*value), item, "'given' names '" + name + "', which is not a coordinate, velocity or control");
           if (!value->is_string())
             fail(line_of(*value), item, "'given' value of '" + name + "' must be an expression in a string");
@@ -735,13 +727,18 @@ class reader {
     }
   }
 
-  // Trajectory columns an experiment may plot.
-  bool is_column(const std::string& c) const {
-    if (c == "time" || c == "energy" || c == "contact_force") return true;
+  // A coordinate, a velocity or a control: what an experiment or an assumption may set.
+  bool is_state_variable(const std::string& c) const {
     for (const auto& q : m_.coordinates)
       if (c == q.name || c == q.name + "_dot") return true;
     for (const auto& u : m_.controls)
       if (c == u.name) return true;
+    return false;
+  }
+
+  // Trajectory columns an experiment may plot.
+  bool is_column(const std::string& c) const {
+    if (c == "time" || c == "energy" || c == "contact_force" || is_state_variable(c)) return true;
     for (const auto& o : m_.outputs)
       if (c == o.name) return true;
     return false;
@@ -789,10 +786,7 @@ class reader {
         } else if (key == "initial") {
           if (!value->is_table()) fail(line, item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
           for (const auto& [name, v] : in_file_order(*value)) {
-            bool known = false;
-            for (const auto& q : m_.coordinates) known = known || name == q.name || name == q.name + "_dot";
-            for (const auto& u : m_.controls) known = known || name == u.name;
-            if (!known) fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
+            if (!is_state_variable(name)) fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
             x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
           }
         } else if (key == "plots") {
@@ -862,6 +856,13 @@ class reader {
 }  // namespace
 
 bool is_reserved_name(const std::string& name) { return reserved_names().count(name) > 0; }
+
+bool is_identifier(const std::string& s) {
+  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
+  });
+}
 
 model parse_model(const std::string& text, const std::string& file) {
   return reader(file).read(text);

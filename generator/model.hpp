@@ -165,4 +165,7 @@ model parse_model(const std::string& text, const std::string& file);
 // Names a model may not use for its own items (functions, constants, generated-code names).
 bool is_reserved_name(const std::string& name);
 
+// Letters, digits and '_', not starting with a digit.
+bool is_identifier(const std::string& s);
+
 }  // namespace elgen

@@ -384,6 +384,15 @@ void checks_section(std::ostream& o, const model& m, const derivation& d, const 
 
 // ---- experiments ------------------------------------------------------------------------
 
+// What a run of an experiment left: files, the simulator's report, figures and the event log.
+struct experiment_output {
+  std::string trajectory_csv, events_csv;  // file names relative to the worksheet
+  std::string run_summary;                 // the simulator's report line
+  std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
+  csv_table event_log;                     // read once: the figures' markers and the table
+  std::string problem;                     // non-empty: not run, and why
+};
+
 std::string gnuplot_string(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
@@ -468,7 +477,8 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
                   "): " + (report.empty() ? "no message" : report);
     return out;
   }
-  const csv_table events = out.events_csv.empty() ? csv_table{} : read_csv(dir / out.events_csv);
+  if (!out.events_csv.empty()) out.event_log = read_csv(dir / out.events_csv);
+  const csv_table& events = out.event_log;
   for (std::size_t k = 0; k < x.plots.size(); ++k) {
     const plot& p = x.plots[k];
     const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
@@ -500,8 +510,7 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   return out;
 }
 
-void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r,
-                        const fs::path& dir) {
+void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r) {
   o << "### " << (x.title.empty() ? "Experiment " + x.name : x.title) << "\n\n";
   std::map<std::string, double> values;
   for (const auto& p : m.parameters) values[p.name] = p.value;
@@ -532,7 +541,7 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   o << ".\n\n";
   for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
   if (r.events_csv.empty()) return;
-  const csv_table log = read_csv(dir / r.events_csv);
+  const csv_table& log = r.event_log;
   if (log.rows.empty()) {
     o << "No event fired.\n\n";
     return;
@@ -589,7 +598,7 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
       r = run_experiment(m, x, options, result.figures);
     }
     if (!r.problem.empty() && options.run_experiments) result.problems.push_back("experiment '" + x.name + "': " + r.problem);
-    experiment_section(o, m, x, r, dir);
+    experiment_section(o, m, x, r);
   }
   std::string text = o.str();
   while (text.size() > 1 && text[text.size() - 1] == '\n' && text[text.size() - 2] == '\n') text.pop_back();

@@ -32,14 +32,6 @@ struct worksheet_result {
 worksheet_result write_worksheet(const model& m, const derivation& d, const events_derivation& e,
                                  const std::vector<check_result>& checks, const worksheet_options& options);
 
-// The Markdown alone, for the given experiment outputs (used by write_worksheet).
-struct experiment_output {
-  std::string trajectory_csv, events_csv;  // file names relative to the worksheet
-  std::string run_summary;                 // the simulator's report line
-  std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
-  std::string problem;                     // non-empty: not run, and why
-};
-
 // Words quoted for /bin/sh and joined by spaces.
 std::string shell_words(const std::vector<std::string>& words);
 
