@@ -2,6 +2,7 @@ add_library(elgen_core STATIC
   expression.cpp
   model.cpp
   euler_lagrange.cpp
+  polynomial.cpp
   canonical.cpp
   cse.cpp
   printer.cpp

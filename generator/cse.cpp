@@ -1,5 +1,6 @@
 #include "cse.hpp"
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -111,58 +112,111 @@ class sum_factorer {
     return s;
   }
 
-  // A term with its factors (base -> exponent), kept up to date as factors go out.
+  // A term of a sum being factored: the factors with positive integer exponents, as indices into
+  // the sum's atoms (sorted by index) with their exponents, and the rest (the numeric
+  // coefficient and any other factor, x^(-1) or sqrt(x)). Factors going out only change the
+  // exponents; GiNaC builds a term again at the leaves only.
   struct entry {
-    GiNaC::ex term;
-    factor_powers factors;
+    GiNaC::ex rest;
+    std::vector<std::pair<std::size_t, long>> factors;
+  };
+
+  // The atoms (factor bases) of the sum being factored, with their canonical keys, computed once.
+  struct atoms {
+    std::vector<GiNaC::ex> base;
+    std::vector<const std::string*> key;
+    std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less> index;
+    std::size_t of(const GiNaC::ex& b) {
+      const auto [it, added] = index.emplace(b, base.size());
+      if (added) base.push_back(b), key.push_back(nullptr);
+      return it->second;
+    }
   };
 
   GiNaC::ex horner(const std::vector<GiNaC::ex>& terms, int depth) {
+    atoms a;
     std::vector<entry> entries;
     entries.reserve(terms.size());
-    for (const auto& t : terms) entries.push_back({t, factors_of(t)});
-    return horner(std::move(entries), depth);
+    for (const auto& t : terms) {
+      entry e{1, {}};
+      auto add = [&](const GiNaC::ex& f) {
+        if (GiNaC::is_a<GiNaC::power>(f)) {
+          const GiNaC::ex x = f.op(1);
+          if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
+            e.factors.emplace_back(a.of(f.op(0)), GiNaC::ex_to<GiNaC::numeric>(x).to_long());
+          else
+            e.rest *= f;
+        } else if (GiNaC::is_a<GiNaC::numeric>(f)) {
+          e.rest *= f;
+        } else {
+          e.factors.emplace_back(a.of(f), 1);
+        }
+      };
+      if (GiNaC::is_a<GiNaC::mul>(t))
+        for (std::size_t i = 0; i < t.nops(); ++i) add(t.op(i));
+      else
+        add(t);
+      std::sort(e.factors.begin(), e.factors.end());
+      // GiNaC merges equal bases in a product; should one appear twice, its exponents add up.
+      std::vector<std::pair<std::size_t, long>> merged;
+      for (const auto& f : e.factors)
+        if (!merged.empty() && merged.back().first == f.first)
+          merged.back().second += f.second;
+        else
+          merged.push_back(f);
+      e.factors = std::move(merged);
+      entries.push_back(std::move(e));
+    }
+    return horner(a, std::move(entries), depth);
   }
 
-  GiNaC::ex plain_sum(const std::vector<entry>& entries) {
+  GiNaC::ex term(const atoms& a, const entry& e) {
+    GiNaC::exvector f{e.rest};
+    for (const auto& [i, power] : e.factors) f.push_back(GiNaC::pow(a.base[i], power));
+    return GiNaC::mul(f);
+  }
+
+  GiNaC::ex plain_sum(const atoms& a, const std::vector<entry>& entries) {
     GiNaC::exvector terms;
-    for (const auto& e : entries) terms.push_back(factored(e.term));
+    for (const auto& e : entries) terms.push_back(factored(term(a, e)));
     return GiNaC::add(terms);
   }
 
-  GiNaC::ex horner(std::vector<entry> entries, int depth) {
-    if (entries.size() < 2 || depth > 64) return plain_sum(entries);
-    ex_count count;
+  const std::string& key(atoms& a, std::size_t i) {
+    if (!a.key[i]) a.key[i] = &order_.key(a.base[i]);
+    return *a.key[i];
+  }
+
+  GiNaC::ex horner(atoms& a, std::vector<entry> entries, int depth) {
+    if (entries.size() < 2 || depth > 64) return plain_sum(a, entries);
+    std::vector<std::size_t> count(a.base.size(), 0);
     for (const auto& e : entries)
-      for (const auto& [base, power] : e.factors) ++count[base];
-    const GiNaC::ex* best = nullptr;
-    std::size_t best_count = 1;
-    for (const auto& [base, n] : count) {
+      for (const auto& f : e.factors) ++count[f.first];
+    std::size_t best = a.base.size(), best_count = 1;
+    for (std::size_t i = 0; i < count.size(); ++i) {
+      const std::size_t n = count[i];
       if (n < 2 || n < best_count) continue;
-      if (n > best_count || !best || order_.key(base) < order_.key(*best)) {
-        best = &base;
+      if (n > best_count || best == a.base.size() || key(a, i) < key(a, best)) {
+        best = i;
         best_count = n;
       }
     }
-    if (!best) return plain_sum(entries);
-    const GiNaC::ex base = *best;
+    if (best == a.base.size()) return plain_sum(a, entries);
     std::vector<entry> with, without;
-    std::vector<GiNaC::ex> with_terms;
     for (auto& e : entries) {
-      const auto it = e.factors.find(base);
-      if (it == e.factors.end()) {
+      const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(best, 0L),
+                                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      if (it == e.factors.end() || it->first != best) {
         without.push_back(std::move(e));
         continue;
       }
-      e.term = e.term / base;
       if (--it->second == 0) e.factors.erase(it);
-      with_terms.push_back(e.term);
       with.push_back(std::move(e));
     }
     // The terms with the factor: a common factor of all of them goes out as well.
-    GiNaC::ex product = factored(base) * factor_out_common(with_terms, depth);
+    GiNaC::ex product = factored(a.base[best]) * factor_out_common(a, std::move(with), depth);
     if (without.empty()) return product;
-    const GiNaC::ex rest = horner(std::move(without), depth + 1);
+    const GiNaC::ex rest = horner(a, std::move(without), depth + 1);
     // product + rest: when every term shares a factor (a named sum, typically), it goes out.
     const GiNaC::ex total = product + rest;
     if (!GiNaC::is_a<GiNaC::add>(total)) return total;
@@ -177,17 +231,41 @@ class sum_factorer {
   }
 
   // Σ terms as F * Σ (terms / F) with F the factors every term has, the inner sum named.
-  GiNaC::ex factor_out_common(const std::vector<GiNaC::ex>& terms, int depth) {
-    if (terms.size() < 2) return plain_sum(terms);
-    const factor_powers common = common_factors(terms);
-    GiNaC::ex factor = 1, outside = 1;
-    for (const auto& [base, power] : common) {
-      factor *= GiNaC::pow(base, power);
-      outside *= GiNaC::pow(factored(base), power);
+  GiNaC::ex factor_out_common(atoms& a, std::vector<entry> entries, int depth) {
+    if (entries.size() < 2) return plain_sum(a, entries);
+    std::vector<std::pair<std::size_t, long>> common = entries.front().factors;
+    for (std::size_t k = 1; k < entries.size() && !common.empty(); ++k) {
+      const auto& f = entries[k].factors;
+      std::vector<std::pair<std::size_t, long>> both;
+      auto i = common.begin();
+      auto j = f.begin();
+      while (i != common.end() && j != f.end()) {
+        if (i->first < j->first) {
+          ++i;
+        } else if (j->first < i->first) {
+          ++j;
+        } else {
+          both.emplace_back(i->first, std::min(i->second, j->second));
+          ++i, ++j;
+        }
+      }
+      common = std::move(both);
     }
-    std::vector<GiNaC::ex> rest;
-    for (const auto& t : terms) rest.push_back(t / factor);
-    return outside * named(horner(rest, depth + 1));
+    // Factors in canonical order, as common_factors' map keeps them: the order factored() meets
+    // them decides the numbering of named sums.
+    std::sort(common.begin(), common.end(), [&](const auto& x, const auto& y) {
+      return GiNaC::ex_is_less()(a.base[x.first], a.base[y.first]);
+    });
+    GiNaC::ex outside = 1;
+    for (const auto& [i, power] : common) outside *= GiNaC::pow(factored(a.base[i]), power);
+    for (auto& e : entries) {
+      for (const auto& [i, power] : common) {
+        const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(i, 0L),
+                                         [](const auto& x, const auto& y) { return x.first < y.first; });
+        if ((it->second -= power) == 0) e.factors.erase(it);
+      }
+    }
+    return outside * named(horner(a, std::move(entries), depth + 1));
   }
 
   canonical_order& order_;

@@ -11,6 +11,7 @@
 #include "canonical.hpp"
 #include "expression.hpp"
 #include "model_error.hpp"
+#include "polynomial.hpp"
 
 namespace elgen {
 
@@ -48,35 +49,17 @@ GiNaC::exmap initial_point(const model& m) {
   return point;
 }
 
-namespace {
-
-// cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2), everywhere: after expansion the result
-// is the unique polynomial in sin and cos with cos of degree at most one.
-struct reduce_cosine_powers : GiNaC::map_function {
-  bool changed = false;
-  GiNaC::ex operator()(const GiNaC::ex& e) override {
-    if (GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::numeric>(e)) return e;
-    if (GiNaC::is_a<GiNaC::power>(e) && GiNaC::is_a<GiNaC::numeric>(e.op(1)) &&
-        GiNaC::ex_to<GiNaC::numeric>(e.op(1)).is_pos_integer() && GiNaC::is_a<GiNaC::function>(e.op(0)) &&
-        GiNaC::ex_to<GiNaC::function>(e.op(0)).get_name() == "cos") {
-      const int n = GiNaC::ex_to<GiNaC::numeric>(e.op(1)).to_int();
-      const GiNaC::ex arg = e.op(0).op(0).map(*this);
-      changed = true;
-      return GiNaC::pow(GiNaC::cos(arg), n % 2) * GiNaC::pow(1 - GiNaC::pow(GiNaC::sin(arg), 2), n / 2);
-    }
-    return e.map(*this);
-  }
-};
-
-}  // namespace
-
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
-  const GiNaC::ex expanded = GiNaC::expand(e);
-  reduce_cosine_powers reduce;
-  const GiNaC::ex reduced = reduce(expanded);
-  if (!reduce.changed) return expanded;  // no power of a cosine: nothing to rewrite
-  const GiNaC::ex rewritten = GiNaC::expand(reduced);
-  return expression_size(rewritten) <= expression_size(expanded) ? rewritten : expanded;
+  if (GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::numeric>(e)) return e;
+  // Expanded as a polynomial in its atoms; cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2)
+  // everywhere gives the unique polynomial in sin and cos with cos of degree at most one, kept
+  // when it is no larger.
+  polynomial_ring ring;
+  const polynomial expanded = ring.from_ex(e);
+  bool changed = false;
+  const polynomial reduced = ring.reduce_cosine_powers(expanded, changed);
+  if (!changed) return ring.to_ex(expanded);  // no power of a cosine: nothing to rewrite
+  return ring.to_ex(ring.size(reduced) <= ring.size(expanded) ? reduced : expanded);
 }
 
 namespace {
@@ -156,122 +139,141 @@ derivation derive(const model& m, const derive_options& options) {
   const std::size_t n = m.n();
   const GiNaC::exmap still = constant_controls(m);
   const bool bodies = m.form == lagrangian_form::bodies;
+  // Every expression of the derivation is an expanded polynomial in its atoms (sin q, cos q,
+  // q_dot, parameters, ...): derivatives by the Leibniz rule on atoms, products by monomials.
+  // GiNaC builds only the results.
+  polynomial_ring ring;
+  std::vector<atom_rule> by_q, by_q_dot;
+  for (const auto& c : m.coordinates) {
+    const GiNaC::ex q = c.q, q_dot = c.q_dot;
+    by_q.emplace_back([q](const GiNaC::ex& a) { return a.diff(GiNaC::ex_to<GiNaC::symbol>(q)); });
+    by_q_dot.emplace_back([q_dot](const GiNaC::ex& a) { return a.diff(GiNaC::ex_to<GiNaC::symbol>(q_dot)); });
+  }
+  atom_rule by_t([&m](const GiNaC::ex& a) { return total_time_derivative(m, a); });
+  atom_rule hold_controls([&still](const GiNaC::ex& a) { return still.empty() ? a : a.subs(still); });
+  const auto held = [&](const polynomial& p) { return still.empty() ? p : ring.substitute(p, hold_controls); };
+  const auto simplified = [&](const polynomial& p) { return ring.to_ex(ring.simplified(p)); };
+
   // The expanded L is shown (steps) and differentiated (L given as an expression); point-mass
   // models get their equations from the positions instead.
-  d.lagrangian = options.steps || !bodies ? simplify_trigonometry(m.lagrangian) : m.lagrangian;
-  const GiNaC::ex& L = d.lagrangian;
+  const polynomial L = ring.from_ex(m.lagrangian);
+  d.lagrangian = options.steps || !bodies ? simplified(L) : m.lagrangian;
 
   // The Euler-Lagrange residual d/dt dL/dq_dot - dL/dq + dD/dq_dot - Q with the controls' rates
   // kept, and the momenta. For point masses, T = sum m |r_dot|^2 / 2 gives
   //   d/dt dT/dq_dot_k - dT/dq_k = sum m (dr/dq_k) . r_ddot,   dT/dq_dot_k = sum m (dr/dq_k) . r_dot
   // (Lagrange's form of Newton's law), far smaller intermediate expressions than expanding T.
-  std::vector<GiNaC::ex> residual_moving(n), momenta(n);
-  std::vector<GiNaC::ex> ddt_p(n), dL_dq(n);  // the steps, when L itself is differentiated
+  std::vector<polynomial> residual_moving(n), momenta(n);
+  std::vector<polynomial> ddt_p(n), dL_dq(n);  // the steps, when L itself is differentiated
   if (bodies) {
-    const GiNaC::ex rest = -m.potential;  // L = T + rest
+    const polynomial rest = ring.from_ex(-m.potential);  // L = T + rest
     for (std::size_t k = 0; k < n; ++k) {
-      const auto& c = m.coordinates[k];
-      residual_moving[k] = total_time_derivative(m, rest.diff(c.q_dot)) - rest.diff(c.q);
-      momenta[k] = rest.diff(c.q_dot);
+      momenta[k] = ring.derivative(rest, by_q_dot[k]);
+      residual_moving[k] = ring.derivative(momenta[k], by_t);
+      ring.add_to(residual_moving[k], ring.derivative(rest, by_q[k]), -1);
     }
     for (const auto& b : m.bodies) {
-      std::vector<GiNaC::ex> velocity, acceleration;
+      const polynomial mass = ring.from_ex(b.mass);
+      std::vector<polynomial> position, velocity, acceleration;
       for (const auto& x : b.position) {
-        velocity.push_back(total_time_derivative(m, x));
-        acceleration.push_back(total_time_derivative(m, velocity.back()));
+        position.push_back(ring.from_ex(x));
+        velocity.push_back(ring.derivative(position.back(), by_t));
+        acceleration.push_back(ring.derivative(velocity.back(), by_t));
       }
       for (std::size_t k = 0; k < n; ++k) {
-        GiNaC::ex along_a = 0, along_v = 0;
-        for (std::size_t i = 0; i < b.position.size(); ++i) {
-          const GiNaC::ex J = b.position[i].diff(m.coordinates[k].q);
-          if (J.is_zero()) continue;
-          along_a += J * acceleration[i];
-          along_v += J * velocity[i];
+        polynomial along_a, along_v;
+        for (std::size_t i = 0; i < position.size(); ++i) {
+          const polynomial J = ring.derivative(position[i], by_q[k]);
+          if (J.empty()) continue;
+          ring.add_to(along_a, ring.multiply(J, acceleration[i]));
+          ring.add_to(along_v, ring.multiply(J, velocity[i]));
         }
-        residual_moving[k] += b.mass * along_a;
-        momenta[k] += b.mass * along_v;
+        ring.add_to(residual_moving[k], ring.multiply(mass, along_a));
+        ring.add_to(momenta[k], ring.multiply(mass, along_v));
       }
     }
   } else {
     for (std::size_t k = 0; k < n; ++k) {
-      const auto& c = m.coordinates[k];
-      momenta[k] = L.diff(c.q_dot);
-      ddt_p[k] = total_time_derivative(m, momenta[k]);
-      dL_dq[k] = L.diff(c.q);
-      residual_moving[k] = ddt_p[k] - dL_dq[k];
+      momenta[k] = ring.derivative(L, by_q_dot[k]);
+      ddt_p[k] = ring.derivative(momenta[k], by_t);
+      dL_dq[k] = ring.derivative(L, by_q[k]);
+      residual_moving[k] = ddt_p[k];
+      ring.add_to(residual_moving[k], dL_dq[k], -1);
     }
   }
+  const polynomial D = ring.from_ex(m.dissipation);
+  std::vector<polynomial> residual(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const auto& c = m.coordinates[k];
-    residual_moving[k] += m.dissipation.diff(c.q_dot) - m.generalized_forces[k];
-    d.residual.push_back(simplify_trigonometry(residual_moving[k].subs(still)));
-    d.momenta.push_back(simplify_trigonometry(momenta[k].subs(still)));
+    ring.add_to(residual_moving[k], ring.derivative(D, by_q_dot[k]));
+    ring.add_to(residual_moving[k], ring.from_ex(m.generalized_forces[k]), -1);
+    residual[k] = ring.simplified(held(residual_moving[k]));
+    d.residual.push_back(ring.to_ex(residual[k]));
+    d.momenta.push_back(simplified(held(momenta[k])));
   }
   // The steps, for display: every one expanded and rewritten, so that polynomials in sin and cos
   // print the same way in every process, whatever grouping the chain rule left.
   if (options.steps)
     for (std::size_t k = 0; k < n; ++k) {
-      const auto& c = m.coordinates[k];
       if (bodies) {  // the residual came from the positions: the steps of L are extra work
-        ddt_p[k] = total_time_derivative(m, L.diff(c.q_dot));
-        dL_dq[k] = L.diff(c.q);
+        ddt_p[k] = ring.derivative(ring.derivative(L, by_q_dot[k]), by_t);
+        dL_dq[k] = ring.derivative(L, by_q[k]);
       }
       d.dL_dqdot.push_back(d.momenta[k]);
-      d.ddt_dL_dqdot.push_back(simplify_trigonometry(ddt_p[k].subs(still)));
-      d.dL_dq.push_back(simplify_trigonometry(dL_dq[k].subs(still)));
-      d.dD_dqdot.push_back(simplify_trigonometry(m.dissipation.diff(c.q_dot).subs(still)));
+      d.ddt_dL_dqdot.push_back(simplified(held(ddt_p[k])));
+      d.dL_dq.push_back(simplified(held(dL_dq[k])));
+      d.dD_dqdot.push_back(simplified(held(ring.derivative(D, by_q_dot[k]))));
     }
   // M_kj is the coefficient of q_ddot_j in residual k (the residual is linear in q_ddot), and
   // f = M q_ddot - residual is the residual at q_ddot = 0 with its sign changed: exact.
-  // One pass over the terms of each (expanded) residual sorts them by the q_ddot they contain.
-  std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less> acceleration_index;
-  for (std::size_t j = 0; j < n; ++j) acceleration_index[m.coordinates[j].q_ddot] = j;
-  auto acceleration_of = [&](const GiNaC::ex& term) -> long {
-    if (GiNaC::is_a<GiNaC::symbol>(term)) {
-      const auto it = acceleration_index.find(term);
-      return it == acceleration_index.end() ? -1 : static_cast<long>(it->second);
+  // One pass over the monomials of each residual sorts them by the q_ddot they contain.
+  std::map<std::uint32_t, std::size_t> acceleration_index;
+  for (std::size_t j = 0; j < n; ++j)
+    if (const auto a = ring.find(m.coordinates[j].q_ddot)) acceleration_index[*a] = j;
+  // The index of the q_ddot in m (n for none); m removed from it.
+  auto split = [&](monomial& mono) -> std::size_t {
+    std::size_t found = n;
+    for (auto it = mono.begin(); it != mono.end(); ++it) {
+      const auto a = acceleration_index.find(it->first);
+      if (a == acceleration_index.end()) continue;
+      if (found != n || it->second != 1) throw std::logic_error("residual not linear in q_ddot");
+      found = a->second;
+      mono.erase(it);
+      break;
     }
-    if (GiNaC::is_a<GiNaC::mul>(term))
-      for (std::size_t i = 0; i < term.nops(); ++i) {
-        const auto it = acceleration_index.find(term.op(i));
-        if (it != acceleration_index.end()) return static_cast<long>(it->second);
-      }
-    return -1;
+    for (const auto& f : mono)
+      if (acceleration_index.count(f.first)) throw std::logic_error("residual not linear in q_ddot");
+    return found;
   };
-  GiNaC::exmap no_acceleration;
-  for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
   d.mass_matrix = GiNaC::matrix(n, n);
   for (std::size_t k = 0; k < n; ++k) {
-    const GiNaC::ex& r = d.residual[k];
-    const bool linear_terms = GiNaC::is_a<GiNaC::add>(r);
-    std::vector<GiNaC::exvector> row(n);
-    GiNaC::exvector rest;
-    for (std::size_t i = 0; i < (linear_terms ? r.nops() : 1); ++i) {
-      const GiNaC::ex term = linear_terms ? r.op(i) : r;
-      const long j = acceleration_of(term);
-      if (j < 0) {
-        rest.push_back(term);
-      } else {
-        const GiNaC::ex& a = m.coordinates[static_cast<std::size_t>(j)].q_ddot;
-        row[static_cast<std::size_t>(j)].push_back(term / a);
-      }
+    std::vector<polynomial> row(n + 1);
+    for (const auto& [mono, c] : residual[k]) {
+      monomial rest = mono;
+      const std::size_t j = split(rest);
+      row[j].emplace(std::move(rest), j == n ? GiNaC::numeric(-c) : c);
     }
-    for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplify_trigonometry(GiNaC::add(row[j]));
-    const GiNaC::ex f = -GiNaC::add(rest);
-    // Terms not linear in a single q_ddot (never for an Euler-Lagrange residual) would break the
-    // split; check it.
-    for (const auto& c : m.coordinates)
-      if (f.has(c.q_ddot)) throw std::logic_error("residual not linear in q_ddot");
-    d.forcing.push_back(simplify_trigonometry(f));
+    for (std::size_t j = 0; j < n; ++j) d.mass_matrix(k, j) = simplified(row[j]);
+    d.forcing.push_back(simplified(row[n]));
   }
   // With moving controls (finite-time moves) the u_dot and u_ddot terms stay.
-  for (std::size_t k = 0; k < n; ++k)
-    d.forcing_moving.push_back(m.controls.empty() ? d.forcing[k]
-                                                  : simplify_trigonometry(-residual_moving[k].subs(no_acceleration)));
+  for (std::size_t k = 0; k < n; ++k) {
+    if (m.controls.empty()) {
+      d.forcing_moving.push_back(d.forcing[k]);
+      continue;
+    }
+    polynomial f;
+    for (const auto& [mono, c] : residual_moving[k]) {
+      monomial rest = mono;
+      if (split(rest) == n) f.emplace(mono, -c);
+    }
+    d.forcing_moving.push_back(simplified(f));
+  }
 
-  GiNaC::ex E = -m.lagrangian;
-  for (std::size_t k = 0; k < n; ++k) E += m.coordinates[k].q_dot * momenta[k];
-  d.energy = simplify_trigonometry(E.subs(still));
+  polynomial E;
+  ring.add_to(E, L, -1);
+  for (std::size_t k = 0; k < n; ++k)
+    ring.add_to(E, ring.multiply(ring.from_ex(m.coordinates[k].q_dot), momenta[k]));
+  d.energy = simplified(held(E));
 
   // Cyclic: dL/dq_k vanishes identically (and no force or dissipation acts on q_k). A value at
   // an arbitrary point that is not zero settles "not cyclic" without expanding dL/dq_k.
@@ -289,7 +291,13 @@ derivation derive(const model& m, const derive_options& options) {
     const auto& c = m.coordinates[k];
     if (!m.generalized_forces[k].is_zero() || !m.dissipation.diff(c.q_dot).is_zero()) continue;
     // L independent of q_k leaves every residual independent of it: one that is not settles it.
-    if (std::any_of(d.residual.begin(), d.residual.end(), [&](const GiNaC::ex& r) { return r.has(c.q); })) continue;
+    const auto depends = [&](const polynomial& r) {
+      for (const auto& [mono, coefficient] : r)
+        for (const auto& f : mono)
+          if (ring.atom(f.first).has(c.q)) return true;
+      return false;
+    };
+    if (std::any_of(residual.begin(), residual.end(), depends)) continue;
     const GiNaC::ex dLdq = m.lagrangian.diff(c.q).subs(still);
     const GiNaC::ex value = GiNaC::evalf(dLdq.subs(probe));
     if (GiNaC::is_a<GiNaC::numeric>(value) && !value.is_zero()) continue;
