@@ -277,9 +277,7 @@ class sum_factorer {
 
 class eliminator {
  public:
-  explicit eliminator(std::string prefix) : prefix_(std::move(prefix)) {}
-
-  canonical_order& order() { return order_; }
+  eliminator(std::string prefix, canonical_order& order) : prefix_(std::move(prefix)), order_(order) {}
 
   void count(const GiNaC::ex& e) {
     if (is_atom(e)) return;
@@ -352,7 +350,7 @@ class eliminator {
   }
 
   std::string prefix_;
-  canonical_order order_;
+  canonical_order& order_;
   ex_count counts_;
   std::map<GiNaC::ex, bool, GiNaC::ex_is_less> must_name_;
   std::map<GiNaC::ex, GiNaC::ex, GiNaC::ex_is_less> named_;  // node -> ±temporary
@@ -384,9 +382,12 @@ void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>&
 
 cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
                                            const std::string& prefix, factoring_cache* cache) {
-  eliminator el(prefix);
+  // With a cache, the canonical keys computed for one call serve the next ones too.
+  canonical_order own_order;
+  canonical_order& order = cache ? cache->state_->order : own_order;
+  eliminator el(prefix, order);
   std::unique_ptr<sum_factorer> own;
-  if (!cache) own = std::make_unique<sum_factorer>(el.order(), prefix + "f");
+  if (!cache) own = std::make_unique<sum_factorer>(order, prefix + "f");
   sum_factorer& factor = cache ? cache->state_->factorer : *own;
   std::vector<GiNaC::ex> factored;
   factored.reserve(expressions.size());

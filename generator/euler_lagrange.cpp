@@ -106,18 +106,12 @@ GiNaC::ex canonical_fraction(const GiNaC::ex& fraction) {
   return simplify_trigonometry(nd.op(0)) / simplify_trigonometry(nd.op(1));
 }
 
-
-}  // namespace
-
-std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
+// Cramer's rule through GiNaC, for entries that are not polynomials (negative powers): each
+// x_k = det_k / det through normal() unless the determinants turn out polynomial after all.
+std::optional<std::vector<GiNaC::ex>> solve_rational(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
   const std::size_t n = M.rows();
-  if (n > 3) return std::nullopt;
   const GiNaC::ex det = simplify_trigonometry(M.determinant(GiNaC::determinant_algo::laplace));
   if (GiNaC::normal(det).is_zero()) return std::nullopt;  // singular everywhere
-  // With entries polynomial in the coordinates' sines and cosines (expanded), det_k / det needs
-  // no polynomial gcd (which costs most of a derivation): the monomial and integer content
-  // common to numerator and denominator is cancelled, which is what the gcd finds for
-  // mechanical systems. Anything else (rational entries) goes through normal().
   const auto polynomial = [](const GiNaC::ex& e) {
     const GiNaC::ex nd = GiNaC::numer_denom(e);
     return nd.op(1).is_equal(1) || GiNaC::is_a<GiNaC::numeric>(nd.op(1));
@@ -130,6 +124,134 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
     for (std::size_t i = 0; i < n; ++i) Mk(i, k) = b[i];
     const GiNaC::ex num = simplify_trigonometry(Mk.determinant(GiNaC::determinant_algo::laplace));
     x[k] = plain ? cancel_content(num, det) : canonical_fraction(GiNaC::normal(num / det));
+  }
+  return x;
+}
+
+// The integer content of a polynomial as GiNaC::ex::integer_content computes it: the gcd of the
+// coefficients' numerators over the lcm of their denominators.
+GiNaC::numeric integer_content(const polynomial& p) {
+  GiNaC::numeric c = 0, l = 1;
+  for (const auto& [mono, coefficient] : p) {
+    c = GiNaC::gcd(coefficient.numer(), c);
+    l = GiNaC::lcm(coefficient.denom(), l);
+  }
+  return c / l;
+}
+
+// The factors (positive exponents) every monomial of p has, with their least exponents.
+monomial common_monomial(const polynomial& p) {
+  bool first = true;
+  monomial common;
+  for (const auto& [mono, coefficient] : p) {
+    monomial positive;
+    for (const auto& f : mono)
+      if (f.second > 0) positive.push_back(f);
+    if (first) {
+      common = std::move(positive);
+      first = false;
+      continue;
+    }
+    monomial both;
+    std::size_t i = 0, j = 0;
+    while (i < common.size() && j < positive.size()) {
+      if (common[i].first < positive[j].first) {
+        ++i;
+      } else if (positive[j].first < common[i].first) {
+        ++j;
+      } else {
+        both.emplace_back(common[i].first, std::min(common[i].second, positive[j].second));
+        ++i, ++j;
+      }
+    }
+    common = std::move(both);
+    if (common.empty()) break;
+  }
+  return common;
+}
+
+// p / (c x^common), term by term.
+polynomial divide(const polynomial& p, const monomial& common, const GiNaC::numeric& c) {
+  polynomial out;
+  for (const auto& [mono, coefficient] : p) {
+    monomial m;
+    std::size_t j = 0;
+    for (const auto& f : mono) {
+      while (j < common.size() && common[j].first < f.first) ++j;
+      const std::int32_t e = j < common.size() && common[j].first == f.first ? f.second - common[j].second : f.second;
+      if (e != 0) m.emplace_back(f.first, e);
+    }
+    out.emplace(std::move(m), coefficient / c);
+  }
+  return out;
+}
+
+bool has_negative_powers(const polynomial& p) {
+  for (const auto& [mono, coefficient] : p)
+    for (const auto& f : mono)
+      if (f.second < 0) return true;
+  return false;
+}
+
+}  // namespace
+
+std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
+  const std::size_t n = M.rows();
+  if (n > 3) return std::nullopt;
+  // With entries polynomial in the coordinates' sines and cosines, det_k / det needs no
+  // polynomial gcd (which costs most of a derivation): the monomial and integer content common
+  // to numerator and denominator is cancelled, which is what the gcd finds for mechanical
+  // systems. All of it on polynomials; anything else (rational entries) goes through GiNaC.
+  polynomial_ring ring;
+  std::vector<polynomial> A(n * n), rhs(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    rhs[i] = ring.from_ex(b[i]);
+    if (has_negative_powers(rhs[i])) return solve_rational(M, b);
+    for (std::size_t j = 0; j < n; ++j) {
+      A[i * n + j] = ring.from_ex(M(i, j));
+      if (has_negative_powers(A[i * n + j])) return solve_rational(M, b);
+    }
+  }
+  // Laplace expansion along the first row (n <= 3), column k replaced by the right-hand side
+  // when k < n.
+  const auto determinant = [&](std::size_t k) {
+    const auto at = [&](std::size_t i, std::size_t j) -> const polynomial& { return j == k ? rhs[i] : A[i * n + j]; };
+    const auto minor2 = [&](std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
+      polynomial d = ring.multiply(at(r0, c0), at(r1, c1));
+      ring.add_to(d, ring.multiply(at(r0, c1), at(r1, c0)), -1);
+      return d;
+    };
+    if (n == 1) return at(0, 0);
+    if (n == 2) return minor2(0, 1, 0, 1);
+    polynomial d = ring.multiply(at(0, 0), minor2(1, 2, 1, 2));
+    ring.add_to(d, ring.multiply(at(0, 1), minor2(1, 2, 0, 2)), -1);
+    ring.add_to(d, ring.multiply(at(0, 2), minor2(1, 2, 0, 1)));
+    return d;
+  };
+  bool changed = false;
+  const polynomial det = ring.simplified(determinant(n));
+  if (ring.reduce_cosine_powers(det, changed).empty()) return std::nullopt;  // singular everywhere
+  const monomial det_common = common_monomial(det);
+  const GiNaC::numeric det_content = integer_content(det);
+  std::vector<GiNaC::ex> x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const polynomial num = ring.simplified(determinant(k));
+    if (num.empty()) {
+      x[k] = 0;
+      continue;
+    }
+    // The common monomial of numerator and denominator, and their integer contents' gcd.
+    monomial common;
+    const monomial num_common = common_monomial(num);
+    std::size_t j = 0;
+    for (const auto& f : num_common) {
+      while (j < det_common.size() && det_common[j].first < f.first) ++j;
+      if (j < det_common.size() && det_common[j].first == f.first)
+        common.emplace_back(f.first, std::min(f.second, det_common[j].second));
+    }
+    const GiNaC::numeric content = GiNaC::gcd(integer_content(num), det_content);
+    x[k] = ring.to_ex(ring.simplified(divide(num, common, content))) /
+           ring.to_ex(ring.simplified(divide(det, common, content)));
   }
   return x;
 }
