@@ -54,10 +54,10 @@ struct damped_driven_pendulum {
     const double c = p_[3];
     const double A = p_[4];
     const double w = p_[5];
-    const double s0_ = t*w;
-    const double s1_ = std::cos(s0_);
-    const double s2_ = std::sin(theta);
-    f_[0] = A*s1_ - c*theta_dot - g*l*m*s2_;
+    const double s0_ = std::sin(theta);
+    const double s1_ = t*w;
+    const double s2_ = std::cos(s1_);
+    f_[0] = A*s2_ - c*theta_dot - g*l*m*s0_;
   }
 
   // M and f together, sharing their common subexpressions.
@@ -70,11 +70,11 @@ struct damped_driven_pendulum {
     const double c = p_[3];
     const double A = p_[4];
     const double w = p_[5];
-    const double s0_ = t*w;
-    const double s1_ = std::cos(s0_);
-    const double s2_ = std::sin(theta);
+    const double s0_ = std::sin(theta);
+    const double s1_ = t*w;
+    const double s2_ = std::cos(s1_);
     M_[0] = m*l*l;
-    f_[0] = A*s1_ - c*theta_dot - g*l*m*s2_;
+    f_[0] = A*s2_ - c*theta_dot - g*l*m*s0_;
   }
 
   // Forcing while the controls move (finite-time moves), given u_dot and u_ddot.
@@ -87,10 +87,10 @@ struct damped_driven_pendulum {
     const double c = p_[3];
     const double A = p_[4];
     const double w = p_[5];
-    const double s0_ = t*w;
-    const double s1_ = std::cos(s0_);
-    const double s2_ = std::sin(theta);
-    f_[0] = A*s1_ - c*theta_dot - g*l*m*s2_;
+    const double s0_ = std::sin(theta);
+    const double s1_ = t*w;
+    const double s2_ = std::cos(s1_);
+    f_[0] = A*s2_ - c*theta_dot - g*l*m*s0_;
   }
 
   // Accelerations q_ddot = M^-1 f in closed form.
@@ -103,11 +103,11 @@ struct damped_driven_pendulum {
     const double c = p_[3];
     const double A = p_[4];
     const double w = p_[5];
-    const double s0_ = t*w;
-    const double s1_ = std::cos(s0_);
-    const double s2_ = std::sin(theta);
-    const double sf0_ = A*s1_ - c*theta_dot - g*l*m*s2_;
-    q_ddot_[0] = sf0_/(m*l*l);
+    const double s0_ = std::sin(theta);
+    const double s1_ = t*w;
+    const double s2_ = std::cos(s1_);
+    const double sf0_ = -A*s2_ + c*theta_dot + g*l*m*s0_;
+    q_ddot_[0] = -sf0_/(m*l*l);
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -126,8 +126,8 @@ struct damped_driven_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf1_ = g*s0_ - l*theta_dot*theta_dot/2.0;
-    return -l*m*sf1_;
+    const double sf1_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
+    return l*m*sf1_;
   }
 
   // Named outputs, in the order of output_names.

@@ -138,24 +138,24 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
+    const double s1_ = std::sin(theta2);
     const double s2_ = s1_*s1_;
-    const double s3_ = std::sin(theta2);
-    const double s4_ = s3_*s3_;
-    const double sf3_ = s2_*s4_ - 1.0;
-    const double sf4_ = m1 - m2*sf3_;
-    const double sf5_ = s4_ - 1.0;
-    const double s8_ = theta1_dot*theta1_dot;
-    const double s9_ = std::cos(theta1);
-    const double s10_ = theta2_dot*theta2_dot;
-    const double s11_ = std::cos(theta2);
-    const double sf6_ = g*sf5_ + l1*s4_*s8_*s9_ - l2*s10_*s11_;
-    const double sf7_ = g*m1 - m2*sf6_;
-    const double sf8_ = s2_ - 1.0;
-    const double sf9_ = g*sf0_*sf8_ - l1*s8_*s9_*sf0_ + l2*m2*s10_*s11_*s2_;
-    const double s16_ = 1.0/sf4_;
-    q_ddot_[0] = -s16_*s1_*sf7_/l1;
-    q_ddot_[1] = s16_*s3_*sf9_/l2;
+    const double sf3_ = s2_ - 1.0;
+    const double s4_ = theta1_dot*theta1_dot;
+    const double s5_ = std::cos(theta1);
+    const double s6_ = theta2_dot*theta2_dot;
+    const double s7_ = std::cos(theta2);
+    const double sf4_ = g*sf3_ + l1*s2_*s4_*s5_ - l2*s6_*s7_;
+    const double sf5_ = -g*m1 + m2*sf4_;
+    const double s10_ = std::sin(theta1);
+    const double s11_ = s10_*s10_;
+    const double sf6_ = s11_*s2_ - 1.0;
+    const double sf7_ = -m1 + m2*sf6_;
+    const double sf8_ = -m1 - m2 + s11_*sf0_;
+    const double sf9_ = g*sf8_ - l1*s4_*s5_*sf0_ + l2*m2*s11_*s6_*s7_;
+    const double s16_ = 1.0/sf7_;
+    q_ddot_[0] = -s10_*s16_*sf5_/l1;
+    q_ddot_[1] = -s16_*s1_*sf9_/l2;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -188,17 +188,16 @@ struct orthogonal_pendulum {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double sf12_ = l1*theta1_dot/2.0 + l2*s0_*s1_*theta2_dot;
-    const double s3_ = std::cos(theta1);
-    const double s4_ = g*s3_;
-    const double sf13_ = s4_ - sf12_*theta1_dot;
-    const double sf14_ = s4_ - l1*theta1_dot*theta1_dot/2.0;
-    const double sf15_ = m1*sf14_ + m2*sf13_;
-    const double s8_ = std::cos(theta2);
-    const double sf16_ = g*s8_ - l2*theta2_dot*theta2_dot/2.0;
-    return -l1*sf15_ - l2*m2*sf16_;
+    const double sf0_ = m1 + m2;
+    const double sf12_ = m1/2.0 + m2/2.0;
+    const double s2_ = std::sin(theta1);
+    const double s3_ = std::sin(theta2);
+    const double sf13_ = l1*sf12_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
+    const double s5_ = std::cos(theta1);
+    const double sf14_ = -g*s5_*sf0_ + sf13_*theta1_dot;
+    const double s7_ = std::cos(theta2);
+    const double sf15_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
+    return l1*sf14_ - l2*m2*sf15_;
   }
 
   // Named outputs, in the order of output_names.

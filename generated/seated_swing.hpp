@@ -111,11 +111,10 @@ struct seated_swing {
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
-    const double s0_ = std::cos(theta);
-    const double s1_ = theta_dot*theta_dot;
-    const double sf2_ = g*s0_ - l*s1_/2.0;
-    const double sf3_ = l*sf2_ - s1_*a*a/2.0;
-    return -m*sf3_;
+    const double sf2_ = a*a/2.0 + l*l/2.0;
+    const double s1_ = std::cos(theta);
+    const double sf3_ = -g*l*s1_ + sf2_*theta_dot*theta_dot;
+    return m*sf3_;
   }
 
   // Named outputs, in the order of output_names.

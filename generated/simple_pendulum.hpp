@@ -100,8 +100,8 @@ struct simple_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf0_ = g*s0_ - l*theta_dot*theta_dot/2.0;
-    return -l*m*sf0_;
+    const double sf0_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
+    return l*m*sf0_;
   }
 
   // Named outputs, in the order of output_names.

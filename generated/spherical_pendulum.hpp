@@ -59,9 +59,9 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = std::sin(theta);
-    f_[0] = -l*m*s2_*sf0_;
+    f_[0] = l*m*s2_*sf0_;
     f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
 
@@ -74,14 +74,14 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = l*l;
     const double s3_ = std::sin(theta);
     M_[0] = m*s2_;
     M_[1] = 0.0;
     M_[2] = 0.0;
     M_[3] = m*s2_*s3_*s3_;
-    f_[0] = -l*m*s3_*sf0_;
+    f_[0] = l*m*s3_*sf0_;
     f_[1] = -2.0*m*phi_dot*s0_*s2_*s3_*theta_dot;
   }
 
@@ -94,9 +94,9 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = std::sin(theta);
-    f_[0] = -l*m*s2_*sf0_;
+    f_[0] = l*m*s2_*sf0_;
     f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
 
@@ -108,9 +108,9 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double s0_ = std::cos(theta);
-    const double sf0_ = g - l*s0_*phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = std::sin(theta);
-    q_ddot_[0] = -s2_*sf0_/l;
+    q_ddot_[0] = s2_*sf0_/l;
     q_ddot_[1] = -2.0*phi_dot*s0_*theta_dot/s2_;
   }
 
@@ -138,8 +138,8 @@ struct spherical_pendulum {
     const double s0_ = std::sin(theta);
     const double sf1_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
     const double s2_ = std::cos(theta);
-    const double sf2_ = g*s2_ - l*sf1_;
-    return -l*m*sf2_;
+    const double sf2_ = -g*s2_ + l*sf1_;
+    return l*m*sf2_;
   }
 
   // Named outputs, in the order of output_names.

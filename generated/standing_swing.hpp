@@ -103,8 +103,8 @@ struct standing_swing {
     const double m = p_[0];
     const double g = p_[1];
     const double s0_ = std::cos(theta);
-    const double sf1_ = g*s0_ - length*theta_dot*theta_dot/2.0;
-    return -length*m*sf1_;
+    const double sf1_ = -g*s0_ + length*theta_dot*theta_dot/2.0;
+    return length*m*sf1_;
   }
 
   // Named outputs, in the order of output_names.

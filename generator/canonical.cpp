@@ -40,14 +40,96 @@ const std::string& canonical_order::key(const GiNaC::ex& e) {
   return memo_.emplace(e, std::move(k)).first->second;
 }
 
+namespace {
+
+std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
+  // splitmix64 of the combination: order-dependent, well spread.
+  std::uint64_t z = h ^ (v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2));
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t text_hash(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
+  for (const unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+}  // namespace
+
+std::uint64_t canonical_order::hash(const GiNaC::ex& e) {
+  const auto found = hashes_.find(e);
+  if (found != hashes_.end()) return found->second;
+  std::uint64_t h = static_cast<std::uint64_t>(kind_rank(e));
+  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+    h = mix(h, text_hash(GiNaC::ex_to<GiNaC::symbol>(e).get_name()));
+  } else if (GiNaC::is_a<GiNaC::numeric>(e) || GiNaC::is_a<GiNaC::constant>(e) || e.nops() == 0) {
+    h = mix(h, text_hash(key(e)));
+  } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+    // Numeric factors left out: GiNaC writes c*x*(a - b) as -c*x*(b - a) or c*x*(a - b) as
+    // its per-process order has it, and the order must not depend on that.
+    std::vector<std::uint64_t> parts;
+    for (std::size_t i = 0; i < e.nops(); ++i)
+      if (!GiNaC::is_a<GiNaC::numeric>(e.op(i))) parts.push_back(hash(e.op(i)));
+    std::sort(parts.begin(), parts.end());
+    if (parts.size() == 1) {
+      h = parts.front();  // c*x hashes as x
+    } else {
+      for (const std::uint64_t p : parts) h = mix(h, p);
+    }
+  } else if (GiNaC::is_a<GiNaC::add>(e)) {
+    // The same for the sign of a sum: S and -S hash alike. Each term is (the hash of its
+    // magnitude, its coefficient), the coefficients' signs chosen so that the term of least hash
+    // is positive.
+    std::vector<std::pair<std::uint64_t, GiNaC::numeric>> terms;
+    for (std::size_t i = 0; i < e.nops(); ++i) {
+      const GiNaC::ex t = e.op(i);
+      GiNaC::numeric c = 1;
+      if (GiNaC::is_a<GiNaC::numeric>(t))
+        c = GiNaC::ex_to<GiNaC::numeric>(t);
+      else if (GiNaC::is_a<GiNaC::mul>(t) && GiNaC::is_a<GiNaC::numeric>(t.op(t.nops() - 1)))
+        c = GiNaC::ex_to<GiNaC::numeric>(t.op(t.nops() - 1));
+      terms.emplace_back(GiNaC::is_a<GiNaC::numeric>(t) ? 0 : hash(t), c);  // hash(t) ignores c
+    }
+    std::sort(terms.begin(), terms.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    const bool flip = !terms.empty() && terms.front().second.is_negative();
+    for (const auto& [th, c] : terms) h = mix(mix(h, th), hash(flip ? GiNaC::ex(-c) : GiNaC::ex(c)));
+  } else {
+    if (GiNaC::is_a<GiNaC::function>(e)) h = mix(h, text_hash(GiNaC::ex_to<GiNaC::function>(e).get_name()));
+    for (std::size_t i = 0; i < e.nops(); ++i) h = mix(h, hash(e.op(i)));  // powers, arguments: ordered
+  }
+  hashes_.emplace(e, h);
+  return h;
+}
+
+bool canonical_order::less(const GiNaC::ex& a, const GiNaC::ex& b) {
+  if (hashed_) {
+    const std::uint64_t ha = hash(a), hb = hash(b);
+    if (ha != hb) return ha < hb;
+    if (a.is_equal(b)) return false;
+  }
+  return key(a) < key(b);
+}
+
 std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
   std::vector<std::size_t> order(e.nops());
   std::iota(order.begin(), order.end(), 0);
   if (GiNaC::is_a<GiNaC::add>(e) || GiNaC::is_a<GiNaC::mul>(e)) {
-    std::vector<const std::string*> keys;
-    for (std::size_t i = 0; i < e.nops(); ++i) keys.push_back(&key(e.op(i)));
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return *keys[a] < *keys[b]; });
+    if (hashed_) {
+      std::vector<GiNaC::ex> ops;
+      std::vector<std::uint64_t> hashes;
+      for (std::size_t i = 0; i < e.nops(); ++i) ops.push_back(e.op(i)), hashes.push_back(hash(ops.back()));
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (hashes[a] != hashes[b]) return hashes[a] < hashes[b];
+        return !ops[a].is_equal(ops[b]) && key(ops[a]) < key(ops[b]);
+      });
+    } else {
+      std::vector<const std::string*> keys;
+      for (std::size_t i = 0; i < e.nops(); ++i) keys.push_back(&key(e.op(i)));
+      std::stable_sort(order.begin(), order.end(),
+                       [&](std::size_t a, std::size_t b) { return *keys[a] < *keys[b]; });
+    }
   }
   return order;
 }
@@ -64,13 +146,12 @@ GiNaC::numeric coefficient_of(const GiNaC::ex& term) {
 }  // namespace
 
 bool leads_negative(const GiNaC::ex& sum, canonical_order& order) {
-  std::string best;
-  GiNaC::ex first;
+  GiNaC::ex best, first;
   for (std::size_t i = 0; i < sum.nops(); ++i) {
     const GiNaC::ex term = sum.op(i);
-    const std::string& k = order.key(term / coefficient_of(term));
-    if (i == 0 || k < best) {
-      best = k;
+    const GiNaC::ex magnitude = term / coefficient_of(term);
+    if (i == 0 || order.less(magnitude, best)) {
+      best = magnitude;
       first = term;
     }
   }

@@ -6,22 +6,44 @@
 
 #include <ginac/ginac.h>
 
+#include <cstdint>
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace elgen {
 
 class canonical_order {
  public:
+  // By keys (readable: sums lead with their alphabetically first term, for printing), or, with
+  // `hashed`, by a 64-bit hash of the same information with the keys deciding only between
+  // different expressions of equal hash (for code generation, where only determinism matters:
+  // a hash costs a fraction of a key for large expressions).
+  explicit canonical_order(bool hashed = false) : hashed_(hashed) {}
+
   // A string determined by the expression's mathematics and symbol names alone.
   const std::string& key(const GiNaC::ex& e);
+
+  // A hash determined by the same (the same in every process).
+  std::uint64_t hash(const GiNaC::ex& e);
+
+  // The canonical strict order: a before b.
+  bool less(const GiNaC::ex& a, const GiNaC::ex& b);
 
   // The operands of `e` (indices into e.op) in canonical order.
   std::vector<std::size_t> operand_order(const GiNaC::ex& e);
 
  private:
+  struct ex_hash {
+    std::size_t operator()(const GiNaC::ex& e) const noexcept { return e.gethash(); }
+  };
+  struct ex_equal {
+    bool operator()(const GiNaC::ex& a, const GiNaC::ex& b) const { return a.is_equal(b); }
+  };
+  bool hashed_;
   std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> memo_;
+  std::unordered_map<GiNaC::ex, std::uint64_t, ex_hash, ex_equal> hashes_;
 };
 
 // GiNaC chooses the sign of a sum inside a product or power by its internal (per-process)

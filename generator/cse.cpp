@@ -26,7 +26,7 @@ bool is_trivial(const GiNaC::ex& e) {
 using ex_count = std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less>;
 
 // Sums rewritten to need fewer operations: a greedy multivariate Horner scheme (the factor in
-// most terms goes out first, ties by canonical key), then the factors common to every term of
+// most terms goes out first, ties by canonical order), then the factors common to every term of
 // a sum go out too, so a*c*S + b*d*S becomes S*(a*c + b*d).
 // Every sum that ends up inside a product, power or function becomes a named temporary with
 // its canonical sign (leads_negative): GiNaC would otherwise choose the sign and numeric content
@@ -121,14 +121,13 @@ class sum_factorer {
     std::vector<std::pair<std::size_t, long>> factors;
   };
 
-  // The atoms (factor bases) of the sum being factored, with their canonical keys, computed once.
+  // The atoms (factor bases) of the sum being factored.
   struct atoms {
     std::vector<GiNaC::ex> base;
-    std::vector<const std::string*> key;
     std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less> index;
     std::size_t of(const GiNaC::ex& b) {
       const auto [it, added] = index.emplace(b, base.size());
-      if (added) base.push_back(b), key.push_back(nullptr);
+      if (added) base.push_back(b);
       return it->second;
     }
   };
@@ -182,11 +181,6 @@ class sum_factorer {
     return GiNaC::add(terms);
   }
 
-  const std::string& key(atoms& a, std::size_t i) {
-    if (!a.key[i]) a.key[i] = &order_.key(a.base[i]);
-    return *a.key[i];
-  }
-
   GiNaC::ex horner(atoms& a, std::vector<entry> entries, int depth) {
     if (entries.size() < 2 || depth > 64) return plain_sum(a, entries);
     std::vector<std::size_t> count(a.base.size(), 0);
@@ -196,7 +190,7 @@ class sum_factorer {
     for (std::size_t i = 0; i < count.size(); ++i) {
       const std::size_t n = count[i];
       if (n < 2 || n < best_count) continue;
-      if (n > best_count || best == a.base.size() || key(a, i) < key(a, best)) {
+      if (n > best_count || best == a.base.size() || order_.less(a.base[i], a.base[best])) {
         best = i;
         best_count = n;
       }
@@ -251,11 +245,10 @@ class sum_factorer {
       }
       common = std::move(both);
     }
-    // Factors in canonical order, as common_factors' map keeps them: the order factored() meets
-    // them decides the numbering of named sums.
-    std::sort(common.begin(), common.end(), [&](const auto& x, const auto& y) {
-      return GiNaC::ex_is_less()(a.base[x.first], a.base[y.first]);
-    });
+    // Factors in canonical order: the order factored() meets them decides the numbering of
+    // named sums.
+    std::sort(common.begin(), common.end(),
+              [&](const auto& x, const auto& y) { return order_.less(a.base[x.first], a.base[y.first]); });
     GiNaC::ex outside = 1;
     for (const auto& [i, power] : common) outside *= GiNaC::pow(factored(a.base[i]), power);
     for (auto& e : entries) {
@@ -282,7 +275,7 @@ class eliminator {
   void count(const GiNaC::ex& e) {
     if (is_atom(e)) return;
     if (++counts_[e] > 1) return;  // its children were counted on the first visit
-    for (std::size_t i : order_.operand_order(e)) count(e.op(i));
+    for (std::size_t i = 0; i < e.nops(); ++i) count(e.op(i));  // counts need no order
     // The printer writes x^2 as x*x: a compound base must be named.
     if (GiNaC::is_a<GiNaC::power>(e) && !is_atom(e.op(0))) must_name_.insert({e.op(0), true});
     // A function's compound argument is named for readability.
@@ -360,7 +353,7 @@ class eliminator {
 }  // namespace
 
 struct factoring_cache::state {
-  canonical_order order;
+  canonical_order order{true};
   sum_factorer factorer;
   explicit state(const std::string& prefix) : factorer(order, prefix + "f") {}
 };
@@ -383,7 +376,7 @@ void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>&
 cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
                                            const std::string& prefix, factoring_cache* cache) {
   // With a cache, the canonical keys computed for one call serve the next ones too.
-  canonical_order own_order;
+  canonical_order own_order(true);
   canonical_order& order = cache ? cache->state_->order : own_order;
   eliminator el(prefix, order);
   std::unique_ptr<sum_factorer> own;

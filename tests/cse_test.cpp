@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <sstream>
+
+#include "canonical.hpp"
+#include "printer.hpp"
 
 using namespace elgen;
 using GiNaC::ex;
@@ -70,4 +74,36 @@ TEST(cse, atoms_and_trivial_products_are_not_named) {
   GiNaC::realsymbol a("a"), b("b");
   const cse_result r = eliminate_common_subexpressions({a + b, 2 * a, -a, a * b + 3}, "s");
   EXPECT_TRUE(r.temporaries.empty());
+}
+
+TEST(cse, the_sign_ginac_gives_a_sum_in_a_product_changes_nothing) {
+  // GiNaC writes x (a - b) / (c - d) as that or as x (b - a) / (d - c), depending on its
+  // per-process term order; the factored, eliminated code must be the same for both.
+  GiNaC::realsymbol a("a"), b("b"), c("c"), d("d"), x("x");
+  const auto printed = [&](const ex& e) {
+    const cse_result r = eliminate_common_subexpressions({e, GiNaC::expand(e * e)}, "s");
+    std::map<ex, std::string, GiNaC::ex_is_less> spelling{{a, "a"}, {b, "b"}, {c, "c"}, {d, "d"}, {x, "x"}};
+    for (const auto& [sym, value] : r.temporaries) spelling[sym] = sym.get_name();
+    const expression_printer p(dialect::cpp, spelling);
+    std::string s;
+    for (const auto& [sym, value] : r.temporaries) s += sym.get_name() + " = " + p.print(value) + "; ";
+    for (const auto& o : r.outputs) s += p.print(o) + "; ";
+    return s;
+  };
+  const ex one = GiNaC::mul(GiNaC::exvector{x, a - b, GiNaC::pow(c - d, -1)});
+  const ex other = GiNaC::mul(GiNaC::exvector{x, b - a, GiNaC::pow(d - c, -1)});
+  ASSERT_TRUE(GiNaC::normal(one - other).is_zero());
+  EXPECT_EQ(printed(one), printed(other));
+}
+
+TEST(cse, hashed_order_ignores_the_sign_of_sums_and_numeric_factors) {
+  GiNaC::realsymbol a("a"), b("b"), x("x");
+  canonical_order order(true);
+  EXPECT_EQ(order.hash(a - 2 * b), order.hash(2 * b - a));
+  EXPECT_EQ(order.hash(3 * x * (a - b)), order.hash(x * (b - a)));
+  EXPECT_NE(order.hash(a - b), order.hash(a + b));
+  EXPECT_NE(order.hash(GiNaC::sin(a)), order.hash(GiNaC::cos(a)));
+  EXPECT_NE(order.hash(GiNaC::pow(a, b)), order.hash(GiNaC::pow(b, a)));
+  // Different expressions of equal hash are still ordered, by key.
+  EXPECT_TRUE(order.less(a - b, b - a) != order.less(b - a, a - b));
 }
