@@ -453,14 +453,20 @@ derivation derive(const model& m, const derive_options& options) {
 void check_mass_matrix(const model& m, const derivation& d) {
   const std::size_t n = m.n();
   const GiNaC::exmap point = initial_point(m);
+  symbol_values values;
+  for (const auto& [symbol, value] : point) values[symbol] = to_double(value);
   Eigen::MatrixXd M(n, n);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j) {
-      try {
-        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-            to_double(d.mass_matrix(i, j).subs(point));
+      double& entry = M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+      if (const auto v = evaluate(d.mass_matrix(i, j), values)) {
+        entry = *v;
+        continue;
+      }
+      try {  // a function the direct evaluation does not know, or not finite there
+        entry = to_double(d.mass_matrix(i, j).subs(point));
       } catch (const std::exception&) {
-        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = std::nan("");
+        entry = std::nan("");
       }
     }
   const int line = m.lagrangian_line > 0 ? m.lagrangian_line

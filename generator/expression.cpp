@@ -1,6 +1,7 @@
 #include "expression.hpp"
 
 #include <cctype>
+#include <cmath>
 #include <sstream>
 
 namespace elgen {
@@ -132,6 +133,58 @@ double to_double(const GiNaC::ex& value) {
   if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real())
     throw expression_error("is not a real number");
   return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+std::optional<double> evaluate(const GiNaC::ex& e, const symbol_values& values) {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) {
+    const GiNaC::numeric& x = GiNaC::ex_to<GiNaC::numeric>(e);
+    if (!x.is_real()) return std::nullopt;
+    return x.to_double();
+  }
+  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+    const auto it = values.find(e);
+    if (it == values.end()) return std::nullopt;
+    return it->second;
+  }
+  if (GiNaC::is_a<GiNaC::constant>(e)) return GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(e)).to_double();
+  std::vector<double> ops;
+  ops.reserve(e.nops());
+  for (std::size_t i = 0; i < e.nops(); ++i) {
+    const auto v = evaluate(e.op(i), values);
+    if (!v) return std::nullopt;
+    ops.push_back(*v);
+  }
+  double r = 0;
+  if (GiNaC::is_a<GiNaC::add>(e)) {
+    for (const double v : ops) r += v;
+  } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+    r = 1;
+    for (const double v : ops) r *= v;
+  } else if (GiNaC::is_a<GiNaC::power>(e)) {
+    r = std::pow(ops[0], ops[1]);
+  } else if (GiNaC::is_a<GiNaC::function>(e)) {
+    static const std::map<std::string, double (*)(double)> unary = {
+        {"sin", [](double x) { return std::sin(x); }},   {"cos", [](double x) { return std::cos(x); }},
+        {"tan", [](double x) { return std::tan(x); }},   {"exp", [](double x) { return std::exp(x); }},
+        {"log", [](double x) { return std::log(x); }},   {"abs", [](double x) { return std::fabs(x); }},
+        {"asin", [](double x) { return std::asin(x); }}, {"acos", [](double x) { return std::acos(x); }},
+        {"atan", [](double x) { return std::atan(x); }}, {"sinh", [](double x) { return std::sinh(x); }},
+        {"cosh", [](double x) { return std::cosh(x); }}, {"tanh", [](double x) { return std::tanh(x); }},
+    };
+    const std::string& name = GiNaC::ex_to<GiNaC::function>(e).get_name();
+    const auto f = unary.find(name);
+    if (f != unary.end() && ops.size() == 1) {
+      r = f->second(ops[0]);
+    } else if (name == "atan2" && ops.size() == 2) {
+      r = std::atan2(ops[0], ops[1]);
+    } else {
+      return std::nullopt;
+    }
+  } else {
+    return std::nullopt;
+  }
+  if (!std::isfinite(r)) return std::nullopt;
+  return r;
 }
 
 }  // namespace elgen

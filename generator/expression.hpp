@@ -4,6 +4,8 @@
 
 #include <ginac/ginac.h>
 
+#include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -28,5 +30,11 @@ GiNaC::numeric exact_decimal(const std::string& text);
 
 // The numeric value of a constant expression (no symbols left after substitution), or throws.
 double to_double(const GiNaC::ex& value);
+
+// The value of `e` in double precision with the symbols' values given, computed directly on
+// the expression tree (no substitution, no GiNaC objects built); nothing when `e` has a symbol
+// without a value, a function this evaluator does not know or a value that is not real.
+using symbol_values = std::map<GiNaC::ex, double, GiNaC::ex_is_less>;
+std::optional<double> evaluate(const GiNaC::ex& e, const symbol_values& values);
 
 }  // namespace elgen

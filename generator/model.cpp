@@ -343,9 +343,12 @@ class reader {
   }
 
   GiNaC::ex time_derivative_of_position(const GiNaC::ex& r) const {
-    GiNaC::ex d = r.diff(m_.t);
-    for (const auto& c : m_.coordinates) d += r.diff(c.q) * c.q_dot;
-    for (const auto& c : m_.controls) d += r.diff(c.u) * c.u_dot;
+    // Only by the symbols r contains: differentiating by the others builds zeros for nothing.
+    GiNaC::ex d = r.has(m_.t) ? r.diff(m_.t) : GiNaC::ex(0);
+    for (const auto& c : m_.coordinates)
+      if (r.has(c.q)) d += r.diff(c.q) * c.q_dot;
+    for (const auto& c : m_.controls)
+      if (r.has(c.u)) d += r.diff(c.u) * c.u_dot;
     return d;
   }
 

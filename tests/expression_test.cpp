@@ -34,3 +34,28 @@ TEST(parse_expression, uses_only_the_symbols_of_the_table) {
   EXPECT_THAT([&] { parse_expression("  ", table); },
               ThrowsMessage<expression_error>(HasSubstr("empty")));
 }
+
+TEST(evaluate, agrees_with_substitution_and_evalf) {
+  GiNaC::realsymbol x("x"), y("y"), m("m");
+  const GiNaC::exmap point{{x, GiNaC::numeric(7, 10)}, {y, GiNaC::numeric(-3, 2)}, {m, 80}};
+  const symbol_values values{{x, 0.7}, {y, -1.5}, {m, 80.0}};
+  const std::vector<GiNaC::ex> cases = {
+      m * GiNaC::pow(x, 2) * GiNaC::cos(x - y) + GiNaC::sin(y) / 3,
+      GiNaC::sqrt(1 + x * x) * GiNaC::exp(y) - GiNaC::atan2(y, x) + GiNaC::abs(y) * GiNaC::Pi,
+      GiNaC::pow(x + y, -2) + GiNaC::tanh(x) * GiNaC::log(m),
+  };
+  for (const auto& e : cases) {
+    const auto v = evaluate(e, values);
+    ASSERT_TRUE(v) << e;
+    EXPECT_NEAR(*v, to_double(e.subs(point)), 1e-13 * std::max(1.0, std::abs(*v))) << e;
+  }
+}
+
+TEST(evaluate, gives_nothing_it_cannot_compute) {
+  GiNaC::realsymbol x("x"), z("z");
+  const symbol_values values{{x, 0.0}};
+  EXPECT_FALSE(evaluate(x + z, values));                     // z has no value
+  EXPECT_FALSE(evaluate(GiNaC::zeta(x + 2), values));        // a function it does not know
+  EXPECT_FALSE(evaluate(1 / x, values));                     // not finite
+  EXPECT_FALSE(evaluate(GiNaC::sqrt(x - 1), values));        // not real
+}
