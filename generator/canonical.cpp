@@ -1,19 +1,43 @@
 #include "canonical.hpp"
 
 #include <algorithm>
+#include <typeinfo>
 #include <numeric>
 #include <sstream>
 
 namespace elgen {
 
+node_kind kind_of(const GiNaC::ex& e) {
+  const std::type_info* t = &typeid(GiNaC::ex_to<GiNaC::basic>(e));
+  if (t == &typeid(GiNaC::mul)) return node_kind::mul;
+  if (t == &typeid(GiNaC::add)) return node_kind::add;
+  if (t == &typeid(GiNaC::power)) return node_kind::power;
+  if (t == &typeid(GiNaC::numeric)) return node_kind::numeric;
+  if (t == &typeid(GiNaC::realsymbol) || t == &typeid(GiNaC::symbol) || t == &typeid(GiNaC::possymbol))
+    return node_kind::symbol;
+  if (t == &typeid(GiNaC::function)) return node_kind::function;
+  if (t == &typeid(GiNaC::constant)) return node_kind::constant;
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return node_kind::numeric;
+  if (GiNaC::is_a<GiNaC::symbol>(e)) return node_kind::symbol;
+  if (GiNaC::is_a<GiNaC::constant>(e)) return node_kind::constant;
+  if (GiNaC::is_a<GiNaC::add>(e)) return node_kind::add;
+  if (GiNaC::is_a<GiNaC::mul>(e)) return node_kind::mul;
+  if (GiNaC::is_a<GiNaC::power>(e)) return node_kind::power;
+  if (GiNaC::is_a<GiNaC::function>(e)) return node_kind::function;
+  return node_kind::other;
+}
+
 int kind_rank(const GiNaC::ex& e) {
-  if (GiNaC::is_a<GiNaC::symbol>(e)) return 1;
-  if (GiNaC::is_a<GiNaC::constant>(e)) return 1;
-  if (GiNaC::is_a<GiNaC::power>(e)) return 2;
-  if (GiNaC::is_a<GiNaC::function>(e)) return 3;
-  if (GiNaC::is_a<GiNaC::mul>(e)) return 4;
-  if (GiNaC::is_a<GiNaC::add>(e)) return 5;
-  if (GiNaC::is_a<GiNaC::numeric>(e)) return 9;
+  switch (kind_of(e)) {
+    case node_kind::symbol:
+    case node_kind::constant: return 1;
+    case node_kind::power: return 2;
+    case node_kind::function: return 3;
+    case node_kind::mul: return 4;
+    case node_kind::add: return 5;
+    case node_kind::numeric: return 9;
+    case node_kind::other: break;
+  }
   return 8;
 }
 
@@ -21,18 +45,18 @@ const std::string& canonical_order::key(const GiNaC::ex& e) {
   const auto found = memo_.find(e);
   if (found != memo_.end()) return found->second;
   std::string k = std::to_string(kind_rank(e));
-  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+  if (is_kind<GiNaC::symbol>(e)) {
     k += GiNaC::ex_to<GiNaC::symbol>(e).get_name();
-  } else if (GiNaC::is_a<GiNaC::numeric>(e) || GiNaC::is_a<GiNaC::constant>(e)) {
+  } else if (is_kind<GiNaC::numeric>(e) || is_kind<GiNaC::constant>(e)) {
     std::ostringstream s;
     s << e;
     k += s.str();
   } else {
-    if (GiNaC::is_a<GiNaC::function>(e)) k += GiNaC::ex_to<GiNaC::function>(e).get_name();
+    if (is_kind<GiNaC::function>(e)) k += GiNaC::ex_to<GiNaC::function>(e).get_name();
     std::vector<std::string> parts;
     for (std::size_t i = 0; i < e.nops(); ++i) parts.push_back(key(e.op(i)));
     // Sums and products are unordered; powers and function arguments are ordered.
-    if (GiNaC::is_a<GiNaC::add>(e) || GiNaC::is_a<GiNaC::mul>(e)) std::sort(parts.begin(), parts.end());
+    if (is_kind<GiNaC::add>(e) || is_kind<GiNaC::mul>(e)) std::sort(parts.begin(), parts.end());
     k += "(";
     for (std::size_t i = 0; i < parts.size(); ++i) k += (i ? "," : "") + parts[i];
     k += ")";
@@ -62,23 +86,23 @@ std::uint64_t canonical_order::hash(const GiNaC::ex& e) {
   const auto found = hashes_.find(e);
   if (found != hashes_.end()) return found->second;
   std::uint64_t h = static_cast<std::uint64_t>(kind_rank(e));
-  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+  if (is_kind<GiNaC::symbol>(e)) {
     h = mix(h, text_hash(GiNaC::ex_to<GiNaC::symbol>(e).get_name()));
-  } else if (GiNaC::is_a<GiNaC::numeric>(e) || GiNaC::is_a<GiNaC::constant>(e) || e.nops() == 0) {
+  } else if (is_kind<GiNaC::numeric>(e) || is_kind<GiNaC::constant>(e) || e.nops() == 0) {
     h = mix(h, text_hash(key(e)));
-  } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+  } else if (is_kind<GiNaC::mul>(e)) {
     // Numeric factors left out: GiNaC writes c*x*(a - b) as -c*x*(b - a) or c*x*(a - b) as
     // its per-process order has it, and the order must not depend on that.
     std::vector<std::uint64_t> parts;
     for (std::size_t i = 0; i < e.nops(); ++i)
-      if (!GiNaC::is_a<GiNaC::numeric>(e.op(i))) parts.push_back(hash(e.op(i)));
+      if (!is_kind<GiNaC::numeric>(e.op(i))) parts.push_back(hash(e.op(i)));
     std::sort(parts.begin(), parts.end());
     if (parts.size() == 1) {
       h = parts.front();  // c*x hashes as x
     } else {
       for (const std::uint64_t p : parts) h = mix(h, p);
     }
-  } else if (GiNaC::is_a<GiNaC::add>(e)) {
+  } else if (is_kind<GiNaC::add>(e)) {
     // The same for the sign of a sum: S and -S hash alike. Each term is (the hash of its
     // magnitude, its coefficient), the coefficients' signs chosen so that the term of least hash
     // is positive.
@@ -86,17 +110,17 @@ std::uint64_t canonical_order::hash(const GiNaC::ex& e) {
     for (std::size_t i = 0; i < e.nops(); ++i) {
       const GiNaC::ex t = e.op(i);
       GiNaC::numeric c = 1;
-      if (GiNaC::is_a<GiNaC::numeric>(t))
+      if (is_kind<GiNaC::numeric>(t))
         c = GiNaC::ex_to<GiNaC::numeric>(t);
-      else if (GiNaC::is_a<GiNaC::mul>(t) && GiNaC::is_a<GiNaC::numeric>(t.op(t.nops() - 1)))
+      else if (is_kind<GiNaC::mul>(t) && is_kind<GiNaC::numeric>(t.op(t.nops() - 1)))
         c = GiNaC::ex_to<GiNaC::numeric>(t.op(t.nops() - 1));
-      terms.emplace_back(GiNaC::is_a<GiNaC::numeric>(t) ? 0 : hash(t), c);  // hash(t) ignores c
+      terms.emplace_back(is_kind<GiNaC::numeric>(t) ? 0 : hash(t), c);  // hash(t) ignores c
     }
     std::sort(terms.begin(), terms.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     const bool flip = !terms.empty() && terms.front().second.is_negative();
     for (const auto& [th, c] : terms) h = mix(mix(h, th), hash(flip ? GiNaC::ex(-c) : GiNaC::ex(c)));
   } else {
-    if (GiNaC::is_a<GiNaC::function>(e)) h = mix(h, text_hash(GiNaC::ex_to<GiNaC::function>(e).get_name()));
+    if (is_kind<GiNaC::function>(e)) h = mix(h, text_hash(GiNaC::ex_to<GiNaC::function>(e).get_name()));
     for (std::size_t i = 0; i < e.nops(); ++i) h = mix(h, hash(e.op(i)));  // powers, arguments: ordered
   }
   hashes_.emplace(e, h);
@@ -115,7 +139,7 @@ bool canonical_order::less(const GiNaC::ex& a, const GiNaC::ex& b) {
 std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
   std::vector<std::size_t> order(e.nops());
   std::iota(order.begin(), order.end(), 0);
-  if (GiNaC::is_a<GiNaC::add>(e) || GiNaC::is_a<GiNaC::mul>(e)) {
+  if (is_kind<GiNaC::add>(e) || is_kind<GiNaC::mul>(e)) {
     if (hashed_) {
       std::vector<GiNaC::ex> ops;
       std::vector<std::uint64_t> hashes;
@@ -137,8 +161,8 @@ std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
 namespace {
 
 GiNaC::numeric coefficient_of(const GiNaC::ex& term) {
-  if (GiNaC::is_a<GiNaC::numeric>(term)) return GiNaC::ex_to<GiNaC::numeric>(term);
-  if (GiNaC::is_a<GiNaC::mul>(term) && GiNaC::is_a<GiNaC::numeric>(term.op(term.nops() - 1)))
+  if (is_kind<GiNaC::numeric>(term)) return GiNaC::ex_to<GiNaC::numeric>(term);
+  if (is_kind<GiNaC::mul>(term) && is_kind<GiNaC::numeric>(term.op(term.nops() - 1)))
     return GiNaC::ex_to<GiNaC::numeric>(term.op(term.nops() - 1));
   return GiNaC::numeric(1);
 }
@@ -161,16 +185,16 @@ bool leads_negative(const GiNaC::ex& sum, canonical_order& order) {
 factor_powers factors_of(const GiNaC::ex& term) {
   factor_powers out;
   auto add = [&](const GiNaC::ex& f) {
-    if (GiNaC::is_a<GiNaC::numeric>(f)) return;
-    if (GiNaC::is_a<GiNaC::power>(f)) {
+    if (is_kind<GiNaC::numeric>(f)) return;
+    if (is_kind<GiNaC::power>(f)) {
       const GiNaC::ex x = f.op(1);
-      if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
+      if (is_kind<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
         out[f.op(0)] += GiNaC::ex_to<GiNaC::numeric>(x).to_long();
       return;
     }
     out[f] += 1;
   };
-  if (GiNaC::is_a<GiNaC::mul>(term))
+  if (is_kind<GiNaC::mul>(term))
     for (std::size_t i = 0; i < term.nops(); ++i) add(term.op(i));
   else
     add(term);

@@ -14,6 +14,29 @@
 
 namespace elgen {
 
+// The kind of an expression's node, found by comparing its dynamic type's type_info address
+// with GiNaC's classes (GiNaC::is_a is a dynamic_cast, whose failures compare type names with
+// strcmp: a fifth of a code generation went there). Types it does not know (subclasses such as
+// fderivative, or type_info not merged across libraries) are classified by is_a.
+enum class node_kind : unsigned char { numeric, symbol, constant, add, mul, power, function, other };
+node_kind kind_of(const GiNaC::ex& e);
+
+template <class T>
+constexpr node_kind kind_for();
+template <> constexpr node_kind kind_for<GiNaC::numeric>() { return node_kind::numeric; }
+template <> constexpr node_kind kind_for<GiNaC::symbol>() { return node_kind::symbol; }
+template <> constexpr node_kind kind_for<GiNaC::constant>() { return node_kind::constant; }
+template <> constexpr node_kind kind_for<GiNaC::add>() { return node_kind::add; }
+template <> constexpr node_kind kind_for<GiNaC::mul>() { return node_kind::mul; }
+template <> constexpr node_kind kind_for<GiNaC::power>() { return node_kind::power; }
+template <> constexpr node_kind kind_for<GiNaC::function>() { return node_kind::function; }
+
+// GiNaC::is_a<T>(e) for T among the kinds above (symbol includes realsymbol and possymbol).
+template <class T>
+bool is_kind(const GiNaC::ex& e) {
+  return kind_of(e) == kind_for<T>();
+}
+
 class canonical_order {
  public:
   // By keys (readable: sums lead with their alphabetically first term, for printing), or, with

@@ -1,5 +1,7 @@
 #include "codegen.hpp"
 
+#include "canonical.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -48,7 +50,7 @@ std::uint64_t fnv1a(const std::string& text) {
 }
 
 void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>& out) {
-  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+  if (is_kind<GiNaC::symbol>(e)) {
     out.insert(e);
     return;
   }
@@ -192,6 +194,28 @@ class emitter {
   // of `exprs` and adds the arguments they read to `arguments`.
   std::vector<std::string> block(std::ostringstream& o, const std::vector<GiNaC::ex>& exprs,
                                  const std::string& indent, std::set<std::string>& arguments) const {
+    // The same expressions (forcing_moving without controls is the forcing) print the same
+    // block: it is computed once.
+    for (const auto& done : blocks_) {
+      if (done.indent != indent || done.exprs.size() != exprs.size()) continue;
+      bool same = true;
+      for (std::size_t i = 0; i < exprs.size() && same; ++i) same = done.exprs[i].is_equal(exprs[i]);
+      if (!same) continue;
+      o << done.text;
+      arguments.insert(done.arguments.begin(), done.arguments.end());
+      return done.printed;
+    }
+    std::ostringstream text;
+    std::set<std::string> used_arguments;
+    std::vector<std::string> printed = compute_block(text, exprs, indent, used_arguments);
+    o << text.str();
+    arguments.insert(used_arguments.begin(), used_arguments.end());
+    blocks_.push_back({exprs, indent, text.str(), std::move(used_arguments), printed});
+    return printed;
+  }
+
+  std::vector<std::string> compute_block(std::ostringstream& o, const std::vector<GiNaC::ex>& exprs,
+                                         const std::string& indent, std::set<std::string>& arguments) const {
     const cse_result r = eliminate_common_subexpressions(exprs, "s", &factoring_);
     std::set<GiNaC::ex, GiNaC::ex_is_less> used;
     for (const auto& [s, v] : r.temporaries) collect_symbols(v, used);
@@ -460,6 +484,13 @@ class emitter {
   std::vector<input> inputs_;
   // Sums factored once for all the functions of the header (M and f appear in several).
   mutable factoring_cache factoring_{"s"};
+  struct printed_block {
+    std::vector<GiNaC::ex> exprs;
+    std::string indent, text;
+    std::set<std::string> arguments;
+    std::vector<std::string> printed;
+  };
+  mutable std::vector<printed_block> blocks_;
 };
 
 }  // namespace

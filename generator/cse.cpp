@@ -10,16 +10,16 @@ namespace elgen {
 namespace {
 
 bool is_atom(const GiNaC::ex& e) {
-  return GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::numeric>(e) ||
-         GiNaC::is_a<GiNaC::constant>(e);
+  return is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e) ||
+         is_kind<GiNaC::constant>(e);
 }
 
 // −x, 2*x, x/3: a numeric coefficient times an atom is no work worth naming.
 bool is_trivial(const GiNaC::ex& e) {
   if (is_atom(e)) return true;
-  if (GiNaC::is_a<GiNaC::mul>(e) && e.nops() == 2)
-    return (GiNaC::is_a<GiNaC::numeric>(e.op(1)) && is_atom(e.op(0))) ||
-           (GiNaC::is_a<GiNaC::numeric>(e.op(0)) && is_atom(e.op(1)));
+  if (is_kind<GiNaC::mul>(e) && e.nops() == 2)
+    return (is_kind<GiNaC::numeric>(e.op(1)) && is_atom(e.op(0))) ||
+           (is_kind<GiNaC::numeric>(e.op(0)) && is_atom(e.op(1)));
   return false;
 }
 
@@ -37,7 +37,7 @@ class sum_factorer {
   sum_factorer(canonical_order& order, std::string prefix) : order_(order), prefix_(std::move(prefix)) {}
 
   GiNaC::ex operator()(const GiNaC::ex& e) {
-    if (GiNaC::is_a<GiNaC::add>(e)) return sum(e);  // a top-level sum stays a sum
+    if (is_kind<GiNaC::add>(e)) return sum(e);  // a top-level sum stays a sum
     return factored(e);
   }
 
@@ -62,7 +62,7 @@ class sum_factorer {
 
   // ±t for a sum (t a named temporary), the expression itself otherwise.
   GiNaC::ex named(const GiNaC::ex& x) {
-    if (!GiNaC::is_a<GiNaC::add>(x)) return x;
+    if (!is_kind<GiNaC::add>(x)) return x;
     const bool flip = leads_negative(x, order_);
     const GiNaC::ex value = flip ? GiNaC::ex(-x) : x;
     auto it = names_.find(value);
@@ -80,14 +80,14 @@ class sum_factorer {
     const auto done = memo_.find(e);
     if (done != memo_.end()) return done->second;
     GiNaC::ex out;
-    if (GiNaC::is_a<GiNaC::add>(e)) {
+    if (is_kind<GiNaC::add>(e)) {
       out = named(sum(e));
-    } else if (GiNaC::is_a<GiNaC::mul>(e)) {
+    } else if (is_kind<GiNaC::mul>(e)) {
       out = 1;
       for (const auto& f : operands(e)) out *= factored(f);
-    } else if (GiNaC::is_a<GiNaC::power>(e)) {
+    } else if (is_kind<GiNaC::power>(e)) {
       out = GiNaC::pow(factored(e.op(0)), e.op(1));
-    } else if (GiNaC::is_a<GiNaC::function>(e)) {
+    } else if (is_kind<GiNaC::function>(e)) {
       GiNaC::exvector args;
       for (std::size_t i = 0; i < e.nops(); ++i) args.push_back(e.op(i));
       GiNaC::exvector done_args(args.size());
@@ -139,19 +139,19 @@ class sum_factorer {
     for (const auto& t : terms) {
       entry e{1, {}};
       auto add = [&](const GiNaC::ex& f) {
-        if (GiNaC::is_a<GiNaC::power>(f)) {
+        if (is_kind<GiNaC::power>(f)) {
           const GiNaC::ex x = f.op(1);
-          if (GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
+          if (is_kind<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
             e.factors.emplace_back(a.of(f.op(0)), GiNaC::ex_to<GiNaC::numeric>(x).to_long());
           else
             e.rest *= f;
-        } else if (GiNaC::is_a<GiNaC::numeric>(f)) {
+        } else if (is_kind<GiNaC::numeric>(f)) {
           e.rest *= f;
         } else {
           e.factors.emplace_back(a.of(f), 1);
         }
       };
-      if (GiNaC::is_a<GiNaC::mul>(t))
+      if (is_kind<GiNaC::mul>(t))
         for (std::size_t i = 0; i < t.nops(); ++i) add(t.op(i));
       else
         add(t);
@@ -213,7 +213,7 @@ class sum_factorer {
     const GiNaC::ex rest = horner(a, std::move(without), depth + 1);
     // product + rest: when every term shares a factor (a named sum, typically), it goes out.
     const GiNaC::ex total = product + rest;
-    if (!GiNaC::is_a<GiNaC::add>(total)) return total;
+    if (!is_kind<GiNaC::add>(total)) return total;
     std::vector<GiNaC::ex> parts;
     for (std::size_t i : order_.operand_order(total)) parts.push_back(total.op(i));
     const factor_powers common = common_factors(parts);
@@ -277,9 +277,9 @@ class eliminator {
     if (++counts_[e] > 1) return;  // its children were counted on the first visit
     for (std::size_t i = 0; i < e.nops(); ++i) count(e.op(i));  // counts need no order
     // The printer writes x^2 as x*x: a compound base must be named.
-    if (GiNaC::is_a<GiNaC::power>(e) && !is_atom(e.op(0))) must_name_.insert({e.op(0), true});
+    if (is_kind<GiNaC::power>(e) && !is_atom(e.op(0))) must_name_.insert({e.op(0), true});
     // A function's compound argument is named for readability.
-    if (GiNaC::is_a<GiNaC::function>(e))
+    if (is_kind<GiNaC::function>(e))
       for (std::size_t i = 0; i < e.nops(); ++i)
         if (!is_trivial(e.op(i))) must_name_.insert({e.op(i), true});
   }
@@ -300,11 +300,11 @@ class eliminator {
       }
       if (changed) rebuilt = rebuild(e, ops);
     }
-    const bool shared = counts_[e] > 1 || GiNaC::is_a<GiNaC::function>(e) || must_name_.count(e);
+    const bool shared = counts_[e] > 1 || is_kind<GiNaC::function>(e) || must_name_.count(e);
     if (!shared || is_trivial(e)) return rebuilt;
     GiNaC::symbol s(prefix_ + std::to_string(result_.temporaries.size()));
     // A sum is named with its canonical sign (see leads_negative): s = −X and X -> −s.
-    const bool flip = GiNaC::is_a<GiNaC::add>(rebuilt) && leads_negative(rebuilt, order_);
+    const bool flip = is_kind<GiNaC::add>(rebuilt) && leads_negative(rebuilt, order_);
     result_.temporaries.emplace_back(s, flip ? GiNaC::ex(-rebuilt) : rebuilt);
     const GiNaC::ex replacement = flip ? GiNaC::ex(-s) : GiNaC::ex(s);
     named_[e] = replacement;
@@ -321,17 +321,17 @@ class eliminator {
 
  private:
   static GiNaC::ex rebuild(const GiNaC::ex& e, const GiNaC::exvector& ops) {
-    if (GiNaC::is_a<GiNaC::add>(e)) {
+    if (is_kind<GiNaC::add>(e)) {
       GiNaC::ex s = 0;
       for (const auto& o : ops) s += o;
       return s;
     }
-    if (GiNaC::is_a<GiNaC::mul>(e)) {
+    if (is_kind<GiNaC::mul>(e)) {
       GiNaC::ex p = 1;
       for (const auto& o : ops) p *= o;
       return p;
     }
-    if (GiNaC::is_a<GiNaC::power>(e)) return GiNaC::pow(ops[0], ops[1]);
+    if (is_kind<GiNaC::power>(e)) return GiNaC::pow(ops[0], ops[1]);
     // Functions: GiNaC's map applies its argument to the operands in order.
     struct replace_operands : GiNaC::map_function {
       const GiNaC::exvector& ops;
@@ -364,7 +364,7 @@ factoring_cache::~factoring_cache() = default;
 namespace {
 
 void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>& out) {
-  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+  if (is_kind<GiNaC::symbol>(e)) {
     out.insert(e);
     return;
   }

@@ -28,7 +28,7 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
 
 std::size_t expression_size(const GiNaC::ex& e) {
   // Numbers do not count, so that a size does not depend on the sign GiNaC gives a sum.
-  if (GiNaC::is_a<GiNaC::numeric>(e)) return 0;
+  if (is_kind<GiNaC::numeric>(e)) return 0;
   std::size_t n = 1;
   for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
   return n;
@@ -50,7 +50,7 @@ GiNaC::exmap initial_point(const model& m) {
 }
 
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
-  if (GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::numeric>(e)) return e;
+  if (is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e)) return e;
   // Expanded as a polynomial in its atoms; cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2)
   // everywhere gives the unique polynomial in sin and cos with cos of degree at most one, kept
   // when it is no larger.
@@ -81,7 +81,7 @@ GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den) {
   if (num.is_zero()) return 0;
   const auto terms = [](const GiNaC::ex& e) {
     std::vector<GiNaC::ex> t;
-    if (GiNaC::is_a<GiNaC::add>(e))
+    if (is_kind<GiNaC::add>(e))
       for (std::size_t i = 0; i < e.nops(); ++i) t.push_back(e.op(i));
     else
       t.push_back(e);
@@ -114,7 +114,7 @@ std::optional<std::vector<GiNaC::ex>> solve_rational(const GiNaC::matrix& M, con
   if (GiNaC::normal(det).is_zero()) return std::nullopt;  // singular everywhere
   const auto polynomial = [](const GiNaC::ex& e) {
     const GiNaC::ex nd = GiNaC::numer_denom(e);
-    return nd.op(1).is_equal(1) || GiNaC::is_a<GiNaC::numeric>(nd.op(1));
+    return nd.op(1).is_equal(1) || is_kind<GiNaC::numeric>(nd.op(1));
   };
   bool plain = polynomial(det);
   for (std::size_t i = 0; i < n && plain; ++i) plain = polynomial(b[i]);
@@ -422,7 +422,7 @@ derivation derive(const model& m, const derive_options& options) {
     if (std::any_of(residual.begin(), residual.end(), depends)) continue;
     const GiNaC::ex dLdq = m.lagrangian.diff(c.q).subs(still);
     const GiNaC::ex value = GiNaC::evalf(dLdq.subs(probe));
-    if (GiNaC::is_a<GiNaC::numeric>(value) && !value.is_zero()) continue;
+    if (is_kind<GiNaC::numeric>(value) && !value.is_zero()) continue;
     if (GiNaC::normal(simplify_trigonometry(dLdq)).is_zero()) d.cyclic.push_back(k);
   }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "canonical.hpp"
 #include "euler_lagrange.hpp"
 
 namespace elgen {
@@ -55,7 +56,7 @@ polynomial constant(const GiNaC::numeric& c) {
 }
 
 bool is_cosine(const GiNaC::ex& e) {
-  return GiNaC::is_a<GiNaC::function>(e) && e.nops() == 1 && GiNaC::ex_to<GiNaC::function>(e).get_name() == "cos";
+  return is_kind<GiNaC::function>(e) && e.nops() == 1 && GiNaC::ex_to<GiNaC::function>(e).get_name() == "cos";
 }
 
 }  // namespace
@@ -82,14 +83,14 @@ polynomial polynomial_ring::power(const polynomial& p, long n) const {
 }
 
 polynomial polynomial_ring::from_ex(const GiNaC::ex& e) {
-  if (GiNaC::is_a<GiNaC::numeric>(e)) return constant(GiNaC::ex_to<GiNaC::numeric>(e));
-  if (GiNaC::is_a<GiNaC::symbol>(e) || GiNaC::is_a<GiNaC::constant>(e)) return atom_power(e, 1);
-  if (GiNaC::is_a<GiNaC::add>(e)) {
+  if (is_kind<GiNaC::numeric>(e)) return constant(GiNaC::ex_to<GiNaC::numeric>(e));
+  if (is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::constant>(e)) return atom_power(e, 1);
+  if (is_kind<GiNaC::add>(e)) {
     polynomial sum;
     for (std::size_t i = 0; i < e.nops(); ++i) add_to(sum, from_ex(e.op(i)));
     return sum;
   }
-  if (GiNaC::is_a<GiNaC::mul>(e)) {
+  if (is_kind<GiNaC::mul>(e)) {
     polynomial product = constant(1);
     for (std::size_t i = 0; i < e.nops(); ++i) product = multiply(product, from_ex(e.op(i)));
     return product;
@@ -98,17 +99,17 @@ polynomial polynomial_ring::from_ex(const GiNaC::ex& e) {
   if (known != seen_.end()) return known->second;
   polynomial out;
   const auto integer_exponent = [](const GiNaC::ex& x) {
-    return GiNaC::is_a<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_integer();
+    return is_kind<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_integer();
   };
-  if (GiNaC::is_a<GiNaC::power>(e) && integer_exponent(e.op(1))) {
+  if (is_kind<GiNaC::power>(e) && integer_exponent(e.op(1))) {
     const GiNaC::ex& base = e.op(0);
     const long n = GiNaC::ex_to<GiNaC::numeric>(e.op(1)).to_long();
     if (n > 0) {
       out = power(from_ex(base), n);
-    } else if (GiNaC::is_a<GiNaC::add>(base)) {
+    } else if (is_kind<GiNaC::add>(base)) {
       // 1/(a + b): the base simplified, kept as an atom with a negative exponent.
       const GiNaC::ex simplified = simplify_trigonometry(base);
-      if (GiNaC::is_a<GiNaC::add>(simplified))
+      if (is_kind<GiNaC::add>(simplified))
         out.emplace(monomial{{intern(simplified), static_cast<std::int32_t>(n)}}, GiNaC::numeric(1));
       else
         out = from_ex(GiNaC::pow(simplified, n));
@@ -122,10 +123,10 @@ polynomial polynomial_ring::from_ex(const GiNaC::ex& e) {
         out = atom_power(GiNaC::pow(to_ex(b), n), 1);
       }
     }
-  } else if (GiNaC::is_a<GiNaC::power>(e)) {
+  } else if (is_kind<GiNaC::power>(e)) {
     // sqrt(x + y): the base simplified, as GiNaC::expand expands it.
     const GiNaC::ex canonical = GiNaC::pow(simplify_trigonometry(e.op(0)), e.op(1));
-    if (canonical.is_equal(e) || (GiNaC::is_a<GiNaC::power>(canonical) && !integer_exponent(canonical.op(1))))
+    if (canonical.is_equal(e) || (is_kind<GiNaC::power>(canonical) && !integer_exponent(canonical.op(1))))
       out = atom_power(canonical, 1);
     else
       out = from_ex(canonical);  // e.g. sqrt(x^2 + 2 x + 1 - x^2 - 2 x) = 1

@@ -1,5 +1,7 @@
 #include "printer.hpp"
 
+#include "canonical.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,10 +22,10 @@ std::string text(const GiNaC::ex& e) {
 std::string parenthesize(const std::string& s, bool yes) { return yes ? "(" + s + ")" : s; }
 
 bool is_negative_term(const GiNaC::ex& e) {
-  if (GiNaC::is_a<GiNaC::numeric>(e)) return GiNaC::ex_to<GiNaC::numeric>(e).is_negative();
-  if (GiNaC::is_a<GiNaC::mul>(e)) {
+  if (is_kind<GiNaC::numeric>(e)) return GiNaC::ex_to<GiNaC::numeric>(e).is_negative();
+  if (is_kind<GiNaC::mul>(e)) {
     const GiNaC::ex c = e.op(e.nops() - 1);
-    return GiNaC::is_a<GiNaC::numeric>(c) && GiNaC::ex_to<GiNaC::numeric>(c).is_negative();
+    return is_kind<GiNaC::numeric>(c) && GiNaC::ex_to<GiNaC::numeric>(c).is_negative();
   }
   return false;
 }
@@ -119,21 +121,21 @@ std::string expression_printer::print_numeric(const GiNaC::numeric& x, int conte
 }
 
 std::string expression_printer::print(const GiNaC::ex& e, int context) const {
-  if (GiNaC::is_a<GiNaC::numeric>(e)) return print_numeric(GiNaC::ex_to<GiNaC::numeric>(e), context);
-  if (GiNaC::is_a<GiNaC::symbol>(e)) {
+  if (is_kind<GiNaC::numeric>(e)) return print_numeric(GiNaC::ex_to<GiNaC::numeric>(e), context);
+  if (is_kind<GiNaC::symbol>(e)) {
     const auto it = names_.find(e);
     if (it != names_.end()) return it->second;
     if (dialect_ == dialect::cpp) throw print_error("no C++ name for the symbol '" + text(e) + "'");
     const std::string name = GiNaC::ex_to<GiNaC::symbol>(e).get_name();
     return dialect_ == dialect::latex ? latex_name(name) : name;
   }
-  if (GiNaC::is_a<GiNaC::constant>(e)) {
+  if (is_kind<GiNaC::constant>(e)) {
     if (e.is_equal(GiNaC::Pi))
       return dialect_ == dialect::cpp ? literal(M_PI) : dialect_ == dialect::latex ? "\\pi" : "Pi";
     if (dialect_ != dialect::cpp) return text(e);
     throw print_error("cannot print the constant '" + text(e) + "'");
   }
-  if (GiNaC::is_a<GiNaC::add>(e)) {
+  if (is_kind<GiNaC::add>(e)) {
     // Terms in a canonical order (by kind, then by their printed magnitude), numbers last.
     struct term {
       std::string key, magnitude;
@@ -157,16 +159,16 @@ std::string expression_printer::print(const GiNaC::ex& e, int context) const {
     if (dialect_ == dialect::latex && context >= 2) return "\\left(" + s + "\\right)";
     return parenthesize(s, context >= 2);
   }
-  if (GiNaC::is_a<GiNaC::mul>(e)) return print_mul(e, context);
-  if (GiNaC::is_a<GiNaC::power>(e)) {
-    if (!GiNaC::is_a<GiNaC::numeric>(e.op(1))) {
+  if (is_kind<GiNaC::mul>(e)) return print_mul(e, context);
+  if (is_kind<GiNaC::power>(e)) {
+    if (!is_kind<GiNaC::numeric>(e.op(1))) {
       if (dialect_ == dialect::cpp) return "std::pow(" + print(e.op(0), 0) + ", " + print(e.op(1), 0) + ")";
       if (dialect_ == dialect::latex) return print(e.op(0), 3) + "^{" + print(e.op(1), 0) + "}";
       return print(e.op(0), 3) + "^(" + print(e.op(1), 0) + ")";
     }
     return print_power(e.op(0), GiNaC::ex_to<GiNaC::numeric>(e.op(1)), context);
   }
-  if (GiNaC::is_a<GiNaC::function>(e)) return print_function(e);
+  if (is_kind<GiNaC::function>(e)) return print_function(e);
   throw print_error("cannot print '" + text(e) + "'");
 }
 
@@ -176,18 +178,18 @@ std::string expression_printer::print_mul(const GiNaC::ex& e, int context) const
   for (std::size_t i = 0; i < e.nops(); ++i) {
     GiNaC::ex f = e.op(i);
     // A sum factor is printed with its canonical sign, the sign moving to the coefficient.
-    if (GiNaC::is_a<GiNaC::add>(f) && leads_negative(f, order_)) {
+    if (is_kind<GiNaC::add>(f) && leads_negative(f, order_)) {
       f = -f;
       coefficient = -coefficient;
-    } else if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::add>(f.op(0)) &&
-               GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+    } else if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::add>(f.op(0)) &&
+               is_kind<GiNaC::numeric>(f.op(1)) &&
                GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer() && leads_negative(f.op(0), order_)) {
       if (GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_odd()) coefficient = -coefficient;
       f = GiNaC::power(-f.op(0), f.op(1)).hold();
     }
-    if (GiNaC::is_a<GiNaC::numeric>(f)) {
+    if (is_kind<GiNaC::numeric>(f)) {
       coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
-    } else if (GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+    } else if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::numeric>(f.op(1)) &&
                GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative()) {
       const GiNaC::numeric exponent = -GiNaC::ex_to<GiNaC::numeric>(f.op(1));
       denominator.push_back(exponent == 1 ? f.op(0) : GiNaC::ex(GiNaC::power(f.op(0), exponent).hold()));

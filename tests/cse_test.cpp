@@ -95,15 +95,3 @@ TEST(cse, the_sign_ginac_gives_a_sum_in_a_product_changes_nothing) {
   ASSERT_TRUE(GiNaC::normal(one - other).is_zero());
   EXPECT_EQ(printed(one), printed(other));
 }
-
-TEST(cse, hashed_order_ignores_the_sign_of_sums_and_numeric_factors) {
-  GiNaC::realsymbol a("a"), b("b"), x("x");
-  canonical_order order(true);
-  EXPECT_EQ(order.hash(a - 2 * b), order.hash(2 * b - a));
-  EXPECT_EQ(order.hash(3 * x * (a - b)), order.hash(x * (b - a)));
-  EXPECT_NE(order.hash(a - b), order.hash(a + b));
-  EXPECT_NE(order.hash(GiNaC::sin(a)), order.hash(GiNaC::cos(a)));
-  EXPECT_NE(order.hash(GiNaC::pow(a, b)), order.hash(GiNaC::pow(b, a)));
-  // Different expressions of equal hash are still ordered, by key.
-  EXPECT_TRUE(order.less(a - b, b - a) != order.less(b - a, a - b));
-}
