@@ -141,6 +141,8 @@ std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
   std::iota(order.begin(), order.end(), 0);
   if (is_kind<GiNaC::add>(e) || is_kind<GiNaC::mul>(e)) {
     if (hashed_) {
+      const auto known = operand_orders_.find(e);
+      if (known != operand_orders_.end()) return known->second;
       std::vector<GiNaC::ex> ops;
       std::vector<std::uint64_t> hashes;
       for (std::size_t i = 0; i < e.nops(); ++i) ops.push_back(e.op(i)), hashes.push_back(hash(ops.back()));
@@ -148,6 +150,7 @@ std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
         if (hashes[a] != hashes[b]) return hashes[a] < hashes[b];
         return !ops[a].is_equal(ops[b]) && key(ops[a]) < key(ops[b]);
       });
+      operand_orders_.emplace(e, order);
     } else {
       std::vector<const std::string*> keys;
       for (std::size_t i = 0; i < e.nops(); ++i) keys.push_back(&key(e.op(i)));
@@ -170,6 +173,25 @@ GiNaC::numeric coefficient_of(const GiNaC::ex& term) {
 }  // namespace
 
 bool leads_negative(const GiNaC::ex& sum, canonical_order& order) {
+  if (order.hashed()) {
+    // A term's hash is its magnitude's (numeric factors do not count): no magnitude to build,
+    // unless two terms hash alike.
+    const auto magnitude_hash = [&](const GiNaC::ex& t) {
+      return order.hash(is_kind<GiNaC::numeric>(t) ? GiNaC::ex(1) : t);
+    };
+    std::size_t first = 0;
+    std::uint64_t best = magnitude_hash(sum.op(0));
+    bool tie = false;
+    for (std::size_t i = 1; i < sum.nops(); ++i) {
+      const std::uint64_t h = magnitude_hash(sum.op(i));
+      if (h < best) {
+        first = i, best = h, tie = false;
+      } else if (h == best) {
+        tie = true;
+      }
+    }
+    if (!tie) return coefficient_of(sum.op(first)).is_negative();
+  }
   GiNaC::ex best, first;
   for (std::size_t i = 0; i < sum.nops(); ++i) {
     const GiNaC::ex term = sum.op(i);

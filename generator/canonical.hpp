@@ -57,6 +57,8 @@ class canonical_order {
   // The operands of `e` (indices into e.op) in canonical order.
   std::vector<std::size_t> operand_order(const GiNaC::ex& e);
 
+  bool hashed() const { return hashed_; }
+
  private:
   struct ex_hash {
     std::size_t operator()(const GiNaC::ex& e) const noexcept { return e.gethash(); }
@@ -67,6 +69,7 @@ class canonical_order {
   bool hashed_;
   std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> memo_;
   std::unordered_map<GiNaC::ex, std::uint64_t, ex_hash, ex_equal> hashes_;
+  std::unordered_map<GiNaC::ex, std::vector<std::size_t>, ex_hash, ex_equal> operand_orders_;
 };
 
 // GiNaC chooses the sign of a sum inside a product or power by its internal (per-process)
