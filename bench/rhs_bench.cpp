@@ -34,11 +34,13 @@ void generated(benchmark::State& state) {
   }
 }
 
-// Hand-written: (5.3)/(5.4) solved by Cramer's rule.
+// Hand-written: (5.3)/(5.4) solved by Cramer's rule, the parameters read like the generated
+// code's (g, m1, m2, l1, l2), not compile-time constants the compiler could fold.
 void hand_orthogonal(benchmark::State& state) {
-  const double g = 9.8, m1 = 60, m2 = 80, l1 = 2, l2 = 2.5;
+  const auto p = elgen::models::orthogonal_pendulum::default_parameters;
   Eigen::Vector4d y(0.1, 0.15, 0.2, 0.25), dy;
   for (auto _ : state) {
+    const double g = p[0], m1 = p[1], m2 = p[2], l1 = p[3], l2 = p[4];
     const double s1 = std::sin(y[0]), c1 = std::cos(y[0]), s2 = std::sin(y[1]), c2 = std::cos(y[1]);
     const double a11 = (m1 + m2) * l1 * l1, a12 = m2 * l1 * l2 * s1 * s2, a22 = m2 * l2 * l2;
     const double b1 = -m2 * l1 * l2 * s1 * c2 * y[3] * y[3] - (m1 + m2) * g * l1 * s1;

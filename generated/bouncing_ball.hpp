@@ -65,7 +65,7 @@ struct bouncing_ball {
     f_[0] = -g*m;
   }
 
-  // Accelerations q_ddot = M^-1 f in closed form.
+  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double g = p_[0];
     q_ddot_[0] = -g;

@@ -93,7 +93,7 @@ struct damped_driven_pendulum {
     f_[0] = A*s2_ - c*theta_dot - g*l*m*s0_;
   }
 
-  // Accelerations q_ddot = M^-1 f in closed form.
+  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double t, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
     const double theta_dot = y_[1];

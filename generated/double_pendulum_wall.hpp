@@ -139,7 +139,7 @@ struct double_pendulum_wall {
     f_[1] = -l2*m2*sf5_;
   }
 
-  // Accelerations q_ddot = M^-1 f in closed form.
+  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
@@ -150,39 +150,26 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::cos(theta2);
-    const double sf1_ = s0_*s1_ + s2_*s3_;
-    const double s5_ = s1_*s1_;
-    const double sf6_ = 2.0*s5_ - 1.0;
-    const double sf7_ = -2.0*s0_*s1_*s3_ + s2_*sf6_;
-    const double sf8_ = s5_ - 1.0;
-    const double s9_ = theta2_dot*theta2_dot;
-    const double s10_ = l2*s3_*s9_;
-    const double s11_ = theta1_dot*theta1_dot;
-    const double sf9_ = s10_ - g*sf8_ - l1*s11_*sf7_;
-    const double sf10_ = g*s3_ + l2*s9_;
-    const double s14_ = l1*s11_*s3_;
-    const double sf11_ = s14_ + s2_*sf10_;
-    const double sf12_ = -s0_*sf9_ + s1_*sf11_;
-    const double sf13_ = -g*m1*s0_ + m2*sf12_;
-    const double sf14_ = 2.0*s1_*s2_*s3_ + s0_*sf6_;
-    const double sf15_ = s5_ - s0_*sf14_;
-    const double sf16_ = m1 + m2*sf15_;
-    const double s21_ = g*sf1_;
-    const double sf17_ = s14_ + s21_ - l2*s9_*sf7_;
-    const double sf18_ = s14_ + s21_;
-    const double sf19_ = m1*sf18_ + m2*sf17_;
-    const double s25_ = l1*s11_*s2_;
-    const double sf20_ = g + s10_ + s25_;
-    const double sf21_ = g + s25_;
-    const double sf22_ = m1*sf21_ + m2*sf20_;
-    const double sf23_ = -s0_*sf19_ + s1_*sf22_;
-    const double s30_ = 1.0/sf16_;
-    q_ddot_[0] = s30_*sf13_/l1;
-    q_ddot_[1] = -s30_*sf23_/l2;
+    const double sf0_ = m1 + m2;
+    const double s1_ = std::sin(theta1);
+    const double s2_ = std::sin(theta2);
+    const double s3_ = std::cos(theta1);
+    const double s4_ = std::cos(theta2);
+    const double sf1_ = s1_*s2_ + s3_*s4_;
+    const double s6_ = theta2_dot*theta2_dot;
+    const double sf2_ = g*sf0_ + l2*m2*s4_*s6_;
+    const double sf3_ = l2*m2*s2_*s3_*s6_ - s1_*sf2_;
+    const double sf4_ = -s1_*s4_ + s2_*s3_;
+    const double sf5_ = g*s2_ + l1*sf4_*theta1_dot*theta1_dot;
+    const double s11_ = l2*l2;
+    const double s12_ = m2*m2;
+    const double sf6_ = l1*m2*s11_*sf3_ + l1*s11_*s12_*sf1_*sf5_;
+    const double s14_ = l1*l1;
+    const double sf7_ = m2*s11_*s14_*sf0_ - s11_*s12_*s14_*sf1_*sf1_;
+    const double sf8_ = l2*m2*s14_*sf0_*sf5_ + l2*m2*s14_*sf1_*sf3_;
+    const double s17_ = 1.0/sf7_;
+    q_ddot_[0] = s17_*sf6_;
+    q_ddot_[1] = -s17_*sf8_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -200,11 +187,11 @@ struct double_pendulum_wall {
     const double s2_ = std::cos(theta1);
     const double s3_ = std::cos(theta2);
     const double sf1_ = s0_*s1_ + s2_*s3_;
-    const double sf24_ = l1*theta1_dot + l2*sf1_*theta2_dot;
-    const double sf25_ = l1*m1*theta1_dot + m2*sf24_;
-    const double sf26_ = l1*sf1_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf25_;
-    p_out_[1] = l2*m2*sf26_;
+    const double sf9_ = l1*theta1_dot + l2*sf1_*theta2_dot;
+    const double sf10_ = l1*m1*theta1_dot + m2*sf9_;
+    const double sf11_ = l1*sf1_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf10_;
+    p_out_[1] = l2*m2*sf11_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -224,11 +211,11 @@ struct double_pendulum_wall {
     const double s3_ = std::cos(theta1);
     const double s4_ = std::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
-    const double sf27_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
-    const double sf28_ = l1*m1*theta1_dot/2.0 + m2*sf27_;
-    const double sf29_ = -g*s3_*sf0_ + sf28_*theta1_dot;
-    const double sf30_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
-    return l1*sf29_ - l2*m2*sf30_;
+    const double sf12_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
+    const double sf13_ = l1*m1*theta1_dot/2.0 + m2*sf12_;
+    const double sf14_ = -g*s3_*sf0_ + sf13_*theta1_dot;
+    const double sf15_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
+    return l1*sf14_ - l2*m2*sf15_;
   }
 
   // Named outputs, in the order of output_names.

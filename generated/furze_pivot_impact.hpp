@@ -126,7 +126,7 @@ struct furze_pivot_impact {
     f_[1] = -l2*m2*s6_*sf2_;
   }
 
-  // Accelerations q_ddot = M^-1 f in closed form.
+  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
@@ -138,24 +138,21 @@ struct furze_pivot_impact {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta2);
-    const double s2_ = s1_*s1_;
-    const double sf3_ = s2_ - 1.0;
-    const double s4_ = theta1_dot*theta1_dot;
-    const double s5_ = std::cos(theta1);
-    const double s6_ = theta2_dot*theta2_dot;
-    const double s7_ = std::cos(theta2);
-    const double sf4_ = g*sf3_ + l1*s2_*s4_*s5_ - l2*s6_*s7_;
-    const double sf5_ = -g*m1 + m2*sf4_;
-    const double s10_ = std::sin(theta1);
-    const double s11_ = s10_*s10_;
-    const double sf6_ = s11_*s2_ - 1.0;
-    const double sf7_ = -m1 + m2*sf6_;
-    const double sf8_ = -m1 - m2 + s11_*sf0_;
-    const double sf9_ = g*sf8_ - l1*s4_*s5_*sf0_ + l2*m2*s11_*s6_*s7_;
-    const double s16_ = 1.0/sf7_;
-    q_ddot_[0] = -s10_*s16_*sf5_/l1;
-    q_ddot_[1] = -s16_*s1_*sf9_/l2;
+    const double s1_ = std::cos(theta2);
+    const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
+    const double s3_ = std::cos(theta1);
+    const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
+    const double s5_ = l1*l1;
+    const double s6_ = std::sin(theta1);
+    const double s7_ = s6_*s6_;
+    const double s8_ = std::sin(theta2);
+    const double s9_ = s8_*s8_;
+    const double sf3_ = -m2*s5_*s7_*s9_ + s5_*sf0_;
+    const double sf4_ = l1*l2*m2*s6_*s9_*sf2_ - l1*l2*s6_*sf1_;
+    const double sf5_ = l2*m2*s5_*s7_*s8_*sf1_ - l2*m2*s5_*s8_*sf0_*sf2_;
+    const double s13_ = 1.0/sf3_;
+    q_ddot_[0] = s13_*sf4_/l2;
+    q_ddot_[1] = s13_*sf5_/(m2*l2*l2);
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -171,10 +168,10 @@ struct furze_pivot_impact {
     const double sf0_ = m1 + m2;
     const double s1_ = std::sin(theta1);
     const double s2_ = std::sin(theta2);
-    const double sf10_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
-    const double sf11_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf10_;
-    p_out_[1] = l2*m2*sf11_;
+    const double sf6_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
+    const double sf7_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf6_;
+    p_out_[1] = l2*m2*sf7_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -189,15 +186,15 @@ struct furze_pivot_impact {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double sf12_ = m1/2.0 + m2/2.0;
+    const double sf8_ = m1/2.0 + m2/2.0;
     const double s2_ = std::sin(theta1);
     const double s3_ = std::sin(theta2);
-    const double sf13_ = l1*sf12_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
+    const double sf9_ = l1*sf8_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
     const double s5_ = std::cos(theta1);
-    const double sf14_ = -g*s5_*sf0_ + sf13_*theta1_dot;
+    const double sf10_ = -g*s5_*sf0_ + sf9_*theta1_dot;
     const double s7_ = std::cos(theta2);
-    const double sf15_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
-    return l1*sf14_ - l2*m2*sf15_;
+    const double sf11_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
+    return l1*sf10_ - l2*m2*sf11_;
   }
 
   // Named outputs, in the order of output_names.

@@ -100,7 +100,7 @@ struct spherical_pendulum {
     f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
 
-  // Accelerations q_ddot = M^-1 f in closed form.
+  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
     const double theta_dot = y_[2];

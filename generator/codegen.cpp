@@ -178,8 +178,8 @@ class emitter {
     function(o, "Forcing while the controls move (finite-time moves), given u_dot and u_ddot.",
              "forcing_moving", {{"f_", d_.forcing_moving}}, false, true);
     if (d_.accelerations)
-      function(o, "Accelerations q_ddot = M^-1 f in closed form.", "accelerations",
-               {{"q_ddot_", *d_.accelerations}});
+      function(o, "Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).", "accelerations",
+               {{"q_ddot_", cramer(M, d_.forcing)}});
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
     function(o, "Named outputs, in the order of output_names.", "outputs", {{"out_", outs}});
@@ -189,6 +189,26 @@ class emitter {
   }
 
  private:
+  // M^-1 f by Cramer's rule on the entries (n <= 3): det_k / det with the entries kept as they
+  // are, so that the code computes M and f (shared with mass_matrix_and_forcing's factoring)
+  // and a few products, as one writes it by hand, instead of the expanded quotient of
+  // polynomials the derivation shows.
+  static std::vector<GiNaC::ex> cramer(const std::vector<GiNaC::ex>& M, const std::vector<GiNaC::ex>& f) {
+    const std::size_t n = f.size();
+    const auto determinant = [&](std::size_t k) {
+      const auto at = [&](std::size_t i, std::size_t j) { return j == k ? f[i] : M[i * n + j]; };
+      if (n == 1) return at(0, 0);
+      if (n == 2) return at(0, 0) * at(1, 1) - at(0, 1) * at(1, 0);
+      return at(0, 0) * (at(1, 1) * at(2, 2) - at(1, 2) * at(2, 1)) -
+             at(0, 1) * (at(1, 0) * at(2, 2) - at(1, 2) * at(2, 0)) +
+             at(0, 2) * (at(1, 0) * at(2, 1) - at(1, 1) * at(2, 0));
+    };
+    const GiNaC::ex inverse = 1 / determinant(n);
+    std::vector<GiNaC::ex> x;
+    for (std::size_t k = 0; k < n; ++k) x.push_back(determinant(k) * inverse);
+    return x;
+  }
+
 
   // Aliases of the inputs used, then the temporaries, at `indent`; returns the printed values
   // of `exprs` and adds the arguments they read to `arguments`.
