@@ -122,7 +122,7 @@ class emitter {
     o << "  static constexpr std::size_t n_outputs = " << m_.outputs.size() << ";\n";
     o << "  static constexpr std::size_t n_cyclic = " << d_.cyclic.size() << ";\n";
     o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
-    o << "  static constexpr bool has_accelerations = " << (d_.accelerations ? "true" : "false")
+    o << "  static constexpr bool has_accelerations = " << (d_.closed_form_accelerations ? "true" : "false")
       << ";\n\n";
     auto names = [&](const std::string& field, const std::string& size,
                      const std::vector<std::string>& values) {
@@ -177,7 +177,7 @@ class emitter {
              "mass_matrix_and_forcing", {{"M_", M}, {"f_", d_.forcing}});
     function(o, "Forcing while the controls move (finite-time moves), given u_dot and u_ddot.",
              "forcing_moving", {{"f_", d_.forcing_moving}}, false, true);
-    if (d_.accelerations)
+    if (d_.closed_form_accelerations)
       function(o, "Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).", "accelerations",
                {{"q_ddot_", cramer(M, d_.forcing)}});
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});

@@ -195,6 +195,34 @@ bool has_negative_powers(const polynomial& p) {
 
 }  // namespace
 
+bool singular_everywhere(const GiNaC::matrix& M) {
+  const std::size_t n = M.rows();
+  if (n > 3) throw std::invalid_argument("singular_everywhere: n > 3");
+  polynomial_ring ring;
+  std::vector<polynomial> A(n * n);
+  for (std::size_t i = 0; i < n * n; ++i) {
+    A[i] = ring.from_ex(M(i / n, i % n));
+    if (has_negative_powers(A[i])) return GiNaC::normal(M.determinant(GiNaC::determinant_algo::laplace)).is_zero();
+  }
+  const auto minor2 = [&](std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
+    polynomial d = ring.multiply(A[r0 * n + c0], A[r1 * n + c1]);
+    ring.add_to(d, ring.multiply(A[r0 * n + c1], A[r1 * n + c0]), -1);
+    return d;
+  };
+  polynomial det;
+  if (n == 1) {
+    det = A[0];
+  } else if (n == 2) {
+    det = minor2(0, 1, 0, 1);
+  } else {
+    det = ring.multiply(A[0], minor2(1, 2, 1, 2));
+    ring.add_to(det, ring.multiply(A[1], minor2(1, 2, 0, 2)), -1);
+    ring.add_to(det, ring.multiply(A[2], minor2(1, 2, 0, 1)));
+  }
+  bool changed = false;
+  return ring.reduce_cosine_powers(det, changed).empty();
+}
+
 std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
   const std::size_t n = M.rows();
   if (n > 3) return std::nullopt;
@@ -431,22 +459,27 @@ derivation derive(const model& m, const derive_options& options) {
     input_size += expression_size(d.forcing[k]);
     for (std::size_t j = 0; j < n; ++j) input_size += expression_size(d.mass_matrix(k, j));
   }
-  if (n <= options.max_closed_form_coordinates && input_size <= options.max_closed_form_input_size) {
-    std::vector<GiNaC::ex> acc;
-    try {
-      if (auto x = solve_symbolic(d.mass_matrix, d.forcing)) acc = std::move(*x);
-    } catch (const std::exception&) {
-      acc.clear();  // e.g. a division by zero: no closed form, the runtime solves
-    }
-    std::size_t size_mf = 0, size_acc = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      size_mf += expression_size(d.forcing[k]);
-      for (std::size_t j = 0; j < n; ++j) size_mf += expression_size(d.mass_matrix(k, j));
-      if (k < acc.size()) size_acc += expression_size(acc[k]);
-    }
-    if (acc.size() == n && static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(size_mf))
-      d.accelerations = std::move(acc);
+  if (n > options.max_closed_form_coordinates || input_size > options.max_closed_form_input_size) return d;
+  // The generated code solves by Cramer's rule on M and f unless det M vanishes identically.
+  bool singular = false;
+  try {
+    singular = singular_everywhere(d.mass_matrix);
+  } catch (const std::exception&) {
+    singular = true;  // e.g. a division by zero: no closed form, the runtime solves
   }
+  d.closed_form_accelerations = !singular;
+  // The quotient itself, expanded and simplified, is for display (steps) and checks.
+  if (singular || !options.steps) return d;
+  std::vector<GiNaC::ex> acc;
+  try {
+    if (auto x = solve_symbolic(d.mass_matrix, d.forcing)) acc = std::move(*x);
+  } catch (const std::exception&) {
+    acc.clear();
+  }
+  std::size_t size_acc = 0;
+  for (std::size_t k = 0; k < acc.size(); ++k) size_acc += expression_size(acc[k]);
+  if (acc.size() == n && static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(input_size))
+    d.accelerations = std::move(acc);
   return d;
 }
 

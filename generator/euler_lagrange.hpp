@@ -28,13 +28,19 @@ struct derivation {
   std::vector<GiNaC::ex> forcing_moving;  // the same with the controls' u_dot and u_ddot kept
   std::vector<GiNaC::ex> momenta;       // p_k = ∂L/∂q̇_k
   GiNaC::ex energy;                     // Σ q̇ ∂L/∂q̇ − L
-  std::optional<std::vector<GiNaC::ex>> accelerations;  // q̈ = M⁻¹ f when compact
+  // The generated code computes q̈ = M⁻¹ f by Cramer's rule on M and f (n ≤ 3, M and f small,
+  // det M not identically zero); otherwise the runtime solves M q̈ = f numerically.
+  bool closed_form_accelerations = false;
+  // The same quotient expanded and simplified, for display and checks: computed with the steps,
+  // when compact.
+  std::optional<std::vector<GiNaC::ex>> accelerations;
   std::vector<std::size_t> cyclic;      // indices of cyclic coordinates (p_k conserved)
 };
 
 struct derive_options {
-  // Closed-form accelerations are emitted for at most this many coordinates and when their
-  // size stays below `acceleration_size_factor` times the size of M and f together.
+  // Closed-form accelerations (Cramer's rule in the generated code) for at most this many
+  // coordinates; the simplified quotient is kept for display when its size stays below
+  // `acceleration_size_factor` times the size of M and f together.
   std::size_t max_closed_form_coordinates = 3;
   double acceleration_size_factor = 3.0;
   // ... and only tried when M and f together are at most this size (expression_size): Cramer's
@@ -54,6 +60,9 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
 // Expands and rewrites cos(x)^2 as 1 - sin(x)^2 where that makes the expression smaller, so
 // that sin^2 + cos^2 from point-mass kinetic energies collapses.
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
+
+// True when det M (n <= 3) vanishes identically (modulo sin^2 + cos^2 = 1).
+bool singular_everywhere(const GiNaC::matrix& M);
 
 // Solves M x = b by Cramer's rule for n <= 3, each component a simplified fraction; nothing
 // for larger or everywhere-singular M.

@@ -69,6 +69,9 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
       o << "  " << m.coordinates[k].name << "_ddot = " << str((*d.accelerations)[k]) << "\n";
+  } else if (d.closed_form_accelerations) {
+    o << "\naccelerations: by Cramer's rule on M and f in the generated code (the expanded quotient is "
+         "too large to show)\n";
   } else {
     o << "\naccelerations: not in closed form (the runtime solves M q_ddot = f)\n";
   }

@@ -46,7 +46,11 @@ void compare_with_ginac(int points = 40) {
   ASSERT_EQ(m.n(), n);
   ASSERT_EQ(m.parameters.size(), Model::n_parameters);
   ASSERT_EQ(m.outputs.size(), Model::n_outputs);
-  ASSERT_EQ(d.accelerations.has_value(), Model::has_accelerations);
+  ASSERT_EQ(d.closed_form_accelerations, Model::has_accelerations);
+  // The simplified quotient the derivation shows, an independent form of the same accelerations.
+  if (Model::has_accelerations) {
+    ASSERT_TRUE(d.accelerations.has_value());
+  }
   for (std::size_t k = 0; k < n; ++k) EXPECT_STREQ(Model::coordinate_names[k], m.coordinates[k].name.c_str());
 
   std::mt19937_64 rng(2024);

@@ -179,5 +179,28 @@ TEST(euler_lagrange, large_systems_get_no_closed_form) {
   const model m = read_model(model_path("planar_chain"));
   derive_options o;
   o.max_closed_form_coordinates = 2;
-  EXPECT_FALSE(derive(m, o).accelerations.has_value());
+  const derivation d = derive(m, o);
+  EXPECT_FALSE(d.accelerations.has_value());
+  EXPECT_FALSE(d.closed_form_accelerations);
+}
+
+TEST(euler_lagrange, code_generation_skips_the_displayed_quotient_but_keeps_the_closed_form) {
+  const model m = read_model(model_path("orthogonal_pendulum"));
+  derive_options o;
+  o.steps = false;  // as `elgen generate`
+  const derivation d = derive(m, o);
+  EXPECT_TRUE(d.closed_form_accelerations);
+  EXPECT_FALSE(d.accelerations.has_value());
+  EXPECT_TRUE(derive(m).closed_form_accelerations);
+  EXPECT_TRUE(derive(m).accelerations.has_value());
+}
+
+TEST(euler_lagrange, singular_everywhere_sees_the_pythagorean_identity) {
+  GiNaC::realsymbol a("a"), b("b"), c("c"), x("x");
+  const ex cos2 = GiNaC::pow(GiNaC::cos(x), 2), sin2 = GiNaC::pow(GiNaC::sin(x), 2);
+  EXPECT_TRUE(singular_everywhere(GiNaC::matrix{{a, b}, {a * c, b * c}}));
+  EXPECT_TRUE(singular_everywhere(GiNaC::matrix{{cos2, 1}, {1 - sin2, 1}}));  // det = cos^2 + sin^2 - 1
+  EXPECT_FALSE(singular_everywhere(GiNaC::matrix{{cos2, 1}, {1, 1}}));
+  EXPECT_FALSE(singular_everywhere(GiNaC::matrix{{a, 0, 0}, {0, b, 0}, {0, 0, c}}));
+  EXPECT_TRUE(singular_everywhere(GiNaC::matrix{{1 / (a + b), 1}, {1, a + b}}));  // through GiNaC
 }
