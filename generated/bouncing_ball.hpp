@@ -68,7 +68,10 @@ struct bouncing_ball {
   // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double g = p_[0];
-    q_ddot_[0] = -g;
+    const double m = p_[1];
+    const double M00_ = m;
+    const double f0_ = -g*m;
+    q_ddot_[0] = f0_/M00_;
   }
 
   // Momenta p_k = dL/dq_dot_k.

@@ -106,8 +106,9 @@ struct damped_driven_pendulum {
     const double s0_ = std::sin(theta);
     const double s1_ = t*w;
     const double s2_ = std::cos(s1_);
-    const double sf0_ = -A*s2_ + c*theta_dot + g*l*m*s0_;
-    q_ddot_[0] = -sf0_/(m*l*l);
+    const double M00_ = m*l*l;
+    const double f0_ = A*s2_ - c*theta_dot - g*l*m*s0_;
+    q_ddot_[0] = f0_/M00_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -126,8 +127,8 @@ struct damped_driven_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = std::cos(theta);
-    const double sf1_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
-    return l*m*sf1_;
+    const double sf0_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
+    return l*m*sf0_;
   }
 
   // Named outputs, in the order of output_names.

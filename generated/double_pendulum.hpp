@@ -161,15 +161,15 @@ struct double_pendulum {
     const double sf3_ = l2*m2*s2_*s3_*s6_ - s1_*sf2_;
     const double sf4_ = -s1_*s4_ + s2_*s3_;
     const double sf5_ = g*s2_ + l1*sf4_*theta1_dot*theta1_dot;
-    const double s11_ = l2*l2;
-    const double s12_ = m2*m2;
-    const double sf6_ = l1*m2*s11_*sf3_ + l1*s11_*s12_*sf1_*sf5_;
-    const double s14_ = l1*l1;
-    const double sf7_ = m2*s11_*s14_*sf0_ - s11_*s12_*s14_*sf1_*sf1_;
-    const double sf8_ = l2*m2*s14_*sf0_*sf5_ + l2*m2*s14_*sf1_*sf3_;
-    const double s17_ = 1.0/sf7_;
-    q_ddot_[0] = s17_*sf6_;
-    q_ddot_[1] = -s17_*sf8_;
+    const double s11_ = l1*l2*m2*sf1_;
+    const double M00_ = sf0_*l1*l1;
+    const double M01_ = s11_;
+    const double M11_ = m2*l2*l2;
+    const double f0_ = l1*sf3_;
+    const double f1_ = -l2*m2*sf5_;
+    const double inverse_det_ = 1.0/(M00_*M11_ - M01_*M01_);
+    q_ddot_[0] = (-M01_*f1_ + M11_*f0_)*inverse_det_;
+    q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -187,11 +187,11 @@ struct double_pendulum {
     const double s2_ = std::cos(theta1);
     const double s3_ = std::cos(theta2);
     const double sf1_ = s0_*s1_ + s2_*s3_;
-    const double sf9_ = l1*theta1_dot + l2*sf1_*theta2_dot;
-    const double sf10_ = l1*m1*theta1_dot + m2*sf9_;
-    const double sf11_ = l1*sf1_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf10_;
-    p_out_[1] = l2*m2*sf11_;
+    const double sf6_ = l1*theta1_dot + l2*sf1_*theta2_dot;
+    const double sf7_ = l1*m1*theta1_dot + m2*sf6_;
+    const double sf8_ = l1*sf1_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf7_;
+    p_out_[1] = l2*m2*sf8_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -211,11 +211,11 @@ struct double_pendulum {
     const double s3_ = std::cos(theta1);
     const double s4_ = std::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
-    const double sf12_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
-    const double sf13_ = l1*m1*theta1_dot/2.0 + m2*sf12_;
-    const double sf14_ = -g*s3_*sf0_ + sf13_*theta1_dot;
-    const double sf15_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
-    return l1*sf14_ - l2*m2*sf15_;
+    const double sf9_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
+    const double sf10_ = l1*m1*theta1_dot/2.0 + m2*sf9_;
+    const double sf11_ = g*s3_*sf0_ - sf10_*theta1_dot;
+    const double sf12_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf11_ - l2*m2*sf12_;
   }
 
   // Named outputs, in the order of output_names.

@@ -142,17 +142,17 @@ struct orthogonal_pendulum {
     const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
     const double s3_ = std::cos(theta1);
     const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
-    const double s5_ = l1*l1;
-    const double s6_ = std::sin(theta1);
-    const double s7_ = s6_*s6_;
-    const double s8_ = std::sin(theta2);
-    const double s9_ = s8_*s8_;
-    const double sf3_ = -m2*s5_*s7_*s9_ + s5_*sf0_;
-    const double sf4_ = l1*l2*m2*s6_*s9_*sf2_ - l1*l2*s6_*sf1_;
-    const double sf5_ = l2*m2*s5_*s7_*s8_*sf1_ - l2*m2*s5_*s8_*sf0_*sf2_;
-    const double s13_ = 1.0/sf3_;
-    q_ddot_[0] = s13_*sf4_/l2;
-    q_ddot_[1] = s13_*sf5_/(m2*l2*l2);
+    const double s5_ = std::sin(theta1);
+    const double s6_ = std::sin(theta2);
+    const double s7_ = l1*l2*m2*s5_*s6_;
+    const double M00_ = sf0_*l1*l1;
+    const double M01_ = s7_;
+    const double M11_ = m2*l2*l2;
+    const double f0_ = -l1*s5_*sf1_;
+    const double f1_ = -l2*m2*s6_*sf2_;
+    const double inverse_det_ = 1.0/(M00_*M11_ - M01_*M01_);
+    q_ddot_[0] = (-M01_*f1_ + M11_*f0_)*inverse_det_;
+    q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
   // Momenta p_k = dL/dq_dot_k.
@@ -168,10 +168,10 @@ struct orthogonal_pendulum {
     const double sf0_ = m1 + m2;
     const double s1_ = std::sin(theta1);
     const double s2_ = std::sin(theta2);
-    const double sf6_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
-    const double sf7_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf6_;
-    p_out_[1] = l2*m2*sf7_;
+    const double sf3_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
+    const double sf4_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf3_;
+    p_out_[1] = l2*m2*sf4_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -186,15 +186,15 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double sf8_ = m1/2.0 + m2/2.0;
+    const double sf5_ = m1/2.0 + m2/2.0;
     const double s2_ = std::sin(theta1);
     const double s3_ = std::sin(theta2);
-    const double sf9_ = l1*sf8_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
+    const double sf6_ = l1*sf5_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
     const double s5_ = std::cos(theta1);
-    const double sf10_ = -g*s5_*sf0_ + sf9_*theta1_dot;
+    const double sf7_ = -g*s5_*sf0_ + sf6_*theta1_dot;
     const double s7_ = std::cos(theta2);
-    const double sf11_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
-    return l1*sf10_ - l2*m2*sf11_;
+    const double sf8_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
+    return l1*sf7_ - l2*m2*sf8_;
   }
 
   // Named outputs, in the order of output_names.

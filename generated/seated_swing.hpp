@@ -85,12 +85,15 @@ struct seated_swing {
   // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).
   static void accelerations(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
+    const double m = p_[0];
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
     const double sf0_ = a*a + l*l;
     const double s1_ = std::sin(theta);
-    q_ddot_[0] = -g*l*s1_/sf0_;
+    const double M00_ = m*sf0_;
+    const double f0_ = -g*l*m*s1_;
+    q_ddot_[0] = f0_/M00_;
   }
 
   // Momenta p_k = dL/dq_dot_k.

@@ -80,8 +80,11 @@ struct simple_pendulum {
     const double theta = y_[0];
     const double g = p_[0];
     const double l = p_[1];
+    const double m = p_[2];
     const double s0_ = std::sin(theta);
-    q_ddot_[0] = -g*s0_/l;
+    const double M00_ = m*l*l;
+    const double f0_ = -g*l*m*s0_;
+    q_ddot_[0] = f0_/M00_;
   }
 
   // Momenta p_k = dL/dq_dot_k.

@@ -107,11 +107,19 @@ struct spherical_pendulum {
     const double phi_dot = y_[3];
     const double g = p_[0];
     const double l = p_[1];
+    const double m = p_[2];
     const double s0_ = std::cos(theta);
     const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
-    const double s2_ = std::sin(theta);
-    q_ddot_[0] = s2_*sf0_/l;
-    q_ddot_[1] = -2.0*phi_dot*s0_*theta_dot/s2_;
+    const double s2_ = l*l;
+    const double s3_ = std::sin(theta);
+    const double M00_ = m*s2_;
+    const double M01_ = 0.0;
+    const double M11_ = m*s2_*s3_*s3_;
+    const double f0_ = l*m*s3_*sf0_;
+    const double f1_ = -2.0*m*phi_dot*s0_*s2_*s3_*theta_dot;
+    const double inverse_det_ = 1.0/(M00_*M11_ - M01_*M01_);
+    q_ddot_[0] = (-M01_*f1_ + M11_*f0_)*inverse_det_;
+    q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
   // Momenta p_k = dL/dq_dot_k.

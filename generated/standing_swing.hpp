@@ -82,9 +82,12 @@ struct standing_swing {
   static void accelerations(double /*t*/, const double* y_, const double* u_, const double* p_, double* q_ddot_) {
     const double theta = y_[0];
     const double length = u_[0];
+    const double m = p_[0];
     const double g = p_[1];
     const double s0_ = std::sin(theta);
-    q_ddot_[0] = -g*s0_/length;
+    const double M00_ = m*length*length;
+    const double f0_ = -g*length*m*s0_;
+    q_ddot_[0] = f0_/M00_;
   }
 
   // Momenta p_k = dL/dq_dot_k.

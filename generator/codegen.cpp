@@ -177,9 +177,7 @@ class emitter {
              "mass_matrix_and_forcing", {{"M_", M}, {"f_", d_.forcing}});
     function(o, "Forcing while the controls move (finite-time moves), given u_dot and u_ddot.",
              "forcing_moving", {{"f_", d_.forcing_moving}}, false, true);
-    if (d_.closed_form_accelerations)
-      function(o, "Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).", "accelerations",
-               {{"q_ddot_", cramer(M, d_.forcing)}});
+    if (d_.closed_form_accelerations) accelerations_function(o, M);
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
     function(o, "Named outputs, in the order of output_names.", "outputs", {{"out_", outs}});
@@ -189,26 +187,57 @@ class emitter {
   }
 
  private:
-  // M^-1 f by Cramer's rule on the entries (n <= 3): det_k / det with the entries kept as they
-  // are, so that the code computes M and f (shared with mass_matrix_and_forcing's factoring)
-  // and a few products, as one writes it by hand, instead of the expanded quotient of
-  // polynomials the derivation shows.
-  static std::vector<GiNaC::ex> cramer(const std::vector<GiNaC::ex>& M, const std::vector<GiNaC::ex>& f) {
-    const std::size_t n = f.size();
+  // q_ddot = M^-1 f by Cramer's rule (n <= 3), as one writes it by hand: the entries of M and f
+  // (factored and shared like mass_matrix_and_forcing's) as named values, then the determinants
+  // of those values and one division. Expanding the determinants symbolically would multiply
+  // the entries' factors out again.
+  void accelerations_function(std::ostringstream& o, const std::vector<GiNaC::ex>& M) const {
+    const std::size_t n = d_.forcing.size();
+    std::vector<GiNaC::ex> entries = M;
+    entries.insert(entries.end(), d_.forcing.begin(), d_.forcing.end());
+    std::ostringstream b;
+    std::set<std::string> used;
+    const std::vector<std::string> values = block(b, entries, "    ", used);
+    std::map<GiNaC::ex, std::string, GiNaC::ex_is_less> spelling;
+    std::vector<GiNaC::ex> A(n * n), F(n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j < i && values[i * n + j] == values[j * n + i]) {  // symmetric: one value
+          A[i * n + j] = A[j * n + i];
+          continue;
+        }
+        const std::string name = "M" + std::to_string(i) + std::to_string(j) + "_";
+        const GiNaC::symbol a(name);
+        A[i * n + j] = a;
+        spelling[a] = name;
+        b << "    const double " << name << " = " << values[i * n + j] << ";\n";
+      }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string name = "f" + std::to_string(i) + "_";
+      const GiNaC::symbol f(name);
+      F[i] = f;
+      spelling[f] = name;
+      b << "    const double " << name << " = " << values[n * n + i] << ";\n";
+    }
     const auto determinant = [&](std::size_t k) {
-      const auto at = [&](std::size_t i, std::size_t j) { return j == k ? f[i] : M[i * n + j]; };
+      const auto at = [&](std::size_t i, std::size_t j) { return j == k ? F[i] : A[i * n + j]; };
       if (n == 1) return at(0, 0);
       if (n == 2) return at(0, 0) * at(1, 1) - at(0, 1) * at(1, 0);
       return at(0, 0) * (at(1, 1) * at(2, 2) - at(1, 2) * at(2, 1)) -
              at(0, 1) * (at(1, 0) * at(2, 2) - at(1, 2) * at(2, 0)) +
              at(0, 2) * (at(1, 0) * at(2, 1) - at(1, 1) * at(2, 0));
     };
-    const GiNaC::ex inverse = 1 / determinant(n);
-    std::vector<GiNaC::ex> x;
-    for (std::size_t k = 0; k < n; ++k) x.push_back(determinant(k) * inverse);
-    return x;
+    const expression_printer printer(dialect::cpp, spelling);
+    if (n == 1) {
+      b << "    q_ddot_[0] = f0_/M00_;\n";
+    } else {
+      b << "    const double inverse_det_ = 1.0/(" << printer.print(determinant(n)) << ");\n";
+      for (std::size_t k = 0; k < n; ++k)
+        b << "    q_ddot_[" << k << "] = (" << printer.print(determinant(k)) << ")*inverse_det_;\n";
+    }
+    o << "  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).\n  static void accelerations("
+      << signature(used) << ", double* q_ddot_) {\n" << b.str() << "  }\n\n";
   }
-
 
   // Aliases of the inputs used, then the temporaries, at `indent`; returns the printed values
   // of `exprs` and adds the arguments they read to `arguments`.

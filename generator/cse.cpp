@@ -74,6 +74,21 @@ class sum_factorer {
     return flip ? GiNaC::ex(-it->second) : GiNaC::ex(it->second);
   }
 
+  // ±t for a product (a factored denominator), t a temporary with a positive numeric factor:
+  // the sign GiNaC gave the sum the product came from must not show.
+  GiNaC::ex named_product(const GiNaC::ex& x) {
+    const GiNaC::ex last = x.op(x.nops() - 1);
+    const bool flip = is_kind<GiNaC::numeric>(last) && GiNaC::ex_to<GiNaC::numeric>(last).is_negative();
+    const GiNaC::ex value = flip ? GiNaC::ex(-x) : x;
+    auto it = names_.find(value);
+    if (it == names_.end()) {
+      GiNaC::symbol t(prefix_ + std::to_string(definitions_.size()));
+      definitions_.emplace_back(t, value);
+      it = names_.emplace(value, t).first;
+    }
+    return flip ? GiNaC::ex(-it->second) : GiNaC::ex(it->second);
+  }
+
   // Any expression inside a product, power or function: its sums factored and named.
   GiNaC::ex factored(const GiNaC::ex& e) {
     if (is_atom(e)) return e;
@@ -86,7 +101,17 @@ class sum_factorer {
       out = 1;
       for (const auto& f : operands(e)) out *= factored(f);
     } else if (is_kind<GiNaC::power>(e)) {
-      out = GiNaC::pow(factored(e.op(0)), e.op(1));
+      const GiNaC::ex& base = e.op(0);
+      const GiNaC::ex& exponent = e.op(1);
+      if (is_kind<GiNaC::add>(base) && is_kind<GiNaC::numeric>(exponent) &&
+          GiNaC::ex_to<GiNaC::numeric>(exponent).is_negative()) {
+        // 1/(c x S): the factored denominator is one temporary, so that GiNaC does not spread
+        // the power over its factors (one division instead of one per factor).
+        const GiNaC::ex b = sum(base);
+        out = GiNaC::pow(is_kind<GiNaC::mul>(b) ? named_product(b) : named(b), exponent);
+      } else {
+        out = GiNaC::pow(factored(base), exponent);
+      }
     } else if (is_kind<GiNaC::function>(e)) {
       GiNaC::exvector args;
       for (std::size_t i = 0; i < e.nops(); ++i) args.push_back(e.op(i));

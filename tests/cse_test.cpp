@@ -95,3 +95,22 @@ TEST(cse, the_sign_ginac_gives_a_sum_in_a_product_changes_nothing) {
   ASSERT_TRUE(GiNaC::normal(one - other).is_zero());
   EXPECT_EQ(printed(one), printed(other));
 }
+
+TEST(cse, a_factored_denominator_is_one_temporary) {
+  // x/(a b^2 (c + d)) - y/(a b^2 (c + d)): the sum a b^2 c + a b^2 d, factored, is one temporary
+  // and the only division, whatever sign GiNaC gives it.
+  GiNaC::realsymbol a("a"), b("b"), c("c"), d("d"), x("x"), y("y");
+  for (const ex& denominator : {GiNaC::expand(a * b * b * (c + d)), GiNaC::expand(-a * b * b * (c + d))}) {
+    const ex e = (x - y) * GiNaC::pow(denominator, -1);
+    const cse_result r = eliminate_common_subexpressions({e}, "s");
+    std::function<int(const ex&)> divisions = [&](const ex& v) {
+      int k = GiNaC::is_a<GiNaC::power>(v) && GiNaC::ex_to<GiNaC::numeric>(v.op(1)).is_negative() ? 1 : 0;
+      for (std::size_t i = 0; i < v.nops(); ++i) k += divisions(v.op(i));
+      return k;
+    };
+    int total = divisions(r.outputs[0]);
+    for (const auto& [sym, value] : r.temporaries) total += divisions(value);
+    EXPECT_EQ(total, 1) << denominator;
+    EXPECT_TRUE(GiNaC::normal(expand_back(r, r.outputs[0]) - e).is_zero());
+  }
+}
