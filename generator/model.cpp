@@ -4,12 +4,14 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <toml.hpp>
 
 #include "expression.hpp"
 #include "model_error.hpp"
+#include "polynomial.hpp"
 
 namespace elgen {
 namespace {
@@ -342,14 +344,19 @@ class reader {
     return e;
   }
 
-  GiNaC::ex time_derivative_of_position(const GiNaC::ex& r) const {
-    // Only by the symbols r contains: differentiating by the others builds zeros for nothing.
-    GiNaC::ex d = r.has(m_.t) ? r.diff(m_.t) : GiNaC::ex(0);
-    for (const auto& c : m_.coordinates)
-      if (r.has(c.q)) d += r.diff(c.q) * c.q_dot;
-    for (const auto& c : m_.controls)
-      if (r.has(c.u)) d += r.diff(c.u) * c.u_dot;
-    return d;
+  GiNaC::ex time_derivative_of_position(const GiNaC::ex& r) {
+    // By the chain rule on the atoms of r as a polynomial (sin q, l, ...): each atom is
+    // differentiated once, by the symbols it contains only.
+    if (!velocity_rule_)
+      velocity_rule_ = std::make_unique<atom_rule>([this](const GiNaC::ex& a) {
+        GiNaC::ex d = a.has(m_.t) ? a.diff(m_.t) : GiNaC::ex(0);
+        for (const auto& c : m_.coordinates)
+          if (a.has(c.q)) d += a.diff(c.q) * c.q_dot;
+        for (const auto& c : m_.controls)
+          if (a.has(c.u)) d += a.diff(c.u) * c.u_dot;
+        return d;
+      });
+    return ring_.to_ex(ring_.derivative(ring_.from_ex(r), *velocity_rule_));
   }
 
   void read_lagrangian(const toml_value& root) {
@@ -853,6 +860,8 @@ class reader {
 
   std::string file_;
   model m_;
+  polynomial_ring ring_;
+  std::unique_ptr<atom_rule> velocity_rule_;
   std::map<std::string, std::pair<std::string, int>> declared_;  // name -> (kind, line)
 };
 
