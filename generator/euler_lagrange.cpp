@@ -357,7 +357,7 @@ derivation derive(const model& m, const derive_options& options) {
     ring.add_to(residual_moving[k], ring.derivative(D, by_q_dot[k]));
     ring.add_to(residual_moving[k], ring.from_ex(m.generalized_forces[k]), -1);
     residual[k] = ring.simplified(held(residual_moving[k]));
-    d.residual.push_back(ring.to_ex(residual[k]));
+    if (options.steps) d.residual.push_back(ring.to_ex(residual[k]));
     d.momenta.push_back(simplified(held(momenta[k])));
   }
   // The steps, for display: every one expanded and rewritten, so that polynomials in sin and cos

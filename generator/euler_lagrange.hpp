@@ -21,7 +21,7 @@ struct derivation {
   std::vector<GiNaC::ex> ddt_dL_dqdot;  // d/dt ∂L/∂q̇_k (contains q_ddot)
   std::vector<GiNaC::ex> dL_dq;         // ∂L/∂q_k
   std::vector<GiNaC::ex> dD_dqdot;      // ∂D/∂q̇_k (Rayleigh dissipation)
-  std::vector<GiNaC::ex> residual;      // d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q  (= 0 on motions)
+  std::vector<GiNaC::ex> residual;      // d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q  (= 0 on motions), with the steps
 
   GiNaC::matrix mass_matrix;            // M_jk = ∂²L/∂q̇_j∂q̇_k
   std::vector<GiNaC::ex> forcing;       // f = M q̈ − residual, with controls constant
