@@ -1,6 +1,7 @@
 // Benchmark 1 of the performance issue: one evaluation of the first-order right-hand side,
-// generated against a careful hand-written implementation with the same arithmetic (closed form
-// for the orthogonal double pendulum, M and f then LDLT for the chains).
+// generated against a careful hand-written implementation with the same arithmetic (M and f,
+// then Cramer's rule for the orthogonal double pendulum and LDLT for the chains), both reading
+// their parameters at run time.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Cholesky>

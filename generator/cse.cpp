@@ -63,22 +63,18 @@ class sum_factorer {
   // ±t for a sum (t a named temporary), the expression itself otherwise.
   GiNaC::ex named(const GiNaC::ex& x) {
     if (!is_kind<GiNaC::add>(x)) return x;
-    const bool flip = leads_negative(x, order_);
-    const GiNaC::ex value = flip ? GiNaC::ex(-x) : x;
-    auto it = names_.find(value);
-    if (it == names_.end()) {
-      GiNaC::symbol t(prefix_ + std::to_string(definitions_.size()));
-      definitions_.emplace_back(t, value);
-      it = names_.emplace(value, t).first;
-    }
-    return flip ? GiNaC::ex(-it->second) : GiNaC::ex(it->second);
+    return temporary(x, leads_negative(x, order_));
   }
 
   // ±t for a product (a factored denominator), t a temporary with a positive numeric factor:
   // the sign GiNaC gave the sum the product came from must not show.
   GiNaC::ex named_product(const GiNaC::ex& x) {
     const GiNaC::ex last = x.op(x.nops() - 1);
-    const bool flip = is_kind<GiNaC::numeric>(last) && GiNaC::ex_to<GiNaC::numeric>(last).is_negative();
+    return temporary(x, is_kind<GiNaC::numeric>(last) && GiNaC::ex_to<GiNaC::numeric>(last).is_negative());
+  }
+
+  // t for x, or -t for -x when `flip`: one temporary per value.
+  GiNaC::ex temporary(const GiNaC::ex& x, bool flip) {
     const GiNaC::ex value = flip ? GiNaC::ex(-x) : x;
     auto it = names_.find(value);
     if (it == names_.end()) {

@@ -128,11 +128,13 @@ struct lagrangian_system {
 
   void operator()(double t, const vector& y, vector& dydt) const {
     dydt.template head<n>() = y.template tail<n>();
-    if (contact.active) {
-      Eigen::Matrix<double, n, 1> q_ddot;
-      contact_force(t, y, &q_ddot);
-      dydt.template tail<n>() = q_ddot;
-      return;
+    if constexpr (Model::n_events > 0) {  // only an impact event can leave the system sticking
+      if (contact.active) {
+        Eigen::Matrix<double, n, 1> q_ddot;
+        contact_force(t, y, &q_ddot);
+        dydt.template tail<n>() = q_ddot;
+        return;
+      }
     }
     if (Model::n_controls > 0 && move.active) {
       controls value{}, rate{}, acceleration{};
