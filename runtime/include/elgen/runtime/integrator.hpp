@@ -293,8 +293,8 @@ class integrator {
         if (o_.fixed_step > 0) {
           h_ = o_.fixed_step;
         } else {
-          const double fac11 = std::pow(err, stages::expo);
-          double fac = fac11 / std::pow(facold_, stages::beta);
+          const double fac11 = step_factor(err);
+          double fac = stages::beta == 0.0 ? fac11 : fac11 / std::pow(facold_, stages::beta);
           fac = std::clamp(fac / stages::safety, 1.0 / stages::fac_max, 1.0 / stages::fac_min);
           double h_new = h / fac;
           facold_ = std::max(err, 1e-4);
@@ -304,11 +304,18 @@ class integrator {
         last_rejected_ = false;
         return step_status::accepted;
       }
-      const double fac11 = std::pow(err, stages::expo);
+      const double fac11 = step_factor(err);
       h_ = h / std::min(1.0 / stages::fac_min, fac11 / stages::safety);
       ++stats_.rejected;
       last_rejected_ = true;
     }
+  }
+
+  // err^expo, Hairer's step-size factor before the safety factor and limits: for DOP853's
+  // 1/8 three square roots, a fraction of a call to pow.
+  static double step_factor(double err) {
+    if constexpr (stages::expo == 0.125) return std::sqrt(std::sqrt(std::sqrt(err)));
+    return std::pow(err, stages::expo);
   }
 
   double t() const { return t_; }
