@@ -193,6 +193,24 @@ bool has_negative_powers(const polynomial& p) {
   return false;
 }
 
+// det A (n <= 3, Laplace expansion along the first row) with column k replaced by rhs when
+// k < n (Cramer's numerators); A row-major.
+polynomial determinant(polynomial_ring& ring, std::size_t n, const std::vector<polynomial>& A,
+                       const std::vector<polynomial>& rhs, std::size_t k) {
+  const auto at = [&](std::size_t i, std::size_t j) -> const polynomial& { return j == k ? rhs[i] : A[i * n + j]; };
+  const auto minor2 = [&](std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
+    polynomial d = ring.multiply(at(r0, c0), at(r1, c1));
+    ring.add_to(d, ring.multiply(at(r0, c1), at(r1, c0)), -1);
+    return d;
+  };
+  if (n == 1) return at(0, 0);
+  if (n == 2) return minor2(0, 1, 0, 1);
+  polynomial d = ring.multiply(at(0, 0), minor2(1, 2, 1, 2));
+  ring.add_to(d, ring.multiply(at(0, 1), minor2(1, 2, 0, 2)), -1);
+  ring.add_to(d, ring.multiply(at(0, 2), minor2(1, 2, 0, 1)));
+  return d;
+}
+
 }  // namespace
 
 bool singular_everywhere(const GiNaC::matrix& M) {
@@ -204,21 +222,7 @@ bool singular_everywhere(const GiNaC::matrix& M) {
     A[i] = ring.from_ex(M(i / n, i % n));
     if (has_negative_powers(A[i])) return GiNaC::normal(M.determinant(GiNaC::determinant_algo::laplace)).is_zero();
   }
-  const auto minor2 = [&](std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
-    polynomial d = ring.multiply(A[r0 * n + c0], A[r1 * n + c1]);
-    ring.add_to(d, ring.multiply(A[r0 * n + c1], A[r1 * n + c0]), -1);
-    return d;
-  };
-  polynomial det;
-  if (n == 1) {
-    det = A[0];
-  } else if (n == 2) {
-    det = minor2(0, 1, 0, 1);
-  } else {
-    det = ring.multiply(A[0], minor2(1, 2, 1, 2));
-    ring.add_to(det, ring.multiply(A[1], minor2(1, 2, 0, 2)), -1);
-    ring.add_to(det, ring.multiply(A[2], minor2(1, 2, 0, 1)));
-  }
+  const polynomial det = determinant(ring, n, A, {}, n);
   bool changed = false;
   return ring.reduce_cosine_powers(det, changed).empty();
 }
@@ -240,30 +244,14 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
       if (has_negative_powers(A[i * n + j])) return solve_rational(M, b);
     }
   }
-  // Laplace expansion along the first row (n <= 3), column k replaced by the right-hand side
-  // when k < n.
-  const auto determinant = [&](std::size_t k) {
-    const auto at = [&](std::size_t i, std::size_t j) -> const polynomial& { return j == k ? rhs[i] : A[i * n + j]; };
-    const auto minor2 = [&](std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
-      polynomial d = ring.multiply(at(r0, c0), at(r1, c1));
-      ring.add_to(d, ring.multiply(at(r0, c1), at(r1, c0)), -1);
-      return d;
-    };
-    if (n == 1) return at(0, 0);
-    if (n == 2) return minor2(0, 1, 0, 1);
-    polynomial d = ring.multiply(at(0, 0), minor2(1, 2, 1, 2));
-    ring.add_to(d, ring.multiply(at(0, 1), minor2(1, 2, 0, 2)), -1);
-    ring.add_to(d, ring.multiply(at(0, 2), minor2(1, 2, 0, 1)));
-    return d;
-  };
   bool changed = false;
-  const polynomial det = ring.simplified(determinant(n));
+  const polynomial det = ring.simplified(determinant(ring, n, A, rhs, n));
   if (ring.reduce_cosine_powers(det, changed).empty()) return std::nullopt;  // singular everywhere
   const monomial det_common = common_monomial(det);
   const GiNaC::numeric det_content = integer_content(det);
   std::vector<GiNaC::ex> x(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const polynomial num = ring.simplified(determinant(k));
+    const polynomial num = ring.simplified(determinant(ring, n, A, rhs, k));
     if (num.empty()) {
       x[k] = 0;
       continue;
