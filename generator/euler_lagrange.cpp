@@ -55,11 +55,7 @@ GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
   // everywhere gives the unique polynomial in sin and cos with cos of degree at most one, kept
   // when it is no larger.
   polynomial_ring ring;
-  const polynomial expanded = ring.from_ex(e);
-  bool changed = false;
-  const polynomial reduced = ring.reduce_cosine_powers(expanded, changed);
-  if (!changed) return ring.to_ex(expanded);  // no power of a cosine: nothing to rewrite
-  return ring.to_ex(ring.size(reduced) <= ring.size(expanded) ? reduced : expanded);
+  return ring.to_ex(ring.simplified(ring.from_ex(e)));
 }
 
 namespace {
@@ -141,30 +137,10 @@ GiNaC::numeric integer_content(const polynomial& p) {
 
 // The factors (positive exponents) every monomial of p has, with their least exponents.
 monomial common_monomial(const polynomial& p) {
-  bool first = true;
-  monomial common;
+  if (p.empty()) return {};
+  monomial common = p.begin()->first;
   for (const auto& [mono, coefficient] : p) {
-    monomial positive;
-    for (const auto& f : mono)
-      if (f.second > 0) positive.push_back(f);
-    if (first) {
-      common = std::move(positive);
-      first = false;
-      continue;
-    }
-    monomial both;
-    std::size_t i = 0, j = 0;
-    while (i < common.size() && j < positive.size()) {
-      if (common[i].first < positive[j].first) {
-        ++i;
-      } else if (positive[j].first < common[i].first) {
-        ++j;
-      } else {
-        both.emplace_back(common[i].first, std::min(common[i].second, positive[j].second));
-        ++i, ++j;
-      }
-    }
-    common = std::move(both);
+    common = common_factors(common, mono);
     if (common.empty()) break;
   }
   return common;
@@ -222,9 +198,7 @@ bool singular_everywhere(const GiNaC::matrix& M) {
     A[i] = ring.from_ex(M(i / n, i % n));
     if (has_negative_powers(A[i])) return GiNaC::normal(M.determinant(GiNaC::determinant_algo::laplace)).is_zero();
   }
-  const polynomial det = determinant(ring, n, A, {}, n);
-  bool changed = false;
-  return ring.reduce_cosine_powers(det, changed).empty();
+  return ring.vanishes(determinant(ring, n, A, {}, n));
 }
 
 std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
@@ -244,9 +218,8 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
       if (has_negative_powers(A[i * n + j])) return solve_rational(M, b);
     }
   }
-  bool changed = false;
   const polynomial det = ring.simplified(determinant(ring, n, A, rhs, n));
-  if (ring.reduce_cosine_powers(det, changed).empty()) return std::nullopt;  // singular everywhere
+  if (ring.vanishes(det)) return std::nullopt;  // singular everywhere
   const monomial det_common = common_monomial(det);
   const GiNaC::numeric det_content = integer_content(det);
   std::vector<GiNaC::ex> x(n);
@@ -257,14 +230,7 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
       continue;
     }
     // The common monomial of numerator and denominator, and their integer contents' gcd.
-    monomial common;
-    const monomial num_common = common_monomial(num);
-    std::size_t j = 0;
-    for (const auto& f : num_common) {
-      while (j < det_common.size() && det_common[j].first < f.first) ++j;
-      if (j < det_common.size() && det_common[j].first == f.first)
-        common.emplace_back(f.first, std::min(f.second, det_common[j].second));
-    }
+    const monomial common = common_factors(common_monomial(num), det_common);
     const GiNaC::numeric content = GiNaC::gcd(integer_content(num), det_content);
     x[k] = ring.to_ex(ring.simplified(divide(num, common, content))) /
            ring.to_ex(ring.simplified(divide(det, common, content)));

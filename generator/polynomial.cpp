@@ -17,6 +17,23 @@ std::size_t monomial_hash::operator()(const monomial& m) const noexcept {
   return h;
 }
 
+monomial common_factors(const monomial& a, const monomial& b) {
+  monomial both;
+  auto i = a.begin();
+  auto j = b.begin();
+  while (i != a.end() && j != b.end()) {
+    if (i->first < j->first) {
+      ++i;
+    } else if (j->first < i->first) {
+      ++j;
+    } else {
+      if (i->second > 0 && j->second > 0) both.emplace_back(i->first, std::min(i->second, j->second));
+      ++i, ++j;
+    }
+  }
+  return both;
+}
+
 namespace {
 
 monomial times(const monomial& a, const monomial& b) {
@@ -82,6 +99,14 @@ polynomial polynomial_ring::power(const polynomial& p, long n) const {
   return out;
 }
 
+polynomial polynomial_ring::monomial_power(const polynomial& single, long n) {
+  monomial m = single.begin()->first;
+  for (auto& f : m) f.second = static_cast<std::int32_t>(f.second * n);
+  polynomial out;
+  out.emplace(std::move(m), GiNaC::pow(single.begin()->second, GiNaC::numeric(n)));
+  return out;
+}
+
 polynomial polynomial_ring::from_ex(const GiNaC::ex& e) {
   if (is_kind<GiNaC::numeric>(e)) return constant(GiNaC::ex_to<GiNaC::numeric>(e));
   if (is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::constant>(e)) return atom_power(e, 1);
@@ -116,9 +141,7 @@ polynomial polynomial_ring::from_ex(const GiNaC::ex& e) {
     } else {
       const polynomial b = from_ex(base);
       if (b.size() == 1) {  // a monomial: its inverse power
-        monomial m = b.begin()->first;
-        for (auto& f : m) f.second = static_cast<std::int32_t>(f.second * n);
-        out.emplace(std::move(m), GiNaC::pow(b.begin()->second, GiNaC::numeric(n)));
+        out = monomial_power(b, n);
       } else {
         out = atom_power(GiNaC::pow(to_ex(b), n), 1);
       }
@@ -224,6 +247,11 @@ polynomial polynomial_ring::simplified(const polynomial& p) {
   return size(reduced) <= size(p) ? reduced : p;
 }
 
+bool polynomial_ring::vanishes(const polynomial& p) {
+  bool changed = false;
+  return reduce_cosine_powers(p, changed).empty();
+}
+
 std::optional<std::uint32_t> polynomial_ring::find(const GiNaC::ex& atom) const {
   const auto it = index_.find(atom);
   if (it == index_.end()) return std::nullopt;
@@ -277,11 +305,7 @@ polynomial polynomial_ring::substitute(const polynomial& p, atom_rule& s) {
       } else if (exponent > 0) {
         replaced = multiply(replaced, power(v.p, exponent));
       } else if (v.p.size() == 1) {  // a monomial: its inverse power
-        monomial inverse = v.p.begin()->first;
-        for (auto& f : inverse) f.second *= exponent;
-        polynomial q;
-        q.emplace(std::move(inverse), GiNaC::pow(v.p.begin()->second, GiNaC::numeric(exponent)));
-        replaced = multiply(replaced, q);
+        replaced = multiply(replaced, monomial_power(v.p, exponent));
       } else if (v.p.empty()) {
         throw std::domain_error("division by zero in a substitution");
       } else {

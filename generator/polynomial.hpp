@@ -20,6 +20,9 @@ namespace elgen {
 // A monomial: (atom index, exponent) pairs sorted by index, exponents never zero.
 using monomial = std::vector<std::pair<std::uint32_t, std::int32_t>>;
 
+// The factors with positive exponents both monomials have, with their least exponents.
+monomial common_factors(const monomial& a, const monomial& b);
+
 struct monomial_hash {
   std::size_t operator()(const monomial& m) const noexcept;
 };
@@ -63,6 +66,9 @@ class polynomial_ring {
   // The cosine powers reduced where that is no larger (see simplify_trigonometry).
   polynomial simplified(const polynomial& p);
 
+  // p = 0 identically, modulo sin^2 + cos^2 = 1.
+  bool vanishes(const polynomial& p);
+
   // The derivation extending d (the derivative of each atom) by the Leibniz rule: d/dx with
   // d(a) = a.diff(x), or a total time derivative.
   polynomial derivative(const polynomial& p, atom_rule& d);
@@ -80,6 +86,8 @@ class polynomial_ring {
   const atom_rule::value& apply(atom_rule& r, std::uint32_t atom);
   polynomial atom_power(const GiNaC::ex& e, std::int32_t exponent);
   polynomial power(const polynomial& p, long n) const;
+  // (c m)^n for a one-term polynomial c m, any integer n.
+  static polynomial monomial_power(const polynomial& single, long n);
 
   struct ex_hash {
     std::size_t operator()(const GiNaC::ex& e) const noexcept { return e.gethash(); }
