@@ -5,6 +5,7 @@
 #include <set>
 
 #include "canonical.hpp"
+#include "polynomial.hpp"
 
 namespace elgen {
 namespace {
@@ -139,15 +140,15 @@ class sum_factorer {
   // exponents; GiNaC builds a term again at the leaves only.
   struct entry {
     GiNaC::ex rest;
-    std::vector<std::pair<std::size_t, long>> factors;
+    monomial factors;  // (atom index, exponent), sorted by index
   };
 
   // The atoms (factor bases) of the sum being factored.
   struct atoms {
     std::vector<GiNaC::ex> base;
-    std::map<GiNaC::ex, std::size_t, GiNaC::ex_is_less> index;
-    std::size_t of(const GiNaC::ex& b) {
-      const auto [it, added] = index.emplace(b, base.size());
+    std::map<GiNaC::ex, std::uint32_t, GiNaC::ex_is_less> index;
+    std::uint32_t of(const GiNaC::ex& b) {
+      const auto [it, added] = index.emplace(b, static_cast<std::uint32_t>(base.size()));
       if (added) base.push_back(b);
       return it->second;
     }
@@ -163,7 +164,7 @@ class sum_factorer {
         if (is_kind<GiNaC::power>(f)) {
           const GiNaC::ex x = f.op(1);
           if (is_kind<GiNaC::numeric>(x) && GiNaC::ex_to<GiNaC::numeric>(x).is_pos_integer())
-            e.factors.emplace_back(a.of(f.op(0)), GiNaC::ex_to<GiNaC::numeric>(x).to_long());
+            e.factors.emplace_back(a.of(f.op(0)), GiNaC::ex_to<GiNaC::numeric>(x).to_int());
           else
             e.rest *= f;
         } else if (is_kind<GiNaC::numeric>(f)) {
@@ -178,7 +179,7 @@ class sum_factorer {
         add(t);
       std::sort(e.factors.begin(), e.factors.end());
       // GiNaC merges equal bases in a product; should one appear twice, its exponents add up.
-      std::vector<std::pair<std::size_t, long>> merged;
+      monomial merged;
       for (const auto& f : e.factors)
         if (!merged.empty() && merged.back().first == f.first)
           merged.back().second += f.second;
@@ -219,7 +220,7 @@ class sum_factorer {
     if (best == a.base.size()) return plain_sum(a, entries);
     std::vector<entry> with, without;
     for (auto& e : entries) {
-      const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(best, 0L),
+      const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(static_cast<std::uint32_t>(best), 0),
                                        [](const auto& x, const auto& y) { return x.first < y.first; });
       if (it == e.factors.end() || it->first != best) {
         without.push_back(std::move(e));
@@ -248,24 +249,8 @@ class sum_factorer {
   // Σ terms as F * Σ (terms / F) with F the factors every term has, the inner sum named.
   GiNaC::ex factor_out_common(atoms& a, std::vector<entry> entries, int depth) {
     if (entries.size() < 2) return plain_sum(a, entries);
-    std::vector<std::pair<std::size_t, long>> common = entries.front().factors;
-    for (std::size_t k = 1; k < entries.size() && !common.empty(); ++k) {
-      const auto& f = entries[k].factors;
-      std::vector<std::pair<std::size_t, long>> both;
-      auto i = common.begin();
-      auto j = f.begin();
-      while (i != common.end() && j != f.end()) {
-        if (i->first < j->first) {
-          ++i;
-        } else if (j->first < i->first) {
-          ++j;
-        } else {
-          both.emplace_back(i->first, std::min(i->second, j->second));
-          ++i, ++j;
-        }
-      }
-      common = std::move(both);
-    }
+    monomial common = entries.front().factors;
+    for (std::size_t k = 1; k < entries.size() && !common.empty(); ++k) common = common_factors(common, entries[k].factors);
     // Factors in canonical order: the order factored() meets them decides the numbering of
     // named sums.
     std::sort(common.begin(), common.end(),
@@ -274,7 +259,7 @@ class sum_factorer {
     for (const auto& [i, power] : common) outside *= GiNaC::pow(factored(a.base[i]), power);
     for (auto& e : entries) {
       for (const auto& [i, power] : common) {
-        const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(i, 0L),
+        const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(i, 0),
                                          [](const auto& x, const auto& y) { return x.first < y.first; });
         if ((it->second -= power) == 0) e.factors.erase(it);
       }
