@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -435,7 +436,12 @@ std::string figure_script(const plot& p, const std::string& svg, const std::stri
   return s.str();
 }
 
-// The list of state names as in the event log, with a changed-value summary for one row.
+// The values in a table cell: 6 digits, and 0 for rounding residues, |x| <= 1e-12 of the largest
+// |x| the variable takes in the log (a velocity of 1e-16 at a turning point is a zero).
+std::string change_value(double x, double scale) { return number(std::abs(x) <= 1e-12 * scale ? 0.0 : x, 6); }
+
+// The state variables an event changed, as "name before → after"; a change that does not show in
+// the table's digits is none.
 std::string event_changes(const csv_table& log, const std::vector<std::string>& row) {
   std::string out;
   for (std::size_t c = 5; c < log.header.size(); ++c) {
@@ -444,9 +450,14 @@ std::string event_changes(const csv_table& log, const std::vector<std::string>& 
     if (name == "zeno_impacts" || name == "zeno_remainder") continue;
     const long b = log.column(name + "_before");
     if (b < 0 || static_cast<std::size_t>(b) >= row.size() || c >= row.size()) continue;
-    const double after = to_number(row[c]), before = to_number(row[static_cast<std::size_t>(b)]);
+    double scale = 0;
+    for (const auto& r : log.rows)
+      for (const std::size_t k : {c, static_cast<std::size_t>(b)})
+        if (k < r.size()) scale = std::max(scale, std::abs(to_number(r[k])));
+    const std::string before = change_value(to_number(row[static_cast<std::size_t>(b)]), scale);
+    const std::string after = change_value(to_number(row[c]), scale);
     if (after == before) continue;
-    out += (out.empty() ? "" : ", ") + std::string("`") + name + "` " + number(before, 6) + " → " + number(after, 6);
+    out += (out.empty() ? "" : ", ") + std::string("`") + name + "` " + before + " → " + after;
   }
   return out.empty() ? "—" : out;
 }

@@ -193,6 +193,20 @@ TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
   const std::string ss = read(dir / "seated_swing.md");
   EXPECT_THAT(ss, HasSubstr("`lean_back`"));
   EXPECT_THAT(ss, HasSubstr("`sit_up`"));
+  // The event tables list what an event changed, not rounding residues: the swings' moves at the
+  // turning points (theta_dot = 0 up to ~1e-15) change the body, not the swing's velocity.
+  const std::regex residue(R"(-?\d(\.\d+)?e-(1[2-9]|[2-9]\d|\d{3}))");
+  for (const auto& name : founding) {
+    std::istringstream lines(read(dir / (name + ".md")));
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find(" → ") != std::string::npos) {
+        EXPECT_FALSE(std::regex_search(line, residue)) << name << ": " << line;
+      }
+    }
+  }
+  const std::string st = read(dir / "standing_swing.md");
+  EXPECT_THAT(st, HasSubstr("`length` 2 → 2.25 |"));
+  EXPECT_THAT(st, ::testing::Not(HasSubstr("`theta_dot` 0 → 0")));
   // The verdicts of the printed equations are the worksheet's content.
   const std::string op = read(dir / "orthogonal_pendulum.md");
   EXPECT_THAT(op, HasSubstr("| paper (5.5) | `acceleration.theta1` |"));

@@ -10,9 +10,11 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <utility>
 
 #include "elgen/runtime/tableaus.hpp"
 
@@ -52,6 +54,48 @@ double error_norm(const Vector& error, const Vector& y0, const Vector& y1, doubl
   const Vector scale = (atol + rtol * y0.cwiseAbs().cwiseMax(y1.cwiseAbs()).array()).matrix();
   return std::sqrt((error.cwiseQuotient(scale)).squaredNorm() / static_cast<double>(error.size()));
 }
+
+// Weight vectors of the DOP853 tableau as types, for sums unrolled at compile time: `size`
+// weights, the j-th `at(j)`.
+template <std::size_t S>
+struct dop853_row {  // stage S (12: the solution weights b; 13..15: the dense-output stages)
+  static constexpr std::size_t size = S;
+  static constexpr double at(std::size_t j) { return dop853_tableau::a[S][j]; }
+};
+struct dop853_b {
+  static constexpr std::size_t size = 12;
+  static constexpr double at(std::size_t j) { return dop853_tableau::b[j]; }
+};
+struct dop853_e5 {
+  static constexpr std::size_t size = 12;
+  static constexpr double at(std::size_t j) { return dop853_tableau::e5[j]; }
+};
+struct dop853_er3 {
+  static constexpr std::size_t size = 12;
+  static constexpr double at(std::size_t j) { return dop853_tableau::er3[j]; }
+};
+template <std::size_t R>
+struct dop853_d {  // row R of the continuous extension
+  static constexpr std::size_t size = 16;
+  static constexpr double at(std::size_t j) { return dop853_tableau::d[R][j]; }
+};
+
+// The indices of W's nonzero weights, in order.
+template <class W>
+struct nonzero_weights {
+  static constexpr std::size_t count = [] {
+    std::size_t n = 0;
+    for (std::size_t j = 0; j < W::size; ++j) n += W::at(j) != 0.0;
+    return n;
+  }();
+  static constexpr std::array<std::size_t, count> index = [] {
+    std::array<std::size_t, count> out{};
+    std::size_t n = 0;
+    for (std::size_t j = 0; j < W::size; ++j)
+      if (W::at(j) != 0.0) out[n++] = j;
+    return out;
+  }();
+};
 
 }  // namespace detail
 
@@ -126,28 +170,17 @@ class dop853_stages {
 
   double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
                  vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
-    using namespace dop853_tableau;
     k_[0] = f0;
-    for (int s = 1; s < 12; ++s) {
-      y_stage_ = y;
-      for (int j = 0; j < s; ++j)
-        if (a[s][j] != 0.0) y_stage_ += (h * a[s][j]) * k_[j];
-      f(t + c[s] * h, y_stage_, k_[s]);
-    }
+    stages(f, t, y, h, std::index_sequence<1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11>());
     evals += 11;
-    vector sum = vector::Zero(y.size());
-    error5_ = vector::Zero(y.size());
-    error3_ = vector::Zero(y.size());
-    for (int j = 0; j < 12; ++j) {
-      if (b[j] != 0.0) sum += b[j] * k_[j];
-      if (e5[j] != 0.0) error5_ += e5[j] * k_[j];
-      if (er3[j] != 0.0) error3_ += er3[j] * k_[j];
-    }
-    y_new = y + h * sum;
+    y_new = y + h * weighted<detail::dop853_b>();
+    error5_ = weighted<detail::dop853_e5>();
+    error3_ = weighted<detail::dop853_er3>();
     // Hairer's DOP853 error: |h| err5² / sqrt(n (err5² + 0.01 err3²)) in the scaled norm.
-    const vector scale = (o.atol + o.rtol * y.cwiseAbs().cwiseMax(y_new.cwiseAbs()).array()).matrix();
-    const double err5 = error5_.cwiseQuotient(scale).squaredNorm();
-    const double err3 = error3_.cwiseQuotient(scale).squaredNorm();
+    const vector inverse_scale =
+        (o.atol + o.rtol * y.cwiseAbs().cwiseMax(y_new.cwiseAbs()).array()).matrix().cwiseInverse();
+    const double err5 = error5_.cwiseProduct(inverse_scale).squaredNorm();
+    const double err3 = error3_.cwiseProduct(inverse_scale).squaredNorm();
     double deno = err5 + 0.01 * err3;
     if (deno <= 0.0) deno = 1.0;
     (void)f_new;
@@ -156,26 +189,18 @@ class dop853_stages {
 
   void prepare_dense(const System& f, double t, const vector& y, double h, const vector& y_new,
                      const vector& f_new, std::size_t& evals) {
-    using namespace dop853_tableau;
     k_[12] = f_new;
-    for (int s = 13; s < 16; ++s) {
-      y_stage_ = y;
-      for (int j = 0; j < s; ++j)
-        if (a[s][j] != 0.0) y_stage_ += (h * a[s][j]) * k_[j];
-      f(t + c[s] * h, y_stage_, k_[s]);
-    }
+    stages(f, t, y, h, std::index_sequence<13, 14, 15>());
     evals += 3;
     y_old_ = y;
     const vector delta = y_new - y;
     r_[0] = delta;
     r_[1] = h * k_[0] - delta;
     r_[2] = 2.0 * delta - h * (f_new + k_[0]);
-    for (int i = 0; i < 4; ++i) {
-      r_[3 + i] = vector::Zero(y.size());
-      for (int j = 0; j < 16; ++j)
-        if (d[i][j] != 0.0) r_[3 + i] += d[i][j] * k_[j];
-      r_[3 + i] *= h;
-    }
+    r_[3] = h * weighted<detail::dop853_d<0>>();
+    r_[4] = h * weighted<detail::dop853_d<1>>();
+    r_[5] = h * weighted<detail::dop853_d<2>>();
+    r_[6] = h * weighted<detail::dop853_d<3>>();
   }
 
   void dense(double theta, vector& out) const {
@@ -206,6 +231,35 @@ class dop853_stages {
   }
 
  private:
+  // Stage S: f at t + c_S h and y + h sum_j a_Sj k_j; the stages in order, unrolled. The last
+  // stage's term comes last, by itself: the rest of the sum is ready before that stage is.
+  template <std::size_t S>
+  void stage(const System& f, double t, const vector& y, double h) {
+    using row = detail::dop853_row<S>;
+    using nz = detail::nonzero_weights<row>;
+    constexpr std::size_t last = nz::index[nz::count - 1];
+    if constexpr (nz::count == 1)
+      y_stage_ = y + (h * row::at(last)) * k_[last];
+    else
+      y_stage_ = (y + h * weighted<row>(std::make_index_sequence<nz::count - 1>())) + (h * row::at(last)) * k_[last];
+    f(t + dop853_tableau::c[S] * h, y_stage_, k_[S]);
+  }
+  template <std::size_t... S>
+  void stages(const System& f, double t, const vector& y, double h, std::index_sequence<S...>) {
+    (stage<S>(f, t, y, h), ...);
+  }
+
+  // sum_j W::at(j) k_j as one Eigen expression over the nonzero weights, known at compile time.
+  template <class W>
+  auto weighted() const {
+    return weighted<W>(std::make_index_sequence<detail::nonzero_weights<W>::count>());
+  }
+  template <class W, std::size_t... I>
+  auto weighted(std::index_sequence<I...>) const {
+    using nz = detail::nonzero_weights<W>;
+    return (... + (W::at(nz::index[I]) * k_[nz::index[I]]));
+  }
+
   vector k_[16];
   vector y_stage_ = vector::Zero(), error5_ = vector::Zero(), error3_ = vector::Zero(),
          y_old_ = vector::Zero();
