@@ -1,7 +1,8 @@
 // Benchmark 1 of the performance issue: one evaluation of the first-order right-hand side,
 // generated against a careful hand-written implementation with the same arithmetic (M and f,
 // then Cramer's rule for the orthogonal double pendulum and LDLT for the chains), both reading
-// their parameters at run time.
+// their parameters from memory at every evaluation (DoNotOptimize: no constant folding) and
+// every state component moving between evaluations (no sine hoisted out of the loop).
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Cholesky>
@@ -24,21 +25,23 @@ namespace {
 template <class Model>
 void generated(benchmark::State& state) {
   using system_t = elgen::runtime::lagrangian_system<Model>;
-  const system_t s;
+  system_t s;
+  benchmark::DoNotOptimize(s.p);  // parameters in memory, read by every evaluation
   typename system_t::vector y, dy;
   for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = 0.1 + 0.05 * static_cast<double>(i);
   for (auto _ : state) {
     s(0.0, y, dy);
     benchmark::DoNotOptimize(dy);
     benchmark::ClobberMemory();
-    y[0] += 1e-12;
+    y.array() += 1e-12;  // every component moves: nothing is loop-invariant
   }
 }
 
 // Hand-written: (5.3)/(5.4) solved by Cramer's rule, the parameters read like the generated
 // code's (g, m1, m2, l1, l2), not compile-time constants the compiler could fold.
 void hand_orthogonal(benchmark::State& state) {
-  const auto p = elgen::models::orthogonal_pendulum::default_parameters;
+  auto p = elgen::models::orthogonal_pendulum::default_parameters;
+  benchmark::DoNotOptimize(p);
   Eigen::Vector4d y(0.1, 0.15, 0.2, 0.25), dy;
   for (auto _ : state) {
     const double g = p[0], m1 = p[1], m2 = p[2], l1 = p[3], l2 = p[4];
@@ -50,7 +53,7 @@ void hand_orthogonal(benchmark::State& state) {
     dy << y[2], y[3], (b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det;
     benchmark::DoNotOptimize(dy);
     benchmark::ClobberMemory();
-    y[0] += 1e-12;
+    y.array() += 1e-12;
   }
 }
 
@@ -87,12 +90,13 @@ template <int N, class Model>
 void hand_chain(benchmark::State& state) {
   Eigen::Matrix<double, 2 * N, 1> y, dy;
   for (int i = 0; i < 2 * N; ++i) y[i] = 0.1 + 0.05 * i;
-  const auto p = Model::default_parameters;
+  auto p = Model::default_parameters;
+  benchmark::DoNotOptimize(p);
   for (auto _ : state) {
     hand_chain_rhs<N>(p.data(), y, dy);
     benchmark::DoNotOptimize(dy);
     benchmark::ClobberMemory();
-    y[0] += 1e-12;
+    y.array() += 1e-12;
   }
 }
 
