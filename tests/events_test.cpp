@@ -516,6 +516,13 @@ TEST(zeno, the_pivot_with_buffers_runs_to_t_20_through_its_accumulations) {
     // Each accumulation is followed by a release of the same buffer (before the run ends).
     ASSERT_LT(i + 1, log.events.size()) << "stuck at the end";
     EXPECT_EQ(log.events[i + 1].label, "release:" + label.substr(5));
+    // Released, the body leaves the buffer: its velocity towards the buffer, zero while stuck,
+    // is a rounding residue of either sign, not a touch of the buffer nanoseconds later.
+    if (i + 2 < log.events.size()) {
+      const auto& next = log.events[i + 2];
+      EXPECT_FALSE(next.label == "grazing:" + label.substr(5) && next.time - log.events[i + 1].time < 1e-6)
+          << next.label << " at t = " << next.time << ", " << next.time - log.events[i + 1].time << " after the release";
+    }
   }
   EXPECT_GE(zenos, 1u);
 }

@@ -241,6 +241,10 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
   // Per stop event: times and rebound speeds of its consecutive firings.
   std::array<std::vector<std::pair<double, double>>, K> firings{};
   double last_event_time = -std::numeric_limits<double>::infinity();
+  // The stop last released from and when: the body leaves it with zero velocity towards it, up
+  // to a rounding residue of either sign, which is no touch of the stop.
+  std::size_t released_from = K;
+  double released_at = -std::numeric_limits<double>::infinity();
   bool stopped = false;
 
   while (!stopped) {
@@ -369,7 +373,7 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                 const double tc = locate([&](double t) { return guard_at(k, t); }, lo, tp, s);
                 here = found{tc, k, false};
               }
-            } else if (r_prev[k] * s < 0 && r[k] * s > 0) {
+            } else if (r_prev[k] * s < 0 && r[k] * s > 0 && !(k == released_from && t_prev_piece == released_at)) {
               // Moving towards zero and away again: a minimum of |g| inside; find it.
               const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, -s);
               const double gm = guard_at(k, tm);
@@ -423,6 +427,8 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
           log(rel);
           system.contact.active = false;
           firings[kc].clear();
+          released_from = kc;
+          released_at = te;
           const vector state = y;
           ode.restart(te, state, ode.next_step_size(), options.t_end);
           engine.sides(te, state, side);
