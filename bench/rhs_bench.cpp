@@ -2,7 +2,9 @@
 // generated against a careful hand-written implementation with the same arithmetic (M and f,
 // then Cramer's rule for the orthogonal double pendulum and LDLT for the chains), both reading
 // their parameters from memory at every evaluation (DoNotOptimize: no constant folding) and
-// every state component moving between evaluations (no sine hoisted out of the loop).
+// every state component moving between evaluations (no sine hoisted out of the loop). The
+// hand-written code calls libm's sin and cos; the generated code its own (within 1 ulp, tested
+// in tests/trig_test.cpp), which is part of what is measured.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Cholesky>

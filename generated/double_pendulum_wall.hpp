@@ -8,6 +8,88 @@
 #include <cmath>
 #include <cstddef>
 
+#ifndef ELGEN_GENERATED_TRIG_V1
+#define ELGEN_GENERATED_TRIG_V1
+namespace elgen::generated {
+#ifdef __FAST_MATH__
+// -ffast-math would reassociate the argument reduction below: libm's, as written.
+inline double sin(double x) { return std::sin(x); }
+inline double cos(double x) { return std::cos(x); }
+#else
+// sin and cos within 1 ulp and without calls: the polynomial kernels on [-pi/4, pi/4] and the
+// first Cody-Waite reduction step by pi/2 (85 bits of pi/2) of FreeBSD msun (k_sin.c, k_cos.c,
+// e_rem_pio2.c); libm for |x| >= 823549, non-finite x and x so close to a multiple of pi/2 that
+// the step cancels more than 15 bits. Their notice: "Copyright (C) 1993 by Sun Microsystems,
+// Inc. All rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business. Permission
+// to use, copy, modify, and distribute this software is freely granted, provided that this
+// notice is preserved."
+namespace trig {
+inline double kernel_sin(double x, double y) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double z = x * x, w = z * z;
+  const double r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+  const double v = z * x;
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+inline double kernel_cos(double x, double y) {
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double z = x * x, w = z * z;
+  const double r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+  const double hz = 0.5 * z, u = 1.0 - hz;
+  return u + (((1.0 - u) - hz) + (z * r - x * y));
+}
+// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about); false where libm is to be used.
+inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
+  constexpr double inv_pio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                   pio2_1t = 6.07710050650619224932e-11;
+  if (!(ax < 823549.0)) return false;  // also for non-finite x
+  n = static_cast<int>(x * inv_pio2 + std::copysign(0.5, x));  // nearest, by truncation
+  const double fn = n;
+  const double r = x - fn * pio2_1, w = fn * pio2_1t;  // fn * pio2_1 is exact
+  hi = r - w;
+  if ((hi < 0 ? -hi : hi) < 0x1p-15 * ax) return false;
+  lo = (r - hi) - w;
+  return true;
+}
+[[gnu::cold, gnu::noinline]] inline double libm_sin(double x) { return std::sin(x); }
+[[gnu::cold, gnu::noinline]] inline double libm_cos(double x) { return std::cos(x); }
+inline constexpr double quarter_pi = 0.78539816339744827900;
+}  // namespace trig
+
+inline double sin(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_sin(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_sin(hi, lo);
+    case 1: return trig::kernel_cos(hi, lo);
+    case 2: return -trig::kernel_sin(hi, lo);
+    default: return -trig::kernel_cos(hi, lo);
+  }
+}
+inline double cos(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_cos(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_cos(hi, lo);
+    case 1: return -trig::kernel_sin(hi, lo);
+    case 2: return -trig::kernel_cos(hi, lo);
+    default: return trig::kernel_sin(hi, lo);
+  }
+}
+#endif
+}  // namespace elgen::generated
+#endif
+
 namespace elgen::models {
 
 // Double pendulum against a wall
@@ -46,10 +128,10 @@ struct double_pendulum_wall {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
-    const double s3_ = std::cos(theta1);
-    const double s4_ = std::cos(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
     const double s6_ = l1*l2*m2*sf1_;
     M_[0] = sf0_*l1*l1;
@@ -71,11 +153,11 @@ struct double_pendulum_wall {
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
     const double s1_ = theta2_dot*theta2_dot;
-    const double s2_ = std::cos(theta2);
+    const double s2_ = elgen::generated::cos(theta2);
     const double sf2_ = g*sf0_ + l2*m2*s1_*s2_;
-    const double s4_ = std::cos(theta1);
-    const double s5_ = std::sin(theta2);
-    const double s6_ = std::sin(theta1);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::sin(theta2);
+    const double s6_ = elgen::generated::sin(theta1);
     const double sf3_ = l2*m2*s1_*s4_*s5_ - s6_*sf2_;
     const double sf4_ = -s2_*s6_ + s4_*s5_;
     const double sf5_ = g*s5_ + l1*sf4_*theta1_dot*theta1_dot;
@@ -95,10 +177,10 @@ struct double_pendulum_wall {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
-    const double s3_ = std::cos(theta1);
-    const double s4_ = std::cos(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
     const double s6_ = theta2_dot*theta2_dot;
     const double sf2_ = g*sf0_ + l2*m2*s4_*s6_;
@@ -127,11 +209,11 @@ struct double_pendulum_wall {
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
     const double s1_ = theta2_dot*theta2_dot;
-    const double s2_ = std::cos(theta2);
+    const double s2_ = elgen::generated::cos(theta2);
     const double sf2_ = g*sf0_ + l2*m2*s1_*s2_;
-    const double s4_ = std::cos(theta1);
-    const double s5_ = std::sin(theta2);
-    const double s6_ = std::sin(theta1);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::sin(theta2);
+    const double s6_ = elgen::generated::sin(theta1);
     const double sf3_ = l2*m2*s1_*s4_*s5_ - s6_*sf2_;
     const double sf4_ = -s2_*s6_ + s4_*s5_;
     const double sf5_ = g*s5_ + l1*sf4_*theta1_dot*theta1_dot;
@@ -151,10 +233,10 @@ struct double_pendulum_wall {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
-    const double s3_ = std::cos(theta1);
-    const double s4_ = std::cos(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
     const double s6_ = theta2_dot*theta2_dot;
     const double sf2_ = g*sf0_ + l2*m2*s4_*s6_;
@@ -182,10 +264,10 @@ struct double_pendulum_wall {
     const double m2 = p_[2];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::cos(theta2);
+    const double s0_ = elgen::generated::sin(theta1);
+    const double s1_ = elgen::generated::sin(theta2);
+    const double s2_ = elgen::generated::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta2);
     const double sf1_ = s0_*s1_ + s2_*s3_;
     const double sf6_ = l1*theta1_dot + l2*sf1_*theta2_dot;
     const double sf7_ = l1*m1*theta1_dot + m2*sf6_;
@@ -206,10 +288,10 @@ struct double_pendulum_wall {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
-    const double s3_ = std::cos(theta1);
-    const double s4_ = std::cos(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
     const double sf9_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
     const double sf10_ = l1*m1*theta1_dot/2.0 + m2*sf9_;
@@ -224,8 +306,8 @@ struct double_pendulum_wall {
     const double theta2 = y_[1];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
+    const double s0_ = elgen::generated::sin(theta1);
+    const double s1_ = elgen::generated::sin(theta2);
     out_[0] = l1*s0_ + l2*s1_;
   }
 
@@ -250,8 +332,8 @@ struct double_pendulum_wall {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double d = p_[5];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
+    const double s0_ = elgen::generated::sin(theta1);
+    const double s1_ = elgen::generated::sin(theta2);
     g_[0] = -d + l1*s0_ + l2*s1_;
   }
 
@@ -263,8 +345,8 @@ struct double_pendulum_wall {
     const double theta2_dot = y_[3];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::cos(theta2);
-    const double s1_ = std::cos(theta1);
+    const double s0_ = elgen::generated::cos(theta2);
+    const double s1_ = elgen::generated::cos(theta1);
     g_dot_[0] = l1*s1_*theta1_dot + l2*s0_*theta2_dot;
   }
 
@@ -295,8 +377,8 @@ struct double_pendulum_wall {
         const double theta2 = y_[1];
         const double l1 = p_[3];
         const double l2 = p_[4];
-        const double s0_ = std::cos(theta1);
-        const double s1_ = std::cos(theta2);
+        const double s0_ = elgen::generated::cos(theta1);
+        const double s1_ = elgen::generated::cos(theta2);
         G_[0] = l1*s0_;
         G_[1] = l2*s1_;
         return;
@@ -330,8 +412,8 @@ struct double_pendulum_wall {
         const double theta2_dot = y_[3];
         const double l1 = p_[3];
         const double l2 = p_[4];
-        const double s0_ = std::sin(theta2);
-        const double s1_ = std::sin(theta1);
+        const double s0_ = elgen::generated::sin(theta2);
+        const double s1_ = elgen::generated::sin(theta1);
         return -l1*s1_*theta1_dot*theta1_dot - l2*s0_*theta2_dot*theta2_dot;
       }
       default:

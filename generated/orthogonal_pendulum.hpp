@@ -8,6 +8,88 @@
 #include <cmath>
 #include <cstddef>
 
+#ifndef ELGEN_GENERATED_TRIG_V1
+#define ELGEN_GENERATED_TRIG_V1
+namespace elgen::generated {
+#ifdef __FAST_MATH__
+// -ffast-math would reassociate the argument reduction below: libm's, as written.
+inline double sin(double x) { return std::sin(x); }
+inline double cos(double x) { return std::cos(x); }
+#else
+// sin and cos within 1 ulp and without calls: the polynomial kernels on [-pi/4, pi/4] and the
+// first Cody-Waite reduction step by pi/2 (85 bits of pi/2) of FreeBSD msun (k_sin.c, k_cos.c,
+// e_rem_pio2.c); libm for |x| >= 823549, non-finite x and x so close to a multiple of pi/2 that
+// the step cancels more than 15 bits. Their notice: "Copyright (C) 1993 by Sun Microsystems,
+// Inc. All rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business. Permission
+// to use, copy, modify, and distribute this software is freely granted, provided that this
+// notice is preserved."
+namespace trig {
+inline double kernel_sin(double x, double y) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double z = x * x, w = z * z;
+  const double r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+  const double v = z * x;
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+inline double kernel_cos(double x, double y) {
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double z = x * x, w = z * z;
+  const double r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+  const double hz = 0.5 * z, u = 1.0 - hz;
+  return u + (((1.0 - u) - hz) + (z * r - x * y));
+}
+// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about); false where libm is to be used.
+inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
+  constexpr double inv_pio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                   pio2_1t = 6.07710050650619224932e-11;
+  if (!(ax < 823549.0)) return false;  // also for non-finite x
+  n = static_cast<int>(x * inv_pio2 + std::copysign(0.5, x));  // nearest, by truncation
+  const double fn = n;
+  const double r = x - fn * pio2_1, w = fn * pio2_1t;  // fn * pio2_1 is exact
+  hi = r - w;
+  if ((hi < 0 ? -hi : hi) < 0x1p-15 * ax) return false;
+  lo = (r - hi) - w;
+  return true;
+}
+[[gnu::cold, gnu::noinline]] inline double libm_sin(double x) { return std::sin(x); }
+[[gnu::cold, gnu::noinline]] inline double libm_cos(double x) { return std::cos(x); }
+inline constexpr double quarter_pi = 0.78539816339744827900;
+}  // namespace trig
+
+inline double sin(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_sin(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_sin(hi, lo);
+    case 1: return trig::kernel_cos(hi, lo);
+    case 2: return -trig::kernel_sin(hi, lo);
+    default: return -trig::kernel_cos(hi, lo);
+  }
+}
+inline double cos(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_cos(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_cos(hi, lo);
+    case 1: return -trig::kernel_sin(hi, lo);
+    case 2: return -trig::kernel_cos(hi, lo);
+    default: return trig::kernel_sin(hi, lo);
+  }
+}
+#endif
+}  // namespace elgen::generated
+#endif
+
 namespace elgen::models {
 
 // Orthogonal double pendulum
@@ -46,8 +128,8 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
     const double s3_ = l1*l2*m2*s1_*s2_;
     M_[0] = sf0_*l1*l1;
     M_[1] = s3_;
@@ -67,12 +149,12 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::cos(theta2);
+    const double s1_ = elgen::generated::cos(theta2);
     const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta1);
     const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
-    const double s5_ = std::sin(theta1);
-    const double s6_ = std::sin(theta2);
+    const double s5_ = elgen::generated::sin(theta1);
+    const double s6_ = elgen::generated::sin(theta2);
     f_[0] = -l1*s5_*sf1_;
     f_[1] = -l2*m2*s6_*sf2_;
   }
@@ -89,12 +171,12 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::cos(theta2);
+    const double s1_ = elgen::generated::cos(theta2);
     const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta1);
     const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
-    const double s5_ = std::sin(theta1);
-    const double s6_ = std::sin(theta2);
+    const double s5_ = elgen::generated::sin(theta1);
+    const double s6_ = elgen::generated::sin(theta2);
     const double s7_ = l1*l2*m2*s5_*s6_;
     M_[0] = sf0_*l1*l1;
     M_[1] = s7_;
@@ -116,12 +198,12 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::cos(theta2);
+    const double s1_ = elgen::generated::cos(theta2);
     const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta1);
     const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
-    const double s5_ = std::sin(theta1);
-    const double s6_ = std::sin(theta2);
+    const double s5_ = elgen::generated::sin(theta1);
+    const double s6_ = elgen::generated::sin(theta2);
     f_[0] = -l1*s5_*sf1_;
     f_[1] = -l2*m2*s6_*sf2_;
   }
@@ -138,12 +220,12 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::cos(theta2);
+    const double s1_ = elgen::generated::cos(theta2);
     const double sf1_ = g*sf0_ + l2*m2*s1_*theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta1);
     const double sf2_ = g + l1*s3_*theta1_dot*theta1_dot;
-    const double s5_ = std::sin(theta1);
-    const double s6_ = std::sin(theta2);
+    const double s5_ = elgen::generated::sin(theta1);
+    const double s6_ = elgen::generated::sin(theta2);
     const double s7_ = l1*l2*m2*s5_*s6_;
     const double M00_ = sf0_*l1*l1;
     const double M01_ = s7_;
@@ -166,8 +248,8 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double s1_ = std::sin(theta1);
-    const double s2_ = std::sin(theta2);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
     const double sf3_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
     const double sf4_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
     p_out_[0] = l1*sf3_;
@@ -187,12 +269,12 @@ struct orthogonal_pendulum {
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
     const double sf5_ = m1/2.0 + m2/2.0;
-    const double s2_ = std::sin(theta1);
-    const double s3_ = std::sin(theta2);
+    const double s2_ = elgen::generated::sin(theta1);
+    const double s3_ = elgen::generated::sin(theta2);
     const double sf6_ = l1*sf5_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
-    const double s5_ = std::cos(theta1);
+    const double s5_ = elgen::generated::cos(theta1);
     const double sf7_ = -g*s5_*sf0_ + sf6_*theta1_dot;
-    const double s7_ = std::cos(theta2);
+    const double s7_ = elgen::generated::cos(theta2);
     const double sf8_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
     return l1*sf7_ - l2*m2*sf8_;
   }
@@ -203,8 +285,8 @@ struct orthogonal_pendulum {
     const double theta2 = y_[1];
     const double l1 = p_[3];
     const double l2 = p_[4];
-    const double s0_ = std::cos(theta1);
-    const double s1_ = std::cos(theta2);
+    const double s0_ = elgen::generated::cos(theta1);
+    const double s1_ = elgen::generated::cos(theta2);
     out_[0] = -l1*s0_ - l2*s1_;
   }
 

@@ -8,6 +8,88 @@
 #include <cmath>
 #include <cstddef>
 
+#ifndef ELGEN_GENERATED_TRIG_V1
+#define ELGEN_GENERATED_TRIG_V1
+namespace elgen::generated {
+#ifdef __FAST_MATH__
+// -ffast-math would reassociate the argument reduction below: libm's, as written.
+inline double sin(double x) { return std::sin(x); }
+inline double cos(double x) { return std::cos(x); }
+#else
+// sin and cos within 1 ulp and without calls: the polynomial kernels on [-pi/4, pi/4] and the
+// first Cody-Waite reduction step by pi/2 (85 bits of pi/2) of FreeBSD msun (k_sin.c, k_cos.c,
+// e_rem_pio2.c); libm for |x| >= 823549, non-finite x and x so close to a multiple of pi/2 that
+// the step cancels more than 15 bits. Their notice: "Copyright (C) 1993 by Sun Microsystems,
+// Inc. All rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business. Permission
+// to use, copy, modify, and distribute this software is freely granted, provided that this
+// notice is preserved."
+namespace trig {
+inline double kernel_sin(double x, double y) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double z = x * x, w = z * z;
+  const double r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+  const double v = z * x;
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+inline double kernel_cos(double x, double y) {
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double z = x * x, w = z * z;
+  const double r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+  const double hz = 0.5 * z, u = 1.0 - hz;
+  return u + (((1.0 - u) - hz) + (z * r - x * y));
+}
+// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about); false where libm is to be used.
+inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
+  constexpr double inv_pio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                   pio2_1t = 6.07710050650619224932e-11;
+  if (!(ax < 823549.0)) return false;  // also for non-finite x
+  n = static_cast<int>(x * inv_pio2 + std::copysign(0.5, x));  // nearest, by truncation
+  const double fn = n;
+  const double r = x - fn * pio2_1, w = fn * pio2_1t;  // fn * pio2_1 is exact
+  hi = r - w;
+  if ((hi < 0 ? -hi : hi) < 0x1p-15 * ax) return false;
+  lo = (r - hi) - w;
+  return true;
+}
+[[gnu::cold, gnu::noinline]] inline double libm_sin(double x) { return std::sin(x); }
+[[gnu::cold, gnu::noinline]] inline double libm_cos(double x) { return std::cos(x); }
+inline constexpr double quarter_pi = 0.78539816339744827900;
+}  // namespace trig
+
+inline double sin(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_sin(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_sin(hi, lo);
+    case 1: return trig::kernel_cos(hi, lo);
+    case 2: return -trig::kernel_sin(hi, lo);
+    default: return -trig::kernel_cos(hi, lo);
+  }
+}
+inline double cos(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_cos(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_cos(hi, lo);
+    case 1: return -trig::kernel_sin(hi, lo);
+    case 2: return -trig::kernel_cos(hi, lo);
+    default: return trig::kernel_sin(hi, lo);
+  }
+}
+#endif
+}  // namespace elgen::generated
+#endif
+
 namespace elgen::models {
 
 // Planar chain of three point masses
@@ -50,13 +132,13 @@ struct planar_chain {
     const double l3 = p_[6];
     const double sf0_ = m1 + m2 + m3;
     const double sf1_ = m2 + m3;
-    const double s2_ = std::sin(theta1);
-    const double s3_ = std::sin(theta2);
-    const double s4_ = std::cos(theta1);
-    const double s5_ = std::cos(theta2);
+    const double s2_ = elgen::generated::sin(theta1);
+    const double s3_ = elgen::generated::sin(theta2);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::cos(theta2);
     const double sf2_ = s2_*s3_ + s4_*s5_;
-    const double s7_ = std::sin(theta3);
-    const double s8_ = std::cos(theta3);
+    const double s7_ = elgen::generated::sin(theta3);
+    const double s8_ = elgen::generated::cos(theta3);
     const double sf3_ = s2_*s7_ + s4_*s8_;
     const double sf4_ = s3_*s7_ + s5_*s8_;
     const double s11_ = l1*l2*sf1_*sf2_;
@@ -91,15 +173,15 @@ struct planar_chain {
     const double sf0_ = m1 + m2 + m3;
     const double sf1_ = m2 + m3;
     const double s2_ = theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta2);
-    const double s4_ = std::cos(theta3);
+    const double s3_ = elgen::generated::cos(theta2);
+    const double s4_ = elgen::generated::cos(theta3);
     const double s5_ = theta3_dot*theta3_dot;
     const double sf5_ = g*sf0_ + l2*s2_*s3_*sf1_ + l3*m3*s4_*s5_;
-    const double s7_ = std::sin(theta2);
-    const double s8_ = std::sin(theta3);
+    const double s7_ = elgen::generated::sin(theta2);
+    const double s8_ = elgen::generated::sin(theta3);
     const double sf6_ = l2*s2_*s7_*sf1_ + l3*m3*s5_*s8_;
-    const double s10_ = std::cos(theta1);
-    const double s11_ = std::sin(theta1);
+    const double s10_ = elgen::generated::cos(theta1);
+    const double s11_ = elgen::generated::sin(theta1);
     const double sf7_ = s10_*sf6_ - s11_*sf5_;
     const double s13_ = theta1_dot*theta1_dot;
     const double s14_ = l1*s10_*s13_;
@@ -135,13 +217,13 @@ struct planar_chain {
     const double l3 = p_[6];
     const double sf0_ = m1 + m2 + m3;
     const double sf1_ = m2 + m3;
-    const double s2_ = std::sin(theta1);
-    const double s3_ = std::sin(theta2);
-    const double s4_ = std::cos(theta1);
-    const double s5_ = std::cos(theta2);
+    const double s2_ = elgen::generated::sin(theta1);
+    const double s3_ = elgen::generated::sin(theta2);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::cos(theta2);
     const double sf2_ = s2_*s3_ + s4_*s5_;
-    const double s7_ = std::sin(theta3);
-    const double s8_ = std::cos(theta3);
+    const double s7_ = elgen::generated::sin(theta3);
+    const double s8_ = elgen::generated::cos(theta3);
     const double sf3_ = s2_*s7_ + s4_*s8_;
     const double sf4_ = s3_*s7_ + s5_*s8_;
     const double s11_ = theta2_dot*theta2_dot;
@@ -196,15 +278,15 @@ struct planar_chain {
     const double sf0_ = m1 + m2 + m3;
     const double sf1_ = m2 + m3;
     const double s2_ = theta2_dot*theta2_dot;
-    const double s3_ = std::cos(theta2);
-    const double s4_ = std::cos(theta3);
+    const double s3_ = elgen::generated::cos(theta2);
+    const double s4_ = elgen::generated::cos(theta3);
     const double s5_ = theta3_dot*theta3_dot;
     const double sf5_ = g*sf0_ + l2*s2_*s3_*sf1_ + l3*m3*s4_*s5_;
-    const double s7_ = std::sin(theta2);
-    const double s8_ = std::sin(theta3);
+    const double s7_ = elgen::generated::sin(theta2);
+    const double s8_ = elgen::generated::sin(theta3);
     const double sf6_ = l2*s2_*s7_*sf1_ + l3*m3*s5_*s8_;
-    const double s10_ = std::cos(theta1);
-    const double s11_ = std::sin(theta1);
+    const double s10_ = elgen::generated::cos(theta1);
+    const double s11_ = elgen::generated::sin(theta1);
     const double sf7_ = s10_*sf6_ - s11_*sf5_;
     const double s13_ = theta1_dot*theta1_dot;
     const double s14_ = l1*s10_*s13_;
@@ -237,13 +319,13 @@ struct planar_chain {
     const double l1 = p_[4];
     const double l2 = p_[5];
     const double l3 = p_[6];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::cos(theta2);
+    const double s0_ = elgen::generated::sin(theta1);
+    const double s1_ = elgen::generated::sin(theta2);
+    const double s2_ = elgen::generated::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta2);
     const double sf2_ = s0_*s1_ + s2_*s3_;
-    const double s5_ = std::cos(theta3);
-    const double s6_ = std::sin(theta3);
+    const double s5_ = elgen::generated::cos(theta3);
+    const double s6_ = elgen::generated::sin(theta3);
     const double sf4_ = s1_*s6_ + s3_*s5_;
     const double s8_ = l2*s1_*theta2_dot;
     const double sf17_ = s8_ + l3*s6_*theta3_dot;
@@ -281,13 +363,13 @@ struct planar_chain {
     const double l1 = p_[4];
     const double l2 = p_[5];
     const double l3 = p_[6];
-    const double s0_ = std::sin(theta1);
-    const double s1_ = std::sin(theta2);
-    const double s2_ = std::cos(theta1);
-    const double s3_ = std::cos(theta2);
+    const double s0_ = elgen::generated::sin(theta1);
+    const double s1_ = elgen::generated::sin(theta2);
+    const double s2_ = elgen::generated::cos(theta1);
+    const double s3_ = elgen::generated::cos(theta2);
     const double sf2_ = s0_*s1_ + s2_*s3_;
-    const double s5_ = std::sin(theta3);
-    const double s6_ = std::cos(theta3);
+    const double s5_ = elgen::generated::sin(theta3);
+    const double s6_ = elgen::generated::cos(theta3);
     const double sf3_ = s0_*s5_ + s2_*s6_;
     const double sf4_ = s1_*s5_ + s3_*s6_;
     const double sf28_ = l1*sf2_*theta1_dot + l2*theta2_dot/2.0 + l3*sf4_*theta3_dot;

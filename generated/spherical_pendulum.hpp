@@ -8,6 +8,88 @@
 #include <cmath>
 #include <cstddef>
 
+#ifndef ELGEN_GENERATED_TRIG_V1
+#define ELGEN_GENERATED_TRIG_V1
+namespace elgen::generated {
+#ifdef __FAST_MATH__
+// -ffast-math would reassociate the argument reduction below: libm's, as written.
+inline double sin(double x) { return std::sin(x); }
+inline double cos(double x) { return std::cos(x); }
+#else
+// sin and cos within 1 ulp and without calls: the polynomial kernels on [-pi/4, pi/4] and the
+// first Cody-Waite reduction step by pi/2 (85 bits of pi/2) of FreeBSD msun (k_sin.c, k_cos.c,
+// e_rem_pio2.c); libm for |x| >= 823549, non-finite x and x so close to a multiple of pi/2 that
+// the step cancels more than 15 bits. Their notice: "Copyright (C) 1993 by Sun Microsystems,
+// Inc. All rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business. Permission
+// to use, copy, modify, and distribute this software is freely granted, provided that this
+// notice is preserved."
+namespace trig {
+inline double kernel_sin(double x, double y) {
+  constexpr double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                   S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                   S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+  const double z = x * x, w = z * z;
+  const double r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+  const double v = z * x;
+  return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+inline double kernel_cos(double x, double y) {
+  constexpr double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                   C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                   C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+  const double z = x * x, w = z * z;
+  const double r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+  const double hz = 0.5 * z, u = 1.0 - hz;
+  return u + (((1.0 - u) - hz) + (z * r - x * y));
+}
+// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about); false where libm is to be used.
+inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
+  constexpr double inv_pio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                   pio2_1t = 6.07710050650619224932e-11;
+  if (!(ax < 823549.0)) return false;  // also for non-finite x
+  n = static_cast<int>(x * inv_pio2 + std::copysign(0.5, x));  // nearest, by truncation
+  const double fn = n;
+  const double r = x - fn * pio2_1, w = fn * pio2_1t;  // fn * pio2_1 is exact
+  hi = r - w;
+  if ((hi < 0 ? -hi : hi) < 0x1p-15 * ax) return false;
+  lo = (r - hi) - w;
+  return true;
+}
+[[gnu::cold, gnu::noinline]] inline double libm_sin(double x) { return std::sin(x); }
+[[gnu::cold, gnu::noinline]] inline double libm_cos(double x) { return std::cos(x); }
+inline constexpr double quarter_pi = 0.78539816339744827900;
+}  // namespace trig
+
+inline double sin(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_sin(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_sin(hi, lo);
+    case 1: return trig::kernel_cos(hi, lo);
+    case 2: return -trig::kernel_sin(hi, lo);
+    default: return -trig::kernel_cos(hi, lo);
+  }
+}
+inline double cos(double x) {
+  const double ax = x < 0 ? -x : x;
+  if (ax <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
+  double hi = 0, lo = 0;
+  int n = 0;
+  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_cos(x);
+  switch (n & 3) {
+    case 0: return trig::kernel_cos(hi, lo);
+    case 1: return -trig::kernel_sin(hi, lo);
+    case 2: return -trig::kernel_cos(hi, lo);
+    default: return trig::kernel_sin(hi, lo);
+  }
+}
+#endif
+}  // namespace elgen::generated
+#endif
+
 namespace elgen::models {
 
 // Spherical pendulum
@@ -43,7 +125,7 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = l*l;
-    const double s1_ = std::sin(theta);
+    const double s1_ = elgen::generated::sin(theta);
     M_[0] = m*s0_;
     M_[1] = 0.0;
     M_[2] = 0.0;
@@ -58,9 +140,9 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::cos(theta);
+    const double s0_ = elgen::generated::cos(theta);
     const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
-    const double s2_ = std::sin(theta);
+    const double s2_ = elgen::generated::sin(theta);
     f_[0] = l*m*s2_*sf0_;
     f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
@@ -73,10 +155,10 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::cos(theta);
+    const double s0_ = elgen::generated::cos(theta);
     const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = l*l;
-    const double s3_ = std::sin(theta);
+    const double s3_ = elgen::generated::sin(theta);
     M_[0] = m*s2_;
     M_[1] = 0.0;
     M_[2] = 0.0;
@@ -93,9 +175,9 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::cos(theta);
+    const double s0_ = elgen::generated::cos(theta);
     const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
-    const double s2_ = std::sin(theta);
+    const double s2_ = elgen::generated::sin(theta);
     f_[0] = l*m*s2_*sf0_;
     f_[1] = -2.0*m*phi_dot*s0_*s2_*theta_dot*l*l;
   }
@@ -108,10 +190,10 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::cos(theta);
+    const double s0_ = elgen::generated::cos(theta);
     const double sf0_ = -g + l*s0_*phi_dot*phi_dot;
     const double s2_ = l*l;
-    const double s3_ = std::sin(theta);
+    const double s3_ = elgen::generated::sin(theta);
     const double M00_ = m*s2_;
     const double M01_ = 0.0;
     const double M11_ = m*s2_*s3_*s3_;
@@ -130,7 +212,7 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = l*l;
-    const double s1_ = std::sin(theta);
+    const double s1_ = elgen::generated::sin(theta);
     p_out_[0] = m*s0_*theta_dot;
     p_out_[1] = m*phi_dot*s0_*s1_*s1_;
   }
@@ -143,9 +225,9 @@ struct spherical_pendulum {
     const double g = p_[0];
     const double l = p_[1];
     const double m = p_[2];
-    const double s0_ = std::sin(theta);
+    const double s0_ = elgen::generated::sin(theta);
     const double sf1_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
-    const double s2_ = std::cos(theta);
+    const double s2_ = elgen::generated::cos(theta);
     const double sf2_ = -g*s2_ + l*sf1_;
     return l*m*sf2_;
   }
@@ -154,7 +236,7 @@ struct spherical_pendulum {
   static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* out_) {
     const double theta = y_[0];
     const double l = p_[1];
-    const double s0_ = std::cos(theta);
+    const double s0_ = elgen::generated::cos(theta);
     out_[0] = -l*s0_;
   }
 

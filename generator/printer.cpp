@@ -280,7 +280,7 @@ std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::
 
 std::string expression_printer::print_function(const GiNaC::ex& e) const {
   static const std::map<std::string, std::string> cpp_names = {
-      {"sin", "std::sin"},     {"cos", "std::cos"},     {"tan", "std::tan"},
+      {"sin", "elgen::generated::sin"}, {"cos", "elgen::generated::cos"},     {"tan", "std::tan"},
       {"exp", "std::exp"},     {"log", "std::log"},     {"asin", "std::asin"},
       {"acos", "std::acos"},   {"atan", "std::atan"},   {"atan2", "std::atan2"},
       {"sinh", "std::sinh"},   {"cosh", "std::cosh"},   {"tanh", "std::tanh"},

@@ -34,6 +34,9 @@ elgen_add_test(euler_lagrange_test SOURCES euler_lagrange_test.cpp LIBS elgen::c
 elgen_add_test(check_test SOURCES check_test.cpp LIBS elgen::core)
 elgen_add_test(codegen_test SOURCES codegen_test.cpp LIBS elgen::core elgen::runtime ${all_models})
 elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime)
+elgen_add_test(trig_test SOURCES trig_test.cpp LIBS elgen_model_orthogonal_pendulum)
+elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum)
+target_compile_options(trig_fast_math_test PRIVATE -ffast-math)
 elgen_add_test(physics_test SOURCES physics_test.cpp LIBS elgen::core elgen::runtime ${all_models})
 elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime elgen_model_orthogonal_pendulum elgen_model_planar_chain)
 elgen_add_test(events_test SOURCES events_test.cpp

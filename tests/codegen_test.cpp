@@ -201,4 +201,14 @@ TEST(generated_code, banner_and_determinism_within_a_run) {
   EXPECT_THAT(a, ::testing::Not(::testing::HasSubstr("Pi")));
   // A changed model file changes the banner's hash.
   EXPECT_NE(a, generate_header(m, d, e, "text2"));
+  // sin and cos are elgen's own (tests/trig_test.cpp), defined once, behind a guard shared by
+  // all generated headers; a model without them carries none of it.
+  EXPECT_THAT(a, ::testing::HasSubstr("elgen::generated::sin(theta)"));
+  EXPECT_THAT(a, ::testing::Not(::testing::HasSubstr("std::sin(theta)")));
+  EXPECT_EQ(a.find("#ifndef ELGEN_GENERATED_TRIG_V1"), a.rfind("#ifndef ELGEN_GENERATED_TRIG_V1"));
+  EXPECT_LT(a.find("#ifndef ELGEN_GENERATED_TRIG_V1"), a.find("namespace elgen::models {"));
+  const model ball = read_model(model_path("bouncing_ball"));
+  const derivation db = derive(ball);
+  const std::string plain = generate_header(ball, db, derive_events(ball, db), "text");
+  EXPECT_THAT(plain, ::testing::Not(::testing::HasSubstr("ELGEN_GENERATED_TRIG")));
 }

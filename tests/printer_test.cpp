@@ -68,8 +68,8 @@ TEST_F(printer_test, sums_and_signs) {
 }
 
 TEST_F(printer_test, functions_and_constants) {
-  EXPECT_EQ(print(GiNaC::sin(x)), "std::sin(x)");
-  EXPECT_EQ(print(GiNaC::cos(x + y)), "std::cos(x + y)");
+  EXPECT_EQ(print(GiNaC::sin(x)), "elgen::generated::sin(x)");
+  EXPECT_EQ(print(GiNaC::cos(x + y)), "elgen::generated::cos(x + y)");
   EXPECT_EQ(print(GiNaC::atan2(x, y)), "std::atan2(x, y)");
   EXPECT_EQ(print(GiNaC::abs(x)), "std::fabs(x)");
   EXPECT_EQ(print(GiNaC::exp(-x)), "std::exp(-x)");
