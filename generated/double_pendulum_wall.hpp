@@ -11,6 +11,7 @@
 #ifndef ELGEN_GENERATED_TRIG_V1
 #define ELGEN_GENERATED_TRIG_V1
 namespace elgen::generated {
+inline namespace trig_v1 {
 #ifdef __FAST_MATH__
 // -ffast-math would reassociate the argument reduction below: libm's, as written.
 inline double sin(double x) { return std::sin(x); }
@@ -87,6 +88,7 @@ inline double cos(double x) {
   }
 }
 #endif
+}  // namespace trig_v1
 }  // namespace elgen::generated
 #endif
 

@@ -30,10 +30,14 @@ namespace {
 // sin and cos for the generated code: emitted once per header (guarded, so several headers
 // can be included together) when the code calls them. Tested against long double sinl/cosl in
 // tests/trig_test.cpp: within 0.8 ulp (libm's 0.56) and about twice as fast as libm's sincos
-// (benchmark 1); libm's under -ffast-math, which would break the argument reduction.
+// (benchmark 1); libm's under -ffast-math, which would break the argument reduction. Any change
+// to the text needs a new guard and inline namespace (V2, trig_v2): inline functions of one name
+// must be the same in every translation unit of a program, and headers of two elgen versions may
+// meet in one.
 const char* const trig_kernel = R"elgen(#ifndef ELGEN_GENERATED_TRIG_V1
 #define ELGEN_GENERATED_TRIG_V1
 namespace elgen::generated {
+inline namespace trig_v1 {
 #ifdef __FAST_MATH__
 // -ffast-math would reassociate the argument reduction below: libm's, as written.
 inline double sin(double x) { return std::sin(x); }
@@ -110,6 +114,7 @@ inline double cos(double x) {
   }
 }
 #endif
+}  // namespace trig_v1
 }  // namespace elgen::generated
 #endif
 )elgen";
