@@ -43,10 +43,13 @@ inline double kernel_cos(double x, double y) {
   const double hz = 0.5 * z, u = 1.0 - hz;
   return u + (((1.0 - u) - hz) + (z * r - x * y));
 }
-// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about); false where libm is to be used.
-inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
+inline constexpr double quarter_pi = 0.78539816339744827900;
+// x = n pi/2 + (hi + lo) with |hi + lo| <= pi/4 (about), for |x| > pi/4; false where libm is to
+// be used.
+inline bool reduce(double x, double& hi, double& lo, int& n) {
   constexpr double inv_pio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
                    pio2_1t = 6.07710050650619224932e-11;
+  const double ax = x < 0 ? -x : x;
   if (!(ax < 823549.0)) return false;  // also for non-finite x
   n = static_cast<int>(x * inv_pio2 + std::copysign(0.5, x));  // nearest, by truncation
   const double fn = n;
@@ -56,36 +59,30 @@ inline bool reduce(double x, double ax, double& hi, double& lo, int& n) {
   lo = (r - hi) - w;
   return true;
 }
+// sin(hi + lo + q pi/2).
+inline double sin_shifted(double hi, double lo, int q) {
+  switch (q & 3) {
+    case 0: return kernel_sin(hi, lo);
+    case 1: return kernel_cos(hi, lo);
+    case 2: return -kernel_sin(hi, lo);
+    default: return -kernel_cos(hi, lo);
+  }
+}
 [[gnu::cold, gnu::noinline]] inline double libm_sin(double x) { return std::sin(x); }
 [[gnu::cold, gnu::noinline]] inline double libm_cos(double x) { return std::cos(x); }
-inline constexpr double quarter_pi = 0.78539816339744827900;
 }  // namespace trig
 
 inline double sin(double x) {
-  const double ax = x < 0 ? -x : x;
-  if (ax <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
+  if ((x < 0 ? -x : x) <= trig::quarter_pi) return trig::kernel_sin(x, 0.0);
   double hi = 0, lo = 0;
   int n = 0;
-  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_sin(x);
-  switch (n & 3) {
-    case 0: return trig::kernel_sin(hi, lo);
-    case 1: return trig::kernel_cos(hi, lo);
-    case 2: return -trig::kernel_sin(hi, lo);
-    default: return -trig::kernel_cos(hi, lo);
-  }
+  return trig::reduce(x, hi, lo, n) ? trig::sin_shifted(hi, lo, n) : trig::libm_sin(x);
 }
-inline double cos(double x) {
-  const double ax = x < 0 ? -x : x;
-  if (ax <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
+inline double cos(double x) {  // cos x = sin(x + pi/2)
+  if ((x < 0 ? -x : x) <= trig::quarter_pi) return trig::kernel_cos(x, 0.0);
   double hi = 0, lo = 0;
   int n = 0;
-  if (!trig::reduce(x, ax, hi, lo, n)) return trig::libm_cos(x);
-  switch (n & 3) {
-    case 0: return trig::kernel_cos(hi, lo);
-    case 1: return -trig::kernel_sin(hi, lo);
-    case 2: return -trig::kernel_cos(hi, lo);
-    default: return trig::kernel_sin(hi, lo);
-  }
+  return trig::reduce(x, hi, lo, n) ? trig::sin_shifted(hi, lo, n + 1) : trig::libm_cos(x);
 }
 #endif
 }  // namespace trig_v1

@@ -169,6 +169,24 @@ bool has_negative_powers(const polynomial& p) {
   return false;
 }
 
+// The entries of M, row-major.
+std::vector<GiNaC::ex> entries_of(const GiNaC::matrix& M) {
+  std::vector<GiNaC::ex> out;
+  for (unsigned i = 0; i < M.rows(); ++i)
+    for (unsigned j = 0; j < M.cols(); ++j) out.push_back(M(i, j));
+  return out;
+}
+
+// The expressions as polynomials of `ring`; nothing when one has negative powers (rational).
+std::optional<std::vector<polynomial>> polynomials_of(polynomial_ring& ring, const std::vector<GiNaC::ex>& es) {
+  std::vector<polynomial> out;
+  for (const auto& e : es) {
+    out.push_back(ring.from_ex(e));
+    if (has_negative_powers(out.back())) return std::nullopt;
+  }
+  return out;
+}
+
 // det A (n <= 3, Laplace expansion along the first row) with column k replaced by rhs when
 // k < n (Cramer's numerators); A row-major.
 polynomial determinant(polynomial_ring& ring, std::size_t n, const std::vector<polynomial>& A,
@@ -193,12 +211,9 @@ bool singular_everywhere(const GiNaC::matrix& M) {
   const std::size_t n = M.rows();
   if (n > 3) throw std::invalid_argument("singular_everywhere: n > 3");
   polynomial_ring ring;
-  std::vector<polynomial> A(n * n);
-  for (std::size_t i = 0; i < n * n; ++i) {
-    A[i] = ring.from_ex(M(i / n, i % n));
-    if (has_negative_powers(A[i])) return GiNaC::normal(M.determinant(GiNaC::determinant_algo::laplace)).is_zero();
-  }
-  return ring.vanishes(determinant(ring, n, A, {}, n));
+  const auto A = polynomials_of(ring, entries_of(M));
+  if (!A) return GiNaC::normal(M.determinant(GiNaC::determinant_algo::laplace)).is_zero();
+  return ring.vanishes(determinant(ring, n, *A, {}, n));
 }
 
 std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, const std::vector<GiNaC::ex>& b) {
@@ -209,15 +224,11 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
   // to numerator and denominator is cancelled, which is what the gcd finds for mechanical
   // systems. All of it on polynomials; anything else (rational entries) goes through GiNaC.
   polynomial_ring ring;
-  std::vector<polynomial> A(n * n), rhs(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    rhs[i] = ring.from_ex(b[i]);
-    if (has_negative_powers(rhs[i])) return solve_rational(M, b);
-    for (std::size_t j = 0; j < n; ++j) {
-      A[i * n + j] = ring.from_ex(M(i, j));
-      if (has_negative_powers(A[i * n + j])) return solve_rational(M, b);
-    }
-  }
+  const auto A_entries = polynomials_of(ring, entries_of(M));
+  const auto rhs_entries = polynomials_of(ring, b);
+  if (!A_entries || !rhs_entries) return solve_rational(M, b);
+  const std::vector<polynomial>& A = *A_entries;
+  const std::vector<polynomial>& rhs = *rhs_entries;
   const polynomial det = ring.simplified(determinant(ring, n, A, rhs, n));
   if (ring.vanishes(det)) return std::nullopt;  // singular everywhere
   const monomial det_common = common_monomial(det);

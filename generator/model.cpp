@@ -4,7 +4,6 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <memory>
 #include <set>
 #include <sstream>
 #include <toml.hpp>
@@ -64,6 +63,8 @@ const std::set<std::string>& reserved_names() {
 class reader {
  public:
   reader(std::string file) : file_(std::move(file)) {}
+  reader(const reader&) = delete;  // velocity_rule_ refers to this reader
+  reader& operator=(const reader&) = delete;
 
   model read(const std::string& text) {
     toml_value root;
@@ -347,16 +348,17 @@ class reader {
   GiNaC::ex time_derivative_of_position(const GiNaC::ex& r) {
     // By the chain rule on the atoms of r as a polynomial (sin q, l, ...): each atom is
     // differentiated once, by the symbols it contains only.
-    if (!velocity_rule_)
-      velocity_rule_ = std::make_unique<atom_rule>([this](const GiNaC::ex& a) {
-        GiNaC::ex d = a.has(m_.t) ? a.diff(m_.t) : GiNaC::ex(0);
-        for (const auto& c : m_.coordinates)
-          if (a.has(c.q)) d += a.diff(c.q) * c.q_dot;
-        for (const auto& c : m_.controls)
-          if (a.has(c.u)) d += a.diff(c.u) * c.u_dot;
-        return d;
-      });
-    return ring_.to_ex(ring_.derivative(ring_.from_ex(r), *velocity_rule_));
+    return ring_.to_ex(ring_.derivative(ring_.from_ex(r), velocity_rule_));
+  }
+
+  // d/dt of one atom, by the coordinates and controls (all declared before positions are read).
+  GiNaC::ex atom_velocity(const GiNaC::ex& a) const {
+    GiNaC::ex d = a.has(m_.t) ? a.diff(m_.t) : GiNaC::ex(0);
+    for (const auto& c : m_.coordinates)
+      if (a.has(c.q)) d += a.diff(c.q) * c.q_dot;
+    for (const auto& c : m_.controls)
+      if (a.has(c.u)) d += a.diff(c.u) * c.u_dot;
+    return d;
   }
 
   void read_lagrangian(const toml_value& root) {
@@ -861,7 +863,7 @@ class reader {
   std::string file_;
   model m_;
   polynomial_ring ring_;
-  std::unique_ptr<atom_rule> velocity_rule_;
+  atom_rule velocity_rule_{[this](const GiNaC::ex& a) { return atom_velocity(a); }};
   std::map<std::string, std::pair<std::string, int>> declared_;  // name -> (kind, line)
 };
 
