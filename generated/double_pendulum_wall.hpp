@@ -336,8 +336,8 @@ struct double_pendulum_wall {
     g_[0] = -d + l1*s0_ + l2*s1_;
   }
 
-  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).
-  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, double* g_dot_) {
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
+  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* g_dot_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
     const double theta1_dot = y_[2];
@@ -347,6 +347,29 @@ struct double_pendulum_wall {
     const double s0_ = elgen::generated::cos(theta2);
     const double s1_ = elgen::generated::cos(theta1);
     g_dot_[0] = l1*s1_*theta1_dot + l2*s0_*theta2_dot;
+  }
+
+  // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
+  static void guard_scales(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* s_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double d = p_[5];
+    const double s0_ = std::fabs(d);
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = l1*s1_;
+    const double s3_ = std::fabs(s2_);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = l1*s4_*theta1;
+    const double s6_ = std::fabs(s5_);
+    const double s7_ = elgen::generated::sin(theta2);
+    const double s8_ = l2*s7_;
+    const double s9_ = std::fabs(s8_);
+    const double s10_ = elgen::generated::cos(theta2);
+    const double s11_ = l2*s10_*theta2;
+    const double s12_ = std::fabs(s11_);
+    s_[0] = s0_ + s12_ + s3_ + s6_ + s9_;
   }
 
   // Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.

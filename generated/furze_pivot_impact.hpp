@@ -304,11 +304,22 @@ struct furze_pivot_impact {
     g_[1] = theta1 + theta_star;
   }
 
-  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).
-  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, double* g_dot_) {
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
+  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* g_dot_) {
     const double theta1_dot = y_[2];
     g_dot_[0] = theta1_dot;
     g_dot_[1] = theta1_dot;
+  }
+
+  // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
+  static void guard_scales(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* s_) {
+    const double theta1 = y_[0];
+    const double theta_star = p_[5];
+    const double s0_ = std::fabs(theta_star);
+    const double s1_ = std::fabs(theta1);
+    const double s2_ = s0_ + 2.0*s1_;
+    s_[0] = s2_;
+    s_[1] = s2_;
   }
 
   // Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.

@@ -216,8 +216,12 @@ struct simple_pendulum {
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
   }
 
-  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).
-  static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, double* /*g_dot_*/) {
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
+  static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  }
+
+  // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
+  static void guard_scales(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*s_*/) {
   }
 
   // Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.

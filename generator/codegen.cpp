@@ -519,14 +519,19 @@ class emitter {
     array("bool", "event_has_move", moves);
     array("bool", "event_can_stick", sticks);
     o << "\n";
-    std::vector<GiNaC::ex> guards, rates;
+    std::vector<GiNaC::ex> guards, rates, scales;
     for (std::size_t k = 0; k < k_events; ++k) {
       guards.push_back(m_.events[k].guard);
       rates.push_back(e_.events[k].guard_rate);
+      scales.push_back(e_.events[k].guard_scale);
     }
     function(o, "Guards g_k(t, y, u): event k fires where g_k crosses zero.", "guards", {{"g_", guards}});
-    function(o, "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot).", "guard_rates",
-             {{"g_dot_", rates}}, true);
+    function(o, "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.",
+             "guard_rates", {{"g_dot_", rates}}, true, true);
+    function(o,
+             "Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding "
+             "error of guards().",
+             "guard_scales", {{"s_", scales}});
     std::vector<GiNaC::ex> B;
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t c = 0; c < m_.controls.size(); ++c) B.push_back(e_.coupling(i, c));

@@ -31,6 +31,44 @@ std::string offending_term(const GiNaC::ex& e, const std::vector<GiNaC::ex>& sym
 
 }  // namespace
 
+GiNaC::ex guard_scale(const model& m, const GiNaC::ex& guard) {
+  // |c x| as |c| |x| for a numeric factor c: std::fabs(theta_star), not std::fabs(-theta_star).
+  auto abs = [](const GiNaC::ex& term) {
+    GiNaC::ex rest = term;
+    GiNaC::numeric c = 1;
+    if (GiNaC::is_a<GiNaC::mul>(term)) {
+      const GiNaC::ex last = term.op(term.nops() - 1);
+      if (GiNaC::is_a<GiNaC::numeric>(last)) {
+        c = GiNaC::ex_to<GiNaC::numeric>(last);
+        rest = term / last;
+      }
+    } else if (GiNaC::is_a<GiNaC::numeric>(term)) {
+      return GiNaC::ex(GiNaC::abs(GiNaC::ex_to<GiNaC::numeric>(term)));
+    }
+    return GiNaC::abs(c) * GiNaC::abs(rest);
+  };
+  GiNaC::ex scale = 0;
+  const GiNaC::ex x = GiNaC::expand(guard);
+  if (GiNaC::is_a<GiNaC::add>(x)) {
+    for (std::size_t i = 0; i < x.nops(); ++i) scale += abs(x.op(i));
+  } else {
+    scale += abs(x);
+  }
+  auto propagated = [&](const GiNaC::ex& v) {
+    if (!guard.has(v)) return;
+    const GiNaC::ex d = GiNaC::expand(v * guard.diff(GiNaC::ex_to<GiNaC::symbol>(v)));
+    if (GiNaC::is_a<GiNaC::add>(d)) {
+      for (std::size_t i = 0; i < d.nops(); ++i) scale += abs(d.op(i));
+    } else {
+      scale += abs(d);
+    }
+  };
+  propagated(m.t);
+  for (const auto& c : m.coordinates) propagated(c.q), propagated(c.q_dot);
+  for (const auto& c : m.controls) propagated(c.u), propagated(c.u_dot);
+  return scale;
+}
+
 events_derivation derive_events(const model& m, const derivation& d) {
   events_derivation out;
   const std::size_t n = m.n(), nc = m.controls.size();
@@ -44,6 +82,12 @@ events_derivation derive_events(const model& m, const derivation& d) {
     const std::string item = "event '" + ev.name + "'";
     ed.guard_rate = simplify_trigonometry(total_time_derivative(m, ev.guard));
     for (const auto& c : m.coordinates) ed.guard_gradient.push_back(simplify_trigonometry(ev.guard.diff(c.q)));
+    ed.guard_scale = guard_scale(m, ev.guard);
+    {
+      GiNaC::exmap between_events;  // the controls are constant between events
+      for (const auto& c : m.controls) between_events[c.u_dot] = 0, between_events[c.u_ddot] = 0;
+      ed.normal_velocity = ed.guard_rate.subs(between_events);
+    }
     bool configuration_guard = true;
     for (const auto& c : m.coordinates) configuration_guard = configuration_guard && !ev.guard.has(c.q_dot);
     for (const auto& c : m.controls) configuration_guard = configuration_guard && !ev.guard.has(c.u_dot);
@@ -176,21 +220,21 @@ events_derivation derive_events(const model& m, const derivation& d) {
       }
     }
     if (ev.has_impact) {
-      // q_dot+ = q_dot- − (1+e) (G q_dot-) M^-1 G^T / (G M^-1 G^T)
+      // Newton's law on the relative normal velocity v = dg/dt = G q_dot + dg/dt|explicit (a
+      // moving stop): v+ = -e v-, the impulse along M^-1 G^T:
+      // q_dot+ = q_dot- − (1+e) v- M^-1 G^T / (G M^-1 G^T)
       const auto MiG = solve_symbolic(d.mass_matrix, ed.guard_gradient);
       if (MiG) {
-        GiNaC::ex GMiG = 0, Gv = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-          GMiG += ed.guard_gradient[i] * (*MiG)[i];
-          Gv += ed.guard_gradient[i] * m.coordinates[i].q_dot;
-        }
+        GiNaC::ex GMiG = 0;
+        const GiNaC::ex Gv = ed.normal_velocity;
+        for (std::size_t i = 0; i < n; ++i) GMiG += ed.guard_gradient[i] * (*MiG)[i];
         for (std::size_t i = 0; i < n; ++i) {
           const GiNaC::ex vi = GiNaC::normal(m.coordinates[i].q_dot - (1 + ev.restitution) * Gv * (*MiG)[i] / GMiG);
           if (!GiNaC::normal(vi - m.coordinates[i].q_dot).is_zero())
             ed.jump.emplace_back(m.coordinates[i].name + "_dot", vi);
         }
       } else {
-        ed.notes.push_back("impact: q_dot+ = q_dot- - (1+e) (G q_dot-) M^-1 G^T / (G M^-1 G^T), G = dg/dq");
+        ed.notes.push_back("impact: q_dot+ = q_dot- - (1+e) v- M^-1 G^T / (G M^-1 G^T), G = dg/dq, v = dg/dt");
       }
     }
     for (const auto& [k, value] : ev.reset) {

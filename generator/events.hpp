@@ -22,6 +22,12 @@ namespace elgen {
 struct event_derivation {
   GiNaC::ex guard_rate;                    // dg/dt along a motion, with q_ddot symbols
   std::vector<GiNaC::ex> guard_gradient;   // dg/dq (impacts, contact)
+  // The size of the guard's terms, sum |term| + sum |x dg/dx| over its arguments x (state,
+  // controls, t): eps times it bounds the rounding error of g evaluated in double precision.
+  GiNaC::ex guard_scale;
+  // Between events (u_dot = 0) and for a guard of the configuration and t: the relative normal
+  // velocity dg/dt = G q_dot + dg/dt|explicit, on which Newton's impact law acts.
+  GiNaC::ex normal_velocity;
   // A stop (impact, or reset with a direction, on a guard of q and t) can hold its guard at zero
   // after impacts accumulate: M q_ddot = f + G^T lambda with G q_ddot + curvature = 0.
   bool can_stick = false;
@@ -40,6 +46,10 @@ struct events_derivation {
   GiNaC::matrix coupling;                  // B = d²L/dq_dot du_dot, n x n_controls
   std::vector<event_derivation> events;    // one per model event
 };
+
+// sum |term| of the expanded guard plus sum |x dg/dx| over the symbols x it reads (see
+// event_derivation::guard_scale).
+GiNaC::ex guard_scale(const model& m, const GiNaC::ex& guard);
 
 // Throws model_error when a set event breaks the boundedness condition.
 events_derivation derive_events(const model& m, const derivation& d);

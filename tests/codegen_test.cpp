@@ -120,15 +120,28 @@ void compare_with_ginac(int points = 40) {
         dydt[n + k] = speed(rng);
         at[m.coordinates[k].q_ddot] = exact(dydt[n + k]);
       }
+      std::array<double, Model::n_controls> ud{}, udd{};
+      for (std::size_t c = 0; c < Model::n_controls; ++c) {
+        ud[c] = speed(rng);
+        udd[c] = speed(rng);
+        at[m.controls[c].u_dot] = exact(ud[c]);
+        at[m.controls[c].u_ddot] = exact(udd[c]);
+      }
+      std::array<double, Model::n_events> scales{};
       Model::guards(t, y.data(), u.data(), p.data(), g.data());
-      Model::guard_rates(t, y.data(), u.data(), p.data(), dydt.data(), rate.data());
-      std::vector<GiNaC::ex> guards, rates;
+      Model::guard_rates(t, y.data(), u.data(), p.data(), dydt.data(), ud.data(), udd.data(), rate.data());
+      Model::guard_scales(t, y.data(), u.data(), p.data(), scales.data());
+      std::vector<GiNaC::ex> guards, rates, scale_exprs;
       for (std::size_t k = 0; k < Model::n_events; ++k) {
         guards.push_back(m.events[k].guard);
         rates.push_back(e.events[k].guard_rate);
+        scale_exprs.push_back(e.events[k].guard_scale);
       }
       check("guards", g.data(), guards);
       check("guard_rates", rate.data(), rates);
+      check("guard_scales", scales.data(), scale_exprs);
+      for (std::size_t k = 0; k < Model::n_events; ++k)
+        EXPECT_GE(scales[k], std::abs(g[k]) * (1 - 1e-12)) << Model::name << ": a guard's scale bounds its value";
       for (std::size_t k = 0; k < Model::n_events; ++k) {
         if (Model::event_configuration_jumps[k] && Model::event_configuration_closed_form[k]) {
           std::array<double, n> q{};

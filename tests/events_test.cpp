@@ -376,7 +376,17 @@ TEST(events, finite_moves_converge_to_the_derived_jump_as_their_duration_shrinks
     s.p[5] = tau;
     const auto log = run(s, default_state<finite>(), o);
     ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
-    ASSERT_EQ(log.events.size(), 2u);
+    // The two turning points of the sudden run; the turning-point guard theta_dot may cross zero
+    // again during a move (events are looked for during moves), setting the control to where the
+    // move goes already: such a firing changes nothing.
+    ASSERT_GE(log.events.size(), 2u);
+    EXPECT_EQ(log.events[0].label, "sit_up");
+    EXPECT_EQ(log.events[1].label, "lean_back");
+    for (std::size_t i = 2; i < log.events.size(); ++i) {
+      EXPECT_LT(log.events[i].time - log.events[1].time, tau) << "only during the move";
+      EXPECT_EQ(log.events[i].y_after, log.events[i].y_before);
+      EXPECT_EQ(log.events[i].u_after, log.events[i].u_before);
+    }
     EXPECT_DOUBLE_EQ(log.events[1].y_after[0], log.events[1].y_before[0]);  // nothing jumps
     errors.push_back((log.rows.back().second - y_ref).norm());
   }

@@ -4,14 +4,34 @@
 // events. Numerical failures end the run with an outcome and a message; what was computed until
 // then has been delivered.
 //
-// Events (see docs in README): after every accepted step each guard g_k is examined on the
-// dense output over a few pieces of the step, with its rate dg_k/dt, so that two crossings
-// inside one step and tangential touches are seen, not only sign changes at the step ends.
-// Crossings are located by bracketing to a few ulps of t. Crossings closer than a few ulps are
-// simultaneous and applied in the order of the model file, each on the state left by the one
-// before and only if its `if` holds there. After an event its guard's side is taken from the
-// post-event state (from the guard's rate where the guard is zero there), so an event never
-// re-fires on the state its own reset produced.
+// The event engine is built from parts, each in its own header with its own tests:
+//   event_location.hpp  locate_sign_change: a root of a function of t to a few ulps
+//   guard_scan.hpp      guard_scanner: the earliest crossing, touch or release in a step
+//   jump.hpp            apply_jump: set, impact, reset of one event
+//   zeno_watch.hpp      zeno_watcher, rebound_resolvable: when a stop's impacts accumulate
+//   contact.hpp         guard_geometry: normal velocity, bounds, contact projections
+// and this driver (hybrid_run) composes them. One step of the driver:
+//
+//   step:     integrate one accepted step (a, b] (to t_end, or to the end of a finite move)
+//   scan:     the earliest hit in (a, b] over all guards (and the contact's release)
+//             nothing:   samples up to b; in contact, project drift back onto g = 0, dg/dt = 0
+//             release:   leave the contact at the release time; restart there
+//             crossing:  samples up to te; every guard crossing within a few ulps of te is
+//                        simultaneous; in model-file order, each whose direction and `if` hold
+//                        fires on the state the one before left (fire)
+//   fire:     apply_jump; for a stop (impact, or reset with a direction): if the motion does not
+//             turn back, or its rebound is below what double precision resolves, or the stop's
+//             recent impacts shrink geometrically with a tail below the tolerance's time
+//             resolution, the impacts have accumulated (accumulate); limits, storms, terminal
+//   accumulate: a zeno:<event> row at the estimated accumulation time; then either contact
+//             (from the last impact, velocity projected onto dg/dt = 0) or the end of the run
+//   restart:  from the post-event state, sides of all guards from the new state; or go on
+//             scanning the rest of the step when nothing changed.
+//
+// After every event the side of each guard is taken from the new state (from its rate where it
+// is within its rounding bound of zero), so an event never re-fires on the state its own reset
+// produced; a stop's guard beyond its bound on the forbidden side is always a crossing (never a
+// silent passage), at the latest at the start of the piece where it went there.
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -23,8 +43,13 @@
 #include <string>
 #include <vector>
 
+#include "elgen/runtime/contact.hpp"
+#include "elgen/runtime/event_location.hpp"
+#include "elgen/runtime/guard_scan.hpp"
 #include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/jump.hpp"
 #include "elgen/runtime/system.hpp"
+#include "elgen/runtime/zeno_watch.hpp"
 
 namespace elgen::runtime {
 
@@ -94,666 +119,545 @@ struct event_record {
 
 namespace detail {
 
-inline int sign_of(double x) { return x > 0 ? 1 : x < 0 ? -1 : 0; }
-
+// A stop: an event that turns the motion back at its guard (an impact, or a reset with a
+// direction); its guard must never be passed.
 template <class Model>
-class event_engine {
+constexpr bool is_stop(std::size_t k) {
+  return (Model::event_has_impact[k] || Model::event_has_reset[k]) && Model::event_directions[k] != 0;
+}
+
+// The driver of one run (see the header comment for its stages).
+template <class Model, template <class> class Stages, class Sink, class Log>
+class hybrid_run {
  public:
   using system_t = lagrangian_system<Model>;
   using vector = typename system_t::vector;
+  using controls = typename system_t::controls;
   static constexpr std::size_t K = Model::n_events;
   static constexpr int n = system_t::n;
-  static constexpr int pieces = 4;  // per step, for crossings and touches inside a step
 
-  explicit event_engine(system_t& s) : s_(s) {}
+  hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log)
+      : system_(s), y0_(y0), o_(o), sink_(sink), log_(log), ode_(system_, o.integrator), geometry_(system_) {}
 
-  void guards(double t, const vector& y, std::array<double, K>& g) const {
-    Model::guards(t, y.data(), s_.u.data(), s_.p.data(), g.data());
-  }
-  void rates(double t, const vector& y, std::array<double, K>& r) const {
-    vector dy;
-    s_(t, y, dy);
-    Model::guard_rates(t, y.data(), s_.u.data(), s_.p.data(), dy.data(), r.data());
-  }
-
-  // The side of each guard at (t, y): its sign, or its rate's where it is (nearly) zero.
-  void sides(double t, const vector& y, std::array<int, K>& side) const {
-    std::array<double, K> g{}, r{};
-    guards(t, y, g);
-    rates(t, y, r);
-    for (std::size_t k = 0; k < K; ++k) side[k] = side_of(g[k], r[k], t);
-  }
-
-  static int side_of(double g, double rate, double t) {
-    const double tiny = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)) * std::abs(rate);
-    if (std::abs(g) > tiny || rate == 0.0) return sign_of(g);
-    return sign_of(rate);
+  run_result run() {
+    result_.t_stop = o_.t_start;
+    if (!system_.mass_matrix_positive_definite(o_.t_start, y0_)) {
+      result_.status = outcome::singular_mass_matrix;
+      result_.message = "the mass matrix is singular or not positive definite at the initial state";
+      return result_;
+    }
+    ode_.start(o_.t_start, y0_, o_.t_end);
+    emit(o_.t_start, y0_);
+    if constexpr (K > 0) sides_at_start();
+    while (true) {
+      const step_status st = ode_.step();
+      if (st == step_status::finished) {
+        if (move_ends_before_t_end()) {
+          end_move();
+          continue;
+        }
+        break;
+      }
+      if (st != step_status::accepted) {
+        fail(st);
+        break;
+      }
+      if constexpr (K > 0) {
+        const stage r = events_in_step();
+        if (r == stage::stopped) return result_;
+        if (r == stage::restarted) continue;
+      }
+      samples_before(ode_.t(), false);
+      if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
+      if constexpr (K > 0)
+        if (system_.contact.active && hold_contact() == stage::stopped) return result_;
+    }
+    result_.t_stop = ode_.t();
+    result_.stats = ode_.stats();
+    emit(ode_.t(), ode_.y());  // always a last row where the run ended (t_end when completed)
+    return result_;
   }
 
  private:
-  system_t& s_;
-};
+  enum class stage { nothing, changed, restarted, stopped };
+  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
 
-// The configuration after a sudden move of the controls from u (in the system) to u_after,
-// where no closed form was derived: dq/ds = −M(q, u(s))^-1 B(q, u(s)) (u_after − u) along
-// u(s) = u + s (u_after − u), s in [0, 1], integrated with the 8(5,3) pair at tight tolerance.
-// The right-hand side dq/ds of a sudden control move (see move_configuration).
-template <class Model>
-struct move_path {
-  static constexpr int n = static_cast<int>(Model::n_coordinates);
-  static constexpr int nc = static_cast<int>(Model::n_controls);
-  static constexpr int dimension = n;
-  using vector = Eigen::Matrix<double, n, 1>;
-  const lagrangian_system<Model>* s;
-  double t;
-  typename lagrangian_system<Model>::controls u0, u1;
-  void operator()(double sigma, const vector& q, vector& dq) const {
-    typename lagrangian_system<Model>::controls u{};
-    for (std::size_t c = 0; c < Model::n_controls; ++c) u[c] = u0[c] + sigma * (u1[c] - u0[c]);
-    typename lagrangian_system<Model>::vector y = lagrangian_system<Model>::vector::Zero();
-    y.template head<n>() = q;
-    Eigen::Matrix<double, n, n> M;
-    Model::mass_matrix(t, y.data(), u.data(), s->p.data(), M.data());
-    Eigen::Matrix<double, n, nc, (nc > 1 ? Eigen::RowMajor : Eigen::ColMajor)> B;
-    Model::control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
-    Eigen::Matrix<double, nc, 1> du;
-    for (std::size_t c = 0; c < Model::n_controls; ++c) du[static_cast<Eigen::Index>(c)] = u1[c] - u0[c];
-    dq = -spd_solver<n>(M).solve(B * du);
+  // ---- output -------------------------------------------------------------------------------
+  // A sample in contact is projected onto g = 0, dg/dt = 0: the dense output between the
+  // projections at step ends drifts by the integration error.
+  void emit(double t, const vector& sampled) {
+    const controls u = geometry_.controls_at(t);
+    vector state = sampled;
+    double lambda = 0.0;
+    if constexpr (K > 0) {
+      if (system_.contact.active) {
+        state = geometry_.project_onto(system_.contact.event, t, sampled);
+        lambda = system_.contact_force(t, state);
+      }
+    }
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>)
+      sink_(t, state, u, lambda);
+    else
+      sink_(t, state, u);
   }
-};
 
-// The configuration after a sudden move of the controls from u (in the system) to u_after,
-// where no closed form was derived: dq/ds = −M(q, u(s))^-1 B(q, u(s)) (u_after − u) along
-// u(s) = u + s (u_after − u), s in [0, 1], integrated with the 8(5,3) pair at tight tolerance.
-template <class Model>
-Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1> move_configuration(
-    const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& y,
-    const typename lagrangian_system<Model>::controls& u_after) {
-  constexpr int n = static_cast<int>(Model::n_coordinates);
-  using path = move_path<Model>;
-  const path p{&s, t, s.u, u_after};
-  integrator_options o;
-  o.rtol = o.atol = 1e-13;
-  integrator<path, dop853_stages> ode(p, o);
-  ode.start(0.0, y.template head<n>(), 1.0);
-  while (ode.step() == step_status::accepted) {
+  // The samples every sample_dt before t_limit (or at it, when inclusive), from the dense output.
+  void samples_before(double t_limit, bool inclusive) {
+    if (o_.sample_dt <= 0) return;
+    while (true) {
+      const double ts = o_.t_start + static_cast<double>(next_sample_) * o_.sample_dt;
+      if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= o_.t_end) break;
+      vector y;
+      ode_.dense(ts, y);
+      emit(ts, y);
+      ++next_sample_;
+    }
   }
-  return ode.y();
-}
+
+  stage stop_here(double t, const vector& state) {
+    result_.t_stop = t;
+    result_.stats = ode_.stats();
+    emit(t, state);
+    return stage::stopped;
+  }
+
+  void fail(step_status st) {
+    std::ostringstream m;
+    m.precision(17);
+    switch (st) {
+      case step_status::step_size_underflow:
+        result_.status = outcome::step_size_underflow;
+        m << "step size underflow at t = " << ode_.t() << " (step " << ode_.next_step_size() << ")";
+        break;
+      case step_status::non_finite:
+        result_.status = outcome::non_finite;
+        m << "the state or its derivative became NaN or infinite after t = " << ode_.t();
+        break;
+      default:
+        result_.status = outcome::too_many_steps;
+        m << "more than " << o_.integrator.max_steps << " steps before t = " << ode_.t();
+        break;
+    }
+    result_.message = m.str();
+  }
+
+  // ---- finite-time moves ----------------------------------------------------------------------
+  bool move_ends_before_t_end() const {
+    if constexpr (Model::n_controls > 0) return system_.move.active && ode_.t() < o_.t_end;
+    return false;
+  }
+
+  // The end of a finite-time move: the controls stay at their new values.
+  void end_move() {
+    samples_before(ode_.t(), false);
+    system_.u = system_.move.to;
+    system_.move.active = false;
+    restart(ode_.t(), ode_.y());
+  }
+
+  // ---- sides and restarts ---------------------------------------------------------------------
+  void sample(double t, guard_values<K>& v) {
+    ode_.dense(t, scratch_);
+    geometry_.values(t, scratch_, v, contact_side_);
+  }
+
+  void sides_from(double t, const vector& y) {
+    guard_values<K> v;
+    geometry_.values(t, y, v, contact_side_);
+    for (std::size_t k = 0; k < K; ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
+    if constexpr (K > 0)
+      if (system_.contact.active) side_[system_.contact.event] = 0;  // held at zero
+  }
+
+  // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once.
+  void sides_at_start() {
+    sides_from(o_.t_start, y0_);
+    guard_values<K> v;
+    geometry_.values(o_.t_start, y0_, v);
+    for (std::size_t k = 0; k < K; ++k)
+      if (is_stop<Model>(k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -Model::event_directions[k];
+  }
+
+  stage restart(double t, const vector& y) {
+    if (t >= o_.t_end) return stop_here(t, y);
+    double end = o_.t_end;
+    if constexpr (Model::n_controls > 0)
+      if (system_.move.active) end = std::min(end, system_.move.t0 + system_.move.duration);
+    ode_.restart(t, y, ode_.next_step_size(), end);
+    sides_from(t, y);
+    t_carry_ = std::numeric_limits<double>::quiet_NaN();
+    return stage::restarted;
+  }
+
+  // ---- scanning a step ------------------------------------------------------------------------
+  stage events_in_step() {
+    double a = ode_.t_previous();
+    const double b = ode_.t();
+    auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
+    while (true) {
+      guard_values<K> va, vb;
+      if (a == t_carry_) va = carry_;
+      else sample(a, va);
+      scan_options so;
+      so.watch_release = system_.contact.active;
+      if (a == released_at_) so.no_touch_in_first_piece = released_from_;
+      guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so);
+      const std::optional<scan_hit> hit = scanner.scan(a, va, b, vb);
+      if (!hit) {
+        t_carry_ = b;
+        carry_ = vb;
+        for (std::size_t k = 0; k < K; ++k)  // a guard that started at zero at rest has left it
+          if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
+            side_[k] = sign_of(vb.g[k]);
+        return stage::nothing;
+      }
+      const double te = hit->time;
+      samples_before(te, false);
+      vector y;
+      ode_.dense(te, y);
+      if (hit->kind == hit_kind::release) return release(te, y);
+      const std::array<bool, K> crossing = simultaneous(*hit, te, b, va);
+      if (hit->kind == hit_kind::grazing) log_grazing(hit->k, te, y);
+      state_ = y;
+      t_restart_ = te;
+      const stage fired = fire_all(crossing, te);
+      if (fired == stage::stopped || fired == stage::restarted) return fired;
+      if (fired == stage::changed) return restart(t_restart_, state_);
+      // Nothing changed the state: the crossed guards are on their new sides; scan on.
+      guard_values<K> ve;
+      geometry_.values(te, y, ve, contact_side_);
+      for (std::size_t k = 0; k < K; ++k)
+        if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
+      a = te;
+      if (!(a < b)) return stage::nothing;
+    }
+  }
+
+  // Every guard crossing within a few ulps of te (from its side at a) crosses with the hit.
+  std::array<bool, K> simultaneous(const scan_hit& hit, double te, double b, const guard_values<K>& va) {
+    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
+    std::array<bool, K> crossing{};
+    crossing[hit.k] = hit.kind == hit_kind::crossing;
+    guard_values<K> v, v2;
+    geometry_.values(te, state_at(te), v, contact_side_);
+    const bool later = te + window <= b;
+    if (later) geometry_.values(te + window, state_at(te + window), v2, contact_side_);
+    for (std::size_t k = 0; k < K; ++k) {
+      if (k == hit.k || side_[k] == 0 || sign_of(va.g[k]) != side_[k]) continue;
+      if (sign_of(v.g[k]) != side_[k]) crossing[k] = true;
+      else if (later && sign_of(v2.g[k]) != side_[k]) crossing[k] = true;
+    }
+    return crossing;
+  }
+
+  vector state_at(double t) {
+    vector y;
+    ode_.dense(t, y);
+    return y;
+  }
+
+  void log_grazing(std::size_t k, double te, const vector& y) {
+    event_record<Model> rec = record(k, te, y, std::string("grazing:") + Model::event_names[k]);
+    rec.y_after = y;
+    rec.u_after = rec.u_before;
+    rec.energy_after = rec.energy_before;
+    log_(rec);
+  }
+
+  event_record<Model> record(std::size_t k, double t, const vector& before, std::string label) {
+    event_record<Model> rec;
+    rec.index = ++result_.events;
+    rec.time = t;
+    rec.event = k;
+    rec.label = std::move(label);
+    rec.y_before = before;
+    rec.u_before = geometry_.controls_at(t);
+    rec.energy_before = system_.energy(t, before);
+    return rec;
+  }
+
+  // ---- firing events --------------------------------------------------------------------------
+  // The crossing events in model-file order, each on the state the one before left.
+  stage fire_all(const std::array<bool, K>& crossing, double te) {
+    bool changed = false;
+    for (std::size_t k = 0; k < K; ++k) {
+      if (!crossing[k]) continue;
+      const int from = side_[k];
+      const int dir = Model::event_directions[k];
+      const bool rising = from < 0;
+      if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
+      const controls u = geometry_.controls_at(te);
+      if (Model::event_has_condition[k] && !Model::event_condition(k, te, state_.data(), u.data(), system_.p.data()))
+        continue;
+      const stage s = fire(k, te, from);
+      if (s == stage::stopped) return s;
+      if (s == stage::restarted) return s;  // a contact began (and restarted the run): the rest is moot
+      changed = changed || s == stage::changed;
+    }
+    return changed ? stage::changed : stage::nothing;
+  }
+
+  stage fire(std::size_t k, double te, int from) {
+    event_record<Model> rec = record(k, te, state_, Model::event_names[k]);
+    const controls u = rec.u_before;
+    const jump_result<Model> jump = apply_jump<Model>(system_, k, te, state_, u, from);
+    if constexpr (Model::n_controls > 0) {
+      if (Model::event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
+        // Set again, during a move, to where the move under way goes: the move goes on.
+        rec.y_after = state_;
+        rec.u_after = u;
+        rec.energy_after = rec.energy_before;
+        log_(rec);
+        return limits(k, te) == stage::stopped ? stage::stopped : stage::nothing;
+      }
+      if (Model::event_has_set[k]) {
+        if (system_.move.active) system_.move.active = false;  // a new set ends a move under way
+        if (jump.starts_move) {
+          system_.u = u;
+          system_.move.active = true;
+          system_.move.t0 = te;
+          system_.move.duration = jump.move_duration;
+          system_.move.from = u;
+          system_.move.to = jump.u_after;
+        } else {
+          system_.u = jump.u_after;
+        }
+      }
+    }
+    rec.y_after = jump.after;
+    rec.u_after = jump.u_after;
+    rec.energy_after = system_.energy(te, jump.after);
+    state_ = jump.after;
+    if (is_stop<Model>(k)) {
+      for (std::size_t j = 0; j < K; ++j)
+        if (j != k) watchers_[j].clear();
+      const stage s = after_stop(k, te, from, jump, rec);
+      if (s != stage::nothing) return s;
+    }
+    log_(rec);
+    if (const stage s = limits(k, te); s == stage::stopped) return s;
+    return Model::event_is_observer[k] ? stage::nothing : stage::changed;
+  }
+
+  // Storms, --max-events and terminal events after event k at te.
+  stage limits(std::size_t k, double te) {
+    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
+    std::ostringstream m;
+    m.precision(17);
+    if (te - last_event_time_ <= 125 * window) {
+      if (++storm_run_ >= o_.storm_events) {
+        result_.status = outcome::event_storm;
+        m << o_.storm_events << " events less than 1000 ulps apart up to t = " << te
+          << ": events come faster than the integrator can resolve (last: " << Model::event_names[k] << ")";
+        result_.message = m.str();
+        return stop_here(te, state_);
+      }
+    } else {
+      storm_run_ = 0;
+    }
+    last_event_time_ = te;
+    if (result_.events >= o_.max_events) {
+      result_.status = outcome::too_many_events;
+      result_.message = "more than --max-events = " + std::to_string(o_.max_events) + " events";
+      return stop_here(te, state_);
+    }
+    if (Model::event_terminal[k]) {
+      result_.status = outcome::terminal_event;
+      result_.message = std::string("terminal event '") + Model::event_names[k] + "'";
+      return stop_here(te, state_);
+    }
+    return stage::nothing;
+  }
+
+  // After a stop fired: does the motion turn back, resolvably, and do its impacts accumulate?
+  stage after_stop(std::size_t k, double te, int from, const jump_result<Model>& jump, event_record<Model>& rec) {
+    if (!Model::event_can_stick[k]) {
+      // A stop on a guard that reads velocities: no contact mode; only the side is checked.
+      guard_values<K> v;
+      geometry_.values(te, state_, v);
+      if (guard_side(v.g[k], v.rate[k], v.bound[k], te) == -from) return goes_through(k, te, rec);
+      if (auto z = watchers_[k].record(te, std::abs(v.rate[k])); z && z->remainder <= tail_limit(te))
+        return accumulate(k, te, from, *z, rec);
+      return stage::nothing;
+    }
+    const double before = std::abs(geometry_.normal_velocity(k, te, rec.y_before));
+    const double away = from * geometry_.normal_velocity(k, te, state_);  // > 0: back to the allowed side
+    const double back = -from * geometry_.normal_acceleration(k, te, state_);  // > 0: towards the stop
+    const double bound = geometry_.bound(k, te, state_);
+    const double e = before > 0 ? away / before : 0.0;
+    if (jump.not_approaching) return accumulate(k, te, from, zeno_watcher::single_rebound(0, back, 0), rec);
+    if (!rebound_resolvable(std::abs(away), back, bound, te)) {
+      auto z = watchers_[k].record(te, std::abs(away));
+      return accumulate(k, te, from, z ? *z : zeno_watcher::single_rebound(std::max(away, 0.0), back, e), rec);
+    }
+    if (away < 0) return goes_through(k, te, rec);
+    if (auto z = watchers_[k].record(te, away); z && z->remainder <= tail_limit(te))
+      return accumulate(k, te, from, *z, rec);
+    return stage::nothing;
+  }
+
+  double tail_limit(double te) const { return o_.zeno_tail * o_.integrator.rtol * std::max(1.0, std::abs(te)); }
+
+  stage goes_through(std::size_t k, double te, const event_record<Model>& rec) {
+    log_(rec);
+    result_.status = outcome::event_storm;
+    std::ostringstream m;
+    m.precision(17);
+    m << "after '" << Model::event_names[k] << "' at t = " << te
+      << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
+         "pass through the stop";
+    result_.message = m.str();
+    return stop_here(te, state_);
+  }
+
+  // The impacts of stop k have accumulated: the zeno:<event> row at te + remainder; then contact
+  // (from te, the velocity projected onto dg/dt = 0) or the end of the run.
+  stage accumulate(std::size_t k, double te, int from, const zeno_estimate& z, const event_record<Model>& rec) {
+    const bool stick = Model::event_can_stick[k];
+    const vector limit = stick ? geometry_.limit_velocity(k, te, state_) : state_;
+    const double t_inf = te + z.remainder;
+    event_record<Model> row;
+    row.index = ++result_.events;
+    row.time = t_inf;
+    row.event = k;
+    row.label = std::string("zeno:") + Model::event_names[k];
+    row.y_before = state_;
+    row.u_before = row.u_after = geometry_.controls_at(te);
+    row.energy_before = rec.energy_after;
+    row.zeno_impacts = rec.index;
+    row.zeno_remainder = z.remainder;
+    watchers_[k].clear();
+    if (o_.zeno_follow && stick) {
+      system_.contact.active = true;
+      system_.contact.event = k;
+      contact_side_ = from;
+      row.y_after = advance_in_contact(te, limit, t_inf);
+      row.energy_after = system_.energy(t_inf, row.y_after);
+      log_(rec);
+      log_(row);
+      if (!(from * system_.contact_force(te, limit) > 0)) {
+        // The contact force would pull: the body leaves the stop at once.
+        system_.contact.active = false;
+        event_record<Model> rel = row;
+        rel.index = ++result_.events;
+        rel.time = te;
+        rel.label = std::string("release:") + Model::event_names[k];
+        rel.y_before = rel.y_after = limit;
+        rel.energy_before = rel.energy_after = system_.energy(te, limit);
+        rel.zeno_impacts = 0;
+        rel.zeno_remainder = 0;
+        log_(rel);
+        released_from_ = k;
+        released_at_ = te;
+      }
+      state_ = limit;
+      t_restart_ = te;
+      const stage s = restart(te, limit);
+      if (s == stage::stopped) return s;
+      if (!system_.contact.active) side_[k] = from;
+      return stage::restarted;
+    }
+    row.y_after = stick ? advance_in_contact(te, limit, t_inf) : limit;
+    row.energy_after = system_.energy(t_inf, row.y_after);
+    log_(rec);
+    log_(row);
+    result_.status = outcome::zeno;
+    result_.zeno_event = k;
+    result_.zeno_impacts = rec.index;
+    result_.zeno_remainder = z.remainder;
+    result_.zeno_error = z.error;
+    std::ostringstream m;
+    m.precision(12);
+    m << "impacts of '" << Model::event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
+      << " events; estimated remainder " << z.remainder << " (ratio " << z.ratio << ", error below " << z.error << ")";
+    result_.message = m.str();
+    system_.contact.active = false;
+    return stop_here(t_inf, row.y_after);
+  }
+
+  // The contact dynamics of stop k (active in system_) from (t0, y) to t1, projected at the end.
+  vector advance_in_contact(double t0, const vector& y, double t1) {
+    if (!(t1 > t0)) return y;
+    const system_t held = system_;
+    integrator<system_t, Stages> sub(held, o_.integrator);
+    sub.start(t0, y, t1);
+    while (sub.step() == step_status::accepted) {
+    }
+    return guard_geometry<Model>(held).project_onto(system_.contact.event, t1, sub.y());
+  }
+
+  // ---- contact ----------------------------------------------------------------------------------
+  // After a step in contact: drift of g or dg/dt beyond 1e-13 of the guard's scale is projected away.
+  stage hold_contact() {
+    const std::size_t k = system_.contact.event;
+    const double t = ode_.t();
+    const vector& y = ode_.y();
+    const double scale = geometry_.bound(k, t, y) / (guard_rounding_factor * std::numeric_limits<double>::epsilon());
+    const double tolerance = contact_drift * scale;
+    if (std::abs(geometry_.guard(k, t, y)) <= tolerance && std::abs(geometry_.normal_velocity(k, t, y)) <= tolerance)
+      return stage::nothing;
+    const vector projected = geometry_.project_onto(k, t, y);
+    return restart(t, projected);
+  }
+
+  // Release: free flight again from the stop, on its allowed side.
+  stage release(double te, const vector& y) {
+    const std::size_t k = system_.contact.event;
+    event_record<Model> rel = record(k, te, y, std::string("release:") + Model::event_names[k]);
+    rel.y_after = y;
+    rel.u_after = rel.u_before;
+    rel.energy_after = rel.energy_before;
+    log_(rel);
+    system_.contact.active = false;
+    watchers_[k].clear();
+    released_from_ = k;
+    released_at_ = te;
+    const stage s = restart(te, y);
+    if (s == stage::stopped) return s;
+    side_[k] = contact_side_;
+    return stage::restarted;
+  }
+
+  // Relative to the guard's scale: what a contact lets g and dg/dt drift before projecting.
+  static constexpr double contact_drift = 1e-13;
+
+  system_t system_;  // controls change at events; the integrator and the geometry refer to it
+  const vector y0_;
+  const run_options& o_;
+  Sink& sink_;
+  Log& log_;
+  integrator<system_t, Stages> ode_;
+  guard_geometry<Model> geometry_;
+  run_result result_;
+  std::size_t next_sample_ = 1;
+  vector scratch_ = vector::Zero(), state_ = vector::Zero();
+  double t_restart_ = 0;
+  std::array<int, K> side_{};
+  // Guard values at the end of the last step scanned without events.
+  double t_carry_ = std::numeric_limits<double>::quiet_NaN();
+  guard_values<K> carry_;
+  std::array<zeno_watcher, K> watchers_{};
+  int contact_side_ = 0;  // the allowed side of the stop in contact
+  std::size_t storm_run_ = 0;
+  double last_event_time_ = -std::numeric_limits<double>::infinity();
+  // The stop last released from and when: the body leaves it with zero velocity towards it, up
+  // to a rounding residue of either sign, which is no touch of the stop.
+  std::size_t released_from_ = none;
+  double released_at_ = -std::numeric_limits<double>::infinity();
+};
 
 }  // namespace detail
 
-// Sink: void(double t, const vector& y, const controls& u) for each sample, in increasing t.
-// Log: void(const event_record<Model>&) for each event applied or observed, and each grazing.
+// Sink: void(double t, const vector& y, const controls& u) for each sample, in increasing t
+// (or with a fourth argument, the contact force). Log: void(const event_record<Model>&) for
+// each event applied or observed, each grazing, accumulation and release.
 template <class Model, template <class> class Stages, class Sink, class Log>
 run_result simulate_with(const lagrangian_system<Model>& initial_system,
                          const typename lagrangian_system<Model>::vector& y0,
                          const run_options& options, Sink&& sink, Log&& log) {
-  using system_t = lagrangian_system<Model>;
-  using vector = typename system_t::vector;
-  constexpr std::size_t K = Model::n_events;
-  constexpr int n = system_t::n;
-  system_t system = initial_system;  // controls change at events
-  run_result result;
-  result.t_stop = options.t_start;
-  if (!system.mass_matrix_positive_definite(options.t_start, y0)) {
-    result.status = outcome::singular_mass_matrix;
-    result.message = "the mass matrix is singular or not positive definite at the initial state";
-    return result;
-  }
-  integrator<system_t, Stages> ode(system, options.integrator);
-  ode.start(options.t_start, y0, options.t_end);
-  const double dt = options.sample_dt;
-  std::size_t next_sample = 1;
-  vector y;
-  auto emit = [&](double t, const vector& state, const typename system_t::controls& u) {
-    const double lambda = system.contact.active ? system.contact_force(t, state) : 0.0;
-    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const typename system_t::controls&, double>)
-      sink(t, state, u, lambda);
-    else
-      sink(t, state, u);
-  };
-  auto controls_now = [&](double t) {
-    typename system_t::controls value{}, rate{}, acceleration{};
-    system.controls_at(t, value, rate, acceleration);
-    return value;
-  };
-  auto samples_before = [&](double t_limit, bool inclusive) {
-    if (dt <= 0) return;
-    while (true) {
-      const double ts = options.t_start + static_cast<double>(next_sample) * dt;
-      if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= options.t_end) break;
-      ode.dense(ts, y);
-      emit(ts, y, controls_now(ts));
-      ++next_sample;
-    }
-  };
-
-  emit(options.t_start, y0, system.u);
-  detail::event_engine<Model> engine(system);
-  int contact_side = 0;  // the allowed side of the stop in contact
-  std::array<int, K> side{};
-  if constexpr (K > 0) engine.sides(options.t_start, y0, side);
-  std::size_t storm_run = 0;
-  // Guard values and rates at the end of the last step scanned without events.
-  double t_carry = std::numeric_limits<double>::quiet_NaN();
-  std::array<double, K> g_carry{}, r_carry{};
-  // Per stop event: times and rebound speeds of its consecutive firings.
-  std::array<std::vector<std::pair<double, double>>, K> firings{};
-  double last_event_time = -std::numeric_limits<double>::infinity();
-  // The stop last released from and when: the body leaves it with zero velocity towards it, up
-  // to a rounding residue of either sign, which is no touch of the stop.
-  std::size_t released_from = K;
-  double released_at = -std::numeric_limits<double>::infinity();
-  bool stopped = false;
-
-  while (!stopped) {
-    const step_status st = ode.step();
-    if (st == step_status::finished) {
-      if constexpr (Model::n_controls > 0) {
-        if (system.move.active && ode.t() < options.t_end) {
-          // The end of a finite-time move: the controls stay at their new values.
-          samples_before(ode.t(), false);
-          system.u = system.move.to;
-          system.move.active = false;
-          const vector state = ode.y();
-          ode.restart(ode.t(), state, ode.next_step_size(), options.t_end);
-          if constexpr (K > 0) engine.sides(ode.t(), state, side);
-          continue;
-        }
-      }
-      break;
-    }
-    if (st != step_status::accepted) {
-      std::ostringstream m;
-      m.precision(17);
-      switch (st) {
-        case step_status::step_size_underflow:
-          result.status = outcome::step_size_underflow;
-          m << "step size underflow at t = " << ode.t() << " (step " << ode.next_step_size() << ")";
-          break;
-        case step_status::non_finite:
-          result.status = outcome::non_finite;
-          m << "the state or its derivative became NaN or infinite after t = " << ode.t();
-          break;
-        default:
-          result.status = outcome::too_many_steps;
-          m << "more than " << options.integrator.max_steps << " steps before t = " << ode.t();
-          break;
-      }
-      result.message = m.str();
-      break;
-    }
-
-    bool moving = false;
-    if constexpr (Model::n_controls > 0) moving = system.move.active;
-    if constexpr (K > 0) if (!moving) {
-      // Scan (a, b] of this step for the earliest crossing or touch of any guard.
-      double a = ode.t_previous();
-      const double b = ode.t();
-      bool restarted = false;
-      while (!restarted && !stopped) {
-        struct found {
-          double time;
-          std::size_t k;
-          bool grazing;
-        };
-        std::optional<found> first;
-        auto guard_at = [&](std::size_t k, double t) {
-          ode.dense(t, y);
-          std::array<double, K> g{};
-          engine.guards(t, y, g);
-          return g[k];
-        };
-        auto rate_at = [&](std::size_t k, double t) {
-          ode.dense(t, y);
-          std::array<double, K> r{};
-          engine.rates(t, y, r);
-          return r[k];
-        };
-        // Locates the sign change of f in [lo, hi] (f(lo) on side s, f(hi) not) to a few ulps;
-        // returns the right end (the first point on the far side or at zero).
-        auto locate = [&](auto&& f, double lo, double hi, int s) {
-          double flo = f(lo), fhi = f(hi);
-          for (int it = 0; it < 200; ++it) {
-            if (!(hi - lo > 2 * std::numeric_limits<double>::epsilon() * std::max(std::abs(lo), std::abs(hi)) &&
-                  hi - lo > std::numeric_limits<double>::min()))
-              break;
-            // Illinois-style secant with a bisection every third iteration.
-            double mid = (it % 3 == 2 || flo == fhi) ? 0.5 * (lo + hi) : hi - fhi * (hi - lo) / (fhi - flo);
-            if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-            if (!(mid > lo && mid < hi)) break;
-            const double fm = f(mid);
-            if (detail::sign_of(fm) == s) {
-              lo = mid;
-              flo = fm;
-            } else {
-              hi = mid;
-              fhi = fm;
-            }
-          }
-          return hi;
-        };
-        std::array<double, K> g_prev{}, r_prev{};
-        double t_prev_piece = a;
-        if (a == t_carry) {
-          // The previous step ended here with nothing to apply: its last values still hold.
-          g_prev = g_carry;
-          r_prev = r_carry;
-        } else {
-          ode.dense(a, y);
-          engine.guards(a, y, g_prev);
-          engine.rates(a, y, r_prev);
-        }
-        for (int piece = 1; piece <= detail::event_engine<Model>::pieces && !first; ++piece) {
-          const double tp = piece == detail::event_engine<Model>::pieces
-                                ? b
-                                : a + (b - a) * piece / detail::event_engine<Model>::pieces;
-          if (!(tp > t_prev_piece)) continue;
-          std::array<double, K> g{}, r{};
-          ode.dense(tp, y);
-          engine.guards(tp, y, g);
-          engine.rates(tp, y, r);
-          for (std::size_t k = 0; k < K; ++k) {
-            const int s = side[k];
-            if (s == 0) continue;
-            std::optional<found> here;
-            if (detail::sign_of(g[k]) != s) {
-              double lo = t_prev_piece;
-              if (detail::sign_of(g_prev[k]) != s) {
-                // The piece starts numerically on the far side (a guard at zero after an event,
-                // its side taken from the rate): the crossing follows the turn of g, if any.
-                lo = -1;
-                if (r_prev[k] * s > 0 && r[k] * s < 0) {
-                  const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, s);
-                  if (detail::sign_of(guard_at(k, tm)) == s) lo = tm;
-                }
-              }
-              if (lo >= 0) {
-                const double tc = locate([&](double t) { return guard_at(k, t); }, lo, tp, s);
-                here = found{tc, k, false};
-              }
-            } else if (r_prev[k] * s < 0 && r[k] * s > 0 && !(k == released_from && t_prev_piece == released_at)) {
-              // Moving towards zero and away again: a minimum of |g| inside; find it.
-              const double tm = locate([&](double t) { return rate_at(k, t); }, t_prev_piece, tp, -s);
-              const double gm = guard_at(k, tm);
-              const double tiny = 1e3 * std::numeric_limits<double>::epsilon() *
-                                  std::max({1.0, std::abs(g_prev[k]), std::abs(g[k])});
-              if (detail::sign_of(gm) != s && std::abs(gm) > tiny) {
-                const double tc = locate([&](double t) { return guard_at(k, t); }, t_prev_piece, tm, s);
-                here = found{tc, k, false};
-              } else if (std::abs(gm) <= tiny) {
-                here = found{tm, k, true};
-              }
-            }
-            if (here && (!first || here->time < first->time)) first = here;
-          }
-          if (system.contact.active) {
-            // Release where the contact force stops pushing the body onto the allowed side.
-            auto push = [&](double t) {
-              ode.dense(t, y);
-              return contact_side * system.contact_force(t, y);
-            };
-            if (push(tp) <= 0 && push(t_prev_piece) > 0) {
-              const double tr = locate(push, t_prev_piece, tp, 1);
-              if (!first || tr < first->time) first = found{tr, K, false};
-            }
-          }
-          g_prev = g;
-          r_prev = r;
-          t_prev_piece = tp;
-        }
-        if (!first) {
-          t_carry = b;
-          g_carry = g_prev;
-          r_carry = r_prev;
-          break;  // nothing more in this step
-        }
-
-        const double te = first->time;
-        samples_before(te, false);
-        ode.dense(te, y);
-        if (first->k == K) {
-          // Release: free flight again from the stop, on its allowed side.
-          const std::size_t kc = system.contact.event;
-          event_record<Model> rel;
-          rel.index = ++result.events;
-          rel.time = te;
-          rel.event = kc;
-          rel.label = std::string("release:") + Model::event_names[kc];
-          rel.y_before = rel.y_after = y;
-          rel.u_before = rel.u_after = system.u;
-          rel.energy_before = rel.energy_after = system.energy(te, y);
-          log(rel);
-          system.contact.active = false;
-          firings[kc].clear();
-          released_from = kc;
-          released_at = te;
-          const vector state = y;
-          ode.restart(te, state, ode.next_step_size(), options.t_end);
-          engine.sides(te, state, side);
-          side[kc] = contact_side;
-          restarted = true;
-          continue;
-        }
-        // Everything crossing within a few ulps of te is simultaneous, in model-file order.
-        const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
-        std::array<bool, K> crossing{};
-        crossing[first->k] = !first->grazing;
-        if (first->grazing) {
-          event_record<Model> rec;
-          rec.index = ++result.events;
-          rec.time = te;
-          rec.event = first->k;
-          rec.label = std::string("grazing:") + Model::event_names[first->k];
-          rec.y_before = rec.y_after = y;
-          rec.u_before = rec.u_after = system.u;
-          rec.energy_before = rec.energy_after = system.energy(te, y);
-          log(rec);
-        }
-        {
-          std::array<double, K> g{};
-          engine.guards(te, y, g);
-          for (std::size_t k = 0; k < K; ++k)
-            if (k != first->k && side[k] != 0 && detail::sign_of(g[k]) != side[k]) crossing[k] = true;
-          // Crossings just after te, inside the window, are simultaneous too.
-          if (te + window <= b) {
-            vector y2;
-            ode.dense(std::min(b, te + window), y2);
-            std::array<double, K> g2{};
-            engine.guards(te + window, y2, g2);
-            for (std::size_t k = 0; k < K; ++k)
-              if (side[k] != 0 && detail::sign_of(g2[k]) != side[k] && detail::sign_of(g[k]) == side[k])
-                crossing[k] = true;
-          }
-        }
-        vector state = y;
-        bool changed = false;
-        double t_restart = te;  // a Zeno point moves the restart to the accumulation time
-        for (std::size_t k = 0; k < K && !stopped; ++k) {
-          if (!crossing[k]) continue;
-          const int from = side[k];
-          const int dir = Model::event_directions[k];
-          const bool rising = from < 0;
-          if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
-          if (Model::event_has_condition[k] &&
-              !Model::event_condition(k, te, state.data(), system.u.data(), system.p.data()))
-            continue;
-          event_record<Model> rec;
-          rec.index = ++result.events;
-          rec.time = te;
-          rec.event = k;
-          rec.label = Model::event_names[k];
-          rec.y_before = state;
-          rec.u_before = system.u;
-          rec.energy_before = system.energy(te, state);
-          vector after = state;
-          auto u_after = system.u;
-          bool starts_move = false;
-          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k] && Model::event_has_move[k]) {
-            Model::event_controls(k, te, state.data(), system.u.data(), system.p.data(), u_after.data());
-            const double duration = Model::event_move_duration(k, te, state.data(), system.u.data(), system.p.data());
-            if (duration > 0) {
-              system.move.active = true;
-              system.move.t0 = te;
-              system.move.duration = duration;
-              system.move.from = system.u;
-              system.move.to = u_after;
-              starts_move = true;
-            }
-          }
-          if constexpr (Model::n_controls > 0) if (Model::event_has_set[k] && !starts_move) {
-            Model::event_controls(k, te, state.data(), system.u.data(), system.p.data(), u_after.data());
-            Eigen::Matrix<double, n, 1> q_after = state.template head<n>();
-            if (Model::event_configuration_jumps[k]) {
-              if (Model::event_configuration_closed_form[k]) {
-                Model::event_configuration(k, te, state.data(), system.u.data(), system.p.data(), q_after.data());
-              } else {
-                q_after = detail::move_configuration<Model>(system, te, state, u_after);
-              }
-            }
-            // Momenta are continuous: M(q+, u+) q_dot+ = p- − c(q+, u+).
-            std::array<double, n> p_before{}, c_after{};
-            Model::momenta(te, state.data(), system.u.data(), system.p.data(), p_before.data());
-            vector at_rest = vector::Zero();
-            at_rest.template head<n>() = q_after;
-            Model::momenta(te, at_rest.data(), u_after.data(), system.p.data(), c_after.data());
-            Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
-            Model::mass_matrix(te, at_rest.data(), u_after.data(), system.p.data(), M.data());
-            Eigen::Matrix<double, n, 1> rhs;
-            for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
-            after.template head<n>() = q_after;
-            after.template tail<n>() = spd_solver<n>(M).solve(rhs);
-          }
-          if (Model::event_has_impact[k]) {
-            // Newton's law along G = dg/dq: q_dot+ = q_dot- − (1+e)(G q_dot-) M^-1 G^T / (G M^-1 G^T).
-            Eigen::Matrix<double, n, 1> G = Eigen::Matrix<double, n, 1>::Zero();
-            Model::guard_gradient(k, te, after.data(), u_after.data(), system.p.data(), G.data());
-            const double e = Model::event_restitution(k, te, after.data(), u_after.data(), system.p.data());
-            Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
-            Model::mass_matrix(te, after.data(), u_after.data(), system.p.data(), M.data());
-            const Eigen::Matrix<double, n, 1> w = spd_solver<n>(M).solve(G);
-            const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
-            if (!(from * G.dot(v) < 0)) {
-              // The normal velocity vanished or points away: impacts have accumulated (a Zeno
-              // point); applying Newton's law would send the body through the stop.
-              result.status = outcome::event_storm;
-              std::ostringstream m;
-              m.precision(17);
-              m << "impacts of '" << Model::event_names[k] << "' accumulate at t = " << te
-                << ": the normal velocity " << G.dot(v)
-                << " no longer approaches the stop (a Zeno point); the run stops here";
-              result.message = m.str();
-              stopped = true;
-              break;
-            }
-            after.template tail<n>() = v - (1 + e) * G.dot(v) / G.dot(w) * w;
-          }
-          if (Model::event_has_reset[k])
-            Model::event_reset(k, te, state.data(), system.u.data(), system.p.data(), after.data());
-          if (!starts_move) system.u = u_after;
-          if ((Model::event_has_reset[k] || Model::event_has_impact[k]) && dir != 0) {
-            // A stop (reset or impact with a direction) must send the motion back: if the state
-            // it produced goes on through the guard, impacts have accumulated (a Zeno point) and
-            // integrating on would pass through the stop.
-            std::array<double, K> g_after{}, r_after{};
-            engine.guards(te, after, g_after);
-            engine.rates(te, after, r_after);
-            if (detail::event_engine<Model>::side_of(g_after[k], r_after[k], te) == -from) {
-              result.status = outcome::event_storm;
-              std::ostringstream m;
-              m.precision(17);
-              m << "after '" << Model::event_names[k] << "' at t = " << te
-                << " the motion goes on through its guard: impacts accumulate here (a Zeno point); "
-                   "the run stops rather than pass through the stop";
-              result.message = m.str();
-              stopped = true;
-              break;
-            }
-          }
-          rec.y_after = after;
-          rec.u_after = u_after;
-          rec.energy_after = system.energy(te, after);
-          state = after;
-          if ((Model::event_has_reset[k] || Model::event_has_impact[k]) && dir != 0) {
-            // Zeno: the firings of this stop, uninterrupted by others, shrinking geometrically.
-            for (std::size_t j = 0; j < K; ++j)
-              if (j != k) firings[j].clear();
-            std::array<double, K> r_after{};
-            engine.rates(te, after, r_after);
-            auto& f = firings[k];
-            f.emplace_back(te, std::abs(r_after[k]));
-            if (f.size() > 6) f.erase(f.begin());
-            if (f.size() == 6) {
-              bool geometric = true;
-              double rho_last = 0, rho_spread = 0;
-              for (std::size_t i = 2; i < f.size(); ++i) {
-                const double d0 = f[i - 1].first - f[i - 2].first, d1 = f[i].first - f[i - 1].first;
-                const double rho = d1 / d0, sigma = f[i].second / f[i - 1].second;
-                geometric = geometric && d0 > 0 && rho > 0 && rho < 0.999 && sigma > 0 && sigma < 0.999;
-                if (i > 2) rho_spread = std::max(rho_spread, std::abs(rho - rho_last));
-                rho_last = rho;
-              }
-              geometric = geometric && rho_spread <= 0.05 * rho_last;
-              const double last_flight = f[5].first - f[4].first;
-              const double remainder = last_flight * rho_last / (1 - rho_last);
-              const double limit = options.zeno_tail * options.integrator.rtol * std::max(1.0, std::abs(te));
-              if (geometric && remainder <= limit) {
-                // Step to the limit: rebound speed zero (an M-orthogonal projection of the
-                // velocity onto the stop's tangent space), configuration continuous.
-                Eigen::Matrix<double, n, 1> G = Eigen::Matrix<double, n, 1>::Zero();
-                vector probe = after;
-                for (int i = 0; i < n; ++i) {
-                  // dg/dq by the guard's rate along unit velocities (works for resets and impacts).
-                  probe.template tail<n>().setZero();
-                  probe[n + i] = 1.0;
-                  vector dy;
-                  system(te, probe, dy);
-                  dy.template head<n>() = probe.template tail<n>();
-                  std::array<double, K> rate{};
-                  Model::guard_rates(te, probe.data(), system.u.data(), system.p.data(), dy.data(), rate.data());
-                  vector rest = probe;
-                  rest.template tail<n>().setZero();
-                  vector dy0;
-                  system(te, rest, dy0);
-                  dy0.template head<n>().setZero();
-                  std::array<double, K> rate0{};
-                  Model::guard_rates(te, rest.data(), system.u.data(), system.p.data(), dy0.data(), rate0.data());
-                  G[i] = rate[k] - rate0[k];
-                }
-                Eigen::Matrix<double, n, n> M;
-                Model::mass_matrix(te, after.data(), system.u.data(), system.p.data(), M.data());
-                const Eigen::Matrix<double, n, 1> w = spd_solver<n>(M).solve(G);
-                const Eigen::Matrix<double, n, 1> v = after.template tail<n>();
-                vector limit_state = after;
-                limit_state.template tail<n>() = v - G.dot(v) / G.dot(w) * w;
-                const double t_inf = te + remainder;
-                event_record<Model> z;
-                z.index = ++result.events;
-                z.time = t_inf;
-                z.event = k;
-                z.label = std::string("zeno:") + Model::event_names[k];
-                z.y_before = after;
-                z.y_after = limit_state;
-                z.u_before = z.u_after = system.u;
-                z.energy_before = rec.energy_after;
-                z.energy_after = system.energy(t_inf, limit_state);
-                z.zeno_impacts = rec.index;
-                z.zeno_remainder = remainder;
-                log(rec);
-                log(z);
-                if (options.zeno_follow && Model::event_can_stick[k]) {
-                  // Hold the guard at zero from the accumulation time on, unless the contact
-                  // force would pull: then the body leaves at once.
-                  state = limit_state;
-                  t_restart = t_inf;
-                  contact_side = from;
-                  system.contact.active = true;
-                  system.contact.event = k;
-                  if (!(contact_side * system.contact_force(t_inf, limit_state) > 0)) {
-                    system.contact.active = false;
-                    event_record<Model> rel = z;
-                    rel.index = ++result.events;
-                    rel.label = std::string("release:") + Model::event_names[k];
-                    rel.y_before = limit_state;
-                    rel.energy_before = rel.energy_after;
-                    rel.zeno_impacts = 0;
-                    rel.zeno_remainder = 0;
-                    log(rel);
-                  }
-                  f.clear();
-                  changed = true;
-                  break;
-                }
-                result.status = outcome::zeno;
-                result.zeno_event = k;
-                result.zeno_impacts = rec.index;
-                result.zeno_remainder = remainder;
-                result.zeno_error = remainder * rho_spread / (1 - rho_last);
-                std::ostringstream m;
-                m.precision(12);
-                m << "impacts of '" << Model::event_names[k] << "' accumulate (Zeno) at t = " << t_inf
-                  << " after " << rec.index << " events; estimated remainder " << remainder
-                  << " (ratio " << rho_last << ", error below " << result.zeno_error << ")";
-                result.message = m.str();
-                result.t_stop = t_inf;
-                result.stats = ode.stats();
-                emit(t_inf, limit_state, system.u);
-                return result;
-              }
-            }
-          }
-          changed = changed || !Model::event_is_observer[k];
-          log(rec);
-          // Storms and limits.
-          if (te - last_event_time <= 125 * window) {
-            if (++storm_run >= options.storm_events) {
-              result.status = outcome::event_storm;
-              std::ostringstream m;
-              m.precision(17);
-              m << options.storm_events << " events less than 1000 ulps apart up to t = " << te
-                << ": events come faster than the integrator can resolve (last: " << Model::event_names[k] << ")";
-              result.message = m.str();
-              stopped = true;
-            }
-          } else {
-            storm_run = 0;
-          }
-          last_event_time = te;
-          if (!stopped && result.events >= options.max_events) {
-            result.status = outcome::too_many_events;
-            result.message = "more than --max-events = " + std::to_string(options.max_events) + " events";
-            stopped = true;
-          }
-          if (!stopped && Model::event_terminal[k]) {
-            result.status = outcome::terminal_event;
-            result.message = std::string("terminal event '") + Model::event_names[k] + "'";
-            stopped = true;
-          }
-        }
-        if (stopped) {
-          result.t_stop = te;
-          result.stats = ode.stats();
-          emit(te, state, system.u);
-          return result;
-        }
-        if (changed) {
-          // Restart the integration from the post-event state.
-          if (t_restart >= options.t_end) {
-            result.t_stop = t_restart;
-            result.stats = ode.stats();
-            emit(t_restart, state, system.u);
-            return result;
-          }
-          double end = options.t_end;
-          if constexpr (Model::n_controls > 0)
-            if (system.move.active) end = std::min(end, system.move.t0 + system.move.duration);
-          ode.restart(t_restart, state, ode.next_step_size(), end);
-          engine.sides(t_restart, state, side);
-          if (system.contact.active) side[system.contact.event] = 0;  // held at zero
-          restarted = true;
-        } else {
-          // Nothing changed the state: go on scanning the rest of the step.
-          std::array<double, K> g{}, r{};
-          engine.guards(te, y, g);
-          engine.rates(te, y, r);
-          for (std::size_t k = 0; k < K; ++k)
-            if (crossing[k] || (first->grazing && k == first->k))
-              side[k] = first->grazing && k == first->k ? side[k] : detail::event_engine<Model>::side_of(g[k], r[k], te);
-          a = te;
-          if (!(a < b)) break;
-        }
-      }
-      if (restarted) continue;
-    }
-    samples_before(ode.t(), false);
-    if (dt <= 0 && ode.t() < options.t_end) emit(ode.t(), ode.y(), system.u);
-  }
-  result.t_stop = ode.t();
-  result.stats = ode.stats();
-  // Always a last row where the run ended (t_end when completed).
-  emit(ode.t(), ode.y(), system.u);
-  return result;
+  detail::hybrid_run<Model, Stages, std::remove_reference_t<Sink>, std::remove_reference_t<Log>> run(
+      initial_system, y0, options, sink, log);
+  return run.run();
 }
 
 template <class Model, class Sink, class Log>

@@ -1,0 +1,137 @@
+#pragma once
+// The geometry of a model's guards, as the event engine needs it: values, rates and rounding
+// bounds for the scanner; for a stop (a guard of q and t) its gradient G = dg/dq, the relative
+// normal velocity v = dg/dt = G q_dot + dg/dt|explicit (a moving stop has dg/dt|explicit != 0),
+// the normal acceleration of the free motion; and the contact mode's projections:
+//   limit_velocity:  q_dot -> q_dot − v M^-1 G^T / (G M^-1 G^T)   (v = 0, the Zeno limit),
+//   project_onto:    q -> q − g M^-1 G^T / (G M^-1 G^T) (Newton), then limit_velocity,
+// so that a contact holds g = 0 and dg/dt = 0 including the stop's own motion.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include "elgen/runtime/guard_scan.hpp"
+#include "elgen/runtime/system.hpp"
+
+namespace elgen::runtime {
+
+// eps times the guard's scale (generated: sum |term| + sum |x dg/dx|) times this bounds the
+// rounding error of a guard evaluated in double precision (a few operations per term, and the
+// rounding of the state and of t it reads).
+inline constexpr double guard_rounding_factor = 16;
+
+template <class Model>
+class guard_geometry {
+ public:
+  using system_t = lagrangian_system<Model>;
+  using vector = typename system_t::vector;
+  using controls = typename system_t::controls;
+  static constexpr std::size_t K = Model::n_events;
+  static constexpr int n = system_t::n;
+  using coordinates = Eigen::Matrix<double, n, 1>;
+
+  explicit guard_geometry(const system_t& s) : s_(s) {}
+
+  // The controls at t (they move only during a finite-time move).
+  controls controls_at(double t) const {
+    controls u{}, ud{}, udd{};
+    s_.controls_at(t, u, ud, udd);
+    return u;
+  }
+
+  // Everything the scanner samples at (t, y); push: the contact force towards contact_side.
+  void values(double t, const vector& y, guard_values<K>& v, int contact_side = 0) const {
+    if constexpr (K > 0) {
+      controls u{}, ud{}, udd{};
+      s_.controls_at(t, u, ud, udd);
+      Model::guards(t, y.data(), u.data(), s_.p.data(), v.g.data());
+      vector dy;
+      s_(t, y, dy);
+      Model::guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
+      Model::guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
+      for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
+      v.push = s_.contact.active ? contact_side * s_.contact_force(t, y) : 0.0;
+    }
+  }
+
+  double guard(std::size_t k, double t, const vector& y) const {
+    std::array<double, K> g{};
+    const controls u = controls_at(t);
+    Model::guards(t, y.data(), u.data(), s_.p.data(), g.data());
+    return g[k];
+  }
+
+  double bound(std::size_t k, double t, const vector& y) const {
+    std::array<double, K> b{};
+    const controls u = controls_at(t);
+    Model::guard_scales(t, y.data(), u.data(), s_.p.data(), b.data());
+    return guard_rounding_factor * std::numeric_limits<double>::epsilon() * b[k];
+  }
+
+  coordinates gradient(std::size_t k, double t, const vector& y) const {
+    coordinates G = coordinates::Zero();
+    const controls u = controls_at(t);
+    Model::guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
+    return G;
+  }
+
+  // dg/dt of a guard of q and t at (t, y): G q_dot + dg/dt|explicit.
+  double normal_velocity(std::size_t k, double t, const vector& y) const {
+    controls u{}, ud{}, udd{};
+    s_.controls_at(t, u, ud, udd);
+    vector dy = vector::Zero();
+    dy.template head<n>() = y.template tail<n>();  // a guard of q and t reads no q_ddot
+    std::array<double, K> r{};
+    Model::guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), r.data());
+    return r[k];
+  }
+
+  // d²g/dt² of the free motion (no contact force) at (t, y).
+  double normal_acceleration(std::size_t k, double t, const vector& y) const {
+    system_t free = s_;
+    free.contact.active = false;
+    vector dy;
+    free(t, y, dy);
+    const coordinates G = gradient(k, t, y);
+    const controls u = controls_at(t);
+    const double gamma = Model::guard_curvature(k, t, y.data(), u.data(), s_.p.data());
+    return G.dot(dy.template tail<n>()) + gamma;
+  }
+
+  // M^-1 G^T / (G M^-1 G^T): the direction of an impulse along the guard's normal, scaled so
+  // that G times it is 1.
+  coordinates impulse_direction(std::size_t k, double t, const vector& y) const {
+    Eigen::Matrix<double, n, n> M;
+    const controls u = controls_at(t);
+    Model::mass_matrix(t, y.data(), u.data(), s_.p.data(), M.data());
+    const coordinates G = gradient(k, t, y);
+    const coordinates w = spd_solver<n>(M).solve(G);
+    return w / G.dot(w);
+  }
+
+  // The Zeno limit: the relative normal velocity removed by an M-orthogonal projection.
+  vector limit_velocity(std::size_t k, double t, const vector& y) const {
+    vector out = y;
+    out.template tail<n>() -= normal_velocity(k, t, y) * impulse_direction(k, t, y);
+    return out;
+  }
+
+  // Back onto g = 0 (a few Newton steps along the impulse direction) and dg/dt = 0.
+  vector project_onto(std::size_t k, double t, const vector& y) const {
+    vector out = y;
+    for (int it = 0; it < 3; ++it) {
+      const double g = guard(k, t, out);
+      if (g == 0.0) break;
+      out.template head<n>() -= g * impulse_direction(k, t, out);
+    }
+    return limit_velocity(k, t, out);
+  }
+
+ private:
+  const system_t& s_;
+};
+
+}  // namespace elgen::runtime

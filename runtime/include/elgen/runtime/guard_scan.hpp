@@ -1,0 +1,203 @@
+#pragma once
+// Scanning one step of the dense output for guard crossings, touches and contact releases.
+// Model independent: the guards come from a sampling function
+//   void sample(double t, guard_values<K>& v)
+// that fills g_k(t), their rates dg_k/dt and bounds on their rounding errors (|g_k| <= bound_k
+// is "at zero"), and, while a contact holds, the contact force towards the allowed side.
+//
+// The step (a, b] is cut into `pieces` pieces. A piece whose sampled values and rates do not
+// explain the guard's shape (its cubic Hermite model changes sign more often than the end
+// values do, dips towards zero, or the rates disagree with the change of g across the piece) is
+// halved, up to `max_depth` times, so that a guard oscillating fast inside one step has each of
+// its crossings seen. In a piece that is resolved:
+//   - g leaves its side s by the end: a crossing, located on g (from the turn of g when the
+//     piece starts at zero, as after an event);
+//   - g starts at zero and ends clearly (beyond its bound) on the far side without any visible
+//     excursion onto side s: a crossing at the start (a rebound too small to be resolved);
+//   - g stays on side s but turns towards zero and back inside: its extremum is located; on the
+//     far side it is a crossing, within the bound of zero a touch (grazing).
+// The earliest hit of all guards wins.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+
+#include "elgen/runtime/event_location.hpp"
+
+namespace elgen::runtime {
+
+template <std::size_t K>
+struct guard_values {
+  std::array<double, K> g{}, rate{}, bound{};
+  double push = 0;  // contact force towards the allowed side (> 0: the contact holds)
+};
+
+enum class hit_kind { crossing, grazing, release };
+
+struct scan_hit {
+  double time = 0;
+  std::size_t k = 0;  // the guard (K for a release)
+  hit_kind kind = hit_kind::crossing;
+};
+
+struct scan_options {
+  int pieces = 4;
+  int max_depth = 12;  // a piece is halved at most this often (4096 leaves per piece)
+  bool watch_release = false;  // a contact holds: look for push changing sign
+  // No touch of this guard is looked for in the first piece of the scan (the body has just
+  // been released from it: its rate towards the guard is a rounding residue of either sign).
+  std::size_t no_touch_in_first_piece = std::numeric_limits<std::size_t>::max();
+};
+
+// The side of a guard: its sign where it is clearly nonzero, else its rate's (after an event
+// the guard is at zero and its rate says where the motion goes).
+inline int guard_side(double g, double rate, double bound, double t) {
+  const double tiny =
+      std::max(bound, 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t)) * std::abs(rate));
+  if (std::abs(g) > tiny || rate == 0.0) return sign_of(g);
+  return sign_of(rate);
+}
+
+template <std::size_t K, class Sample>
+class guard_scanner {
+ public:
+  guard_scanner(Sample& sample, const std::array<int, K>& side, const scan_options& options)
+      : sample_(sample), side_(side), o_(options) {}
+
+  // The earliest hit in (a, b], given the values at a. When there is none, at_b holds the values
+  // at b.
+  std::optional<scan_hit> scan(double a, const guard_values<K>& at_a, double b, guard_values<K>& at_b) {
+    guard_values<K> v0 = at_a;
+    double t0 = a;
+    for (int p = 1; p <= o_.pieces; ++p) {
+      const double t1 = p == o_.pieces ? b : a + (b - a) * p / o_.pieces;
+      if (!(t1 > t0)) continue;
+      guard_values<K> v1;
+      sample_(t1, v1);
+      if (auto hit = piece(t0, v0, t1, v1, 0, p == 1)) return hit;
+      v0 = v1;
+      t0 = t1;
+    }
+    at_b = v0;
+    return std::nullopt;
+  }
+
+  // Whether the samples at the ends of a piece leave the guard's shape on it unresolved. p: s*g
+  // at the ends, d: s*rate*h (h the piece's length); an end within `bound` of zero is at zero.
+  // Unresolved: the rates do not explain the change across the piece (|p1 - p0 - (d0 + d1)/2|,
+  // the trapezoid rule's defect, above half the distance of the nearer end from zero); the cubic
+  // Hermite model changes sign more often than the ends do (an end at zero takes its rate's
+  // sign); or, both ends clearly on side s, the model dips below half the nearer end's distance.
+  static bool unresolved_shape(double p0, double p1, double d0, double d1, double bound) {
+    const bool zero0 = std::abs(p0) <= bound, zero1 = std::abs(p1) <= bound;
+    if (zero0 && zero1) return false;
+    const double nearest = zero0 ? std::abs(p1) : zero1 ? std::abs(p0) : std::min(std::abs(p0), std::abs(p1));
+    if (std::abs((p1 - p0) - 0.5 * (d0 + d1)) > 0.5 * nearest) return true;
+    const int first = zero0 ? sign_of(d0) : sign_of(p0), last = zero1 ? 0 : sign_of(p1);
+    int changes = 0, prev = first;
+    double lowest = std::min(p0, p1);
+    for (int i = 1; i <= 8; ++i) {
+      int sg = last;
+      if (i < 8) {
+        const double x = i / 8.0, x2 = x * x, x3 = x2 * x;
+        const double h = (2 * x3 - 3 * x2 + 1) * p0 + (x3 - 2 * x2 + x) * d0 + (-2 * x3 + 3 * x2) * p1 + (x3 - x2) * d1;
+        sg = std::abs(h) <= bound ? 0 : sign_of(h);
+        lowest = std::min(lowest, h);
+      }
+      if (sg != 0 && prev != 0 && sg != prev) ++changes;
+      if (sg != 0) prev = sg;
+    }
+    const int expected = first != 0 && last != 0 && first != last ? 1 : 0;
+    if (changes > expected) return true;
+    return !zero0 && !zero1 && p0 > 0 && p1 > 0 && lowest < 0.5 * nearest;
+  }
+
+ private:
+  std::optional<scan_hit> piece(double t0, const guard_values<K>& v0, double t1, const guard_values<K>& v1, int depth,
+                                bool first) {
+    if (depth < o_.max_depth && needs_refinement(t0, v0, t1, v1)) {
+      const double tm = 0.5 * (t0 + t1);
+      if (tm > t0 && tm < t1) {
+        guard_values<K> vm;
+        sample_(tm, vm);
+        if (auto hit = piece(t0, v0, tm, vm, depth + 1, first)) return hit;
+        return piece(tm, vm, t1, v1, depth + 1, false);
+      }
+    }
+    std::optional<scan_hit> best;
+    auto consider = [&](std::optional<scan_hit> h) {
+      if (h && (!best || h->time < best->time)) best = h;
+    };
+    for (std::size_t k = 0; k < K; ++k) consider(leaf(k, t0, v0, t1, v1, first));
+    if (o_.watch_release && v0.push > 0 && !(v1.push > 0))
+      consider(scan_hit{locate_sign_change([&](double t) { return value(t).push; }, t0, t1, 1), K, hit_kind::release});
+    return best;
+  }
+
+  bool needs_refinement(double t0, const guard_values<K>& v0, double t1, const guard_values<K>& v1) const {
+    const double h = t1 - t0;
+    for (std::size_t k = 0; k < K; ++k) {
+      const int s = side_[k];
+      if (s == 0) continue;
+      const double bound = std::max(v0.bound[k], v1.bound[k]);
+      if (unresolved_shape(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h, bound)) return true;
+    }
+    return false;
+  }
+
+  std::optional<scan_hit> leaf(std::size_t k, double t0, const guard_values<K>& v0, double t1,
+                               const guard_values<K>& v1, bool first) {
+    const int s = side_[k];
+    if (s == 0) return std::nullopt;
+    const double p0 = s * v0.g[k], p1 = s * v1.g[k];
+    const double q0 = s * v0.rate[k], q1 = s * v1.rate[k];
+    auto g = [&](double t) { return value(t).g[k]; };
+    auto rate = [&](double t) { return value(t).rate[k]; };
+    if (!(p1 > 0)) {
+      if (p0 > 0) return scan_hit{locate_sign_change(g, t0, t1, s), k, hit_kind::crossing};
+      // The piece starts at zero (after an event): the crossing follows an excursion onto side s.
+      if (q0 > 0 && q1 < 0) {
+        const double tm = locate_sign_change(rate, t0, t1, s);
+        if (s * g(tm) > 0) return scan_hit{locate_sign_change(g, tm, t1, s), k, hit_kind::crossing};
+      }
+      if (p1 < -v1.bound[k]) {
+        // Clearly on the far side with no excursion seen: where it left the band of zero.
+        if (p0 + v0.bound[k] > 0) {
+          auto beyond = [&](double t) {
+            const guard_values<K>& v = value(t);
+            return s * v.g[k] + v.bound[k];
+          };
+          return scan_hit{locate_sign_change(beyond, t0, t1, 1), k, hit_kind::crossing};
+        }
+        return scan_hit{t0, k, hit_kind::crossing};
+      }
+      return std::nullopt;
+    }
+    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && k == o_.no_touch_in_first_piece)) {
+      // Towards zero and away again inside the piece: its extremum.
+      const double tm = locate_sign_change(rate, t0, t1, -s);
+      const guard_values<K> vm = value(tm);
+      const double gm = s * vm.g[k];
+      const double tiny = std::max(vm.bound[k], 1e3 * std::numeric_limits<double>::epsilon() *
+                                                    std::max({1.0, std::abs(v0.g[k]), std::abs(v1.g[k])}));
+      if (gm < 0 && std::abs(gm) > tiny) return scan_hit{locate_sign_change(g, t0, tm, s), k, hit_kind::crossing};
+      if (std::abs(gm) <= tiny) return scan_hit{tm, k, hit_kind::grazing};
+    }
+    return std::nullopt;
+  }
+
+  const guard_values<K>& value(double t) {
+    sample_(t, scratch_);
+    return scratch_;
+  }
+
+  Sample& sample_;
+  const std::array<int, K>& side_;
+  scan_options o_;
+  guard_values<K> scratch_;
+};
+
+}  // namespace elgen::runtime

@@ -1,0 +1,158 @@
+#pragma once
+// Applying one event's effects to the pre-event state, in the order of the model file's
+// contract: set (the controls jump; q and q_dot follow from [dL/dq_dot] = 0), impact (Newton's
+// law on the relative normal velocity), reset (explicit values from the pre-event state, which
+// override what set or impact derived).
+//
+//   set:     u+ from the event; q+ in closed form or by quadrature of dq/du = −M^-1 B;
+//            M(q+, u+) q_dot+ = p(q-, q_dot-, u-) − c(q+, u+)   (momenta continuous)
+//   impact:  v = dg/dt = G q_dot + dg/dt|explicit;  q_dot+ = q_dot − (1 + e) v M^-1 G^T / (G M^-1 G^T)
+//   reset:   the named variables from their expressions of the pre-event state
+// A finite-time move (`move`) only records the move; nothing jumps.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+
+#include "elgen/runtime/contact.hpp"
+#include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/system.hpp"
+
+namespace elgen::runtime {
+
+template <class Model>
+struct jump_result {
+  using vector = typename lagrangian_system<Model>::vector;
+  using controls = typename lagrangian_system<Model>::controls;
+  vector after;
+  controls u_after{};
+  bool starts_move = false;  // a finite-time move from u to u_after over move_duration
+  double move_duration = 0;
+  // An impact whose relative normal velocity did not point into the stop (it vanished at the
+  // rounding level: impacts have accumulated); the impact was not applied.
+  bool not_approaching = false;
+  double normal_velocity_before = 0;  // of an impact
+};
+
+namespace detail {
+
+// dq/ds of a sudden control move along u(s) = u0 + s (u1 − u0), s in [0, 1].
+template <class Model>
+struct move_path {
+  static constexpr int n = static_cast<int>(Model::n_coordinates);
+  static constexpr int nc = static_cast<int>(Model::n_controls);
+  static constexpr int dimension = n;
+  using vector = Eigen::Matrix<double, n, 1>;
+  const lagrangian_system<Model>* s;
+  double t;
+  typename lagrangian_system<Model>::controls u0, u1;
+  void operator()(double sigma, const vector& q, vector& dq) const {
+    typename lagrangian_system<Model>::controls u{};
+    for (std::size_t c = 0; c < Model::n_controls; ++c) u[c] = u0[c] + sigma * (u1[c] - u0[c]);
+    typename lagrangian_system<Model>::vector y = lagrangian_system<Model>::vector::Zero();
+    y.template head<n>() = q;
+    Eigen::Matrix<double, n, n> M;
+    Model::mass_matrix(t, y.data(), u.data(), s->p.data(), M.data());
+    Eigen::Matrix<double, n, nc, (nc > 1 ? Eigen::RowMajor : Eigen::ColMajor)> B;
+    Model::control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
+    Eigen::Matrix<double, nc, 1> du;
+    for (std::size_t c = 0; c < Model::n_controls; ++c) du[static_cast<Eigen::Index>(c)] = u1[c] - u0[c];
+    dq = -spd_solver<n>(M).solve(B * du);
+  }
+};
+
+}  // namespace detail
+
+// The configuration after a sudden move of the controls from u_before to u_after where no
+// closed form was derived: dq/ds integrated with the 8(5,3) pair at tight tolerance.
+template <class Model>
+Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1> move_configuration(
+    const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& y,
+    const typename lagrangian_system<Model>::controls& u_before,
+    const typename lagrangian_system<Model>::controls& u_after) {
+  constexpr int n = static_cast<int>(Model::n_coordinates);
+  using path = detail::move_path<Model>;
+  const path p{&s, t, u_before, u_after};
+  integrator_options o;
+  o.rtol = o.atol = 1e-13;
+  integrator<path, dop853_stages> ode(p, o);
+  ode.start(0.0, y.template head<n>(), 1.0);
+  while (ode.step() == step_status::accepted) {
+  }
+  return ode.y();
+}
+
+// q_dot+ from continuous momenta after a sudden move u -> u_after, with q+ = q_after.
+template <class Model>
+typename lagrangian_system<Model>::vector continuous_momenta(
+    const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& before,
+    const typename lagrangian_system<Model>::controls& u,
+    const Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1>& q_after,
+    const typename lagrangian_system<Model>::controls& u_after) {
+  constexpr int n = static_cast<int>(Model::n_coordinates);
+  using vector = typename lagrangian_system<Model>::vector;
+  std::array<double, n> p_before{}, c_after{};
+  Model::momenta(t, before.data(), u.data(), s.p.data(), p_before.data());
+  vector at_rest = vector::Zero();
+  at_rest.template head<n>() = q_after;
+  Model::momenta(t, at_rest.data(), u_after.data(), s.p.data(), c_after.data());
+  Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
+  Model::mass_matrix(t, at_rest.data(), u_after.data(), s.p.data(), M.data());
+  Eigen::Matrix<double, n, 1> rhs;
+  for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
+  vector after;
+  after.template head<n>() = q_after;
+  after.template tail<n>() = spd_solver<n>(M).solve(rhs);
+  return after;
+}
+
+// Event k at t on `state` with controls u (their values at t), crossing from side `from`.
+// The system's own controls are not read (a move may be under way); `s` supplies M, p and the
+// parameters, and must hold u in its controls only when no move is active.
+template <class Model>
+jump_result<Model> apply_jump(const lagrangian_system<Model>& s, std::size_t k, double t,
+                              const typename lagrangian_system<Model>::vector& state,
+                              const typename lagrangian_system<Model>::controls& u, int from) {
+  constexpr int n = static_cast<int>(Model::n_coordinates);
+  jump_result<Model> out;
+  out.after = state;
+  out.u_after = u;
+  if (k >= Model::n_events) return out;  // no such event (and GCC can see the bounds)
+  if constexpr (Model::n_controls > 0) {
+    if (Model::event_has_set[k]) {
+      Model::event_controls(k, t, state.data(), u.data(), s.p.data(), out.u_after.data());
+      if (Model::event_has_move[k]) {
+        out.move_duration = Model::event_move_duration(k, t, state.data(), u.data(), s.p.data());
+        out.starts_move = out.move_duration > 0;
+      }
+      if (!out.starts_move) {
+        Eigen::Matrix<double, n, 1> q_after = state.template head<n>();
+        if (Model::event_configuration_jumps[k]) {
+          if (Model::event_configuration_closed_form[k])
+            Model::event_configuration(k, t, state.data(), u.data(), s.p.data(), q_after.data());
+          else
+            q_after = move_configuration<Model>(s, t, state, u, out.u_after);
+        }
+        out.after = continuous_momenta<Model>(s, t, state, u, q_after, out.u_after);
+      }
+    }
+  }
+  if (Model::event_has_impact[k]) {
+    lagrangian_system<Model> at = s;  // the geometry after the set, with the controls after it
+    at.move.active = false;
+    at.u = out.starts_move ? u : out.u_after;
+    const guard_geometry<Model> geometry(at);
+    const double v = geometry.normal_velocity(k, t, out.after);
+    out.normal_velocity_before = v;
+    if (!(from * v < 0)) {
+      out.not_approaching = true;
+    } else {
+      const double e = Model::event_restitution(k, t, out.after.data(), at.u.data(), s.p.data());
+      out.after.template tail<n>() -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
+    }
+  }
+  if (Model::event_has_reset[k]) Model::event_reset(k, t, state.data(), u.data(), s.p.data(), out.after.data());
+  return out;
+}
+
+}  // namespace elgen::runtime
