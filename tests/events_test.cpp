@@ -338,6 +338,24 @@ TEST(events, a_move_with_a_bounded_dL_dq_is_accepted_with_its_jump) {
   EXPECT_TRUE(GiNaC::normal(e.events[0].q_after[0] - expected).is_zero()) << e.events[0].q_after[0];
 }
 
+TEST(events, an_impact_on_a_moving_stop_acts_on_the_relative_normal_velocity) {
+  // y_dot+ = -e y_dot- + (1 + e) A w cos(w t): the table's velocity enters, derived from the
+  // guard's explicit time dependence (Newton's law on dg/dt, not on G q_dot).
+  const elgen::model m = elgen::read_model(std::string(ELGEN_TEST_DIR) + "/models/table_ball.toml");
+  const elgen::derivation d = elgen::derive(m);
+  const elgen::events_derivation e = elgen::derive_events(m, d);
+  ASSERT_EQ(e.events.size(), 1u);
+  ASSERT_EQ(e.events[0].jump.size(), 1u);
+  EXPECT_EQ(e.events[0].jump[0].first, "y_dot");
+  const GiNaC::ex expected = elgen::parse_expression("-e*y_dot + (1 + e)*A*w*cos(w*t)", m.table);
+  EXPECT_TRUE(GiNaC::normal(e.events[0].jump[0].second - expected).is_zero()) << e.events[0].jump[0].second;
+  const GiNaC::ex v = elgen::parse_expression("y_dot - A*w*cos(w*t)", m.table);
+  EXPECT_TRUE(GiNaC::normal(e.events[0].normal_velocity - v).is_zero()) << e.events[0].normal_velocity;
+  // The contact's curvature d2g/dt2 at q_ddot = 0 is the table's acceleration, reversed.
+  EXPECT_TRUE(GiNaC::normal(e.events[0].curvature - elgen::parse_expression("A*w^2*sin(w*t)", m.table)).is_zero())
+      << e.events[0].curvature;
+}
+
 TEST(events, a_configuration_jump_without_closed_form_is_integrated_by_quadrature) {
   using sl = models::slider;
   static_assert(sl::event_configuration_jumps[0] && !sl::event_configuration_closed_form[0]);

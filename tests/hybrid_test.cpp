@@ -22,7 +22,10 @@
 #include "lifted_ball.hpp"
 #include "mover.hpp"
 #include "runtime_support.hpp"
+#include "seated_swing.hpp"
+#include "standing_swing.hpp"
 #include "table_ball.hpp"
+#include "table_ball_reset.hpp"
 
 using namespace elgen::runtime;
 using elgen::testing::default_state;
@@ -88,6 +91,24 @@ double worst_past_stop(const lagrangian_system<Model>& s, const run_log<Model>& 
   return worst;
 }
 
+// The event labels with each run of repeated firings of one event collapsed into one: an
+// accumulation resolves more or fewer of its impacts before its Zeno row depending on the
+// tolerance, but the story must be the same.
+template <class Model>
+std::vector<std::string> collapsed(const run_log<Model>& log) {
+  std::vector<std::string> s;
+  for (const auto& e : log.events)
+    if (s.empty() || s.back() != e.label) s.push_back(e.label);
+  return s;
+}
+
+template <class Model>
+std::vector<std::string> labels(const run_log<Model>& log) {
+  std::vector<std::string> s;
+  for (const auto& e : log.events) s.push_back(e.label);
+  return s;
+}
+
 // The rows that are not plain firings (zeno:, release:, grazing:), as the run's story.
 template <class Model>
 std::vector<std::string> story(const run_log<Model>& log) {
@@ -122,6 +143,7 @@ void sweep(const std::string& what, const lagrangian_system<Model>& s,
   double previous = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i + 1 < logs.size(); ++i) {
     EXPECT_EQ(story(logs[i]), story(reference)) << what << " at " << sweep_tolerances[i];
+    EXPECT_EQ(collapsed(logs[i]), collapsed(reference)) << what << " at " << sweep_tolerances[i];
     const std::vector<double> t = accumulation_times(logs[i]);
     if (t.size() != t_ref.size()) continue;
     double worst = 0;
@@ -177,10 +199,31 @@ TEST(hybrid_sweep, a_ball_on_a_moving_table_comes_to_rest_on_it) {
   sweep("table ball at rest", s, state<models::table_ball>({0.05, 0.0}), 6.0, 1);
 }
 
+TEST(hybrid_sweep, the_swings_fire_the_same_events_at_converging_times_at_every_tolerance) {
+  auto same_events = [](const std::string& what, auto system, auto y0, double t_end) {
+    using Model = typename decltype(system)::model_type;
+    const auto reference = run(system, y0, tolerance(1e-13, t_end));
+    ASSERT_EQ(reference.result.status, outcome::completed) << what;
+    ASSERT_GE(reference.events.size(), 2u) << what;
+    for (std::size_t i = 0; i + 1 < sweep_tolerances.size(); ++i) {
+      const double tol = sweep_tolerances[i];
+      const run_log<Model> log = run(system, y0, tolerance(tol, t_end));
+      ASSERT_EQ(labels(log), labels(reference)) << what << " at " << tol;
+      for (std::size_t j = 0; j < log.events.size(); ++j)
+        EXPECT_NEAR(log.events[j].time, reference.events[j].time, 1e3 * tol * t_end) << what << " at " << tol;
+    }
+  };
+  same_events("seated_swing", lagrangian_system<models::seated_swing>(), default_state<models::seated_swing>(), 20.0);
+  same_events("standing_swing", lagrangian_system<models::standing_swing>(), default_state<models::standing_swing>(),
+              20.0);
+  same_events("double_pendulum_wall", lagrangian_system<models::double_pendulum_wall>(),
+              default_state<models::double_pendulum_wall>(), 10.0);
+}
+
 TEST(hybrid_property, random_starts_of_the_pivot_never_pass_a_buffer) {
   std::mt19937_64 rng(20261215);
   std::uniform_real_distribution<double> angle1(-0.5, 0.5), angle2(-2.0, 2.0), speed1(-3.0, 3.0), speed2(-2.0, 2.0);
-  for (int i = 0; i < 100; ++i) {
+  for (int i = 0; i < 200; ++i) {
     const double y[4] = {angle1(rng), angle2(rng), speed1(rng), speed2(rng)};
     for (double tol : {1e-7, 1e-12}) {
       {
@@ -216,6 +259,27 @@ TEST(moving_table, impacts_follow_newtons_law_on_the_relative_velocity) {
     EXPECT_NEAR(ev.y_after[1] - table_velocity, -e * (ev.y_before[1] - table_velocity), 1e-12);
   }
   EXPECT_GE(impacts, 5u);
+}
+
+TEST(moving_table, the_law_written_as_a_reset_gives_the_same_run_and_rests_on_the_table) {
+  // The reset stop's Zeno limit and contact use the relative normal velocity too: the ball comes
+  // to rest at the table's velocity, not at zero.
+  lagrangian_system<models::table_ball> impact;
+  lagrangian_system<models::table_ball_reset> reset;
+  impact.p[2] = reset.p[2] = 0.002;
+  const auto a = run(impact, state<models::table_ball>({0.05, 0.0}), tolerance(1e-11, 4.0));
+  const auto b = run(reset, state<models::table_ball_reset>({0.05, 0.0}), tolerance(1e-11, 4.0));
+  ASSERT_EQ(a.result.status, outcome::completed) << a.result.message;
+  ASSERT_EQ(b.result.status, outcome::completed) << b.result.message;
+  ASSERT_EQ(labels(a), labels(b));
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    EXPECT_NEAR(a.events[i].time, b.events[i].time, 1e-12);
+    EXPECT_NEAR(a.events[i].y_after[1], b.events[i].y_after[1], 1e-10);
+  }
+  const double A = reset.p[2], w = reset.p[3];
+  for (std::size_t i = 0; i < b.rows.size(); ++i)
+    EXPECT_GT(b.rows[i][0] - A * std::sin(w * b.times[i]), -1e-12) << "t = " << b.times[i];
+  EXPECT_EQ(b.events.back().label, "zeno:table");
 }
 
 TEST(moving_table, the_period_one_bouncing_motion_is_kept_over_50_periods) {

@@ -62,6 +62,7 @@ class spd_solver {
 
 template <class Model>
 struct lagrangian_system {
+  using model_type = Model;
   static constexpr int n = static_cast<int>(Model::n_coordinates);
   static constexpr int dimension = static_cast<int>(Model::n_state);
   using vector = Eigen::Matrix<double, dimension, 1>;
