@@ -10,6 +10,8 @@ add_library(elgen_core STATIC
   report.cpp
   events.cpp
   check.cpp
+  trig_forms.cpp
+  equation_match.cpp
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,10 +1,13 @@
 #include "check.hpp"
 
 #include <functional>
+#include <map>
 #include <random>
 #include <sstream>
 
+#include "equation_match.hpp"
 #include "expression.hpp"
+#include "trig_forms.hpp"
 #include "printer.hpp"
 #include "report.hpp"
 
@@ -202,7 +205,127 @@ std::string replace_jump_brackets(const model& m, const std::string& input, GiNa
   return s;
 }
 
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string kind_forms(const std::string& kind) {
+  static const std::map<std::string, std::string> forms = {
+      {"lagrangian", "lagrangian"},         {"acceleration", "acceleration.<q>"},
+      {"equation", "equation.<q>"},         {"momentum", "momentum.<q>"},
+      {"energy", "energy"},                 {"conserved", "conserved"},
+      {"mass_matrix", "mass_matrix.<i>.<j>"}, {"output", "output.<name>"},
+      {"jump", "jump.<event> or jump.<event>.<variable>"}, {"statement", "statement"}};
+  const auto it = forms.find(kind);
+  return it == forms.end() ? kind : it->second;
+}
+
+// Unknown kinds and wrong arities, before the value is parsed.
+void check_kind(const std::vector<std::string>& parts) {
+  const std::string& kind = parts[0];
+  bool known = false, arity = false;
+  for (const auto& [k, count] : expectation_kinds())
+    if (k == kind) known = true, arity = arity || count == parts.size();
+  if (!known) {
+    std::string nearest;
+    std::size_t best = std::string::npos;
+    for (const auto& [k, count] : expectation_kinds())
+      if (edit_distance(kind, k) < best) best = edit_distance(kind, k), nearest = k;
+    throw expression_error("unknown kind '" + kind + "'" +
+                           (best <= 3 ? "; did you mean '" + nearest + "' (" + kind_forms(nearest) + ")?" : "") +
+                           " Kinds: lagrangian, acceleration.<q>, equation.<q>, momentum.<q>, energy, conserved, "
+                           "mass_matrix.<i>.<j>, jump.<event>, jump.<event>.<variable>, output.<name>, statement");
+  }
+  if (!arity) throw expression_error("'" + kind + "' is written " + kind_forms(kind));
+}
+
+std::string equation_names(const model& m, const std::vector<GiNaC::ex>& factors) {
+  std::vector<std::string> names;
+  for (std::size_t j = 0; j < factors.size(); ++j)
+    if (!factors[j].is_zero()) names.push_back(m.coordinates[j].name);
+  if (names.size() == 1) return "the " + names[0] + " equation";
+  std::string s = "a combination of the ";
+  for (std::size_t i = 0; i < names.size(); ++i)
+    s += (i ? (i + 1 == names.size() ? " and " : ", ") : "") + names[i];
+  s += " equations (factors ";
+  bool first = true;
+  for (const auto& f : factors)
+    if (!f.is_zero()) s += (first ? "" : ", ") + to_text(f), first = false;
+  return s + ")";
+}
+
+// Whether event `name` sets `variable` by an explicit reset (the jump restates the model file).
+bool prescribed_by_reset(const model& m, const std::string& name, const std::string& variable) {
+  for (const auto& ev : m.events) {
+    if (ev.name != name) continue;
+    for (const auto& [k, value] : ev.reset) {
+      const std::string v = k < m.n() ? m.coordinates[k].name : m.coordinates[k - m.n()].name + "_dot";
+      if (v == variable) return true;
+    }
+  }
+  return false;
+}
+
+// A Lagrangian whose Euler-Lagrange expressions vanish identically: a total time derivative.
+bool null_lagrangian(const model& m, const GiNaC::ex& delta) {
+  if (vanishes_identically(delta)) return false;
+  for (const auto& c : m.coordinates) {
+    const GiNaC::ex el = total_time_derivative(m, delta.diff(c.q_dot)) - delta.diff(c.q);
+    if (!vanishes_identically(el)) return false;
+  }
+  return true;
+}
+
+std::vector<std::pair<std::string, double>> witness_values(const model& m, const GiNaC::exmap& at) {
+  std::vector<std::pair<std::string, double>> out;
+  auto put = [&](const std::string& name, const GiNaC::ex& symbol) {
+    const auto it = at.find(symbol);
+    if (it != at.end()) out.emplace_back(name, GiNaC::ex_to<GiNaC::numeric>(it->second).to_double());
+  };
+  for (const auto& c : m.coordinates) put(c.name, c.q);
+  for (const auto& c : m.coordinates) put(c.name + "_dot", c.q_dot);
+  for (const auto& c : m.controls) put(c.name, c.u);
+  for (const auto& p : m.parameters) put(p.name, p.symbol);
+  put("t", m.t);
+  return out;
+}
+
 }  // namespace
+
+const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds() {
+  static const std::vector<std::pair<std::string, std::size_t>> kinds = {
+      {"lagrangian", 1}, {"acceleration", 2}, {"equation", 2}, {"momentum", 2}, {"energy", 1},
+      {"conserved", 1},  {"mass_matrix", 3},  {"output", 2},   {"jump", 2},     {"jump", 3},
+      {"statement", 1}};
+  return kinds;
+}
+
+const char* status_name(check_result::verdict v) {
+  switch (v) {
+    case check_result::verdict::agrees: return "agrees";
+    case check_result::verdict::agrees_numerically: return "agrees_numerically";
+    case check_result::verdict::agrees_up_to_factor: return "agrees_up_to_factor";
+    case check_result::verdict::agrees_up_to_constant: return "agrees_up_to_constant";
+    case check_result::verdict::differs: return "differs";
+    case check_result::verdict::vacuous: return "vacuous";
+    case check_result::verdict::trivial: return "trivial";
+    case check_result::verdict::as_prescribed: return "as_prescribed";
+    case check_result::verdict::not_checked: return "not_checked";
+    case check_result::verdict::error: return "error";
+  }
+  return "error";
+}
 
 check_result check_one(const model& m, const derivation& d, const events_derivation& e,
                        const std::string& what, const std::string& value, const check_options& options,
@@ -217,6 +340,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     return r;
   }
   try {
+    check_kind(split_what(what));
     GiNaC::symtab table = check_table(m);
     // Local names of the hand derivation, each substituted by its definition.
     GiNaC::exmap local;
@@ -246,11 +370,39 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     bool keep_control_rates = false;
     GiNaC::ex hand, derived;
     std::optional<GiNaC::ex> closed_form_derived;  // when the derived side needs no numeric solve
+    std::optional<equation_match> match;  // an equation decided exactly
     if (kind == "equation" && parts.size() == 2) {
-      index_of(m, parts[1]);
+      const std::size_t q = index_of(m, parts[1]);
       const std::size_t eq = equals_sign(value);
       hand = parse(value.substr(0, eq)) - parse(value.substr(eq + 1));
       equation = true;
+      if (given.empty()) {
+        match = match_equation(m, d, q, hand);
+        switch (match->result) {
+          case equation_match::kind::proportional:
+            if (match->constant_factor) {
+              r.outcome = check_result::verdict::agrees;
+              r.detail = "agrees";
+            } else {
+              r.outcome = check_result::verdict::agrees_up_to_factor;
+              r.factor = to_text(match->factors[q]);
+              r.detail = "agrees up to the factor " + r.factor + ", which depends on the state: not the " +
+                         m.coordinates[q].name + " equation itself";
+            }
+            return r;
+          case equation_match::kind::combination:
+            r.outcome = check_result::verdict::differs;
+            r.detail = "differs: it is " + equation_names(m, match->factors) + ", not the " + m.coordinates[q].name +
+                       " equation";
+            return r;
+          case equation_match::kind::vacuous:
+            r.outcome = check_result::verdict::vacuous;
+            r.detail = "vacuous: it holds identically, with or without the dynamics";
+            return r;
+          default:
+            break;
+        }
+      }
     } else if (kind == "conserved" && parts.size() == 1) {
       // "expr" or "expr = C" with C a new name: the total time derivative vanishes on motions.
       std::string text = value;
@@ -263,6 +415,13 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
         text = lhs;
       }
       hand = total_time_derivative(m, parse(text));
+      GiNaC::exmap between_events;
+      for (const auto& c : m.controls) between_events[c.u_dot] = 0, between_events[c.u_ddot] = 0;
+      if (vanishes_identically(hand.subs(between_events))) {
+        r.outcome = check_result::verdict::trivial;
+        r.detail = "trivial: its time derivative vanishes identically, without the dynamics (a constant)";
+        return r;
+      }
       closed_form_derived = GiNaC::ex(0);
       derived = 0;
       equation = true;
@@ -334,11 +493,27 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     for (const auto& c : m.coordinates) needs_solve = needs_solve || difference.has(c.q_ddot);
     if (!needs_solve || has_closed_accelerations) {
       const GiNaC::ex on_dynamics = difference.subs(dynamics).subs(assumptions);
-      if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero()) {
+      if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero() || vanishes_identically(on_dynamics)) {
         r.outcome = check_result::verdict::agrees;
         r.detail = "agrees";
+        if (kind == "jump" && parts.size() == 3 && prescribed_by_reset(m, parts[1], parts[2])) {
+          r.outcome = check_result::verdict::as_prescribed;
+          r.detail = "as prescribed (not derived): the model's own reset of " + parts[2];
+        }
         return r;
       }
+    }
+    if (given.empty() && kind == "energy" && !depends_on_state(m, trig_canonical(difference))) {
+      r.outcome = check_result::verdict::agrees_up_to_constant;
+      r.factor = to_text(combine_angles(trig_canonical(difference)));
+      r.detail = "agrees up to a constant: hand - derived = " + r.factor;
+      return r;
+    }
+    if (given.empty() && kind == "lagrangian" && null_lagrangian(m, difference)) {
+      r.outcome = check_result::verdict::agrees_up_to_constant;
+      r.factor = to_text(combine_angles(trig_canonical(difference)));
+      r.detail = "agrees up to a total time derivative: hand - derived = " + r.factor;
+      return r;
     }
     // Arbitrary precision at random points.
     const long saved = GiNaC::Digits;
@@ -382,10 +557,12 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     r.outcome = check_result::verdict::differs;
     r.detail = "differs";
     r.point = point_text(m, witness);
+    r.witness = witness_values(m, witness);
     r.hand_value = number_text(witness_hand);
     r.derived_value = number_text(witness_derived);
     GiNaC::ex simplest = difference;
-    if (!needs_solve || has_closed_accelerations) {
+    const bool matched = match && match->result != equation_match::kind::undecided;
+    if (!matched && (!needs_solve || has_closed_accelerations)) {
       // Numerator and denominator rewritten (cos^2 -> 1 - sin^2) and factored separately.
       const GiNaC::ex on = difference.subs(dynamics).subs(assumptions);
       const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
@@ -400,6 +577,30 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
       simplest = expression_size(b) <= expression_size(a) ? b : a;
     }
     r.difference = to_text(simplest);
+    if (match) {
+      switch (match->result) {
+        case equation_match::kind::differs: {
+          // A sum with a common factor shows as the product: -(m1 + m2)*g*l1*sin(theta1).
+          GiNaC::ex shown = match->difference;
+          try {
+            const GiNaC::ex factored = factor_polynomial(shown);
+            if (GiNaC::is_a<GiNaC::add>(shown) && !GiNaC::is_a<GiNaC::add>(factored)) shown = factored;
+          } catch (const std::exception&) {
+          }
+          r.difference = to_text(shown);
+          r.factor = to_text(match->factor);
+          break;
+        }
+        case equation_match::kind::no_acceleration:
+          r.detail = "differs: it contains no acceleration (not an equation of motion)";
+          break;
+        case equation_match::kind::not_linear:
+          r.detail = "differs: it is not linear in the accelerations";
+          break;
+        default:
+          break;
+      }
+    }
   } catch (const std::exception& ex) {
     r.outcome = check_result::verdict::error;
     r.detail = std::string("cannot check: ") + ex.what();
@@ -448,13 +649,23 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
     for (std::size_t i = 0; i < results.size(); ++i) {
       const auto& r = results[i];
       o << (i ? ",\n " : "\n ") << "{\"source\": " << json_string(r.source) << ", \"what\": " << json_string(r.what)
-        << ", \"value\": " << json_string(r.value) << ", \"verdict\": " << json_string(r.detail)
+        << ", \"value\": " << json_string(r.value) << ", \"status\": " << json_string(status_name(r.outcome))
+        << ", \"verdict\": " << json_string(r.detail)
         << ", \"expected_differs\": " << (r.expected_differs ? "true" : "false")
         << ", \"unexpected\": " << (r.unexpected() ? "true" : "false");
       if (!r.note.empty()) o << ", \"note\": " << json_string(r.note);
-      if (r.outcome == check_result::verdict::differs)
-        o << ", \"witness\": {\"point\": " << json_string(r.point) << ", \"hand\": " << json_string(r.hand_value)
-          << ", \"derived\": " << json_string(r.derived_value) << ", \"difference\": " << json_string(r.difference) << "}";
+      if (!r.factor.empty()) o << ", \"factor\": " << json_string(r.factor);
+      if (r.outcome == check_result::verdict::differs && !r.witness.empty()) {
+        o << ", \"witness\": {\"point\": {";
+        for (std::size_t k = 0; k < r.witness.size(); ++k) {
+          std::ostringstream v;
+          v.precision(17);
+          v << r.witness[k].second;
+          o << (k ? ", " : "") << json_string(r.witness[k].first) << ": " << v.str();
+        }
+        o << "}, \"hand\": " << json_string(r.hand_value) << ", \"derived\": " << json_string(r.derived_value)
+          << ", \"difference\": " << json_string(r.difference) << "}";
+      }
       o << "}";
     }
     o << (results.empty() ? "]\n" : "\n]\n");
@@ -464,10 +675,13 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
     o << r.source << ": " << r.what << ": " << r.detail;
     if (r.outcome == check_result::verdict::differs && r.expected_differs) o << " (as expected)";
     o << "\n";
-    if (r.outcome == check_result::verdict::differs) {
+    if (r.outcome == check_result::verdict::differs && !r.point.empty()) {
       o << "  at " << r.point << ":\n";
       o << "    hand-derived = " << r.hand_value << "\n    generated    = " << r.derived_value << "\n";
-      o << "    difference (hand - generated) = " << r.difference << "\n";
+      if (r.factor.empty() || r.factor == "1")
+        o << "    difference (hand - generated) = " << r.difference << "\n";
+      else
+        o << "    difference (hand - c * generated, c = " << r.factor << ") = " << r.difference << "\n";
     }
   }
   return o.str();

@@ -21,18 +21,44 @@ struct check_options {
 };
 
 struct check_result {
-  enum class verdict { agrees, agrees_numerically, differs, error, not_checked };
+  enum class verdict {
+    agrees,                 // exactly, symbolically
+    agrees_numerically,     // at random points in arbitrary precision (the symbolic path could not decide)
+    agrees_up_to_factor,    // an equation times a factor that depends on the state: not the equation
+    agrees_up_to_constant,  // an energy that differs by a constant (accepted)
+    differs,
+    vacuous,                // holds identically, with or without the dynamics (0 = 0)
+    trivial,                // a conserved quantity that is constant, or conserved without the dynamics
+    as_prescribed,          // restates what the model file prescribes (an explicit reset): nothing derived
+    not_checked,
+    error
+  };
   std::string source, what, value, note;
   verdict outcome = verdict::error;
   bool expected_differs = false;
   std::string detail;       // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"
   // For `differs`: a witness point, both values there and the simplest difference found.
   std::string point, hand_value, derived_value, difference;
+  std::vector<std::pair<std::string, double>> witness;  // the point, name -> value
+  std::string factor;       // the factor c of "hand - c * derived" or "up to the factor c"
 
+  // Counted as a mistake (exit status 1) unless marked expected.
   bool unexpected() const {
-    return (outcome == verdict::differs || outcome == verdict::error) && !expected_differs;
+    return (outcome == verdict::differs || outcome == verdict::error || outcome == verdict::vacuous ||
+            outcome == verdict::trivial || outcome == verdict::agrees_up_to_factor) &&
+           !expected_differs;
+  }
+  bool agreeing() const {
+    return outcome == verdict::agrees || outcome == verdict::agrees_numerically ||
+           outcome == verdict::agrees_up_to_constant;
   }
 };
+
+// The machine-readable name of a verdict: agrees, agrees_numerically, agrees_up_to_factor, ...
+const char* status_name(check_result::verdict v);
+
+// The kinds an [[expect]] `what` may name, with their number of dotted parts.
+const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds();
 
 std::vector<check_result> check_expectations(const model& m, const derivation& d,
                                              const events_derivation& e,

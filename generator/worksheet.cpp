@@ -340,18 +340,24 @@ void checks_section(std::ostream& o, const model& m, const derivation& d, const 
     o << "The model file has no `[[expect]]` entries.\n\n";
     return;
   }
-  std::size_t agree = 0, differ = 0, expected = 0, unchecked = 0, errors = 0;
+  std::size_t agree = 0, differ = 0, expected = 0, unchecked = 0, errors = 0, prescribed = 0;
   for (const auto& r : checks) {
     switch (r.outcome) {
       case check_result::verdict::agrees:
-      case check_result::verdict::agrees_numerically: ++agree; break;
-      case check_result::verdict::differs: ++differ; expected += r.expected_differs ? 1 : 0; break;
+      case check_result::verdict::agrees_numerically:
+      case check_result::verdict::agrees_up_to_constant: ++agree; break;
+      case check_result::verdict::differs:
+      case check_result::verdict::agrees_up_to_factor:
+      case check_result::verdict::vacuous:
+      case check_result::verdict::trivial: ++differ; expected += r.expected_differs ? 1 : 0; break;
+      case check_result::verdict::as_prescribed: ++prescribed; break;
       case check_result::verdict::not_checked: ++unchecked; break;
       case check_result::verdict::error: ++errors; break;
     }
   }
   o << checks.size() << " entries: " << agree << " agree, " << differ << " differ";
   if (differ) o << " (" << expected << " marked as expected)";
+  if (prescribed) o << ", " << prescribed << " as prescribed by the model file (not derived)";
   if (unchecked) o << ", " << unchecked << " not checked";
   if (errors) o << ", " << errors << " could not be checked";
   o << ".\n\n";

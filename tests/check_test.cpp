@@ -2,6 +2,10 @@
 // at high precision where it cannot, with witnesses for what differs.
 #include "check.hpp"
 
+#include "equation_match.hpp"
+#include "expression.hpp"
+#include "trig_forms.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -124,7 +128,7 @@ TEST(check, reports_and_exit_rules) {
   EXPECT_THAT(json, HasSubstr("\"witness\": {\"point\": "));
   const check_result nonsense = s.check("velocity.theta", "1");
   EXPECT_EQ(nonsense.outcome, verdict::error);
-  EXPECT_THAT(nonsense.detail, HasSubstr("is not something to check"));
+  EXPECT_THAT(nonsense.detail, HasSubstr("unknown kind 'velocity'"));
 }
 
 TEST(check, lagrangians_conservation_laws_and_local_names) {
@@ -176,4 +180,135 @@ TEST(check, jump_equations_with_brackets_and_assumptions) {
   const check_result statement = st.check("statement", "anything at all");
   EXPECT_EQ(statement.outcome, verdict::not_checked);
   EXPECT_FALSE(statement.unexpected());
+}
+
+namespace {
+
+struct sheet_entry {
+  const char* source;
+  verdict status;
+  const char* mistake;  // for a single mistake: the wrong term minus the right one (any constant factor)
+};
+
+// Every entry of a student sheet gets its status; a single mistake's difference has at most two
+// terms and is the mistake up to a constant factor.
+void expect_sheet(const std::string& file, const std::vector<sheet_entry>& want) {
+  const model m = read_model(std::string(ELGEN_TEST_DIR) + "/models/" + file);
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const std::vector<check_result> results = check_expectations(m, d, e);
+  ASSERT_EQ(results.size(), want.size()) << file;
+  GiNaC::symtab table = m.table;
+  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const check_result& r = results[i];
+    EXPECT_EQ(r.source, want[i].source);
+    EXPECT_EQ(status_name(r.outcome), std::string(status_name(want[i].status)))
+        << r.source << ": " << r.what << " = " << r.value << ": " << r.detail;
+    if (!want[i].mistake || r.outcome != verdict::differs) continue;
+    const GiNaC::ex difference = parse_expression(r.difference, table);
+    const GiNaC::ex mistake = parse_expression(want[i].mistake, table);
+    EXPECT_LE(term_count(difference), 2u) << r.source << ": " << r.difference;  // as shown, expanded
+    const GiNaC::ex ratio = GiNaC::normal(trig_canonical(difference) / trig_canonical(mistake));
+    EXPECT_FALSE(ratio.is_zero()) << r.source;
+    EXPECT_FALSE(depends_on_state(m, ratio)) << r.source << ": difference " << r.difference << " is not "
+                                             << want[i].mistake << " up to a constant (ratio " << ratio << ")";
+  }
+}
+
+}  // namespace
+
+TEST(check_sheet, a_double_pendulum_sheet_gets_every_verdict_right) {
+  const verdict A = verdict::agrees, D = verdict::differs;
+  expect_sheet("double_pendulum_sheet.toml",
+               {{"D1", A, nullptr},  // the textbook form
+                {"D2", A, nullptr},  // divided by a length
+                {"D3", A, nullptr},  // times -2, rearranged
+                {"D4", A, nullptr},  // with dt(p)
+                {"D5", A, nullptr},  // angle differences expanded
+                {"D6", A, nullptr},
+                {"D7", A, nullptr},  // divided by m2 l2
+                {"D8", A, nullptr},  // sin(theta2 - theta1), moved across
+                {"D9", A, nullptr},  // by index
+                {"D10", A, nullptr},
+                {"D11", A, nullptr},
+                {"D12", verdict::agrees_up_to_constant, nullptr},
+                {"D13", A, nullptr},
+                {"D14", verdict::agrees_up_to_constant, nullptr},  // L + dt(theta1^2)
+                {"D15", verdict::vacuous, nullptr},                // 0 = 0
+                {"D16", verdict::vacuous, nullptr},                // theta1_ddot = theta1_ddot
+                {"D17", D, nullptr},                               // the theta2 equation
+                {"D18", D, nullptr},                               // the sum of both
+                {"D19", verdict::agrees_up_to_factor, nullptr},    // times theta1_dot
+                {"D20", verdict::agrees_up_to_factor, nullptr},    // times cos(theta2)
+                {"D21", verdict::trivial, nullptr},                // m1 g "conserved"
+                {"D22", D, "m2*l1*l2*theta2_dot^2*sin(theta1-theta2)"},                  // sign
+                {"D23", D, "(m1+m2)*g*l1*sin(theta1)"},                                  // missing term
+                {"D24", D, "m2*l1*l2*theta2_ddot*cos(theta1-theta2)"},                   // factor 2
+                {"D25", D, "m2*l1*l2*theta2_ddot*(sin(theta1-theta2) - cos(theta1-theta2))"},  // sin for cos
+                {"D26", D, "m2*l1^2*theta1_ddot"},                                       // wrong mass
+                {"D27", D, "m2*(l1^2-l2^2)*theta2_ddot"},                                // wrong length
+                {"D28", D, "m2*l1*l2*(theta1_dot - theta1_dot^2)*sin(theta1-theta2)"},   // wrong power
+                {"D29", D, "m2*g*l2*sin(theta2)"},                                       // sign of gravity
+                {"D30", D, "(m1-m2)*g*l2*sin(theta2)"},                                  // wrong mass
+                {"D31", D, "m2*l1*l2*theta1_ddot*cos(theta1-theta2)"}});                 // missing term
+}
+
+TEST(check_sheet, a_cart_pendulum_sheet_gets_every_verdict_right) {
+  const verdict A = verdict::agrees, D = verdict::differs;
+  expect_sheet("cart_pendulum_sheet.toml",
+               {{"C1", A, nullptr},
+                {"C2", A, nullptr},  // dt(p_x) = 0
+                {"C3", A, nullptr},  // the textbook theta equation, divided by m l
+                {"C4", A, nullptr},
+                {"C5", A, nullptr},
+                {"C6", A, nullptr},  // the cyclic momentum is conserved
+                {"C7", A, nullptr},
+                {"C8", D, nullptr},  // the theta equation filed under x
+                {"C9", verdict::agrees_up_to_factor, nullptr},
+                {"C10", D, "m*l*x_ddot*(sin(theta) - cos(theta))"},  // sin for cos
+                {"C11", D, "m*l*theta_dot^2*sin(theta)"},            // sign
+                {"C12", D, nullptr}});                               // not conserved
+}
+
+TEST(check_sheet, golden_verdict_lines) {
+  const model m = read_model(std::string(ELGEN_TEST_DIR) + "/models/double_pendulum_sheet.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const std::string text = check_report(check_expectations(m, d, e), false);
+  EXPECT_THAT(text, HasSubstr("D1: equation.theta1: agrees\n"));
+  EXPECT_THAT(text, HasSubstr("D12: energy: agrees up to a constant: hand - derived = g*l1*m1 + g*l1*m2 + g*l2*m2\n"));
+  EXPECT_THAT(text, HasSubstr("D15: equation.theta1: vacuous: it holds identically, with or without the dynamics\n"));
+  EXPECT_THAT(text, HasSubstr("D17: equation.theta1: differs: it is the theta2 equation, not the theta1 equation\n"));
+  EXPECT_THAT(text, HasSubstr("D18: equation.theta1: differs: it is a combination of the theta1 and theta2 equations "
+                              "(factors 1, 1), not the theta1 equation\n"));
+  EXPECT_THAT(text, HasSubstr("D19: equation.theta1: agrees up to the factor theta1_dot, which depends on the state: "
+                              "not the theta1 equation itself\n"));
+  EXPECT_THAT(text, HasSubstr("D21: conserved: trivial: "));
+  EXPECT_THAT(text, HasSubstr("    difference (hand - generated) = -2*l1*l2*m2*theta2_dot^2*sin(theta1 - theta2)\n"));
+  EXPECT_THAT(text, HasSubstr("    difference (hand - generated) = -m2*theta1_ddot*l1^2\n"));
+  const std::string json = check_report(check_expectations(m, d, e), true);
+  EXPECT_THAT(json, HasSubstr("\"status\": \"vacuous\""));
+  EXPECT_THAT(json, HasSubstr("\"status\": \"agrees_up_to_factor\", \"verdict\": \"agrees up to the factor theta1_dot"));
+  EXPECT_THAT(json, HasSubstr("\"witness\": {\"point\": {\"theta1\": "));
+}
+
+TEST(check_sheet, unknown_kinds_and_arities_are_named_before_the_value_is_parsed) {
+  const fixture f("double_pendulum");
+  const check_result typo = f.check("equations.theta1", "this is ( not parsed");
+  EXPECT_EQ(typo.outcome, verdict::error);
+  EXPECT_THAT(typo.detail, HasSubstr("unknown kind 'equations'; did you mean 'equation' (equation.<q>)?"));
+  const check_result arity = f.check("equation", "theta1_ddot = 0");
+  EXPECT_THAT(arity.detail, HasSubstr("'equation' is written equation.<q>"));
+  const check_result far = f.check("zzzzzzzzzz", "1");
+  EXPECT_THAT(far.detail, HasSubstr("unknown kind 'zzzzzzzzzz' Kinds: lagrangian"));
+}
+
+TEST(check_sheet, a_restated_reset_is_as_prescribed_and_not_counted_as_agreeing) {
+  const fixture f("furze_pivot");
+  const check_result r = f.check("jump.upper_buffer.theta1_dot", "-r*theta1_dot");
+  EXPECT_EQ(r.outcome, verdict::as_prescribed) << r.detail;
+  EXPECT_FALSE(r.agreeing());
+  EXPECT_FALSE(r.unexpected());
+  EXPECT_EQ(f.check("jump.upper_buffer.theta1_dot", "r*theta1_dot").outcome, verdict::differs);
 }
