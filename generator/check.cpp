@@ -205,6 +205,52 @@ std::string replace_jump_brackets(const model& m, const std::string& input, GiNa
   return s;
 }
 
+// Gauss-Legendre nodes and weights on [-1, 1] at the current GiNaC::Digits (Newton on P_n).
+std::vector<std::pair<GiNaC::numeric, GiNaC::numeric>> gauss_legendre(int n) {
+  std::vector<std::pair<GiNaC::numeric, GiNaC::numeric>> out;
+  const GiNaC::numeric pi = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(GiNaC::Pi));
+  const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-GiNaC::Digits + 5));
+  for (int i = 1; i <= n; ++i) {
+    GiNaC::numeric x = GiNaC::cos(pi * GiNaC::numeric(4 * i - 1, 4 * n + 2));
+    GiNaC::numeric derivative = 1;
+    for (int it = 0; it < 100; ++it) {
+      GiNaC::numeric p0 = 1, p1 = x;
+      for (int k = 2; k <= n; ++k) {
+        const GiNaC::numeric p2 = (GiNaC::numeric(2 * k - 1) * x * p1 - GiNaC::numeric(k - 1) * p0) / GiNaC::numeric(k);
+        p0 = p1;
+        p1 = p2;
+      }
+      derivative = GiNaC::numeric(n) * (x * p1 - p0) / (x * x - 1);
+      const GiNaC::numeric step = p1 / derivative;
+      x -= step;
+      if (GiNaC::abs(step) < tolerance) break;
+    }
+    out.emplace_back(x, GiNaC::numeric(2) / ((1 - x * x) * derivative * derivative));
+  }
+  return out;
+}
+
+// The integral of f(u) from a to b (f analytic on the way): 8 panels of 24-point Gauss-Legendre.
+GiNaC::numeric quadrature(const GiNaC::ex& f, const GiNaC::ex& u, const GiNaC::exmap& at, const GiNaC::numeric& a,
+                          const GiNaC::numeric& b) {
+  static thread_local std::map<long, std::vector<std::pair<GiNaC::numeric, GiNaC::numeric>>> rules;
+  auto& rule = rules[GiNaC::Digits];
+  if (rule.empty()) rule = gauss_legendre(24);
+  const GiNaC::ex g = f.subs(at);
+  const int panels = 8;
+  GiNaC::numeric sum = 0;
+  const GiNaC::numeric width = (b - a) / panels;
+  for (int p = 0; p < panels; ++p) {
+    const GiNaC::numeric mid = a + width * (GiNaC::numeric(p) + GiNaC::numeric(1, 2));
+    for (const auto& [x, w] : rule) {
+      GiNaC::exmap point;
+      point[u] = mid + x * width / 2;
+      sum += w * width / 2 * evaluate(g, point);
+    }
+  }
+  return sum;
+}
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> row(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -299,6 +345,44 @@ std::vector<std::pair<std::string, double>> witness_values(const model& m, const
   for (const auto& p : m.parameters) put(p.name, p.symbol);
   put("t", m.t);
   return out;
+}
+
+// jump.<event>.<q> of a configuration jump without a closed form: q+ = q- + the integral of
+// dq/du from u- to u+ (quadrature in arbitrary precision) against the hand expression.
+check_result check_jump_by_quadrature(const model& m, const event& ev, const event_derivation& ed, std::size_t q,
+                                      const GiNaC::ex& hand, const check_options& options, check_result r) {
+  const long saved = GiNaC::Digits;
+  GiNaC::Digits = options.digits;
+  std::mt19937_64 rng(20261212);
+  const auto& control = m.controls[ed.moved_control];
+  GiNaC::ex u_after = control.u;
+  for (const auto& [k, value] : ev.set)
+    if (k == ed.moved_control) u_after = value;
+  const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(options.digits / 2)));
+  for (int i = 0; i < options.points; ++i) {
+    GiNaC::exmap at = random_point(m, rng, false);
+    const GiNaC::numeric u0 = evaluate(control.u, at), u1 = evaluate(u_after, at);
+    GiNaC::exmap others = at;
+    others.erase(control.u);
+    const GiNaC::numeric derived = evaluate(m.coordinates[q].q, at) + quadrature(ed.dq_du[q], control.u, others, u0, u1);
+    const GiNaC::numeric h = evaluate(hand, at);
+    if (GiNaC::abs(h - derived) > tolerance * std::max(GiNaC::numeric(1), GiNaC::abs(derived))) {
+      GiNaC::Digits = saved;
+      r.outcome = check_result::verdict::differs;
+      r.detail = "differs (against a quadrature of dq/du: no closed form was derived)";
+      r.point = point_text(m, at);
+      r.witness = witness_values(m, at);
+      r.hand_value = number_text(h);
+      r.derived_value = number_text(derived);
+      r.difference = number_text(h - derived);
+      return r;
+    }
+  }
+  GiNaC::Digits = saved;
+  r.outcome = check_result::verdict::agrees_numerically;
+  r.detail = "agrees numerically (against a quadrature of dq/du, " + std::to_string(options.points) + " points, " +
+             std::to_string(options.digits / 2) + " digits)";
+  return r;
 }
 
 }  // namespace
@@ -466,8 +550,13 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
       } else if (kind == "jump" && parts.size() == 3) {
         const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
         if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event");
-        const auto& jump = e.events[static_cast<std::size_t>(it - m.events.begin())].jump;
+        const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
+        const auto& jump = ed.jump;
         const auto j = std::find_if(jump.begin(), jump.end(), [&](const auto& p) { return p.first == parts[2]; });
+        const long qk = coordinate_index(m, parts[2]);
+        if (j == jump.end() && ed.configuration_jumps && !ed.closed_form && !ed.dq_du.empty() && qk >= 0 &&
+            m.coordinates[static_cast<std::size_t>(qk)].name == parts[2])
+          return check_jump_by_quadrature(m, *it, ed, static_cast<std::size_t>(qk), hand, options, r);
         if (j == jump.end())
           throw expression_error("event '" + parts[1] + "' has no derived closed-form jump of '" + parts[2] + "'");
         closed_form_derived = j->second;
@@ -575,6 +664,19 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
       }
       const GiNaC::ex b = num / den;
       simplest = expression_size(b) <= expression_size(a) ? b : a;
+      // Products of sines and cosines combined (cos(a)cos(b) + sin(a)sin(b) -> cos(a - b)).
+      try {
+        const GiNaC::ex nd2 = GiNaC::numer_denom(a);
+        GiNaC::ex combined = combine_angles(trig_canonical(nd2.op(0)));
+        try {
+          const GiNaC::ex factored = factor_polynomial(combined);
+          if (GiNaC::is_a<GiNaC::add>(combined) && !GiNaC::is_a<GiNaC::add>(factored)) combined = factored;
+        } catch (const std::exception&) {
+        }
+        const GiNaC::ex c = combined / combine_angles(trig_canonical(nd2.op(1)));
+        if (expression_size(c) < expression_size(simplest)) simplest = c;
+      } catch (const std::exception&) {
+      }
     }
     r.difference = to_text(simplest);
     if (match) {

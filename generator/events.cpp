@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "antiderivative.hpp"
 #include "model_error.hpp"
 #include "printer.hpp"
 #include "report.hpp"
@@ -178,11 +179,39 @@ events_derivation derive_events(const model& m, const derivation& d) {
         if (!depends_on_q) {
           GiNaC::exmap path;
           for (const auto& [k, value] : ev.set) path[m.controls[k].u] = m.controls[k].u + s * delta[k];
-          for (std::size_t i = 0; i < n && ed.closed_form; ++i) {
+          if (ev.set.size() == 1) {
+            const std::size_t k = ev.set[0].first;
+            bool free_of_delta = true;
+            std::vector<GiNaC::ex> rates(n);
+            for (std::size_t i = 0; i < n; ++i) {
+              rates[i] = GiNaC::normal((*rate)[i] / delta[k]);
+              free_of_delta = free_of_delta && !rates[i].has(delta[k]);
+            }
+            if (free_of_delta) {
+              ed.dq_du = rates;
+              ed.moved_control = k;
+            }
+          }
+          for (std::size_t i = 0; i < n; ++i) {
             const GiNaC::ex integrand = (*rate)[i].subs(path);
             const GiNaC::ex integral = GiNaC::integral(s, 0, 1, integrand).eval_integ();
-            if (GiNaC::is_a<GiNaC::integral>(integral) || integral.has(s)) ed.closed_form = false;
-            else ed.q_after[i] = m.coordinates[i].q + simplify_trigonometry(GiNaC::normal(integral.subs(deltas)));
+            if (!GiNaC::is_a<GiNaC::integral>(integral) && !integral.has(s)) {
+              ed.q_after[i] = m.coordinates[i].q + simplify_trigonometry(GiNaC::normal(integral.subs(deltas)));
+              continue;
+            }
+            // One moved control: q+ = q + F(u+) - F(u-) with F an antiderivative of dq/du (atan,
+            // log, ... that GiNaC's integrator does not find).
+            bool found = false;
+            if (ev.set.size() == 1 && !ed.dq_du.empty()) {
+              const auto& [k, value] = ev.set[0];
+              if (const auto F = antiderivative(ed.dq_du[i], m.controls[k].u)) {
+                GiNaC::exmap after_move;
+                after_move[m.controls[k].u] = value;
+                ed.q_after[i] = m.coordinates[i].q + simplify_trigonometry(F->subs(after_move) - *F);
+                found = true;
+              }
+            }
+            if (!found) ed.closed_form = false;
           }
         } else {
           ed.closed_form = false;

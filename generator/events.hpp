@@ -36,6 +36,10 @@ struct event_derivation {
   bool configuration_jumps = false;        // B != 0 for a moved control
   bool closed_form = true;                 // q+ below is valid (else: runtime quadrature)
   std::vector<GiNaC::ex> q_after;          // q+ as expressions of the pre-event state
+  // One moved control (index moved_control) and a rate free of q: dq/du per coordinate, whose
+  // integral from u- to u+ is the jump of q (for checks where no closed form was found).
+  std::vector<GiNaC::ex> dq_du;
+  std::size_t moved_control = 0;
   // The jump map for display: variable name -> expression of the pre-event state (velocities
   // after a set in closed form for small systems only).
   std::vector<std::pair<std::string, GiNaC::ex>> jump;

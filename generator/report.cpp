@@ -206,7 +206,11 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
     o << (k ? ",\n    " : "\n    ") << "{\"name\": " << json_string(ev.name) << ", \"guard\": "
       << json_string(str(ev.guard)) << ", \"direction\": " << json_string(direction_name(ev.direction));
     if (ev.has_condition) o << ", \"if\": " << json_string(ev.condition_text);
-    o << ", \"terminal\": " << (ev.terminal ? "true" : "false") << ", \"jump\": {";
+    o << ", \"terminal\": " << (ev.terminal ? "true" : "false");
+    // A configuration jump without a closed form: q+ comes from a quadrature in the runtime (and
+    // `elgen check` verifies jump entries numerically along it).
+    if (e.events[k].configuration_jumps && !e.events[k].closed_form) o << ", \"configuration_by_quadrature\": true";
+    o << ", \"jump\": {";
     const auto& jump = e.events[k].jump;
     for (std::size_t i = 0; i < jump.size(); ++i)
       o << (i ? ", " : "") << json_string(jump[i].first) << ": " << json_string(str(jump[i].second));

@@ -19,7 +19,7 @@ foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
 endforeach()
 
 # Models only the tests use, generated into the build tree like the shipped ones.
-foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover)
+foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 endforeach()
@@ -46,7 +46,7 @@ target_compile_options(trig_fast_math_test PRIVATE -ffast-math)
 elgen_add_test(physics_test SOURCES physics_test.cpp LIBS elgen::core elgen::runtime ${all_models})
 elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime elgen_model_orthogonal_pendulum elgen_model_planar_chain)
 elgen_add_test(events_test SOURCES events_test.cpp
-  LIBS elgen::core elgen::runtime test_model_clock test_model_reverser test_model_slider test_model_seated_swing_move test_model_growing_bounces test_model_lifted_ball ${all_models})
+  LIBS elgen::core elgen::runtime test_model_clock test_model_reverser test_model_slider test_model_slider_quadrature test_model_sideways_push test_model_seated_swing_move test_model_growing_bounces test_model_lifted_ball ${all_models})
 elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")

@@ -4,6 +4,7 @@
 
 #include "equation_match.hpp"
 #include "expression.hpp"
+#include "report.hpp"
 #include "trig_forms.hpp"
 
 #include <gmock/gmock.h>
@@ -311,4 +312,23 @@ TEST(check_sheet, a_restated_reset_is_as_prescribed_and_not_counted_as_agreeing)
   EXPECT_FALSE(r.agreeing());
   EXPECT_FALSE(r.unexpected());
   EXPECT_EQ(f.check("jump.upper_buffer.theta1_dot", "r*theta1_dot").outcome, verdict::differs);
+}
+
+TEST(check_sheet, a_configuration_jump_without_closed_form_is_checked_along_its_quadrature) {
+  const model m = read_model(std::string(ELGEN_TEST_DIR) + "/models/slider_quadrature.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const std::vector<check_result> results = check_expectations(m, d, e);
+  ASSERT_EQ(results.size(), 2u);
+  EXPECT_EQ(results[0].outcome, verdict::agrees_numerically) << results[0].detail;
+  EXPECT_THAT(results[0].detail, HasSubstr("against a quadrature of dq/du"));
+  EXPECT_EQ(results[1].outcome, verdict::differs) << results[1].detail;
+  EXPECT_FALSE(results[1].witness.empty());
+  // The JSON says the configuration jumps by quadrature.
+  EXPECT_THAT(derivation_report(m, d, e, report_format::json), HasSubstr("\"configuration_by_quadrature\": true"));
+  // Where an antiderivative exists the jump is derived in closed form and checked exactly.
+  const model push = read_model(std::string(ELGEN_TEST_DIR) + "/models/sideways_push.toml");
+  const derivation dp = derive(push);
+  for (const auto& r : check_expectations(push, dp, derive_events(push, dp)))
+    EXPECT_EQ(r.outcome, verdict::agrees) << r.what << ": " << r.detail;
 }

@@ -23,7 +23,9 @@
 #include "reverser.hpp"
 #include "seated_swing.hpp"
 #include "seated_swing_move.hpp"
+#include "sideways_push.hpp"
 #include "slider.hpp"
+#include "slider_quadrature.hpp"
 #include "standing_swing.hpp"
 
 using namespace elgen::runtime;
@@ -356,9 +358,45 @@ TEST(events, an_impact_on_a_moving_stop_acts_on_the_relative_normal_velocity) {
       << e.events[0].curvature;
 }
 
-TEST(events, a_configuration_jump_without_closed_form_is_integrated_by_quadrature) {
+TEST(events, a_configuration_jump_integrates_dq_du_in_closed_form_where_an_antiderivative_is_known) {
+  // dx/du = -cos(u) (GiNaC's integrator leaves it) and dtheta/ds = -l/(l^2 + s^2) (an arctangent).
   using sl = models::slider;
-  static_assert(sl::event_configuration_jumps[0] && !sl::event_configuration_closed_form[0]);
+  static_assert(sl::event_configuration_jumps[0] && sl::event_configuration_closed_form[0]);
+  const elgen::model m = elgen::read_model(std::string(ELGEN_TEST_DIR) + "/models/sideways_push.toml");
+  const elgen::events_derivation e = elgen::derive_events(m, elgen::derive(m));
+  ASSERT_TRUE(e.events[0].closed_form);
+  const GiNaC::ex expected = elgen::parse_expression("theta - atan((s + 1)/l) + atan(s/l)", m.table);
+  EXPECT_TRUE(GiNaC::normal(e.events[0].q_after[0] - expected).is_zero()) << e.events[0].q_after[0];
+  // The generated closed form against the runtime's quadrature of the same rate.
+  using push = models::sideways_push;
+  static_assert(push::event_configuration_closed_form[0]);
+  const lagrangian_system<push> s;
+  run_options o;
+  o.t_end = 8.0;  // the first forward turning point is a period 2 pi sqrt((l^2 + s^2)/k) = 6.7 in
+  o.integrator.rtol = o.integrator.atol = 1e-12;
+  const auto log = run(s, default_state<push>(), o);
+  ASSERT_GE(log.events.size(), 1u);
+  const auto& ev = log.events[0];
+  const auto q = move_configuration<push>(s, ev.time, ev.y_before, ev.u_before, ev.u_after);
+  EXPECT_NEAR(ev.y_after[0], q[0], 1e-13);
+  const double l = s.p[0], s0 = ev.u_before[0], s1 = ev.u_after[0];
+  EXPECT_NEAR(ev.y_after[0], ev.y_before[0] - std::atan(s1 / l) + std::atan(s0 / l), 1e-14);
+}
+
+TEST(events, a_configuration_jump_without_closed_form_is_integrated_by_quadrature) {
+  using sq = models::slider_quadrature;
+  static_assert(sq::event_configuration_jumps[0] && !sq::event_configuration_closed_form[0]);
+  const lagrangian_system<sq> q;
+  run_options oq;
+  oq.t_end = 1.0;
+  oq.integrator.rtol = oq.integrator.atol = 1e-12;
+  const auto lq = run(q, default_state<sq>(), oq);
+  ASSERT_EQ(lq.events.size(), 1u);
+  // x+ = x- - the integral of 1/(2 + sin u) over [u-, u+], by the half-angle substitution.
+  auto F = [](double u) { return 2 / std::sqrt(3.0) * std::atan((2 * std::tan(u / 2) + 1) / std::sqrt(3.0)); };
+  const auto& eq = lq.events[0];
+  EXPECT_NEAR(eq.y_after[0], eq.y_before[0] - (F(eq.u_after[0]) - F(eq.u_before[0])), 1e-13);
+  using sl = models::slider;
   const lagrangian_system<sl> s;
   run_options o;
   o.t_end = 1.0;
