@@ -347,6 +347,16 @@ std::vector<std::pair<std::string, double>> witness_values(const model& m, const
   return out;
 }
 
+// A differing verdict's witness: the point and both values there.
+void set_witness(check_result& r, const model& m, const GiNaC::exmap& at, const GiNaC::numeric& hand,
+                 const GiNaC::numeric& derived) {
+  r.outcome = check_result::verdict::differs;
+  r.point = point_text(m, at);
+  r.witness = witness_values(m, at);
+  r.hand_value = number_text(hand);
+  r.derived_value = number_text(derived);
+}
+
 // jump.<event>.<q> of a configuration jump without a closed form: q+ = q- + the integral of
 // dq/du from u- to u+ (quadrature in arbitrary precision) against the hand expression.
 check_result check_jump_by_quadrature(const model& m, const event& ev, const event_derivation& ed, std::size_t q,
@@ -368,12 +378,8 @@ check_result check_jump_by_quadrature(const model& m, const event& ev, const eve
     const GiNaC::numeric h = evaluate(hand, at);
     if (GiNaC::abs(h - derived) > tolerance * std::max(GiNaC::numeric(1), GiNaC::abs(derived))) {
       GiNaC::Digits = saved;
-      r.outcome = check_result::verdict::differs;
       r.detail = "differs (against a quadrature of dq/du: no closed form was derived)";
-      r.point = point_text(m, at);
-      r.witness = witness_values(m, at);
-      r.hand_value = number_text(h);
-      r.derived_value = number_text(derived);
+      set_witness(r, m, at, h, derived);
       r.difference = number_text(h - derived);
       return r;
     }
@@ -643,12 +649,8 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
                  std::to_string(options.digits) + " digits)";
       return r;
     }
-    r.outcome = check_result::verdict::differs;
     r.detail = "differs";
-    r.point = point_text(m, witness);
-    r.witness = witness_values(m, witness);
-    r.hand_value = number_text(witness_hand);
-    r.derived_value = number_text(witness_derived);
+    set_witness(r, m, witness, witness_hand, witness_derived);
     GiNaC::ex simplest = difference;
     const bool matched = match && match->result != equation_match::kind::undecided;
     if (!matched && (!needs_solve || has_closed_accelerations)) {
