@@ -96,6 +96,10 @@ class guard_scanner {
     if (zero0 && zero1) return false;
     const double nearest = zero0 ? std::abs(p1) : zero1 ? std::abs(p0) : std::min(std::abs(p0), std::abs(p1));
     if (std::abs((p1 - p0) - 0.5 * (d0 + d1)) > 0.5 * nearest) return true;
+    // The common case, both ends on side s: the Hermite model stays within (4/27)(|d0| + |d1|)
+    // of the chord, which lies between p0 and p1, so it neither changes sign nor dips.
+    if (!zero0 && !zero1 && p0 > 0 && p1 > 0 && (4.0 / 27) * (std::abs(d0) + std::abs(d1)) < 0.5 * nearest)
+      return false;
     const int first = zero0 ? sign_of(d0) : sign_of(p0), last = zero1 ? 0 : sign_of(p1);
     int changes = 0, prev = first;
     double lowest = std::min(p0, p1);
