@@ -72,9 +72,21 @@ ${entries}  };
 }
 }  // namespace elsim
 ")
-  add_executable(${target} "${ELGEN_ELSIM_SOURCE_DIR}/elsim_main.cpp" "${registry}")
+  add_executable(${target} "${ELGEN_ELSIM_SOURCE_DIR}/elsim_main.cpp" "${ELGEN_ELSIM_SOURCE_DIR}/model_loader.cpp"
+                 "${registry}")
   target_include_directories(${target} PRIVATE "${ELGEN_ELSIM_SOURCE_DIR}")
-  target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS})
+  target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS} ${CMAKE_DL_LIBS})
+  # A model compiled at run time finds the runtime's compiled parts (csv_writer, ...) in the program.
+  set_target_properties(${target} PROPERTIES ENABLE_EXPORTS ON)
+  # `<target> PATH.toml` compiles a model file at run time with the same compiler, runtime
+  # headers and C++ standard as the built-in models (see model_loader.hpp).
+  set(includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
+  set(flags "-std=c++17 -O2 -DNDEBUG -fPIC -I$<JOIN:${includes}, -I>")
+  target_compile_definitions(${target} PRIVATE
+    "ELSIM_ELGEN=\"$<TARGET_FILE:elgen::elgen>\""
+    "ELSIM_CXX=\"${CMAKE_CXX_COMPILER}\""
+    "ELSIM_FLAGS=\"${flags}\""
+    "ELSIM_VERSION=\"${elgen_VERSION}${PROJECT_VERSION}\"")
 endfunction()
 
 # elgen_add_worksheet(<target> MODEL <file.toml> [OUTPUT_DIR <dir>])

@@ -205,6 +205,12 @@ class emitter {
     o << "  static constexpr const char* name = " << quoted(m_.name) << ";\n";
     o << "  static constexpr const char* title = " << quoted(m_.title) << ";\n";
     o << "  static constexpr const char* model_file = " << quoted(m_.name + ".toml") << ";\n";
+    {
+      std::ostringstream h;
+      h << std::hex << std::setw(16) << std::setfill('0') << fnv1a(model_text);
+      o << "  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.\n"
+        << "  static constexpr const char* model_hash = " << quoted(h.str()) << ";\n";
+    }
     o << "  static constexpr std::size_t n_coordinates = " << n << ";\n";
     o << "  static constexpr std::size_t n_state = " << 2 * n << ";\n";
     o << "  static constexpr std::size_t n_controls = " << m_.controls.size() << ";\n";
@@ -638,6 +644,12 @@ class emitter {
 };
 
 }  // namespace
+
+std::string model_file_hash(const std::string& model_text) {
+  std::ostringstream h;
+  h << std::hex << std::setw(16) << std::setfill('0') << fnv1a(model_text);
+  return h.str();
+}
 
 std::string generate_header(const model& m, const derivation& d, const events_derivation& e,
                             const std::string& model_text) {

@@ -16,6 +16,9 @@ std::string ginac_version();
 
 // The complete header <name>.hpp. `model_text` is the model file's content (hashed into the
 // banner so a snapshot names exactly what it came from).
+// FNV-1a 64 of a model file's bytes as 16 hex digits: the generated model_hash.
+std::string model_file_hash(const std::string& model_text);
+
 std::string generate_header(const model& m, const derivation& d, const events_derivation& e,
                             const std::string& model_text);
 

@@ -121,16 +121,18 @@ int main(int argc, char** argv) {
       options.run_experiments = !no_experiments;
       options.simulator = find_simulator(simulator);
       if (options.run_experiments && !m.experiments.empty() && !options.simulator.empty()) {
-        // The simulator must know this model (elsim knows the models it was built with).
+        // A built-in model runs by name only when it was generated from this very file; any
+        // other (an edited copy, a model outside models/) runs by path: elsim compiles and
+        // caches it, so a worksheet never shows a stale simulation.
         const std::string list = capture(elgen::shell_words({options.simulator, "--list"}) + " 2>/dev/null");
-        bool known = false;
+        const std::string hash = elgen::model_file_hash(read_text(model_path));
+        bool current = false;
         std::istringstream lines(list);
-        for (std::string line; std::getline(lines, line);) known = known || line.substr(0, line.find('\t')) == m.name;
-        if (!known) {
-          std::cerr << model_path << ": the simulator '" << options.simulator << "' does not know model '" << m.name
-                    << "'; add the model file to models/ and rebuild elsim, or give --simulator\n";
-          options.simulator.clear();
+        for (std::string line; std::getline(lines, line);) {
+          const auto tab = line.find('\t'), last = line.rfind('\t');
+          current = current || (line.substr(0, tab) == m.name && last != tab && line.substr(last + 1) == hash);
         }
+        options.simulated_model = current ? m.name : std::filesystem::absolute(model_path).string();
       }
       const auto results = elgen::check_expectations(m, d, e);
       const elgen::worksheet_result r = elgen::write_worksheet(m, d, e, results, options);

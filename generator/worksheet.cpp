@@ -475,7 +475,8 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const std::string stem = m.name + "_" + x.name;
   out.trajectory_csv = stem + ".csv";
   out.events_csv = m.events.empty() ? "" : stem + "_events.csv";
-  std::string cmd = shell_quote(options.simulator) + " " + shell_quote(m.name);
+  std::string cmd = shell_quote(options.simulator) + " " +
+                    shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
   for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
   for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
   cmd += " --t-end " + number(x.t_end, 17) + " --sample-dt " + number(x.sample_dt, 17) + " --rtol " +
@@ -485,7 +486,13 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const fs::path log = dir / (stem + ".log");
   cmd += " 2> " + shell_quote(log.string());
   const int status = run(cmd);
-  std::string report = read_file(log);
+  std::string report;
+  {
+    // The simulator's report, without its note of compiling a model file on its first run.
+    std::istringstream lines(read_file(log));
+    for (std::string line; std::getline(lines, line);)
+      if (line.rfind("elsim: compiling ", 0) != 0) report += line + "\n";
+  }
   fs::remove(log);
   while (!report.empty() && report.back() == '\n') report.pop_back();
   out.run_summary = report;

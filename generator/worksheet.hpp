@@ -17,7 +17,10 @@ namespace elgen {
 
 struct worksheet_options {
   std::string output_dir;
-  std::string simulator;        // program with elsim's command line that knows the model
+  std::string simulator;        // program with elsim's command line
+  // What the simulator is asked to run: the model's name where its built-in model was generated
+  // from this very file (same hash), else the model file's path (compiled and cached by elsim).
+  std::string simulated_model;
   std::string gnuplot = "gnuplot";
   bool run_experiments = true;
   std::string model_file;       // as shown in the banner (e.g. models/seated_swing.toml)

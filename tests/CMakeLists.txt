@@ -48,6 +48,9 @@ elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime e
 elgen_add_test(events_test SOURCES events_test.cpp
   LIBS elgen::core elgen::runtime test_model_clock test_model_reverser test_model_slider test_model_slider_quadrature test_model_sideways_push test_model_seated_swing_move test_model_growing_bounces test_model_lifted_ball ${all_models})
 elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
+elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime)
+target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
+add_dependencies(model_files_test elgen elsim)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(cli_test elgen elsim)

@@ -1,0 +1,45 @@
+#pragma once
+// Any model file runs: `elsim PATH.toml ...` generates the model's header with elgen, compiles
+// it with the compiler elsim was built with into a shared object against the same runtime
+// headers, caches it and loads it; the run is then exactly that of a built-in model (the same
+// generated code, the same runtime, the same output).
+//
+// The cache: $XDG_CACHE_HOME/elgen (default ~/.cache/elgen), one directory per key, the key a
+// 64-bit FNV-1a of the model file's bytes, elgen's version and the identity of the elgen program,
+// the compiler and the flags. An entry is built in a temporary directory and renamed into place
+// only when complete, under an exclusive lock (flock) per key: concurrent first runs compile
+// once, an interrupted compile leaves no entry, and an entry that does not load is rebuilt.
+
+#include <string>
+
+#include "elsim_model.hpp"
+
+namespace elsim {
+
+struct loader_settings {
+  std::string elgen;         // the elgen program (ELGEN overrides)
+  std::string compiler;      // the C++ compiler (ELGEN_CXX overrides)
+  std::string flags;         // compile flags, include directories among them
+  std::string version;       // elgen's version
+  std::string cache_dir;     // empty: $XDG_CACHE_HOME/elgen or ~/.cache/elgen
+};
+
+// Settings baked in at build time, with the environment's overrides.
+loader_settings default_loader_settings();
+
+struct loaded_model {
+  const model_entry* entry = nullptr;
+  bool compiled = false;     // this call compiled it (else it came from the cache)
+  std::string library;       // the shared object's path
+  std::string error;         // when entry is null: what went wrong (with the command used)
+};
+
+// FNV-1a 64 of a text, as 16 hex digits (the generated headers' model_hash).
+std::string fnv1a_hex(const std::string& text);
+
+// Whether `argument` names a model file rather than a built-in model.
+bool names_a_file(const std::string& argument);
+
+loaded_model load_model_file(const std::string& path, const loader_settings& settings);
+
+}  // namespace elsim

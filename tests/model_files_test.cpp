@@ -1,0 +1,189 @@
+// Any model file runs: `elsim PATH.toml` generates, compiles, caches and loads it, with the
+// same output as the model built in; the cache compiles once (also for runs started together),
+// rebuilds a broken entry, and an edited copy of a shipped model is never run as the shipped
+// one, by elsim or by elgen worksheet. `elsim --describe`.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+namespace {
+
+struct run_result {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+run_result run(const std::string& command) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), out};
+}
+
+const std::string elgen = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A fresh directory for one test: its model files and its own cache.
+struct sandbox {
+  fs::path dir;
+  explicit sandbox(const std::string& name) : dir(fs::path(::testing::TempDir()) / ("model_files_" + name)) {
+    fs::remove_all(dir);
+    fs::create_directories(dir / "models");
+  }
+  std::string env() const { return "XDG_CACHE_HOME=" + (dir / "cache").string() + " "; }
+  fs::path copy(const std::string& model, const std::string& edit_from = "", const std::string& edit_to = "") const {
+    std::string text = read_file(fs::path(models) / (model + ".toml"));
+    if (!edit_from.empty()) {
+      const auto at = text.find(edit_from);
+      EXPECT_NE(at, std::string::npos) << edit_from;
+      text.replace(at, edit_from.size(), edit_to);
+    }
+    const fs::path p = dir / "models" / (model + ".toml");
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+  std::size_t entries() const {
+    std::size_t n = 0;
+    if (fs::exists(dir / "cache" / "elgen"))
+      for (const auto& e : fs::directory_iterator(dir / "cache" / "elgen")) n += e.is_directory() ? 1 : 0;
+    return n;
+  }
+};
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(model_files, a_model_file_outside_models_runs_exactly_as_the_built_in_model) {
+  const sandbox box("identical");
+  for (const char* model : {"bouncing_ball", "furze_pivot"}) {  // an impact; resets with contact
+    const fs::path file = box.copy(model);
+    const std::string out = (box.dir / (std::string(model) + "_file")).string(),
+                      built = (box.dir / (std::string(model) + "_built")).string();
+    const auto a = run(box.env() + elsim + " " + file.string() + " --t-end 8 --output " + out + ".csv --events " + out +
+                       "_events.csv");
+    ASSERT_EQ(a.status, 0) << a.output;
+    EXPECT_THAT(a.output, HasSubstr("elsim: compiling " + file.string()));
+    const auto b = run(elsim + " " + model + " --t-end 8 --output " + built + ".csv --events " + built + "_events.csv");
+    ASSERT_EQ(b.status, 0) << b.output;
+    EXPECT_EQ(read_file(out + ".csv"), read_file(built + ".csv")) << model;
+    EXPECT_EQ(read_file(out + "_events.csv"), read_file(built + "_events.csv")) << model;
+    EXPECT_GT(read_file(out + "_events.csv").size(), 200u);
+  }
+}
+
+TEST(model_files, the_second_run_loads_from_the_cache_and_a_broken_entry_is_rebuilt) {
+  const sandbox box("cache");
+  const fs::path file = box.copy("bouncing_ball");
+  const std::string command = box.env() + elsim + " " + file.string() + " --t-end 1 --output /dev/null";
+  const auto first = run(command);
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_EQ(count(first.output, "elsim: compiling"), 1u);
+  ASSERT_EQ(box.entries(), 1u);
+  fs::path library;
+  for (const auto& e : fs::directory_iterator(box.dir / "cache" / "elgen"))
+    if (e.is_directory()) library = e.path() / "model.so";
+  const auto stamp = fs::last_write_time(library);
+  const auto second = run(command);
+  ASSERT_EQ(second.status, 0) << second.output;
+  EXPECT_EQ(count(second.output, "elsim: compiling"), 0u) << second.output;
+  EXPECT_EQ(fs::last_write_time(library), stamp);
+  // A truncated shared object (an interrupted copy, a full disk) is rebuilt, not trusted.
+  std::ofstream(library, std::ios::binary | std::ios::trunc) << "not an ELF file";
+  const auto third = run(command);
+  ASSERT_EQ(third.status, 0) << third.output;
+  EXPECT_EQ(count(third.output, "elsim: compiling"), 1u) << third.output;
+  EXPECT_EQ(box.entries(), 1u);
+  // An edited file is another entry.
+  box.copy("bouncing_ball", "e = 0.8", "e = 0.5");
+  const auto edited = run(command);
+  ASSERT_EQ(edited.status, 0) << edited.output;
+  EXPECT_EQ(box.entries(), 2u);
+}
+
+TEST(model_files, two_runs_started_together_on_a_new_model_compile_once_and_both_succeed) {
+  const sandbox box("together");
+  const fs::path file = box.copy("bouncing_ball");
+  const std::string one = box.env() + elsim + " " + file.string() + " --t-end 1 --output " +
+                          (box.dir / "a.csv").string() + " > " + (box.dir / "a.log").string() + " 2>&1";
+  const std::string two = box.env() + elsim + " " + file.string() + " --t-end 1 --output " +
+                          (box.dir / "b.csv").string() + " > " + (box.dir / "b.log").string() + " 2>&1";
+  const auto both = run("(" + one + ") & (" + two + ") & wait; echo done");
+  EXPECT_THAT(both.output, HasSubstr("done"));
+  const std::string a = read_file(box.dir / "a.log"), b = read_file(box.dir / "b.log");
+  EXPECT_THAT(a, HasSubstr("completed at t = 1"));
+  EXPECT_THAT(b, HasSubstr("completed at t = 1"));
+  EXPECT_EQ(count(a + b, "elsim: compiling"), 1u) << a << b;
+  EXPECT_EQ(read_file(box.dir / "a.csv"), read_file(box.dir / "b.csv"));
+  EXPECT_EQ(box.entries(), 1u);
+}
+
+TEST(model_files, an_edited_copy_of_a_shipped_model_is_never_run_as_the_shipped_one) {
+  // The student's first move: copy a shipped model, change it, keep its name.
+  const sandbox box("edited");
+  const fs::path file = box.copy("furze_pivot", "r = 0.3", "r = 0.6");
+  const auto shipped = run(elsim + " furze_pivot --t-end 20 --output /dev/null");
+  const auto edited = run(box.env() + elsim + " " + file.string() + " --t-end 20 --output /dev/null");
+  ASSERT_EQ(edited.status, 0) << edited.output;
+  const auto energy = [](const std::string& out) { return out.substr(out.rfind("energy")); };
+  EXPECT_NE(energy(edited.output), energy(shipped.output));
+  // elgen worksheet runs the edited file, not the built-in model of the same name.
+  const fs::path out = box.dir / "worksheet";
+  const auto w = run(box.env() + elgen + " worksheet " + file.string() + " --output-dir " + out.string());
+  ASSERT_EQ(w.status, 0) << w.output;
+  const std::string sheet = read_file(out / "furze_pivot.md");
+  EXPECT_THAT(sheet, HasSubstr("Run: `" + edited.output.substr(edited.output.rfind("furze_pivot: completed"),
+                                                                edited.output.rfind('\n') -
+                                                                    edited.output.rfind("furze_pivot: completed"))));
+  EXPECT_THAT(sheet, ::testing::Not(HasSubstr(energy(shipped.output).substr(0, 40))));
+  // The shipped file itself still runs as the built-in model (same hash): nothing compiled.
+  const auto original = run(box.env() + elgen + " worksheet " + models + "/furze_pivot.toml --output-dir " +
+                            (box.dir / "original").string());
+  ASSERT_EQ(original.status, 0) << original.output;
+  EXPECT_EQ(box.entries(), 1u);
+}
+
+TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
+  const auto text = run(elsim + " bouncing_ball --describe");
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_EQ(text.output,
+            "bouncing_ball: Bouncing ball\n"
+            "parameters (--param name=value):\n"
+            "  g = 9.8\n"
+            "  m = 1\n"
+            "  e = 0.8\n"
+            "coordinates (--initial name=value):\n"
+            "  z = 1, z_dot = 0\n"
+            "controls: none\n"
+            "events:\n"
+            "  floor (falling): impact\n"
+            "outputs: none\n"
+            "model file hash: " + run(elsim + " --list").output.substr(run(elsim + " --list").output.find("bouncing_ball\tBouncing ball\t") + 28, 16) + "\n");
+  const auto json = run(elsim + " seated_swing --describe --format json");
+  ASSERT_EQ(json.status, 0) << json.output;
+  for (const char* key : {"\"name\": \"seated_swing\"", "\"parameters\": {", "\"coordinates\": [{\"name\": \"theta\"",
+                          "\"controls\": {\"phi\": 0}", "\"effects\": [\"set\"]", "\"outputs\": ["})
+    EXPECT_THAT(json.output, HasSubstr(key));
+}
