@@ -18,6 +18,8 @@ struct bouncing_ball {
   static constexpr const char* name = "bouncing_ball";
   static constexpr const char* title = "Bouncing ball";
   static constexpr const char* model_file = "bouncing_ball.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "8d59f86ec093c6fc";
   static constexpr std::size_t n_coordinates = 1;
   static constexpr std::size_t n_state = 2;
   static constexpr std::size_t n_controls = 0;

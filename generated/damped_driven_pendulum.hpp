@@ -99,6 +99,8 @@ struct damped_driven_pendulum {
   static constexpr const char* name = "damped_driven_pendulum";
   static constexpr const char* title = "Damped driven pendulum";
   static constexpr const char* model_file = "damped_driven_pendulum.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "9f77ad953090fc8c";
   static constexpr std::size_t n_coordinates = 1;
   static constexpr std::size_t n_state = 2;
   static constexpr std::size_t n_controls = 0;

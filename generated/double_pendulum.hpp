@@ -99,6 +99,8 @@ struct double_pendulum {
   static constexpr const char* name = "double_pendulum";
   static constexpr const char* title = "Planar double pendulum";
   static constexpr const char* model_file = "double_pendulum.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "42e757a5c3fae819";
   static constexpr std::size_t n_coordinates = 2;
   static constexpr std::size_t n_state = 4;
   static constexpr std::size_t n_controls = 0;

@@ -99,6 +99,8 @@ struct double_pendulum_wall {
   static constexpr const char* name = "double_pendulum_wall";
   static constexpr const char* title = "Double pendulum against a wall";
   static constexpr const char* model_file = "double_pendulum_wall.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "25934d0a1e40cb5b";
   static constexpr std::size_t n_coordinates = 2;
   static constexpr std::size_t n_state = 4;
   static constexpr std::size_t n_controls = 0;

@@ -99,6 +99,8 @@ struct furze_pivot_impact {
   static constexpr const char* name = "furze_pivot_impact";
   static constexpr const char* title = "Pivot with buffers (derived Newton impact)";
   static constexpr const char* model_file = "furze_pivot_impact.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "5341f3bfd29689ec";
   static constexpr std::size_t n_coordinates = 2;
   static constexpr std::size_t n_state = 4;
   static constexpr std::size_t n_controls = 0;

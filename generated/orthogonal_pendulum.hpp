@@ -99,6 +99,8 @@ struct orthogonal_pendulum {
   static constexpr const char* name = "orthogonal_pendulum";
   static constexpr const char* title = "Orthogonal double pendulum";
   static constexpr const char* model_file = "orthogonal_pendulum.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "4853d3ae80a6e425";
   static constexpr std::size_t n_coordinates = 2;
   static constexpr std::size_t n_state = 4;
   static constexpr std::size_t n_controls = 0;

@@ -99,6 +99,8 @@ struct planar_chain {
   static constexpr const char* name = "planar_chain";
   static constexpr const char* title = "Planar chain of three point masses";
   static constexpr const char* model_file = "planar_chain.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "1781f2df01069b89";
   static constexpr std::size_t n_coordinates = 3;
   static constexpr std::size_t n_state = 6;
   static constexpr std::size_t n_controls = 0;

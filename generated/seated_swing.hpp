@@ -99,6 +99,8 @@ struct seated_swing {
   static constexpr const char* name = "seated_swing";
   static constexpr const char* title = "Seated swinger (dumbbell)";
   static constexpr const char* model_file = "seated_swing.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "42ec9e4946a760a3";
   static constexpr std::size_t n_coordinates = 1;
   static constexpr std::size_t n_state = 2;
   static constexpr std::size_t n_controls = 1;

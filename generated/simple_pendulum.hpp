@@ -99,6 +99,8 @@ struct simple_pendulum {
   static constexpr const char* name = "simple_pendulum";
   static constexpr const char* title = "Simple pendulum";
   static constexpr const char* model_file = "simple_pendulum.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "b258e2ee775abe96";
   static constexpr std::size_t n_coordinates = 1;
   static constexpr std::size_t n_state = 2;
   static constexpr std::size_t n_controls = 0;

@@ -99,6 +99,8 @@ struct spherical_pendulum {
   static constexpr const char* name = "spherical_pendulum";
   static constexpr const char* title = "Spherical pendulum";
   static constexpr const char* model_file = "spherical_pendulum.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "20da435a44c8b2b7";
   static constexpr std::size_t n_coordinates = 2;
   static constexpr std::size_t n_state = 4;
   static constexpr std::size_t n_controls = 0;

@@ -99,6 +99,8 @@ struct standing_swing {
   static constexpr const char* name = "standing_swing";
   static constexpr const char* title = "Standing and squatting swinger";
   static constexpr const char* model_file = "standing_swing.toml";
+  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.
+  static constexpr const char* model_hash = "2a99a610ab68b8fb";
   static constexpr std::size_t n_coordinates = 1;
   static constexpr std::size_t n_state = 2;
   static constexpr std::size_t n_controls = 1;
