@@ -22,11 +22,12 @@ function(elgen_add_model target)
     DEPENDS "${model_file}" elgen::elgen
     COMMENT "elgen: generating ${model_name}.hpp from ${model_name}.toml"
     VERBATIM)
-  set(stub "${CMAKE_CURRENT_BINARY_DIR}/elgen_model_stubs/${model_name}.cpp")
+  # Keyed by target: one model may have several targets (elgen_add_model and elgen_add_worksheet).
+  set(stub "${CMAKE_CURRENT_BINARY_DIR}/elgen_model_stubs/${target}.cpp")
   file(GENERATE OUTPUT "${stub}" CONTENT
 "// Compiles the generated model once, under the warnings generated code must pass.
 #include \"${model_name}.hpp\"
-namespace elgen::models { const char* ${model_name}_model_file() { return ${model_name}::model_file; } }
+namespace { [[maybe_unused]] const char* const model_file = elgen::models::${model_name}::model_file; }
 ")
   add_library(${target} STATIC "${stub}" "${header}")
   target_include_directories(${target} PUBLIC "$<BUILD_INTERFACE:${ARG_OUTPUT_DIR}>")
