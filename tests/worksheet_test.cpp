@@ -260,7 +260,7 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   // A simulator that does not exist: the worksheet is written, the experiment says why not.
   const std::string err = (dir / "err.txt").string();
   EXPECT_EQ(run(base + " --output-dir " + (dir / "bad").string() + " --simulator /nonexistent/elsim > /dev/null 2> " + err), 1);
-  EXPECT_THAT(read(err), HasSubstr("does not know model 'simple_pendulum'"));
+  EXPECT_THAT(read(err), HasSubstr("the simulator '/nonexistent/elsim' failed"));
   EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("**Not run:**"));
   EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("## 2. The derivation"));
   // Without experiments nothing is missing.
@@ -269,23 +269,26 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   std::string other = text;
   other.replace(other.find("name = \"simple_pendulum\""), 24, "name = \"my_pendulum\"");
   std::ofstream(dir / "in" / "my_pendulum.toml") << other;
-  EXPECT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / "my_pendulum.toml").string() + " --output-dir " +
+  // elsim runs it by path (compiled and cached on the first run).
+  const std::string cache = "XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
+  EXPECT_EQ(run(cache + ELGEN_EXE + " worksheet " + (dir / "in" / "my_pendulum.toml").string() + " --output-dir " +
                 (dir / "mine").string() + " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
-            1);
-  EXPECT_THAT(read(err), HasSubstr("the simulator '" + std::string(ELSIM_EXE) + "' does not know model 'my_pendulum'"));
-  EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("no simulator program that knows model 'my_pendulum'"));
+            0)
+      << read(err);
+  EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("my_pendulum: completed at t = 5"));
 }
 
 TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet) {
-  // tests/models/stopped_pendulum.toml is not in models/: elsim does not know it, the one-model
-  // simulator that elgen_add_worksheet builds does.
+  // tests/models/stopped_pendulum.toml is not in models/: elsim has no built-in model of it.
   const fs::path dir = scratch("any_model");
   const std::string model = std::string(ELGEN_TEST_DIR) + "/models/stopped_pendulum.toml";
   const std::string err = (dir / "err.txt").string();
-  EXPECT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model + " --output-dir " + (dir / "elsim").string() +
-                " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
-            1);
-  EXPECT_THAT(read(err), HasSubstr("does not know model 'stopped_pendulum'"));
+  // elsim runs it by path; so does the one-model simulator elgen_add_worksheet builds.
+  EXPECT_EQ(run("XDG_CACHE_HOME=" + (dir / "cache").string() + " " + ELGEN_EXE + " worksheet " + model +
+                " --output-dir " + (dir / "elsim").string() + " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  EXPECT_THAT(read(dir / "elsim" / "stopped_pendulum.md"), HasSubstr("stopped_pendulum: completed"));
   ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model + " --output-dir " + dir.string() + " --simulator " +
                 STOPPED_PENDULUM_SIMULATOR + " > /dev/null 2> " + err),
             0)
