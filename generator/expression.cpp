@@ -1,5 +1,6 @@
 #include "expression.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <sstream>
@@ -50,7 +51,10 @@ GiNaC::numeric exact_decimal(const std::string& text) {
     } else if (c == '_') {
       continue;  // TOML digit separators
     } else if (c == 'e' || c == 'E') {
-      exponent += std::stol(s.substr(i + 1));
+      const std::string e = s.substr(i + 1);
+      std::size_t at = e.size() > 0 && (e[0] == '+' || e[0] == '-') ? 1 : 0;
+      if (e.size() - at > 6) throw expression_error("'" + text + "' is out of the range of double precision");
+      exponent += std::stol(e);
       break;
     } else {
       throw expression_error("'" + text + "' is not a decimal number");
@@ -59,6 +63,13 @@ GiNaC::numeric exact_decimal(const std::string& text) {
   if (digits.empty()) throw expression_error("'" + text + "' is not a decimal number");
   GiNaC::numeric value(digits.c_str());
   const GiNaC::numeric ten(10);
+  // Beyond double precision's range (about 1e308, or a nonzero value below 1e-308) the
+  // generated code could not hold the number.
+  std::size_t leading = digits.find_first_not_of('0');
+  if (leading != std::string::npos) {
+    const long magnitude = static_cast<long>(digits.size() - leading) + exponent;  // value < 10^magnitude
+    if (magnitude > 309 || magnitude < -307) throw expression_error("'" + text + "' is out of the range of double precision");
+  }
   value *= GiNaC::pow(ten, GiNaC::numeric(exponent));
   return negative ? -value : value;
 }
@@ -107,10 +118,52 @@ std::string exact_decimals(const std::string& text) {
   return out;
 }
 
+void check_expression_text(const std::string& text) {
+  // Nesting: GiNaC's recursive-descent parser (and ours for conditions) would run out of stack.
+  int depth = 0, deepest = 0;
+  for (char c : text) {
+    if (c == '(' || c == '[' || c == '{') deepest = std::max(deepest, ++depth);
+    if (c == ')' || c == ']' || c == '}') --depth;
+  }
+  if (deepest > max_nesting)
+    throw expression_error("\"" + text.substr(0, 40) + "...\" is nested " + std::to_string(deepest) +
+                           " levels deep; at most " + std::to_string(max_nesting) + " are read");
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    // An empty call, f() or f( ): GiNaC's parser crashes on it (a GiNaC bug), so it never sees one.
+    if (text[i] != '(') continue;
+    std::size_t j = i + 1;
+    while (j < text.size() && std::isspace(static_cast<unsigned char>(text[j]))) ++j;
+    if (j < text.size() && text[j] == ')') {
+      std::size_t k = i;
+      while (k > 0 && std::isspace(static_cast<unsigned char>(text[k - 1]))) --k;
+      std::size_t start = k;
+      while (start > 0 && is_identifier_char(text[start - 1])) --start;
+      const std::string name = text.substr(start, k - start);
+      throw expression_error(name.empty() ? "\"" + text + "\" has empty parentheses '()'"
+                                          : "\"" + text + "\": '" + name + "()' has no argument; a function needs one");
+    }
+  }
+  // Integer powers: x^n is computed by repeated multiplication, and exponents are 32-bit.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '^') continue;
+    std::size_t j = i + 1;
+    while (j < text.size() && (std::isspace(static_cast<unsigned char>(text[j])) || text[j] == '(' || text[j] == '-' ||
+                               text[j] == '+'))
+      ++j;
+    std::size_t k = j;
+    while (k < text.size() && std::isdigit(static_cast<unsigned char>(text[k]))) ++k;
+    if (k > j && (k - j > 4 || std::stol(text.substr(j, k - j)) > max_power) &&
+        !(k < text.size() && (text[k] == '.' || text[k] == 'e' || text[k] == 'E')))
+      throw expression_error("\"" + text + "\": the power " + text.substr(j, std::min<std::size_t>(k - j, 30)) +
+                             " is larger than " + std::to_string(max_power));
+  }
+}
+
 GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table) {
   bool blank = true;
   for (char c : text) blank = blank && std::isspace(static_cast<unsigned char>(c));
   if (blank) throw expression_error("the expression is empty");
+  check_expression_text(text);
   GiNaC::parser reader(table, /*strict=*/true);
   try {
     return reader(exact_decimals(text));

@@ -22,6 +22,15 @@ class expression_error : public std::runtime_error {
 // "0.659*x" -> "(659/1000)*x", "1e-3" -> "(1/1000)". Integers are left alone.
 std::string exact_decimals(const std::string& text);
 
+// Limits of what is read: parentheses nested deeper than max_nesting (the parsers recurse per
+// level), and integer powers above max_power (x^n expands by repeated multiplication).
+inline constexpr int max_nesting = 200;
+inline constexpr long max_power = 1000;
+
+// Refuses, with a message, what the parsers must never see: empty calls (f(), on which GiNaC's
+// parser crashes), nesting deeper than max_nesting, integer powers above max_power.
+void check_expression_text(const std::string& text);
+
 // Parses `text` with the symbols of `table` only (strict: an unknown name is an error).
 GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table);
 

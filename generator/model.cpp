@@ -68,6 +68,7 @@ class reader {
 
   model read(const std::string& text) {
     toml_value root;
+    check_toml_nesting(text);
     try {
       std::istringstream in(text);
       root = toml::parse(in, file_);
@@ -520,9 +521,47 @@ class reader {
     }
   }
 
+  // toml11 parses arrays and inline tables recursively: a file nested deeper than max_nesting
+  // would exhaust the stack, so it is refused before parsing (brackets in strings and comments
+  // do not count).
+  void check_toml_nesting(const std::string& text) const {
+    int depth = 0, line = 1;
+    char quote = 0;
+    bool comment = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      const char c = text[i];
+      if (c == '\n') {
+        ++line;
+        comment = false;
+        if (quote == '"' || quote == '\'') quote = 0;  // basic strings end at the line (multi-line: rare here)
+        continue;
+      }
+      if (comment) continue;
+      if (quote) {
+        if (c == '\\' && quote == '"') ++i;
+        else if (c == quote) quote = 0;
+        continue;
+      }
+      if (c == '#') comment = true;
+      else if (c == '"' || c == '\'') quote = c;
+      else if (c == '[' || c == '{') {
+        if (++depth > max_nesting)
+          throw model_error(file_, line, "TOML", "arrays or inline tables nested more than " +
+                                                     std::to_string(max_nesting) + " levels deep");
+      } else if (c == ']' || c == '}') {
+        --depth;
+      }
+    }
+  }
+
   // condition := conjunction ('||' conjunction)*; conjunction := atom ('&&' atom)*;
   // atom := '(' condition ')' | expression relop expression.
   condition parse_condition(const std::string& text, int line, const std::string& item) {
+    try {
+      check_expression_text(text);  // nesting and empty calls, before the recursion
+    } catch (const expression_error& e) {
+      fail(line, item, e.what());
+    }
     auto trim = [](std::string s) {
       const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
       return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);

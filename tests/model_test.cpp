@@ -361,3 +361,33 @@ TEST(read_model, missing_file) {
   EXPECT_THAT([] { read_model("/nonexistent/x.toml"); },
               ThrowsMessage<model_error>(HasSubstr("/nonexistent/x.toml: cannot open")));
 }
+
+TEST(model_errors, what_would_crash_or_hang_a_parser_is_refused_with_its_line) {
+  // Empty calls crash GiNaC's parser; they never reach it.
+  for (const char* call : {"cos()", "sin( )", "exp()", "log(  )"}) {
+    const std::string m = error_of(with("g*l*cos(theta)", std::string("g*l*cos(theta) + ") + call));
+    EXPECT_THAT(m, HasSubstr("models/m.toml:8: [lagrangian] L: ")) << call;
+    EXPECT_THAT(m, HasSubstr("has no argument; a function needs one")) << call;
+  }
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta)*()")), HasSubstr("has empty parentheses '()'"));
+  // Deep nesting in an expression, in a condition, and in TOML arrays and inline tables.
+  const std::string deep = std::string(10000, '(') + "theta" + std::string(10000, ')');
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(" + deep + ")")), HasSubstr("levels deep; at most 200 are read"));
+  const std::string event = "\n[[event]]\nname = \"e\"\nwhen = \"theta\"\nif = \"" + std::string(5000, '(') + "theta > 0" +
+                            std::string(5000, ')') + "\"\n";
+  EXPECT_THAT(error_of(std::string(pendulum) + event), HasSubstr("models/m.toml:13: event 'e' if: "));
+  EXPECT_THAT(error_of(std::string(pendulum) + event), HasSubstr("levels deep"));
+  EXPECT_THAT(error_of(std::string(pendulum) + "x = " + std::string(100000, '[') + std::string(100000, ']') + "\n"),
+              HasSubstr("models/m.toml:9: TOML: arrays or inline tables nested more than 200 levels deep"));
+  EXPECT_THAT(error_of(std::string(pendulum) + "x = " + std::string(3000, '{') + "\n"),
+              HasSubstr("nested more than 200 levels deep"));
+  // Brackets inside strings and comments do not count.
+  EXPECT_EQ(error_of(std::string(pendulum) + "# " + std::string(500, '[') + "\n"), "no error");
+  // Numbers beyond double precision and powers beyond 1000 (they used to take minutes or wrap).
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e999999999*theta")), HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e400*theta")), HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-400*theta")), HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^100000000")), HasSubstr("the power 100000000 is larger than 1000"));
+  EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^18446744073709551618")), HasSubstr("is larger than 1000"));
+  EXPECT_EQ(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-5*theta^3 + 2.5e300*0*theta")), "no error");
+}
