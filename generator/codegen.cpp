@@ -130,6 +130,15 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
+// Text for a // comment: control characters (a newline would end the comment) as spaces, and
+// no trailing backslash (it would continue the comment onto the next line).
+std::string comment_text(const std::string& text) {
+  std::string s;
+  for (char c : text) s += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
+  while (!s.empty() && (s.back() == '\\' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
 std::uint64_t fnv1a(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) {
@@ -190,8 +199,8 @@ class emitter {
       << "// committed snapshot.\n"
       << "#pragma once\n\n#include <array>\n#include <cmath>\n#include <cstddef>\n\n"
       << "namespace elgen::models {\n\n";
-    o << "// " << m_.title << "\n";
-    if (!m_.description.empty()) o << "// " << m_.description << "\n";
+    o << "// " << comment_text(m_.title) << "\n";
+    if (!m_.description.empty()) o << "// " << comment_text(m_.description) << "\n";
     o << "//\n// State y = (q, q_dot) with q = (";
     for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << m_.coordinates[k].name;
     o << "); controls u";

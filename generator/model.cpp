@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <toml.hpp>
@@ -39,13 +40,32 @@ std::string type_name(const toml_value& v) {
   return s.str();
 }
 
+bool has_non_real_number(const GiNaC::ex& e) {
+  if (GiNaC::is_a<GiNaC::numeric>(e)) return !GiNaC::ex_to<GiNaC::numeric>(e).is_real();
+  for (std::size_t i = 0; i < e.nops(); ++i)
+    if (has_non_real_number(e.op(i))) return true;
+  return false;
+}
+
+// The value of a constant expression of the parameters at their defaults, if it has one.
+std::optional<double> at_defaults(const model& m, const GiNaC::ex& e) {
+  GiNaC::exmap at;
+  for (const auto& p : m.parameters) at[p.symbol] = GiNaC::numeric(p.value);
+  const GiNaC::ex v = GiNaC::evalf(e.subs(at));
+  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) return std::nullopt;
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
 const std::set<std::string>& reserved_names() {
   static const std::set<std::string> names = {
       // time, constants and functions of expressions
       "t", "Pi", "Euler", "Catalan", "I", "dt", "sin", "cos", "tan", "exp", "log", "sqrt", "abs",
       "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "pow",
       // CSV columns and names of generated code
-      "time", "energy", "std",
+      "time", "energy", "std", "contact_force", "event", "index", "energy_before", "energy_after", "zeno_impacts",
+      "zeno_remainder", "elgen", "elsim", "Eigen",
+      // macros and names of the C and C++ libraries the generated code includes
+      "NULL", "errno", "assert", "M_PI", "M_E", "EOF", "INFINITY", "NAN", "HUGE_VAL", "stdin", "stdout", "stderr",
       // C++ keywords that a physicist might pick
       "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
       "case", "catch", "char", "class", "compl", "const", "constexpr", "const_cast", "continue",
@@ -96,6 +116,7 @@ class reader {
     read_lagrangian(root);
     read_forces(root);
     read_outputs(root);
+    check_derived_names();  // outputs too: an output theta_dot would be a second theta_dot column
     read_events(root);
     read_expectations(root);
     read_experiments(root);
@@ -149,6 +170,8 @@ class reader {
     const int line = line_of(root.at("name"));
     if (!is_identifier(m_.name))
       fail(line, "name '" + m_.name + "'", "must be a C++ identifier (letters, digits, '_')");
+    if (is_reserved_name(m_.name) || m_.name.back() == '_')
+      fail(line, "name '" + m_.name + "'", "'" + m_.name + "' is reserved (a keyword or a name of the generated code)");
     std::string stem = file_;
     const auto slash = stem.find_last_of('/');
     if (slash != std::string::npos) stem = stem.substr(slash + 1);
@@ -169,6 +192,11 @@ class reader {
                        "digit)");
     if (name.back() == '_')
       fail(line, item, "names ending in '_' are reserved for generated code");
+    for (const char* suffix : {"_before"}) {
+      const std::string sfx = suffix;
+      if (name.size() > sfx.size() && name.compare(name.size() - sfx.size(), sfx.size(), sfx) == 0)
+        fail(line, item, "names ending in '" + sfx + "' are reserved (the event log's pre-event columns are named so)");
+    }
     if (is_reserved_name(name))
       fail(line, item, "'" + name + "' is reserved (a function, constant, keyword or column name)");
     const auto it = declared_.find(name);
@@ -335,6 +363,9 @@ class reader {
           rule += " (accelerations may not appear in a model's expressions)";
       fail(line_of(v), item, rule);
     }
+    if (has_non_real_number(e))
+      fail(line_of(v), item, "contains a complex number (I, sqrt of a negative number, log of one): the model's "
+                             "quantities are real");
     if (!allow_velocities) {
       for (const auto& c : m_.coordinates)
         if (e.has(c.q_dot))
@@ -655,6 +686,14 @@ class reader {
       }
       if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
       ev.guard = expression(e.at("when"), item + " when", true);
+      {
+        bool reads_state = ev.guard.has(m_.t);
+        for (const auto& c : m_.coordinates) reads_state = reads_state || ev.guard.has(c.q) || ev.guard.has(c.q_dot);
+        for (const auto& c : m_.controls) reads_state = reads_state || ev.guard.has(c.u) || ev.guard.has(c.u_dot);
+        if (!reads_state)
+          fail(line_of(e.at("when")), item, "the guard '" + value_text(e.at("when")) +
+                                                "' is constant: it never crosses zero (a guard must read the state or t)");
+      }
       ev.guard_text = value_text(e.at("when"));
       if (e.contains("direction")) {
         const std::string d = string_at(e, "direction", item + " direction", true);
@@ -699,6 +738,10 @@ class reader {
           if (key != "restitution") fail(line_of(*value), item, "unknown key '" + key + "' in 'impact'");
         ev.has_impact = true;
         ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
+        if (const auto r = at_defaults(m_, ev.restitution); r && !(*r >= 0 && *r <= 1))
+          fail(line_of(imp.at("restitution")), item,
+               "the restitution is " + value_text(imp.at("restitution")) + " = " + std::to_string(*r) +
+                   " at the parameters' defaults; it must lie in [0, 1] (above 1 every impact adds energy)");
         for (const auto& c : m_.coordinates)
           if (ev.guard.has(c.q_dot))
             fail(line_of(e.at("when")), item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
@@ -712,6 +755,10 @@ class reader {
         if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
         ev.has_move = true;
         ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
+        if (const auto d = at_defaults(m_, ev.move_duration); d && !(*d > 0))
+          fail(line_of(mv.at("duration")), item,
+               "the move's duration is " + std::to_string(*d) + " at the parameters' defaults; it must be positive "
+               "(a sudden move is a 'set' without 'move')");
       }
       if (e.contains("terminal")) {
         const toml_value& term = e.at("terminal");

@@ -391,3 +391,42 @@ TEST(model_errors, what_would_crash_or_hang_a_parser_is_refused_with_its_line) {
   EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^18446744073709551618")), HasSubstr("is larger than 1000"));
   EXPECT_EQ(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-5*theta^3 + 2.5e300*0*theta")), "no error");
 }
+
+TEST(model_errors, what_would_give_a_silently_wrong_result_or_a_header_that_does_not_compile_is_refused) {
+  // Complex constants were replaced by their modulus in generated code.
+  for (const char* c : {"I", "sqrt(-1)", "log(-1)"}) {
+    const std::string m = error_of(with("g*l*cos(theta)", std::string("g*l*cos(theta) + ") + c + "*theta"));
+    EXPECT_THAT(m, HasSubstr("models/m.toml:8: [lagrangian] L: contains a complex number")) << c;
+  }
+  // Names the generated code or the CSV columns use.
+  EXPECT_THAT(error_of(with("l = 1.5", "NULL = 1.5")), HasSubstr("'NULL' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5", "M_PI = 1.5")), HasSubstr("'M_PI' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5", "errno = 1.5")), HasSubstr("'errno' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5", "contact_force = 1.5")), HasSubstr("'contact_force' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5", "energy_after = 1.5")), HasSubstr("'energy_after' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5", "x_before = 1.5")), HasSubstr("names ending in '_before' are reserved"));
+  EXPECT_THAT(error_of(std::string(pendulum) + "[outputs]\ntheta_dot = \"theta\"\n"),
+              HasSubstr("output 'theta_dot': name clash: 'theta_dot' is the velocity of coordinate 'theta'"));
+  for (const char* name : {"std", "class", "elgen"}) {
+    try {
+      parse_model(with("name = \"m\"", std::string("name = \"") + name + "\""), std::string("models/") + name + ".toml");
+      ADD_FAILURE() << name << " accepted";
+    } catch (const model_error& e) {
+      EXPECT_THAT(std::string(e.what()), HasSubstr("is reserved")) << name;
+    }
+  }
+  // Events that cannot work.
+  const std::string event = "\n[[event]]\nname = \"e\"\n";
+  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"0\"\n"), HasSubstr("is constant: it never crosses zero"));
+  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"g - l\"\n"), HasSubstr("is constant"));
+  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"theta\"\nimpact = { restitution = \"1.5\" }\n"),
+              HasSubstr("it must lie in [0, 1]"));
+  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"theta\"\nimpact = { restitution = \"-l\" }\n"),
+              HasSubstr("it must lie in [0, 1]"));
+  EXPECT_EQ(error_of(std::string(pendulum) + event + "when = \"theta\"\nimpact = { restitution = \"l/2\" }\n"),
+            "no error");
+  const std::string moving = with("[lagrangian]", "[controls]\nphi = 0\n[lagrangian]") + event +
+                             "when = \"theta\"\nset = { phi = \"1\" }\n";
+  EXPECT_THAT(error_of(moving + "move = { duration = \"0\" }\n"), HasSubstr("it must be positive"));
+  EXPECT_THAT(error_of(moving + "move = { duration = \"-l\" }\n"), HasSubstr("it must be positive"));
+}
