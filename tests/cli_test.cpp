@@ -236,3 +236,25 @@ TEST(elsim_cli, a_singular_start_stops_with_a_message) {
   EXPECT_EQ(r.status, 3);
   EXPECT_THAT(r.output, HasSubstr("singular"));
 }
+
+TEST(elsim_cli, usage_errors_exit_with_2_and_write_errors_are_not_success) {
+  const auto bogus = run(elsim + " bouncing_ball --bogus");
+  EXPECT_EQ(bogus.status, 2) << bogus.output;
+  const auto wraps = run(elsim + " bouncing_ball --max-events -1");
+  EXPECT_EQ(wraps.status, 2);
+  EXPECT_THAT(wraps.output, HasSubstr("--max-events must be at least 1"));
+  const auto endless = run(elsim + " bouncing_ball --sample-dt 1e-300");
+  EXPECT_EQ(endless.status, 2);
+  EXPECT_THAT(endless.output, HasSubstr("would write more than 10^8 rows"));
+  const std::string same = temp_path("same.csv");
+  const auto clash = run(elsim + " bouncing_ball --output " + same + " --events " + same);
+  EXPECT_EQ(clash.status, 2);
+  EXPECT_THAT(clash.output, HasSubstr("name the same file"));
+  const auto full = run(elsim + " bouncing_ball --output /dev/full");
+  EXPECT_EQ(full.status, 1);
+  EXPECT_THAT(full.output, HasSubstr("writing '/dev/full' failed"));
+  // An option's value never swallows the model's name.
+  const auto first = run(elsim + " --param m=2 --initial z=2 bouncing_ball --t-end 1 --output /dev/null");
+  EXPECT_EQ(first.status, 0) << first.output;
+  EXPECT_THAT(first.output, HasSubstr("energy 39.2 ->"));  // m g z = 2 * 9.8 * 2
+}

@@ -68,8 +68,15 @@ int main(int argc, char** argv) {
   app.add_flag("--list", list, "list the built-in models (name, title, model file hash)");
   app.add_flag("--describe", describe, "describe the model: parameters, coordinates, controls, events, outputs");
   app.add_option("--format", describe_format, "for --describe: text or json")->check(CLI::IsMember({"text", "json"}));
-  app.add_option("--param", params, "set a parameter: name=value (repeatable)");
-  app.add_option("--initial", initials, "set an initial value: q=v, q_dot=v or control=v");
+  // One value per occurrence: `--param m=2 simple_pendulum` leaves the model name alone.
+  app.add_option("--param", params, "set a parameter: name=value (repeatable)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option("--initial", initials, "set an initial value: q=v, q_dot=v or control=v")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("--t-end", options.t_end, "end time (default 10)");
   app.add_option("--rtol", options.integrator.rtol, "relative tolerance (default 1e-10)");
   app.add_option("--atol", options.integrator.atol, "absolute tolerance (default 1e-10)");
@@ -78,13 +85,32 @@ int main(int argc, char** argv) {
   app.add_option("--output", output, "trajectory CSV file (default: standard output)");
   std::string events;
   app.add_option("--events", events, "event log CSV file (default: none)");
-  app.add_option("--max-events", options.max_events, "stop after this many events (default 1000000)");
+  long long max_events = 1'000'000;
+  app.add_option("--max-events", max_events, "stop after this many events (default 1000000)");
   std::string zeno = "follow";
   app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
   app.add_option("--method", method, "dopri5 or dop853 (default)")
       ->check(CLI::IsMember({"dopri5", "dop853"}));
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int status = app.exit(e);  // prints the message (or the help)
+    return status == 0 ? 0 : 2;      // every usage error exits with 2
+  }
+  if (max_events < 1) {
+    std::cerr << "elsim: --max-events must be at least 1\n";
+    return 2;
+  }
+  options.max_events = static_cast<std::size_t>(max_events);
+  if (!events.empty() && events == output && output != "-") {
+    std::cerr << "elsim: --output and --events name the same file '" << output << "'\n";
+    return 2;
+  }
+  if (options.sample_dt > 0 && (options.t_end - options.t_start) / options.sample_dt > 1e8) {
+    std::cerr << "elsim: --sample-dt " << options.sample_dt << " would write more than 10^8 rows; give a larger one\n";
+    return 2;
+  }
 
   const auto& models = elsim::shipped_models();
   if (list) {
@@ -160,7 +186,7 @@ int main(int argc, char** argv) {
     summary = model.run(request);
   } catch (const std::exception& e) {
     std::cerr << "elsim: " << e.what() << "\n";
-    return 2;
+    return 1;
   }
   const auto& r = summary.result;
   std::fprintf(stderr,

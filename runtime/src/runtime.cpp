@@ -38,7 +38,7 @@ std::string check_run_options(const run_options& o) {
   return {};
 }
 
-csv_writer::csv_writer(const std::string& path) {
+csv_writer::csv_writer(const std::string& path) : path_(path) {
   if (path == "-") {
     file_ = stdout;
   } else {
@@ -75,6 +75,10 @@ void csv_writer::event_row(std::size_t index, double time, const std::string& la
     std::fputs(",,\n", file_);
 }
 
-void csv_writer::flush() { std::fflush(file_); }
+void csv_writer::flush() {
+  if (std::fflush(file_) != 0 || std::ferror(file_))
+    throw std::runtime_error("writing " + (path_ == "-" ? std::string("standard output") : "'" + path_ + "'") +
+                             " failed (disk full, or not writable)");
+}
 
 }  // namespace elgen::runtime

@@ -12,7 +12,9 @@ class csv_writer {
   // Opens `path` ("-" for standard output); throws std::runtime_error when it cannot.
   explicit csv_writer(const std::string& path);
   ~csv_writer();
-  csv_writer(csv_writer&& other) noexcept : file_(other.file_), owned_(other.owned_) { other.file_ = nullptr; }
+  csv_writer(csv_writer&& other) noexcept : file_(other.file_), owned_(other.owned_), path_(other.path_) {
+    other.file_ = nullptr;
+  }
   csv_writer(const csv_writer&) = delete;
   csv_writer& operator=(const csv_writer&) = delete;
 
@@ -23,11 +25,14 @@ class csv_writer {
   void event_row(std::size_t index, double time, const std::string& label, double energy_before,
                  double energy_after, const std::vector<double>& values, bool zeno = false,
                  std::size_t zeno_impacts = 0, double zeno_remainder = 0);
+  // Flushes; throws std::runtime_error when anything written so far failed (a full disk,
+  // /dev/full): a run never reports success for output that was not written.
   void flush();
 
  private:
   std::FILE* file_ = nullptr;
   bool owned_ = false;
+  std::string path_;
 };
 
 }  // namespace elgen::runtime
