@@ -8,25 +8,13 @@
 #include <sstream>
 #include <string>
 
+#include "process_support.hpp"
+
 using ::testing::HasSubstr;
 
 namespace {
 
-struct run_result {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-run_result run(const std::string& command) {
-  const std::string full = command + " 2>&1";
-  FILE* pipe = popen(full.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
+using process_support::run;
 
 const std::string elgen = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
 
