@@ -83,11 +83,16 @@ ${entries}  };
   # headers and C++ standard as the built-in models (see model_loader.hpp).
   set(includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
   set(flags "-std=c++17 -O2 -DNDEBUG -fPIC -I$<JOIN:${includes}, -I>")
+  if(elgen_VERSION)  # an installed elgen (find_package); else the source tree's project
+    set(_elgen_version "${elgen_VERSION}")
+  else()
+    set(_elgen_version "${PROJECT_VERSION}")
+  endif()
   target_compile_definitions(${target} PRIVATE
     "ELSIM_ELGEN=\"$<TARGET_FILE:elgen::elgen>\""
     "ELSIM_CXX=\"${CMAKE_CXX_COMPILER}\""
     "ELSIM_FLAGS=\"${flags}\""
-    "ELSIM_VERSION=\"${elgen_VERSION}${PROJECT_VERSION}\"")
+    "ELSIM_VERSION=\"${_elgen_version}\"")
 endfunction()
 
 # elgen_add_worksheet(<target> MODEL <file.toml> [OUTPUT_DIR <dir>])

@@ -225,6 +225,12 @@ TEST(elsim_cli, a_singular_start_stops_with_a_message) {
   EXPECT_THAT(r.output, HasSubstr("singular"));
 }
 
+TEST(elsim_cli, says_its_version) {
+  const auto v = run(elsim + " --version");
+  EXPECT_EQ(v.status, 0);
+  EXPECT_THAT(v.output, HasSubstr("elsim (elgen 0."));
+}
+
 TEST(elsim_cli, usage_errors_exit_with_2_and_write_errors_are_not_success) {
   const auto bogus = run(elsim + " bouncing_ball --bogus");
   EXPECT_EQ(bogus.status, 2) << bogus.output;

@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
   elgen::runtime::run_options options;
   options.integrator.rtol = 1e-10;
   options.integrator.atol = 1e-10;
+#ifdef ELSIM_VERSION
+  app.set_version_flag("--version", std::string("elsim (elgen ") + ELSIM_VERSION + ")");
+#endif
   app.add_option("model", model_name, "model name (elsim --list names them)");
   app.add_flag("--list", list, "list the built-in models (name, title, model file hash)");
   app.add_flag("--describe", describe, "describe the model: parameters, coordinates, controls, events, outputs");
