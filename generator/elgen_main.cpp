@@ -5,6 +5,7 @@
 //   elgen worksheet MODEL.toml --output-dir DIR [--simulator PROGRAM] [--no-experiments]
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -65,6 +66,21 @@ std::string find_simulator(const std::string& given) {
   return capture("command -v elsim 2>/dev/null").empty() ? "" : "elsim";
 }
 
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -98,7 +114,38 @@ int main(int argc, char** argv) {
                         "program with elsim's command line that knows the model (default: elsim)");
   worksheet->add_flag("--no-experiments", no_experiments, "do not run the [[experiment]] entries");
 
-  CLI11_PARSE(app, argc, argv);
+  CLI::App* help = app.add_subcommand("help", "print this help");
+  // `elgen deriv ...`: the nearest subcommand is suggested, and every usage error exits with 2.
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string given = argv[1];
+    const std::vector<std::string> known = {"derive", "generate", "check", "worksheet", "help"};
+    if (std::find(known.begin(), known.end(), given) == known.end()) {
+      std::string nearest;
+      std::size_t best = std::string::npos;
+      for (const auto& k : known)
+        if (const std::size_t dist = edit_distance(given, k); dist < best) best = dist, nearest = k;
+      std::cerr << "elgen: unknown subcommand '" << given << "'"
+                << (best <= 3 ? "; did you mean '" + nearest + "'?" : std::string()) << " (elgen help lists them)\n";
+      return 2;
+    }
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int status = app.exit(e);
+    return status == 0 ? 0 : 2;
+  }
+  if (help->parsed()) {
+    std::cout << app.get_description() << "\nUsage: elgen SUBCOMMAND MODEL.toml [OPTIONS]  (elgen SUBCOMMAND --help for its options)\n\n";
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      std::cout << "  " << sub->get_name() << std::string(12 - std::min<std::size_t>(11, sub->get_name().size()), ' ')
+                << sub->get_description() << "\n";
+    return 0;
+  }
+  if (generate->parsed() && output_dir == "-") {
+    std::cerr << "elgen generate: --output-dir - is not a directory; give one (the header is <name>.hpp in it)\n";
+    return 2;
+  }
 
   try {
     const elgen::model m = elgen::read_model(model_path);
@@ -108,6 +155,10 @@ int main(int argc, char** argv) {
     elgen::check_mass_matrix(m, d);
     const elgen::events_derivation e = elgen::derive_events(m, d);
     if (check->parsed()) {
+      if (m.expectations.empty()) {
+        std::cout << model_path << ": the model file has no [[expect]] entries: nothing to check\n";
+        return 0;
+      }
       const auto results = elgen::check_expectations(m, d, e);
       std::cout << elgen::check_report(results, check_format == "json");
       for (const auto& r : results)

@@ -252,3 +252,19 @@ TEST(elsim_cli, usage_errors_exit_with_2_and_write_errors_are_not_success) {
   EXPECT_EQ(first.status, 0) << first.output;
   EXPECT_THAT(first.output, HasSubstr("energy 39.2 ->"));  // m g z = 2 * 9.8 * 2
 }
+
+TEST(elgen_cli, help_suggestions_and_usage_errors) {
+  const auto help = run(elgen + " help");
+  EXPECT_EQ(help.status, 0);
+  for (const char* sub : {"derive", "generate", "check", "worksheet"}) EXPECT_THAT(help.output, HasSubstr(sub));
+  const auto typo = run(elgen + " deriv " + models + "/simple_pendulum.toml");
+  EXPECT_EQ(typo.status, 2);
+  EXPECT_THAT(typo.output, HasSubstr("unknown subcommand 'deriv'; did you mean 'derive'?"));
+  EXPECT_EQ(run(elgen + " derive").status, 2);  // no model: a usage error
+  const auto dash = run(elgen + " generate " + models + "/simple_pendulum.toml --output-dir -");
+  EXPECT_EQ(dash.status, 2);
+  EXPECT_THAT(dash.output, HasSubstr("--output-dir - is not a directory"));
+  const auto nothing = run(elgen + " check " + models + "/simple_pendulum.toml");
+  EXPECT_EQ(nothing.status, 0);
+  EXPECT_THAT(nothing.output, HasSubstr("has no [[expect]] entries: nothing to check"));
+}
