@@ -251,21 +251,6 @@ GiNaC::numeric quadrature(const GiNaC::ex& f, const GiNaC::ex& u, const GiNaC::e
   return sum;
 }
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
 std::string kind_forms(const std::string& kind) {
   static const std::map<std::string, std::string> forms = {
       {"lagrangian", "lagrangian"},         {"acceleration", "acceleration.<q>"},
@@ -284,12 +269,11 @@ void check_kind(const std::vector<std::string>& parts) {
   for (const auto& [k, count] : expectation_kinds())
     if (k == kind) known = true, arity = arity || count == parts.size();
   if (!known) {
-    std::string nearest;
-    std::size_t best = std::string::npos;
-    for (const auto& [k, count] : expectation_kinds())
-      if (edit_distance(kind, k) < best) best = edit_distance(kind, k), nearest = k;
+    std::vector<std::string> kinds;
+    for (const auto& [k, count] : expectation_kinds()) kinds.push_back(k);
+    const std::string nearest = nearest_name(kind, kinds);
     throw expression_error("unknown kind '" + kind + "'" +
-                           (best <= 3 ? "; did you mean '" + nearest + "' (" + kind_forms(nearest) + ")?" : "") +
+                           (!nearest.empty() ? "; did you mean '" + nearest + "' (" + kind_forms(nearest) + ")?" : "") +
                            " Kinds: lagrangian, acceleration.<q>, equation.<q>, momentum.<q>, energy, conserved, "
                            "mass_matrix.<i>.<j>, jump.<event>, jump.<event>.<variable>, output.<name>, statement");
   }

@@ -66,21 +66,6 @@ std::string find_simulator(const std::string& given) {
   return capture("command -v elsim 2>/dev/null").empty() ? "" : "elsim";
 }
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -120,12 +105,9 @@ int main(int argc, char** argv) {
     const std::string given = argv[1];
     const std::vector<std::string> known = {"derive", "generate", "check", "worksheet", "help"};
     if (std::find(known.begin(), known.end(), given) == known.end()) {
-      std::string nearest;
-      std::size_t best = std::string::npos;
-      for (const auto& k : known)
-        if (const std::size_t dist = edit_distance(given, k); dist < best) best = dist, nearest = k;
+      const std::string nearest = elgen::nearest_name(given, known);
       std::cerr << "elgen: unknown subcommand '" << given << "'"
-                << (best <= 3 ? "; did you mean '" + nearest + "'?" : std::string()) << " (elgen help lists them)\n";
+                << (!nearest.empty() ? "; did you mean '" + nearest + "'?" : std::string()) << " (elgen help lists them)\n";
       return 2;
     }
   }

@@ -36,8 +36,4 @@ double locate_sign_change(F&& f, double lo, double hi, int s) {
   return hi;
 }
 
-namespace detail {
-using elgen::runtime::sign_of;
-}  // namespace detail
-
 }  // namespace elgen::runtime

@@ -261,19 +261,19 @@ class hybrid_run {
     geometry_.values(t, scratch_, v, contact_side_);
   }
 
-  void sides_from(double t, const vector& y) {
+  // The sides of all guards at (t, y); returns the values they were taken from.
+  guard_values<K> sides_from(double t, const vector& y) {
     guard_values<K> v;
     geometry_.values(t, y, v, contact_side_);
     for (std::size_t k = 0; k < K; ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
     if constexpr (K > 0)
       if (system_.contact.active) side_[system_.contact.event] = 0;  // held at zero
+    return v;
   }
 
   // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once.
   void sides_at_start() {
-    sides_from(o_.t_start, y0_);
-    guard_values<K> v;
-    geometry_.values(o_.t_start, y0_, v);
+    const guard_values<K> v = sides_from(o_.t_start, y0_);
     for (std::size_t k = 0; k < K; ++k)
       if (is_stop<Model>(k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -Model::event_directions[k];
   }
