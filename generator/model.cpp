@@ -7,6 +7,8 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <vector>
 #include <toml.hpp>
 
 #include "expression.hpp"
@@ -18,20 +20,48 @@ namespace {
 
 using toml_value = toml::value;
 
-int line_of(const toml_value& v) { return static_cast<int>(v.location().line()); }
+// Where a value starts in its file. toml11 counts the newlines before a value every time its
+// location is asked for (linear in the offset), which made reading a file with thousands of
+// entries quadratic; this keeps one index of the newlines of the file being read.
+struct value_position {
+  std::size_t offset = 0;
+  int line = 0;
+};
+
+value_position position_of(const toml_value& v) {
+  thread_local std::shared_ptr<const std::vector<char>> source;  // held: its address stays ours
+  thread_local std::vector<std::size_t> newlines;
+  const auto* reg = dynamic_cast<const toml::detail::region*>(toml::detail::get_region(v));
+  if (!reg || !reg->source()) {
+    const auto loc = v.location();
+    return {static_cast<std::size_t>(loc.line()) << 20 | loc.column(), static_cast<int>(loc.line())};
+  }
+  if (reg->source() != source) {
+    source = reg->source();
+    newlines.clear();
+    for (std::size_t i = 0; i < source->size(); ++i)
+      if ((*source)[i] == '\n') newlines.push_back(i);
+  }
+  const auto offset = static_cast<std::size_t>(reg->first() - source->cbegin());
+  const auto before = std::lower_bound(newlines.begin(), newlines.end(), offset) - newlines.begin();
+  return {offset, static_cast<int>(before) + 1};
+}
+
+int line_of(const toml_value& v) { return position_of(v).line; }
 
 // The entries of a table in the order they are written in the file (toml11 keeps tables
 // unordered; the order of coordinates is part of the model).
 std::vector<std::pair<std::string, const toml_value*>> in_file_order(const toml_value& table) {
-  std::vector<std::pair<std::string, const toml_value*>> entries;
-  for (const auto& [key, value] : table.as_table()) entries.emplace_back(key, &value);
+  std::vector<std::tuple<std::size_t, std::string, const toml_value*>> entries;
+  for (const auto& [key, value] : table.as_table()) entries.emplace_back(position_of(value).offset, key, &value);
   std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
-    const auto la = a.second->location(), lb = b.second->location();
-    if (la.line() != lb.line()) return la.line() < lb.line();
-    if (la.column() != lb.column()) return la.column() < lb.column();
-    return a.first < b.first;
+    if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) < std::get<0>(b);
+    return std::get<1>(a) < std::get<1>(b);
   });
-  return entries;
+  std::vector<std::pair<std::string, const toml_value*>> ordered;
+  ordered.reserve(entries.size());
+  for (auto& [offset, key, value] : entries) ordered.emplace_back(std::move(key), value);
+  return ordered;
 }
 
 std::string type_name(const toml_value& v) {

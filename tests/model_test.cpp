@@ -430,3 +430,19 @@ TEST(model_errors, what_would_give_a_silently_wrong_result_or_a_header_that_does
   EXPECT_THAT(error_of(moving + "move = { duration = \"0\" }\n"), HasSubstr("it must be positive"));
   EXPECT_THAT(error_of(moving + "move = { duration = \"-l\" }\n"), HasSubstr("it must be positive"));
 }
+
+// Reading is linear in the size of the file: 10000 parameters read (the ctest timeout would
+// catch the old quadratic reader) and an error after them names its line exactly.
+TEST(read_model, many_parameters_keep_their_order_and_lines) {
+  std::string text = "name = \"m\"\n[parameters]\n";
+  const int n = 10000;
+  for (int i = 0; i < n; ++i) text += "p" + std::to_string(i) + " = " + std::to_string(i + 1) + "\n";
+  text += "[coordinates]\nx = 0.5\n[lagrangian]\nL = \"x_dot^2/2 - p0*x^2/2\"\n";
+  const model m = parse_model(text, "models/m.toml");
+  ASSERT_EQ(m.parameters.size(), static_cast<std::size_t>(n));
+  EXPECT_EQ(m.parameters[9999].name, "p9999");
+  EXPECT_EQ(m.parameters[9999].line, n + 2);
+  EXPECT_EQ(m.parameters[9999].value, 10000.0);
+  EXPECT_EQ(error_of(text + "[outputs]\nq = \"y\"\n"),
+            "models/m.toml:" + std::to_string(n + 8) + ": output 'q': unknown symbol 'y' in \"y\"");
+}
