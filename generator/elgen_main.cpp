@@ -15,6 +15,7 @@
 #include "codegen.hpp"
 #include "printer.hpp"
 #include "euler_lagrange.hpp"
+#include "expression.hpp"
 #include "model.hpp"
 #include "model_error.hpp"
 #include "report.hpp"

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <sstream>
 
 namespace elgen {
@@ -159,26 +161,147 @@ void check_expression_text(const std::string& text) {
   }
 }
 
+const std::vector<std::string>& supported_functions() {
+  static const std::vector<std::string> names = {"sin",  "cos",  "tan",   "exp",   "log",   "sqrt",
+                                                 "asin", "acos", "atan",  "atan2", "sinh",  "cosh",
+                                                 "tanh", "asinh", "acosh", "atanh", "abs"};
+  return names;
+}
+
+namespace {
+
+// What people write from other languages, and what it is here.
+std::string spelled_elsewhere(const std::string& name) {
+  static const std::map<std::string, std::string> usual = {
+      {"pi", "Pi"}, {"PI", "Pi"}, {"M_PI", "Pi"}, {"ln", "log"}, {"arcsin", "asin"}, {"arccos", "acos"},
+      {"arctan", "atan"}, {"fabs", "abs"}, {"Abs", "abs"}, {"e", "exp(1)"}, {"E", "exp(1)"}};
+  const auto it = usual.find(name);
+  return it == usual.end() ? "" : it->second;
+}
+
+std::string did_you_mean(const std::string& name, std::vector<std::string> candidates) {
+  std::string nearest = spelled_elsewhere(name);
+  const auto lower = [](std::string w) {
+    for (char& c : w) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return w;
+  };
+  for (const auto& c : candidates)
+    if (nearest.empty() && lower(c) == lower(name)) nearest = c;
+  // One edit for short names, two for longer ones; a single letter is too short to guess from.
+  if (nearest.empty() && name.size() > 1) nearest = nearest_name(name, candidates, name.size() <= 4 ? 1 : 2);
+  return nearest.empty() ? "" : "; did you mean '" + nearest + "'?";
+}
+
+std::string unknown_symbol_message(const std::string& name, const std::string& text, const GiNaC::symtab& table) {
+  std::vector<std::string> names;
+  for (const auto& [n, value] : table) names.push_back(n);
+  names.push_back("Pi");
+  return "unknown symbol '" + name + "' in \"" + text + "\"" + did_you_mean(name, names);
+}
+
+std::string between_quotes(const std::string& what, const std::string& opening) {
+  const auto pos = what.find(opening);
+  if (pos == std::string::npos) return "";
+  const auto start = pos + opening.size();
+  const auto end = what.find('"', start);
+  return end == std::string::npos ? "" : what.substr(start, end - start);
+}
+
+// What GiNaC's parser says, in the words of a model file.
+std::string parse_failure_message(const std::string& what, const std::string& text, const GiNaC::symtab& table) {
+  const std::string symbol = between_quotes(what, "symbol \"");
+  if (what.find("not found") != std::string::npos && !symbol.empty())
+    return unknown_symbol_message(symbol, text, table);
+  const std::string function = between_quotes(what, "no function \"");
+  if (!function.empty())
+    return "\"" + text + "\": unknown function '" + function + "'" +
+           did_you_mean(function, supported_functions());
+  if (text.find("**") != std::string::npos) return "\"" + text + "\": '**' is not a power here; write x^2";
+  if (what.find("power should have exactly 2 operands") != std::string::npos)
+    return "\"" + text + "\": a^b^c is ambiguous; write (a^b)^c or a^(b^c)";
+  return "\"" + text + "\" does not parse: " + clean_parser_message(what);
+}
+
+std::string shortened(const GiNaC::ex& e) {
+  std::ostringstream shown;
+  shown << e;
+  std::string s = shown.str();
+  return s.size() > 40 ? s.substr(0, 37) + "..." : s;
+}
+
+// Functions the generated code has, and of constants Pi only (GiNaC's parser knows more: zeta,
+// Euler, ... which no C++ counterpart would compute).
+void check_functions(const GiNaC::ex& e, const std::string& text) {
+  if (GiNaC::is_a<GiNaC::function>(e)) {
+    const std::string name = GiNaC::ex_to<GiNaC::function>(e).get_name();
+    const auto& known = supported_functions();
+    if (std::find(known.begin(), known.end(), name) == known.end()) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw expression_error("\"" + text + "\": the function '" + name + "' is not supported (the functions are " +
+                             list + ")");
+    }
+  }
+  if (GiNaC::is_a<GiNaC::constant>(e) && !e.is_equal(GiNaC::Pi))
+    throw expression_error("\"" + text + "\": the constant '" + shortened(e) + "' is not supported (Pi is)");
+  for (std::size_t i = 0; i < e.nops(); ++i) check_functions(e.op(i), text);
+}
+
+bool is_real_double(const GiNaC::numeric& x) {
+  if (!x.is_real()) return true;  // complex numbers have their own message
+  const GiNaC::numeric magnitude = GiNaC::abs(x);
+  return x.is_zero() || (magnitude <= GiNaC::numeric(std::numeric_limits<double>::max()) &&
+                         magnitude >= GiNaC::numeric(std::numeric_limits<double>::min()));
+}
+
+// Every constant part (a number, or a function of numbers such as exp(1000)) must be a normal
+// double: the generated code could not hold 10^400 or 10^-400, and CLN's floating point gives
+// wrong values for such arguments (evalf(exp(10^300)) is 1), so constant functions are
+// evaluated in double precision. Returns whether `e` is constant.
+bool check_constants_in_range(const GiNaC::ex& e, const std::string& text) {
+  const auto refuse = [&](const std::string& why) {
+    throw expression_error("\"" + text + "\": the constant " + shortened(e) + " " + why);
+  };
+  if (GiNaC::is_a<GiNaC::symbol>(e)) return false;
+  if (GiNaC::is_a<GiNaC::numeric>(e)) {
+    if (!is_real_double(GiNaC::ex_to<GiNaC::numeric>(e)))
+      refuse("is beyond double precision (normal doubles lie between 2.2e-308 and 1.8e308)");
+    return true;
+  }
+  if (GiNaC::is_a<GiNaC::constant>(e)) return true;
+  bool constant = true;
+  for (std::size_t i = 0; i < e.nops(); ++i) constant = check_constants_in_range(e.op(i), text) && constant;
+  if (!constant) return false;
+  const GiNaC::ex exact = GiNaC::evalf(e);
+  if (GiNaC::is_a<GiNaC::numeric>(exact) && !GiNaC::ex_to<GiNaC::numeric>(exact).is_real()) return true;
+  const std::optional<double> value = evaluate(e, {});
+  if (!value) refuse("is not a finite number in double precision");
+  if (*value != 0 && std::fabs(*value) < std::numeric_limits<double>::min())
+    refuse("is below double precision's normal range (2.2e-308)");
+  return true;
+}
+
+}  // namespace
+
 GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table) {
   bool blank = true;
   for (char c : text) blank = blank && std::isspace(static_cast<unsigned char>(c));
   if (blank) throw expression_error("the expression is empty");
   check_expression_text(text);
   GiNaC::parser reader(table, /*strict=*/true);
+  GiNaC::ex e;
   try {
-    return reader(exact_decimals(text));
-  } catch (const std::exception& e) {
-    const std::string what = e.what();
-    const std::string unknown = "symbol \"";
-    const auto pos = what.find(unknown);
-    if (what.find("not found") != std::string::npos && pos != std::string::npos) {
-      const auto end = what.find('"', pos + unknown.size());
-      throw expression_error("unknown symbol '" +
-                             what.substr(pos + unknown.size(), end - pos - unknown.size()) +
-                             "' in \"" + text + "\"");
-    }
-    throw expression_error("\"" + text + "\" does not parse: " + clean_parser_message(what));
+    e = reader(exact_decimals(text));
+  } catch (const GiNaC::pole_error&) {
+    throw expression_error("\"" + text + "\" divides by zero");
+  } catch (const expression_error& number) {  // a decimal out of range
+    throw expression_error("\"" + text + "\": " + number.what());
+  } catch (const std::exception& failure) {
+    throw expression_error(parse_failure_message(failure.what(), text, table));
   }
+  check_functions(e, text);
+  check_constants_in_range(e, text);
+  return e;
 }
 
 double to_double(const GiNaC::ex& value) {
@@ -238,6 +361,29 @@ std::optional<double> evaluate(const GiNaC::ex& e, const symbol_values& values) 
   }
   if (!std::isfinite(r)) return std::nullopt;
   return r;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string nearest_name(const std::string& given, const std::vector<std::string>& names, std::size_t max_distance) {
+  std::string nearest;
+  std::size_t best = max_distance + 1;
+  for (const auto& n : names)
+    if (const std::size_t d = edit_distance(given, n); d < best) best = d, nearest = n;
+  return nearest;
 }
 
 }  // namespace elgen

@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace elgen {
 
@@ -31,6 +32,9 @@ inline constexpr long max_power = 1000;
 // parser crashes), nesting deeper than max_nesting, integer powers above max_power.
 void check_expression_text(const std::string& text);
 
+// The functions a model may use (each has a C++ counterpart in generated code).
+const std::vector<std::string>& supported_functions();
+
 // Parses `text` with the symbols of `table` only (strict: an unknown name is an error).
 GiNaC::ex parse_expression(const std::string& text, const GiNaC::symtab& table);
 
@@ -45,5 +49,10 @@ double to_double(const GiNaC::ex& value);
 // without a value, a function this evaluator does not know or a value that is not real.
 using symbol_values = std::map<GiNaC::ex, double, GiNaC::ex_is_less>;
 std::optional<double> evaluate(const GiNaC::ex& e, const symbol_values& values);
+
+// Levenshtein distance, and the name of `names` nearest to `given` within max_distance edits
+// (empty when none is): "did you mean ...?" suggestions.
+std::size_t edit_distance(const std::string& a, const std::string& b);
+std::string nearest_name(const std::string& given, const std::vector<std::string>& names, std::size_t max_distance = 3);
 
 }  // namespace elgen

@@ -168,9 +168,5 @@ bool is_reserved_name(const std::string& name);
 // Letters, digits and '_', not starting with a digit.
 bool is_identifier(const std::string& s);
 
-// Levenshtein distance, and the name of `names` nearest to `given` within max_distance edits
-// (empty when none is): "did you mean ...?" suggestions.
-std::size_t edit_distance(const std::string& a, const std::string& b);
-std::string nearest_name(const std::string& given, const std::vector<std::string>& names, std::size_t max_distance = 3);
 
 }  // namespace elgen

@@ -5,6 +5,8 @@
 
 using namespace elgen;
 using ::testing::HasSubstr;
+using ::testing::Not;
+using ::testing::AllOf;
 using ::testing::ThrowsMessage;
 
 TEST(exact_decimals, decimal_literals_become_exact_rationals) {
@@ -30,9 +32,45 @@ TEST(parse_expression, uses_only_the_symbols_of_the_table) {
   EXPECT_THAT([&] { parse_expression("x + * 2", table); },
               ThrowsMessage<expression_error>(HasSubstr("does not parse")));
   EXPECT_THAT([&] { parse_expression("foo(x)", table); },
-              ThrowsMessage<expression_error>(HasSubstr("no function \"foo\"")));
+              ThrowsMessage<expression_error>(HasSubstr("unknown function 'foo'")));
   EXPECT_THAT([&] { parse_expression("  ", table); },
               ThrowsMessage<expression_error>(HasSubstr("empty")));
+}
+
+// What a user from another language writes, and what the reader says about it.
+TEST(parse_expression, names_the_rule_and_suggests_the_spelling) {
+  GiNaC::realsymbol x("x"), length("length");
+  GiNaC::symtab table{{"x", x}, {"length", length}, {"Pi", GiNaC::Pi}};
+  const auto message = [&](const std::string& text) {
+    try {
+      parse_expression(text, table);
+    } catch (const expression_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_THAT(message("pi*x"), HasSubstr("unknown symbol 'pi' in \"pi*x\"; did you mean 'Pi'?"));
+  EXPECT_THAT(message("lenght*x"), HasSubstr("did you mean 'length'?"));
+  EXPECT_THAT(message("y*x"), AllOf(HasSubstr("unknown symbol 'y'"), Not(HasSubstr("did you mean"))));
+  EXPECT_THAT(message("Sin(x)"), HasSubstr("unknown function 'Sin'; did you mean 'sin'?"));
+  EXPECT_THAT(message("ln(x)"), HasSubstr("did you mean 'log'?"));
+  EXPECT_THAT(message("x**2"), HasSubstr("'**' is not a power here; write x^2"));
+  EXPECT_THAT(message("x^2^3"), HasSubstr("a^b^c is ambiguous"));
+  EXPECT_THAT(message("x/0"), HasSubstr("\"x/0\" divides by zero"));
+  EXPECT_THAT(message("x/(length - length)"), HasSubstr("divides by zero"));
+  EXPECT_THAT(message("log(0)*x"), HasSubstr("divides by zero"));
+  EXPECT_THAT(message("zeta(x)"), HasSubstr("the function 'zeta' is not supported"));
+  EXPECT_THAT(message("lgamma(x)"), HasSubstr("the function 'lgamma' is not supported"));
+  EXPECT_THAT(message("Euler*x"), HasSubstr("the constant 'Euler' is not supported"));
+  // Constants beyond double precision, exact or computed (CLN's evalf(exp(10^300)) is 1).
+  EXPECT_THAT(message("10^400*x"), HasSubstr("is beyond double precision"));
+  EXPECT_THAT(message("x/10^400"), HasSubstr("is beyond double precision"));
+  EXPECT_THAT(message("exp(1000)*x"), HasSubstr("is not a finite number in double precision"));
+  EXPECT_THAT(message("exp(10^300)*x"), HasSubstr("is not a finite number in double precision"));
+  EXPECT_THAT(message("exp(-720)*x"), HasSubstr("below double precision's normal range"));
+  EXPECT_THAT(message("x + 1e-310*x"), HasSubstr("\"x + 1e-310*x\": '1e-310' is out of the range of double precision"));
+  // And what is fine stays fine.
+  EXPECT_EQ(message("exp(700)*x + sqrt(2)*atan2(1, 2)*Pi*x + 1e300*x"), "accepted");
 }
 
 TEST(evaluate, agrees_with_substitution_and_evalf) {
