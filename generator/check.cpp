@@ -123,10 +123,20 @@ std::string number_text(const GiNaC::numeric& x) {
   return s.str();
 }
 
+// " (did you mean 'x'?)" when one of `names` is near `given`.
+template <class Items>
+std::string suggestion(const std::string& given, const Items& items) {
+  std::vector<std::string> names;
+  for (const auto& item : items) names.push_back(item.name);
+  const std::string nearest = nearest_name(given, names, given.size() <= 4 ? 1 : 2);
+  return nearest.empty() ? "" : "; did you mean '" + nearest + "'?";
+}
+
 std::size_t index_of(const model& m, const std::string& token) {
   const long k = coordinate_index(m, token);
   if (k < 0)
-    throw expression_error("'" + token + "' is not a coordinate (or an index from 1 to " + std::to_string(m.n()) + ")");
+    throw expression_error("'" + token + "' is not a coordinate (or an index from 1 to " + std::to_string(m.n()) + ")" +
+                           suggestion(token, m.coordinates));
   return static_cast<std::size_t>(k);
 }
 
@@ -502,7 +512,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
     } else if (kind == "jump" && parts.size() == 2) {
       // An equation between jumps [x] = x+ - x- of the event, e.g. "[theta] = a^2/(l^2+a^2)*[phi]".
       const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
-      if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event");
+      if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event" + suggestion(parts[1], m.events));
       const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
       if (!ed.closed_form) throw expression_error("event '" + parts[1] + "' has no closed-form jump map");
       GiNaC::exmap after;
@@ -535,11 +545,11 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
         closed_form_derived = d.mass_matrix(index_of(m, parts[1]), index_of(m, parts[2]));
       } else if (kind == "output" && parts.size() == 2) {
         const auto it = std::find_if(m.outputs.begin(), m.outputs.end(), [&](const auto& o) { return o.name == parts[1]; });
-        if (it == m.outputs.end()) throw expression_error("'" + parts[1] + "' is not an output");
+        if (it == m.outputs.end()) throw expression_error("'" + parts[1] + "' is not an output" + suggestion(parts[1], m.outputs));
         closed_form_derived = it->value;
       } else if (kind == "jump" && parts.size() == 3) {
         const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
-        if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event");
+        if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event" + suggestion(parts[1], m.events));
         const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
         const auto& jump = ed.jump;
         const auto j = std::find_if(jump.begin(), jump.end(), [&](const auto& p) { return p.first == parts[2]; });
@@ -723,6 +733,7 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
   for (const auto& x : m.expectations) {
     check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given);
     r.source = x.source;
+    r.location = m.file + ":" + std::to_string(x.line);
     r.note = x.note;
     r.expected_differs = x.expected_differs;
     out.push_back(std::move(r));
@@ -741,6 +752,7 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
         << ", \"verdict\": " << json_string(r.detail)
         << ", \"expected_differs\": " << (r.expected_differs ? "true" : "false")
         << ", \"unexpected\": " << (r.unexpected() ? "true" : "false");
+      if (!r.location.empty()) o << ", \"location\": " << json_string(r.location);
       if (!r.note.empty()) o << ", \"note\": " << json_string(r.note);
       if (!r.factor.empty()) o << ", \"factor\": " << json_string(r.factor);
       if (r.outcome == check_result::verdict::differs && !r.witness.empty()) {
@@ -760,6 +772,8 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
     return o.str();
   }
   for (const auto& r : results) {
+    // An entry that cannot be checked is a mistake in the file: say where it is.
+    if (r.outcome == check_result::verdict::error && !r.location.empty()) o << r.location << ": ";
     o << r.source << ": " << r.what << ": " << r.detail;
     if (r.outcome == check_result::verdict::differs && r.expected_differs) o << " (as expected)";
     o << "\n";

@@ -34,6 +34,7 @@ struct check_result {
     error
   };
   std::string source, what, value, note;
+  std::string location;     // "file:line" of the [[expect]] entry (empty for entries built in code)
   verdict outcome = verdict::error;
   bool expected_differs = false;
   std::string detail;       // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"

@@ -332,3 +332,38 @@ TEST(check_sheet, a_configuration_jump_without_closed_form_is_checked_along_its_
   for (const auto& r : check_expectations(push, dp, derive_events(push, dp)))
     EXPECT_EQ(r.outcome, verdict::agrees) << r.what << ": " << r.detail;
 }
+
+// An entry that cannot be checked is a mistake in the model file: its line is named, and a
+// misspelt coordinate, event or output gets the nearest name.
+TEST(check_sheet, entries_that_cannot_be_checked_name_their_line_and_the_nearest_name) {
+  model m = parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+l = 1.5
+[coordinates]
+theta = 0.5
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+[[event]]
+name = "bottom"
+when = "theta"
+
+[[expect]]
+what = "acceleration.thta"
+value = "-g/l*sin(theta)"
+
+[[expect]]
+what = "jump.botom.theta"
+value = "theta"
+)toml", "models/m.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const auto results = check_expectations(m, d, e);
+  ASSERT_EQ(results.size(), 2u);
+  const std::string text = check_report(results, false);
+  EXPECT_THAT(text, HasSubstr("models/m.toml:13: expect 1: acceleration.thta: cannot check: 'thta' is not a "
+                              "coordinate (or an index from 1 to 1); did you mean 'theta'?\n"));
+  EXPECT_THAT(text, HasSubstr("models/m.toml:17: expect 2: jump.botom.theta: cannot check: 'botom' is not an "
+                              "event; did you mean 'bottom'?\n"));
+  EXPECT_THAT(check_report(results, true), HasSubstr("\"location\": \"models/m.toml:13\""));
+}
