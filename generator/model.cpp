@@ -1,6 +1,7 @@
 #include "model.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -62,6 +63,27 @@ std::vector<std::pair<std::string, const toml_value*>> in_file_order(const toml_
   ordered.reserve(entries.size());
   for (auto& [offset, key, value] : entries) ordered.emplace_back(std::move(key), value);
   return ordered;
+}
+
+// " (did you mean 'initial'?)" for a key near one of `expected` (case aside, or a typo or two).
+std::string key_suggestion(const std::string& key, const std::vector<std::string>& expected) {
+  const auto lower = [](std::string w) {
+    for (char& c : w) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return w;
+  };
+  std::string nearest;
+  for (const auto& k : expected)
+    if (nearest.empty() && lower(k) == lower(key)) nearest = k;
+  if (nearest.empty() && key.size() > 1) nearest = nearest_name(key, expected, key.size() <= 4 ? 1 : 2);
+  return nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
+}
+
+// The rule broken by an unknown key: the nearest expected key, then every expected key.
+std::string unknown_key(const std::string& key, const std::vector<std::string>& expected, const std::string& where = "") {
+  std::string list;
+  for (std::size_t i = 0; i < expected.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == expected.size() ? " and " : ", ") + ("'" + expected[i] + "'");
+  return "unknown key '" + key + "'" + where + key_suggestion(key, expected) + "; expected " + list;
 }
 
 std::string type_name(const toml_value& v) {
@@ -177,9 +199,12 @@ class reader {
     for (const auto& [key, value] : in_file_order(root)) {
       if (!known.count(key))
         fail(line_of(*value), "'" + key + "'",
-             "unknown top-level key; expected one of name, title, description, [parameters], "
-             "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]], "
-             "[[expect]], [[experiment]]");
+             "unknown top-level key" +
+                 key_suggestion(key, {"name", "title", "description", "parameters", "coordinates", "controls",
+                                      "lagrangian", "body", "forces", "outputs", "event", "expect", "experiment"}) +
+                 "; expected one of name, title, description, [parameters], "
+                 "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]], "
+                 "[[expect]], [[experiment]]");
     }
   }
 
@@ -316,8 +341,7 @@ class reader {
         velocity = number(*entry, item, "initial velocity");
       else
         fail(line_of(*entry), item,
-             "unknown key '" + key + "'; expected " +
-                 (with_velocity ? "'initial' and 'velocity'" : "'initial'"));
+             with_velocity ? unknown_key(key, {"initial", "velocity"}) : unknown_key(key, {"initial"}));
     }
   }
 
@@ -432,7 +456,8 @@ class reader {
       for (const auto& [key, value] : in_file_order(*lag)) {
         if (key != "L" && key != "T" && key != "V" && key != "gravity")
           fail(line_of(*value), "[lagrangian] " + key,
-               "unknown key; expected L, or T and V, or gravity (with [[body]])");
+               "unknown key" + key_suggestion(key, {"L", "T", "V", "gravity"}) +
+                   "; expected L, or T and V, or gravity (with [[body]])");
         given[key] = value;
       }
     }
@@ -500,7 +525,7 @@ class reader {
       bd.line = line_of(b);
       for (const auto& [key, value] : in_file_order(b))
         if (key != "mass" && key != "position" && key != "name")
-          fail(line_of(*value), item, "unknown key '" + key + "'; expected 'mass' and 'position'");
+          fail(line_of(*value), item, unknown_key(key, {"name", "mass", "position"}));
       if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
       if (!b.contains("position")) fail(bd.line, item, "'position' is required");
       bd.mass = expression(b.at("mass"), item + " mass", false);
@@ -712,7 +737,7 @@ class reader {
                                                    "set",    "impact", "terminal",  "move"};
         if (!keys.count(key))
           fail(line_of(*value), item,
-               "unknown key '" + key + "'; expected name, when, direction, if, reset, set, impact, terminal, move");
+               unknown_key(key, {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}));
       }
       if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
       ev.guard = expression(e.at("when"), item + " when", true);
@@ -765,7 +790,7 @@ class reader {
         if (!imp.is_table() || !imp.contains("restitution"))
           fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
         for (const auto& [key, value] : in_file_order(imp))
-          if (key != "restitution") fail(line_of(*value), item, "unknown key '" + key + "' in 'impact'");
+          if (key != "restitution") fail(line_of(*value), item, unknown_key(key, {"restitution"}, " in 'impact'"));
         ev.has_impact = true;
         ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
         if (const auto r = at_defaults(m_, ev.restitution); r && !(*r >= 0 && *r <= 1))
@@ -781,7 +806,7 @@ class reader {
         if (!mv.is_table() || !mv.contains("duration"))
           fail(line_of(mv), item, "'move' must be a table { duration = \"...\" }");
         for (const auto& [key, value] : in_file_order(mv))
-          if (key != "duration") fail(line_of(*value), item, "unknown key '" + key + "' in 'move'");
+          if (key != "duration") fail(line_of(*value), item, unknown_key(key, {"duration"}, " in 'move'"));
         if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
         ev.has_move = true;
         ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
@@ -814,7 +839,7 @@ class reader {
         if (key != "what" && key != "value" && key != "source" && key != "expected" && key != "where" &&
             key != "given" && key != "note")
           fail(line_of(*value), item,
-               "unknown key '" + key + "'; expected what, value, source, expected, where, given, note");
+               unknown_key(key, {"what", "value", "source", "expected", "where", "given", "note"}));
       x.what = string_at(e, "what", item + " what", true);
       x.value = string_at(e, "value", item + " value", true);
       x.source = e.contains("source") ? string_at(e, "source", item + " source", false) : item;
@@ -940,7 +965,7 @@ class reader {
                   fail(line_of(*pv), item, "plot y must be a column name or a list of them");
                 }
               } else {
-                fail(line_of(*pv), item, "unknown key '" + pk + "' in a plot; expected x, y, title");
+                fail(line_of(*pv), item, unknown_key(pk, {"x", "y", "title"}, " in a plot"));
               }
             }
             if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
@@ -955,8 +980,8 @@ class reader {
           }
         } else {
           fail(line, item,
-               "unknown key '" + key + "'; expected name, title, parameters, initial, t_end, sample_dt, "
-               "rtol, atol, method, plots");
+               unknown_key(key, {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol",
+                                 "method", "plots"}));
         }
       }
       if (!has_t_end) fail(x.line, item, "t_end is required");
