@@ -117,24 +117,36 @@ inline double cos(double x) {  // cos x = sin(x + pi/2)
 )elgen";
 
 
+// A C++ string literal: quotes and backslashes escaped, control characters as three-digit
+// octal escapes (a NUL kept raw is an error), '?' escaped (no trigraph warnings).
 std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
+    const auto byte = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\' || c == '?') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
       out += "\\n";
-      continue;
+    } else if (byte < 0x20 || byte == 0x7f) {
+      const char octal[] = {'\\', static_cast<char>('0' + (byte >> 6)), static_cast<char>('0' + ((byte >> 3) & 7)),
+                            static_cast<char>('0' + (byte & 7)), 0};
+      out += octal;
+    } else {
+      out += c;
     }
-    out += c;
   }
   return out + "\"";
 }
 
-// Text for a // comment: control characters (a newline would end the comment) as spaces, and
-// no trailing backslash (it would continue the comment onto the next line).
+// Text for a // comment: control characters (a newline would end the comment) as spaces, no
+// trailing backslash (it would continue the comment onto the next line), no "??" trigraphs.
 std::string comment_text(const std::string& text) {
   std::string s;
-  for (char c : text) s += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
+  for (char c : text) {
+    if (c == '?' && !s.empty() && s.back() == '?') s += ' ';  // no trigraph (??/ would be a warning)
+    s += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? ' ' : c;
+  }
   while (!s.empty() && (s.back() == '\\' || s.back() == ' ')) s.pop_back();
   return s;
 }

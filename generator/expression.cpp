@@ -217,6 +217,22 @@ std::string parse_failure_message(const std::string& what, const std::string& te
     return "\"" + text + "\": unknown function '" + function + "'" +
            did_you_mean(function, supported_functions());
   if (text.find("**") != std::string::npos) return "\"" + text + "\": '**' is not a power here; write x^2";
+  // "2g": a number followed by a name (not an exponent: 2e3).
+  for (std::size_t i = 0; i + 1 < text.size(); ++i) {
+    const bool starts_number = std::isdigit(static_cast<unsigned char>(text[i])) && (i == 0 || !is_identifier_char(text[i - 1]));
+    if (!starts_number) continue;
+    std::size_t j = i;
+    while (j < text.size() && (std::isdigit(static_cast<unsigned char>(text[j])) || text[j] == '.')) ++j;
+    if (j < text.size() && (text[j] == 'e' || text[j] == 'E') && j + 1 < text.size() &&
+        (std::isdigit(static_cast<unsigned char>(text[j + 1])) || text[j + 1] == '-' || text[j + 1] == '+'))
+      continue;
+    if (j < text.size() && (std::isalpha(static_cast<unsigned char>(text[j])) || text[j] == '_')) {
+      std::size_t k = j;
+      while (k < text.size() && is_identifier_char(text[k])) ++k;
+      return "\"" + text + "\": a product is written with '*': " + text.substr(i, j - i) + "*" + text.substr(j, k - j);
+    }
+    i = j;
+  }
   if (what.find("power should have exactly 2 operands") != std::string::npos)
     return "\"" + text + "\": a^b^c is ambiguous; write (a^b)^c or a^(b^c)";
   return "\"" + text + "\" does not parse: " + clean_parser_message(what);

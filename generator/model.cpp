@@ -48,6 +48,17 @@ value_position position_of(const toml_value& v) {
   return {offset, static_cast<int>(before) + 1};
 }
 
+// A value as written in the file ("1e400"), without TOML's digit separators; empty when toml11
+// keeps no source for it.
+std::string literal_text(const toml_value& v) {
+  const auto* reg = toml::detail::get_region(v);
+  if (!reg) return "";
+  std::string out;
+  for (char c : reg->str())
+    if (c != '_') out += c;
+  return out;
+}
+
 int line_of(const toml_value& v) { return position_of(v).line; }
 
 // The entries of a table in the order they are written in the file (toml11 keeps tables
@@ -106,6 +117,38 @@ std::optional<double> at_defaults(const model& m, const GiNaC::ex& e) {
   const GiNaC::ex v = GiNaC::evalf(e.subs(at));
   if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) return std::nullopt;
   return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+// A factor of `guard` raised to a power of 2 or more that depends on the state or t (z^2,
+// (x - l)^2 once expanded), printed, and whether the power is even; empty when there is none.
+std::pair<std::string, bool> repeated_factor(const model& m, const GiNaC::ex& guard) {
+  GiNaC::ex factored;
+  try {
+    factored = GiNaC::factor(GiNaC::expand(guard), GiNaC::factor_options::all);
+  } catch (const std::exception&) {
+    return {};
+  }
+  const auto of_configuration = [&](const GiNaC::ex& f) {
+    for (const auto& c : m.coordinates)
+      if (f.has(c.q) || f.has(c.q_dot)) return true;
+    return f.has(m.t);
+  };
+  const auto repeated = [&](const GiNaC::ex& f) {
+    return GiNaC::is_a<GiNaC::power>(f) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+           GiNaC::ex_to<GiNaC::numeric>(f.op(1)) > 1 && of_configuration(f.op(0));
+  };
+  std::vector<GiNaC::ex> factors;
+  if (GiNaC::is_a<GiNaC::mul>(factored))
+    for (std::size_t i = 0; i < factored.nops(); ++i) factors.push_back(factored.op(i));
+  else
+    factors.push_back(factored);
+  for (const auto& f : factors)
+    if (repeated(f)) {
+      std::ostringstream s;
+      s << f;
+      return {s.str(), GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_even()};
+    }
+  return {};
 }
 
 const std::set<std::string>& reserved_names() {
@@ -180,9 +223,19 @@ class reader {
     std::string s = what;
     const auto nl = s.find('\n');
     if (nl != std::string::npos) s = s.substr(0, nl);
-    // toml11 prefixes "[error] " to its messages.
+    // toml11 prefixes "[error] " and the name of its function ("toml::parse_table: ").
     const std::string prefix = "[error] ";
     if (s.rfind(prefix, 0) == 0) s = s.substr(prefix.size());
+    if (s.rfind("toml::", 0) == 0) {
+      const auto colon = s.find(": ");
+      if (colon != std::string::npos) s = s.substr(colon + 2);
+    }
+    // "value ("l") already exists." is a key written twice.
+    const std::string twice = "value (\"";
+    if (s.rfind(twice, 0) == 0 && s.find("already exists") != std::string::npos) {
+      const auto end = s.find('"', twice.size());
+      s = "the key '" + s.substr(twice.size(), end - twice.size()) + "' is defined twice";
+    }
     return s;
   }
 
@@ -211,7 +264,7 @@ class reader {
   std::string string_at(const toml_value& table, const std::string& key, const std::string& item,
                         bool required) {
     if (!table.contains(key)) {
-      if (required) fail(1, item, "is required");
+      if (required) fail(line_of(table), item, "is required");
       return {};
     }
     const toml_value& v = table.at(key);
@@ -270,10 +323,25 @@ class reader {
   }
 
   double number(const toml_value& v, const std::string& item, const std::string& what) {
-    if (v.is_integer()) return static_cast<double>(v.as_integer());
+    if (v.is_integer()) {
+      // toml11 clamps integers beyond 64 bits (99999999999999999999 reads as 2^63 - 1).
+      const std::string written = literal_text(v);
+      const bool decimal = !written.empty() && written.find_first_not_of("+-0123456789") == std::string::npos;
+      if (decimal && exact_decimal(written) != GiNaC::numeric(std::to_string(v.as_integer()).c_str()))
+        fail(line_of(v), item, what + " " + written + " is beyond a 64-bit integer; write it as a decimal (1e20)");
+      return static_cast<double>(v.as_integer());
+    }
     if (v.is_floating()) {
       if (!std::isfinite(v.as_floating()))
         fail(line_of(v), item, what + " " + value_text(v) + " is not a finite number");
+      // toml11 clamps what double precision cannot hold (1e400 reads as 1.8e308, 1e-400 as 0).
+      if (const std::string written = literal_text(v); !written.empty()) {
+        try {
+          exact_decimal(written);
+        } catch (const expression_error&) {
+          fail(line_of(v), item, what + " " + written + " is out of the range of double precision");
+        }
+      }
       return v.as_floating();
     }
     if (v.is_string()) {
@@ -686,6 +754,9 @@ class reader {
         condition c;
         c.op = op;
         const std::string lhs = t.substr(0, i), rhs = t.substr(i + op.size());
+        for (const auto& [side, name] : {std::pair{lhs, "left"}, std::pair{rhs, "right"}})
+          if (trim(side).empty())
+            fail(line, item, "\"" + text + "\": the " + name + " side of '" + op + "' is empty");
         try {
           c.lhs = parse_expression(lhs, m_.table);
           c.rhs = parse_expression(rhs, m_.table);
@@ -746,8 +817,12 @@ class reader {
         for (const auto& c : m_.coordinates) reads_state = reads_state || ev.guard.has(c.q) || ev.guard.has(c.q_dot);
         for (const auto& c : m_.controls) reads_state = reads_state || ev.guard.has(c.u) || ev.guard.has(c.u_dot);
         if (!reads_state)
-          fail(line_of(e.at("when")), item, "the guard '" + value_text(e.at("when")) +
-                                                "' is constant: it never crosses zero (a guard must read the state or t)");
+          fail(line_of(e.at("when")), item, "the guard " + value_text(e.at("when")) +
+                                                " is constant: it never crosses zero (a guard must read the state or t)");
+        if (const auto [f, even] = repeated_factor(m_, ev.guard); even)
+          fail(line_of(e.at("when")), item,
+               "the guard has the factor " + f + " of even power: it touches zero without changing sign, so the "
+               "event would never fire; write the factor once");
       }
       ev.guard_text = value_text(e.at("when"));
       if (e.contains("direction")) {
@@ -787,10 +862,11 @@ class reader {
       }
       if (e.contains("impact")) {
         const toml_value& imp = e.at("impact");
-        if (!imp.is_table() || !imp.contains("restitution"))
-          fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
+        if (!imp.is_table()) fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
         for (const auto& [key, value] : in_file_order(imp))
           if (key != "restitution") fail(line_of(*value), item, unknown_key(key, {"restitution"}, " in 'impact'"));
+        if (!imp.contains("restitution"))
+          fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
         ev.has_impact = true;
         ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
         if (const auto r = at_defaults(m_, ev.restitution); r && !(*r >= 0 && *r <= 1))
@@ -800,6 +876,16 @@ class reader {
         for (const auto& c : m_.coordinates)
           if (ev.guard.has(c.q_dot))
             fail(line_of(e.at("when")), item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
+        bool of_configuration = false;
+        for (const auto& c : m_.coordinates) of_configuration = of_configuration || ev.guard.has(c.q);
+        if (!of_configuration)
+          fail(line_of(e.at("when")), item,
+               "an impact needs a guard of the coordinates (its gradient is the direction of the impulse); "
+               "this one depends on none");
+        if (const auto [f, even] = repeated_factor(m_, ev.guard); !f.empty())
+          fail(line_of(e.at("when")), item,
+               "the guard has the repeated factor " + f + ": its gradient vanishes where it is zero, so an impact "
+               "there has no direction; write the factor once");
       }
       if (e.contains("move")) {
         const toml_value& mv = e.at("move");

@@ -24,6 +24,15 @@ foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 endforeach()
 
+# Odd model files that must be accepted: generated and compiled under -Wall -Wextra -Werror.
+file(GLOB odd_model_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/odd_models/*.toml)
+set(odd_models "")
+foreach(file IN LISTS odd_model_files)
+  get_filename_component(name ${file} NAME_WE)
+  elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  list(APPEND odd_models test_model_${name})
+endforeach()
+
 elgen_add_test(expression_test SOURCES expression_test.cpp LIBS elgen::core)
 elgen_add_test(model_test SOURCES model_test.cpp LIBS elgen::core)
 elgen_add_test(printer_test SOURCES printer_test.cpp LIBS elgen::core)
@@ -48,6 +57,9 @@ elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime e
 elgen_add_test(events_test SOURCES events_test.cpp
   LIBS elgen::core elgen::runtime test_model_clock test_model_reverser test_model_slider test_model_slider_quadrature test_model_sideways_push test_model_seated_swing_move test_model_growing_bounces test_model_lifted_ball ${all_models})
 elgen_add_test(cli_test SOURCES cli_test.cpp LIBS elgen::runtime)
+elgen_add_test(model_corpus_test SOURCES model_corpus_test.cpp LIBS elgen::runtime ${odd_models})
+target_compile_definitions(model_corpus_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>")
+add_dependencies(model_corpus_test elgen)
 elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime)
 target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(model_files_test elgen elsim)
