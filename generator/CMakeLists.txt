@@ -16,7 +16,7 @@ add_library(elgen_core STATIC
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(elgen_core PUBLIC PkgConfig::GINAC PRIVATE Eigen3::Eigen toml11::toml11)
+target_link_libraries(elgen_core PUBLIC PkgConfig::GINAC elgen::runtime PRIVATE Eigen3::Eigen toml11::toml11)
 target_compile_features(elgen_core PUBLIC cxx_std_17)
 target_compile_options(elgen_core PRIVATE ${ELGEN_WARNINGS})
 target_compile_definitions(elgen_core PRIVATE ELGEN_VERSION="${PROJECT_VERSION}")

@@ -78,17 +78,17 @@ int main(int argc, char** argv) {
 
   std::string model_path, format = "text", output_dir;
   CLI::App* derive = app.add_subcommand("derive", "print the derived equations");
-  derive->add_option("model", model_path, "model file (TOML)")->required();
+  derive->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   derive->add_option("--format", format, "text, latex or json")
       ->check(CLI::IsMember({"text", "latex", "json"}));
 
   CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
-  generate->add_option("model", model_path, "model file (TOML)")->required();
+  generate->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   generate->add_option("--output-dir", output_dir, "directory for <name>.hpp")->required();
 
   std::string check_format = "text";
   CLI::App* check = app.add_subcommand("check", "compare the model's [[expect]] entries with the derivation");
-  check->add_option("model", model_path, "model file (TOML)")->required();
+  check->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   check->add_option("--format", check_format, "text or json")->check(CLI::IsMember({"text", "json"}));
 
   std::string simulator;
@@ -131,7 +131,14 @@ int main(int argc, char** argv) {
   }
 
   try {
-    const elgen::model m = elgen::read_model(model_path);
+    const bool from_stdin = model_path == "-";
+    if (from_stdin && worksheet->parsed()) {
+      std::cerr << "elgen worksheet: the model must be a file (its experiments run it), not standard input\n";
+      return 2;
+    }
+    const std::string model_text = from_stdin ? std::string(std::istreambuf_iterator<char>(std::cin), {}) : "";
+    const elgen::model m = from_stdin ? elgen::parse_model(model_text, elgen::standard_input_name)
+                                      : elgen::read_model(model_path);
     elgen::derive_options derive_options;
     derive_options.steps = !generate->parsed();  // the generated code needs no intermediate steps
     const elgen::derivation d = elgen::derive(m, derive_options);
@@ -139,7 +146,7 @@ int main(int argc, char** argv) {
     const elgen::events_derivation e = elgen::derive_events(m, d);
     if (check->parsed()) {
       if (m.expectations.empty()) {
-        std::cout << model_path << ": the model file has no [[expect]] entries: nothing to check\n";
+        std::cout << m.file << ": the model file has no [[expect]] entries: nothing to check\n";
         return 0;
       }
       const auto results = elgen::check_expectations(m, d, e);
@@ -182,7 +189,7 @@ int main(int argc, char** argv) {
       std::cout << elgen::derivation_report(m, d, e, f);
       return 0;
     }
-    const std::string header = elgen::generate_header(m, d, e, read_text(model_path));
+    const std::string header = elgen::generate_header(m, d, e, from_stdin ? model_text : read_text(model_path));
     std::filesystem::create_directories(output_dir);
     write_if_changed(std::filesystem::path(output_dir) / (m.name + ".hpp"), header);
     return 0;
@@ -190,10 +197,10 @@ int main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return 1;
   } catch (const elgen::print_error& e) {
-    std::cerr << model_path << ": cannot generate C++: " << e.what() << "\n";
+    std::cerr << (model_path == "-" ? elgen::standard_input_name : model_path) << ": cannot generate C++: " << e.what() << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << model_path << ": " << e.what() << "\n";
+    std::cerr << (model_path == "-" ? elgen::standard_input_name : model_path) << ": " << e.what() << "\n";
     return 1;
   }
 }

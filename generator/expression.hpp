@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "elgen/runtime/names.hpp"
+
 namespace elgen {
 
 // Raised when an expression does not parse or names an unknown symbol; the message is meant
@@ -50,9 +52,8 @@ double to_double(const GiNaC::ex& value);
 using symbol_values = std::map<GiNaC::ex, double, GiNaC::ex_is_less>;
 std::optional<double> evaluate(const GiNaC::ex& e, const symbol_values& values);
 
-// Levenshtein distance, and the name of `names` nearest to `given` within max_distance edits
-// (empty when none is): "did you mean ...?" suggestions.
-std::size_t edit_distance(const std::string& a, const std::string& b);
-std::string nearest_name(const std::string& given, const std::vector<std::string>& names, std::size_t max_distance = 3);
+// "Did you mean ...?" suggestions (shared with the command lines).
+using runtime::edit_distance;
+using runtime::nearest_name;
 
 }  // namespace elgen

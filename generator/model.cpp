@@ -285,7 +285,7 @@ class reader {
     if (slash != std::string::npos) stem = stem.substr(slash + 1);
     const auto dot = stem.rfind('.');
     if (dot != std::string::npos) stem = stem.substr(0, dot);
-    if (stem != m_.name)
+    if (stem != m_.name && file_ != standard_input_name)
       fail(line, "name '" + m_.name + "'", "must equal the file name's stem '" + stem + "'");
     m_.title = string_at(root, "title", "title", false);
     if (m_.title.empty()) m_.title = m_.name;

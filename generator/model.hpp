@@ -159,6 +159,10 @@ struct model {
 // Reads and validates a model file; throws model_error naming file, line, item and rule.
 model read_model(const std::string& path);
 
+// The file name of a model read from standard input ("-" on the command line): messages name
+// it so, and its name need not equal a file's stem.
+inline const std::string standard_input_name = "<stdin>";
+
 // The same from text already in memory; `file` is the name used in messages.
 model parse_model(const std::string& text, const std::string& file);
 

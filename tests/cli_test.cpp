@@ -2,11 +2,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "process_support.hpp"
 
@@ -121,7 +124,7 @@ TEST(elsim_cli, writes_the_trajectory_csv) {
   int rows = 1;
   while (std::getline(lines, line)) last = line, ++rows;
   EXPECT_EQ(header, "time,theta1,theta2,theta1_dot,theta2_dot,energy,height");
-  EXPECT_THAT(first, ::testing::StartsWith("0,-0.40000000000000002,1.2566606,0.047522000000000002,-1.5,"));
+  EXPECT_THAT(first, ::testing::StartsWith("0,-0.4,1.2566606,0.047522,-1.5,"));
   EXPECT_EQ(rows, 5);  // 0, 0.25, 0.5, 0.75, 1
   EXPECT_THAT(last, ::testing::StartsWith("1,"));
   EXPECT_THAT(r.output, HasSubstr("orthogonal_pendulum: completed at t = 1"));
@@ -133,7 +136,7 @@ TEST(elsim_cli, last_row_is_at_t_end_even_off_the_sample_grid) {
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string text = read_file(csv);
   EXPECT_THAT(text, HasSubstr("\n0.30000000000000004,"));
-  EXPECT_THAT(text, HasSubstr("\n0.34999999999999998,"));
+  EXPECT_THAT(text, HasSubstr("\n0.35,"));
 }
 
 TEST(elsim_cli, bad_arguments_get_clear_messages) {
@@ -209,7 +212,7 @@ TEST(elsim_cli, zeno_follow_keeps_the_ball_on_the_floor_and_logs_the_contact_for
   std::string line, last;
   while (std::getline(lines, line)) last = line;
   EXPECT_THAT(last, ::testing::StartsWith("5,"));
-  EXPECT_THAT(last, ::testing::EndsWith(",9.8000000000000007"));  // lambda = m g
+  EXPECT_THAT(last, ::testing::EndsWith(",9.8"));  // lambda = m g
   const std::string log = read_file(events);
   EXPECT_THAT(log, HasSubstr(",zeno_impacts,zeno_remainder\n"));
   EXPECT_THAT(log, ::testing::ContainsRegex(",zeno:floor,.*,8[0-9],[0-9.e-]+\n"));
@@ -267,4 +270,102 @@ TEST(elgen_cli, help_suggestions_and_usage_errors) {
   const auto nothing = run(elgen + " check " + models + "/simple_pendulum.toml");
   EXPECT_EQ(nothing.status, 0);
   EXPECT_THAT(nothing.output, HasSubstr("has no [[expect]] entries: nothing to check"));
+}
+
+// `-` reads the model file from standard input: the same derivation and header as the file,
+// and a name that need not equal a stem.
+TEST(elgen_cli, a_model_on_standard_input_derives_and_generates_as_the_file) {
+  const std::string file = models + "/simple_pendulum.toml";
+  const auto piped = run("cat " + file + " | " + elgen + " derive -");
+  const auto direct = run(elgen + " derive " + file);
+  ASSERT_EQ(piped.status, 0) << piped.output;
+  EXPECT_EQ(piped.output, direct.output);
+  const std::string a = temp_path("stdin_header"), b = temp_path("file_header");
+  ASSERT_EQ(run("cat " + file + " | " + elgen + " generate - --output-dir " + a).status, 0);
+  ASSERT_EQ(run(elgen + " generate " + file + " --output-dir " + b).status, 0);
+  EXPECT_EQ(read_file(a + "/simple_pendulum.hpp"), read_file(b + "/simple_pendulum.hpp"));
+  const auto renamed = run("sed 's/name = \"simple_pendulum\"/name = \"any_name\"/' " + file + " | " + elgen +
+                           " generate - --output-dir " + a);
+  EXPECT_EQ(renamed.status, 0) << renamed.output;
+  EXPECT_TRUE(std::ifstream(a + "/any_name.hpp").good());
+  const auto broken = run("printf 'name = \"x\"\\n[coordinates]\\nq = 0\\n' | " + elgen + " check -");
+  EXPECT_EQ(broken.status, 1);
+  EXPECT_THAT(broken.output, HasSubstr("<stdin>:1: [lagrangian]: missing Lagrangian"));
+  const auto sheet = run("cat " + file + " | " + elgen + " worksheet - --output-dir " + a);
+  EXPECT_EQ(sheet.status, 2);
+  EXPECT_THAT(sheet.output, HasSubstr("the model must be a file"));
+}
+
+// Options and models misspelt get the nearest name; --t-start restarts a run at a time.
+TEST(elsim_cli, suggestions_and_a_start_time) {
+  const auto option = run(elsim + " simple_pendulum --t-ned 3");
+  EXPECT_EQ(option.status, 2);
+  EXPECT_THAT(option.output, HasSubstr("--t-ned: unknown option; did you mean '--t-end'?"));
+  const auto model = run(elsim + " simple_pendlum");
+  EXPECT_EQ(model.status, 2);
+  EXPECT_THAT(model.output, HasSubstr("unknown model 'simple_pendlum'; did you mean 'simple_pendulum'?"));
+  const auto param = run(elsim + " simple_pendulum --param gg=1");
+  EXPECT_THAT(param.output, HasSubstr("'gg' is not a parameter of model 'simple_pendulum'; did you mean 'g'?"));
+  // The damped driven pendulum has explicit time: a run from t = 0 to 2 and a restart at
+  // t = 1 from the row there end in the same state (to the integration's tolerance).
+  const std::string full = temp_path("full.csv"), restart = temp_path("restart.csv");
+  ASSERT_EQ(run(elsim + " damped_driven_pendulum --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --output " + full).status, 0);
+  std::istringstream rows(read_file(full));
+  std::string header, line, at_one, last;
+  std::getline(rows, header);
+  while (std::getline(rows, line)) {
+    if (line.rfind("1,", 0) == 0) at_one = line;
+    last = line;
+  }
+  ASSERT_FALSE(at_one.empty()) << read_file(full);
+  std::vector<std::string> cells;
+  std::stringstream cut(at_one);
+  for (std::string c; std::getline(cut, c, ',');) cells.push_back(c);
+  ASSERT_EQ(run(elsim + " damped_driven_pendulum --t-start 1 --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --initial theta=" +
+                cells[1] + " --initial theta_dot=" + cells[2] + " --output " + restart).status, 0);
+  std::istringstream again(read_file(restart));
+  std::string restart_last;
+  while (std::getline(again, line)) restart_last = line;
+  const auto value = [](const std::string& row, int k) {
+    std::stringstream s(row);
+    std::string c;
+    for (int i = 0; i <= k; ++i) std::getline(s, c, ',');
+    return std::stod(c);
+  };
+  EXPECT_EQ(value(restart_last, 0), 2.0);
+  EXPECT_NEAR(value(restart_last, 1), value(last, 1), 1e-9);
+  EXPECT_NEAR(value(restart_last, 2), value(last, 2), 1e-9);
+  // Without the start time the restart is another motion (the forcing's phase differs).
+  const auto shifted = run(elsim + " damped_driven_pendulum --t-end 1 --sample-dt 0.5 --initial theta=" + cells[1] +
+                           " --initial theta_dot=" + cells[2]);
+  EXPECT_GT(std::fabs(value(shifted.output.substr(shifted.output.rfind("\n1,") + 1), 1) - value(last, 1)), 1e-6);
+}
+
+// Numbers are written in the shortest form that reads back exactly: the sample times of
+// 0.01 steps read 0.01, 0.02, ..., not 0.010000000000000000208.
+TEST(elsim_cli, csv_numbers_are_the_shortest_that_read_back_exactly) {
+  const auto r = run(elsim + " simple_pendulum --t-end 0.05 --sample-dt 0.01");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\n0.01,"));
+  EXPECT_THAT(r.output, HasSubstr("\n0.03,"));
+  std::istringstream rows(r.output);
+  std::string line;
+  std::getline(rows, line);
+  std::getline(rows, line);
+  std::stringstream cells(line);
+  for (std::string c; std::getline(cells, c, ',');) {
+    const double v = std::stod(c);
+    char shortest[40];
+    std::snprintf(shortest, sizeof shortest, "%.17g", v);
+    EXPECT_EQ(std::stod(shortest), v);
+    EXPECT_LE(c.size(), std::string(shortest).size()) << c;
+  }
+}
+
+// The progress line is for terminals only: a run of a few seconds into a pipe has none.
+TEST(elsim_cli, no_progress_line_into_a_pipe) {
+  const auto r = run(elsim + " furze_pivot --t-end 30000 --output /dev/null");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find('\r'), std::string::npos);
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
 }

@@ -176,3 +176,28 @@ TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
                           "\"controls\": {\"phi\": 0}", "\"effects\": [\"set\"]", "\"outputs\": ["})
     EXPECT_THAT(json.output, HasSubstr(key));
 }
+
+// `elsim -` runs a model file read from standard input; its name need not be a file's stem,
+// and the output equals the same file's run by path.
+TEST(model_files, a_model_on_standard_input_runs_as_the_same_file_by_path) {
+  const sandbox box("stdin");
+  const fs::path file = box.copy("bouncing_ball", "name = \"bouncing_ball\"", "name = \"piped_ball\"");
+  const std::string piped = (box.dir / "piped.csv").string(), by_path = (box.dir / "by_path.csv").string();
+  const auto a = run("cat " + file.string() + " | " + box.env() + elsim + " - --t-end 3 --output " + piped);
+  ASSERT_EQ(a.status, 0) << a.output;
+  EXPECT_THAT(a.output, HasSubstr("elsim: compiling the model on standard input"));
+  EXPECT_THAT(a.output, HasSubstr("piped_ball: completed at t = 3"));
+  const fs::path renamed = box.dir / "models" / "piped_ball.toml";
+  fs::rename(file, renamed);
+  const auto b = run(box.env() + elsim + " " + renamed.string() + " --t-end 3 --output " + by_path);
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_EQ(read_file(piped), read_file(by_path));
+  // Run again from standard input: from the cache.
+  const auto again = run("cat " + renamed.string() + " | " + box.env() + elsim + " - --t-end 3 --output /dev/null");
+  EXPECT_EQ(again.status, 0) << again.output;
+  EXPECT_EQ(count(again.output, "elsim: compiling"), 0u) << again.output;
+  // A broken model on standard input is named as such.
+  const auto broken = run("echo 'name = 3' | " + box.env() + elsim + " - --t-end 1");
+  EXPECT_EQ(broken.status, 1) << broken.output;
+  EXPECT_THAT(broken.output, HasSubstr("<stdin>:1: name: must be a string, not integer"));
+}

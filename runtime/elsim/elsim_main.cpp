@@ -2,15 +2,20 @@
 //   elsim MODEL [--param k=v]... [--initial x=v]... [--t-end T] [--rtol R] [--atol A]
 //         [--method dopri5|dop853] [--sample-dt DT] [--output traj.csv]
 //   elsim PATH.toml [options]      (any model file: compiled and cached on its first run)
+//   elsim - [options]              (a model file on standard input)
 //   elsim MODEL|PATH.toml --describe [--format json]
 //   elsim --list
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <optional>
+#include <unistd.h>
 #include <cstdlib>
 #include <iostream>
 
+#include "elgen/runtime/names.hpp"
 #include "elsim_model.hpp"
 #include "model_loader.hpp"
 
@@ -30,6 +35,58 @@ bool parse_number(const std::string& text, double& value) {
   return end && *end == '\0' && errno == 0 && std::isfinite(value);
 }
 
+std::string did_you_mean(const std::string& given, const std::vector<std::string>& names) {
+  if (given.size() < 2) return "";  // a single letter is too short to guess from
+  const std::string nearest = elgen::runtime::nearest_name(given, names, given.size() <= 4 ? 1 : 2);
+  return nearest.empty() ? "" : "; did you mean '" + nearest + "'?";
+}
+
+// The first argument that looks like an option and is none of the app's, with the nearest
+// option suggested ("--t-ned: unknown option; did you mean '--t-end'?"); empty when none.
+std::string unknown_option(const CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app.get_options())
+    for (const auto& n : o->get_lnames()) names.push_back("--" + n);
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0 || a == "--") continue;
+    a = a.substr(0, a.find('='));
+    if (std::find(names.begin(), names.end(), a) == names.end()) return a + ": unknown option" + did_you_mean(a, names);
+  }
+  return {};
+}
+
+// "elsim: simple_pendulum t = 3.2 of 10 (32%)" on standard error, rewritten in place, for runs
+// longer than a second when standard error is a terminal (never into files or pipes); cleared
+// before the summary line.
+class progress_line {
+ public:
+  progress_line(std::string model, double t_start, double t_end)
+      : model_(std::move(model)), t_start_(t_start), t_end_(t_end), start_(clock::now()), last_(start_) {}
+  void operator()(double t) {
+    if ((++calls_ & 63) != 0) return;  // the clock is read every 64 rows
+    const auto now = clock::now();
+    if (now - start_ < std::chrono::seconds(1) || now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    const double fraction = (t - t_start_) / (t_end_ - t_start_);
+    std::fprintf(stderr, "\relsim: %s t = %.6g of %.6g (%.0f%%)\033[K", model_.c_str(), t, t_end_, 100 * fraction);
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void clear() {
+    if (shown_) std::fputs("\r\033[K", stderr);
+    shown_ = false;
+  }
+
+ private:
+  using clock = std::chrono::steady_clock;
+  std::string model_;
+  double t_start_, t_end_;
+  clock::time_point start_, last_;
+  unsigned calls_ = 0;
+  bool shown_ = false;
+};
+
 struct usage_error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -46,7 +103,7 @@ std::pair<std::size_t, double> assignment(const std::string& option, const std::
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end())
     throw usage_error(option + " " + text + ": '" + name + "' is not " + what + " of model '" +
-                      model + "' (" + plural + ": " + join(names) + ")");
+                      model + "'" + did_you_mean(name, names) + " (" + plural + ": " + join(names) + ")");
   double value = 0;
   if (!parse_number(value_text, value))
     throw usage_error(option + " " + text + ": '" + value_text + "' is not a finite number");
@@ -80,6 +137,8 @@ int main(int argc, char** argv) {
       ->expected(1)
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option("--t-start", options.t_start,
+                 "start time (default 0): restarts a model with explicit time from a row of its output");
   app.add_option("--t-end", options.t_end, "end time (default 10)");
   app.add_option("--rtol", options.integrator.rtol, "relative tolerance (default 1e-10)");
   app.add_option("--atol", options.integrator.atol, "absolute tolerance (default 1e-10)");
@@ -98,6 +157,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (const std::string unknown = unknown_option(app, argc, argv); !unknown.empty()) {
+      std::cerr << "elsim: " << unknown << " (elsim --help lists the options)\n";
+      return 2;
+    }
     const int status = app.exit(e);  // prints the message (or the help)
     return status == 0 ? 0 : 2;      // every usage error exits with 2
   }
@@ -126,9 +189,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   const elsim::model_entry* found = nullptr;
-  if (elsim::names_a_file(model_name)) {
+  if (model_name == "-" || elsim::names_a_file(model_name)) {
     // Any model file: generated, compiled and cached on its first run, then run as built in.
-    const elsim::loaded_model loaded = elsim::load_model_file(model_name, elsim::default_loader_settings());
+    const elsim::loaded_model loaded =
+        model_name == "-"
+            ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}),
+                                     elsim::default_loader_settings())
+            : elsim::load_model_file(model_name, elsim::default_loader_settings());
     if (!loaded.entry) {
       std::cerr << "elsim: " << model_name << ": " << loaded.error << "\n";
       return 1;
@@ -140,8 +207,8 @@ int main(int argc, char** argv) {
     if (it == models.end()) {
       std::vector<std::string> names;
       for (const auto& m : models) names.push_back(m.name);
-      std::cerr << "elsim: unknown model '" << model_name << "' (models: " << join(names)
-                << "; or name a model file, PATH.toml)\n";
+      std::cerr << "elsim: unknown model '" << model_name << "'" << did_you_mean(model_name, names)
+                << " (models: " << join(names) << "; or name a model file, PATH.toml, or - for standard input)\n";
       return 2;
     }
     found = &*it;
@@ -184,13 +251,20 @@ int main(int argc, char** argv) {
     return 2;
   }
   request.options = options;
+  std::optional<progress_line> progress;
+  if (isatty(STDERR_FILENO)) {
+    progress.emplace(model.name, options.t_start, options.t_end);
+    request.progress = [&](double t) { (*progress)(t); };
+  }
   elsim::run_summary summary;
   try {
     summary = model.run(request);
   } catch (const std::exception& e) {
+    if (progress) progress->clear();
     std::cerr << "elsim: " << e.what() << "\n";
     return 1;
   }
+  if (progress) progress->clear();
   const auto& r = summary.result;
   std::fprintf(stderr,
                "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -22,6 +23,7 @@ struct run_request {
   elgen::runtime::run_options options;
   std::string output = "-";        // trajectory CSV path, "-" for standard output
   std::string events;              // event log CSV path, empty for none
+  std::function<void(double)> progress;  // called with t at every output row (may be empty)
 };
 
 struct run_summary {
@@ -87,6 +89,7 @@ run_summary run_model_with(const run_request& request) {
     row[width - 1] = contact_force;
     csv.row(row.data(), used);
     ++summary.rows;
+    if (request.progress) request.progress(t);
   };
 
   // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.

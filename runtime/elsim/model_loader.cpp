@@ -71,13 +71,33 @@ const model_entry* open_entry(const fs::path& library, std::string& error) {
   return f();  // the library stays loaded for the rest of the program
 }
 
-// Generates and compiles the model file into `dir` (a fresh directory).
-std::string build_entry(const std::string& path, const std::string& stem, const fs::path& dir,
-                        const loader_settings& s) {
+// Where a model comes from: a file, or the bytes of standard input (path empty).
+struct model_source {
+  std::string bytes, display, key_stem, path;
+};
+
+// The stem of the one header elgen generated into `dir` (the model's name).
+std::string generated_stem(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.path().extension() == ".hpp") return entry.path().stem().string();
+  return {};
+}
+
+// Generates and compiles the model into `dir` (a fresh directory).
+std::string build_entry(const model_source& source, const fs::path& dir, const loader_settings& s) {
   const fs::path log = dir / "build.log";
-  const std::string generate = quote(s.elgen) + " generate " + quote(path) + " --output-dir " + quote(dir.string());
+  std::string input = quote(source.path);
+  if (source.path.empty()) {  // elgen reads standard input; the name need not be a file's stem
+    const fs::path copy = dir / "standard_input.toml";
+    std::ofstream(copy, std::ios::binary) << source.bytes;
+    input = "- < " + quote(copy.string());
+  }
+  const std::string generate = quote(s.elgen) + " generate " + input + " --output-dir " + quote(dir.string());
   if (run_logged(generate, log) != 0)
     return "elgen could not generate the model (" + generate + "):\n" + read_bytes(log.string());
+  const std::string stem = generated_stem(dir);
+  if (stem.empty()) return "elgen generated no header (" + generate + ")";
   // One translation unit: split by integration pair and compiled side by side it took longer on
   // two cores (each unit parses and instantiates the runtime again).
   {
@@ -136,21 +156,15 @@ loader_settings default_loader_settings() {
   return s;
 }
 
-loaded_model load_model_file(const std::string& path, const loader_settings& s) {
+static loaded_model load_model(const model_source& source, const loader_settings& s) {
   loaded_model out;
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    out.error = "'" + path + "' is not a model file (no such file)";
-    return out;
-  }
   if (s.elgen.empty()) {
     out.error = "this simulator does not know where elgen is (set ELGEN to the elgen program)";
     return out;
   }
-  const std::string bytes = read_bytes(path);
-  const std::string stem = fs::path(path).stem().string();
-  const std::string key = stem + "-" +
-                          fnv1a_hex(bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
+  const std::string key = source.key_stem + "-" +
+                          fnv1a_hex(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
                                     program_identity(s.compiler) + "\n" + s.flags);
   const fs::path root = cache_root(s), entry_dir = root / key, library = entry_dir / "model.so";
   fs::create_directories(root, ec);
@@ -175,9 +189,9 @@ loaded_model load_model_file(const std::string& path, const loader_settings& s) 
     const fs::path tmp = root / (key + ".tmp-" + std::to_string(getpid()));
     fs::remove_all(tmp, ec);
     fs::create_directories(tmp, ec);
-    std::fprintf(stderr, "elsim: compiling %s (first run of this model file; cached in %s)\n", path.c_str(),
+    std::fprintf(stderr, "elsim: compiling %s (first run of this model file; cached in %s)\n", source.display.c_str(),
                  entry_dir.c_str());
-    out.error = build_entry(path, stem, tmp, s);
+    out.error = build_entry(source, tmp, s);
     if (out.error.empty()) {
       fs::rename(tmp, entry_dir, ec);
       if (ec) out.error = "cannot move the compiled model into the cache: " + ec.message();
@@ -192,6 +206,20 @@ loaded_model load_model_file(const std::string& path, const loader_settings& s) 
   flock(lock, LOCK_UN);
   close(lock);
   return out;
+}
+
+loaded_model load_model_file(const std::string& path, const loader_settings& s) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    loaded_model out;
+    out.error = "'" + path + "' is not a model file (no such file)";
+    return out;
+  }
+  return load_model({read_bytes(path), path, fs::path(path).stem().string(), path}, s);
+}
+
+loaded_model load_model_text(const std::string& bytes, const loader_settings& s) {
+  return load_model({bytes, "the model on standard input", "stdin", ""}, s);
 }
 
 }  // namespace elsim

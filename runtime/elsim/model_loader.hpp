@@ -42,4 +42,8 @@ bool names_a_file(const std::string& argument);
 
 loaded_model load_model_file(const std::string& path, const loader_settings& settings);
 
+// The same for a model file's bytes read from standard input (`elsim -`); its name need not be
+// a file's stem.
+loaded_model load_model_text(const std::string& bytes, const loader_settings& settings);
+
 }  // namespace elsim

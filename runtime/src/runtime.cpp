@@ -1,3 +1,4 @@
+#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
@@ -58,8 +59,22 @@ void csv_writer::header(const std::vector<std::string>& columns) {
   std::fputc('\n', file_);
 }
 
+namespace {
+
+// The shortest decimal that reads back as exactly `v` (0.03 is written 0.03, not
+// 0.029999999999999999); a leading separator when `comma`.
+void put_number(std::FILE* file, double v, bool comma) {
+  char buffer[40];
+  char* p = buffer;
+  if (comma) *p++ = ',';
+  p = std::to_chars(p, buffer + sizeof buffer, v).ptr;
+  std::fwrite(buffer, 1, static_cast<std::size_t>(p - buffer), file);
+}
+
+}  // namespace
+
 void csv_writer::row(const double* values, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) std::fprintf(file_, "%s%.17g", i ? "," : "", values[i]);
+  for (std::size_t i = 0; i < n; ++i) put_number(file_, values[i], i > 0);
   std::fputc('\n', file_);
 }
 
@@ -67,12 +82,19 @@ void csv_writer::event_row(std::size_t index, double time, const std::string& la
                            double energy_before, double energy_after,
                            const std::vector<double>& values, bool zeno, std::size_t zeno_impacts,
                            double zeno_remainder) {
-  std::fprintf(file_, "%zu,%.17g,%s,%.17g,%.17g", index, time, label.c_str(), energy_before, energy_after);
-  for (double v : values) std::fprintf(file_, ",%.17g", v);
-  if (zeno)
-    std::fprintf(file_, ",%zu,%.17g\n", zeno_impacts, zeno_remainder);
-  else
+  std::fprintf(file_, "%zu", index);
+  put_number(file_, time, true);
+  std::fprintf(file_, ",%s", label.c_str());
+  put_number(file_, energy_before, true);
+  put_number(file_, energy_after, true);
+  for (double v : values) put_number(file_, v, true);
+  if (zeno) {
+    std::fprintf(file_, ",%zu", zeno_impacts);
+    put_number(file_, zeno_remainder, true);
+    std::fputc('\n', file_);
+  } else {
     std::fputs(",,\n", file_);
+  }
 }
 
 void csv_writer::flush() {

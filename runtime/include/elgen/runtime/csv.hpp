@@ -1,5 +1,5 @@
 #pragma once
-// CSV output: numbers written so that they read back exactly (%.17g).
+// CSV output: numbers in the shortest form that reads back exactly (std::to_chars).
 
 #include <cstdio>
 #include <string>
