@@ -241,4 +241,12 @@ factor_powers common_factors(const std::vector<GiNaC::ex>& terms) {
   return common;
 }
 
+std::size_t expression_size(const GiNaC::ex& e) {
+  // Numbers do not count, so that a size does not depend on the sign GiNaC gives a sum.
+  if (is_kind<GiNaC::numeric>(e)) return 0;
+  std::size_t n = 1;
+  for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
+  return n;
+}
+
 }  // namespace elgen

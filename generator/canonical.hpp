@@ -89,4 +89,7 @@ factor_powers common_factors(const std::vector<GiNaC::ex>& terms);
 // sums; numbers last in sums.
 int kind_rank(const GiNaC::ex& e);
 
+// Number of non-numeric nodes in the expression tree: a measure of printed size.
+std::size_t expression_size(const GiNaC::ex& e);
+
 }  // namespace elgen

@@ -26,13 +26,6 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
   return d;
 }
 
-std::size_t expression_size(const GiNaC::ex& e) {
-  // Numbers do not count, so that a size does not depend on the sign GiNaC gives a sum.
-  if (is_kind<GiNaC::numeric>(e)) return 0;
-  std::size_t n = 1;
-  for (std::size_t i = 0; i < e.nops(); ++i) n += expression_size(e.op(i));
-  return n;
-}
 
 GiNaC::exmap initial_point(const model& m) {
   GiNaC::exmap point;
@@ -49,14 +42,6 @@ GiNaC::exmap initial_point(const model& m) {
   return point;
 }
 
-GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
-  if (is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e)) return e;
-  // Expanded as a polynomial in its atoms; cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2)
-  // everywhere gives the unique polynomial in sin and cos with cos of degree at most one, kept
-  // when it is no larger.
-  polynomial_ring ring;
-  return ring.to_ex(ring.simplified(ring.from_ex(e)));
-}
 
 namespace {
 

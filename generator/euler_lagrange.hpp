@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "model.hpp"
+#include "polynomial.hpp"
 
 namespace elgen {
 
@@ -57,9 +58,6 @@ derivation derive(const model& m, const derive_options& options = {});
 // and controls).
 GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
 
-// Expands and rewrites cos(x)^2 as 1 - sin(x)^2 where that makes the expression smaller, so
-// that sin^2 + cos^2 from point-mass kinetic energies collapses.
-GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 
 // True when det M (n <= 3) vanishes identically (modulo sin^2 + cos^2 = 1).
 bool singular_everywhere(const GiNaC::matrix& M);
@@ -71,8 +69,6 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
 // num / den with the monomial and integer content common to both (expanded) sides cancelled.
 GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den);
 
-// Number of non-numeric nodes in the expression tree: a measure of printed size.
-std::size_t expression_size(const GiNaC::ex& e);
 
 // Substitution of the model's parameters by their default values and of the state by the
 // initial state (for checks at the initial state).

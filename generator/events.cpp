@@ -5,7 +5,6 @@
 #include "antiderivative.hpp"
 #include "model_error.hpp"
 #include "printer.hpp"
-#include "report.hpp"
 
 namespace elgen {
 namespace {

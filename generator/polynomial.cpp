@@ -4,7 +4,6 @@
 #include <stdexcept>
 
 #include "canonical.hpp"
-#include "euler_lagrange.hpp"
 
 namespace elgen {
 
@@ -317,6 +316,15 @@ polynomial polynomial_ring::substitute(const polynomial& p, atom_rule& s) {
   }
   drop_zeros(out);
   return out;
+}
+
+GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
+  if (is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e)) return e;
+  // Expanded as a polynomial in its atoms; cos(x)^n -> cos(x)^(n mod 2) (1 − sin(x)^2)^(n div 2)
+  // everywhere gives the unique polynomial in sin and cos with cos of degree at most one, kept
+  // when it is no larger.
+  polynomial_ring ring;
+  return ring.to_ex(ring.simplified(ring.from_ex(e)));
 }
 
 }  // namespace elgen

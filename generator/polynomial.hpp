@@ -102,4 +102,8 @@ class polynomial_ring {
   std::unordered_map<GiNaC::ex, polynomial, ex_hash, ex_equal> seen_;
 };
 
+// Expands and rewrites cos(x)^2 as 1 - sin(x)^2 where that makes the expression smaller, so
+// that sin^2 + cos^2 from point-mass kinetic energies collapses.
+GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
+
 }  // namespace elgen

@@ -92,3 +92,7 @@ add_test(NAME external_project_uses_installed_elgen
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external)
 set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600)
+
+# The generator's layering: no back edges between its parts (the order is in layering.cmake).
+add_test(NAME generator_layering
+  COMMAND ${CMAKE_COMMAND} -DGENERATOR=${PROJECT_SOURCE_DIR}/generator -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)

@@ -3,6 +3,8 @@
 // subs, and the cosine reduction gives the unique form with cos of degree at most one.
 #include "polynomial.hpp"
 
+#include "canonical.hpp"
+
 #include <gtest/gtest.h>
 
 #include "euler_lagrange.hpp"

@@ -1,0 +1,45 @@
+# The generator's layers, lowest first: a source file may include its own header and headers of
+# lower layers only (no back edges, no cycles). Run as cmake -DGENERATOR=<dir> -P layering.cmake.
+set(layers
+  "model_error expression"                 # 0: messages, expression parsing
+  "canonical"                               # 1: canonical order of expressions
+  "polynomial"                              # 2: polynomial ring, trigonometric reduction
+  "model trig_forms cse printer"            # 3: model files; angle forms; CSE; printing
+  "euler_lagrange antiderivative"           # 4: derivation; closed-form jumps
+  "equation_match events"                   # 5: matching equations; events
+  "report codegen"                          # 6: derive output; generated C++
+  "check"                                   # 7: hand against derived
+  "worksheet"                               # 8: worksheets
+  "elgen_main")                             # 9: the command line
+set(level 0)
+foreach(layer IN LISTS layers)
+  separate_arguments(names UNIX_COMMAND "${layer}")
+  foreach(name IN LISTS names)
+    set(layer_of_${name} ${level})
+  endforeach()
+  math(EXPR level "${level} + 1")
+endforeach()
+file(GLOB sources "${GENERATOR}/*.cpp" "${GENERATOR}/*.hpp")
+set(problems "")
+foreach(source IN LISTS sources)
+  get_filename_component(name "${source}" NAME_WE)
+  if(NOT DEFINED layer_of_${name})
+    string(APPEND problems "\n  ${name}: not in any layer (add it to tests/layering.cmake)")
+    continue()
+  endif()
+  file(STRINGS "${source}" includes REGEX "^#include \"[a-z_]+\\.hpp\"")
+  foreach(line IN LISTS includes)
+    string(REGEX REPLACE "^#include \"([a-z_]+)\\.hpp\".*" "\\1" included "${line}")
+    if(included STREQUAL name)
+      continue()
+    endif()
+    if(NOT DEFINED layer_of_${included})
+      string(APPEND problems "\n  ${name} includes ${included}.hpp, which is in no layer")
+    elseif(NOT layer_of_${included} LESS layer_of_${name})
+      string(APPEND problems "\n  ${name} (layer ${layer_of_${name}}) includes ${included}.hpp (layer ${layer_of_${included}})")
+    endif()
+  endforeach()
+endforeach()
+if(problems)
+  message(FATAL_ERROR "generator layering broken:${problems}")
+endif()
