@@ -478,4 +478,14 @@ void check_mass_matrix(const model& m, const derivation& d) {
   }
 }
 
+std::vector<std::string> energy_changes_because(const model& m) {
+  std::vector<std::string> why;
+  if (m.lagrangian.has(m.t)) why.push_back("L depends on t explicitly");
+  bool forced = false;
+  for (const auto& q : m.generalized_forces) forced = forced || !q.is_zero();
+  if (forced) why.push_back("generalized forces act");
+  if (!m.dissipation.is_zero()) why.push_back("dissipation");
+  return why;
+}
+
 }  // namespace elgen

@@ -54,6 +54,10 @@ struct derive_options {
 
 derivation derive(const model& m, const derive_options& options = {});
 
+// Why the energy (the Jacobi integral) is not conserved between events: "L depends on t",
+// "generalized forces", "dissipation" (empty: conserved between events; events may change it).
+std::vector<std::string> energy_changes_because(const model& m);
+
 // The total time derivative of `e` along a motion: ∂e/∂t + Σ ∂e/∂q q̇ + ∂e/∂q̇ q̈ (coordinates
 // and controls).
 GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);

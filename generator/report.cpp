@@ -48,12 +48,20 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
     o << "\naccelerations: by Cramer's rule on M and f in the generated code (the expanded quotient is "
          "too large to show)\n";
   } else {
-    o << "\naccelerations: not in closed form (the runtime solves M q_ddot = f)\n";
+    o << "\naccelerations: not in closed form (tried for at most 3 coordinates and a small M and f; the runtime "
+         "solves M q_ddot = f)\n";
   }
-  o << "\nmomenta:\n";
+  o << "\nmomenta (dL/dq_dot with the controls at rest, u_dot = 0, as between events):\n";
   for (std::size_t k = 0; k < n; ++k)
     o << "  p_" << m.coordinates[k].name << " = " << str(d.momenta[k]) << "\n";
-  o << "\nenergy:\n  E = " << str(d.energy) << "\n";
+  o << "\nenergy (the Jacobi integral sum q_dot dL/dq_dot - L):\n  E = " << str(d.energy) << "\n";
+  if (const auto why = energy_changes_because(m); !why.empty()) {
+    std::string reasons;
+    for (std::size_t i = 0; i < why.size(); ++i) reasons += (i ? ", " : "") + why[i];
+    o << "  not conserved: " << reasons << "\n";
+  } else {
+    o << "  conserved between events\n";
+  }
   o << "\ncyclic coordinates:";
   if (d.cyclic.empty()) o << " none";
   o << "\n";
@@ -172,6 +180,9 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
   for (std::size_t k = 0; k < n; ++k)
     o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << json_string(p[k]);
   o << "},\n  \"energy\": " << json_string(str(d.energy)) << ",\n";
+  const auto why = energy_changes_because(m);
+  o << "  \"energy_conserved\": " << (why.empty() ? "true" : "false") << ",\n  \"energy_changes_because\": " << list(why)
+    << ",\n";
   std::vector<std::string> cyclic;
   for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
   o << "  \"cyclic\": " << list(cyclic) << ",\n";

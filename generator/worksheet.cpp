@@ -297,8 +297,11 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
          "$M\\ddot q = f$ at each evaluation.\n\n";
   }
   o << "### Energy and momenta\n\n";
+  std::string reasons;
+  for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
   o << "Energy (Jacobi integral $E = \\sum_k \\dot q_k\\,\\partial L/\\partial\\dot q_k - L$"
-    << (m.dissipation.is_zero() ? "" : ", not conserved under dissipation") << "):\n\n$$E = " << to_latex(d.energy) << "$$\n\n";
+    << (reasons.empty() ? ", conserved between events" : ", not conserved: " + reasons) << "):\n\n$$E = "
+    << to_latex(d.energy) << "$$\n\n";
   plain_block em;
   em.add("E", d.energy);
   for (std::size_t k = 0; k < m.n(); ++k) {
@@ -510,6 +513,12 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
     if (caption.empty()) {
       for (const auto& y : p.y) caption += (caption.empty() ? "" : ", ") + y;
       caption += p.x == "time" ? " against time" : " against " + p.x + " (phase portrait)";
+    }
+    // The energy column is the Jacobi integral: say when it is not meant to stay constant.
+    if (std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) {
+      std::string reasons;
+      for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
+      if (!reasons.empty()) caption += " (energy not conserved: " + reasons + ")";
     }
     const std::string script = figure_script(p, (dir / svg).string(), (dir / out.trajectory_csv).string(),
                                              out.events_csv.empty() ? "" : (dir / out.events_csv).string(), events, caption);

@@ -369,3 +369,20 @@ TEST(elsim_cli, no_progress_line_into_a_pipe) {
   EXPECT_EQ(r.output.find('\r'), std::string::npos);
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
 }
+
+// The energy printed is the Jacobi integral; derive says when it is not conserved and why.
+TEST(elgen_cli, derive_says_whether_the_energy_is_conserved) {
+  const auto forced = run(elgen + " derive " + models + "/damped_driven_pendulum.toml");
+  EXPECT_THAT(forced.output, HasSubstr("not conserved: generalized forces act, dissipation\n"));
+  const auto free_pendulum = run(elgen + " derive " + models + "/simple_pendulum.toml");
+  EXPECT_THAT(free_pendulum.output, HasSubstr("energy (the Jacobi integral sum q_dot dL/dq_dot - L):"));
+  EXPECT_THAT(free_pendulum.output, HasSubstr("conserved between events\n"));
+  EXPECT_THAT(free_pendulum.output, HasSubstr("momenta (dL/dq_dot with the controls at rest, u_dot = 0"));
+  const auto json = run(elgen + " derive " + models + "/damped_driven_pendulum.toml --format json");
+  EXPECT_THAT(json.output, HasSubstr("\"energy_conserved\": false,\n  \"energy_changes_because\": [\"generalized forces act\", \"dissipation\"]"));
+  // Explicit time in L: a pendulum whose length is driven.
+  const std::string file = temp_path("driven_length.toml");
+  std::ofstream(file) << "name = \"driven_length\"\n[parameters]\ng = 9.8\n[coordinates]\ntheta = 0.5\n"
+                         "[lagrangian]\nL = \"1/2*(1 + t/10)^2*theta_dot^2 + g*(1 + t/10)*cos(theta)\"\n";
+  EXPECT_THAT(run(elgen + " derive " + file).output, HasSubstr("not conserved: L depends on t explicitly\n"));
+}
