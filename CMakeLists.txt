@@ -16,6 +16,7 @@ endif()
 
 option(ELGEN_BUILD_TESTS "Build the tests" ON)
 option(ELGEN_BUILD_BENCH "Build the benchmarks (scripts/bench)" OFF)
+option(ELGEN_BUILD_FUZZ "Build the libFuzzer target (scripts/fuzz, with clang)" OFF)
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
@@ -75,6 +76,9 @@ if(ELGEN_BUILD_TESTS)
 endif()
 if(ELGEN_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ELGEN_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installation and the CMake package: find_package(elgen) gives elgen::elgen, elgen::runtime

@@ -76,6 +76,11 @@ std::vector<std::pair<std::string, const toml_value*>> in_file_order(const toml_
   return ordered;
 }
 
+bool accepts(const std::string& section, const std::string& key) {
+  const auto& keys = keys_of(section);
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
 // " (did you mean 'initial'?)" for a key near one of `expected` (case aside, or a typo or two).
 std::string key_suggestion(const std::string& key, const std::vector<std::string>& expected) {
   const auto lower = [](std::string w) {
@@ -244,17 +249,11 @@ class reader {
   }
 
   void check_top_level(const toml_value& root) {
-    static const std::set<std::string> known = {"name",     "title",       "description",
-                                                "parameters", "coordinates", "controls",
-                                                "lagrangian", "body",        "forces",
-                                                "outputs",    "event",       "expect",
-                                                "experiment"};
+    const auto& known = keys_of("top level");
     for (const auto& [key, value] : in_file_order(root)) {
-      if (!known.count(key))
+      if (!accepts("top level", key))
         fail(line_of(*value), "'" + key + "'",
-             "unknown top-level key" +
-                 key_suggestion(key, {"name", "title", "description", "parameters", "coordinates", "controls",
-                                      "lagrangian", "body", "forces", "outputs", "event", "expect", "experiment"}) +
+             "unknown top-level key" + key_suggestion(key, known) +
                  "; expected one of name, title, description, [parameters], "
                  "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]], "
                  "[[expect]], [[experiment]]");
@@ -409,7 +408,7 @@ class reader {
         velocity = number(*entry, item, "initial velocity");
       else
         fail(line_of(*entry), item,
-             with_velocity ? unknown_key(key, {"initial", "velocity"}) : unknown_key(key, {"initial"}));
+             unknown_key(key, keys_of(with_velocity ? "coordinate" : "control")));
     }
   }
 
@@ -522,9 +521,9 @@ class reader {
     if (lag) {
       m_.lagrangian_line = line_of(*lag);
       for (const auto& [key, value] : in_file_order(*lag)) {
-        if (key != "L" && key != "T" && key != "V" && key != "gravity")
+        if (!accepts("lagrangian", key))
           fail(line_of(*value), "[lagrangian] " + key,
-               "unknown key" + key_suggestion(key, {"L", "T", "V", "gravity"}) +
+               "unknown key" + key_suggestion(key, keys_of("lagrangian")) +
                    "; expected L, or T and V, or gravity (with [[body]])");
         given[key] = value;
       }
@@ -592,8 +591,7 @@ class reader {
       body bd;
       bd.line = line_of(b);
       for (const auto& [key, value] : in_file_order(b))
-        if (key != "mass" && key != "position" && key != "name")
-          fail(line_of(*value), item, unknown_key(key, {"name", "mass", "position"}));
+        if (!accepts("body", key)) fail(line_of(*value), item, unknown_key(key, keys_of("body")));
       if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
       if (!b.contains("position")) fail(bd.line, item, "'position' is required");
       bd.mass = expression(b.at("mass"), item + " mass", false);
@@ -804,11 +802,7 @@ class reader {
         fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
       const std::string item = "event '" + ev.name + "'";
       for (const auto& [key, value] : in_file_order(e)) {
-        static const std::set<std::string> keys = {"name",   "when",   "direction", "if",   "reset",
-                                                   "set",    "impact", "terminal",  "move"};
-        if (!keys.count(key))
-          fail(line_of(*value), item,
-               unknown_key(key, {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}));
+        if (!accepts("event", key)) fail(line_of(*value), item, unknown_key(key, keys_of("event")));
       }
       if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
       ev.guard = expression(e.at("when"), item + " when", true);
@@ -864,7 +858,7 @@ class reader {
         const toml_value& imp = e.at("impact");
         if (!imp.is_table()) fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
         for (const auto& [key, value] : in_file_order(imp))
-          if (key != "restitution") fail(line_of(*value), item, unknown_key(key, {"restitution"}, " in 'impact'"));
+          if (!accepts("impact", key)) fail(line_of(*value), item, unknown_key(key, keys_of("impact"), " in 'impact'"));
         if (!imp.contains("restitution"))
           fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
         ev.has_impact = true;
@@ -892,7 +886,7 @@ class reader {
         if (!mv.is_table() || !mv.contains("duration"))
           fail(line_of(mv), item, "'move' must be a table { duration = \"...\" }");
         for (const auto& [key, value] : in_file_order(mv))
-          if (key != "duration") fail(line_of(*value), item, unknown_key(key, {"duration"}, " in 'move'"));
+          if (!accepts("move", key)) fail(line_of(*value), item, unknown_key(key, keys_of("move"), " in 'move'"));
         if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
         ev.has_move = true;
         ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
@@ -922,10 +916,7 @@ class reader {
       expectation x;
       x.line = line_of(e);
       for (const auto& [key, value] : in_file_order(e))
-        if (key != "what" && key != "value" && key != "source" && key != "expected" && key != "where" &&
-            key != "given" && key != "note")
-          fail(line_of(*value), item,
-               unknown_key(key, {"what", "value", "source", "expected", "where", "given", "note"}));
+        if (!accepts("expect", key)) fail(line_of(*value), item, unknown_key(key, keys_of("expect")));
       x.what = string_at(e, "what", item + " what", true);
       x.value = string_at(e, "value", item + " value", true);
       x.source = e.contains("source") ? string_at(e, "source", item + " source", false) : item;
@@ -1051,7 +1042,7 @@ class reader {
                   fail(line_of(*pv), item, "plot y must be a column name or a list of them");
                 }
               } else {
-                fail(line_of(*pv), item, unknown_key(pk, {"x", "y", "title"}, " in a plot"));
+                fail(line_of(*pv), item, unknown_key(pk, keys_of("plot"), " in a plot"));
               }
             }
             if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
@@ -1066,8 +1057,7 @@ class reader {
           }
         } else {
           fail(line, item,
-               unknown_key(key, {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol",
-                                 "method", "plots"}));
+               unknown_key(key, keys_of("experiment")));
         }
       }
       if (!has_t_end) fail(x.line, item, "t_end is required");
@@ -1103,6 +1093,31 @@ bool is_identifier(const std::string& s) {
   return std::all_of(s.begin(), s.end(), [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
   });
+}
+
+const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_keys() {
+  static const std::vector<std::pair<std::string, std::vector<std::string>>> keys = {
+      {"top level", {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body",
+                     "forces", "outputs", "event", "expect", "experiment"}},
+      {"coordinate", {"initial", "velocity"}},
+      {"control", {"initial"}},
+      {"lagrangian", {"L", "T", "V", "gravity"}},
+      {"body", {"name", "mass", "position"}},
+      {"forces", {"dissipation"}},  // and one key per coordinate
+      {"event", {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}},
+      {"impact", {"restitution"}},
+      {"move", {"duration"}},
+      {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
+      {"experiment", {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots"}},
+      {"plot", {"x", "y", "title"}},
+  };
+  return keys;
+}
+
+const std::vector<std::string>& keys_of(const std::string& section) {
+  for (const auto& [name, keys] : model_file_keys())
+    if (name == section) return keys;
+  throw std::logic_error("no key section '" + section + "'");
 }
 
 model parse_model(const std::string& text, const std::string& file) {

@@ -166,6 +166,11 @@ inline const std::string standard_input_name = "<stdin>";
 // The same from text already in memory; `file` is the name used in messages.
 model parse_model(const std::string& text, const std::string& file);
 
+// Every key the reader accepts, by section ("top level", "coordinate", "event", "impact", ...),
+// in the order the messages list them; keys_of(section) is one section's.
+const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_keys();
+const std::vector<std::string>& keys_of(const std::string& section);
+
 // Names a model may not use for its own items (functions, constants, generated-code names).
 bool is_reserved_name(const std::string& name);
 
