@@ -349,7 +349,13 @@ class reader {
       constants["Pi"] = GiNaC::Pi;
       try {
         return to_double(parse_expression(v.as_string().str, constants));
-      } catch (const expression_error&) {
+      } catch (const expression_error& e) {
+        // A value that names something is not a constant; one that is out of range, divides
+        // by zero or is complex says so.
+        const std::string why = e.what();
+        if (why.rfind("unknown symbol", 0) != 0)
+          fail(line_of(v), item,
+               why == "is not a real number" ? what + " " + value_text(v) + " is not a real number" : what + ": " + why);
       }
     }
     fail(line_of(v), item,
