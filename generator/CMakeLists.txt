@@ -13,6 +13,7 @@ add_library(elgen_core STATIC
   trig_forms.cpp
   equation_match.cpp
   antiderivative.cpp
+  display.cpp
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

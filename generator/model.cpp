@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -186,8 +188,36 @@ class reader {
   reader(const reader&) = delete;  // velocity_rule_ refers to this reader
   reader& operator=(const reader&) = delete;
 
+  // TOML files are UTF-8, and toml11 reads past the end of its buffer on a malformed sequence
+  // inside a string (found by fuzzing: the three bytes ' 0xC6 '), so none reaches it.
+  void check_utf8(const std::string& text) const {
+    int line = 1;
+    for (std::size_t i = 0; i < text.size();) {
+      const auto byte = static_cast<unsigned char>(text[i]);
+      if (byte == '\n') ++line;
+      std::size_t length = byte < 0x80 ? 1 : (byte >> 5) == 0x6 ? 2 : (byte >> 4) == 0xe ? 3 : (byte >> 3) == 0x1e ? 4 : 0;
+      bool valid = length > 0 && i + length <= text.size();
+      std::uint32_t code = length == 1 ? byte : length == 2 ? byte & 0x1f : length == 3 ? byte & 0x0f : byte & 0x07;
+      for (std::size_t k = 1; valid && k < length; ++k) {
+        const auto next = static_cast<unsigned char>(text[i + k]);
+        valid = (next >> 6) == 0x2;
+        code = (code << 6) | (next & 0x3f);
+      }
+      // No overlong forms, surrogates or code points beyond U+10FFFF.
+      static const std::uint32_t smallest[] = {0, 0, 0x80, 0x800, 0x10000};
+      valid = valid && code >= smallest[length] && !(code >= 0xd800 && code <= 0xdfff) && code <= 0x10ffff;
+      if (!valid) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", byte);
+        fail(line, "model file", std::string("is not valid UTF-8 (byte ") + hex + "); TOML files are UTF-8");
+      }
+      i += length;
+    }
+  }
+
   model read(const std::string& text) {
     toml_value root;
+    check_utf8(text);
     check_toml_nesting(text);
     try {
       std::istringstream in(text);
@@ -648,11 +678,12 @@ class reader {
         m_.dissipation_text = value_text(*value);
         continue;
       }
+      const std::string& named = key;  // a structured binding cannot be captured in C++17
       const auto it = std::find_if(m_.coordinates.begin(), m_.coordinates.end(),
-                                   [&](const coordinate& c) { return c.name == key; });
+                                   [&](const coordinate& c) { return c.name == named; });
       if (it == m_.coordinates.end()) {
         const bool is_control = std::any_of(m_.controls.begin(), m_.controls.end(),
-                                            [&](const control& c) { return c.name == key; });
+                                            [&](const control& c) { return c.name == named; });
         fail(line_of(*value), "[forces] " + key,
              is_control ? "'" + key + "' is a control: it is prescribed, so a force on it has "
                                        "no effect"
@@ -819,10 +850,6 @@ class reader {
         if (!reads_state)
           fail(line_of(e.at("when")), item, "the guard " + value_text(e.at("when")) +
                                                 " is constant: it never crosses zero (a guard must read the state or t)");
-        if (const auto [f, even] = repeated_factor(m_, ev.guard); even)
-          fail(line_of(e.at("when")), item,
-               "the guard has the factor " + f + " of even power: it touches zero without changing sign, so the "
-               "event would never fire; write the factor once");
       }
       ev.guard_text = value_text(e.at("when"));
       if (e.contains("direction")) {
@@ -1014,8 +1041,9 @@ class reader {
         } else if (key == "parameters") {
           if (!value->is_table()) fail(line, item, "'parameters' must be a table, e.g. { m1 = 60 }");
           for (const auto& [name, v] : in_file_order(*value)) {
+            const std::string& named = name;  // a structured binding cannot be captured in C++17
             const bool known = std::any_of(m_.parameters.begin(), m_.parameters.end(),
-                                           [&](const parameter& p) { return p.name == name; });
+                                           [&](const parameter& p) { return p.name == named; });
             if (!known) fail(line_of(*v), item, "'" + name + "' is not a parameter of the model");
             x.parameters.emplace_back(name, number(*v, item, "value of '" + name + "'"));
           }

@@ -245,6 +245,14 @@ std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::
   if (dialect_ == dialect::latex) {
     if (exponent == GiNaC::numeric(1, 2)) return "\\sqrt{" + print(base, 0) + "}";
     if (exponent.is_negative()) return "\\frac{1}{" + print_power(base, -exponent, 0) + "}";
+    // sin^2(theta), as printed in books, for the functions LaTeX has operators for.
+    if (is_kind<GiNaC::function>(base) && exponent.is_pos_integer()) {
+      const std::string f = print_function(base);
+      const auto paren = f.find("\\left(");
+      if (f.rfind("\\", 0) == 0 && f.rfind("\\operatorname", 0) != 0 && f.rfind("\\left|", 0) != 0 &&
+          paren != std::string::npos)
+        return f.substr(0, paren) + "^{" + print_numeric(exponent, 0) + "}" + f.substr(paren);
+    }
     return b + "^{" + print_numeric(exponent, 0) + "}";
   }
   if (dialect_ == dialect::ginac) {

@@ -33,6 +33,8 @@ class expression_printer {
   explicit expression_printer(dialect d, name_map names = {}) : dialect_(d), names_(std::move(names)) {}
 
   std::string print(const GiNaC::ex& e) const { return print(e, 0); }
+  // As a factor of a product: sums and negative numbers in parentheses.
+  std::string print_factor(const GiNaC::ex& e) const { return print(e, 2); }
 
   // A double literal that reads back to the same value: 0.1 -> "0.1", 2 -> "2.0".
   static std::string literal(double value);

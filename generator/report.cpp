@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "display.hpp"
 #include "printer.hpp"
 
 namespace elgen {
@@ -29,17 +30,17 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   }
   o << "parameters:";
   for (const auto& p : m.parameters) o << " " << p.name << " = " << p.value;
-  o << "\n\nLagrangian:\n  L = " << str(d.lagrangian) << "\n";
+  o << "\n\nLagrangian:\n  L = " << display_text(m, d.lagrangian) << "\n";
   o << "\nEuler-Lagrange equations (d/dt dL/dq_dot - dL/dq + dD/dq_dot - Q = 0):\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  " << m.coordinates[k].name << ": " << str(d.residual[k]) << " = 0\n";
+    o << "  " << m.coordinates[k].name << ": " << display_text(m, d.residual[k]) << " = 0\n";
   o << "\nM q_ddot = f with\n";
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < n; ++j)
       o << "  M[" << m.coordinates[i].name << "," << m.coordinates[j].name
-        << "] = " << str(d.mass_matrix(i, j)) << "\n";
+        << "] = " << display_text(m, d.mass_matrix(i, j)) << "\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  f[" << m.coordinates[k].name << "] = " << str(d.forcing[k]) << "\n";
+    o << "  f[" << m.coordinates[k].name << "] = " << display_text(m, d.forcing[k]) << "\n";
   if (d.accelerations) {
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
@@ -53,8 +54,8 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   }
   o << "\nmomenta (dL/dq_dot with the controls at rest, u_dot = 0, as between events):\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  p_" << m.coordinates[k].name << " = " << str(d.momenta[k]) << "\n";
-  o << "\nenergy (the Jacobi integral sum q_dot dL/dq_dot - L):\n  E = " << str(d.energy) << "\n";
+    o << "  p_" << m.coordinates[k].name << " = " << display_text(m, d.momenta[k]) << "\n";
+  o << "\nenergy (the Jacobi integral sum q_dot dL/dq_dot - L):\n  E = " << display_text(m, d.energy) << "\n";
   if (const auto why = energy_changes_because(m); !why.empty()) {
     std::string reasons;
     for (std::size_t i = 0; i < why.size(); ++i) reasons += (i ? ", " : "") + why[i];
@@ -66,7 +67,7 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   if (d.cyclic.empty()) o << " none";
   o << "\n";
   for (std::size_t k : d.cyclic)
-    o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << str(d.momenta[k])
+    o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << display_text(m, d.momenta[k])
       << " is conserved\n";
   o << "\nevents:";
   if (m.events.empty()) o << " none";
@@ -86,20 +87,20 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   std::ostringstream o;
   const std::size_t n = m.n();
   o << "% " << m.name << ": " << m.title << " (elgen derive)\n";
-  o << "\\begin{align*}\n  L &= " << to_latex(d.lagrangian) << "\n\\end{align*}\n";
+  o << "\\begin{align*}\n  L &= " << display_latex(m, d.lagrangian) << "\n\\end{align*}\n";
   o << "Euler--Lagrange equations:\n\\begin{align*}\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  " << to_latex(d.residual[k]) << " &= 0" << (k + 1 < n ? " \\\\" : "") << "\n";
+    o << "  " << display_latex(m, d.residual[k]) << " &= 0" << (k + 1 < n ? " \\\\" : "") << "\n";
   o << "\\end{align*}\n";
   o << "Mass matrix and forcing, $M\\ddot q = f$:\n\\begin{align*}\n  M &= \\begin{pmatrix}\n";
   for (std::size_t i = 0; i < n; ++i) {
     o << "    ";
-    for (std::size_t j = 0; j < n; ++j) o << (j ? " & " : "") << to_latex(d.mass_matrix(i, j));
+    for (std::size_t j = 0; j < n; ++j) o << (j ? " & " : "") << display_latex(m, d.mass_matrix(i, j));
     o << (i + 1 < n ? " \\\\" : "") << "\n";
   }
   o << "  \\end{pmatrix} \\\\\n  f &= \\begin{pmatrix}\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "    " << to_latex(d.forcing[k]) << (k + 1 < n ? " \\\\" : "") << "\n";
+    o << "    " << display_latex(m, d.forcing[k]) << (k + 1 < n ? " \\\\" : "") << "\n";
   o << "  \\end{pmatrix}\n\\end{align*}\n";
   if (d.accelerations) {
     o << "Accelerations:\n\\begin{align*}\n";
@@ -110,8 +111,8 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   }
   o << "Momenta and energy:\n\\begin{align*}\n";
   for (std::size_t k = 0; k < n; ++k)
-    o << "  p_{" << to_latex(m.coordinates[k].q) << "} &= " << to_latex(d.momenta[k]) << " \\\\\n";
-  o << "  E &= " << to_latex(d.energy) << "\n\\end{align*}\n";
+    o << "  p_{" << to_latex(m.coordinates[k].q) << "} &= " << display_latex(m, d.momenta[k]) << " \\\\\n";
+  o << "  E &= " << display_latex(m, d.energy) << "\n\\end{align*}\n";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     o << "Event " << m.events[k].name << ": $" << to_latex(m.events[k].guard) << " = 0$";
     if (e.events[k].jump.empty()) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "codegen.hpp"
+#include "display.hpp"
 #include "printer.hpp"
 #include "report.hpp"
 
@@ -239,7 +240,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   o << "## 2. The derivation\n\n";
   o << "The Lagrangian $L = T - V$"
     << (m.controls.empty() ? "" : " (the controls' rates are kept here; after differentiating they are zero between events)")
-    << ":\n\n$$L = " << to_latex(d.lagrangian) << "$$\n\n";
+    << ":\n\n$$L = " << display_latex(m, d.lagrangian) << "$$\n\n";
   plain_block lagrangian;
   lagrangian.add("L", d.lagrangian);
   o << lagrangian.str();
@@ -247,26 +248,26 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
     const auto& c = m.coordinates[k];
     const std::string q = name_latex(c.name), qd = to_latex(c.q_dot);
     o << "### Coordinate $" << q << "$\n\n";
-    o << "$$\\frac{\\partial L}{\\partial " << qd << "} = " << to_latex(d.dL_dqdot[k]) << "$$\n\n";
-    o << "$$\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} = " << to_latex(d.ddt_dL_dqdot[k]) << "$$\n\n";
-    o << "$$\\frac{\\partial L}{\\partial " << q << "} = " << to_latex(d.dL_dq[k]) << "$$\n\n";
+    o << "$$\\frac{\\partial L}{\\partial " << qd << "} = " << display_latex(m, d.dL_dqdot[k]) << "$$\n\n";
+    o << "$$\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} = " << display_latex(m, d.ddt_dL_dqdot[k]) << "$$\n\n";
+    o << "$$\\frac{\\partial L}{\\partial " << q << "} = " << display_latex(m, d.dL_dq[k]) << "$$\n\n";
     plain_block b;
     b.add("dL/d" + c.name + "_dot", d.dL_dqdot[k]);
     b.add("d/dt dL/d" + c.name + "_dot", d.ddt_dL_dqdot[k]);
     b.add("dL/d" + c.name, d.dL_dq[k]);
     std::string extra;
     if (!d.dD_dqdot[k].is_zero()) {
-      o << "$$\\frac{\\partial D}{\\partial " << qd << "} = " << to_latex(d.dD_dqdot[k]) << "$$\n\n";
+      o << "$$\\frac{\\partial D}{\\partial " << qd << "} = " << display_latex(m, d.dD_dqdot[k]) << "$$\n\n";
       b.add("dD/d" + c.name + "_dot", d.dD_dqdot[k]);
       extra += " + \\frac{\\partial D}{\\partial " + qd + "}";
     }
     if (!m.generalized_forces[k].is_zero()) {
-      o << "$$Q_{" << q << "} = " << to_latex(m.generalized_forces[k]) << "$$\n\n";
+      o << "$$Q_{" << q << "} = " << display_latex(m, m.generalized_forces[k]) << "$$\n\n";
       b.add("Q_" + c.name, m.generalized_forces[k]);
       extra += " - Q_{" + q + "}";
     }
     o << "Euler–Lagrange equation $\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} - \\frac{\\partial L}{\\partial " << q
-      << "}" << extra << " = 0$:\n\n$$" << to_latex(d.residual[k]) << " = 0$$\n\n";
+      << "}" << extra << " = 0$:\n\n$$" << display_latex(m, d.residual[k]) << " = 0$$\n\n";
     b.add("EL_" + c.name, d.residual[k]);
     o << b.str();
   }
@@ -275,12 +276,12 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   for (std::size_t i = 0; i < m.n(); ++i)
     for (std::size_t j = i; j < m.n(); ++j) {
       o << "$$M_{" << name_latex(m.coordinates[i].name) << "\\," << name_latex(m.coordinates[j].name)
-        << "} = " << to_latex(d.mass_matrix(i, j)) << "$$\n\n";
+        << "} = " << display_latex(m, d.mass_matrix(i, j)) << "$$\n\n";
       mf.add("M[" + m.coordinates[i].name + "," + m.coordinates[j].name + "]", d.mass_matrix(i, j));
     }
   if (m.n() > 1) o << "($M$ is symmetric.)\n\n";
   for (std::size_t i = 0; i < m.n(); ++i) {
-    o << "$$f_{" << name_latex(m.coordinates[i].name) << "} = " << to_latex(d.forcing[i]) << "$$\n\n";
+    o << "$$f_{" << name_latex(m.coordinates[i].name) << "} = " << display_latex(m, d.forcing[i]) << "$$\n\n";
     mf.add("f[" + m.coordinates[i].name + "]", d.forcing[i]);
   }
   o << mf.str();
@@ -301,11 +302,11 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
   o << "Energy (Jacobi integral $E = \\sum_k \\dot q_k\\,\\partial L/\\partial\\dot q_k - L$"
     << (reasons.empty() ? ", conserved between events" : ", not conserved: " + reasons) << "):\n\n$$E = "
-    << to_latex(d.energy) << "$$\n\n";
+    << display_latex(m, d.energy) << "$$\n\n";
   plain_block em;
   em.add("E", d.energy);
   for (std::size_t k = 0; k < m.n(); ++k) {
-    o << "$$p_{" << name_latex(m.coordinates[k].name) << "} = " << to_latex(d.momenta[k]) << "$$\n\n";
+    o << "$$p_{" << name_latex(m.coordinates[k].name) << "} = " << display_latex(m, d.momenta[k]) << "$$\n\n";
     em.add("p_" + m.coordinates[k].name, d.momenta[k]);
   }
   if (d.cyclic.empty()) {

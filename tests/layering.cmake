@@ -5,7 +5,7 @@ set(layers
   "canonical"                               # 1: canonical order of expressions
   "polynomial"                              # 2: polynomial ring, trigonometric reduction
   "model trig_forms cse printer"            # 3: model files; angle forms; CSE; printing
-  "euler_lagrange antiderivative"           # 4: derivation; closed-form jumps
+  "euler_lagrange antiderivative display"   # 4: derivation; closed-form jumps; display forms
   "equation_match events"                   # 5: matching equations; events
   "report codegen"                          # 6: derive output; generated C++
   "check"                                   # 7: hand against derived

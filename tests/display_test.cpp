@@ -1,0 +1,106 @@
+// Display forms: equal to the derived expressions for every shipped model, and as textbooks
+// write them where a textbook has them.
+#include "display.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "euler_lagrange.hpp"
+#include "expression.hpp"
+#include "model.hpp"
+#include "test_support.hpp"
+#include "trig_forms.hpp"
+
+using namespace elgen;
+using ::testing::HasSubstr;
+
+namespace {
+
+struct derived_model {
+  model m;
+  derivation d;
+  explicit derived_model(const std::string& name) : m(read_model(elgen::testing::model_path(name))), d(derive(m)) {}
+};
+
+// Every printed expression of a derivation.
+std::vector<GiNaC::ex> printed_expressions(const derived_model& x) {
+  std::vector<GiNaC::ex> all{x.d.lagrangian, x.d.energy};
+  for (const auto& r : x.d.residual) all.push_back(r);
+  for (const auto& p : x.d.momenta) all.push_back(p);
+  for (const auto& f : x.d.forcing) all.push_back(f);
+  for (std::size_t i = 0; i < x.m.n(); ++i)
+    for (std::size_t j = 0; j < x.m.n(); ++j) all.push_back(x.d.mass_matrix(i, j));
+  return all;
+}
+
+}  // namespace
+
+TEST(display, every_display_form_of_every_shipped_model_equals_its_expression) {
+  std::size_t checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(ELGEN_MODELS_DIR)) {
+    const derived_model x(entry.path().stem().string());
+    for (const GiNaC::ex& e : printed_expressions(x)) {
+      const display_form f = make_display(x.m, e);
+      EXPECT_TRUE(vanishes_identically(f.value() - e)) << x.m.name << ": " << e << " shown as " << print_display(f, dialect::ginac);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100u);
+}
+
+// The textbook's equations of the planar double pendulum (angles from the downward vertical):
+//   (m1 + m2) l1^2 theta1'' + m2 l1 l2 cos(theta1 - theta2) theta2''
+//       + m2 l1 l2 sin(theta1 - theta2) theta2'^2 + (m1 + m2) g l1 sin(theta1) = 0
+//   m2 l1 l2 cos(theta1 - theta2) theta1'' + m2 l2^2 theta2''
+//       - m2 l1 l2 sin(theta1 - theta2) theta1'^2 + m2 g l2 sin(theta2) = 0
+TEST(display, the_double_pendulum_equations_come_out_in_the_textbook_four_terms) {
+  const derived_model x("double_pendulum");
+  ASSERT_EQ(x.d.residual.size(), 2u);
+  const display_form first = make_display(x.m, x.d.residual[0]), second = make_display(x.m, x.d.residual[1]);
+  EXPECT_EQ(first.terms.size(), 4u);
+  EXPECT_EQ(second.terms.size(), 4u);
+  EXPECT_EQ(print_display(first, dialect::ginac),
+            "(m1 + m2)*l1^2*theta1_ddot + m2*l1*l2*cos(theta1 - theta2)*theta2_ddot + "
+            "m2*l1*l2*sin(theta1 - theta2)*theta2_dot^2 + (m1 + m2)*g*l1*sin(theta1)");
+  EXPECT_EQ(print_display(second, dialect::ginac),
+            "m2*l1*l2*cos(theta1 - theta2)*theta1_ddot + m2*l2^2*theta2_ddot - "
+            "m2*l1*l2*sin(theta1 - theta2)*theta1_dot^2 + g*m2*l2*sin(theta2)");
+  EXPECT_THAT(print_display(first, dialect::latex),
+              HasSubstr("\\left(m_{1} + m_{2}\\right)\\,l_{1}^{2}\\,\\ddot{\\theta}_{1}"));
+  // The mass matrix entry and the momentum, grouped the same way.
+  EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 0)), "(m1 + m2)*l1^2");
+  EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 1)), "m2*l1*l2*cos(theta1 - theta2)");
+  EXPECT_EQ(display_text(x.m, x.d.momenta[1]), "m2*l1*l2*cos(theta1 - theta2)*theta1_dot + m2*l2^2*theta2_dot");
+}
+
+// Printed in GiNaC syntax, a display form reads back as the expression.
+TEST(display, the_text_form_reads_back_to_the_same_expression) {
+  for (const char* name : {"double_pendulum", "seated_swing", "furze_pivot", "spherical_pendulum"}) {
+    const derived_model x(name);
+    GiNaC::symtab table = x.m.table;  // with the accelerations, which model files never use
+    for (const auto& c : x.m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
+    for (const GiNaC::ex& e : printed_expressions(x)) {
+      const std::string text = display_text(x.m, e);
+      const GiNaC::ex back = parse_expression(text, table);
+      EXPECT_TRUE(vanishes_identically(back - e)) << name << ": " << text;
+    }
+  }
+}
+
+// Powers of trigonometric functions as books print them; several-letter names upright.
+TEST(display, latex_writes_sin_squared_and_upright_names) {
+  model m = parse_model(R"toml(name = "m"
+[parameters]
+length = 2
+g = 9.8
+[coordinates]
+theta = 0.5
+[lagrangian]
+L = "1/2*length^2*theta_dot^2*sin(theta)^2 + g*length*cos(theta)"
+)toml", "m.toml");
+  const derivation d = derive(m);
+  const std::string latex = display_latex(m, d.mass_matrix(0, 0));
+  EXPECT_EQ(latex, "\\mathrm{length}^{2}\\,\\sin^{2}\\left(\\theta\\right)");
+}
