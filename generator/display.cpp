@@ -60,7 +60,7 @@ struct factor_rank {
 
 class display_builder {
  public:
-  explicit display_builder(const model& m) : m_(m), motion_(motion_symbols(m)) {
+  explicit display_builder(const model& m) : motion_(motion_symbols(m)) {
     for (std::size_t i = 0; i < m.parameters.size(); ++i) parameter_index_[m.parameters[i].name] = static_cast<int>(i);
   }
 
@@ -211,7 +211,6 @@ class display_builder {
     return k;
   }
 
-  const model& m_;
   std::vector<GiNaC::ex> motion_;
   std::map<std::string, int> parameter_index_;
   canonical_order order_;
@@ -258,5 +257,26 @@ std::string print_display(const display_form& f, dialect d) {
 std::string display_text(const model& m, const GiNaC::ex& e) { return print_display(make_display(m, e), dialect::ginac); }
 
 std::string display_latex(const model& m, const GiNaC::ex& e) { return print_display(make_display(m, e), dialect::latex); }
+
+std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d) {
+  const GiNaC::ex nd = GiNaC::numer_denom(GiNaC::normal(e));
+  const GiNaC::ex den = nd.op(1);
+  if (is_kind<GiNaC::numeric>(den)) return print_display(make_display(m, e), d);
+  display_form top = make_display(m, nd.op(0)), bottom = make_display(m, den);
+  // The sign in front of the fraction rather than on every term of a numerator led by a minus.
+  std::string sign;
+  if (!top.terms.empty() && top.terms.front().coefficient.is_negative()) {
+    for (auto& t : top.terms) t.coefficient = -t.coefficient;
+    sign = "-";
+  }
+  const std::string n = print_display(top, d), b = print_display(bottom, d);
+  if (d == dialect::latex) return sign + "\\frac{" + n + "}{" + b + "}";
+  const auto wrap = [](const display_form& f, const std::string& text) {
+    return f.terms.size() > 1 || (!f.terms.empty() && f.terms[0].factors.size() + (f.terms[0].coefficient != 1) > 1)
+               ? "(" + text + ")"
+               : text;
+  };
+  return sign + wrap(top, n) + "/" + wrap(bottom, b);
+}
 
 }  // namespace elgen

@@ -36,6 +36,9 @@ display_form make_display(const model& m, const GiNaC::ex& e);
 // The form printed in GiNaC syntax (reads back with elgen's parser) or LaTeX.
 std::string print_display(const display_form& f, dialect d);
 
+// A quotient (an acceleration): numerator and denominator each in display form.
+std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d);
+
 // make_display then print_display.
 std::string display_text(const model& m, const GiNaC::ex& e);
 std::string display_latex(const model& m, const GiNaC::ex& e);

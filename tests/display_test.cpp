@@ -89,6 +89,21 @@ TEST(display, the_text_form_reads_back_to_the_same_expression) {
   }
 }
 
+// Accelerations are shown as a quotient of two display forms; the text reads back to them.
+TEST(display, accelerations_read_back_from_their_quotient) {
+  std::size_t checked = 0;
+  for (const char* name : {"double_pendulum", "orthogonal_pendulum", "seated_swing", "spherical_pendulum", "bouncing_ball"}) {
+    const derived_model x(name);
+    if (!x.d.accelerations) continue;
+    for (const GiNaC::ex& a : *x.d.accelerations) {
+      const std::string text = display_quotient(x.m, a, dialect::ginac);
+      EXPECT_TRUE(vanishes_identically(parse_expression(text, x.m.table) - a)) << name << ": " << text;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 6u);
+}
+
 // Powers of trigonometric functions as books print them; several-letter names upright.
 TEST(display, latex_writes_sin_squared_and_upright_names) {
   model m = parse_model(R"toml(name = "m"
