@@ -337,6 +337,16 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   }
 }
 
+// Text as itself in Markdown: '*' in a verdict would start italics and eat characters.
+std::string markdown_text(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (std::string("\\`*_[]<>|#").find(c) != std::string::npos) out += '\\';
+    out += c;
+  }
+  return out;
+}
+
 void checks_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e,
                     const std::vector<check_result>& checks) {
   o << "## 3. Hand-derived against generated\n\n";
@@ -375,20 +385,20 @@ void checks_section(std::ostream& o, const model& m, const derivation& d, const 
     if (x)
       for (const auto& [name, text] : x->given) hand += " given " + cell_code(name + " = " + text);
     const std::string gen = generated_form(m, d, e, r.what);
-    std::string verdict = r.detail;
-    if (r.outcome == check_result::verdict::differs) verdict = "**differs**" + std::string(r.expected_differs ? " (as expected)" : "");
-    if (!r.note.empty()) verdict += "; " + r.note;
-    std::string verdict_cell;
-    for (char c : verdict) verdict_cell += c == '|' ? std::string("\\|") : std::string(1, c);
-    o << "| " << i + 1 << " | " << r.source << " | `" << r.what << "` | " << hand << " | "
+    std::string verdict_cell = markdown_text(r.detail);
+    if (r.outcome == check_result::verdict::differs)
+      verdict_cell = "**differs**" + std::string(r.expected_differs ? " (as expected)" : "");
+    if (!r.note.empty()) verdict_cell += "; " + markdown_text(r.note);
+    o << "| " << i + 1 << " | " << markdown_text(r.source) << " | `" << r.what << "` | " << hand << " | "
       << (gen.empty() ? "—" : cell_math(gen)) << " | " << verdict_cell << " |\n";
   }
   o << "\n";
   for (std::size_t i = 0; i < checks.size(); ++i) {
     const auto& r = checks[i];
     if (r.outcome != check_result::verdict::differs) continue;
-    o << "**#" << i + 1 << " " << r.source << "** differs: at " << r.point << " the hand-derived form is "
-      << r.hand_value << " and the generated one " << r.derived_value << ". The difference (hand − generated) is\n\n";
+    o << "**#" << i + 1 << " " << markdown_text(r.source) << "** differs: at " << markdown_text(r.point)
+      << " the hand-derived form is " << markdown_text(r.hand_value) << " and the generated one "
+      << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
     o << "```text\n" << r.difference << "\n```\n\n";
   }
 }

@@ -310,3 +310,32 @@ TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet)
   ASSERT_TRUE(std::getline(log, row));
   EXPECT_THAT(row, HasSubstr(",stop,"));
 }
+
+// Verdicts, sources and notes are text: '*', '_' and '|' reach the reader as written, not as
+// italics or table cells.
+TEST(worksheet, check_texts_are_markdown_escaped) {
+  model m = parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+l = 1.5
+[coordinates]
+theta = 0.5
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+[[expect]]
+what = "energy"
+value = "1/2*l^2*theta_dot^2 - g*l*cos(theta)"
+source = "book *p. 3* | eq_1"
+note = "a*b_c"
+)toml", "m.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  worksheet_options options;
+  options.output_dir = scratch("escaped").string();
+  options.run_experiments = false;
+  const worksheet_result r = write_worksheet(m, d, e, check_expectations(m, d, e), options);
+  const std::string text = read(r.markdown_path);
+  EXPECT_NE(text.find("book \\*p. 3\\* \\| eq\\_1"), std::string::npos);
+  EXPECT_NE(text.find("a\\*b\\_c"), std::string::npos);
+  EXPECT_EQ(text.find("book *p. 3*"), std::string::npos);
+}
