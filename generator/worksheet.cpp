@@ -601,13 +601,22 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   }
   o << ".\n\n";
   const std::size_t shown = std::min<std::size_t>(log.rows.size(), 24);
-  o << "| # | time | event | energy before | energy after | changes |\n|---|---|---|---|---|---|\n";
-  for (std::size_t i = 0; i < shown; ++i) {
+  o << "| # | time | event | energy before | energy after | ΔE | changes |\n|---|---|---|---|---|---|---|\n";
+  std::size_t raised = 0;
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     if (row.size() < 5) continue;
-    o << "| " << row[0] << " | " << number(to_number(row[1]), 12) << " | `" << row[2] << "` | "
-      << number(to_number(row[3]), 8) << " | " << number(to_number(row[4]), 8) << " | " << event_changes(log, row) << " |\n";
+    const double before = to_number(row[3]), after = to_number(row[4]), change = after - before;
+    // A jump that adds energy beyond rounding: the model's reset or set does work on the system.
+    if (change > 1e-9 * std::max(1.0, std::fabs(before))) ++raised;
+    if (i >= shown) continue;
+    o << "| " << row[0] << " | " << number(to_number(row[1]), 12) << " | `" << row[2] << "` | " << number(before, 8)
+      << " | " << number(after, 8) << " | " << number(change, 3) << " | " << event_changes(log, row) << " |\n";
   }
+  if (raised > 0)
+    o << "\n" << raised << " of the " << log.rows.size()
+      << " events raise the energy: their jump law does work on the system (a pumping move, or a reset or "
+         "restitution that adds energy).\n";
   if (shown < log.rows.size())
     o << "\n(" << log.rows.size() - shown << " more in [" << r.events_csv << "](" << r.events_csv << ").)\n";
   o << "\n";

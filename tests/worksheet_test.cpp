@@ -188,11 +188,14 @@ TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
   }
   // Hybrid models list their events; every one of them fired in the experiment.
   const std::string fp = read(dir / "furze_pivot.md");
-  EXPECT_THAT(fp, HasSubstr("| # | time | event | energy before | energy after | changes |"));
+  EXPECT_THAT(fp, HasSubstr("| # | time | event | energy before | energy after | ΔE | changes |"));
   EXPECT_THAT(fp, HasSubstr("`lower_buffer`"));
   const std::string ss = read(dir / "seated_swing.md");
   EXPECT_THAT(ss, HasSubstr("`lean_back`"));
   EXPECT_THAT(ss, HasSubstr("`sit_up`"));
+  // Pumping raises the swing's energy at its moves, and the table says so (ΔE > 0).
+  EXPECT_THAT(ss, HasSubstr("events raise the energy: their jump law does work on the system"));
+  EXPECT_THAT(ss, ::testing::ContainsRegex(R"(\| `lean_back` \| -?[0-9.]+ \| -?[0-9.]+ \| [1-9][0-9.]* \|)"));
   // The event tables list what an event changed, not rounding residues: the swings' moves at the
   // turning points (theta_dot = 0 up to ~1e-15) change the body, not the swing's velocity.
   const std::regex residue(R"(-?\d(\.\d+)?e-(1[2-9]|[2-9]\d|\d{3}))");
