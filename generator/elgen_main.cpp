@@ -115,6 +115,19 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // An unknown option of the subcommand gets the nearest one suggested.
+    std::vector<std::string> options;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      if (argc > 1 && sub->get_name() == argv[1])
+        for (const CLI::Option* o : sub->get_options())
+          for (const auto& n : o->get_lnames()) options.push_back("--" + n);
+    for (const CLI::Option* o : app.get_options())
+      for (const auto& n : o->get_lnames()) options.push_back("--" + n);
+    if (const std::string unknown = elgen::runtime::unknown_option(options, argc, argv); !unknown.empty()) {
+      std::cerr << "elgen " << (argc > 1 ? argv[1] : "") << ": " << unknown << " (elgen "
+                << (argc > 1 ? argv[1] : "") << " --help lists the options)\n";
+      return 2;
+    }
     const int status = app.exit(e);
     return status == 0 ? 0 : 2;
   }

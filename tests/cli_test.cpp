@@ -386,3 +386,17 @@ TEST(elgen_cli, derive_says_whether_the_energy_is_conserved) {
                          "[lagrangian]\nL = \"1/2*(1 + t/10)^2*theta_dot^2 + g*(1 + t/10)*cos(theta)\"\n";
   EXPECT_THAT(run(elgen + " derive " + file).output, HasSubstr("not conserved: L depends on t explicitly\n"));
 }
+
+// elgen's options misspelt after a subcommand get the nearest option of that subcommand.
+TEST(elgen_cli, unknown_options_get_the_nearest_option_of_the_subcommand) {
+  const auto r = run(elgen + " derive " + models + "/simple_pendulum.toml --fromat json");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.output, HasSubstr("elgen derive: --fromat: unknown option; did you mean '--format'?"));
+  const auto g = run(elgen + " generate " + models + "/simple_pendulum.toml --output-dri x");
+  EXPECT_EQ(g.status, 2);
+  EXPECT_THAT(g.output, HasSubstr("--output-dri: unknown option; did you mean '--output-dir'?"));
+  const auto far = run(elgen + " check " + models + "/simple_pendulum.toml --zzzzzz");
+  EXPECT_EQ(far.status, 2);
+  EXPECT_THAT(far.output, HasSubstr("--zzzzzz: unknown option"));
+  EXPECT_THAT(far.output, ::testing::Not(HasSubstr("did you mean")));
+}

@@ -41,19 +41,12 @@ std::string did_you_mean(const std::string& given, const std::vector<std::string
   return nearest.empty() ? "" : "; did you mean '" + nearest + "'?";
 }
 
-// The first argument that looks like an option and is none of the app's, with the nearest
-// option suggested ("--t-ned: unknown option; did you mean '--t-end'?"); empty when none.
-std::string unknown_option(const CLI::App& app, int argc, char** argv) {
+// Every long option of an app ("--t-end", ...).
+std::vector<std::string> option_names(const CLI::App& app) {
   std::vector<std::string> names;
   for (const CLI::Option* o : app.get_options())
     for (const auto& n : o->get_lnames()) names.push_back("--" + n);
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a.rfind("--", 0) != 0 || a == "--") continue;
-    a = a.substr(0, a.find('='));
-    if (std::find(names.begin(), names.end(), a) == names.end()) return a + ": unknown option" + did_you_mean(a, names);
-  }
-  return {};
+  return names;
 }
 
 // "elsim: simple_pendulum t = 3.2 of 10 (32%)" on standard error, rewritten in place, for runs
@@ -157,7 +150,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (const std::string unknown = unknown_option(app, argc, argv); !unknown.empty()) {
+    if (const std::string unknown = elgen::runtime::unknown_option(option_names(app), argc, argv); !unknown.empty()) {
       std::cerr << "elsim: " << unknown << " (elsim --help lists the options)\n";
       return 2;
     }

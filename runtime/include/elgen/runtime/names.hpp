@@ -34,4 +34,19 @@ inline std::string nearest_name(const std::string& given, const std::vector<std:
   return nearest;
 }
 
+// The first command-line argument that looks like an option ("--t-ned", "--t-ned=3") and is
+// not one of `options`, with the nearest suggested: "--t-ned: unknown option; did you mean
+// '--t-end'?"; empty when every option is known.
+inline std::string unknown_option(const std::vector<std::string>& options, int argc, const char* const* argv) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0 || a == "--") continue;
+    a = a.substr(0, a.find('='));
+    if (std::find(options.begin(), options.end(), a) != options.end()) continue;
+    const std::string nearest = nearest_name(a, options, a.size() <= 6 ? 1 : 2);
+    return a + ": unknown option" + (nearest.empty() ? "" : "; did you mean '" + nearest + "'?");
+  }
+  return {};
+}
+
 }  // namespace elgen::runtime
