@@ -14,6 +14,12 @@ namespace {
 std::atomic<long> allocations{0};
 }
 
+// AddressSanitizer replaces operator new itself (scripts/test --sanitize): there the counting
+// replacement is left out and the tests are skipped.
+#if defined(__SANITIZE_ADDRESS__)
+#define ELGEN_COUNTS_ALLOCATIONS 0
+#else
+#define ELGEN_COUNTS_ALLOCATIONS 1
 void* operator new(std::size_t n) {
   ++allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -21,6 +27,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 using namespace elgen::runtime;
 
@@ -43,12 +50,14 @@ long allocations_while_stepping() {
 }
 
 TEST(allocation, closed_form_accelerations_step_without_allocating) {
+  if (!ELGEN_COUNTS_ALLOCATIONS) GTEST_SKIP() << "AddressSanitizer replaces operator new";
   static_assert(elgen::models::orthogonal_pendulum::has_accelerations);
   EXPECT_EQ((allocations_while_stepping<elgen::models::orthogonal_pendulum, dop853_stages>()), 0);
   EXPECT_EQ((allocations_while_stepping<elgen::models::orthogonal_pendulum, dopri5_stages>()), 0);
 }
 
 TEST(allocation, ldlt_solves_step_without_allocating) {
+  if (!ELGEN_COUNTS_ALLOCATIONS) GTEST_SKIP() << "AddressSanitizer replaces operator new";
   static_assert(!elgen::models::planar_chain::has_accelerations);
   EXPECT_EQ((allocations_while_stepping<elgen::models::planar_chain, dop853_stages>()), 0);
   EXPECT_EQ((allocations_while_stepping<elgen::models::planar_chain, dopri5_stages>()), 0);
