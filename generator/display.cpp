@@ -94,13 +94,32 @@ class display_builder {
   // polynomials in symbols only, so functions stand in as symbols while it runs.
   GiNaC::ex simplified(const GiNaC::ex& c) {
     const GiNaC::ex combined = combine_angles(c);
+    // The stand-in symbols are made in the atoms' canonical order: GiNaC orders symbols by
+    // when they were made, and factor()'s form depends on that order (same model, same text).
+    std::vector<GiNaC::ex> atoms;
+    collect_atoms(combined, atoms);
+    std::sort(atoms.begin(), atoms.end(),
+              [&](const GiNaC::ex& a, const GiNaC::ex& b) { return order_.key(a) < order_.key(b); });
     GiNaC::exmap to_symbols, back;
+    for (const GiNaC::ex& a : atoms) {
+      const GiNaC::symbol s("display_atom_" + std::to_string(to_symbols.size()));
+      to_symbols[a] = s;
+      back[s] = a;
+    }
     const GiNaC::ex polynomial = functions_as_symbols(combined, to_symbols, back);
     try {
       return GiNaC::factor(polynomial, GiNaC::factor_options::all).subs(back);
     } catch (const std::exception&) {
       return combined;
     }
+  }
+
+  static void collect_atoms(const GiNaC::ex& e, std::vector<GiNaC::ex>& atoms) {
+    if (is_kind<GiNaC::function>(e) || is_kind<GiNaC::constant>(e)) {
+      if (std::none_of(atoms.begin(), atoms.end(), [&](const GiNaC::ex& a) { return a.is_equal(e); })) atoms.push_back(e);
+      return;
+    }
+    for (std::size_t i = 0; i < e.nops(); ++i) collect_atoms(e.op(i), atoms);
   }
 
   GiNaC::ex functions_as_symbols(const GiNaC::ex& e, GiNaC::exmap& to_symbols, GiNaC::exmap& back) {

@@ -44,7 +44,7 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   if (d.accelerations) {
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << m.coordinates[k].name << "_ddot = " << display_quotient(m, (*d.accelerations)[k], dialect::ginac) << "\n";
+      o << "  " << m.coordinates[k].name << "_ddot = " << str((*d.accelerations)[k]) << "\n";
   } else if (d.closed_form_accelerations) {
     o << "\naccelerations: by Cramer's rule on M and f in the generated code (the expanded quotient is "
          "too large to show)\n";
@@ -105,7 +105,7 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   if (d.accelerations) {
     o << "Accelerations:\n\\begin{align*}\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << display_quotient(m, (*d.accelerations)[k], dialect::latex)
+      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << to_latex((*d.accelerations)[k])
         << (k + 1 < n ? " \\\\" : "") << "\n";
     o << "\\end{align*}\n";
   }
