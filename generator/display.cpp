@@ -21,15 +21,6 @@ std::vector<GiNaC::ex> motion_symbols(const model& m) {
   return s;
 }
 
-std::vector<GiNaC::ex> factors_of(const GiNaC::ex& e) {
-  std::vector<GiNaC::ex> f;
-  if (is_kind<GiNaC::mul>(e))
-    for (std::size_t i = 0; i < e.nops(); ++i) f.push_back(e.op(i));
-  else
-    f.push_back(e);
-  return f;
-}
-
 std::vector<GiNaC::ex> terms_of(const GiNaC::ex& e) {
   std::vector<GiNaC::ex> t;
   if (is_kind<GiNaC::add>(e))
@@ -69,7 +60,7 @@ class display_builder {
     std::vector<std::pair<GiNaC::ex, GiNaC::ex>> groups;  // (motion monomial, coefficient)
     for (const GiNaC::ex& t : terms_of(GiNaC::expand(e))) {
       GiNaC::ex motion = 1, rest = 1;
-      for (const GiNaC::ex& f : factors_of(t)) (motion_index(motion_, f) >= 0 ? motion : rest) *= f;
+      for (const GiNaC::ex& f : product_factors(t)) (motion_index(motion_, f) >= 0 ? motion : rest) *= f;
       auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first.is_equal(motion); });
       if (it == groups.end()) groups.emplace_back(motion, rest);
       else it->second += rest;
@@ -85,7 +76,7 @@ class display_builder {
   // Accelerations first (by coordinate), then velocities, then terms without motion symbols.
   std::pair<int, std::string> monomial_rank(const GiNaC::ex& motion) {
     int first = static_cast<int>(motion_.size());
-    for (const GiNaC::ex& f : factors_of(motion))
+    for (const GiNaC::ex& f : product_factors(motion))
       if (const int i = motion_index(motion_, f); i >= 0) first = std::min(first, i);
     return {first, order_.key(motion)};
   }
@@ -158,7 +149,7 @@ class display_builder {
   // (-m1 - m2 -> -(m1 + m2)), the factors in display order.
   display_term term_of(const GiNaC::ex& product) {
     display_term t;
-    for (const GiNaC::ex& f : factors_of(product)) {
+    for (const GiNaC::ex& f : product_factors(product)) {
       if (is_kind<GiNaC::numeric>(f)) {
         t.coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
         continue;
@@ -187,7 +178,7 @@ class display_builder {
     for (std::size_t i = 0; i < sum.nops(); ++i) {
       GiNaC::ex c = sum.op(i);
       GiNaC::numeric n = 1;
-      for (const GiNaC::ex& f : factors_of(c))
+      for (const GiNaC::ex& f : product_factors(c))
         if (is_kind<GiNaC::numeric>(f)) n *= GiNaC::ex_to<GiNaC::numeric>(f);
       if (n.is_negative()) ++negative;
     }
@@ -204,7 +195,7 @@ class display_builder {
       std::vector<std::pair<GiNaC::ex, GiNaC::ex>> by_function;  // (functions, their coefficient)
       for (const GiNaC::ex& t : terms_of(GiNaC::expand(combine_angles(coefficient)))) {
         GiNaC::ex functions = 1, rest = 1;
-        for (const GiNaC::ex& f : factors_of(t)) (is_parameter_factor(f) ? rest : functions) *= f;
+        for (const GiNaC::ex& f : product_factors(t)) (is_parameter_factor(f) ? rest : functions) *= f;
         auto it = std::find_if(by_function.begin(), by_function.end(),
                                [&](const auto& g) { return g.first.is_equal(functions); });
         if (it == by_function.end()) by_function.emplace_back(functions, rest);

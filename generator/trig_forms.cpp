@@ -70,15 +70,6 @@ struct angle_expander : GiNaC::map_function {
   }
 };
 
-// The factors of a term (itself when it is not a product).
-std::vector<GiNaC::ex> factors_of(const GiNaC::ex& t) {
-  std::vector<GiNaC::ex> f;
-  if (GiNaC::is_a<GiNaC::mul>(t))
-    for (std::size_t i = 0; i < t.nops(); ++i) f.push_back(t.op(i));
-  else
-    f.push_back(t);
-  return f;
-}
 
 GiNaC::ex swapped(const GiNaC::ex& f) { return is_sin(f) ? GiNaC::cos(f.op(0)) : GiNaC::sin(f.op(0)); }
 
@@ -135,7 +126,7 @@ GiNaC::ex combine_angles(const GiNaC::ex& e) {
   for (std::size_t i = 0; i < terms.size(); ++i) {
     if (used[i]) continue;
     used[i] = true;
-    const std::vector<GiNaC::ex> f = factors_of(terms[i]);
+    const std::vector<GiNaC::ex> f = product_factors(terms[i]);
     bool done = false;
     for (std::size_t a = 0; a < f.size() && !done; ++a) {
       if (!is_sin(f[a]) && !is_cos(f[a])) continue;
@@ -158,6 +149,15 @@ GiNaC::ex combine_angles(const GiNaC::ex& e) {
     if (!done) out += terms[i];
   }
   return out;
+}
+
+std::vector<GiNaC::ex> product_factors(const GiNaC::ex& e) {
+  std::vector<GiNaC::ex> f;
+  if (GiNaC::is_a<GiNaC::mul>(e))
+    for (std::size_t i = 0; i < e.nops(); ++i) f.push_back(e.op(i));
+  else
+    f.push_back(e);
+  return f;
 }
 
 std::size_t term_count(const GiNaC::ex& e) {

@@ -12,6 +12,8 @@
 
 #include <ginac/ginac.h>
 
+#include <vector>
+
 namespace elgen {
 
 GiNaC::ex expand_angles(const GiNaC::ex& e);
@@ -21,6 +23,9 @@ GiNaC::ex trig_canonical(const GiNaC::ex& e);
 bool vanishes_identically(const GiNaC::ex& e);
 
 GiNaC::ex combine_angles(const GiNaC::ex& e);
+
+// The factors of a product (the expression itself when it is not one).
+std::vector<GiNaC::ex> product_factors(const GiNaC::ex& e);
 
 // The number of terms of an expression once expanded as a sum (1 for a product or an atom).
 std::size_t term_count(const GiNaC::ex& e);
