@@ -1,7 +1,9 @@
 #include "display.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <map>
+#include <set>
 #include <utility>
 
 #include "canonical.hpp"
@@ -99,7 +101,14 @@ class display_builder {
     }
     const GiNaC::ex polynomial = functions_as_symbols(combined, to_symbols, back);
     try {
-      return GiNaC::factor(polynomial, GiNaC::factor_options::all).subs(back);
+      // Each factor expanded: factor() leaves an irreducible factor in a nested form that depends
+      // on the process's term order; expanded, it is unique up to its sign (term_of fixes that).
+      GiNaC::ex product = 1;
+      for (const GiNaC::ex& f : product_factors(GiNaC::factor(polynomial, GiNaC::factor_options::all))) {
+        if (is_kind<GiNaC::power>(f)) product *= GiNaC::pow(GiNaC::expand(f.op(0)), f.op(1));
+        else product *= GiNaC::expand(f);
+      }
+      return product.subs(back);
     } catch (const std::exception&) {
       return combined;
     }
@@ -154,9 +163,19 @@ class display_builder {
         t.coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
         continue;
       }
-      if (is_kind<GiNaC::add>(f) && mostly_negative(f)) {
+      // A sum with most terms negative, or as many negative as positive and its canonical first
+      // term negative, is written with the sign in front.
+      if (is_kind<GiNaC::add>(f) && (mostly_negative(f) || (!mostly_positive(f) && leads_negative(f, order_)))) {
         t.coefficient = -t.coefficient;
         t.factors.push_back(GiNaC::expand(-f));
+        continue;
+      }
+      // An odd power of a sum with the sum's canonical sign (GiNaC picks one by its own term
+      // order, which varies between processes); even powers the printer orients.
+      if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::add>(f.op(0)) && is_kind<GiNaC::numeric>(f.op(1)) &&
+          GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_odd() && leads_negative(f.op(0), order_)) {
+        t.coefficient = -t.coefficient;
+        t.factors.push_back(GiNaC::power(GiNaC::expand(-f.op(0)), f.op(1)).hold());
         continue;
       }
       t.factors.push_back(f);
@@ -173,17 +192,18 @@ class display_builder {
     return is_kind<GiNaC::symbol>(base) && parameter_index_.count(GiNaC::ex_to<GiNaC::symbol>(base).get_name()) > 0;
   }
 
-  static bool mostly_negative(const GiNaC::ex& sum) {
+  static std::size_t negative_terms(const GiNaC::ex& sum) {
     std::size_t negative = 0;
     for (std::size_t i = 0; i < sum.nops(); ++i) {
-      GiNaC::ex c = sum.op(i);
       GiNaC::numeric n = 1;
-      for (const GiNaC::ex& f : product_factors(c))
+      for (const GiNaC::ex& f : product_factors(sum.op(i)))
         if (is_kind<GiNaC::numeric>(f)) n *= GiNaC::ex_to<GiNaC::numeric>(f);
       if (n.is_negative()) ++negative;
     }
-    return 2 * negative > sum.nops();
+    return negative;
   }
+  static bool mostly_negative(const GiNaC::ex& sum) { return 2 * negative_terms(sum) > sum.nops(); }
+  static bool mostly_positive(const GiNaC::ex& sum) { return 2 * negative_terms(sum) < sum.nops(); }
 
   void add_group(display_form& out, const GiNaC::ex& motion, const GiNaC::ex& coefficient) {
     const GiNaC::ex c = simplified(coefficient);
@@ -243,6 +263,10 @@ display_form make_display(const model& m, const GiNaC::ex& e) { return display_b
 std::string print_display(const display_form& f, dialect d) {
   if (f.terms.empty()) return "0";
   const expression_printer printer(d);
+  // A lone sum needs no parentheses: length+ = l - h.
+  if (f.terms.size() == 1 && f.terms[0].coefficient == 1 && f.terms[0].factors.size() == 1 &&
+      is_kind<GiNaC::add>(f.terms[0].factors[0]))
+    return printer.print(f.terms[0].factors[0]);
   const bool latex = d == dialect::latex;
   std::string out;
   for (std::size_t i = 0; i < f.terms.size(); ++i) {
@@ -268,25 +292,233 @@ std::string display_text(const model& m, const GiNaC::ex& e) { return print_disp
 
 std::string display_latex(const model& m, const GiNaC::ex& e) { return print_display(make_display(m, e), dialect::latex); }
 
-std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d) {
-  const GiNaC::ex nd = GiNaC::numer_denom(GiNaC::normal(e));
-  const GiNaC::ex den = nd.op(1);
-  if (is_kind<GiNaC::numeric>(den)) return print_display(make_display(m, e), d);
-  display_form top = make_display(m, nd.op(0)), bottom = make_display(m, den);
-  // The sign in front of the fraction rather than on every term of a numerator led by a minus.
-  std::string sign;
-  if (!top.terms.empty() && top.terms.front().coefficient.is_negative()) {
-    for (auto& t : top.terms) t.coefficient = -t.coefficient;
-    sign = "-";
+namespace {
+
+// Numerator and denominator of a quotient in display form, the sign taken out (true: negative);
+// the denominator as common factors times a sum (l1 (m1 + m2 - m2 sin^2 theta1 sin^2 theta2)).
+struct quotient_forms {
+  display_form top, bottom;
+  std::vector<GiNaC::ex> bottom_common;  // factors of every term of the denominator, taken out
+  bool negative = false;
+  bool is_quotient = false;
+};
+
+void negate(display_form& f) {
+  for (auto& t : f.terms) t.coefficient = -t.coefficient;
+}
+
+// Takes the factors every term shares out of the form (only when it has several terms).
+std::vector<GiNaC::ex> take_common_factors(display_form& f) {
+  std::vector<GiNaC::ex> common;
+  if (f.terms.size() < 2) return common;
+  for (const GiNaC::ex& candidate : std::vector<GiNaC::ex>(f.terms[0].factors)) {
+    const bool everywhere = std::all_of(f.terms.begin(), f.terms.end(), [&](const display_term& t) {
+      return std::any_of(t.factors.begin(), t.factors.end(), [&](const GiNaC::ex& x) { return x.is_equal(candidate); });
+    });
+    if (!everywhere) continue;
+    common.push_back(candidate);
+    for (auto& t : f.terms) {
+      const auto it = std::find_if(t.factors.begin(), t.factors.end(), [&](const GiNaC::ex& x) { return x.is_equal(candidate); });
+      t.factors.erase(it);
+    }
   }
-  const std::string n = print_display(top, d), b = print_display(bottom, d);
-  if (d == dialect::latex) return sign + "\\frac{" + n + "}{" + b + "}";
-  const auto wrap = [](const display_form& f, const std::string& text) {
-    return f.terms.size() > 1 || (!f.terms.empty() && f.terms[0].factors.size() + (f.terms[0].coefficient != 1) > 1)
-               ? "(" + text + ")"
-               : text;
+  return common;
+}
+
+// How many factors of a term read the state (coordinates, velocities, controls, time).
+std::size_t state_factors(const model& m, const display_term& t) {
+  std::size_t n = 0;
+  for (const GiNaC::ex& f : t.factors) {
+    bool state = f.has(m.t);
+    for (const auto& c : m.coordinates) state = state || f.has(c.q) || f.has(c.q_dot);
+    for (const auto& c : m.controls) state = state || f.has(c.u) || f.has(c.u_dot);
+    n += state ? 1 : 0;
+  }
+  return n;
+}
+
+// The least common multiple of the denominators of the numbers in front of e's terms.
+GiNaC::numeric denominators_lcm(const GiNaC::ex& e) {
+  GiNaC::numeric l = 1;
+  const GiNaC::ex x = GiNaC::expand(e);
+  for (const GiNaC::ex& t : terms_of(x))
+    for (const GiNaC::ex& f : product_factors(t))
+      if (is_kind<GiNaC::numeric>(f)) l = GiNaC::lcm(l, GiNaC::ex_to<GiNaC::numeric>(f).denom());
+  return l;
+}
+
+// Numerator and denominator as they are, or with products of sines and cosines linearized
+// (m1 + m2 sin^2(theta1 - theta2) -> (2 m1 + m2 - m2 cos(2 theta1 - 2 theta2))/2, the 2 then
+// cleared from both): whichever prints shorter.
+std::pair<GiNaC::ex, GiNaC::ex> shortest_quotient(const model& m, const GiNaC::ex& top, const GiNaC::ex& bottom) {
+  GiNaC::ex lin_top = linearize_angles(top), lin_bottom = linearize_angles(bottom);
+  const GiNaC::numeric clear = GiNaC::lcm(denominators_lcm(lin_top), denominators_lcm(lin_bottom));
+  lin_top = GiNaC::expand(clear * lin_top);
+  lin_bottom = GiNaC::expand(clear * lin_bottom);
+  const auto length = [&](const GiNaC::ex& a, const GiNaC::ex& b) {
+    return print_display(make_display(m, a), dialect::ginac).size() + print_display(make_display(m, b), dialect::ginac).size();
   };
-  return sign + wrap(top, n) + "/" + wrap(bottom, b);
+  if (length(lin_top, lin_bottom) < length(top, bottom)) return {lin_top, lin_bottom};
+  return {top, bottom};
+}
+
+quotient_forms quotient_of(const model& m, const GiNaC::ex& e) {
+  quotient_forms q;
+  const GiNaC::ex nd = GiNaC::numer_denom(GiNaC::normal(e));
+  if (is_kind<GiNaC::numeric>(nd.op(1))) {
+    q.top = make_display(m, e);
+    return q;
+  }
+  q.is_quotient = true;
+  const auto [top, bottom] = shortest_quotient(m, nd.op(0), nd.op(1));
+  q.top = make_display(m, top);
+  q.bottom = make_display(m, bottom);
+  q.bottom_common = take_common_factors(q.bottom);
+  // normal() orients the pair by its own term order, which varies between processes: fix it by
+  // the display instead. The denominator's terms with the fewest state factors go first and the
+  // first is positive ((m1 + m2) l1 - m2 l1 sin^2 ..., as a book writes it); the sign in front.
+  std::stable_sort(q.bottom.terms.begin(), q.bottom.terms.end(), [&](const display_term& a, const display_term& b) {
+    return state_factors(m, a) < state_factors(m, b);
+  });
+  if (!q.bottom.terms.empty() && q.bottom.terms.front().coefficient.is_negative()) {
+    negate(q.bottom);
+    negate(q.top);
+  }
+  if (!q.top.terms.empty() && q.top.terms.front().coefficient.is_negative()) {
+    negate(q.top);
+    q.negative = true;
+  }
+  return q;
+}
+
+// The denominator printed: its common factors, then its sum in parentheses.
+std::string print_bottom(const quotient_forms& q, dialect d) {
+  if (q.bottom_common.empty()) return print_display(q.bottom, d);
+  const expression_printer printer(d);
+  const bool latex = d == dialect::latex;
+  std::string out;
+  for (const GiNaC::ex& f : q.bottom_common) out += (out.empty() ? "" : latex ? "\\," : "*") + printer.print_factor(f);
+  const std::string sum = print_display(q.bottom, d);
+  if (q.bottom.terms.size() == 1 && q.bottom.terms[0].factors.empty() && q.bottom.terms[0].coefficient == 1) return out;
+  return out + (latex ? "\\left(" + sum + "\\right)" : "*(" + sum + ")");
+}
+
+bool needs_parentheses(const display_form& f) {
+  return f.terms.size() > 1 || (!f.terms.empty() && f.terms[0].factors.size() + (f.terms[0].coefficient != 1) > 1) ||
+         (f.terms.size() == 1 && f.terms[0].factors.size() == 1 && is_kind<GiNaC::add>(f.terms[0].factors[0]));
+}
+
+// The terms of a form in LaTeX, each after the first with its sign: {"a", "+ b", "- c"}.
+std::vector<std::string> latex_terms(const display_form& f) {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < f.terms.size(); ++i) {
+    display_form one;
+    one.terms.push_back(f.terms[i]);
+    const bool negative = f.terms[i].coefficient.is_negative();
+    if (negative) one.terms[0].coefficient = -one.terms[0].coefficient;
+    const std::string body = print_display(one, dialect::latex);
+    out.push_back(i == 0 ? (negative ? "-" : "") + body : (negative ? "- " : "+ ") + body);
+  }
+  if (out.empty()) out.push_back("0");
+  return out;
+}
+
+// Lines of at most `width` typeset characters from the terms (a term wider than that is a line).
+std::vector<std::string> fill_lines(const std::vector<std::string>& terms, std::size_t first_width, std::size_t width) {
+  std::vector<std::string> lines;
+  std::string line;
+  for (const auto& t : terms) {
+    const std::size_t budget = lines.empty() ? first_width : width;
+    if (!line.empty() && latex_width(line) + 1 + latex_width(t) > budget) {
+      lines.push_back(line);
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + t;
+  }
+  lines.push_back(line);
+  return lines;
+}
+
+// The lines as an aligned environment: the first after `lead` (e.g. "L ={}"), the others indented.
+std::string aligned(const std::string& lead, const std::vector<std::string>& lines, const std::string& tail) {
+  std::string out = "\\begin{aligned}" + lead + "& " + lines[0];
+  for (std::size_t i = 1; i < lines.size(); ++i) out += " \\\\\n  &\\quad " + lines[i];
+  return out + tail + "\\end{aligned}";
+}
+
+}  // namespace
+
+std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d) {
+  const quotient_forms q = quotient_of(m, e);
+  if (!q.is_quotient) return print_display(q.top, d);
+  const std::string sign = q.negative ? "-" : "";
+  const std::string n = print_display(q.top, d), b = print_bottom(q, d);
+  if (d == dialect::latex) return sign + "\\frac{" + n + "}{" + b + "}";
+  const bool wrap_bottom = needs_parentheses(q.bottom) || !q.bottom_common.empty();
+  return sign + (needs_parentheses(q.top) ? "(" + n + ")" : n) + "/" + (wrap_bottom ? "(" + b + ")" : b);
+}
+
+std::size_t latex_width(const std::string& latex) {
+  static const std::set<std::string> silent = {"frac", "tfrac", "dot", "ddot", "mathrm", "left", "right", "Bigl",
+                                               "Bigr", "begin", "end", "quad", "aligned"};
+  std::size_t width = 0;
+  for (std::size_t i = 0; i < latex.size();) {
+    const char c = latex[i];
+    if (c == '\\') {
+      std::size_t j = i + 1;
+      while (j < latex.size() && std::isalpha(static_cast<unsigned char>(latex[j]))) ++j;
+      const std::string name = latex.substr(i + 1, j - i - 1);
+      if (name.empty()) {
+        j = std::min(j + 1, latex.size());  // \, \; \\ and the like
+      } else if (name == "begin" || name == "end") {
+        const std::size_t close = latex.find('}', j);
+        j = close == std::string::npos ? latex.size() : close + 1;  // the environment's name
+      } else if (!silent.count(name)) {
+        width += (name.size() >= 3 && std::islower(static_cast<unsigned char>(name[0])) &&
+                  std::string("sin cos tan exp log sinh cosh tanh").find(name) != std::string::npos)
+                     ? name.size()
+                     : 1;
+      }
+      i = j;
+      continue;
+    }
+    if (c != '{' && c != '}' && c != '^' && c != '_' && c != '&' && !(static_cast<unsigned char>(c) & 0x80 && (static_cast<unsigned char>(c) & 0x40) == 0))
+      ++width;
+    ++i;
+  }
+  return width;
+}
+
+std::string display_equation(const model& m, const std::string& lhs, const GiNaC::ex& e, std::size_t width) {
+  const display_form f = make_display(m, e);
+  const std::vector<std::string> terms = latex_terms(f);
+  std::string one_line;
+  for (const auto& t : terms) one_line += (one_line.empty() ? "" : " ") + t;
+  const std::string whole = lhs.empty() ? one_line + " = 0" : lhs + " = " + one_line;
+  if (latex_width(whole) <= width || terms.size() == 1) return whole;
+  if (lhs.empty()) return aligned("", fill_lines(terms, width, width - 4), " = 0");
+  return aligned(lhs + " ={}", fill_lines(terms, width - latex_width(lhs) - 2, width - 4), "");
+}
+
+std::string display_quotient_equation(const model& m, const std::string& lhs, const GiNaC::ex& e, std::size_t width) {
+  const quotient_forms q = quotient_of(m, e);
+  if (!q.is_quotient) return display_equation(m, lhs, e, width);
+  const std::string whole = lhs + " = " + display_quotient(m, e, dialect::latex);
+  if (latex_width(whole) <= width) return whole;
+  // 1/denominator in front, then the numerator's terms over as many lines as they need.
+  const std::string front = std::string(q.negative ? "-" : "") + "\\frac{1}{" + print_bottom(q, dialect::latex) + "}\\Bigl[";
+  const std::vector<std::string> terms = latex_terms(q.top);
+  const std::size_t used = latex_width(lhs + front) + 2;
+  std::vector<std::string> lines;
+  if (used + 20 > width) {
+    // 1/denominator on a line of its own: no room for a term beside it.
+    lines = fill_lines(terms, width - 4, width - 4);
+    lines.insert(lines.begin(), front);
+  } else {
+    lines = fill_lines(terms, width - used, width - 4);
+    lines[0] = front + lines[0];
+  }
+  return aligned(lhs + " ={}", lines, "\\Bigr]");
 }
 
 }  // namespace elgen

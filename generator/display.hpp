@@ -36,8 +36,26 @@ display_form make_display(const model& m, const GiNaC::ex& e);
 // The form printed in GiNaC syntax (reads back with elgen's parser) or LaTeX.
 std::string print_display(const display_form& f, dialect d);
 
-// A quotient (an acceleration): numerator and denominator each in display form.
+// A quotient (an acceleration): numerator and denominator each in display form, the sign in
+// front, the denominator's first term positive (so that the form does not depend on the
+// orientation GiNaC's normal() happens to choose in a process).
 std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d);
+
+// ---- long displays ----------------------------------------------------------------------
+// The estimated width of a LaTeX math string in characters as typeset (accents, braces and
+// spacing commands take none, \theta one, \sin three).
+std::size_t latex_width(const std::string& latex);
+
+// `lhs = e` (or `e = 0` when lhs is empty) as display math, broken at e's terms into the lines
+// of an aligned environment when wider than `width` typeset characters (about 90 fit a
+// 1000-pixel column).
+constexpr std::size_t display_width = 80;
+std::string display_equation(const model& m, const std::string& lhs, const GiNaC::ex& e,
+                             std::size_t width = display_width);
+// `lhs = e` with e a quotient (display_quotient), broken as 1/denominator times the numerator's
+// terms when too wide.
+std::string display_quotient_equation(const model& m, const std::string& lhs, const GiNaC::ex& e,
+                                      std::size_t width = display_width);
 
 // make_display then print_display.
 std::string display_text(const model& m, const GiNaC::ex& e);

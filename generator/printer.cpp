@@ -166,7 +166,12 @@ std::string expression_printer::print(const GiNaC::ex& e, int context) const {
       if (dialect_ == dialect::latex) return print(e.op(0), 3) + "^{" + print(e.op(1), 0) + "}";
       return print(e.op(0), 3) + "^(" + print(e.op(1), 0) + ")";
     }
-    return print_power(e.op(0), GiNaC::ex_to<GiNaC::numeric>(e.op(1)), context);
+    const GiNaC::numeric& exponent = GiNaC::ex_to<GiNaC::numeric>(e.op(1));
+    // An even power of a sum with the sum's canonical sign: (l - h)^2, not (h - l)^2 in some
+    // processes (GiNaC orients it by its own term order). Generated code keeps GiNaC's.
+    if (dialect_ != dialect::cpp && is_kind<GiNaC::add>(e.op(0)) && exponent.is_even() && leads_negative(e.op(0), order_))
+      return print_power(GiNaC::expand(-e.op(0)), exponent, context);
+    return print_power(e.op(0), exponent, context);
   }
   if (is_kind<GiNaC::function>(e)) return print_function(e);
   throw print_error("cannot print '" + text(e) + "'");

@@ -44,7 +44,7 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   if (d.accelerations) {
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << m.coordinates[k].name << "_ddot = " << str((*d.accelerations)[k]) << "\n";
+      o << "  " << m.coordinates[k].name << "_ddot = " << display_quotient(m, (*d.accelerations)[k], dialect::ginac) << "\n";
   } else if (d.closed_form_accelerations) {
     o << "\naccelerations: by Cramer's rule on M and f in the generated code (the expanded quotient is "
          "too large to show)\n";
@@ -105,7 +105,7 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   if (d.accelerations) {
     o << "Accelerations:\n\\begin{align*}\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << to_latex((*d.accelerations)[k])
+      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << display_quotient(m, (*d.accelerations)[k], dialect::latex)
         << (k + 1 < n ? " \\\\" : "") << "\n";
     o << "\\end{align*}\n";
   }
@@ -129,6 +129,35 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   for (std::size_t k : d.cyclic)
     o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{"
       << to_latex(m.coordinates[k].q) << "}$ is conserved.\n";
+  return o.str();
+}
+
+// The display forms (display.hpp) beside the derived ones: the same keys, in GiNaC syntax.
+std::string json_display(const model& m, const derivation& d) {
+  const std::size_t n = m.n();
+  const auto text = [&](const GiNaC::ex& e) { return json_string(display_text(m, e)); };
+  std::ostringstream o;
+  o << "{\"lagrangian\": " << text(d.lagrangian) << ", \"mass_matrix\": [";
+  for (std::size_t i = 0; i < n; ++i) {
+    o << (i ? ", [" : "[");
+    for (std::size_t j = 0; j < n; ++j) o << (j ? ", " : "") << text(d.mass_matrix(i, j));
+    o << "]";
+  }
+  o << "], \"forcing\": [";
+  for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << text(d.forcing[k]);
+  o << "], \"euler_lagrange\": [";
+  for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << text(d.residual[k]);
+  o << "]";
+  if (d.accelerations) {
+    o << ", \"accelerations\": {";
+    for (std::size_t k = 0; k < n; ++k)
+      o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": "
+        << json_string(display_quotient(m, (*d.accelerations)[k], dialect::ginac));
+    o << "}";
+  }
+  o << ", \"momenta\": {";
+  for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << text(d.momenta[k]);
+  o << "}, \"energy\": " << text(d.energy) << "}";
   return o.str();
 }
 
@@ -187,6 +216,7 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
   std::vector<std::string> cyclic;
   for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
   o << "  \"cyclic\": " << list(cyclic) << ",\n";
+  o << "  \"display\": " << json_display(m, d) << ",\n";
   o << "  \"events\": [";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     const event& ev = m.events[k];

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "canonical.hpp"
 #include "polynomial.hpp"
 
 namespace elgen {
@@ -149,6 +150,87 @@ GiNaC::ex combine_angles(const GiNaC::ex& e) {
     if (!done) out += terms[i];
   }
   return out;
+}
+
+namespace {
+
+GiNaC::ex oriented_angle(const GiNaC::ex& angle, bool& flipped) {
+  canonical_order order;
+  const GiNaC::ex a = GiNaC::expand(angle);
+  flipped = GiNaC::is_a<GiNaC::add>(a) ? leads_negative(a, order)
+                                       : GiNaC::is_a<GiNaC::mul>(a) && GiNaC::is_a<GiNaC::numeric>(a.op(a.nops() - 1)) &&
+                                             GiNaC::ex_to<GiNaC::numeric>(a.op(a.nops() - 1)).is_negative();
+  return flipped ? GiNaC::ex(-a) : a;
+}
+
+
+GiNaC::ex trig(bool sine, const GiNaC::ex& angle) {
+  bool flipped = false;
+  const GiNaC::ex a = oriented_angle(angle, flipped);
+  if (a.is_zero()) return sine ? 0 : 1;
+  if (sine) return flipped ? -GiNaC::sin(a) : GiNaC::sin(a);
+  return GiNaC::cos(a);
+}
+
+// The one sine or cosine factor of a term of a linearized expression, if any.
+bool trig_factor(const GiNaC::ex& term, bool& sine, GiNaC::ex& angle, GiNaC::ex& rest) {
+  rest = 1;
+  bool found = false;
+  for (const GiNaC::ex& f : product_factors(term)) {
+    if (!found && (is_sin(f) || is_cos(f))) {
+      sine = is_sin(f);
+      angle = f.op(0);
+      found = true;
+    } else {
+      rest *= f;
+    }
+  }
+  return found;
+}
+
+// A linearized expression times sin or cos of `angle`, linearized again.
+GiNaC::ex times_trig(const GiNaC::ex& linear, bool sine, const GiNaC::ex& angle) {
+  GiNaC::ex out = 0;
+  const GiNaC::ex x = GiNaC::expand(linear);
+  for (const GiNaC::ex& t : GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
+    bool s = false;
+    GiNaC::ex b, rest;
+    if (!trig_factor(t, s, b, rest)) {
+      out += t * trig(sine, angle);
+      continue;
+    }
+    const GiNaC::ex a = angle, sum = a + b, diff = a - b;
+    GiNaC::ex product;
+    if (sine && s) product = (trig(false, diff) - trig(false, sum)) / 2;
+    else if (!sine && !s) product = (trig(false, diff) + trig(false, sum)) / 2;
+    else if (sine && !s) product = (trig(true, sum) + trig(true, diff)) / 2;
+    else product = (trig(true, sum) - trig(true, diff)) / 2;
+    out += rest * product;
+  }
+  return GiNaC::expand(out);
+}
+
+}  // namespace
+
+GiNaC::ex linearize_angles(const GiNaC::ex& e) {
+  const GiNaC::ex x = GiNaC::expand(e);
+  GiNaC::ex out = 0;
+  for (const GiNaC::ex& t : GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
+    GiNaC::ex linear = 1;
+    for (const GiNaC::ex& f : product_factors(t)) {
+      if (is_sin(f) || is_cos(f)) {
+        linear = times_trig(linear, is_sin(f), f.op(0));
+      } else if (GiNaC::is_a<GiNaC::power>(f) && (is_sin(f.op(0)) || is_cos(f.op(0))) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
+                 GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_pos_integer() && GiNaC::ex_to<GiNaC::numeric>(f.op(1)) <= 16) {
+        for (int k = 0; k < GiNaC::ex_to<GiNaC::numeric>(f.op(1)).to_int(); ++k)
+          linear = times_trig(linear, is_sin(f.op(0)), f.op(0).op(0));
+      } else {
+        linear *= f;
+      }
+    }
+    out += linear;
+  }
+  return GiNaC::expand(out);
 }
 
 std::vector<GiNaC::ex> product_factors(const GiNaC::ex& e) {

@@ -24,6 +24,11 @@ bool vanishes_identically(const GiNaC::ex& e);
 
 GiNaC::ex combine_angles(const GiNaC::ex& e);
 
+// For display, products of sines and cosines as sums of sines and cosines of sums of angles
+// (sin^2 a = (1 - cos 2a)/2, sin a cos b = (sin(a + b) + sin(a - b))/2, ...): each term has at
+// most one sine or cosine, its angle led by a positive term. Expanded; other factors kept.
+GiNaC::ex linearize_angles(const GiNaC::ex& e);
+
 // The factors of a product (the expression itself when it is not one).
 std::vector<GiNaC::ex> product_factors(const GiNaC::ex& e);
 

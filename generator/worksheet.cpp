@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include "codegen.hpp"
 #include "display.hpp"
+#include "expression.hpp"
 #include "printer.hpp"
 #include "report.hpp"
 
@@ -136,22 +138,22 @@ std::string generated_form(const model& m, const derivation& d, const events_der
   const std::vector<std::string> p = split_what(what);
   const std::string& kind = p[0];
   const long k = p.size() > 1 ? coordinate_index(m, p[1]) : -1;
-  if (kind == "lagrangian" && p.size() == 1) return "L = " + to_latex(d.lagrangian);
-  if (kind == "energy" && p.size() == 1) return "E = " + to_latex(d.energy);
+  if (kind == "lagrangian" && p.size() == 1) return display_equation(m, "L", d.lagrangian);
+  if (kind == "energy" && p.size() == 1) return display_equation(m, "E", d.energy);
   if (kind == "acceleration" && k >= 0) {
-    const std::string lhs = to_latex(m.coordinates[static_cast<std::size_t>(k)].q_ddot) + " = ";
-    if (d.accelerations) return lhs + to_latex((*d.accelerations)[static_cast<std::size_t>(k)]);
-    return lhs + "(M^{-1} f)_{" + std::to_string(k + 1) + "}";
+    const std::string lhs = to_latex(m.coordinates[static_cast<std::size_t>(k)].q_ddot);
+    if (d.accelerations) return display_quotient_equation(m, lhs, (*d.accelerations)[static_cast<std::size_t>(k)]);
+    return lhs + " = (M^{-1} f)_{" + std::to_string(k + 1) + "}";
   }
-  if (kind == "equation" && k >= 0) return to_latex(d.residual[static_cast<std::size_t>(k)]) + " = 0";
+  if (kind == "equation" && k >= 0) return display_equation(m, "", d.residual[static_cast<std::size_t>(k)]);
   if (kind == "momentum" && k >= 0)
-    return "p_{" + name_latex(m.coordinates[static_cast<std::size_t>(k)].name) + "} = " +
-           to_latex(d.momenta[static_cast<std::size_t>(k)]);
+    return display_equation(m, "p_{" + name_latex(m.coordinates[static_cast<std::size_t>(k)].name) + "}",
+                            d.momenta[static_cast<std::size_t>(k)]);
   if (kind == "mass_matrix" && p.size() == 3) {
     const long j = coordinate_index(m, p[2]);
     if (k >= 0 && j >= 0)
-      return "M_{" + std::to_string(k + 1) + std::to_string(j + 1) + "} = " +
-             to_latex(d.mass_matrix(static_cast<unsigned>(k), static_cast<unsigned>(j)));
+      return display_equation(m, "M_{" + std::to_string(k + 1) + std::to_string(j + 1) + "}",
+                              d.mass_matrix(static_cast<unsigned>(k), static_cast<unsigned>(j)));
   }
   if (kind == "output" && p.size() == 2)
     for (const auto& o : m.outputs)
@@ -162,7 +164,7 @@ std::string generated_form(const model& m, const derivation& d, const events_der
       std::string out;
       for (const auto& [var, value] : e.events[i].jump) {
         if (p.size() == 3 && var != p[2]) continue;
-        out += (out.empty() ? "" : ",\\; ") + name_latex(var) + "^{+} = " + to_latex(value);
+        out += (out.empty() ? "" : ",\\; ") + display_quotient_equation(m, name_latex(var) + "^{+}", value);
       }
       return out;
     }
@@ -240,7 +242,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   o << "## 2. The derivation\n\n";
   o << "The Lagrangian $L = T - V$"
     << (m.controls.empty() ? "" : " (the controls' rates are kept here; after differentiating they are zero between events)")
-    << ":\n\n$$L = " << display_latex(m, d.lagrangian) << "$$\n\n";
+    << ":\n\n$$" << display_equation(m, "L", d.lagrangian) << "$$\n\n";
   plain_block lagrangian;
   lagrangian.add("L", d.lagrangian);
   o << lagrangian.str();
@@ -248,26 +250,26 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
     const auto& c = m.coordinates[k];
     const std::string q = name_latex(c.name), qd = to_latex(c.q_dot);
     o << "### Coordinate $" << q << "$\n\n";
-    o << "$$\\frac{\\partial L}{\\partial " << qd << "} = " << display_latex(m, d.dL_dqdot[k]) << "$$\n\n";
-    o << "$$\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} = " << display_latex(m, d.ddt_dL_dqdot[k]) << "$$\n\n";
-    o << "$$\\frac{\\partial L}{\\partial " << q << "} = " << display_latex(m, d.dL_dq[k]) << "$$\n\n";
+    o << "$$" << display_equation(m, "\\frac{\\partial L}{\\partial " + qd + "}", d.dL_dqdot[k]) << "$$\n\n";
+    o << "$$" << display_equation(m, "\\frac{d}{dt}\\frac{\\partial L}{\\partial " + qd + "}", d.ddt_dL_dqdot[k]) << "$$\n\n";
+    o << "$$" << display_equation(m, "\\frac{\\partial L}{\\partial " + q + "}", d.dL_dq[k]) << "$$\n\n";
     plain_block b;
     b.add("dL/d" + c.name + "_dot", d.dL_dqdot[k]);
     b.add("d/dt dL/d" + c.name + "_dot", d.ddt_dL_dqdot[k]);
     b.add("dL/d" + c.name, d.dL_dq[k]);
     std::string extra;
     if (!d.dD_dqdot[k].is_zero()) {
-      o << "$$\\frac{\\partial D}{\\partial " << qd << "} = " << display_latex(m, d.dD_dqdot[k]) << "$$\n\n";
+      o << "$$" << display_equation(m, "\\frac{\\partial D}{\\partial " + qd + "}", d.dD_dqdot[k]) << "$$\n\n";
       b.add("dD/d" + c.name + "_dot", d.dD_dqdot[k]);
       extra += " + \\frac{\\partial D}{\\partial " + qd + "}";
     }
     if (!m.generalized_forces[k].is_zero()) {
-      o << "$$Q_{" << q << "} = " << display_latex(m, m.generalized_forces[k]) << "$$\n\n";
+      o << "$$" << display_equation(m, "Q_{" + q + "}", m.generalized_forces[k]) << "$$\n\n";
       b.add("Q_" + c.name, m.generalized_forces[k]);
       extra += " - Q_{" + q + "}";
     }
     o << "Euler–Lagrange equation $\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} - \\frac{\\partial L}{\\partial " << q
-      << "}" << extra << " = 0$:\n\n$$" << display_latex(m, d.residual[k]) << " = 0$$\n\n";
+      << "}" << extra << " = 0$:\n\n$$" << display_equation(m, "", d.residual[k]) << "$$\n\n";
     b.add("EL_" + c.name, d.residual[k]);
     o << b.str();
   }
@@ -275,13 +277,15 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   plain_block mf;
   for (std::size_t i = 0; i < m.n(); ++i)
     for (std::size_t j = i; j < m.n(); ++j) {
-      o << "$$M_{" << name_latex(m.coordinates[i].name) << "\\," << name_latex(m.coordinates[j].name)
-        << "} = " << display_latex(m, d.mass_matrix(i, j)) << "$$\n\n";
+      o << "$$"
+        << display_equation(m, "M_{" + name_latex(m.coordinates[i].name) + "\\," + name_latex(m.coordinates[j].name) + "}",
+                            d.mass_matrix(i, j))
+        << "$$\n\n";
       mf.add("M[" + m.coordinates[i].name + "," + m.coordinates[j].name + "]", d.mass_matrix(i, j));
     }
   if (m.n() > 1) o << "($M$ is symmetric.)\n\n";
   for (std::size_t i = 0; i < m.n(); ++i) {
-    o << "$$f_{" << name_latex(m.coordinates[i].name) << "} = " << display_latex(m, d.forcing[i]) << "$$\n\n";
+    o << "$$" << display_equation(m, "f_{" + name_latex(m.coordinates[i].name) + "}", d.forcing[i]) << "$$\n\n";
     mf.add("f[" + m.coordinates[i].name + "]", d.forcing[i]);
   }
   o << mf.str();
@@ -289,7 +293,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   if (d.accelerations) {
     plain_block acc;
     for (std::size_t k = 0; k < m.n(); ++k) {
-      o << "$$" << to_latex(m.coordinates[k].q_ddot) << " = " << to_latex((*d.accelerations)[k]) << "$$\n\n";
+      o << "$$" << display_quotient_equation(m, to_latex(m.coordinates[k].q_ddot), (*d.accelerations)[k]) << "$$\n\n";
       acc.add(m.coordinates[k].name + "_ddot", (*d.accelerations)[k]);
     }
     o << acc.str();
@@ -301,12 +305,12 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   std::string reasons;
   for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
   o << "Energy (Jacobi integral $E = \\sum_k \\dot q_k\\,\\partial L/\\partial\\dot q_k - L$"
-    << (reasons.empty() ? ", conserved between events" : ", not conserved: " + reasons) << "):\n\n$$E = "
-    << display_latex(m, d.energy) << "$$\n\n";
+    << (reasons.empty() ? ", conserved between events" : ", not conserved: " + reasons) << "):\n\n$$"
+    << display_equation(m, "E", d.energy) << "$$\n\n";
   plain_block em;
   em.add("E", d.energy);
   for (std::size_t k = 0; k < m.n(); ++k) {
-    o << "$$p_{" << name_latex(m.coordinates[k].name) << "} = " << display_latex(m, d.momenta[k]) << "$$\n\n";
+    o << "$$" << display_equation(m, "p_{" + name_latex(m.coordinates[k].name) + "}", d.momenta[k]) << "$$\n\n";
     em.add("p_" + m.coordinates[k].name, d.momenta[k]);
   }
   if (d.cyclic.empty()) {
@@ -327,7 +331,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
         << (ev.has_condition ? " if `" + ev.condition_text + "`" : "") << ".\n\n";
       plain_block jb;
       for (const auto& [var, value] : e.events[i].jump) {
-        o << "$$" << name_latex(var) << "^{+} = " << to_latex(value) << "$$\n\n";
+        o << "$$" << display_quotient_equation(m, name_latex(var) + "^{+}", value) << "$$\n\n";
         jb.add("jump " + ev.name + " " + var, value);
       }
       if (e.events[i].jump.empty() && ev.is_observer()) o << "Nothing jumps (the event is recorded only).\n\n";
@@ -337,23 +341,143 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   }
 }
 
+// ---- the hand-derived forms as math -------------------------------------------------------
+
+bool identifier_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
+
+// The closing bracket matching the one at `open` (or npos).
+std::size_t matching(const std::string& s, std::size_t open, char o, char c) {
+  int depth = 0;
+  for (std::size_t i = open; i < s.size(); ++i) {
+    if (s[i] == o) ++depth;
+    if (s[i] == c && --depth == 0) return i;
+  }
+  return std::string::npos;
+}
+
+// One side of a hand-typed equation in LaTeX, as typed (in display form): dt(x) as d/dt of x,
+// [x] as the jump of x, names the model does not know (the hand derivation's own) as symbols.
+// Throws when it does not parse.
+std::string hand_side_latex(const model& m, const std::string& text, const GiNaC::symtab& model_table, int& holes) {
+  std::string s = text;
+  std::vector<std::pair<std::string, std::string>> filled;  // (hole's LaTeX name, what it stands for)
+  GiNaC::symtab table = model_table;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const bool dt = s.compare(i, 3, "dt(") == 0 && (i == 0 || !identifier_char(s[i - 1]));
+    if (!dt && s[i] != '[') continue;
+    const std::size_t open = dt ? i + 2 : i;
+    const std::size_t close = dt ? matching(s, open, '(', ')') : matching(s, open, '[', ']');
+    if (close == std::string::npos) throw expression_error("unbalanced brackets");
+    const std::string inner = hand_side_latex(m, s.substr(open + 1, close - open - 1), model_table, holes);
+    const std::string hole = "elgenhole" + std::to_string(holes++);
+    table[hole] = GiNaC::realsymbol(hole);
+    filled.emplace_back(expression_printer::latex_name(hole),
+                        dt ? "\\frac{d}{dt}\\left(" + inner + "\\right)" : "\\left[" + inner + "\\right]");
+    s = s.substr(0, i) + "(" + hole + ")" + s.substr(close + 1);
+    i += hole.size() + 1;
+  }
+  // The hand derivation's own names (H, L of a `where`) become symbols.
+  for (std::size_t i = 0; i < s.size();) {
+    if (!std::isalpha(static_cast<unsigned char>(s[i])) && s[i] != '_') {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j < s.size() && identifier_char(s[j])) ++j;
+    const std::string name = s.substr(i, j - i);
+    std::size_t k = j;
+    while (k < s.size() && s[k] == ' ') ++k;
+    const bool call = k < s.size() && s[k] == '(';
+    if (!call && !table.count(name) && name != "Pi" && !(i > 0 && std::isdigit(static_cast<unsigned char>(s[i - 1]))))
+      table[name] = GiNaC::realsymbol(name);
+    i = j;
+  }
+  std::string latex = display_latex(m, parse_expression(s, table));
+  // Each hole's name (\mathrm{elgenhole}_{3}) replaced by what it stands for.
+  for (auto it = filled.rbegin(); it != filled.rend(); ++it)
+    for (std::size_t at = latex.find(it->first); at != std::string::npos; at = latex.find(it->first, at + it->second.size()))
+      latex.replace(at, it->first.size(), it->second);
+  return latex;
+}
+
+// What a value without '=' is the value of: L, E, p_q, q_ddot, M_ij, an output, a jumped variable.
+std::string hand_lhs(const model& m, const std::string& what) {
+  const std::vector<std::string> p = split_what(what);
+  if (p.empty()) return "";
+  const auto find_coordinate = [&](const std::string& name) -> const coordinate* {
+    const long k = coordinate_index(m, name);
+    return k < 0 ? nullptr : &m.coordinates[static_cast<std::size_t>(k)];
+  };
+  if (p[0] == "lagrangian") return "L";
+  if (p[0] == "energy") return "E";
+  if (p.size() == 2 && p[0] == "momentum" && find_coordinate(p[1])) return "p_{" + name_latex(p[1]) + "}";
+  if (p.size() == 2 && p[0] == "acceleration" && find_coordinate(p[1])) return to_latex(find_coordinate(p[1])->q_ddot);
+  if (p.size() == 3 && p[0] == "mass_matrix") return "M_{" + name_latex(p[1]) + "\\," + name_latex(p[2]) + "}";
+  if (p.size() == 2 && p[0] == "output") return name_latex(p[1]);
+  if (p.size() == 3 && p[0] == "jump") return name_latex(p[2]) + "^{+}";
+  return "";
+}
+
+// A hand-typed value (an expression, or an equation with one '=') in LaTeX; empty when it does
+// not parse (the worksheet then shows the text only).
+std::string hand_latex(const model& m, const std::string& what, const std::string& value) {
+  GiNaC::symtab table = m.table;
+  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
+  for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  int holes = 0;
+  try {
+    int depth = 0;
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      if (value[i] == '(' || value[i] == '[') ++depth;
+      if (value[i] == ')' || value[i] == ']') --depth;
+      if (depth == 0 && value[i] == '=')
+        return hand_side_latex(m, value.substr(0, i), table, holes) + " = " +
+               hand_side_latex(m, value.substr(i + 1), table, holes);
+    }
+    const std::string lhs = hand_lhs(m, what);
+    return (lhs.empty() ? "" : lhs + " = ") + hand_side_latex(m, value, table, holes);
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+// ---- the check section ----------------------------------------------------------------
+
 // Text as itself in Markdown: '*' in a verdict would start italics and eat characters.
 std::string markdown_text(const std::string& text) {
   std::string out;
   for (char c : text) {
-    if (std::string("\\`*_[]<>|#").find(c) != std::string::npos) out += '\\';
+    if (std::string("\\`*_[]<>|#$").find(c) != std::string::npos) out += '\\';
     out += c;
   }
   return out;
 }
 
-void checks_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e,
-                    const std::vector<check_result>& checks) {
-  o << "## 3. Hand-derived against generated\n\n";
-  if (checks.empty()) {
-    o << "The model file has no `[[expect]]` entries.\n\n";
-    return;
+// At most `limit` characters (UTF-8 aware), an ellipsis marking a cut.
+std::string shortened(const std::string& s, std::size_t limit) {
+  std::size_t chars = 0, i = 0;
+  for (; i < s.size(); ++i) {
+    if ((static_cast<unsigned char>(s[i]) & 0xC0) == 0x80) continue;
+    if (chars == limit - 1) break;
+    ++chars;
   }
+  if (i >= s.size()) return s;
+  return s.substr(0, i) + "…";
+}
+
+// The verdict in a few words, for the summary table.
+std::string short_verdict(const check_result& r) {
+  std::string v = status_name(r.outcome);
+  std::replace(v.begin(), v.end(), '_', ' ');
+  if (r.outcome == check_result::verdict::agrees_up_to_factor) v = "equation times a factor";
+  if (r.expected_differs && !r.agreeing()) v += " (as expected)";
+  return v;
+}
+
+// The widest line the summary table may have, in characters.
+constexpr std::size_t check_table_width = 100;
+
+void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
   std::size_t agree = 0, differ = 0, expected = 0, unchecked = 0, errors = 0, prescribed = 0;
   for (const auto& r : checks) {
     switch (r.outcome) {
@@ -375,32 +499,72 @@ void checks_section(std::ostream& o, const model& m, const derivation& d, const 
   if (unchecked) o << ", " << unchecked << " not checked";
   if (errors) o << ", " << errors << " could not be checked";
   o << ".\n\n";
-  o << "| # | source | quantity | hand-derived | generated | verdict |\n|---|---|---|---|---|---|\n";
+  o << "| # | source | quantity | verdict |\n|---|---|---|---|\n";
   for (std::size_t i = 0; i < checks.size(); ++i) {
     const auto& r = checks[i];
-    const expectation* x = i < m.expectations.size() ? &m.expectations[i] : nullptr;
-    std::string hand = cell_code(r.value);
-    if (x)
-      for (const auto& [name, text] : x->where) hand += " with " + cell_code(name + " = " + text);
-    if (x)
-      for (const auto& [name, text] : x->given) hand += " given " + cell_code(name + " = " + text);
-    const std::string gen = generated_form(m, d, e, r.what);
-    std::string verdict_cell = markdown_text(r.detail);
-    if (r.outcome == check_result::verdict::differs)
-      verdict_cell = "**differs**" + std::string(r.expected_differs ? " (as expected)" : "");
-    if (!r.note.empty()) verdict_cell += "; " + markdown_text(r.note);
-    o << "| " << i + 1 << " | " << markdown_text(r.source) << " | `" << r.what << "` | " << hand << " | "
-      << (gen.empty() ? "—" : cell_math(gen)) << " | " << verdict_cell << " |\n";
+    const std::string verdict = short_verdict(r);
+    const std::string what = shortened(r.what, 32);
+    // What is left of the line's budget goes to the source, cut with an ellipsis if need be.
+    const std::size_t fixed = 16 + std::to_string(i + 1).size() + what.size() + verdict.size() + 4;
+    const std::string source = shortened(r.source, fixed + 12 < check_table_width ? check_table_width - fixed : 12);
+    o << "| " << i + 1 << " | " << markdown_text(source) << " | `" << what << "` | "
+      << (r.unexpected() ? "**" + verdict + "**" : verdict) << " |\n";
   }
   o << "\n";
-  for (std::size_t i = 0; i < checks.size(); ++i) {
-    const auto& r = checks[i];
-    if (r.outcome != check_result::verdict::differs) continue;
-    o << "**#" << i + 1 << " " << markdown_text(r.source) << "** differs: at " << markdown_text(r.point)
-      << " the hand-derived form is " << markdown_text(r.hand_value) << " and the generated one "
-      << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
+}
+
+// One entry: verdict first, then the hand form and the generated form as math, the text as typed
+// folded under them.
+void check_block(std::ostream& o, const model& m, const derivation& d, const events_derivation& e, std::size_t i,
+                 const check_result& r, const expectation* x) {
+  o << "**#" << i + 1 << " " << markdown_text(r.source) << "** (`" << r.what << "`): ";
+  if (r.outcome == check_result::verdict::differs)
+    o << "**differs**" << (r.expected_differs ? " (as expected)" : "");
+  else
+    o << markdown_text(r.detail);
+  if (!r.note.empty()) o << "; " << markdown_text(r.note);
+  o << ".\n\n";
+  const std::string hand = hand_latex(m, r.what, r.value);
+  std::string typed = r.value;
+  std::string conditions;
+  if (x) {
+    for (const auto& [name, text] : x->where) {
+      typed += "\nwhere " + name + " = " + text;
+      const std::string h = hand_latex(m, "", name + " = " + text);
+      conditions += (conditions.empty() ? "" : ", ") + (h.empty() ? markdown_text(name + " = " + text) : "$" + h + "$");
+    }
+    for (const auto& [name, text] : x->given) {
+      typed += "\ngiven " + name + " = " + text;
+      const std::string h = hand_latex(m, "", name + " = " + text);
+      conditions += std::string(conditions.empty() ? "" : ", ") + "given " +
+                    (h.empty() ? markdown_text(name + " = " + text) : "$" + h + "$");
+    }
+  }
+  if (!hand.empty()) {
+    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ":\n\n$$" << hand << "$$\n\n";
+  } else {
+    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ": `" << r.value << "`\n\n";
+  }
+  const std::string gen = generated_form(m, d, e, r.what);
+  if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
+  if (r.outcome == check_result::verdict::differs) {
+    o << "At " << markdown_text(r.point) << " the hand-derived form is " << markdown_text(r.hand_value)
+      << " and the generated one " << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
     o << "```text\n" << r.difference << "\n```\n\n";
   }
+  o << "<details><summary>as typed</summary>\n\n```text\n" << typed << "\n```\n\n</details>\n\n";
+}
+
+void checks_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e,
+                    const std::vector<check_result>& checks) {
+  o << "## 3. Hand-derived against generated\n\n";
+  if (checks.empty()) {
+    o << "The model file has no `[[expect]]` entries.\n\n";
+    return;
+  }
+  checks_summary(o, checks);
+  for (std::size_t i = 0; i < checks.size(); ++i)
+    check_block(o, m, d, e, i, checks[i], i < m.expectations.size() ? &m.expectations[i] : nullptr);
 }
 
 // ---- experiments ------------------------------------------------------------------------

@@ -65,6 +65,11 @@ elgen_add_test(docs_test SOURCES docs_test.cpp LIBS elgen::core)
 target_compile_definitions(docs_test PRIVATE ELGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(docs_test elgen elsim)
+# GCC 12 under AddressSanitizer reports libstdc++'s own std::regex internals as maybe-uninitialized
+# (a false positive in the library's headers); -Werror would stop the sanitizer build on it.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+  target_compile_options(docs_test PRIVATE -Wno-error=maybe-uninitialized)
+endif()
 elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime)
 target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(model_files_test elgen elsim)

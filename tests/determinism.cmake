@@ -1,4 +1,5 @@
-# Runs elgen six times (GiNaC's term order changes from process to process) on every shipped model into two directories and compares the bytes.
+# Runs elgen six times (GiNaC's term order changes from process to process) on every shipped model
+# and compares the bytes: generated code, derive's three formats, the worksheet (display forms).
 file(REMOVE_RECURSE ${WORK})
 file(GLOB models ${MODELS}/*.toml)
 foreach(model IN LISTS models)
@@ -11,11 +12,18 @@ foreach(model IN LISTS models)
     execute_process(COMMAND ${ELGEN} derive ${model} --format json OUTPUT_VARIABLE json_${run})
     execute_process(COMMAND ${ELGEN} derive ${model} --format latex OUTPUT_VARIABLE latex_${run})
     execute_process(COMMAND ${ELGEN} derive ${model} OUTPUT_VARIABLE text_${run})
+    execute_process(COMMAND ${ELGEN} worksheet ${model} --no-experiments --output-dir ${WORK}/ws_${run}
+                    OUTPUT_QUIET RESULT_VARIABLE rc)
+    if(NOT rc EQUAL 0)
+      message(FATAL_ERROR "elgen worksheet ${model} failed")
+    endif()
+    file(READ ${WORK}/ws_${run}/${name}.md worksheet_${run})
   endforeach()
   file(READ ${WORK}/a/${name}.hpp first)
   foreach(run b c d e f)
-    if(NOT json_a STREQUAL json_${run} OR NOT latex_a STREQUAL latex_${run} OR NOT text_a STREQUAL text_${run})
-      message(FATAL_ERROR "runs of elgen derive on ${name}.toml printed different text")
+    if(NOT json_a STREQUAL json_${run} OR NOT latex_a STREQUAL latex_${run} OR NOT text_a STREQUAL text_${run} OR
+       NOT worksheet_a STREQUAL worksheet_${run})
+      message(FATAL_ERROR "runs of elgen derive or worksheet on ${name}.toml printed different text")
     endif()
     file(READ ${WORK}/${run}/${name}.hpp other)
     if(NOT first STREQUAL other)

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "euler_lagrange.hpp"
+#include "events.hpp"
 #include "expression.hpp"
 #include "model.hpp"
 #include "test_support.hpp"
@@ -118,4 +119,81 @@ L = "1/2*length^2*theta_dot^2*sin(theta)^2 + g*length*cos(theta)"
   const derivation d = derive(m);
   const std::string latex = display_latex(m, d.mass_matrix(0, 0));
   EXPECT_EQ(latex, "\\mathrm{length}^{2}\\,\\sin^{2}\\left(\\theta\\right)");
+}
+
+// The orthogonal pendulum's mass matrix and forcing as the paper prints them (5.3)-(5.4).
+TEST(display, the_orthogonal_pendulum_mass_matrix_and_forcing_are_golden) {
+  const derived_model x("orthogonal_pendulum");
+  EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 0)), "(m1 + m2)*l1^2");
+  EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 1)), "m2*l1*l2*sin(theta1)*sin(theta2)");
+  EXPECT_EQ(display_text(x.m, x.d.mass_matrix(1, 1)), "m2*l2^2");
+  EXPECT_EQ(display_text(x.m, x.d.forcing[0]), "-m2*l1*l2*cos(theta2)*sin(theta1)*theta2_dot^2 - (m1 + m2)*g*l1*sin(theta1)");
+  EXPECT_EQ(display_text(x.m, x.d.forcing[1]), "-m2*l1*l2*cos(theta1)*sin(theta2)*theta1_dot^2 - g*m2*l2*sin(theta2)");
+}
+
+// A quotient's denominator: common factors out, the parameter term first and positive, so the
+// form does not depend on the orientation normal() picks in a process.
+TEST(display, a_quotient_has_its_denominator_led_by_a_positive_parameter_term) {
+  const derived_model x("orthogonal_pendulum");
+  ASSERT_TRUE(x.d.accelerations);
+  const std::string a = display_quotient(x.m, (*x.d.accelerations)[0], dialect::ginac);
+  EXPECT_THAT(a, ::testing::EndsWith("/(l1*((m1 + m2) - m2*sin(theta1)^2*sin(theta2)^2))")) << a;
+  // The same quotient with numerator and denominator negated (what another orientation gives).
+  const GiNaC::ex nd = GiNaC::numer_denom(GiNaC::normal((*x.d.accelerations)[0]));
+  const GiNaC::ex flipped = (-nd.op(0)) / (-nd.op(1));
+  EXPECT_EQ(display_quotient(x.m, flipped, dialect::ginac), a);
+}
+
+// Jump maps are shown as quotients too; each reads back to the derived jump.
+TEST(display, jump_maps_read_back_from_their_display) {
+  std::size_t checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(ELGEN_MODELS_DIR)) {
+    const derived_model x(entry.path().stem().string());
+    const events_derivation e = derive_events(x.m, x.d);
+    GiNaC::symtab table = x.m.table;
+    for (const auto& ev : e.events)
+      for (const auto& [var, value] : ev.jump) {
+        const std::string text = display_quotient(x.m, value, dialect::ginac);
+        EXPECT_TRUE(vanishes_identically(parse_expression(text, table) - value)) << x.m.name << ": " << var << " = " << text;
+        ++checked;
+      }
+  }
+  EXPECT_GE(checked, 10u);
+}
+
+// Long displays break into aligned lines no wider than the budget (a single term may be).
+TEST(display, long_displays_break_into_lines_within_the_width) {
+  std::size_t broken = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(ELGEN_MODELS_DIR)) {
+    const derived_model x(entry.path().stem().string());
+    std::vector<std::string> shown;
+    for (const GiNaC::ex& e : printed_expressions(x)) shown.push_back(display_equation(x.m, "E", e));
+    if (x.d.accelerations)
+      for (const GiNaC::ex& a : *x.d.accelerations) shown.push_back(display_quotient_equation(x.m, "\\ddot{q}", a));
+    for (const std::string& s : shown) {
+      if (s.find("\\begin{aligned}") == std::string::npos) {
+        EXPECT_LE(latex_width(s), display_width) << x.m.name << ": " << s;
+        continue;
+      }
+      ++broken;
+      std::size_t start = 0;
+      while (start < s.size()) {
+        std::size_t end = s.find("\\\\\n", start);
+        if (end == std::string::npos) end = s.size();
+        const std::string line = s.substr(start, end - start);
+        const bool one_term = line.find(" + ") == std::string::npos && line.find(" - ") == std::string::npos;
+        if (!one_term) {
+          EXPECT_LE(latex_width(line), display_width + 8) << x.m.name << ": " << line;
+        }
+        start = end + 3;
+      }
+    }
+  }
+  EXPECT_GE(broken, 3u);
+}
+
+TEST(display, latex_width_counts_typeset_characters) {
+  EXPECT_EQ(latex_width("\\dot{\\theta}_{1}"), 2u);
+  EXPECT_EQ(latex_width("\\sin\\left(\\theta\\right)"), 6u);
+  EXPECT_EQ(latex_width("m_{1} + m_{2}"), 7u);
 }

@@ -342,3 +342,51 @@ note = "a*b_c"
   EXPECT_NE(text.find("a\\*b\\_c"), std::string::npos);
   EXPECT_EQ(text.find("book *p. 3*"), std::string::npos);
 }
+
+// The check section: a narrow summary table, then one block per entry with its verdict first and
+// the hand form typed as math (here with its own names: dt, a jump bracket, a `where`).
+TEST(worksheet, the_check_section_has_a_narrow_table_and_a_block_per_entry) {
+  model m = parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+l = 1.5
+[coordinates]
+theta = 0.5
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+[[expect]]
+what = "equation.theta"
+value = "dt(R^2*theta_dot) + g*R*sin(theta) = 0"
+where = { R = "l" }
+source = "a source long enough to need cutting, from a book with a very long title, page 412, equation (17.3b)"
+[[expect]]
+what = "energy"
+value = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+source = "wrong sign"
+)toml", "m.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  worksheet_options options;
+  options.output_dir = scratch("check_layout").string();
+  options.run_experiments = false;
+  const worksheet_result r = write_worksheet(m, d, e, check_expectations(m, d, e), options);
+  const std::string text = read(r.markdown_path);
+  const std::string section = text.substr(text.find("## 3."), text.find("## 4.") - text.find("## 3."));
+  EXPECT_THAT(section, HasSubstr("| # | source | quantity | verdict |"));
+  std::istringstream lines(section);
+  std::size_t rows = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("| ", 0) != 0) continue;
+    ++rows;
+    std::size_t chars = 0;
+    for (unsigned char c : line) chars += (c & 0xC0) != 0x80;
+    EXPECT_LE(chars, 100u) << line;
+  }
+  EXPECT_EQ(rows, 3u);  // the header and two entries
+  EXPECT_THAT(section, HasSubstr("| 2 | wrong sign | `energy` | **differs** |"));
+  // Verdict first, then the forms as math; the text as typed folded.
+  EXPECT_THAT(section, HasSubstr("(`equation.theta`): agrees.\n\nHand-derived (with $R = l$):\n\n$$\\frac{d}{dt}\\left("));
+  EXPECT_THAT(section, HasSubstr("(`energy`): **differs**.\n\nHand-derived:\n\n$$E = "));
+  EXPECT_THAT(section, HasSubstr("<details><summary>as typed</summary>\n\n```text\ndt(R^2*theta_dot) + g*R*sin(theta) = 0\nwhere R = l\n```"));
+  EXPECT_THAT(section, HasSubstr("The difference (hand − generated) is"));
+}
