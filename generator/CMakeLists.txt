@@ -14,6 +14,7 @@ add_library(elgen_core STATIC
   equation_match.cpp
   antiderivative.cpp
   display.cpp
+  figures.cpp
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

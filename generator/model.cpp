@@ -424,15 +424,37 @@ class reader {
       p.name = name;
       p.symbol = GiNaC::realsymbol(name);
       p.line = line_of(*value);
-      p.value = number(*value, "parameter '" + name + "'", "default");
+      if (value->is_table()) {
+        // `m = { value = 30, unit = "kg" }`
+        bool has_value = false;
+        for (const auto& [key, entry] : in_file_order(*value)) {
+          if (key == "value") p.value = number(*entry, "parameter '" + name + "'", "default"), has_value = true;
+          else if (key == "unit") p.unit = unit_text(*entry, "parameter '" + name + "'");
+          else fail(line_of(*entry), "parameter '" + name + "'", unknown_key(key, keys_of("parameter")));
+        }
+        if (!has_value) fail(line_of(*value), "parameter '" + name + "'", "needs a 'value' (its default)");
+      } else {
+        p.value = number(*value, "parameter '" + name + "'", "default");
+      }
       m_.table[name] = p.symbol;
       m_.parameters.push_back(std::move(p));
     }
   }
 
-  // `x = 0.3` or `x = { initial = 0.3, velocity = 0 }`
+  // A unit as given (`unit = "rad"`): printable text for labels, without markup characters.
+  std::string unit_text(const toml_value& v, const std::string& item) {
+    if (!v.is_string()) fail(line_of(v), item, "'unit' must be a string, not " + type_name(v));
+    const std::string u = v.as_string().str;
+    if (u.empty() || u.size() > 24) fail(line_of(v), item, "'unit' must have 1 to 24 characters");
+    for (unsigned char c : u)
+      if (c < 0x20 || c == 0x7F || std::string("\\\"'`$|<>&{}_@~#").find(static_cast<char>(c)) != std::string::npos)
+        fail(line_of(v), item, "'unit' may not contain control characters or any of \\ \" ' ` $ | < > & { } _ @ ~ # (write powers as m/s^2)");
+    return u;
+  }
+
+  // `x = 0.3` or `x = { initial = 0.3, velocity = 0, unit = "rad" }`
   void read_state_entry(const toml_value& v, const std::string& item, bool with_velocity,
-                        double& initial, double& velocity) {
+                        double& initial, double& velocity, std::string& unit) {
     if (!v.is_table()) {
       initial = number(v, item, "initial value");
       return;
@@ -442,6 +464,8 @@ class reader {
         initial = number(*entry, item, "initial value");
       else if (key == "velocity" && with_velocity)
         velocity = number(*entry, item, "initial velocity");
+      else if (key == "unit")
+        unit = unit_text(*entry, item);
       else
         fail(line_of(*entry), item,
              unknown_key(key, keys_of(with_velocity ? "coordinate" : "control")));
@@ -462,7 +486,7 @@ class reader {
       c.q = GiNaC::realsymbol(name);
       c.q_dot = GiNaC::realsymbol(name + "_dot");
       c.q_ddot = GiNaC::realsymbol(name + "_ddot");
-      read_state_entry(*value, "coordinate '" + name + "'", true, c.initial, c.velocity);
+      read_state_entry(*value, "coordinate '" + name + "'", true, c.initial, c.velocity, c.unit);
       m_.table[name] = c.q;
       m_.table[name + "_dot"] = c.q_dot;
       m_.coordinates.push_back(std::move(c));
@@ -482,7 +506,7 @@ class reader {
       c.u_dot = GiNaC::realsymbol(name + "_dot");
       c.u_ddot = GiNaC::realsymbol(name + "_ddot");
       double unused = 0;
-      read_state_entry(*value, "control '" + name + "'", false, c.initial, unused);
+      read_state_entry(*value, "control '" + name + "'", false, c.initial, unused, c.unit);
       m_.table[name] = c.u;
       m_.table[name + "_dot"] = c.u_dot;
       m_.controls.push_back(std::move(c));
@@ -1133,8 +1157,9 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
   static const std::vector<std::pair<std::string, std::vector<std::string>>> keys = {
       {"top level", {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body",
                      "forces", "outputs", "event", "expect", "experiment"}},
-      {"coordinate", {"initial", "velocity"}},
-      {"control", {"initial"}},
+      {"parameter", {"value", "unit"}},
+      {"coordinate", {"initial", "velocity", "unit"}},
+      {"control", {"initial", "unit"}},
       {"lagrangian", {"L", "T", "V", "gravity"}},
       {"body", {"name", "mass", "position"}},
       {"forces", {"dissipation"}},  // and one key per coordinate

@@ -15,6 +15,7 @@ struct parameter {
   std::string name;
   GiNaC::realsymbol symbol;
   double value = 0;  // default value, used in generated code only
+  std::string unit;  // as the model file gives it (`m = { value = 30, unit = "kg" }`), or empty
   int line = 0;
 };
 
@@ -23,6 +24,7 @@ struct coordinate {
   GiNaC::realsymbol q, q_dot, q_ddot;
   double initial = 0;
   double velocity = 0;
+  std::string unit;  // optional: labels figures (the velocity's is unit/s)
   int line = 0;
 };
 
@@ -30,6 +32,7 @@ struct control {
   std::string name;
   GiNaC::realsymbol u, u_dot, u_ddot;
   double initial = 0;
+  std::string unit;
   int line = 0;
 };
 

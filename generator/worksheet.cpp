@@ -14,6 +14,7 @@
 #include "codegen.hpp"
 #include "display.hpp"
 #include "expression.hpp"
+#include "figures.hpp"
 #include "printer.hpp"
 #include "report.hpp"
 
@@ -90,41 +91,14 @@ class plain_block {
   std::vector<std::string> lines_;
 };
 
-// ---- CSV --------------------------------------------------------------------------------
-
-struct csv_table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  long column(const std::string& name) const {
-    const auto it = std::find(header.begin(), header.end(), name);
-    return it == header.end() ? -1 : static_cast<long>(it - header.begin());
+// Text as itself in Markdown: '*' in a verdict would start italics and eat characters.
+std::string markdown_text(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (std::string("\\`*_[]<>|#$").find(c) != std::string::npos) out += '\\';
+    out += c;
   }
-};
-
-csv_table read_csv(const fs::path& p) {
-  csv_table t;
-  std::ifstream in(p);
-  std::string line;
-  bool first = true;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream s(line);
-    while (std::getline(s, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.emplace_back();
-    if (first) t.header = cells;
-    else t.rows.push_back(cells);
-    first = false;
-  }
-  return t;
-}
-
-double to_number(const std::string& s) {
-  try {
-    return std::stod(s);
-  } catch (const std::exception&) {
-    return 0;
-  }
+  return out;
 }
 
 // ---- model names ------------------------------------------------------------------------
@@ -176,10 +150,14 @@ std::string generated_form(const model& m, const derivation& d, const events_der
 
 void model_section(std::ostream& o, const model& m) {
   o << "## 1. The model\n\n";
-  o << "| coordinate | initial value | initial velocity |\n|---|---|---|\n";
+  // A unit column where the model gives units.
+  const auto unit_cell = [](const std::string& unit) { return unit.empty() ? std::string(" |") : " " + markdown_text(unit) + " |"; };
+  const bool coordinate_units = std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
+  const bool parameter_units = std::any_of(m.parameters.begin(), m.parameters.end(), [](const parameter& p) { return !p.unit.empty(); });
+  o << "| coordinate | initial value | initial velocity |" << (coordinate_units ? " unit |\n|---|---|---|---|\n" : "\n|---|---|---|\n");
   for (const auto& c : m.coordinates)
     o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " | "
-      << number(c.velocity) << " |\n";
+      << number(c.velocity) << " |" << (coordinate_units ? unit_cell(c.unit) : "") << "\n";
   o << "\n";
   if (!m.controls.empty()) {
     o << "Controls (prescribed, constant between events):\n\n| control | initial value |\n|---|---|\n";
@@ -187,8 +165,10 @@ void model_section(std::ostream& o, const model& m) {
     o << "\n";
   }
   if (!m.parameters.empty()) {
-    o << "| parameter | value |\n|---|---|\n";
-    for (const auto& p : m.parameters) o << "| $" << name_latex(p.name) << "$ (`" << p.name << "`) | " << number(p.value) << " |\n";
+    o << "| parameter | value |" << (parameter_units ? " unit |\n|---|---|---|\n" : "\n|---|---|\n");
+    for (const auto& p : m.parameters)
+      o << "| $" << name_latex(p.name) << "$ (`" << p.name << "`) | " << number(p.value) << " |"
+        << (parameter_units ? unit_cell(p.unit) : "") << "\n";
     o << "\n";
   }
   if (m.form == lagrangian_form::bodies) {
@@ -443,15 +423,6 @@ std::string hand_latex(const model& m, const std::string& what, const std::strin
 
 // ---- the check section ----------------------------------------------------------------
 
-// Text as itself in Markdown: '*' in a verdict would start italics and eat characters.
-std::string markdown_text(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (std::string("\\`*_[]<>|#$").find(c) != std::string::npos) out += '\\';
-    out += c;
-  }
-  return out;
-}
 
 // At most `limit` characters (UTF-8 aware), an ellipsis marking a cut.
 std::string shortened(const std::string& s, std::size_t limit) {
@@ -575,50 +546,9 @@ struct experiment_output {
   std::string run_summary;                 // the simulator's report line
   std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
   csv_table event_log;                     // read once: the figures' markers and the table
+  csv_table fine_trajectory;               // the same run sampled finely, for the figures
   std::string problem;                     // non-empty: not run, and why
 };
-
-std::string gnuplot_string(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else out += c;
-  }
-  return out + "'";
-}
-
-// The gnuplot script of one figure; event markers where the event log has the columns.
-std::string figure_script(const plot& p, const std::string& svg, const std::string& trajectory,
-                          const std::string& events, const csv_table& event_log, const std::string& caption) {
-  std::ostringstream s;
-  s << "set terminal svg size 760,420 dynamic noenhanced font 'sans,12' background '#ffffff'\n"
-    << "set output " << gnuplot_string(svg) << "\n"
-    << "set datafile separator ','\n"
-    << "set grid\nset key outside right top\n"
-    << "set title " << gnuplot_string(caption) << "\n"
-    << "set xlabel " << gnuplot_string(p.x) << "\n";
-  std::string ylabel;
-  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + y;
-  s << "set ylabel " << gnuplot_string(ylabel) << "\n";
-  s << "plot ";
-  bool first = true;
-  for (const auto& y : p.y) {
-    s << (first ? "" : ", \\\n     ") << gnuplot_string(trajectory) << " using " << gnuplot_string(p.x) << ":"
-      << gnuplot_string(y) << " with lines lw 1.5 title " << gnuplot_string(y);
-    first = false;
-  }
-  if (!event_log.rows.empty()) {
-    for (const auto& y : p.y) {
-      std::string x_col = p.x, y_col = y == "energy" ? "energy_after" : y;
-      if (p.x != "time") x_col = p.x + "_before", y_col = (y == "energy" ? "energy" : y) + "_before";
-      if (event_log.column(x_col) < 0 || event_log.column(y_col) < 0) continue;
-      s << ", \\\n     " << gnuplot_string(events) << " using " << gnuplot_string(x_col) << ":" << gnuplot_string(y_col)
-        << " with points pt 7 ps 0.5 lc rgb '#d62728' title " << gnuplot_string("events (" + y + ")");
-    }
-  }
-  s << "\n";
-  return s.str();
-}
 
 // The values in a table cell: 6 digits, and 0 for rounding residues, |x| <= 1e-12 of the largest
 // |x| the variable takes in the log (a velocity of 1e-16 at a turning point is a zero).
@@ -637,14 +567,17 @@ std::string event_changes(const csv_table& log, const std::vector<std::string>& 
     double scale = 0;
     for (const auto& r : log.rows)
       for (const std::size_t k : {c, static_cast<std::size_t>(b)})
-        if (k < r.size()) scale = std::max(scale, std::abs(to_number(r[k])));
-    const std::string before = change_value(to_number(row[static_cast<std::size_t>(b)]), scale);
-    const std::string after = change_value(to_number(row[c]), scale);
+        if (k < r.size()) scale = std::max(scale, std::abs(cell_number(r[k])));
+    const std::string before = change_value(cell_number(row[static_cast<std::size_t>(b)]), scale);
+    const std::string after = change_value(cell_number(row[c]), scale);
     if (after == before) continue;
     out += (out.empty() ? "" : ", ") + std::string("`") + name + "` " + before + " → " + after;
   }
   return out.empty() ? "—" : out;
 }
+
+// The samples of the run the figures are drawn from (thinned to what shows).
+constexpr double figure_samples = 20000;
 
 experiment_output run_experiment(const model& m, const experiment& x, const worksheet_options& options,
                                  std::vector<std::string>& figures_written) {
@@ -653,17 +586,22 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const std::string stem = m.name + "_" + x.name;
   out.trajectory_csv = stem + ".csv";
   out.events_csv = m.events.empty() ? "" : stem + "_events.csv";
-  std::string cmd = shell_quote(options.simulator) + " " +
-                    shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
-  for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
-  for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
-  cmd += " --t-end " + number(x.t_end, 17) + " --sample-dt " + number(x.sample_dt, 17) + " --rtol " +
-         number(x.rtol, 17) + " --atol " + number(x.atol, 17) + " --method " + x.method;
-  cmd += " --output " + shell_quote((dir / out.trajectory_csv).string());
-  if (!out.events_csv.empty()) cmd += " --events " + shell_quote((dir / out.events_csv).string());
+  // The run as the experiment asks, for the data files; then the same run sampled finely for
+  // the figures (thinned again when drawn).
+  const auto command = [&](double sample_dt, const fs::path& trajectory, const fs::path& events, const fs::path& log) {
+    std::string cmd = shell_quote(options.simulator) + " " +
+                      shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
+    for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
+    for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
+    cmd += " --t-end " + number(x.t_end, 17) + " --sample-dt " + number(sample_dt, 17) + " --rtol " +
+           number(x.rtol, 17) + " --atol " + number(x.atol, 17) + " --method " + x.method;
+    cmd += " --output " + shell_quote(trajectory.string());
+    if (!events.empty()) cmd += " --events " + shell_quote(events.string());
+    return cmd + " 2> " + shell_quote(log.string());
+  };
   const fs::path log = dir / (stem + ".log");
-  cmd += " 2> " + shell_quote(log.string());
-  const int status = run(cmd);
+  const int status = run(command(x.sample_dt, dir / out.trajectory_csv,
+                                 out.events_csv.empty() ? fs::path() : dir / out.events_csv, log));
   std::string report;
   {
     // The simulator's report, without its note of compiling a model file on its first run.
@@ -679,8 +617,12 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
                   "): " + (report.empty() ? "no message" : report);
     return out;
   }
-  if (!out.events_csv.empty()) out.event_log = read_csv(dir / out.events_csv);
-  const csv_table& events = out.event_log;
+  const fs::path fine = dir / (stem + ".fine.csv");
+  run(command(std::min(x.sample_dt, x.t_end / figure_samples), fine, fs::path(), log));
+  fs::remove(log);
+  out.fine_trajectory = read_csv(fine.string());
+  fs::remove(fine);
+  if (!out.events_csv.empty()) out.event_log = read_csv((dir / out.events_csv).string());
   for (std::size_t k = 0; k < x.plots.size(); ++k) {
     const plot& p = x.plots[k];
     const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
@@ -695,8 +637,13 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
       for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
       if (!reasons.empty()) caption += " (energy not conserved: " + reasons + ")";
     }
-    const std::string script = figure_script(p, (dir / svg).string(), (dir / out.trajectory_csv).string(),
-                                             out.events_csv.empty() ? "" : (dir / out.events_csv).string(), events, caption);
+    const figure_data data = make_figure_data(p, out.fine_trajectory, out.event_log);
+    const fs::path data_path = dir / (stem + "_" + std::to_string(k + 1) + ".dat");
+    {
+      std::ofstream f(data_path, std::ios::binary);
+      f << figure_data_text(data);
+    }
+    const std::string script = figure_script(m, p, data, (dir / svg).string(), data_path.string(), caption);
     const fs::path script_path = dir / (stem + "_" + std::to_string(k + 1) + ".gp");
     {
       std::ofstream f(script_path, std::ios::binary);
@@ -707,6 +654,7 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
     const std::string gp_log = read_file(dir / (stem + ".gnuplot.log"));
     fs::remove(dir / (stem + ".gnuplot.log"));
     fs::remove(script_path);
+    fs::remove(data_path);
     if (gp != 0 || !fs::exists(dir / svg)) {
       out.problem = "gnuplot ('" + options.gnuplot + "') could not draw " + svg + (gp_log.empty() ? "" : ": " + gp_log) +
                     " (install Debian's gnuplot-nox)";
@@ -770,11 +718,11 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   for (std::size_t i = 0; i < log.rows.size(); ++i) {
     const auto& row = log.rows[i];
     if (row.size() < 5) continue;
-    const double before = to_number(row[3]), after = to_number(row[4]), change = after - before;
+    const double before = cell_number(row[3]), after = cell_number(row[4]), change = after - before;
     // A jump that adds energy beyond rounding: the model's reset or set does work on the system.
     if (change > 1e-9 * std::max(1.0, std::fabs(before))) ++raised;
     if (i >= shown) continue;
-    o << "| " << row[0] << " | " << number(to_number(row[1]), 12) << " | `" << row[2] << "` | " << number(before, 8)
+    o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | `" << row[2] << "` | " << number(before, 8)
       << " | " << number(after, 8) << " | " << number(change, 3) << " | " << event_changes(log, row) << " |\n";
   }
   if (raised > 0)

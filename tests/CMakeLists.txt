@@ -78,6 +78,7 @@ target_compile_definitions(cli_test PRIVATE
 add_dependencies(cli_test elgen elsim)
 # A model outside models/ gets its worksheet through elgen_add_worksheet (one-model simulator).
 elgen_add_worksheet(test_worksheet_stopped_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/stopped_pendulum.toml)
+elgen_add_test(figures_test SOURCES figures_test.cpp LIBS elgen::core)
 elgen_add_test(worksheet_test SOURCES worksheet_test.cpp LIBS elgen::core)
 target_compile_definitions(worksheet_test PRIVATE
   STOPPED_PENDULUM_SIMULATOR="$<TARGET_FILE:test_worksheet_stopped_pendulum_simulator>"

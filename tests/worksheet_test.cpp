@@ -100,19 +100,20 @@ std::string xml_problem(const std::string& s) {
   return "";
 }
 
-// The number of coordinate pairs in the longest path of the SVG: a plotted curve has many.
-std::size_t longest_path(const std::string& svg) {
-  std::size_t best = 0, i = 0;
-  while ((i = svg.find(" d='", i)) != std::string::npos || (i = svg.find(" d=\"", i)) != std::string::npos) {
-    const char quote = svg[i + 3];
-    const auto end = svg.find(quote, i + 4);
-    const std::string d = svg.substr(i + 4, end - i - 4);
-    std::size_t points = 0;
-    for (char c : d) points += (c == ',') ? 1 : 0;
-    best = std::max(best, points);
-    i = end;
+// The number of coordinate pairs gnuplot drew for the figure's first curve (its paths inside
+// the group gnuplot_plot_1): a plotted curve has many, an empty one none.
+std::size_t first_curve_points(const std::string& svg) {
+  const auto begin = svg.find("<g id=\"gnuplot_plot_1\"");
+  if (begin == std::string::npos) return 0;
+  const auto end = svg.find("<g id=\"gnuplot_plot_2\"", begin);
+  const std::string group = svg.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+  std::size_t points = 0;
+  for (std::size_t i = 0; (i = group.find(" d='", i)) != std::string::npos;) {
+    const auto close = group.find('\'', i + 4);
+    for (std::size_t k = i + 4; k < close; ++k) points += group[k] == ',' ? 1 : 0;
+    i = close;
   }
-  return best;
+  return points;
 }
 
 std::vector<std::string> links(const std::string& markdown, const std::string& extension) {
@@ -179,13 +180,29 @@ TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
       EXPECT_EQ(svg.rfind("<?xml", 0), 0u) << f;
       EXPECT_THAT(svg, HasSubstr("<svg"));
       EXPECT_EQ(xml_problem(svg), "") << f;
-      EXPECT_GE(longest_path(svg), 100u) << f << " has no plotted curve";
+      EXPECT_GE(first_curve_points(svg), 20u) << f << " has no plotted curve";
     }
     for (const auto& c : links(md, "csv")) {
       const std::string csv = read(dir / c);
       EXPECT_GE(std::count(csv.begin(), csv.end(), '\n'), 2) << c;
     }
   }
+  // Figures: one legend entry per event (not per curve), symbols and units on the axes, the
+  // energy as E - E0.
+  const std::string fig = read(dir / "seated_swing_pumping_1.svg");
+  for (const std::string event : {"lean_back", "sit_up"}) {
+    std::size_t count = 0;
+    const std::string title = "<title>" + event + "</title>";
+    for (std::size_t at = fig.find(title); at != std::string::npos; at = fig.find(title, at + 1)) ++count;
+    EXPECT_EQ(count, 1u) << event;
+  }
+  EXPECT_THAT(fig, HasSubstr("(rad)"));
+  EXPECT_THAT(fig, HasSubstr("θ"));
+  bool energy_figure = false;
+  for (const auto& name : founding)
+    for (const auto& f : links(read(dir / (name + ".md")), "svg"))
+      energy_figure = energy_figure || read(dir / f).find("E − E") != std::string::npos;
+  EXPECT_TRUE(energy_figure);
   // Hybrid models list their events; every one of them fired in the experiment.
   const std::string fp = read(dir / "furze_pivot.md");
   EXPECT_THAT(fp, HasSubstr("| # | time | event | energy before | energy after | ΔE | changes |"));
@@ -304,7 +321,7 @@ TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet)
   for (const auto& f : figures) {
     const std::string svg = read(dir / f);
     EXPECT_EQ(xml_problem(svg), "") << f;
-    EXPECT_GE(longest_path(svg), 100u) << f;
+    EXPECT_GE(first_curve_points(svg), 20u) << f;
   }
   // The impacts of the event log: theta_dot reverses with restitution e = 0.8 at theta = -0.3.
   std::ifstream log(dir / "stopped_pendulum_bounces_events.csv");

@@ -1,0 +1,348 @@
+#include "figures.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace elgen {
+namespace {
+
+std::string number(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+
+// A gnuplot string in single quotes (enhanced text: '_', '^', '{', '}', '@', '&', '~' are markup
+// unless escaped).
+std::string gnuplot_text(const std::string& s, bool enhanced_literal) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else if (enhanced_literal && std::string("_^{}@&~").find(c) != std::string::npos) out += std::string("\\") + c;
+    else out += c;
+  }
+  return out + "'";
+}
+
+// Distance of p from the segment a-b, in axis units.
+double distance_to_segment(const plot_point& p, const plot_point& a, const plot_point& b, double sx, double sy) {
+  const double ax = a.x / sx, ay = a.y / sy, bx = b.x / sx, by = b.y / sy, px = p.x / sx, py = p.y / sy;
+  const double dx = bx - ax, dy = by - ay, length2 = dx * dx + dy * dy;
+  double t = length2 > 0 ? ((px - ax) * dx + (py - ay) * dy) / length2 : 0;
+  t = std::clamp(t, 0.0, 1.0);
+  return std::hypot(px - (ax + t * dx), py - (ay + t * dy));
+}
+
+// The first event-log column index of the state after the event (after index, time, event,
+// energy_before, energy_after).
+constexpr std::size_t first_state_column = 5;
+
+// Whether an event row changed a state variable (beyond rounding): the trajectory jumps there.
+bool changes_state(const csv_table& log, const std::vector<std::string>& row) {
+  for (std::size_t c = first_state_column; c < log.header.size() && c < row.size(); ++c) {
+    const long b = log.column(log.header[c] + "_before");
+    if (b < 0 || static_cast<std::size_t>(b) >= row.size()) continue;
+    const double after = cell_number(row[c]), before = cell_number(row[static_cast<std::size_t>(b)]);
+    if (std::abs(after - before) > 1e-12 * std::max({1.0, std::abs(after), std::abs(before)})) return true;
+  }
+  return false;
+}
+
+// The value of a column of the event log just before (or after) an event, if the log has it;
+// the energy relative to `energy_reference`.
+bool event_value(const csv_table& log, const std::vector<std::string>& row, const std::string& column, bool before,
+                 double energy_reference, double& value) {
+  if (column == "time") {
+    value = cell_number(row[1]);
+    return true;
+  }
+  const std::string name = column == "energy" ? (before ? "energy_before" : "energy_after")
+                                              : (before ? column + "_before" : column);
+  const long c = log.column(name);
+  if (c < 0 || static_cast<std::size_t>(c) >= row.size() || row[static_cast<std::size_t>(c)].empty()) return false;
+  value = cell_number(row[static_cast<std::size_t>(c)]) - (column == "energy" ? energy_reference : 0.0);
+  return true;
+}
+
+struct symbol_parts {
+  std::string base, accent, subscript;
+};
+
+symbol_parts split_symbol(const std::string& name) {
+  static const std::map<std::string, std::string> greek = {
+      {"alpha", "α"}, {"beta", "β"},   {"gamma", "γ"},  {"delta", "δ"}, {"epsilon", "ε"}, {"zeta", "ζ"},
+      {"eta", "η"},   {"theta", "θ"},  {"iota", "ι"},   {"kappa", "κ"}, {"lambda", "λ"},  {"mu", "μ"},
+      {"nu", "ν"},    {"xi", "ξ"},     {"pi", "π"},     {"rho", "ρ"},   {"sigma", "σ"},   {"tau", "τ"},
+      {"upsilon", "υ"}, {"phi", "φ"},  {"chi", "χ"},    {"psi", "ψ"},   {"omega", "ω"},   {"Gamma", "Γ"},
+      {"Delta", "Δ"}, {"Theta", "Θ"},  {"Lambda", "Λ"}, {"Xi", "Ξ"},    {"Pi", "Π"},      {"Sigma", "Σ"},
+      {"Phi", "Φ"},   {"Psi", "Ψ"},    {"Omega", "Ω"}};
+  symbol_parts p;
+  std::string base = name;
+  for (const std::string suffix : {"_ddot", "_dot"}) {
+    if (base.size() > suffix.size() && base.compare(base.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      p.accent = suffix == "_dot" ? "\xCC\x87" : "\xCC\x88";  // combining dot / diaeresis above
+      base = base.substr(0, base.size() - suffix.size());
+      break;
+    }
+  }
+  const auto underscore = base.find('_');
+  if (underscore != std::string::npos) {
+    p.subscript = base.substr(underscore + 1);
+    base = base.substr(0, underscore);
+  } else {
+    std::size_t digits = base.size();
+    while (digits > 0 && std::isdigit(static_cast<unsigned char>(base[digits - 1]))) --digits;
+    if (digits > 0 && digits < base.size()) {
+      p.subscript = base.substr(digits);
+      base = base.substr(0, digits);
+    }
+  }
+  const auto g = greek.find(base);
+  p.base = g == greek.end() ? base : g->second;
+  return p;
+}
+
+// The unit of a trajectory column, if the model gives one.
+std::string unit_of(const model& m, const std::string& column) {
+  for (const auto& c : m.coordinates) {
+    if (c.unit.empty()) continue;
+    if (column == c.name) return c.unit;
+    if (column == c.name + "_dot") return c.unit + "/s";
+  }
+  for (const auto& c : m.controls)
+    if (column == c.name) return c.unit;
+  if (column == "time") {
+    const bool any = std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
+    return any ? "s" : "";
+  }
+  return "";
+}
+
+const std::vector<std::pair<int, std::string>>& marker_styles() {
+  static const std::vector<std::pair<int, std::string>> styles = {
+      {7, "#d62728"}, {5, "#2ca02c"}, {9, "#9467bd"}, {11, "#8c564b"}, {13, "#e377c2"}, {3, "#17becf"}, {1, "#7f7f7f"}};
+  return styles;
+}
+
+}  // namespace
+
+long csv_table::column(const std::string& name) const {
+  const auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : static_cast<long>(it - header.begin());
+}
+
+csv_table read_csv(const std::string& path) {
+  csv_table t;
+  std::ifstream in(path);
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream s(line);
+    while (std::getline(s, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    if (first) t.header = cells;
+    else t.rows.push_back(cells);
+    first = false;
+  }
+  return t;
+}
+
+double cell_number(const std::string& cell) {
+  try {
+    return std::stod(cell);
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+polyline simplify_polyline(const polyline& line, double x_range, double y_range, double tolerance) {
+  if (line.size() <= 2) return line;
+  const double sx = x_range > 0 ? x_range : 1, sy = y_range > 0 ? y_range : 1;
+  std::vector<bool> keep(line.size(), false);
+  keep.front() = keep.back() = true;
+  std::vector<std::pair<std::size_t, std::size_t>> stack = {{0, line.size() - 1}};
+  while (!stack.empty()) {
+    const auto [a, b] = stack.back();
+    stack.pop_back();
+    double worst = 0;
+    std::size_t at = a;
+    for (std::size_t i = a + 1; i < b; ++i) {
+      const double d = distance_to_segment(line[i], line[a], line[b], sx, sy);
+      if (d > worst) worst = d, at = i;
+    }
+    if (worst <= tolerance) continue;
+    keep[at] = true;
+    stack.emplace_back(a, at);
+    stack.emplace_back(at, b);
+  }
+  polyline out;
+  for (std::size_t i = 0; i < line.size(); ++i)
+    if (keep[i]) out.push_back(line[i]);
+  return out;
+}
+
+figure_data make_figure_data(const plot& p, const csv_table& trajectory, const csv_table& events) {
+  figure_data f;
+  const long energy = trajectory.column("energy");
+  if (energy >= 0 && !trajectory.rows.empty()) f.energy_reference = cell_number(trajectory.rows.front()[static_cast<std::size_t>(energy)]);
+  const long x = trajectory.column(p.x), time = trajectory.column("time");
+  // The events that make the trajectory jump, in time order.
+  std::vector<const std::vector<std::string>*> jumps;
+  for (const auto& row : events.rows)
+    if (row.size() > first_state_column && changes_state(events, row)) jumps.push_back(&row);
+  for (const std::string& y_name : p.y) {
+    figure_curve curve;
+    curve.column = y_name;
+    const long y = trajectory.column(y_name);
+    if (x < 0 || y < 0 || time < 0) {
+      f.curves.push_back(curve);
+      continue;
+    }
+    const double shift = y_name == "energy" ? f.energy_reference : 0.0;
+    polyline piece;
+    std::size_t next_jump = 0;
+    for (const auto& row : trajectory.rows) {
+      if (row.size() <= static_cast<std::size_t>(std::max({x, y, time}))) continue;
+      const double t = cell_number(row[static_cast<std::size_t>(time)]);
+      // Every jump up to this sample ends a piece: the values before it close the piece, the
+      // values after it open the next one.
+      while (next_jump < jumps.size() && cell_number((*jumps[next_jump])[1]) <= t) {
+        const auto& e = *jumps[next_jump++];
+        plot_point before, after;
+        if (event_value(events, e, p.x, true, f.energy_reference, before.x) &&
+            event_value(events, e, y_name, true, f.energy_reference, before.y))
+          piece.push_back(before);
+        if (!piece.empty()) curve.pieces.push_back(piece);
+        piece.clear();
+        if (event_value(events, e, p.x, false, f.energy_reference, after.x) &&
+            event_value(events, e, y_name, false, f.energy_reference, after.y))
+          piece.push_back(after);
+      }
+      piece.push_back({cell_number(row[static_cast<std::size_t>(x)]) - (p.x == "energy" ? f.energy_reference : 0.0),
+                       cell_number(row[static_cast<std::size_t>(y)]) - shift});
+    }
+    if (!piece.empty()) curve.pieces.push_back(piece);
+    f.curves.push_back(curve);
+  }
+  // Thinned in units of the figure's ranges: a thousandth of the width or height is below a pixel.
+  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
+  for (const auto& c : f.curves)
+    for (const auto& piece : c.pieces)
+      for (const auto& pt : piece) {
+        x_lo = std::min(x_lo, pt.x), x_hi = std::max(x_hi, pt.x);
+        y_lo = std::min(y_lo, pt.y), y_hi = std::max(y_hi, pt.y);
+      }
+  for (auto& c : f.curves)
+    for (auto& piece : c.pieces) piece = simplify_polyline(piece, x_hi - x_lo, y_hi - y_lo, 5e-4);
+  // One marker set per event, on every curve that has the event's values.
+  std::vector<std::string> names;
+  for (const auto& row : events.rows)
+    if (row.size() > 2 && std::find(names.begin(), names.end(), row[2]) == names.end()) names.push_back(row[2]);
+  for (const auto& name : names) {
+    figure_markers mk;
+    mk.event = name;
+    for (const auto& row : events.rows) {
+      if (row.size() <= 2 || row[2] != name) continue;
+      for (const std::string& y_name : p.y) {
+        plot_point pt;
+        if (event_value(events, row, p.x, true, f.energy_reference, pt.x) &&
+            event_value(events, row, y_name, true, f.energy_reference, pt.y))
+          mk.points.push_back(pt);
+      }
+    }
+    if (!mk.points.empty()) f.markers.push_back(mk);
+  }
+  return f;
+}
+
+std::string axis_label(const model& m, const std::string& column) {
+  std::string label;
+  if (column == "time") {
+    label = "t";
+  } else if (column == "energy") {
+    label = "E − E_0";
+  } else {
+    bool state = false;
+    for (const auto& c : m.coordinates) state = state || column == c.name || column == c.name + "_dot";
+    for (const auto& c : m.controls) state = state || column == c.name;
+    if (state) {
+      const symbol_parts s = split_symbol(column);
+      // A dot over a word would sit on its last letter: d(length)/dt instead.
+      const bool word = s.base.size() > 1 && static_cast<unsigned char>(s.base[0]) < 0x80;
+      label = word && !s.accent.empty() ? (s.accent == "\xCC\x87" ? "d(" : "d^2(") + s.base + ")/dt" +
+                                              (s.accent == "\xCC\x87" ? "" : "^2")
+                                        : s.base + s.accent;
+      if (!s.subscript.empty()) label += "_{" + s.subscript + "}";
+    } else {
+      for (char c : column) label += std::string("_^{}@&~").find(c) != std::string::npos ? std::string("\\") + c : std::string(1, c);
+    }
+  }
+  const std::string unit = unit_of(m, column);
+  return unit.empty() ? label : label + " (" + unit + ")";
+}
+
+std::string figure_data_text(const figure_data& data) {
+  // gnuplot data: one index (block) per curve, then one per event's markers; the pieces of a
+  // curve separated by a blank line, so the line breaks there.
+  std::ostringstream o;
+  bool first = true;
+  const auto block = [&] {
+    if (!first) o << "\n\n";
+    first = false;
+  };
+  for (const auto& c : data.curves) {
+    block();
+    o << "# " << c.column << "\n";
+    for (std::size_t k = 0; k < c.pieces.size(); ++k) {
+      if (k) o << "\n";
+      for (const auto& pt : c.pieces[k]) o << number(pt.x) << " " << number(pt.y) << "\n";
+    }
+    if (c.pieces.empty()) o << "NaN NaN\n";
+  }
+  for (const auto& mk : data.markers) {
+    block();
+    o << "# " << mk.event << "\n";
+    for (const auto& pt : mk.points) o << number(pt.x) << " " << number(pt.y) << "\n";
+  }
+  return o.str();
+}
+
+std::string figure_script(const model& m, const plot& p, const figure_data& data, const std::string& svg,
+                          const std::string& data_file, const std::string& caption) {
+  std::ostringstream s;
+  s << "set terminal svg size 760,420 dynamic enhanced font 'sans,12' background '#ffffff'\n"
+    << "set output " << gnuplot_text(svg, false) << "\n"
+    << "set grid\nset key outside right top\n"
+    << "set offsets 0, 0, graph 0.05, graph 0.05\n"  // a curve along an extreme stays off the border
+    << "set title " << gnuplot_text(caption, true) << "\n"
+    << "set xlabel " << gnuplot_text(axis_label(m, p.x), false) << "\n";
+  std::string ylabel;
+  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + axis_label(m, y);
+  s << "set ylabel " << gnuplot_text(ylabel, false) << "\n";
+  // Energy differences are small: enough digits on the ticks to see them.
+  if (std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) s << "set format y '%.3g'\n";
+  s << "plot ";
+  std::size_t index = 0;
+  bool first = true;
+  for (const auto& c : data.curves) {
+    s << (first ? "" : ", \\\n     ") << gnuplot_text(data_file, false) << " index " << index++
+      << " using 1:2 with lines lw 1.5 title " << gnuplot_text(axis_label(m, c.column), false);
+    first = false;
+  }
+  for (std::size_t k = 0; k < data.markers.size(); ++k) {
+    const auto& [pt, colour] = marker_styles()[k % marker_styles().size()];
+    s << ", \\\n     " << gnuplot_text(data_file, false) << " index " << index++ << " using 1:2 with points pt " << pt
+      << " ps 0.6 lc rgb '" << colour << "' title " << gnuplot_text(data.markers[k].event, true);
+  }
+  s << "\n";
+  return s.str();
+}
+
+}  // namespace elgen

@@ -1,0 +1,68 @@
+#pragma once
+// The worksheets' figures: the data a gnuplot figure draws, made from a finely sampled
+// trajectory and the event log, and the script that draws it.
+//   - a curve stops at an event that changes the state and starts again after it (no line drawn
+//     across a jump), with the exact values just before and after the event as its end points;
+//   - each curve is thinned to the points the eye can tell apart (a polyline simplification in
+//     units of the axes' ranges), so a phase portrait is smooth and the SVG stays small;
+//   - one marker style and legend entry per event (not per curve);
+//   - the energy as E - E0, so that a drift shows on the ticks;
+//   - axis labels from the symbols (θ_1, θ̇_1) and the model's units where it gives them.
+
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+
+namespace elgen {
+
+// A CSV file with a header row, its cells as text.
+struct csv_table {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  long column(const std::string& name) const;
+};
+csv_table read_csv(const std::string& path);
+double cell_number(const std::string& cell);  // 0 for an empty or malformed cell
+
+struct plot_point {
+  double x = 0, y = 0;
+};
+using polyline = std::vector<plot_point>;
+
+// The points of `line` that keep it within `tolerance` of itself, distances measured in units
+// of x_range and y_range (Ramer-Douglas-Peucker; the end points are kept).
+polyline simplify_polyline(const polyline& line, double x_range, double y_range, double tolerance);
+
+// One curve of a figure: its pieces between jumps.
+struct figure_curve {
+  std::string column;          // the trajectory column plotted against x
+  std::vector<polyline> pieces;
+};
+
+// One event's markers in a figure: the points just before each firing, on every curve.
+struct figure_markers {
+  std::string event;
+  polyline points;
+};
+
+struct figure_data {
+  std::vector<figure_curve> curves;
+  std::vector<figure_markers> markers;
+  double energy_reference = 0;  // E0, subtracted from the energy column
+};
+
+// The figure of plot `p` from a trajectory (columns as elsim writes them) and its event log.
+figure_data make_figure_data(const plot& p, const csv_table& trajectory, const csv_table& events);
+
+// An axis label for a trajectory column: theta1 -> θ_1, theta1_dot -> θ̇_1, energy -> E - E_0,
+// with the unit the model gives (rad, rad/s) in parentheses; gnuplot's enhanced-text syntax.
+std::string axis_label(const model& m, const std::string& column);
+
+// The gnuplot script drawing `data` into the SVG file `svg`; `data_file` is written beside it
+// by write_figure_data.
+std::string figure_script(const model& m, const plot& p, const figure_data& data, const std::string& svg,
+                          const std::string& data_file, const std::string& caption);
+std::string figure_data_text(const figure_data& data);
+
+}  // namespace elgen

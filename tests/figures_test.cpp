@@ -1,0 +1,126 @@
+// The worksheets' figure data: thinned curves stay within a pixel, curves break at jumps with
+// the exact values before and after, one marker set per event, labels from the symbols.
+#include "figures.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "model.hpp"
+
+using namespace elgen;
+using ::testing::HasSubstr;
+
+namespace {
+
+double distance_to_polyline(const plot_point& p, const polyline& line) {
+  double best = INFINITY;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const plot_point a = line[i], b = line[i + 1];
+    const double dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+    const double t = l2 > 0 ? std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / l2, 0.0, 1.0) : 0.0;
+    best = std::min(best, std::hypot(p.x - a.x - t * dx, p.y - a.y - t * dy));
+  }
+  return best;
+}
+
+std::string cell(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+}  // namespace
+
+TEST(figures, a_thinned_circle_keeps_few_points_and_stays_within_the_tolerance) {
+  polyline circle;
+  for (int i = 0; i <= 20000; ++i) {
+    const double a = 2 * M_PI * i / 20000;
+    circle.push_back({std::cos(a), 3 * std::sin(a)});  // axes of different ranges
+  }
+  const polyline thin = simplify_polyline(circle, 2, 6, 1e-3);
+  EXPECT_LT(thin.size(), 200u);
+  EXPECT_GT(thin.size(), 20u);
+  for (const auto& p : circle) {
+    // Distances in axis units: scale back before measuring.
+    polyline scaled;
+    for (const auto& q : thin) scaled.push_back({q.x / 2, q.y / 6});
+    ASSERT_LE(distance_to_polyline({p.x / 2, p.y / 6}, scaled), 1e-3 + 1e-12);
+    break;  // one point checked the slow way; all below at once
+  }
+  double worst = 0;
+  polyline scaled;
+  for (const auto& q : thin) scaled.push_back({q.x / 2, q.y / 6});
+  for (std::size_t i = 0; i < circle.size(); i += 7) worst = std::max(worst, distance_to_polyline({circle[i].x / 2, circle[i].y / 6}, scaled));
+  EXPECT_LE(worst, 1e-3 + 1e-12);
+  EXPECT_EQ(thin.front().x, circle.front().x);
+  EXPECT_EQ(thin.back().y, circle.back().y);
+}
+
+// A ball bouncing at t = 1: the velocity jumps from -g to +e g. The curve of z_dot stops at the
+// value before the impact and starts again at the value after it; the energy is E - E0.
+TEST(figures, curves_break_at_jumps_with_the_values_before_and_after) {
+  csv_table trajectory;
+  trajectory.header = {"time", "z", "z_dot", "energy"};
+  for (int i = 0; i <= 20; ++i) {
+    const double t = i * 0.1;
+    const double v = t < 1 ? -9.8 * t : 0.5 * 9.8 - 9.8 * (t - 1);
+    const double z = t < 1 ? 4.9 * (1 - t * t) : 0.5 * 9.8 * (t - 1) - 4.9 * (t - 1) * (t - 1);
+    trajectory.rows.push_back({cell(t), cell(z), cell(v), cell(t < 1 ? 48.0 : 12.0)});
+  }
+  csv_table events;
+  events.header = {"index", "time", "event", "energy_before", "energy_after", "z", "z_dot", "z_before", "z_dot_before"};
+  events.rows.push_back({"1", "1", "floor", "48", "12", "0", cell(0.5 * 9.8), "0", cell(-9.8)});
+  events.rows.push_back({"2", "1.5", "apex", "12", "12", "0.6", "0", "0.6", "0"});  // observer: no jump
+  plot p;
+  p.x = "time";
+  p.y = {"z_dot", "energy"};
+  const figure_data f = make_figure_data(p, trajectory, events);
+  ASSERT_EQ(f.curves.size(), 2u);
+  const figure_curve& v = f.curves[0];
+  ASSERT_EQ(v.pieces.size(), 2u);  // the observer does not break the line
+  EXPECT_DOUBLE_EQ(v.pieces[0].back().x, 1.0);
+  EXPECT_DOUBLE_EQ(v.pieces[0].back().y, -9.8);
+  EXPECT_DOUBLE_EQ(v.pieces[1].front().x, 1.0);
+  EXPECT_DOUBLE_EQ(v.pieces[1].front().y, 4.9);
+  for (const auto& pt : v.pieces[0]) EXPECT_LE(pt.x, 1.0);
+  for (const auto& pt : v.pieces[1]) EXPECT_GE(pt.x, 1.0);
+  // Energy relative to its first value: 0 before the impact, -36 after.
+  EXPECT_DOUBLE_EQ(f.energy_reference, 48.0);
+  EXPECT_DOUBLE_EQ(f.curves[1].pieces[0].front().y, 0.0);
+  EXPECT_DOUBLE_EQ(f.curves[1].pieces[1].front().y, -36.0);
+  // One marker set per event, with the points before each firing on both curves.
+  ASSERT_EQ(f.markers.size(), 2u);
+  EXPECT_EQ(f.markers[0].event, "floor");
+  ASSERT_EQ(f.markers[0].points.size(), 2u);
+  EXPECT_DOUBLE_EQ(f.markers[0].points[0].y, -9.8);
+  EXPECT_DOUBLE_EQ(f.markers[0].points[1].y, 0.0);
+  EXPECT_EQ(f.markers[1].event, "apex");
+  // The data: one block per curve and per event, a blank line between a curve's pieces.
+  const std::string text = figure_data_text(f);
+  EXPECT_THAT(text, HasSubstr("1 -9.8\n\n1 4.9\n"));
+  EXPECT_THAT(text, HasSubstr("\n\n\n# floor\n"));
+}
+
+TEST(figures, axis_labels_come_from_the_symbols_and_units) {
+  const model m = parse_model(R"toml(name = "m"
+[parameters]
+g = { value = 9.8, unit = "m/s^2" }
+[coordinates]
+theta1 = { initial = 0.1, unit = "rad" }
+length = 2
+[lagrangian]
+L = "1/2*theta1_dot^2 + 1/2*length_dot^2 - g*length"
+[outputs]
+pull_force = "g"
+)toml", "m.toml");
+  EXPECT_EQ(m.parameters[0].unit, "m/s^2");
+  EXPECT_EQ(axis_label(m, "theta1"), "θ_{1} (rad)");
+  EXPECT_EQ(axis_label(m, "theta1_dot"), "θ\xCC\x87_{1} (rad/s)");
+  EXPECT_EQ(axis_label(m, "length"), "length");
+  EXPECT_EQ(axis_label(m, "length_dot"), "d(length)/dt");
+  EXPECT_EQ(axis_label(m, "energy"), "E − E_0");
+  EXPECT_EQ(axis_label(m, "time"), "t (s)");
+  EXPECT_EQ(axis_label(m, "pull_force"), "pull\\_force");
+}
