@@ -15,6 +15,8 @@ add_library(elgen_core STATIC
   antiderivative.cpp
   display.cpp
   figures.cpp
+  html.cpp
+  mechanism.cpp
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
 target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -500,6 +500,14 @@ std::string display_equation(const model& m, const std::string& lhs, const GiNaC
   return aligned(lhs + " ={}", fill_lines(terms, width - latex_width(lhs) - 2, width - 4), "");
 }
 
+std::string display_block(const model& m, const GiNaC::ex& e, std::size_t width) {
+  const std::vector<std::string> terms = latex_terms(make_display(m, e));
+  std::string one_line;
+  for (const auto& t : terms) one_line += (one_line.empty() ? "" : " ") + t;
+  if (latex_width(one_line) <= width || terms.size() == 1) return one_line;
+  return aligned("", fill_lines(terms, width, width - 4), "");
+}
+
 std::string display_quotient_equation(const model& m, const std::string& lhs, const GiNaC::ex& e, std::size_t width) {
   const quotient_forms q = quotient_of(m, e);
   if (!q.is_quotient) return display_equation(m, lhs, e, width);

@@ -52,6 +52,9 @@ std::size_t latex_width(const std::string& latex);
 constexpr std::size_t display_width = 80;
 std::string display_equation(const model& m, const std::string& lhs, const GiNaC::ex& e,
                              std::size_t width = display_width);
+// e alone, as a block of aligned lines when wider than `width` (to stand inside parentheses).
+std::string display_block(const model& m, const GiNaC::ex& e, std::size_t width);
+
 // `lhs = e` with e a quotient (display_quotient), broken as 1/denominator times the numerator's
 // terms when too wide.
 std::string display_quotient_equation(const model& m, const std::string& lhs, const GiNaC::ex& e,

@@ -2,7 +2,7 @@
 //   elgen derive MODEL.toml [--format text|latex|json]
 //   elgen generate MODEL.toml --output-dir DIR
 //   elgen check MODEL.toml [--format text|json]
-//   elgen worksheet MODEL.toml --output-dir DIR [--simulator PROGRAM] [--no-experiments]
+//   elgen worksheet MODEL.toml --output-dir DIR [--format markdown|html] [--simulator PROGRAM] [--no-experiments]
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -93,9 +93,12 @@ int main(int argc, char** argv) {
 
   std::string simulator;
   bool no_experiments = false;
-  CLI::App* worksheet = app.add_subcommand("worksheet", "write a Markdown worksheet with figures");
+  std::string worksheet_format = "markdown";
+  CLI::App* worksheet = app.add_subcommand("worksheet", "write a worksheet (Markdown or HTML) with figures");
   worksheet->add_option("model", model_path, "model file (TOML)")->required();
-  worksheet->add_option("--output-dir", output_dir, "directory for <name>.md and its figures")->required();
+  worksheet->add_option("--output-dir", output_dir, "directory for <name>.md (or .html) and its figures")->required();
+  worksheet->add_option("--format", worksheet_format, "markdown (default) or html (math by KaTeX, the mechanism animated)")
+      ->check(CLI::IsMember({"markdown", "html"}));
   worksheet->add_option("--simulator", simulator,
                         "program with elsim's command line that knows the model (default: elsim)");
   worksheet->add_flag("--no-experiments", no_experiments, "do not run the [[experiment]] entries");
@@ -173,6 +176,7 @@ int main(int argc, char** argv) {
       options.output_dir = output_dir;
       options.model_file = model_path;
       options.run_experiments = !no_experiments;
+      options.html = worksheet_format == "html";
       options.simulator = find_simulator(simulator);
       if (options.run_experiments && !m.experiments.empty() && !options.simulator.empty()) {
         // A built-in model runs by name only when it was generated from this very file; any

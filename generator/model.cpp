@@ -244,6 +244,7 @@ class reader {
     read_controls(root);
     check_derived_names();
     read_lagrangian(root);
+    read_points(root);
     read_forces(root);
     read_outputs(root);
     check_derived_names();  // outputs too: an output theta_dot would be a second theta_dot column
@@ -285,8 +286,8 @@ class reader {
         fail(line_of(*value), "'" + key + "'",
              "unknown top-level key" + key_suggestion(key, known) +
                  "; expected one of name, title, description, [parameters], "
-                 "[coordinates], [controls], [lagrangian], [[body]], [forces], [outputs], [[event]], "
-                 "[[expect]], [[experiment]]");
+                 "[coordinates], [controls], [lagrangian], [[body]], [[point]], [forces], [outputs], "
+                 "[[event]], [[expect]], [[experiment]]");
     }
   }
 
@@ -654,6 +655,7 @@ class reader {
         if (!accepts("body", key)) fail(line_of(*value), item, unknown_key(key, keys_of("body")));
       if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
       if (!b.contains("position")) fail(bd.line, item, "'position' is required");
+      bd.name = string_at(b, "name", item + " name", false);
       bd.mass = expression(b.at("mass"), item + " mass", false);
       bd.mass_text = value_text(b.at("mass"));
       const toml_value& pos = b.at("position");
@@ -687,6 +689,47 @@ class reader {
     m_.potential = Vb + V;
     m_.lagrangian = m_.kinetic - m_.potential;
     if (has_V) m_.lagrangian_text.push_back("V = " + value_text(*given.at("V")) + " (added)");
+  }
+
+  // [[point]]: positions drawn in the mechanism pictures.
+  void read_points(const toml_value& root) {
+    if (!root.contains("point")) return;
+    const toml_value& points = root.at("point");
+    if (!points.is_array()) fail(line_of(points), "[[point]]", "must be an array of tables ([[point]])");
+    std::set<std::string> names = {"pivot"};
+    for (const auto& b : m_.bodies)
+      if (!b.name.empty()) names.insert(b.name);
+    std::size_t dimension = m_.bodies.empty() ? 0 : m_.bodies.front().position.size();
+    int index = 0;
+    for (const toml_value& v : points.as_array()) {
+      ++index;
+      const std::string item = "point " + std::to_string(index);
+      if (!v.is_table()) fail(line_of(v), item, "must be a table with 'position'");
+      drawn_point p;
+      p.line = line_of(v);
+      for (const auto& [key, value] : in_file_order(v))
+        if (!accepts("point", key)) fail(line_of(*value), item, unknown_key(key, keys_of("point")));
+      if (!v.contains("position")) fail(p.line, item, "'position' is required");
+      p.name = string_at(v, "name", item + " name", false);
+      if (!p.name.empty() && names.count(p.name))
+        fail(line_of(v.at("name")), item, "the name '" + p.name + "' is already taken (by a body, a point or the pivot)");
+      p.from = string_at(v, "from", item + " from", false);
+      if (!p.from.empty() && !names.count(p.from))
+        fail(line_of(v.at("from")), item,
+             "'from' names '" + p.from + "', which is no earlier point or body" + key_suggestion(p.from, std::vector<std::string>(names.begin(), names.end())));
+      const toml_value& pos = v.at("position");
+      if (!pos.is_array() || (pos.as_array().size() != 2 && pos.as_array().size() != 3))
+        fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions (the last one is up)");
+      if (dimension != 0 && pos.as_array().size() != dimension)
+        fail(line_of(pos), item + " position",
+             "has " + std::to_string(pos.as_array().size()) + " components, but the " +
+                 (m_.bodies.empty() ? "first point" : "bodies") + " have " + std::to_string(dimension));
+      dimension = pos.as_array().size();
+      for (std::size_t k = 0; k < pos.as_array().size(); ++k)
+        p.position.push_back(expression(pos.as_array()[k], item + " position[" + std::to_string(k) + "]", false));
+      if (!p.name.empty()) names.insert(p.name);
+      m_.points.push_back(std::move(p));
+    }
   }
 
   void read_forces(const toml_value& root) {
@@ -1156,12 +1199,13 @@ bool is_identifier(const std::string& s) {
 const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_keys() {
   static const std::vector<std::pair<std::string, std::vector<std::string>>> keys = {
       {"top level", {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body",
-                     "forces", "outputs", "event", "expect", "experiment"}},
+                     "point", "forces", "outputs", "event", "expect", "experiment"}},
       {"parameter", {"value", "unit"}},
       {"coordinate", {"initial", "velocity", "unit"}},
       {"control", {"initial", "unit"}},
       {"lagrangian", {"L", "T", "V", "gravity"}},
       {"body", {"name", "mass", "position"}},
+      {"point", {"name", "position", "from"}},
       {"forces", {"dissipation"}},  // and one key per coordinate
       {"event", {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}},
       {"impact", {"restitution"}},

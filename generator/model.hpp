@@ -37,10 +37,20 @@ struct control {
 };
 
 struct body {
+  std::string name;  // optional; a [[point]] may be drawn from it
   GiNaC::ex mass;
   std::vector<GiNaC::ex> position;  // 2 or 3 components, the last one is up
   std::string mass_text;
   std::vector<std::string> position_text;
+  int line = 0;
+};
+
+// A [[point]]: drawn in the mechanism pictures and animations only (not part of the dynamics),
+// joined by a segment to `from` (a point's or body's name, "pivot" for the origin; empty: the
+// previous point, the pivot for the first).
+struct drawn_point {
+  std::string name, from;
+  std::vector<GiNaC::ex> position;  // 2 or 3 components, the last one is up
   int line = 0;
 };
 
@@ -140,6 +150,7 @@ struct model {
   GiNaC::ex kinetic, potential;  // T and V (for the L form: T and V are not separated)
   std::vector<std::string> lagrangian_text;  // the lines as written, "L = ..." etc.
   std::vector<body> bodies;
+  std::vector<drawn_point> points;
   GiNaC::ex gravity;
   int lagrangian_line = 0;
 

@@ -249,7 +249,8 @@ std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::
   const std::string b = print(base, 3);
   if (dialect_ == dialect::latex) {
     if (exponent == GiNaC::numeric(1, 2)) return "\\sqrt{" + print(base, 0) + "}";
-    if (exponent.is_negative()) return "\\frac{1}{" + print_power(base, -exponent, 0) + "}";
+    if (exponent.is_negative())
+      return "\\frac{1}{" + (exponent == -1 ? print(base, 0) : print_power(base, -exponent, 0)) + "}";
     // sin^2(theta), as printed in books, for the functions LaTeX has operators for.
     if (is_kind<GiNaC::function>(base) && exponent.is_pos_integer()) {
       const std::string f = print_function(base);

@@ -15,6 +15,8 @@
 #include "display.hpp"
 #include "expression.hpp"
 #include "figures.hpp"
+#include "html.hpp"
+#include "mechanism.hpp"
 #include "printer.hpp"
 #include "report.hpp"
 
@@ -335,12 +337,23 @@ std::size_t matching(const std::string& s, std::size_t open, char o, char c) {
   return std::string::npos;
 }
 
-// One side of a hand-typed equation in LaTeX, as typed (in display form): dt(x) as d/dt of x,
-// [x] as the jump of x, names the model does not know (the hand derivation's own) as symbols.
-// Throws when it does not parse.
-std::string hand_side_latex(const model& m, const std::string& text, const GiNaC::symtab& model_table, int& holes) {
+// One side of a hand-typed equation, parsed as typed: dt(x) and [x] (the jump of x) become
+// symbols standing for their LaTeX (`holes`), names the model does not know (the hand
+// derivation's own) become symbols. Throws when it does not parse.
+struct hand_holes {
+  std::vector<std::pair<std::string, std::string>> filled;  // (a hole's LaTeX name, its LaTeX)
+  int count = 0;
+  // The LaTeX with every hole replaced by what it stands for.
+  std::string fill(std::string latex) const {
+    for (auto it = filled.rbegin(); it != filled.rend(); ++it)
+      for (std::size_t at = latex.find(it->first); at != std::string::npos; at = latex.find(it->first, at + it->second.size()))
+        latex.replace(at, it->first.size(), it->second);
+    return latex;
+  }
+};
+
+GiNaC::ex hand_side(const model& m, const std::string& text, const GiNaC::symtab& model_table, hand_holes& holes) {
   std::string s = text;
-  std::vector<std::pair<std::string, std::string>> filled;  // (hole's LaTeX name, what it stands for)
   GiNaC::symtab table = model_table;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const bool dt = s.compare(i, 3, "dt(") == 0 && (i == 0 || !identifier_char(s[i - 1]));
@@ -348,11 +361,13 @@ std::string hand_side_latex(const model& m, const std::string& text, const GiNaC
     const std::size_t open = dt ? i + 2 : i;
     const std::size_t close = dt ? matching(s, open, '(', ')') : matching(s, open, '[', ']');
     if (close == std::string::npos) throw expression_error("unbalanced brackets");
-    const std::string inner = hand_side_latex(m, s.substr(open + 1, close - open - 1), model_table, holes);
-    const std::string hole = "elgenhole" + std::to_string(holes++);
+    // A long d/dt(...) or [...] breaks inside its brackets.
+    const std::string inner =
+        holes.fill(display_block(m, hand_side(m, s.substr(open + 1, close - open - 1), model_table, holes), display_width / 2));
+    const std::string hole = "elgenhole" + std::to_string(holes.count++);
     table[hole] = GiNaC::realsymbol(hole);
-    filled.emplace_back(expression_printer::latex_name(hole),
-                        dt ? "\\frac{d}{dt}\\left(" + inner + "\\right)" : "\\left[" + inner + "\\right]");
+    holes.filled.emplace_back(expression_printer::latex_name(hole),
+                              dt ? "\\frac{d}{dt}\\left(" + inner + "\\right)" : "\\left[" + inner + "\\right]");
     s = s.substr(0, i) + "(" + hole + ")" + s.substr(close + 1);
     i += hole.size() + 1;
   }
@@ -372,12 +387,7 @@ std::string hand_side_latex(const model& m, const std::string& text, const GiNaC
       table[name] = GiNaC::realsymbol(name);
     i = j;
   }
-  std::string latex = display_latex(m, parse_expression(s, table));
-  // Each hole's name (\mathrm{elgenhole}_{3}) replaced by what it stands for.
-  for (auto it = filled.rbegin(); it != filled.rend(); ++it)
-    for (std::size_t at = latex.find(it->first); at != std::string::npos; at = latex.find(it->first, at + it->second.size()))
-      latex.replace(at, it->first.size(), it->second);
-  return latex;
+  return parse_expression(s, table);
 }
 
 // What a value without '=' is the value of: L, E, p_q, q_ddot, M_ij, an output, a jumped variable.
@@ -398,24 +408,30 @@ std::string hand_lhs(const model& m, const std::string& what) {
   return "";
 }
 
-// A hand-typed value (an expression, or an equation with one '=') in LaTeX; empty when it does
-// not parse (the worksheet then shows the text only).
+// A hand-typed value (an expression, or an equation with one '=') in LaTeX, in display form and
+// broken over lines like the generated forms; empty when it does not parse (the worksheet then
+// shows the text only).
 std::string hand_latex(const model& m, const std::string& what, const std::string& value) {
   GiNaC::symtab table = m.table;
   for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
   for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
-  int holes = 0;
+  hand_holes holes;
   try {
     int depth = 0;
     for (std::size_t i = 0; i < value.size(); ++i) {
       if (value[i] == '(' || value[i] == '[') ++depth;
       if (value[i] == ')' || value[i] == ']') --depth;
-      if (depth == 0 && value[i] == '=')
-        return hand_side_latex(m, value.substr(0, i), table, holes) + " = " +
-               hand_side_latex(m, value.substr(i + 1), table, holes);
+      if (depth == 0 && value[i] == '=') {
+        const GiNaC::ex lhs = hand_side(m, value.substr(0, i), table, holes);
+        const GiNaC::ex rhs = hand_side(m, value.substr(i + 1), table, holes);
+        if (rhs.is_zero()) return holes.fill(display_equation(m, "", lhs));
+        // The left side filled first, so that its width counts where the lines break.
+        return holes.fill(display_equation(m, holes.fill(display_latex(m, lhs)), rhs));
+      }
     }
     const std::string lhs = hand_lhs(m, what);
-    return (lhs.empty() ? "" : lhs + " = ") + hand_side_latex(m, value, table, holes);
+    const GiNaC::ex e = hand_side(m, value, table, holes);
+    return holes.fill(lhs.empty() ? display_latex(m, e) : display_equation(m, lhs, e));
   } catch (const std::exception&) {
     return "";
   }
@@ -547,6 +563,8 @@ struct experiment_output {
   std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
   csv_table event_log;                     // read once: the figures' markers and the table
   csv_table fine_trajectory;               // the same run sampled finely, for the figures
+  std::string mechanism_svg;               // the strip of snapshots (empty: nothing to draw)
+  std::string mechanism_data;              // the HTML animation's frames (mechanism_json)
   std::string problem;                     // non-empty: not run, and why
 };
 
@@ -663,6 +681,16 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
     out.figures.emplace_back(svg, caption);
     figures_written.push_back((dir / svg).string());
   }
+  // The mechanism at the data file's samples: a strip of snapshots, and the animation's frames.
+  const csv_table data = read_csv((dir / out.trajectory_csv).string());
+  const std::vector<mechanism_frame> frames = mechanism_frames(m, x.parameters, data);
+  if (!frames.empty()) {
+    out.mechanism_svg = stem + "_mechanism.svg";
+    std::ofstream f(dir / out.mechanism_svg, std::ios::binary);
+    f << mechanism_strip_svg(m, frames, out.event_log);
+    figures_written.push_back((dir / out.mechanism_svg).string());
+    out.mechanism_data = mechanism_json(shape_of(m), frames, out.event_log);
+  }
   return out;
 }
 
@@ -696,6 +724,9 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   if (!r.events_csv.empty()) o << ", events: [" << r.events_csv << "](" << r.events_csv << ")";
   o << ".\n\n";
   for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
+  if (!r.mechanism_svg.empty())
+    o << "![The mechanism at a few times and at the first events](" << r.mechanism_svg << ")\n\n<!-- mechanism: " << x.name
+      << " -->\n\n";
   if (r.events_csv.empty()) return;
   const csv_table& log = r.event_log;
   if (log.rows.empty()) {
@@ -753,6 +784,7 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
   checks_section(o, m, d, e, checks);
   o << "## 4. Experiments\n\n";
   if (m.experiments.empty()) o << "The model file lists no `[[experiment]]`.\n\n";
+  std::map<std::string, std::string> mechanisms;  // experiment -> animation frames (HTML)
   for (const auto& x : m.experiments) {
     experiment_output r;
     if (!options.run_experiments) {
@@ -763,11 +795,17 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
       r = run_experiment(m, x, options, result.figures);
     }
     if (!r.problem.empty() && options.run_experiments) result.problems.push_back("experiment '" + x.name + "': " + r.problem);
+    if (!r.mechanism_data.empty()) mechanisms[x.name] = r.mechanism_data;
     experiment_section(o, m, x, r);
   }
   std::string text = o.str();
   while (text.size() > 1 && text[text.size() - 1] == '\n' && text[text.size() - 2] == '\n') text.pop_back();
-  result.markdown_path = (dir / (m.name + ".md")).string();
+  if (options.html) {
+    const std::string problem = copy_katex(dir.string());
+    if (!problem.empty()) result.problems.push_back(problem);
+    text = worksheet_html(m.title, text, mechanisms);
+  }
+  result.markdown_path = (dir / (m.name + (options.html ? ".html" : ".md"))).string();
   std::ofstream out(result.markdown_path, std::ios::binary);
   out << text;
   if (!out) result.problems.push_back("cannot write " + result.markdown_path);

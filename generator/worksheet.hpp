@@ -24,10 +24,11 @@ struct worksheet_options {
   std::string gnuplot = "gnuplot";
   bool run_experiments = true;
   std::string model_file;       // as shown in the banner (e.g. models/seated_swing.toml)
+  bool html = false;            // DIR/<name>.html (KaTeX copied beside it) instead of DIR/<name>.md
 };
 
 struct worksheet_result {
-  std::string markdown_path;
+  std::string markdown_path;    // the page written: <name>.md, or <name>.html
   std::vector<std::string> figures;   // paths of the SVG files written
   std::vector<std::string> problems;  // what could not be done (the worksheet says so too)
 };

@@ -7,6 +7,11 @@ function(elgen_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gmock GTest::gtest_main ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${ELGEN_GENERATED_WARNINGS})
+  # GCC 12 under AddressSanitizer reports libstdc++'s own std::regex internals as
+  # maybe-uninitialized (a false positive in the library's headers): not an error there.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+    target_compile_options(${name} PRIVATE -Wno-error=maybe-uninitialized)
+  endif()
   target_compile_definitions(${name} PRIVATE
     ELGEN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     ELGEN_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -65,11 +70,6 @@ elgen_add_test(docs_test SOURCES docs_test.cpp LIBS elgen::core)
 target_compile_definitions(docs_test PRIVATE ELGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(docs_test elgen elsim)
-# GCC 12 under AddressSanitizer reports libstdc++'s own std::regex internals as maybe-uninitialized
-# (a false positive in the library's headers); -Werror would stop the sanitizer build on it.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "sanitize=address")
-  target_compile_options(docs_test PRIVATE -Wno-error=maybe-uninitialized)
-endif()
 elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime)
 target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(model_files_test elgen elsim)
@@ -79,6 +79,11 @@ add_dependencies(cli_test elgen elsim)
 # A model outside models/ gets its worksheet through elgen_add_worksheet (one-model simulator).
 elgen_add_worksheet(test_worksheet_stopped_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/stopped_pendulum.toml)
 elgen_add_test(figures_test SOURCES figures_test.cpp LIBS elgen::core)
+# The HTML worksheets in headless Chromium (skipped where it is not installed).
+elgen_add_test(browser_test SOURCES browser_test.cpp LIBS elgen::core)
+target_compile_definitions(browser_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>"
+  ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
+add_dependencies(browser_test elgen elsim)
 elgen_add_test(worksheet_test SOURCES worksheet_test.cpp LIBS elgen::core)
 target_compile_definitions(worksheet_test PRIVATE
   STOPPED_PENDULUM_SIMULATOR="$<TARGET_FILE:test_worksheet_stopped_pendulum_simulator>"

@@ -7,7 +7,9 @@
 
 #include <cmath>
 
+#include "mechanism.hpp"
 #include "model.hpp"
+#include "model_error.hpp"
 
 using namespace elgen;
 using ::testing::HasSubstr;
@@ -123,4 +125,71 @@ pull_force = "g"
   EXPECT_EQ(axis_label(m, "energy"), "E − E_0");
   EXPECT_EQ(axis_label(m, "time"), "t (s)");
   EXPECT_EQ(axis_label(m, "pull_force"), "pull\\_force");
+}
+
+// Mechanism pictures: a chain from the pivot through the bodies, or the [[point]]s' segments;
+// the frames' positions are the bodies' at each row.
+TEST(mechanism, shapes_frames_and_the_strip) {
+  const model chain = parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+[coordinates]
+a = 0.3
+b = 0.1
+[[body]]
+mass = "1"
+position = ["sin(a)", "-cos(a)"]
+[[body]]
+mass = "1"
+position = ["sin(a) + sin(b)", "-cos(a) - cos(b)"]
+)toml", "m.toml");
+  const mechanism_shape s = shape_of(chain);
+  EXPECT_EQ(s.segments, (std::vector<std::pair<int, int>>{{-1, 0}, {0, 1}}));
+  EXPECT_EQ(s.discs, (std::vector<int>{0, 1}));
+  csv_table data;
+  data.header = {"time", "a", "b", "a_dot", "b_dot", "energy"};
+  data.rows = {{"0", "0.3", "0.1", "0", "0", "0"}, {"1", "-0.2", "0.5", "0", "0", "0"}};
+  const auto frames = mechanism_frames(chain, {}, data);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_DOUBLE_EQ(frames[1].x[1], std::sin(-0.2) + std::sin(0.5));
+  EXPECT_DOUBLE_EQ(frames[1].z[0], -std::cos(-0.2));
+  const std::string svg = mechanism_strip_svg(chain, frames, csv_table{}, 2);
+  EXPECT_THAT(svg, HasSubstr("t = 0<"));
+  EXPECT_THAT(svg, HasSubstr("t = 1<"));
+  EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 5, true);
+
+  const model drawn = parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+l = 2
+[coordinates]
+theta = 0.3
+[lagrangian]
+L = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
+[[point]]
+name = "seat"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[point]]
+position = ["l*sin(theta) + 0.3", "-l*cos(theta)"]
+[[point]]
+position = ["0.5*l*sin(theta)", "-0.5*l*cos(theta)"]
+from = "pivot"
+)toml", "m.toml");
+  const mechanism_shape d = shape_of(drawn);
+  EXPECT_EQ(d.segments, (std::vector<std::pair<int, int>>{{-1, 0}, {0, 1}, {-1, 2}}));
+  EXPECT_TRUE(d.discs.empty());
+}
+
+TEST(mechanism, a_point_from_an_unknown_name_is_refused) {
+  EXPECT_THROW(parse_model(R"toml(name = "m"
+[parameters]
+g = 9.8
+[coordinates]
+theta = 0.3
+[lagrangian]
+L = "1/2*theta_dot^2 + g*cos(theta)"
+[[point]]
+position = ["sin(theta)", "-cos(theta)"]
+from = "seet"
+)toml", "m.toml"), model_error);
 }

@@ -9,9 +9,10 @@ set(layers
   "equation_match events"                   # 5: matching equations; events
   "report codegen"                          # 6: derive output; generated C++
   "check"                                   # 7: hand against derived
-  "figures"                                 # 8: figure data and scripts
-  "worksheet"                               # 9: worksheets
-  "elgen_main")                             # 10: the command line
+  "figures html"                            # 8: figure data and scripts; the HTML page
+  "mechanism"                               # 9: mechanism pictures and animation frames
+  "worksheet"                               # 10: worksheets
+  "elgen_main")                             # 11: the command line
 set(level 0)
 foreach(layer IN LISTS layers)
   separate_arguments(names UNIX_COMMAND "${layer}")

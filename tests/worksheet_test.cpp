@@ -180,6 +180,12 @@ TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
       EXPECT_EQ(svg.rfind("<?xml", 0), 0u) << f;
       EXPECT_THAT(svg, HasSubstr("<svg"));
       EXPECT_EQ(xml_problem(svg), "") << f;
+      if (f.find("_mechanism.svg") != std::string::npos) {
+        // The strip of snapshots: a picture per time, each with the mechanism's segments.
+        EXPECT_THAT(svg, HasSubstr("<line "));
+        EXPECT_THAT(svg, HasSubstr("t = 0"));
+        continue;
+      }
       EXPECT_GE(first_curve_points(svg), 20u) << f << " has no plotted curve";
     }
     for (const auto& c : links(md, "csv")) {
