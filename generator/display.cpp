@@ -408,15 +408,37 @@ bool needs_parentheses(const display_form& f) {
          (f.terms.size() == 1 && f.terms[0].factors.size() == 1 && is_kind<GiNaC::add>(f.terms[0].factors[0]));
 }
 
-// The terms of a form in LaTeX, each after the first with its sign: {"a", "+ b", "- c"}.
-std::vector<std::string> latex_terms(const display_form& f) {
+// A term wider than `width`: its widest sum factor over aligned lines of its own.
+std::string broken_term(const model& m, const display_term& t, std::size_t width) {
+  const expression_printer printer(dialect::latex);
+  std::size_t widest = t.factors.size(), best = 0;
+  for (std::size_t k = 0; k < t.factors.size(); ++k) {
+    if (!is_kind<GiNaC::add>(t.factors[k])) continue;
+    const std::size_t w = latex_width(printer.print(t.factors[k]));
+    if (w > best) best = w, widest = k;
+  }
+  std::string out;
+  const GiNaC::numeric magnitude = GiNaC::abs(t.coefficient);
+  if (magnitude != 1 || t.factors.empty()) out = printer.print(magnitude);
+  for (std::size_t k = 0; k < t.factors.size(); ++k) {
+    const std::string f = k == widest ? "\\left(" + display_block(m, t.factors[k], width > 24 ? width - 16 : 8) + "\\right)"
+                                      : printer.print_factor(t.factors[k]);
+    out += (out.empty() ? "" : "\\,") + f;
+  }
+  return out;
+}
+
+// The terms of a form in LaTeX, each after the first with its sign: {"a", "+ b", "- c"}; with a
+// model and a width, a term wider than the width has its widest sum broken inside it.
+std::vector<std::string> latex_terms(const display_form& f, const model* m = nullptr, std::size_t width = 0) {
   std::vector<std::string> out;
   for (std::size_t i = 0; i < f.terms.size(); ++i) {
     display_form one;
     one.terms.push_back(f.terms[i]);
     const bool negative = f.terms[i].coefficient.is_negative();
     if (negative) one.terms[0].coefficient = -one.terms[0].coefficient;
-    const std::string body = print_display(one, dialect::latex);
+    std::string body = print_display(one, dialect::latex);
+    if (m && width > 0 && latex_width(body) > width) body = broken_term(*m, one.terms[0], width);
     out.push_back(i == 0 ? (negative ? "-" : "") + body : (negative ? "- " : "+ ") + body);
   }
   if (out.empty()) out.push_back("0");
@@ -491,7 +513,7 @@ std::size_t latex_width(const std::string& latex) {
 
 std::string display_equation(const model& m, const std::string& lhs, const GiNaC::ex& e, std::size_t width) {
   const display_form f = make_display(m, e);
-  const std::vector<std::string> terms = latex_terms(f);
+  const std::vector<std::string> terms = latex_terms(f, &m, width - 4);
   std::string one_line;
   for (const auto& t : terms) one_line += (one_line.empty() ? "" : " ") + t;
   const std::string whole = lhs.empty() ? one_line + " = 0" : lhs + " = " + one_line;
@@ -501,7 +523,7 @@ std::string display_equation(const model& m, const std::string& lhs, const GiNaC
 }
 
 std::string display_block(const model& m, const GiNaC::ex& e, std::size_t width) {
-  const std::vector<std::string> terms = latex_terms(make_display(m, e));
+  const std::vector<std::string> terms = latex_terms(make_display(m, e), &m, width);
   std::string one_line;
   for (const auto& t : terms) one_line += (one_line.empty() ? "" : " ") + t;
   if (latex_width(one_line) <= width || terms.size() == 1) return one_line;
@@ -515,10 +537,10 @@ std::string display_quotient_equation(const model& m, const std::string& lhs, co
   if (latex_width(whole) <= width) return whole;
   // 1/denominator in front, then the numerator's terms over as many lines as they need.
   const std::string front = std::string(q.negative ? "-" : "") + "\\frac{1}{" + print_bottom(q, dialect::latex) + "}\\Bigl[";
-  const std::vector<std::string> terms = latex_terms(q.top);
+  const std::vector<std::string> terms = latex_terms(q.top, &m, width - 4);
   const std::size_t used = latex_width(lhs + front) + 2;
   std::vector<std::string> lines;
-  if (used + 20 > width) {
+  if (used + 20 > width || used + latex_width(terms.front()) > width) {
     // 1/denominator on a line of its own: no room for a term beside it.
     lines = fill_lines(terms, width - 4, width - 4);
     lines.insert(lines.begin(), front);

@@ -172,3 +172,35 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
     EXPECT_TRUE(fs::exists(dir / (name + ".png")));
   }
 }
+
+// Every shipped model's derivation as an HTML page: typeset without an error, nothing wider than
+// the 1000-pixel column (the widest displays are the double pendulum's impact laws).
+TEST(browser, every_shipped_model_typesets_within_the_column) {
+  const std::string browser = chromium();
+  if (browser.empty()) GTEST_SKIP() << "Chromium is not installed (Debian's chromium, or set ELGEN_CHROMIUM)";
+  const fs::path dir = fs::path(ELGEN_TEST_WORK_DIR) / "browser_all";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::size_t pages = 0;
+  for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR)) {
+    const std::string name = entry.path().stem().string();
+    SCOPED_TRACE(name);
+    ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + entry.path().string() + " --format html --no-experiments --output-dir " +
+                  dir.string() + " > /dev/null"),
+              0);
+    const fs::path dom = dir / (name + ".dom.html");
+    ASSERT_EQ(run(browser_command(browser) + "--dump-dom 'file://" + (dir / (name + ".html")).string() + "#selftest' > " +
+                  dom.string() + " 2> /dev/null"),
+              0);
+    const std::string result = read(dom);
+    const auto begin = result.find("<pre id=\"selftest\">");
+    ASSERT_NE(begin, std::string::npos);
+    const std::string json = result.substr(begin, result.find("</pre>", begin) - begin);
+    EXPECT_GT(integer_field(json, "math"), 10);
+    EXPECT_EQ(integer_field(json, "katex_errors"), 0);
+    EXPECT_EQ(integer_field(json, "wide_math"), 0) << json.substr(0, 1500);
+    EXPECT_LE(integer_field(json, "page_overflow"), 0);
+    ++pages;
+  }
+  EXPECT_GE(pages, 10u);
+}
