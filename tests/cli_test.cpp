@@ -400,3 +400,41 @@ TEST(elgen_cli, unknown_options_get_the_nearest_option_of_the_subcommand) {
   EXPECT_THAT(far.output, HasSubstr("--zzzzzz: unknown option"));
   EXPECT_THAT(far.output, ::testing::Not(HasSubstr("did you mean")));
 }
+
+// A Poincare section: one row per firing of the event, at the event time, with the state after
+// it. The bouncing ball's impacts are known in closed form: t1 = sqrt(2 h/g), v_k = e^k sqrt(2 g h)
+// after the k-th impact, t_{k+1} = t_k + 2 v_k/g.
+TEST(elsim_cli, poincare_sections_write_the_state_after_each_firing) {
+  const std::string section = temp_path("section.csv"), events = temp_path("section_events.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 2.5 --poincare floor --output " + section + " --events " + events);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(read_file(section));
+  std::string header;
+  std::getline(lines, header);
+  EXPECT_EQ(header, "time,z,z_dot,energy,contact_force");
+  const double g = 9.8, e = 0.8, h = 1.0;
+  double t = std::sqrt(2 * h / g), v = e * std::sqrt(2 * g * h);
+  std::size_t rows = 0;
+  for (std::string line; std::getline(lines, line); ++rows) {
+    double tr = 0, z = 0, zd = 0, energy = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf", &tr, &z, &zd, &energy), 4) << line;
+    EXPECT_NEAR(tr, t, 1e-9) << "impact " << rows + 1;
+    EXPECT_NEAR(z, 0.0, 1e-12);
+    EXPECT_NEAR(zd, v, 1e-8) << "impact " << rows + 1;
+    EXPECT_NEAR(energy, 0.5 * v * v, 1e-7);
+    EXPECT_THAT(line, ::testing::EndsWith(",nan")) << "the contact force is not defined at the section";
+    t += 2 * v / g;
+    v *= e;
+  }
+  EXPECT_EQ(rows, 4u);  // impacts at 0.45, 1.18, 1.76, 2.22 before t = 2.5
+  // As many rows as the event log has firings of the event.
+  std::istringstream log(read_file(events));
+  std::size_t firings = 0;
+  for (std::string line; std::getline(log, line);) firings += line.find(",floor,") != std::string::npos;
+  EXPECT_EQ(firings, rows);
+  // An event the model does not have is a usage error with the nearest name.
+  const auto bad = run(elsim + " bouncing_ball --poincare flor --output " + section);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_THAT(bad.output, HasSubstr("has no event 'flor'"));
+  EXPECT_THAT(bad.output, HasSubstr("did you mean 'floor'?"));
+}

@@ -142,6 +142,10 @@ int main(int argc, char** argv) {
   app.add_option("--events", events, "event log CSV file (default: none)");
   long long max_events = 1'000'000;
   app.add_option("--max-events", max_events, "stop after this many events (default 1000000)");
+  std::string poincare;
+  app.add_option("--poincare", poincare,
+                 "a Poincare section: one output row per firing of this event (the time and the state after it) "
+                 "instead of the samples");
   std::string zeno = "follow";
   app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
@@ -211,7 +215,17 @@ int main(int argc, char** argv) {
     std::cout << (describe_format == "json" ? elsim::describe_json(model) : elsim::describe_text(model));
     return 0;
   }
+  if (!poincare.empty()) {
+    std::vector<std::string> names;
+    for (const auto& e : model.events) names.push_back(e.name);
+    if (std::find(names.begin(), names.end(), poincare) == names.end()) {
+      std::cerr << "elsim: --poincare " << poincare << ": model '" << model.name << "' has no event '" << poincare << "'"
+                << did_you_mean(poincare, names) << " (events: " << (names.empty() ? "none" : join(names)) << ")\n";
+      return 2;
+    }
+  }
   elsim::run_request request;
+  request.poincare = poincare;
   request.parameters = model.default_parameters;
   request.state = model.default_state;
   request.controls = model.default_controls;

@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "elgen/runtime/csv.hpp"
+#include <limits>
+
 #include "elgen/runtime/simulation.hpp"
 
 namespace elsim {
@@ -23,6 +25,9 @@ struct run_request {
   elgen::runtime::run_options options;
   std::string output = "-";        // trajectory CSV path, "-" for standard output
   std::string events;              // event log CSV path, empty for none
+  // A Poincare section: the trajectory output has one row per firing of this event (its name),
+  // with the time and the post-event state, instead of the samples. Empty: the samples.
+  std::string poincare;
   std::function<void(double)> progress;  // called with t at every output row (may be empty)
 };
 
@@ -77,8 +82,8 @@ run_summary run_model_with(const run_request& request) {
   constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs + 1;
   const std::size_t used = width - (sticks ? 0 : 1);
   std::array<double, width> row{};
-  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
-                  double contact_force) {
+  auto write_row = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
+                       double contact_force) {
     std::size_t k = 0;
     row[k++] = t;
     for (std::size_t i = 0; i < Model::n_state; ++i) row[k++] = y[static_cast<Eigen::Index>(i)];
@@ -90,6 +95,10 @@ run_summary run_model_with(const run_request& request) {
     csv.row(row.data(), used);
     ++summary.rows;
     if (request.progress) request.progress(t);
+  };
+  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
+                  double contact_force) {
+    if (request.poincare.empty()) write_row(t, y, u, contact_force);
   };
 
   // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
@@ -109,6 +118,9 @@ run_summary run_model_with(const run_request& request) {
   }
   auto log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
+    // A section row: the state just after the event; the contact force is not defined there.
+    if (!request.poincare.empty() && e.label == request.poincare)
+      write_row(e.time, e.y_after, e.u_after, std::numeric_limits<double>::quiet_NaN());
     if (!events) return;
     std::vector<double> values;
     for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);

@@ -1,5 +1,7 @@
 #include "model_loader.hpp"
 
+#include <algorithm>
+
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/file.h>
@@ -12,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -51,6 +54,26 @@ std::string program_identity(const std::string& program) {
   if (stat(program.c_str(), &st) != 0) return program;
   return program + ":" + std::to_string(st.st_size) + ":" + std::to_string(st.st_mtim.tv_sec) + "." +
          std::to_string(st.st_mtim.tv_nsec);
+}
+
+// The runtime headers a model is compiled against (elgen/runtime/*.hpp and elsim_model.hpp in the
+// -I directories of the flags), by size and modification time: a cached model built against
+// other headers (another layout of run_request) must not be loaded.
+std::string runtime_headers_identity(const std::string& flags) {
+  std::string out;
+  std::istringstream words(flags);
+  for (std::string w; words >> w;) {
+    if (w.rfind("-I", 0) != 0 || w.size() <= 2) continue;
+    const fs::path dir = w.substr(2);
+    std::error_code ec;
+    std::vector<std::string> files;
+    if (fs::is_directory(dir / "elgen" / "runtime", ec))
+      for (const auto& e : fs::directory_iterator(dir / "elgen" / "runtime", ec)) files.push_back(e.path().string());
+    if (fs::exists(dir / "elsim_model.hpp", ec)) files.push_back((dir / "elsim_model.hpp").string());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) out += program_identity(f) + "\n";
+  }
+  return out;
 }
 
 using entry_function = const model_entry* (*)();
@@ -165,7 +188,8 @@ static loaded_model load_model(const model_source& source, const loader_settings
   }
   const std::string key = source.key_stem + "-" +
                           fnv1a_hex(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
-                                    program_identity(s.compiler) + "\n" + s.flags);
+                                    program_identity(s.compiler) + "\n" + s.flags + "\n" +
+                                    runtime_headers_identity(s.flags));
   const fs::path root = cache_root(s), entry_dir = root / key, library = entry_dir / "model.so";
   fs::create_directories(root, ec);
   if (ec) {
