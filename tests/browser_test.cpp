@@ -18,25 +18,17 @@
 
 #include "figures.hpp"
 #include "model.hpp"
+#include "test_support.hpp"
 
 using namespace elgen;
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<std::string> founding = {"seated_swing", "standing_swing", "orthogonal_pendulum", "furze_pivot"};
+const std::vector<std::string>& founding = elgen::testing::founding_models;
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-int run(const std::string& command) {
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+std::string read(const fs::path& p) { return elgen::testing::read_text(p); }
+int run(const std::string& command) { return elgen::testing::run_status(command); }
 
 std::string chromium() {
   if (const char* given = std::getenv("ELGEN_CHROMIUM")) return given;

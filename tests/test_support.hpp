@@ -1,15 +1,40 @@
 #pragma once
-// Shared helpers of the generator tests: random points at which expressions are compared.
+// Shared helpers of the generator tests: random points at which expressions are compared; files
+// and commands for the tests that run the programs.
 
 #include <ginac/ginac.h>
+#include <sys/wait.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "model.hpp"
 
 namespace elgen::testing {
+
+// The four models of the swing paper, whose worksheets are committed.
+inline const std::vector<std::string> founding_models = {"seated_swing", "standing_swing", "orthogonal_pendulum",
+                                                         "furze_pivot"};
+
+// A file's bytes (empty when it cannot be read).
+inline std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A shell command's exit status (-1 when it did not exit normally).
+inline int run_status(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
 
 inline std::string model_path(const std::string& name) {
   return std::string(ELGEN_MODELS_DIR) + "/" + name + ".toml";
