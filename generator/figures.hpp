@@ -59,8 +59,8 @@ figure_data make_figure_data(const plot& p, const csv_table& trajectory, const c
 // with the unit the model gives (rad, rad/s) in parentheses; gnuplot's enhanced-text syntax.
 std::string axis_label(const model& m, const std::string& column);
 
-// The gnuplot script drawing `data` into the SVG file `svg`; `data_file` is written beside it
-// by write_figure_data.
+// The gnuplot script drawing `data` into the SVG file `svg`; `data_file` holds
+// figure_data_text(data), written beside it by the caller.
 std::string figure_script(const model& m, const plot& p, const figure_data& data, const std::string& svg,
                           const std::string& data_file, const std::string& caption);
 std::string figure_data_text(const figure_data& data);
