@@ -28,6 +28,8 @@ struct bouncing_ball {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 1;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"z"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"z_dot"}};
@@ -76,6 +78,27 @@ struct bouncing_ball {
     q_ddot_[0] = f0_/M00_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    J_[0] = 0.0;
+    J_[1] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double g = p_[0];
+    const double m = p_[1];
+    const double z_ddot = dydt_[1];
+    Jp_[0] = -m;
+    Jp_[1] = -g - z_ddot;
+    Jp_[2] = 0.0;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double z_dot = y_[1];
@@ -121,6 +144,12 @@ struct bouncing_ball {
   static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* g_dot_) {
     const double z_dot = y_[1];
     g_dot_[0] = z_dot;
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* Gy_) {
+    Gy_[0] = 1.0;
+    Gy_[1] = 0.0;
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

@@ -109,6 +109,8 @@ struct double_pendulum_wall {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 1;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta1", "theta2"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta1_dot", "theta2_dot"}};
@@ -255,6 +257,105 @@ struct double_pendulum_wall {
     q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta1_dot = y_[2];
+    const double theta2_dot = y_[3];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double theta1_ddot = dydt_[2];
+    const double theta2_ddot = dydt_[3];
+    const double sf0_ = m1 + m2;
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
+    const double sf1_ = s1_*s2_ + s3_*s4_;
+    const double s6_ = theta2_dot*theta2_dot;
+    const double sf2_ = g*sf0_ + l2*m2*s4_*s6_;
+    const double sf4_ = -s1_*s4_ + s2_*s3_;
+    const double sf6_ = l2*m2*s1_*s2_*s6_ + s3_*sf2_;
+    const double sf7_ = sf6_ + l2*m2*sf4_*theta2_ddot;
+    const double sf8_ = s6_*sf1_ + sf4_*theta2_ddot;
+    const double sf9_ = -2.0*s1_*s4_ + 2.0*s2_*s3_;
+    const double s13_ = theta1_dot*theta1_dot;
+    const double sf10_ = -s13_*sf1_ + sf4_*theta1_ddot;
+    const double sf11_ = g*s4_ + l1*s13_*sf1_;
+    const double sf12_ = sf11_ - l1*sf4_*theta1_ddot;
+    J_[0] = -l1*sf7_;
+    J_[1] = l1*l2*m2*sf8_;
+    J_[2] = 0.0;
+    J_[3] = l1*l2*m2*sf9_*theta2_dot;
+    J_[4] = -l1*l2*m2*sf10_;
+    J_[5] = -l2*m2*sf12_;
+    J_[6] = -l1*l2*m2*sf9_*theta1_dot;
+    J_[7] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta1_dot = y_[2];
+    const double theta2_dot = y_[3];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double theta1_ddot = dydt_[2];
+    const double theta2_ddot = dydt_[3];
+    const double sf0_ = m1 + m2;
+    const double s1_ = elgen::generated::sin(theta1);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double s3_ = elgen::generated::cos(theta1);
+    const double s4_ = elgen::generated::cos(theta2);
+    const double sf1_ = s1_*s2_ + s3_*s4_;
+    const double s6_ = theta2_dot*theta2_dot;
+    const double sf2_ = g*sf0_ + l2*m2*s4_*s6_;
+    const double sf4_ = -s1_*s4_ + s2_*s3_;
+    const double s9_ = l1*theta1_ddot;
+    const double sf13_ = s9_ + g*s1_;
+    const double sf14_ = g + l2*s4_*s6_;
+    const double sf15_ = s9_ - l2*s2_*s3_*s6_ + s1_*sf14_;
+    const double sf16_ = sf15_ + l2*sf1_*theta2_ddot;
+    const double sf17_ = -s6_*sf4_ + sf1_*theta2_ddot;
+    const double s15_ = g*s2_;
+    const double s16_ = theta1_dot*theta1_dot;
+    const double s17_ = l1*s16_*sf4_;
+    const double sf18_ = s15_ + s17_ + l2*theta2_ddot;
+    const double s19_ = l1*sf1_*theta1_ddot;
+    const double sf19_ = s19_ + sf18_;
+    const double sf20_ = s16_*sf4_ + sf1_*theta1_ddot;
+    const double sf21_ = s15_ + s17_ + 2.0*l2*theta2_ddot;
+    const double sf22_ = s19_ + sf21_;
+    Jp_[0] = -l1*s1_*sf0_;
+    Jp_[1] = -l1*sf13_;
+    Jp_[2] = -l1*sf16_;
+    Jp_[3] = -2.0*l1*sf0_*theta1_ddot + l2*m2*s2_*s3_*s6_ - l2*m2*sf1_*theta2_ddot - s1_*sf2_;
+    Jp_[4] = -l1*m2*sf17_;
+    Jp_[5] = 0.0;
+    Jp_[6] = 0.0;
+    Jp_[7] = -l2*m2*s2_;
+    Jp_[8] = 0.0;
+    Jp_[9] = -l2*sf19_;
+    Jp_[10] = -l2*m2*sf20_;
+    Jp_[11] = -m2*sf22_;
+    Jp_[12] = 0.0;
+    Jp_[13] = 0.0;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+    rt_[1] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta1 = y_[0];
@@ -270,11 +371,11 @@ struct double_pendulum_wall {
     const double s2_ = elgen::generated::cos(theta1);
     const double s3_ = elgen::generated::cos(theta2);
     const double sf1_ = s0_*s1_ + s2_*s3_;
-    const double sf6_ = l1*theta1_dot + l2*sf1_*theta2_dot;
-    const double sf7_ = l1*m1*theta1_dot + m2*sf6_;
-    const double sf8_ = l1*sf1_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf7_;
-    p_out_[1] = l2*m2*sf8_;
+    const double sf23_ = l1*theta1_dot + l2*sf1_*theta2_dot;
+    const double sf24_ = l1*m1*theta1_dot + m2*sf23_;
+    const double sf25_ = l1*sf1_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf24_;
+    p_out_[1] = l2*m2*sf25_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -294,11 +395,11 @@ struct double_pendulum_wall {
     const double s3_ = elgen::generated::cos(theta1);
     const double s4_ = elgen::generated::cos(theta2);
     const double sf1_ = s1_*s2_ + s3_*s4_;
-    const double sf9_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
-    const double sf10_ = l1*m1*theta1_dot/2.0 + m2*sf9_;
-    const double sf11_ = g*s3_*sf0_ - sf10_*theta1_dot;
-    const double sf12_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
-    return -l1*sf11_ - l2*m2*sf12_;
+    const double sf26_ = l1*theta1_dot/2.0 + l2*sf1_*theta2_dot;
+    const double sf27_ = l1*m1*theta1_dot/2.0 + m2*sf26_;
+    const double sf28_ = g*s3_*sf0_ - sf27_*theta1_dot;
+    const double sf29_ = g*s4_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf28_ - l2*m2*sf29_;
   }
 
   // Named outputs, in the order of output_names.
@@ -349,6 +450,20 @@ struct double_pendulum_wall {
     const double s0_ = elgen::generated::cos(theta2);
     const double s1_ = elgen::generated::cos(theta1);
     g_dot_[0] = l1*s1_*theta1_dot + l2*s0_*theta2_dot;
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* Gy_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double s0_ = elgen::generated::cos(theta1);
+    const double s1_ = elgen::generated::cos(theta2);
+    Gy_[0] = l1*s0_;
+    Gy_[1] = l2*s1_;
+    Gy_[2] = 0.0;
+    Gy_[3] = 0.0;
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

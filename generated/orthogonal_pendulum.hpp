@@ -109,6 +109,8 @@ struct orthogonal_pendulum {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta1", "theta2"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta1_dot", "theta2_dot"}};
@@ -238,6 +240,89 @@ struct orthogonal_pendulum {
     q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta1_dot = y_[2];
+    const double theta2_dot = y_[3];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double theta1_ddot = dydt_[2];
+    const double theta2_ddot = dydt_[3];
+    const double s0_ = theta2_dot*theta2_dot;
+    const double s1_ = elgen::generated::cos(theta2);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double sf3_ = s0_*s1_ + s2_*theta2_ddot;
+    const double sf4_ = g + l2*sf3_;
+    const double sf5_ = g*m1 + m2*sf4_;
+    const double sf6_ = -s0_*s2_ + s1_*theta2_ddot;
+    const double s7_ = theta1_dot*theta1_dot;
+    const double s8_ = elgen::generated::sin(theta1);
+    const double s9_ = elgen::generated::cos(theta1);
+    const double sf7_ = s7_*s8_ - s9_*theta1_ddot;
+    const double sf8_ = s7_*s9_ + s8_*theta1_ddot;
+    const double sf9_ = g + l1*sf8_;
+    J_[0] = -l1*s9_*sf5_;
+    J_[1] = -l1*l2*m2*s8_*sf6_;
+    J_[2] = 0.0;
+    J_[3] = -2.0*l1*l2*m2*s1_*s8_*theta2_dot;
+    J_[4] = l1*l2*m2*s2_*sf7_;
+    J_[5] = -l2*m2*s1_*sf9_;
+    J_[6] = -2.0*l1*l2*m2*s2_*s9_*theta1_dot;
+    J_[7] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta1_dot = y_[2];
+    const double theta2_dot = y_[3];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double l1 = p_[3];
+    const double l2 = p_[4];
+    const double theta1_ddot = dydt_[2];
+    const double theta2_ddot = dydt_[3];
+    const double sf0_ = m1 + m2;
+    const double s1_ = elgen::generated::cos(theta2);
+    const double s2_ = elgen::generated::sin(theta2);
+    const double sf3_ = s1_*theta2_dot*theta2_dot + s2_*theta2_ddot;
+    const double sf4_ = g + l2*sf3_;
+    const double sf5_ = g*m1 + m2*sf4_;
+    const double s6_ = elgen::generated::cos(theta1);
+    const double s7_ = elgen::generated::sin(theta1);
+    const double sf8_ = s6_*theta1_dot*theta1_dot + s7_*theta1_ddot;
+    const double sf9_ = g + l1*sf8_;
+    const double s10_ = l1*theta1_ddot;
+    const double sf10_ = s10_ + g*s7_;
+    const double sf11_ = s10_ + s7_*sf4_;
+    const double s13_ = s2_*sf9_;
+    const double sf12_ = s13_ + l2*theta2_ddot;
+    const double sf13_ = s13_ + 2.0*l2*theta2_ddot;
+    Jp_[0] = -l1*s7_*sf0_;
+    Jp_[1] = -l1*sf10_;
+    Jp_[2] = -l1*sf11_;
+    Jp_[3] = -2.0*l1*sf0_*theta1_ddot - s7_*sf5_;
+    Jp_[4] = -l1*m2*s7_*sf3_;
+    Jp_[5] = -l2*m2*s2_;
+    Jp_[6] = 0.0;
+    Jp_[7] = -l2*sf12_;
+    Jp_[8] = -l2*m2*s2_*sf8_;
+    Jp_[9] = -m2*sf13_;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+    rt_[1] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta1 = y_[0];
@@ -251,10 +336,10 @@ struct orthogonal_pendulum {
     const double sf0_ = m1 + m2;
     const double s1_ = elgen::generated::sin(theta1);
     const double s2_ = elgen::generated::sin(theta2);
-    const double sf3_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
-    const double sf4_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
-    p_out_[0] = l1*sf3_;
-    p_out_[1] = l2*m2*sf4_;
+    const double sf14_ = l1*sf0_*theta1_dot + l2*m2*s1_*s2_*theta2_dot;
+    const double sf15_ = l1*s1_*s2_*theta1_dot + l2*theta2_dot;
+    p_out_[0] = l1*sf14_;
+    p_out_[1] = l2*m2*sf15_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -269,15 +354,15 @@ struct orthogonal_pendulum {
     const double l1 = p_[3];
     const double l2 = p_[4];
     const double sf0_ = m1 + m2;
-    const double sf5_ = m1/2.0 + m2/2.0;
+    const double sf16_ = m1/2.0 + m2/2.0;
     const double s2_ = elgen::generated::sin(theta1);
     const double s3_ = elgen::generated::sin(theta2);
-    const double sf6_ = l1*sf5_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
+    const double sf17_ = l1*sf16_*theta1_dot + l2*m2*s2_*s3_*theta2_dot;
     const double s5_ = elgen::generated::cos(theta1);
-    const double sf7_ = -g*s5_*sf0_ + sf6_*theta1_dot;
+    const double sf18_ = g*s5_*sf0_ - sf17_*theta1_dot;
     const double s7_ = elgen::generated::cos(theta2);
-    const double sf8_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
-    return l1*sf7_ - l2*m2*sf8_;
+    const double sf19_ = g*s7_ - l2*theta2_dot*theta2_dot/2.0;
+    return -l1*sf18_ - l2*m2*sf19_;
   }
 
   // Named outputs, in the order of output_names.
@@ -311,6 +396,10 @@ struct orthogonal_pendulum {
 
   // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
   static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*Gy_*/) {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

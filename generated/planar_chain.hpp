@@ -109,6 +109,8 @@ struct planar_chain {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = false;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta1", "theta2", "theta3"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta1_dot", "theta2_dot", "theta3_dot"}};
@@ -306,6 +308,197 @@ struct planar_chain {
     f_[2] = l3*m3*sf16_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta3 = y_[2];
+    const double theta1_dot = y_[3];
+    const double theta2_dot = y_[4];
+    const double theta3_dot = y_[5];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double m3 = p_[3];
+    const double l1 = p_[4];
+    const double l2 = p_[5];
+    const double l3 = p_[6];
+    const double theta1_ddot = dydt_[3];
+    const double theta2_ddot = dydt_[4];
+    const double theta3_ddot = dydt_[5];
+    const double sf0_ = m1 + m2 + m3;
+    const double sf1_ = m2 + m3;
+    const double s2_ = elgen::generated::sin(theta1);
+    const double s3_ = elgen::generated::sin(theta2);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::cos(theta2);
+    const double sf2_ = s2_*s3_ + s4_*s5_;
+    const double s7_ = elgen::generated::sin(theta3);
+    const double s8_ = elgen::generated::cos(theta3);
+    const double sf3_ = s2_*s7_ + s4_*s8_;
+    const double sf4_ = s3_*s7_ + s5_*s8_;
+    const double s11_ = theta2_dot*theta2_dot;
+    const double s12_ = theta3_dot*theta3_dot;
+    const double sf5_ = g*sf0_ + l2*s11_*s5_*sf1_ + l3*m3*s12_*s8_;
+    const double sf6_ = l2*s11_*s3_*sf1_ + l3*m3*s12_*s7_;
+    const double s15_ = theta1_dot*theta1_dot;
+    const double s16_ = l1*s15_*s4_;
+    const double sf8_ = g + s16_ + l3*s12_*s8_;
+    const double s18_ = l1*s15_*s2_;
+    const double sf9_ = s18_ + l3*s12_*s7_;
+    const double sf11_ = -s2_*s5_ + s3_*s4_;
+    const double sf14_ = g + s16_ + l2*s11_*s5_;
+    const double sf15_ = s18_ + l2*s11_*s3_;
+    const double sf17_ = s2_*sf6_ + s4_*sf5_;
+    const double sf18_ = -s2_*s8_ + s4_*s7_;
+    const double sf19_ = sf17_ + l2*sf11_*sf1_*theta2_ddot + l3*m3*sf18_*theta3_ddot;
+    const double sf20_ = s11_*sf2_ + sf11_*theta2_ddot;
+    const double sf21_ = s12_*sf3_ + sf18_*theta3_ddot;
+    const double sf22_ = 2.0*m2 + 2.0*m3;
+    const double sf23_ = -2.0*s2_*s8_ + 2.0*s4_*s7_;
+    const double sf24_ = -s15_*sf2_ + sf11_*theta1_ddot;
+    const double sf25_ = s3_*sf9_ + s5_*sf8_;
+    const double sf26_ = g*s5_ + l1*s15_*sf2_;
+    const double sf27_ = m2*sf26_ + m3*sf25_;
+    const double sf28_ = -s3_*s8_ + s5_*s7_;
+    const double sf29_ = sf27_ - l1*sf11_*sf1_*theta1_ddot + l3*m3*sf28_*theta3_ddot;
+    const double sf30_ = s12_*sf4_ + sf28_*theta3_ddot;
+    const double sf31_ = -2.0*s3_*s8_ + 2.0*s5_*s7_;
+    const double sf32_ = -s15_*sf3_ + sf18_*theta1_ddot;
+    const double sf33_ = -s11_*sf4_ + sf28_*theta2_ddot;
+    const double sf34_ = s7_*sf15_ + s8_*sf14_;
+    const double sf35_ = l1*sf18_*theta1_ddot + l2*sf28_*theta2_ddot - sf34_;
+    J_[0] = -l1*sf19_;
+    J_[1] = l1*l2*sf1_*sf20_;
+    J_[2] = l1*l3*m3*sf21_;
+    J_[3] = 0.0;
+    J_[4] = l1*l2*sf11_*sf22_*theta2_dot;
+    J_[5] = l1*l3*m3*sf23_*theta3_dot;
+    J_[6] = -l1*l2*sf1_*sf24_;
+    J_[7] = -l2*sf29_;
+    J_[8] = l2*l3*m3*sf30_;
+    J_[9] = -l1*l2*sf11_*sf22_*theta1_dot;
+    J_[10] = 0.0;
+    J_[11] = l2*l3*m3*sf31_*theta3_dot;
+    J_[12] = -l1*l3*m3*sf32_;
+    J_[13] = -l2*l3*m3*sf33_;
+    J_[14] = l3*m3*sf35_;
+    J_[15] = -l1*l3*m3*sf23_*theta1_dot;
+    J_[16] = -l2*l3*m3*sf31_*theta2_dot;
+    J_[17] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double theta1 = y_[0];
+    const double theta2 = y_[1];
+    const double theta3 = y_[2];
+    const double theta1_dot = y_[3];
+    const double theta2_dot = y_[4];
+    const double theta3_dot = y_[5];
+    const double g = p_[0];
+    const double m1 = p_[1];
+    const double m2 = p_[2];
+    const double m3 = p_[3];
+    const double l1 = p_[4];
+    const double l2 = p_[5];
+    const double l3 = p_[6];
+    const double theta1_ddot = dydt_[3];
+    const double theta2_ddot = dydt_[4];
+    const double theta3_ddot = dydt_[5];
+    const double sf0_ = m1 + m2 + m3;
+    const double sf1_ = m2 + m3;
+    const double s2_ = elgen::generated::sin(theta1);
+    const double s3_ = elgen::generated::sin(theta2);
+    const double s4_ = elgen::generated::cos(theta1);
+    const double s5_ = elgen::generated::cos(theta2);
+    const double sf2_ = s2_*s3_ + s4_*s5_;
+    const double s7_ = elgen::generated::sin(theta3);
+    const double s8_ = elgen::generated::cos(theta3);
+    const double sf3_ = s2_*s7_ + s4_*s8_;
+    const double sf4_ = s3_*s7_ + s5_*s8_;
+    const double s11_ = theta2_dot*theta2_dot;
+    const double s12_ = theta3_dot*theta3_dot;
+    const double sf5_ = g*sf0_ + l2*s11_*s5_*sf1_ + l3*m3*s12_*s8_;
+    const double sf6_ = l2*s11_*s3_*sf1_ + l3*m3*s12_*s7_;
+    const double s15_ = theta1_dot*theta1_dot;
+    const double s16_ = l1*s15_*s4_;
+    const double s17_ = l3*s12_*s8_;
+    const double sf8_ = g + s16_ + s17_;
+    const double s19_ = l1*s15_*s2_;
+    const double s20_ = l3*s12_*s7_;
+    const double sf9_ = s19_ + s20_;
+    const double sf10_ = -s3_*sf8_ + s5_*sf9_;
+    const double sf11_ = -s2_*s5_ + s3_*s4_;
+    const double s24_ = g*s3_;
+    const double s25_ = l1*s15_*sf11_;
+    const double sf12_ = s24_ + s25_;
+    const double s27_ = l2*s11_*s5_;
+    const double sf14_ = g + s16_ + s27_;
+    const double s29_ = l2*s11_*s3_;
+    const double sf15_ = s19_ + s29_;
+    const double sf18_ = -s2_*s8_ + s4_*s7_;
+    const double sf28_ = -s3_*s8_ + s5_*s7_;
+    const double s33_ = l1*theta1_ddot;
+    const double sf36_ = s33_ + g*s2_;
+    const double sf37_ = g + s27_;
+    const double sf38_ = s33_ - l2*s11_*s3_*s4_ + s2_*sf37_;
+    const double s37_ = l2*sf2_*theta2_ddot;
+    const double sf39_ = s37_ + sf38_;
+    const double sf40_ = g + s17_ + s27_;
+    const double sf41_ = s20_ + s29_;
+    const double sf42_ = s33_ + s2_*sf40_ - s4_*sf41_;
+    const double sf43_ = s37_ + sf42_ + l3*sf3_*theta3_ddot;
+    const double sf44_ = -s11_*sf11_ + sf2_*theta2_ddot;
+    const double sf45_ = s12_*sf18_ - sf3_*theta3_ddot;
+    const double s45_ = l2*theta2_ddot;
+    const double sf46_ = s24_ + s25_ + s45_;
+    const double s47_ = l1*sf2_*theta1_ddot;
+    const double sf47_ = s47_ + sf46_;
+    const double sf48_ = s45_ + s3_*sf8_ - s5_*sf9_;
+    const double sf49_ = s47_ + sf48_ + l3*sf4_*theta3_ddot;
+    const double sf50_ = s15_*sf11_ + sf2_*theta1_ddot;
+    const double sf51_ = s12_*sf28_ - sf4_*theta3_ddot;
+    const double s53_ = -s8_*sf15_;
+    const double s54_ = s7_*sf14_;
+    const double sf52_ = s53_ + s54_ + l3*theta3_ddot;
+    const double s56_ = l2*sf4_*theta2_ddot;
+    const double s57_ = l1*sf3_*theta1_ddot;
+    const double sf53_ = s56_ + s57_ + sf52_;
+    const double sf54_ = s15_*sf18_ + sf3_*theta1_ddot;
+    const double sf55_ = s11_*sf28_ + sf4_*theta2_ddot;
+    const double sf56_ = s53_ + s54_ + 2.0*l3*theta3_ddot;
+    const double sf57_ = s56_ + s57_ + sf56_;
+    Jp_[0] = -l1*s2_*sf0_;
+    Jp_[1] = -l1*sf36_;
+    Jp_[2] = -l1*sf39_;
+    Jp_[3] = -l1*sf43_;
+    Jp_[4] = -2.0*l1*sf0_*theta1_ddot - l2*sf1_*sf2_*theta2_ddot - l3*m3*sf3_*theta3_ddot - s2_*sf5_ + s4_*sf6_;
+    Jp_[5] = -l1*sf1_*sf44_;
+    Jp_[6] = l1*m3*sf45_;
+    Jp_[7] = -l2*s3_*sf1_;
+    Jp_[8] = 0.0;
+    Jp_[9] = -l2*sf47_;
+    Jp_[10] = -l2*sf49_;
+    Jp_[11] = -l2*sf1_*sf50_;
+    Jp_[12] = -2.0*l2*sf1_*theta2_ddot - l1*sf1_*sf2_*theta1_ddot - l3*m3*sf4_*theta3_ddot - m2*sf12_ + m3*sf10_;
+    Jp_[13] = l2*m3*sf51_;
+    Jp_[14] = -l3*m3*s7_;
+    Jp_[15] = 0.0;
+    Jp_[16] = 0.0;
+    Jp_[17] = -l3*sf53_;
+    Jp_[18] = -l3*m3*sf54_;
+    Jp_[19] = -l3*m3*sf55_;
+    Jp_[20] = -m3*sf57_;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+    rt_[1] = 0.0;
+    rt_[2] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta1 = y_[0];
@@ -329,24 +522,24 @@ struct planar_chain {
     const double s6_ = elgen::generated::sin(theta3);
     const double sf4_ = s1_*s6_ + s3_*s5_;
     const double s8_ = l2*s1_*theta2_dot;
-    const double sf17_ = s8_ + l3*s6_*theta3_dot;
+    const double sf58_ = s8_ + l3*s6_*theta3_dot;
     const double s10_ = l2*s3_*theta2_dot;
-    const double sf18_ = s10_ + l3*s5_*theta3_dot;
+    const double sf59_ = s10_ + l3*s5_*theta3_dot;
     const double s12_ = l1*theta1_dot;
-    const double sf19_ = s12_ + s0_*sf17_ + s2_*sf18_;
-    const double sf20_ = s12_ + l2*sf2_*theta2_dot;
-    const double sf21_ = l1*m1*theta1_dot + m2*sf20_ + m3*sf19_;
+    const double sf60_ = s12_ + s0_*sf58_ + s2_*sf59_;
+    const double sf61_ = s12_ + l2*sf2_*theta2_dot;
+    const double sf62_ = l1*m1*theta1_dot + m2*sf61_ + m3*sf60_;
     const double s16_ = l2*theta2_dot;
     const double s17_ = l1*sf2_*theta1_dot;
-    const double sf22_ = s16_ + s17_ + l3*sf4_*theta3_dot;
-    const double sf23_ = s16_ + s17_;
-    const double sf24_ = m2*sf23_ + m3*sf22_;
-    const double sf25_ = s10_ + l1*s2_*theta1_dot;
-    const double sf26_ = s8_ + l1*s0_*theta1_dot;
-    const double sf27_ = l3*theta3_dot + s5_*sf25_ + s6_*sf26_;
-    p_out_[0] = l1*sf21_;
-    p_out_[1] = l2*sf24_;
-    p_out_[2] = l3*m3*sf27_;
+    const double sf63_ = s16_ + s17_ + l3*sf4_*theta3_dot;
+    const double sf64_ = s16_ + s17_;
+    const double sf65_ = m2*sf64_ + m3*sf63_;
+    const double sf66_ = s10_ + l1*s2_*theta1_dot;
+    const double sf67_ = s8_ + l1*s0_*theta1_dot;
+    const double sf68_ = l3*theta3_dot + s5_*sf66_ + s6_*sf67_;
+    p_out_[0] = l1*sf62_;
+    p_out_[1] = l2*sf65_;
+    p_out_[2] = l3*m3*sf68_;
   }
 
   // Energy (the Jacobi integral sum q_dot dL/dq_dot - L).
@@ -373,20 +566,20 @@ struct planar_chain {
     const double s6_ = elgen::generated::cos(theta3);
     const double sf3_ = s0_*s5_ + s2_*s6_;
     const double sf4_ = s1_*s5_ + s3_*s6_;
-    const double sf28_ = l1*sf2_*theta1_dot + l2*theta2_dot/2.0 + l3*sf4_*theta3_dot;
+    const double sf69_ = l1*sf2_*theta1_dot + l2*theta2_dot/2.0 + l3*sf4_*theta3_dot;
     const double s10_ = g*s3_;
-    const double sf29_ = s10_ - sf28_*theta2_dot;
+    const double sf70_ = s10_ - sf69_*theta2_dot;
     const double s12_ = l1*theta1_dot/2.0;
-    const double sf30_ = s12_ + l3*sf3_*theta3_dot;
-    const double sf31_ = -g*s2_ + sf30_*theta1_dot;
-    const double sf32_ = -g*s6_ + l3*theta3_dot*theta3_dot/2.0;
-    const double sf33_ = l1*sf31_ - l2*sf29_ + l3*sf32_;
-    const double sf34_ = s12_ + l2*sf2_*theta2_dot;
-    const double sf35_ = l1*m1*theta1_dot/2.0 + m2*sf34_;
-    const double sf36_ = m1 + m2;
-    const double sf37_ = g*s2_*sf36_ - sf35_*theta1_dot;
-    const double sf38_ = s10_ - l2*theta2_dot*theta2_dot/2.0;
-    return -l1*sf37_ - l2*m2*sf38_ + m3*sf33_;
+    const double sf71_ = s12_ + l3*sf3_*theta3_dot;
+    const double sf72_ = g*s2_ - sf71_*theta1_dot;
+    const double sf73_ = -g*s6_ + l3*theta3_dot*theta3_dot/2.0;
+    const double sf74_ = l1*sf72_ + l2*sf70_ - l3*sf73_;
+    const double sf75_ = s12_ + l2*sf2_*theta2_dot;
+    const double sf76_ = l1*m1*theta1_dot/2.0 + m2*sf75_;
+    const double sf77_ = m1 + m2;
+    const double sf78_ = -g*s2_*sf77_ + sf76_*theta1_dot;
+    const double sf79_ = s10_ - l2*theta2_dot*theta2_dot/2.0;
+    return l1*sf78_ - l2*m2*sf79_ - m3*sf74_;
   }
 
   // Named outputs, in the order of output_names.
@@ -413,6 +606,10 @@ struct planar_chain {
 
   // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
   static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*Gy_*/) {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

@@ -109,6 +109,8 @@ struct seated_swing {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 2;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta_dot"}};
@@ -179,6 +181,43 @@ struct seated_swing {
     q_ddot_[0] = f0_/M00_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta = y_[0];
+    const double m = p_[0];
+    const double g = p_[1];
+    const double l = p_[2];
+    const double s0_ = elgen::generated::cos(theta);
+    J_[0] = -g*l*m*s0_;
+    J_[1] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* udd_, double* Jp_) {
+    const double theta = y_[0];
+    const double m = p_[0];
+    const double g = p_[1];
+    const double l = p_[2];
+    const double a = p_[3];
+    const double theta_ddot = dydt_[1];
+    const double phi_ddot = udd_[0];
+    const double s0_ = a*a;
+    const double sf0_ = s0_ + l*l;
+    const double s2_ = elgen::generated::sin(theta);
+    const double sf2_ = 2.0*l*theta_ddot + g*s2_;
+    const double sf3_ = 2.0*phi_ddot - 2.0*theta_ddot;
+    Jp_[0] = -g*l*s2_ + phi_ddot*s0_ - sf0_*theta_ddot;
+    Jp_[1] = -l*m*s2_;
+    Jp_[2] = -m*sf2_;
+    Jp_[3] = a*m*sf3_;
+    Jp_[4] = 0.0;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta_dot = y_[1];
@@ -197,10 +236,10 @@ struct seated_swing {
     const double g = p_[1];
     const double l = p_[2];
     const double a = p_[3];
-    const double sf2_ = a*a/2.0 + l*l/2.0;
+    const double sf4_ = a*a/2.0 + l*l/2.0;
     const double s1_ = elgen::generated::cos(theta);
-    const double sf3_ = -g*l*s1_ + sf2_*theta_dot*theta_dot;
-    return m*sf3_;
+    const double sf5_ = -g*l*s1_ + sf4_*theta_dot*theta_dot;
+    return m*sf5_;
   }
 
   // Named outputs, in the order of output_names.
@@ -213,8 +252,8 @@ struct seated_swing {
     const double a = p_[3];
     const double sf0_ = a*a + l*l;
     const double s1_ = elgen::generated::cos(theta);
-    const double sf4_ = theta_dot*theta_dot + g*l*s1_/sf0_;
-    out_[0] = l*m*sf4_;
+    const double sf6_ = theta_dot*theta_dot + g*l*s1_/sf0_;
+    out_[0] = l*m*sf6_;
   }
 
   // Events, in the order of the model file (simultaneous events are applied in this order).
@@ -243,6 +282,14 @@ struct seated_swing {
     const double theta_ddot = dydt_[1];
     g_dot_[0] = theta_ddot;
     g_dot_[1] = theta_ddot;
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* Gy_) {
+    Gy_[0] = 0.0;
+    Gy_[1] = 1.0;
+    Gy_[2] = 0.0;
+    Gy_[3] = 1.0;
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
@@ -308,8 +355,8 @@ struct seated_swing {
         const double s0_ = a*a;
         const double sf0_ = s0_ + l*l;
         const double s2_ = 1.0/sf0_;
-        const double sf5_ = phi*s2_ - phi_star*s2_;
-        q_out_[0] = theta - s0_*sf5_;
+        const double sf7_ = phi*s2_ - phi_star*s2_;
+        q_out_[0] = theta - s0_*sf7_;
         return;
       }
       case 1: {  // sit_up

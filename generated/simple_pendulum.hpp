@@ -109,6 +109,8 @@ struct simple_pendulum {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta_dot"}};
@@ -170,6 +172,38 @@ struct simple_pendulum {
     q_ddot_[0] = f0_/M00_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta = y_[0];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double s0_ = elgen::generated::cos(theta);
+    J_[0] = -g*l*m*s0_;
+    J_[1] = 0.0;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double theta = y_[0];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double theta_ddot = dydt_[1];
+    const double s0_ = elgen::generated::sin(theta);
+    const double s1_ = g*s0_;
+    const double sf0_ = s1_ + 2.0*l*theta_ddot;
+    const double sf1_ = s1_ + l*theta_ddot;
+    Jp_[0] = -l*m*s0_;
+    Jp_[1] = -m*sf0_;
+    Jp_[2] = -l*sf1_;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta_dot = y_[1];
@@ -186,8 +220,8 @@ struct simple_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = elgen::generated::cos(theta);
-    const double sf0_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
-    return l*m*sf0_;
+    const double sf2_ = -g*s0_ + l*theta_dot*theta_dot/2.0;
+    return l*m*sf2_;
   }
 
   // Named outputs, in the order of output_names.
@@ -220,6 +254,10 @@ struct simple_pendulum {
 
   // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
   static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*Gy_*/) {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

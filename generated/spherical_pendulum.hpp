@@ -109,6 +109,8 @@ struct spherical_pendulum {
   static constexpr std::size_t n_cyclic = 1;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta", "phi"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta_dot", "phi_dot"}};
@@ -205,6 +207,67 @@ struct spherical_pendulum {
     q_ddot_[1] = (M00_*f1_ - M01_*f0_)*inverse_det_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* J_) {
+    const double theta = y_[0];
+    const double theta_dot = y_[2];
+    const double phi_dot = y_[3];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double phi_ddot = dydt_[3];
+    const double s0_ = elgen::generated::cos(theta);
+    const double s1_ = phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*s1_;
+    const double s3_ = elgen::generated::sin(theta);
+    const double s4_ = s3_*s3_;
+    const double sf1_ = l*s1_*s4_ - s0_*sf0_;
+    const double sf2_ = -2.0*s0_*s0_ + 2.0*s4_;
+    const double sf3_ = 2.0*phi_ddot*s0_*s3_ - phi_dot*sf2_*theta_dot;
+    const double s8_ = l*l;
+    J_[0] = -l*m*sf1_;
+    J_[1] = 0.0;
+    J_[2] = 0.0;
+    J_[3] = 2.0*m*phi_dot*s0_*s3_*s8_;
+    J_[4] = -m*s8_*sf3_;
+    J_[5] = 0.0;
+    J_[6] = -2.0*m*phi_dot*s0_*s3_*s8_;
+    J_[7] = -2.0*m*s0_*s3_*s8_*theta_dot;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* dydt_, const double* /*ud_*/, const double* /*udd_*/, double* Jp_) {
+    const double theta = y_[0];
+    const double theta_dot = y_[2];
+    const double phi_dot = y_[3];
+    const double g = p_[0];
+    const double l = p_[1];
+    const double m = p_[2];
+    const double theta_ddot = dydt_[2];
+    const double phi_ddot = dydt_[3];
+    const double s0_ = elgen::generated::cos(theta);
+    const double s1_ = phi_dot*phi_dot;
+    const double sf0_ = -g + l*s0_*s1_;
+    const double sf4_ = 2.0*l*s0_*s1_ - g;
+    const double s4_ = elgen::generated::sin(theta);
+    const double sf5_ = -2.0*l*theta_ddot + s4_*sf4_;
+    const double sf6_ = -l*theta_ddot + s4_*sf0_;
+    const double sf7_ = 2.0*phi_ddot*s4_ + 4.0*phi_dot*s0_*theta_dot;
+    const double sf8_ = 2.0*phi_dot*s0_*theta_dot + phi_ddot*s4_;
+    Jp_[0] = -l*m*s4_;
+    Jp_[1] = m*sf5_;
+    Jp_[2] = l*sf6_;
+    Jp_[3] = 0.0;
+    Jp_[4] = -l*m*s4_*sf7_;
+    Jp_[5] = -s4_*sf8_*l*l;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+    rt_[1] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* p_out_) {
     const double theta = y_[0];
@@ -227,10 +290,10 @@ struct spherical_pendulum {
     const double l = p_[1];
     const double m = p_[2];
     const double s0_ = elgen::generated::sin(theta);
-    const double sf1_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
+    const double sf9_ = phi_dot*phi_dot*s0_*s0_/2.0 + theta_dot*theta_dot/2.0;
     const double s2_ = elgen::generated::cos(theta);
-    const double sf2_ = -g*s2_ + l*sf1_;
-    return l*m*sf2_;
+    const double sf10_ = -g*s2_ + l*sf9_;
+    return l*m*sf10_;
   }
 
   // Named outputs, in the order of output_names.
@@ -261,6 +324,10 @@ struct spherical_pendulum {
 
   // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
   static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*Gy_*/) {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

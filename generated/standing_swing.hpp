@@ -109,6 +109,8 @@ struct standing_swing {
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 2;
   static constexpr bool has_accelerations = true;
+  // False when t appears in the equations or in an event.
+  static constexpr bool is_autonomous = true;
 
   static constexpr std::array<const char*, n_coordinates> coordinate_names{{"theta"}};
   static constexpr std::array<const char*, n_coordinates> velocity_names{{"theta_dot"}};
@@ -173,6 +175,41 @@ struct standing_swing {
     q_ddot_[0] = f0_/M00_;
   }
 
+  // Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), row-major n x 2n.
+  static void residual_jacobian(double /*t*/, const double* y_, const double* u_, const double* p_, const double* /*dydt_*/, const double* ud_, const double* /*udd_*/, double* J_) {
+    const double theta = y_[0];
+    const double length = u_[0];
+    const double m = p_[0];
+    const double g = p_[1];
+    const double length_dot = ud_[0];
+    const double s0_ = elgen::generated::cos(theta);
+    J_[0] = -g*length*m*s0_;
+    J_[1] = -2.0*length*length_dot*m;
+  }
+
+  // Jacobian dr/dp of the same residual, row-major n x n_parameters.
+  static void residual_parameter_jacobian(double /*t*/, const double* y_, const double* u_, const double* p_, const double* dydt_, const double* ud_, const double* /*udd_*/, double* Jp_) {
+    const double theta = y_[0];
+    const double theta_dot = y_[1];
+    const double length = u_[0];
+    const double m = p_[0];
+    const double g = p_[1];
+    const double theta_ddot = dydt_[1];
+    const double length_dot = ud_[0];
+    const double s0_ = elgen::generated::sin(theta);
+    const double sf1_ = 2.0*length_dot*theta_dot + g*s0_ + length*theta_ddot;
+    Jp_[0] = -length*sf1_;
+    Jp_[1] = -length*m*s0_;
+    Jp_[2] = 0.0;
+    Jp_[3] = 0.0;
+    Jp_[4] = 0.0;
+  }
+
+  // Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).
+  static void residual_time_derivative(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* rt_) {
+    rt_[0] = 0.0;
+  }
+
   // Momenta p_k = dL/dq_dot_k.
   static void momenta(double /*t*/, const double* y_, const double* u_, const double* p_, double* p_out_) {
     const double theta_dot = y_[1];
@@ -189,8 +226,8 @@ struct standing_swing {
     const double m = p_[0];
     const double g = p_[1];
     const double s0_ = elgen::generated::cos(theta);
-    const double sf1_ = -g*s0_ + length*theta_dot*theta_dot/2.0;
-    return length*m*sf1_;
+    const double sf2_ = -g*s0_ + length*theta_dot*theta_dot/2.0;
+    return length*m*sf2_;
   }
 
   // Named outputs, in the order of output_names.
@@ -201,8 +238,8 @@ struct standing_swing {
     const double m = p_[0];
     const double g = p_[1];
     const double s0_ = elgen::generated::cos(theta);
-    const double sf2_ = g*s0_ + length*theta_dot*theta_dot;
-    out_[0] = m*sf2_;
+    const double sf3_ = g*s0_ + length*theta_dot*theta_dot;
+    out_[0] = m*sf3_;
   }
 
   // Events, in the order of the model file (simultaneous events are applied in this order).
@@ -233,6 +270,14 @@ struct standing_swing {
     const double theta_ddot = dydt_[1];
     g_dot_[0] = theta_ddot;
     g_dot_[1] = theta_dot;
+  }
+
+  // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
+  static void guard_jacobian(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* Gy_) {
+    Gy_[0] = 0.0;
+    Gy_[1] = 1.0;
+    Gy_[2] = 1.0;
+    Gy_[3] = 0.0;
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().

@@ -240,7 +240,9 @@ class emitter {
     o << "  static constexpr std::size_t n_cyclic = " << d_.cyclic.size() << ";\n";
     o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
     o << "  static constexpr bool has_accelerations = " << (d_.closed_form_accelerations ? "true" : "false")
-      << ";\n\n";
+      << ";\n";
+    o << "  // False when t appears in the equations or in an event.\n"
+      << "  static constexpr bool is_autonomous = " << (depends_on_time() ? "false" : "true") << ";\n\n";
     auto names = [&](const std::string& field, const std::string& size,
                      const std::vector<std::string>& values) {
       o << "  static constexpr std::array<const char*, " << size << "> " << field << "{{";
@@ -295,6 +297,7 @@ class emitter {
     function(o, "Forcing while the controls move (finite-time moves), given u_dot and u_ddot.",
              "forcing_moving", {{"f_", d_.forcing_moving}}, false, true);
     if (d_.closed_form_accelerations) accelerations_function(o, M);
+    residual_jacobians(o);
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
     function(o, "Named outputs, in the order of output_names.", "outputs", {{"out_", outs}});
@@ -354,6 +357,57 @@ class emitter {
     }
     o << "  // Accelerations q_ddot = M^-1 f in closed form (Cramer's rule on M and f).\n  static void accelerations("
       << signature(used) << ", double* q_ddot_) {\n" << b.str() << "  }\n\n";
+  }
+
+  // The Jacobians of the equations' residual r = f_moving(t, y, u, u_dot, u_ddot) - M(q, u, t) a
+  // at given accelerations a (read from dydt_[n..2n)): with a = q_ddot on the motion, the
+  // variational equations' acceleration part is M^-1 dr/dy (and M^-1 dr/dp for sensitivities).
+  void residual_jacobians(std::ostringstream& o) const {
+    const std::size_t n = m_.n();
+    std::vector<GiNaC::ex> Jy, Jp, Jt;
+    for (std::size_t i = 0; i < n; ++i) {
+      GiNaC::ex r = d_.forcing_moving[i];
+      for (std::size_t k = 0; k < n; ++k) r -= d_.mass_matrix(i, k) * m_.coordinates[k].q_ddot;
+      Jt.push_back(r.diff(m_.t));
+      for (const auto& c : m_.coordinates) Jy.push_back(r.diff(c.q));
+      for (const auto& c : m_.coordinates) Jy.push_back(r.diff(c.q_dot));
+      for (const auto& p : m_.parameters) Jp.push_back(r.diff(p.symbol));
+    }
+    function(o,
+             "Jacobian dr/dy of the residual r = f_moving - M a at the accelerations a = dydt_[n..2n), "
+             "row-major n x 2n.",
+             "residual_jacobian", {{"J_", Jy}}, true, true);
+    function(o, "Jacobian dr/dp of the same residual, row-major n x n_parameters.",
+             "residual_parameter_jacobian", {{"Jp_", Jp}}, true, true);
+    function(o, "Partial derivative dr/dt of the same residual (explicit time; zero for autonomous models).",
+             "residual_time_derivative", {{"rt_", Jt}}, true, true);
+  }
+
+  // True when t appears in the equations or in an event (guard, condition, effects): the model
+  // is then non-autonomous, and its periodic orbits are periodic in time as well.
+  bool depends_on_time() const {
+    const auto has_t = [&](const GiNaC::ex& e) { return e.has(m_.t); };
+    for (std::size_t i = 0; i < m_.n(); ++i) {
+      if (has_t(d_.forcing_moving[i])) return true;
+      for (std::size_t k = 0; k < m_.n(); ++k)
+        if (has_t(d_.mass_matrix(i, k))) return true;
+    }
+    std::function<bool(const condition&)> condition_has_t = [&](const condition& c) {
+      if (c.type == condition::kind::compare) return has_t(c.lhs) || has_t(c.rhs);
+      for (const auto& part : c.parts)
+        if (condition_has_t(part)) return true;
+      return false;
+    };
+    for (const auto& ev : m_.events) {
+      if (has_t(ev.guard) || (ev.has_impact && has_t(ev.restitution))) return true;
+      if (ev.has_move && has_t(ev.move_duration)) return true;
+      if (ev.has_condition && condition_has_t(ev.when)) return true;
+      for (const auto& r : ev.reset)
+        if (has_t(r.second)) return true;
+      for (const auto& s : ev.set)
+        if (has_t(s.second)) return true;
+    }
+    return false;
   }
 
   // Aliases of the inputs used, then the temporaries, at `indent`; returns the printed values
@@ -555,6 +609,13 @@ class emitter {
     function(o, "Guards g_k(t, y, u): event k fires where g_k crosses zero.", "guards", {{"g_", guards}});
     function(o, "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.",
              "guard_rates", {{"g_dot_", rates}}, true, true);
+    std::vector<GiNaC::ex> guard_jacobian;
+    for (std::size_t k = 0; k < k_events; ++k) {
+      for (const auto& c : m_.coordinates) guard_jacobian.push_back(m_.events[k].guard.diff(c.q));
+      for (const auto& c : m_.coordinates) guard_jacobian.push_back(m_.events[k].guard.diff(c.q_dot));
+    }
+    function(o, "Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).", "guard_jacobian",
+             {{"Gy_", guard_jacobian}});
     function(o,
              "Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding "
              "error of guards().",

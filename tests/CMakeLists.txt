@@ -55,6 +55,7 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
   LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset test_model_bead_on_rod test_model_fast_guard test_model_mover
        test_model_lifted_ball elgen_model_bouncing_ball elgen_model_furze_pivot elgen_model_furze_pivot_impact
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
+elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball)
 elgen_add_test(trig_test SOURCES trig_test.cpp LIBS elgen_model_orthogonal_pendulum)
 elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum)
 target_compile_options(trig_fast_math_test PRIVATE -ffast-math)

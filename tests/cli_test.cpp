@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -437,4 +439,103 @@ TEST(elsim_cli, poincare_sections_write_the_state_after_each_firing) {
   EXPECT_EQ(bad.status, 2);
   EXPECT_THAT(bad.output, HasSubstr("has no event 'flor'"));
   EXPECT_THAT(bad.output, HasSubstr("did you mean 'floor'?"));
+}
+
+namespace {
+
+// The numbers after "key": in a JSON text (a flat reading, enough for elsim's answers).
+std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  std::vector<double> out;
+  const auto at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return out;
+  std::size_t i = at + key.size() + 4;
+  int depth = 0;
+  do {
+    if (json[i] == '[' || json[i] == '{') ++depth;
+    else if (json[i] == ']' || json[i] == '}') --depth;
+    else if (std::isdigit(static_cast<unsigned char>(json[i])) || json[i] == '-') {
+      std::size_t used = 0;
+      out.push_back(std::stod(json.substr(i), &used));
+      i += used;
+      if (depth == 0) break;
+      continue;
+    }
+    ++i;
+  } while (depth > 0 && i < json.size());
+  return out;
+}
+
+}  // namespace
+
+// The ball on a vibrating table (a model file outside models/): the period-1 orbit's phase and
+// velocity, and multipliers whose product is e^2 (the closed forms are in tangent_test).
+TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
+  const double g = 9.8, w = 10.0, e = 0.5, A = 0.12, T = 2 * M_PI / w;  // A_min = 0.1026
+  const double V = g * T * (1 - e) / (2 * (1 + e)), c = V / (A * w);
+  const double t_star = std::atan2(std::sqrt(1 - c * c), c) / w, v_plus = g * T / 2;
+  std::ostringstream command;
+  command.precision(17);
+  command << elsim << " " << ELGEN_TEST_DIR << "/models/table_ball.toml --periodic-orbit table --period " << T
+          << " --param A=" << A << " --param w=" << w << " --param e=" << e << " --t-start " << t_star + 0.002
+          << " --initial y=" << A * std::sin(w * (t_star + 0.002)) << " --initial y_dot=" << v_plus * 1.01
+          << " --t-end 100 --rtol 1e-13 --atol 1e-13";
+  const auto r = run(command.str() + " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\"event\": \"table\", \"returns\": 1"));
+  EXPECT_THAT(r.output, HasSubstr("\"stable\": true"));
+  const auto period = json_numbers(r.output, "period"), t = json_numbers(r.output, "t_section"),
+             state = json_numbers(r.output, "state"), multipliers = json_numbers(r.output, "multipliers");
+  ASSERT_EQ(period.size(), 1u);
+  EXPECT_NEAR(period[0], T, 1e-12);
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_NEAR(std::remainder(t[0] - t_star, T), 0.0, 1e-8);
+  ASSERT_EQ(state.size(), 2u);
+  EXPECT_NEAR(state[1], v_plus, 1e-8);
+  ASSERT_EQ(multipliers.size(), 4u) << r.output;  // two [re, im] pairs
+  const std::complex<double> m1(multipliers[0], multipliers[1]), m2(multipliers[2], multipliers[3]);
+  EXPECT_NEAR(std::abs(m1 * m2), e * e, 1e-8);
+  // A model with explicit time needs the period; no convergence is exit status 3 with a reason.
+  const auto no_period = run(elsim + " " + ELGEN_TEST_DIR + "/models/table_ball.toml --periodic-orbit table 2>&1");
+  EXPECT_EQ(no_period.status, 2);
+  EXPECT_THAT(no_period.output, HasSubstr("--period"));
+  const auto none = run(elsim + " bouncing_ball --periodic-orbit floor --t-end 3 2>&1");
+  EXPECT_EQ(none.status, 3) << none.output;
+  EXPECT_THAT(none.output, HasSubstr("no periodic orbit through 'floor' found"));
+  const auto typo = run(elsim + " bouncing_ball --periodic-orbit flor 2>&1");
+  EXPECT_EQ(typo.status, 2);
+  EXPECT_THAT(typo.output, HasSubstr("did you mean 'floor'?"));
+  EXPECT_EQ(run(elsim + " bouncing_ball --periodic-orbit floor --period 2 2>&1").status, 2);
+  EXPECT_EQ(run(elsim + " bouncing_ball --returns 2 2>&1").status, 2);
+}
+
+// --sensitivity: the state transition matrix of the bouncing ball through one impact in closed
+// form (flight [[1, t], [0, 1]], impact [[-e, 0], [-(1 + e) g / v, -e]]); NaN where impacts
+// accumulate, with exit status 3.
+TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
+  const std::string out = temp_path("sensitivity.csv");
+  const auto r = run(elsim + " bouncing_ball --t-end 0.6 --sensitivity --rtol 1e-12 --atol 1e-12 --output " + out +
+                     " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(read_file(out));
+  std::string header, line, last;
+  std::getline(lines, header);
+  EXPECT_EQ(header, "time,z,z_dot,energy,contact_force,phi:z:z,phi:z:z_dot,phi:z_dot:z,phi:z_dot:z_dot");
+  while (std::getline(lines, line)) last = line;
+  double t = 0, z = 0, zd = 0, energy = 0, force = 0, p[4] = {};
+  ASSERT_EQ(std::sscanf(last.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &z, &zd, &energy, &force, &p[0], &p[1],
+                        &p[2], &p[3]),
+            9)
+      << last;
+  const double g = 9.8, e = 0.8, t_hit = std::sqrt(2 / g), v = -g * t_hit;
+  using m2 = std::array<double, 4>;  // row-major 2 x 2
+  const auto times = [](const m2& a, const m2& b) {
+    return m2{a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]};
+  };
+  const m2 flight1{1, t_hit, 0, 1}, flight2{1, t - t_hit, 0, 1}, jump{-e, 0, -(1 + e) * g / v, -e};
+  const m2 expected = times(flight2, times(jump, flight1));
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(p[i], expected[static_cast<std::size_t>(i)], 1e-8) << "phi entry " << i;
+  const auto zeno = run(elsim + " bouncing_ball --t-end 6 --sensitivity --output " + out + " 2>&1");
+  EXPECT_EQ(zeno.status, 3);
+  EXPECT_THAT(zeno.output, HasSubstr("the phi columns are NaN from there on"));
+  EXPECT_THAT(read_file(out), HasSubstr(",nan,nan,nan,nan"));
 }

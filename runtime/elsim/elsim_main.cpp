@@ -4,6 +4,7 @@
 //   elsim PATH.toml [options]      (any model file: compiled and cached on its first run)
 //   elsim - [options]              (a model file on standard input)
 //   elsim MODEL|PATH.toml --describe [--format json]
+//   elsim MODEL --periodic-orbit EVENT [--returns K] [--period T] [--initial ...]
 //   elsim --list
 
 #include <CLI/CLI.hpp>
@@ -146,6 +147,18 @@ int main(int argc, char** argv) {
   app.add_option("--poincare", poincare,
                  "a Poincare section: one output row per firing of this event (the time and the state after it) "
                  "instead of the samples");
+  bool sensitivity = false;
+  app.add_flag("--sensitivity", sensitivity,
+               "add the state transition matrix dy(t)/dy(t_start) as columns phi:<y_i>:<y_j>");
+  std::string orbit_event;
+  app.add_option("--periodic-orbit", orbit_event,
+                 "find a periodic orbit through this event's section from the initial state (JSON on standard "
+                 "output; exit status 3 when Newton's method does not converge)");
+  long long returns = 1;
+  app.add_option("--returns", returns, "for --periodic-orbit: returns to the section per period (default 1)");
+  double period = 0;
+  app.add_option("--period", period,
+                 "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
   std::string zeno = "follow";
   app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
@@ -188,11 +201,11 @@ int main(int argc, char** argv) {
   const elsim::model_entry* found = nullptr;
   if (model_name == "-" || elsim::names_a_file(model_name)) {
     // Any model file: generated, compiled and cached on its first run, then run as built in.
+    elsim::loader_settings settings = elsim::default_loader_settings();
+    settings.linearization = sensitivity || !orbit_event.empty();
     const elsim::loaded_model loaded =
-        model_name == "-"
-            ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}),
-                                     elsim::default_loader_settings())
-            : elsim::load_model_file(model_name, elsim::default_loader_settings());
+        model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
+                          : elsim::load_model_file(model_name, settings);
     if (!loaded.entry) {
       std::cerr << "elsim: " << model_name << ": " << loaded.error << "\n";
       return 1;
@@ -215,12 +228,37 @@ int main(int argc, char** argv) {
     std::cout << (describe_format == "json" ? elsim::describe_json(model) : elsim::describe_text(model));
     return 0;
   }
-  if (!poincare.empty()) {
-    std::vector<std::string> names;
-    for (const auto& e : model.events) names.push_back(e.name);
-    if (std::find(names.begin(), names.end(), poincare) == names.end()) {
-      std::cerr << "elsim: --poincare " << poincare << ": model '" << model.name << "' has no event '" << poincare << "'"
-                << did_you_mean(poincare, names) << " (events: " << (names.empty() ? "none" : join(names)) << ")\n";
+  std::vector<std::string> event_names;
+  for (const auto& e : model.events) event_names.push_back(e.name);
+  for (const auto& [option, name] : {std::pair<std::string, std::string>{"--poincare", poincare},
+                                     std::pair<std::string, std::string>{"--periodic-orbit", orbit_event}}) {
+    if (name.empty() || std::find(event_names.begin(), event_names.end(), name) != event_names.end()) continue;
+    std::cerr << "elsim: " << option << " " << name << ": model '" << model.name << "' has no event '" << name << "'"
+              << did_you_mean(name, event_names) << " (events: " << (event_names.empty() ? "none" : join(event_names))
+              << ")\n";
+    return 2;
+  }
+  if (orbit_event.empty() && (returns != 1 || period != 0)) {
+    std::cerr << "elsim: --returns and --period go with --periodic-orbit EVENT\n";
+    return 2;
+  }
+  if (!orbit_event.empty()) {
+    if (returns < 1) {
+      std::cerr << "elsim: --returns must be at least 1\n";
+      return 2;
+    }
+    if (!model.autonomous && !(period > 0)) {
+      std::cerr << "elsim: --periodic-orbit: model '" << model.name
+                << "' depends on time explicitly: give the orbit's period with --period T (a multiple of the "
+                   "forcing's period)\n";
+      return 2;
+    }
+    if (model.autonomous && period != 0) {
+      std::cerr << "elsim: --period: model '" << model.name << "' does not depend on time; its orbits' periods are found\n";
+      return 2;
+    }
+    if (sensitivity || !poincare.empty()) {
+      std::cerr << "elsim: --periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare\n";
       return 2;
     }
   }
@@ -258,6 +296,40 @@ int main(int argc, char** argv) {
     return 2;
   }
   request.options = options;
+  request.sensitivity = sensitivity;
+  if ((sensitivity || !orbit_event.empty()) && !model.linearized) {
+    std::cerr << "elsim: this simulator was built without the linearization (--sensitivity, --periodic-orbit)\n";
+    return 2;
+  }
+  if (!orbit_event.empty()) {
+    elsim::orbit_request o;
+    o.parameters = request.parameters;
+    o.state = request.state;
+    o.controls = request.controls;
+    o.t_start = options.t_start;
+    o.options.event = static_cast<std::size_t>(
+        std::find(event_names.begin(), event_names.end(), orbit_event) - event_names.begin());
+    o.options.returns = static_cast<std::size_t>(returns);
+    o.options.period = period;
+    o.options.t_limit = options.t_end - options.t_start;
+    o.options.run = options;
+    // Newton's tolerance follows the integration's: the residual cannot be smaller than its error.
+    o.options.tolerance = std::max(1e-12, 100 * std::max(options.integrator.rtol, options.integrator.atol));
+    elgen::runtime::orbit_result r;
+    try {
+      r = model.orbit(o);
+    } catch (const std::exception& e) {
+      std::cerr << "elsim: " << e.what() << "\n";
+      return 1;
+    }
+    if (!r.converged) {
+      std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << orbit_event << "' found: " << r.message
+                << "\n";
+      return 3;
+    }
+    std::cout << elsim::orbit_json(model, orbit_event, o.options.returns, r);
+    return 0;
+  }
   std::optional<progress_line> progress;
   if (isatty(STDERR_FILENO)) {
     progress.emplace(model.name, options.t_start, options.t_end);
@@ -279,6 +351,11 @@ int main(int argc, char** argv) {
                model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop,
                r.stats.accepted, r.stats.rejected, r.stats.evaluations, summary.rows,
                summary.events, summary.energy_start, summary.energy_end);
+  if (!summary.sensitivity_problem.empty()) {
+    std::fprintf(stderr, "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
+                 "NaN from there on\n", model.name.c_str(), summary.sensitivity_problem.c_str());
+    return 3;
+  }
   if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {
     std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
     return 0;

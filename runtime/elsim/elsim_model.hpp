@@ -9,12 +9,15 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "elgen/runtime/csv.hpp"
 #include <limits>
 
+#include "elgen/runtime/periodic_orbit.hpp"
 #include "elgen/runtime/simulation.hpp"
+#include "elgen/runtime/tangent.hpp"
 
 namespace elsim {
 
@@ -29,6 +32,16 @@ struct run_request {
   // with the time and the post-event state, instead of the samples. Empty: the samples.
   std::string poincare;
   std::function<void(double)> progress;  // called with t at every output row (may be empty)
+  // The state transition matrix dy(t)/dy(t_start) as phi:<y_i>:<y_j> columns after the others
+  // (NaN from where the linearization stops following the run; run_summary says why).
+  bool sensitivity = false;
+};
+
+// `elsim --periodic-orbit EVENT`: a fixed point of the K-th return map to EVENT's section.
+struct orbit_request {
+  std::vector<double> parameters, state, controls;
+  elgen::runtime::orbit_options options;
+  double t_start = 0;
 };
 
 struct run_summary {
@@ -36,6 +49,7 @@ struct run_summary {
   double energy_start = 0, energy_end = 0;
   std::size_t rows = 0;
   std::size_t events = 0;
+  std::string sensitivity_problem;  // what the linearization did not follow (empty: all of it)
 };
 
 struct event_info {
@@ -51,11 +65,15 @@ struct model_entry {
   std::string hash;  // FNV-1a of the model file the model was generated from
   std::vector<std::string> parameters, coordinates, velocities, controls, outputs;
   std::vector<double> default_parameters, default_state, default_controls;
+  bool autonomous = true;  // no explicit t
+  bool linearized = false;  // run supports --sensitivity, orbit is set
   run_summary (*run)(const run_request&) = nullptr;
+  elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
 
-// One run with the pair Stages (dopri5_stages or dop853_stages).
-template <class Model, template <class> class Stages>
+// One run with the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of
+// --sensitivity.
+template <class Model, template <class> class Stages, bool linearized>
 run_summary run_model_with(const run_request& request) {
   using system_t = elgen::runtime::lagrangian_system<Model>;
   system_t system;
@@ -75,13 +93,23 @@ run_summary run_model_with(const run_request& request) {
   bool sticks = false;
   for (bool b : Model::event_can_stick) sticks = sticks || b;
   if (sticks) columns.emplace_back("contact_force");
+  constexpr std::size_t N = Model::n_state;
+  std::vector<std::string> state_columns(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
+  if (request.sensitivity)
+    for (const auto& r : state_columns)
+      for (const auto& c : state_columns) columns.push_back("phi:" + r + ":" + c);
   csv.header(columns);
+  struct no_tracker {};
+  using tracker_t = std::conditional_t<linearized, elgen::runtime::state_transition<Model>, no_tracker>;
+  std::optional<tracker_t> tracker;
+  if constexpr (linearized)
+    if (request.sensitivity) tracker.emplace(request.options.integrator, request.options.t_end);
 
   run_summary summary;
   summary.energy_start = system.energy(request.options.t_start, y0);
   constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs + 1;
   const std::size_t used = width - (sticks ? 0 : 1);
-  std::array<double, width> row{};
+  std::array<double, width + N * N> row{};
   auto write_row = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
                        double contact_force) {
     std::size_t k = 0;
@@ -92,7 +120,18 @@ run_summary run_model_with(const run_request& request) {
     summary.energy_end = row[k - 1];
     if constexpr (Model::n_outputs > 0) Model::outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
     row[width - 1] = contact_force;
-    csv.row(row.data(), used);
+    std::size_t c = used;
+    if constexpr (linearized) {
+      if (tracker) {  // after the other columns (contact_force moves down when the model has none)
+        const auto phi = tracker->phi_at(t);
+        const bool trusted = tracker->problem().empty();
+        for (std::size_t i = 0; i < N; ++i)
+          for (std::size_t j = 0; j < N; ++j)
+            row[c++] = trusted ? phi(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))
+                               : std::numeric_limits<double>::quiet_NaN();
+      }
+    }
+    csv.row(row.data(), c);
     ++summary.rows;
     if (request.progress) request.progress(t);
   };
@@ -130,17 +169,35 @@ run_summary run_model_with(const run_request& request) {
     events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values,
                       e.label.rfind("zeno:", 0) == 0, e.zeno_impacts, e.zeno_remainder);
   };
-  summary.result = elgen::runtime::simulate_with<Model, Stages>(system, y0, request.options, sink, log);
+  // Behind std::function: the driver is instantiated once per pair, shared with find_orbit's.
+  const elgen::runtime::sample_function<Model> samples = sink;
+  const elgen::runtime::event_function<Model> logged = log;
+  elgen::runtime::run_observer<Model>* observer = nullptr;
+  if constexpr (linearized)
+    if (tracker) observer = &*tracker;
+  summary.result = elgen::runtime::simulate_erased<Model, Stages>(system, y0, request.options, samples, logged, observer);
+  if constexpr (linearized)
+    if (tracker) summary.sensitivity_problem = tracker->problem();
   csv.flush();
   if (events) events->flush();
   return summary;
 }
 
-template <class Model>
+template <class Model, bool linearized>
 run_summary run_model(const run_request& request) {
   if (request.options.integration == elgen::runtime::method::dopri5)
-    return run_model_with<Model, elgen::runtime::dopri5_stages>(request);
-  return run_model_with<Model, elgen::runtime::dop853_stages>(request);
+    return run_model_with<Model, elgen::runtime::dopri5_stages, linearized>(request);
+  return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+}
+
+template <class Model>
+elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
+  elgen::runtime::lagrangian_system<Model> system;
+  for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = request.parameters[i];
+  for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = request.controls[i];
+  typename elgen::runtime::lagrangian_system<Model>::vector y0;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+  return elgen::runtime::find_periodic_orbit(system, request.t_start, y0, request.options);
 }
 
 // The model's names, defaults and events; no run function (instantiates no integrator).
@@ -158,6 +215,7 @@ model_entry make_entry_info() {
   e.default_parameters.assign(Model::default_parameters.begin(), Model::default_parameters.end());
   e.default_state.assign(Model::default_state.begin(), Model::default_state.end());
   e.default_controls.assign(Model::default_controls.begin(), Model::default_controls.end());
+  e.autonomous = Model::is_autonomous;
   for (std::size_t k = 0; k < Model::n_events; ++k) {
     event_info ev;
     ev.name = Model::event_names[k];
@@ -172,10 +230,14 @@ model_entry make_entry_info() {
   return e;
 }
 
-template <class Model>
+// `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
+// orbit is null).
+template <class Model, bool linearized = true>
 model_entry make_entry() {
   model_entry e = make_entry_info<Model>();
-  e.run = &run_model<Model>;
+  e.run = &run_model<Model, linearized>;
+  if constexpr (linearized) e.orbit = &find_orbit<Model>;
+  e.linearized = linearized;
   return e;
 }
 
@@ -235,6 +297,24 @@ inline std::string describe_text(const model_entry& m) {
   o << "outputs:" << (m.outputs.empty() ? " none" : "") << "\n";
   for (const auto& x : m.outputs) o << "  " << x << "\n";
   o << "model file hash: " << m.hash << "\n";
+  return o.str();
+}
+
+// `elsim --periodic-orbit`'s answer (one JSON object).
+inline std::string orbit_json(const model_entry& m, const std::string& event, std::size_t returns,
+                              const elgen::runtime::orbit_result& r) {
+  std::ostringstream o;
+  o << "{\"event\": " << json_text(event) << ", \"returns\": " << returns << ", \"period\": " << number_text(r.period)
+    << ", \"t_section\": " << number_text(r.t_section) << ", \"state\": {";
+  const std::size_t n = m.coordinates.size();
+  for (std::size_t i = 0; i < 2 * n; ++i)
+    o << (i ? ", " : "") << json_text(i < n ? m.coordinates[i] : m.velocities[i - n]) << ": " << number_text(r.state[i]);
+  o << "}, \"multipliers\": [";
+  for (std::size_t i = 0; i < r.multipliers.size(); ++i)
+    o << (i ? ", " : "") << "[" << number_text(r.multipliers[i].real()) << ", " << number_text(r.multipliers[i].imag())
+      << "]";
+  o << "], \"residual\": " << number_text(r.residual) << ", \"stable\": " << (r.stable ? "true" : "false")
+    << ", \"iterations\": " << r.iterations << "}\n";
   return o.str();
 }
 

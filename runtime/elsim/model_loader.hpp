@@ -22,6 +22,9 @@ struct loader_settings {
   std::string flags;         // compile flags, include directories among them
   std::string version;       // elgen's version
   std::string cache_dir;     // empty: $XDG_CACHE_HOME/elgen or ~/.cache/elgen
+  // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
+  // takes about as long to compile as the rest, so plain runs go without it.
+  bool linearization = false;
 };
 
 // Settings baked in at build time, with the environment's overrides.

@@ -1,12 +1,29 @@
+#include <Eigen/Dense>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
+
+#include "elgen/runtime/dense_algebra.hpp"
 
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/simulation.hpp"
 
 namespace elgen::runtime {
+
+std::vector<std::complex<double>> eigenvalues(const double* a, int n) {
+  const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
+  const Eigen::EigenSolver<Eigen::MatrixXd> solver(A, false);
+  std::vector<std::complex<double>> out;
+  for (int i = 0; i < n; ++i) out.push_back(solver.eigenvalues()[i]);
+  return out;
+}
+
+std::vector<double> least_squares_solve(const double* a, const double* b, int n) {
+  const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
+  const Eigen::VectorXd x = A.completeOrthogonalDecomposition().solve(Eigen::Map<const Eigen::VectorXd>(b, n));
+  return std::vector<double>(x.data(), x.data() + n);
+}
 
 const char* method_name(method m) { return m == method::dopri5 ? "dopri5" : "dop853"; }
 

@@ -37,6 +37,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -117,6 +118,26 @@ struct event_record {
   double zeno_remainder = 0;
 };
 
+// What a linearization of the run (tangent.hpp) needs to follow it: where the flow restarts and
+// in which mode, each event's jump, and the modes it cannot follow. Called at events only.
+template <class Model>
+class run_observer {
+ public:
+  using system_t = lagrangian_system<Model>;
+  using vector = typename system_t::vector;
+  virtual ~run_observer() = default;
+  // The flow goes on from (t, y) in the mode of s (controls, move, contact).
+  virtual void restarted(double t, const vector& y, const system_t& s) = 0;
+  // Event k fired at t, crossing from side `from` of its guard: y_before in the mode `before`
+  // became y_after in the mode `after` (the same state for observers). Returns false to end the
+  // run there (outcome completed, t_stop = t).
+  virtual bool jumped(std::size_t k, double t, int from, const system_t& before, const vector& y_before,
+                      const system_t& after, const vector& y_after) = 0;
+  // Something the flow's derivative does not exist through or is not followed through (a grazing
+  // touch, a persistent contact).
+  virtual void not_differentiable(double t, const std::string& why) = 0;
+};
+
 namespace detail {
 
 // A stop: an event that turns the motion back at its guard (an impact, or a reset with a
@@ -136,8 +157,10 @@ class hybrid_run {
   static constexpr std::size_t K = Model::n_events;
   static constexpr int n = system_t::n;
 
-  hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log)
-      : system_(s), y0_(y0), o_(o), sink_(sink), log_(log), ode_(system_, o.integrator), geometry_(system_) {}
+  hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log,
+             run_observer<Model>* observer = nullptr)
+      : system_(s), y0_(y0), o_(o), sink_(sink), log_(log), ode_(system_, o.integrator), geometry_(system_),
+        observer_(observer) {}
 
   run_result run() {
     result_.t_stop = o_.t_start;
@@ -147,6 +170,7 @@ class hybrid_run {
       return result_;
     }
     ode_.start(o_.t_start, y0_, o_.t_end);
+    if (observer_) observer_->restarted(o_.t_start, y0_, system_);
     emit(o_.t_start, y0_);
     if constexpr (K > 0) sides_at_start();
     while (true) {
@@ -284,6 +308,7 @@ class hybrid_run {
     if constexpr (Model::n_controls > 0)
       if (system_.move.active) end = std::min(end, system_.move.t0 + system_.move.duration);
     ode_.restart(t, y, ode_.next_step_size(), end);
+    if (observer_) observer_->restarted(t, y, system_);
     sides_from(t, y);
     t_carry_ = std::numeric_limits<double>::quiet_NaN();
     return stage::restarted;
@@ -357,6 +382,7 @@ class hybrid_run {
   }
 
   void log_grazing(std::size_t k, double te, const vector& y) {
+    if (observer_) observer_->not_differentiable(te, std::string("a grazing touch of '") + Model::event_names[k] + "'");
     event_record<Model> rec = record(k, te, y, std::string("grazing:") + Model::event_names[k]);
     rec.y_after = y;
     rec.u_after = rec.u_before;
@@ -398,6 +424,8 @@ class hybrid_run {
   }
 
   stage fire(std::size_t k, double te, int from) {
+    std::optional<system_t> before;
+    if (observer_) before = system_;
     event_record<Model> rec = record(k, te, state_, Model::event_names[k]);
     const controls u = rec.u_before;
     const jump_result<Model> jump = apply_jump<Model>(system_, k, te, state_, u, from);
@@ -428,6 +456,10 @@ class hybrid_run {
     rec.u_after = jump.u_after;
     rec.energy_after = system_.energy(te, jump.after);
     state_ = jump.after;
+    if (observer_ && !observer_->jumped(k, te, from, *before, rec.y_before, system_, state_)) {
+      log_(rec);
+      return stop_here(te, state_);
+    }
     if (is_stop<Model>(k)) {
       for (std::size_t j = 0; j < K; ++j)
         if (j != k) watchers_[j].clear();
@@ -527,6 +559,7 @@ class hybrid_run {
     row.zeno_impacts = rec.index;
     row.zeno_remainder = z.remainder;
     watchers_[k].clear();
+    if (observer_) observer_->not_differentiable(te, std::string("impacts of '") + Model::event_names[k] + "' accumulating");
     if (o_.zeno_follow && stick) {
       system_.contact.active = true;
       system_.contact.event = k;
@@ -628,6 +661,7 @@ class hybrid_run {
   Log& log_;
   integrator<system_t, Stages> ode_;
   guard_geometry<Model> geometry_;
+  run_observer<Model>* observer_;
   run_result result_;
   std::size_t next_sample_ = 1;
   vector scratch_ = vector::Zero(), state_ = vector::Zero();
@@ -657,6 +691,35 @@ run_result simulate_with(const lagrangian_system<Model>& initial_system,
                          const run_options& options, Sink&& sink, Log&& log) {
   detail::hybrid_run<Model, Stages, std::remove_reference_t<Sink>, std::remove_reference_t<Log>> run(
       initial_system, y0, options, sink, log);
+  return run.run();
+}
+
+// The same, reporting restarts and jumps to `observer` (tangent.hpp's state_transition).
+template <class Model, template <class> class Stages, class Sink, class Log>
+run_result simulate_observed(const lagrangian_system<Model>& initial_system,
+                             const typename lagrangian_system<Model>::vector& y0, const run_options& options,
+                             Sink&& sink, Log&& log, run_observer<Model>& observer) {
+  detail::hybrid_run<Model, Stages, std::remove_reference_t<Sink>, std::remove_reference_t<Log>> run(
+      initial_system, y0, options, sink, log, &observer);
+  return run.run();
+}
+
+// Sinks and logs behind std::function: every caller shares one instantiation of the driver per
+// model and pair (an indirect call per row and per event, none per step). For code compiled at
+// run time (elsim PATH.toml), where each instantiation of the driver costs seconds to compile.
+template <class Model>
+using sample_function = std::function<void(double, const typename lagrangian_system<Model>::vector&,
+                                           const typename lagrangian_system<Model>::controls&, double)>;
+template <class Model>
+using event_function = std::function<void(const event_record<Model>&)>;
+
+template <class Model, template <class> class Stages>
+run_result simulate_erased(const lagrangian_system<Model>& initial_system,
+                           const typename lagrangian_system<Model>::vector& y0, const run_options& options,
+                           const sample_function<Model>& sink, const event_function<Model>& log,
+                           run_observer<Model>* observer = nullptr) {
+  detail::hybrid_run<Model, Stages, const sample_function<Model>, const event_function<Model>> run(
+      initial_system, y0, options, sink, log, observer);
   return run.run();
 }
 

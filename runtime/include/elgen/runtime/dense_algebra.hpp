@@ -1,0 +1,18 @@
+#pragma once
+// Dense linear algebra on small matrices of any size, compiled once into the runtime library:
+// Eigen's eigenvalue and least-squares solvers cost seconds to compile per instantiation, which
+// every model compiled at run time (elsim PATH.toml) would pay again.
+
+#include <complex>
+#include <vector>
+
+namespace elgen::runtime {
+
+// The eigenvalues of the n x n matrix a (column-major).
+std::vector<std::complex<double>> eigenvalues(const double* a, int n);
+
+// The minimum-norm least-squares solution x of A x = b (A n x n, column-major), by a complete
+// orthogonal decomposition: defined where A is singular too.
+std::vector<double> least_squares_solve(const double* a, const double* b, int n);
+
+}  // namespace elgen::runtime

@@ -1,0 +1,197 @@
+#pragma once
+// Periodic orbits of hybrid runs: a fixed point of the K-th return map to an event's section,
+// found by Newton's method with the section map's derivative from the linearization
+// (tangent.hpp), and its multipliers.
+//
+//   return map:  from (t0, y0), run until the K-th firing of the section event; X_K is the state
+//                just after it (with its time, for models with explicit time), D = dX_K/dX0.
+//   residual:    r = X_K - X0 - (0, T) (T: the orbit's period, for models with explicit time).
+//   Newton:      (D - I) dX = -r, solved in the least-squares sense (conservative models have a
+//                family of orbits: D - I is singular along it); the step is halved while the
+//                residual does not decrease, and when halving fails the map's own iterate X_K
+//                is taken (it converges towards stable orbits).
+//   multipliers: D annihilates the flow direction F(X0) (moving the start along the flow does
+//                not move the section point); the multipliers are the eigenvalues of D on a
+//                complement of F, the trivial one left out.
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <complex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "elgen/runtime/dense_algebra.hpp"
+#include "elgen/runtime/simulation.hpp"
+#include "elgen/runtime/tangent.hpp"
+
+namespace elgen::runtime {
+
+struct orbit_options {
+  std::size_t event = 0;       // the section's event
+  std::size_t returns = 1;     // K
+  double period = 0;           // T, required (> 0) for models with explicit time; unused otherwise
+  double t_limit = 1000;       // the longest one return map may take
+  std::size_t max_iterations = 40;
+  double tolerance = 1e-9;     // on max |r| / max(1, max |X|)
+  run_options run;             // integrator tolerances and event limits
+};
+
+struct orbit_result {
+  bool converged = false;
+  std::string message;  // why not, when not converged
+  std::vector<double> state;    // y just after the section event
+  double t_section = 0;         // its time
+  double period = 0;            // time between two passes (K returns)
+  std::vector<std::complex<double>> multipliers;
+  double residual = 0;          // max |r| / max(1, max |X|) at the last evaluation
+  bool stable = false;          // every multiplier inside the unit circle
+  std::size_t iterations = 0;   // Newton steps taken
+};
+
+namespace detail {
+
+template <class Model>
+struct return_map_value {
+  bool ok = false;
+  std::string problem;
+  tangent_vector<Model> X;  // after K returns
+  tangent_matrix<Model> D;
+  double t_end = 0;
+};
+
+// The K-th return of the run from X0 to the section, with its derivative.
+template <class Model>
+return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tangent_vector<Model>& X0,
+                                   const orbit_options& o) {
+  constexpr int N = static_cast<int>(Model::n_state);
+  return_map_value<Model> out;
+  const double t0 = Model::is_autonomous ? 0.0 : X0[tangent_dimension<Model> - 1];
+  const typename lagrangian_system<Model>::vector y0 = X0.template head<N>();
+  run_options ro = o.run;
+  ro.t_start = t0;
+  ro.t_end = t0 + o.t_limit;
+  ro.sample_dt = 0;
+  state_transition<Model> tracker(ro.integrator, ro.t_end, o.event, o.returns);
+  const sample_function<Model> no_samples = [](double, const auto&, const auto&, double) {};
+  const event_function<Model> no_log = [](const auto&) {};
+  const run_result r = simulate_erased<Model, dop853_stages>(s, y0, ro, no_samples, no_log, &tracker);
+  std::size_t firings = 0;
+  for (const auto& e : tracker.events()) firings += e.event == o.event;
+  std::ostringstream m;
+  m.precision(17);
+  if (!tracker.problem().empty()) {
+    m << "the linearization does not follow the run: " << tracker.problem();
+  } else if (firings < o.returns) {
+    m << "'" << Model::event_names[o.event] << "' fired " << firings << " time" << (firings == 1 ? "" : "s")
+      << " of " << o.returns << " from t = " << t0 << " (the run ended at t = " << r.t_stop << ": "
+      << (r.message.empty() ? "t_limit reached" : r.message) << ")";
+  } else {
+    const tangent_event<Model>& last = tracker.events().back();
+    if (last.controls_after != s.u) {
+      m << "the controls after " << o.returns << " return" << (o.returns == 1 ? "" : "s")
+        << " differ from those at the start: no periodic orbit with these returns (try another --returns)";
+    } else {
+      out.ok = true;
+      out.X.template head<N>() = last.y_after;
+      if constexpr (!Model::is_autonomous) out.X[N] = last.time;
+      out.D = last.section;
+      out.t_end = last.time;
+    }
+  }
+  out.problem = m.str();
+  return out;
+}
+
+template <class Model>
+double scaled_norm(const tangent_vector<Model>& r, const tangent_vector<Model>& X) {
+  return r.cwiseAbs().maxCoeff() / std::max(1.0, X.cwiseAbs().maxCoeff());
+}
+
+// The eigenvalues of D on a complement of the flow direction F (D F = 0).
+template <class Model>
+std::vector<std::complex<double>> section_multipliers(const tangent_matrix<Model>& D, const tangent_vector<Model>& F) {
+  constexpr int d = tangent_dimension<Model>;
+  // A Householder reflection taking e_1 to F/|F|: its columns 2..d span a complement of F.
+  tangent_matrix<Model> basis = tangent_matrix<Model>::Identity();
+  tangent_vector<Model> w = F.normalized();
+  w[0] -= 1.0;
+  if (w.norm() > 1e-14) basis -= 2.0 * w * w.transpose() / w.squaredNorm();
+  const tangent_matrix<Model> B = basis.transpose() * D * basis;
+  std::vector<std::complex<double>> out;
+  if constexpr (d > 1) {
+    const Eigen::Matrix<double, d - 1, d - 1> block = B.template bottomRightCorner<d - 1, d - 1>();
+    out = eigenvalues(block.data(), d - 1);
+  }
+  return out;
+}
+
+}  // namespace detail
+
+// From the start (t0, y0) with the controls and parameters of s.
+template <class Model>
+orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
+                                 const typename lagrangian_system<Model>::vector& y0, const orbit_options& o) {
+  constexpr int N = static_cast<int>(Model::n_state);
+  constexpr int d = tangent_dimension<Model>;
+  using X_t = tangent_vector<Model>;
+  orbit_result out;
+  if (!Model::is_autonomous && !(o.period > 0)) {
+    out.message = "the model depends on time explicitly: the orbit's period must be given (a multiple of the forcing's)";
+    return out;
+  }
+  X_t shift = X_t::Zero();
+  if constexpr (!Model::is_autonomous) shift[N] = o.period;
+  X_t X;
+  X.template head<N>() = y0;
+  if constexpr (!Model::is_autonomous) X[N] = t0;
+  detail::return_map_value<Model> value = detail::return_map(s, X, o);
+  for (std::size_t iteration = 0;; ++iteration) {
+    if (!value.ok) {
+      out.message = value.problem;
+      return out;
+    }
+    const X_t r = value.X - X - shift;
+    out.residual = detail::scaled_norm<Model>(r, X);
+    if (out.residual <= o.tolerance) break;
+    if (iteration >= o.max_iterations) {
+      std::ostringstream m;
+      m << "Newton's method did not converge in " << o.max_iterations << " steps (residual " << out.residual << ")";
+      out.message = m.str();
+      return out;
+    }
+    const tangent_matrix<Model> J = value.D - tangent_matrix<Model>::Identity();
+    const std::vector<double> solved = least_squares_solve(J.data(), r.data(), d);
+    const X_t step = -Eigen::Map<const X_t>(solved.data());
+    bool improved = false;
+    for (double lambda = 1.0; lambda >= 1.0 / 256; lambda /= 2) {
+      const X_t trial = X + lambda * step;
+      detail::return_map_value<Model> v = detail::return_map(s, trial, o);
+      if (v.ok && detail::scaled_norm<Model>(v.X - trial - shift, trial) < out.residual) {
+        X = trial;
+        value = v;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) {  // the map's own iterate (on the section)
+      X = value.X - shift;
+      value = detail::return_map(s, X, o);
+    }
+    out.iterations = iteration + 1;
+  }
+  // Converged: report the section point X_K (the start moved onto the section).
+  out.converged = true;
+  out.state.assign(value.X.data(), value.X.data() + N);
+  // Autonomous: each return map starts at t = 0, and the orbit has no phase of its own.
+  out.t_section = Model::is_autonomous ? 0.0 : value.t_end;
+  out.period = Model::is_autonomous ? value.t_end : o.period;
+  const typename lagrangian_system<Model>::vector y = X.template head<N>();
+  const X_t F = extended_field(s, Model::is_autonomous ? 0.0 : X[d - 1], y);
+  out.multipliers = detail::section_multipliers<Model>(value.D, F);
+  out.stable = true;
+  for (const auto& m : out.multipliers) out.stable = out.stable && std::abs(m) < 1.0;
+  return out;
+}
+
+}  // namespace elgen::runtime

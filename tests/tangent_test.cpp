@@ -1,0 +1,430 @@
+// The linearization of runs (tangent.hpp): the generated Jacobians against differences of the
+// generated functions for every shipped model, and the state transition matrix across impacts,
+// resets and control jumps against differences of the flow itself.
+
+#include "elgen/runtime/tangent.hpp"
+#include "elgen/runtime/periodic_orbit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <complex>
+#include <random>
+
+#include "bouncing_ball.hpp"
+#include "damped_driven_pendulum.hpp"
+#include "double_pendulum.hpp"
+#include "double_pendulum_wall.hpp"
+#include "furze_pivot.hpp"
+#include "furze_pivot_impact.hpp"
+#include "orthogonal_pendulum.hpp"
+#include "planar_chain.hpp"
+#include "seated_swing.hpp"
+#include "simple_pendulum.hpp"
+#include "spherical_pendulum.hpp"
+#include "standing_swing.hpp"
+#include "table_ball.hpp"
+
+namespace {
+
+using namespace elgen::runtime;
+namespace models = elgen::models;
+
+// A state near the model's default one (angles and velocities moved by up to 0.3).
+template <class Model>
+typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> shift(-0.3, 0.3);
+  typename lagrangian_system<Model>::vector y;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
+  return y;
+}
+
+// max |a - b| over max(1, max |b|).
+template <class A, class B>
+double scaled_difference(const A& a, const B& b) {
+  return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
+}
+
+template <class Model>
+class generated_jacobians : public ::testing::Test {};
+
+using shipped = ::testing::Types<models::bouncing_ball, models::damped_driven_pendulum, models::double_pendulum,
+                                 models::double_pendulum_wall, models::furze_pivot, models::furze_pivot_impact,
+                                 models::orthogonal_pendulum, models::planar_chain, models::seated_swing,
+                                 models::simple_pendulum, models::spherical_pendulum, models::standing_swing,
+                                 models::table_ball>;
+TYPED_TEST_SUITE(generated_jacobians, shipped);
+
+// dF/dX from the residual Jacobian against extrapolated differences of F itself (the closed-form
+// accelerations or M^-1 f), at random states: two independent routes.
+TYPED_TEST(generated_jacobians, field_jacobian_equals_differences_of_the_field) {
+  using Model = TypeParam;
+  constexpr int N = static_cast<int>(Model::n_state);
+  constexpr int D = tangent_dimension<Model>;
+  std::mt19937_64 rng(17);
+  const lagrangian_system<Model> s;
+  for (int trial = 0; trial < 4; ++trial) {
+    const auto y = state_near_default<Model>(rng);
+    const double t = 0.37 * trial;
+    typename lagrangian_system<Model>::vector f;
+    s(t, y, f);
+    const tangent_matrix<Model> A = field_jacobian(s, t, y, f);
+    tangent_matrix<Model> differences = tangent_matrix<Model>::Zero();
+    for (int j = 0; j < N; ++j)
+      differences.col(j) = extrapolated_difference(
+          [&](double h) {
+            auto x = y;
+            x[j] += h;
+            return extended_field(s, t, x);
+          },
+          1e-3);
+    if constexpr (D > N)
+      differences.col(N) = extrapolated_difference([&](double h) { return extended_field(s, t + h, y); }, 1e-3);
+    EXPECT_LT(scaled_difference(A, differences), 1e-8) << Model::name << " trial " << trial << "\nA =\n"
+                                                       << A << "\ndifferences =\n" << differences;
+  }
+}
+
+TYPED_TEST(generated_jacobians, parameter_jacobian_equals_differences_of_the_field) {
+  using Model = TypeParam;
+  constexpr int n = static_cast<int>(Model::n_coordinates);
+  constexpr int N = static_cast<int>(Model::n_state);
+  constexpr int P = static_cast<int>(Model::n_parameters);
+  std::mt19937_64 rng(23);
+  const lagrangian_system<Model> s;
+  const auto y = state_near_default<Model>(rng);
+  const double t = 0.5;
+  typename lagrangian_system<Model>::vector f;
+  s(t, y, f);
+  Eigen::Matrix<double, n, P, Eigen::RowMajor> Jp;
+  const typename lagrangian_system<Model>::controls none{};
+  Model::residual_parameter_jacobian(t, y.data(), s.u.data(), s.p.data(), f.data(), none.data(), none.data(), Jp.data());
+  Eigen::Matrix<double, n, n> M;
+  Model::mass_matrix(t, y.data(), s.u.data(), s.p.data(), M.data());
+  for (int j = 0; j < P; ++j) {
+    const Eigen::Matrix<double, n, 1> exact = spd_solver<n>(M).solve(Jp.col(j));
+    const auto differences = extrapolated_difference(
+        [&](double h) {
+          lagrangian_system<Model> moved = s;
+          moved.p[static_cast<std::size_t>(j)] += h;
+          typename lagrangian_system<Model>::vector g;
+          moved(t, y, g);
+          return g.template tail<n>().eval();
+        },
+        s.p[static_cast<std::size_t>(j)] != 0 ? 1e-3 * std::abs(s.p[static_cast<std::size_t>(j)]) : 1e-3);
+    EXPECT_LT(scaled_difference(exact, differences), 1e-8) << Model::name << " parameter " << Model::parameter_names[j];
+  }
+  static_cast<void>(N);
+}
+
+TYPED_TEST(generated_jacobians, guard_jacobian_equals_differences_of_the_guards) {
+  using Model = TypeParam;
+  constexpr int N = static_cast<int>(Model::n_state);
+  constexpr int K = static_cast<int>(Model::n_events);
+  if constexpr (K > 0) {
+    std::mt19937_64 rng(29);
+    const lagrangian_system<Model> s;
+    const auto y = state_near_default<Model>(rng);
+    Eigen::Matrix<double, K, N, Eigen::RowMajor> G;
+    Model::guard_jacobian(0.3, y.data(), s.u.data(), s.p.data(), G.data());
+    for (int j = 0; j < N; ++j) {
+      const auto differences = extrapolated_difference(
+          [&](double h) {
+            auto x = y;
+            x[j] += h;
+            Eigen::Matrix<double, K, 1> g;
+            Model::guards(0.3, x.data(), s.u.data(), s.p.data(), g.data());
+            return g;
+          },
+          1e-3);
+      EXPECT_LT(scaled_difference(G.col(j), differences), 1e-9) << Model::name << " column " << j;
+    }
+  }
+}
+
+// ---- the flow across events -------------------------------------------------------------------
+
+template <class Model>
+struct linearized {
+  typename lagrangian_system<Model>::vector y_end;
+  double t_stop = 0;
+  std::size_t events = 0;
+  tangent_matrix<Model> phi;
+  std::vector<tangent_event<Model>> firings;
+  std::string problem;
+};
+
+// A run from (t0, y0) to t1 with the state transition matrix beside it.
+template <class Model>
+linearized<Model> run_linearized(const lagrangian_system<Model>& s, double t0,
+                                 const typename lagrangian_system<Model>::vector& y0, double t1, double tolerance,
+                                 std::size_t section_event = 0, std::size_t stop_after = 0) {
+  run_options o;
+  o.t_start = t0;
+  o.t_end = t1;
+  o.sample_dt = 0;
+  o.integrator.rtol = o.integrator.atol = tolerance;
+  linearized<Model> out;
+  state_transition<Model> tracker(o.integrator, t1, section_event, stop_after);
+  auto sink = [&](double, const auto& y, const auto&, double) { out.y_end = y; };
+  const run_result r = simulate_observed<Model, dop853_stages>(s, y0, o, sink, [](const auto&) {}, tracker);
+  out.t_stop = r.t_stop;
+  out.events = r.events;
+  out.phi = tracker.phi_at(r.t_stop);
+  out.firings = tracker.events();
+  out.problem = tracker.problem();
+  return out;
+}
+
+// Phi(t1) against extrapolated differences of the end state in each start coordinate (and, for
+// models with explicit time, in the start time with the duration held).
+template <class Model>
+void expect_flow_derivative(const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0,
+                            double t1, std::size_t min_events, double tolerance, double agreement) {
+  constexpr int N = static_cast<int>(Model::n_state);
+  const linearized<Model> nominal = run_linearized(s, 0.0, y0, t1, tolerance);
+  ASSERT_TRUE(nominal.problem.empty()) << nominal.problem;
+  ASSERT_GE(nominal.events, min_events);
+  tangent_matrix<Model> differences = tangent_matrix<Model>::Zero();
+  auto end_state = [&](double t0, const typename lagrangian_system<Model>::vector& y) {
+    const linearized<Model> r = run_linearized(s, t0, y, t1 + t0, tolerance);
+    EXPECT_EQ(r.events, nominal.events) << "a perturbed run crossed a different number of events";
+    tangent_vector<Model> x;
+    x.template head<N>() = r.y_end;
+    if constexpr (tangent_dimension<Model> > N) x[N] = r.t_stop;
+    return x;
+  };
+  for (int j = 0; j < N; ++j)
+    differences.col(j) = extrapolated_difference(
+        [&](double h) {
+          auto y = y0;
+          y[j] += h;
+          return end_state(0.0, y);
+        },
+        1e-4);
+  if constexpr (tangent_dimension<Model> > N)
+    differences.col(N) = extrapolated_difference([&](double h) { return end_state(h, y0); }, 1e-4);
+  EXPECT_LT(scaled_difference(nominal.phi, differences), agreement)
+      << Model::name << " at rtol " << tolerance << "\nPhi =\n" << nominal.phi << "\ndifferences =\n" << differences;
+}
+
+TEST(state_transition, across_impacts_of_the_bouncing_ball) {
+  lagrangian_system<models::bouncing_ball> s;
+  lagrangian_system<models::bouncing_ball>::vector y0(1.0, 0.5);
+  for (double tolerance : {1e-10, 1e-12, 1e-13}) expect_flow_derivative(s, y0, 2.1, 3, tolerance, 1e-6);
+}
+
+// The ball's transition matrix in closed form: free flight Phi = [[1, t], [0, 1]]; an impact at
+// z = 0 maps (dz, dv) to (-e dz, -e dv - (1 + e) g dz / v_before) (the saltation matrix).
+TEST(state_transition, bouncing_ball_equals_its_closed_form) {
+  lagrangian_system<models::bouncing_ball> s;
+  const double g = s.p[0], e = s.p[2];
+  const double z0 = 1.0, t_hit = std::sqrt(2 * z0 / g), v_before = -g * t_hit, t1 = t_hit + 0.1;
+  const auto r = run_linearized(s, 0.0, lagrangian_system<models::bouncing_ball>::vector(z0, 0.0), t1, 1e-13);
+  Eigen::Matrix2d flight1, flight2, salt;
+  flight1 << 1, t_hit, 0, 1;
+  flight2 << 1, t1 - t_hit, 0, 1;
+  // S = R_y + (F+ - R_y F-) g_y / (g_y F-) with R_y = diag(1, -e), F- = (v, -g), F+ = (-e v, -g),
+  // g_y = (1, 0).
+  salt << -e, 0, -(1 + e) * g / v_before, -e;
+  const Eigen::Matrix2d expected = flight2 * salt * flight1;
+  ASSERT_EQ(r.events, 1u);
+  EXPECT_LT(scaled_difference(r.phi, expected), 1e-9) << r.phi << "\nexpected\n" << expected;
+}
+
+TEST(state_transition, across_impacts_of_the_double_pendulum_on_a_wall) {
+  lagrangian_system<models::double_pendulum_wall> s;
+  auto y0 = lagrangian_system<models::double_pendulum_wall>::vector();
+  for (std::size_t i = 0; i < 4; ++i) y0[static_cast<Eigen::Index>(i)] = models::double_pendulum_wall::default_state[i];
+  expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
+}
+
+TEST(state_transition, across_the_buffers_reset_of_the_furze_pivot) {
+  lagrangian_system<models::furze_pivot> s;
+  auto y0 = lagrangian_system<models::furze_pivot>::vector();
+  for (std::size_t i = 0; i < 4; ++i) y0[static_cast<Eigen::Index>(i)] = models::furze_pivot::default_state[i];
+  expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
+}
+
+TEST(state_transition, across_control_jumps_with_configuration_jumps_of_the_seated_swing) {
+  lagrangian_system<models::seated_swing> s;
+  auto y0 = lagrangian_system<models::seated_swing>::vector();
+  y0 << 0.3, 0.1;
+  expect_flow_derivative(s, y0, 7.0, 3, 1e-12, 1e-6);
+}
+
+TEST(state_transition, across_control_jumps_of_the_standing_swing) {
+  lagrangian_system<models::standing_swing> s;
+  s.u = models::standing_swing::default_controls;
+  auto y0 = lagrangian_system<models::standing_swing>::vector();
+  y0 << 0.3, 0.05;
+  expect_flow_derivative(s, y0, 5.0, 3, 1e-12, 1e-6);
+}
+
+TEST(state_transition, with_explicit_time_in_the_field) {
+  lagrangian_system<models::damped_driven_pendulum> s;
+  auto y0 = lagrangian_system<models::damped_driven_pendulum>::vector();
+  y0 << 0.2, 0.1;
+  expect_flow_derivative(s, y0, 3.0, 0, 1e-12, 1e-6);
+}
+
+TEST(state_transition, across_impacts_on_a_moving_table) {
+  lagrangian_system<models::table_ball> s;
+  s.p = {9.8, 1.0, 0.02, 10.0, 0.8};  // g, m, A, w, e: clear bounces, not yet chattering
+  auto y0 = lagrangian_system<models::table_ball>::vector();
+  y0 << 0.3, 0.0;
+  expect_flow_derivative(s, y0, 1.2, 3, 1e-12, 1e-6);
+}
+
+// The section map's derivative (state just after the k-th firing, its time free) against
+// differences of that state and time.
+TEST(state_transition, section_map_equals_differences_of_the_firings) {
+  using Model = models::table_ball;
+  lagrangian_system<Model> s;
+  lagrangian_system<Model>::vector y0(0.05, 0.0);
+  const std::size_t returns = 3;
+  const auto nominal = run_linearized(s, 0.0, y0, 10.0, 1e-12, 0, returns);
+  ASSERT_EQ(nominal.firings.size(), returns);
+  auto section_point = [&](double t0, const lagrangian_system<Model>::vector& y) {
+    const auto r = run_linearized(s, t0, y, 10.0, 1e-12, 0, returns);
+    tangent_vector<Model> x;
+    x.head<2>() = r.firings.back().y_after;
+    x[2] = r.firings.back().time;
+    return x;
+  };
+  tangent_matrix<Model> differences;
+  for (int j = 0; j < 2; ++j)
+    differences.col(j) = extrapolated_difference(
+        [&](double h) {
+          auto y = y0;
+          y[j] += h;
+          return section_point(0.0, y);
+        },
+        1e-5);
+  differences.col(2) = extrapolated_difference([&](double h) { return section_point(h, y0); }, 1e-5);
+  EXPECT_LT(scaled_difference(nominal.firings.back().section, differences), 1e-6)
+      << nominal.firings.back().section << "\ndifferences\n" << differences;
+}
+
+TEST(state_transition, reports_what_it_does_not_follow) {
+  // The ball on the floor: impacts accumulate, then contact.
+  lagrangian_system<models::bouncing_ball> s;
+  const auto r = run_linearized(s, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), 6.0, 1e-10);
+  EXPECT_NE(r.problem.find("'floor'"), std::string::npos) << r.problem;
+  const auto clean = run_linearized(s, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), 2.0, 1e-10);
+  EXPECT_EQ(clean.problem, "");
+}
+
+// ---- periodic orbits ------------------------------------------------------------------------
+
+// The ball on a table y = A sin(w t): the period-1 orbit (one impact per period T = 2 pi / w)
+// in closed form. The ball leaves with v+ = g T / 2 when the table's velocity is
+// V = A w cos(w t*) = g T (1 - e) / (2 (1 + e)); on the stable branch sin(w t*) > 0. The impact
+// map on (t, v+) has the Jacobian [[1, a], [(1+e) V', ((1+e) V' + e g) a - e]], a = (1 + e) / g,
+// V' = -A w^2 sin(w t*); its determinant is e^2.
+struct table_orbit {
+  double t_star, v_plus;
+  Eigen::Matrix2d jacobian;
+};
+
+table_orbit table_closed_form(double g, double A, double w, double e) {
+  const double T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  const double c = V / (A * w), sn = std::sqrt(1 - c * c);
+  table_orbit o;
+  o.t_star = std::atan2(sn, c) / w;
+  o.v_plus = g * T / 2;
+  const double a = (1 + e) / g, dV = -A * w * w * sn;
+  o.jacobian << 1, a, (1 + e) * dV, ((1 + e) * dV + e * g) * a - e;
+  return o;
+}
+
+// Sorted by real part, then imaginary.
+std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {
+  std::sort(v.begin(), v.end(), [](auto a, auto b) { return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag(); });
+  return v;
+}
+
+orbit_result table_orbit_search(double A, const table_orbit& guess, double w, double e, double offset) {
+  using Model = models::table_ball;
+  lagrangian_system<Model> s;
+  s.p = {9.8, 1.0, A, w, e};
+  orbit_options o;
+  o.event = 0;
+  o.returns = 1;
+  o.period = 2 * M_PI / w;
+  o.t_limit = 5 * o.period;
+  o.run.integrator.rtol = o.run.integrator.atol = 1e-13;
+  o.tolerance = 1e-11;
+  const double t0 = guess.t_star + offset;
+  lagrangian_system<Model>::vector y0(A * std::sin(w * t0), guess.v_plus * (1 + offset));
+  return find_periodic_orbit(s, t0, y0, o);
+}
+
+TEST(periodic_orbit, table_ball_period_one_orbit_and_multipliers_equal_the_closed_form) {
+  const double g = 9.8, w = 10.0, e = 0.5;
+  const double A_min = M_PI * g * (1 - e) / (w * w * (1 + e));
+  const double A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / (w * w);
+  // Stable below the period-doubling amplitude (about 1.46 A_min here), a saddle above it: Newton
+  // finds both.
+  for (double A : {1.05 * A_min, 1.2 * A_min, 1.35 * A_min, 1.6 * A_min, 2.0 * A_min}) {
+    const table_orbit exact = table_closed_form(g, A, w, e);
+    const orbit_result r = table_orbit_search(A, exact, w, e, 1e-3);
+    ASSERT_TRUE(r.converged) << "A = " << A << ": " << r.message;
+    const double T = 2 * M_PI / w;
+    EXPECT_NEAR(std::remainder(r.t_section - exact.t_star, T), 0.0, 1e-8) << "A = " << A;
+    EXPECT_NEAR(r.state[1], exact.v_plus, 1e-8);
+    EXPECT_NEAR(r.state[0], A * std::sin(w * exact.t_star), 1e-9);
+    ASSERT_EQ(r.multipliers.size(), 2u);
+    Eigen::EigenSolver<Eigen::Matrix2d> eig(exact.jacobian, false);
+    const auto expected = sorted({eig.eigenvalues()[0], eig.eigenvalues()[1]});
+    const auto found = sorted(r.multipliers);
+    for (int i = 0; i < 2; ++i) EXPECT_LT(std::abs(found[i] - expected[i]), 1e-8) << "A = " << A << " multiplier " << i;
+    EXPECT_NEAR(std::real(found[0] * found[1]), e * e, 1e-8);
+    EXPECT_EQ(r.stable, A < A_pd) << "A = " << A;
+  }
+}
+
+// The period-doubling amplitude: where a multiplier crosses -1 (bisection on A over the
+// computed multipliers), against 1 + tr J + det J = 0: (A w^2)^2 = (2 g (1 + e^2) / (1 + e)^2)^2
+// + (pi g (1 - e) / (1 + e))^2.
+TEST(periodic_orbit, table_ball_period_doubling_amplitude_equals_the_closed_form) {
+  const double g = 9.8, w = 10.0, e = 0.5;
+  const double A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / (w * w);
+  auto smallest_real = [&](double A) {
+    const orbit_result r = table_orbit_search(A, table_closed_form(g, A, w, e), w, e, 1e-4);
+    EXPECT_TRUE(r.converged) << r.message;
+    double lowest = 1e300;
+    for (auto m : r.multipliers)
+      if (std::abs(m.imag()) < 1e-9) lowest = std::min(lowest, m.real());
+    return lowest;
+  };
+  double lo = 0.8 * A_pd, hi = 1.2 * A_pd;
+  ASSERT_GT(smallest_real(lo), -1.0);
+  ASSERT_LT(smallest_real(hi), -1.0);
+  for (int i = 0; i < 30; ++i) {
+    const double mid = (lo + hi) / 2;
+    (smallest_real(mid) > -1.0 ? lo : hi) = mid;
+  }
+  EXPECT_NEAR(lo / A_pd, 1.0, 1e-7);
+  const orbit_result beyond = table_orbit_search(1.1 * A_pd, table_closed_form(g, 1.1 * A_pd, w, e), w, e, 1e-4);
+  EXPECT_FALSE(beyond.stable);
+}
+
+TEST(periodic_orbit, fails_with_a_message) {
+  using Model = models::table_ball;
+  lagrangian_system<Model> s;
+  orbit_options o;
+  o.period = 0;
+  const auto r = find_periodic_orbit(s, 0.0, lagrangian_system<Model>::vector(0.1, 0.0), o);
+  EXPECT_FALSE(r.converged);
+  EXPECT_NE(r.message.find("period"), std::string::npos);
+  // The bouncing ball (no orbit: bounces shrink), from a high start: the section event stops firing.
+  lagrangian_system<models::bouncing_ball> b;
+  orbit_options ob;
+  ob.t_limit = 3;
+  const auto rb = find_periodic_orbit(b, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), ob);
+  EXPECT_FALSE(rb.converged);
+  EXPECT_FALSE(rb.message.empty());
+}
+
+}  // namespace
