@@ -24,7 +24,7 @@ foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
 endforeach()
 
 # Models only the tests use, generated into the build tree like the shipped ones.
-foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
+foreach(name strobed_pendulum clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 endforeach()
@@ -55,7 +55,8 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
   LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset test_model_bead_on_rod test_model_fast_guard test_model_mover
        test_model_lifted_ball elgen_model_bouncing_ball elgen_model_furze_pivot elgen_model_furze_pivot_impact
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
-elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball)
+elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
+  test_model_strobed_pendulum)
 elgen_add_test(trig_test SOURCES trig_test.cpp LIBS elgen_model_orthogonal_pendulum)
 elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum)
 target_compile_options(trig_fast_math_test PRIVATE -ffast-math)

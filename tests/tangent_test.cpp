@@ -23,6 +23,7 @@
 #include "simple_pendulum.hpp"
 #include "spherical_pendulum.hpp"
 #include "standing_swing.hpp"
+#include "strobed_pendulum.hpp"
 #include "table_ball.hpp"
 
 namespace {
@@ -425,6 +426,89 @@ TEST(periodic_orbit, fails_with_a_message) {
   const auto rb = find_periodic_orbit(b, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), ob);
   EXPECT_FALSE(rb.converged);
   EXPECT_FALSE(rb.message.empty());
+}
+
+// The forced damped pendulum's stroboscopic map (an observer at t = k T): Newton finds the
+// periodic response; its multipliers equal those of the map's Jacobian by differences of plain
+// runs, and their product is exp(-c T / (m l^2)) (Liouville: the field's divergence is -c/(m l^2)).
+TEST(periodic_orbit, forced_damped_pendulum_against_differences_of_its_stroboscopic_map) {
+  using Model = models::strobed_pendulum;
+  lagrangian_system<Model> s;
+  const double c = s.p[3], m = s.p[2], l = s.p[1], w = s.p[5], T = 2 * M_PI / w;
+  orbit_options o;
+  o.period = T;
+  o.t_limit = 2 * T;
+  o.run.integrator.rtol = o.run.integrator.atol = 1e-13;
+  o.tolerance = 1e-11;
+  const orbit_result r = find_periodic_orbit(s, 0.1, lagrangian_system<Model>::vector(0.2, 0.0), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_NEAR(std::remainder(r.t_section, T), 0.0, 1e-12);
+  ASSERT_EQ(r.multipliers.size(), 2u);
+  EXPECT_NEAR(std::abs(r.multipliers[0] * r.multipliers[1]), std::exp(-c * T / (m * l * l)), 1e-9);
+  EXPECT_TRUE(r.stable);
+  // The map over one period at fixed times, by differences of runs without the linearization.
+  auto after_one_period = [&](const Eigen::Vector2d& y) {
+    run_options ro;
+    ro.t_start = r.t_section;
+    ro.t_end = r.t_section + T;
+    ro.sample_dt = 0;
+    ro.integrator.rtol = ro.integrator.atol = 1e-13;
+    Eigen::Vector2d end;
+    simulate(s, lagrangian_system<Model>::vector(y), ro, [&](double, const auto& x) { end = x; });
+    return end;
+  };
+  const Eigen::Vector2d y_star(r.state[0], r.state[1]);
+  Eigen::Matrix2d J;
+  for (int j = 0; j < 2; ++j)
+    J.col(j) = extrapolated_difference(
+        [&](double h) {
+          Eigen::Vector2d y = y_star;
+          y[j] += h;
+          return after_one_period(y);
+        },
+        1e-4);
+  EXPECT_LT((after_one_period(y_star) - y_star).cwiseAbs().maxCoeff(), 1e-10) << "not a fixed point";
+  Eigen::EigenSolver<Eigen::Matrix2d> eig(J, false);
+  const auto expected = sorted({eig.eigenvalues()[0], eig.eigenvalues()[1]});
+  const auto found = sorted(r.multipliers);
+  for (int i = 0; i < 2; ++i) EXPECT_LT(std::abs(found[i] - expected[i]), 1e-8) << "multiplier " << i;
+}
+
+// The standing swing (paper section 4) from the section at its turning points: the amplitude map
+// over a half swing is (4.5), 1 - cos theta_{k+1} = (L_sq/L_st)^3 (1 - cos theta_k), and the
+// section map's derivative is its derivative, d theta_{k+1}/d theta_k = rho^3 sin theta_k /
+// sin theta_{k+1} (through the stand jump (4.4) and the squat's change of the field), with
+// theta_dot = 0 on the section whatever the start.
+TEST(periodic_orbit, standing_swing_return_map_reproduces_4_5_and_its_derivative) {
+  using Model = models::standing_swing;
+  lagrangian_system<Model> s;
+  const double l = s.p[2], h = s.p[3], alpha = s.p[4];
+  const double rho = (l - alpha * h) / (l - h);
+  s.u[0] = l - alpha * h;  // squatting at the turning point
+  std::size_t squat = 0;
+  while (std::string(Model::event_names[squat]) != "squat") ++squat;
+  double theta = 0.3;
+  lagrangian_system<Model>::vector y0(theta, 0.0);
+  const auto r = run_linearized(s, 0.0, y0, 40.0, 1e-13, squat, 4);
+  ASSERT_TRUE(r.problem.empty()) << r.problem;
+  double previous = theta;
+  std::size_t k = 0;
+  for (const auto& f : r.firings) {
+    if (f.event != squat) continue;
+    const double next = f.y_after[0];
+    EXPECT_NEAR(1 - std::cos(next), rho * rho * rho * (1 - std::cos(previous)), 1e-11) << "half swing " << k;
+    EXPECT_LT(next * previous, 0) << "the turning points alternate sides";
+    EXPECT_NEAR(f.y_after[1], 0.0, 1e-12);
+    previous = next;
+    ++k;
+  }
+  EXPECT_EQ(k, 4u);
+  // The first half swing's section derivative.
+  const auto first = std::find_if(r.firings.begin(), r.firings.end(), [&](const auto& f) { return f.event == squat; });
+  const double theta1 = first->y_after[0];
+  EXPECT_NEAR(first->section(0, 0), rho * rho * rho * std::sin(theta) / std::sin(theta1), 1e-8);
+  EXPECT_NEAR(first->section(1, 0), 0.0, 1e-8);
+  EXPECT_NEAR(first->section(1, 1), 0.0, 1e-8);
 }
 
 }  // namespace
