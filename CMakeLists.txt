@@ -90,7 +90,7 @@ install(TARGETS elgen elgen_runtime EXPORT elgenTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES runtime/elsim/elsim_main.cpp runtime/elsim/elsim_model.hpp runtime/elsim/model_loader.hpp
+install(FILES runtime/elsim/elsim_main.cpp runtime/elsim/elsim_model.hpp runtime/elsim/model_loader.hpp runtime/elsim/sweep.hpp
               runtime/elsim/model_loader.cpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
 install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)

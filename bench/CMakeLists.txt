@@ -53,3 +53,9 @@ target_compile_options(bench_events PRIVATE -O3 -march=native)
 add_executable(bench_derive derive_bench.cpp)
 target_link_libraries(bench_derive PRIVATE benchmark::benchmark elgen::core)
 target_compile_definitions(bench_derive PRIVATE ELGEN_BENCH_MODELS="${CMAKE_CURRENT_BINARY_DIR}/models")
+
+# Benchmark 6: a variational step (tangent.hpp) against a plain step.
+add_executable(bench_tangent tangent_bench.cpp)
+target_link_libraries(bench_tangent PRIVATE elgen::runtime elgen_model_simple_pendulum elgen_model_double_pendulum
+  elgen_model_furze_pivot_impact elgen_model_planar_chain)
+target_compile_options(bench_tangent PRIVATE -O3 -march=native)

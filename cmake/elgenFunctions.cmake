@@ -76,7 +76,8 @@ ${entries}  };
   add_executable(${target} "${ELGEN_ELSIM_SOURCE_DIR}/elsim_main.cpp" "${ELGEN_ELSIM_SOURCE_DIR}/model_loader.cpp"
                  "${registry}")
   target_include_directories(${target} PRIVATE "${ELGEN_ELSIM_SOURCE_DIR}")
-  target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS} ${CMAKE_DL_LIBS})
+  find_package(Threads REQUIRED)  # --sweep's pool
+  target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS} ${CMAKE_DL_LIBS} Threads::Threads)
   # A model compiled at run time finds the runtime's compiled parts (csv_writer, ...) in the program.
   set_target_properties(${target} PROPERTIES ENABLE_EXPORTS ON)
   # `<target> PATH.toml` compiles a model file at run time with the same compiler, runtime

@@ -77,6 +77,9 @@ target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elg
 add_dependencies(model_files_test elgen elsim)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
+if(ELGEN_WITH_MPI)
+  target_compile_definitions(cli_test PRIVATE ELGEN_TEST_MPIRUN="${MPIEXEC_EXECUTABLE}")
+endif()
 add_dependencies(cli_test elgen elsim)
 # A model outside models/ gets its worksheet through elgen_add_worksheet (one-model simulator).
 elgen_add_worksheet(test_worksheet_stopped_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/stopped_pendulum.toml)

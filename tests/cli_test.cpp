@@ -539,3 +539,76 @@ TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
   EXPECT_THAT(zeno.output, HasSubstr("the phi columns are NaN from there on"));
   EXPECT_THAT(read_file(out), HasSubstr(",nan,nan,nan,nan"));
 }
+
+// --sweep: every row is the last row of the single run at its grid point (the same bytes), in
+// grid order (first --sweep slowest), the same on 1 and 2 threads; with --poincare the rows are
+// each run's section points.
+TEST(elsim_cli, sweep_rows_are_the_single_runs_bit_for_bit) {
+  const std::string two = temp_path("sweep2.csv"), one = temp_path("sweep1.csv"), single = temp_path("single.csv");
+  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.1:0.2:2";
+  ASSERT_EQ(run(elsim + grid + " --threads 2 --output " + two + " 2>&1").status, 0);
+  ASSERT_EQ(run(elsim + grid + " --threads 1 --output " + one + " 2>&1").status, 0);
+  EXPECT_EQ(read_file(two), read_file(one));
+  std::istringstream lines(read_file(two));
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_EQ(header, "r,theta_star,time,theta1,theta2,theta1_dot,theta2_dot,energy,contact_force,outcome,events");
+  std::vector<std::pair<std::string, std::string>> expected_order = {
+      {"0.5", "0.1"}, {"0.5", "0.2"}, {"0.7", "0.1"}, {"0.7", "0.2"}, {"0.9", "0.1"}, {"0.9", "0.2"}};
+  std::size_t rows = 0;
+  while (std::getline(lines, line)) {
+    ASSERT_LT(rows, expected_order.size());
+    const auto c1 = line.find(','), c2 = line.find(',', c1 + 1);
+    const std::string r = line.substr(0, c1), theta_star = line.substr(c1 + 1, c2 - c1 - 1);
+    EXPECT_EQ(r, expected_order[rows].first);
+    EXPECT_EQ(theta_star, expected_order[rows].second);
+    const auto s = run(elsim + " furze_pivot_impact --t-end 8 --param r=" + r + " --param theta_star=" + theta_star +
+                       " --output " + single + " 2>&1");
+    ASSERT_EQ(s.status, 0) << s.output;
+    std::istringstream trajectory(read_file(single));
+    std::string last, l;
+    while (std::getline(trajectory, l)) last = l;
+    const std::string state = line.substr(c2 + 1, line.find(",completed,") - c2 - 1);
+    EXPECT_EQ(state, last) << "grid point " << rows;
+    const std::size_t events = std::stoul(line.substr(line.rfind(',') + 1));
+    EXPECT_THAT(s.output, HasSubstr(std::to_string(events) + " events;"));
+    ++rows;
+  }
+  EXPECT_EQ(rows, 6u);
+  // Section rows: as many per run as its single run's section has.
+  const auto section = run(elsim + " bouncing_ball --t-end 2.5 --sweep e=0.5:0.8:2 --poincare floor --output " + two);
+  ASSERT_EQ(section.status, 0) << section.output;
+  std::size_t at_05 = 0, at_08 = 0;
+  std::istringstream srows(read_file(two));
+  std::getline(srows, header);
+  EXPECT_EQ(header, "e,time,z,z_dot,energy,contact_force");
+  while (std::getline(srows, line)) (line.rfind("0.5,", 0) == 0 ? at_05 : at_08)++;
+  EXPECT_EQ(at_08, 4u);  // the 0.8 ball's impacts before t = 2.5 (see the Poincare test)
+  EXPECT_GT(at_05, at_08);  // a smaller e bounces more often
+  // Usage errors.
+  for (const std::string bad : {" --sweep r=0.5:0.9", " --sweep q=0:1:3", " --sweep r=0:1:0", " --sweep r=0:1:2.5",
+                                " --sweep r=0:1:2 --sweep r=0:1:2", " --threads 2", " --sweep r=0:1:2 --events x.csv"})
+    EXPECT_EQ(run(elsim + " furze_pivot_impact" + bad + " --output " + two + " 2>&1").status, 2) << bad;
+}
+
+// The same sweep on 2 MPI ranks (as root mpirun needs --allow-run-as-root; --oversubscribe lets
+// 2 ranks share fewer cores): rank 0 writes the same bytes as one process on threads.
+TEST(elsim_cli, sweep_on_two_mpi_ranks_writes_the_same_file) {
+#ifndef ELGEN_TEST_MPIRUN
+  GTEST_SKIP() << "elsim was built without MPI (ELGEN_WITH_MPI off)";
+#else
+  const std::string ranks = temp_path("sweep_mpi.csv"), threads = temp_path("sweep_threads.csv");
+  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.1:0.2:3";
+  ASSERT_EQ(run(elsim + grid + " --output " + threads + " 2>&1").status, 0);
+  const auto r = run(std::string(ELGEN_TEST_MPIRUN) + " --allow-run-as-root --oversubscribe -np 2 " + elsim + grid +
+                     " --threads 1 --output " + ranks + " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("sweep of 9 runs on 2 ranks"));
+  EXPECT_EQ(read_file(ranks), read_file(threads));
+  // A single run under mpirun is refused (every rank would write the same file).
+  const auto single = run(std::string(ELGEN_TEST_MPIRUN) + " --allow-run-as-root --oversubscribe -np 2 " + elsim +
+                          " bouncing_ball --output " + ranks + " 2>&1");
+  EXPECT_NE(single.status, 0);
+  EXPECT_THAT(single.output, HasSubstr("under mpirun elsim spreads the runs of a --sweep"));
+#endif
+}

@@ -5,6 +5,7 @@
 //   elsim - [options]              (a model file on standard input)
 //   elsim MODEL|PATH.toml --describe [--format json]
 //   elsim MODEL --periodic-orbit EVENT [--returns K] [--period T] [--initial ...]
+//   elsim MODEL --sweep NAME=FROM:TO:COUNT [--sweep ...] [--threads N] [--poincare EVENT]
 //   elsim --list
 
 #include <CLI/CLI.hpp>
@@ -15,10 +16,17 @@
 #include <unistd.h>
 #include <cstdlib>
 #include <iostream>
+#include <mutex>
+#include <thread>
+
+#ifdef ELSIM_WITH_MPI
+#include <mpi.h>
+#endif
 
 #include "elgen/runtime/names.hpp"
 #include "elsim_model.hpp"
 #include "model_loader.hpp"
+#include "sweep.hpp"
 
 namespace {
 
@@ -104,6 +112,157 @@ std::pair<std::size_t, double> assignment(const std::string& option, const std::
   return {static_cast<std::size_t>(it - names.begin()), value};
 }
 
+// The number of processes an MPI launcher (mpirun) started this one among (1: none).
+int launched_ranks() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"})
+    if (const char* v = std::getenv(name); v && *v) return std::max(1, std::atoi(v));
+  return 1;
+}
+
+// The points of the grid, this rank's share (cyclic: neighbouring points, which often cost
+// alike, go to different ranks), and after the runs every rank's points on rank 0.
+struct ranks {
+  int rank = 0, size = 1;
+  std::vector<std::size_t> share(std::size_t total) const {
+    std::vector<std::size_t> mine;
+    for (std::size_t k = static_cast<std::size_t>(rank); k < total; k += static_cast<std::size_t>(size)) mine.push_back(k);
+    return mine;
+  }
+  // Rank 0 gets all points in grid order; the others get nothing back.
+  std::vector<elsim::sweep_point> gather(std::vector<elsim::sweep_point> mine, std::size_t total) const {
+    if (size == 1) return mine;
+#ifdef ELSIM_WITH_MPI
+    std::vector<char> bytes;
+    for (const auto& p : mine) elsim::pack(p, bytes);
+    int count = static_cast<int>(bytes.size());
+    std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size));
+    MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::vector<char> all;
+    if (rank == 0) {
+      int at = 0;
+      for (int r = 0; r < size; ++r) {
+        offsets[static_cast<std::size_t>(r)] = at;
+        at += counts[static_cast<std::size_t>(r)];
+      }
+      all.resize(static_cast<std::size_t>(at));
+    }
+    MPI_Gatherv(bytes.data(), count, MPI_CHAR, all.data(), counts.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+    if (rank != 0) return {};
+    std::vector<elsim::sweep_point> points(total);
+    for (int r = 0; r < size; ++r) {
+      const char* at = all.data() + offsets[static_cast<std::size_t>(r)];
+      for (std::size_t k = static_cast<std::size_t>(r); k < total; k += static_cast<std::size_t>(size))
+        points[k] = elsim::unpack(at);
+    }
+    return points;
+#else
+    static_cast<void>(total);
+    return mine;
+#endif
+  }
+};
+
+// `--sweep`: the grid on threads (and MPI ranks), rows in grid order; exit status 3 when a run
+// stopped on a numerical failure (its row says how), 1 when the output cannot be written.
+int run_sweep(const elsim::model_entry& model, elsim::run_request base, const std::vector<std::string>& texts,
+              unsigned threads) {
+  std::vector<elsim::sweep_axis> axes;
+  std::size_t total = 1;
+  for (const auto& t : texts) {
+    try {
+      axes.push_back(elsim::parse_sweep(t, model));
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "elsim: --sweep " << t << ": " << e.what() << "\n";
+      return 2;
+    }
+    for (std::size_t i = 0; i + 1 < axes.size(); ++i)
+      if (axes[i].name == axes.back().name) {
+        std::cerr << "elsim: --sweep " << t << ": '" << axes.back().name << "' is swept twice\n";
+        return 2;
+      }
+    total *= axes.back().count;
+    if (total > 10'000'000) {
+      std::cerr << "elsim: --sweep: more than 10^7 runs in the grid\n";
+      return 2;
+    }
+  }
+  ranks world;
+#ifdef ELSIM_WITH_MPI
+  if (launched_ranks() > 1) {
+    MPI_Init(nullptr, nullptr);
+    MPI_Comm_rank(MPI_COMM_WORLD, &world.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &world.size);
+  }
+#endif
+  struct finalize {
+    bool active;
+    ~finalize() {
+#ifdef ELSIM_WITH_MPI
+      if (active) MPI_Finalize();
+#endif
+    }
+  } finalize_at_exit{world.size > 1};
+  const std::vector<std::size_t> mine = world.share(total);
+  if (threads == 0) {  // all cores, shared among the ranks on this machine
+    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+    const unsigned on_machine = local ? static_cast<unsigned>(std::max(1, std::atoi(local))) : 1u;
+    threads = std::max(1u, std::thread::hardware_concurrency() / on_machine);
+  }
+  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, mine.size())));
+  base.options.sample_dt = base.options.t_end - base.options.t_start;  // rows at the start and the end only
+  std::mutex shown;
+  std::size_t finished = 0;
+  const bool terminal = isatty(STDERR_FILENO);
+  auto done = [&] {
+    if (!terminal) return;
+    std::lock_guard<std::mutex> lock(shown);
+    ++finished;
+    std::fprintf(stderr, "\relsim: sweep %zu/%zu runs (%.0f%%)\033[K", finished, mine.size(),
+                 100.0 * static_cast<double>(finished) / static_cast<double>(mine.size()));
+  };
+  std::vector<std::string> columns;
+  std::vector<elsim::sweep_point> points =
+      elsim::run_grid(model, base, axes, mine, threads, columns, world.rank == 0 ? done : std::function<void()>());
+  if (terminal && world.rank == 0) std::fputs("\r\033[K", stderr);
+  if (columns.empty()) {  // a rank without points (more ranks than runs) learns the columns from a run
+    std::vector<double> values;
+    elsim::run_request probe = elsim::grid_request(base, axes, 0, values);
+    std::vector<double> rows;
+    probe.capture = &rows;
+    probe.capture_columns = &columns;
+    probe.options.t_end = probe.options.t_start + 1e-9 * std::max(1.0, std::abs(probe.options.t_start));
+    probe.options.sample_dt = 0;
+    model.run(probe);
+  }
+  points = world.gather(std::move(points), total);
+  if (world.rank != 0) return 0;  // rank 0 writes the file and reports
+  std::FILE* out = base.output == "-" ? stdout : std::fopen(base.output.c_str(), "w");
+  if (!out) {
+    std::cerr << "elsim: cannot open '" << base.output << "' for writing\n";
+    return 1;
+  }
+  elsim::write_sweep(out, axes, columns, points, !base.poincare.empty(), true);
+  const bool written = std::fflush(out) == 0 && !std::ferror(out);
+  if (out != stdout && std::fclose(out) != 0) return 1;
+  if (!written) {
+    std::cerr << "elsim: writing '" << base.output << "' failed\n";
+    return 1;
+  }
+  std::size_t failed = 0;
+  const elsim::sweep_point* first_failure = nullptr;
+  for (const auto& p : points)
+    if (p.failed && ++failed == 1) first_failure = &p;
+  std::fprintf(stderr, "%s: sweep of %zu runs on %d rank%s of %u thread%s; %zu stopped on a numerical failure\n",
+               model.name.c_str(), total, world.size, world.size == 1 ? "" : "s", threads, threads == 1 ? "" : "s",
+               failed);
+  if (first_failure) {
+    std::fprintf(stderr, "elsim: %s: the first: %s (its row's outcome column says so for each)\n", model.name.c_str(),
+                 first_failure->message.c_str());
+    return 3;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -159,6 +318,15 @@ int main(int argc, char** argv) {
   double period = 0;
   app.add_option("--period", period,
                  "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
+  std::vector<std::string> sweeps;
+  app.add_option("--sweep", sweeps,
+                 "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
+                 "output row per run (or per section point with --poincare)")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  unsigned threads = 0;
+  app.add_option("--threads", threads, "for --sweep: worker threads (default: all cores)");
   std::string zeno = "follow";
   app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
@@ -236,6 +404,27 @@ int main(int argc, char** argv) {
     std::cerr << "elsim: " << option << " " << name << ": model '" << model.name << "' has no event '" << name << "'"
               << did_you_mean(name, event_names) << " (events: " << (event_names.empty() ? "none" : join(event_names))
               << ")\n";
+    return 2;
+  }
+  if (const int launched = launched_ranks(); launched > 1) {
+#ifdef ELSIM_WITH_MPI
+    if (sweeps.empty()) {
+      std::cerr << "elsim: under mpirun elsim spreads the runs of a --sweep over the ranks; " << launched
+                << " ranks of one run would write the same output\n";
+      return 2;
+    }
+#else
+    std::cerr << "elsim: this elsim was built without MPI (configure with ELGEN_WITH_MPI=ON and OpenMPI installed); "
+              << "its " << launched << " ranks would each run the whole " << (sweeps.empty() ? "run" : "sweep") << "\n";
+    return 2;
+#endif
+  }
+  if (!sweeps.empty() && (!orbit_event.empty() || sensitivity || !events.empty())) {
+    std::cerr << "elsim: --sweep does not combine with --periodic-orbit, --sensitivity or --events\n";
+    return 2;
+  }
+  if (sweeps.empty() && threads != 0) {
+    std::cerr << "elsim: --threads goes with --sweep\n";
     return 2;
   }
   if (orbit_event.empty() && (returns != 1 || period != 0)) {
@@ -330,6 +519,7 @@ int main(int argc, char** argv) {
     std::cout << elsim::orbit_json(model, orbit_event, o.options.returns, r);
     return 0;
   }
+  if (!sweeps.empty()) return run_sweep(model, request, sweeps, threads);
   std::optional<progress_line> progress;
   if (isatty(STDERR_FILENO)) {
     progress.emplace(model.name, options.t_start, options.t_end);

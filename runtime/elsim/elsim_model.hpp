@@ -35,6 +35,10 @@ struct run_request {
   // The state transition matrix dy(t)/dy(t_start) as phi:<y_i>:<y_j> columns after the others
   // (NaN from where the linearization stops following the run; run_summary says why).
   bool sensitivity = false;
+  // Rows kept in memory instead of written (sweeps): the output's values row after row (with a
+  // section, every section row; else the last row only), and the columns' names.
+  std::vector<double>* capture = nullptr;
+  std::vector<std::string>* capture_columns = nullptr;
 };
 
 // `elsim --periodic-orbit EVENT`: a fixed point of the K-th return map to EVENT's section.
@@ -82,7 +86,8 @@ run_summary run_model_with(const run_request& request) {
   typename system_t::vector y0;
   for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
-  elgen::runtime::csv_writer csv(request.output);
+  std::optional<elgen::runtime::csv_writer> csv;
+  if (!request.capture) csv.emplace(request.output);
   std::vector<std::string> columns{"time"};
   for (const char* c : Model::coordinate_names) columns.emplace_back(c);
   for (const char* c : Model::velocity_names) columns.emplace_back(c);
@@ -98,7 +103,8 @@ run_summary run_model_with(const run_request& request) {
   if (request.sensitivity)
     for (const auto& r : state_columns)
       for (const auto& c : state_columns) columns.push_back("phi:" + r + ":" + c);
-  csv.header(columns);
+  if (csv) csv->header(columns);
+  if (request.capture_columns) *request.capture_columns = columns;
   struct no_tracker {};
   using tracker_t = std::conditional_t<linearized, elgen::runtime::state_transition<Model>, no_tracker>;
   std::optional<tracker_t> tracker;
@@ -131,7 +137,12 @@ run_summary run_model_with(const run_request& request) {
                                : std::numeric_limits<double>::quiet_NaN();
       }
     }
-    csv.row(row.data(), c);
+    if (csv) {
+      csv->row(row.data(), c);
+    } else {
+      if (request.poincare.empty()) request.capture->clear();  // the last row only
+      request.capture->insert(request.capture->end(), row.begin(), row.begin() + static_cast<std::ptrdiff_t>(c));
+    }
     ++summary.rows;
     if (request.progress) request.progress(t);
   };
@@ -178,7 +189,7 @@ run_summary run_model_with(const run_request& request) {
   summary.result = elgen::runtime::simulate_erased<Model, Stages>(system, y0, request.options, samples, logged, observer);
   if constexpr (linearized)
     if (tracker) summary.sensitivity_problem = tracker->problem();
-  csv.flush();
+  if (csv) csv->flush();
   if (events) events->flush();
   return summary;
 }
