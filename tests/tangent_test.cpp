@@ -277,6 +277,46 @@ TEST(state_transition, across_impacts_on_a_moving_table) {
   expect_flow_derivative(s, y0, 1.2, 3, 1e-12, 1e-6);
 }
 
+// Every hybrid model from random starts near its default, at tolerances from 1e-8 to 1e-12:
+// Phi against differences of the flow wherever the linearization says it follows the run (and
+// at least once per model), the agreement scaled with the tolerance.
+template <class Model>
+void random_starts_agree(double duration, const typename lagrangian_system<Model>::parameters& p = Model::default_parameters) {
+  std::mt19937_64 rng(101);
+  std::size_t clean = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    lagrangian_system<Model> s;
+    s.p = p;
+    const auto y0 = state_near_default<Model>(rng);
+    for (double tolerance : {1e-8, 1e-10, 1e-12}) {
+      const linearized<Model> probe = run_linearized(s, 0.0, y0, duration, tolerance);
+      if (!probe.problem.empty() || probe.events == 0) continue;
+      // Perturbed runs must cross the same events: otherwise the flow is not differentiable here.
+      bool same = true;
+      for (int j = 0; j < static_cast<int>(Model::n_state) && same; ++j)
+        for (double h : {-1e-4, 1e-4}) {
+          auto y = y0;
+          y[j] += h;
+          same = same && run_linearized(s, 0.0, y, duration, tolerance).events == probe.events;
+        }
+      if (!same) continue;
+      ++clean;
+      expect_flow_derivative(s, y0, duration, 1, tolerance, std::max(1e-6, 1e3 * tolerance));
+    }
+  }
+  EXPECT_GT(clean, 0u) << Model::name << ": no start gave a run the linearization follows";
+}
+
+TEST(state_transition, random_starts_and_tolerances_on_every_hybrid_model) {
+  random_starts_agree<models::bouncing_ball>(1.5);
+  random_starts_agree<models::double_pendulum_wall>(3.0);
+  random_starts_agree<models::furze_pivot>(2.5);
+  random_starts_agree<models::furze_pivot_impact>(2.5);
+  random_starts_agree<models::seated_swing>(6.0);
+  random_starts_agree<models::standing_swing>(4.0);
+  random_starts_agree<models::table_ball>(1.0, {9.8, 1.0, 0.02, 10.0, 0.8});  // clear bounces
+}
+
 // The section map's derivative (state just after the k-th firing, its time free) against
 // differences of that state and time.
 TEST(state_transition, section_map_equals_differences_of_the_firings) {
@@ -426,6 +466,25 @@ TEST(periodic_orbit, fails_with_a_message) {
   const auto rb = find_periodic_orbit(b, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), ob);
   EXPECT_FALSE(rb.converged);
   EXPECT_FALSE(rb.message.empty());
+  // The standing swing pumps: its only fixed point on the turning points' section is the rest at
+  // the bottom, an equilibrium, which is no orbit.
+  lagrangian_system<models::standing_swing> st;
+  std::size_t squat = 0;
+  while (std::string(models::standing_swing::event_names[squat]) != "squat") ++squat;
+  orbit_options os;
+  os.event = squat;
+  os.t_limit = 10;
+  const auto rs = find_periodic_orbit(st, 0.0, lagrangian_system<models::standing_swing>::vector(0.3, 0.0), os);
+  EXPECT_FALSE(rs.converged);
+  EXPECT_NE(rs.message.find("equilibrium"), std::string::npos) << rs.message;
+  // The seated swing pumps too: no orbit, and no state far from the start reported as one.
+  lagrangian_system<models::seated_swing> se;
+  se.u[0] = se.p[4];  // leaning back (phi = phi_star) at the start: the controls repeat each return
+  orbit_options oe;
+  oe.t_limit = 10;
+  const auto re = find_periodic_orbit(se, 0.0, lagrangian_system<models::seated_swing>::vector(0.3, 0.0), oe);
+  EXPECT_FALSE(re.converged) << "state " << (re.state.empty() ? 0.0 : re.state[0]);
+  EXPECT_FALSE(re.message.empty());
 }
 
 // The forced damped pendulum's stroboscopic map (an observer at t = k T): Newton finds the

@@ -10,6 +10,8 @@
 //                family of orbits: D - I is singular along it); the step is halved while the
 //                residual does not decrease, and when halving fails the map's own iterate X_K
 //                is taken (it converges towards stable orbits).
+//   safeguards:  steps no longer than the start's scale (a trust region), iterates that go far
+//                from the start, and an equilibrium reached instead of an orbit are failures.
 //   multipliers: D annihilates the flow direction F(X0) (moving the start along the flow does
 //                not move the section point); the multipliers are the eigenvalues of D on a
 //                complement of F, the trivial one left out.
@@ -145,10 +147,17 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
   X_t X;
   X.template head<N>() = y0;
   if constexpr (!Model::is_autonomous) X[N] = t0;
+  const X_t start = X;
+  X_t scale = X;
+  if constexpr (!Model::is_autonomous) scale[N] = 0;  // the start time is no length scale
+  const double reach = std::max(1.0, scale.cwiseAbs().maxCoeff());
   detail::return_map_value<Model> value = detail::return_map(s, X, o);
   for (std::size_t iteration = 0;; ++iteration) {
     if (!value.ok) {
-      out.message = value.problem;
+      out.message = (iteration > 0 ? "after " + std::to_string(iteration) + " Newton step" + (iteration == 1 ? "" : "s") +
+                                         ", from the iterate: "
+                                   : std::string()) +
+                    value.problem;
       return out;
     }
     const X_t r = value.X - X - shift;
@@ -162,7 +171,11 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
     }
     const tangent_matrix<Model> J = value.D - tangent_matrix<Model>::Identity();
     const std::vector<double> solved = least_squares_solve(J.data(), r.data(), d);
-    const X_t step = -Eigen::Map<const X_t>(solved.data());
+    X_t step = -Eigen::Map<const X_t>(solved.data());
+    // A trust region: no step longer than the start's own scale (a nearly singular D - I would
+    // otherwise throw the iterate far from where the user started).
+    const double longest = step.cwiseAbs().maxCoeff();
+    if (longest > reach) step *= reach / longest;
     bool improved = false;
     for (double lambda = 1.0; lambda >= 1.0 / 256; lambda /= 2) {
       const X_t trial = X + lambda * step;
@@ -179,6 +192,10 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
       value = detail::return_map(s, X, o);
     }
     out.iterations = iteration + 1;
+    if ((X - start).cwiseAbs().maxCoeff() > 1e3 * reach) {
+      out.message = "Newton's iterates went far from the start (no orbit near it)";
+      return out;
+    }
   }
   // Converged: report the section point X_K (the start moved onto the section).
   out.converged = true;
@@ -188,6 +205,17 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
   out.period = Model::is_autonomous ? value.t_end : o.period;
   const typename lagrangian_system<Model>::vector y = X.template head<N>();
   const X_t F = extended_field(s, Model::is_autonomous ? 0.0 : X[d - 1], y);
+  // An equilibrium on the section is no orbit: the flow has no direction there to leave out,
+  // and the returns are rounding noise (events firing on a state at rest).
+  const double motion = F.template head<N>().cwiseAbs().maxCoeff();
+  if (!(motion > 1e-6 * std::max(1.0, y.cwiseAbs().maxCoeff()))) {
+    out.converged = false;
+    std::ostringstream m;
+    m << "Newton's method converged to an equilibrium (the state at the section barely moves: |dy/dt| = " << motion
+      << "), not to a periodic orbit; start elsewhere";
+    out.message = m.str();
+    return out;
+  }
   out.multipliers = detail::section_multipliers<Model>(value.D, F);
   out.stable = true;
   for (const auto& m : out.multipliers) out.stable = out.stable && std::abs(m) < 1.0;
