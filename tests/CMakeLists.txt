@@ -15,7 +15,12 @@ function(elgen_add_test name)
   target_compile_definitions(${name} PRIVATE
     ELGEN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     ELGEN_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 300)
+  # Under the sanitizers (scripts/test --sanitize) GiNaC-heavy tests run 5 to 10 times slower.
+  set(timeout 300)
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize=")
+    set(timeout 1800)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${timeout})
 endfunction()
 
 set(all_models "")
