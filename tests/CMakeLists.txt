@@ -116,7 +116,7 @@ add_test(NAME generation_is_deterministic
 # An external project: cmake --install, then find_package(elgen) and elgen_add_model.
 add_test(NAME external_project_uses_installed_elgen
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
-          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external)
+          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}")
 set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600)
 
 # The generator's layering: no back edges between its parts (the order is in layering.cmake).

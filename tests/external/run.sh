@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the elgen build in $1 into a prefix under $2, then configures, builds and runs the
-# external project in $3 against it.
+# external project in $3 against it, compiled and linked with the flags $4 (the sanitizer build's:
+# its installed runtime library needs them; empty otherwise).
 set -euo pipefail
-build=$1 work=$2 source=$3
+build=$1 work=$2 source=$3 flags=${4:-}
 rm -rf "$work"
 # The README's embedding example, as written, with my_model a copy of the user's pendulum.
 mkdir -p "$work/readme"
@@ -11,7 +12,7 @@ grep -q "int main" "$work/readme/my_program.cpp"
 sed 's/^name = "user_pendulum"/name = "my_model"/' "$source/user_pendulum.toml" > "$work/readme/my_model.toml"
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
 cmake -S "$source" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
-      -DREADME_EXAMPLE_DIR="$work/readme" >/dev/null
+      -DREADME_EXAMPLE_DIR="$work/readme" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >/dev/null
 cmake --build "$work/build" -j 2 >/dev/null
 "$work/build/pendulum_user"
 "$work/build/user_simulator" --list | grep -q '^user_pendulum'
