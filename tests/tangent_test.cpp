@@ -40,6 +40,13 @@ typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rn
   return y;
 }
 
+template <class Model>
+typename lagrangian_system<Model>::vector default_start() {
+  typename lagrangian_system<Model>::vector y;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
+  return y;
+}
+
 // max |a - b| over max(1, max |b|).
 template <class A, class B>
 double scaled_difference(const A& a, const B& b) {
@@ -235,15 +242,13 @@ TEST(state_transition, bouncing_ball_equals_its_closed_form) {
 
 TEST(state_transition, across_impacts_of_the_double_pendulum_on_a_wall) {
   lagrangian_system<models::double_pendulum_wall> s;
-  auto y0 = lagrangian_system<models::double_pendulum_wall>::vector();
-  for (std::size_t i = 0; i < 4; ++i) y0[static_cast<Eigen::Index>(i)] = models::double_pendulum_wall::default_state[i];
+  const auto y0 = default_start<models::double_pendulum_wall>();
   expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
 }
 
 TEST(state_transition, across_the_buffers_reset_of_the_furze_pivot) {
   lagrangian_system<models::furze_pivot> s;
-  auto y0 = lagrangian_system<models::furze_pivot>::vector();
-  for (std::size_t i = 0; i < 4; ++i) y0[static_cast<Eigen::Index>(i)] = models::furze_pivot::default_state[i];
+  const auto y0 = default_start<models::furze_pivot>();
   expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
 }
 

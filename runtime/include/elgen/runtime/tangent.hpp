@@ -73,7 +73,6 @@ tangent_matrix<Model> field_jacobian(const lagrangian_system<Model>& s, double t
                                      const typename lagrangian_system<Model>::vector& dydt) {
   constexpr int n = static_cast<int>(Model::n_coordinates);
   constexpr int N = static_cast<int>(Model::n_state);
-  constexpr int D = tangent_dimension<Model>;
   typename lagrangian_system<Model>::controls u{}, rate{}, acceleration{};
   s.controls_at(t, u, rate, acceleration);
   Eigen::Matrix<double, n, N, (N > 1 ? Eigen::RowMajor : Eigen::ColMajor)> J;
@@ -90,7 +89,6 @@ tangent_matrix<Model> field_jacobian(const lagrangian_system<Model>& s, double t
                                     rt.data());
     A.template block<n, 1>(n, N) = solver.solve(rt);
   }
-  static_cast<void>(D);
   return A;
 }
 
@@ -219,7 +217,7 @@ class state_transition final : public run_observer<Model> {
   // `stop_after`: end the run at the stop_after-th firing of event `section_event` (0: never).
   state_transition(const integrator_options& o, double t_end, std::size_t section_event = 0,
                    std::size_t stop_after = 0)
-      : o_(o), t_end_(t_end), ode_(field_, o), section_event_(section_event), stop_after_(stop_after) {}
+      : t_end_(t_end), ode_(field_, o), section_event_(section_event), stop_after_(stop_after) {}
 
   void restarted(double t, const vector& y, const system_t& s) override {
     const matrix phi = started_ ? phi_at(t) : matrix::Identity();
@@ -300,7 +298,6 @@ class state_transition final : public run_observer<Model> {
     started_ = true;
   }
 
-  integrator_options o_;
   double t_end_;
   variational_system<Model> field_;
   integrator<variational_system<Model>, Stages> ode_;
