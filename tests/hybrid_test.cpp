@@ -333,6 +333,34 @@ TEST(contact, a_ball_resting_on_a_moving_table_stays_on_it_with_the_tables_accel
   EXPECT_GT(checked, 1000u);
 }
 
+// Thrown off the table after each rest (A w^2 just above g): impacts accumulate, the ball rides
+// the table, leaves it, and again, hundreds of times. Found by a sweep: at A = 0.031 a release
+// from a state 1.75e-12 inside the table (within the contact's drift, beyond the guard's
+// rounding band) hit the table again at the same instant, accumulated, released, forever (17
+// million events at one time). Every run of a grid of amplitudes and tolerances completes, time
+// moves on after each release, and the ball never goes through the table.
+TEST(contact, a_ball_thrown_off_a_vibrating_table_after_each_rest_is_followed_to_the_end) {
+  for (const double A : {0.026, 0.028, 0.031, 0.033, 0.036})
+    for (const double rtol : {1e-8, 1e-10, 1e-12}) {
+      SCOPED_TRACE("A = " + std::to_string(A) + ", rtol = " + std::to_string(rtol));
+      lagrangian_system<models::table_ball> s;
+      s.p[2] = A;
+      const double w = s.p[3];
+      const auto log = run(s, state<models::table_ball>({0.05, 0.0}), tolerance(rtol, 40.0, 0.01));
+      ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+      EXPECT_LT(log.events.size(), 20000u);
+      std::size_t releases = 0;
+      for (std::size_t i = 0; i + 1 < log.events.size(); ++i) {
+        if (log.events[i].label != "release:table") continue;
+        ++releases;
+        EXPECT_GT(log.events[i + 1].time, log.events[i].time) << "the ball hit the table again as it left it";
+      }
+      EXPECT_GT(releases, 10u) << "the run should leave the table after rests";
+      for (std::size_t i = 0; i < log.rows.size(); ++i)
+        EXPECT_GT(log.rows[i][0] - A * std::sin(w * log.times[i]), -1e-9) << "below the table at t = " << log.times[i];
+    }
+}
+
 template <class Model>
 void expect_contact_held(const lagrangian_system<Model>& s, const run_log<Model>& log, std::size_t k,
                          const std::string& what) {

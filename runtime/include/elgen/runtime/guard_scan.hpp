@@ -47,8 +47,9 @@ struct scan_options {
   int pieces = 4;
   int max_depth = 12;  // a piece is halved at most this often (4096 leaves per piece)
   bool watch_release = false;  // a contact holds: look for push changing sign
-  // No touch of this guard is looked for in the first piece of the scan (the body has just
-  // been released from it: its rate towards the guard is a rounding residue of either sign).
+  // No touch of this guard is looked for in the first piece of the scan, and no crossing while
+  // its value stays within its rounding band (the body has just been released from it: its
+  // rate towards the guard is a rounding residue of either sign).
   std::size_t no_touch_in_first_piece = std::numeric_limits<std::size_t>::max();
 };
 
@@ -161,6 +162,10 @@ class guard_scanner {
     auto g = [&](double t) { return value(t).g[k]; };
     auto rate = [&](double t) { return value(t).rate[k]; };
     if (!(p1 > 0)) {
+      // Just released from this stop, at zero rate towards it: a value still within the band of
+      // zero is a rounding residue of the separation, not a crossing (a true penetration leaves
+      // the band, and is a crossing below).
+      if (first && k == o_.no_touch_in_first_piece && p1 >= -v1.bound[k]) return std::nullopt;
       if (p0 > 0) return scan_hit{locate_sign_change(g, t0, t1, s), k, hit_kind::crossing};
       // The piece starts at zero (after an event): the crossing follows an excursion onto side s.
       if (q0 > 0 && q1 < 0) {

@@ -546,7 +546,10 @@ class hybrid_run {
   // (from te, the velocity projected onto dg/dt = 0) or the end of the run.
   stage accumulate(std::size_t k, double te, int from, const zeno_estimate& z, const event_record<Model>& rec) {
     const bool stick = Model::event_can_stick[k];
-    const vector limit = stick ? geometry_.limit_velocity(k, te, state_) : state_;
+    // With contact to follow, on the stop exactly (position and velocity): a release at once then
+    // starts from the stop, not from a rounding residue inside it.
+    const vector limit =
+        !stick ? state_ : o_.zeno_follow ? geometry_.project_onto(k, te, state_) : geometry_.limit_velocity(k, te, state_);
     const double t_inf = te + z.remainder;
     event_record<Model> row;
     row.index = ++result_.events;
@@ -585,6 +588,8 @@ class hybrid_run {
       }
       state_ = limit;
       t_restart_ = te;
+      // Accumulation, contact and release over and over at one instant is a storm, not progress.
+      if (limits(k, te) == stage::stopped) return stage::stopped;
       const stage s = restart(te, limit);
       if (s == stage::stopped) return s;
       if (!system_.contact.active) side_[k] = from;
@@ -634,9 +639,12 @@ class hybrid_run {
   }
 
   // Release: free flight again from the stop, on its allowed side.
-  stage release(double te, const vector& y) {
+  stage release(double te, const vector& at_release) {
     const std::size_t k = system_.contact.event;
-    event_record<Model> rel = record(k, te, y, std::string("release:") + Model::event_names[k]);
+    // On the stop exactly: the contact lets g drift by up to contact_drift of its scale, beyond the
+    // guard's rounding band, and free flight from just inside would hit the stop again at once.
+    const vector y = geometry_.project_onto(k, te, at_release);
+    event_record<Model> rel = record(k, te, at_release, std::string("release:") + Model::event_names[k]);
     rel.y_after = y;
     rel.u_after = rel.u_before;
     rel.energy_after = rel.energy_before;
@@ -745,3 +753,4 @@ run_result simulate(const lagrangian_system<Model>& system,
 }
 
 }  // namespace elgen::runtime
+
