@@ -116,6 +116,8 @@ std::string unit_of(const model& m, const std::string& column) {
   }
   for (const auto& c : m.controls)
     if (column == c.name) return c.unit;
+  for (const auto& p : m.parameters)
+    if (column == p.name) return p.unit;
   if (column == "time") {
     const bool any = std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
     return any ? "s" : "";
@@ -262,6 +264,56 @@ figure_data make_figure_data(const plot& p, const csv_table& trajectory, const c
   return f;
 }
 
+polyline distinct_points(const polyline& points, double resolution) {
+  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY;
+  for (const auto& pt : points) {
+    x_lo = std::min(x_lo, pt.x), x_hi = std::max(x_hi, pt.x);
+    y_lo = std::min(y_lo, pt.y), y_hi = std::max(y_hi, pt.y);
+  }
+  const double sx = x_hi > x_lo ? (x_hi - x_lo) * resolution : 1, sy = y_hi > y_lo ? (y_hi - y_lo) * resolution : 1;
+  std::set<std::pair<long long, long long>> seen;
+  polyline out;
+  for (const auto& pt : points) {
+    const auto cell = std::make_pair(std::llround((pt.x - x_lo) / sx), std::llround((pt.y - y_lo) / sy));
+    if (seen.insert(cell).second) out.push_back(pt);
+  }
+  return out;
+}
+
+figure_data make_points_figure_data(const plot& p, const csv_table& rows, const std::string& swept, double transient) {
+  figure_data f;
+  f.points = true;
+  // A sweep's first column is the swept value; the run's columns follow (the swept value may
+  // be a state variable, whose own column comes later under the same name).
+  const std::size_t first = swept.empty() ? 0 : 1;
+  const auto column = [&](const std::string& name) -> long {
+    for (std::size_t c = first; c < rows.header.size(); ++c)
+      if (rows.header[c] == name) return static_cast<long>(c);
+    return -1;
+  };
+  // The energy as it is (energy_reference 0): the points are of different runs or far apart in time.
+  const long x = swept.empty() ? column(p.x) : 0, time = column("time");
+  for (const std::string& y_name : p.y) {
+    figure_curve curve;
+    curve.column = y_name;
+    const long y = column(y_name);
+    polyline points;
+    for (const auto& row : rows.rows) {
+      if (x < 0 || y < 0 || row.size() <= static_cast<std::size_t>(std::max({x, y, time}))) continue;
+      if (time >= 0 && cell_number(row[static_cast<std::size_t>(time)]) < transient) continue;
+      const std::string& xc = row[static_cast<std::size_t>(x)];
+      const std::string& yc = row[static_cast<std::size_t>(y)];
+      const double xv = cell_number(xc), yv = cell_number(yc);
+      if (xc.empty() || yc.empty() || !std::isfinite(xv) || !std::isfinite(yv)) continue;
+      points.push_back({xv, yv});
+    }
+    points = distinct_points(points, 1e-3);
+    if (!points.empty()) curve.pieces.push_back(points);
+    f.curves.push_back(curve);
+  }
+  return f;
+}
+
 std::string axis_label(const model& m, const std::string& column) {
   std::string label;
   if (column == "time") {
@@ -272,6 +324,7 @@ std::string axis_label(const model& m, const std::string& column) {
     bool state = false;
     for (const auto& c : m.coordinates) state = state || column == c.name || column == c.name + "_dot";
     for (const auto& c : m.controls) state = state || column == c.name;
+    for (const auto& p : m.parameters) state = state || column == p.name;  // a swept parameter
     if (state) {
       const symbol_parts s = split_symbol(column);
       // A dot over a word would sit on its last letter: d(length)/dt instead.
@@ -316,24 +369,29 @@ std::string figure_data_text(const figure_data& data) {
 
 std::string figure_script(const model& m, const plot& p, const figure_data& data, const std::string& svg,
                           const std::string& data_file, const std::string& caption) {
+  // Points figures draw the energy itself (no E0: the points are of different runs).
+  const auto label = [&](const std::string& column) {
+    return data.points && column == "energy" ? std::string("E") : axis_label(m, column);
+  };
   std::ostringstream s;
   s << "set terminal svg size 760,420 dynamic enhanced font 'sans,12' background '#ffffff'\n"
     << "set output " << gnuplot_text(svg, false) << "\n"
     << "set grid\nset key outside right top\n"
     << "set offsets 0, 0, graph 0.05, graph 0.05\n"  // a curve along an extreme stays off the border
     << "set title " << gnuplot_text(caption, true) << "\n"
-    << "set xlabel " << gnuplot_text(axis_label(m, p.x), false) << "\n";
+    << "set xlabel " << gnuplot_text(label(p.x), false) << "\n";
   std::string ylabel;
-  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + axis_label(m, y);
+  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + label(y);
   s << "set ylabel " << gnuplot_text(ylabel, false) << "\n";
   // Energy differences are small: enough digits on the ticks to see them.
-  if (std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) s << "set format y '%.3g'\n";
+  if (!data.points && std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) s << "set format y '%.3g'\n";
   s << "plot ";
   std::size_t index = 0;
   bool first = true;
   for (const auto& c : data.curves) {
-    s << (first ? "" : ", \\\n     ") << gnuplot_text(data_file, false) << " index " << index++
-      << " using 1:2 with lines lw 1.5 title " << gnuplot_text(axis_label(m, c.column), false);
+    s << (first ? "" : ", \\\n     ") << gnuplot_text(data_file, false) << " index " << index++ << " using 1:2 "
+      << (data.points ? "with points pt 7 ps 0.3" : "with lines lw 1.5") << " title "
+      << gnuplot_text(label(c.column), false);
     first = false;
   }
   for (std::size_t k = 0; k < data.markers.size(); ++k) {

@@ -50,10 +50,22 @@ struct figure_data {
   std::vector<figure_curve> curves;
   std::vector<figure_markers> markers;
   double energy_reference = 0;  // E0, subtracted from the energy column
+  bool points = false;          // drawn as points (a section or a sweep), not as lines
 };
 
 // The figure of plot `p` from a trajectory (columns as elsim writes them) and its event log.
 figure_data make_figure_data(const plot& p, const csv_table& trajectory, const csv_table& events);
+
+// The figure of plot `p` of a sweep or a Poincaré experiment, drawn as points: one per row of
+// `rows` (section points or end states, columns as elsim writes them). With `swept` non-empty the
+// rows are a sweep's (`elsim --sweep`), whose first column is the swept value, the x of every
+// plot; rows before `transient` (their time) are left out, rows with a NaN cell too, and points
+// that fall within a thousandth of the figure's ranges of one drawn already are drawn once.
+figure_data make_points_figure_data(const plot& p, const csv_table& rows, const std::string& swept, double transient);
+
+// The points of `points` that are not within `resolution` (in units of the ranges) of an
+// earlier one, in their order.
+polyline distinct_points(const polyline& points, double resolution);
 
 // An axis label for a trajectory column: theta1 -> θ_1, theta1_dot -> θ̇_1, energy -> E - E_0,
 // with the unit the model gives (rad, rad/s) in parentheses; gnuplot's enhanced-text syntax.

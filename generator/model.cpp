@@ -1074,6 +1074,76 @@ class reader {
     return false;
   }
 
+  // `sweep = { NAME = [FROM, TO, COUNT] }`: one swept parameter or initial value.
+  void read_sweep(const toml_value& value, const std::string& item, experiment& x) {
+    const int line = line_of(value);
+    if (!value.is_table() || value.as_table().size() != 1)
+      fail(line, item,
+           "sweep must name one value, e.g. sweep = { r = [0.5, 0.95, 48] } (elsim --sweep takes a product grid)");
+    const auto entries = in_file_order(value);
+    const auto& [name, range] = entries.front();
+    experiment::sweep_range s;
+    s.name = name;
+    s.line = line_of(*range);
+    const bool is_parameter = std::any_of(m_.parameters.begin(), m_.parameters.end(),
+                                          [&](const parameter& p) { return p.name == s.name; });
+    if (!is_parameter && !is_state_variable(s.name))
+      fail(s.line, item, "sweep: '" + s.name + "' is not a parameter, a coordinate, a velocity or a control");
+    if (!range->is_array() || range->as_array().size() != 3)
+      fail(s.line, item, "sweep: '" + s.name + "' takes [FROM, TO, COUNT], e.g. [0.5, 0.95, 48]");
+    const auto& a = range->as_array();
+    s.from = number(a[0], item, "sweep FROM");
+    s.to = number(a[1], item, "sweep TO");
+    const double count = number(a[2], item, "sweep COUNT");
+    if (!(count >= 2 && count <= 10000 && count == std::floor(count)))
+      fail(s.line, item, "sweep: COUNT must be a whole number from 2 to 10000");
+    if (s.from == s.to) fail(s.line, item, "sweep: FROM and TO must differ");
+    s.count = static_cast<int>(count);
+    x.sweep.push_back(s);
+  }
+
+  // The keys that only a sweep or a section takes, and the keys they do not take.
+  void check_points_keys(const toml_value& e, const std::string& item, const experiment& x) {
+    if (x.transient > 0 && x.poincare.empty())
+      fail(line_of(e.at("transient")), item, "transient leaves out section points: it needs poincare = \"EVENT\"");
+    if (x.transient >= x.t_end)
+      fail(line_of(e.at("transient")), item, "transient must be less than t_end, or no section point is left");
+    if (x.draws_points() && e.contains("sample_dt"))
+      fail(line_of(e.at("sample_dt")), item,
+           std::string("sample_dt does not apply: ") +
+               (x.sweep.empty() ? "a Poincaré experiment" : "a sweep") + " draws points, not a sampled trajectory");
+    if (!x.sweep.empty())
+      for (const auto& other : x.parameters)
+        if (other.first == x.sweep[0].name)
+          fail(x.sweep[0].line, item, "'" + other.first + "' is both swept and set in parameters");
+    if (!x.sweep.empty())
+      for (const auto& other : x.initial)
+        if (other.first == x.sweep[0].name)
+          fail(x.sweep[0].line, item, "'" + other.first + "' is both swept and set in initial");
+  }
+
+  // A plot's columns: trajectory columns; for a sweep, x is the swept value (its default).
+  void check_plot_columns(const std::string& item, const experiment& x, plot& pl) {
+    if (!x.sweep.empty()) {
+      if (pl.x.empty()) pl.x = x.sweep[0].name;
+      if (pl.x != x.sweep[0].name)
+        fail(pl.line, item, "a sweep's plot draws against the swept '" + x.sweep[0].name + "': x = \"" + pl.x +
+                                "\" is not it (leave x out)");
+    } else if (pl.x.empty()) {
+      pl.x = "time";
+    }
+    std::vector<std::string> columns = pl.y;
+    if (x.sweep.empty()) columns.push_back(pl.x);
+    for (const auto& c : columns) {
+      if (!is_column(c))
+        fail(pl.line, item,
+             "plot column '" + c + "' is not time, a coordinate, a velocity, a control, energy, "
+             "an output or contact_force");
+      if (c == "contact_force" && !x.poincare.empty())
+        fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
+    }
+  }
+
   void read_experiments(const toml_value& root) {
     if (!root.contains("experiment")) return;
     const toml_value& list = root.at("experiment");
@@ -1147,23 +1217,41 @@ class reader {
               }
             }
             if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
-            std::vector<std::string> columns = pl.y;
-            columns.push_back(pl.x);
-            for (const auto& c : columns)
-              if (!is_column(c))
-                fail(pl.line, item,
-                     "plot column '" + c + "' is not time, a coordinate, a velocity, a control, energy, "
-                     "an output or contact_force");
+            if (!p.contains("x")) pl.x.clear();  // the default depends on sweep (checked below)
             x.plots.push_back(std::move(pl));
           }
+        } else if (key == "sweep") {
+          read_sweep(*value, item, x);
+        } else if (key == "poincare") {
+          x.poincare = string_at(e, "poincare", item + " poincare", true);
+          std::vector<std::string> names;
+          for (const auto& ev : m_.events) names.push_back(ev.name);
+          if (std::find(names.begin(), names.end(), x.poincare) == names.end())
+            fail(line, item, "poincare = \"" + x.poincare + "\" is not an event of the model" +
+                                 key_suggestion(x.poincare, names) + (names.empty() ? " (it has none)" : ""));
+        } else if (key == "transient") {
+          x.transient = number(*value, item, "transient");
+          if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
         } else {
           fail(line, item,
                unknown_key(key, keys_of("experiment")));
         }
       }
       if (!has_t_end) fail(x.line, item, "t_end is required");
+      check_points_keys(e, item, x);
+      for (plot& pl : x.plots) check_plot_columns(item, x, pl);
       if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
-      if (x.plots.empty()) {
+      if (x.draws_points()) {
+        // A sweep's default figures are chosen from its results (every state variable that
+        // varies); a single run's section, each coordinate's phase plane.
+        if (x.plots.empty() && x.sweep.empty())
+          for (const auto& q : m_.coordinates) {
+            plot phase;
+            phase.x = q.name;
+            phase.y = {q.name + "_dot"};
+            x.plots.push_back(phase);
+          }
+      } else if (x.plots.empty()) {
         plot series;
         for (const auto& q : m_.coordinates) series.y.push_back(q.name);
         x.plots.push_back(series);
@@ -1211,7 +1299,8 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"impact", {"restitution"}},
       {"move", {"duration"}},
       {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
-      {"experiment", {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots"}},
+      {"experiment", {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots",
+                      "sweep", "poincare", "transient"}},
       {"plot", {"x", "y", "title"}},
   };
   return keys;

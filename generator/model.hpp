@@ -131,6 +131,21 @@ struct experiment {
   double rtol = 1e-10, atol = 1e-10;
   std::string method = "dop853";
   std::vector<plot> plots;  // empty: the coordinates against time and each phase portrait
+  // A swept value (`sweep = { r = [0.5, 0.95, 48] }`): the experiment is one run per value,
+  // count values from `from` to `to` evenly (as `elsim --sweep NAME=FROM:TO:COUNT`), and its
+  // figures draw the section points (or the state at t_end) against the swept value.
+  struct sweep_range {
+    std::string name;  // a parameter, or a coordinate, velocity or control (an initial value)
+    double from = 0, to = 0;
+    int count = 0;
+    int line = 0;
+  };
+  std::vector<sweep_range> sweep;  // none or one
+  // `poincare = "EVENT"`: the figures draw the state just after each firing of EVENT (a
+  // Poincaré section), as points; firings before `transient` are left out.
+  std::string poincare;
+  double transient = 0;
+  bool draws_points() const { return !sweep.empty() || !poincare.empty(); }
   int line = 0;
 };
 

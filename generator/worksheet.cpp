@@ -566,6 +566,8 @@ struct experiment_output {
   std::string mechanism_svg;               // the strip of snapshots (empty: nothing to draw)
   std::string mechanism_data;              // the HTML animation's frames (mechanism_json)
   std::string problem;                     // non-empty: not run, and why
+  csv_table point_rows;                    // a sweep's or a section's rows (the data file)
+  bool some_failed = false;                // a run stopped on a numerical failure (exit status 3)
 };
 
 // The values in a table cell: 6 digits, and 0 for rounding residues, |x| <= 1e-12 of the largest
@@ -597,6 +599,84 @@ std::string event_changes(const csv_table& log, const std::vector<std::string>& 
 // The samples of the run the figures are drawn from (thinned to what shows).
 constexpr double figure_samples = 20000;
 
+// The simulator's command line for a run of `x` (its outputs are added by the caller).
+std::string run_command(const model& m, const experiment& x, const worksheet_options& options) {
+  std::string cmd = shell_quote(options.simulator) + " " +
+                    shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
+  for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
+  for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
+  return cmd + " --t-end " + number(x.t_end, 17) + " --rtol " + number(x.rtol, 17) + " --atol " + number(x.atol, 17) +
+         " --method " + x.method;
+}
+
+// The simulator's report in `log` (removed), without its note of compiling a model file on its
+// first run and without the lines starting with one of `leave_out`.
+std::string simulator_report(const fs::path& log, const std::vector<std::string>& leave_out = {}) {
+  std::string report;
+  std::istringstream lines(read_file(log));
+  for (std::string line; std::getline(lines, line);) {
+    bool left_out = line.rfind("elsim: compiling ", 0) == 0;
+    for (const auto& prefix : leave_out) left_out = left_out || line.rfind(prefix, 0) == 0;
+    if (!left_out) report += line + "\n";
+  }
+  fs::remove(log);
+  while (!report.empty() && report.back() == '\n') report.pop_back();
+  return report;
+}
+
+// The caption of plot `p` of experiment `x`: its title, or what it draws.
+std::string plot_caption(const model& m, const experiment& x, const plot& p) {
+  std::string caption = p.title;
+  if (caption.empty()) {
+    for (const auto& y : p.y) caption += (caption.empty() ? "" : ", ") + y;
+    if (!x.sweep.empty())
+      caption += (x.poincare.empty() ? " at t = " + number(x.t_end) : " at each " + x.poincare) + " against " + p.x;
+    else if (!x.poincare.empty())
+      caption += " against " + p.x + " at each " + x.poincare + " (Poincaré section)";
+    else
+      caption += p.x == "time" ? " against time" : " against " + p.x + " (phase portrait)";
+  }
+  // The energy column is the Jacobi integral: say when it is not meant to stay constant.
+  if (std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) {
+    std::string reasons;
+    for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
+    if (!reasons.empty()) caption += " (energy not conserved: " + reasons + ")";
+  }
+  return caption;
+}
+
+// Draws `data` as figure `k` of the experiment (file stem `stem`) with gnuplot: the SVG's name,
+// or a problem.
+std::string draw_figure(const model& m, const plot& p, const figure_data& data, const std::string& stem, std::size_t k,
+                        const std::string& caption, const worksheet_options& options, experiment_output& out,
+                        std::vector<std::string>& figures_written) {
+  const fs::path dir(options.output_dir);
+  const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
+  const fs::path data_path = dir / (stem + "_" + std::to_string(k + 1) + ".dat");
+  {
+    std::ofstream f(data_path, std::ios::binary);
+    f << figure_data_text(data);
+  }
+  const std::string script = figure_script(m, p, data, (dir / svg).string(), data_path.string(), caption);
+  const fs::path script_path = dir / (stem + "_" + std::to_string(k + 1) + ".gp");
+  {
+    std::ofstream f(script_path, std::ios::binary);
+    f << script;
+  }
+  const int gp = run(shell_quote(options.gnuplot) + " " + shell_quote(script_path.string()) + " 2> " +
+                     shell_quote((dir / (stem + ".gnuplot.log")).string()));
+  const std::string gp_log = read_file(dir / (stem + ".gnuplot.log"));
+  fs::remove(dir / (stem + ".gnuplot.log"));
+  fs::remove(script_path);
+  fs::remove(data_path);
+  if (gp != 0 || !fs::exists(dir / svg))
+    return "gnuplot ('" + options.gnuplot + "') could not draw " + svg + (gp_log.empty() ? "" : ": " + gp_log) +
+           " (install Debian's gnuplot-nox)";
+  out.figures.emplace_back(svg, caption);
+  figures_written.push_back((dir / svg).string());
+  return "";
+}
+
 experiment_output run_experiment(const model& m, const experiment& x, const worksheet_options& options,
                                  std::vector<std::string>& figures_written) {
   experiment_output out;
@@ -607,12 +687,7 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   // The run as the experiment asks, for the data files; then the same run sampled finely for
   // the figures (thinned again when drawn).
   const auto command = [&](double sample_dt, const fs::path& trajectory, const fs::path& events, const fs::path& log) {
-    std::string cmd = shell_quote(options.simulator) + " " +
-                      shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
-    for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
-    for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
-    cmd += " --t-end " + number(x.t_end, 17) + " --sample-dt " + number(sample_dt, 17) + " --rtol " +
-           number(x.rtol, 17) + " --atol " + number(x.atol, 17) + " --method " + x.method;
+    std::string cmd = run_command(m, x, options) + " --sample-dt " + number(sample_dt, 17);
     cmd += " --output " + shell_quote(trajectory.string());
     if (!events.empty()) cmd += " --events " + shell_quote(events.string());
     return cmd + " 2> " + shell_quote(log.string());
@@ -620,19 +695,10 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const fs::path log = dir / (stem + ".log");
   const int status = run(command(x.sample_dt, dir / out.trajectory_csv,
                                  out.events_csv.empty() ? fs::path() : dir / out.events_csv, log));
-  std::string report;
-  {
-    // The simulator's report, without its note of compiling a model file on its first run.
-    std::istringstream lines(read_file(log));
-    for (std::string line; std::getline(lines, line);)
-      if (line.rfind("elsim: compiling ", 0) != 0) report += line + "\n";
-  }
-  fs::remove(log);
-  while (!report.empty() && report.back() == '\n') report.pop_back();
-  out.run_summary = report;
+  out.run_summary = simulator_report(log);
   if (status != 0 && status != 3) {
     out.problem = "the simulator '" + options.simulator + "' failed (exit status " + std::to_string(status) +
-                  "): " + (report.empty() ? "no message" : report);
+                  "): " + (out.run_summary.empty() ? "no message" : out.run_summary);
     return out;
   }
   const fs::path fine = dir / (stem + ".fine.csv");
@@ -643,43 +709,9 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   if (!out.events_csv.empty()) out.event_log = read_csv((dir / out.events_csv).string());
   for (std::size_t k = 0; k < x.plots.size(); ++k) {
     const plot& p = x.plots[k];
-    const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
-    std::string caption = p.title;
-    if (caption.empty()) {
-      for (const auto& y : p.y) caption += (caption.empty() ? "" : ", ") + y;
-      caption += p.x == "time" ? " against time" : " against " + p.x + " (phase portrait)";
-    }
-    // The energy column is the Jacobi integral: say when it is not meant to stay constant.
-    if (std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) {
-      std::string reasons;
-      for (const auto& why : energy_changes_because(m)) reasons += (reasons.empty() ? "" : ", ") + why;
-      if (!reasons.empty()) caption += " (energy not conserved: " + reasons + ")";
-    }
     const figure_data data = make_figure_data(p, out.fine_trajectory, out.event_log);
-    const fs::path data_path = dir / (stem + "_" + std::to_string(k + 1) + ".dat");
-    {
-      std::ofstream f(data_path, std::ios::binary);
-      f << figure_data_text(data);
-    }
-    const std::string script = figure_script(m, p, data, (dir / svg).string(), data_path.string(), caption);
-    const fs::path script_path = dir / (stem + "_" + std::to_string(k + 1) + ".gp");
-    {
-      std::ofstream f(script_path, std::ios::binary);
-      f << script;
-    }
-    const int gp = run(shell_quote(options.gnuplot) + " " + shell_quote(script_path.string()) + " 2> " +
-                       shell_quote((dir / (stem + ".gnuplot.log")).string()));
-    const std::string gp_log = read_file(dir / (stem + ".gnuplot.log"));
-    fs::remove(dir / (stem + ".gnuplot.log"));
-    fs::remove(script_path);
-    fs::remove(data_path);
-    if (gp != 0 || !fs::exists(dir / svg)) {
-      out.problem = "gnuplot ('" + options.gnuplot + "') could not draw " + svg + (gp_log.empty() ? "" : ": " + gp_log) +
-                    " (install Debian's gnuplot-nox)";
-      return out;
-    }
-    out.figures.emplace_back(svg, caption);
-    figures_written.push_back((dir / svg).string());
+    out.problem = draw_figure(m, p, data, stem, k, plot_caption(m, x, p), options, out, figures_written);
+    if (!out.problem.empty()) return out;
   }
   // The mechanism at the data file's samples: a strip of snapshots, and the animation's frames.
   const csv_table data = read_csv((dir / out.trajectory_csv).string());
@@ -694,14 +726,71 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   return out;
 }
 
-void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r) {
+// A sweep's default figures: each coordinate and velocity whose points vary (a section on a
+// guard fixes its coordinate), against the swept value.
+std::vector<plot> varying_state_plots(const model& m, const experiment& x, const csv_table& rows) {
+  std::vector<plot> plots;
+  for (const auto& q : m.coordinates)
+    for (const std::string& name : {q.name, q.name + "_dot"}) {
+      plot p;
+      p.x = x.sweep.front().name;
+      p.y = {name};
+      const figure_data d = make_points_figure_data(p, rows, p.x, x.transient);
+      double lo = INFINITY, hi = -INFINITY;
+      for (const auto& piece : d.curves.front().pieces)
+        for (const auto& pt : piece) lo = std::min(lo, pt.y), hi = std::max(hi, pt.y);
+      if (hi - lo > 1e-9 * std::max({1.0, std::abs(lo), std::abs(hi)})) plots.push_back(p);
+    }
+  return plots;
+}
+
+// A sweep or a Poincaré experiment: `elsim --sweep` and/or `--poincare`, its rows drawn as points.
+experiment_output run_points_experiment(const model& m, const experiment& x, const worksheet_options& options,
+                                        std::vector<std::string>& figures_written) {
+  experiment_output out;
+  const fs::path dir(options.output_dir);
+  const std::string stem = m.name + "_" + x.name;
+  out.trajectory_csv = stem + ".csv";
+  std::string cmd = run_command(m, x, options);
+  for (const auto& s : x.sweep)
+    cmd += " --sweep " + shell_quote(s.name + "=" + number(s.from, 17) + ":" + number(s.to, 17) + ":" + std::to_string(s.count));
+  if (!x.poincare.empty()) cmd += " --poincare " + shell_quote(x.poincare);
+  const fs::path log = dir / (stem + ".log");
+  const int status = run(cmd + " --output " + shell_quote((dir / out.trajectory_csv).string()) + " 2> " +
+                         shell_quote(log.string()));
+  // A sweep's first report line names the threads it ran on: not the worksheet's business.
+  out.run_summary = simulator_report(log, {m.name + ": sweep of "});
+  if (status != 0 && status != 3) {
+    out.problem = "the simulator '" + options.simulator + "' failed (exit status " + std::to_string(status) +
+                  "): " + (out.run_summary.empty() ? "no message" : out.run_summary);
+    return out;
+  }
+  out.some_failed = status == 3;
+  const csv_table& rows = out.point_rows = read_csv((dir / out.trajectory_csv).string());
+  const std::vector<plot> plots = x.plots.empty() ? varying_state_plots(m, x, rows) : x.plots;
+  for (std::size_t k = 0; k < plots.size(); ++k) {
+    const plot& p = plots[k];
+    const figure_data data = make_points_figure_data(p, rows, x.sweep.empty() ? "" : p.x, x.transient);
+    out.problem = draw_figure(m, p, data, stem, k, plot_caption(m, x, p), options, out, figures_written);
+    if (!out.problem.empty()) return out;
+  }
+  return out;
+}
+
+// The experiment's title, parameters, initial state and integration, as the section's head.
+void experiment_head(std::ostream& o, const model& m, const experiment& x) {
   o << "### " << (x.title.empty() ? "Experiment " + x.name : x.title) << "\n\n";
+  const std::string swept = x.sweep.empty() ? "" : x.sweep.front().name;
+  // "$r = 0.3$", or "$r$ swept" for the swept value.
+  const auto value = [&](const std::string& latex, const std::string& name, double v) {
+    return "$" + latex + (name == swept ? "$ swept" : " = " + number(v) + "$");
+  };
   std::map<std::string, double> values;
   for (const auto& p : m.parameters) values[p.name] = p.value;
   for (const auto& [k, v] : x.parameters) values[k] = v;
   o << "Parameters: ";
   for (std::size_t i = 0; i < m.parameters.size(); ++i)
-    o << (i ? ", $" : "$") << name_latex(m.parameters[i].name) << " = " << number(values[m.parameters[i].name]) << "$";
+    o << (i ? ", " : "") << value(name_latex(m.parameters[i].name), m.parameters[i].name, values[m.parameters[i].name]);
   o << ".\n\nInitial state: ";
   std::map<std::string, double> initial;
   for (const auto& c : m.coordinates) initial[c.name] = c.initial, initial[c.name + "_dot"] = c.velocity;
@@ -709,14 +798,71 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   for (const auto& [k, v] : x.initial) initial[k] = v;
   for (std::size_t i = 0; i < m.n(); ++i) {
     const auto& c = m.coordinates[i];
-    o << (i ? ", $" : "$") << name_latex(c.name) << " = " << number(initial[c.name]) << "$, $" << to_latex(c.q_dot)
-      << " = " << number(initial[c.name + "_dot"]) << "$";
+    o << (i ? ", " : "") << value(name_latex(c.name), c.name, initial[c.name]) << ", "
+      << value(to_latex(c.q_dot), c.name + "_dot", initial[c.name + "_dot"]);
   }
-  for (const auto& c : m.controls) o << ", $" << name_latex(c.name) << " = " << number(initial[c.name]) << "$";
+  for (const auto& c : m.controls) o << ", " << value(name_latex(c.name), c.name, initial[c.name]);
   o << ".\n\n$0 \\le t \\le " << number(x.t_end) << "$, " << x.method << ", rtol = atol = " << number(x.rtol)
-    << (x.atol != x.rtol ? " / " + number(x.atol) : "") << ", samples every " << number(x.sample_dt) << ".\n\n";
+    << (x.atol != x.rtol ? " / " + number(x.atol) : "");
+  if (!x.draws_points()) o << ", samples every " << number(x.sample_dt);
+  o << ".\n\n";
+  if (!x.sweep.empty()) {
+    const auto& s = x.sweep.front();
+    o << "Sweep: " << s.count << " runs, $" << name_latex(s.name) << "$ from " << number(s.from) << " to "
+      << number(s.to) << " in equal steps.\n\n";
+  }
+  if (!x.poincare.empty())
+    o << "Section: the state just after each `" << x.poincare << "`"
+      << (x.transient > 0 ? ", from $t = " + number(x.transient) + "$ on (the firings before it are the transient)" : "")
+      << ".\n\n";
+  else if (!x.sweep.empty())
+    o << "Each run's state at $t = " << number(x.t_end) << "$.\n\n";
+}
+
+// A sweep's or a section's results: what ran, the data file, how many points, the figures.
+void points_experiment_section(std::ostream& o, const experiment& x, const experiment_output& r) {
+  if (!r.run_summary.empty()) o << "Run: `" << r.run_summary << "`\n\n";
+  const csv_table& rows = r.point_rows;
+  o << "Data: [" << r.trajectory_csv << "](" << r.trajectory_csv << ")";
+  if (!x.poincare.empty()) {
+    const long time = rows.column("time");
+    std::size_t after = 0;
+    for (const auto& row : rows.rows)
+      if (time >= 0 && static_cast<std::size_t>(time) < row.size() &&
+          cell_number(row[static_cast<std::size_t>(time)]) >= x.transient)
+        ++after;
+    o << ", " << rows.rows.size() << " section points";
+    if (x.transient > 0) o << " (" << after << " after the transient)";
+    o << ".\n\n";
+    if (rows.rows.empty()) o << "`" << x.poincare << "` never fired: the figures are empty.\n\n";
+  } else {
+    // One row per run, with its outcome.
+    std::map<std::string, std::size_t> outcomes;
+    const long outcome = rows.column("outcome");
+    for (const auto& row : rows.rows)
+      if (outcome >= 0 && static_cast<std::size_t>(outcome) < row.size()) ++outcomes[row[static_cast<std::size_t>(outcome)]];
+    o << ", outcomes:";
+    bool first = true;
+    for (const auto& [name, n] : outcomes) {
+      o << (first ? " " : ", ") << "`" << name << "` " << n;
+      first = false;
+    }
+    o << ".\n\n";
+  }
+  if (r.some_failed)
+    o << "**Some runs stopped on a numerical failure** (the run report above names the first): their points end where "
+         "they stopped.\n\n";
+  for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
+}
+
+void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r) {
+  experiment_head(o, m, x);
   if (!r.problem.empty()) {
     o << "**Not run:** " << r.problem << "\n\n";
+    return;
+  }
+  if (x.draws_points()) {
+    points_experiment_section(o, x, r);
     return;
   }
   o << "Run: `" << r.run_summary << "`\n\n";
@@ -792,7 +938,8 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
     } else if (options.simulator.empty()) {
       r.problem = "no simulator program that knows model '" + m.name + "' (give --simulator)";
     } else {
-      r = run_experiment(m, x, options, result.figures);
+      r = x.draws_points() ? run_points_experiment(m, x, options, result.figures)
+                           : run_experiment(m, x, options, result.figures);
     }
     if (!r.problem.empty() && options.run_experiments) result.problems.push_back("experiment '" + x.name + "': " + r.problem);
     if (!r.mechanism_data.empty()) mechanisms[x.name] = r.mechanism_data;

@@ -139,6 +139,10 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
     ASSERT_FALSE(m.experiments.empty());
     for (const experiment& x : m.experiments) {
       SCOPED_TRACE("experiment " + x.name);
+      if (x.draws_points()) {  // a sweep or a section: points, no mechanism to animate
+        EXPECT_TRUE(samples_of(json, x.name).empty()) << json;
+        continue;
+      }
       const csv_table data = read_csv((dir / (name + "_" + x.name + ".csv")).string());
       const std::vector<sample> samples = samples_of(json, x.name);
       ASSERT_EQ(samples.size(), 2u) << json;

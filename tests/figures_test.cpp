@@ -125,6 +125,55 @@ pull_force = "g"
   EXPECT_EQ(axis_label(m, "energy"), "E − E_0");
   EXPECT_EQ(axis_label(m, "time"), "t (s)");
   EXPECT_EQ(axis_label(m, "pull_force"), "pull\\_force");
+  EXPECT_EQ(axis_label(m, "g"), "g (m/s^2)");  // a swept parameter
+}
+
+TEST(figures, distinct_points_drop_only_what_coincides_on_the_figure) {
+  // On a unit square at resolution 1e-3: points 1e-5 apart are one, 1e-2 apart are two.
+  const polyline points = {{0, 0}, {1, 1}, {0.5, 0.5}, {0.5 + 1e-5, 0.5 - 1e-5}, {0.51, 0.5}, {0, 0}, {1, 1}};
+  const polyline kept = distinct_points(points, 1e-3);
+  ASSERT_EQ(kept.size(), 4u);
+  EXPECT_EQ(kept[2].x, 0.5);
+  EXPECT_EQ(kept[3].x, 0.51);
+  // A single column of points (zero width) is kept by its heights.
+  EXPECT_EQ(distinct_points({{2, 0}, {2, 1}, {2, 1}}, 1e-3).size(), 2u);
+  EXPECT_TRUE(distinct_points({}, 1e-3).empty());
+}
+
+TEST(figures, sweep_points_take_the_swept_column_and_leave_out_the_transient) {
+  // A sweep over an initial value: its first column has the name of a state column.
+  csv_table rows;
+  rows.header = {"theta_dot", "time", "theta", "theta_dot", "energy", "contact_force"};
+  rows.rows = {{"0.5", "1", "0.1", "-3", "2", "nan"},     // before the transient
+               {"0.5", "6", "0.2", "-4", "2", "nan"},
+               {"1", "7", "0.3", "nan", "2", "nan"},      // no value: left out
+               {"1", "8", "0.4", "-5", "2.5", "nan"}};
+  plot p;
+  p.x = "theta_dot";
+  p.y = {"theta_dot", "theta"};
+  const figure_data f = make_points_figure_data(p, rows, "theta_dot", 5.0);
+  EXPECT_TRUE(f.points);
+  ASSERT_EQ(f.curves.size(), 2u);
+  ASSERT_EQ(f.curves[0].pieces.size(), 1u);
+  const polyline& v = f.curves[0].pieces[0];
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].x, 0.5);
+  EXPECT_EQ(v[0].y, -4);  // the run's theta_dot, not the swept value
+  EXPECT_EQ(v[1].x, 1);
+  EXPECT_EQ(v[1].y, -5);
+  ASSERT_EQ(f.curves[1].pieces.at(0).size(), 3u);
+  EXPECT_EQ(f.curves[1].pieces[0][1].y, 0.3);
+  // A single run's section: x is a column of its own; without a transient every row counts.
+  plot phase;
+  phase.x = "theta";
+  phase.y = {"energy"};
+  const figure_data g = make_points_figure_data(phase, rows, "", 0.0);
+  ASSERT_EQ(g.curves.at(0).pieces.at(0).size(), 4u);
+  EXPECT_EQ(g.curves[0].pieces[0][3].y, 2.5);  // the energy itself, no E0 subtracted
+  // The script draws points.
+  const model m = parse_model("name = \"m\"\n[coordinates]\ntheta = 0\n[lagrangian]\nL = \"theta_dot^2\"\n", "m.toml");
+  EXPECT_THAT(figure_script(m, phase, g, "out.svg", "out.dat", "c"), HasSubstr("with points"));
+  EXPECT_THAT(figure_script(m, phase, g, "out.svg", "out.dat", "c"), HasSubstr("set ylabel 'E'"));
 }
 
 // Mechanism pictures: a chain from the pivot through the bodies, or the [[point]]s' segments;

@@ -7,7 +7,10 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -104,6 +107,8 @@ std::size_t first_curve_points(const std::string& svg) {
     for (std::size_t k = i + 4; k < close; ++k) points += group[k] == ',' ? 1 : 0;
     i = close;
   }
+  // Points (a sweep's or a section's figure): one marker each.
+  for (std::size_t i = 0; (i = group.find("<use xlink:href='#gpPt", i)) != std::string::npos; ++i) ++points;
   return points;
 }
 
@@ -293,6 +298,91 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
             0)
       << read(err);
   EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("my_pendulum: completed at t = 5"));
+}
+
+// A bifurcation diagram whose content is known: the ball on a vibrating table (y_table = A sin w t,
+// restitution e). On its period-1 orbit the ball flies one table period T = 2 pi / w between
+// impacts, so it leaves each impact at g T / 2 whatever A; the orbit is stable up to the
+// period-doubling amplitude A_pd (closed form) and doubles beyond it: two values.
+TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurcation_diagram) {
+  const fs::path dir = scratch("sweep");
+  fs::create_directories(dir / "in");
+  std::string text = read(fs::path(ELGEN_TEST_DIR) / "models" / "table_ball.toml");
+  text += "\n[[experiment]]\nname = \"amplitude\"\ninitial = { y = 0.05, y_dot = 1.5 }\nt_end = 60\n"
+          "sweep = { A = [0.027, 0.039, 13] }\npoincare = \"table\"\ntransient = 45\nplots = [ { y = \"y_dot\" } ]\n";
+  const fs::path model = dir / "in" / "table_ball.toml";
+  std::ofstream(model) << text;
+  const std::string cache = "XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
+  const std::string err = (dir / "err.txt").string();
+  ASSERT_EQ(run(cache + ELGEN_EXE + " worksheet " + model.string() + " --output-dir " + (dir / "out").string() +
+                " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  const std::string md = read(dir / "out" / "table_ball.md");
+  EXPECT_THAT(md, HasSubstr("Sweep: 13 runs, $A$ from 0.027 to 0.039 in equal steps."));
+  EXPECT_THAT(md, HasSubstr("Section: the state just after each `table`, from $t = 45$ on"));
+  EXPECT_THAT(md, HasSubstr("$A$ swept"));
+  EXPECT_THAT(md, HasSubstr("![y_dot at each table against A](table_ball_amplitude_1.svg)"));
+  EXPECT_THAT(md, ::testing::Not(HasSubstr("table_ball_amplitude_mechanism")));
+  EXPECT_THAT(md, ::testing::Not(HasSubstr("sweep of 13 runs on")));  // no thread count in the page
+  const std::string svg = read(dir / "out" / "table_ball_amplitude_1.svg");
+  EXPECT_EQ(xml_problem(svg), "");
+  EXPECT_GE(first_curve_points(svg), 13u);
+  // The data: the rows of each A after the transient.
+  const double g = 9.8, w = 20, e = 0.5;
+  const double A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / (w * w);
+  std::map<std::string, std::vector<double>> leaving;  // A's text -> y_dot after each impact
+  std::map<std::string, std::vector<std::string>> lines;
+  {
+    std::ifstream csv(dir / "out" / "table_ball_amplitude.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line, "A,time,y,y_dot,energy,contact_force");
+    while (std::getline(csv, line)) {
+      std::vector<std::string> cells;
+      std::stringstream cs(line);
+      for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+      ASSERT_EQ(cells.size(), 6u) << line;
+      lines[cells[0]].push_back(line.substr(cells[0].size() + 1));
+      if (std::stod(cells[1]) >= 45) leaving[cells[0]].push_back(std::stod(cells[3]));
+    }
+  }
+  ASSERT_EQ(leaving.size(), 13u);
+  std::size_t below = 0, above = 0;
+  for (const auto& [a_text, v] : leaving) {
+    const double A = std::stod(a_text);
+    SCOPED_TRACE("A = " + a_text);
+    ASSERT_GE(v.size(), 20u);
+    // Near A_pd a multiplier is near -1 and the approach slow: those values are left out.
+    const double within = A < A_pd ? 1e-6 : 1e-3;
+    std::vector<double> distinct;
+    for (double x : v)
+      if (std::none_of(distinct.begin(), distinct.end(), [&](double d) { return std::abs(d - x) < within; }))
+        distinct.push_back(x);
+    if (A < 0.95 * A_pd) {
+      ++below;
+      ASSERT_EQ(distinct.size(), 1u);
+      EXPECT_NEAR(distinct[0], g * M_PI / w, 1e-7);
+    } else if (A > 1.01 * A_pd) {
+      ++above;
+      ASSERT_EQ(distinct.size(), 2u);
+      EXPECT_GT(std::abs(distinct[0] - distinct[1]), 0.1);
+    }
+  }
+  EXPECT_EQ(below, 9u);
+  EXPECT_EQ(above, 2u);
+  // Each run's rows are those of a single run with that value (as the sweep's text gives it).
+  const std::string a_text = lines.rbegin()->first;
+  ASSERT_EQ(run(cache + ELSIM_EXE + " " + model.string() + " --param A=" + a_text +
+                " --initial y=0.05 --initial y_dot=1.5 --t-end 60 --rtol 1e-10 --atol 1e-10 --method dop853"
+                " --poincare table --output " + (dir / "single.csv").string() + " 2> /dev/null"),
+            0);
+  std::ifstream single(dir / "single.csv");
+  std::string line;
+  std::getline(single, line);
+  std::vector<std::string> rows;
+  while (std::getline(single, line)) rows.push_back(line);
+  EXPECT_EQ(rows, lines.rbegin()->second);
 }
 
 TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet) {
