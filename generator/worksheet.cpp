@@ -766,6 +766,16 @@ experiment_output run_points_experiment(const model& m, const experiment& x, con
     return out;
   }
   out.some_failed = status == 3;
+  // Millions of points draw nothing a reader can see, and reading them would take gigabytes.
+  std::error_code ec;
+  const auto bytes = fs::file_size(dir / out.trajectory_csv, ec);
+  if (!ec && bytes > options.max_points_file_bytes) {
+    out.problem = "the simulator wrote " + std::to_string(bytes >> 20) + " MiB of " +
+                  (x.poincare.empty() ? "rows" : "section points") + " to " + out.trajectory_csv +
+                  ", too many to draw (at most " + std::to_string(options.max_points_file_bytes >> 20) +
+                  " MiB): fewer runs, a shorter t_end or a rarer event";
+    return out;
+  }
   const csv_table& rows = out.point_rows = read_csv((dir / out.trajectory_csv).string());
   const std::vector<plot> plots = x.plots.empty() ? varying_state_plots(m, x, rows) : x.plots;
   for (std::size_t k = 0; k < plots.size(); ++k) {

@@ -5,6 +5,7 @@
 // Every derived expression also appears in a "plain text" block in GiNaC syntax, one
 // `key = expression` per line, so that scripts and tests can read the worksheet back.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@ struct worksheet_options {
   bool run_experiments = true;
   std::string model_file;       // as shown in the banner (e.g. models/seated_swing.toml)
   bool html = false;            // DIR/<name>.html (KaTeX copied beside it) instead of DIR/<name>.md
+  // A sweep's or a section's data file larger than this is not drawn (the experiment says why).
+  std::uintmax_t max_points_file_bytes = std::uintmax_t{256} << 20;
 };
 
 struct worksheet_result {

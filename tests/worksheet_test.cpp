@@ -385,6 +385,25 @@ TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurca
   EXPECT_EQ(rows, lines.rbegin()->second);
 }
 
+// A sweep whose data file is too large to draw is not read (a stuck run once wrote 9.5 GB, and
+// the worksheet read it into memory): the experiment says why, with the file's size.
+TEST(worksheet, a_sweep_too_large_to_draw_is_refused_with_its_size) {
+  const elgen::model m = elgen::read_model(elgen::testing::model_path("furze_pivot"));
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  worksheet_options options;
+  options.output_dir = scratch("too_large").string();
+  options.simulator = ELSIM_EXE;
+  options.max_points_file_bytes = 1000;
+  const worksheet_result r = write_worksheet(m, d, e, check_expectations(m, d, e), options);
+  ASSERT_EQ(r.problems.size(), 1u);
+  EXPECT_THAT(r.problems[0], HasSubstr("experiment 'restitution': the simulator wrote 0 MiB of section points to "
+                                       "furze_pivot_restitution.csv, too many to draw"));
+  const std::string md = read(r.markdown_path);
+  EXPECT_THAT(md, HasSubstr("**Not run:** the simulator wrote"));
+  EXPECT_THAT(md, HasSubstr("![upper pendulum between the buffers]"));  // the other experiment is drawn
+}
+
 TEST(worksheet, any_model_file_gets_its_experiments_through_elgen_add_worksheet) {
   // tests/models/stopped_pendulum.toml is not in models/: elsim has no built-in model of it.
   const fs::path dir = scratch("any_model");
