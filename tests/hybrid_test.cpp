@@ -193,6 +193,24 @@ TEST(hybrid_sweep, a_double_pendulum_leaning_on_a_wall) {
   sweep("double pendulum leaning on a wall", s, state<models::double_pendulum_wall>({-0.3, -0.3, 0.0, 0.0}), 10.0, 1);
 }
 
+// A plastic wall (e = 0): after the impact the pendulum's normal velocity is zero up to
+// rounding, and where gravity pulls it away it leaves the wall at rest relative to it. Found by a
+// sweep over the wall's distance: the rounding residue (about -1e-17) read as "the motion goes on
+// through the wall" and stopped 10 of 20 runs with an event storm. Every distance and tolerance
+// now completes, and the pendulum never goes through the wall.
+TEST(hybrid_sweep, a_double_pendulum_hitting_a_plastic_wall_leaves_it_or_rides_it) {
+  for (int i = 0; i < 20; ++i)
+    for (const double tol : {1e-8, 1e-11, 1e-13}) {
+      lagrangian_system<models::double_pendulum_wall> s;
+      s.p[5] = -0.5 + 2.0 * i / 19;  // d
+      s.p[6] = 0.0;                  // e
+      SCOPED_TRACE("d = " + std::to_string(s.p[5]) + ", rtol = " + std::to_string(tol));
+      const auto log = run(s, default_state<models::double_pendulum_wall>(), tolerance(tol, 20.0, 0.01));
+      ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+      EXPECT_LT(worst_past_stop(s, log), past_stop_bound);
+    }
+}
+
 TEST(hybrid_sweep, a_ball_on_a_moving_table_comes_to_rest_on_it) {
   lagrangian_system<models::table_ball> s;
   s.p[2] = 0.002;  // A w^2 = 0.8 < g: once at rest the ball stays on the table

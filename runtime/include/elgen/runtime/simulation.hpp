@@ -518,6 +518,9 @@ class hybrid_run {
     const double bound = geometry_.bound(k, te, state_);
     const double e = before > 0 ? away / before : 0.0;
     if (jump.not_approaching) return accumulate(k, te, from, zeno_watcher::single_rebound(0, back, 0), rec);
+    // No rebound (a plastic impact, e = 0), up to the rounding of the jump, and the motion
+    // accelerates away from the stop: it leaves it at rest relative to it.
+    if (std::abs(away) <= plastic_residue * before && !(back > 0)) return leave_at_rest(k, te, from, rec);
     if (!rebound_resolvable(std::abs(away), back, bound, te)) {
       auto z = watchers_[k].record(te, std::abs(away));
       return accumulate(k, te, from, z ? *z : zeno_watcher::single_rebound(std::max(away, 0.0), back, e), rec);
@@ -527,6 +530,29 @@ class hybrid_run {
       return accumulate(k, te, from, *z, rec);
     return stage::nothing;
   }
+
+  // After a stop with no rebound, moving away from it: on the stop exactly, and on from there as
+  // after a release (its rate towards the stop is a rounding residue of either sign, which is no
+  // crossing and no touch).
+  stage leave_at_rest(std::size_t k, double te, int from, event_record<Model>& rec) {
+    state_ = geometry_.project_onto(k, te, state_);
+    rec.y_after = state_;
+    rec.energy_after = system_.energy(te, state_);
+    log_(rec);
+    if (limits(k, te) == stage::stopped) return stage::stopped;
+    watchers_[k].clear();
+    released_from_ = k;
+    released_at_ = te;
+    t_restart_ = te;
+    const stage s = restart(te, state_);
+    if (s == stage::stopped) return s;
+    side_[k] = from;
+    return stage::restarted;
+  }
+
+  // The normal velocity after a stop, relative to the approach speed, that is a rounding residue
+  // of the jump rather than a rebound.
+  static constexpr double plastic_residue = 1e3 * std::numeric_limits<double>::epsilon();
 
   double tail_limit(double te) const { return o_.zeno_tail * o_.integrator.rtol * std::max(1.0, std::abs(te)); }
 
