@@ -629,8 +629,12 @@ std::string plot_caption(const model& m, const experiment& x, const plot& p) {
   std::string caption = p.title;
   if (caption.empty()) {
     for (const auto& y : p.y) caption += (caption.empty() ? "" : ", ") + y;
-    if (!x.sweep.empty())
-      caption += (x.poincare.empty() ? " at t = " + number(x.t_end) : " at each " + x.poincare) + " against " + p.x;
+    if (!x.sweep.empty()) {
+      const bool swept_parameter = std::any_of(m.parameters.begin(), m.parameters.end(),
+                                               [&](const elgen::parameter& q) { return q.name == p.x; });
+      caption += (x.poincare.empty() ? " at t = " + number(x.t_end) : " at each " + x.poincare) + " against " +
+                 (swept_parameter ? "" : "the initial ") + p.x;
+    }
     else if (!x.poincare.empty())
       caption += " against " + p.x + " at each " + x.poincare + " (Poincaré section)";
     else

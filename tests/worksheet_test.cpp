@@ -385,6 +385,58 @@ TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurca
   EXPECT_EQ(rows, lines.rbegin()->second);
 }
 
+// A single run's Poincaré section and a sweep of an initial value without a section: the
+// stroboscopic pendulum's section points are its firings at t = k T (T = 2 pi / w), and the
+// sweep's rows are one per start, with their outcomes counted.
+TEST(worksheet, a_section_of_one_run_and_a_sweep_of_a_start_are_drawn_as_points) {
+  const fs::path dir = scratch("section");
+  fs::create_directories(dir / "in");
+  std::string text = read(fs::path(ELGEN_TEST_DIR) / "models" / "strobed_pendulum.toml");
+  text += "\n[[experiment]]\nname = \"section\"\nt_end = 200\npoincare = \"strobe\"\ntransient = 50\n"
+          "\n[[experiment]]\nname = \"start\"\nt_end = 5\nsweep = { theta = [-3, 3, 31] }\n";
+  const fs::path model = dir / "in" / "strobed_pendulum.toml";
+  std::ofstream(model) << text;
+  const std::string err = (dir / "err.txt").string();
+  ASSERT_EQ(run("XDG_CACHE_HOME=" + (dir / "cache").string() + " " + ELGEN_EXE + " worksheet " + model.string() +
+                " --output-dir " + (dir / "out").string() + " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  const std::string md = read(dir / "out" / "strobed_pendulum.md");
+  // The section: rows at t = k pi, counted before and after the transient.
+  std::size_t rows = 0, after = 0;
+  {
+    std::ifstream csv(dir / "out" / "strobed_pendulum_section.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line, "time,theta,theta_dot,energy");  // no stop: no contact force
+    while (std::getline(csv, line)) {
+      const double t = std::stod(line.substr(0, line.find(',')));
+      EXPECT_NEAR(t / M_PI, std::round(t / M_PI), 1e-9) << line;
+      ++rows;
+      after += t >= 50 ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(rows, 63u);  // t = pi, 2 pi, ..., 63 pi < 200
+  EXPECT_THAT(md, HasSubstr(std::to_string(rows) + " section points (" + std::to_string(after) + " after the transient)"));
+  EXPECT_THAT(md, HasSubstr("![theta_dot against theta at each strobe (Poincaré section)](strobed_pendulum_section_1.svg)"));
+  EXPECT_GE(first_curve_points(read(dir / "out" / "strobed_pendulum_section_1.svg")), 10u);
+  // The sweep of the start: one row per start, in order, each with its outcome.
+  EXPECT_THAT(md, HasSubstr("Initial state: $\\theta$ swept"));
+  EXPECT_THAT(md, HasSubstr("Each run's state at $t = 5$."));
+  EXPECT_THAT(md, HasSubstr("outcomes: `completed` 31."));
+  EXPECT_THAT(md, HasSubstr("![theta at t = 5 against the initial theta](strobed_pendulum_start_1.svg)"));
+  std::ifstream csv(dir / "out" / "strobed_pendulum_start.csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "theta,time,theta,theta_dot,energy,outcome,events");
+  for (int i = 0; i <= 30; ++i) {
+    ASSERT_TRUE(std::getline(csv, line)) << i;
+    EXPECT_NEAR(std::stod(line.substr(0, line.find(','))), -3 + 0.2 * i, 1e-12) << line;
+    EXPECT_THAT(line, ::testing::EndsWith(",completed,1"));  // one strobe by t = 5
+  }
+  EXPECT_THAT(md, ::testing::Not(HasSubstr("_mechanism.svg")));
+}
+
 // A sweep whose data file is too large to draw is not read (a stuck run once wrote 9.5 GB, and
 // the worksheet read it into memory): the experiment says why, with the file's size.
 TEST(worksheet, a_sweep_too_large_to_draw_is_refused_with_its_size) {
