@@ -540,13 +540,20 @@ class hybrid_run {
     rec.energy_after = system_.energy(te, state_);
     log_(rec);
     if (limits(k, te) == stage::stopped) return stage::stopped;
+    t_restart_ = te;
+    return restart_released(k, te, state_, from);
+  }
+
+  // On from stop k at te, which the motion has just left with zero rate towards it (a release,
+  // or a plastic impact moving away): the next scan skips that rate's rounding residue; the
+  // guard is on `side`.
+  stage restart_released(std::size_t k, double te, const vector& y, int side) {
     watchers_[k].clear();
     released_from_ = k;
     released_at_ = te;
-    t_restart_ = te;
-    const stage s = restart(te, state_);
+    const stage s = restart(te, y);
     if (s == stage::stopped) return s;
-    side_[k] = from;
+    side_[k] = side;
     return stage::restarted;
   }
 
@@ -676,13 +683,7 @@ class hybrid_run {
     rel.energy_after = rel.energy_before;
     log_(rel);
     system_.contact.active = false;
-    watchers_[k].clear();
-    released_from_ = k;
-    released_at_ = te;
-    const stage s = restart(te, y);
-    if (s == stage::stopped) return s;
-    side_[k] = contact_side_;
-    return stage::restarted;
+    return restart_released(k, te, y, contact_side_);
   }
 
   // Relative to the guard's scale: what a contact lets g and dg/dt drift before projecting.
