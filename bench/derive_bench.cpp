@@ -1,7 +1,8 @@
 // Benchmark 4 of the performance issue (the C++ side): reading, deriving and generating C++ for
 // planar chains of N = 2..12 point masses, in process (as SymPy is timed in process by
 // bench/peers/sympy_chain.py). Prints "N seconds" lines (median of repeated runs) on standard
-// output for scripts/bench, which joins them with SymPy's times and the compile times.
+// output for scripts/bench, which joins them with SymPy's times and the compile times; with the
+// linearization (elgen generate --linearization) beside.
 #include <fstream>
 #include <sstream>
 
@@ -20,7 +21,8 @@ std::string model_text(int n) {
   return s.str();
 }
 
-void generate(benchmark::State& state) {
+// `linearization`: as `elgen generate --linearization` (the Jacobians sensitivities need too).
+void generate(benchmark::State& state, bool linearization) {
   const int n = static_cast<int>(state.range(0));
   const std::string text = model_text(n), file = "chain" + std::to_string(n) + ".toml";
   std::size_t bytes = 0;
@@ -31,7 +33,9 @@ void generate(benchmark::State& state) {
     const elgen::derivation d = elgen::derive(m, options);
     elgen::check_mass_matrix(m, d);
     const elgen::events_derivation e = elgen::derive_events(m, d);
-    bytes = elgen::generate_header(m, d, e, text).size();
+    elgen::header_options header;
+    header.linearization = linearization;
+    bytes = elgen::generate_header(m, d, e, text, header).size();
   }
   state.counters["bytes"] = static_cast<double>(bytes);
 }
@@ -39,11 +43,14 @@ void generate(benchmark::State& state) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::RegisterBenchmark("generate", generate)->DenseRange(2, 12)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("generate", generate, false)->DenseRange(2, 12)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("linearized", generate, true)->DenseRange(2, 12)->Unit(benchmark::kMillisecond);
   const auto r = bench::run_all(argc, argv, 3);
+  // "N seconds seconds-with-the-linearization"
   for (int n = 2; n <= 12; ++n) {
-    const auto it = r.find("generate/" + std::to_string(n));
-    if (it != r.end()) std::printf("%d %.6f\n", n, it->second.time / 1e3);
+    const auto plain = r.find("generate/" + std::to_string(n)), linearized = r.find("linearized/" + std::to_string(n));
+    if (plain != r.end() && linearized != r.end())
+      std::printf("%d %.6f %.6f\n", n, plain->second.time / 1e3, linearized->second.time / 1e3);
   }
   return 0;
 }

@@ -1,12 +1,14 @@
-# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>])
+# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION])
 #
 # Generates <name>.hpp from the model file into OUTPUT_DIR (default
 # ${CMAKE_CURRENT_BINARY_DIR}/generated) at build time, whenever the model file or elgen
 # changes, and makes <target> a library that compiles the generated code under
 # -Wall -Wextra -Werror and carries its include directory and elgen::runtime to its users.
 # The generated header is included as "<name>.hpp"; the model is elgen::models::<name>.
+# LINEARIZATION also generates the Jacobians that sensitivities and periodic orbits need
+# (elgen::runtime::state_transition; a simulator's --sensitivity and --periodic-orbit).
 function(elgen_add_model target)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "MODEL;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION" "MODEL;OUTPUT_DIR" "")
   if(NOT ARG_MODEL)
     message(FATAL_ERROR "elgen_add_model(${target}): MODEL <file.toml> is required")
   endif()
@@ -16,9 +18,13 @@ function(elgen_add_model target)
     set(ARG_OUTPUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/generated")
   endif()
   set(header "${ARG_OUTPUT_DIR}/${model_name}.hpp")
+  set(linearization "")
+  if(ARG_LINEARIZATION)
+    set(linearization "--linearization")
+  endif()
   add_custom_command(
     OUTPUT "${header}"
-    COMMAND elgen::elgen generate "${model_file}" --output-dir "${ARG_OUTPUT_DIR}"
+    COMMAND elgen::elgen generate "${model_file}" --output-dir "${ARG_OUTPUT_DIR}" ${linearization}
     DEPENDS "${model_file}" elgen::elgen
     COMMENT "elgen: generating ${model_name}.hpp from ${model_name}.toml"
     VERBATIM)

@@ -5,6 +5,7 @@ add_library(elgen_core STATIC
   polynomial.cpp
   canonical.cpp
   cse.cpp
+  derivative.cpp
   printer.cpp
   codegen.cpp
   report.cpp

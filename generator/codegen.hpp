@@ -19,7 +19,14 @@ std::string ginac_version();
 // FNV-1a 64 of a model file's bytes as 16 hex digits: the generated model_hash.
 std::string model_file_hash(const std::string& model_text);
 
+struct header_options {
+  // The linearization: residual_jacobian, residual_parameter_jacobian, residual_time_derivative
+  // and guard_jacobian, what the runtime's state_transition (sensitivities, periodic orbits)
+  // needs. Off by default: for a many-body model it costs several times the derivation.
+  bool linearization = false;
+};
+
 std::string generate_header(const model& m, const derivation& d, const events_derivation& e,
-                            const std::string& model_text);
+                            const std::string& model_text, const header_options& options = {});
 
 }  // namespace elgen

@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
   CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
   generate->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   generate->add_option("--output-dir", output_dir, "directory for <name>.hpp")->required();
+  bool linearization = false;
+  generate->add_flag("--linearization", linearization,
+                     "also generate the Jacobians that sensitivities and periodic orbits need");
 
   std::string check_format = "text";
   CLI::App* check = app.add_subcommand("check", "compare the model's [[expect]] entries with the derivation");
@@ -206,7 +209,10 @@ int main(int argc, char** argv) {
       std::cout << elgen::derivation_report(m, d, e, f);
       return 0;
     }
-    const std::string header = elgen::generate_header(m, d, e, from_stdin ? model_text : read_text(model_path));
+    elgen::header_options header_options;
+    header_options.linearization = linearization;
+    const std::string header =
+        elgen::generate_header(m, d, e, from_stdin ? model_text : read_text(model_path), header_options);
     std::filesystem::create_directories(output_dir);
     write_if_changed(std::filesystem::path(output_dir) / (m.name + ".hpp"), header);
     return 0;

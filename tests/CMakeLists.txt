@@ -31,15 +31,16 @@ endforeach()
 # Models only the tests use, generated into the build tree like the shipped ones.
 foreach(name strobed_pendulum clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
-                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
 endforeach()
 
-# Odd model files that must be accepted: generated and compiled under -Wall -Wextra -Werror.
+# Odd model files that must be accepted: generated (with the linearization, the larger header)
+# and compiled under -Wall -Wextra -Werror.
 file(GLOB odd_model_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/odd_models/*.toml)
 set(odd_models "")
 foreach(file IN LISTS odd_model_files)
   get_filename_component(name ${file} NAME_WE)
-  elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
   list(APPEND odd_models test_model_${name})
 endforeach()
 
@@ -48,6 +49,7 @@ elgen_add_test(model_test SOURCES model_test.cpp LIBS elgen::core)
 elgen_add_test(printer_test SOURCES printer_test.cpp LIBS elgen::core)
 elgen_add_test(canonical_test SOURCES canonical_test.cpp LIBS elgen::core)
 elgen_add_test(cse_test SOURCES cse_test.cpp LIBS elgen::core)
+elgen_add_test(derivative_test SOURCES derivative_test.cpp LIBS elgen::core)
 elgen_add_test(polynomial_test SOURCES polynomial_test.cpp LIBS elgen::core)
 elgen_add_test(euler_lagrange_test SOURCES euler_lagrange_test.cpp LIBS elgen::core)
 elgen_add_test(check_test SOURCES check_test.cpp LIBS elgen::core)

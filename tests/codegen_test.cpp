@@ -225,3 +225,35 @@ TEST(generated_code, banner_and_determinism_within_a_run) {
   const std::string plain = generate_header(ball, db, derive_events(ball, db), "text");
   EXPECT_THAT(plain, ::testing::Not(::testing::HasSubstr("ELGEN_GENERATED_TRIG")));
 }
+
+namespace {
+
+// The section of `header` from the declaration of `function` to the next blank line.
+std::string function_text(const std::string& header, const std::string& function) {
+  const auto start = header.find("static void " + function + "(");
+  if (start == std::string::npos) return {};
+  return header.substr(start, header.find("\n\n", start) - start);
+}
+
+}  // namespace
+
+TEST(generated_code, the_linearization_only_where_asked) {
+  const model m = read_model(model_path("double_pendulum_wall"));
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  header_options linearized;
+  linearized.linearization = true;
+  const std::string plain = generate_header(m, d, e, "text"), with = generate_header(m, d, e, "text", linearized);
+  EXPECT_THAT(plain, ::testing::HasSubstr("static constexpr bool has_linearization = false;"));
+  EXPECT_THAT(with, ::testing::HasSubstr("static constexpr bool has_linearization = true;"));
+  EXPECT_THAT(with, ::testing::HasSubstr("double_pendulum_wall.toml, with the linearization\n"));
+  for (const char* f : {"residual_jacobian", "residual_parameter_jacobian", "residual_time_derivative", "guard_jacobian"}) {
+    EXPECT_EQ(function_text(plain, f), "") << f;
+    EXPECT_NE(function_text(with, f), "") << f;
+  }
+  // The equations' code is the same either way (the functions before the linearization's).
+  for (const char* f : {"mass_matrix", "forcing", "mass_matrix_and_forcing", "forcing_moving", "accelerations"}) {
+    EXPECT_NE(function_text(plain, f), "") << f;
+    EXPECT_EQ(function_text(plain, f), function_text(with, f)) << f;
+  }
+}

@@ -4,7 +4,7 @@ set(layers
   "model_error expression"                 # 0: messages, expression parsing
   "canonical"                               # 1: canonical order of expressions
   "polynomial"                              # 2: polynomial ring, trigonometric reduction
-  "model trig_forms cse printer"            # 3: model files; angle forms; CSE; printing
+  "model trig_forms cse printer derivative" # 3: model files; angle forms; CSE; printing; derivatives
   "euler_lagrange antiderivative display"   # 4: derivation; closed-form jumps; display forms
   "equation_match events"                   # 5: matching equations; events
   "report codegen"                          # 6: derive output; generated C++

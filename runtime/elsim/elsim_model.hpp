@@ -242,8 +242,8 @@ model_entry make_entry_info() {
 }
 
 // `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
-// orbit is null).
-template <class Model, bool linearized = true>
+// orbit is null); only for a model generated with the linearization.
+template <class Model, bool linearized = Model::has_linearization>
 model_entry make_entry() {
   model_entry e = make_entry_info<Model>();
   e.run = &run_model<Model, linearized>;

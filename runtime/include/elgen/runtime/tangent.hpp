@@ -41,6 +41,13 @@
 
 namespace elgen::runtime {
 
+// The linearization's Jacobians are generated only where asked: `elgen generate --linearization`,
+// elgen_add_model(<target> MODEL <file> LINEARIZATION).
+#define ELGEN_REQUIRE_LINEARIZATION(Model)                                                          \
+  static_assert(Model::has_linearization,                                                          \
+                "this model was generated without the linearization: generate it with `elgen "    \
+                "generate --linearization` (CMake: elgen_add_model(... LINEARIZATION))")
+
 // The extended state's size: 2n, plus theta = t for models with explicit time.
 template <class Model>
 constexpr int tangent_dimension = static_cast<int>(Model::n_state) + (Model::is_autonomous ? 0 : 1);
@@ -71,6 +78,7 @@ template <class Model>
 tangent_matrix<Model> field_jacobian(const lagrangian_system<Model>& s, double t,
                                      const typename lagrangian_system<Model>::vector& y,
                                      const typename lagrangian_system<Model>::vector& dydt) {
+  ELGEN_REQUIRE_LINEARIZATION(Model);
   constexpr int n = static_cast<int>(Model::n_coordinates);
   constexpr int N = static_cast<int>(Model::n_state);
   typename lagrangian_system<Model>::controls u{}, rate{}, acceleration{};
@@ -121,6 +129,7 @@ template <class Model>
 Eigen::Matrix<double, 1, tangent_dimension<Model>> guard_gradient_extended(
     const lagrangian_system<Model>& s, std::size_t k, double t, const typename lagrangian_system<Model>::vector& y,
     const tangent_vector<Model>& field, double& rate) {
+  ELGEN_REQUIRE_LINEARIZATION(Model);
   constexpr int N = static_cast<int>(Model::n_state);
   constexpr std::size_t K = Model::n_events;
   Eigen::Matrix<double, 1, tangent_dimension<Model>> g = Eigen::Matrix<double, 1, tangent_dimension<Model>>::Zero();
@@ -207,6 +216,8 @@ struct tangent_event {
 // the saltation matrix at every event, and gives Phi at any time reached so far.
 template <class Model, template <class> class Stages = dop853_stages>
 class state_transition final : public run_observer<Model> {
+  ELGEN_REQUIRE_LINEARIZATION(Model);
+
  public:
   using system_t = lagrangian_system<Model>;
   using vector = typename system_t::vector;
