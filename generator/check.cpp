@@ -7,6 +7,7 @@
 
 #include "equation_match.hpp"
 #include "expression.hpp"
+#include "polynomial.hpp"
 #include "trig_forms.hpp"
 #include "printer.hpp"
 #include "report.hpp"
@@ -168,7 +169,7 @@ GiNaC::ex factor_polynomial(const GiNaC::ex& e) {
     if (GiNaC::is_a<GiNaC::add>(x)) return simplify_trigonometry(GiNaC::expand(x));
     return x;
   };
-  return tidy(GiNaC::factor(e.subs(to_symbols)).subs(back));
+  return tidy(bounded_factor(e.subs(to_symbols)).subs(back));
 }
 
 // The position of the one '=' of an equation (not part of <=, >=, !=, ==).

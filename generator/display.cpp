@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "canonical.hpp"
+#include "polynomial.hpp"
 #include "trig_forms.hpp"
 
 namespace elgen {
@@ -104,7 +105,7 @@ class display_builder {
       // Each factor expanded: factor() leaves an irreducible factor in a nested form that depends
       // on the process's term order; expanded, it is unique up to its sign (term_of fixes that).
       GiNaC::ex product = 1;
-      for (const GiNaC::ex& f : product_factors(GiNaC::factor(polynomial, GiNaC::factor_options::all))) {
+      for (const GiNaC::ex& f : product_factors(bounded_factor(polynomial, GiNaC::factor_options::all))) {
         if (is_kind<GiNaC::power>(f)) product *= GiNaC::pow(GiNaC::expand(f.op(0)), f.op(1));
         else product *= GiNaC::expand(f);
       }

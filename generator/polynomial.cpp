@@ -1,6 +1,7 @@
 #include "polynomial.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "canonical.hpp"
@@ -325,6 +326,39 @@ GiNaC::ex simplify_trigonometry(const GiNaC::ex& e) {
   // when it is no larger.
   polynomial_ring ring;
   return ring.to_ex(ring.simplified(ring.from_ex(e)));
+}
+
+namespace {
+
+// The symbols of `e`, in GiNaC's order.
+GiNaC::exset symbols_of(const GiNaC::ex& e) {
+  GiNaC::exset symbols;
+  for (auto it = e.preorder_begin(); it != e.preorder_end(); ++it)
+    if (GiNaC::is_a<GiNaC::symbol>(*it)) symbols.insert(*it);
+  return symbols;
+}
+
+// GiNaC's factor with the same random draws on every call.
+GiNaC::ex seeded_factor(const GiNaC::ex& e, unsigned options) {
+  std::srand(1);
+  return GiNaC::factor(e, options);
+}
+
+}  // namespace
+
+GiNaC::ex bounded_factor(const GiNaC::ex& polynomial, unsigned options) {
+  const GiNaC::ex p = GiNaC::expand(polynomial);
+  const GiNaC::exset symbols = symbols_of(p);
+  GiNaC::lst variables;
+  for (const GiNaC::ex& s : symbols) variables.append(s);
+  if (!GiNaC::is_a<GiNaC::add>(p) || !p.is_polynomial(variables)) return seeded_factor(p, options);
+  GiNaC::ex content = p.integer_content();
+  for (const GiNaC::ex& s : symbols)
+    if (const int d = p.ldegree(s); d > 0) content *= GiNaC::pow(s, d);
+  const GiNaC::ex rest = GiNaC::expand(p / content);
+  std::size_t count = 0;
+  for (const GiNaC::ex& s : symbols) count += rest.has(s);
+  return content * (count <= max_factored_variables ? seeded_factor(rest, options) : rest);
 }
 
 }  // namespace elgen

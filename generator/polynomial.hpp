@@ -106,4 +106,13 @@ class polynomial_ring {
 // that sin^2 + cos^2 from point-mass kinetic energies collapses.
 GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 
+// GiNaC::factor where it is known to finish. Its multivariate factorization picks evaluation
+// points with std::rand, and for some draws runs for hours: a 10-mass chain's 55-term gravity
+// coefficient in 31 symbols took 0.15 s for one seed and did not finish in minutes for four
+// others. Here the common monomial (each symbol's lowest power) and the integer content come out
+// first; the rest is factored only when it has at most max_factored_variables symbols (else it
+// is left expanded), with std::rand seeded the same way every time (same input, same work).
+inline constexpr std::size_t max_factored_variables = 12;
+GiNaC::ex bounded_factor(const GiNaC::ex& polynomial, unsigned options = 0);
+
 }  // namespace elgen

@@ -125,5 +125,52 @@ TEST(polynomial, simplify_trigonometry_keeps_the_smaller_form) {
   expect_same(simplify_trigonometry(s.a * (GiNaC::pow(GiNaC::sin(s.x), 2) + GiNaC::pow(GiNaC::cos(s.x), 2))), s.a);
 }
 
+// The gravity coefficient of a 10-mass chain's first equation, as the display factors it:
+// -g sum_{i <= j} l_i s_i m_j, with the symbols made in the order the display makes them
+// (parameters g, m1, l1, ..., then the sines). GiNaC's factor did not finish on it for four of
+// five seeds of std::rand.
+TEST(bounded_factor, a_long_chain_coefficient_comes_out_with_its_common_factor) {
+  std::vector<GiNaC::symbol> made;
+  made.reserve(31);
+  made.emplace_back("g");
+  for (int i = 1; i <= 10; ++i) made.emplace_back("m" + std::to_string(i)), made.emplace_back("l" + std::to_string(i));
+  for (int i = 0; i < 10; ++i) made.emplace_back("display_atom_" + std::to_string(i));
+  const GiNaC::ex g = made[0];
+  GiNaC::ex p = 0, sum = 0;
+  for (int i = 0; i < 10; ++i)
+    for (int j = i; j < 10; ++j) sum += made[2 + 2 * i] * made[21 + i] * made[1 + 2 * j];
+  p = GiNaC::expand(-g * sum);
+  const GiNaC::ex f = bounded_factor(p, GiNaC::factor_options::all);
+  EXPECT_TRUE(GiNaC::expand(f - p).is_zero());
+  ASSERT_TRUE(GiNaC::is_a<GiNaC::mul>(f)) << f;
+  bool has_g = false, has_sum = false;
+  for (std::size_t k = 0; k < f.nops(); ++k) {
+    has_g = has_g || f.op(k).is_equal(g);
+    has_sum = has_sum || (GiNaC::is_a<GiNaC::add>(f.op(k)) && f.op(k).nops() == 55);
+  }
+  EXPECT_TRUE(has_g && has_sum) << f;
+}
+
+TEST(bounded_factor, factors_small_polynomials_and_leaves_large_ones_expanded) {
+  const symbols s;
+  const GiNaC::ex small = GiNaC::expand(3 * s.c * s.c * GiNaC::pow(s.x + s.y, 2) * (s.x - s.a));
+  const GiNaC::ex f = bounded_factor(small);
+  EXPECT_TRUE(GiNaC::expand(f - small).is_zero());
+  EXPECT_TRUE(f.is_equal(GiNaC::factor(small))) << f;  // as GiNaC factors it
+  // (a1 + ... + a7)(b1 + ... + b7): 14 symbols, more than max_factored_variables.
+  std::vector<GiNaC::symbol> a, b;
+  GiNaC::ex sa = 0, sb = 0;
+  for (int i = 0; i < 7; ++i) a.emplace_back("a" + std::to_string(i)), b.emplace_back("b" + std::to_string(i));
+  for (int i = 0; i < 7; ++i) sa += a[i], sb += b[i];
+  static_assert(max_factored_variables < 14);
+  const GiNaC::ex large = GiNaC::expand(2 * s.x * sa * sb);
+  const GiNaC::ex g = bounded_factor(large);
+  EXPECT_TRUE(GiNaC::expand(g - large).is_zero());
+  ASSERT_TRUE(GiNaC::is_a<GiNaC::mul>(g)) << g;  // 2 x (the 49 products, expanded)
+  std::size_t sums = 0;
+  for (std::size_t k = 0; k < g.nops(); ++k) sums += GiNaC::is_a<GiNaC::add>(g.op(k)) ? g.op(k).nops() : 0;
+  EXPECT_EQ(sums, 49u) << g;
+}
+
 }  // namespace
 }  // namespace elgen
