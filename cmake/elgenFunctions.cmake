@@ -90,6 +90,25 @@ ${entries}  };
   # headers and C++ standard as the built-in models (see model_loader.hpp).
   set(includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
   set(flags "-std=c++17 -O2 -DNDEBUG -fPIC -I$<JOIN:${includes}, -I>")
+  # A precompiled elsim_model.hpp (the runtime, Eigen, the standard library) for those models,
+  # made with their flags: it saves each compile the parse of the headers. Rebuilt whenever a
+  # header it read changes (DEPFILE); a model's cache key holds its identity.
+  set(pch_dir "${CMAKE_CURRENT_BINARY_DIR}/${target}_pch")
+  set(pch "${pch_dir}/elsim_pch.hpp")
+  file(GENERATE OUTPUT "${pch}" CONTENT
+"// ${target}'s precompiled header for models compiled at run time (elgen_add_simulator)
+#include \"elsim_model.hpp\"
+")
+  add_custom_command(
+    OUTPUT "${pch}.gch"
+    COMMAND "${CMAKE_CXX_COMPILER}" -std=c++17 -O2 -DNDEBUG -fPIC "-I$<JOIN:${includes},;-I>" -x c++-header "${pch}"
+            -o "${pch}.gch" -MD -MF "${pch_dir}/elsim_pch.d" -MT "${pch}.gch"
+    DEPENDS "${pch}"
+    DEPFILE "${pch_dir}/elsim_pch.d"
+    COMMENT "Precompiling the runtime for ${target}'s models compiled at run time"
+    COMMAND_EXPAND_LISTS VERBATIM)
+  add_custom_target(${target}_pch DEPENDS "${pch}.gch")
+  add_dependencies(${target} ${target}_pch)
   if(elgen_VERSION)  # an installed elgen (find_package); else the source tree's project
     set(_elgen_version "${elgen_VERSION}")
   else()
@@ -99,6 +118,7 @@ ${entries}  };
     "ELSIM_ELGEN=\"$<TARGET_FILE:elgen::elgen>\""
     "ELSIM_CXX=\"${CMAKE_CXX_COMPILER}\""
     "ELSIM_FLAGS=\"${flags}\""
+    "ELSIM_PCH=\"${pch}\""
     "ELSIM_VERSION=\"${_elgen_version}\"")
 endfunction()
 

@@ -112,6 +112,31 @@ TEST(model_files, the_second_run_loads_from_the_cache_and_a_broken_entry_is_rebu
   EXPECT_EQ(box.entries(), 2u);
 }
 
+// An entry has the integration pair its run asks for: the other pair is another entry. A
+// precompiled runtime GCC cannot read (here the first 4 KiB of the build's) is not fatal.
+TEST(model_files, each_integration_pair_is_an_entry_and_an_unreadable_precompiled_runtime_is_not_fatal) {
+  const sandbox box("pairs");
+  const fs::path file = box.copy("bouncing_ball");
+  const fs::path pch = box.dir / "pch" / "elsim_pch.hpp";
+  fs::create_directories(pch.parent_path());
+  fs::copy_file(ELSIM_PCH, pch);
+  const std::string whole = read_file(std::string(ELSIM_PCH) + ".gch");
+  ASSERT_GT(whole.size(), 4096u);
+  std::ofstream(pch.string() + ".gch", std::ios::binary) << whole.substr(0, 4096);
+  const std::string out = (box.dir / "dopri5.csv").string(), built = (box.dir / "built.csv").string();
+  const auto a = run(box.env() + "ELGEN_PCH=" + pch.string() + " " + elsim + " " + file.string() +
+                     " --method dopri5 --t-end 3 --output " + out);
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto b = run(elsim + " bouncing_ball --method dopri5 --t-end 3 --output " + built);
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_EQ(read_file(out), read_file(built));
+  EXPECT_GT(read_file(out).size(), 1000u);
+  const auto c = run(box.env() + elsim + " " + file.string() + " --t-end 3 --output /dev/null");  // dop853
+  ASSERT_EQ(c.status, 0) << c.output;
+  EXPECT_EQ(count(c.output, "elsim: compiling"), 1u) << c.output;
+  EXPECT_EQ(box.entries(), 2u);
+}
+
 TEST(model_files, two_runs_started_together_on_a_new_model_compile_once_and_both_succeed) {
   const sandbox box("together");
   const fs::path file = box.copy("bouncing_ball");

@@ -371,6 +371,7 @@ int main(int argc, char** argv) {
     // Any model file: generated, compiled and cached on its first run, then run as built in.
     elsim::loader_settings settings = elsim::default_loader_settings();
     settings.linearization = sensitivity || !orbit_event.empty();
+    settings.integration = method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
     const elsim::loaded_model loaded =
         model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
                           : elsim::load_model_file(model_name, settings);
@@ -486,6 +487,10 @@ int main(int argc, char** argv) {
   }
   request.options = options;
   request.sensitivity = sensitivity;
+  if (!model.runs(options.integration)) {  // (a model compiled at run time has the pair it was asked for)
+    std::cerr << "elsim: this model was compiled without the " << method << " pair\n";
+    return 2;
+  }
   if ((sensitivity || !orbit_event.empty()) && !model.linearized) {
     std::cerr << "elsim: this simulator was built without the linearization (--sensitivity, --periodic-orbit)\n";
     return 2;

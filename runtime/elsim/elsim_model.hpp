@@ -71,6 +71,11 @@ struct model_entry {
   std::vector<double> default_parameters, default_state, default_controls;
   bool autonomous = true;  // no explicit t
   bool linearized = false;  // run supports --sensitivity, orbit is set
+  // The integration pairs run has (a model compiled at run time has the one its run asked for).
+  bool runs_dopri5 = true, runs_dop853 = true;
+  bool runs(elgen::runtime::method m) const {
+    return m == elgen::runtime::method::dopri5 ? runs_dopri5 : runs_dop853;
+  }
   run_summary (*run)(const run_request&) = nullptr;
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
@@ -194,11 +199,22 @@ run_summary run_model_with(const run_request& request) {
   return summary;
 }
 
-template <class Model, bool linearized>
+// Which integration pairs an entry is compiled with: each pair's driver is a large part of a
+// model's compile, so a model compiled at run time gets only the pair its run asks for.
+enum class pairs { both, dopri5, dop853 };
+
+// Called only for a pair the entry has (model_entry::runs).
+template <class Model, bool linearized, pairs compiled>
 run_summary run_model(const run_request& request) {
-  if (request.options.integration == elgen::runtime::method::dopri5)
+  if constexpr (compiled == pairs::dopri5) {
     return run_model_with<Model, elgen::runtime::dopri5_stages, linearized>(request);
-  return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+  } else if constexpr (compiled == pairs::dop853) {
+    return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+  } else {
+    if (request.options.integration == elgen::runtime::method::dopri5)
+      return run_model_with<Model, elgen::runtime::dopri5_stages, linearized>(request);
+    return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+  }
 }
 
 template <class Model>
@@ -243,10 +259,12 @@ model_entry make_entry_info() {
 
 // `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
 // orbit is null); only for a model generated with the linearization.
-template <class Model, bool linearized = Model::has_linearization>
+template <class Model, bool linearized = Model::has_linearization, pairs compiled = pairs::both>
 model_entry make_entry() {
   model_entry e = make_entry_info<Model>();
-  e.run = &run_model<Model, linearized>;
+  e.run = &run_model<Model, linearized, compiled>;
+  e.runs_dopri5 = compiled != pairs::dop853;
+  e.runs_dop853 = compiled != pairs::dopri5;
   if constexpr (linearized) e.orbit = &find_orbit<Model>;
   e.linearized = linearized;
   return e;

@@ -20,11 +20,14 @@ struct loader_settings {
   std::string elgen;         // the elgen program (ELGEN overrides)
   std::string compiler;      // the C++ compiler (ELGEN_CXX overrides)
   std::string flags;         // compile flags, include directories among them
+  std::string pch;           // a header precompiled with those flags (PATH.gch beside it), or empty
   std::string version;       // elgen's version
   std::string cache_dir;     // empty: $XDG_CACHE_HOME/elgen or ~/.cache/elgen
   // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
   // takes about as long to compile as the rest, so plain runs go without it.
   bool linearization = false;
+  // The integration pair the run uses: an entry has only its own (a cache entry per pair).
+  elgen::runtime::method integration = elgen::runtime::method::dop853;
 };
 
 // Settings baked in at build time, with the environment's overrides.
