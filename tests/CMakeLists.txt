@@ -55,7 +55,7 @@ elgen_add_test(euler_lagrange_test SOURCES euler_lagrange_test.cpp LIBS elgen::c
 elgen_add_test(check_test SOURCES check_test.cpp LIBS elgen::core)
 elgen_add_test(display_test SOURCES display_test.cpp LIBS elgen::core)
 elgen_add_test(codegen_test SOURCES codegen_test.cpp LIBS elgen::core elgen::runtime ${all_models})
-elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime)
+elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime elgen_model_double_pendulum)
 elgen_add_test(guard_scan_test SOURCES guard_scan_test.cpp LIBS elgen::runtime)
 elgen_add_test(zeno_watch_test SOURCES zeno_watch_test.cpp LIBS elgen::runtime)
 elgen_add_test(hybrid_test SOURCES hybrid_test.cpp

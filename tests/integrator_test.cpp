@@ -1,10 +1,13 @@
 // The integrators on problems with known solutions: orders, dense output, failures.
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
+#include "double_pendulum.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 using namespace elgen::runtime;
 
@@ -190,6 +193,35 @@ TEST(integrator, stops_after_max_steps) {
   while ((st = ode.step()) == step_status::accepted) ++accepted;
   EXPECT_EQ(st, step_status::too_many_steps);
   EXPECT_LE(accepted, 5);
+}
+
+// The check at a run's start. The double pendulum's M = [[(m1 + m2) l1^2, m2 l1 l2 cos d],
+// [m2 l1 l2 cos d, m2 l2^2]] (d = theta1 - theta2) has det = l1^2 l2^2 m2 (m1 + m2 sin^2 d).
+TEST(lagrangian_system, the_mass_matrix_is_positive_definite_where_its_determinant_is_not_zero) {
+  using model = elgen::models::double_pendulum;
+  lagrangian_system<model> s;
+  const auto state = [](double theta1, double theta2) {
+    lagrangian_system<model>::vector y;
+    y << theta1, theta2, 0.3, -0.2;
+    return y;
+  };
+  EXPECT_TRUE(s.mass_matrix_positive_definite(0, state(0.4, -1.1)));
+  EXPECT_TRUE(s.mass_matrix_positive_definite(0, state(0.7, 0.7)));  // m1 > 0: det = l1^2 l2^2 m1 m2
+  const std::size_t m1 = 1, m2 = 2;  // parameter_names: g, m1, m2, l1, l2
+  ASSERT_STREQ(model::parameter_names[m1], "m1");
+  ASSERT_STREQ(model::parameter_names[m2], "m2");
+  s.p[m1] = 0;  // det = l1^2 l2^2 m2^2 sin^2 d
+  EXPECT_TRUE(s.mass_matrix_positive_definite(0, state(0.4, -1.1)));
+  EXPECT_FALSE(s.mass_matrix_positive_definite(0, state(0.7, 0.7)));
+  s.p[m1] = 1;
+  s.p[m2] = 0;  // the second row vanishes
+  EXPECT_FALSE(s.mass_matrix_positive_definite(0, state(0.4, -1.1)));
+  s.p[m2] = -1;  // indefinite
+  EXPECT_FALSE(s.mass_matrix_positive_definite(0, state(0.4, -1.1)));
+  const std::vector<double> e = symmetric_eigenvalues(std::array<double, 4>{2, 1, 1, 2}.data(), 2);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_NEAR(e[0], 1, 1e-15);
+  EXPECT_NEAR(e[1], 3, 1e-15);
 }
 
 TEST(spd_solver, solves_positive_definite_systems_and_falls_back_on_others) {

@@ -19,6 +19,12 @@ std::vector<std::complex<double>> eigenvalues(const double* a, int n) {
   return out;
 }
 
+std::vector<double> symmetric_eigenvalues(const double* a, int n) {
+  const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(A, Eigen::EigenvaluesOnly);
+  return std::vector<double>(solver.eigenvalues().data(), solver.eigenvalues().data() + n);
+}
+
 std::vector<double> least_squares_solve(const double* a, const double* b, int n) {
   const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
   const Eigen::VectorXd x = A.completeOrthogonalDecomposition().solve(Eigen::Map<const Eigen::VectorXd>(b, n));

@@ -11,6 +11,10 @@ namespace elgen::runtime {
 // The eigenvalues of the n x n matrix a (column-major).
 std::vector<std::complex<double>> eigenvalues(const double* a, int n);
 
+// The eigenvalues of the symmetric n x n matrix a, in increasing order (Eigen's self-adjoint
+// solver: its fixed-size instantiation for a 2 x 2 mass matrix alone took 3 s to compile).
+std::vector<double> symmetric_eigenvalues(const double* a, int n);
+
 // The minimum-norm least-squares solution x of A x = b (A n x n, column-major), by a complete
 // orthogonal decomposition: defined where A is singular too.
 std::vector<double> least_squares_solve(const double* a, const double* b, int n);

@@ -4,11 +4,14 @@
 // matrices (no allocation, no virtual call).
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <optional>
+#include <vector>
+
+#include "elgen/runtime/dense_algebra.hpp"
 
 namespace elgen::runtime {
 
@@ -164,10 +167,11 @@ struct lagrangian_system {
     Eigen::Matrix<double, n, n> M;
     Model::mass_matrix(t, y.data(), u.data(), p.data(), M.data());
     if (!M.allFinite()) return false;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, n, n>> eig(M, Eigen::EigenvaluesOnly);
-    const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
-    return eig.eigenvalues().minCoeff() > 1e-12 * largest;
+    const std::vector<double> eigenvalues = symmetric_eigenvalues(M.data(), n);  // increasing
+    const double largest = std::max(std::abs(eigenvalues.front()), std::abs(eigenvalues.back()));
+    return eigenvalues.front() > 1e-12 * largest;
   }
 };
 
-}  // namespace elgen::runtime
+}  // namespace elgen::runtime#include "elgen/runtime/dense_algebra.hpp"
+
