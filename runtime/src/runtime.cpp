@@ -25,11 +25,6 @@ std::vector<double> symmetric_eigenvalues(const double* a, int n) {
   return std::vector<double>(solver.eigenvalues().data(), solver.eigenvalues().data() + n);
 }
 
-void symmetric_indefinite_solve(const double* a, const double* b, double* x, int n) {
-  const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
-  Eigen::Map<Eigen::VectorXd>(x, n) = A.ldlt().solve(Eigen::Map<const Eigen::VectorXd>(b, n));
-}
-
 std::vector<double> least_squares_solve(const double* a, const double* b, int n) {
   const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
   const Eigen::VectorXd x = A.completeOrthogonalDecomposition().solve(Eigen::Map<const Eigen::VectorXd>(b, n));

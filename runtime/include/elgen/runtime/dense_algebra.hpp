@@ -15,10 +15,6 @@ std::vector<std::complex<double>> eigenvalues(const double* a, int n);
 // solver: its fixed-size instantiation for a 2 x 2 mass matrix alone took 3 s to compile).
 std::vector<double> symmetric_eigenvalues(const double* a, int n);
 
-// x = A^-1 b for a symmetric n x n matrix A that need not be positive definite (Eigen's
-// pivoting LDL^T; allocates).
-void symmetric_indefinite_solve(const double* a, const double* b, double* x, int n);
-
 // The minimum-norm least-squares solution x of A x = b (A n x n, column-major), by a complete
 // orthogonal decomposition: defined where A is singular too.
 std::vector<double> least_squares_solve(const double* a, const double* b, int n);

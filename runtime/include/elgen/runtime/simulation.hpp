@@ -33,6 +33,7 @@
 // produced; a stop's guard beyond its bound on the forbidden side is always a crossing (never a
 // silent passage), at the latest at the start of the piece where it went there.
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>

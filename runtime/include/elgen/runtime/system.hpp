@@ -3,6 +3,7 @@
 // closed form when there is one, else M q_ddot = f solved by an LDL^T factorization on fixed-size
 // matrices (no allocation, no virtual call).
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
@@ -17,9 +18,7 @@ namespace elgen::runtime {
 // Solves with a symmetric positive definite n x n matrix: M = L D L^T without pivoting (stable
 // for SPD matrices, and about twice as fast as Eigen's pivoting LDLT for the small fixed sizes of
 // mechanical models); a matrix that is not numerically positive definite falls back to the
-// pivoting LDLT (compiled once into the runtime library: its fixed-size instantiation cost a
-// second of every model's compile for a path taken only at singular configurations). A
-// division when n = 1.
+// pivoting LDLT. A division when n = 1.
 template <int n>
 class spd_solver {
  public:
@@ -40,18 +39,14 @@ class spd_solver {
           A_(i, j) = s * inverse;
         }
       }
-      if (pivoting_) A_ = M;
+      if (pivoting_) ldlt_.emplace(M);
     }
   }
   Eigen::Matrix<double, n, 1> solve(const Eigen::Matrix<double, n, 1>& b) const {
     if constexpr (n == 1) {
       return b / A_(0, 0);
     } else {
-      if (pivoting_) {
-        Eigen::Matrix<double, n, 1> x;
-        symmetric_indefinite_solve(A_.data(), b.data(), x.data(), n);
-        return x;
-      }
+      if (pivoting_) return ldlt_->solve(b);
       Eigen::Matrix<double, n, 1> x = b;
       for (int i = 0; i < n; ++i)
         for (int k = 0; k < i; ++k) x[i] -= A_(i, k) * x[k];
@@ -63,7 +58,8 @@ class spd_solver {
   }
 
  private:
-  Eigen::Matrix<double, n, n> A_;  // L below the diagonal, D on it; M itself when pivoting_
+  Eigen::Matrix<double, n, n> A_;  // L below the diagonal, D on it
+  std::optional<Eigen::LDLT<Eigen::Matrix<double, n, n>>> ldlt_;  // only when needed
   bool pivoting_ = false;
 };
 
