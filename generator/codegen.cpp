@@ -371,12 +371,11 @@ class emitter {
   void residual_jacobians(std::ostringstream& o) const {
     const std::size_t n = m_.n();
     // One differentiator per variable, shared by the rows: their terms share subexpressions.
-    const auto by = [](const GiNaC::symbol& x) { return differentiator(x); };
-    differentiator by_t = by(m_.t);
+    differentiator by_t(m_.t);
     std::vector<differentiator> by_y, by_p;
-    for (const auto& c : m_.coordinates) by_y.push_back(by(c.q));
-    for (const auto& c : m_.coordinates) by_y.push_back(by(c.q_dot));
-    for (const auto& p : m_.parameters) by_p.push_back(by(p.symbol));
+    for (const auto& c : m_.coordinates) by_y.emplace_back(c.q);
+    for (const auto& c : m_.coordinates) by_y.emplace_back(c.q_dot);
+    for (const auto& p : m_.parameters) by_p.emplace_back(p.symbol);
     std::vector<GiNaC::ex> Jy, Jp, Jt;
     for (std::size_t i = 0; i < n; ++i) {
       GiNaC::ex r = d_.forcing_moving[i];

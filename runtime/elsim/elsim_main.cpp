@@ -366,12 +366,14 @@ int main(int argc, char** argv) {
     std::cerr << "elsim: name a model (elsim --list shows them) or a model file (PATH.toml)\n";
     return 2;
   }
+  const elgen::runtime::method integration =
+      method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
   const elsim::model_entry* found = nullptr;
   if (model_name == "-" || elsim::names_a_file(model_name)) {
     // Any model file: generated, compiled and cached on its first run, then run as built in.
     elsim::loader_settings settings = elsim::default_loader_settings();
     settings.linearization = sensitivity || !orbit_event.empty();
-    settings.integration = method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
+    settings.integration = integration;
     const elsim::loaded_model loaded =
         model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
                           : elsim::load_model_file(model_name, settings);
@@ -460,8 +462,7 @@ int main(int argc, char** argv) {
   request.output = output;
   request.events = events;
   options.zeno_follow = zeno == "follow";
-  options.integration = method == "dopri5" ? elgen::runtime::method::dopri5
-                                           : elgen::runtime::method::dop853;
+  options.integration = integration;
   try {
     for (const auto& p : params) {
       const auto [k, v] = assignment("--param", p, model.parameters, "a parameter", "parameters", model.name);

@@ -111,8 +111,6 @@ std::string precompiled_header_flags(const loader_settings& s) {
   return has_precompiled_header(s) ? " -Wno-ignored-attributes -include " + quote(s.pch) : "";
 }
 
-const char* pair_name(elgen::runtime::method m) { return m == elgen::runtime::method::dopri5 ? "dopri5" : "dop853"; }
-
 // The stem of the one header elgen generated into `dir` (the model's name).
 std::string generated_stem(const fs::path& dir) {
   std::error_code ec;
@@ -144,7 +142,7 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
         << stem << ".hpp\"\nextern \"C\" const elsim::model_entry* elsim_model_entry() {\n"
         << "  using model = elgen::models::" << stem << ";\n"
         << "  static const elsim::model_entry entry = elsim::make_entry<model, model::has_linearization, elsim::pairs::"
-        << pair_name(s.integration) << ">();\n"
+        << elgen::runtime::method_name(s.integration) << ">();\n"
         << "  return &entry;\n}\n";
   }
   // -Bsymbolic: the library's own definitions win over the program's. A model compiled at run
@@ -220,7 +218,7 @@ static loaded_model load_model(const model_source& source, const loader_settings
                                     program_identity(s.compiler) + "\n" + s.flags + "\n" +
                                     runtime_headers_identity(s.flags) + (s.linearization ? "\nlinearization" : "") +
                                     (has_precompiled_header(s) ? "\n" + program_identity(s.pch + ".gch") : "") +
-                                    "\n" + pair_name(s.integration));
+                                    "\n" + elgen::runtime::method_name(s.integration));
   const fs::path root = cache_root(s), entry_dir = root / key, library = entry_dir / "model.so";
   fs::create_directories(root, ec);
   if (ec) {
