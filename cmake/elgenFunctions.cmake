@@ -80,7 +80,7 @@ ${entries}  };
 }  // namespace elsim
 ")
   add_executable(${target} "${ELGEN_ELSIM_SOURCE_DIR}/elsim_main.cpp" "${ELGEN_ELSIM_SOURCE_DIR}/model_loader.cpp"
-                 "${registry}")
+                 "${ELGEN_ELSIM_SOURCE_DIR}/erased_runs.cpp" "${registry}")
   target_include_directories(${target} PRIVATE "${ELGEN_ELSIM_SOURCE_DIR}")
   find_package(Threads REQUIRED)  # --sweep's pool
   target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS} ${CMAKE_DL_LIBS} Threads::Threads)

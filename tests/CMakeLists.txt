@@ -64,6 +64,11 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
+# The runtime compiled once for models given as data against the runtime instantiated per model.
+elgen_add_test(erased_runtime_test SOURCES erased_runtime_test.cpp
+  LIBS elgen::runtime ${all_models} test_model_table_ball test_model_bead_on_rod test_model_mover
+       test_model_slider_quadrature test_model_seated_swing_move test_model_sideways_push test_model_reverser
+       test_model_clock)
 elgen_add_test(trig_test SOURCES trig_test.cpp LIBS elgen_model_orthogonal_pendulum)
 elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum)
 target_compile_options(trig_fast_math_test PRIVATE -ffast-math)

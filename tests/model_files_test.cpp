@@ -112,20 +112,15 @@ TEST(model_files, the_second_run_loads_from_the_cache_and_a_broken_entry_is_rebu
   EXPECT_EQ(box.entries(), 2u);
 }
 
-// An entry has the integration pair its run asks for: the other pair is another entry. A
-// precompiled runtime GCC cannot read (here the first 4 KiB of the build's) is not fatal.
-TEST(model_files, each_integration_pair_is_an_entry_and_an_unreadable_precompiled_runtime_is_not_fatal) {
+// A plain run's entry is the model's table (its functions, run by the runtime compiled into
+// elsim): it serves both integration pairs. A run with the linearization (--sensitivity) compiles
+// the runtime for the model, one entry per pair, against the precompiled runtime; one GCC cannot
+// read (here the first 4 KiB of the build's) is not fatal.
+TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) {
   const sandbox box("pairs");
   const fs::path file = box.copy("bouncing_ball");
-  const fs::path pch = box.dir / "pch" / "elsim_pch.hpp";
-  fs::create_directories(pch.parent_path());
-  fs::copy_file(ELSIM_PCH, pch);
-  const std::string whole = read_file(std::string(ELSIM_PCH) + ".gch");
-  ASSERT_GT(whole.size(), 4096u);
-  std::ofstream(pch.string() + ".gch", std::ios::binary) << whole.substr(0, 4096);
   const std::string out = (box.dir / "dopri5.csv").string(), built = (box.dir / "built.csv").string();
-  const auto a = run(box.env() + "ELGEN_PCH=" + pch.string() + " " + elsim + " " + file.string() +
-                     " --method dopri5 --t-end 3 --output " + out);
+  const auto a = run(box.env() + elsim + " " + file.string() + " --method dopri5 --t-end 3 --output " + out);
   ASSERT_EQ(a.status, 0) << a.output;
   const auto b = run(elsim + " bouncing_ball --method dopri5 --t-end 3 --output " + built);
   ASSERT_EQ(b.status, 0) << b.output;
@@ -133,7 +128,59 @@ TEST(model_files, each_integration_pair_is_an_entry_and_an_unreadable_precompile
   EXPECT_GT(read_file(out).size(), 1000u);
   const auto c = run(box.env() + elsim + " " + file.string() + " --t-end 3 --output /dev/null");  // dop853
   ASSERT_EQ(c.status, 0) << c.output;
-  EXPECT_EQ(count(c.output, "elsim: compiling"), 1u) << c.output;
+  EXPECT_EQ(count(c.output, "elsim: compiling"), 0u) << c.output;
+  EXPECT_EQ(box.entries(), 1u);
+
+  const fs::path pch = box.dir / "pch" / "elsim_pch.hpp";
+  fs::create_directories(pch.parent_path());
+  fs::copy_file(ELSIM_PCH, pch);
+  const std::string whole = read_file(std::string(ELSIM_PCH) + ".gch");
+  ASSERT_GT(whole.size(), 4096u);
+  std::ofstream(pch.string() + ".gch", std::ios::binary) << whole.substr(0, 4096);
+  const std::string sensitive = (box.dir / "sensitive.csv").string(), built_sensitive = (box.dir / "bs.csv").string();
+  const auto d = run(box.env() + "ELGEN_PCH=" + pch.string() + " " + elsim + " " + file.string() +
+                     " --sensitivity --t-end 0.5 --output " + sensitive);
+  ASSERT_EQ(d.status, 0) << d.output;
+  EXPECT_EQ(count(d.output, "elsim: compiling"), 1u) << d.output;
+  const auto e = run(elsim + " bouncing_ball --sensitivity --t-end 0.5 --output " + built_sensitive);
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_EQ(read_file(sensitive), read_file(built_sensitive));
+  EXPECT_THAT(read_file(sensitive), HasSubstr("phi:z:z_dot"));
+  const auto f = run(box.env() + elsim + " " + file.string() + " --sensitivity --method dopri5 --t-end 0.5 --output /dev/null");
+  ASSERT_EQ(f.status, 0) << f.output;
+  EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
+  EXPECT_EQ(box.entries(), 3u);
+}
+
+// A model larger than the runtime compiled into elsim holds (17 coordinates) is compiled for its
+// own sizes: it runs, and conserves its energy; its second run compiles nothing.
+TEST(model_files, a_model_too_large_for_the_table_runtime_is_compiled_for_its_sizes) {
+  const sandbox box("large");
+  std::ostringstream m;
+  m << "name = \"seventeen_springs\"\ntitle = \"Seventeen coupled springs\"\n\n[parameters]\nk = 2.0\n\n[coordinates]\n";
+  for (int i = 1; i <= 17; ++i) m << "x" << i << " = { initial = " << (i == 1 ? "0.5" : "0.0") << ", velocity = 0.0 }\n";
+  m << "\n[lagrangian]\nT = \"";
+  for (int i = 1; i <= 17; ++i) m << (i > 1 ? " + " : "") << "1/2*x" << i << "_dot^2";
+  m << "\"\nV = \"1/2*k*x1^2";
+  for (int i = 2; i <= 17; ++i) m << " + 1/2*k*(x" << i << " - x" << i - 1 << ")^2";
+  m << "\"\n";
+  const fs::path file = box.dir / "models" / "seventeen_springs.toml";
+  std::ofstream(file) << m.str();
+  const std::string command = box.env() + elsim + " " + file.string() + " --t-end 2 --output " + (box.dir / "out.csv").string();
+  const auto first = run(command);
+  ASSERT_EQ(first.status, 0) << first.output;
+  EXPECT_EQ(count(first.output, "elsim: compiling"), 2u) << first.output;  // the table, then the runtime
+  EXPECT_THAT(first.output, HasSubstr("seventeen_springs: completed at t = 2"));
+  // x1 = 0.5, the others at rest at 0: x1's two springs hold 1/2 k 0.5^2 each.
+  double start = 0, end = 0;
+  const auto at = first.output.rfind("energy ");
+  ASSERT_NE(at, std::string::npos) << first.output;
+  ASSERT_EQ(std::sscanf(first.output.c_str() + at, "energy %lf -> %lf", &start, &end), 2) << first.output;
+  EXPECT_DOUBLE_EQ(start, 0.5);
+  EXPECT_NEAR(end, 0.5, 1e-8);
+  const auto second = run(command);
+  ASSERT_EQ(second.status, 0) << second.output;
+  EXPECT_EQ(count(second.output, "elsim: compiling"), 0u) << second.output;
   EXPECT_EQ(box.entries(), 2u);
 }
 

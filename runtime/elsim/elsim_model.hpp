@@ -12,8 +12,10 @@
 #include <type_traits>
 #include <vector>
 
-#include "elgen/runtime/csv.hpp"
 #include <limits>
+
+#include "elgen/runtime/csv.hpp"
+#include "elgen/runtime/erased_model.hpp"
 
 #include "elgen/runtime/periodic_orbit.hpp"
 #include "elgen/runtime/simulation.hpp"
@@ -71,39 +73,42 @@ struct model_entry {
   std::vector<double> default_parameters, default_state, default_controls;
   bool autonomous = true;  // no explicit t
   bool linearized = false;  // run supports --sensitivity, orbit is set
-  // The integration pairs run has (a model compiled at run time has the one its run asked for).
+  // The integration pairs run has (a model compiled at run time for its own sizes has the one its
+  // run asked for).
   bool runs_dopri5 = true, runs_dop853 = true;
   bool runs(elgen::runtime::method m) const {
     return m == elgen::runtime::method::dopri5 ? runs_dopri5 : runs_dop853;
   }
-  run_summary (*run)(const run_request&) = nullptr;
+  std::function<run_summary(const run_request&)> run;
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
 
-// One run with the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of
-// --sensitivity.
+// One run of `model` (a generated model type, or elgen::runtime::erased_model with its table) with
+// the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of --sensitivity
+// (generated models only).
 template <class Model, template <class> class Stages, bool linearized>
-run_summary run_model_with(const run_request& request) {
+run_summary run_with(const Model& model, const run_request& request) {
   using system_t = elgen::runtime::lagrangian_system<Model>;
   system_t system;
-  for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = request.parameters[i];
-  for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = request.controls[i];
-  typename system_t::vector y0;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+  if constexpr (elgen::runtime::shape<Model>::dynamic) system.model = model;
+  for (std::size_t i = 0; i < model.n_parameters; ++i) system.p[i] = request.parameters[i];
+  for (std::size_t i = 0; i < model.n_controls; ++i) system.u[i] = request.controls[i];
+  const std::size_t N = model.n_state, n_controls = model.n_controls;
+  typename system_t::vector y0 = system.zero_state();
+  for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
   std::optional<elgen::runtime::csv_writer> csv;
   if (!request.capture) csv.emplace(request.output);
   std::vector<std::string> columns{"time"};
-  for (const char* c : Model::coordinate_names) columns.emplace_back(c);
-  for (const char* c : Model::velocity_names) columns.emplace_back(c);
-  for (const char* c : Model::control_names) columns.emplace_back(c);
+  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.coordinate_names[i]);
+  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.velocity_names[i]);
+  for (std::size_t i = 0; i < n_controls; ++i) columns.emplace_back(model.control_names[i]);
   columns.emplace_back("energy");
-  for (const char* c : Model::output_names) columns.emplace_back(c);
+  for (std::size_t i = 0; i < model.n_outputs; ++i) columns.emplace_back(model.output_names[i]);
   // Models whose stops can hold a contact get its force (0 while free).
   bool sticks = false;
-  for (bool b : Model::event_can_stick) sticks = sticks || b;
+  for (std::size_t k = 0; k < model.n_events; ++k) sticks = sticks || model.event_can_stick[k];
   if (sticks) columns.emplace_back("contact_force");
-  constexpr std::size_t N = Model::n_state;
   std::vector<std::string> state_columns(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
   if (request.sensitivity)
     for (const auto& r : state_columns)
@@ -118,18 +123,18 @@ run_summary run_model_with(const run_request& request) {
 
   run_summary summary;
   summary.energy_start = system.energy(request.options.t_start, y0);
-  constexpr std::size_t width = 1 + Model::n_state + Model::n_controls + 1 + Model::n_outputs + 1;
+  const std::size_t width = 1 + N + n_controls + 1 + model.n_outputs + 1;
   const std::size_t used = width - (sticks ? 0 : 1);
-  std::array<double, width + N * N> row{};
+  std::vector<double> row(width + (request.sensitivity ? N * N : 0));
   auto write_row = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
                        double contact_force) {
     std::size_t k = 0;
     row[k++] = t;
-    for (std::size_t i = 0; i < Model::n_state; ++i) row[k++] = y[static_cast<Eigen::Index>(i)];
-    for (std::size_t i = 0; i < Model::n_controls; ++i) row[k++] = u[i];
-    row[k++] = Model::energy(t, y.data(), u.data(), system.p.data());
+    for (std::size_t i = 0; i < N; ++i) row[k++] = y[static_cast<Eigen::Index>(i)];
+    for (std::size_t i = 0; i < n_controls; ++i) row[k++] = u[i];
+    row[k++] = model.energy(t, y.data(), u.data(), system.p.data());
     summary.energy_end = row[k - 1];
-    if constexpr (Model::n_outputs > 0) Model::outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
+    if (model.n_outputs > 0) model.outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
     row[width - 1] = contact_force;
     std::size_t c = used;
     if constexpr (linearized) {
@@ -158,10 +163,8 @@ run_summary run_model_with(const run_request& request) {
 
   // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
   std::optional<elgen::runtime::csv_writer> events;
-  std::vector<std::string> state_names;
-  for (const char* c : Model::coordinate_names) state_names.emplace_back(c);
-  for (const char* c : Model::velocity_names) state_names.emplace_back(c);
-  for (const char* c : Model::control_names) state_names.emplace_back(c);
+  std::vector<std::string> state_names(state_columns);
+  for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(model.control_names[i]);
   if (!request.events.empty()) {
     events.emplace(request.events);
     std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
@@ -178,10 +181,10 @@ run_summary run_model_with(const run_request& request) {
       write_row(e.time, e.y_after, e.u_after, std::numeric_limits<double>::quiet_NaN());
     if (!events) return;
     std::vector<double> values;
-    for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_after[i]);
-    for (std::size_t i = 0; i < Model::n_state; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < Model::n_controls; ++i) values.push_back(e.u_before[i]);
+    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_after[i]);
+    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_before[i]);
     events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values,
                       e.label.rfind("zeno:", 0) == 0, e.zeno_impacts, e.zeno_remainder);
   };
@@ -206,16 +209,21 @@ enum class pairs { both, dopri5, dop853 };
 // Called only for a pair the entry has (model_entry::runs).
 template <class Model, bool linearized, pairs compiled>
 run_summary run_model(const run_request& request) {
+  const Model model{};
   if constexpr (compiled == pairs::dopri5) {
-    return run_model_with<Model, elgen::runtime::dopri5_stages, linearized>(request);
+    return run_with<Model, elgen::runtime::dopri5_stages, linearized>(model, request);
   } else if constexpr (compiled == pairs::dop853) {
-    return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+    return run_with<Model, elgen::runtime::dop853_stages, linearized>(model, request);
   } else {
     if (request.options.integration == elgen::runtime::method::dopri5)
-      return run_model_with<Model, elgen::runtime::dopri5_stages, linearized>(request);
-    return run_model_with<Model, elgen::runtime::dop853_stages, linearized>(request);
+      return run_with<Model, elgen::runtime::dopri5_stages, linearized>(model, request);
+    return run_with<Model, elgen::runtime::dop853_stages, linearized>(model, request);
   }
 }
+
+// A run of a model given as data, with either pair: the runtime compiled once (erased_runs.cpp,
+// part of elsim) for every model that fits its capacities (elgen::runtime::fits_erased_runtime).
+run_summary run_erased(const elgen::runtime::erased_model& model, const run_request& request);
 
 template <class Model>
 elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
@@ -228,33 +236,37 @@ elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
 }
 
 // The model's names, defaults and events; no run function (instantiates no integrator).
-template <class Model>
-model_entry make_entry_info() {
+inline model_entry entry_info(const elgen::runtime::erased_model& m) {
   model_entry e;
-  e.name = Model::name;
-  e.title = Model::title;
-  e.hash = Model::model_hash;
-  for (const char* c : Model::parameter_names) e.parameters.emplace_back(c);
-  for (const char* c : Model::coordinate_names) e.coordinates.emplace_back(c);
-  for (const char* c : Model::velocity_names) e.velocities.emplace_back(c);
-  for (const char* c : Model::control_names) e.controls.emplace_back(c);
-  for (const char* c : Model::output_names) e.outputs.emplace_back(c);
-  e.default_parameters.assign(Model::default_parameters.begin(), Model::default_parameters.end());
-  e.default_state.assign(Model::default_state.begin(), Model::default_state.end());
-  e.default_controls.assign(Model::default_controls.begin(), Model::default_controls.end());
-  e.autonomous = Model::is_autonomous;
-  for (std::size_t k = 0; k < Model::n_events; ++k) {
+  e.name = m.name;
+  e.title = m.title;
+  e.hash = m.model_hash;
+  e.parameters.assign(m.parameter_names, m.parameter_names + m.n_parameters);
+  e.coordinates.assign(m.coordinate_names, m.coordinate_names + m.n_coordinates);
+  e.velocities.assign(m.velocity_names, m.velocity_names + m.n_coordinates);
+  e.controls.assign(m.control_names, m.control_names + m.n_controls);
+  e.outputs.assign(m.output_names, m.output_names + m.n_outputs);
+  e.default_parameters.assign(m.default_parameters, m.default_parameters + m.n_parameters);
+  e.default_state.assign(m.default_state, m.default_state + m.n_state);
+  e.default_controls.assign(m.default_controls, m.default_controls + m.n_controls);
+  e.autonomous = m.is_autonomous;
+  for (std::size_t k = 0; k < m.n_events; ++k) {
     event_info ev;
-    ev.name = Model::event_names[k];
-    ev.direction = Model::event_directions[k];
-    ev.condition = Model::event_has_condition[k];
-    if (Model::event_has_set[k]) ev.effects.emplace_back(Model::event_has_move[k] ? "move" : "set");
-    if (Model::event_has_impact[k]) ev.effects.emplace_back("impact");
-    if (Model::event_has_reset[k]) ev.effects.emplace_back("reset");
-    if (Model::event_terminal[k]) ev.effects.emplace_back("terminal");
+    ev.name = m.event_names[k];
+    ev.direction = m.event_directions[k];
+    ev.condition = m.event_has_condition[k];
+    if (m.event_has_set[k]) ev.effects.emplace_back(m.event_has_move[k] ? "move" : "set");
+    if (m.event_has_impact[k]) ev.effects.emplace_back("impact");
+    if (m.event_has_reset[k]) ev.effects.emplace_back("reset");
+    if (m.event_terminal[k]) ev.effects.emplace_back("terminal");
     e.events.push_back(ev);
   }
   return e;
+}
+
+template <class Model>
+model_entry make_entry_info() {
+  return entry_info(elgen::runtime::erase_model<Model>());
 }
 
 // `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
@@ -267,6 +279,14 @@ model_entry make_entry() {
   e.runs_dop853 = compiled != pairs::dopri5;
   if constexpr (linearized) e.orbit = &find_orbit<Model>;
   e.linearized = linearized;
+  return e;
+}
+
+// A model given as data (its table stays valid for the rest of the program), run by the runtime
+// compiled once; both pairs, no linearization. Only for a table that fits (fits_erased_runtime).
+inline model_entry make_erased_entry(const elgen::runtime::erased_model* table) {
+  model_entry e = entry_info(*table);
+  e.run = [table](const run_request& request) { return run_erased(*table, request); };
   return e;
 }
 

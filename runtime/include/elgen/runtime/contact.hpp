@@ -29,9 +29,9 @@ class guard_geometry {
   using system_t = lagrangian_system<Model>;
   using vector = typename system_t::vector;
   using controls = typename system_t::controls;
-  static constexpr std::size_t K = Model::n_events;
+  static constexpr std::size_t K = shape<Model>::events;  // the per-event arrays' length
   static constexpr int n = system_t::n;
-  using coordinates = Eigen::Matrix<double, n, 1>;
+  using coordinates = typename system_t::coordinates;
 
   explicit guard_geometry(const system_t& s) : s_(s) {}
 
@@ -47,11 +47,11 @@ class guard_geometry {
     if constexpr (K > 0) {
       controls u{}, ud{}, udd{};
       s_.controls_at(t, u, ud, udd);
-      Model::guards(t, y.data(), u.data(), s_.p.data(), v.g.data());
+      s_.model.guards(t, y.data(), u.data(), s_.p.data(), v.g.data());
       vector dy;
       s_(t, y, dy);
-      Model::guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
-      Model::guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
+      s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
+      s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
       v.push = s_.contact.active ? contact_side * s_.contact_force(t, y) : 0.0;
     }
@@ -60,21 +60,21 @@ class guard_geometry {
   double guard(std::size_t k, double t, const vector& y) const {
     std::array<double, K> g{};
     const controls u = controls_at(t);
-    Model::guards(t, y.data(), u.data(), s_.p.data(), g.data());
+    s_.model.guards(t, y.data(), u.data(), s_.p.data(), g.data());
     return g[k];
   }
 
   double bound(std::size_t k, double t, const vector& y) const {
     std::array<double, K> b{};
     const controls u = controls_at(t);
-    Model::guard_scales(t, y.data(), u.data(), s_.p.data(), b.data());
+    s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), b.data());
     return guard_rounding_factor * std::numeric_limits<double>::epsilon() * b[k];
   }
 
   coordinates gradient(std::size_t k, double t, const vector& y) const {
-    coordinates G = coordinates::Zero();
+    coordinates G = s_.zero_coordinates();
     const controls u = controls_at(t);
-    Model::guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
+    s_.model.guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
     return G;
   }
 
@@ -82,10 +82,11 @@ class guard_geometry {
   double normal_velocity(std::size_t k, double t, const vector& y) const {
     controls u{}, ud{}, udd{};
     s_.controls_at(t, u, ud, udd);
-    vector dy = vector::Zero();
-    dy.template head<n>() = y.template tail<n>();  // a guard of q and t reads no q_ddot
+    const int m = s_.coordinate_count();
+    vector dy = s_.zero_state();
+    leading<n>(dy, m) = trailing<n>(y, m);  // a guard of q and t reads no q_ddot
     std::array<double, K> r{};
-    Model::guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), r.data());
+    s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), r.data());
     return r[k];
   }
 
@@ -97,25 +98,25 @@ class guard_geometry {
     free(t, y, dy);
     const coordinates G = gradient(k, t, y);
     const controls u = controls_at(t);
-    const double gamma = Model::guard_curvature(k, t, y.data(), u.data(), s_.p.data());
-    return G.dot(dy.template tail<n>()) + gamma;
+    const double gamma = s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data());
+    return ordered_dot(G, trailing<n>(dy, s_.coordinate_count())) + gamma;
   }
 
   // M^-1 G^T / (G M^-1 G^T): the direction of an impulse along the guard's normal, scaled so
   // that G times it is 1.
   coordinates impulse_direction(std::size_t k, double t, const vector& y) const {
-    Eigen::Matrix<double, n, n> M;
+    typename system_t::matrix M = s_.new_matrix();
     const controls u = controls_at(t);
-    Model::mass_matrix(t, y.data(), u.data(), s_.p.data(), M.data());
+    s_.model.mass_matrix(t, y.data(), u.data(), s_.p.data(), M.data());
     const coordinates G = gradient(k, t, y);
-    const coordinates w = spd_solver<n>(M).solve(G);
-    return w / G.dot(w);
+    const coordinates w = spd_solver<n, system_t::max_n>(M).solve(G);
+    return w / ordered_dot(G, w);
   }
 
   // The Zeno limit: the relative normal velocity removed by an M-orthogonal projection.
   vector limit_velocity(std::size_t k, double t, const vector& y) const {
     vector out = y;
-    out.template tail<n>() -= normal_velocity(k, t, y) * impulse_direction(k, t, y);
+    trailing<n>(out, s_.coordinate_count()) -= normal_velocity(k, t, y) * impulse_direction(k, t, y);
     return out;
   }
 
@@ -125,7 +126,7 @@ class guard_geometry {
     for (int it = 0; it < 3; ++it) {
       const double g = guard(k, t, out);
       if (g == 0.0) break;
-      out.template head<n>() -= g * impulse_direction(k, t, out);
+      leading<n>(out, s_.coordinate_count()) -= g * impulse_direction(k, t, out);
     }
     return limit_velocity(k, t, out);
   }

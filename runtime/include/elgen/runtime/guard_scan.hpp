@@ -62,11 +62,12 @@ inline int guard_side(double g, double rate, double bound, double t) {
   return sign_of(rate);
 }
 
+// K: the arrays' length; the first `count` guards are scanned (all K unless fewer are in use).
 template <std::size_t K, class Sample>
 class guard_scanner {
  public:
-  guard_scanner(Sample& sample, const std::array<int, K>& side, const scan_options& options)
-      : sample_(sample), side_(side), o_(options) {}
+  guard_scanner(Sample& sample, const std::array<int, K>& side, const scan_options& options, std::size_t count = K)
+      : sample_(sample), side_(side), o_(options), count_(count < K ? count : K) {}
 
   // The earliest hit in (a, b], given the values at a. When there is none, at_b holds the values
   // at b.
@@ -136,7 +137,7 @@ class guard_scanner {
     auto consider = [&](std::optional<scan_hit> h) {
       if (h && (!best || h->time < best->time)) best = h;
     };
-    for (std::size_t k = 0; k < K; ++k) consider(leaf(k, t0, v0, t1, v1, first));
+    for (std::size_t k = 0; k < count_; ++k) consider(leaf(k, t0, v0, t1, v1, first));
     if (o_.watch_release && v0.push > 0 && !(v1.push > 0))
       consider(scan_hit{locate_sign_change([&](double t) { return value(t).push; }, t0, t1, 1), K, hit_kind::release});
     return best;
@@ -144,7 +145,7 @@ class guard_scanner {
 
   bool needs_refinement(double t0, const guard_values<K>& v0, double t1, const guard_values<K>& v1) const {
     const double h = t1 - t0;
-    for (std::size_t k = 0; k < K; ++k) {
+    for (std::size_t k = 0; k < count_; ++k) {
       const int s = side_[k];
       if (s == 0) continue;
       const double bound = std::max(v0.bound[k], v1.bound[k]);
@@ -206,6 +207,7 @@ class guard_scanner {
   Sample& sample_;
   const std::array<int, K>& side_;
   scan_options o_;
+  std::size_t count_;
   guard_values<K> scratch_;
 };
 

@@ -6,7 +6,9 @@
 //
 // A System has `static constexpr int dimension` and
 // `void operator()(double t, const vector& y, vector& dydt) const`. State vectors are
-// fixed-size Eigen vectors: a step allocates nothing and calls nothing virtually.
+// fixed-size Eigen vectors, or (dimension Eigen::Dynamic, with `static constexpr int
+// max_dimension`) of run-time size within a fixed capacity, which the System's operator() gives
+// dydt: a step allocates nothing and calls nothing virtually.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -17,6 +19,7 @@
 #include <utility>
 
 #include "elgen/runtime/tableaus.hpp"
+#include "elgen/runtime/vectors.hpp"
 
 namespace elgen::runtime {
 
@@ -52,7 +55,7 @@ namespace detail {
 template <class Vector>
 double error_norm(const Vector& error, const Vector& y0, const Vector& y1, double rtol, double atol) {
   const Vector scale = (atol + rtol * y0.cwiseAbs().cwiseMax(y1.cwiseAbs()).array()).matrix();
-  return std::sqrt((error.cwiseQuotient(scale)).squaredNorm() / static_cast<double>(error.size()));
+  return std::sqrt(ordered_squares(error.cwiseQuotient(scale)) / static_cast<double>(error.size()));
 }
 
 // Weight vectors of the DOP853 tableau as types, for sums unrolled at compile time: `size`
@@ -104,7 +107,7 @@ template <class System>
 class dopri5_stages {
  public:
   static constexpr int N = System::dimension;
-  using vector = Eigen::Matrix<double, N, 1>;
+  using vector = state_vector<System>;
   static constexpr int order = 5;        // order of the propagated solution
   static constexpr double beta = 0.04;   // Lund stabilisation of the step controller
   static constexpr double expo = 0.2 - beta * 0.75;
@@ -150,10 +153,11 @@ class dopri5_stages {
   }
 
  private:
-  vector k1_ = vector::Zero(), k2_ = vector::Zero(), k3_ = vector::Zero(), k4_ = vector::Zero(),
-         k5_ = vector::Zero(), k6_ = vector::Zero(), y_stage_ = vector::Zero(), error_ = vector::Zero();
-  vector r1_ = vector::Zero(), r2_ = vector::Zero(), r3_ = vector::Zero(), r4_ = vector::Zero(),
-         r5_ = vector::Zero();
+  vector k1_ = initial_vector<vector>(), k2_ = initial_vector<vector>(), k3_ = initial_vector<vector>(),
+         k4_ = initial_vector<vector>(), k5_ = initial_vector<vector>(), k6_ = initial_vector<vector>(),
+         y_stage_ = initial_vector<vector>(), error_ = initial_vector<vector>();
+  vector r1_ = initial_vector<vector>(), r2_ = initial_vector<vector>(), r3_ = initial_vector<vector>(),
+         r4_ = initial_vector<vector>(), r5_ = initial_vector<vector>();
 };
 
 // The 8(5,3) pair: 12 stages, error from the 5th- and 3rd-order embedded solutions, a
@@ -162,7 +166,7 @@ template <class System>
 class dop853_stages {
  public:
   static constexpr int N = System::dimension;
-  using vector = Eigen::Matrix<double, N, 1>;
+  using vector = state_vector<System>;
   static constexpr int order = 8;
   static constexpr double beta = 0.0;
   static constexpr double expo = 1.0 / 8.0 - beta * 0.2;
@@ -179,8 +183,8 @@ class dop853_stages {
     // Hairer's DOP853 error: |h| err5² / sqrt(n (err5² + 0.01 err3²)) in the scaled norm.
     const vector inverse_scale =
         (o.atol + o.rtol * y.cwiseAbs().cwiseMax(y_new.cwiseAbs()).array()).matrix().cwiseInverse();
-    const double err5 = error5_.cwiseProduct(inverse_scale).squaredNorm();
-    const double err3 = error3_.cwiseProduct(inverse_scale).squaredNorm();
+    const double err5 = ordered_squares(error5_.cwiseProduct(inverse_scale));
+    const double err3 = ordered_squares(error3_.cwiseProduct(inverse_scale));
     double deno = err5 + 0.01 * err3;
     if (deno <= 0.0) deno = 1.0;
     (void)f_new;
@@ -261,8 +265,8 @@ class dop853_stages {
   }
 
   vector k_[16];
-  vector y_stage_ = vector::Zero(), error5_ = vector::Zero(), error3_ = vector::Zero(),
-         y_old_ = vector::Zero();
+  vector y_stage_ = initial_vector<vector>(), error5_ = initial_vector<vector>(),
+         error3_ = initial_vector<vector>(), y_old_ = initial_vector<vector>();
   vector r_[7];
 };
 
@@ -271,7 +275,7 @@ template <class System, template <class> class Stages>
 class integrator {
  public:
   static constexpr int N = System::dimension;
-  using vector = Eigen::Matrix<double, N, 1>;
+  using vector = state_vector<System>;
   using stages = Stages<System>;
 
   integrator(const System& system, const integrator_options& options)
@@ -400,15 +404,15 @@ class integrator {
 
   double initial_step() {
     const vector scale = (o_.atol + o_.rtol * y_.cwiseAbs().array()).matrix();
-    const double dnf = f0_.cwiseQuotient(scale).squaredNorm();
-    const double dny = y_.cwiseQuotient(scale).squaredNorm();
+    const double dnf = ordered_squares(f0_.cwiseQuotient(scale));
+    const double dny = ordered_squares(y_.cwiseQuotient(scale));
     double h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : std::sqrt(dny / dnf) * 0.01;
     h = std::min({h, o_.max_step, t_end_ - t_});
     const vector y1 = y_ + h * f0_;
     vector f1;
     f_(t_ + h, y1, f1);
     ++stats_.evaluations;
-    const double der2 = (f1 - f0_).cwiseQuotient(scale).norm() / h;
+    const double der2 = std::sqrt(ordered_squares((f1 - f0_).cwiseQuotient(scale))) / h;
     const double der12 = std::max(std::abs(der2), std::sqrt(dnf));
     const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3)
                                      : std::pow(0.01 / der12, 1.0 / stages::order);
@@ -420,8 +424,8 @@ class integrator {
   stages stepper_;
   double t_ = 0, t_old_ = 0, t_end_ = 0, h_ = 0, h_used_ = 0, facold_ = 1e-4;
   bool last_rejected_ = false, dense_ready_ = false, dense_constant_ = true;
-  vector y_ = vector::Zero(), y_old_ = vector::Zero(), y_new_ = vector::Zero(), f0_ = vector::Zero(),
-         f_new_ = vector::Zero();
+  vector y_ = initial_vector<vector>(), y_old_ = initial_vector<vector>(), y_new_ = initial_vector<vector>(),
+         f0_ = initial_vector<vector>(), f_new_ = initial_vector<vector>();
   integrator_stats stats_;
 };
 

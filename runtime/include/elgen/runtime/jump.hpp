@@ -39,25 +39,32 @@ namespace detail {
 // dq/ds of a sudden control move along u(s) = u0 + s (u1 − u0), s in [0, 1].
 template <class Model>
 struct move_path {
-  static constexpr int n = static_cast<int>(Model::n_coordinates);
-  static constexpr int nc = static_cast<int>(Model::n_controls);
-  static constexpr int dimension = n;
-  using vector = Eigen::Matrix<double, n, 1>;
-  const lagrangian_system<Model>* s;
+  using system_t = lagrangian_system<Model>;
+  static constexpr int n = system_t::n;
+  static constexpr int dimension = n, max_dimension = system_t::max_n;
+  using vector = typename system_t::coordinates;
+  const system_t* s;
   double t;
-  typename lagrangian_system<Model>::controls u0, u1;
+  typename system_t::controls u0, u1;
   void operator()(double sigma, const vector& q, vector& dq) const {
-    typename lagrangian_system<Model>::controls u{};
-    for (std::size_t c = 0; c < Model::n_controls; ++c) u[c] = u0[c] + sigma * (u1[c] - u0[c]);
-    typename lagrangian_system<Model>::vector y = lagrangian_system<Model>::vector::Zero();
-    y.template head<n>() = q;
-    Eigen::Matrix<double, n, n> M;
-    Model::mass_matrix(t, y.data(), u.data(), s->p.data(), M.data());
-    Eigen::Matrix<double, n, nc, (nc > 1 ? Eigen::RowMajor : Eigen::ColMajor)> B;
-    Model::control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
-    Eigen::Matrix<double, nc, 1> du;
-    for (std::size_t c = 0; c < Model::n_controls; ++c) du[static_cast<Eigen::Index>(c)] = u1[c] - u0[c];
-    dq = -spd_solver<n>(M).solve(B * du);
+    const int m = s->coordinate_count();
+    const std::size_t nc = s->model.n_controls;
+    typename system_t::controls u{};
+    for (std::size_t c = 0; c < nc; ++c) u[c] = u0[c] + sigma * (u1[c] - u0[c]);
+    typename system_t::vector y = s->zero_state();
+    leading<n>(y, m) = q;
+    typename system_t::matrix M = s->new_matrix();
+    s->model.mass_matrix(t, y.data(), u.data(), s->p.data(), M.data());
+    // B (n x n_controls) row-major when n_controls > 1, as generated: B_ic at [i * nc + c].
+    std::array<double, shape<Model>::max_n * shape<Model>::controls + 1> B{};
+    s->model.control_coupling(t, y.data(), u.data(), s->p.data(), B.data());
+    vector B_du = s->new_coordinates();
+    for (int i = 0; i < m; ++i) {
+      double sum = 0;  // in index order (the same bits for fixed and run-time sizes)
+      for (std::size_t c = 0; c < nc; ++c) sum += B[static_cast<std::size_t>(i) * nc + c] * (u1[c] - u0[c]);
+      B_du[i] = sum;
+    }
+    dq = -spd_solver<n, system_t::max_n>(M).solve(B_du);
   }
 };
 
@@ -66,17 +73,17 @@ struct move_path {
 // The configuration after a sudden move of the controls from u_before to u_after where no
 // closed form was derived: dq/ds integrated with the 8(5,3) pair at tight tolerance.
 template <class Model>
-Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1> move_configuration(
+typename lagrangian_system<Model>::coordinates move_configuration(
     const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& y,
     const typename lagrangian_system<Model>::controls& u_before,
     const typename lagrangian_system<Model>::controls& u_after) {
-  constexpr int n = static_cast<int>(Model::n_coordinates);
+  constexpr int n = lagrangian_system<Model>::n;
   using path = detail::move_path<Model>;
   const path p{&s, t, u_before, u_after};
   integrator_options o;
   o.rtol = o.atol = 1e-13;
   integrator<path, dop853_stages> ode(p, o);
-  ode.start(0.0, y.template head<n>(), 1.0);
+  ode.start(0.0, leading<n>(y, s.coordinate_count()), 1.0);
   while (ode.step() == step_status::accepted) {
   }
   return ode.y();
@@ -87,22 +94,24 @@ template <class Model>
 typename lagrangian_system<Model>::vector continuous_momenta(
     const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& before,
     const typename lagrangian_system<Model>::controls& u,
-    const Eigen::Matrix<double, static_cast<int>(Model::n_coordinates), 1>& q_after,
+    const typename lagrangian_system<Model>::coordinates& q_after,
     const typename lagrangian_system<Model>::controls& u_after) {
-  constexpr int n = static_cast<int>(Model::n_coordinates);
-  using vector = typename lagrangian_system<Model>::vector;
-  std::array<double, n> p_before{}, c_after{};
-  Model::momenta(t, before.data(), u.data(), s.p.data(), p_before.data());
-  vector at_rest = vector::Zero();
-  at_rest.template head<n>() = q_after;
-  Model::momenta(t, at_rest.data(), u_after.data(), s.p.data(), c_after.data());
-  Eigen::Matrix<double, n, n> M = Eigen::Matrix<double, n, n>::Zero();
-  Model::mass_matrix(t, at_rest.data(), u_after.data(), s.p.data(), M.data());
-  Eigen::Matrix<double, n, 1> rhs;
-  for (int i = 0; i < n; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
-  vector after;
-  after.template head<n>() = q_after;
-  after.template tail<n>() = spd_solver<n>(M).solve(rhs);
+  using system_t = lagrangian_system<Model>;
+  constexpr int n = system_t::n;
+  const int m = s.coordinate_count();
+  using vector = typename system_t::vector;
+  std::array<double, shape<Model>::max_n> p_before{}, c_after{};
+  s.model.momenta(t, before.data(), u.data(), s.p.data(), p_before.data());
+  vector at_rest = s.zero_state();
+  leading<n>(at_rest, m) = q_after;
+  s.model.momenta(t, at_rest.data(), u_after.data(), s.p.data(), c_after.data());
+  typename system_t::matrix M = s.zero_matrix();
+  s.model.mass_matrix(t, at_rest.data(), u_after.data(), s.p.data(), M.data());
+  typename system_t::coordinates rhs = s.new_coordinates();
+  for (int i = 0; i < m; ++i) rhs[i] = p_before[static_cast<std::size_t>(i)] - c_after[static_cast<std::size_t>(i)];
+  vector after = s.new_state();
+  leading<n>(after, m) = q_after;
+  trailing<n>(after, m) = spd_solver<n, system_t::max_n>(M).solve(rhs);
   return after;
 }
 
@@ -113,23 +122,25 @@ template <class Model>
 jump_result<Model> apply_jump(const lagrangian_system<Model>& s, std::size_t k, double t,
                               const typename lagrangian_system<Model>::vector& state,
                               const typename lagrangian_system<Model>::controls& u, int from) {
-  constexpr int n = static_cast<int>(Model::n_coordinates);
+  constexpr int n = lagrangian_system<Model>::n;
+  const int m = s.coordinate_count();
+  const auto& model = s.model;
   jump_result<Model> out;
   out.after = state;
   out.u_after = u;
-  if (k >= Model::n_events) return out;  // no such event (and GCC can see the bounds)
-  if constexpr (Model::n_controls > 0) {
-    if (Model::event_has_set[k]) {
-      Model::event_controls(k, t, state.data(), u.data(), s.p.data(), out.u_after.data());
-      if (Model::event_has_move[k]) {
-        out.move_duration = Model::event_move_duration(k, t, state.data(), u.data(), s.p.data());
+  if (k >= model.n_events) return out;  // no such event (and GCC can see the bounds)
+  if constexpr (shape<Model>::controls > 0) {
+    if (model.event_has_set[k]) {
+      model.event_controls(k, t, state.data(), u.data(), s.p.data(), out.u_after.data());
+      if (model.event_has_move[k]) {
+        out.move_duration = model.event_move_duration(k, t, state.data(), u.data(), s.p.data());
         out.starts_move = out.move_duration > 0;
       }
       if (!out.starts_move) {
-        Eigen::Matrix<double, n, 1> q_after = state.template head<n>();
-        if (Model::event_configuration_jumps[k]) {
-          if (Model::event_configuration_closed_form[k])
-            Model::event_configuration(k, t, state.data(), u.data(), s.p.data(), q_after.data());
+        typename lagrangian_system<Model>::coordinates q_after = leading<n>(state, m);
+        if (model.event_configuration_jumps[k]) {
+          if (model.event_configuration_closed_form[k])
+            model.event_configuration(k, t, state.data(), u.data(), s.p.data(), q_after.data());
           else
             q_after = move_configuration<Model>(s, t, state, u, out.u_after);
         }
@@ -137,7 +148,7 @@ jump_result<Model> apply_jump(const lagrangian_system<Model>& s, std::size_t k, 
       }
     }
   }
-  if (Model::event_has_impact[k]) {
+  if (model.event_has_impact[k]) {
     lagrangian_system<Model> at = s;  // the geometry after the set, with the controls after it
     at.move.active = false;
     at.u = out.starts_move ? u : out.u_after;
@@ -147,11 +158,11 @@ jump_result<Model> apply_jump(const lagrangian_system<Model>& s, std::size_t k, 
     if (!(from * v < 0)) {
       out.not_approaching = true;
     } else {
-      const double e = Model::event_restitution(k, t, out.after.data(), at.u.data(), s.p.data());
-      out.after.template tail<n>() -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
+      const double e = model.event_restitution(k, t, out.after.data(), at.u.data(), s.p.data());
+      trailing<n>(out.after, m) -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
     }
   }
-  if (Model::event_has_reset[k]) Model::event_reset(k, t, state.data(), u.data(), s.p.data(), out.after.data());
+  if (model.event_has_reset[k]) model.event_reset(k, t, state.data(), u.data(), s.p.data(), out.after.data());
   return out;
 }
 

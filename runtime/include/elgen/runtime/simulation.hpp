@@ -107,7 +107,7 @@ struct event_record {
   using controls = typename lagrangian_system<Model>::controls;
   std::size_t index = 0;  // 1, 2, ... over the run
   double time = 0;
-  std::size_t event = 0;  // index into Model::event_names
+  std::size_t event = 0;  // index into the model's event_names
   std::string label;      // the event's name, or "grazing:<name>"
   double energy_before = 0, energy_after = 0;
   vector y_before, y_after;
@@ -143,8 +143,12 @@ namespace detail {
 // A stop: an event that turns the motion back at its guard (an impact, or a reset with a
 // direction); its guard must never be passed.
 template <class Model>
-constexpr bool is_stop(std::size_t k) {
-  return (Model::event_has_impact[k] || Model::event_has_reset[k]) && Model::event_directions[k] != 0;
+constexpr bool is_stop(const Model& model, std::size_t k) {
+  return (model.event_has_impact[k] || model.event_has_reset[k]) && model.event_directions[k] != 0;
+}
+template <class Model>
+constexpr bool is_stop(std::size_t k) {  // of a generated model
+  return is_stop(Model{}, k);
 }
 
 // The driver of one run (see the header comment for its stages).
@@ -154,7 +158,7 @@ class hybrid_run {
   using system_t = lagrangian_system<Model>;
   using vector = typename system_t::vector;
   using controls = typename system_t::controls;
-  static constexpr std::size_t K = Model::n_events;
+  static constexpr std::size_t K = shape<Model>::events;  // the per-event arrays' length
   static constexpr int n = system_t::n;
 
   hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log,
@@ -187,9 +191,11 @@ class hybrid_run {
         break;
       }
       if constexpr (K > 0) {
-        const stage r = events_in_step();
-        if (r == stage::stopped) return result_;
-        if (r == stage::restarted) continue;
+        if (events() > 0) {  // (a model given as data may have none: no scan, no dense output)
+          const stage r = events_in_step();
+          if (r == stage::stopped) return result_;
+          if (r == stage::restarted) continue;
+        }
       }
       samples_before(ode_.t(), false);
       if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
@@ -204,6 +210,9 @@ class hybrid_run {
 
  private:
   enum class stage { nothing, changed, restarted, stopped };
+
+  // The model's events in use (the first of the K entries of each per-event array).
+  std::size_t events() const { return system_.model.n_events; }
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
 
   // ---- output -------------------------------------------------------------------------------
@@ -267,7 +276,7 @@ class hybrid_run {
 
   // ---- finite-time moves ----------------------------------------------------------------------
   bool move_ends_before_t_end() const {
-    if constexpr (Model::n_controls > 0) return system_.move.active && ode_.t() < o_.t_end;
+    if constexpr (shape<Model>::controls > 0) return system_.move.active && ode_.t() < o_.t_end;
     return false;
   }
 
@@ -289,7 +298,7 @@ class hybrid_run {
   guard_values<K> sides_from(double t, const vector& y) {
     guard_values<K> v;
     geometry_.values(t, y, v, contact_side_);
-    for (std::size_t k = 0; k < K; ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
+    for (std::size_t k = 0; k < events(); ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
     if constexpr (K > 0)
       if (system_.contact.active) side_[system_.contact.event] = 0;  // held at zero
     return v;
@@ -298,14 +307,14 @@ class hybrid_run {
   // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once.
   void sides_at_start() {
     const guard_values<K> v = sides_from(o_.t_start, y0_);
-    for (std::size_t k = 0; k < K; ++k)
-      if (is_stop<Model>(k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -Model::event_directions[k];
+    for (std::size_t k = 0; k < events(); ++k)
+      if (is_stop(system_.model, k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -system_.model.event_directions[k];
   }
 
   stage restart(double t, const vector& y) {
     if (t >= o_.t_end) return stop_here(t, y);
     double end = o_.t_end;
-    if constexpr (Model::n_controls > 0)
+    if constexpr (shape<Model>::controls > 0)
       if (system_.move.active) end = std::min(end, system_.move.t0 + system_.move.duration);
     ode_.restart(t, y, ode_.next_step_size(), end);
     if (observer_) observer_->restarted(t, y, system_);
@@ -326,12 +335,12 @@ class hybrid_run {
       scan_options so;
       so.watch_release = system_.contact.active;
       if (a == released_at_) so.no_touch_in_first_piece = released_from_;
-      guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so);
+      guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
       const std::optional<scan_hit> hit = scanner.scan(a, va, b, vb);
       if (!hit) {
         t_carry_ = b;
         carry_ = vb;
-        for (std::size_t k = 0; k < K; ++k)  // a guard that started at zero at rest has left it
+        for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
           if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
             side_[k] = sign_of(vb.g[k]);
         return stage::nothing;
@@ -351,7 +360,7 @@ class hybrid_run {
       // Nothing changed the state: the crossed guards are on their new sides; scan on.
       guard_values<K> ve;
       geometry_.values(te, y, ve, contact_side_);
-      for (std::size_t k = 0; k < K; ++k)
+      for (std::size_t k = 0; k < events(); ++k)
         if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
       a = te;
       if (!(a < b)) return stage::nothing;
@@ -367,7 +376,7 @@ class hybrid_run {
     geometry_.values(te, state_at(te), v, contact_side_);
     const bool later = te + window <= b;
     if (later) geometry_.values(te + window, state_at(te + window), v2, contact_side_);
-    for (std::size_t k = 0; k < K; ++k) {
+    for (std::size_t k = 0; k < events(); ++k) {
       if (k == hit.k || side_[k] == 0 || sign_of(va.g[k]) != side_[k]) continue;
       if (sign_of(v.g[k]) != side_[k]) crossing[k] = true;
       else if (later && sign_of(v2.g[k]) != side_[k]) crossing[k] = true;
@@ -382,8 +391,8 @@ class hybrid_run {
   }
 
   void log_grazing(std::size_t k, double te, const vector& y) {
-    if (observer_) observer_->not_differentiable(te, std::string("a grazing touch of '") + Model::event_names[k] + "'");
-    event_record<Model> rec = record(k, te, y, std::string("grazing:") + Model::event_names[k]);
+    if (observer_) observer_->not_differentiable(te, std::string("a grazing touch of '") + system_.model.event_names[k] + "'");
+    event_record<Model> rec = record(k, te, y, std::string("grazing:") + system_.model.event_names[k]);
     rec.y_after = y;
     rec.u_after = rec.u_before;
     rec.energy_after = rec.energy_before;
@@ -406,14 +415,14 @@ class hybrid_run {
   // The crossing events in model-file order, each on the state the one before left.
   stage fire_all(const std::array<bool, K>& crossing, double te) {
     bool changed = false;
-    for (std::size_t k = 0; k < K; ++k) {
+    for (std::size_t k = 0; k < events(); ++k) {
       if (!crossing[k]) continue;
       const int from = side_[k];
-      const int dir = Model::event_directions[k];
+      const int dir = system_.model.event_directions[k];
       const bool rising = from < 0;
       if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
       const controls u = geometry_.controls_at(te);
-      if (Model::event_has_condition[k] && !Model::event_condition(k, te, state_.data(), u.data(), system_.p.data()))
+      if (system_.model.event_has_condition[k] && !system_.model.event_condition(k, te, state_.data(), u.data(), system_.p.data()))
         continue;
       const stage s = fire(k, te, from);
       if (s == stage::stopped) return s;
@@ -426,11 +435,11 @@ class hybrid_run {
   stage fire(std::size_t k, double te, int from) {
     std::optional<system_t> before;
     if (observer_) before = system_;
-    event_record<Model> rec = record(k, te, state_, Model::event_names[k]);
+    event_record<Model> rec = record(k, te, state_, system_.model.event_names[k]);
     const controls u = rec.u_before;
     const jump_result<Model> jump = apply_jump<Model>(system_, k, te, state_, u, from);
-    if constexpr (Model::n_controls > 0) {
-      if (Model::event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
+    if constexpr (shape<Model>::controls > 0) {
+      if (system_.model.event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
         // Set again, during a move, to where the move under way goes: the move goes on.
         rec.y_after = state_;
         rec.u_after = u;
@@ -438,7 +447,7 @@ class hybrid_run {
         log_(rec);
         return limits(k, te) == stage::stopped ? stage::stopped : stage::nothing;
       }
-      if (Model::event_has_set[k]) {
+      if (system_.model.event_has_set[k]) {
         if (system_.move.active) system_.move.active = false;  // a new set ends a move under way
         if (jump.starts_move) {
           system_.u = u;
@@ -460,15 +469,15 @@ class hybrid_run {
       log_(rec);
       return stop_here(te, state_);
     }
-    if (is_stop<Model>(k)) {
-      for (std::size_t j = 0; j < K; ++j)
+    if (is_stop(system_.model, k)) {
+      for (std::size_t j = 0; j < events(); ++j)
         if (j != k) watchers_[j].clear();
       const stage s = after_stop(k, te, from, jump, rec);
       if (s != stage::nothing) return s;
     }
     log_(rec);
     if (const stage s = limits(k, te); s == stage::stopped) return s;
-    return Model::event_is_observer[k] ? stage::nothing : stage::changed;
+    return system_.model.event_is_observer[k] ? stage::nothing : stage::changed;
   }
 
   // Storms, --max-events and terminal events after event k at te.
@@ -480,7 +489,7 @@ class hybrid_run {
       if (++storm_run_ >= o_.storm_events) {
         result_.status = outcome::event_storm;
         m << o_.storm_events << " events less than 1000 ulps apart up to t = " << te
-          << ": events come faster than the integrator can resolve (last: " << Model::event_names[k] << ")";
+          << ": events come faster than the integrator can resolve (last: " << system_.model.event_names[k] << ")";
         result_.message = m.str();
         return stop_here(te, state_);
       }
@@ -493,9 +502,9 @@ class hybrid_run {
       result_.message = "more than --max-events = " + std::to_string(o_.max_events) + " events";
       return stop_here(te, state_);
     }
-    if (Model::event_terminal[k]) {
+    if (system_.model.event_terminal[k]) {
       result_.status = outcome::terminal_event;
-      result_.message = std::string("terminal event '") + Model::event_names[k] + "'";
+      result_.message = std::string("terminal event '") + system_.model.event_names[k] + "'";
       return stop_here(te, state_);
     }
     return stage::nothing;
@@ -503,7 +512,7 @@ class hybrid_run {
 
   // After a stop fired: does the motion turn back, resolvably, and do its impacts accumulate?
   stage after_stop(std::size_t k, double te, int from, const jump_result<Model>& jump, event_record<Model>& rec) {
-    if (!Model::event_can_stick[k]) {
+    if (!system_.model.event_can_stick[k]) {
       // A stop on a guard that reads velocities: no contact mode; only the side is checked.
       guard_values<K> v;
       geometry_.values(te, state_, v);
@@ -568,7 +577,7 @@ class hybrid_run {
     result_.status = outcome::event_storm;
     std::ostringstream m;
     m.precision(17);
-    m << "after '" << Model::event_names[k] << "' at t = " << te
+    m << "after '" << system_.model.event_names[k] << "' at t = " << te
       << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
          "pass through the stop";
     result_.message = m.str();
@@ -578,7 +587,7 @@ class hybrid_run {
   // The impacts of stop k have accumulated: the zeno:<event> row at te + remainder; then contact
   // (from te, the velocity projected onto dg/dt = 0) or the end of the run.
   stage accumulate(std::size_t k, double te, int from, const zeno_estimate& z, const event_record<Model>& rec) {
-    const bool stick = Model::event_can_stick[k];
+    const bool stick = system_.model.event_can_stick[k];
     // With contact to follow, on the stop exactly (position and velocity): a release at once then
     // starts from the stop, not from a rounding residue inside it.
     const vector limit =
@@ -588,14 +597,14 @@ class hybrid_run {
     row.index = ++result_.events;
     row.time = t_inf;
     row.event = k;
-    row.label = std::string("zeno:") + Model::event_names[k];
+    row.label = std::string("zeno:") + system_.model.event_names[k];
     row.y_before = state_;
     row.u_before = row.u_after = geometry_.controls_at(te);
     row.energy_before = rec.energy_after;
     row.zeno_impacts = rec.index;
     row.zeno_remainder = z.remainder;
     watchers_[k].clear();
-    if (observer_) observer_->not_differentiable(te, std::string("impacts of '") + Model::event_names[k] + "' accumulating");
+    if (observer_) observer_->not_differentiable(te, std::string("impacts of '") + system_.model.event_names[k] + "' accumulating");
     if (o_.zeno_follow && stick) {
       system_.contact.active = true;
       system_.contact.event = k;
@@ -610,7 +619,7 @@ class hybrid_run {
         event_record<Model> rel = row;
         rel.index = ++result_.events;
         rel.time = te;
-        rel.label = std::string("release:") + Model::event_names[k];
+        rel.label = std::string("release:") + system_.model.event_names[k];
         rel.y_before = rel.y_after = limit;
         rel.energy_before = rel.energy_after = system_.energy(te, limit);
         rel.zeno_impacts = 0;
@@ -639,7 +648,7 @@ class hybrid_run {
     result_.zeno_error = z.error;
     std::ostringstream m;
     m.precision(12);
-    m << "impacts of '" << Model::event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
+    m << "impacts of '" << system_.model.event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
       << " events; estimated remainder " << z.remainder << " (ratio " << z.ratio << ", error below " << z.error << ")";
     result_.message = m.str();
     system_.contact.active = false;
@@ -677,7 +686,7 @@ class hybrid_run {
     // On the stop exactly: the contact lets g drift by up to contact_drift of its scale, beyond the
     // guard's rounding band, and free flight from just inside would hit the stop again at once.
     const vector y = geometry_.project_onto(k, te, at_release);
-    event_record<Model> rel = record(k, te, at_release, std::string("release:") + Model::event_names[k]);
+    event_record<Model> rel = record(k, te, at_release, std::string("release:") + system_.model.event_names[k]);
     rel.y_after = y;
     rel.u_after = rel.u_before;
     rel.energy_after = rel.energy_before;
@@ -699,7 +708,7 @@ class hybrid_run {
   run_observer<Model>* observer_;
   run_result result_;
   std::size_t next_sample_ = 1;
-  vector scratch_ = vector::Zero(), state_ = vector::Zero();
+  vector scratch_ = initial_vector<vector>(), state_ = initial_vector<vector>();
   double t_restart_ = 0;
   std::array<int, K> side_{};
   // Guard values at the end of the last step scanned without events.

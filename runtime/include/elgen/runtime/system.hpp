@@ -2,6 +2,13 @@
 // The first-order system y' = (q_dot, q_ddot) of a generated model: q_ddot from the generated
 // closed form when there is one, else M q_ddot = f solved by an LDL^T factorization on fixed-size
 // matrices (no allocation, no virtual call).
+//
+// The runtime reads a model through `system.model`: for a generated model an empty object whose
+// members are the generated header's static ones (calls are direct and inlined); for a model
+// loaded at run time (erased_model.hpp) a table of the same names holding function pointers and
+// sizes, so that the runtime is compiled once for every such model. shape<Model> gives the
+// compile-time extents: a generated model's sizes, or Eigen::Dynamic within fixed capacities
+// (no allocation either way).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -9,71 +16,123 @@
 #include <array>
 #include <cmath>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "elgen/runtime/dense_algebra.hpp"
+#include "elgen/runtime/erased_model.hpp"
+#include "elgen/runtime/vectors.hpp"
 
 namespace elgen::runtime {
+
+// A model type declares `static constexpr bool runtime_sizes = true` when its sizes and functions
+// are data (erased_model).
+template <class Model, class = void>
+struct has_runtime_sizes : std::false_type {};
+template <class Model>
+struct has_runtime_sizes<Model, std::void_t<decltype(Model::runtime_sizes)>>
+    : std::bool_constant<Model::runtime_sizes> {};
+
+// Compile-time extents: n (coordinates) and dimension (state) as Eigen extents, with their
+// capacities; the per-control, per-parameter and per-event arrays' lengths (a generated model's
+// own sizes, or the capacities above, of which the first model.n_... are used).
+template <class Model, bool = has_runtime_sizes<Model>::value>
+struct shape {
+  static constexpr bool dynamic = false;
+  static constexpr int n = static_cast<int>(Model::n_coordinates), max_n = n;
+  static constexpr int dimension = 2 * n, max_dimension = dimension;
+  static constexpr std::size_t controls = Model::n_controls, parameters = Model::n_parameters,
+                               events = Model::n_events;
+  static constexpr bool may_have_accelerations = Model::has_accelerations;
+};
+template <class Model>
+struct shape<Model, true> {
+  static constexpr bool dynamic = true;
+  static constexpr int n = Eigen::Dynamic, max_n = erased_max_coordinates;
+  static constexpr int dimension = Eigen::Dynamic, max_dimension = 2 * erased_max_coordinates;
+  static constexpr std::size_t controls = erased_max_controls, parameters = erased_max_parameters,
+                               events = erased_max_events;
+  static constexpr bool may_have_accelerations = true;
+};
 
 // Solves with a symmetric positive definite n x n matrix: M = L D L^T without pivoting (stable
 // for SPD matrices, and about twice as fast as Eigen's pivoting LDLT for the small fixed sizes of
 // mechanical models); a matrix that is not numerically positive definite falls back to the
-// pivoting LDLT. A division when n = 1.
-template <int n>
+// pivoting LDLT. A division when n = 1. n may be Eigen::Dynamic (at most max_n).
+template <int n, int max_n = n>
 class spd_solver {
  public:
-  explicit spd_solver(const Eigen::Matrix<double, n, n>& M) : A_(M) {
-    if constexpr (n > 1) {
-      for (int j = 0; j < n && !pivoting_; ++j) {
-        double d = A_(j, j);
-        for (int k = 0; k < j; ++k) d -= A_(j, k) * A_(j, k) * A_(k, k);
-        if (!(d > 0)) {
-          pivoting_ = true;
-          break;
-        }
-        A_(j, j) = d;
-        const double inverse = 1.0 / d;
-        for (int i = j + 1; i < n; ++i) {
-          double s = A_(i, j);
-          for (int k = 0; k < j; ++k) s -= A_(i, k) * A_(j, k) * A_(k, k);
-          A_(i, j) = s * inverse;
-        }
+  using matrix = Eigen::Matrix<double, n, n, Eigen::ColMajor, max_n, max_n>;
+  using vector = column<n, max_n>;
+  explicit spd_solver(const matrix& M) : A_(M) {
+    const int m = size();
+    if (m == 1) return;
+    for (int j = 0; j < m && !pivoting_; ++j) {
+      double d = A_(j, j);
+      for (int k = 0; k < j; ++k) d -= A_(j, k) * A_(j, k) * A_(k, k);
+      if (!(d > 0)) {
+        pivoting_ = true;
+        break;
       }
-      if (pivoting_) ldlt_.emplace(M);
+      A_(j, j) = d;
+      const double inverse = 1.0 / d;
+      for (int i = j + 1; i < m; ++i) {
+        double s = A_(i, j);
+        for (int k = 0; k < j; ++k) s -= A_(i, k) * A_(j, k) * A_(k, k);
+        A_(i, j) = s * inverse;
+      }
     }
+    if (pivoting_) ldlt_.emplace(M);
   }
-  Eigen::Matrix<double, n, 1> solve(const Eigen::Matrix<double, n, 1>& b) const {
-    if constexpr (n == 1) {
-      return b / A_(0, 0);
-    } else {
-      if (pivoting_) return ldlt_->solve(b);
-      Eigen::Matrix<double, n, 1> x = b;
-      for (int i = 0; i < n; ++i)
-        for (int k = 0; k < i; ++k) x[i] -= A_(i, k) * x[k];
-      for (int i = 0; i < n; ++i) x[i] /= A_(i, i);
-      for (int i = n - 1; i >= 0; --i)
-        for (int k = i + 1; k < n; ++k) x[i] -= A_(k, i) * x[k];
-      return x;
-    }
+  vector solve(const vector& b) const {
+    const int m = size();
+    if (m == 1) return b / A_(0, 0);
+    if (pivoting_) return ldlt_->solve(b);
+    vector x = b;
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < i; ++k) x[i] -= A_(i, k) * x[k];
+    for (int i = 0; i < m; ++i) x[i] /= A_(i, i);
+    for (int i = m - 1; i >= 0; --i)
+      for (int k = i + 1; k < m; ++k) x[i] -= A_(k, i) * x[k];
+    return x;
   }
 
  private:
-  Eigen::Matrix<double, n, n> A_;  // L below the diagonal, D on it
-  std::optional<Eigen::LDLT<Eigen::Matrix<double, n, n>>> ldlt_;  // only when needed
+  int size() const {
+    if constexpr (n == Eigen::Dynamic) return static_cast<int>(A_.rows());
+    else return n;
+  }
+  matrix A_;  // L below the diagonal, D on it
+  std::optional<Eigen::LDLT<matrix>> ldlt_;  // only when needed
   bool pivoting_ = false;
 };
 
+// Where the runtime reads the model: a generated model's static members through an empty object
+// (no storage), or an erased model's table (its data).
+template <class Model, bool = shape<Model>::dynamic>
+struct model_access {
+  static constexpr Model model{};
+};
 template <class Model>
-struct lagrangian_system {
-  using model_type = Model;
-  static constexpr int n = static_cast<int>(Model::n_coordinates);
-  static constexpr int dimension = static_cast<int>(Model::n_state);
-  using vector = Eigen::Matrix<double, dimension, 1>;
-  using parameters = std::array<double, Model::n_parameters>;
-  using controls = std::array<double, Model::n_controls>;
+struct model_access<Model, true> {
+  Model model{};
+};
 
-  parameters p = Model::default_parameters;
-  controls u = Model::default_controls;
+template <class Model>
+struct lagrangian_system : model_access<Model> {
+  using model_type = Model;
+  using shape_t = shape<Model>;
+  static constexpr int n = shape_t::n, max_n = shape_t::max_n;
+  static constexpr int dimension = shape_t::dimension, max_dimension = shape_t::max_dimension;
+  using vector = column<dimension, max_dimension>;
+  using coordinates = column<n, max_n>;
+  using matrix = Eigen::Matrix<double, n, n, Eigen::ColMajor, max_n, max_n>;
+  using parameters = std::array<double, shape_t::parameters>;
+  using controls = std::array<double, shape_t::controls>;
+  using model_access<Model>::model;
+
+  parameters p = initial_parameters();
+  controls u = initial_controls();
 
   // A finite-time control move from `from` to `to` over [t0, t0 + duration], along the quintic
   // smoothstep S(s) = 10 s^3 − 15 s^4 + 6 s^5 (zero rate and acceleration at both ends).
@@ -83,6 +142,26 @@ struct lagrangian_system {
     controls from{}, to{};
   };
   control_move move;
+
+  // Sizes (constants for a generated model).
+  int coordinate_count() const { return static_cast<int>(model.n_coordinates); }
+  int state_size() const { return 2 * coordinate_count(); }
+  vector zero_state() const { return vector::Zero(state_size()); }
+  coordinates zero_coordinates() const { return coordinates::Zero(coordinate_count()); }
+  matrix zero_matrix() const { return matrix::Zero(coordinate_count(), coordinate_count()); }
+  // Of the model's sizes, for the generated functions to fill (their entries unspecified).
+  matrix new_matrix() const {
+    if constexpr (shape_t::dynamic) return matrix(coordinate_count(), coordinate_count());
+    else return matrix();
+  }
+  vector new_state() const {
+    if constexpr (shape_t::dynamic) return vector(state_size());
+    else return vector();
+  }
+  coordinates new_coordinates() const {
+    if constexpr (shape_t::dynamic) return coordinates(coordinate_count());
+    else return coordinates();
+  }
 
   // The controls and their first two derivatives at t (constant when no move is active).
   void controls_at(double t, controls& value, controls& rate, controls& acceleration) const {
@@ -96,7 +175,7 @@ struct lagrangian_system {
     const double S = s * s * s * (10 + s * (-15 + 6 * s));
     const double dS = 30 * s * s * (1 - s) * (1 - s) / move.duration;
     const double ddS = 60 * s * (1 - s) * (1 - 2 * s) / (move.duration * move.duration);
-    for (std::size_t c = 0; c < Model::n_controls; ++c) {
+    for (std::size_t c = 0; c < model.n_controls; ++c) {
       const double delta = move.to[c] - move.from[c];
       value[c] = move.from[c] + delta * S;
       rate[c] = delta * dS;
@@ -114,64 +193,77 @@ struct lagrangian_system {
   contact_state contact;
 
   // lambda of the contact at (t, y); writes the constrained accelerations when asked.
-  double contact_force(double t, const vector& y, Eigen::Matrix<double, n, 1>* q_ddot = nullptr) const {
-    Eigen::Matrix<double, n, n> M;
-    Eigen::Matrix<double, n, 1> f, G = Eigen::Matrix<double, n, 1>::Zero();
-    Model::mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
+  double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr) const {
+    matrix M = new_matrix();
+    coordinates f = new_coordinates(), G = zero_coordinates();
+    model.mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
     double gamma = 0;
-    if constexpr (Model::n_events > 0) {
-      Model::guard_gradient(contact.event, t, y.data(), u.data(), p.data(), G.data());
-      gamma = Model::guard_curvature(contact.event, t, y.data(), u.data(), p.data());
+    if constexpr (shape_t::events > 0) {
+      model.guard_gradient(contact.event, t, y.data(), u.data(), p.data(), G.data());
+      gamma = model.guard_curvature(contact.event, t, y.data(), u.data(), p.data());
     }
-    const spd_solver<n> solver(M);
-    const Eigen::Matrix<double, n, 1> free = solver.solve(f), w = solver.solve(G);
-    const double lambda = -(gamma + G.dot(free)) / G.dot(w);
+    const spd_solver<n, max_n> solver(M);
+    const coordinates free = solver.solve(f), w = solver.solve(G);
+    const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
     if (q_ddot) *q_ddot = free + lambda * w;
     return lambda;
   }
 
   void operator()(double t, const vector& y, vector& dydt) const {
-    dydt.template head<n>() = y.template tail<n>();
-    if constexpr (Model::n_events > 0) {  // only an impact event can leave the system sticking
+    const int m = coordinate_count();
+    if constexpr (shape_t::dynamic) dydt.resize(y.size());
+    leading<n>(dydt, m) = trailing<n>(y, m);
+    if constexpr (shape_t::events > 0) {  // only an impact event can leave the system sticking
       if (contact.active) {
-        Eigen::Matrix<double, n, 1> q_ddot;
+        coordinates q_ddot;
         contact_force(t, y, &q_ddot);
-        dydt.template tail<n>() = q_ddot;
+        trailing<n>(dydt, m) = q_ddot;
         return;
       }
     }
-    if (Model::n_controls > 0 && move.active) {
+    if (shape_t::controls > 0 && move.active) {
       controls value{}, rate{}, acceleration{};
       controls_at(t, value, rate, acceleration);
-      Eigen::Matrix<double, n, n> M;
-      Eigen::Matrix<double, n, 1> f;
-      Model::mass_matrix(t, y.data(), value.data(), p.data(), M.data());
-      Model::forcing_moving(t, y.data(), value.data(), p.data(), rate.data(), acceleration.data(), f.data());
-      dydt.template tail<n>() = spd_solver<n>(M).solve(f);
+      matrix M = new_matrix();
+      coordinates f = new_coordinates();
+      model.mass_matrix(t, y.data(), value.data(), p.data(), M.data());
+      model.forcing_moving(t, y.data(), value.data(), p.data(), rate.data(), acceleration.data(), f.data());
+      trailing<n>(dydt, m) = spd_solver<n, max_n>(M).solve(f);
       return;
     }
-    if constexpr (Model::has_accelerations) {
-      Model::accelerations(t, y.data(), u.data(), p.data(), dydt.data() + n);
-    } else {
-      Eigen::Matrix<double, n, n> M;  // symmetric: row- and column-major agree
-      Eigen::Matrix<double, n, 1> f;
-      Model::mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
-      dydt.template tail<n>() = spd_solver<n>(M).solve(f);
+    if constexpr (shape_t::may_have_accelerations) {
+      if (model.has_accelerations) {
+        model.accelerations(t, y.data(), u.data(), p.data(), dydt.data() + m);
+        return;
+      }
     }
+    matrix M = new_matrix();  // symmetric: row- and column-major agree
+    coordinates f = new_coordinates();
+    model.mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
+    trailing<n>(dydt, m) = spd_solver<n, max_n>(M).solve(f);
   }
 
-  double energy(double t, const vector& y) const { return Model::energy(t, y.data(), u.data(), p.data()); }
+  double energy(double t, const vector& y) const { return model.energy(t, y.data(), u.data(), p.data()); }
 
   // True when M(q, t) is numerically positive definite (what the model's motion needs).
   bool mass_matrix_positive_definite(double t, const vector& y) const {
-    Eigen::Matrix<double, n, n> M;
-    Model::mass_matrix(t, y.data(), u.data(), p.data(), M.data());
+    matrix M = zero_matrix();
+    model.mass_matrix(t, y.data(), u.data(), p.data(), M.data());
     if (!M.allFinite()) return false;
-    const std::vector<double> eigenvalues = symmetric_eigenvalues(M.data(), n);  // increasing
+    const std::vector<double> eigenvalues = symmetric_eigenvalues(M.data(), coordinate_count());  // increasing
     const double largest = std::max(std::abs(eigenvalues.front()), std::abs(eigenvalues.back()));
     return eigenvalues.front() > 1e-12 * largest;
   }
+
+ private:
+  static parameters initial_parameters() {
+    if constexpr (shape_t::dynamic) return parameters{};  // the table's defaults are set by its user
+    else return Model::default_parameters;
+  }
+  static controls initial_controls() {
+    if constexpr (shape_t::dynamic) return controls{};
+    else return Model::default_controls;
+  }
 };
 
-}  // namespace elgen::runtime#include "elgen/runtime/dense_algebra.hpp"
-
+}  // namespace elgen::runtime
