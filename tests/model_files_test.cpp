@@ -5,12 +5,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "process_support.hpp"
 
@@ -65,9 +67,16 @@ std::size_t count(const std::string& text, const std::string& what) {
 
 }  // namespace
 
+// Every shipped model, by path (its table on elsim's shared runtime) and by name (built in): the
+// same trajectory and event log, byte for byte (outputs, controls, contact forces included).
 TEST(model_files, a_model_file_outside_models_runs_exactly_as_the_built_in_model) {
   const sandbox box("identical");
-  for (const char* model : {"bouncing_ball", "furze_pivot"}) {  // an impact; resets with contact
+  std::vector<std::string> shipped;
+  for (const auto& e : fs::directory_iterator(models))
+    if (e.path().extension() == ".toml") shipped.push_back(e.path().stem().string());
+  std::sort(shipped.begin(), shipped.end());
+  ASSERT_GE(shipped.size(), 12u);
+  for (const std::string& model : shipped) {
     const fs::path file = box.copy(model);
     const std::string out = (box.dir / (std::string(model) + "_file")).string(),
                       built = (box.dir / (std::string(model) + "_built")).string();
@@ -79,7 +88,7 @@ TEST(model_files, a_model_file_outside_models_runs_exactly_as_the_built_in_model
     ASSERT_EQ(b.status, 0) << b.output;
     EXPECT_EQ(read_file(out + ".csv"), read_file(built + ".csv")) << model;
     EXPECT_EQ(read_file(out + "_events.csv"), read_file(built + "_events.csv")) << model;
-    EXPECT_GT(read_file(out + "_events.csv").size(), 200u);
+    EXPECT_GT(read_file(out + ".csv").size(), 10000u) << model;
   }
 }
 
@@ -150,6 +159,27 @@ TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) 
   ASSERT_EQ(f.status, 0) << f.output;
   EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
   EXPECT_EQ(box.entries(), 3u);
+}
+
+// --specialize compiles the runtime for the model's sizes: the same output as its table's run,
+// another cache entry; for a built-in model it is a usage error.
+TEST(model_files, specialize_compiles_the_runtime_for_the_model_and_gives_the_same_output) {
+  const sandbox box("specialize");
+  const fs::path file = box.copy("furze_pivot");
+  const std::string table = (box.dir / "table.csv").string(), special = (box.dir / "special.csv").string();
+  const auto a = run(box.env() + elsim + " " + file.string() + " --t-end 5 --output " + table + " --events " + table + ".events");
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto b = run(box.env() + elsim + " " + file.string() + " --specialize --t-end 5 --output " + special +
+                     " --events " + special + ".events");
+  ASSERT_EQ(b.status, 0) << b.output;
+  EXPECT_EQ(count(b.output, "elsim: compiling"), 1u) << b.output;
+  EXPECT_EQ(box.entries(), 2u);
+  EXPECT_EQ(read_file(table), read_file(special));
+  EXPECT_EQ(read_file(table + ".events"), read_file(special + ".events"));
+  EXPECT_GT(read_file(special + ".events").size(), 500u);
+  const auto builtin = run(elsim + " furze_pivot --specialize --t-end 1 --output /dev/null");
+  EXPECT_EQ(builtin.status, 2) << builtin.output;
+  EXPECT_THAT(builtin.output, HasSubstr("--specialize goes with a model file"));
 }
 
 // A model larger than the runtime compiled into elsim holds (17 coordinates) is compiled for its

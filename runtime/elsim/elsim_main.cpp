@@ -332,6 +332,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"follow", "stop"}));
   app.add_option("--method", method, "dopri5 or dop853 (default)")
       ->check(CLI::IsMember({"dopri5", "dop853"}));
+  bool specialize = false;
+  app.add_flag("--specialize", specialize,
+               "for a model file: compile the runtime for the model's sizes (a first run of seconds; event-heavy "
+               "runs up to twice as fast) instead of running its functions on elsim's shared runtime");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -373,6 +377,7 @@ int main(int argc, char** argv) {
     // Any model file: generated, compiled and cached on its first run, then run as built in.
     elsim::loader_settings settings = elsim::default_loader_settings();
     settings.linearization = sensitivity || !orbit_event.empty();
+    settings.specialize = specialize;
     settings.integration = integration;
     const elsim::loaded_model loaded =
         model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
@@ -383,6 +388,10 @@ int main(int argc, char** argv) {
     }
     found = loaded.entry;
   } else {
+    if (specialize) {
+      std::cerr << "elsim: --specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes\n";
+      return 2;
+    }
     const auto it = std::find_if(models.begin(), models.end(),
                                  [&](const elsim::model_entry& m) { return m.name == model_name; });
     if (it == models.end()) {

@@ -309,11 +309,11 @@ static loaded_model load_entry(const model_source& source, const loader_settings
   return out;
 }
 
-// A table when the run needs no linearization and the model fits the runtime compiled into this
-// program; else a compiled entry.
+// A table when the run needs no linearization, is not asked to specialize and the model fits the
+// runtime compiled into this program; else a compiled entry.
 static loaded_model load_model(const model_source& source, const loader_settings& s) {
   bool too_large = false, table_compiled = false;
-  if (!s.linearization) {
+  if (!s.linearization && !s.specialize) {
     loaded_model out = load_entry(source, s, entry_kind::table, too_large);
     if (!too_large) return out;
     table_compiled = out.compiled;

@@ -2,7 +2,13 @@
 // Any model file runs: `elsim PATH.toml ...` generates the model's header with elgen, compiles
 // it with the compiler elsim was built with into a shared object against the same runtime
 // headers, caches it and loads it; the run is then exactly that of a built-in model (the same
-// generated code, the same runtime, the same output).
+// generated code, the same runtime computation, the same output).
+//
+// What is compiled: for a plain run, only the model's functions and facts, as a table
+// (elgen::runtime::erased_model), which the runtime compiled into the program once runs (a
+// fraction of a second to compile); with the linearization (--sensitivity, --periodic-orbit),
+// with --specialize, or for a model larger than that runtime holds, the runtime instantiated for
+// the model's sizes (seconds; one entry per integration pair).
 //
 // The cache: $XDG_CACHE_HOME/elgen (default ~/.cache/elgen), one directory per key, the key a
 // 64-bit FNV-1a of the model file's bytes, elgen's version and the identity of the elgen program,
@@ -26,7 +32,10 @@ struct loader_settings {
   // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
   // takes about as long to compile as the rest, so plain runs go without it.
   bool linearization = false;
-  // The integration pair the run uses: an entry has only its own (a cache entry per pair).
+  // The runtime compiled for the model's sizes (as with the linearization) rather than its table
+  // run on the program's shared runtime (elsim --specialize).
+  bool specialize = false;
+  // The integration pair a compiled entry has (a cache entry per pair; a table runs either).
   elgen::runtime::method integration = elgen::runtime::method::dop853;
 };
 
