@@ -434,6 +434,15 @@ TEST(elsim_cli, poincare_sections_write_the_state_after_each_firing) {
   std::size_t firings = 0;
   for (std::string line; std::getline(log, line);) firings += line.find(",floor,") != std::string::npos;
   EXPECT_EQ(firings, rows);
+  // The summary's energies are those of the run's start and end, as without the section (also
+  // when the event never fires: furze_pivot's upper buffer within 20 s).
+  const auto energies = [](const std::string& out) { return out.substr(out.rfind("energy ")); };
+  const auto plain = run(elsim + " bouncing_ball --t-end 2.5 --output /dev/null");
+  EXPECT_EQ(energies(r.output), energies(plain.output));
+  const auto none = run(elsim + " furze_pivot --t-end 20 --poincare upper_buffer --output " + section);
+  ASSERT_EQ(none.status, 0) << none.output;
+  EXPECT_THAT(none.output, HasSubstr(" 0 rows"));
+  EXPECT_EQ(energies(none.output), energies(run(elsim + " furze_pivot --t-end 20 --output /dev/null").output));
   // An event the model does not have is a usage error with the nearest name.
   const auto bad = run(elsim + " bouncing_ball --poincare flor --output " + section);
   EXPECT_EQ(bad.status, 2);

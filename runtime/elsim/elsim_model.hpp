@@ -159,6 +159,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
                   double contact_force) {
     if (request.poincare.empty()) write_row(t, y, u, contact_force);
+    else summary.energy_end = model.energy(t, y.data(), u.data(), system.p.data());  // (the last sample's)
   };
 
   // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
