@@ -82,13 +82,15 @@ struct erased_model {
   event_scalar_fn event_move_duration = nullptr;
 };
 
-// Whether the runtime compiled for erased_model can hold the model.
+// Whether the table was made by code of this layout of erased_model.
 inline bool same_erased_layout(const erased_model& m) { return m.layout == sizeof(erased_model); }
 
+// Whether the runtime compiled for erased_model can hold the model.
 inline bool fits_erased_runtime(const erased_model& m) {
-  return same_erased_layout(m) && m.n_coordinates >= 1 && m.n_coordinates <= static_cast<std::size_t>(erased_max_coordinates) &&
-         m.n_state == 2 * m.n_coordinates && m.n_controls <= erased_max_controls &&
-         m.n_events <= erased_max_events && m.n_parameters <= erased_max_parameters;
+  return same_erased_layout(m) && m.n_coordinates >= 1 &&
+         m.n_coordinates <= static_cast<std::size_t>(erased_max_coordinates) && m.n_state == 2 * m.n_coordinates &&
+         m.n_controls <= erased_max_controls && m.n_events <= erased_max_events &&
+         m.n_parameters <= erased_max_parameters;
 }
 
 // The generated model Model as data (its arrays are static: the pointers stay valid).

@@ -211,8 +211,10 @@ class hybrid_run {
  private:
   enum class stage { nothing, changed, restarted, stopped };
 
-  // The model's events in use (the first of the K entries of each per-event array).
-  std::size_t events() const { return system_.model.n_events; }
+  // The model's facts and functions (system.hpp), and its events in use (the first of the K
+  // entries of each per-event array).
+  const Model& model() const { return system_.model; }
+  std::size_t events() const { return model().n_events; }
   static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
 
   // ---- output -------------------------------------------------------------------------------
@@ -308,7 +310,7 @@ class hybrid_run {
   void sides_at_start() {
     const guard_values<K> v = sides_from(o_.t_start, y0_);
     for (std::size_t k = 0; k < events(); ++k)
-      if (is_stop(system_.model, k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -system_.model.event_directions[k];
+      if (is_stop(model(), k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -model().event_directions[k];
   }
 
   stage restart(double t, const vector& y) {
@@ -391,8 +393,9 @@ class hybrid_run {
   }
 
   void log_grazing(std::size_t k, double te, const vector& y) {
-    if (observer_) observer_->not_differentiable(te, std::string("a grazing touch of '") + system_.model.event_names[k] + "'");
-    event_record<Model> rec = record(k, te, y, std::string("grazing:") + system_.model.event_names[k]);
+    if (observer_)
+      observer_->not_differentiable(te, std::string("a grazing touch of '") + model().event_names[k] + "'");
+    event_record<Model> rec = record(k, te, y, std::string("grazing:") + model().event_names[k]);
     rec.y_after = y;
     rec.u_after = rec.u_before;
     rec.energy_after = rec.energy_before;
@@ -418,11 +421,11 @@ class hybrid_run {
     for (std::size_t k = 0; k < events(); ++k) {
       if (!crossing[k]) continue;
       const int from = side_[k];
-      const int dir = system_.model.event_directions[k];
+      const int dir = model().event_directions[k];
       const bool rising = from < 0;
       if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
       const controls u = geometry_.controls_at(te);
-      if (system_.model.event_has_condition[k] && !system_.model.event_condition(k, te, state_.data(), u.data(), system_.p.data()))
+      if (model().event_has_condition[k] && !model().event_condition(k, te, state_.data(), u.data(), system_.p.data()))
         continue;
       const stage s = fire(k, te, from);
       if (s == stage::stopped) return s;
@@ -435,11 +438,11 @@ class hybrid_run {
   stage fire(std::size_t k, double te, int from) {
     std::optional<system_t> before;
     if (observer_) before = system_;
-    event_record<Model> rec = record(k, te, state_, system_.model.event_names[k]);
+    event_record<Model> rec = record(k, te, state_, model().event_names[k]);
     const controls u = rec.u_before;
     const jump_result<Model> jump = apply_jump<Model>(system_, k, te, state_, u, from);
     if constexpr (shape<Model>::controls > 0) {
-      if (system_.model.event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
+      if (model().event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
         // Set again, during a move, to where the move under way goes: the move goes on.
         rec.y_after = state_;
         rec.u_after = u;
@@ -447,7 +450,7 @@ class hybrid_run {
         log_(rec);
         return limits(k, te) == stage::stopped ? stage::stopped : stage::nothing;
       }
-      if (system_.model.event_has_set[k]) {
+      if (model().event_has_set[k]) {
         if (system_.move.active) system_.move.active = false;  // a new set ends a move under way
         if (jump.starts_move) {
           system_.u = u;
@@ -469,7 +472,7 @@ class hybrid_run {
       log_(rec);
       return stop_here(te, state_);
     }
-    if (is_stop(system_.model, k)) {
+    if (is_stop(model(), k)) {
       for (std::size_t j = 0; j < events(); ++j)
         if (j != k) watchers_[j].clear();
       const stage s = after_stop(k, te, from, jump, rec);
@@ -477,7 +480,7 @@ class hybrid_run {
     }
     log_(rec);
     if (const stage s = limits(k, te); s == stage::stopped) return s;
-    return system_.model.event_is_observer[k] ? stage::nothing : stage::changed;
+    return model().event_is_observer[k] ? stage::nothing : stage::changed;
   }
 
   // Storms, --max-events and terminal events after event k at te.
@@ -489,7 +492,7 @@ class hybrid_run {
       if (++storm_run_ >= o_.storm_events) {
         result_.status = outcome::event_storm;
         m << o_.storm_events << " events less than 1000 ulps apart up to t = " << te
-          << ": events come faster than the integrator can resolve (last: " << system_.model.event_names[k] << ")";
+          << ": events come faster than the integrator can resolve (last: " << model().event_names[k] << ")";
         result_.message = m.str();
         return stop_here(te, state_);
       }
@@ -502,9 +505,9 @@ class hybrid_run {
       result_.message = "more than --max-events = " + std::to_string(o_.max_events) + " events";
       return stop_here(te, state_);
     }
-    if (system_.model.event_terminal[k]) {
+    if (model().event_terminal[k]) {
       result_.status = outcome::terminal_event;
-      result_.message = std::string("terminal event '") + system_.model.event_names[k] + "'";
+      result_.message = std::string("terminal event '") + model().event_names[k] + "'";
       return stop_here(te, state_);
     }
     return stage::nothing;
@@ -512,7 +515,7 @@ class hybrid_run {
 
   // After a stop fired: does the motion turn back, resolvably, and do its impacts accumulate?
   stage after_stop(std::size_t k, double te, int from, const jump_result<Model>& jump, event_record<Model>& rec) {
-    if (!system_.model.event_can_stick[k]) {
+    if (!model().event_can_stick[k]) {
       // A stop on a guard that reads velocities: no contact mode; only the side is checked.
       guard_values<K> v;
       geometry_.values(te, state_, v);
@@ -577,7 +580,7 @@ class hybrid_run {
     result_.status = outcome::event_storm;
     std::ostringstream m;
     m.precision(17);
-    m << "after '" << system_.model.event_names[k] << "' at t = " << te
+    m << "after '" << model().event_names[k] << "' at t = " << te
       << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
          "pass through the stop";
     result_.message = m.str();
@@ -587,7 +590,7 @@ class hybrid_run {
   // The impacts of stop k have accumulated: the zeno:<event> row at te + remainder; then contact
   // (from te, the velocity projected onto dg/dt = 0) or the end of the run.
   stage accumulate(std::size_t k, double te, int from, const zeno_estimate& z, const event_record<Model>& rec) {
-    const bool stick = system_.model.event_can_stick[k];
+    const bool stick = model().event_can_stick[k];
     // With contact to follow, on the stop exactly (position and velocity): a release at once then
     // starts from the stop, not from a rounding residue inside it.
     const vector limit =
@@ -597,14 +600,15 @@ class hybrid_run {
     row.index = ++result_.events;
     row.time = t_inf;
     row.event = k;
-    row.label = std::string("zeno:") + system_.model.event_names[k];
+    row.label = std::string("zeno:") + model().event_names[k];
     row.y_before = state_;
     row.u_before = row.u_after = geometry_.controls_at(te);
     row.energy_before = rec.energy_after;
     row.zeno_impacts = rec.index;
     row.zeno_remainder = z.remainder;
     watchers_[k].clear();
-    if (observer_) observer_->not_differentiable(te, std::string("impacts of '") + system_.model.event_names[k] + "' accumulating");
+    if (observer_)
+      observer_->not_differentiable(te, std::string("impacts of '") + model().event_names[k] + "' accumulating");
     if (o_.zeno_follow && stick) {
       system_.contact.active = true;
       system_.contact.event = k;
@@ -619,7 +623,7 @@ class hybrid_run {
         event_record<Model> rel = row;
         rel.index = ++result_.events;
         rel.time = te;
-        rel.label = std::string("release:") + system_.model.event_names[k];
+        rel.label = std::string("release:") + model().event_names[k];
         rel.y_before = rel.y_after = limit;
         rel.energy_before = rel.energy_after = system_.energy(te, limit);
         rel.zeno_impacts = 0;
@@ -648,7 +652,7 @@ class hybrid_run {
     result_.zeno_error = z.error;
     std::ostringstream m;
     m.precision(12);
-    m << "impacts of '" << system_.model.event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
+    m << "impacts of '" << model().event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
       << " events; estimated remainder " << z.remainder << " (ratio " << z.ratio << ", error below " << z.error << ")";
     result_.message = m.str();
     system_.contact.active = false;
@@ -686,7 +690,7 @@ class hybrid_run {
     // On the stop exactly: the contact lets g drift by up to contact_drift of its scale, beyond the
     // guard's rounding band, and free flight from just inside would hit the stop again at once.
     const vector y = geometry_.project_onto(k, te, at_release);
-    event_record<Model> rel = record(k, te, at_release, std::string("release:") + system_.model.event_names[k]);
+    event_record<Model> rel = record(k, te, at_release, std::string("release:") + model().event_names[k]);
     rel.y_after = y;
     rel.u_after = rel.u_before;
     rel.energy_after = rel.energy_before;
