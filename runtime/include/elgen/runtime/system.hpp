@@ -35,7 +35,7 @@ struct has_runtime_sizes<Model, std::void_t<decltype(Model::runtime_sizes)>>
 
 // Compile-time extents: n (coordinates) and dimension (state) as Eigen extents, with their
 // capacities; the per-control, per-parameter and per-event arrays' lengths (a generated model's
-// own sizes, or the capacities above, of which the first model.n_... are used).
+// own sizes, or erased_model.hpp's capacities, of which the first model.n_... are used).
 template <class Model, bool = has_runtime_sizes<Model>::value>
 struct shape {
   static constexpr bool dynamic = false;
