@@ -17,10 +17,14 @@ add_library(elgen_core STATIC
   display.cpp
   figures.cpp
   html.cpp
+  escape.cpp
+  names.cpp
+  files.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/reserved_macros.inc"
   mechanism.cpp
   worksheet.cpp)
 add_library(elgen::core ALIAS elgen_core)
-target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(elgen_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(elgen_core PUBLIC PkgConfig::GINAC elgen::runtime PRIVATE Eigen3::Eigen toml11::toml11)
 target_compile_features(elgen_core PUBLIC cxx_std_17)
 target_compile_options(elgen_core PRIVATE ${ELGEN_WARNINGS})
@@ -30,3 +34,17 @@ add_executable(elgen elgen_main.cpp)
 add_executable(elgen::elgen ALIAS elgen)
 target_link_libraries(elgen PRIVATE elgen_core CLI11::CLI11)
 target_compile_options(elgen PRIVATE ${ELGEN_WARNINGS})
+
+# The macros a model's names must not be (names.hpp): what this compiler and the headers the
+# generated code, the runtime and elsim include define, in the GNU dialect with NDEBUG set.
+set(macro_list "${CMAKE_CURRENT_BINARY_DIR}/reserved_macros.txt")
+set(macro_includes "${PROJECT_SOURCE_DIR}/runtime/include;${PROJECT_SOURCE_DIR}/runtime/elsim;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
+add_custom_command(
+  OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/reserved_macros.inc"
+  COMMAND "${CMAKE_CXX_COMPILER}" -std=gnu++17 -DNDEBUG -dM -E "-I$<JOIN:${macro_includes},;-I>"
+          "${PROJECT_SOURCE_DIR}/cmake/macro_probe.cpp" -o "${macro_list}"
+  COMMAND "${CMAKE_COMMAND}" "-DMACROS=${macro_list}" "-DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/reserved_macros.inc"
+          -P "${PROJECT_SOURCE_DIR}/cmake/reserved_macros.cmake"
+  DEPENDS "${PROJECT_SOURCE_DIR}/cmake/macro_probe.cpp" "${PROJECT_SOURCE_DIR}/cmake/reserved_macros.cmake"
+  COMMENT "Listing the compiler's and libraries' macros (names a model file cannot use)"
+  COMMAND_EXPAND_LISTS VERBATIM)

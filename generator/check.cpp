@@ -1,5 +1,7 @@
 #include "check.hpp"
 
+#include "escape.hpp"
+
 #include <functional>
 #include <map>
 #include <random>
@@ -775,7 +777,7 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
   for (const auto& r : results) {
     // An entry that cannot be checked is a mistake in the file: say where it is.
     if (r.outcome == check_result::verdict::error && !r.location.empty()) o << r.location << ": ";
-    o << r.source << ": " << r.what << ": " << r.detail;
+    o << plain_line(r.source) << ": " << plain_line(r.what) << ": " << plain_line(r.detail);
     if (r.outcome == check_result::verdict::differs && r.expected_differs) o << " (as expected)";
     o << "\n";
     if (r.outcome == check_result::verdict::differs && !r.point.empty()) {

@@ -1,5 +1,7 @@
 #include "codegen.hpp"
 
+#include "escape.hpp"
+
 #include "canonical.hpp"
 
 #include <cstdint>
@@ -118,40 +120,6 @@ inline double cos(double x) {  // cos x = sin(x + pi/2)
 )elgen";
 
 
-// A C++ string literal: quotes and backslashes escaped, control characters as three-digit
-// octal escapes (a NUL kept raw is an error), '?' escaped (no trigraph warnings).
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    const auto byte = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\' || c == '?') {
-      out += '\\';
-      out += c;
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (byte < 0x20 || byte == 0x7f) {
-      const char octal[] = {'\\', static_cast<char>('0' + (byte >> 6)), static_cast<char>('0' + ((byte >> 3) & 7)),
-                            static_cast<char>('0' + (byte & 7)), 0};
-      out += octal;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-// Text for a // comment: control characters (a newline would end the comment) as spaces, no
-// trailing backslash (it would continue the comment onto the next line), no "??" trigraphs.
-std::string comment_text(const std::string& text) {
-  std::string s;
-  for (char c : text) {
-    if (c == '?' && !s.empty() && s.back() == '?') s += ' ';  // no trigraph (??/ would be a warning)
-    s += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? ' ' : c;
-  }
-  while (!s.empty() && (s.back() == '\\' || s.back() == ' ')) s.pop_back();
-  return s;
-}
-
 std::uint64_t fnv1a(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) {
@@ -214,8 +182,8 @@ class emitter {
       << "// committed snapshot.\n"
       << "#pragma once\n\n#include <array>\n#include <cmath>\n#include <cstddef>\n\n"
       << "namespace elgen::models {\n\n";
-    o << "// " << comment_text(m_.title) << "\n";
-    if (!m_.description.empty()) o << "// " << comment_text(m_.description) << "\n";
+    o << "// " << cpp_comment_text(m_.title) << "\n";
+    if (!m_.description.empty()) o << "// " << cpp_comment_text(m_.description) << "\n";
     o << "//\n// State y = (q, q_dot) with q = (";
     for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << m_.coordinates[k].name;
     o << "); controls u";
@@ -226,14 +194,14 @@ class emitter {
     }
     o << "; parameters p in the order of parameter_names.\n";
     o << "struct " << m_.name << " {\n";
-    o << "  static constexpr const char* name = " << quoted(m_.name) << ";\n";
-    o << "  static constexpr const char* title = " << quoted(m_.title) << ";\n";
-    o << "  static constexpr const char* model_file = " << quoted(m_.name + ".toml") << ";\n";
+    o << "  static constexpr const char* name = " << cpp_string_literal(m_.name) << ";\n";
+    o << "  static constexpr const char* title = " << cpp_string_literal(m_.title) << ";\n";
+    o << "  static constexpr const char* model_file = " << cpp_string_literal(m_.name + ".toml") << ";\n";
     {
       std::ostringstream h;
       h << std::hex << std::setw(16) << std::setfill('0') << fnv1a(model_text);
       o << "  // FNV-1a of the model file's bytes: a simulator runs this model only for that file.\n"
-        << "  static constexpr const char* model_hash = " << quoted(h.str()) << ";\n";
+        << "  static constexpr const char* model_hash = " << cpp_string_literal(h.str()) << ";\n";
     }
     o << "  static constexpr std::size_t n_coordinates = " << n << ";\n";
     o << "  static constexpr std::size_t n_state = " << 2 * n << ";\n";
@@ -252,7 +220,7 @@ class emitter {
     auto names = [&](const std::string& field, const std::string& size,
                      const std::vector<std::string>& values) {
       o << "  static constexpr std::array<const char*, " << size << "> " << field << "{{";
-      for (std::size_t i = 0; i < values.size(); ++i) o << (i ? ", " : "") << quoted(values[i]);
+      for (std::size_t i = 0; i < values.size(); ++i) o << (i ? ", " : "") << cpp_string_literal(values[i]);
       o << "}};\n";
     };
     auto numbers = [&](const std::string& type, const std::string& field, const std::string& size,
@@ -588,7 +556,7 @@ class emitter {
     for (std::size_t k = 0; k < k_events; ++k) {
       const event& ev = m_.events[k];
       const event_derivation& ed = e_.events[k];
-      names.push_back(quoted(ev.name));
+      names.push_back(cpp_string_literal(ev.name));
       directions.push_back(ev.direction == crossing::rising ? "1" : ev.direction == crossing::falling ? "-1" : "0");
       terminal.push_back(flag(ev.terminal));
       has_condition.push_back(flag(ev.has_condition));

@@ -12,36 +12,18 @@
 #include <sstream>
 
 #include "check.hpp"
+#include "elgen/runtime/program.hpp"
 #include "codegen.hpp"
 #include "printer.hpp"
 #include "euler_lagrange.hpp"
 #include "expression.hpp"
+#include "files.hpp"
 #include "model.hpp"
 #include "model_error.hpp"
 #include "report.hpp"
 #include "worksheet.hpp"
 
 namespace {
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Writes only when the content changes, through a temporary file, so a build never sees a
-// half-written header and an unchanged model does not trigger recompilation.
-void write_if_changed(const std::filesystem::path& path, const std::string& content) {
-  if (std::filesystem::exists(path) && read_text(path.string()) == content) return;
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << content;
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 std::string capture(const std::string& command) {
   std::string out;
@@ -69,21 +51,28 @@ std::string find_simulator(const std::string& given) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int program_main(int argc, char** argv) {
   CLI::App app{"elgen " + elgen::generator_version() +
                ": derives Euler-Lagrange equations from a model file and generates C++"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "elgen " + elgen::generator_version() + " (GiNaC " +
                                         elgen::ginac_version() + ")");
 
-  std::string model_path, format = "text", output_dir;
+  std::string model_path, format = "text", output_dir, stdin_name;
+  const auto stdin_name_option = [&](CLI::App* sub) {
+    sub->add_option("--stdin-name", stdin_name,
+                    "with - : the file the model on standard input is (named in messages; the model's name must "
+                    "equal its stem)");
+  };
   CLI::App* derive = app.add_subcommand("derive", "print the derived equations");
   derive->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
+  stdin_name_option(derive);
   derive->add_option("--format", format, "text, latex or json")
       ->check(CLI::IsMember({"text", "latex", "json"}));
 
   CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
   generate->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
+  stdin_name_option(generate);
   generate->add_option("--output-dir", output_dir, "directory for <name>.hpp")->required();
   bool linearization = false;
   generate->add_flag("--linearization", linearization,
@@ -92,6 +81,7 @@ int main(int argc, char** argv) {
   std::string check_format = "text";
   CLI::App* check = app.add_subcommand("check", "compare the model's [[expect]] entries with the derivation");
   check->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
+  stdin_name_option(check);
   check->add_option("--format", check_format, "text or json")->check(CLI::IsMember({"text", "json"}));
 
   std::string simulator;
@@ -144,6 +134,10 @@ int main(int argc, char** argv) {
                 << sub->get_description() << "\n";
     return 0;
   }
+  if (!stdin_name.empty() && model_path != "-") {
+    std::cerr << "elgen: --stdin-name goes with - (the model on standard input)\n";
+    return 2;
+  }
   if (generate->parsed() && output_dir == "-") {
     std::cerr << "elgen generate: --output-dir - is not a directory; give one (the header is <name>.hpp in it)\n";
     return 2;
@@ -155,9 +149,12 @@ int main(int argc, char** argv) {
       std::cerr << "elgen worksheet: the model must be a file (its experiments run it), not standard input\n";
       return 2;
     }
-    const std::string model_text = from_stdin ? std::string(std::istreambuf_iterator<char>(std::cin), {}) : "";
-    const elgen::model m = from_stdin ? elgen::parse_model(model_text, elgen::standard_input_name)
-                                      : elgen::read_model(model_path);
+    // The model's bytes are read once: what is derived, generated and hashed is the same text
+    // (elsim hashes the bytes it passes on standard input, with --stdin-name for their file).
+    const std::string model_text =
+        from_stdin ? std::string(std::istreambuf_iterator<char>(std::cin), {}) : elgen::read_model_file(model_path);
+    const std::string file_name = from_stdin ? (stdin_name.empty() ? elgen::standard_input_name : stdin_name) : model_path;
+    const elgen::model m = elgen::parse_model(model_text, file_name);
     elgen::derive_options derive_options;
     derive_options.steps = !generate->parsed();  // the generated code needs no intermediate steps
     const elgen::derivation d = elgen::derive(m, derive_options);
@@ -186,7 +183,7 @@ int main(int argc, char** argv) {
         // other (an edited copy, a model outside models/) runs by path: elsim compiles and
         // caches it, so a worksheet never shows a stale simulation.
         const std::string list = capture(elgen::shell_words({options.simulator, "--list"}) + " 2>/dev/null");
-        const std::string hash = elgen::model_file_hash(read_text(model_path));
+        const std::string hash = elgen::model_file_hash(model_text);
         bool current = false;
         std::istringstream lines(list);
         for (std::string line; std::getline(lines, line);) {
@@ -212,9 +209,9 @@ int main(int argc, char** argv) {
     elgen::header_options header_options;
     header_options.linearization = linearization;
     const std::string header =
-        elgen::generate_header(m, d, e, from_stdin ? model_text : read_text(model_path), header_options);
+        elgen::generate_header(m, d, e, model_text, header_options);
     std::filesystem::create_directories(output_dir);
-    write_if_changed(std::filesystem::path(output_dir) / (m.name + ".hpp"), header);
+    elgen::write_file_if_changed((std::filesystem::path(output_dir) / (m.name + ".hpp")).string(), header);
     return 0;
   } catch (const elgen::model_error& e) {
     std::cerr << e.what() << "\n";
@@ -226,4 +223,8 @@ int main(int argc, char** argv) {
     std::cerr << (model_path == "-" ? elgen::standard_input_name : model_path) << ": " << e.what() << "\n";
     return 1;
   }
+}
+
+int main(int argc, char** argv) {
+  return elgen::runtime::run_program("elgen", [&] { return program_main(argc, argv); });
 }

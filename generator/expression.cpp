@@ -120,16 +120,46 @@ std::string exact_decimals(const std::string& text) {
   return out;
 }
 
+int expression_depth(const std::string& text) {
+  // One entry per open parenthesis: the signs read inside it so far. A sign where an operand is
+  // expected (at the start, after an operator, '(' or ',') is unary: GiNaC parses it as the sign
+  // of everything up to the closing parenthesis, one recursion deeper.
+  std::vector<int> signs = {0};
+  int depth = 0, deepest = 0;
+  bool operand_expected = true;
+  for (char c : text) {
+    if (std::isspace(static_cast<unsigned char>(c))) continue;
+    if (c == '(' || c == '[' || c == '{') {
+      signs.push_back(0);
+      ++depth;
+      operand_expected = true;
+    } else if (c == ')' || c == ']' || c == '}') {
+      if (signs.size() > 1) {
+        depth -= 1 + signs.back();
+        signs.pop_back();
+      }
+      operand_expected = false;
+    } else if (c == ',') {  // the signs of an argument end with it
+      depth -= signs.back();
+      signs.back() = 0;
+      operand_expected = true;
+    } else if ((c == '+' || c == '-') && operand_expected) {
+      ++signs.back();
+      ++depth;
+    } else {
+      operand_expected = std::string("+-*/^,=<>!&|").find(c) != std::string::npos;
+    }
+    deepest = std::max(deepest, depth);
+  }
+  return deepest;
+}
+
 void check_expression_text(const std::string& text) {
   // Nesting: GiNaC's recursive-descent parser (and ours for conditions) would run out of stack.
-  int depth = 0, deepest = 0;
-  for (char c : text) {
-    if (c == '(' || c == '[' || c == '{') deepest = std::max(deepest, ++depth);
-    if (c == ')' || c == ']' || c == '}') --depth;
-  }
-  if (deepest > max_nesting)
+  if (const int deepest = expression_depth(text); deepest > max_nesting)
     throw expression_error("\"" + text.substr(0, 40) + "...\" is nested " + std::to_string(deepest) +
-                           " levels deep; at most " + std::to_string(max_nesting) + " are read");
+                           " levels deep; at most " + std::to_string(max_nesting) +
+                           " are read (each parenthesis and each sign of an operand, as in -x, is a level)");
   for (std::size_t i = 0; i < text.size(); ++i) {
     // An empty call, f() or f( ): GiNaC's parser crashes on it (a GiNaC bug), so it never sees one.
     if (text[i] != '(') continue;

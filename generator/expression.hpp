@@ -25,14 +25,19 @@ class expression_error : public std::runtime_error {
 // "0.659*x" -> "(659/1000)*x", "1e-3" -> "(1/1000)". Integers are left alone.
 std::string exact_decimals(const std::string& text);
 
-// Limits of what is read: parentheses nested deeper than max_nesting (the parsers recurse per
-// level), and integer powers above max_power (x^n expands by repeated multiplication).
+// Limits of what is read: a parser depth above max_nesting, and integer powers above max_power
+// (x^n expands by repeated multiplication). The depth counts what GiNaC's recursive-descent parser
+// recurses on: each open parenthesis, and each sign in front of an operand ("-x", "a*-b", "z+-z"),
+// which it parses as the sign of all the rest of its parentheses (expression_depth).
 inline constexpr int max_nesting = 200;
 inline constexpr long max_power = 1000;
 
 // Refuses, with a message, what the parsers must never see: empty calls (f(), on which GiNaC's
 // parser crashes), nesting deeper than max_nesting, integer powers above max_power.
 void check_expression_text(const std::string& text);
+
+// The deepest the parser recurses on `text`, in the units max_nesting counts.
+int expression_depth(const std::string& text);
 
 // The functions a model may use (each has a C++ counterpart in generated code).
 const std::vector<std::string>& supported_functions();

@@ -1,5 +1,7 @@
 #include "figures.hpp"
 
+#include "escape.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,18 +17,6 @@ std::string number(double x) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.10g", x);
   return buf;
-}
-
-// A gnuplot string in single quotes (enhanced text: '_', '^', '{', '}', '@', '&', '~' are markup
-// unless escaped).
-std::string gnuplot_text(const std::string& s, bool enhanced_literal) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (enhanced_literal && std::string("_^{}@&~").find(c) != std::string::npos) out += std::string("\\") + c;
-    else out += c;
-  }
-  return out + "'";
 }
 
 // Distance of p from the segment a-b, in axis units.
@@ -375,29 +365,29 @@ std::string figure_script(const model& m, const plot& p, const figure_data& data
   };
   std::ostringstream s;
   s << "set terminal svg size 760,420 dynamic enhanced font 'sans,12' background '#ffffff'\n"
-    << "set output " << gnuplot_text(svg, false) << "\n"
+    << "set output " << gnuplot_string(svg) << "\n"
     << "set grid\nset key outside right top\n"
     << "set offsets 0, 0, graph 0.05, graph 0.05\n"  // a curve along an extreme stays off the border
-    << "set title " << gnuplot_text(caption, true) << "\n"
-    << "set xlabel " << gnuplot_text(label(p.x), false) << "\n";
+    << "set title " << gnuplot_enhanced_string(caption) << "\n"
+    << "set xlabel " << gnuplot_string(label(p.x)) << "\n";
   std::string ylabel;
   for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + label(y);
-  s << "set ylabel " << gnuplot_text(ylabel, false) << "\n";
+  s << "set ylabel " << gnuplot_string(ylabel) << "\n";
   // Energy differences are small: enough digits on the ticks to see them.
   if (!data.points && std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) s << "set format y '%.3g'\n";
   s << "plot ";
   std::size_t index = 0;
   bool first = true;
   for (const auto& c : data.curves) {
-    s << (first ? "" : ", \\\n     ") << gnuplot_text(data_file, false) << " index " << index++ << " using 1:2 "
+    s << (first ? "" : ", \\\n     ") << gnuplot_string(data_file) << " index " << index++ << " using 1:2 "
       << (data.points ? "with points pt 7 ps 0.3" : "with lines lw 1.5") << " title "
-      << gnuplot_text(label(c.column), false);
+      << gnuplot_string(label(c.column));
     first = false;
   }
   for (std::size_t k = 0; k < data.markers.size(); ++k) {
     const auto& [pt, colour] = marker_styles()[k % marker_styles().size()];
-    s << ", \\\n     " << gnuplot_text(data_file, false) << " index " << index++ << " using 1:2 with points pt " << pt
-      << " ps 0.6 lc rgb '" << colour << "' title " << gnuplot_text(data.markers[k].event, true);
+    s << ", \\\n     " << gnuplot_string(data_file) << " index " << index++ << " using 1:2 with points pt " << pt
+      << " ps 0.6 lc rgb '" << colour << "' title " << gnuplot_enhanced_string(data.markers[k].event);
   }
   s << "\n";
   return s.str();

@@ -17,7 +17,25 @@ std::string trimmed(const std::string& s) {
   return s.substr(a, s.find_last_not_of(' ') - a + 1);
 }
 
-// The cells of a table row `| a | b |` (a '|' escaped as \| or inside $...$ is not a separator).
+// The length of the run of backquotes at `i`.
+std::size_t backquote_run(const std::string& s, std::size_t i) {
+  std::size_t j = i;
+  while (j < s.size() && s[j] == '`') ++j;
+  return j - i;
+}
+
+// The start of the next run of exactly `length` backquotes after `from` (npos if none).
+std::size_t closing_backquotes(const std::string& s, std::size_t from, std::size_t length) {
+  for (std::size_t i = from; i < s.size();) {
+    const std::size_t run = backquote_run(s, i);
+    if (run == length) return i;
+    i += run ? run : 1;
+  }
+  return std::string::npos;
+}
+
+// The cells of a table row `| a | b |`: '|' separates cells except where escaped as \| (read as
+// a '|' of the cell, inside code spans too) or inside $...$; a '$' inside a code span is code.
 std::vector<std::string> table_cells(const std::string& row) {
   std::vector<std::string> cells;
   std::string cell;
@@ -25,9 +43,20 @@ std::vector<std::string> table_cells(const std::string& row) {
   for (std::size_t i = 1; i < row.size(); ++i) {
     const char c = row[i];
     if (c == '\\' && i + 1 < row.size()) {
-      cell += c;
+      if (row[i + 1] != '|') cell += c;
       cell += row[++i];
       continue;
+    }
+    if (c == '`' && !math) {
+      const std::size_t run = backquote_run(row, i), end = closing_backquotes(row, i + run, run);
+      if (end != std::string::npos) {
+        for (std::size_t j = i; j < end + run; ++j) {
+          if (row[j] == '\\' && j + 1 < end && row[j + 1] == '|') continue;
+          cell += row[j];
+        }
+        i = end + run - 1;
+        continue;
+      }
     }
     if (c == '$') math = !math;
     if (c == '|' && !math) {
@@ -38,6 +67,45 @@ std::vector<std::string> table_cells(const std::string& row) {
     cell += c;
   }
   return cells;
+}
+
+// Whether `line` closes a code block opened by a fence of `length` backquotes: a line of at
+// least that many backquotes and nothing else but spaces.
+bool closes_fence(const std::string& line, std::size_t length) {
+  const std::string t = trimmed(line);
+  return t.size() >= length && t.find_first_not_of('`') == std::string::npos;
+}
+
+// The HTML of a line that opens or closes a folded part: exactly "<details>", "</details>" or
+// "<details><summary>TEXT</summary>" (TEXT in the inline syntax); anything else is text.
+std::string details_line(const std::string& line) {
+  if (line == "<details>" || line == "</details>") return line;
+  const std::string open = "<details><summary>", close = "</summary>";
+  if (starts_with(line, open) && line.size() >= open.size() + close.size() &&
+      line.compare(line.size() - close.size(), close.size(), close) == 0) {
+    const std::string text = line.substr(open.size(), line.size() - open.size() - close.size());
+    if (text.find('<') == std::string::npos) return open + inline_html(text) + close;
+  }
+  return "";
+}
+
+// The index of the unescaped `c` at or after `from` in `s` (npos if none).
+std::size_t find_unescaped(const std::string& s, char c, std::size_t from) {
+  for (std::size_t i = from; i < s.size(); ++i) {
+    if (s[i] == '\\') ++i;
+    else if (s[i] == c) return i;
+  }
+  return std::string::npos;
+}
+
+// Text in the inline syntax without its backslash escapes (for an attribute such as alt).
+std::string plain_text(const std::string& markdown) {
+  std::string out;
+  for (std::size_t i = 0; i < markdown.size(); ++i) {
+    if (markdown[i] == '\\' && i + 1 < markdown.size() && std::string("\\`*_[]<>|#$!").find(markdown[i + 1]) != std::string::npos) ++i;
+    out += markdown[i];
+  }
+  return out;
 }
 
 const char* page_style() {
@@ -78,7 +146,7 @@ const char* page_script() {
     for (var i = 0; i < all.length; ++i) {
       var e = all[i];
       e.dataset.tex = e.textContent;
-      katex.render(e.textContent, e, { displayMode: e.classList.contains('math-display'), throwOnError: false });
+      katex.render(e.textContent, e, { displayMode: e.classList.contains('math-display'), throwOnError: false, trust: false });
     }
   }
   // One animation: data = {segments, discs, t, x, z, events: [[t, name], ...]}.
@@ -220,9 +288,11 @@ class converter {
     }
     if (starts_with(line, "```")) {
       flush_paragraph();
+      // The block ends at a fence at least as long as the one that opened it (CommonMark).
+      const std::size_t fence = line.find_first_not_of('`') == std::string::npos ? line.size() : line.find_first_not_of('`');
       std::size_t j = i + 1;
       out_ << "<pre><code>";
-      for (; j < lines.size() && !starts_with(lines[j], "```"); ++j) out_ << html_escape(lines[j]) << "\n";
+      for (; j < lines.size() && !closes_fence(lines[j], fence); ++j) out_ << html_escape(lines[j]) << "\n";
       out_ << "</code></pre>\n";
       return j;
     }
@@ -249,14 +319,14 @@ class converter {
       if (it != mechanisms_.end()) {
         const std::string id = "mechanism-" + name;
         out_ << "<div class=\"mechanism\" id=\"" << html_escape(id) << "\"></div>\n<script type=\"application/json\" id=\""
-             << html_escape(id) << "-data\">" << it->second << "</script>\n";
+             << html_escape(id) << "-data\">" << json_in_script(it->second) << "</script>\n";
       }
       return i;
     }
     if (starts_with(line, "<!--")) return i;
-    if (starts_with(line, "<details>") || starts_with(line, "</details>")) {
+    if (const std::string details = details_line(line); !details.empty()) {
       flush_paragraph();
-      out_ << line << "\n";
+      out_ << details << "\n";
       return i;
     }
     if (starts_with(line, "|")) {
@@ -291,20 +361,6 @@ class converter {
 
 }  // namespace
 
-std::string html_escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string inline_html(const std::string& s) {
   std::string out;
   bool bold = false;
@@ -323,12 +379,19 @@ std::string inline_html(const std::string& s) {
       }
     }
     if (c == '`') {
-      const auto end = s.find('`', i + 1);
+      // A code span ends at the next run of as many backquotes; one space each side is padding.
+      const std::size_t run = backquote_run(s, i), end = closing_backquotes(s, i + run, run);
       if (end != std::string::npos) {
-        out += "<code>" + html_escape(s.substr(i + 1, end - i - 1)) + "</code>";
-        i = end;
+        std::string code = s.substr(i + run, end - i - run);
+        if (code.size() >= 2 && code.front() == ' ' && code.back() == ' ' && code.find_first_not_of(' ') != std::string::npos)
+          code = code.substr(1, code.size() - 2);
+        out += "<code>" + html_escape(code) + "</code>";
+        i = end + run - 1;
         continue;
       }
+      out += std::string(run, '`');
+      i += run - 1;
+      continue;
     }
     if (c == '*' && i + 1 < s.size() && s[i + 1] == '*') {
       out += bold ? "</strong>" : "<strong>";
@@ -339,12 +402,16 @@ std::string inline_html(const std::string& s) {
     const bool image = c == '!' && i + 1 < s.size() && s[i + 1] == '[';
     if (c == '[' || image) {
       const std::size_t open = image ? i + 1 : i;
-      const auto close = s.find("](", open);
-      const auto end = close == std::string::npos ? std::string::npos : s.find(')', close);
+      const auto close = find_unescaped(s, ']', open + 1);
+      const bool target_follows = close != std::string::npos && close + 1 < s.size() && s[close + 1] == '(';
+      const auto end = target_follows ? s.find(')', close) : std::string::npos;
       if (end != std::string::npos) {
         const std::string text = s.substr(open + 1, close - open - 1), target = s.substr(close + 2, end - close - 2);
-        if (image) out += "<figure><img src=\"" + html_escape(target) + "\" alt=\"" + html_escape(text) + "\"><figcaption>" +
-                          inline_html(text) + "</figcaption></figure>";
+        // A target that is not a relative path or a web or mail address (javascript:, data:)
+        // is left out: the text stays, as text.
+        if (!is_safe_link_target(target)) out += inline_html(text);
+        else if (image) out += "<figure><img src=\"" + html_escape(target) + "\" alt=\"" + html_escape(plain_text(text)) +
+                               "\"><figcaption>" + inline_html(text) + "</figcaption></figure>";
         else out += "<a href=\"" + html_escape(target) + "\">" + inline_html(text) + "</a>";
         i = end;
         continue;

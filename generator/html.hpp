@@ -16,10 +16,9 @@
 #include <map>
 #include <string>
 
-namespace elgen {
+#include "escape.hpp"  // html_escape
 
-// Text with &, <, > and " escaped for HTML.
-std::string html_escape(const std::string& text);
+namespace elgen {
 
 // One line of the Markdown subset's inline syntax as HTML.
 std::string inline_html(const std::string& markdown);

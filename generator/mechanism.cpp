@@ -1,5 +1,7 @@
 #include "mechanism.hpp"
 
+#include "escape.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -197,8 +199,7 @@ std::string mechanism_json(const mechanism_shape& shape, const std::vector<mecha
   bool first = true;
   for (const auto& row : events.rows) {
     if (row.size() < 3) continue;
-    // Event names are identifiers: nothing to escape.
-    o << (first ? "" : ",") << "[" << shortest(cell_number(row[1])) << ",\"" << row[2] << "\"]";
+    o << (first ? "" : ",") << "[" << shortest(cell_number(row[1])) << "," << json_string(row[2]) << "]";
     first = false;
   }
   o << "]}";

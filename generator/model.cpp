@@ -1,5 +1,7 @@
 #include "model.hpp"
 
+#include "names.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -158,30 +160,6 @@ std::pair<std::string, bool> repeated_factor(const model& m, const GiNaC::ex& gu
   return {};
 }
 
-const std::set<std::string>& reserved_names() {
-  static const std::set<std::string> names = {
-      // time, constants and functions of expressions
-      "t", "Pi", "Euler", "Catalan", "I", "dt", "sin", "cos", "tan", "exp", "log", "sqrt", "abs",
-      "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh", "acosh", "atanh", "pow",
-      // CSV columns and names of generated code
-      "time", "energy", "std", "contact_force", "event", "index", "energy_before", "energy_after", "zeno_impacts",
-      "zeno_remainder", "elgen", "elsim", "Eigen",
-      // macros and names of the C and C++ libraries the generated code includes
-      "NULL", "errno", "assert", "M_PI", "M_E", "EOF", "INFINITY", "NAN", "HUGE_VAL", "stdin", "stdout", "stderr",
-      // C++ keywords that a physicist might pick
-      "alignas", "alignof", "and", "and_eq", "asm", "auto", "bitand", "bitor", "bool", "break",
-      "case", "catch", "char", "class", "compl", "const", "constexpr", "const_cast", "continue",
-      "decltype", "default", "delete", "do", "double", "dynamic_cast", "else", "enum", "explicit",
-      "export", "extern", "false", "float", "for", "friend", "goto", "if", "inline", "int", "long",
-      "mutable", "namespace", "new", "noexcept", "not", "not_eq", "nullptr", "operator", "or",
-      "or_eq", "private", "protected", "public", "register", "reinterpret_cast", "return",
-      "short", "signed", "sizeof", "static", "static_assert", "static_cast", "struct", "switch",
-      "template", "this", "thread_local", "throw", "true", "try", "typedef", "typeid",
-      "typename", "union", "unsigned", "using", "virtual", "void", "volatile", "wchar_t",
-      "while", "xor", "xor_eq"};
-  return names;
-}
-
 class reader {
  public:
   reader(std::string file) : file_(std::move(file)) {}
@@ -308,8 +286,10 @@ class reader {
     const int line = line_of(root.at("name"));
     if (!is_identifier(m_.name))
       fail(line, "name '" + m_.name + "'", "must be a C++ identifier (letters, digits, '_')");
-    if (is_reserved_name(m_.name) || m_.name.back() == '_')
-      fail(line, "name '" + m_.name + "'", "'" + m_.name + "' is reserved (a keyword or a name of the generated code)");
+    if (m_.name.back() == '_')
+      fail(line, "name '" + m_.name + "'", "names ending in '_' are reserved for generated code");
+    if (const std::string reason = reserved_name_reason(m_.name); !reason.empty())
+      fail(line, "name '" + m_.name + "'", reason);
     std::string stem = file_;
     const auto slash = stem.find_last_of('/');
     if (slash != std::string::npos) stem = stem.substr(slash + 1);
@@ -335,8 +315,7 @@ class reader {
       if (name.size() > sfx.size() && name.compare(name.size() - sfx.size(), sfx.size(), sfx) == 0)
         fail(line, item, "names ending in '" + sfx + "' are reserved (the event log's pre-event columns are named so)");
     }
-    if (is_reserved_name(name))
-      fail(line, item, "'" + name + "' is reserved (a function, constant, keyword or column name)");
+    if (const std::string reason = reserved_name_reason(name); !reason.empty()) fail(line, item, reason);
     const auto it = declared_.find(name);
     if (it != declared_.end())
       fail(line, item,
@@ -1275,7 +1254,7 @@ class reader {
 
 }  // namespace
 
-bool is_reserved_name(const std::string& name) { return reserved_names().count(name) > 0; }
+bool is_reserved_name(const std::string& name) { return !reserved_name_reason(name).empty(); }
 
 bool is_identifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
@@ -1316,12 +1295,15 @@ model parse_model(const std::string& text, const std::string& file) {
   return reader(file).read(text);
 }
 
-model read_model(const std::string& path) {
+std::string read_model_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw model_error(path, 0, "", "cannot open the model file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_model(text.str(), path);
+  if (in.bad()) throw model_error(path, 0, "", "cannot read the model file");
+  return text.str();
 }
+
+model read_model(const std::string& path) { return parse_model(read_model_file(path), path); }
 
 }  // namespace elgen

@@ -188,6 +188,9 @@ struct model {
 // Reads and validates a model file; throws model_error naming file, line, item and rule.
 model read_model(const std::string& path);
 
+// A model file's bytes; throws model_error when it cannot be read.
+std::string read_model_file(const std::string& path);
+
 // The file name of a model read from standard input ("-" on the command line): messages name
 // it so, and its name need not equal a file's stem.
 inline const std::string standard_input_name = "<stdin>";

@@ -64,7 +64,4 @@ std::string to_latex(const GiNaC::ex& e);
 // An expression in GiNaC's input syntax, terms in canonical order (reads back with the parser).
 std::string to_text(const GiNaC::ex& e);
 
-// A JSON string literal.
-std::string json_string(const std::string& s);
-
 }  // namespace elgen

@@ -1,5 +1,7 @@
 #include "report.hpp"
 
+#include "escape.hpp"
+
 #include <sstream>
 
 #include "display.hpp"
@@ -18,8 +20,8 @@ const char* direction_name(crossing c) {
 std::string text_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
   const std::size_t n = m.n();
-  o << m.name << ": " << m.title << "\n";
-  if (!m.description.empty()) o << m.description << "\n";
+  o << m.name << ": " << plain_line(m.title) << "\n";
+  if (!m.description.empty()) o << plain_line(m.description) << "\n";
   o << "\ncoordinates:";
   for (const auto& c : m.coordinates) o << " " << c.name;
   o << "\n";
@@ -86,7 +88,7 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
 std::string latex_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
   const std::size_t n = m.n();
-  o << "% " << m.name << ": " << m.title << " (elgen derive)\n";
+  o << "% " << m.name << ": " << latex_comment_text(m.title) << " (elgen derive)\n";
   o << "\\begin{align*}\n  L &= " << display_latex(m, d.lagrangian) << "\n\\end{align*}\n";
   o << "Euler--Lagrange equations:\n\\begin{align*}\n";
   for (std::size_t k = 0; k < n; ++k)

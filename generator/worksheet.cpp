@@ -13,8 +13,10 @@
 
 #include "codegen.hpp"
 #include "display.hpp"
+#include "escape.hpp"
 #include "expression.hpp"
 #include "figures.hpp"
+#include "files.hpp"
 #include "html.hpp"
 #include "mechanism.hpp"
 #include "printer.hpp"
@@ -26,22 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 
 // ---- text helpers -----------------------------------------------------------------------
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
-  }
-  return out + "'";
-}
 
 // Runs a shell command; returns its exit status (-1 when it could not run or was killed).
 int run(const std::string& command) {
@@ -66,16 +52,6 @@ std::string cell_math(const std::string& latex) {
   return "$" + out + "$";
 }
 
-std::string cell_code(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '|') out += "\\|";
-    else if (c == '`') out += "'";
-    else out += c;
-  }
-  return "`" + out + "`";
-}
-
 std::string name_latex(const std::string& name) { return expression_printer::latex_name(name); }
 
 // A plain-text block of `key = expression` lines, folded under the math.
@@ -92,16 +68,6 @@ class plain_block {
  private:
   std::vector<std::string> lines_;
 };
-
-// Text as itself in Markdown: '*' in a verdict would start italics and eat characters.
-std::string markdown_text(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (std::string("\\`*_[]<>|#$").find(c) != std::string::npos) out += '\\';
-    out += c;
-  }
-  return out;
-}
 
 // ---- model names ------------------------------------------------------------------------
 
@@ -183,9 +149,9 @@ void model_section(std::ostream& o, const model& m) {
     }
     o << "\n";
   } else {
-    o << "As written in the model file:\n\n```text\n";
-    for (const auto& l : m.lagrangian_text) o << l << "\n";
-    o << "```\n\n";
+    std::string typed;
+    for (const auto& l : m.lagrangian_text) typed += l + "\n";
+    o << "As written in the model file:\n\n" << markdown_code_block(typed) << "\n";
   }
   if (!m.dissipation.is_zero() || std::any_of(m.force_text.begin(), m.force_text.end(), [](const std::string& s) { return !s.empty(); })) {
     o << "Forces:\n\n";
@@ -214,7 +180,7 @@ void model_section(std::ostream& o, const model& m) {
       if (ev.terminal) add("stop");
       if (effect.empty()) add("recorded only");
       o << "| `" << ev.name << "` | " << cell_math(to_latex(ev.guard)) << " | " << direction_name(ev.direction) << " | "
-        << (ev.has_condition ? cell_code(ev.condition_text) : "") << " | " << effect << " |\n";
+        << (ev.has_condition ? markdown_table_code(ev.condition_text) : "") << " | " << effect << " |\n";
     }
     o << "\n";
   }
@@ -310,7 +276,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
     for (std::size_t i = 0; i < m.events.size(); ++i) {
       const auto& ev = m.events[i];
       o << "**" << ev.name << "**: when $" << to_latex(ev.guard) << "$ crosses zero (" << direction_name(ev.direction) << ")"
-        << (ev.has_condition ? " if `" + ev.condition_text + "`" : "") << ".\n\n";
+        << (ev.has_condition ? " if " + markdown_code(ev.condition_text) : "") << ".\n\n";
       plain_block jb;
       for (const auto& [var, value] : e.events[i].jump) {
         o << "$$" << display_quotient_equation(m, name_latex(var) + "^{+}", value) << "$$\n\n";
@@ -494,7 +460,7 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
     // What is left of the line's budget goes to the source, cut with an ellipsis if need be.
     const std::size_t fixed = 16 + std::to_string(i + 1).size() + what.size() + verdict.size() + 4;
     const std::string source = shortened(r.source, fixed + 12 < check_table_width ? check_table_width - fixed : 12);
-    o << "| " << i + 1 << " | " << markdown_text(source) << " | `" << what << "` | "
+    o << "| " << i + 1 << " | " << markdown_text(source) << " | " << markdown_table_code(what) << " | "
       << (r.unexpected() ? "**" + verdict + "**" : verdict) << " |\n";
   }
   o << "\n";
@@ -504,7 +470,7 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
 // folded under them.
 void check_block(std::ostream& o, const model& m, const derivation& d, const events_derivation& e, std::size_t i,
                  const check_result& r, const expectation* x) {
-  o << "**#" << i + 1 << " " << markdown_text(r.source) << "** (`" << r.what << "`): ";
+  o << "**#" << i + 1 << " " << markdown_text(r.source) << "** (" << markdown_code(r.what) << "): ";
   if (r.outcome == check_result::verdict::differs)
     o << "**differs**" << (r.expected_differs ? " (as expected)" : "");
   else
@@ -530,16 +496,16 @@ void check_block(std::ostream& o, const model& m, const derivation& d, const eve
   if (!hand.empty()) {
     o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ":\n\n$$" << hand << "$$\n\n";
   } else {
-    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ": `" << r.value << "`\n\n";
+    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ": " << markdown_code(r.value) << "\n\n";
   }
   const std::string gen = generated_form(m, d, e, r.what);
   if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
   if (r.outcome == check_result::verdict::differs) {
     o << "At " << markdown_text(r.point) << " the hand-derived form is " << markdown_text(r.hand_value)
       << " and the generated one " << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
-    o << "```text\n" << r.difference << "\n```\n\n";
+    o << markdown_code_block(r.difference) << "\n";
   }
-  o << "<details><summary>as typed</summary>\n\n```text\n" << typed << "\n```\n\n</details>\n\n";
+  o << "<details><summary>as typed</summary>\n\n" << markdown_code_block(typed) << "\n</details>\n\n";
 }
 
 void checks_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e,
@@ -613,7 +579,7 @@ std::string run_command(const model& m, const experiment& x, const worksheet_opt
 // first run and without the lines starting with one of `leave_out`.
 std::string simulator_report(const fs::path& log, const std::vector<std::string>& leave_out = {}) {
   std::string report;
-  std::istringstream lines(read_file(log));
+  std::istringstream lines(read_file(log.string()));
   for (std::string line; std::getline(lines, line);) {
     bool left_out = line.rfind("elsim: compiling ", 0) == 0;
     for (const auto& prefix : leave_out) left_out = left_out || line.rfind(prefix, 0) == 0;
@@ -657,19 +623,17 @@ std::string draw_figure(const model& m, const plot& p, const figure_data& data, 
   const fs::path dir(options.output_dir);
   const std::string svg = stem + "_" + std::to_string(k + 1) + ".svg";
   const fs::path data_path = dir / (stem + "_" + std::to_string(k + 1) + ".dat");
-  {
-    std::ofstream f(data_path, std::ios::binary);
-    f << figure_data_text(data);
-  }
-  const std::string script = figure_script(m, p, data, (dir / svg).string(), data_path.string(), caption);
+  write_file(data_path.string(), figure_data_text(data));
+  // gnuplot runs in the output directory and the script names its files relative to it (the
+  // model's names: identifiers), so no path of the user's reaches the script's text.
+  const std::string script = figure_script(m, p, data, svg, data_path.filename().string(), caption);
   const fs::path script_path = dir / (stem + "_" + std::to_string(k + 1) + ".gp");
-  {
-    std::ofstream f(script_path, std::ios::binary);
-    f << script;
-  }
-  const int gp = run(shell_quote(options.gnuplot) + " " + shell_quote(script_path.string()) + " 2> " +
-                     shell_quote((dir / (stem + ".gnuplot.log")).string()));
-  const std::string gp_log = read_file(dir / (stem + ".gnuplot.log"));
+  write_file(script_path.string(), script);
+  const std::string gnuplot =
+      options.gnuplot.find('/') == std::string::npos ? options.gnuplot : fs::absolute(options.gnuplot).string();
+  const int gp = run("cd -- " + shell_quote(dir.string()) + " && " + shell_quote(gnuplot) + " " +
+                     shell_quote(script_path.filename().string()) + " 2> " + shell_quote(stem + ".gnuplot.log"));
+  const std::string gp_log = read_file((dir / (stem + ".gnuplot.log")).string());
   fs::remove(dir / (stem + ".gnuplot.log"));
   fs::remove(script_path);
   fs::remove(data_path);
@@ -722,8 +686,7 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const std::vector<mechanism_frame> frames = mechanism_frames(m, x.parameters, data);
   if (!frames.empty()) {
     out.mechanism_svg = stem + "_mechanism.svg";
-    std::ofstream f(dir / out.mechanism_svg, std::ios::binary);
-    f << mechanism_strip_svg(m, frames, out.event_log);
+    write_file((dir / out.mechanism_svg).string(), mechanism_strip_svg(m, frames, out.event_log));
     figures_written.push_back((dir / out.mechanism_svg).string());
     out.mechanism_data = mechanism_json(shape_of(m), frames, out.event_log);
   }
@@ -793,7 +756,7 @@ experiment_output run_points_experiment(const model& m, const experiment& x, con
 
 // The experiment's title, parameters, initial state and integration, as the section's head.
 void experiment_head(std::ostream& o, const model& m, const experiment& x) {
-  o << "### " << (x.title.empty() ? "Experiment " + x.name : x.title) << "\n\n";
+  o << "### " << (x.title.empty() ? "Experiment " + x.name : markdown_text(x.title)) << "\n\n";
   const std::string swept = x.sweep.empty() ? "" : x.sweep.front().name;
   // "$r = 0.3$", or "$r$ swept" for the swept value.
   const auto value = [&](const std::string& latex, const std::string& name, double v) {
@@ -826,7 +789,7 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
       << number(s.to) << " in equal steps.\n\n";
   }
   if (!x.poincare.empty())
-    o << "Section: the state just after each `" << x.poincare << "`"
+    o << "Section: the state just after each " << markdown_code(x.poincare)
       << (x.transient > 0 ? ", from $t = " + number(x.transient) + "$ on (the firings before it are the transient)" : "")
       << ".\n\n";
   else if (!x.sweep.empty())
@@ -835,7 +798,7 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
 
 // A sweep's or a section's results: what ran, the data file, how many points, the figures.
 void points_experiment_section(std::ostream& o, const experiment& x, const experiment_output& r) {
-  if (!r.run_summary.empty()) o << "Run: `" << r.run_summary << "`\n\n";
+  if (!r.run_summary.empty()) o << "Run: " << markdown_code(r.run_summary) << "\n\n";
   const csv_table& rows = r.point_rows;
   o << "Data: [" << r.trajectory_csv << "](" << r.trajectory_csv << ")";
   if (!x.poincare.empty()) {
@@ -848,7 +811,7 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
     o << ", " << rows.rows.size() << " section points";
     if (x.transient > 0) o << " (" << after << " after the transient)";
     o << ".\n\n";
-    if (rows.rows.empty()) o << "`" << x.poincare << "` never fired: the figures are empty.\n\n";
+    if (rows.rows.empty()) o << markdown_code(x.poincare) << " never fired: the figures are empty.\n\n";
   } else {
     // One row per run, with its outcome.
     std::map<std::string, std::size_t> outcomes;
@@ -858,7 +821,7 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
     o << ", outcomes:";
     bool first = true;
     for (const auto& [name, n] : outcomes) {
-      o << (first ? " " : ", ") << "`" << name << "` " << n;
+      o << (first ? " " : ", ") << markdown_code(name) << " " << n;
       first = false;
     }
     o << ".\n\n";
@@ -866,24 +829,24 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
   if (r.some_failed)
     o << "**Some runs stopped on a numerical failure** (the run report above names the first): their points end where "
          "they stopped.\n\n";
-  for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
+  for (const auto& [file, caption] : r.figures) o << "![" << markdown_text(caption) << "](" << file << ")\n\n";
 }
 
 void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r) {
   experiment_head(o, m, x);
   if (!r.problem.empty()) {
-    o << "**Not run:** " << r.problem << "\n\n";
+    o << "**Not run:** " << markdown_text(r.problem) << "\n\n";
     return;
   }
   if (x.draws_points()) {
     points_experiment_section(o, x, r);
     return;
   }
-  o << "Run: `" << r.run_summary << "`\n\n";
+  o << "Run: " << markdown_code(r.run_summary) << "\n\n";
   o << "Data: [" << r.trajectory_csv << "](" << r.trajectory_csv << ")";
   if (!r.events_csv.empty()) o << ", events: [" << r.events_csv << "](" << r.events_csv << ")";
   o << ".\n\n";
-  for (const auto& [file, caption] : r.figures) o << "![" << caption << "](" << file << ")\n\n";
+  for (const auto& [file, caption] : r.figures) o << "![" << markdown_text(caption) << "](" << file << ")\n\n";
   if (!r.mechanism_svg.empty())
     o << "![The mechanism at a few times and at the first events](" << r.mechanism_svg << ")\n\n<!-- mechanism: " << x.name
       << " -->\n\n";
@@ -899,7 +862,7 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   o << log.rows.size() << " events:";
   bool first = true;
   for (const auto& [name, n] : counts) {
-    o << (first ? " " : ", ") << "`" << name << "` " << n;
+    o << (first ? " " : ", ") << markdown_code(name) << " " << n;
     first = false;
   }
   o << ".\n\n";
@@ -913,7 +876,7 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
     // A jump that adds energy beyond rounding: the model's reset or set does work on the system.
     if (change > 1e-9 * std::max(1.0, std::fabs(before))) ++raised;
     if (i >= shown) continue;
-    o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | `" << row[2] << "` | " << number(before, 8)
+    o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | " << markdown_table_code(row[2]) << " | " << number(before, 8)
       << " | " << number(after, 8) << " | " << number(change, 3) << " | " << event_changes(log, row) << " |\n";
   }
   if (raised > 0)
@@ -933,10 +896,11 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
   const fs::path dir(options.output_dir);
   fs::create_directories(dir);
   std::ostringstream o;
-  o << "# " << m.title << "\n\n";
+  o << "# " << markdown_text(m.title) << "\n\n";
   o << "<!-- Generated by elgen " << generator_version() << " (GiNaC " << ginac_version() << ") from "
-    << (options.model_file.empty() ? m.file : options.model_file) << ": do not edit; rerun `elgen worksheet`. -->\n\n";
-  if (!m.description.empty()) o << m.description << "\n\n";
+    << html_comment_text(options.model_file.empty() ? m.file : options.model_file)
+    << ": do not edit; rerun `elgen worksheet`. -->\n\n";
+  if (!m.description.empty()) o << markdown_text(m.description) << "\n\n";
   o << "Model `" << m.name << "`. Every expression below is derived by elgen from the model file; each "
        "derivation step has its plain-text form (GiNaC syntax) folded under it.\n\n";
   model_section(o, m);
@@ -967,9 +931,11 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
     text = worksheet_html(m.title, text, mechanisms);
   }
   result.markdown_path = (dir / (m.name + (options.html ? ".html" : ".md"))).string();
-  std::ofstream out(result.markdown_path, std::ios::binary);
-  out << text;
-  if (!out) result.problems.push_back("cannot write " + result.markdown_path);
+  try {
+    write_file(result.markdown_path, text);
+  } catch (const std::runtime_error& e) {
+    result.problems.push_back(e.what());
+  }
   return result;
 }
 

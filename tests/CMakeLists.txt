@@ -44,6 +44,7 @@ foreach(file IN LISTS odd_model_files)
   list(APPEND odd_models test_model_${name})
 endforeach()
 
+elgen_add_test(escape_test SOURCES escape_test.cpp LIBS elgen::core)
 elgen_add_test(expression_test SOURCES expression_test.cpp LIBS elgen::core)
 elgen_add_test(model_test SOURCES model_test.cpp LIBS elgen::core)
 elgen_add_test(printer_test SOURCES printer_test.cpp LIBS elgen::core)
@@ -130,3 +131,9 @@ set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 60
 # The generator's layering: no back edges between its parts (the order is in layering.cmake).
 add_test(NAME generator_layering
   COMMAND ${CMAKE_COMMAND} -DGENERATOR=${PROJECT_SOURCE_DIR}/generator -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+
+# Hostile names in every role: refused, or their generated code compiles (as elsim compiles it).
+elgen_add_test(names_test SOURCES names_test.cpp LIBS elgen::core)
+set(names_test_includes "${PROJECT_SOURCE_DIR}/runtime/include;${PROJECT_SOURCE_DIR}/runtime/elsim;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
+target_compile_definitions(names_test PRIVATE ELGEN_TEST_CXX="${CMAKE_CXX_COMPILER}"
+  "ELGEN_TEST_INCLUDES=\"-I$<JOIN:${names_test_includes}, -I>\"")

@@ -34,7 +34,47 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
+// A command's exit status and messages with its standard output on a full disk.
+process_support::process_result run_into_full_disk(const std::string& command) {
+  return run("{ " + command + " > /dev/full; }");
+}
+
 }  // namespace
+
+// Output that cannot be written is never a success: every command and mode, exit status 1 and
+// a message (issue: derive, check, --describe, --list and --periodic-orbit said nothing, exit 0).
+TEST(cli, every_output_on_a_full_disk_is_exit_1_with_a_message) {
+  const std::string pendulum = models + "/simple_pendulum.toml", swing = models + "/seated_swing.toml";
+  for (const std::string& command : std::vector<std::string>
+       {elgen + " derive " + pendulum, elgen + " derive " + pendulum + " --format latex",
+        elgen + " derive " + pendulum + " --format json", elgen + " check " + swing,
+        elgen + " check " + swing + " --format json", elgen + " help", elsim + " --list",
+        elsim + " simple_pendulum --describe", elsim + " simple_pendulum --describe --format json",
+        elsim + " simple_pendulum --t-end 1", elsim + " bouncing_ball --poincare floor --t-end 3",
+        elsim + " simple_pendulum --sweep l=1:2:3", elsim + " bouncing_ball --sensitivity --t-end 0.5"}) {
+    const auto r = run_into_full_disk(command);
+    EXPECT_EQ(r.status, 1) << command << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr("failed")) << command;
+  }
+  // Files on a full disk.
+  for (const std::string& command : std::vector<std::string>
+       {elsim + " bouncing_ball --t-end 1 --output /dev/null --events /dev/full",
+        elsim + " simple_pendulum --sweep l=1:2:3 --output /dev/full"}) {
+    const auto r = run(command);
+    EXPECT_EQ(r.status, 1) << command << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr("/dev/full")) << command;
+  }
+  // A generated header or a worksheet that cannot be written.
+  const std::string dir = temp_path("full_disk");
+  run("rm -rf " + dir + " && mkdir -p " + dir + "/ws && touch " + dir + "/file && ln -s /dev/full " + dir +
+      "/ws/simple_pendulum.md");
+  const auto header = run(elgen + " generate " + pendulum + " --output-dir " + dir + "/file/sub");
+  EXPECT_EQ(header.status, 1) << header.output;
+  EXPECT_THAT(header.output, HasSubstr("file/sub"));
+  const auto sheet = run(elgen + " worksheet " + pendulum + " --no-experiments --output-dir " + dir + "/ws");
+  EXPECT_EQ(sheet.status, 1) << sheet.output;
+  EXPECT_THAT(sheet.output, HasSubstr("simple_pendulum.md: No space left on device"));
+}
 
 TEST(elgen_cli, derive_prints_text_latex_and_json) {
   const auto text = run(elgen + " derive " + models + "/spherical_pendulum.toml");
@@ -490,6 +530,10 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
           << " --t-end 100 --rtol 1e-13 --atol 1e-13";
   const auto r = run(command.str() + " 2>&1");
   ASSERT_EQ(r.status, 0) << r.output;
+  // The converged orbit's JSON on a full disk: not a success.
+  const auto full = run("{ " + command.str() + " > /dev/full; }");
+  EXPECT_EQ(full.status, 1) << full.output;
+  EXPECT_THAT(full.output, HasSubstr("elsim: writing standard output failed"));
   EXPECT_THAT(r.output, HasSubstr("\"event\": \"table\", \"returns\": 1"));
   EXPECT_THAT(r.output, HasSubstr("\"stable\": true"));
   const auto period = json_numbers(r.output, "period"), t = json_numbers(r.output, "t_section"),
@@ -619,5 +663,15 @@ TEST(elsim_cli, sweep_on_two_mpi_ranks_writes_the_same_file) {
                           " bouncing_ball --output " + ranks + " 2>&1");
   EXPECT_NE(single.status, 0);
   EXPECT_THAT(single.output, HasSubstr("under mpirun elsim spreads the runs of a --sweep"));
+  // Under mpirun a sweep's output that cannot be written fails; standard output (which mpirun
+  // forwards without saying whether it could write it) is refused.
+  const auto full = run(std::string(ELGEN_TEST_MPIRUN) + " --allow-run-as-root --oversubscribe -np 2 " + elsim + grid +
+                        " --threads 1 --output /dev/full 2>&1");
+  EXPECT_NE(full.status, 0) << full.output;
+  EXPECT_THAT(full.output, HasSubstr("writing '/dev/full' failed"));
+  const auto to_stdout = run(std::string(ELGEN_TEST_MPIRUN) + " --allow-run-as-root --oversubscribe -np 2 " + elsim +
+                             grid + " --threads 1 2>&1");
+  EXPECT_EQ(to_stdout.status, 2) << to_stdout.output;
+  EXPECT_THAT(to_stdout.output, HasSubstr("under mpirun give the sweep's file with --output FILE"));
 #endif
 }

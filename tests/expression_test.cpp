@@ -97,3 +97,35 @@ TEST(evaluate, gives_nothing_it_cannot_compute) {
   EXPECT_FALSE(evaluate(1 / x, values));                     // not finite
   EXPECT_FALSE(evaluate(GiNaC::sqrt(x - 1), values));        // not real
 }
+
+// The parser's depth: each open parenthesis, and each sign where an operand is expected (GiNaC
+// parses "-x..." as the sign of all the rest up to the closing parenthesis, one level deeper).
+TEST(expression_depth, counts_parentheses_and_signs_of_operands) {
+  using elgen::expression_depth;
+  EXPECT_EQ(expression_depth("x - y*z"), 0);
+  EXPECT_EQ(expression_depth("-x"), 1);
+  EXPECT_EQ(expression_depth("a*-b"), 1);
+  EXPECT_EQ(expression_depth("-a - b - c"), 1);   // only the first sign is of an operand
+  EXPECT_EQ(expression_depth("-a - -b - -c"), 3);  // nested: each sign takes the rest
+  EXPECT_EQ(expression_depth("z+-z+-z"), 2);
+  EXPECT_EQ(expression_depth("(a)+(b)"), 1);
+  EXPECT_EQ(expression_depth("((a))"), 2);
+  EXPECT_EQ(expression_depth("-(-(x))"), 4);
+  EXPECT_EQ(expression_depth("f(-x, -y) + 1"), 2);  // each argument's sign ends with its argument
+  EXPECT_EQ(expression_depth("x^-2"), 1);
+}
+
+TEST(expression_depth, long_sign_chains_are_refused_before_they_reach_the_parser) {
+  GiNaC::symtab table;
+  table["z"] = GiNaC::realsymbol("z");
+  std::string chain(10000, '-');
+  EXPECT_THROW(elgen::parse_expression(chain + "z", table), elgen::expression_error);
+  std::string flat = "z";
+  for (int i = 0; i < 8000; ++i) flat += "+-z";
+  EXPECT_THROW(elgen::parse_expression(flat, table), elgen::expression_error);
+  // Up to the limit it is read.
+  EXPECT_TRUE((elgen::parse_expression(std::string(elgen::max_nesting, '-') + "z", table) - table["z"]).is_zero());
+  std::string flat_ok = "z";
+  for (int i = 0; i < 100000; ++i) flat_ok += "+z";  // a long flat sum has no depth
+  EXPECT_NO_THROW(elgen::parse_expression(flat_ok, table));
+}

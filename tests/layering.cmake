@@ -1,7 +1,7 @@
 # The generator's layers, lowest first: a source file may include its own header and headers of
 # lower layers only (no back edges, no cycles). Run as cmake -DGENERATOR=<dir> -P layering.cmake.
 set(layers
-  "model_error expression"                 # 0: messages, expression parsing
+  "model_error expression escape names files" # 0: messages, expressions, escaping, names, files
   "canonical"                               # 1: canonical order of expressions
   "polynomial"                              # 2: polynomial ring, trigonometric reduction
   "model trig_forms cse printer derivative" # 3: model files; angle forms; CSE; printing; derivatives

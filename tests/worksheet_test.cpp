@@ -20,6 +20,7 @@
 
 using namespace elgen;
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 
 namespace {
@@ -276,7 +277,7 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   const std::string base = std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / "simple_pendulum.toml").string();
   ASSERT_EQ(run(base + " --output-dir " + (dir / "ok").string() + " --simulator " + ELSIM_EXE + " > /dev/null"), 0);
   const std::string md = read(dir / "ok" / "simple_pendulum.md");
-  EXPECT_THAT(md, HasSubstr("![theta, theta_dot against time](simple_pendulum_swing_1.svg)"));
+  EXPECT_THAT(md, HasSubstr("![theta, theta\\_dot against time](simple_pendulum_swing_1.svg)"));
   EXPECT_THAT(md, HasSubstr("simple_pendulum: completed at t = 5"));
   EXPECT_EQ(xml_problem(read(dir / "ok" / "simple_pendulum_swing_1.svg")), "");
   // A simulator that does not exist: the worksheet is written, the experiment says why not.
@@ -322,7 +323,7 @@ TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurca
   EXPECT_THAT(md, HasSubstr("Sweep: 13 runs, $A$ from 0.027 to 0.039 in equal steps."));
   EXPECT_THAT(md, HasSubstr("Section: the state just after each `table`, from $t = 45$ on"));
   EXPECT_THAT(md, HasSubstr("$A$ swept"));
-  EXPECT_THAT(md, HasSubstr("![y_dot at each table against A](table_ball_amplitude_1.svg)"));
+  EXPECT_THAT(md, HasSubstr("![y\\_dot at each table against A](table_ball_amplitude_1.svg)"));
   EXPECT_THAT(md, ::testing::Not(HasSubstr("table_ball_amplitude_mechanism")));
   EXPECT_THAT(md, ::testing::Not(HasSubstr("sweep of 13 runs on")));  // no thread count in the page
   const std::string svg = read(dir / "out" / "table_ball_amplitude_1.svg");
@@ -418,7 +419,7 @@ TEST(worksheet, a_section_of_one_run_and_a_sweep_of_a_start_are_drawn_as_points)
   }
   EXPECT_EQ(rows, 63u);  // t = pi, 2 pi, ..., 63 pi < 200
   EXPECT_THAT(md, HasSubstr(std::to_string(rows) + " section points (" + std::to_string(after) + " after the transient)"));
-  EXPECT_THAT(md, HasSubstr("![theta_dot against theta at each strobe (Poincaré section)](strobed_pendulum_section_1.svg)"));
+  EXPECT_THAT(md, HasSubstr("![theta\\_dot against theta at each strobe (Poincaré section)](strobed_pendulum_section_1.svg)"));
   EXPECT_GE(first_curve_points(read(dir / "out" / "strobed_pendulum_section_1.svg")), 10u);
   // The sweep of the start: one row per start, in order, each with its outcome.
   EXPECT_THAT(md, HasSubstr("Initial state: $\\theta$ swept"));
@@ -564,4 +565,56 @@ source = "wrong sign"
   EXPECT_THAT(section, HasSubstr("(`energy`): **differs**.\n\nHand-derived:\n\n$$E = "));
   EXPECT_THAT(section, HasSubstr("<details><summary>as typed</summary>\n\n```text\ndt(R^2*theta_dot) + g*R*sin(theta) = 0\nwhere R = l\n```"));
   EXPECT_THAT(section, HasSubstr("The difference (hand − generated) is"));
+}
+
+// A model file written to break out of every place its texts reach (issue: a plot title ran a
+// shell command through gnuplot, a title ran a script in the page): the worksheet is written in
+// both formats into a directory whose name holds a newline and a command, and nothing runs.
+TEST(worksheet, a_hostile_model_file_runs_no_command_and_adds_no_markup) {
+  const fs::path dir = scratch("hostile");
+  const std::string marker = (dir / "MARKER").string();
+  const std::string inject = "x\\nsystem \\\"touch " + marker + "\\\" #\\n<details><script>alert(1)</script>\\n" +
+                             "[x](javascript:alert(2)) `touch " + marker + "` $(touch " + marker + ")";
+  std::string model = read(elgen::testing::model_path("simple_pendulum"));
+  model.replace(model.find("title = "), model.find('\n', model.find("title = ")) - model.find("title = "),
+                "title = \"" + inject + "\"");
+  model.replace(model.find("description = "), model.find('\n', model.find("description = ")) - model.find("description = "),
+                "description = \"" + inject + "\"");
+  model += "\n[[expect]]\nwhat = \"energy" + inject + "\"\nvalue = \"1" + inject + "\"\nsource = \"" + inject + "\"\n"
+           "[[expect]]\nwhat = \"energy\"\nvalue = \"m*g\"\nsource = \"" + inject + "\"\n"
+           "[[experiment]]\nname = \"swing\"\ntitle = \"" + inject + "\"\nt_end = 1\n"
+           "plots = [ { y = [\"theta\"], title = \"" + inject + "\" } ]\n";
+  fs::create_directories(dir / "in");
+  std::ofstream(dir / "in" / "simple_pendulum.toml") << model;
+  const fs::path out = dir / "out\nsystem \"touch MARKER2\" #";
+  for (const std::string format : {"markdown", "html"}) {
+    const std::string err = (dir / "err.txt").string();
+    // The expectations' verdicts (one cannot be checked) make the exit status 1; what matters
+    // here is what was written and what ran.
+    run("cd " + dir.string() + " && " + ELGEN_EXE + " worksheet in/simple_pendulum.toml --format " + format +
+        " --output-dir '" + out.string() + "' --simulator " + ELSIM_EXE + " > /dev/null 2> " + err);
+    const bool html = format == "html";
+    const std::string page = read(out / (html ? "simple_pendulum.html" : "simple_pendulum.md"));
+    ASSERT_THAT(page, HasSubstr(html ? "<h2>4. Experiments</h2>" : "## 4. Experiments")) << read(err);
+    EXPECT_FALSE(fs::exists(marker)) << format << ": a text of the model ran a command";
+    EXPECT_FALSE(fs::exists(dir / "MARKER2")) << format << ": the output directory's name ran a command";
+    EXPECT_TRUE(fs::exists(out / "simple_pendulum_swing_1.svg")) << read(err);
+    if (html) {
+      const std::string body = page.substr(page.find("<main>"));
+      EXPECT_THAT(body, Not(HasSubstr("<script>")));
+      EXPECT_THAT(body, Not(HasSubstr("<details><script")));
+      EXPECT_THAT(body, Not(HasSubstr("href=\"javascript")));
+      continue;
+    }
+    // Outside code blocks (where text is literal) no line of the Markdown starts with a model's
+    // text: every block was started by the worksheet.
+    std::istringstream lines(page);
+    bool code = false;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("```", 0) == 0) code = !code;
+      if (code) continue;
+      EXPECT_NE(line.rfind("system", 0), 0u) << line;
+      EXPECT_NE(line.rfind("<details><script", 0), 0u) << line;
+    }
+  }
 }
