@@ -91,7 +91,8 @@ install(TARGETS elgen elgen_runtime EXPORT elgenTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES runtime/elsim/elsim_main.cpp runtime/elsim/elsim_model.hpp runtime/elsim/model_loader.hpp runtime/elsim/sweep.hpp
-              runtime/elsim/model_loader.cpp runtime/elsim/erased_runs.cpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
+              runtime/elsim/model_loader.cpp runtime/elsim/model_cache.hpp runtime/elsim/model_cache.cpp
+              runtime/elsim/erased_runs.cpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
 install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
 configure_package_config_file(cmake/elgenConfig.cmake.in

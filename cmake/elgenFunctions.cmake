@@ -80,7 +80,7 @@ ${entries}  };
 }  // namespace elsim
 ")
   add_executable(${target} "${ELGEN_ELSIM_SOURCE_DIR}/elsim_main.cpp" "${ELGEN_ELSIM_SOURCE_DIR}/model_loader.cpp"
-                 "${ELGEN_ELSIM_SOURCE_DIR}/erased_runs.cpp" "${registry}")
+                 "${ELGEN_ELSIM_SOURCE_DIR}/model_cache.cpp" "${ELGEN_ELSIM_SOURCE_DIR}/erased_runs.cpp" "${registry}")
   target_include_directories(${target} PRIVATE "${ELGEN_ELSIM_SOURCE_DIR}")
   find_package(Threads REQUIRED)  # --sweep's pool
   target_link_libraries(${target} PRIVATE elgen::runtime CLI11::CLI11 ${ARG_MODELS} ${CMAKE_DL_LIBS} Threads::Threads)
@@ -88,8 +88,11 @@ ${entries}  };
   set_target_properties(${target} PROPERTIES ENABLE_EXPORTS ON)
   # `<target> PATH.toml` compiles a model file at run time with the same compiler, runtime
   # headers and C++ standard as the built-in models (see model_loader.hpp).
-  set(includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
-  set(flags "-std=c++17 -O2 -DNDEBUG -fPIC -I$<JOIN:${includes}, -I>")
+  # (The runtime's interface directories include Eigen's, which an installed elsim adds itself.)
+  get_target_property(eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  set(includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
+  set(base_flags "-std=c++17 -O2 -DNDEBUG -fPIC")
+  set(flags "${base_flags} -I$<JOIN:${includes}, -I>")
   # A precompiled elsim_model.hpp (the runtime, Eigen, the standard library) for those models,
   # made with their flags: it saves each compile the parse of the headers. Rebuilt whenever a
   # header it read changes (DEPFILE); a model's cache key holds its identity.
@@ -114,7 +117,16 @@ ${entries}  };
   else()
     set(_elgen_version "${PROJECT_VERSION}")
   endif()
+  # Installed (cmake --install) and perhaps moved, the program finds elgen and the headers beside
+  # itself in this layout rather than where it was built (model_loader.hpp).
+  include(GNUInstallDirs)
   target_compile_definitions(${target} PRIVATE
+    "ELSIM_SELF=\"$<TARGET_FILE:${target}>\""
+    "ELSIM_BASE_FLAGS=\"${base_flags}\""
+    "ELSIM_EXTERNAL_INCLUDES=\"$<JOIN:${eigen_includes}, >\""
+    "ELSIM_INSTALL_BINDIR=\"${CMAKE_INSTALL_BINDIR}\""
+    "ELSIM_INSTALL_INCLUDEDIR=\"${CMAKE_INSTALL_INCLUDEDIR}\""
+    "ELSIM_INSTALL_DATADIR=\"${CMAKE_INSTALL_DATADIR}\""
     "ELSIM_ELGEN=\"$<TARGET_FILE:elgen::elgen>\""
     "ELSIM_CXX=\"${CMAKE_CXX_COMPILER}\""
     "ELSIM_FLAGS=\"${flags}\""

@@ -217,10 +217,10 @@ int program_main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return 1;
   } catch (const elgen::print_error& e) {
-    std::cerr << (model_path == "-" ? elgen::standard_input_name : model_path) << ": cannot generate C++: " << e.what() << "\n";
+    std::cerr << (model_path != "-" ? model_path : stdin_name.empty() ? elgen::standard_input_name : stdin_name) << ": cannot generate C++: " << e.what() << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << (model_path == "-" ? elgen::standard_input_name : model_path) << ": " << e.what() << "\n";
+    std::cerr << (model_path != "-" ? model_path : stdin_name.empty() ? elgen::standard_input_name : stdin_name) << ": " << e.what() << "\n";
     return 1;
   }
 }

@@ -59,8 +59,10 @@ std::string markdown_code(const std::string& text) {
   const std::string body = without_controls(text);
   const std::string fence(longest_backquote_run(body) + 1, '`');
   // Padded where a backquote (or a space, which the reader would take for padding) is at an end.
-  const bool pad = !body.empty() && (body.front() == '`' || body.back() == '`' || body.front() == ' ' ||
-                                     body.back() == ' ');
+  // (Not a text of spaces only: the reader keeps such a span as it is.)
+  const bool spaces_only = body.find_first_not_of(' ') == std::string::npos;
+  const bool pad = !spaces_only && (body.front() == '`' || body.back() == '`' || body.front() == ' ' ||
+                                    body.back() == ' ');
   return fence + (pad ? " " : "") + body + (pad ? " " : "") + fence;
 }
 

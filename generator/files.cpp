@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <unistd.h>
+
 namespace elgen {
 namespace {
 
@@ -37,7 +39,11 @@ void write_file(const std::string& path, const std::string& content) {
 void write_file_if_changed(const std::string& path, const std::string& content) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec) && read_file(path) == content) return;
-  const std::string tmp = path + ".tmp";
+  // Beside it, with a short name (a file name near NAME_MAX leaves no room for a suffix).
+  const std::filesystem::path target(path);
+  const std::string tmp =
+      (target.parent_path() / ("." + target.filename().string().substr(0, 64) + ".tmp-" + std::to_string(::getpid())))
+          .string();
   try {
     write_file(tmp, content);
   } catch (...) {

@@ -89,6 +89,9 @@ elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime
 target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>"
   ELSIM_PCH="${PROJECT_BINARY_DIR}/runtime/elsim/elsim_pch/elsim_pch.hpp")
 add_dependencies(model_files_test elgen elsim)
+elgen_add_test(model_cache_test SOURCES model_cache_test.cpp LIBS elgen::runtime)
+target_compile_definitions(model_cache_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
+add_dependencies(model_cache_test elgen elsim)
 target_compile_definitions(cli_test PRIVATE
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 if(ELGEN_WITH_MPI)
@@ -137,3 +140,8 @@ elgen_add_test(names_test SOURCES names_test.cpp LIBS elgen::core)
 set(names_test_includes "${PROJECT_SOURCE_DIR}/runtime/include;${PROJECT_SOURCE_DIR}/runtime/elsim;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>")
 target_compile_definitions(names_test PRIVATE ELGEN_TEST_CXX="${CMAKE_CXX_COMPILER}"
   "ELGEN_TEST_INCLUDES=\"-I$<JOIN:${names_test_includes}, -I>\"")
+
+# An installed elsim, moved elsewhere, runs model files without the build or source tree.
+add_test(NAME installed_elsim_is_relocatable
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_relocated.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(installed_elsim_is_relocatable PROPERTIES TIMEOUT 300)

@@ -280,6 +280,10 @@ int program_main(int argc, char** argv) {
 #endif
   app.add_option("model", model_name, "model name (elsim --list names them)");
   app.add_flag("--list", list, "list the built-in models (name, title, model file hash)");
+  bool cache_info = false, cache_clear = false;
+  app.add_flag("--cache-info", cache_info,
+               "where the cache of compiled model files is, its entries and size, and how models are compiled");
+  app.add_flag("--cache-clear", cache_clear, "remove every entry of the cache of compiled model files");
   app.add_flag("--describe", describe, "describe the model: parameters, coordinates, controls, events, outputs");
   app.add_option("--format", describe_format, "for --describe: text or json")->check(CLI::IsMember({"text", "json"}));
   // One value per occurrence: `--param m=2 simple_pendulum` leaves the model name alone.
@@ -361,6 +365,27 @@ int program_main(int argc, char** argv) {
     return 2;
   }
 
+  if (cache_info || cache_clear) {
+    if (!model_name.empty() || list || (cache_info && cache_clear)) {
+      std::cerr << "elsim: --cache-info and --cache-clear go alone\n";
+      return 2;
+    }
+    const elsim::loader_settings settings = elsim::default_loader_settings();
+    if (cache_info) {
+      std::cout << elsim::loader_info(settings);
+      return 0;
+    }
+    std::string error;
+    const elsim::cache_directory cache = elsim::open_cache(settings.cache_dir);
+    const long removed = elsim::clear_cache(cache, error);
+    if (removed < 0) {
+      std::cerr << "elsim: --cache-clear: " << error << "\n";
+      return 1;
+    }
+    std::cerr << "elsim: removed " << removed << " cache entr" << (removed == 1 ? "y" : "ies") << " from " << cache.path
+              << "\n";
+    return 0;
+  }
   const auto& models = elsim::shipped_models();
   if (list) {
     // name, title and the FNV-1a of the model file each built-in model was generated from

@@ -1,21 +1,24 @@
 #include "model_loader.hpp"
 
-#include <algorithm>
-
 #include <dlfcn.h>
 #include <fcntl.h>
-#include <sys/file.h>
+#include <spawn.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdint>
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
+
+extern char** environ;
 
 namespace fs = std::filesystem;
 
@@ -29,26 +32,53 @@ std::string read_bytes(const std::string& path) {
   return s.str();
 }
 
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
+// ---- running the programs that build an entry -------------------------------------------
+
+std::vector<std::string> words(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
 }
 
-// Runs a shell command; its standard output and error go to `log`.
-int run_logged(const std::string& command, const fs::path& log) {
-  const int status = std::system((command + " > " + quote(log.string()) + " 2>&1").c_str());
-  return status == -1 ? -1 : WEXITSTATUS(status);
+// A command as a shell would read it, for messages only (nothing runs it through a shell).
+std::string display(const std::vector<std::string>& argv) {
+  std::string out;
+  for (const auto& a : argv) {
+    const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+                                                          "_-+=/.,:@%") == std::string::npos;
+    std::string quoted = "'";
+    for (char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    out += (out.empty() ? "" : " ") + (plain ? a : quoted + "'");
+  }
+  return out;
 }
 
-std::string cache_root(const loader_settings& s) {
-  if (!s.cache_dir.empty()) return s.cache_dir;
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return std::string(xdg) + "/elgen";
-  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.cache/elgen";
-  return (fs::temp_directory_path() / "elgen-cache").string();
+// Runs `argv` (no shell) with standard input from the file `input` and standard output and
+// error into `log`; its exit status, or -1 when it could not run or did not exit.
+int run_logged(const std::vector<std::string>& argv, const fs::path& input, const fs::path& log) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, input.empty() ? "/dev/null" : input.c_str(), O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = 0;
+  const int spawned = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) {
+    std::ofstream(log, std::ios::app) << argv[0] << ": " << std::strerror(spawned) << "\n";
+    return -1;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// What identifies the elgen program: its path, size and modification time (a rebuilt elgen
+// What identifies a program or header: its path, size and modification time (a rebuilt elgen
 // generates anew).
 std::string program_identity(const std::string& program) {
   struct stat st {};
@@ -62,8 +92,7 @@ std::string program_identity(const std::string& program) {
 // other headers (another layout of run_request) must not be loaded.
 std::string runtime_headers_identity(const std::string& flags) {
   std::string out;
-  std::istringstream words(flags);
-  for (std::string w; words >> w;) {
+  for (const std::string& w : words(flags)) {
     if (w.rfind("-I", 0) != 0 || w.size() <= 2) continue;
     const fs::path dir = w.substr(2);
     std::error_code ec;
@@ -76,6 +105,50 @@ std::string runtime_headers_identity(const std::string& flags) {
   }
   return out;
 }
+
+// ---- where elgen and the headers are ----------------------------------------------------
+
+// The installed layout around a program at `self` (<prefix>/bin/elsim), if it is one: elgen beside
+// it, the runtime's headers and elsim's in the prefix. Empty when they are not all there.
+std::string installed_prefix(const fs::path& self) {
+#if defined(ELSIM_INSTALL_BINDIR) && defined(ELSIM_INSTALL_INCLUDEDIR) && defined(ELSIM_INSTALL_DATADIR)
+  std::error_code ec;
+  fs::path prefix = self.parent_path();
+  for (const auto& part : fs::path(ELSIM_INSTALL_BINDIR)) {
+    (void)part;
+    prefix = prefix.parent_path();
+  }
+  if (fs::exists(self.parent_path() / "elgen", ec) &&
+      fs::exists(prefix / ELSIM_INSTALL_INCLUDEDIR / "elgen" / "runtime" / "simulation.hpp", ec) &&
+      fs::exists(prefix / ELSIM_INSTALL_DATADIR / "elgen" / "elsim" / "elsim_model.hpp", ec))
+    return prefix.string();
+#else
+  (void)self;
+#endif
+  return "";
+}
+
+// The settings of an elsim installed at `prefix`: its elgen, its headers, no precompiled runtime.
+void use_installed_layout(loader_settings& s, const fs::path& self, const fs::path& prefix) {
+  s.elgen = (self.parent_path() / "elgen").string();
+  s.flags.clear();
+#ifdef ELSIM_BASE_FLAGS
+  s.flags = ELSIM_BASE_FLAGS;
+#endif
+#if defined(ELSIM_INSTALL_INCLUDEDIR) && defined(ELSIM_INSTALL_DATADIR)
+  s.flags += " -I" + (prefix / ELSIM_INSTALL_INCLUDEDIR).string();
+#endif
+#ifdef ELSIM_EXTERNAL_INCLUDES
+  for (const std::string& dir : words(ELSIM_EXTERNAL_INCLUDES)) s.flags += " -I" + dir;
+#endif
+#ifdef ELSIM_INSTALL_DATADIR
+  s.flags += " -I" + (prefix / ELSIM_INSTALL_DATADIR / "elgen" / "elsim").string();
+#endif
+  s.pch.clear();
+  s.layout = "installed at " + prefix.string();
+}
+
+// ---- cache entries -------------------------------------------------------------------------
 
 // What a cache entry holds. A table: the model's functions and facts (erased_model), run by the
 // runtime compiled into this program, so that only the model's own functions are compiled. A
@@ -132,10 +205,6 @@ bool has_precompiled_header(const loader_settings& s) {
   return !s.pch.empty() && fs::exists(s.pch + ".gch", ec);
 }
 
-std::string precompiled_header_flags(const loader_settings& s) {
-  return has_precompiled_header(s) ? " -Wno-ignored-attributes -include " + quote(s.pch) : "";
-}
-
 // The stem of the one header elgen generated into `dir` (the model's name).
 std::string generated_stem(const fs::path& dir) {
   std::error_code ec;
@@ -164,22 +233,29 @@ std::string entry_source(const std::string& stem, entry_kind kind, const loader_
   return out.str();
 }
 
-// Generates and compiles the model into `dir` (a fresh directory).
+// elgen's command: the model from standard input (the very bytes hashed), named as its file.
+std::vector<std::string> generate_command(const model_source& source, const fs::path& dir, const loader_settings& s,
+                                          bool linearization) {
+  std::vector<std::string> argv = {s.elgen, "generate", "-"};
+  if (!source.path.empty()) argv.insert(argv.end(), {"--stdin-name", source.path});
+  argv.insert(argv.end(), {"--output-dir", dir.string()});
+  if (linearization) argv.push_back("--linearization");
+  return argv;
+}
+
+// Generates and compiles the model into `dir` (a fresh private directory).
 std::string build_entry(const model_source& source, const fs::path& dir, const loader_settings& s, entry_kind kind) {
-  const fs::path log = dir / "build.log";
-  std::string input = quote(source.path);
-  if (source.path.empty()) {  // elgen reads standard input; the name need not be a file's stem
-    const fs::path copy = dir / "standard_input.toml";
-    std::ofstream(copy, std::ios::binary) << source.bytes;
-    input = "- < " + quote(copy.string());
+  const fs::path log = dir / "build.log", input = dir / "model.toml";
+  {
+    std::ofstream copy(input, std::ios::binary);
+    copy << source.bytes;
+    if (!copy.flush()) return "cannot write " + input.string();
   }
-  const bool linearization = kind == entry_kind::compiled && s.linearization;
-  const std::string generate = quote(s.elgen) + " generate " + input + " --output-dir " + quote(dir.string()) +
-                               (linearization ? " --linearization" : "");
-  if (run_logged(generate, log) != 0)
-    return "elgen could not generate the model (" + generate + "):\n" + read_bytes(log.string());
+  const auto generate = generate_command(source, dir, s, kind == entry_kind::compiled && s.linearization);
+  if (run_logged(generate, input, log) != 0)
+    return "elgen could not generate the model (" + display(generate) + "):\n" + read_bytes(log.string());
   const std::string stem = generated_stem(dir);
-  if (stem.empty()) return "elgen generated no header (" + generate + ")";
+  if (stem.empty()) return "elgen generated no header (" + display(generate) + ")";
   // One translation unit: split by integration pair and compiled side by side it took longer on
   // two cores (each unit parses and instantiates the runtime again).
   std::ofstream(dir / "entry.cpp") << entry_source(stem, kind, s);
@@ -188,20 +264,24 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
   // -Bsymbolic: the library's own definitions win over the program's. A model compiled at run
   // time may share its name (and so the names of its template instantiations) with a built-in
   // model exported by the program; without it the built-in code would run for the new file.
-  const auto command = [&](const std::string& pch_flags) {
-    return quote(s.compiler) + " " + s.flags + pch_flags + " -shared -Wl,-Bsymbolic -I" + quote(dir.string()) + " " +
-           quote((dir / "entry.cpp").string()) + " -o " + quote((dir / "model.so").string());
+  const auto command = [&](bool with_pch) {
+    std::vector<std::string> argv = {s.compiler};
+    for (const auto& w : words(s.flags)) argv.push_back(w);
+    if (with_pch) argv.insert(argv.end(), {"-Wno-ignored-attributes", "-include", s.pch});
+    argv.insert(argv.end(), {"-shared", "-Wl,-Bsymbolic", "-I" + dir.string(), (dir / "entry.cpp").string(), "-o",
+                             (dir / "model.so").string()});
+    return argv;
   };
-  std::string compile = command(pch ? precompiled_header_flags(s) : "");
-  if (run_logged(compile, log) == 0) return {};
+  std::vector<std::string> compile = command(pch);
+  if (run_logged(compile, {}, log) == 0) return {};
   // A precompiled runtime GCC cannot read (truncated, made by another compiler) is a fatal error
   // for it: compiled again without.
   if (pch) {
-    compile = command("");
-    if (run_logged(compile, log) == 0) return {};
+    compile = command(false);
+    if (run_logged(compile, {}, log) == 0) return {};
   }
   return "the model's shared object did not compile (this should not happen; please report it).\n"
-         "command: " + compile + "\n" + read_bytes(log.string());
+         "command: " + display(compile) + "\n" + read_bytes(log.string());
 }
 
 // What distinguishes the kinds of entry in the cache key: a table runs with either pair and needs
@@ -214,18 +294,95 @@ std::string entry_key(const loader_settings& s, entry_kind kind) {
          elgen::runtime::method_name(s.integration);
 }
 
-}  // namespace
-
-std::string fnv1a_hex(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  char buffer[17];
-  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
-  return buffer;
+// The entry in `dir` if it checks and loads; else null with `why` (empty when there is none).
+const model_entry* load_existing(const fs::path& dir, entry_kind kind, std::string& why, bool& too_large) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return nullptr;
+  const fs::path library = dir / "model.so";
+  why = entry_problem(dir.string(), library.string());
+  if (!why.empty()) return nullptr;
+  return open_entry(library, kind, why, too_large);
 }
+
+// Builds the entry `entry_dir` (the lock held) and loads it.
+loaded_model build_and_load(const model_source& source, const fs::path& root, const fs::path& entry_dir,
+                            const loader_settings& s, entry_kind kind, bool& too_large) {
+  loaded_model out;
+  out.library = (entry_dir / "model.so").string();
+  const fs::path tmp = root / (entry_dir.filename().string() + ".tmp-" + std::to_string(getpid()));
+  std::error_code ec;
+  out.error = make_private_directory(tmp.string());
+  if (!out.error.empty()) return out;
+  std::fprintf(stderr, "elsim: compiling %s (first run of this model file; cached in %s)\n", source.display.c_str(),
+               entry_dir.c_str());
+  out.error = build_entry(source, tmp, s, kind);
+  if (out.error.empty()) out.error = seal_entry(tmp.string(), (tmp / "model.so").string());
+  if (out.error.empty()) {
+    fs::rename(tmp, entry_dir, ec);
+    if (ec) out.error = "cannot move the compiled model into the cache: " + ec.message();
+  }
+  if (!out.error.empty()) {
+    fs::remove_all(tmp, ec);
+    return out;
+  }
+  out.entry = load_existing(entry_dir, kind, out.error, too_large);
+  out.compiled = out.entry != nullptr || too_large;
+  return out;
+}
+
+loaded_model load_entry(const model_source& source, const loader_settings& s, entry_kind kind, bool& too_large) {
+  loaded_model out;
+  if (s.elgen.empty()) {
+    out.error = "this simulator does not know where elgen is (set ELGEN to the elgen program)";
+    return out;
+  }
+  const cache_directory cache = open_cache(s.cache_dir);
+  if (!cache.error.empty()) {
+    out.error = cache.error;
+    return out;
+  }
+  const std::string hash = fnv1a_hex(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
+                                     program_identity(s.compiler) + "\n" + s.flags + "\n" +
+                                     runtime_headers_identity(s.flags) + entry_key(s, kind));
+  const fs::path root = cache.path, entry_dir = root / cache_entry_name(source.key_stem, hash);
+  out.library = (entry_dir / "model.so").string();
+  // A complete entry never changes: looked up without a lock (a read-only cache serves too).
+  std::string why;
+  if ((out.entry = load_existing(entry_dir, kind, why, too_large)) || too_large) return out;
+  // Missing or broken: built under the key's lock, once (the others wait, then load it).
+  const cache_lock lock((root / (entry_dir.filename().string() + ".lock")).string());
+  if (!lock.error().empty()) {
+    out.error = lock.read_only() ? "the cache " + root.string() + " is read-only and has no usable entry for " +
+                                       source.display + (why.empty() ? "" : " (" + why + ")")
+                                 : lock.error();
+    return out;
+  }
+  why.clear();
+  if ((out.entry = load_existing(entry_dir, kind, why, too_large)) || too_large) return out;
+  std::error_code ec;
+  if (!why.empty()) {
+    std::fprintf(stderr, "elsim: the cache entry %s is rebuilt: %s\n", entry_dir.c_str(), why.c_str());
+    fs::remove_all(entry_dir, ec);
+  }
+  return build_and_load(source, root, entry_dir, s, kind, too_large);
+}
+
+// A table when the run needs no linearization, is not asked to specialize and the model fits the
+// runtime compiled into this program; else a compiled entry.
+loaded_model load_model(const model_source& source, const loader_settings& s) {
+  bool too_large = false, table_compiled = false;
+  if (!s.linearization && !s.specialize) {
+    loaded_model out = load_entry(source, s, entry_kind::table, too_large);
+    if (!too_large) return out;
+    table_compiled = out.compiled;
+  }
+  bool unused = false;
+  loaded_model out = load_entry(source, s, entry_kind::compiled, unused);
+  out.compiled = out.compiled || table_compiled;
+  return out;
+}
+
+}  // namespace
 
 bool names_a_file(const std::string& argument) {
   const bool toml = argument.size() > 5 && argument.compare(argument.size() - 5, 5, ".toml") == 0;
@@ -249,79 +406,21 @@ loader_settings default_loader_settings() {
 #ifdef ELSIM_PCH
   s.pch = ELSIM_PCH;
 #endif
+  s.layout = "build";
+  // Not where it was built (installed, perhaps moved since): elgen and the headers beside it.
+  std::error_code ec;
+  const fs::path self = fs::canonical("/proc/self/exe", ec);
+#ifdef ELSIM_SELF
+  std::error_code built_ec;
+  const fs::path built = fs::weakly_canonical(ELSIM_SELF, built_ec);
+  if (!ec && self != built)
+    if (const std::string prefix = installed_prefix(self); !prefix.empty()) use_installed_layout(s, self, prefix);
+#endif
   if (const char* e = std::getenv("ELGEN"); e && *e) s.elgen = e;
   if (const char* c = std::getenv("ELGEN_CXX"); c && *c) s.compiler = c;
   if (const char* h = std::getenv("ELGEN_PCH")) s.pch = h;  // empty: none
   if (s.compiler.empty()) s.compiler = "c++";
   return s;
-}
-
-static loaded_model load_entry(const model_source& source, const loader_settings& s, entry_kind kind, bool& too_large) {
-  loaded_model out;
-  std::error_code ec;
-  if (s.elgen.empty()) {
-    out.error = "this simulator does not know where elgen is (set ELGEN to the elgen program)";
-    return out;
-  }
-  const std::string key = source.key_stem + "-" +
-                          fnv1a_hex(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
-                                    program_identity(s.compiler) + "\n" + s.flags + "\n" +
-                                    runtime_headers_identity(s.flags) + entry_key(s, kind));
-  const fs::path root = cache_root(s), entry_dir = root / key, library = entry_dir / "model.so";
-  fs::create_directories(root, ec);
-  if (ec) {
-    out.error = "cannot create the cache directory " + root.string() + ": " + ec.message();
-    return out;
-  }
-  // One compile per key at a time; the others wait here and then load what it built.
-  const fs::path lock_path = root / (key + ".lock");
-  const int lock = open(lock_path.c_str(), O_CREAT | O_RDWR, 0644);
-  if (lock < 0 || flock(lock, LOCK_EX) != 0) {
-    out.error = "cannot lock " + lock_path.string();
-    if (lock >= 0) close(lock);
-    return out;
-  }
-  out.library = library.string();
-  if (fs::exists(library, ec)) {
-    out.entry = open_entry(library, kind, out.error, too_large);
-    if (!out.entry && !too_large) fs::remove_all(entry_dir, ec);  // a broken entry: rebuilt below
-  }
-  if (!out.entry && !too_large) {
-    const fs::path tmp = root / (key + ".tmp-" + std::to_string(getpid()));
-    fs::remove_all(tmp, ec);
-    fs::create_directories(tmp, ec);
-    std::fprintf(stderr, "elsim: compiling %s (first run of this model file; cached in %s)\n", source.display.c_str(),
-                 entry_dir.c_str());
-    out.error = build_entry(source, tmp, s, kind);
-    if (out.error.empty()) {
-      fs::rename(tmp, entry_dir, ec);
-      if (ec) out.error = "cannot move the compiled model into the cache: " + ec.message();
-    }
-    if (out.error.empty()) {
-      out.entry = open_entry(library, kind, out.error, too_large);
-      out.compiled = out.entry != nullptr || too_large;
-    } else {
-      fs::remove_all(tmp, ec);
-    }
-  }
-  flock(lock, LOCK_UN);
-  close(lock);
-  return out;
-}
-
-// A table when the run needs no linearization, is not asked to specialize and the model fits the
-// runtime compiled into this program; else a compiled entry.
-static loaded_model load_model(const model_source& source, const loader_settings& s) {
-  bool too_large = false, table_compiled = false;
-  if (!s.linearization && !s.specialize) {
-    loaded_model out = load_entry(source, s, entry_kind::table, too_large);
-    if (!too_large) return out;
-    table_compiled = out.compiled;
-  }
-  bool unused = false;
-  loaded_model out = load_entry(source, s, entry_kind::compiled, unused);
-  out.compiled = out.compiled || table_compiled;
-  return out;
 }
 
 loaded_model load_model_file(const std::string& path, const loader_settings& s) {
@@ -336,6 +435,14 @@ loaded_model load_model_file(const std::string& path, const loader_settings& s) 
 
 loaded_model load_model_text(const std::string& bytes, const loader_settings& s) {
   return load_model({bytes, "the model on standard input", "stdin", ""}, s);
+}
+
+std::string loader_info(const loader_settings& s) {
+  std::ostringstream o;
+  o << cache_info(open_cache(s.cache_dir)) << "elgen: " << s.elgen << "\ncompiler: " << s.compiler
+    << "\nflags: " << s.flags << "\nprecompiled runtime: " << (has_precompiled_header(s) ? s.pch + ".gch" : "none")
+    << "\nlayout: " << s.layout << "\n";
+  return o.str();
 }
 
 }  // namespace elsim

@@ -10,15 +10,23 @@
 // with --specialize, or for a model larger than that runtime holds, the runtime instantiated for
 // the model's sizes (seconds; one entry per integration pair).
 //
-// The cache: $XDG_CACHE_HOME/elgen (default ~/.cache/elgen), one directory per key, the key a
-// 64-bit FNV-1a of the model file's bytes, elgen's version and the identity of the elgen program,
-// the compiler and the flags. An entry is built in a temporary directory and renamed into place
-// only when complete, under an exclusive lock (flock) per key: concurrent first runs compile
-// once, an interrupted compile leaves no entry, and an entry that does not load is rebuilt.
+// The cache (model_cache.hpp: private to the user, every entry checked before it is loaded): one
+// directory per key, the key a 64-bit FNV-1a of the model file's bytes, elgen's version and the
+// identity of the elgen program, the compiler and the flags. elgen generates from exactly those
+// bytes (on its standard input, never by reading the path again). An entry is built in a
+// temporary directory and renamed into place only when complete, under an exclusive lock per
+// key: concurrent first runs compile once, an interrupted compile leaves no entry, and an entry
+// that does not load or check is rebuilt. The programs run (elgen, the compiler) get their
+// arguments as a vector: no shell reads a path.
+//
+// Where elgen and the headers are: built in, as the build made them; an elsim that is not where
+// it was built (installed with cmake --install, then perhaps moved) finds them beside itself in
+// the installed layout (bin/elgen, include/, share/elgen/elsim/) and does not use the build tree.
 
 #include <string>
 
 #include "elsim_model.hpp"
+#include "model_cache.hpp"
 
 namespace elsim {
 
@@ -28,7 +36,8 @@ struct loader_settings {
   std::string flags;         // compile flags, include directories among them
   std::string pch;           // a header precompiled with those flags (PATH.gch beside it), or empty
   std::string version;       // elgen's version
-  std::string cache_dir;     // empty: $XDG_CACHE_HOME/elgen or ~/.cache/elgen
+  std::string cache_dir;     // empty: the user's cache (model_cache.hpp)
+  std::string layout;        // "build" or "installed at <prefix>": where the above were found
   // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
   // takes about as long to compile as the rest, so plain runs go without it.
   bool linearization = false;
@@ -49,13 +58,13 @@ struct loaded_model {
   std::string error;         // when entry is null: what went wrong (with the command used)
 };
 
-// FNV-1a 64 of a text, as 16 hex digits (the generated headers' model_hash).
-std::string fnv1a_hex(const std::string& text);
-
 // Whether `argument` names a model file rather than a built-in model.
 bool names_a_file(const std::string& argument);
 
 loaded_model load_model_file(const std::string& path, const loader_settings& settings);
+
+// `elsim --cache-info`: the cache and the programs and flags models are compiled with.
+std::string loader_info(const loader_settings& settings);
 
 // The same for a model file's bytes read from standard input (`elsim -`); its name need not be
 // a file's stem.
