@@ -18,7 +18,7 @@
 
 #include "bench_support.hpp"
 #include "reference.hpp"
-#include "elgen/runtime/simulation.hpp"
+#include "elgen/runtime/detail/hybrid_run.hpp"  // simulate_inline: the sinks inlined, as measured before
 #include "furze_pivot.hpp"
 
 namespace {
@@ -137,7 +137,9 @@ outcome run_elgen(double tol) {
     if (e.label == "lower_buffer" || e.label == "upper_buffer") out.impacts.push_back(e.time);
     else if (e.label.rfind("zeno:", 0) == 0) ++out.zeno;
   };
-  const auto r = elgen::runtime::simulate(s, initial_state(), o, sink, log);
+  const auto r = o.integration == elgen::runtime::method::dopri5
+                     ? elgen::runtime::simulate_inline<model, elgen::runtime::dopri5_stages>(s, initial_state(), o, sink, log)
+                     : elgen::runtime::simulate_inline<model, elgen::runtime::dop853_stages>(s, initial_state(), o, sink, log);
   out.t_reached = r.t_stop;
   out.evaluations = static_cast<double>(r.stats.evaluations);
   return out;

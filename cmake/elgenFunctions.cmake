@@ -7,6 +7,11 @@
 # The generated header is included as "<name>.hpp"; the model is elgen::models::<name>.
 # LINEARIZATION also generates the Jacobians that sensitivities and periodic orbits need
 # (elgen::runtime::state_transition; a simulator's --sensitivity and --periodic-orbit).
+#
+# The model's runs are compiled once, in the library: <name>_runs.cpp instantiates the runtime's
+# driver for the model and both integration pairs (with LINEARIZATION also its state transition
+# and periodic orbits), and <name>_runs.hpp, which users include to run the model, declares them
+# (extern templates): a unit that runs the model compiles none of the driver.
 function(elgen_add_model target)
   cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION" "MODEL;OUTPUT_DIR" "")
   if(NOT ARG_MODEL)
@@ -28,14 +33,35 @@ function(elgen_add_model target)
     DEPENDS "${model_file}" elgen::elgen
     COMMENT "elgen: generating ${model_name}.hpp from ${model_name}.toml"
     VERBATIM)
-  # Keyed by target: one model may have several targets (elgen_add_model and elgen_add_worksheet).
-  set(stub "${CMAKE_CURRENT_BINARY_DIR}/elgen_model_stubs/${target}.cpp")
-  file(GENERATE OUTPUT "${stub}" CONTENT
-"// Compiles the generated model once, under the warnings generated code must pass.
+  # The runs, declared (<name>_runs.hpp, beside the header) and compiled once (keyed by target:
+  # one model may have several targets, elgen_add_model and elgen_add_worksheet).
+  set(runs_header "${ARG_OUTPUT_DIR}/${model_name}_runs.hpp")
+  set(runs_source "${CMAKE_CURRENT_BINARY_DIR}/elgen_model_runs/${target}_runs.cpp")
+  set(linearized_include "")
+  set(linearized_declare "")
+  set(linearized_define "")
+  if(ARG_LINEARIZATION)
+    set(linearized_include "#include \"elgen/runtime/periodic_orbit.hpp\"\n")
+    set(linearized_declare "ELGEN_DECLARE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
+    set(linearized_define "ELGEN_DEFINE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
+  endif()
+  file(GENERATE OUTPUT "${runs_header}" CONTENT
+"// The runs of the model ${model_name}, compiled once in its library (elgen_add_model): include
+// this to run the model (elgen::runtime::simulate); none of the runtime's driver is compiled here.
+#pragma once
 #include \"${model_name}.hpp\"
-namespace { [[maybe_unused]] const char* const model_file = elgen::models::${model_name}::model_file; }
-")
-  add_library(${target} STATIC "${stub}" "${header}")
+#include \"elgen/runtime/simulation.hpp\"
+${linearized_include}
+ELGEN_DECLARE_RUNS(elgen::models::${model_name});
+${linearized_declare}")
+  file(GENERATE OUTPUT "${runs_source}" CONTENT
+"// Compiles the model ${model_name} and its runs once (elgen_add_model), under the warnings
+// generated code must pass.
+#include \"${model_name}_runs.hpp\"
+#include \"elgen/runtime/detail/hybrid_run.hpp\"
+ELGEN_DEFINE_RUNS(elgen::models::${model_name});
+${linearized_define}")
+  add_library(${target} STATIC "${runs_source}" "${header}")
   target_include_directories(${target} PUBLIC "$<BUILD_INTERFACE:${ARG_OUTPUT_DIR}>")
   target_link_libraries(${target} PUBLIC elgen::runtime)
   target_compile_features(${target} PUBLIC cxx_std_17)
@@ -63,7 +89,7 @@ function(elgen_add_simulator target)
   set(entries "")
   foreach(model_target IN LISTS ARG_MODELS)
     get_target_property(name ${model_target} ELGEN_MODEL_NAME)
-    string(APPEND includes "#include \"${name}.hpp\"\n")
+    string(APPEND includes "#include \"${name}_runs.hpp\"\n")
     string(APPEND entries "      make_entry<elgen::models::${name}>(),\n")
   endforeach()
   set(registry "${CMAKE_CURRENT_BINARY_DIR}/${target}_registry.cpp")
@@ -101,6 +127,7 @@ ${entries}  };
   file(GENERATE OUTPUT "${pch}" CONTENT
 "// ${target}'s precompiled header for models compiled at run time (elgen_add_simulator)
 #include \"elsim_model.hpp\"
+#include \"elgen/runtime/detail/hybrid_run.hpp\"
 ")
   add_custom_command(
     OUTPUT "${pch}.gch"

@@ -69,6 +69,13 @@ std::vector<std::string> table_cells(const std::string& row) {
   return cells;
 }
 
+// The level of a heading line ("# ..." to "###### ..."), or 0: more than six '#' are text.
+std::size_t heading_level(const std::string& line) {
+  std::size_t level = 0;
+  while (level < line.size() && line[level] == '#') ++level;
+  return level <= 6 ? level : 0;
+}
+
 // Whether `line` closes a code block opened by a fence of `length` backquotes: a line of at
 // least that many backquotes and nothing else but spaces.
 bool closes_fence(const std::string& line, std::size_t length) {
@@ -305,10 +312,8 @@ class converter {
       out_ << "<div class=\"math-display\">" << html_escape(tex) << "</div>\n";
       return j;
     }
-    if (starts_with(line, "#")) {
+    if (const std::size_t level = heading_level(line); level > 0) {
       flush_paragraph();
-      std::size_t level = 0;
-      while (level < line.size() && line[level] == '#') ++level;
       out_ << "<h" << level << ">" << inline_html(trimmed(line.substr(level))) << "</h" << level << ">\n";
       return i;
     }

@@ -62,7 +62,7 @@ std::vector<double> trace(const lagrangian_system<Model>& system, const typename
     for (std::size_t i = 0; i < n_state; ++i) out.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
     for (std::size_t c = 0; c < n_controls; ++c) out.push_back(e.u_after[c]);
   };
-  const run_result r = simulate_erased<Model, Stages>(system, y0, options, sink, log);
+  const run_result r = simulate_pair<Model, Stages>(system, y0, options, sink, log, nullptr);
   out.insert(out.end(), {static_cast<double>(r.status), r.t_stop, static_cast<double>(r.events),
                          static_cast<double>(r.stats.accepted), static_cast<double>(r.stats.rejected),
                          static_cast<double>(r.stats.evaluations), r.zeno_remainder});

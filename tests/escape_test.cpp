@@ -211,6 +211,10 @@ TEST(escape, the_converter_itself_refuses_unsafe_links_and_raw_html) {
   EXPECT_THAT(html, HasSubstr("<a href=\"https://example.org/a\">ok</a>"));
   EXPECT_THAT(html, HasSubstr("<a href=\"figure.svg\">rel</a>"));
   EXPECT_THAT(html, HasSubstr("<a href=\"#top\">f</a>"));
+  // Found by fuzzing: 76 '#' made an <h76> element; beyond six it is a paragraph.
+  const std::string deep = elgen::worksheet_html("t", std::string(76, '#') + " x\n###### six\n", {});
+  EXPECT_THAT(deep, Not(HasSubstr("<h76>")));
+  EXPECT_THAT(deep, HasSubstr("<h6>six</h6>"));
 }
 
 TEST(escape, link_targets) {

@@ -16,6 +16,7 @@
 #include "double_pendulum_wall.hpp"
 #include "growing_bounces.hpp"
 #include "lifted_ball.hpp"
+#include "elgen/runtime/jump.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "furze_pivot.hpp"
 #include "runtime_support.hpp"

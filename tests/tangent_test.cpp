@@ -177,7 +177,7 @@ linearized<Model> run_linearized(const lagrangian_system<Model>& s, double t0,
   linearized<Model> out;
   state_transition<Model> tracker(o.integrator, t1, section_event, stop_after);
   auto sink = [&](double, const auto& y, const auto&, double) { out.y_end = y; };
-  const run_result r = simulate_observed<Model, dop853_stages>(s, y0, o, sink, [](const auto&) {}, tracker);
+  const run_result r = simulate(s, y0, o, sink, [](const auto&) {}, &tracker);
   out.t_stop = r.t_stop;
   out.events = r.events;
   out.phi = tracker.phi_at(r.t_stop);

@@ -195,7 +195,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   elgen::runtime::run_observer<Model>* observer = nullptr;
   if constexpr (linearized)
     if (tracker) observer = &*tracker;
-  summary.result = elgen::runtime::simulate_erased<Model, Stages>(system, y0, request.options, samples, logged, observer);
+  summary.result = elgen::runtime::simulate_pair<Model, Stages>(system, y0, request.options, samples, logged, observer);
   if constexpr (linearized)
     if (tracker) summary.sensitivity_problem = tracker->problem();
   if (csv) csv->flush();

@@ -1,6 +1,7 @@
-// The runtime instantiated once for models given as data (elgen::runtime::erased_model): elsim
-// runs every model file that fits its capacities through this code, so compiling a new model
-// file compiles only the model's own functions (model_loader.cpp).
+// elsim's runs of models given as data (elgen::runtime::erased_model): the driver itself is
+// compiled once into the runtime library (runtime/src/erased_runs.cpp); every model file that
+// fits its capacities runs through it, so compiling a new model file compiles only the model's
+// own functions (model_loader.cpp).
 
 #include "elsim_model.hpp"
 

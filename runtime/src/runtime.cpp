@@ -7,7 +7,7 @@
 
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/integrator.hpp"
-#include "elgen/runtime/simulation.hpp"
+#include "elgen/runtime/run.hpp"
 
 namespace elgen::runtime {
 

@@ -77,7 +77,7 @@ return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tang
   state_transition<Model> tracker(ro.integrator, ro.t_end, o.event, o.returns);
   const sample_function<Model> no_samples = [](double, const auto&, const auto&, double) {};
   const event_function<Model> no_log = [](const auto&) {};
-  const run_result r = simulate_erased<Model, dop853_stages>(s, y0, ro, no_samples, no_log, &tracker);
+  const run_result r = simulate_pair<Model, dop853_stages>(s, y0, ro, no_samples, no_log, &tracker);
   std::size_t firings = 0;
   for (const auto& e : tracker.events()) firings += e.event == o.event;
   std::ostringstream m;
@@ -223,3 +223,16 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
 }
 
 }  // namespace elgen::runtime
+
+// In <name>_runs.hpp (a model generated with the linearization): its state transition and
+// periodic orbits are compiled elsewhere, in <name>_runs.cpp (ELGEN_DEFINE_LINEARIZED_RUNS).
+#define ELGEN_DECLARE_LINEARIZED_RUNS(Model)                                                                       \
+  extern template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>;                \
+  extern template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(                     \
+      const ::elgen::runtime::lagrangian_system<Model>&, double,                                                   \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)
+#define ELGEN_DEFINE_LINEARIZED_RUNS(Model)                                                                        \
+  template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>;                       \
+  template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(                            \
+      const ::elgen::runtime::lagrangian_system<Model>&, double,                                                   \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)

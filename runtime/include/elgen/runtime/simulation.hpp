@@ -2,795 +2,85 @@
 // A run of a generated model: integrate from the initial state to t_end, handing the state to
 // a sink every sample_dt (from the dense output) and at the end, and handling the model's
 // events. Numerical failures end the run with an outcome and a message; what was computed until
-// then has been delivered.
+// then has been delivered. What a run is (options, outcome, result, event record, observer) is
+// in run.hpp; the driver that performs it in detail/hybrid_run.hpp.
 //
-// The event engine is built from parts, each in its own header with its own tests:
-//   event_location.hpp  locate_sign_change: a root of a function of t to a few ulps
-//   guard_scan.hpp      guard_scanner: the earliest crossing, touch or release in a step
-//   jump.hpp            apply_jump: set, impact, reset of one event
-//   zeno_watch.hpp      zeno_watcher, rebound_resolvable: when a stop's impacts accumulate
-//   contact.hpp         guard_geometry: normal velocity, bounds, contact projections
-// and this driver (hybrid_run) composes them. One step of the driver:
-//
-//   step:     integrate one accepted step (a, b] (to t_end, or to the end of a finite move)
-//   scan:     the earliest hit in (a, b] over all guards (and the contact's release)
-//             nothing:   samples up to b; in contact, project drift back onto g = 0, dg/dt = 0
-//             release:   leave the contact at the release time; restart there
-//             crossing:  samples up to te; every guard crossing within a few ulps of te is
-//                        simultaneous; in model-file order, each whose direction and `if` hold
-//                        fires on the state the one before left (fire)
-//   fire:     apply_jump; for a stop (impact, or reset with a direction): if the motion does not
-//             turn back, or its rebound is below what double precision resolves, or the stop's
-//             recent impacts shrink geometrically with a tail below the tolerance's time
-//             resolution, the impacts have accumulated (accumulate); limits, storms, terminal
-//   accumulate: a zeno:<event> row at the estimated accumulation time; then either contact
-//             (from the last impact, velocity projected onto dg/dt = 0) or the end of the run
-//   restart:  from the post-event state, sides of all guards from the new state; or go on
-//             scanning the rest of the step when nothing changed.
-//
-// After every event the side of each guard is taken from the new state (from its rate where it
-// is within its rounding bound of zero), so an event never re-fires on the state its own reset
-// produced; a stop's guard beyond its bound on the forbidden side is always a crossing (never a
-// silent passage), at the latest at the start of the piece where it went there.
+// Compiled once per model: the run is declared here and defined in detail/hybrid_run.hpp, which
+// only <name>_runs.cpp (written by elgen_add_model, ELGEN_DEFINE_RUNS) includes. A unit that runs
+// a model includes <name>_runs.hpp (or this header and the model's) and links the model's
+// target; it compiles none of the driver. The sinks are called through std::function: an
+// indirect call per row and per event, none per step.
 
-#include <Eigen/Cholesky>
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <functional>
-#include <limits>
-#include <optional>
-#include <sstream>
-#include <string>
-#include <vector>
+#include <type_traits>
+#include <utility>
 
-#include "elgen/runtime/contact.hpp"
-#include "elgen/runtime/event_location.hpp"
-#include "elgen/runtime/guard_scan.hpp"
-#include "elgen/runtime/integrator.hpp"
-#include "elgen/runtime/jump.hpp"
-#include "elgen/runtime/system.hpp"
-#include "elgen/runtime/zeno_watch.hpp"
+#include "elgen/runtime/run.hpp"
 
 namespace elgen::runtime {
 
-enum class outcome {
-  completed,
-  terminal_event,
-  step_size_underflow,
-  non_finite,
-  too_many_steps,
-  singular_mass_matrix,
-  too_many_events,
-  event_storm,
-  zeno,            // impacts accumulate: the run stops at the estimated accumulation time
-};
+// The run with the integration pair `Stages` (dopri5_stages, dop853_stages): declared, compiled
+// in the model's <name>_runs.cpp. Empty functions are no sinks; `observer` (may be null) follows
+// the run (tangent.hpp).
+template <class Model, template <class> class Stages>
+run_result simulate_pair(const lagrangian_system<Model>& initial_system,
+                         const typename lagrangian_system<Model>::vector& y0, const run_options& options,
+                         const sample_function<Model>& sink, const event_function<Model>& log,
+                         run_observer<Model>* observer);
 
-const char* outcome_name(outcome o);
-
-struct run_options {
-  double t_start = 0;
-  double t_end = 10;
-  double sample_dt = 0.01;  // <= 0: one row per accepted step
-  method integration = method::dop853;
-  integrator_options integrator;
-  std::size_t max_events = 1'000'000;
-  // An event storm: this many consecutive events less than 1000 ulps of t apart.
-  std::size_t storm_events = 20;
-  // Zeno detection: a stop's impacts form a geometric sequence (flight times and rebound speeds
-  // shrinking by consistent ratios) whose remaining tail is below zeno_tail * rtol * max(1, |t|).
-  double zeno_tail = 100;
-  // At a Zeno point: follow (hold the stop's guard at zero until its contact force changes
-  // sign, then release) or stop the run there.
-  bool zeno_follow = true;
-};
-
-struct run_result {
-  outcome status = outcome::completed;
-  std::string message;  // empty when completed
-  double t_stop = 0;    // where the run ended
-  std::size_t events = 0;
-  integrator_stats stats;
-  // For outcome::zeno: the event, how many impacts of its geometric sequence were resolved, the
-  // estimated remainder t_inf − t_last and a bound on its error.
-  std::size_t zeno_event = 0, zeno_impacts = 0;
-  double zeno_remainder = 0, zeno_error = 0;
-};
-
-// Validates options; returns an empty string when they are usable, else what is wrong.
-std::string check_run_options(const run_options& o);
-
-// One row of the event log.
+// The run with the pair options.integration names.
 template <class Model>
-struct event_record {
-  using vector = typename lagrangian_system<Model>::vector;
-  using controls = typename lagrangian_system<Model>::controls;
-  std::size_t index = 0;  // 1, 2, ... over the run
-  double time = 0;
-  std::size_t event = 0;  // index into the model's event_names
-  std::string label;      // the event's name, or "grazing:<name>"
-  double energy_before = 0, energy_after = 0;
-  vector y_before, y_after;
-  controls u_before{}, u_after{};
-  // For zeno:<event> rows: the impacts of the geometric sequence resolved before the limit, and
-  // the estimated remainder t_inf − t_last.
-  std::size_t zeno_impacts = 0;
-  double zeno_remainder = 0;
-};
-
-// What a linearization of the run (tangent.hpp) needs to follow it: where the flow restarts and
-// in which mode, each event's jump, and the modes it cannot follow. Called at events only.
-template <class Model>
-class run_observer {
- public:
-  using system_t = lagrangian_system<Model>;
-  using vector = typename system_t::vector;
-  virtual ~run_observer() = default;
-  // The flow goes on from (t, y) in the mode of s (controls, move, contact).
-  virtual void restarted(double t, const vector& y, const system_t& s) = 0;
-  // Event k fired at t, crossing from side `from` of its guard: y_before in the mode `before`
-  // became y_after in the mode `after` (the same state for observers). Returns false to end the
-  // run there (outcome completed, t_stop = t).
-  virtual bool jumped(std::size_t k, double t, int from, const system_t& before, const vector& y_before,
-                      const system_t& after, const vector& y_after) = 0;
-  // Something the flow's derivative does not exist through or is not followed through (a grazing
-  // touch, a persistent contact).
-  virtual void not_differentiable(double t, const std::string& why) = 0;
-};
+run_result simulate(const lagrangian_system<Model>& system, const typename lagrangian_system<Model>::vector& y0,
+                    const run_options& options, const sample_function<Model>& sink,
+                    const event_function<Model>& log = {}, run_observer<Model>* observer = nullptr) {
+  if (options.integration == method::dopri5) return simulate_pair<Model, dopri5_stages>(system, y0, options, sink, log, observer);
+  return simulate_pair<Model, dop853_stages>(system, y0, options, sink, log, observer);
+}
 
 namespace detail {
 
-// A stop: an event that turns the motion back at its guard (an impact, or a reset with a
-// direction); its guard must never be passed.
-template <class Model>
-constexpr bool is_stop(const Model& model, std::size_t k) {
-  return (model.event_has_impact[k] || model.event_has_reset[k]) && model.event_directions[k] != 0;
+// A sink taking (t, y), (t, y, u) or (t, y, u, contact force), called in place (not copied: a
+// sink that counts or collects keeps what it was given).
+template <class Model, class Sink>
+sample_function<Model> as_sample_function(Sink& sink) {
+  using vector = typename lagrangian_system<Model>::vector;
+  using controls = typename lagrangian_system<Model>::controls;
+  return [&sink](double t, const vector& y, const controls& u, double lambda) {
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>) sink(t, y, u, lambda);
+    else if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&>) sink(t, y, u);
+    else sink(t, y);
+  };
 }
-template <class Model>
-constexpr bool is_stop(std::size_t k) {  // of a generated model
-  return is_stop(Model{}, k);
+
+template <class Model, class Log>
+event_function<Model> as_event_function(Log& log) {
+  return [&log](const event_record<Model>& e) { log(e); };
 }
-
-// The driver of one run (see the header comment for its stages).
-template <class Model, template <class> class Stages, class Sink, class Log>
-class hybrid_run {
- public:
-  using system_t = lagrangian_system<Model>;
-  using vector = typename system_t::vector;
-  using controls = typename system_t::controls;
-  static constexpr std::size_t K = shape<Model>::events;  // the per-event arrays' length
-  static constexpr int n = system_t::n;
-
-  hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log,
-             run_observer<Model>* observer = nullptr)
-      : system_(s), y0_(y0), o_(o), sink_(sink), log_(log), ode_(system_, o.integrator), geometry_(system_),
-        observer_(observer) {}
-
-  run_result run() {
-    result_.t_stop = o_.t_start;
-    if (!system_.mass_matrix_positive_definite(o_.t_start, y0_)) {
-      result_.status = outcome::singular_mass_matrix;
-      result_.message = "the mass matrix is singular or not positive definite at the initial state";
-      return result_;
-    }
-    ode_.start(o_.t_start, y0_, o_.t_end);
-    if (observer_) observer_->restarted(o_.t_start, y0_, system_);
-    emit(o_.t_start, y0_);
-    if constexpr (K > 0) sides_at_start();
-    while (true) {
-      const step_status st = ode_.step();
-      if (st == step_status::finished) {
-        if (move_ends_before_t_end()) {
-          end_move();
-          continue;
-        }
-        break;
-      }
-      if (st != step_status::accepted) {
-        fail(st);
-        break;
-      }
-      if constexpr (K > 0) {
-        if (events() > 0) {  // (a model given as data may have none: no scan, no dense output)
-          const stage r = events_in_step();
-          if (r == stage::stopped) return result_;
-          if (r == stage::restarted) continue;
-        }
-      }
-      samples_before(ode_.t(), false);
-      if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
-      if constexpr (K > 0)
-        if (system_.contact.active && hold_contact() == stage::stopped) return result_;
-    }
-    result_.t_stop = ode_.t();
-    result_.stats = ode_.stats();
-    emit(ode_.t(), ode_.y());  // always a last row where the run ended (t_end when completed)
-    return result_;
-  }
-
- private:
-  enum class stage { nothing, changed, restarted, stopped };
-
-  // The model's facts and functions (system.hpp), and its events in use (the first of the K
-  // entries of each per-event array).
-  const Model& model() const { return system_.model; }
-  std::size_t events() const { return model().n_events; }
-  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
-
-  // ---- output -------------------------------------------------------------------------------
-  // A sample in contact is projected onto g = 0, dg/dt = 0: the dense output between the
-  // projections at step ends drifts by the integration error.
-  void emit(double t, const vector& sampled) {
-    const controls u = geometry_.controls_at(t);
-    vector state = sampled;
-    double lambda = 0.0;
-    if constexpr (K > 0) {
-      if (system_.contact.active) {
-        state = geometry_.project_onto(system_.contact.event, t, sampled);
-        lambda = system_.contact_force(t, state);
-      }
-    }
-    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>)
-      sink_(t, state, u, lambda);
-    else
-      sink_(t, state, u);
-  }
-
-  // The samples every sample_dt before t_limit (or at it, when inclusive), from the dense output.
-  void samples_before(double t_limit, bool inclusive) {
-    if (o_.sample_dt <= 0) return;
-    while (true) {
-      const double ts = o_.t_start + static_cast<double>(next_sample_) * o_.sample_dt;
-      if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= o_.t_end) break;
-      vector y;
-      ode_.dense(ts, y);
-      emit(ts, y);
-      ++next_sample_;
-    }
-  }
-
-  stage stop_here(double t, const vector& state) {
-    result_.t_stop = t;
-    result_.stats = ode_.stats();
-    emit(t, state);
-    return stage::stopped;
-  }
-
-  void fail(step_status st) {
-    std::ostringstream m;
-    m.precision(17);
-    switch (st) {
-      case step_status::step_size_underflow:
-        result_.status = outcome::step_size_underflow;
-        m << "step size underflow at t = " << ode_.t() << " (step " << ode_.next_step_size() << ")";
-        break;
-      case step_status::non_finite:
-        result_.status = outcome::non_finite;
-        m << "the state or its derivative became NaN or infinite after t = " << ode_.t();
-        break;
-      default:
-        result_.status = outcome::too_many_steps;
-        m << "more than " << o_.integrator.max_steps << " steps before t = " << ode_.t();
-        break;
-    }
-    result_.message = m.str();
-  }
-
-  // ---- finite-time moves ----------------------------------------------------------------------
-  bool move_ends_before_t_end() const {
-    if constexpr (shape<Model>::controls > 0) return system_.move.active && ode_.t() < o_.t_end;
-    return false;
-  }
-
-  // The end of a finite-time move: the controls stay at their new values.
-  void end_move() {
-    samples_before(ode_.t(), false);
-    system_.u = system_.move.to;
-    system_.move.active = false;
-    restart(ode_.t(), ode_.y());
-  }
-
-  // ---- sides and restarts ---------------------------------------------------------------------
-  void sample(double t, guard_values<K>& v) {
-    ode_.dense(t, scratch_);
-    geometry_.values(t, scratch_, v, contact_side_);
-  }
-
-  // The sides of all guards at (t, y); returns the values they were taken from.
-  guard_values<K> sides_from(double t, const vector& y) {
-    guard_values<K> v;
-    geometry_.values(t, y, v, contact_side_);
-    for (std::size_t k = 0; k < events(); ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
-    if constexpr (K > 0)
-      if (system_.contact.active) side_[system_.contact.event] = 0;  // held at zero
-    return v;
-  }
-
-  // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once.
-  void sides_at_start() {
-    const guard_values<K> v = sides_from(o_.t_start, y0_);
-    for (std::size_t k = 0; k < events(); ++k)
-      if (is_stop(model(), k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -model().event_directions[k];
-  }
-
-  stage restart(double t, const vector& y) {
-    if (t >= o_.t_end) return stop_here(t, y);
-    double end = o_.t_end;
-    if constexpr (shape<Model>::controls > 0)
-      if (system_.move.active) end = std::min(end, system_.move.t0 + system_.move.duration);
-    ode_.restart(t, y, ode_.next_step_size(), end);
-    if (observer_) observer_->restarted(t, y, system_);
-    sides_from(t, y);
-    t_carry_ = std::numeric_limits<double>::quiet_NaN();
-    return stage::restarted;
-  }
-
-  // ---- scanning a step ------------------------------------------------------------------------
-  stage events_in_step() {
-    double a = ode_.t_previous();
-    const double b = ode_.t();
-    auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
-    while (true) {
-      guard_values<K> va, vb;
-      if (a == t_carry_) va = carry_;
-      else sample(a, va);
-      scan_options so;
-      so.watch_release = system_.contact.active;
-      if (a == released_at_) so.no_touch_in_first_piece = released_from_;
-      guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
-      const std::optional<scan_hit> hit = scanner.scan(a, va, b, vb);
-      if (!hit) {
-        t_carry_ = b;
-        carry_ = vb;
-        for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
-          if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
-            side_[k] = sign_of(vb.g[k]);
-        return stage::nothing;
-      }
-      const double te = hit->time;
-      samples_before(te, false);
-      vector y;
-      ode_.dense(te, y);
-      if (hit->kind == hit_kind::release) return release(te, y);
-      const std::array<bool, K> crossing = simultaneous(*hit, te, b, va);
-      if (hit->kind == hit_kind::grazing) log_grazing(hit->k, te, y);
-      state_ = y;
-      t_restart_ = te;
-      const stage fired = fire_all(crossing, te);
-      if (fired == stage::stopped || fired == stage::restarted) return fired;
-      if (fired == stage::changed) return restart(t_restart_, state_);
-      // Nothing changed the state: the crossed guards are on their new sides; scan on.
-      guard_values<K> ve;
-      geometry_.values(te, y, ve, contact_side_);
-      for (std::size_t k = 0; k < events(); ++k)
-        if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
-      a = te;
-      if (!(a < b)) return stage::nothing;
-    }
-  }
-
-  // Every guard crossing within a few ulps of te (from its side at a) crosses with the hit.
-  std::array<bool, K> simultaneous(const scan_hit& hit, double te, double b, const guard_values<K>& va) {
-    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
-    std::array<bool, K> crossing{};
-    crossing[hit.k] = hit.kind == hit_kind::crossing;
-    guard_values<K> v, v2;
-    geometry_.values(te, state_at(te), v, contact_side_);
-    const bool later = te + window <= b;
-    if (later) geometry_.values(te + window, state_at(te + window), v2, contact_side_);
-    for (std::size_t k = 0; k < events(); ++k) {
-      if (k == hit.k || side_[k] == 0 || sign_of(va.g[k]) != side_[k]) continue;
-      if (sign_of(v.g[k]) != side_[k]) crossing[k] = true;
-      else if (later && sign_of(v2.g[k]) != side_[k]) crossing[k] = true;
-    }
-    return crossing;
-  }
-
-  vector state_at(double t) {
-    vector y;
-    ode_.dense(t, y);
-    return y;
-  }
-
-  void log_grazing(std::size_t k, double te, const vector& y) {
-    if (observer_)
-      observer_->not_differentiable(te, std::string("a grazing touch of '") + model().event_names[k] + "'");
-    event_record<Model> rec = record(k, te, y, std::string("grazing:") + model().event_names[k]);
-    rec.y_after = y;
-    rec.u_after = rec.u_before;
-    rec.energy_after = rec.energy_before;
-    log_(rec);
-  }
-
-  event_record<Model> record(std::size_t k, double t, const vector& before, std::string label) {
-    event_record<Model> rec;
-    rec.index = ++result_.events;
-    rec.time = t;
-    rec.event = k;
-    rec.label = std::move(label);
-    rec.y_before = before;
-    rec.u_before = geometry_.controls_at(t);
-    rec.energy_before = system_.energy(t, before);
-    return rec;
-  }
-
-  // ---- firing events --------------------------------------------------------------------------
-  // The crossing events in model-file order, each on the state the one before left.
-  stage fire_all(const std::array<bool, K>& crossing, double te) {
-    bool changed = false;
-    for (std::size_t k = 0; k < events(); ++k) {
-      if (!crossing[k]) continue;
-      const int from = side_[k];
-      const int dir = model().event_directions[k];
-      const bool rising = from < 0;
-      if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
-      const controls u = geometry_.controls_at(te);
-      if (model().event_has_condition[k] && !model().event_condition(k, te, state_.data(), u.data(), system_.p.data()))
-        continue;
-      const stage s = fire(k, te, from);
-      if (s == stage::stopped) return s;
-      if (s == stage::restarted) return s;  // a contact began (and restarted the run): the rest is moot
-      changed = changed || s == stage::changed;
-    }
-    return changed ? stage::changed : stage::nothing;
-  }
-
-  stage fire(std::size_t k, double te, int from) {
-    std::optional<system_t> before;
-    if (observer_) before = system_;
-    event_record<Model> rec = record(k, te, state_, model().event_names[k]);
-    const controls u = rec.u_before;
-    const jump_result<Model> jump = apply_jump<Model>(system_, k, te, state_, u, from);
-    if constexpr (shape<Model>::controls > 0) {
-      if (model().event_has_set[k] && system_.move.active && jump.starts_move && jump.u_after == system_.move.to) {
-        // Set again, during a move, to where the move under way goes: the move goes on.
-        rec.y_after = state_;
-        rec.u_after = u;
-        rec.energy_after = rec.energy_before;
-        log_(rec);
-        return limits(k, te) == stage::stopped ? stage::stopped : stage::nothing;
-      }
-      if (model().event_has_set[k]) {
-        if (system_.move.active) system_.move.active = false;  // a new set ends a move under way
-        if (jump.starts_move) {
-          system_.u = u;
-          system_.move.active = true;
-          system_.move.t0 = te;
-          system_.move.duration = jump.move_duration;
-          system_.move.from = u;
-          system_.move.to = jump.u_after;
-        } else {
-          system_.u = jump.u_after;
-        }
-      }
-    }
-    rec.y_after = jump.after;
-    rec.u_after = jump.u_after;
-    rec.energy_after = system_.energy(te, jump.after);
-    state_ = jump.after;
-    if (observer_ && !observer_->jumped(k, te, from, *before, rec.y_before, system_, state_)) {
-      log_(rec);
-      return stop_here(te, state_);
-    }
-    if (is_stop(model(), k)) {
-      for (std::size_t j = 0; j < events(); ++j)
-        if (j != k) watchers_[j].clear();
-      const stage s = after_stop(k, te, from, jump, rec);
-      if (s != stage::nothing) return s;
-    }
-    log_(rec);
-    if (const stage s = limits(k, te); s == stage::stopped) return s;
-    return model().event_is_observer[k] ? stage::nothing : stage::changed;
-  }
-
-  // Storms, --max-events and terminal events after event k at te.
-  stage limits(std::size_t k, double te) {
-    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
-    std::ostringstream m;
-    m.precision(17);
-    if (te - last_event_time_ <= 125 * window) {
-      if (++storm_run_ >= o_.storm_events) {
-        result_.status = outcome::event_storm;
-        m << o_.storm_events << " events less than 1000 ulps apart up to t = " << te
-          << ": events come faster than the integrator can resolve (last: " << model().event_names[k] << ")";
-        result_.message = m.str();
-        return stop_here(te, state_);
-      }
-    } else {
-      storm_run_ = 0;
-    }
-    last_event_time_ = te;
-    if (result_.events >= o_.max_events) {
-      result_.status = outcome::too_many_events;
-      result_.message = "more than --max-events = " + std::to_string(o_.max_events) + " events";
-      return stop_here(te, state_);
-    }
-    if (model().event_terminal[k]) {
-      result_.status = outcome::terminal_event;
-      result_.message = std::string("terminal event '") + model().event_names[k] + "'";
-      return stop_here(te, state_);
-    }
-    return stage::nothing;
-  }
-
-  // After a stop fired: does the motion turn back, resolvably, and do its impacts accumulate?
-  stage after_stop(std::size_t k, double te, int from, const jump_result<Model>& jump, event_record<Model>& rec) {
-    if (!model().event_can_stick[k]) {
-      // A stop on a guard that reads velocities: no contact mode; only the side is checked.
-      guard_values<K> v;
-      geometry_.values(te, state_, v);
-      if (guard_side(v.g[k], v.rate[k], v.bound[k], te) == -from) return goes_through(k, te, rec);
-      if (auto z = watchers_[k].record(te, std::abs(v.rate[k])); z && z->remainder <= tail_limit(te))
-        return accumulate(k, te, from, *z, rec);
-      return stage::nothing;
-    }
-    const double before = std::abs(geometry_.normal_velocity(k, te, rec.y_before));
-    const double away = from * geometry_.normal_velocity(k, te, state_);  // > 0: back to the allowed side
-    const double back = -from * geometry_.normal_acceleration(k, te, state_);  // > 0: towards the stop
-    const double bound = geometry_.bound(k, te, state_);
-    const double e = before > 0 ? away / before : 0.0;
-    if (jump.not_approaching) return accumulate(k, te, from, zeno_watcher::single_rebound(0, back, 0), rec);
-    // No rebound (a plastic impact, e = 0), up to the rounding of the jump, and the motion
-    // accelerates away from the stop: it leaves it at rest relative to it.
-    if (std::abs(away) <= plastic_residue * before && !(back > 0)) return leave_at_rest(k, te, from, rec);
-    if (!rebound_resolvable(std::abs(away), back, bound, te)) {
-      auto z = watchers_[k].record(te, std::abs(away));
-      return accumulate(k, te, from, z ? *z : zeno_watcher::single_rebound(std::max(away, 0.0), back, e), rec);
-    }
-    if (away < 0) return goes_through(k, te, rec);
-    if (auto z = watchers_[k].record(te, away); z && z->remainder <= tail_limit(te))
-      return accumulate(k, te, from, *z, rec);
-    return stage::nothing;
-  }
-
-  // After a stop with no rebound, moving away from it: on the stop exactly, and on from there as
-  // after a release (its rate towards the stop is a rounding residue of either sign, which is no
-  // crossing and no touch).
-  stage leave_at_rest(std::size_t k, double te, int from, event_record<Model>& rec) {
-    state_ = geometry_.project_onto(k, te, state_);
-    rec.y_after = state_;
-    rec.energy_after = system_.energy(te, state_);
-    log_(rec);
-    if (limits(k, te) == stage::stopped) return stage::stopped;
-    t_restart_ = te;
-    return restart_released(k, te, state_, from);
-  }
-
-  // On from stop k at te, which the motion has just left with zero rate towards it (a release,
-  // or a plastic impact moving away): the next scan skips that rate's rounding residue; the
-  // guard is on `side`.
-  stage restart_released(std::size_t k, double te, const vector& y, int side) {
-    watchers_[k].clear();
-    released_from_ = k;
-    released_at_ = te;
-    const stage s = restart(te, y);
-    if (s == stage::stopped) return s;
-    side_[k] = side;
-    return stage::restarted;
-  }
-
-  // The normal velocity after a stop, relative to the approach speed, that is a rounding residue
-  // of the jump rather than a rebound.
-  static constexpr double plastic_residue = 1e3 * std::numeric_limits<double>::epsilon();
-
-  double tail_limit(double te) const { return o_.zeno_tail * o_.integrator.rtol * std::max(1.0, std::abs(te)); }
-
-  stage goes_through(std::size_t k, double te, const event_record<Model>& rec) {
-    log_(rec);
-    result_.status = outcome::event_storm;
-    std::ostringstream m;
-    m.precision(17);
-    m << "after '" << model().event_names[k] << "' at t = " << te
-      << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
-         "pass through the stop";
-    result_.message = m.str();
-    return stop_here(te, state_);
-  }
-
-  // The impacts of stop k have accumulated: the zeno:<event> row at te + remainder; then contact
-  // (from te, the velocity projected onto dg/dt = 0) or the end of the run.
-  stage accumulate(std::size_t k, double te, int from, const zeno_estimate& z, const event_record<Model>& rec) {
-    const bool stick = model().event_can_stick[k];
-    // With contact to follow, on the stop exactly (position and velocity): a release at once then
-    // starts from the stop, not from a rounding residue inside it.
-    const vector limit =
-        !stick ? state_ : o_.zeno_follow ? geometry_.project_onto(k, te, state_) : geometry_.limit_velocity(k, te, state_);
-    const double t_inf = te + z.remainder;
-    event_record<Model> row;
-    row.index = ++result_.events;
-    row.time = t_inf;
-    row.event = k;
-    row.label = std::string("zeno:") + model().event_names[k];
-    row.y_before = state_;
-    row.u_before = row.u_after = geometry_.controls_at(te);
-    row.energy_before = rec.energy_after;
-    row.zeno_impacts = rec.index;
-    row.zeno_remainder = z.remainder;
-    watchers_[k].clear();
-    if (observer_)
-      observer_->not_differentiable(te, std::string("impacts of '") + model().event_names[k] + "' accumulating");
-    if (o_.zeno_follow && stick) {
-      system_.contact.active = true;
-      system_.contact.event = k;
-      contact_side_ = from;
-      row.y_after = advance_in_contact(te, limit, t_inf);
-      row.energy_after = system_.energy(t_inf, row.y_after);
-      log_(rec);
-      log_(row);
-      if (!(from * system_.contact_force(te, limit) > 0)) {
-        // The contact force would pull: the body leaves the stop at once.
-        system_.contact.active = false;
-        event_record<Model> rel = row;
-        rel.index = ++result_.events;
-        rel.time = te;
-        rel.label = std::string("release:") + model().event_names[k];
-        rel.y_before = rel.y_after = limit;
-        rel.energy_before = rel.energy_after = system_.energy(te, limit);
-        rel.zeno_impacts = 0;
-        rel.zeno_remainder = 0;
-        log_(rel);
-        released_from_ = k;
-        released_at_ = te;
-      }
-      state_ = limit;
-      t_restart_ = te;
-      // Accumulation, contact and release over and over at one instant is a storm, not progress.
-      if (limits(k, te) == stage::stopped) return stage::stopped;
-      const stage s = restart(te, limit);
-      if (s == stage::stopped) return s;
-      if (!system_.contact.active) side_[k] = from;
-      return stage::restarted;
-    }
-    row.y_after = stick ? advance_in_contact(te, limit, t_inf) : limit;
-    row.energy_after = system_.energy(t_inf, row.y_after);
-    log_(rec);
-    log_(row);
-    result_.status = outcome::zeno;
-    result_.zeno_event = k;
-    result_.zeno_impacts = rec.index;
-    result_.zeno_remainder = z.remainder;
-    result_.zeno_error = z.error;
-    std::ostringstream m;
-    m.precision(12);
-    m << "impacts of '" << model().event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
-      << " events; estimated remainder " << z.remainder << " (ratio " << z.ratio << ", error below " << z.error << ")";
-    result_.message = m.str();
-    system_.contact.active = false;
-    return stop_here(t_inf, row.y_after);
-  }
-
-  // The contact dynamics of stop k (active in system_) from (t0, y) to t1, projected at the end.
-  vector advance_in_contact(double t0, const vector& y, double t1) {
-    if (!(t1 > t0)) return y;
-    const system_t held = system_;
-    integrator<system_t, Stages> sub(held, o_.integrator);
-    sub.start(t0, y, t1);
-    while (sub.step() == step_status::accepted) {
-    }
-    return guard_geometry<Model>(held).project_onto(system_.contact.event, t1, sub.y());
-  }
-
-  // ---- contact ----------------------------------------------------------------------------------
-  // After a step in contact: drift of g or dg/dt beyond 1e-13 of the guard's scale is projected away.
-  stage hold_contact() {
-    const std::size_t k = system_.contact.event;
-    const double t = ode_.t();
-    const vector& y = ode_.y();
-    const double scale = geometry_.bound(k, t, y) / (guard_rounding_factor * std::numeric_limits<double>::epsilon());
-    const double tolerance = contact_drift * scale;
-    if (std::abs(geometry_.guard(k, t, y)) <= tolerance && std::abs(geometry_.normal_velocity(k, t, y)) <= tolerance)
-      return stage::nothing;
-    const vector projected = geometry_.project_onto(k, t, y);
-    return restart(t, projected);
-  }
-
-  // Release: free flight again from the stop, on its allowed side.
-  stage release(double te, const vector& at_release) {
-    const std::size_t k = system_.contact.event;
-    // On the stop exactly: the contact lets g drift by up to contact_drift of its scale, beyond the
-    // guard's rounding band, and free flight from just inside would hit the stop again at once.
-    const vector y = geometry_.project_onto(k, te, at_release);
-    event_record<Model> rel = record(k, te, at_release, std::string("release:") + model().event_names[k]);
-    rel.y_after = y;
-    rel.u_after = rel.u_before;
-    rel.energy_after = rel.energy_before;
-    log_(rel);
-    system_.contact.active = false;
-    return restart_released(k, te, y, contact_side_);
-  }
-
-  // Relative to the guard's scale: what a contact lets g and dg/dt drift before projecting.
-  static constexpr double contact_drift = 1e-13;
-
-  system_t system_;  // controls change at events; the integrator and the geometry refer to it
-  const vector y0_;
-  const run_options& o_;
-  Sink& sink_;
-  Log& log_;
-  integrator<system_t, Stages> ode_;
-  guard_geometry<Model> geometry_;
-  run_observer<Model>* observer_;
-  run_result result_;
-  std::size_t next_sample_ = 1;
-  vector scratch_ = initial_vector<vector>(), state_ = initial_vector<vector>();
-  double t_restart_ = 0;
-  std::array<int, K> side_{};
-  // Guard values at the end of the last step scanned without events.
-  double t_carry_ = std::numeric_limits<double>::quiet_NaN();
-  guard_values<K> carry_;
-  std::array<zeno_watcher, K> watchers_{};
-  int contact_side_ = 0;  // the allowed side of the stop in contact
-  std::size_t storm_run_ = 0;
-  double last_event_time_ = -std::numeric_limits<double>::infinity();
-  // The stop last released from and when: the body leaves it with zero velocity towards it, up
-  // to a rounding residue of either sign, which is no touch of the stop.
-  std::size_t released_from_ = none;
-  double released_at_ = -std::numeric_limits<double>::infinity();
-};
 
 }  // namespace detail
 
-// Sink: void(double t, const vector& y, const controls& u) for each sample, in increasing t
-// (or with a fourth argument, the contact force). Log: void(const event_record<Model>&) for
-// each event applied or observed, each grazing, accumulation and release.
-template <class Model, template <class> class Stages, class Sink, class Log>
-run_result simulate_with(const lagrangian_system<Model>& initial_system,
-                         const typename lagrangian_system<Model>::vector& y0,
-                         const run_options& options, Sink&& sink, Log&& log) {
-  detail::hybrid_run<Model, Stages, std::remove_reference_t<Sink>, std::remove_reference_t<Log>> run(
-      initial_system, y0, options, sink, log);
-  return run.run();
+// The same with any callable sink (and event log, and observer): adapted, then the run above.
+template <class Model, class Sink, std::enable_if_t<!std::is_same_v<std::decay_t<Sink>, sample_function<Model>>, int> = 0>
+run_result simulate(const lagrangian_system<Model>& system, const typename lagrangian_system<Model>::vector& y0,
+                    const run_options& options, Sink&& sink) {
+  return simulate(system, y0, options, detail::as_sample_function<Model>(sink));
 }
 
-// The same, reporting restarts and jumps to `observer` (tangent.hpp's state_transition).
-template <class Model, template <class> class Stages, class Sink, class Log>
-run_result simulate_observed(const lagrangian_system<Model>& initial_system,
-                             const typename lagrangian_system<Model>::vector& y0, const run_options& options,
-                             Sink&& sink, Log&& log, run_observer<Model>& observer) {
-  detail::hybrid_run<Model, Stages, std::remove_reference_t<Sink>, std::remove_reference_t<Log>> run(
-      initial_system, y0, options, sink, log, &observer);
-  return run.run();
-}
-
-// Sinks and logs behind std::function: every caller shares one instantiation of the driver per
-// model and pair (an indirect call per row and per event, none per step). For code compiled at
-// run time (elsim PATH.toml), where each instantiation of the driver costs seconds to compile.
-template <class Model>
-using sample_function = std::function<void(double, const typename lagrangian_system<Model>::vector&,
-                                           const typename lagrangian_system<Model>::controls&, double)>;
-template <class Model>
-using event_function = std::function<void(const event_record<Model>&)>;
-
-template <class Model, template <class> class Stages>
-run_result simulate_erased(const lagrangian_system<Model>& initial_system,
-                           const typename lagrangian_system<Model>::vector& y0, const run_options& options,
-                           const sample_function<Model>& sink, const event_function<Model>& log,
-                           run_observer<Model>* observer = nullptr) {
-  detail::hybrid_run<Model, Stages, const sample_function<Model>, const event_function<Model>> run(
-      initial_system, y0, options, sink, log, observer);
-  return run.run();
-}
-
-template <class Model, class Sink, class Log>
-run_result simulate(const lagrangian_system<Model>& system,
-                    const typename lagrangian_system<Model>::vector& y0, const run_options& options,
-                    Sink&& sink, Log&& log) {
-  if (options.integration == method::dopri5)
-    return simulate_with<Model, dopri5_stages>(system, y0, options, sink, log);
-  return simulate_with<Model, dop853_stages>(system, y0, options, sink, log);
-}
-
-// Without an event log; the sink may take (t, y) or (t, y, u).
-template <class Model, class Sink>
-run_result simulate(const lagrangian_system<Model>& system,
-                    const typename lagrangian_system<Model>::vector& y0, const run_options& options,
-                    Sink&& sink) {
-  auto adapted = [&](double t, const auto& y, const auto& u) {
-    if constexpr (std::is_invocable_v<Sink&, double, decltype(y), decltype(u)>) sink(t, y, u);
-    else sink(t, y);
-  };
-  return simulate(system, y0, options, adapted, [](const auto&) {});
+template <class Model, class Sink, class Log,
+          std::enable_if_t<!std::is_same_v<std::decay_t<Sink>, sample_function<Model>>, int> = 0>
+run_result simulate(const lagrangian_system<Model>& system, const typename lagrangian_system<Model>::vector& y0,
+                    const run_options& options, Sink&& sink, Log&& log, run_observer<Model>* observer = nullptr) {
+  return simulate(system, y0, options, detail::as_sample_function<Model>(sink), detail::as_event_function<Model>(log),
+                  observer);
 }
 
 }  // namespace elgen::runtime
 
+// In <name>_runs.hpp: the runs of `Model` are compiled elsewhere (its <name>_runs.cpp).
+#define ELGEN_DECLARE_RUNS_OF_PAIR(Model, Stages)                                                                 \
+  extern template ::elgen::runtime::run_result elgen::runtime::simulate_pair<Model, Stages>(                    \
+      const ::elgen::runtime::lagrangian_system<Model>&, const typename ::elgen::runtime::lagrangian_system<Model>::vector&, \
+      const ::elgen::runtime::run_options&, const ::elgen::runtime::sample_function<Model>&,                      \
+      const ::elgen::runtime::event_function<Model>&, ::elgen::runtime::run_observer<Model>*)
+#define ELGEN_DECLARE_RUNS(Model)                                     \
+  ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dopri5_stages); \
+  ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dop853_stages)
