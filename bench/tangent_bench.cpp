@@ -7,11 +7,11 @@
 #include <cstdio>
 #include <vector>
 
-#include "double_pendulum.hpp"
+#include "double_pendulum_runs.hpp"
 #include "elgen/runtime/tangent.hpp"
-#include "furze_pivot_impact.hpp"
-#include "planar_chain.hpp"
-#include "simple_pendulum.hpp"
+#include "furze_pivot_impact_runs.hpp"
+#include "planar_chain_runs.hpp"
+#include "simple_pendulum_runs.hpp"
 
 namespace {
 

@@ -200,10 +200,4 @@ std::string json_string(const std::string& text) {
 
 std::string plain_line(const std::string& text) { return without_controls(text); }
 
-std::string shell_quote(const std::string& word) {
-  std::string out = "'";
-  for (char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
 }  // namespace elgen

@@ -8,6 +8,8 @@
 
 #include <string>
 
+#include "elgen/runtime/text.hpp"
+
 namespace elgen {
 
 // ---- gnuplot ------------------------------------------------------------------------------
@@ -89,7 +91,7 @@ std::string plain_line(const std::string& text);
 
 // ---- shell --------------------------------------------------------------------------------
 
-// A word for sh: in single quotes, a quote written '\''.
-std::string shell_quote(const std::string& word);
+// A word for sh (in single quotes): written once, in the runtime, which elsim shares.
+using runtime::shell_quote;
 
 }  // namespace elgen

@@ -17,16 +17,6 @@ namespace {
 
 }  // namespace
 
-std::string read_file(const std::string& path) {
-  std::string out;
-  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
-    char buffer[65536];
-    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) out.append(buffer, n);
-    std::fclose(f);
-  }
-  return out;
-}
-
 void write_file(const std::string& path, const std::string& content) {
   errno = 0;
   std::FILE* f = std::fopen(path.c_str(), "wb");

@@ -4,10 +4,13 @@
 
 #include <string>
 
+#include "elgen/runtime/text.hpp"
+
 namespace elgen {
 
-// A file's bytes; empty when it cannot be read (for logs and optional files).
-std::string read_file(const std::string& path);
+// A file's bytes; empty when it cannot be read (for logs and optional files): the runtime's,
+// which elsim shares.
+using runtime::read_file;
 
 // Writes `content` to `path`; throws std::runtime_error naming the file and the reason when any
 // of it could not be written (the file is closed and checked, not only the stream).

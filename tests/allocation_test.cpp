@@ -7,8 +7,8 @@
 
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
-#include "orthogonal_pendulum.hpp"
-#include "planar_chain.hpp"
+#include "orthogonal_pendulum_runs.hpp"
+#include "planar_chain_runs.hpp"
 
 namespace {
 std::atomic<long> allocations{0};

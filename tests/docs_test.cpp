@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "elgen/runtime/text.hpp"
 #include "expression.hpp"
 #include "model.hpp"
 #include "process_support.hpp"
@@ -20,12 +21,7 @@ namespace {
 
 const std::string root = ELGEN_SOURCE_DIR;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using elgen::runtime::read_file;
 
 // The options a program's --help lists ("--t-end", ...).
 std::set<std::string> options_in_help(const std::string& command) {

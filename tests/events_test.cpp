@@ -11,25 +11,25 @@
 #include <sstream>
 #include <vector>
 
-#include "bouncing_ball.hpp"
-#include "clock.hpp"
-#include "double_pendulum_wall.hpp"
-#include "growing_bounces.hpp"
-#include "lifted_ball.hpp"
+#include "bouncing_ball_runs.hpp"
+#include "clock_runs.hpp"
+#include "double_pendulum_wall_runs.hpp"
+#include "growing_bounces_runs.hpp"
+#include "lifted_ball_runs.hpp"
 #include "elgen/runtime/jump.hpp"
 #include "elgen/runtime/simulation.hpp"
-#include "furze_pivot.hpp"
+#include "furze_pivot_runs.hpp"
 #include "runtime_support.hpp"
 #include "events.hpp"
 #include "expression.hpp"
 #include "model_error.hpp"
-#include "reverser.hpp"
-#include "seated_swing.hpp"
-#include "seated_swing_move.hpp"
-#include "sideways_push.hpp"
-#include "slider.hpp"
-#include "slider_quadrature.hpp"
-#include "standing_swing.hpp"
+#include "reverser_runs.hpp"
+#include "seated_swing_runs.hpp"
+#include "seated_swing_move_runs.hpp"
+#include "sideways_push_runs.hpp"
+#include "slider_runs.hpp"
+#include "slider_quadrature_runs.hpp"
+#include "standing_swing_runs.hpp"
 
 using namespace elgen::runtime;
 using elgen::testing::default_state;

@@ -12,20 +12,20 @@
 #include <string>
 #include <vector>
 
-#include "bead_on_rod.hpp"
-#include "bouncing_ball.hpp"
-#include "double_pendulum_wall.hpp"
+#include "bead_on_rod_runs.hpp"
+#include "bouncing_ball_runs.hpp"
+#include "double_pendulum_wall_runs.hpp"
 #include "elgen/runtime/simulation.hpp"
-#include "fast_guard.hpp"
-#include "furze_pivot.hpp"
-#include "furze_pivot_impact.hpp"
-#include "lifted_ball.hpp"
-#include "mover.hpp"
+#include "fast_guard_runs.hpp"
+#include "furze_pivot_runs.hpp"
+#include "furze_pivot_impact_runs.hpp"
+#include "lifted_ball_runs.hpp"
+#include "mover_runs.hpp"
 #include "runtime_support.hpp"
-#include "seated_swing.hpp"
-#include "standing_swing.hpp"
-#include "table_ball.hpp"
-#include "table_ball_reset.hpp"
+#include "seated_swing_runs.hpp"
+#include "standing_swing_runs.hpp"
+#include "table_ball_runs.hpp"
+#include "table_ball_reset_runs.hpp"
 
 using namespace elgen::runtime;
 using elgen::testing::default_state;

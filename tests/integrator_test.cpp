@@ -1,7 +1,7 @@
 // The integrators on problems with known solutions: orders, dense output, failures.
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
-#include "double_pendulum.hpp"
+#include "double_pendulum_runs.hpp"
 
 #include <gtest/gtest.h>
 

@@ -14,14 +14,14 @@
 #include <vector>
 
 #include "elgen/runtime/simulation.hpp"
-#include "odd_constants.hpp"
-#include "odd_control_guard.hpp"
-#include "odd_functions.hpp"
-#include "odd_minimal.hpp"
-#include "odd_move_guard.hpp"
-#include "odd_names.hpp"
-#include "odd_outputs.hpp"
-#include "odd_title.hpp"
+#include "odd_constants_runs.hpp"
+#include "odd_control_guard_runs.hpp"
+#include "odd_functions_runs.hpp"
+#include "odd_minimal_runs.hpp"
+#include "odd_move_guard_runs.hpp"
+#include "odd_names_runs.hpp"
+#include "odd_outputs_runs.hpp"
+#include "odd_title_runs.hpp"
 #include "process_support.hpp"
 #include "runtime_support.hpp"
 

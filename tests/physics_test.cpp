@@ -4,13 +4,13 @@
 #include <cmath>
 #include <vector>
 
-#include "damped_driven_pendulum.hpp"
-#include "double_pendulum.hpp"
+#include "damped_driven_pendulum_runs.hpp"
+#include "double_pendulum_runs.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "runtime_support.hpp"
-#include "orthogonal_pendulum.hpp"
-#include "simple_pendulum.hpp"
-#include "spherical_pendulum.hpp"
+#include "orthogonal_pendulum_runs.hpp"
+#include "simple_pendulum_runs.hpp"
+#include "spherical_pendulum_runs.hpp"
 #include "test_support.hpp"
 
 using namespace elgen::runtime;

@@ -13,20 +13,20 @@
 #include <complex>
 #include <random>
 
-#include "bouncing_ball.hpp"
-#include "damped_driven_pendulum.hpp"
-#include "double_pendulum.hpp"
-#include "double_pendulum_wall.hpp"
-#include "furze_pivot.hpp"
-#include "furze_pivot_impact.hpp"
-#include "orthogonal_pendulum.hpp"
-#include "planar_chain.hpp"
-#include "seated_swing.hpp"
-#include "simple_pendulum.hpp"
-#include "spherical_pendulum.hpp"
-#include "standing_swing.hpp"
-#include "strobed_pendulum.hpp"
-#include "table_ball.hpp"
+#include "bouncing_ball_runs.hpp"
+#include "damped_driven_pendulum_runs.hpp"
+#include "double_pendulum_runs.hpp"
+#include "double_pendulum_wall_runs.hpp"
+#include "furze_pivot_runs.hpp"
+#include "furze_pivot_impact_runs.hpp"
+#include "orthogonal_pendulum_runs.hpp"
+#include "planar_chain_runs.hpp"
+#include "seated_swing_runs.hpp"
+#include "simple_pendulum_runs.hpp"
+#include "spherical_pendulum_runs.hpp"
+#include "standing_swing_runs.hpp"
+#include "strobed_pendulum_runs.hpp"
+#include "table_ball_runs.hpp"
 
 namespace {
 

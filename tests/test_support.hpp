@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "elgen/runtime/text.hpp"
 #include "model.hpp"
 
 namespace elgen::testing {
@@ -23,12 +24,7 @@ inline const std::vector<std::string> founding_models = {"seated_swing", "standi
                                                          "furze_pivot"};
 
 // A file's bytes (empty when it cannot be read).
-inline std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+inline std::string read_text(const std::filesystem::path& p) { return elgen::runtime::read_file(p.string()); }
 
 // A shell command's exit status (-1 when it did not exit normally).
 inline int run_status(const std::string& command) {

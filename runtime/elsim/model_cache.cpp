@@ -1,5 +1,7 @@
 #include "model_cache.hpp"
 
+#include "elgen/runtime/text.hpp"
+
 #include <fcntl.h>
 #include <pwd.h>
 #include <sys/file.h>
@@ -62,22 +64,14 @@ std::pair<fs::path, std::string> cache_place(const std::string& override_dir) {
   return {base / ("elgen-" + std::to_string(geteuid())), "a directory of this user's in the temporary directory"};
 }
 
-std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
 // The size and hash of a file's bytes ("" when it cannot be read).
 std::string file_fingerprint(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return "";
-  std::uint64_t h = 0xcbf29ce484222325ULL, size = 0;
+  std::uint64_t h = elgen::runtime::hash_basis, size = 0;
   std::vector<char> buffer(1 << 16);
   for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), f)) > 0;) {
-    h = fnv1a(buffer.data(), n, h);
+    h = elgen::runtime::fnv1a(buffer.data(), n, h);
     size += n;
   }
   const bool ok = !std::ferror(f);
@@ -89,20 +83,7 @@ std::string file_fingerprint(const std::string& path) {
   return out;
 }
 
-std::string read_small_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 }  // namespace
-
-std::string fnv1a_hex(const std::string& text) {
-  char buffer[17];
-  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(fnv1a(text.data(), text.size())));
-  return buffer;
-}
 
 std::string trust_problem(const std::string& path, bool directory) {
   struct stat st {};
@@ -171,7 +152,7 @@ std::string entry_problem(const std::string& dir, const std::string& object) {
   if (std::string p = trust_problem(object, false); !p.empty()) return p;
   const fs::path record = fs::path(dir) / record_file;
   if (std::string p = trust_problem(record.string(), false); !p.empty()) return p;
-  std::string recorded = read_small_file(record);
+  std::string recorded = elgen::runtime::read_file(record.string());
   while (!recorded.empty() && recorded.back() == '\n') recorded.pop_back();
   if (file_fingerprint(object) != recorded)
     return object + " is not the file that was built (" + recorded + " recorded): truncated or changed";

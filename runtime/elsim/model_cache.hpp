@@ -40,9 +40,6 @@ std::string trust_problem(const std::string& path, bool directory);
 // its lock and temporary names stay within NAME_MAX.
 std::string cache_entry_name(const std::string& stem, const std::string& hash);
 
-// FNV-1a 64 of a text, as 16 hex digits.
-std::string fnv1a_hex(const std::string& text);
-
 // Makes the entry being built in `dir` private (files 0600, the shared object and directories
 // 0700) and writes its record of `object` (size and hash). Empty, or what went wrong.
 std::string seal_entry(const std::string& dir, const std::string& object);

@@ -1,5 +1,7 @@
 #include "model_loader.hpp"
 
+#include "elgen/runtime/text.hpp"
+
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <spawn.h>
@@ -25,13 +27,6 @@ namespace fs = std::filesystem;
 namespace elsim {
 namespace {
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // ---- running the programs that build an entry -------------------------------------------
 
 std::vector<std::string> words(const std::string& text) {
@@ -47,9 +42,7 @@ std::string display(const std::vector<std::string>& argv) {
   for (const auto& a : argv) {
     const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
                                                           "_-+=/.,:@%") == std::string::npos;
-    std::string quoted = "'";
-    for (char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    out += (out.empty() ? "" : " ") + (plain ? a : quoted + "'");
+    out += (out.empty() ? "" : " ") + (plain ? a : elgen::runtime::shell_quote(a));
   }
   return out;
 }
@@ -255,7 +248,7 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
   }
   const auto generate = generate_command(source, dir, s, kind == entry_kind::compiled && s.linearization);
   if (run_logged(generate, input, log) != 0)
-    return "elgen could not generate the model (" + display(generate) + "):\n" + read_bytes(log.string());
+    return "elgen could not generate the model (" + display(generate) + "):\n" + elgen::runtime::read_file(log.string());
   const std::string stem = generated_stem(dir);
   if (stem.empty()) return "elgen generated no header (" + display(generate) + ")";
   // One translation unit: split by integration pair and compiled side by side it took longer on
@@ -283,7 +276,7 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
     if (run_logged(compile, {}, log) == 0) return {};
   }
   return "the model's shared object did not compile (this should not happen; please report it).\n"
-         "command: " + display(compile) + "\n" + read_bytes(log.string());
+         "command: " + display(compile) + "\n" + elgen::runtime::read_file(log.string());
 }
 
 // What distinguishes the kinds of entry in the cache key: a table runs with either pair and needs
@@ -343,7 +336,7 @@ loaded_model load_entry(const model_source& source, const loader_settings& s, en
     out.error = cache.error;
     return out;
   }
-  const std::string hash = fnv1a_hex(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
+  const std::string hash = elgen::runtime::model_hash(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
                                      program_identity(s.compiler) + "\n" + s.flags + "\n" +
                                      runtime_headers_identity(s.flags) + entry_key(s, kind));
   const fs::path root = cache.path, entry_dir = root / cache_entry_name(source.key_stem, hash);
@@ -432,7 +425,7 @@ loaded_model load_model_file(const std::string& path, const loader_settings& s) 
     out.error = "'" + path + "' is not a model file (no such file)";
     return out;
   }
-  return load_model({read_bytes(path), path, fs::path(path).stem().string(), path}, s);
+  return load_model({elgen::runtime::read_file(path), path, fs::path(path).stem().string(), path}, s);
 }
 
 loaded_model load_model_text(const std::string& bytes, const loader_settings& s) {
