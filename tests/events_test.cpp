@@ -16,7 +16,7 @@
 #include "double_pendulum_wall_runs.hpp"
 #include "growing_bounces_runs.hpp"
 #include "lifted_ball_runs.hpp"
-#include "elgen/runtime/jump.hpp"
+#include "elgen/runtime/events/jump.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "furze_pivot_runs.hpp"
 #include "runtime_support.hpp"

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <vector>
 
-#include "elgen/runtime/event_location.hpp"
-#include "elgen/runtime/guard_scan.hpp"
+#include "elgen/runtime/events/event_location.hpp"
+#include "elgen/runtime/events/guard_scan.hpp"
 
 using namespace elgen::runtime;
 

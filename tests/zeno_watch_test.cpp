@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "elgen/runtime/zeno_watch.hpp"
+#include "elgen/runtime/events/zeno_watch.hpp"
 
 using namespace elgen::runtime;
 

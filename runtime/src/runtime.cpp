@@ -1,12 +1,14 @@
 #include <Eigen/Dense>
 #include <charconv>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "elgen/runtime/dense_algebra.hpp"
 
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/events/messages.hpp"
 #include "elgen/runtime/run.hpp"
 
 namespace elgen::runtime {
@@ -124,6 +126,58 @@ void csv_writer::flush() {
   if (std::fflush(file_) != 0 || std::ferror(file_))
     throw std::runtime_error("writing " + (path_ == "-" ? std::string("standard output") : "'" + path_ + "'") +
                              " failed (disk full, or not writable)");
+}
+
+
+outcome step_failure_outcome(step_status st) {
+  switch (st) {
+    case step_status::step_size_underflow: return outcome::step_size_underflow;
+    case step_status::non_finite: return outcome::non_finite;
+    default: return outcome::too_many_steps;
+  }
+}
+
+std::string step_failure_message(step_status st, double t, double next_step, std::size_t max_steps) {
+  std::ostringstream m;
+  m.precision(17);
+  switch (st) {
+    case step_status::step_size_underflow: m << "step size underflow at t = " << t << " (step " << next_step << ")"; break;
+    case step_status::non_finite: m << "the state or its derivative became NaN or infinite after t = " << t; break;
+    default: m << "more than " << max_steps << " steps before t = " << t; break;
+  }
+  return m.str();
+}
+
+std::string storm_message(std::size_t events, double te, const char* event) {
+  std::ostringstream m;
+  m.precision(17);
+  m << events << " events less than 1000 ulps apart up to t = " << te
+    << ": events come faster than the integrator can resolve (last: " << event << ")";
+  return m.str();
+}
+
+std::string too_many_events_message(std::size_t max_events) {
+  return "more than --max-events = " + std::to_string(max_events) + " events";
+}
+
+std::string terminal_event_message(const char* event) { return std::string("terminal event '") + event + "'"; }
+
+std::string through_stop_message(const char* event, double te) {
+  std::ostringstream m;
+  m.precision(17);
+  m << "after '" << event << "' at t = " << te
+    << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
+       "pass through the stop";
+  return m.str();
+}
+
+std::string zeno_message(const char* event, double t_inf, std::size_t events, double remainder, double ratio,
+                         double error) {
+  std::ostringstream m;
+  m.precision(12);
+  m << "impacts of '" << event << "' accumulate (Zeno) at t = " << t_inf << " after " << events
+    << " events; estimated remainder " << remainder << " (ratio " << ratio << ", error below " << error << ")";
+  return m.str();
 }
 
 }  // namespace elgen::runtime

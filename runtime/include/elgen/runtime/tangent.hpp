@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "elgen/runtime/integrator.hpp"
-#include "elgen/runtime/jump.hpp"
+#include "elgen/runtime/events/jump.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/system.hpp"
 

@@ -4,7 +4,7 @@
 // them once per model and integration pair (ELGEN_DEFINE_RUNS), and every other unit calls that
 // code (a test or a program that runs a model compiles none of the driver).
 //
-// The event engine is built from parts, each in its own header with its own tests:
+// The event engine is built from parts, each in its own header (events/) with its own tests:
 //   event_location.hpp  locate_sign_change: a root of a function of t to a few ulps
 //   guard_scan.hpp      guard_scanner: the earliest crossing, touch or release in a step
 //   jump.hpp            apply_jump: set, impact, reset of one event
@@ -44,19 +44,64 @@
 #include <type_traits>
 #include <vector>
 
-#include "elgen/runtime/contact.hpp"
-#include "elgen/runtime/event_location.hpp"
-#include "elgen/runtime/guard_scan.hpp"
+#include "elgen/runtime/events/contact.hpp"
+#include "elgen/runtime/events/event_location.hpp"
+#include "elgen/runtime/events/guard_scan.hpp"
 #include "elgen/runtime/integrator.hpp"
-#include "elgen/runtime/jump.hpp"
+#include "elgen/runtime/events/jump.hpp"
+#include "elgen/runtime/events/messages.hpp"
 #include "elgen/runtime/run.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/system.hpp"
-#include "elgen/runtime/zeno_watch.hpp"
+#include "elgen/runtime/events/zeno_watch.hpp"
 
 namespace elgen::runtime {
 
 namespace detail {
+
+// ---- the driver's state, in named parts -------------------------------------------------------
+
+inline constexpr std::size_t no_event = std::numeric_limits<std::size_t>::max();
+
+// The stop last released from, and when: the body leaves it with zero velocity towards it, up to
+// a rounding residue of either sign, which is no touch of the stop (the next scan skips it).
+struct release_memory {
+  std::size_t event = no_event;
+  double time = -std::numeric_limits<double>::infinity();
+  void remember(std::size_t k, double t) {
+    event = k;
+    time = t;
+  }
+};
+
+// Counts events that come less than 1000 ulps of t after the one before: so many in a row are a
+// storm (events faster than the integrator can resolve), not progress.
+class storm_counter {
+ public:
+  // Counts an event at te; true when it is the limit-th in a row.
+  bool storm_at(double te, std::size_t limit) {
+    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
+    if (te - last_ <= 125 * window) {
+      if (++run_ >= limit) return true;
+    } else {
+      run_ = 0;
+    }
+    last_ = te;
+    return false;
+  }
+
+ private:
+  std::size_t run_ = 0;
+  double last_ = -std::numeric_limits<double>::infinity();
+};
+
+// The guard values at the end of the last step scanned without events: the next scan starts there.
+template <std::size_t K>
+struct scan_carry {
+  double t = std::numeric_limits<double>::quiet_NaN();
+  guard_values<K> values;
+  void forget() { t = std::numeric_limits<double>::quiet_NaN(); }
+};
 
 // The driver of one run (see the header comment for its stages).
 template <class Model, template <class> class Stages, class Sink, class Log>
@@ -100,14 +145,14 @@ class hybrid_run {
       if constexpr (K > 0) {
         if (events() > 0) {  // (a model given as data may have none: no scan, no dense output)
           const stage r = events_in_step();
-          if (r == stage::stopped) return result_;
+          if (r == stage::ended) return result_;
           if (r == stage::restarted) continue;
         }
       }
       samples_before(ode_.t(), false);
       if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
       if constexpr (K > 0)
-        if (system_.contact.active && hold_contact() == stage::stopped) return result_;
+        if (system_.contact.active && hold_contact() == stage::ended) return result_;
     }
     result_.t_stop = ode_.t();
     result_.stats = ode_.stats();
@@ -116,13 +161,14 @@ class hybrid_run {
   }
 
  private:
-  enum class stage { nothing, changed, restarted, stopped };
+  // What a stage did: nothing, changed the state (restart from it), restarted the integration
+  // already, or ended the run.
+  enum class stage { nothing, changed, restarted, ended };
 
   // The model's facts and functions (system.hpp), and its events in use (the first of the K
   // entries of each per-event array).
   const Model& model() const { return system_.model; }
   std::size_t events() const { return model().n_events; }
-  static constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
 
   // ---- output -------------------------------------------------------------------------------
   // A sample in contact is projected onto g = 0, dg/dt = 0: the dense output between the
@@ -156,31 +202,23 @@ class hybrid_run {
     }
   }
 
-  stage stop_here(double t, const vector& state) {
+  stage end_here(double t, const vector& state) {
     result_.t_stop = t;
     result_.stats = ode_.stats();
     emit(t, state);
-    return stage::stopped;
+    return stage::ended;
   }
 
   void fail(step_status st) {
-    std::ostringstream m;
-    m.precision(17);
-    switch (st) {
-      case step_status::step_size_underflow:
-        result_.status = outcome::step_size_underflow;
-        m << "step size underflow at t = " << ode_.t() << " (step " << ode_.next_step_size() << ")";
-        break;
-      case step_status::non_finite:
-        result_.status = outcome::non_finite;
-        m << "the state or its derivative became NaN or infinite after t = " << ode_.t();
-        break;
-      default:
-        result_.status = outcome::too_many_steps;
-        m << "more than " << o_.integrator.max_steps << " steps before t = " << ode_.t();
-        break;
-    }
-    result_.message = m.str();
+    result_.status = step_failure_outcome(st);
+    result_.message = step_failure_message(st, ode_.t(), ode_.next_step_size(), o_.integrator.max_steps);
+  }
+
+  // Ends the run at t with `status` and `message`.
+  stage end_with(outcome status, std::string message, double t, const vector& state) {
+    result_.status = status;
+    result_.message = std::move(message);
+    return end_here(t, state);
   }
 
   // ---- finite-time moves ----------------------------------------------------------------------
@@ -221,14 +259,14 @@ class hybrid_run {
   }
 
   stage restart(double t, const vector& y) {
-    if (t >= o_.t_end) return stop_here(t, y);
+    if (t >= o_.t_end) return end_here(t, y);
     double end = o_.t_end;
     if constexpr (shape<Model>::controls > 0)
       if (system_.move.active) end = std::min(end, system_.move.t0 + system_.move.duration);
     ode_.restart(t, y, ode_.next_step_size(), end);
     if (observer_) observer_->restarted(t, y, system_);
     sides_from(t, y);
-    t_carry_ = std::numeric_limits<double>::quiet_NaN();
+    carry_.forget();
     return stage::restarted;
   }
 
@@ -239,16 +277,16 @@ class hybrid_run {
     auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
     while (true) {
       guard_values<K> va, vb;
-      if (a == t_carry_) va = carry_;
+      if (a == carry_.t) va = carry_.values;
       else sample(a, va);
       scan_options so;
       so.watch_release = system_.contact.active;
-      if (a == released_at_) so.no_touch_in_first_piece = released_from_;
+      if (a == released_.time) so.no_touch_in_first_piece = released_.event;
       guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
       const std::optional<scan_hit> hit = scanner.scan(a, va, b, vb);
       if (!hit) {
-        t_carry_ = b;
-        carry_ = vb;
+        carry_.t = b;
+        carry_.values = vb;
         for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
           if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
             side_[k] = sign_of(vb.g[k]);
@@ -264,7 +302,7 @@ class hybrid_run {
       state_ = y;
       t_restart_ = te;
       const stage fired = fire_all(crossing, te);
-      if (fired == stage::stopped || fired == stage::restarted) return fired;
+      if (fired == stage::ended || fired == stage::restarted) return fired;
       if (fired == stage::changed) return restart(t_restart_, state_);
       // Nothing changed the state: the crossed guards are on their new sides; scan on.
       guard_values<K> ve;
@@ -335,7 +373,7 @@ class hybrid_run {
       if (model().event_has_condition[k] && !model().event_condition(k, te, state_.data(), u.data(), system_.p.data()))
         continue;
       const stage s = fire(k, te, from);
-      if (s == stage::stopped) return s;
+      if (s == stage::ended) return s;
       if (s == stage::restarted) return s;  // a contact began (and restarted the run): the rest is moot
       changed = changed || s == stage::changed;
     }
@@ -355,21 +393,9 @@ class hybrid_run {
         rec.u_after = u;
         rec.energy_after = rec.energy_before;
         log_(rec);
-        return limits(k, te) == stage::stopped ? stage::stopped : stage::nothing;
+        return limits(k, te) == stage::ended ? stage::ended : stage::nothing;
       }
-      if (model().event_has_set[k]) {
-        if (system_.move.active) system_.move.active = false;  // a new set ends a move under way
-        if (jump.starts_move) {
-          system_.u = u;
-          system_.move.active = true;
-          system_.move.t0 = te;
-          system_.move.duration = jump.move_duration;
-          system_.move.from = u;
-          system_.move.to = jump.u_after;
-        } else {
-          system_.u = jump.u_after;
-        }
-      }
+      if (model().event_has_set[k]) set_controls(te, u, jump);
     }
     rec.y_after = jump.after;
     rec.u_after = jump.u_after;
@@ -377,7 +403,7 @@ class hybrid_run {
     state_ = jump.after;
     if (observer_ && !observer_->jumped(k, te, from, *before, rec.y_before, system_, state_)) {
       log_(rec);
-      return stop_here(te, state_);
+      return end_here(te, state_);
     }
     if (is_stop(model(), k)) {
       for (std::size_t j = 0; j < events(); ++j)
@@ -386,37 +412,36 @@ class hybrid_run {
       if (s != stage::nothing) return s;
     }
     log_(rec);
-    if (const stage s = limits(k, te); s == stage::stopped) return s;
+    if (const stage s = limits(k, te); s == stage::ended) return s;
     return model().event_is_observer[k] ? stage::nothing : stage::changed;
+  }
+
+  // A set at te from the controls u: they jump, or a finite-time move to the new values begins
+  // (a new set ends a move under way).
+  void set_controls(double te, const controls& u, const jump_result<Model>& jump) {
+    if constexpr (shape<Model>::controls > 0) {
+      system_.move.active = false;
+      if (!jump.starts_move) {
+        system_.u = jump.u_after;
+        return;
+      }
+      system_.u = u;
+      system_.move.active = true;
+      system_.move.t0 = te;
+      system_.move.duration = jump.move_duration;
+      system_.move.from = u;
+      system_.move.to = jump.u_after;
+    }
   }
 
   // Storms, --max-events and terminal events after event k at te.
   stage limits(std::size_t k, double te) {
-    const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
-    std::ostringstream m;
-    m.precision(17);
-    if (te - last_event_time_ <= 125 * window) {
-      if (++storm_run_ >= o_.storm_events) {
-        result_.status = outcome::event_storm;
-        m << o_.storm_events << " events less than 1000 ulps apart up to t = " << te
-          << ": events come faster than the integrator can resolve (last: " << model().event_names[k] << ")";
-        result_.message = m.str();
-        return stop_here(te, state_);
-      }
-    } else {
-      storm_run_ = 0;
-    }
-    last_event_time_ = te;
-    if (result_.events >= o_.max_events) {
-      result_.status = outcome::too_many_events;
-      result_.message = "more than --max-events = " + std::to_string(o_.max_events) + " events";
-      return stop_here(te, state_);
-    }
-    if (model().event_terminal[k]) {
-      result_.status = outcome::terminal_event;
-      result_.message = std::string("terminal event '") + model().event_names[k] + "'";
-      return stop_here(te, state_);
-    }
+    const char* name = model().event_names[k];
+    if (storms_.storm_at(te, o_.storm_events))
+      return end_with(outcome::event_storm, storm_message(o_.storm_events, te, name), te, state_);
+    if (result_.events >= o_.max_events)
+      return end_with(outcome::too_many_events, too_many_events_message(o_.max_events), te, state_);
+    if (model().event_terminal[k]) return end_with(outcome::terminal_event, terminal_event_message(name), te, state_);
     return stage::nothing;
   }
 
@@ -458,7 +483,7 @@ class hybrid_run {
     rec.y_after = state_;
     rec.energy_after = system_.energy(te, state_);
     log_(rec);
-    if (limits(k, te) == stage::stopped) return stage::stopped;
+    if (limits(k, te) == stage::ended) return stage::ended;
     t_restart_ = te;
     return restart_released(k, te, state_, from);
   }
@@ -468,10 +493,9 @@ class hybrid_run {
   // guard is on `side`.
   stage restart_released(std::size_t k, double te, const vector& y, int side) {
     watchers_[k].clear();
-    released_from_ = k;
-    released_at_ = te;
+    released_.remember(k, te);
     const stage s = restart(te, y);
-    if (s == stage::stopped) return s;
+    if (s == stage::ended) return s;
     side_[k] = side;
     return stage::restarted;
   }
@@ -484,14 +508,7 @@ class hybrid_run {
 
   stage goes_through(std::size_t k, double te, const event_record<Model>& rec) {
     log_(rec);
-    result_.status = outcome::event_storm;
-    std::ostringstream m;
-    m.precision(17);
-    m << "after '" << model().event_names[k] << "' at t = " << te
-      << " the motion goes on through its guard (the stop does not turn it back); the run stops rather than "
-         "pass through the stop";
-    result_.message = m.str();
-    return stop_here(te, state_);
+    return end_with(outcome::event_storm, through_stop_message(model().event_names[k], te), te, state_);
   }
 
   // The impacts of stop k have accumulated: the zeno:<event> row at te + remainder; then contact
@@ -502,10 +519,31 @@ class hybrid_run {
     // starts from the stop, not from a rounding residue inside it.
     const vector limit =
         !stick ? state_ : o_.zeno_follow ? geometry_.project_onto(k, te, state_) : geometry_.limit_velocity(k, te, state_);
-    const double t_inf = te + z.remainder;
+    event_record<Model> row = zeno_row(k, te, z, rec);
+    watchers_[k].clear();
+    if (observer_)
+      observer_->not_differentiable(te, std::string("impacts of '") + model().event_names[k] + "' accumulating");
+    if (o_.zeno_follow && stick) return into_contact(k, te, from, limit, rec, row);
+    row.y_after = stick ? advance_in_contact(te, limit, row.time) : limit;
+    row.energy_after = system_.energy(row.time, row.y_after);
+    log_(rec);
+    log_(row);
+    result_.zeno_event = k;
+    result_.zeno_impacts = rec.index;
+    result_.zeno_remainder = z.remainder;
+    result_.zeno_error = z.error;
+    system_.contact.active = false;
+    return end_with(outcome::zeno,
+                    zeno_message(model().event_names[k], row.time, rec.index, z.remainder, z.ratio, z.error), row.time,
+                    row.y_after);
+  }
+
+  // The zeno:<event> row of stop k's accumulation after its impact `rec` at te (its state after
+  // is filled in by the caller).
+  event_record<Model> zeno_row(std::size_t k, double te, const zeno_estimate& z, const event_record<Model>& rec) {
     event_record<Model> row;
     row.index = ++result_.events;
-    row.time = t_inf;
+    row.time = te + z.remainder;
     row.event = k;
     row.label = std::string("zeno:") + model().event_names[k];
     row.y_before = state_;
@@ -513,57 +551,44 @@ class hybrid_run {
     row.energy_before = rec.energy_after;
     row.zeno_impacts = rec.index;
     row.zeno_remainder = z.remainder;
-    watchers_[k].clear();
-    if (observer_)
-      observer_->not_differentiable(te, std::string("impacts of '") + model().event_names[k] + "' accumulating");
-    if (o_.zeno_follow && stick) {
-      system_.contact.active = true;
-      system_.contact.event = k;
-      contact_side_ = from;
-      row.y_after = advance_in_contact(te, limit, t_inf);
-      row.energy_after = system_.energy(t_inf, row.y_after);
-      log_(rec);
-      log_(row);
-      if (!(from * system_.contact_force(te, limit) > 0)) {
-        // The contact force would pull: the body leaves the stop at once.
-        system_.contact.active = false;
-        event_record<Model> rel = row;
-        rel.index = ++result_.events;
-        rel.time = te;
-        rel.label = std::string("release:") + model().event_names[k];
-        rel.y_before = rel.y_after = limit;
-        rel.energy_before = rel.energy_after = system_.energy(te, limit);
-        rel.zeno_impacts = 0;
-        rel.zeno_remainder = 0;
-        log_(rel);
-        released_from_ = k;
-        released_at_ = te;
-      }
-      state_ = limit;
-      t_restart_ = te;
-      // Accumulation, contact and release over and over at one instant is a storm, not progress.
-      if (limits(k, te) == stage::stopped) return stage::stopped;
-      const stage s = restart(te, limit);
-      if (s == stage::stopped) return s;
-      if (!system_.contact.active) side_[k] = from;
-      return stage::restarted;
-    }
-    row.y_after = stick ? advance_in_contact(te, limit, t_inf) : limit;
-    row.energy_after = system_.energy(t_inf, row.y_after);
+    return row;
+  }
+
+  // After an accumulation at stop k: held in contact from te on the stop (`limit`), and released
+  // at once if the contact force would pull.
+  stage into_contact(std::size_t k, double te, int from, const vector& limit, const event_record<Model>& rec,
+                     event_record<Model>& row) {
+    system_.contact.active = true;
+    system_.contact.event = k;
+    contact_side_ = from;
+    row.y_after = advance_in_contact(te, limit, row.time);
+    row.energy_after = system_.energy(row.time, row.y_after);
     log_(rec);
     log_(row);
-    result_.status = outcome::zeno;
-    result_.zeno_event = k;
-    result_.zeno_impacts = rec.index;
-    result_.zeno_remainder = z.remainder;
-    result_.zeno_error = z.error;
-    std::ostringstream m;
-    m.precision(12);
-    m << "impacts of '" << model().event_names[k] << "' accumulate (Zeno) at t = " << t_inf << " after " << rec.index
-      << " events; estimated remainder " << z.remainder << " (ratio " << z.ratio << ", error below " << z.error << ")";
-    result_.message = m.str();
+    if (!(from * system_.contact_force(te, limit) > 0)) release_at_once(k, te, limit, row);
+    state_ = limit;
+    t_restart_ = te;
+    // Accumulation, contact and release over and over at one instant is a storm, not progress.
+    if (limits(k, te) == stage::ended) return stage::ended;
+    const stage s = restart(te, limit);
+    if (s == stage::ended) return s;
+    if (!system_.contact.active) side_[k] = from;
+    return stage::restarted;
+  }
+
+  // The contact force at the start of a contact would pull: the body leaves the stop at once.
+  void release_at_once(std::size_t k, double te, const vector& limit, const event_record<Model>& row) {
     system_.contact.active = false;
-    return stop_here(t_inf, row.y_after);
+    event_record<Model> rel = row;
+    rel.index = ++result_.events;
+    rel.time = te;
+    rel.label = std::string("release:") + model().event_names[k];
+    rel.y_before = rel.y_after = limit;
+    rel.energy_before = rel.energy_after = system_.energy(te, limit);
+    rel.zeno_impacts = 0;
+    rel.zeno_remainder = 0;
+    log_(rel);
+    released_.remember(k, te);
   }
 
   // The contact dynamics of stop k (active in system_) from (t0, y) to t1, projected at the end.
@@ -621,18 +646,12 @@ class hybrid_run {
   std::size_t next_sample_ = 1;
   vector scratch_ = initial_vector<vector>(), state_ = initial_vector<vector>();
   double t_restart_ = 0;
-  std::array<int, K> side_{};
-  // Guard values at the end of the last step scanned without events.
-  double t_carry_ = std::numeric_limits<double>::quiet_NaN();
-  guard_values<K> carry_;
+  std::array<int, K> side_{};     // each guard's side as last seen (0: at zero, or held there)
+  scan_carry<K> carry_;            // where the last step scanned without events ended
   std::array<zeno_watcher, K> watchers_{};
-  int contact_side_ = 0;  // the allowed side of the stop in contact
-  std::size_t storm_run_ = 0;
-  double last_event_time_ = -std::numeric_limits<double>::infinity();
-  // The stop last released from and when: the body leaves it with zero velocity towards it, up
-  // to a rounding residue of either sign, which is no touch of the stop.
-  std::size_t released_from_ = none;
-  double released_at_ = -std::numeric_limits<double>::infinity();
+  int contact_side_ = 0;           // the allowed side of the stop in contact
+  storm_counter storms_;
+  release_memory released_;
 };
 
 }  // namespace detail

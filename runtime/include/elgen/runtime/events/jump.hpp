@@ -14,7 +14,7 @@
 #include <array>
 #include <cstddef>
 
-#include "elgen/runtime/contact.hpp"
+#include "elgen/runtime/events/contact.hpp"
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
 

@@ -25,7 +25,7 @@
 #include <limits>
 #include <optional>
 
-#include "elgen/runtime/event_location.hpp"
+#include "elgen/runtime/events/event_location.hpp"
 
 namespace elgen::runtime {
 

@@ -13,7 +13,7 @@
 #include <cstddef>
 #include <limits>
 
-#include "elgen/runtime/guard_scan.hpp"
+#include "elgen/runtime/events/guard_scan.hpp"
 #include "elgen/runtime/system.hpp"
 
 namespace elgen::runtime {
