@@ -163,412 +163,472 @@ struct ranks {
   }
 };
 
+// An exit status to end with, or none to go on.
+using verdict = std::optional<int>;
+
+// The grid of the --sweep options (at most 10^7 runs), or a usage message.
+std::optional<std::string> sweep_axes(const elsim::model_entry& model, const std::vector<std::string>& texts,
+                                      std::vector<elsim::sweep_axis>& axes, std::size_t& total) {
+  total = 1;
+  for (const auto& t : texts) {
+    try {
+      axes.push_back(elsim::parse_sweep(t, model));
+    } catch (const std::invalid_argument& e) {
+      return "--sweep " + t + ": " + e.what();
+    }
+    for (std::size_t i = 0; i + 1 < axes.size(); ++i)
+      if (axes[i].name == axes.back().name) return "--sweep " + t + ": '" + axes.back().name + "' is swept twice";
+    total *= axes.back().count;
+    if (total > 10'000'000) return std::string("--sweep: more than 10^7 runs in the grid");
+  }
+  return std::nullopt;
+}
+
+// The ranks of an MPI launch (one without), finalized when it goes.
+struct mpi_world : ranks {
+  mpi_world() {
+#ifdef ELSIM_WITH_MPI
+    if (launched_ranks() > 1) {
+      MPI_Init(nullptr, nullptr);
+      MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+      MPI_Comm_size(MPI_COMM_WORLD, &size);
+    }
+#endif
+  }
+  ~mpi_world() {
+#ifdef ELSIM_WITH_MPI
+    if (size > 1) MPI_Finalize();
+#endif
+  }
+  mpi_world(const mpi_world&) = delete;
+  mpi_world& operator=(const mpi_world&) = delete;
+};
+
+// Worker threads: as asked, else all cores shared among the ranks on this machine; at most one
+// per run.
+unsigned sweep_threads(unsigned threads, std::size_t runs) {
+  if (threads == 0) {
+    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+    const unsigned on_machine = local ? static_cast<unsigned>(std::max(1, std::atoi(local))) : 1u;
+    threads = std::max(1u, std::thread::hardware_concurrency() / on_machine);
+  }
+  return static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, runs)));
+}
+
+// The columns of a sweep's rows, learnt from a run of the grid's first point that ends at once
+// (for a rank without points: more ranks than runs).
+std::vector<std::string> sweep_columns(const elsim::model_entry& model, const elsim::run_request& base,
+                                       const std::vector<elsim::sweep_axis>& axes) {
+  std::vector<std::string> columns;
+  std::vector<double> values, rows;
+  elsim::run_request probe = elsim::grid_request(base, axes, 0, values);
+  probe.capture = &rows;
+  probe.capture_columns = &columns;
+  probe.options.t_end = probe.options.t_start + 1e-9 * std::max(1.0, std::abs(probe.options.t_start));
+  probe.options.sample_dt = 0;
+  model.run(probe);
+  return columns;
+}
+
+// Runs this rank's points, with a progress line on a terminal (rank 0).
+std::vector<elsim::sweep_point> run_points(const elsim::model_entry& model, const elsim::run_request& base,
+                                           const std::vector<elsim::sweep_axis>& axes, const std::vector<std::size_t>& mine,
+                                           unsigned threads, bool shows_progress, std::vector<std::string>& columns) {
+  std::mutex shown;
+  std::size_t finished = 0;
+  const bool terminal = shows_progress && isatty(STDERR_FILENO);
+  auto done = [&] {
+    std::lock_guard<std::mutex> lock(shown);
+    ++finished;
+    std::fprintf(stderr, "\relsim: sweep %zu/%zu runs (%.0f%%)\033[K", finished, mine.size(),
+                 100.0 * static_cast<double>(finished) / static_cast<double>(mine.size()));
+  };
+  std::vector<elsim::sweep_point> points =
+      elsim::run_grid(model, base, axes, mine, threads, columns, terminal ? done : std::function<void()>());
+  if (terminal) std::fputs("\r\033[K", stderr);
+  return points;
+}
+
+// Writes the sweep's file (or standard output): exit status 1 with a message when it cannot.
+verdict write_sweep_file(const std::string& output, const std::vector<elsim::sweep_axis>& axes,
+                         const std::vector<std::string>& columns, const std::vector<elsim::sweep_point>& points,
+                         bool section) {
+  std::FILE* out = output == "-" ? stdout : std::fopen(output.c_str(), "w");
+  if (!out) {
+    std::cerr << "elsim: cannot open '" << output << "' for writing\n";
+    return 1;
+  }
+  elsim::write_sweep(out, axes, columns, points, section, true);
+  const bool written = std::fflush(out) == 0 && !std::ferror(out);
+  if (out != stdout && std::fclose(out) != 0) return 1;
+  if (!written) {
+    std::cerr << "elsim: writing '" << output << "' failed\n";
+    return 1;
+  }
+  return std::nullopt;
+}
+
+// The sweep's summary line; exit status 3 when a run stopped on a numerical failure.
+int sweep_report(const elsim::model_entry& model, const std::vector<elsim::sweep_point>& points, const ranks& world,
+                 unsigned threads) {
+  std::size_t failed = 0;
+  const elsim::sweep_point* first_failure = nullptr;
+  for (const auto& p : points)
+    if (p.failed && ++failed == 1) first_failure = &p;
+  std::fprintf(stderr, "%s: sweep of %zu runs on %d rank%s of %u thread%s; %zu stopped on a numerical failure\n",
+               model.name.c_str(), points.size(), world.size, world.size == 1 ? "" : "s", threads,
+               threads == 1 ? "" : "s", failed);
+  if (!first_failure) return 0;
+  std::fprintf(stderr, "elsim: %s: the first: %s (its row's outcome column says so for each)\n", model.name.c_str(),
+               first_failure->message.c_str());
+  return 3;
+}
+
 // `--sweep`: the grid on threads (and MPI ranks), rows in grid order; exit status 3 when a run
 // stopped on a numerical failure (its row says how), 1 when the output cannot be written.
 int run_sweep(const elsim::model_entry& model, elsim::run_request base, const std::vector<std::string>& texts,
               unsigned threads) {
   std::vector<elsim::sweep_axis> axes;
   std::size_t total = 1;
-  for (const auto& t : texts) {
-    try {
-      axes.push_back(elsim::parse_sweep(t, model));
-    } catch (const std::invalid_argument& e) {
-      std::cerr << "elsim: --sweep " << t << ": " << e.what() << "\n";
-      return 2;
-    }
-    for (std::size_t i = 0; i + 1 < axes.size(); ++i)
-      if (axes[i].name == axes.back().name) {
-        std::cerr << "elsim: --sweep " << t << ": '" << axes.back().name << "' is swept twice\n";
-        return 2;
-      }
-    total *= axes.back().count;
-    if (total > 10'000'000) {
-      std::cerr << "elsim: --sweep: more than 10^7 runs in the grid\n";
-      return 2;
-    }
+  if (const auto problem = sweep_axes(model, texts, axes, total)) {
+    std::cerr << "elsim: " << *problem << "\n";
+    return 2;
   }
-  ranks world;
-#ifdef ELSIM_WITH_MPI
-  if (launched_ranks() > 1) {
-    MPI_Init(nullptr, nullptr);
-    MPI_Comm_rank(MPI_COMM_WORLD, &world.rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &world.size);
-  }
-#endif
-  struct finalize {
-    bool active;
-    ~finalize() {
-#ifdef ELSIM_WITH_MPI
-      if (active) MPI_Finalize();
-#endif
-    }
-  } finalize_at_exit{world.size > 1};
+  const mpi_world world;
   const std::vector<std::size_t> mine = world.share(total);
-  if (threads == 0) {  // all cores, shared among the ranks on this machine
-    const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
-    const unsigned on_machine = local ? static_cast<unsigned>(std::max(1, std::atoi(local))) : 1u;
-    threads = std::max(1u, std::thread::hardware_concurrency() / on_machine);
-  }
-  threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, mine.size())));
+  threads = sweep_threads(threads, mine.size());
   base.options.sample_dt = base.options.t_end - base.options.t_start;  // rows at the start and the end only
-  std::mutex shown;
-  std::size_t finished = 0;
-  const bool terminal = isatty(STDERR_FILENO);
-  auto done = [&] {
-    if (!terminal) return;
-    std::lock_guard<std::mutex> lock(shown);
-    ++finished;
-    std::fprintf(stderr, "\relsim: sweep %zu/%zu runs (%.0f%%)\033[K", finished, mine.size(),
-                 100.0 * static_cast<double>(finished) / static_cast<double>(mine.size()));
-  };
   std::vector<std::string> columns;
-  std::vector<elsim::sweep_point> points =
-      elsim::run_grid(model, base, axes, mine, threads, columns, world.rank == 0 ? done : std::function<void()>());
-  if (terminal && world.rank == 0) std::fputs("\r\033[K", stderr);
-  if (columns.empty()) {  // a rank without points (more ranks than runs) learns the columns from a run
-    std::vector<double> values;
-    elsim::run_request probe = elsim::grid_request(base, axes, 0, values);
-    std::vector<double> rows;
-    probe.capture = &rows;
-    probe.capture_columns = &columns;
-    probe.options.t_end = probe.options.t_start + 1e-9 * std::max(1.0, std::abs(probe.options.t_start));
-    probe.options.sample_dt = 0;
-    model.run(probe);
-  }
+  std::vector<elsim::sweep_point> points = run_points(model, base, axes, mine, threads, world.rank == 0, columns);
+  if (columns.empty()) columns = sweep_columns(model, base, axes);
   points = world.gather(std::move(points), total);
   if (world.rank != 0) return 0;  // rank 0 writes the file and reports
-  std::FILE* out = base.output == "-" ? stdout : std::fopen(base.output.c_str(), "w");
-  if (!out) {
-    std::cerr << "elsim: cannot open '" << base.output << "' for writing\n";
-    return 1;
-  }
-  elsim::write_sweep(out, axes, columns, points, !base.poincare.empty(), true);
-  const bool written = std::fflush(out) == 0 && !std::ferror(out);
-  if (out != stdout && std::fclose(out) != 0) return 1;
-  if (!written) {
-    std::cerr << "elsim: writing '" << base.output << "' failed\n";
-    return 1;
-  }
-  std::size_t failed = 0;
-  const elsim::sweep_point* first_failure = nullptr;
-  for (const auto& p : points)
-    if (p.failed && ++failed == 1) first_failure = &p;
-  std::fprintf(stderr, "%s: sweep of %zu runs on %d rank%s of %u thread%s; %zu stopped on a numerical failure\n",
-               model.name.c_str(), total, world.size, world.size == 1 ? "" : "s", threads, threads == 1 ? "" : "s",
-               failed);
-  if (first_failure) {
-    std::fprintf(stderr, "elsim: %s: the first: %s (its row's outcome column says so for each)\n", model.name.c_str(),
-                 first_failure->message.c_str());
-    return 3;
-  }
-  return 0;
+  if (const verdict v = write_sweep_file(base.output, axes, columns, points, !base.poincare.empty())) return *v;
+  return sweep_report(model, points, world, threads);
 }
 
-}  // namespace
+// ---- the command line --------------------------------------------------------------------
 
-int program_main(int argc, char** argv) {
-  CLI::App app{"elsim: simulates a model generated by elgen"};
-  std::string model_name, method = "dop853", output = "-";
-  std::vector<std::string> params, initials;
-  bool list = false, describe = false;
+// Everything the command line says.
+struct command_line {
+  std::string model_name, method = "dop853", output = "-", events, poincare, orbit_event, zeno = "follow";
   std::string describe_format = "text";
+  std::vector<std::string> params, initials, sweeps;
+  bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
   elgen::runtime::run_options options;
-  options.integrator.rtol = 1e-10;
-  options.integrator.atol = 1e-10;
-#ifdef ELSIM_VERSION
-  app.set_version_flag("--version", std::string("elsim (elgen ") + ELSIM_VERSION + ")");
-#endif
-  app.add_option("model", model_name, "model name (elsim --list names them)");
-  app.add_flag("--list", list, "list the built-in models (name, title, model file hash)");
-  bool cache_info = false, cache_clear = false;
-  app.add_flag("--cache-info", cache_info,
-               "where the cache of compiled model files is, its entries and size, and how models are compiled");
-  app.add_flag("--cache-clear", cache_clear, "remove every entry of the cache of compiled model files");
-  app.add_flag("--describe", describe, "describe the model: parameters, coordinates, controls, events, outputs");
-  app.add_option("--format", describe_format, "for --describe: text or json")->check(CLI::IsMember({"text", "json"}));
-  // One value per occurrence: `--param m=2 simple_pendulum` leaves the model name alone.
-  app.add_option("--param", params, "set a parameter: name=value (repeatable)")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  app.add_option("--initial", initials, "set an initial value: q=v, q_dot=v or control=v")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  app.add_option("--t-start", options.t_start,
-                 "start time (default 0): restarts a model with explicit time from a row of its output");
-  app.add_option("--t-end", options.t_end, "end time (default 10)");
-  app.add_option("--rtol", options.integrator.rtol, "relative tolerance (default 1e-10)");
-  app.add_option("--atol", options.integrator.atol, "absolute tolerance (default 1e-10)");
-  app.add_option("--sample-dt", options.sample_dt,
-                 "output interval (default 0.01; 0: every accepted step)");
-  app.add_option("--output", output, "trajectory CSV file (default: standard output)");
-  std::string events;
-  app.add_option("--events", events, "event log CSV file (default: none)");
-  long long max_events = 1'000'000;
-  app.add_option("--max-events", max_events, "stop after this many events (default 1000000)");
-  std::string poincare;
-  app.add_option("--poincare", poincare,
-                 "a Poincare section: one output row per firing of this event (the time and the state after it) "
-                 "instead of the samples");
-  bool sensitivity = false;
-  app.add_flag("--sensitivity", sensitivity,
-               "add the state transition matrix dy(t)/dy(t_start) as columns phi:<y_i>:<y_j>");
-  std::string orbit_event;
-  app.add_option("--periodic-orbit", orbit_event,
-                 "find a periodic orbit through this event's section from the initial state (JSON on standard "
-                 "output; exit status 3 when Newton's method does not converge)");
-  long long returns = 1;
-  app.add_option("--returns", returns, "for --periodic-orbit: returns to the section per period (default 1)");
+  long long max_events = 1'000'000, returns = 1;
   double period = 0;
-  app.add_option("--period", period,
-                 "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
-  std::vector<std::string> sweeps;
-  app.add_option("--sweep", sweeps,
-                 "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
-                 "output row per run (or per section point with --poincare)")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   unsigned threads = 0;
-  app.add_option("--threads", threads, "for --sweep: worker threads (default: all cores)");
-  std::string zeno = "follow";
-  app.add_option("--zeno", zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
+  command_line() { options.integrator.rtol = options.integrator.atol = 1e-10; }
+  elgen::runtime::method integration() const {
+    return method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
+  }
+};
+
+// A repeatable option with one value per occurrence: `--param m=2 simple_pendulum` leaves the
+// model name alone.
+void repeatable(CLI::App& app, const char* name, std::vector<std::string>& values, const char* help) {
+  app.add_option(name, values, help)->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+// What runs, from where, with which values and tolerances.
+void declare_run_options(CLI::App& app, command_line& c) {
+  app.add_option("model", c.model_name, "model name (elsim --list names them)");
+  repeatable(app, "--param", c.params, "set a parameter: name=value (repeatable)");
+  repeatable(app, "--initial", c.initials, "set an initial value: q=v, q_dot=v or control=v");
+  app.add_option("--t-start", c.options.t_start,
+                 "start time (default 0): restarts a model with explicit time from a row of its output");
+  app.add_option("--t-end", c.options.t_end, "end time (default 10)");
+  app.add_option("--rtol", c.options.integrator.rtol, "relative tolerance (default 1e-10)");
+  app.add_option("--atol", c.options.integrator.atol, "absolute tolerance (default 1e-10)");
+  app.add_option("--sample-dt", c.options.sample_dt, "output interval (default 0.01; 0: every accepted step)");
+  app.add_option("--output", c.output, "trajectory CSV file (default: standard output)");
+  app.add_option("--events", c.events, "event log CSV file (default: none)");
+  app.add_option("--max-events", c.max_events, "stop after this many events (default 1000000)");
+  app.add_option("--zeno", c.zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
-  app.add_option("--method", method, "dopri5 or dop853 (default)")
-      ->check(CLI::IsMember({"dopri5", "dop853"}));
-  bool specialize = false;
-  app.add_flag("--specialize", specialize,
+  app.add_option("--method", c.method, "dopri5 or dop853 (default)")->check(CLI::IsMember({"dopri5", "dop853"}));
+  app.add_flag("--specialize", c.specialize,
                "for a model file: compile the runtime for the model's sizes (a first run of seconds; event-heavy "
                "runs up to twice as fast) instead of running its functions on elsim's shared runtime");
+}
+
+// What is done instead of (or beside) a plain run: lists, descriptions, sections, orbits, sweeps.
+void declare_mode_options(CLI::App& app, command_line& c) {
+  app.add_flag("--list", c.list, "list the built-in models (name, title, model file hash)");
+  app.add_flag("--cache-info", c.cache_info,
+               "where the cache of compiled model files is, its entries and size, and how models are compiled");
+  app.add_flag("--cache-clear", c.cache_clear, "remove every entry of the cache of compiled model files");
+  app.add_flag("--describe", c.describe, "describe the model: parameters, coordinates, controls, events, outputs");
+  app.add_option("--format", c.describe_format, "for --describe: text or json")->check(CLI::IsMember({"text", "json"}));
+  app.add_option("--poincare", c.poincare,
+                 "a Poincare section: one output row per firing of this event (the time and the state after it) "
+                 "instead of the samples");
+  app.add_flag("--sensitivity", c.sensitivity,
+               "add the state transition matrix dy(t)/dy(t_start) as columns phi:<y_i>:<y_j>");
+  app.add_option("--periodic-orbit", c.orbit_event,
+                 "find a periodic orbit through this event's section from the initial state (JSON on standard "
+                 "output; exit status 3 when Newton's method does not converge)");
+  app.add_option("--returns", c.returns, "for --periodic-orbit: returns to the section per period (default 1)");
+  app.add_option("--period", c.period,
+                 "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
+  repeatable(app, "--sweep", c.sweeps,
+             "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
+             "output row per run (or per section point with --poincare)");
+  app.add_option("--threads", c.threads, "for --sweep: worker threads (default: all cores)");
+}
+
+verdict usage(const std::string& message) {
+  std::cerr << "elsim: " << message << "\n";
+  return 2;
+}
+
+verdict parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (const std::string unknown = elgen::runtime::unknown_option(option_names(app), argc, argv); !unknown.empty()) {
-      std::cerr << "elsim: " << unknown << " (elsim --help lists the options)\n";
-      return 2;
-    }
+    if (const std::string unknown = elgen::runtime::unknown_option(option_names(app), argc, argv); !unknown.empty())
+      return usage(unknown + " (elsim --help lists the options)");
     const int status = app.exit(e);  // prints the message (or the help)
     return status == 0 ? 0 : 2;      // every usage error exits with 2
   }
-  if (max_events < 1) {
-    std::cerr << "elsim: --max-events must be at least 1\n";
-    return 2;
-  }
-  options.max_events = static_cast<std::size_t>(max_events);
-  if (!events.empty() && events == output && output != "-") {
-    std::cerr << "elsim: --output and --events name the same file '" << output << "'\n";
-    return 2;
-  }
-  if (options.sample_dt > 0 && (options.t_end - options.t_start) / options.sample_dt > 1e8) {
-    std::cerr << "elsim: --sample-dt " << options.sample_dt << " would write more than 10^8 rows; give a larger one\n";
-    return 2;
-  }
+  return std::nullopt;
+}
 
-  if (cache_info || cache_clear) {
-    if (!model_name.empty() || list || (cache_info && cache_clear)) {
-      std::cerr << "elsim: --cache-info and --cache-clear go alone\n";
-      return 2;
-    }
-    const elsim::loader_settings settings = elsim::default_loader_settings();
-    if (cache_info) {
-      std::cout << elsim::loader_info(settings);
-      return 0;
-    }
-    std::string error;
-    const elsim::cache_directory cache = elsim::open_cache(settings.cache_dir);
-    const long removed = elsim::clear_cache(cache, error);
-    if (removed < 0) {
-      std::cerr << "elsim: --cache-clear: " << error << "\n";
-      return 1;
-    }
-    std::cerr << "elsim: removed " << removed << " cache entr" << (removed == 1 ? "y" : "ies") << " from " << cache.path
-              << "\n";
+// The checks that need no model.
+verdict check_options(command_line& c) {
+  if (c.max_events < 1) return usage("--max-events must be at least 1");
+  c.options.max_events = static_cast<std::size_t>(c.max_events);
+  if (!c.events.empty() && c.events == c.output && c.output != "-")
+    return usage("--output and --events name the same file '" + c.output + "'");
+  if (c.options.sample_dt > 0 && (c.options.t_end - c.options.t_start) / c.options.sample_dt > 1e8) {
+    std::ostringstream m;
+    m << "--sample-dt " << c.options.sample_dt << " would write more than 10^8 rows; give a larger one";
+    return usage(m.str());
+  }
+  c.options.zeno_follow = c.zeno == "follow";
+  c.options.integration = c.integration();
+  return std::nullopt;
+}
+
+// --cache-info, --cache-clear.
+int cache_command(const command_line& c) {
+  if (!c.model_name.empty() || c.list || (c.cache_info && c.cache_clear))
+    return *usage("--cache-info and --cache-clear go alone");
+  const elsim::loader_settings settings = elsim::default_loader_settings();
+  if (c.cache_info) {
+    std::cout << elsim::loader_info(settings);
     return 0;
   }
+  std::string error;
+  const elsim::cache_directory cache = elsim::open_cache(settings.cache_dir);
+  const long removed = elsim::clear_cache(cache, error);
+  if (removed < 0) {
+    std::cerr << "elsim: --cache-clear: " << error << "\n";
+    return 1;
+  }
+  std::cerr << "elsim: removed " << removed << " cache entr" << (removed == 1 ? "y" : "ies") << " from " << cache.path
+            << "\n";
+  return 0;
+}
+
+// ---- the model --------------------------------------------------------------------------------
+
+// A model file (or standard input): generated, compiled and cached on its first run, then run as
+// built in.
+verdict load_file(const command_line& c, const elsim::model_entry*& found) {
+  elsim::loader_settings settings = elsim::default_loader_settings();
+  settings.linearization = c.sensitivity || !c.orbit_event.empty();
+  settings.specialize = c.specialize;
+  settings.integration = c.integration();
+  const elsim::loaded_model loaded =
+      c.model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
+                          : elsim::load_model_file(c.model_name, settings);
+  if (!loaded.entry) {
+    std::cerr << "elsim: " << c.model_name << ": " << loaded.error << "\n";
+    return 1;
+  }
+  found = loaded.entry;
+  return std::nullopt;
+}
+
+verdict find_model(const command_line& c, const elsim::model_entry*& found) {
+  if (c.model_name.empty()) return usage("name a model (elsim --list shows them) or a model file (PATH.toml)");
+  if (c.model_name == "-" || elsim::names_a_file(c.model_name)) return load_file(c, found);
+  if (c.specialize)
+    return usage("--specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes");
   const auto& models = elsim::shipped_models();
-  if (list) {
-    // name, title and the FNV-1a of the model file each built-in model was generated from
-    for (const auto& m : models) std::cout << m.name << "\t" << m.title << "\t" << m.hash << "\n";
-    return 0;
+  const auto it = std::find_if(models.begin(), models.end(), [&](const elsim::model_entry& m) { return m.name == c.model_name; });
+  if (it == models.end()) {
+    std::vector<std::string> names;
+    for (const auto& m : models) names.push_back(m.name);
+    return usage("unknown model '" + c.model_name + "'" + did_you_mean(c.model_name, names) + " (models: " + join(names) +
+                 "; or name a model file, PATH.toml, or - for standard input)");
   }
-  if (model_name.empty()) {
-    std::cerr << "elsim: name a model (elsim --list shows them) or a model file (PATH.toml)\n";
-    return 2;
+  found = &*it;
+  return std::nullopt;
+}
+
+std::vector<std::string> event_names_of(const elsim::model_entry& model) {
+  std::vector<std::string> names;
+  for (const auto& e : model.events) names.push_back(e.name);
+  return names;
+}
+
+// --poincare and --periodic-orbit name events of the model.
+verdict check_event_options(const command_line& c, const elsim::model_entry& model) {
+  const std::vector<std::string> names = event_names_of(model);
+  for (const auto& [option, name] : {std::pair<std::string, std::string>{"--poincare", c.poincare},
+                                     std::pair<std::string, std::string>{"--periodic-orbit", c.orbit_event}}) {
+    if (name.empty() || std::find(names.begin(), names.end(), name) != names.end()) continue;
+    return usage(option + " " + name + ": model '" + model.name + "' has no event '" + name + "'" +
+                 did_you_mean(name, names) + " (events: " + (names.empty() ? "none" : join(names)) + ")");
   }
-  const elgen::runtime::method integration =
-      method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
-  const elsim::model_entry* found = nullptr;
-  if (model_name == "-" || elsim::names_a_file(model_name)) {
-    // Any model file: generated, compiled and cached on its first run, then run as built in.
-    elsim::loader_settings settings = elsim::default_loader_settings();
-    settings.linearization = sensitivity || !orbit_event.empty();
-    settings.specialize = specialize;
-    settings.integration = integration;
-    const elsim::loaded_model loaded =
-        model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
-                          : elsim::load_model_file(model_name, settings);
-    if (!loaded.entry) {
-      std::cerr << "elsim: " << model_name << ": " << loaded.error << "\n";
-      return 1;
-    }
-    found = loaded.entry;
-  } else {
-    if (specialize) {
-      std::cerr << "elsim: --specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes\n";
-      return 2;
-    }
-    const auto it = std::find_if(models.begin(), models.end(),
-                                 [&](const elsim::model_entry& m) { return m.name == model_name; });
-    if (it == models.end()) {
-      std::vector<std::string> names;
-      for (const auto& m : models) names.push_back(m.name);
-      std::cerr << "elsim: unknown model '" << model_name << "'" << did_you_mean(model_name, names)
-                << " (models: " << join(names) << "; or name a model file, PATH.toml, or - for standard input)\n";
-      return 2;
-    }
-    found = &*it;
-  }
-  const elsim::model_entry& model = *found;
-  if (describe) {
-    std::cout << (describe_format == "json" ? elsim::describe_json(model) : elsim::describe_text(model));
-    return 0;
-  }
-  std::vector<std::string> event_names;
-  for (const auto& e : model.events) event_names.push_back(e.name);
-  for (const auto& [option, name] : {std::pair<std::string, std::string>{"--poincare", poincare},
-                                     std::pair<std::string, std::string>{"--periodic-orbit", orbit_event}}) {
-    if (name.empty() || std::find(event_names.begin(), event_names.end(), name) != event_names.end()) continue;
-    std::cerr << "elsim: " << option << " " << name << ": model '" << model.name << "' has no event '" << name << "'"
-              << did_you_mean(name, event_names) << " (events: " << (event_names.empty() ? "none" : join(event_names))
-              << ")\n";
-    return 2;
-  }
-  if (const int launched = launched_ranks(); launched > 1) {
+  return std::nullopt;
+}
+
+// Under an MPI launcher only a sweep runs, into a file.
+verdict check_launcher(const command_line& c) {
+  const int launched = launched_ranks();
+  if (launched <= 1) return std::nullopt;
 #ifdef ELSIM_WITH_MPI
-    if (sweeps.empty()) {
-      std::cerr << "elsim: under mpirun elsim spreads the runs of a --sweep over the ranks; " << launched
-                << " ranks of one run would write the same output\n";
-      return 2;
-    }
-    if (output == "-") {  // mpirun forwards the ranks' standard output and does not say when it could not write it
-      std::cerr << "elsim: under mpirun give the sweep's file with --output FILE (standard output passes through "
-                   "mpirun, which does not report a failed write)\n";
-      return 2;
-    }
+  if (c.sweeps.empty())
+    return usage("under mpirun elsim spreads the runs of a --sweep over the ranks; " + std::to_string(launched) +
+                 " ranks of one run would write the same output");
+  if (c.output == "-")  // mpirun forwards the ranks' standard output and does not say when it could not write it
+    return usage("under mpirun give the sweep's file with --output FILE (standard output passes through mpirun, "
+                 "which does not report a failed write)");
+  return std::nullopt;
 #else
-    std::cerr << "elsim: this elsim was built without MPI (configure with ELGEN_WITH_MPI=ON and OpenMPI installed); "
-              << "its " << launched << " ranks would each run the whole " << (sweeps.empty() ? "run" : "sweep") << "\n";
-    return 2;
+  return usage("this elsim was built without MPI (configure with ELGEN_WITH_MPI=ON and OpenMPI installed); its " +
+               std::to_string(launched) + " ranks would each run the whole " + (c.sweeps.empty() ? "run" : "sweep"));
 #endif
-  }
-  if (!sweeps.empty() && (!orbit_event.empty() || sensitivity || !events.empty())) {
-    std::cerr << "elsim: --sweep does not combine with --periodic-orbit, --sensitivity or --events\n";
-    return 2;
-  }
-  if (sweeps.empty() && threads != 0) {
-    std::cerr << "elsim: --threads goes with --sweep\n";
-    return 2;
-  }
-  if (orbit_event.empty() && (returns != 1 || period != 0)) {
-    std::cerr << "elsim: --returns and --period go with --periodic-orbit EVENT\n";
-    return 2;
-  }
-  if (!orbit_event.empty()) {
-    if (returns < 1) {
-      std::cerr << "elsim: --returns must be at least 1\n";
-      return 2;
-    }
-    if (!model.autonomous && !(period > 0)) {
-      std::cerr << "elsim: --periodic-orbit: model '" << model.name
-                << "' depends on time explicitly: give the orbit's period with --period T (a multiple of the "
-                   "forcing's period)\n";
-      return 2;
-    }
-    if (model.autonomous && period != 0) {
-      std::cerr << "elsim: --period: model '" << model.name << "' does not depend on time; its orbits' periods are found\n";
-      return 2;
-    }
-    if (sensitivity || !poincare.empty()) {
-      std::cerr << "elsim: --periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare\n";
-      return 2;
-    }
-  }
-  elsim::run_request request;
-  request.poincare = poincare;
+}
+
+// The options that go together (and with this model).
+verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
+  if (!c.sweeps.empty() && (!c.orbit_event.empty() || c.sensitivity || !c.events.empty()))
+    return usage("--sweep does not combine with --periodic-orbit, --sensitivity or --events");
+  if (c.sweeps.empty() && c.threads != 0) return usage("--threads goes with --sweep");
+  if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0))
+    return usage("--returns and --period go with --periodic-orbit EVENT");
+  if (c.orbit_event.empty()) return std::nullopt;
+  if (c.returns < 1) return usage("--returns must be at least 1");
+  if (!model.autonomous && !(c.period > 0))
+    return usage("--periodic-orbit: model '" + model.name +
+                 "' depends on time explicitly: give the orbit's period with --period T (a multiple of the forcing's "
+                 "period)");
+  if (model.autonomous && c.period != 0)
+    return usage("--period: model '" + model.name + "' does not depend on time; its orbits' periods are found");
+  if (c.sensitivity || !c.poincare.empty())
+    return usage("--periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare");
+  return std::nullopt;
+}
+
+// What this model, as loaded or built in, can do.
+verdict check_capabilities(const command_line& c, const elsim::model_entry& model) {
+  if (!model.runs(c.options.integration))  // (a model compiled at run time has the pair it was asked for)
+    return usage("this model was compiled without the " + c.method + " pair");
+  if ((c.sensitivity || !c.orbit_event.empty()) && !model.linearized)
+    return usage("this simulator was built without the linearization (--sensitivity, --periodic-orbit)");
+  return std::nullopt;
+}
+
+// The run the options describe: defaults, then --param and --initial.
+verdict make_request(const command_line& c, const elsim::model_entry& model, elsim::run_request& request) {
+  request.poincare = c.poincare;
   request.parameters = model.default_parameters;
   request.state = model.default_state;
   request.controls = model.default_controls;
-  request.output = output;
-  request.events = events;
-  options.zeno_follow = zeno == "follow";
-  options.integration = integration;
+  request.output = c.output;
+  request.events = c.events;
+  request.options = c.options;
+  request.sensitivity = c.sensitivity;
   try {
-    for (const auto& p : params) {
+    for (const auto& p : c.params) {
       const auto [k, v] = assignment("--param", p, model.parameters, "a parameter", "parameters", model.name);
       request.parameters[k] = v;
     }
     std::vector<std::string> state_names = model.coordinates;
     state_names.insert(state_names.end(), model.velocities.begin(), model.velocities.end());
     state_names.insert(state_names.end(), model.controls.begin(), model.controls.end());
-    for (const auto& s : initials) {
-      const auto [k, v] =
-          assignment("--initial", s, state_names, "a coordinate, velocity or control",
-                     "state variables", model.name);
-      if (k < request.state.size())
-        request.state[k] = v;
-      else
-        request.controls[k - request.state.size()] = v;
+    for (const auto& s : c.initials) {
+      const auto [k, v] = assignment("--initial", s, state_names, "a coordinate, velocity or control", "state variables",
+                                     model.name);
+      if (k < request.state.size()) request.state[k] = v;
+      else request.controls[k - request.state.size()] = v;
     }
-    const std::string problem = elgen::runtime::check_run_options(options);
-    if (!problem.empty()) throw usage_error(problem);
+    if (const std::string problem = elgen::runtime::check_run_options(c.options); !problem.empty())
+      throw usage_error(problem);
   } catch (const usage_error& e) {
+    return usage(e.what());
+  }
+  return std::nullopt;
+}
+
+// ---- what runs ----------------------------------------------------------------------------------
+
+// --periodic-orbit: Newton's tolerance follows the integration's (the residual cannot be smaller
+// than its error).
+int run_orbit(const command_line& c, const elsim::model_entry& model, const elsim::run_request& request) {
+  const std::vector<std::string> names = event_names_of(model);
+  elsim::orbit_request o;
+  o.parameters = request.parameters;
+  o.state = request.state;
+  o.controls = request.controls;
+  o.t_start = c.options.t_start;
+  o.options.event = static_cast<std::size_t>(std::find(names.begin(), names.end(), c.orbit_event) - names.begin());
+  o.options.returns = static_cast<std::size_t>(c.returns);
+  o.options.period = c.period;
+  o.options.t_limit = c.options.t_end - c.options.t_start;
+  o.options.run = c.options;
+  o.options.tolerance = std::max(1e-12, 100 * std::max(c.options.integrator.rtol, c.options.integrator.atol));
+  elgen::runtime::orbit_result r;
+  try {
+    r = model.orbit(o);
+  } catch (const std::exception& e) {
     std::cerr << "elsim: " << e.what() << "\n";
-    return 2;
+    return 1;
   }
-  request.options = options;
-  request.sensitivity = sensitivity;
-  if (!model.runs(options.integration)) {  // (a model compiled at run time has the pair it was asked for)
-    std::cerr << "elsim: this model was compiled without the " << method << " pair\n";
-    return 2;
+  if (!r.converged) {
+    std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << c.orbit_event << "' found: " << r.message
+              << "\n";
+    return 3;
   }
-  if ((sensitivity || !orbit_event.empty()) && !model.linearized) {
-    std::cerr << "elsim: this simulator was built without the linearization (--sensitivity, --periodic-orbit)\n";
-    return 2;
+  std::cout << elsim::orbit_json(model, c.orbit_event, o.options.returns, r);
+  return 0;
+}
+
+// The summary line on standard error, and the exit status of how the run ended.
+int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
+  const auto& r = summary.result;
+  std::fprintf(stderr,
+               "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "
+               "%zu events; energy %.12g -> %.12g\n",
+               model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop, r.stats.accepted, r.stats.rejected,
+               r.stats.evaluations, summary.rows, summary.events, summary.energy_start, summary.energy_end);
+  if (!summary.sensitivity_problem.empty()) {
+    std::fprintf(stderr, "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
+                 "NaN from there on\n", model.name.c_str(), summary.sensitivity_problem.c_str());
+    return 3;
   }
-  if (!orbit_event.empty()) {
-    elsim::orbit_request o;
-    o.parameters = request.parameters;
-    o.state = request.state;
-    o.controls = request.controls;
-    o.t_start = options.t_start;
-    o.options.event = static_cast<std::size_t>(
-        std::find(event_names.begin(), event_names.end(), orbit_event) - event_names.begin());
-    o.options.returns = static_cast<std::size_t>(returns);
-    o.options.period = period;
-    o.options.t_limit = options.t_end - options.t_start;
-    o.options.run = options;
-    // Newton's tolerance follows the integration's: the residual cannot be smaller than its error.
-    o.options.tolerance = std::max(1e-12, 100 * std::max(options.integrator.rtol, options.integrator.atol));
-    elgen::runtime::orbit_result r;
-    try {
-      r = model.orbit(o);
-    } catch (const std::exception& e) {
-      std::cerr << "elsim: " << e.what() << "\n";
-      return 1;
-    }
-    if (!r.converged) {
-      std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << orbit_event << "' found: " << r.message
-                << "\n";
-      return 3;
-    }
-    std::cout << elsim::orbit_json(model, orbit_event, o.options.returns, r);
+  if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {
+    std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
     return 0;
   }
-  if (!sweeps.empty()) return run_sweep(model, request, sweeps, threads);
+  if (r.status != elgen::runtime::outcome::completed) {
+    std::fprintf(stderr, "elsim: %s: the run stopped: %s (the output up to there is kept)\n", model.name.c_str(),
+                 r.message.c_str());
+    return 3;
+  }
+  return 0;
+}
+
+// One run, with a progress line on a terminal.
+int run_once(const elsim::model_entry& model, elsim::run_request request) {
   std::optional<progress_line> progress;
   if (isatty(STDERR_FILENO)) {
-    progress.emplace(model.name, options.t_start, options.t_end);
+    progress.emplace(model.name, request.options.t_start, request.options.t_end);
     request.progress = [&](double t) { (*progress)(t); };
   }
   elsim::run_summary summary;
@@ -580,28 +640,43 @@ int program_main(int argc, char** argv) {
     return 1;
   }
   if (progress) progress->clear();
-  const auto& r = summary.result;
-  std::fprintf(stderr,
-               "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "
-               "%zu events; energy %.12g -> %.12g\n",
-               model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop,
-               r.stats.accepted, r.stats.rejected, r.stats.evaluations, summary.rows,
-               summary.events, summary.energy_start, summary.energy_end);
-  if (!summary.sensitivity_problem.empty()) {
-    std::fprintf(stderr, "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
-                 "NaN from there on\n", model.name.c_str(), summary.sensitivity_problem.c_str());
-    return 3;
-  }
-  if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {
-    std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
+  return report(model, summary);
+}
+
+}  // namespace
+
+int program_main(int argc, char** argv) {
+  command_line c;
+  CLI::App app{"elsim: simulates a model generated by elgen"};
+#ifdef ELSIM_VERSION
+  app.set_version_flag("--version", std::string("elsim (elgen ") + ELSIM_VERSION + ")");
+#endif
+  declare_run_options(app, c);
+  declare_mode_options(app, c);
+  if (const verdict v = parse(app, argc, argv)) return *v;
+  if (const verdict v = check_options(c)) return *v;
+  if (c.cache_info || c.cache_clear) return cache_command(c);
+  if (c.list) {
+    // name, title and the FNV-1a of the model file each built-in model was generated from
+    for (const auto& m : elsim::shipped_models()) std::cout << m.name << "\t" << m.title << "\t" << m.hash << "\n";
     return 0;
   }
-  if (r.status != elgen::runtime::outcome::completed) {
-    std::fprintf(stderr, "elsim: %s: the run stopped: %s (the output up to there is kept)\n",
-                 model.name.c_str(), r.message.c_str());
-    return 3;
+  const elsim::model_entry* found = nullptr;
+  if (const verdict v = find_model(c, found)) return *v;
+  const elsim::model_entry& model = *found;
+  if (c.describe) {
+    std::cout << (c.describe_format == "json" ? elsim::describe_json(model) : elsim::describe_text(model));
+    return 0;
   }
-  return 0;
+  if (const verdict v = check_event_options(c, model)) return *v;
+  if (const verdict v = check_launcher(c)) return *v;
+  if (const verdict v = check_combinations(c, model)) return *v;
+  elsim::run_request request;
+  if (const verdict v = make_request(c, model, request)) return *v;
+  if (const verdict v = check_capabilities(c, model)) return *v;
+  if (!c.orbit_event.empty()) return run_orbit(c, model, request);
+  if (!c.sweeps.empty()) return run_sweep(model, request, c.sweeps, c.threads);
+  return run_once(model, request);
 }
 
 int main(int argc, char** argv) {
