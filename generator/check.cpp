@@ -414,6 +414,373 @@ const char* status_name(check_result::verdict v) {
   return "error";
 }
 
+namespace {
+
+// The hand derivation's names: the model's, its own local names (`where`, each substituted by
+// its definition) and its assumptions (`given`: state variables as expressions of the others).
+struct hand_context {
+  GiNaC::symtab table;
+  GiNaC::exmap local;
+  std::vector<std::pair<GiNaC::ex, GiNaC::ex>> assumed;
+  GiNaC::exmap assumptions;
+};
+
+hand_context make_hand_context(const model& m, const std::vector<std::pair<std::string, std::string>>& where,
+                               const std::vector<std::pair<std::string, std::string>>& given) {
+  hand_context h;
+  h.table = check_table(m);
+  for (const auto& [name, text] : where) {
+    if (h.table.count(name)) throw expression_error("'where' name '" + name + "' is already a name of the model");
+    const GiNaC::ex definition = parse_with_dt(m, text, h.table).subs(h.local);
+    GiNaC::realsymbol symbol(name);
+    h.table[name] = symbol;
+    h.local[symbol] = definition;
+  }
+  for (const auto& [name, text] : given) {
+    bool state = false;
+    for (const auto& c : m.coordinates) state = state || name == c.name || name == c.name + "_dot";
+    for (const auto& c : m.controls) state = state || name == c.name;
+    if (!state) throw expression_error("'given' names '" + name + "', which is not a coordinate, velocity or control");
+    const GiNaC::ex value_given = parse_with_dt(m, text, h.table).subs(h.local);
+    h.assumed.emplace_back(m.table.at(name), value_given);
+    h.assumptions[m.table.at(name)] = value_given;
+  }
+  return h;
+}
+
+// What an entry compares: the hand side and the derived side (their difference must vanish on
+// the derived dynamics), and how.
+struct comparison {
+  GiNaC::ex hand, derived;
+  bool equation = false;            // the sides of an equation (scaled by its terms)
+  bool keep_control_rates = false;  // the Lagrangian keeps u_dot
+  std::optional<equation_match> match;  // an equation decided exactly, or undecided
+};
+
+// The entry's parsed parts and context.
+struct entry {
+  const model& m;
+  const derivation& d;
+  const events_derivation& e;
+  std::string what, value;
+  std::vector<std::string> parts;
+  bool has_given = false;
+  hand_context hand;
+  GiNaC::ex parse(const std::string& text) const { return parse_with_dt(m, text, hand.table).subs(hand.local); }
+};
+
+// equation.<q>: decided exactly where the equation matcher can; else compared numerically.
+std::optional<check_result> compare_equation(const entry& x, comparison& c, check_result& r) {
+  const std::size_t q = index_of(x.m, x.parts[1]);
+  const std::size_t eq = equals_sign(x.value);
+  c.hand = x.parse(x.value.substr(0, eq)) - x.parse(x.value.substr(eq + 1));
+  c.equation = true;
+  if (x.has_given) return std::nullopt;
+  c.match = match_equation(x.m, x.d, q, c.hand);
+  switch (c.match->result) {
+    case equation_match::kind::proportional:
+      if (c.match->constant_factor) {
+        r.outcome = check_result::verdict::agrees;
+        r.detail = "agrees";
+      } else {
+        r.outcome = check_result::verdict::agrees_up_to_factor;
+        r.factor = to_text(c.match->factors[q]);
+        r.detail = "agrees up to the factor " + r.factor + ", which depends on the state: not the " +
+                   x.m.coordinates[q].name + " equation itself";
+      }
+      return r;
+    case equation_match::kind::combination:
+      r.outcome = check_result::verdict::differs;
+      r.detail = "differs: it is " + equation_names(x.m, c.match->factors) + ", not the " + x.m.coordinates[q].name +
+                 " equation";
+      return r;
+    case equation_match::kind::vacuous:
+      r.outcome = check_result::verdict::vacuous;
+      r.detail = "vacuous: it holds identically, with or without the dynamics";
+      return r;
+    default:
+      return std::nullopt;
+  }
+}
+
+// conserved: "expr" or "expr = C" with C a new name; its total time derivative must vanish on motions.
+std::optional<check_result> compare_conserved(const entry& x, comparison& c, check_result& r) {
+  std::string text = x.value;
+  if (x.value.find('=') != std::string::npos) {
+    const std::size_t eq = equals_sign(x.value);
+    std::string lhs = trim(x.value.substr(0, eq)), rhs = trim(x.value.substr(eq + 1));
+    if (is_identifier(lhs) && !x.hand.table.count(lhs)) std::swap(lhs, rhs);
+    if (!is_identifier(rhs) || x.hand.table.count(rhs))
+      throw expression_error("a conservation law is \"expression = C\" with C a new name for the constant");
+    text = lhs;
+  }
+  c.hand = total_time_derivative(x.m, x.parse(text));
+  GiNaC::exmap between_events;
+  for (const auto& u : x.m.controls) between_events[u.u_dot] = 0, between_events[u.u_ddot] = 0;
+  if (vanishes_identically(c.hand.subs(between_events))) {
+    r.outcome = check_result::verdict::trivial;
+    r.detail = "trivial: its time derivative vanishes identically, without the dynamics (a constant)";
+    return r;
+  }
+  c.derived = 0;
+  c.equation = true;
+  return std::nullopt;
+}
+
+// The event named by part 1 of the entry.
+std::size_t event_of(const entry& x) {
+  const auto it = std::find_if(x.m.events.begin(), x.m.events.end(), [&](const auto& ev) { return ev.name == x.parts[1]; });
+  if (it == x.m.events.end()) throw expression_error("'" + x.parts[1] + "' is not an event" + suggestion(x.parts[1], x.m.events));
+  return static_cast<std::size_t>(it - x.m.events.begin());
+}
+
+// jump.<event>: an equation between jumps [x] = x+ - x- of the event, e.g. "[theta] = a^2/(l^2+a^2)*[phi]"
+// (the brackets become names of the hand derivation, added to its table).
+void compare_jump_equation(entry& x, comparison& c) {
+  const auto& ed = x.e.events[event_of(x)];
+  if (!ed.closed_form) throw expression_error("event '" + x.parts[1] + "' has no closed-form jump map");
+  GiNaC::exmap after;
+  for (const auto& [var, expr] : ed.jump) {
+    const auto s = x.m.table.find(var);
+    if (s != x.m.table.end()) after[s->second] = expr;
+  }
+  GiNaC::exmap values;
+  const std::string text = replace_jump_brackets(x.m, x.value, x.hand.table, x.hand.local, values, after);
+  const std::size_t eq = equals_sign(text);
+  c.hand = (x.parse(text.substr(0, eq)) - x.parse(text.substr(eq + 1))).subs(values);
+  c.derived = 0;
+  c.equation = true;
+}
+
+// jump.<event>.<variable>: the derived closed-form jump, or (a configuration jump by quadrature)
+// a check against a quadrature of dq/du.
+std::optional<check_result> compare_jump_of(const entry& x, comparison& c, const check_options& options,
+                                            check_result& r) {
+  const std::size_t k = event_of(x);
+  const auto& ed = x.e.events[k];
+  const auto j = std::find_if(ed.jump.begin(), ed.jump.end(), [&](const auto& p) { return p.first == x.parts[2]; });
+  const long qk = coordinate_index(x.m, x.parts[2]);
+  if (j == ed.jump.end() && ed.configuration_jumps && !ed.closed_form && !ed.dq_du.empty() && qk >= 0 &&
+      x.m.coordinates[static_cast<std::size_t>(qk)].name == x.parts[2])
+    return check_jump_by_quadrature(x.m, x.m.events[k], ed, static_cast<std::size_t>(qk), c.hand, options, r);
+  if (j == ed.jump.end())
+    throw expression_error("event '" + x.parts[1] + "' has no derived closed-form jump of '" + x.parts[2] + "'");
+  c.derived = j->second;
+  return std::nullopt;
+}
+
+// A derived quantity (lagrangian, acceleration, momentum, energy, mass matrix, output, a jump).
+std::optional<check_result> compare_quantity(const entry& x, comparison& c, const check_options& options,
+                                             check_result& r) {
+  const std::string& kind = x.parts[0];
+  const std::size_t size = x.parts.size();
+  c.hand = x.parse(x.value);
+  if (kind == "lagrangian" && size == 1) {
+    c.derived = x.d.lagrangian;
+    c.keep_control_rates = true;
+  } else if (kind == "acceleration" && size == 2) {
+    const std::size_t k = index_of(x.m, x.parts[1]);
+    // With closed-form accelerations the derived one; else q_ddot, replaced by the dynamics.
+    c.derived = x.d.accelerations ? (*x.d.accelerations)[k] : GiNaC::ex(x.m.coordinates[k].q_ddot);
+  } else if (kind == "momentum" && size == 2) {
+    c.derived = x.d.momenta[index_of(x.m, x.parts[1])];
+  } else if (kind == "energy" && size == 1) {
+    c.derived = x.d.energy;
+  } else if (kind == "mass_matrix" && size == 3) {
+    c.derived = x.d.mass_matrix(index_of(x.m, x.parts[1]), index_of(x.m, x.parts[2]));
+  } else if (kind == "output" && size == 2) {
+    const auto it = std::find_if(x.m.outputs.begin(), x.m.outputs.end(), [&](const auto& o) { return o.name == x.parts[1]; });
+    if (it == x.m.outputs.end()) throw expression_error("'" + x.parts[1] + "' is not an output" + suggestion(x.parts[1], x.m.outputs));
+    c.derived = it->value;
+  } else if (kind == "jump" && size == 3) {
+    return compare_jump_of(x, c, options, r);
+  } else {
+    throw expression_error("'" + x.what + "' is not something to check: use lagrangian, acceleration.<q>, "
+                           "equation.<q>, momentum.<q>, energy, conserved, mass_matrix.<i>.<j>, "
+                           "jump.<event>, jump.<event>.<variable>, output.<name> or statement");
+  }
+  return std::nullopt;
+}
+
+// The comparison the entry's kind asks for, or its verdict when that decides it already.
+std::optional<check_result> make_comparison(entry& x, comparison& c, const check_options& options,
+                                            check_result& r) {
+  const std::string& kind = x.parts[0];
+  if (kind == "equation" && x.parts.size() == 2) return compare_equation(x, c, r);
+  if (kind == "conserved" && x.parts.size() == 1) return compare_conserved(x, c, r);
+  if (kind == "jump" && x.parts.size() == 2) {
+    compare_jump_equation(x, c);
+    return std::nullopt;
+  }
+  return compare_quantity(x, c, options, r);
+}
+
+// The substitutions of the derived dynamics: closed-form accelerations where there are any, and
+// no control rates between events (unless the Lagrangian keeps them).
+GiNaC::exmap dynamics_of(const entry& x, const comparison& c) {
+  GiNaC::exmap dynamics;
+  if (x.d.accelerations)
+    for (std::size_t k = 0; k < x.m.n(); ++k) dynamics[x.m.coordinates[k].q_ddot] = (*x.d.accelerations)[k];
+  if (!c.keep_control_rates)
+    for (const auto& u : x.m.controls) {
+      dynamics[u.u_dot] = 0;
+      dynamics[u.u_ddot] = 0;
+    }
+  return dynamics;
+}
+
+// Whether the difference has accelerations (a numeric comparison solves M q_ddot = f for them).
+bool has_accelerations(const entry& x, const GiNaC::ex& difference) {
+  bool has = false;
+  for (const auto& q : x.m.coordinates) has = has || difference.has(q.q_ddot);
+  return has;
+}
+
+// Whether the difference can be decided on the dynamics symbolically: it has no accelerations,
+// or the derivation has them in closed form.
+bool symbolic_on_dynamics(const entry& x, const GiNaC::ex& difference) {
+  return !has_accelerations(x, difference) || x.d.accelerations.has_value();
+}
+
+// A verdict decided symbolically: agrees (or as prescribed), agrees up to a constant (energy) or
+// a total time derivative (Lagrangian).
+std::optional<check_result> symbolic_verdict(const entry& x, const comparison& c, const GiNaC::ex& difference,
+                                             check_result& r) {
+  const std::string& kind = x.parts[0];
+  if (symbolic_on_dynamics(x, difference)) {
+    const GiNaC::ex on_dynamics = difference.subs(dynamics_of(x, c)).subs(x.hand.assumptions);
+    if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero() || vanishes_identically(on_dynamics)) {
+      r.outcome = check_result::verdict::agrees;
+      r.detail = "agrees";
+      if (kind == "jump" && x.parts.size() == 3 && prescribed_by_reset(x.m, x.parts[1], x.parts[2])) {
+        r.outcome = check_result::verdict::as_prescribed;
+        r.detail = "as prescribed (not derived): the model's own reset of " + x.parts[2];
+      }
+      return r;
+    }
+  }
+  const auto up_to = [&](const char* what) {
+    r.outcome = check_result::verdict::agrees_up_to_constant;
+    r.factor = to_text(combine_angles(trig_canonical(difference)));
+    r.detail = std::string("agrees up to ") + what + ": hand - derived = " + r.factor;
+    return r;
+  };
+  if (!x.has_given && kind == "energy" && !depends_on_state(x.m, trig_canonical(difference))) return up_to("a constant");
+  if (!x.has_given && kind == "lagrangian" && null_lagrangian(x.m, difference)) return up_to("a total time derivative");
+  return std::nullopt;
+}
+
+// Where hand and derived values differ, and both values there.
+struct witness_point {
+  GiNaC::exmap at;
+  GiNaC::numeric hand, derived;
+};
+
+// Hand and derived values at high precision at random points; the first point where they differ
+// (relative to the sizes involved: the terms of an equation, or the two values), if any.
+std::optional<witness_point> differing_point(const entry& x, const comparison& c, const check_options& options,
+                                             bool solve) {
+  const long saved = GiNaC::Digits;
+  GiNaC::Digits = options.digits;
+  std::mt19937_64 rng(20261212);
+  std::optional<witness_point> witness;
+  for (int i = 0; i < options.points && !witness; ++i) {
+    GiNaC::exmap at = random_point(x.m, rng, c.keep_control_rates);
+    for (const auto& [symbol, value_given] : x.hand.assumed) at[symbol] = evaluate(value_given, at);
+    GiNaC::exmap full = at;
+    if (solve) {
+      const GiNaC::exmap acc = accelerations_at(x.m, x.d, at);
+      full.insert(acc.begin(), acc.end());
+    }
+    const GiNaC::numeric h = evaluate(c.hand, full), g = evaluate(c.derived, full);
+    GiNaC::numeric scale = std::max(GiNaC::abs(h), GiNaC::abs(g));
+    if (c.equation && GiNaC::is_a<GiNaC::add>(GiNaC::expand(c.hand))) {
+      const GiNaC::ex terms = GiNaC::expand(c.hand);
+      scale = 0;
+      for (std::size_t t = 0; t < terms.nops(); ++t) scale = std::max(scale, GiNaC::abs(evaluate(terms.op(t), full)));
+    }
+    const GiNaC::numeric diff = GiNaC::abs(h - g);
+    const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(options.digits - 15)));
+    if (diff > tolerance * scale && diff > tolerance) witness = witness_point{full, h, g};
+  }
+  GiNaC::Digits = saved;
+  return witness;
+}
+
+// A sum with a common factor shows as the product: -(m1 + m2)*g*l1*sin(theta1).
+GiNaC::ex factored_if_product(const GiNaC::ex& e) {
+  try {
+    const GiNaC::ex factored = factor_polynomial(e);
+    if (GiNaC::is_a<GiNaC::add>(e) && !GiNaC::is_a<GiNaC::add>(factored)) return factored;
+  } catch (const std::exception&) {
+  }
+  return e;
+}
+
+// The difference on the dynamics in its simplest form: numerator and denominator rewritten
+// (cos^2 -> 1 - sin^2) and factored separately, or products of sines and cosines combined
+// (cos(a)cos(b) + sin(a)sin(b) -> cos(a - b)), whichever is smallest.
+GiNaC::ex simplest_difference(const entry& x, const comparison& c, const GiNaC::ex& difference) {
+  const GiNaC::ex on = difference.subs(dynamics_of(x, c)).subs(x.hand.assumptions);
+  const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
+  const GiNaC::ex nd = GiNaC::numer_denom(a);
+  GiNaC::ex num = simplify_trigonometry(nd.op(0)), den = simplify_trigonometry(nd.op(1));
+  try {
+    num = factor_polynomial(num);
+    den = factor_polynomial(den);
+  } catch (const std::exception&) {
+  }
+  const GiNaC::ex b = num / den;
+  GiNaC::ex simplest = expression_size(b) <= expression_size(a) ? b : a;
+  try {
+    const GiNaC::ex nd2 = GiNaC::numer_denom(a);
+    const GiNaC::ex combined = factored_if_product(combine_angles(trig_canonical(nd2.op(0))));
+    const GiNaC::ex shown = combined / combine_angles(trig_canonical(nd2.op(1)));
+    if (expression_size(shown) < expression_size(simplest)) simplest = shown;
+  } catch (const std::exception&) {
+  }
+  return simplest;
+}
+
+// A difference the equation matcher measured exactly, or what it found the entry is not.
+void explain_match(const equation_match& match, check_result& r) {
+  switch (match.result) {
+    case equation_match::kind::differs:
+      r.difference = to_text(factored_if_product(match.difference));
+      r.factor = to_text(match.factor);
+      break;
+    case equation_match::kind::no_acceleration:
+      r.detail = "differs: it contains no acceleration (not an equation of motion)";
+      break;
+    case equation_match::kind::not_linear:
+      r.detail = "differs: it is not linear in the accelerations";
+      break;
+    default:
+      break;
+  }
+}
+
+// The verdict of a comparison that no kind decided by itself.
+check_result decide(const entry& x, const comparison& c, const check_options& options, check_result& r) {
+  const GiNaC::ex difference = c.hand - c.derived;
+  if (const auto v = symbolic_verdict(x, c, difference, r)) return *v;
+  const std::optional<witness_point> witness = differing_point(x, c, options, has_accelerations(x, difference));
+  if (!witness) {
+    r.outcome = check_result::verdict::agrees_numerically;
+    r.detail = "agrees numerically (" + std::to_string(options.points) + " points, " + std::to_string(options.digits) +
+               " digits)";
+    return r;
+  }
+  r.detail = "differs";
+  set_witness(r, x.m, witness->at, witness->hand, witness->derived);
+  const bool matched = c.match && c.match->result != equation_match::kind::undecided;
+  r.difference = to_text(!matched && symbolic_on_dynamics(x, difference) ? simplest_difference(x, c, difference) : difference);
+  if (c.match) explain_match(*c.match, r);
+  return r;
+}
+
+}  // namespace
+
 check_result check_one(const model& m, const derivation& d, const events_derivation& e,
                        const std::string& what, const std::string& value, const check_options& options,
                        const std::vector<std::pair<std::string, std::string>>& where,
@@ -428,280 +795,10 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
   }
   try {
     check_kind(split_what(what));
-    GiNaC::symtab table = check_table(m);
-    // Local names of the hand derivation, each substituted by its definition.
-    GiNaC::exmap local;
-    for (const auto& [name, text] : where) {
-      if (table.count(name)) throw expression_error("'where' name '" + name + "' is already a name of the model");
-      const GiNaC::ex definition = parse_with_dt(m, text, table).subs(local);
-      GiNaC::realsymbol symbol(name);
-      table[name] = symbol;
-      local[symbol] = definition;
-    }
-    const auto parse = [&](const std::string& text) { return parse_with_dt(m, text, table).subs(local); };
-    // Assumptions of the hand derivation: state variables given as expressions of the others.
-    std::vector<std::pair<GiNaC::ex, GiNaC::ex>> assumed;
-    GiNaC::exmap assumptions;
-    for (const auto& [name, text] : given) {
-      bool state = false;
-      for (const auto& c : m.coordinates) state = state || name == c.name || name == c.name + "_dot";
-      for (const auto& c : m.controls) state = state || name == c.name;
-      if (!state) throw expression_error("'given' names '" + name + "', which is not a coordinate, velocity or control");
-      const GiNaC::ex value_given = parse(text);
-      assumed.emplace_back(m.table.at(name), value_given);
-      assumptions[m.table.at(name)] = value_given;
-    }
-    const std::vector<std::string> parts = split_what(what);
-    const std::string kind = parts[0];
-    bool equation = false;
-    bool keep_control_rates = false;
-    GiNaC::ex hand, derived;
-    std::optional<GiNaC::ex> closed_form_derived;  // when the derived side needs no numeric solve
-    std::optional<equation_match> match;  // an equation decided exactly
-    if (kind == "equation" && parts.size() == 2) {
-      const std::size_t q = index_of(m, parts[1]);
-      const std::size_t eq = equals_sign(value);
-      hand = parse(value.substr(0, eq)) - parse(value.substr(eq + 1));
-      equation = true;
-      if (given.empty()) {
-        match = match_equation(m, d, q, hand);
-        switch (match->result) {
-          case equation_match::kind::proportional:
-            if (match->constant_factor) {
-              r.outcome = check_result::verdict::agrees;
-              r.detail = "agrees";
-            } else {
-              r.outcome = check_result::verdict::agrees_up_to_factor;
-              r.factor = to_text(match->factors[q]);
-              r.detail = "agrees up to the factor " + r.factor + ", which depends on the state: not the " +
-                         m.coordinates[q].name + " equation itself";
-            }
-            return r;
-          case equation_match::kind::combination:
-            r.outcome = check_result::verdict::differs;
-            r.detail = "differs: it is " + equation_names(m, match->factors) + ", not the " + m.coordinates[q].name +
-                       " equation";
-            return r;
-          case equation_match::kind::vacuous:
-            r.outcome = check_result::verdict::vacuous;
-            r.detail = "vacuous: it holds identically, with or without the dynamics";
-            return r;
-          default:
-            break;
-        }
-      }
-    } else if (kind == "conserved" && parts.size() == 1) {
-      // "expr" or "expr = C" with C a new name: the total time derivative vanishes on motions.
-      std::string text = value;
-      if (value.find('=') != std::string::npos) {
-        const std::size_t eq = equals_sign(value);
-        std::string lhs = trim(value.substr(0, eq)), rhs = trim(value.substr(eq + 1));
-        if (is_identifier(lhs) && !table.count(lhs)) std::swap(lhs, rhs);
-        if (!is_identifier(rhs) || table.count(rhs))
-          throw expression_error("a conservation law is \"expression = C\" with C a new name for the constant");
-        text = lhs;
-      }
-      hand = total_time_derivative(m, parse(text));
-      GiNaC::exmap between_events;
-      for (const auto& c : m.controls) between_events[c.u_dot] = 0, between_events[c.u_ddot] = 0;
-      if (vanishes_identically(hand.subs(between_events))) {
-        r.outcome = check_result::verdict::trivial;
-        r.detail = "trivial: its time derivative vanishes identically, without the dynamics (a constant)";
-        return r;
-      }
-      closed_form_derived = GiNaC::ex(0);
-      derived = 0;
-      equation = true;
-    } else if (kind == "jump" && parts.size() == 2) {
-      // An equation between jumps [x] = x+ - x- of the event, e.g. "[theta] = a^2/(l^2+a^2)*[phi]".
-      const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
-      if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event" + suggestion(parts[1], m.events));
-      const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
-      if (!ed.closed_form) throw expression_error("event '" + parts[1] + "' has no closed-form jump map");
-      GiNaC::exmap after;
-      for (const auto& [var, expr] : ed.jump) {
-        const auto s = m.table.find(var);
-        if (s != m.table.end()) after[s->second] = expr;
-      }
-      GiNaC::exmap values;
-      const std::string text = replace_jump_brackets(m, value, table, local, values, after);
-      const std::size_t eq = equals_sign(text);
-      hand = (parse(text.substr(0, eq)) - parse(text.substr(eq + 1))).subs(values);
-      closed_form_derived = GiNaC::ex(0);
-      derived = 0;
-      equation = true;
-    } else {
-      hand = parse(value);
-      if (kind == "lagrangian" && parts.size() == 1) {
-        closed_form_derived = d.lagrangian;
-        keep_control_rates = true;
-      } else if (kind == "acceleration" && parts.size() == 2) {
-        const std::size_t k = index_of(m, parts[1]);
-        derived = m.coordinates[k].q_ddot;  // replaced by the dynamics below
-        equation = false;
-        if (d.accelerations) closed_form_derived = (*d.accelerations)[k];
-      } else if (kind == "momentum" && parts.size() == 2) {
-        closed_form_derived = d.momenta[index_of(m, parts[1])];
-      } else if (kind == "energy" && parts.size() == 1) {
-        closed_form_derived = d.energy;
-      } else if (kind == "mass_matrix" && parts.size() == 3) {
-        closed_form_derived = d.mass_matrix(index_of(m, parts[1]), index_of(m, parts[2]));
-      } else if (kind == "output" && parts.size() == 2) {
-        const auto it = std::find_if(m.outputs.begin(), m.outputs.end(), [&](const auto& o) { return o.name == parts[1]; });
-        if (it == m.outputs.end()) throw expression_error("'" + parts[1] + "' is not an output" + suggestion(parts[1], m.outputs));
-        closed_form_derived = it->value;
-      } else if (kind == "jump" && parts.size() == 3) {
-        const auto it = std::find_if(m.events.begin(), m.events.end(), [&](const auto& ev) { return ev.name == parts[1]; });
-        if (it == m.events.end()) throw expression_error("'" + parts[1] + "' is not an event" + suggestion(parts[1], m.events));
-        const auto& ed = e.events[static_cast<std::size_t>(it - m.events.begin())];
-        const auto& jump = ed.jump;
-        const auto j = std::find_if(jump.begin(), jump.end(), [&](const auto& p) { return p.first == parts[2]; });
-        const long qk = coordinate_index(m, parts[2]);
-        if (j == jump.end() && ed.configuration_jumps && !ed.closed_form && !ed.dq_du.empty() && qk >= 0 &&
-            m.coordinates[static_cast<std::size_t>(qk)].name == parts[2])
-          return check_jump_by_quadrature(m, *it, ed, static_cast<std::size_t>(qk), hand, options, r);
-        if (j == jump.end())
-          throw expression_error("event '" + parts[1] + "' has no derived closed-form jump of '" + parts[2] + "'");
-        closed_form_derived = j->second;
-      } else {
-        throw expression_error("'" + what + "' is not something to check: use lagrangian, acceleration.<q>, "
-                               "equation.<q>, momentum.<q>, energy, conserved, mass_matrix.<i>.<j>, "
-                               "jump.<event>, jump.<event>.<variable>, output.<name> or statement");
-      }
-      if (closed_form_derived) derived = *closed_form_derived;
-    }
-    // The quantity that must vanish, on the derived dynamics.
-    const GiNaC::ex difference = hand - derived;
-    GiNaC::exmap dynamics;
-    const bool has_closed_accelerations = d.accelerations.has_value();
-    if (has_closed_accelerations)
-      for (std::size_t k = 0; k < m.n(); ++k) dynamics[m.coordinates[k].q_ddot] = (*d.accelerations)[k];
-    if (!keep_control_rates)
-      for (const auto& c : m.controls) {
-        dynamics[c.u_dot] = 0;
-        dynamics[c.u_ddot] = 0;
-      }
-    bool needs_solve = false;
-    for (const auto& c : m.coordinates) needs_solve = needs_solve || difference.has(c.q_ddot);
-    if (!needs_solve || has_closed_accelerations) {
-      const GiNaC::ex on_dynamics = difference.subs(dynamics).subs(assumptions);
-      if (GiNaC::normal(simplify_trigonometry(on_dynamics)).is_zero() || vanishes_identically(on_dynamics)) {
-        r.outcome = check_result::verdict::agrees;
-        r.detail = "agrees";
-        if (kind == "jump" && parts.size() == 3 && prescribed_by_reset(m, parts[1], parts[2])) {
-          r.outcome = check_result::verdict::as_prescribed;
-          r.detail = "as prescribed (not derived): the model's own reset of " + parts[2];
-        }
-        return r;
-      }
-    }
-    if (given.empty() && kind == "energy" && !depends_on_state(m, trig_canonical(difference))) {
-      r.outcome = check_result::verdict::agrees_up_to_constant;
-      r.factor = to_text(combine_angles(trig_canonical(difference)));
-      r.detail = "agrees up to a constant: hand - derived = " + r.factor;
-      return r;
-    }
-    if (given.empty() && kind == "lagrangian" && null_lagrangian(m, difference)) {
-      r.outcome = check_result::verdict::agrees_up_to_constant;
-      r.factor = to_text(combine_angles(trig_canonical(difference)));
-      r.detail = "agrees up to a total time derivative: hand - derived = " + r.factor;
-      return r;
-    }
-    // Arbitrary precision at random points.
-    const long saved = GiNaC::Digits;
-    GiNaC::Digits = options.digits;
-    std::mt19937_64 rng(20261212);
-    bool agree = true;
-    GiNaC::exmap witness;
-    GiNaC::numeric witness_hand, witness_derived;
-    for (int i = 0; i < options.points && agree; ++i) {
-      GiNaC::exmap at = random_point(m, rng, keep_control_rates);
-      for (const auto& [symbol, value_given] : assumed) at[symbol] = evaluate(value_given, at);
-      GiNaC::exmap full = at;
-      if (needs_solve) {
-        const GiNaC::exmap acc = accelerations_at(m, d, at);
-        full.insert(acc.begin(), acc.end());
-      }
-      const GiNaC::numeric h = evaluate(hand, full), g = evaluate(derived, full);
-      // Relative to the sizes involved: the terms of an equation, or the two values.
-      GiNaC::numeric scale = std::max(GiNaC::abs(h), GiNaC::abs(g));
-      if (equation && GiNaC::is_a<GiNaC::add>(GiNaC::expand(hand))) {
-        const GiNaC::ex terms = GiNaC::expand(hand);
-        scale = 0;
-        for (std::size_t t = 0; t < terms.nops(); ++t) scale = std::max(scale, GiNaC::abs(evaluate(terms.op(t), full)));
-      }
-      const GiNaC::numeric diff = GiNaC::abs(h - g);
-      const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(options.digits - 15)));
-      if (diff > tolerance * scale && diff > tolerance) {
-        agree = false;
-        witness = full;
-        witness_hand = h;
-        witness_derived = g;
-      }
-    }
-    GiNaC::Digits = saved;
-    if (agree) {
-      r.outcome = check_result::verdict::agrees_numerically;
-      r.detail = "agrees numerically (" + std::to_string(options.points) + " points, " +
-                 std::to_string(options.digits) + " digits)";
-      return r;
-    }
-    r.detail = "differs";
-    set_witness(r, m, witness, witness_hand, witness_derived);
-    GiNaC::ex simplest = difference;
-    const bool matched = match && match->result != equation_match::kind::undecided;
-    if (!matched && (!needs_solve || has_closed_accelerations)) {
-      // Numerator and denominator rewritten (cos^2 -> 1 - sin^2) and factored separately.
-      const GiNaC::ex on = difference.subs(dynamics).subs(assumptions);
-      const GiNaC::ex a = GiNaC::normal(simplify_trigonometry(on));
-      const GiNaC::ex nd = GiNaC::numer_denom(a);
-      GiNaC::ex num = simplify_trigonometry(nd.op(0)), den = simplify_trigonometry(nd.op(1));
-      try {
-        num = factor_polynomial(num);
-        den = factor_polynomial(den);
-      } catch (const std::exception&) {
-      }
-      const GiNaC::ex b = num / den;
-      simplest = expression_size(b) <= expression_size(a) ? b : a;
-      // Products of sines and cosines combined (cos(a)cos(b) + sin(a)sin(b) -> cos(a - b)).
-      try {
-        const GiNaC::ex nd2 = GiNaC::numer_denom(a);
-        GiNaC::ex combined = combine_angles(trig_canonical(nd2.op(0)));
-        try {
-          const GiNaC::ex factored = factor_polynomial(combined);
-          if (GiNaC::is_a<GiNaC::add>(combined) && !GiNaC::is_a<GiNaC::add>(factored)) combined = factored;
-        } catch (const std::exception&) {
-        }
-        const GiNaC::ex c = combined / combine_angles(trig_canonical(nd2.op(1)));
-        if (expression_size(c) < expression_size(simplest)) simplest = c;
-      } catch (const std::exception&) {
-      }
-    }
-    r.difference = to_text(simplest);
-    if (match) {
-      switch (match->result) {
-        case equation_match::kind::differs: {
-          // A sum with a common factor shows as the product: -(m1 + m2)*g*l1*sin(theta1).
-          GiNaC::ex shown = match->difference;
-          try {
-            const GiNaC::ex factored = factor_polynomial(shown);
-            if (GiNaC::is_a<GiNaC::add>(shown) && !GiNaC::is_a<GiNaC::add>(factored)) shown = factored;
-          } catch (const std::exception&) {
-          }
-          r.difference = to_text(shown);
-          r.factor = to_text(match->factor);
-          break;
-        }
-        case equation_match::kind::no_acceleration:
-          r.detail = "differs: it contains no acceleration (not an equation of motion)";
-          break;
-        case equation_match::kind::not_linear:
-          r.detail = "differs: it is not linear in the accelerations";
-          break;
-        default:
-          break;
-      }
-    }
+    entry x{m, d, e, what, value, split_what(what), !given.empty(), make_hand_context(m, where, given)};
+    comparison c;
+    if (const auto decided = make_comparison(x, c, options, r)) return *decided;
+    return decide(x, c, options, r);
   } catch (const std::exception& ex) {
     r.outcome = check_result::verdict::error;
     r.detail = std::string("cannot check: ") + ex.what();

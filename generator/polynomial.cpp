@@ -351,14 +351,20 @@ GiNaC::ex bounded_factor(const GiNaC::ex& polynomial, unsigned options) {
   const GiNaC::exset symbols = symbols_of(p);
   GiNaC::lst variables;
   for (const GiNaC::ex& s : symbols) variables.append(s);
-  if (!GiNaC::is_a<GiNaC::add>(p) || !p.is_polynomial(variables)) return seeded_factor(p, options);
+  const auto too_high = [&](const GiNaC::ex& e) {
+    for (const GiNaC::ex& s : symbols)
+      if (e.degree(s) > max_factored_degree) return true;
+    return false;
+  };
+  if (!GiNaC::is_a<GiNaC::add>(p) || !p.is_polynomial(variables)) return too_high(p) ? p : seeded_factor(p, options);
   GiNaC::ex content = p.integer_content();
   for (const GiNaC::ex& s : symbols)
     if (const int d = p.ldegree(s); d > 0) content *= GiNaC::pow(s, d);
   const GiNaC::ex rest = GiNaC::expand(p / content);
   std::size_t count = 0;
   for (const GiNaC::ex& s : symbols) count += rest.has(s);
-  return content * (count <= max_factored_variables ? seeded_factor(rest, options) : rest);
+  const bool factored = count <= max_factored_variables && !too_high(rest);
+  return content * (factored ? seeded_factor(rest, options) : rest);
 }
 
 }  // namespace elgen

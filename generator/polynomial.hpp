@@ -110,9 +110,12 @@ GiNaC::ex simplify_trigonometry(const GiNaC::ex& e);
 // points with std::rand, and for some draws runs for hours: a 10-mass chain's 55-term gravity
 // coefficient in 31 symbols took 0.15 s for one seed and did not finish in minutes for four
 // others. Here the common monomial (each symbol's lowest power) and the integer content come out
-// first; the rest is factored only when it has at most max_factored_variables symbols (else it
-// is left expanded), with std::rand seeded the same way every time (same input, same work).
+// first; the rest is factored only when it has at most max_factored_variables symbols and no
+// symbol's degree is above max_factored_degree (else it is left expanded: a model's theta^1000 made
+// `elgen derive` factor a degree-999 polynomial for minutes), with std::rand seeded the same way
+// every time (same input, same work).
 inline constexpr std::size_t max_factored_variables = 12;
+inline constexpr int max_factored_degree = 40;
 GiNaC::ex bounded_factor(const GiNaC::ex& polynomial, unsigned options = 0);
 
 }  // namespace elgen

@@ -104,6 +104,20 @@ TEST(odd_models, each_generates_compiles_and_runs) {
 }
 
 // What the title and description become in the generated code: the same text (escaped).
+// Every command reads every odd model (and in seconds: odd_constants' theta^1000 made `elgen derive`
+// factor a degree-999 polynomial for minutes).
+TEST(odd_models, every_command_reads_each_and_derive_prints_every_format) {
+  for (const std::string& name : files_in(test_dir + "/odd_models")) {
+    const std::string path = test_dir + "/odd_models/" + name + ".toml";
+    for (const std::string format : {"text", "latex", "json"}) {
+      const auto r = process_support::run("timeout 60 " + elgen + " derive " + path + " --format " + format + " > /dev/null");
+      EXPECT_EQ(r.status, 0) << name << " " << format << ": " << r.output;
+    }
+    const auto c = process_support::run("timeout 60 " + elgen + " check " + path + " > /dev/null");
+    EXPECT_EQ(c.status, 0) << name << ": " << c.output;
+  }
+}
+
 TEST(odd_models, a_title_with_control_characters_survives_escaping) {
   static constexpr char written[] = "a\0b\nc \?\?= */ \"quoted\" \\ \?\?/";
   EXPECT_EQ(std::string(elgen::models::odd_title::title, sizeof written - 1), std::string(written, sizeof written - 1));

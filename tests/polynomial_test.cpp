@@ -172,5 +172,18 @@ TEST(bounded_factor, factors_small_polynomials_and_leaves_large_ones_expanded) {
   EXPECT_EQ(sums, 49u) << g;
 }
 
+// Found by comparing elgen derive's output on the odd models: odd_constants has a theta^1000 term,
+// and factoring the degree-999 polynomial of its derivative ran for minutes.
+TEST(bounded_factor, leaves_polynomials_of_high_degree_expanded) {
+  const symbols s;
+  const GiNaC::ex high = GiNaC::expand(7 * s.x * (GiNaC::pow(s.x, 998) - 3 * s.a));
+  const GiNaC::ex f = bounded_factor(high);
+  EXPECT_TRUE(GiNaC::expand(f - high).is_zero());
+  ASSERT_TRUE(GiNaC::is_a<GiNaC::mul>(f)) << f;  // 7 x (x^998 - 3 a), the content out, the rest as it is
+  static_assert(max_factored_degree < 998);
+  const GiNaC::ex low = GiNaC::expand(GiNaC::pow(s.x, 4) - 1);
+  EXPECT_TRUE(bounded_factor(low).is_equal(GiNaC::factor(low)));  // (x - 1)(x + 1)(x^2 + 1)
+}
+
 }  // namespace
 }  // namespace elgen
