@@ -1,4 +1,4 @@
-# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION])
+# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION [NO_LINEARIZED_RUNS]])
 #
 # Generates <name>.hpp from the model file into OUTPUT_DIR (default
 # ${CMAKE_CURRENT_BINARY_DIR}/generated) at build time, whenever the model file or elgen
@@ -11,9 +11,11 @@
 # The model's runs are compiled once, in the library: <name>_runs.cpp instantiates the runtime's
 # driver for the model and both integration pairs (with LINEARIZATION also its state transition
 # and periodic orbits), and <name>_runs.hpp, which users include to run the model, declares them
-# (extern templates): a unit that runs the model compiles none of the driver.
+# (extern templates): a unit that runs the model compiles none of the driver. NO_LINEARIZED_RUNS
+# keeps the linearization in the header (compiled under -Werror like the rest) but compiles no
+# state transition or periodic orbits for the model (they are a large part of its compile).
 function(elgen_add_model target)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION" "MODEL;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION;NO_LINEARIZED_RUNS" "MODEL;OUTPUT_DIR" "")
   if(NOT ARG_MODEL)
     message(FATAL_ERROR "elgen_add_model(${target}): MODEL <file.toml> is required")
   endif()
@@ -40,7 +42,7 @@ function(elgen_add_model target)
   set(linearized_include "")
   set(linearized_declare "")
   set(linearized_define "")
-  if(ARG_LINEARIZATION)
+  if(ARG_LINEARIZATION AND NOT ARG_NO_LINEARIZED_RUNS)
     set(linearized_include "#include \"elgen/runtime/periodic_orbit.hpp\"\n")
     set(linearized_declare "ELGEN_DECLARE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
     set(linearized_define "ELGEN_DEFINE_LINEARIZED_RUNS(elgen::models::${model_name});\n")

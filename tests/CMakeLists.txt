@@ -28,10 +28,16 @@ foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)
   list(APPEND all_models elgen_model_${name})
 endforeach()
 
-# Models only the tests use, generated into the build tree like the shipped ones.
-foreach(name strobed_pendulum clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
+# Models only the tests use, generated into the build tree like the shipped ones. Only the two that
+# tangent_test follows compile their state transition and periodic orbits (the others keep the
+# linearization in their headers, compiled under -Werror, and compile faster).
+foreach(name strobed_pendulum table_ball)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
+endforeach()
+foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
+  elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS)
 endforeach()
 
 # Odd model files that must be accepted: generated (with the linearization, the larger header)
@@ -40,7 +46,8 @@ file(GLOB odd_model_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/odd_mode
 set(odd_models "")
 foreach(file IN LISTS odd_model_files)
   get_filename_component(name ${file} NAME_WE)
-  elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
+  elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION
+                  NO_LINEARIZED_RUNS)
   list(APPEND odd_models test_model_${name})
 endforeach()
 
@@ -65,6 +72,8 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
+elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}
+  test_model_table_ball test_model_strobed_pendulum)
 # The runtime compiled once for models given as data against the runtime instantiated per model.
 elgen_add_test(erased_runtime_test SOURCES erased_runtime_test.cpp
   LIBS elgen::runtime ${all_models} test_model_table_ball test_model_bead_on_rod test_model_mover

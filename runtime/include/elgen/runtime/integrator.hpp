@@ -114,24 +114,34 @@ class dopri5_stages {
   static constexpr double fac_min = 0.2, fac_max = 10.0, safety = 0.9;
 
   // One attempt from (t, y) with f0 = f(t, y); writes y_new, f_new and returns the error norm.
+  // (The sums are written out entry by entry, in the order an Eigen expression of them adds:
+  // the same bits, and a fraction of the templates to compile per model.)
   double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
                  vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
     using namespace dopri5_tableau;
+    const Eigen::Index n = y.size();
     k1_ = f0;
-    y_stage_ = y + h * (a21 * k1_);
+    y_stage_ = y;  // (its size, for a vector of run-time size)
+    for (Eigen::Index i = 0; i < n; ++i) y_stage_[i] = y[i] + h * (a21 * k1_[i]);
     f(t + c2 * h, y_stage_, k2_);
-    y_stage_ = y + h * (a31 * k1_ + a32 * k2_);
+    for (Eigen::Index i = 0; i < n; ++i) y_stage_[i] = y[i] + h * (a31 * k1_[i] + a32 * k2_[i]);
     f(t + c3 * h, y_stage_, k3_);
-    y_stage_ = y + h * (a41 * k1_ + a42 * k2_ + a43 * k3_);
+    for (Eigen::Index i = 0; i < n; ++i) y_stage_[i] = y[i] + h * (a41 * k1_[i] + a42 * k2_[i] + a43 * k3_[i]);
     f(t + c4 * h, y_stage_, k4_);
-    y_stage_ = y + h * (a51 * k1_ + a52 * k2_ + a53 * k3_ + a54 * k4_);
+    for (Eigen::Index i = 0; i < n; ++i)
+      y_stage_[i] = y[i] + h * (a51 * k1_[i] + a52 * k2_[i] + a53 * k3_[i] + a54 * k4_[i]);
     f(t + c5 * h, y_stage_, k5_);
-    y_stage_ = y + h * (a61 * k1_ + a62 * k2_ + a63 * k3_ + a64 * k4_ + a65 * k5_);
+    for (Eigen::Index i = 0; i < n; ++i)
+      y_stage_[i] = y[i] + h * (a61 * k1_[i] + a62 * k2_[i] + a63 * k3_[i] + a64 * k4_[i] + a65 * k5_[i]);
     f(t + h, y_stage_, k6_);
-    y_new = y + h * (a71 * k1_ + a73 * k3_ + a74 * k4_ + a75 * k5_ + a76 * k6_);
+    y_new = y;
+    for (Eigen::Index i = 0; i < n; ++i)
+      y_new[i] = y[i] + h * (a71 * k1_[i] + a73 * k3_[i] + a74 * k4_[i] + a75 * k5_[i] + a76 * k6_[i]);
     f(t + h, y_new, f_new);
     evals += 6;
-    error_ = h * (e1 * k1_ + e3 * k3_ + e4 * k4_ + e5 * k5_ + e6 * k6_ + e7 * f_new);
+    error_ = y;
+    for (Eigen::Index i = 0; i < n; ++i)
+      error_[i] = h * (e1 * k1_[i] + e3 * k3_[i] + e4 * k4_[i] + e5 * k5_[i] + e6 * k6_[i] + e7 * f_new[i]);
     return detail::error_norm(error_, y, y_new, o.rtol, o.atol);
   }
 
@@ -140,16 +150,21 @@ class dopri5_stages {
                      const vector& f_new, std::size_t&) {
     using namespace dopri5_tableau;
     r1_ = y;
-    const vector ydiff = y_new - y;
-    r2_ = ydiff;
-    r3_ = h * k1_ - ydiff;
-    r4_ = ydiff - h * f_new - r3_;
-    r5_ = h * (d1 * k1_ + d3 * k3_ + d4 * k4_ + d5 * k5_ + d6 * k6_ + d7 * f_new);
+    r2_ = r3_ = r4_ = r5_ = y;  // (their size)
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      const double ydiff = y_new[i] - y[i];
+      r2_[i] = ydiff;
+      r3_[i] = h * k1_[i] - ydiff;
+      r4_[i] = ydiff - h * f_new[i] - r3_[i];
+      r5_[i] = h * (d1 * k1_[i] + d3 * k3_[i] + d4 * k4_[i] + d5 * k5_[i] + d6 * k6_[i] + d7 * f_new[i]);
+    }
   }
 
   void dense(double theta, vector& out) const {
     const double theta1 = 1.0 - theta;
-    out = r1_ + theta * (r2_ + theta1 * (r3_ + theta * (r4_ + theta1 * r5_)));
+    out = r1_;
+    for (Eigen::Index i = 0; i < r1_.size(); ++i)
+      out[i] = r1_[i] + theta * (r2_[i] + theta1 * (r3_[i] + theta * (r4_[i] + theta1 * r5_[i])));
   }
 
  private:
@@ -177,9 +192,12 @@ class dop853_stages {
     k_[0] = f0;
     stages(f, t, y, h, std::index_sequence<1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11>());
     evals += 11;
-    y_new = y + h * weighted<detail::dop853_b>();
-    error5_ = weighted<detail::dop853_e5>();
-    error3_ = weighted<detail::dop853_er3>();
+    y_new = y;  // (its size, for a vector of run-time size)
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      y_new[i] = y[i] + h * weighted_entry<detail::dop853_b>(i);
+      error5_[i] = weighted_entry<detail::dop853_e5>(i);
+      error3_[i] = weighted_entry<detail::dop853_er3>(i);
+    }
     // Hairer's DOP853 error: |h| err5² / sqrt(n (err5² + 0.01 err3²)) in the scaled norm.
     const vector inverse_scale =
         (o.atol + o.rtol * y.cwiseAbs().cwiseMax(y_new.cwiseAbs()).array()).matrix().cwiseInverse();
@@ -201,10 +219,13 @@ class dop853_stages {
     r_[0] = delta;
     r_[1] = h * k_[0] - delta;
     r_[2] = 2.0 * delta - h * (f_new + k_[0]);
-    r_[3] = h * weighted<detail::dop853_d<0>>();
-    r_[4] = h * weighted<detail::dop853_d<1>>();
-    r_[5] = h * weighted<detail::dop853_d<2>>();
-    r_[6] = h * weighted<detail::dop853_d<3>>();
+    for (std::size_t r = 3; r < 7; ++r) r_[r] = delta;  // (their size)
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      r_[3][i] = h * weighted_entry<detail::dop853_d<0>>(i);
+      r_[4][i] = h * weighted_entry<detail::dop853_d<1>>(i);
+      r_[5][i] = h * weighted_entry<detail::dop853_d<2>>(i);
+      r_[6][i] = h * weighted_entry<detail::dop853_d<3>>(i);
+    }
   }
 
   void dense(double theta, vector& out) const {
@@ -242,10 +263,14 @@ class dop853_stages {
     using row = detail::dop853_row<S>;
     using nz = detail::nonzero_weights<row>;
     constexpr std::size_t last = nz::index[nz::count - 1];
-    if constexpr (nz::count == 1)
-      y_stage_ = y + (h * row::at(last)) * k_[last];
-    else
-      y_stage_ = (y + h * weighted<row>(std::make_index_sequence<nz::count - 1>())) + (h * row::at(last)) * k_[last];
+    y_stage_ = y;  // (its size)
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      if constexpr (nz::count == 1)
+        y_stage_[i] = y[i] + (h * row::at(last)) * k_[last][i];
+      else
+        y_stage_[i] = (y[i] + h * weighted_entry<row>(i, std::make_index_sequence<nz::count - 1>())) +
+                      (h * row::at(last)) * k_[last][i];
+    }
     f(t + dop853_tableau::c[S] * h, y_stage_, k_[S]);
   }
   template <std::size_t... S>
@@ -253,15 +278,16 @@ class dop853_stages {
     (stage<S>(f, t, y, h), ...);
   }
 
-  // sum_j W::at(j) k_j as one Eigen expression over the nonzero weights, known at compile time.
+  // Entry i of sum_j W::at(j) k_j over the nonzero weights, known at compile time, added left to
+  // right (as the Eigen expression of the sum did, entry by entry: the same bits).
   template <class W>
-  auto weighted() const {
-    return weighted<W>(std::make_index_sequence<detail::nonzero_weights<W>::count>());
+  double weighted_entry(Eigen::Index i) const {
+    return weighted_entry<W>(i, std::make_index_sequence<detail::nonzero_weights<W>::count>());
   }
   template <class W, std::size_t... I>
-  auto weighted(std::index_sequence<I...>) const {
+  double weighted_entry(Eigen::Index i, std::index_sequence<I...>) const {
     using nz = detail::nonzero_weights<W>;
-    return (... + (W::at(nz::index[I]) * k_[nz::index[I]]));
+    return (... + (W::at(nz::index[I]) * k_[nz::index[I]][i]));
   }
 
   vector k_[16];
