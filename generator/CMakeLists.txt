@@ -1,6 +1,11 @@
 add_library(elgen_core STATIC
   expression.cpp
   model.cpp
+  model_reader.cpp
+  model_mechanics.cpp
+  model_events.cpp
+  model_expectations.cpp
+  model_experiments.cpp
   euler_lagrange.cpp
   polynomial.cpp
   canonical.cpp
@@ -20,6 +25,7 @@ add_library(elgen_core STATIC
   escape.cpp
   names.cpp
   files.cpp
+  toml_document.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/reserved_macros.inc"
   mechanism.cpp
   worksheet.cpp)

@@ -2,17 +2,19 @@
 # lower layers only (no back edges, no cycles). Run as cmake -DGENERATOR=<dir> -P layering.cmake.
 set(layers
   "model_error expression escape names files" # 0: messages, expressions, escaping, names, files
-  "canonical"                               # 1: canonical order of expressions
+  "toml_document canonical"                 # 1: a model file's TOML; canonical order of expressions
   "polynomial"                              # 2: polynomial ring, trigonometric reduction
   "model trig_forms cse printer derivative" # 3: model files; angle forms; CSE; printing; derivatives
-  "euler_lagrange antiderivative display"   # 4: derivation; closed-form jumps; display forms
-  "equation_match events"                   # 5: matching equations; events
-  "report codegen"                          # 6: derive output; generated C++
-  "check"                                   # 7: hand against derived
-  "figures html"                            # 8: figure data and scripts; the HTML page
-  "mechanism"                               # 9: mechanism pictures and animation frames
-  "worksheet"                               # 10: worksheets
-  "elgen_main")                             # 11: the command line
+  "model_reader"                            # 4: the reading context (and parse_model)
+  "model_mechanics model_events model_expectations model_experiments"  # 5: a reader per part of a model file
+  "euler_lagrange antiderivative display"   # 6: derivation; closed-form jumps; display forms
+  "equation_match events"                   # 7: matching equations; events
+  "report codegen"                          # 8: derive output; generated C++
+  "check"                                   # 9: hand against derived
+  "figures html"                            # 10: figure data and scripts; the HTML page
+  "mechanism"                               # 11: mechanism pictures and animation frames
+  "worksheet"                               # 12: worksheets
+  "elgen_main")                             # 13: the command line
 set(level 0)
 foreach(layer IN LISTS layers)
   separate_arguments(names UNIX_COMMAND "${layer}")

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
+#include "elgen/runtime/dense_algebra.hpp"
 
 #include <algorithm>
 #include <complex>
@@ -326,8 +326,8 @@ TEST(periodic_orbit, table_ball_period_one_orbit_and_multipliers_equal_the_close
     EXPECT_NEAR(r.state[1], exact.v_plus, 1e-8);
     EXPECT_NEAR(r.state[0], A * std::sin(w * exact.t_star), 1e-9);
     ASSERT_EQ(r.multipliers.size(), 2u);
-    Eigen::EigenSolver<Eigen::Matrix2d> eig(exact.jacobian, false);
-    const auto expected = sorted({eig.eigenvalues()[0], eig.eigenvalues()[1]});
+    const Eigen::Matrix2d jacobian = exact.jacobian;
+    const auto expected = sorted(eigenvalues(jacobian.data(), 2));  // (the runtime's, compiled once)
     const auto found = sorted(r.multipliers);
     for (int i = 0; i < 2; ++i) EXPECT_LT(std::abs(found[i] - expected[i]), 1e-8) << "A = " << A << " multiplier " << i;
     EXPECT_NEAR(std::real(found[0] * found[1]), e * e, 1e-8);
@@ -437,8 +437,8 @@ TEST(periodic_orbit, forced_damped_pendulum_against_differences_of_its_strobosco
         },
         1e-4);
   EXPECT_LT((after_one_period(y_star) - y_star).cwiseAbs().maxCoeff(), 1e-10) << "not a fixed point";
-  Eigen::EigenSolver<Eigen::Matrix2d> eig(J, false);
-  const auto expected = sorted({eig.eigenvalues()[0], eig.eigenvalues()[1]});
+  const Eigen::Matrix2d jacobian = J;
+  const auto expected = sorted(eigenvalues(jacobian.data(), 2));
   const auto found = sorted(r.multipliers);
   for (int i = 0; i < 2; ++i) EXPECT_LT(std::abs(found[i] - expected[i]), 1e-8) << "multiplier " << i;
 }

@@ -230,84 +230,21 @@ class state_transition final : public run_observer<Model> {
                    std::size_t stop_after = 0)
       : t_end_(t_end), ode_(field_, o), section_event_(section_event), stop_after_(stop_after) {}
 
-  void restarted(double t, const vector& y, const system_t& s) override {
-    const matrix phi = started_ ? phi_at(t) : matrix::Identity();
-    if (s.move.active) note(t, "a finite-time control move (its dependence on the start time is not followed)");
-    if (s.contact.active) note(t, "a persistent contact");
-    start(t, y, s, phi);
-  }
-
+  void restarted(double t, const vector& y, const system_t& s) override;
   bool jumped(std::size_t k, double t, int from, const system_t& before, const vector& y_before, const system_t& after,
-              const vector& y_after) override {
-    const matrix phi_before = phi_at(t);
-    const tangent_vector<Model> F_before = extended_field(before, t, y_before);
-    const tangent_vector<Model> F_after = extended_field(after, t, y_after);
-    double rate = 0;
-    const Eigen::Matrix<double, 1, D> g = guard_gradient_extended(before, k, t, y_before, F_before, rate);
-    const jump_derivative<Model> R = jump_jacobian<Model>(before, k, t, from, y_before);
-    if (R.controls_depend_on_state)
-      note(t, std::string("event '") + Model::event_names[k] + "' sets controls from the state");
-    if (R.changed_side) note(t, std::string("event '") + Model::event_names[k] + "' fired at a grazing approach");
-    if (!Model::event_is_observer[k]) {
-      if (t == last_jump_time_)
-        note(t, "two state-changing events at the same time (the flow is not differentiable there)");
-      last_jump_time_ = t;
-    }
-    const matrix S = R.R + (F_after - R.R * F_before) * g / rate;
-    tangent_event<Model> e;
-    e.event = k;
-    e.time = t;
-    e.y_after = y_after;
-    e.controls_after = after.u;
-    e.phi_after = S * phi_before;
-    e.section = e.phi_after - F_after * (g * phi_before) / rate;
-    start(t, y_after, after, e.phi_after);
-    const bool go_on = !(stop_after_ > 0 && k == section_event_ && ++firings_ >= stop_after_);
-    events_.push_back(std::move(e));
-    return go_on;
-  }
-
+              const vector& y_after) override;
   void not_differentiable(double t, const std::string& why) override { note(t, why); }
 
   // Phi at t, between the last restart and the furthest point integrated (t only increases).
-  matrix phi_at(double t) {
-    if (t == t0_) return phi0_;
-    while (ode_.t() < t) {
-      const step_status st = ode_.step();
-      if (st != step_status::accepted) {
-        note(ode_.t(), "the variational equations' integration failed");
-        break;
-      }
-    }
-    typename variational_system<Model>::vector x;
-    ode_.dense(std::min(t, ode_.t()), x);
-    return Eigen::Map<const matrix>(x.data() + N);
-  }
+  matrix phi_at(double t);
 
   const std::vector<tangent_event<Model>>& events() const { return events_; }
   // Empty when the matrices are the run's derivative; else the first thing they do not follow.
   const std::string& problem() const { return problem_; }
 
  private:
-  void note(double t, const std::string& why) {
-    if (!problem_.empty()) return;
-    std::ostringstream m;
-    m.precision(17);
-    m << why << " at t = " << t;
-    problem_ = m.str();
-  }
-
-  void start(double t, const vector& y, const system_t& s, const matrix& phi) {
-    field_.s = s;
-    typename variational_system<Model>::vector x;
-    x.template head<N>() = y;
-    Eigen::Map<matrix>(x.data() + N) = phi;
-    t0_ = t;
-    phi0_ = phi;
-    if (!started_) ode_.start(t, x, t_end_);
-    else ode_.restart(t, x, ode_.next_step_size(), t_end_);
-    started_ = true;
-  }
+  void note(double t, const std::string& why);
+  void start(double t, const vector& y, const system_t& s, const matrix& phi);
 
   double t_end_;
   variational_system<Model> field_;
@@ -319,5 +256,83 @@ class state_transition final : public run_observer<Model> {
   std::vector<tangent_event<Model>> events_;
   std::string problem_;
 };
+
+// The members compiled where the state transition is instantiated (not inline: a unit that only
+// declares the model's (ELGEN_DECLARE_LINEARIZED_RUNS) compiles none of them).
+template <class Model, template <class> class Stages>
+void state_transition<Model, Stages>::restarted(double t, const vector& y, const system_t& s) {
+  const matrix phi = started_ ? phi_at(t) : matrix::Identity();
+  if (s.move.active) note(t, "a finite-time control move (its dependence on the start time is not followed)");
+  if (s.contact.active) note(t, "a persistent contact");
+  start(t, y, s, phi);
+}
+
+template <class Model, template <class> class Stages>
+bool state_transition<Model, Stages>::jumped(std::size_t k, double t, int from, const system_t& before,
+                                          const vector& y_before, const system_t& after, const vector& y_after) {
+  const matrix phi_before = phi_at(t);
+  const tangent_vector<Model> F_before = extended_field(before, t, y_before);
+  const tangent_vector<Model> F_after = extended_field(after, t, y_after);
+  double rate = 0;
+  const Eigen::Matrix<double, 1, D> g = guard_gradient_extended(before, k, t, y_before, F_before, rate);
+  const jump_derivative<Model> R = jump_jacobian<Model>(before, k, t, from, y_before);
+  if (R.controls_depend_on_state)
+    note(t, std::string("event '") + Model::event_names[k] + "' sets controls from the state");
+  if (R.changed_side) note(t, std::string("event '") + Model::event_names[k] + "' fired at a grazing approach");
+  if (!Model::event_is_observer[k]) {
+    if (t == last_jump_time_)
+      note(t, "two state-changing events at the same time (the flow is not differentiable there)");
+    last_jump_time_ = t;
+  }
+  const matrix S = R.R + (F_after - R.R * F_before) * g / rate;
+  tangent_event<Model> e;
+  e.event = k;
+  e.time = t;
+  e.y_after = y_after;
+  e.controls_after = after.u;
+  e.phi_after = S * phi_before;
+  e.section = e.phi_after - F_after * (g * phi_before) / rate;
+  start(t, y_after, after, e.phi_after);
+  const bool go_on = !(stop_after_ > 0 && k == section_event_ && ++firings_ >= stop_after_);
+  events_.push_back(std::move(e));
+  return go_on;
+}
+
+template <class Model, template <class> class Stages>
+typename state_transition<Model, Stages>::matrix state_transition<Model, Stages>::phi_at(double t) {
+  if (t == t0_) return phi0_;
+  while (ode_.t() < t) {
+    const step_status st = ode_.step();
+    if (st != step_status::accepted) {
+      note(ode_.t(), "the variational equations' integration failed");
+      break;
+    }
+  }
+  typename variational_system<Model>::vector x;
+  ode_.dense(std::min(t, ode_.t()), x);
+  return Eigen::Map<const matrix>(x.data() + N);
+}
+
+template <class Model, template <class> class Stages>
+void state_transition<Model, Stages>::note(double t, const std::string& why) {
+  if (!problem_.empty()) return;
+  std::ostringstream m;
+  m.precision(17);
+  m << why << " at t = " << t;
+  problem_ = m.str();
+}
+
+template <class Model, template <class> class Stages>
+void state_transition<Model, Stages>::start(double t, const vector& y, const system_t& s, const matrix& phi) {
+  field_.s = s;
+  typename variational_system<Model>::vector x;
+  x.template head<N>() = y;
+  Eigen::Map<matrix>(x.data() + N) = phi;
+  t0_ = t;
+  phi0_ = phi;
+  if (!started_) ode_.start(t, x, t_end_);
+  else ode_.restart(t, x, ode_.next_step_size(), t_end_);
+  started_ = true;
+}
 
 }  // namespace elgen::runtime

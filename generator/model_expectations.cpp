@@ -1,0 +1,90 @@
+#include "model_reader.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <tuple>
+#include <vector>
+
+#include "expression.hpp"
+#include "model_error.hpp"
+
+#include "names.hpp"
+
+namespace elgen::reading {
+namespace {
+
+class expectations_reader : section_reader {
+ public:
+  using section_reader::section_reader;
+
+  void read(const toml_node& root) { read_expectations(root); }
+
+ private:
+  void read_expectations(const toml_value& root) {
+    if (!root.contains("expect")) return;
+    const toml_value& list = root.at("expect");
+    if (!list.is_array()) fail(line_of(list), "[[expect]]", "must be an array of tables ([[expect]])");
+    int index = 0;
+    for (const toml_value& e : list.as_array()) {
+      ++index;
+      const std::string item = "expect " + std::to_string(index);
+      if (!e.is_table()) fail(line_of(e), item, "must be a table with what, value and source");
+      expectation x;
+      x.line = line_of(e);
+      for (const auto& [key, value] : in_file_order(e))
+        if (!accepts("expect", key)) fail(line_of(*value), item, unknown_key(key, keys_of("expect")));
+      x.what = string_at(e, "what", item + " what", true);
+      x.value = string_at(e, "value", item + " value", true);
+      x.source = e.contains("source") ? string_at(e, "source", item + " source", false) : item;
+      if (e.contains("expected")) {
+        const std::string v = string_at(e, "expected", item + " expected", true);
+        if (v != "differs" && v != "agrees")
+          fail(line_of(e.at("expected")), item, "expected = \"" + v + "\" must be \"differs\" or \"agrees\"");
+        x.expected_differs = v == "differs";
+      }
+      x.note = string_at(e, "note", item + " note", false);
+      if (e.contains("where")) {
+        const toml_value& w = e.at("where");
+        if (!w.is_table()) fail(line_of(w), item, "'where' must be a table of names, e.g. where = { D = \"m1 + m2\" }");
+        for (const auto& [name, value] : in_file_order(w)) {
+          if (!is_identifier(name) || is_reserved_name(name) || name.back() == '_')
+            fail(line_of(*value), item, "'where' name '" + name + "' must be an identifier that is not reserved");
+          if (const std::string kind = declared_kind(name); !kind.empty())
+            fail(line_of(*value), item,
+                 "'where' name '" + name + "' is already the model's " + kind + " '" + name + "'; pick another local name");
+          if (!value->is_string())
+            fail(line_of(*value), item, "'where' value of '" + name + "' must be an expression in a string");
+          x.where.emplace_back(name, value->as_string());
+        }
+      }
+      if (e.contains("given")) {
+        const toml_value& g = e.at("given");
+        if (!g.is_table()) fail(line_of(g), item, "'given' must be a table, e.g. given = { length = \"l - h\" }");
+        for (const auto& [name, value] : in_file_order(g)) {
+          if (!is_state_variable(name))
+            fail(line_of(*value), item, "'given' names '" + name + "', which is not a coordinate, velocity or control");
+          if (!value->is_string())
+            fail(line_of(*value), item, "'given' value of '" + name + "' must be an expression in a string");
+          x.given.emplace_back(name, value->as_string());
+        }
+      }
+      m_.expectations.push_back(std::move(x));
+    }
+  }
+
+};
+
+}  // namespace
+
+void read_expectations(const std::string& file, model& m, const toml_node& root) {
+  expectations_reader(file, m).read(root);
+}
+
+}  // namespace elgen::reading

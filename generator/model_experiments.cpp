@@ -1,0 +1,236 @@
+#include "model_reader.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <tuple>
+#include <vector>
+
+#include "expression.hpp"
+#include "model_error.hpp"
+
+namespace elgen::reading {
+namespace {
+
+class experiments_reader : section_reader {
+ public:
+  using section_reader::section_reader;
+
+  void read(const toml_node& root) { read_experiments(root); }
+
+ private:
+  // Trajectory columns an experiment may plot.
+  bool is_column(const std::string& c) const {
+    if (c == "time" || c == "energy" || c == "contact_force" || is_state_variable(c)) return true;
+    for (const auto& o : m_.outputs)
+      if (c == o.name) return true;
+    return false;
+  }
+
+  // `sweep = { NAME = [FROM, TO, COUNT] }`: one swept parameter or initial value.
+  void read_sweep(const toml_value& value, const std::string& item, experiment& x) {
+    const int line = line_of(value);
+    if (!value.is_table() || value.as_table().size() != 1)
+      fail(line, item,
+           "sweep must name one value, e.g. sweep = { r = [0.5, 0.95, 48] } (elsim --sweep takes a product grid)");
+    const auto entries = in_file_order(value);
+    const auto& [name, range] = entries.front();
+    experiment::sweep_range s;
+    s.name = name;
+    s.line = line_of(*range);
+    const bool is_parameter = std::any_of(m_.parameters.begin(), m_.parameters.end(),
+                                          [&](const parameter& p) { return p.name == s.name; });
+    if (!is_parameter && !is_state_variable(s.name))
+      fail(s.line, item, "sweep: '" + s.name + "' is not a parameter, a coordinate, a velocity or a control");
+    if (!range->is_array() || range->as_array().size() != 3)
+      fail(s.line, item, "sweep: '" + s.name + "' takes [FROM, TO, COUNT], e.g. [0.5, 0.95, 48]");
+    const auto& a = range->as_array();
+    s.from = number(a[0], item, "sweep FROM");
+    s.to = number(a[1], item, "sweep TO");
+    const double count = number(a[2], item, "sweep COUNT");
+    if (!(count >= 2 && count <= 10000 && count == std::floor(count)))
+      fail(s.line, item, "sweep: COUNT must be a whole number from 2 to 10000");
+    if (s.from == s.to) fail(s.line, item, "sweep: FROM and TO must differ");
+    s.count = static_cast<int>(count);
+    x.sweep.push_back(s);
+  }
+
+  // The keys that only a sweep or a section takes, and the keys they do not take.
+  void check_points_keys(const toml_value& e, const std::string& item, const experiment& x) {
+    if (x.transient > 0 && x.poincare.empty())
+      fail(line_of(e.at("transient")), item, "transient leaves out section points: it needs poincare = \"EVENT\"");
+    if (x.transient >= x.t_end)
+      fail(line_of(e.at("transient")), item, "transient must be less than t_end, or no section point is left");
+    if (x.draws_points() && e.contains("sample_dt"))
+      fail(line_of(e.at("sample_dt")), item,
+           std::string("sample_dt does not apply: ") +
+               (x.sweep.empty() ? "a Poincaré experiment" : "a sweep") + " draws points, not a sampled trajectory");
+    if (!x.sweep.empty())
+      for (const auto& other : x.parameters)
+        if (other.first == x.sweep[0].name)
+          fail(x.sweep[0].line, item, "'" + other.first + "' is both swept and set in parameters");
+    if (!x.sweep.empty())
+      for (const auto& other : x.initial)
+        if (other.first == x.sweep[0].name)
+          fail(x.sweep[0].line, item, "'" + other.first + "' is both swept and set in initial");
+  }
+
+  // A plot's columns: trajectory columns; for a sweep, x is the swept value (its default).
+  void check_plot_columns(const std::string& item, const experiment& x, plot& pl) {
+    if (!x.sweep.empty()) {
+      if (pl.x.empty()) pl.x = x.sweep[0].name;
+      if (pl.x != x.sweep[0].name)
+        fail(pl.line, item, "a sweep's plot draws against the swept '" + x.sweep[0].name + "': x = \"" + pl.x +
+                                "\" is not it (leave x out)");
+    } else if (pl.x.empty()) {
+      pl.x = "time";
+    }
+    std::vector<std::string> columns = pl.y;
+    if (x.sweep.empty()) columns.push_back(pl.x);
+    for (const auto& c : columns) {
+      if (!is_column(c))
+        fail(pl.line, item,
+             "plot column '" + c + "' is not time, a coordinate, a velocity, a control, energy, "
+             "an output or contact_force");
+      if (c == "contact_force" && !x.poincare.empty())
+        fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
+    }
+  }
+
+  void read_experiments(const toml_value& root) {
+    if (!root.contains("experiment")) return;
+    const toml_value& list = root.at("experiment");
+    if (!list.is_array()) fail(line_of(list), "[[experiment]]", "must be an array of tables ([[experiment]])");
+    for (const toml_value& e : list.as_array()) {
+      if (!e.is_table()) fail(line_of(e), "[[experiment]]", "must be a table");
+      experiment x;
+      x.line = line_of(e);
+      x.name = string_at(e, "name", "[[experiment]] name", true);
+      const std::string item = "experiment '" + x.name + "'";
+      if (!is_identifier(x.name)) fail(line_of(e.at("name")), item, "a name must be an identifier");
+      for (const auto& other : m_.experiments)
+        if (other.name == x.name)
+          fail(line_of(e.at("name")), item, "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
+      x.title = string_at(e, "title", item + " title", false);
+      bool has_t_end = false;
+      for (const auto& [key, value] : in_file_order(e)) {
+        const int line = line_of(*value);
+        if (key == "name" || key == "title") continue;
+        if (key == "t_end") {
+          x.t_end = number(*value, item, "t_end");
+          if (!(x.t_end > 0)) fail(line, item, "t_end must be positive");
+          has_t_end = true;
+        } else if (key == "sample_dt" || key == "rtol" || key == "atol") {
+          const double v = number(*value, item, key);
+          if (!(v > 0)) fail(line, item, key + " must be positive");
+          (key == "sample_dt" ? x.sample_dt : key == "rtol" ? x.rtol : x.atol) = v;
+        } else if (key == "method") {
+          x.method = string_at(e, "method", item + " method", true);
+          if (x.method != "dopri5" && x.method != "dop853")
+            fail(line, item, "method \"" + x.method + "\" must be dopri5 or dop853");
+        } else if (key == "parameters") {
+          if (!value->is_table()) fail(line, item, "'parameters' must be a table, e.g. { m1 = 60 }");
+          for (const auto& [name, v] : in_file_order(*value)) {
+            const std::string& named = name;  // a structured binding cannot be captured in C++17
+            const bool known = std::any_of(m_.parameters.begin(), m_.parameters.end(),
+                                           [&](const parameter& p) { return p.name == named; });
+            if (!known) fail(line_of(*v), item, "'" + name + "' is not a parameter of the model");
+            x.parameters.emplace_back(name, number(*v, item, "value of '" + name + "'"));
+          }
+        } else if (key == "initial") {
+          if (!value->is_table()) fail(line, item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
+          for (const auto& [name, v] : in_file_order(*value)) {
+            if (!is_state_variable(name)) fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
+            x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
+          }
+        } else if (key == "plots") {
+          if (!value->is_array()) fail(line, item, "'plots' must be an array of tables { x = \"...\", y = [\"...\"] }");
+          for (const toml_value& p : value->as_array()) {
+            if (!p.is_table()) fail(line_of(p), item, "each plot must be a table { x = \"...\", y = [\"...\"] }");
+            plot pl;
+            pl.line = line_of(p);
+            for (const auto& [pk, pv] : in_file_order(p)) {
+              if (pk == "x") {
+                pl.x = string_at(p, "x", item + " plot x", true);
+              } else if (pk == "title") {
+                pl.title = string_at(p, "title", item + " plot title", true);
+              } else if (pk == "y") {
+                if (pv->is_string()) {
+                  pl.y.push_back(pv->as_string());
+                } else if (pv->is_array()) {
+                  for (const toml_value& c : pv->as_array()) {
+                    if (!c.is_string()) fail(line_of(c), item, "plot y must list column names as strings");
+                    pl.y.push_back(c.as_string());
+                  }
+                } else {
+                  fail(line_of(*pv), item, "plot y must be a column name or a list of them");
+                }
+              } else {
+                fail(line_of(*pv), item, unknown_key(pk, keys_of("plot"), " in a plot"));
+              }
+            }
+            if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
+            if (!p.contains("x")) pl.x.clear();  // the default depends on sweep (checked below)
+            x.plots.push_back(std::move(pl));
+          }
+        } else if (key == "sweep") {
+          read_sweep(*value, item, x);
+        } else if (key == "poincare") {
+          x.poincare = string_at(e, "poincare", item + " poincare", true);
+          std::vector<std::string> names;
+          for (const auto& ev : m_.events) names.push_back(ev.name);
+          if (std::find(names.begin(), names.end(), x.poincare) == names.end())
+            fail(line, item, "poincare = \"" + x.poincare + "\" is not an event of the model" +
+                                 key_suggestion(x.poincare, names) + (names.empty() ? " (it has none)" : ""));
+        } else if (key == "transient") {
+          x.transient = number(*value, item, "transient");
+          if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
+        } else {
+          fail(line, item,
+               unknown_key(key, keys_of("experiment")));
+        }
+      }
+      if (!has_t_end) fail(x.line, item, "t_end is required");
+      check_points_keys(e, item, x);
+      for (plot& pl : x.plots) check_plot_columns(item, x, pl);
+      if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
+      if (x.draws_points()) {
+        // A sweep's default figures are chosen from its results (every state variable that
+        // varies); a single run's section, each coordinate's phase plane.
+        if (x.plots.empty() && x.sweep.empty())
+          for (const auto& q : m_.coordinates) {
+            plot phase;
+            phase.x = q.name;
+            phase.y = {q.name + "_dot"};
+            x.plots.push_back(phase);
+          }
+      } else if (x.plots.empty()) {
+        plot series;
+        for (const auto& q : m_.coordinates) series.y.push_back(q.name);
+        x.plots.push_back(series);
+        for (const auto& q : m_.coordinates) {
+          plot phase;
+          phase.x = q.name;
+          phase.y = {q.name + "_dot"};
+          x.plots.push_back(phase);
+        }
+      }
+      m_.experiments.push_back(std::move(x));
+    }
+  }
+
+};
+
+}  // namespace
+
+void read_experiments(const std::string& file, model& m, const toml_node& root) {
+  experiments_reader(file, m).read(root);
+}
+
+}  // namespace elgen::reading
