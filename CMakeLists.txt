@@ -25,8 +25,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(toml11 REQUIRED)
 find_package(CLI11 REQUIRED)
 
-# Warnings for our own code; generated code is held to -Wall -Wextra -Werror.
+# Warnings for our own code, errors by default (a clean build has none; a newer compiler with new
+# warnings can build with -DELGEN_WERROR=OFF); generated code is always held to -Wall -Wextra -Werror.
+option(ELGEN_WERROR "Treat warnings in elgen's own code as errors" ON)
 set(ELGEN_WARNINGS -Wall -Wextra -Wpedantic)
+if(ELGEN_WERROR)
+  list(APPEND ELGEN_WARNINGS -Werror)
+endif()
 set(ELGEN_GENERATED_WARNINGS -Wall -Wextra -Werror)
 
 add_subdirectory(generator)

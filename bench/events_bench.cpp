@@ -17,9 +17,9 @@
 #include <cmath>
 
 #include "bench_support.hpp"
-#include "reference.hpp"
 #include "elgen/runtime/detail/hybrid_run.hpp"  // simulate_inline: the sinks inlined, as measured before
 #include "furze_pivot.hpp"
+#include "reference.hpp"
 
 namespace {
 
@@ -28,7 +28,7 @@ using model = elgen::models::furze_pivot;
 using system_t = elgen::runtime::lagrangian_system<model>;
 using vec = system_t::vector;
 constexpr double t_end = 20;
-constexpr std::size_t compared = 8;      // impact times compared with the reference
+constexpr std::size_t compared = 8;        // impact times compared with the reference
 constexpr std::size_t impact_cap = 20000;  // a loop without Zeno handling stops here
 const double tolerances[] = {1e-8, 1e-10};
 
@@ -89,8 +89,10 @@ std::vector<long double> reference_impacts(long double tol = 1e-18L, long double
       const long double mid = (lo + hi) / 2;
       lstate z = y;
       single.do_step(rhs_long, z, t, mid);
-      if (crossing(y[0], z[0]) == side) hi = mid;
-      else lo = mid;
+      if (crossing(y[0], z[0]) == side)
+        hi = mid;
+      else
+        lo = mid;
     }
     lstate z = y;
     single.do_step(rhs_long, z, t, hi);
@@ -134,12 +136,15 @@ outcome run_elgen(double tol) {
   outcome out;
   auto sink = [](double, const vec&, const system_t::controls&) {};
   auto log = [&](const elgen::runtime::event_record<model>& e) {
-    if (e.label == "lower_buffer" || e.label == "upper_buffer") out.impacts.push_back(e.time);
-    else if (e.label.rfind("zeno:", 0) == 0) ++out.zeno;
+    if (e.label == "lower_buffer" || e.label == "upper_buffer")
+      out.impacts.push_back(e.time);
+    else if (e.label.rfind("zeno:", 0) == 0)
+      ++out.zeno;
   };
-  const auto r = o.integration == elgen::runtime::method::dopri5
-                     ? elgen::runtime::simulate_inline<model, elgen::runtime::dopri5_stages>(s, initial_state(), o, sink, log)
-                     : elgen::runtime::simulate_inline<model, elgen::runtime::dop853_stages>(s, initial_state(), o, sink, log);
+  const auto r =
+      o.integration == elgen::runtime::method::dopri5
+          ? elgen::runtime::simulate_inline<model, elgen::runtime::dopri5_stages>(s, initial_state(), o, sink, log)
+          : elgen::runtime::simulate_inline<model, elgen::runtime::dop853_stages>(s, initial_state(), o, sink, log);
   out.t_reached = r.t_stop;
   out.evaluations = static_cast<double>(r.stats.evaluations);
   return out;
@@ -167,8 +172,10 @@ outcome run_odeint(double tol) {
     for (int i = 0; i < 60; ++i) {
       const double mid = 0.5 * (lo + hi);
       stepper.calc_state(mid, x);
-      if (crossing(stepper.previous_state()[0], x[0]) == side) hi = mid;
-      else lo = mid;
+      if (crossing(stepper.previous_state()[0], x[0]) == side)
+        hi = mid;
+      else
+        lo = mid;
     }
     stepper.calc_state(hi, x);
     x[0] = side * theta_star;
@@ -285,18 +292,24 @@ int main(int argc, char** argv) {
   long double self = 0;
   for (std::size_t i = 0; i < compared; ++i) self = std::max(self, std::fabs(looser[i] - reference()[i]));
   std::printf("## 3. Events: furze_pivot, t = 0..20 (median of 5 runs)\n\n");
-  std::printf("Error: largest error of the first %zu impact times against RKF78 in long double at 1e-18 with "
-              "bisection, which differs from the same at 1e-16 with steps of at most 4e-5 by %.1Le (first impact at t = %.15Lg). Runs without "
-              "Zeno handling stop after %zu impacts.\n\n",
-              compared, self, reference()[0], impact_cap);
-  std::printf("| rtol = atol | tool | time (ms) | ratio to elgen | impacts found | reached t | error of the first %zu impact times |\n"
-              "|---|---|---|---|---|---|---|\n", compared);
+  std::printf(
+      "Error: largest error of the first %zu impact times against RKF78 in long double at 1e-18 with "
+      "bisection, which differs from the same at 1e-16 with steps of at most 4e-5 by %.1Le (first impact at t = "
+      "%.15Lg). Runs without "
+      "Zeno handling stop after %zu impacts.\n\n",
+      compared, self, reference()[0], impact_cap);
+  std::printf(
+      "| rtol = atol | tool | time (ms) | ratio to elgen | impacts found | reached t | error of the first %zu impact "
+      "times |\n"
+      "|---|---|---|---|---|---|---|\n",
+      compared);
   for (int k = 0; k < 2; ++k) {
     const double base = r.at(std::string(names[0]) + "/" + std::to_string(k)).time;
     for (int m = 0; m < 3; ++m) {
       const auto& x = r.at(std::string(names[m]) + "/" + std::to_string(k));
       std::string impacts = bench::fmt("%.0f", x.counters.at("impacts"));
-      if (x.counters.at("zeno") > 0) impacts += bench::fmt(" + %.0f Zeno accumulations (sticking)", x.counters.at("zeno"));
+      if (x.counters.at("zeno") > 0)
+        impacts += bench::fmt(" + %.0f Zeno accumulations (sticking)", x.counters.at("zeno"));
       std::printf("| %.0e | %s | %.2f | %.2f | %s | %.6g | %.1e |\n", tolerances[k], titles[m], x.time, x.time / base,
                   impacts.c_str(), x.counters.at("t_reached"), x.counters.at("error"));
     }

@@ -4,17 +4,16 @@
 // right-hand side at rtol = atol = 1e-6 ... 1e-12. The error is the max-norm of the final state
 // against a reference computed here by RKF78 in long double at tolerance 1e-18.
 // Prints a Markdown table (standard output); the console report goes to standard error.
+#include <array>
 #include <boost/numeric/odeint.hpp>
 #include <boost/numeric/odeint/external/eigen/eigen.hpp>
-
-#include <array>
 #include <cmath>
 
 #include "bench_support.hpp"
-#include "reference.hpp"
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/system.hpp"
 #include "orthogonal_pendulum.hpp"
+#include "reference.hpp"
 
 namespace {
 
@@ -50,7 +49,8 @@ const lstate& the_reference() {
 
 double error_of(const vec& y) {
   double e = 0;
-  for (int i = 0; i < 4; ++i) e = std::max(e, std::fabs(static_cast<double>(y[i] - the_reference()[static_cast<std::size_t>(i)])));
+  for (int i = 0; i < 4; ++i)
+    e = std::max(e, std::fabs(static_cast<double>(y[i] - the_reference()[static_cast<std::size_t>(i)])));
   return e;
 }
 
@@ -148,14 +148,18 @@ int main(int argc, char** argv) {
   double self = 0;
   for (std::size_t i = 0; i < 4; ++i) self = std::max(self, static_cast<double>(std::fabs(ref[i] - looser[i])));
   std::printf("## 2. Integration: orthogonal double pendulum, experiment (a), t = 0..20 (median of 5 runs)\n\n");
-  std::printf("Error: max-norm of the final state against RKF78 in long double at tolerance 1e-18 "
-              "(which differs from the same at 1e-16 by %.1e). Time in microseconds per run.\n\n", self);
-  std::printf("| rtol = atol | elgen DOPRI5 | elgen DOP853 | Odeint dopri5 (dense) | Odeint RKF78 |\n|---|---|---|---|---|\n");
+  std::printf(
+      "Error: max-norm of the final state against RKF78 in long double at tolerance 1e-18 "
+      "(which differs from the same at 1e-16 by %.1e). Time in microseconds per run.\n\n",
+      self);
+  std::printf(
+      "| rtol = atol | elgen DOPRI5 | elgen DOP853 | Odeint dopri5 (dense) | Odeint RKF78 |\n|---|---|---|---|---|\n");
   for (int k = 0; k < 4; ++k) {
     std::printf("| %.0e |", tolerances[k]);
     for (int m = 0; m < 4; ++m) {
       const auto& x = at(m, k);
-      std::printf(" %.1f µs, error %.1e (%.0f f-evals) |", x.time, x.counters.at("error"), x.counters.at("evaluations"));
+      std::printf(" %.1f µs, error %.1e (%.0f f-evals) |", x.time, x.counters.at("error"),
+                  x.counters.at("evaluations"));
     }
     std::printf("\n");
   }
@@ -163,7 +167,9 @@ int main(int argc, char** argv) {
   std::vector<std::pair<double, double>> curves[4];
   for (int m = 0; m < 4; ++m)
     for (int k = 0; k < 4; ++k) curves[m].emplace_back(at(m, k).counters.at("error"), at(m, k).time);
-  std::printf("\n| Odeint point | its time (µs) | elgen's best time to the same error (µs) | ratio | target ≤ 1 |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n| Odeint point | its time (µs) | elgen's best time to the same error (µs) | ratio | target ≤ 1 "
+      "|\n|---|---|---|---|---|\n");
   for (int m = 2; m < 4; ++m)
     for (int k = 0; k < 4; ++k) {
       const auto [e, t] = curves[m][static_cast<std::size_t>(k)];
@@ -173,10 +179,11 @@ int main(int argc, char** argv) {
         if (te > 0 && (best < 0 || te < best)) best = te;
       }
       if (best < 0)
-        std::printf("| %s at %.0e (error %.1e) | %.1f | beyond elgen's points | | not shown |\n", names[m], tolerances[k], e, t);
+        std::printf("| %s at %.0e (error %.1e) | %.1f | beyond elgen's points | | not shown |\n", names[m],
+                    tolerances[k], e, t);
       else
-        std::printf("| %s at %.0e (error %.1e) | %.1f | %.1f | %.2f | %s |\n", names[m], tolerances[k], e, t, best, best / t,
-                    best <= t ? "met" : "not met");
+        std::printf("| %s at %.0e (error %.1e) | %.1f | %.1f | %.2f | %s |\n", names[m], tolerances[k], e, t, best,
+                    best / t, best <= t ? "met" : "not met");
     }
   // For benchmark 5 (scripts/bench): elgen's DOP853 run at 1e-10, in seconds.
   std::printf("\n<!-- elgen_smooth_run_seconds %.9g -->\n", at(1, 2).time * 1e-6);

@@ -30,7 +30,8 @@ void generated(benchmark::State& state) {
   system_t s;
   benchmark::DoNotOptimize(s.p);  // parameters in memory, read by every evaluation
   typename system_t::vector y, dy;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = 0.1 + 0.05 * static_cast<double>(i);
+  for (std::size_t i = 0; i < Model::n_state; ++i)
+    y[static_cast<Eigen::Index>(i)] = 0.1 + 0.05 * static_cast<double>(i);
   for (auto _ : state) {
     s(0.0, y, dy);
     benchmark::DoNotOptimize(dy);
@@ -106,7 +107,7 @@ void hand_chain(benchmark::State& state) {
 
 BENCHMARK(generated<elgen::models::orthogonal_pendulum>)->Name("rhs/orthogonal_pendulum/generated");
 BENCHMARK(hand_orthogonal)->Name("rhs/orthogonal_pendulum/hand");
-#define CHAIN(N)                                                                 \
+#define CHAIN(N)                                                                    \
   BENCHMARK(generated<elgen::models::chain##N>)->Name("rhs/chain" #N "/generated"); \
   BENCHMARK(hand_chain<N, elgen::models::chain##N>)->Name("rhs/chain" #N "/hand");
 CHAIN(2)

@@ -58,8 +58,8 @@ void row() {
   const double variational = median_seconds([&] { sink = sink + integrate(v, x0); });
   const double ratio = variational / plain;
   const double target = static_cast<double>(Model::n_coordinates) + 2;
-  std::printf("| %s | %zu | %.1f | %.1f | %.2f | %.0f | %s |\n", Model::name, Model::n_coordinates,
-              1e9 * plain / steps, 1e9 * variational / steps, ratio, target, ratio <= target ? "met" : "not met");
+  std::printf("| %s | %zu | %.1f | %.1f | %.2f | %.0f | %s |\n", Model::name, Model::n_coordinates, 1e9 * plain / steps,
+              1e9 * variational / steps, ratio, target, ratio <= target ? "met" : "not met");
 }
 
 }  // namespace

@@ -5,9 +5,9 @@
 namespace elgen {
 namespace {
 
-using GiNaC::sin_SERIAL;
 using GiNaC::cos_SERIAL;
 using GiNaC::exp_SERIAL;
+using GiNaC::sin_SERIAL;
 
 // e = a + b x^degree with a, b free of x: (a, b).
 bool linear_in_power(const GiNaC::ex& e, const GiNaC::symbol& x, int degree, GiNaC::ex& a, GiNaC::ex& b) {
@@ -45,8 +45,10 @@ std::optional<GiNaC::ex> product(const GiNaC::ex& t, const GiNaC::symbol& x) {
     GiNaC::ex num = 1, den = 1;
     for (std::size_t i = 0; i < t.nops(); ++i) {
       const GiNaC::ex f = t.op(i);
-      if (GiNaC::is_a<GiNaC::power>(f) && f.op(1).is_equal(-1)) den *= f.op(0);
-      else num *= f;
+      if (GiNaC::is_a<GiNaC::power>(f) && f.op(1).is_equal(-1))
+        den *= f.op(0);
+      else
+        num *= f;
     }
     GiNaC::ex a, b;
     if (num.is_equal(x) && linear_in_power(den, x, 2, a, b)) return GiNaC::log(den) / (2 * b);
@@ -63,7 +65,8 @@ std::optional<GiNaC::ex> term(const GiNaC::ex& t, const GiNaC::symbol& x) {
   if (GiNaC::is_a<GiNaC::mul>(t)) return product(t, x);
   if (GiNaC::is_a<GiNaC::power>(t)) {
     const GiNaC::ex base = t.op(0), exponent = t.op(1);
-    if (base.is_equal(x) && !exponent.has(x) && !exponent.is_equal(-1)) return GiNaC::pow(x, exponent + 1) / (exponent + 1);
+    if (base.is_equal(x) && !exponent.has(x) && !exponent.is_equal(-1))
+      return GiNaC::pow(x, exponent + 1) / (exponent + 1);
     GiNaC::ex a, b;
     if (exponent.is_equal(-1) && linear_in_power(base, x, 1, a, b)) return GiNaC::log(base) / b;
     if (exponent.is_equal(-1) && linear_in_power(base, x, 2, a, b) && positive_by_form(a) && positive_by_form(b))
@@ -111,7 +114,8 @@ std::optional<GiNaC::ex> antiderivative(const GiNaC::ex& f, const GiNaC::symbol&
     if (!t) {
       // A single fraction: try it with its numerator expanded over the denominator.
       const GiNaC::ex nd = GiNaC::numer_denom(GiNaC::normal(f));
-      if (GiNaC::is_a<GiNaC::add>(GiNaC::expand(nd.op(0)))) return antiderivative(GiNaC::expand(nd.op(0)) / nd.op(1), x);
+      if (GiNaC::is_a<GiNaC::add>(GiNaC::expand(nd.op(0))))
+        return antiderivative(GiNaC::expand(nd.op(0)) / nd.op(1), x);
       return std::nullopt;
     }
     sum = *t;

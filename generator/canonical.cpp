@@ -1,9 +1,9 @@
 #include "canonical.hpp"
 
 #include <algorithm>
-#include <typeinfo>
 #include <numeric>
 #include <sstream>
+#include <typeinfo>
 
 namespace elgen {
 
@@ -30,13 +30,20 @@ node_kind kind_of(const GiNaC::ex& e) {
 int kind_rank(const GiNaC::ex& e) {
   switch (kind_of(e)) {
     case node_kind::symbol:
-    case node_kind::constant: return 1;
-    case node_kind::power: return 2;
-    case node_kind::function: return 3;
-    case node_kind::mul: return 4;
-    case node_kind::add: return 5;
-    case node_kind::numeric: return 9;
-    case node_kind::other: break;
+    case node_kind::constant:
+      return 1;
+    case node_kind::power:
+      return 2;
+    case node_kind::function:
+      return 3;
+    case node_kind::mul:
+      return 4;
+    case node_kind::add:
+      return 5;
+    case node_kind::numeric:
+      return 9;
+    case node_kind::other:
+      break;
   }
   return 8;
 }
@@ -154,8 +161,7 @@ std::vector<std::size_t> canonical_order::operand_order(const GiNaC::ex& e) {
     } else {
       std::vector<const std::string*> keys;
       for (std::size_t i = 0; i < e.nops(); ++i) keys.push_back(&key(e.op(i)));
-      std::stable_sort(order.begin(), order.end(),
-                       [&](std::size_t a, std::size_t b) { return *keys[a] < *keys[b]; });
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return *keys[a] < *keys[b]; });
     }
   }
   return order;

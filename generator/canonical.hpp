@@ -23,13 +23,34 @@ node_kind kind_of(const GiNaC::ex& e);
 
 template <class T>
 constexpr node_kind kind_for();
-template <> constexpr node_kind kind_for<GiNaC::numeric>() { return node_kind::numeric; }
-template <> constexpr node_kind kind_for<GiNaC::symbol>() { return node_kind::symbol; }
-template <> constexpr node_kind kind_for<GiNaC::constant>() { return node_kind::constant; }
-template <> constexpr node_kind kind_for<GiNaC::add>() { return node_kind::add; }
-template <> constexpr node_kind kind_for<GiNaC::mul>() { return node_kind::mul; }
-template <> constexpr node_kind kind_for<GiNaC::power>() { return node_kind::power; }
-template <> constexpr node_kind kind_for<GiNaC::function>() { return node_kind::function; }
+template <>
+constexpr node_kind kind_for<GiNaC::numeric>() {
+  return node_kind::numeric;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::symbol>() {
+  return node_kind::symbol;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::constant>() {
+  return node_kind::constant;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::add>() {
+  return node_kind::add;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::mul>() {
+  return node_kind::mul;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::power>() {
+  return node_kind::power;
+}
+template <>
+constexpr node_kind kind_for<GiNaC::function>() {
+  return node_kind::function;
+}
 
 // GiNaC::is_a<T>(e) for T among the kinds above (symbol includes realsymbol and possymbol).
 template <class T>

@@ -1,18 +1,17 @@
 #include "check.hpp"
 
-#include "escape.hpp"
-
 #include <functional>
 #include <map>
 #include <random>
 #include <sstream>
 
 #include "equation_match.hpp"
+#include "escape.hpp"
 #include "expression.hpp"
 #include "polynomial.hpp"
-#include "trig_forms.hpp"
 #include "printer.hpp"
 #include "report.hpp"
+#include "trig_forms.hpp"
 
 namespace elgen {
 namespace {
@@ -61,7 +60,8 @@ GiNaC::exmap random_point(const model& m, std::mt19937_64& rng, bool control_rat
     return GiNaC::numeric(lo) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(hi - lo);
   };
   GiNaC::exmap p;
-  for (const auto& q : m.parameters) p[q.symbol] = GiNaC::numeric(1, 2) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(3, 2);
+  for (const auto& q : m.parameters)
+    p[q.symbol] = GiNaC::numeric(1, 2) + GiNaC::numeric(d(rng), 1000000) * GiNaC::numeric(3, 2);
   for (const auto& c : m.coordinates) {
     p[c.q] = uniform(-3, 3);
     p[c.q_dot] = uniform(-2, 2);
@@ -265,12 +265,16 @@ GiNaC::numeric quadrature(const GiNaC::ex& f, const GiNaC::ex& u, const GiNaC::e
 }
 
 std::string kind_forms(const std::string& kind) {
-  static const std::map<std::string, std::string> forms = {
-      {"lagrangian", "lagrangian"},         {"acceleration", "acceleration.<q>"},
-      {"equation", "equation.<q>"},         {"momentum", "momentum.<q>"},
-      {"energy", "energy"},                 {"conserved", "conserved"},
-      {"mass_matrix", "mass_matrix.<i>.<j>"}, {"output", "output.<name>"},
-      {"jump", "jump.<event> or jump.<event>.<variable>"}, {"statement", "statement"}};
+  static const std::map<std::string, std::string> forms = {{"lagrangian", "lagrangian"},
+                                                           {"acceleration", "acceleration.<q>"},
+                                                           {"equation", "equation.<q>"},
+                                                           {"momentum", "momentum.<q>"},
+                                                           {"energy", "energy"},
+                                                           {"conserved", "conserved"},
+                                                           {"mass_matrix", "mass_matrix.<i>.<j>"},
+                                                           {"output", "output.<name>"},
+                                                           {"jump", "jump.<event> or jump.<event>.<variable>"},
+                                                           {"statement", "statement"}};
   const auto it = forms.find(kind);
   return it == forms.end() ? kind : it->second;
 }
@@ -299,8 +303,7 @@ std::string equation_names(const model& m, const std::vector<GiNaC::ex>& factors
     if (!factors[j].is_zero()) names.push_back(m.coordinates[j].name);
   if (names.size() == 1) return "the " + names[0] + " equation";
   std::string s = "a combination of the ";
-  for (std::size_t i = 0; i < names.size(); ++i)
-    s += (i ? (i + 1 == names.size() ? " and " : ", ") : "") + names[i];
+  for (std::size_t i = 0; i < names.size(); ++i) s += (i ? (i + 1 == names.size() ? " and " : ", ") : "") + names[i];
   s += " equations (factors ";
   bool first = true;
   for (const auto& f : factors)
@@ -371,7 +374,8 @@ check_result check_jump_by_quadrature(const model& m, const event& ev, const eve
     const GiNaC::numeric u0 = evaluate(control.u, at), u1 = evaluate(u_after, at);
     GiNaC::exmap others = at;
     others.erase(control.u);
-    const GiNaC::numeric derived = evaluate(m.coordinates[q].q, at) + quadrature(ed.dq_du[q], control.u, others, u0, u1);
+    const GiNaC::numeric derived =
+        evaluate(m.coordinates[q].q, at) + quadrature(ed.dq_du[q], control.u, others, u0, u1);
     const GiNaC::numeric h = evaluate(hand, at);
     if (GiNaC::abs(h - derived) > tolerance * std::max(GiNaC::numeric(1), GiNaC::abs(derived))) {
       GiNaC::Digits = saved;
@@ -392,24 +396,33 @@ check_result check_jump_by_quadrature(const model& m, const event& ev, const eve
 
 const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds() {
   static const std::vector<std::pair<std::string, std::size_t>> kinds = {
-      {"lagrangian", 1}, {"acceleration", 2}, {"equation", 2}, {"momentum", 2}, {"energy", 1},
-      {"conserved", 1},  {"mass_matrix", 3},  {"output", 2},   {"jump", 2},     {"jump", 3},
-      {"statement", 1}};
+      {"lagrangian", 1},  {"acceleration", 2}, {"equation", 2}, {"momentum", 2}, {"energy", 1},   {"conserved", 1},
+      {"mass_matrix", 3}, {"output", 2},       {"jump", 2},     {"jump", 3},     {"statement", 1}};
   return kinds;
 }
 
 const char* status_name(check_result::verdict v) {
   switch (v) {
-    case check_result::verdict::agrees: return "agrees";
-    case check_result::verdict::agrees_numerically: return "agrees_numerically";
-    case check_result::verdict::agrees_up_to_factor: return "agrees_up_to_factor";
-    case check_result::verdict::agrees_up_to_constant: return "agrees_up_to_constant";
-    case check_result::verdict::differs: return "differs";
-    case check_result::verdict::vacuous: return "vacuous";
-    case check_result::verdict::trivial: return "trivial";
-    case check_result::verdict::as_prescribed: return "as_prescribed";
-    case check_result::verdict::not_checked: return "not_checked";
-    case check_result::verdict::error: return "error";
+    case check_result::verdict::agrees:
+      return "agrees";
+    case check_result::verdict::agrees_numerically:
+      return "agrees_numerically";
+    case check_result::verdict::agrees_up_to_factor:
+      return "agrees_up_to_factor";
+    case check_result::verdict::agrees_up_to_constant:
+      return "agrees_up_to_constant";
+    case check_result::verdict::differs:
+      return "differs";
+    case check_result::verdict::vacuous:
+      return "vacuous";
+    case check_result::verdict::trivial:
+      return "trivial";
+    case check_result::verdict::as_prescribed:
+      return "as_prescribed";
+    case check_result::verdict::not_checked:
+      return "not_checked";
+    case check_result::verdict::error:
+      return "error";
   }
   return "error";
 }
@@ -452,8 +465,8 @@ hand_context make_hand_context(const model& m, const std::vector<std::pair<std::
 // the derived dynamics), and how.
 struct comparison {
   GiNaC::ex hand, derived;
-  bool equation = false;            // the sides of an equation (scaled by its terms)
-  bool keep_control_rates = false;  // the Lagrangian keeps u_dot
+  bool equation = false;                // the sides of an equation (scaled by its terms)
+  bool keep_control_rates = false;      // the Lagrangian keeps u_dot
   std::optional<equation_match> match;  // an equation decided exactly, or undecided
 };
 
@@ -529,8 +542,10 @@ std::optional<check_result> compare_conserved(const entry& x, comparison& c, che
 
 // The event named by part 1 of the entry.
 std::size_t event_of(const entry& x) {
-  const auto it = std::find_if(x.m.events.begin(), x.m.events.end(), [&](const auto& ev) { return ev.name == x.parts[1]; });
-  if (it == x.m.events.end()) throw expression_error("'" + x.parts[1] + "' is not an event" + suggestion(x.parts[1], x.m.events));
+  const auto it =
+      std::find_if(x.m.events.begin(), x.m.events.end(), [&](const auto& ev) { return ev.name == x.parts[1]; });
+  if (it == x.m.events.end())
+    throw expression_error("'" + x.parts[1] + "' is not an event" + suggestion(x.parts[1], x.m.events));
   return static_cast<std::size_t>(it - x.m.events.begin());
 }
 
@@ -589,13 +604,16 @@ std::optional<check_result> compare_quantity(const entry& x, comparison& c, cons
   } else if (kind == "mass_matrix" && size == 3) {
     c.derived = x.d.mass_matrix(index_of(x.m, x.parts[1]), index_of(x.m, x.parts[2]));
   } else if (kind == "output" && size == 2) {
-    const auto it = std::find_if(x.m.outputs.begin(), x.m.outputs.end(), [&](const auto& o) { return o.name == x.parts[1]; });
-    if (it == x.m.outputs.end()) throw expression_error("'" + x.parts[1] + "' is not an output" + suggestion(x.parts[1], x.m.outputs));
+    const auto it =
+        std::find_if(x.m.outputs.begin(), x.m.outputs.end(), [&](const auto& o) { return o.name == x.parts[1]; });
+    if (it == x.m.outputs.end())
+      throw expression_error("'" + x.parts[1] + "' is not an output" + suggestion(x.parts[1], x.m.outputs));
     c.derived = it->value;
   } else if (kind == "jump" && size == 3) {
     return compare_jump_of(x, c, options, r);
   } else {
-    throw expression_error("'" + x.what + "' is not something to check: use lagrangian, acceleration.<q>, "
+    throw expression_error("'" + x.what +
+                           "' is not something to check: use lagrangian, acceleration.<q>, "
                            "equation.<q>, momentum.<q>, energy, conserved, mass_matrix.<i>.<j>, "
                            "jump.<event>, jump.<event>.<variable>, output.<name> or statement");
   }
@@ -603,8 +621,7 @@ std::optional<check_result> compare_quantity(const entry& x, comparison& c, cons
 }
 
 // The comparison the entry's kind asks for, or its verdict when that decides it already.
-std::optional<check_result> make_comparison(entry& x, comparison& c, const check_options& options,
-                                            check_result& r) {
+std::optional<check_result> make_comparison(entry& x, comparison& c, const check_options& options, check_result& r) {
   const std::string& kind = x.parts[0];
   if (kind == "equation" && x.parts.size() == 2) return compare_equation(x, c, r);
   if (kind == "conserved" && x.parts.size() == 1) return compare_conserved(x, c, r);
@@ -665,7 +682,8 @@ std::optional<check_result> symbolic_verdict(const entry& x, const comparison& c
     r.detail = std::string("agrees up to ") + what + ": hand - derived = " + r.factor;
     return r;
   };
-  if (!x.has_given && kind == "energy" && !depends_on_state(x.m, trig_canonical(difference))) return up_to("a constant");
+  if (!x.has_given && kind == "energy" && !depends_on_state(x.m, trig_canonical(difference)))
+    return up_to("a constant");
   if (!x.has_given && kind == "lagrangian" && null_lagrangian(x.m, difference)) return up_to("a total time derivative");
   return std::nullopt;
 }
@@ -774,15 +792,16 @@ check_result decide(const entry& x, const comparison& c, const check_options& op
   r.detail = "differs";
   set_witness(r, x.m, witness->at, witness->hand, witness->derived);
   const bool matched = c.match && c.match->result != equation_match::kind::undecided;
-  r.difference = to_text(!matched && symbolic_on_dynamics(x, difference) ? simplest_difference(x, c, difference) : difference);
+  r.difference =
+      to_text(!matched && symbolic_on_dynamics(x, difference) ? simplest_difference(x, c, difference) : difference);
   if (c.match) explain_match(*c.match, r);
   return r;
 }
 
 }  // namespace
 
-check_result check_one(const model& m, const derivation& d, const events_derivation& e,
-                       const std::string& what, const std::string& value, const check_options& options,
+check_result check_one(const model& m, const derivation& d, const events_derivation& e, const std::string& what,
+                       const std::string& value, const check_options& options,
                        const std::vector<std::pair<std::string, std::string>>& where,
                        const std::vector<std::pair<std::string, std::string>>& given) {
   check_result r;
@@ -821,14 +840,16 @@ long coordinate_index(const model& m, const std::string& token) {
 std::vector<std::string> split_what(const std::string& what) {
   std::vector<std::string> parts(1);
   for (char ch : what) {
-    if (ch == '.') parts.emplace_back();
-    else parts.back() += ch;
+    if (ch == '.')
+      parts.emplace_back();
+    else
+      parts.back() += ch;
   }
   return parts;
 }
 
-std::vector<check_result> check_expectations(const model& m, const derivation& d,
-                                             const events_derivation& e, const check_options& options) {
+std::vector<check_result> check_expectations(const model& m, const derivation& d, const events_derivation& e,
+                                             const check_options& options) {
   std::vector<check_result> out;
   for (const auto& x : m.expectations) {
     check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given);

@@ -16,8 +16,8 @@
 namespace elgen {
 
 struct check_options {
-  int points = 12;    // random points for the numerical decision
-  long digits = 60;   // decimal digits of the evaluation
+  int points = 12;   // random points for the numerical decision
+  long digits = 60;  // decimal digits of the evaluation
 };
 
 struct check_result {
@@ -27,21 +27,21 @@ struct check_result {
     agrees_up_to_factor,    // an equation times a factor that depends on the state: not the equation
     agrees_up_to_constant,  // an energy that differs by a constant (accepted)
     differs,
-    vacuous,                // holds identically, with or without the dynamics (0 = 0)
-    trivial,                // a conserved quantity that is constant, or conserved without the dynamics
-    as_prescribed,          // restates what the model file prescribes (an explicit reset): nothing derived
+    vacuous,        // holds identically, with or without the dynamics (0 = 0)
+    trivial,        // a conserved quantity that is constant, or conserved without the dynamics
+    as_prescribed,  // restates what the model file prescribes (an explicit reset): nothing derived
     not_checked,
     error
   };
   std::string source, what, value, note;
-  std::string location;     // "file:line" of the [[expect]] entry (empty for entries built in code)
+  std::string location;  // "file:line" of the [[expect]] entry (empty for entries built in code)
   verdict outcome = verdict::error;
   bool expected_differs = false;
-  std::string detail;       // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"
+  std::string detail;  // the verdict as printed, e.g. "agrees numerically (12 points, 60 digits)"
   // For `differs`: a witness point, both values there and the simplest difference found.
   std::string point, hand_value, derived_value, difference;
   std::vector<std::pair<std::string, double>> witness;  // the point, name -> value
-  std::string factor;       // the factor c of "hand - c * derived" or "up to the factor c"
+  std::string factor;                                   // the factor c of "hand - c * derived" or "up to the factor c"
 
   // Counted as a mistake (exit status 1) unless marked expected.
   bool unexpected() const {
@@ -61,16 +61,14 @@ const char* status_name(check_result::verdict v);
 // The kinds an [[expect]] `what` may name, with their number of dotted parts.
 const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds();
 
-std::vector<check_result> check_expectations(const model& m, const derivation& d,
-                                             const events_derivation& e,
+std::vector<check_result> check_expectations(const model& m, const derivation& d, const events_derivation& e,
                                              const check_options& options = {});
 
 // One comparison, for tests and for entries built in code: `what`, `value`, `where` (local
 // names, substituted in order) and `given` (state variables fixed by the hand derivation's
 // assumptions, e.g. length = l - alpha*h before standing up) as in [[expect]].
-check_result check_one(const model& m, const derivation& d, const events_derivation& e,
-                       const std::string& what, const std::string& value,
-                       const check_options& options = {},
+check_result check_one(const model& m, const derivation& d, const events_derivation& e, const std::string& what,
+                       const std::string& value, const check_options& options = {},
                        const std::vector<std::pair<std::string, std::string>>& where = {},
                        const std::vector<std::pair<std::string, std::string>>& given = {});
 

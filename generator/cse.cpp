@@ -11,8 +11,7 @@ namespace elgen {
 namespace {
 
 bool is_atom(const GiNaC::ex& e) {
-  return is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e) ||
-         is_kind<GiNaC::constant>(e);
+  return is_kind<GiNaC::symbol>(e) || is_kind<GiNaC::numeric>(e) || is_kind<GiNaC::constant>(e);
 }
 
 // −x, 2*x, x/3: a numeric coefficient times an atom is no work worth naming.
@@ -220,8 +219,9 @@ class sum_factorer {
     if (best == a.base.size()) return plain_sum(a, entries);
     std::vector<entry> with, without;
     for (auto& e : entries) {
-      const auto it = std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(static_cast<std::uint32_t>(best), 0),
-                                       [](const auto& x, const auto& y) { return x.first < y.first; });
+      const auto it =
+          std::lower_bound(e.factors.begin(), e.factors.end(), std::make_pair(static_cast<std::uint32_t>(best), 0),
+                           [](const auto& x, const auto& y) { return x.first < y.first; });
       if (it == e.factors.end() || it->first != best) {
         without.push_back(std::move(e));
         continue;
@@ -250,7 +250,8 @@ class sum_factorer {
   GiNaC::ex factor_out_common(atoms& a, std::vector<entry> entries, int depth) {
     if (entries.size() < 2) return plain_sum(a, entries);
     monomial common = entries.front().factors;
-    for (std::size_t k = 1; k < entries.size() && !common.empty(); ++k) common = common_factors(common, entries[k].factors);
+    for (std::size_t k = 1; k < entries.size() && !common.empty(); ++k)
+      common = common_factors(common, entries[k].factors);
     // Factors in canonical order: the order factored() meets them decides the numbering of
     // named sums.
     std::sort(common.begin(), common.end(),
@@ -280,7 +281,7 @@ class eliminator {
 
   void count(const GiNaC::ex& e) {
     if (is_atom(e)) return;
-    if (++counts_[e] > 1) return;  // its children were counted on the first visit
+    if (++counts_[e] > 1) return;                               // its children were counted on the first visit
     for (std::size_t i = 0; i < e.nops(); ++i) count(e.op(i));  // counts need no order
     // The printer writes x^2 as x*x: a compound base must be named.
     if (is_kind<GiNaC::power>(e) && !is_atom(e.op(0))) must_name_.insert({e.op(0), true});
@@ -379,8 +380,8 @@ void collect_symbols(const GiNaC::ex& e, std::set<GiNaC::ex, GiNaC::ex_is_less>&
 
 }  // namespace
 
-cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
-                                           const std::string& prefix, factoring_cache* cache) {
+cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions, const std::string& prefix,
+                                           factoring_cache* cache) {
   // With a cache, the canonical keys computed for one call serve the next ones too.
   canonical_order own_order(true);
   canonical_order& order = cache ? cache->state_->order : own_order;

@@ -14,7 +14,7 @@ namespace elgen {
 
 struct cse_result {
   std::vector<std::pair<GiNaC::symbol, GiNaC::ex>> temporaries;  // in dependency order
-  std::vector<GiNaC::ex> outputs;  // the inputs, rewritten with the temporaries
+  std::vector<GiNaC::ex> outputs;                                // the inputs, rewritten with the temporaries
 };
 
 // Sums are factored (Horner) before the elimination, and every sum left inside a product
@@ -32,7 +32,7 @@ class factoring_cache {
 };
 
 // `prefix` names the temporaries: prefix0, prefix1, ...
-cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions,
-                                           const std::string& prefix, factoring_cache* cache = nullptr);
+cse_result eliminate_common_subexpressions(const std::vector<GiNaC::ex>& expressions, const std::string& prefix,
+                                           factoring_cache* cache = nullptr);
 
 }  // namespace elgen

@@ -47,9 +47,7 @@ struct factor_rank {
   int group;
   int index;
   std::string key;
-  bool operator<(const factor_rank& o) const {
-    return std::tie(group, index, key) < std::tie(o.group, o.index, o.key);
-  }
+  bool operator<(const factor_rank& o) const { return std::tie(group, index, key) < std::tie(o.group, o.index, o.key); }
 };
 
 class display_builder {
@@ -65,8 +63,10 @@ class display_builder {
       GiNaC::ex motion = 1, rest = 1;
       for (const GiNaC::ex& f : product_factors(t)) (motion_index(motion_, f) >= 0 ? motion : rest) *= f;
       auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first.is_equal(motion); });
-      if (it == groups.end()) groups.emplace_back(motion, rest);
-      else it->second += rest;
+      if (it == groups.end())
+        groups.emplace_back(motion, rest);
+      else
+        it->second += rest;
     }
     std::stable_sort(groups.begin(), groups.end(),
                      [&](const auto& a, const auto& b) { return monomial_rank(a.first) < monomial_rank(b.first); });
@@ -106,8 +106,10 @@ class display_builder {
       // on the process's term order; expanded, it is unique up to its sign (term_of fixes that).
       GiNaC::ex product = 1;
       for (const GiNaC::ex& f : product_factors(bounded_factor(polynomial, GiNaC::factor_options::all))) {
-        if (is_kind<GiNaC::power>(f)) product *= GiNaC::pow(GiNaC::expand(f.op(0)), f.op(1));
-        else product *= GiNaC::expand(f);
+        if (is_kind<GiNaC::power>(f))
+          product *= GiNaC::pow(GiNaC::expand(f.op(0)), f.op(1));
+        else
+          product *= GiNaC::expand(f);
       }
       return product.subs(back);
     } catch (const std::exception&) {
@@ -117,7 +119,8 @@ class display_builder {
 
   static void collect_atoms(const GiNaC::ex& e, std::vector<GiNaC::ex>& atoms) {
     if (is_kind<GiNaC::function>(e) || is_kind<GiNaC::constant>(e)) {
-      if (std::none_of(atoms.begin(), atoms.end(), [&](const GiNaC::ex& a) { return a.is_equal(e); })) atoms.push_back(e);
+      if (std::none_of(atoms.begin(), atoms.end(), [&](const GiNaC::ex& a) { return a.is_equal(e); }))
+        atoms.push_back(e);
       return;
     }
     for (std::size_t i = 0; i < e.nops(); ++i) collect_atoms(e.op(i), atoms);
@@ -219,17 +222,18 @@ class display_builder {
         for (const GiNaC::ex& f : product_factors(t)) (is_parameter_factor(f) ? rest : functions) *= f;
         auto it = std::find_if(by_function.begin(), by_function.end(),
                                [&](const auto& g) { return g.first.is_equal(functions); });
-        if (it == by_function.end()) by_function.emplace_back(functions, rest);
-        else it->second += rest;
+        if (it == by_function.end())
+          by_function.emplace_back(functions, rest);
+        else
+          it->second += rest;
       }
       std::vector<display_term> parts;
       for (const auto& [functions, rest] : by_function) {
         const GiNaC::ex product = simplified(rest) * functions;
         if (!product.is_zero()) parts.push_back(term_of(product));
       }
-      std::stable_sort(parts.begin(), parts.end(), [&](const display_term& a, const display_term& b) {
-        return printed_key(a) < printed_key(b);
-      });
+      std::stable_sort(parts.begin(), parts.end(),
+                       [&](const display_term& a, const display_term& b) { return printed_key(a) < printed_key(b); });
       for (auto& p : parts) out.terms.push_back(std::move(p));
       return;
     }
@@ -283,15 +287,21 @@ std::string print_display(const display_form& f, dialect d) {
       if (k > 0) product += latex ? "\\," : "*";
       product += parts[k];
     }
-    if (i == 0) out = negative ? "-" + product : product;
-    else out += (negative ? " - " : " + ") + product;
+    if (i == 0)
+      out = negative ? "-" + product : product;
+    else
+      out += (negative ? " - " : " + ") + product;
   }
   return out;
 }
 
-std::string display_text(const model& m, const GiNaC::ex& e) { return print_display(make_display(m, e), dialect::ginac); }
+std::string display_text(const model& m, const GiNaC::ex& e) {
+  return print_display(make_display(m, e), dialect::ginac);
+}
 
-std::string display_latex(const model& m, const GiNaC::ex& e) { return print_display(make_display(m, e), dialect::latex); }
+std::string display_latex(const model& m, const GiNaC::ex& e) {
+  return print_display(make_display(m, e), dialect::latex);
+}
 
 namespace {
 
@@ -319,7 +329,8 @@ std::vector<GiNaC::ex> take_common_factors(display_form& f) {
     if (!everywhere) continue;
     common.push_back(candidate);
     for (auto& t : f.terms) {
-      const auto it = std::find_if(t.factors.begin(), t.factors.end(), [&](const GiNaC::ex& x) { return x.is_equal(candidate); });
+      const auto it =
+          std::find_if(t.factors.begin(), t.factors.end(), [&](const GiNaC::ex& x) { return x.is_equal(candidate); });
       t.factors.erase(it);
     }
   }
@@ -357,7 +368,8 @@ std::pair<GiNaC::ex, GiNaC::ex> shortest_quotient(const model& m, const GiNaC::e
   lin_top = GiNaC::expand(clear * lin_top);
   lin_bottom = GiNaC::expand(clear * lin_bottom);
   const auto length = [&](const GiNaC::ex& a, const GiNaC::ex& b) {
-    return print_display(make_display(m, a), dialect::ginac).size() + print_display(make_display(m, b), dialect::ginac).size();
+    return print_display(make_display(m, a), dialect::ginac).size() +
+           print_display(make_display(m, b), dialect::ginac).size();
   };
   if (length(lin_top, lin_bottom) < length(top, bottom)) return {lin_top, lin_bottom};
   return {top, bottom};
@@ -422,8 +434,9 @@ std::string broken_term(const model& m, const display_term& t, std::size_t width
   const GiNaC::numeric magnitude = GiNaC::abs(t.coefficient);
   if (magnitude != 1 || t.factors.empty()) out = printer.print(magnitude);
   for (std::size_t k = 0; k < t.factors.size(); ++k) {
-    const std::string f = k == widest ? "\\left(" + display_block(m, t.factors[k], width > 24 ? width - 16 : 8) + "\\right)"
-                                      : printer.print_factor(t.factors[k]);
+    const std::string f = k == widest
+                              ? "\\left(" + display_block(m, t.factors[k], width > 24 ? width - 16 : 8) + "\\right)"
+                              : printer.print_factor(t.factors[k]);
     out += (out.empty() ? "" : "\\,") + f;
   }
   return out;
@@ -482,8 +495,8 @@ std::string display_quotient(const model& m, const GiNaC::ex& e, dialect d) {
 }
 
 std::size_t latex_width(const std::string& latex) {
-  static const std::set<std::string> silent = {"frac", "tfrac", "dot", "ddot", "mathrm", "left", "right", "Bigl",
-                                               "Bigr", "begin", "end", "quad", "aligned"};
+  static const std::set<std::string> silent = {"frac", "tfrac", "dot",   "ddot", "mathrm", "left",   "right",
+                                               "Bigl", "Bigr",  "begin", "end",  "quad",   "aligned"};
   std::size_t width = 0;
   for (std::size_t i = 0; i < latex.size();) {
     const char c = latex[i];
@@ -505,7 +518,8 @@ std::size_t latex_width(const std::string& latex) {
       i = j;
       continue;
     }
-    if (c != '{' && c != '}' && c != '^' && c != '_' && c != '&' && !(static_cast<unsigned char>(c) & 0x80 && (static_cast<unsigned char>(c) & 0x40) == 0))
+    if (c != '{' && c != '}' && c != '^' && c != '_' && c != '&' &&
+        !(static_cast<unsigned char>(c) & 0x80 && (static_cast<unsigned char>(c) & 0x40) == 0))
       ++width;
     ++i;
   }
@@ -537,7 +551,8 @@ std::string display_quotient_equation(const model& m, const std::string& lhs, co
   const std::string whole = lhs + " = " + display_quotient(m, e, dialect::latex);
   if (latex_width(whole) <= width) return whole;
   // 1/denominator in front, then the numerator's terms over as many lines as they need.
-  const std::string front = std::string(q.negative ? "-" : "") + "\\frac{1}{" + print_bottom(q, dialect::latex) + "}\\Bigl[";
+  const std::string front =
+      std::string(q.negative ? "-" : "") + "\\frac{1}{" + print_bottom(q, dialect::latex) + "}\\Bigl[";
   const std::vector<std::string> terms = latex_terms(q.top, &m, width - 4);
   const std::size_t used = latex_width(lhs + front) + 2;
   std::vector<std::string> lines;

@@ -21,8 +21,8 @@
 namespace elgen {
 
 struct display_term {
-  GiNaC::numeric coefficient = 1;   // the number in front, with the term's sign
-  std::vector<GiNaC::ex> factors;   // in display order
+  GiNaC::numeric coefficient = 1;  // the number in front, with the term's sign
+  std::vector<GiNaC::ex> factors;  // in display order
 };
 
 struct display_form {

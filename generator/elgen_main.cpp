@@ -12,14 +12,14 @@
 #include <sstream>
 
 #include "check.hpp"
-#include "elgen/runtime/program.hpp"
 #include "codegen.hpp"
-#include "printer.hpp"
+#include "elgen/runtime/program.hpp"
 #include "euler_lagrange.hpp"
 #include "expression.hpp"
 #include "files.hpp"
 #include "model.hpp"
 #include "model_error.hpp"
+#include "printer.hpp"
 #include "report.hpp"
 #include "worksheet.hpp"
 
@@ -43,7 +43,8 @@ std::string find_simulator(const std::string& given) {
   std::error_code ec;
   const auto self = std::filesystem::canonical("/proc/self/exe", ec);
   if (!ec) {
-    for (const auto& candidate : {self.parent_path() / "elsim", self.parent_path().parent_path() / "runtime" / "elsim" / "elsim"})
+    for (const auto& candidate :
+         {self.parent_path() / "elsim", self.parent_path().parent_path() / "runtime" / "elsim" / "elsim"})
       if (std::filesystem::exists(candidate)) return candidate.string();
   }
   return capture("command -v elsim 2>/dev/null").empty() ? "" : "elsim";
@@ -55,8 +56,7 @@ int program_main(int argc, char** argv) {
   CLI::App app{"elgen " + elgen::generator_version() +
                ": derives Euler-Lagrange equations from a model file and generates C++"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "elgen " + elgen::generator_version() + " (GiNaC " +
-                                        elgen::ginac_version() + ")");
+  app.set_version_flag("--version", "elgen " + elgen::generator_version() + " (GiNaC " + elgen::ginac_version() + ")");
 
   std::string model_path, format = "text", output_dir, stdin_name;
   const auto stdin_name_option = [&](CLI::App* sub) {
@@ -67,8 +67,7 @@ int program_main(int argc, char** argv) {
   CLI::App* derive = app.add_subcommand("derive", "print the derived equations");
   derive->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   stdin_name_option(derive);
-  derive->add_option("--format", format, "text, latex or json")
-      ->check(CLI::IsMember({"text", "latex", "json"}));
+  derive->add_option("--format", format, "text, latex or json")->check(CLI::IsMember({"text", "latex", "json"}));
 
   CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
   generate->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
@@ -90,7 +89,8 @@ int program_main(int argc, char** argv) {
   CLI::App* worksheet = app.add_subcommand("worksheet", "write a worksheet (Markdown or HTML) with figures");
   worksheet->add_option("model", model_path, "model file (TOML)")->required();
   worksheet->add_option("--output-dir", output_dir, "directory for <name>.md (or .html) and its figures")->required();
-  worksheet->add_option("--format", worksheet_format, "markdown (default) or html (math by KaTeX, the mechanism animated)")
+  worksheet
+      ->add_option("--format", worksheet_format, "markdown (default) or html (math by KaTeX, the mechanism animated)")
       ->check(CLI::IsMember({"markdown", "html"}));
   worksheet->add_option("--simulator", simulator,
                         "program with elsim's command line that knows the model (default: elsim)");
@@ -104,7 +104,8 @@ int program_main(int argc, char** argv) {
     if (std::find(known.begin(), known.end(), given) == known.end()) {
       const std::string nearest = elgen::nearest_name(given, known);
       std::cerr << "elgen: unknown subcommand '" << given << "'"
-                << (!nearest.empty() ? "; did you mean '" + nearest + "'?" : std::string()) << " (elgen help lists them)\n";
+                << (!nearest.empty() ? "; did you mean '" + nearest + "'?" : std::string())
+                << " (elgen help lists them)\n";
       return 2;
     }
   }
@@ -120,15 +121,16 @@ int program_main(int argc, char** argv) {
     for (const CLI::Option* o : app.get_options())
       for (const auto& n : o->get_lnames()) options.push_back("--" + n);
     if (const std::string unknown = elgen::runtime::unknown_option(options, argc, argv); !unknown.empty()) {
-      std::cerr << "elgen " << (argc > 1 ? argv[1] : "") << ": " << unknown << " (elgen "
-                << (argc > 1 ? argv[1] : "") << " --help lists the options)\n";
+      std::cerr << "elgen " << (argc > 1 ? argv[1] : "") << ": " << unknown << " (elgen " << (argc > 1 ? argv[1] : "")
+                << " --help lists the options)\n";
       return 2;
     }
     const int status = app.exit(e);
     return status == 0 ? 0 : 2;
   }
   if (help->parsed()) {
-    std::cout << app.get_description() << "\nUsage: elgen SUBCOMMAND MODEL.toml [OPTIONS]  (elgen SUBCOMMAND --help for its options)\n\n";
+    std::cout << app.get_description()
+              << "\nUsage: elgen SUBCOMMAND MODEL.toml [OPTIONS]  (elgen SUBCOMMAND --help for its options)\n\n";
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
       std::cout << "  " << sub->get_name() << std::string(12 - std::min<std::size_t>(11, sub->get_name().size()), ' ')
                 << sub->get_description() << "\n";
@@ -153,7 +155,8 @@ int program_main(int argc, char** argv) {
     // (elsim hashes the bytes it passes on standard input, with --stdin-name for their file).
     const std::string model_text =
         from_stdin ? std::string(std::istreambuf_iterator<char>(std::cin), {}) : elgen::read_model_file(model_path);
-    const std::string file_name = from_stdin ? (stdin_name.empty() ? elgen::standard_input_name : stdin_name) : model_path;
+    const std::string file_name =
+        from_stdin ? (stdin_name.empty() ? elgen::standard_input_name : stdin_name) : model_path;
     const elgen::model m = elgen::parse_model(model_text, file_name);
     elgen::derive_options derive_options;
     derive_options.steps = !generate->parsed();  // the generated code needs no intermediate steps
@@ -197,7 +200,8 @@ int program_main(int argc, char** argv) {
       for (const auto& p : r.problems) std::cerr << model_path << ": " << p << "\n";
       std::cout << r.markdown_path << "\n";
       for (const auto& f : r.figures) std::cout << f << "\n";
-      return r.problems.empty() && (options.simulator.size() || !options.run_experiments || m.experiments.empty()) ? 0 : 1;
+      return r.problems.empty() && (options.simulator.size() || !options.run_experiments || m.experiments.empty()) ? 0
+                                                                                                                   : 1;
     }
     if (derive->parsed()) {
       const auto f = format == "json"    ? elgen::report_format::json
@@ -208,8 +212,7 @@ int program_main(int argc, char** argv) {
     }
     elgen::header_options header_options;
     header_options.linearization = linearization;
-    const std::string header =
-        elgen::generate_header(m, d, e, model_text, header_options);
+    const std::string header = elgen::generate_header(m, d, e, model_text, header_options);
     std::filesystem::create_directories(output_dir);
     elgen::write_file_if_changed((std::filesystem::path(output_dir) / (m.name + ".hpp")).string(), header);
     return 0;
@@ -217,10 +220,16 @@ int program_main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return 1;
   } catch (const elgen::print_error& e) {
-    std::cerr << (model_path != "-" ? model_path : stdin_name.empty() ? elgen::standard_input_name : stdin_name) << ": cannot generate C++: " << e.what() << "\n";
+    std::cerr << (model_path != "-"    ? model_path
+                  : stdin_name.empty() ? elgen::standard_input_name
+                                       : stdin_name)
+              << ": cannot generate C++: " << e.what() << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << (model_path != "-" ? model_path : stdin_name.empty() ? elgen::standard_input_name : stdin_name) << ": " << e.what() << "\n";
+    std::cerr << (model_path != "-"    ? model_path
+                  : stdin_name.empty() ? elgen::standard_input_name
+                                       : stdin_name)
+              << ": " << e.what() << "\n";
     return 1;
   }
 }

@@ -17,8 +17,7 @@ GiNaC::exmap constant_controls(const model& m) {
 std::pair<GiNaC::ex, GiNaC::ex> split_term(const model& m, const GiNaC::ex& t) {
   GiNaC::ex coefficient = 1, state = 1;
   if (GiNaC::is_a<GiNaC::mul>(t)) {
-    for (std::size_t i = 0; i < t.nops(); ++i)
-      (depends_on_state(m, t.op(i)) ? state : coefficient) *= t.op(i);
+    for (std::size_t i = 0; i < t.nops(); ++i) (depends_on_state(m, t.op(i)) ? state : coefficient) *= t.op(i);
   } else {
     (depends_on_state(m, t) ? state : coefficient) = t;
   }

@@ -61,8 +61,8 @@ std::string markdown_code(const std::string& text) {
   // Padded where a backquote (or a space, which the reader would take for padding) is at an end.
   // (Not a text of spaces only: the reader keeps such a span as it is.)
   const bool spaces_only = body.find_first_not_of(' ') == std::string::npos;
-  const bool pad = !spaces_only && (body.front() == '`' || body.back() == '`' || body.front() == ' ' ||
-                                    body.back() == ' ');
+  const bool pad =
+      !spaces_only && (body.front() == '`' || body.back() == '`' || body.front() == ' ' || body.back() == ' ');
   return fence + (pad ? " " : "") + body + (pad ? " " : "") + fence;
 }
 
@@ -97,11 +97,20 @@ std::string html_escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c == '\n' || c == '\t' || !is_control(c) ? c : ' ';
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c == '\n' || c == '\t' || !is_control(c) ? c : ' ';
     }
   }
   return out;
@@ -132,14 +141,27 @@ std::string latex_text(const std::string& text) {
   std::string out;
   for (char c : without_controls(text)) {
     switch (c) {
-      case '\\': out += "\\textbackslash{}"; break;
-      case '~': out += "\\textasciitilde{}"; break;
-      case '^': out += "\\textasciicircum{}"; break;
-      case '#': case '$': case '%': case '&': case '_': case '{': case '}':
+      case '\\':
+        out += "\\textbackslash{}";
+        break;
+      case '~':
+        out += "\\textasciitilde{}";
+        break;
+      case '^':
+        out += "\\textasciicircum{}";
+        break;
+      case '#':
+      case '$':
+      case '%':
+      case '&':
+      case '_':
+      case '{':
+      case '}':
         out += '\\';
         out += c;
         break;
-      default: out += c;
+      default:
+        out += c;
     }
   }
   return out;
@@ -181,10 +203,18 @@ std::string json_string(const std::string& text) {
   std::string out = "\"";
   for (char c : text) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (is_control(c)) {
           char buf[8];

@@ -1,12 +1,11 @@
 #include "euler_lagrange.hpp"
 
-#include <algorithm>
-#include <map>
-#include <stdexcept>
-
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
+#include <stdexcept>
 
 #include "canonical.hpp"
 #include "expression.hpp"
@@ -26,7 +25,6 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
   return d;
 }
 
-
 GiNaC::exmap initial_point(const model& m) {
   GiNaC::exmap point;
   for (const auto& p : m.parameters) point[p.symbol] = GiNaC::numeric(p.value);
@@ -41,7 +39,6 @@ GiNaC::exmap initial_point(const model& m) {
   point[m.t] = 0;
   return point;
 }
-
 
 namespace {
 
@@ -371,8 +368,7 @@ derivation derive(const model& m, const derive_options& options) {
 
   polynomial E;
   ring.add_to(E, L, -1);
-  for (std::size_t k = 0; k < n; ++k)
-    ring.add_to(E, ring.multiply(ring.from_ex(m.coordinates[k].q_dot), momenta[k]));
+  for (std::size_t k = 0; k < n; ++k) ring.add_to(E, ring.multiply(ring.from_ex(m.coordinates[k].q_dot), momenta[k]));
   d.energy = simplified(held(E));
 
   // Cyclic: dL/dq_k vanishes identically (and no force or dissipation acts on q_k). A value at
@@ -428,7 +424,8 @@ derivation derive(const model& m, const derive_options& options) {
   }
   std::size_t size_acc = 0;
   for (std::size_t k = 0; k < acc.size(); ++k) size_acc += expression_size(acc[k]);
-  if (acc.size() == n && static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(input_size))
+  if (acc.size() == n &&
+      static_cast<double>(size_acc) <= options.acceleration_size_factor * static_cast<double>(input_size))
     d.accelerations = std::move(acc);
   return d;
 }
@@ -452,28 +449,24 @@ void check_mass_matrix(const model& m, const derivation& d) {
         entry = std::nan("");
       }
     }
-  const int line = m.lagrangian_line > 0 ? m.lagrangian_line
-                   : m.bodies.empty()    ? 1
-                                         : m.bodies.front().line;
+  const int line = m.lagrangian_line > 0 ? m.lagrangian_line : m.bodies.empty() ? 1 : m.bodies.front().line;
   for (std::size_t i = 0; i < n; ++i) {
     bool zero_row = true;
     for (std::size_t j = 0; j < n; ++j) zero_row = zero_row && M(i, j) == 0.0;
     if (zero_row)
       throw model_error(m.file, line, "mass matrix",
                         "singular at the initial state: coordinate '" + m.coordinates[i].name +
-                            "' has no kinetic energy (row " + std::to_string(i + 1) +
-                            " of M is zero)");
+                            "' has no kinetic energy (row " + std::to_string(i + 1) + " of M is zero)");
   }
   if (!M.allFinite())
-    throw model_error(m.file, line, "mass matrix",
-                      "is not finite at the initial state with the default parameters");
+    throw model_error(m.file, line, "mass matrix", "is not finite at the initial state with the default parameters");
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M);
   const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
   const double smallest = eig.eigenvalues().minCoeff();
   if (smallest <= 1e-12 * largest) {
     std::ostringstream s;
-    s << "singular at the initial state (smallest eigenvalue " << smallest << ", largest "
-      << largest << "): the kinetic energy must be positive definite in the velocities";
+    s << "singular at the initial state (smallest eigenvalue " << smallest << ", largest " << largest
+      << "): the kinetic energy must be positive definite in the velocities";
     throw model_error(m.file, line, "mass matrix", s.str());
   }
 }

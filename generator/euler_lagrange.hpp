@@ -22,20 +22,20 @@ struct derivation {
   std::vector<GiNaC::ex> ddt_dL_dqdot;  // d/dt ∂L/∂q̇_k (contains q_ddot)
   std::vector<GiNaC::ex> dL_dq;         // ∂L/∂q_k
   std::vector<GiNaC::ex> dD_dqdot;      // ∂D/∂q̇_k (Rayleigh dissipation)
-  std::vector<GiNaC::ex> residual;      // d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q  (= 0 on motions), with the steps
+  std::vector<GiNaC::ex> residual;  // d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ − Q  (= 0 on motions), with the steps
 
-  GiNaC::matrix mass_matrix;            // M_jk = ∂²L/∂q̇_j∂q̇_k
-  std::vector<GiNaC::ex> forcing;       // f = M q̈ − residual, with controls constant
+  GiNaC::matrix mass_matrix;              // M_jk = ∂²L/∂q̇_j∂q̇_k
+  std::vector<GiNaC::ex> forcing;         // f = M q̈ − residual, with controls constant
   std::vector<GiNaC::ex> forcing_moving;  // the same with the controls' u_dot and u_ddot kept
-  std::vector<GiNaC::ex> momenta;       // p_k = ∂L/∂q̇_k
-  GiNaC::ex energy;                     // Σ q̇ ∂L/∂q̇ − L
+  std::vector<GiNaC::ex> momenta;         // p_k = ∂L/∂q̇_k
+  GiNaC::ex energy;                       // Σ q̇ ∂L/∂q̇ − L
   // The generated code computes q̈ = M⁻¹ f by Cramer's rule on M and f (n ≤ 3, M and f small,
   // det M not identically zero); otherwise the runtime solves M q̈ = f numerically.
   bool closed_form_accelerations = false;
   // The same quotient expanded and simplified, for display and checks: computed with the steps,
   // when compact.
   std::optional<std::vector<GiNaC::ex>> accelerations;
-  std::vector<std::size_t> cyclic;      // indices of cyclic coordinates (p_k conserved)
+  std::vector<std::size_t> cyclic;  // indices of cyclic coordinates (p_k conserved)
 };
 
 struct derive_options {
@@ -62,7 +62,6 @@ std::vector<std::string> energy_changes_because(const model& m);
 // and controls).
 GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e);
 
-
 // True when det M (n <= 3) vanishes identically (modulo sin^2 + cos^2 = 1).
 bool singular_everywhere(const GiNaC::matrix& M);
 
@@ -72,7 +71,6 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
 
 // num / den with the monomial and integer content common to both (expanded) sides cancelled.
 GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den);
-
 
 // Substitution of the model's parameters by their default values and of the state by the
 // initial state (for checks at the initial state).

@@ -94,8 +94,8 @@ void guard_facts(const model& m, const event& ev, event_derivation& ed) {
   bool configuration_guard = true;
   for (const auto& c : m.coordinates) configuration_guard = configuration_guard && !ev.guard.has(c.q_dot);
   for (const auto& c : m.controls) configuration_guard = configuration_guard && !ev.guard.has(c.u_dot);
-  ed.can_stick = configuration_guard && (ev.has_impact || (!ev.reset.empty() && ev.direction != crossing::both)) &&
-                 ev.set.empty();
+  ed.can_stick =
+      configuration_guard && (ev.has_impact || (!ev.reset.empty() && ev.direction != crossing::both)) && ev.set.empty();
   if (!ed.can_stick) return;
   GiNaC::exmap no_acceleration;
   for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
@@ -137,7 +137,8 @@ void check_bounded_during_move(const model& m, const derivation& d, const event&
     for (const auto& s : unbounded) {
       if (!x.has(s)) continue;
       std::string moved;
-      for (std::size_t j = 0; j < ev.set.size(); ++j) moved += (j ? ", '" : "'") + m.controls[ev.set[j].first].name + "'";
+      for (std::size_t j = 0; j < ev.set.size(); ++j)
+        moved += (j ? ", '" : "'") + m.controls[ev.set[j].first].name + "'";
       throw model_error(m.file, ev.line, "event '" + ev.name + "'",
                         what + " contains " + offending_term(e.subs(during), unbounded) +
                             ", which is unbounded during a sudden move of " + moved +
@@ -237,7 +238,8 @@ void move_jump(const model& m, const derivation& d, const event& ev, const std::
   if (const auto v = solve_symbolic(A, rhs)) {
     for (std::size_t i = 0; i < n; ++i) {
       const GiNaC::ex vi = simplify_trigonometry(GiNaC::normal((*v)[i]));
-      if (!GiNaC::normal(vi - m.coordinates[i].q_dot).is_zero()) ed.jump.emplace_back(m.coordinates[i].name + "_dot", vi);
+      if (!GiNaC::normal(vi - m.coordinates[i].q_dot).is_zero())
+        ed.jump.emplace_back(m.coordinates[i].name + "_dot", vi);
     }
   } else {
     ed.notes.push_back("the velocities after the move solve M(q+, u+) q_dot+ = p- - c(q+, u+)");

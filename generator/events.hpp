@@ -20,8 +20,8 @@
 namespace elgen {
 
 struct event_derivation {
-  GiNaC::ex guard_rate;                    // dg/dt along a motion, with q_ddot symbols
-  std::vector<GiNaC::ex> guard_gradient;   // dg/dq (impacts, contact)
+  GiNaC::ex guard_rate;                   // dg/dt along a motion, with q_ddot symbols
+  std::vector<GiNaC::ex> guard_gradient;  // dg/dq (impacts, contact)
   // The size of the guard's terms, sum |term| + sum |x dg/dx| over its arguments x (state,
   // controls, t): eps times it bounds the rounding error of g evaluated in double precision.
   GiNaC::ex guard_scale;
@@ -31,11 +31,11 @@ struct event_derivation {
   // A stop (impact, or reset with a direction, on a guard of q and t) can hold its guard at zero
   // after impacts accumulate: M q_ddot = f + G^T lambda with G q_ddot + curvature = 0.
   bool can_stick = false;
-  GiNaC::ex curvature;                     // d²g/dt² at q_ddot = 0
+  GiNaC::ex curvature;  // d²g/dt² at q_ddot = 0
   // Sudden control moves:
-  bool configuration_jumps = false;        // B != 0 for a moved control
-  bool closed_form = true;                 // q+ below is valid (else: runtime quadrature)
-  std::vector<GiNaC::ex> q_after;          // q+ as expressions of the pre-event state
+  bool configuration_jumps = false;  // B != 0 for a moved control
+  bool closed_form = true;           // q+ below is valid (else: runtime quadrature)
+  std::vector<GiNaC::ex> q_after;    // q+ as expressions of the pre-event state
   // One moved control (index moved_control) and a rate free of q: dq/du per coordinate, whose
   // integral from u- to u+ is the jump of q (for checks where no closed form was found).
   std::vector<GiNaC::ex> dq_du;
@@ -43,12 +43,12 @@ struct event_derivation {
   // The jump map for display: variable name -> expression of the pre-event state (velocities
   // after a set in closed form for small systems only).
   std::vector<std::pair<std::string, GiNaC::ex>> jump;
-  std::vector<std::string> notes;          // e.g. "q+ by quadrature of dq/du = ..."
+  std::vector<std::string> notes;  // e.g. "q+ by quadrature of dq/du = ..."
 };
 
 struct events_derivation {
-  GiNaC::matrix coupling;                  // B = d²L/dq_dot du_dot, n x n_controls
-  std::vector<event_derivation> events;    // one per model event
+  GiNaC::matrix coupling;                // B = d²L/dq_dot du_dot, n x n_controls
+  std::vector<event_derivation> events;  // one per model event
 };
 
 // sum |term| of the expanded guard plus sum |x dg/dx| over the symbols x it reads (see

@@ -10,9 +10,7 @@
 namespace elgen {
 namespace {
 
-bool is_identifier_char(char c) {
-  return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
-}
+bool is_identifier_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
 
 // Removes GiNaC's location decorations ("GiNaC: parse error at line 0, column 0: ",
 // the trailing "[function(file:line)]") so the message speaks of the expression only.
@@ -70,7 +68,8 @@ GiNaC::numeric exact_decimal(const std::string& text) {
   std::size_t leading = digits.find_first_not_of('0');
   if (leading != std::string::npos) {
     const long magnitude = static_cast<long>(digits.size() - leading) + exponent;  // value < 10^magnitude
-    if (magnitude > 309 || magnitude < -307) throw expression_error("'" + text + "' is out of the range of double precision");
+    if (magnitude > 309 || magnitude < -307)
+      throw expression_error("'" + text + "' is out of the range of double precision");
   }
   value *= GiNaC::pow(ten, GiNaC::numeric(exponent));
   return negative ? -value : value;
@@ -179,8 +178,8 @@ void check_expression_text(const std::string& text) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     if (text[i] != '^') continue;
     std::size_t j = i + 1;
-    while (j < text.size() && (std::isspace(static_cast<unsigned char>(text[j])) || text[j] == '(' || text[j] == '-' ||
-                               text[j] == '+'))
+    while (j < text.size() &&
+           (std::isspace(static_cast<unsigned char>(text[j])) || text[j] == '(' || text[j] == '-' || text[j] == '+'))
       ++j;
     std::size_t k = j;
     while (k < text.size() && std::isdigit(static_cast<unsigned char>(text[k]))) ++k;
@@ -192,8 +191,8 @@ void check_expression_text(const std::string& text) {
 }
 
 const std::vector<std::string>& supported_functions() {
-  static const std::vector<std::string> names = {"sin",  "cos",  "tan",   "exp",   "log",   "sqrt",
-                                                 "asin", "acos", "atan",  "atan2", "sinh",  "cosh",
+  static const std::vector<std::string> names = {"sin",  "cos",   "tan",   "exp",   "log",  "sqrt",
+                                                 "asin", "acos",  "atan",  "atan2", "sinh", "cosh",
                                                  "tanh", "asinh", "acosh", "atanh", "abs"};
   return names;
 }
@@ -203,7 +202,7 @@ namespace {
 // What people write from other languages, and what it is here.
 std::string spelled_elsewhere(const std::string& name) {
   static const std::map<std::string, std::string> usual = {
-      {"pi", "Pi"}, {"PI", "Pi"}, {"M_PI", "Pi"}, {"ln", "log"}, {"arcsin", "asin"}, {"arccos", "acos"},
+      {"pi", "Pi"},       {"PI", "Pi"},    {"M_PI", "Pi"}, {"ln", "log"},   {"arcsin", "asin"}, {"arccos", "acos"},
       {"arctan", "atan"}, {"fabs", "abs"}, {"Abs", "abs"}, {"e", "exp(1)"}, {"E", "exp(1)"}};
   const auto it = usual.find(name);
   return it == usual.end() ? "" : it->second;
@@ -244,12 +243,12 @@ std::string parse_failure_message(const std::string& what, const std::string& te
     return unknown_symbol_message(symbol, text, table);
   const std::string function = between_quotes(what, "no function \"");
   if (!function.empty())
-    return "\"" + text + "\": unknown function '" + function + "'" +
-           did_you_mean(function, supported_functions());
+    return "\"" + text + "\": unknown function '" + function + "'" + did_you_mean(function, supported_functions());
   if (text.find("**") != std::string::npos) return "\"" + text + "\": '**' is not a power here; write x^2";
   // "2g": a number followed by a name (not an exponent: 2e3).
   for (std::size_t i = 0; i + 1 < text.size(); ++i) {
-    const bool starts_number = std::isdigit(static_cast<unsigned char>(text[i])) && (i == 0 || !is_identifier_char(text[i - 1]));
+    const bool starts_number =
+        std::isdigit(static_cast<unsigned char>(text[i])) && (i == 0 || !is_identifier_char(text[i - 1]));
     if (!starts_number) continue;
     std::size_t j = i;
     while (j < text.size() && (std::isdigit(static_cast<unsigned char>(text[j])) || text[j] == '.')) ++j;

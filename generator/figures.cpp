@@ -1,7 +1,5 @@
 #include "figures.hpp"
 
-#include "escape.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +7,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+
+#include "escape.hpp"
 
 namespace elgen {
 namespace {
@@ -51,8 +51,8 @@ bool event_value(const csv_table& log, const std::vector<std::string>& row, cons
     value = cell_number(row[1]);
     return true;
   }
-  const std::string name = column == "energy" ? (before ? "energy_before" : "energy_after")
-                                              : (before ? column + "_before" : column);
+  const std::string name =
+      column == "energy" ? (before ? "energy_before" : "energy_after") : (before ? column + "_before" : column);
   const long c = log.column(name);
   if (c < 0 || static_cast<std::size_t>(c) >= row.size() || row[static_cast<std::size_t>(c)].empty()) return false;
   value = cell_number(row[static_cast<std::size_t>(c)]) - (column == "energy" ? energy_reference : 0.0);
@@ -65,12 +65,11 @@ struct symbol_parts {
 
 symbol_parts split_symbol(const std::string& name) {
   static const std::map<std::string, std::string> greek = {
-      {"alpha", "α"}, {"beta", "β"},   {"gamma", "γ"},  {"delta", "δ"}, {"epsilon", "ε"}, {"zeta", "ζ"},
-      {"eta", "η"},   {"theta", "θ"},  {"iota", "ι"},   {"kappa", "κ"}, {"lambda", "λ"},  {"mu", "μ"},
-      {"nu", "ν"},    {"xi", "ξ"},     {"pi", "π"},     {"rho", "ρ"},   {"sigma", "σ"},   {"tau", "τ"},
-      {"upsilon", "υ"}, {"phi", "φ"},  {"chi", "χ"},    {"psi", "ψ"},   {"omega", "ω"},   {"Gamma", "Γ"},
-      {"Delta", "Δ"}, {"Theta", "Θ"},  {"Lambda", "Λ"}, {"Xi", "Ξ"},    {"Pi", "Π"},      {"Sigma", "Σ"},
-      {"Phi", "Φ"},   {"Psi", "Ψ"},    {"Omega", "Ω"}};
+      {"alpha", "α"}, {"beta", "β"},  {"gamma", "γ"}, {"delta", "δ"},  {"epsilon", "ε"}, {"zeta", "ζ"},   {"eta", "η"},
+      {"theta", "θ"}, {"iota", "ι"},  {"kappa", "κ"}, {"lambda", "λ"}, {"mu", "μ"},      {"nu", "ν"},     {"xi", "ξ"},
+      {"pi", "π"},    {"rho", "ρ"},   {"sigma", "σ"}, {"tau", "τ"},    {"upsilon", "υ"}, {"phi", "φ"},    {"chi", "χ"},
+      {"psi", "ψ"},   {"omega", "ω"}, {"Gamma", "Γ"}, {"Delta", "Δ"},  {"Theta", "Θ"},   {"Lambda", "Λ"}, {"Xi", "Ξ"},
+      {"Pi", "Π"},    {"Sigma", "Σ"}, {"Phi", "Φ"},   {"Psi", "Ψ"},    {"Omega", "Ω"}};
   symbol_parts p;
   std::string base = name;
   for (const std::string suffix : {"_ddot", "_dot"}) {
@@ -109,7 +108,8 @@ std::string unit_of(const model& m, const std::string& column) {
   for (const auto& p : m.parameters)
     if (column == p.name) return p.unit;
   if (column == "time") {
-    const bool any = std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
+    const bool any =
+        std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
     return any ? "s" : "";
   }
   return "";
@@ -139,8 +139,10 @@ csv_table read_csv(const std::string& path) {
     std::istringstream s(line);
     while (std::getline(s, cell, ',')) cells.push_back(cell);
     if (!line.empty() && line.back() == ',') cells.emplace_back();
-    if (first) t.header = cells;
-    else t.rows.push_back(cells);
+    if (first)
+      t.header = cells;
+    else
+      t.rows.push_back(cells);
     first = false;
   }
   return t;
@@ -183,7 +185,8 @@ polyline simplify_polyline(const polyline& line, double x_range, double y_range,
 figure_data make_figure_data(const plot& p, const csv_table& trajectory, const csv_table& events) {
   figure_data f;
   const long energy = trajectory.column("energy");
-  if (energy >= 0 && !trajectory.rows.empty()) f.energy_reference = cell_number(trajectory.rows.front()[static_cast<std::size_t>(energy)]);
+  if (energy >= 0 && !trajectory.rows.empty())
+    f.energy_reference = cell_number(trajectory.rows.front()[static_cast<std::size_t>(energy)]);
   const long x = trajectory.column(p.x), time = trajectory.column("time");
   // The events that make the trajectory jump, in time order.
   std::vector<const std::vector<std::string>*> jumps;
@@ -319,12 +322,13 @@ std::string axis_label(const model& m, const std::string& column) {
       const symbol_parts s = split_symbol(column);
       // A dot over a word would sit on its last letter: d(length)/dt instead.
       const bool word = s.base.size() > 1 && static_cast<unsigned char>(s.base[0]) < 0x80;
-      label = word && !s.accent.empty() ? (s.accent == "\xCC\x87" ? "d(" : "d^2(") + s.base + ")/dt" +
-                                              (s.accent == "\xCC\x87" ? "" : "^2")
-                                        : s.base + s.accent;
+      label = word && !s.accent.empty()
+                  ? (s.accent == "\xCC\x87" ? "d(" : "d^2(") + s.base + ")/dt" + (s.accent == "\xCC\x87" ? "" : "^2")
+                  : s.base + s.accent;
       if (!s.subscript.empty()) label += "_{" + s.subscript + "}";
     } else {
-      for (char c : column) label += std::string("_^{}@&~").find(c) != std::string::npos ? std::string("\\") + c : std::string(1, c);
+      for (char c : column)
+        label += std::string("_^{}@&~").find(c) != std::string::npos ? std::string("\\") + c : std::string(1, c);
     }
   }
   const std::string unit = unit_of(m, column);

@@ -36,7 +36,7 @@ polyline simplify_polyline(const polyline& line, double x_range, double y_range,
 
 // One curve of a figure: its pieces between jumps.
 struct figure_curve {
-  std::string column;          // the trajectory column plotted against x
+  std::string column;  // the trajectory column plotted against x
   std::vector<polyline> pieces;
 };
 

@@ -1,12 +1,12 @@
 #include "files.hpp"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
-
-#include <unistd.h>
 
 namespace elgen {
 namespace {

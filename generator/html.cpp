@@ -99,8 +99,10 @@ std::string details_line(const std::string& line) {
 // The index of the unescaped `c` at or after `from` in `s` (npos if none).
 std::size_t find_unescaped(const std::string& s, char c, std::size_t from) {
   for (std::size_t i = from; i < s.size(); ++i) {
-    if (s[i] == '\\') ++i;
-    else if (s[i] == c) return i;
+    if (s[i] == '\\')
+      ++i;
+    else if (s[i] == c)
+      return i;
   }
   return std::string::npos;
 }
@@ -109,7 +111,9 @@ std::size_t find_unescaped(const std::string& s, char c, std::size_t from) {
 std::string plain_text(const std::string& markdown) {
   std::string out;
   for (std::size_t i = 0; i < markdown.size(); ++i) {
-    if (markdown[i] == '\\' && i + 1 < markdown.size() && std::string("\\`*_[]<>|#$!").find(markdown[i + 1]) != std::string::npos) ++i;
+    if (markdown[i] == '\\' && i + 1 < markdown.size() &&
+        std::string("\\`*_[]<>|#$!").find(markdown[i + 1]) != std::string::npos)
+      ++i;
     out += markdown[i];
   }
   return out;
@@ -296,7 +300,8 @@ class converter {
     if (starts_with(line, "```")) {
       flush_paragraph();
       // The block ends at a fence at least as long as the one that opened it (CommonMark).
-      const std::size_t fence = line.find_first_not_of('`') == std::string::npos ? line.size() : line.find_first_not_of('`');
+      const std::size_t fence =
+          line.find_first_not_of('`') == std::string::npos ? line.size() : line.find_first_not_of('`');
       std::size_t j = i + 1;
       out_ << "<pre><code>";
       for (; j < lines.size() && !closes_fence(lines[j], fence); ++j) out_ << html_escape(lines[j]) << "\n";
@@ -307,7 +312,8 @@ class converter {
       flush_paragraph();
       std::string tex = line.substr(2);
       std::size_t j = i;
-      while (!(tex.size() >= 2 && tex.compare(tex.size() - 2, 2, "$$") == 0) && j + 1 < lines.size()) tex += "\n" + lines[++j];
+      while (!(tex.size() >= 2 && tex.compare(tex.size() - 2, 2, "$$") == 0) && j + 1 < lines.size())
+        tex += "\n" + lines[++j];
       if (tex.size() >= 2 && tex.compare(tex.size() - 2, 2, "$$") == 0) tex.erase(tex.size() - 2);
       out_ << "<div class=\"math-display\">" << html_escape(tex) << "</div>\n";
       return j;
@@ -323,8 +329,9 @@ class converter {
       const auto it = mechanisms_.find(name);
       if (it != mechanisms_.end()) {
         const std::string id = "mechanism-" + name;
-        out_ << "<div class=\"mechanism\" id=\"" << html_escape(id) << "\"></div>\n<script type=\"application/json\" id=\""
-             << html_escape(id) << "-data\">" << json_in_script(it->second) << "</script>\n";
+        out_ << "<div class=\"mechanism\" id=\"" << html_escape(id)
+             << "\"></div>\n<script type=\"application/json\" id=\"" << html_escape(id) << "-data\">"
+             << json_in_script(it->second) << "</script>\n";
       }
       return i;
     }
@@ -342,7 +349,8 @@ class converter {
       for (; j < lines.size() && starts_with(lines[j], "|"); ++j) {
         if (j == i + 1 && lines[j].find("---") != std::string::npos) continue;
         out_ << "<tr>";
-        for (const auto& c : table_cells(lines[j])) out_ << (header ? "<th>" : "<td>") << inline_html(c) << (header ? "</th>" : "</td>");
+        for (const auto& c : table_cells(lines[j]))
+          out_ << (header ? "<th>" : "<td>") << inline_html(c) << (header ? "</th>" : "</td>");
         out_ << "</tr>\n";
         header = false;
       }
@@ -388,7 +396,8 @@ std::string inline_html(const std::string& s) {
       const std::size_t run = backquote_run(s, i), end = closing_backquotes(s, i + run, run);
       if (end != std::string::npos) {
         std::string code = s.substr(i + run, end - i - run);
-        if (code.size() >= 2 && code.front() == ' ' && code.back() == ' ' && code.find_first_not_of(' ') != std::string::npos)
+        if (code.size() >= 2 && code.front() == ' ' && code.back() == ' ' &&
+            code.find_first_not_of(' ') != std::string::npos)
           code = code.substr(1, code.size() - 2);
         out += "<code>" + html_escape(code) + "</code>";
         i = end + run - 1;
@@ -414,10 +423,13 @@ std::string inline_html(const std::string& s) {
         const std::string text = s.substr(open + 1, close - open - 1), target = s.substr(close + 2, end - close - 2);
         // A target that is not a relative path or a web or mail address (javascript:, data:)
         // is left out: the text stays, as text.
-        if (!is_safe_link_target(target)) out += inline_html(text);
-        else if (image) out += "<figure><img src=\"" + html_escape(target) + "\" alt=\"" + html_escape(plain_text(text)) +
-                               "\"><figcaption>" + inline_html(text) + "</figcaption></figure>";
-        else out += "<a href=\"" + html_escape(target) + "\">" + inline_html(text) + "</a>";
+        if (!is_safe_link_target(target))
+          out += inline_html(text);
+        else if (image)
+          out += "<figure><img src=\"" + html_escape(target) + "\" alt=\"" + html_escape(plain_text(text)) +
+                 "\"><figcaption>" + inline_html(text) + "</figcaption></figure>";
+        else
+          out += "<a href=\"" + html_escape(target) + "\">" + inline_html(text) + "</a>";
         i = end;
         continue;
       }
@@ -433,7 +445,8 @@ std::string worksheet_html(const std::string& title, const std::string& markdown
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
     << "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" << html_escape(title)
-    << "</title>\n<link rel=\"stylesheet\" href=\"katex/katex.min.css\">\n<script src=\"katex/katex.min.js\"></script>\n"
+    << "</title>\n<link rel=\"stylesheet\" href=\"katex/katex.min.css\">\n<script "
+       "src=\"katex/katex.min.js\"></script>\n"
     << "<style>" << page_style() << "</style>\n<script>" << page_script() << "</script>\n</head>\n<body>\n<main>\n"
     << converter(mechanisms).run(markdown) << "</main>\n</body>\n</html>\n";
   return o.str();
@@ -442,7 +455,8 @@ std::string worksheet_html(const std::string& title, const std::string& markdown
 std::string copy_katex(const std::string& dir, const std::string& katex_root) {
   const fs::path root(katex_root), target = fs::path(dir) / "katex";
   for (const char* f : {"katex.min.js", "katex.min.css"})
-    if (!fs::exists(root / f)) return "KaTeX is not installed (" + (root / f).string() + "; install Debian's libjs-katex)";
+    if (!fs::exists(root / f))
+      return "KaTeX is not installed (" + (root / f).string() + "; install Debian's libjs-katex)";
   std::error_code ec;
   fs::create_directories(target / "fonts", ec);
   for (const char* f : {"katex.min.js", "katex.min.css"})

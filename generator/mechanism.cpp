@@ -1,13 +1,12 @@
 #include "mechanism.hpp"
 
-#include "escape.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <sstream>
 
+#include "escape.hpp"
 #include "expression.hpp"
 
 namespace elgen {
@@ -64,7 +63,8 @@ mechanism_shape shape_of(const model& m) {
   return s;
 }
 
-std::vector<mechanism_frame> mechanism_frames(const model& m, const std::vector<std::pair<std::string, double>>& parameters,
+std::vector<mechanism_frame> mechanism_frames(const model& m,
+                                              const std::vector<std::pair<std::string, double>>& parameters,
                                               const csv_table& trajectory) {
   std::vector<mechanism_frame> frames;
   const auto positions = drawn_positions(m);
@@ -119,13 +119,14 @@ std::string mechanism_strip_svg(const model& m, const std::vector<mechanism_fram
   for (const auto& row : events.rows) {
     if (picks.size() >= count / 2 + 1 || row.size() < 3) break;
     const double t = cell_number(row[1]);
-    const auto it = std::lower_bound(frames.begin(), frames.end(), t,
-                                     [](const mechanism_frame& f, double v) { return f.t < v; });
+    const auto it =
+        std::lower_bound(frames.begin(), frames.end(), t, [](const mechanism_frame& f, double v) { return f.t < v; });
     picks.emplace_back(std::min<std::size_t>(static_cast<std::size_t>(it - frames.begin()), frames.size() - 1), row[2]);
   }
   for (std::size_t k = 1; picks.size() < count && k < count; ++k) {
     const std::size_t i = (frames.size() - 1) * k / (count - 1);
-    if (std::none_of(picks.begin(), picks.end(), [&](const auto& p) { return p.first == i; })) picks.emplace_back(i, "");
+    if (std::none_of(picks.begin(), picks.end(), [&](const auto& p) { return p.first == i; }))
+      picks.emplace_back(i, "");
   }
   std::sort(picks.begin(), picks.end());
   // One scale for all: the box of every drawn point over the whole run, and the pivot.
@@ -162,17 +163,19 @@ std::string mechanism_strip_svg(const model& m, const std::vector<mechanism_fram
     o << "<circle cx=\"" << X(0) << "\" cy=\"" << Z(0) << "\" r=\"3\" fill=\"#444444\"/>\n";
     for (std::size_t i = 0; i < f.x.size(); ++i) {
       const bool disc = std::find(shape.discs.begin(), shape.discs.end(), static_cast<int>(i)) != shape.discs.end();
-      o << "<circle cx=\"" << X(f.x[i]) << "\" cy=\"" << Z(f.z[i]) << "\" r=\"" << (disc ? "6" : "2.5")
-        << "\" fill=\"" << (disc ? "#d62728" : "#1f77b4") << "\"/>\n";
+      o << "<circle cx=\"" << X(f.x[i]) << "\" cy=\"" << Z(f.z[i]) << "\" r=\"" << (disc ? "6" : "2.5") << "\" fill=\""
+        << (disc ? "#d62728" : "#1f77b4") << "\"/>\n";
     }
-    o << "<text x=\"" << fixed(k * panel + panel / 2) << "\" y=\"" << fixed(height - 8) << "\" text-anchor=\"middle\">t = "
-      << shortest(f.t) << (picks[k].second.empty() ? "" : " (" + picks[k].second + ")") << "</text>\n</g>\n";
+    o << "<text x=\"" << fixed(k * panel + panel / 2) << "\" y=\"" << fixed(height - 8)
+      << "\" text-anchor=\"middle\">t = " << shortest(f.t)
+      << (picks[k].second.empty() ? "" : " (" + picks[k].second + ")") << "</text>\n</g>\n";
   }
   o << "</svg>\n";
   return o.str();
 }
 
-std::string mechanism_json(const mechanism_shape& shape, const std::vector<mechanism_frame>& frames, const csv_table& events) {
+std::string mechanism_json(const mechanism_shape& shape, const std::vector<mechanism_frame>& frames,
+                           const csv_table& events) {
   std::ostringstream o;
   o << "{\"segments\": [";
   for (std::size_t i = 0; i < shape.segments.size(); ++i)

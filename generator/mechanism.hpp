@@ -33,16 +33,18 @@ struct mechanism_frame {
 // The frames at every row of the trajectory (columns as elsim writes them), with the parameter
 // values given (the model's defaults where missing). A row the positions cannot be evaluated at
 // (a value not finite) is left out.
-std::vector<mechanism_frame> mechanism_frames(const model& m, const std::vector<std::pair<std::string, double>>& parameters,
+std::vector<mechanism_frame> mechanism_frames(const model& m,
+                                              const std::vector<std::pair<std::string, double>>& parameters,
                                               const csv_table& trajectory);
 
 // An SVG strip of `count` snapshots: the first frame, the frames at the first events (marked with
 // the event's name) and evenly spaced ones, all in one scale.
-std::string mechanism_strip_svg(const model& m, const std::vector<mechanism_frame>& frames,
-                                const csv_table& events, std::size_t count = 6);
+std::string mechanism_strip_svg(const model& m, const std::vector<mechanism_frame>& frames, const csv_table& events,
+                                std::size_t count = 6);
 
 // The frames as JSON for the HTML animation: {"segments", "discs", "t": [...], "x": [[...], ...],
 // "z": [[...], ...], "events": [[t, name], ...]}.
-std::string mechanism_json(const mechanism_shape& shape, const std::vector<mechanism_frame>& frames, const csv_table& events);
+std::string mechanism_json(const mechanism_shape& shape, const std::vector<mechanism_frame>& frames,
+                           const csv_table& events);
 
 }  // namespace elgen

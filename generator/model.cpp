@@ -15,15 +15,15 @@ bool is_reserved_name(const std::string& name) { return !reserved_name_reason(na
 
 bool is_identifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_';
-  });
+  return std::all_of(s.begin(), s.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; });
 }
 
 const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_keys() {
   static const std::vector<std::pair<std::string, std::vector<std::string>>> keys = {
-      {"top level", {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body",
-                     "point", "forces", "outputs", "event", "expect", "experiment"}},
+      {"top level",
+       {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body", "point",
+        "forces", "outputs", "event", "expect", "experiment"}},
       {"parameter", {"value", "unit"}},
       {"coordinate", {"initial", "velocity", "unit"}},
       {"control", {"initial", "unit"}},
@@ -35,8 +35,9 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"impact", {"restitution"}},
       {"move", {"duration"}},
       {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
-      {"experiment", {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots",
-                      "sweep", "poincare", "transient"}},
+      {"experiment",
+       {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots", "sweep",
+        "poincare", "transient"}},
       {"plot", {"x", "y", "title"}},
   };
   return keys;

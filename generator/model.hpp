@@ -64,8 +64,8 @@ struct named_expression {
 // A condition such as "theta2 > 0 && theta1_dot < 0": comparisons joined by && and ||.
 struct condition {
   enum class kind { compare, all, any } type = kind::compare;
-  std::string op;            // for compare: <, <=, >, >=, ==, !=
-  GiNaC::ex lhs, rhs;        // for compare
+  std::string op;                // for compare: <, <=, >, >=, ==, !=
+  GiNaC::ex lhs, rhs;            // for compare
   std::vector<condition> parts;  // for all / any
 };
 
@@ -89,7 +89,7 @@ struct event {
   bool has_impact = false;
   GiNaC::ex restitution;
   bool terminal = false;
-  bool has_move = false;       // set over a finite time: move = { duration = "tau" }
+  bool has_move = false;  // set over a finite time: move = { duration = "tau" }
   GiNaC::ex move_duration;
 
   bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
@@ -97,9 +97,9 @@ struct event {
 
 // An [[expect]] entry: a hand-derived result that `elgen check` compares with the derivation.
 struct expectation {
-  std::string what;    // acceleration.<q>, equation.<q>, momentum.<q>, energy,
-                       // mass_matrix.<i>.<j>, jump.<event>.<variable>, output.<name>
-  std::string value;   // as written; parsed by the checker (it may use dt(...) and q_ddot)
+  std::string what;   // acceleration.<q>, equation.<q>, momentum.<q>, energy,
+                      // mass_matrix.<i>.<j>, jump.<event>.<variable>, output.<name>
+  std::string value;  // as written; parsed by the checker (it may use dt(...) and q_ddot)
   std::string source;
   bool expected_differs = false;
   // Local names of the hand derivation (`where = { D = "m1 + m2 - ..." }`), in file order: the
@@ -107,7 +107,7 @@ struct expectation {
   std::vector<std::pair<std::string, std::string>> where;
   // State variables fixed by the hand derivation's assumptions (`given = { length = "l - h" }`).
   std::vector<std::pair<std::string, std::string>> given;
-  std::string note;    // shown beside the verdict in worksheets
+  std::string note;  // shown beside the verdict in worksheets
   int line = 0;
 };
 
@@ -127,7 +127,7 @@ struct experiment {
   std::vector<std::pair<std::string, double>> parameters;  // parameter -> value
   std::vector<std::pair<std::string, double>> initial;     // q, q_dot or control -> value
   double t_end = 0;
-  double sample_dt = 0;   // 0: t_end / 2000
+  double sample_dt = 0;  // 0: t_end / 2000
   double rtol = 1e-10, atol = 1e-10;
   std::string method = "dop853";
   std::vector<plot> plots;  // empty: the coordinates against time and each phase portrait
@@ -161,18 +161,18 @@ struct model {
   std::vector<control> controls;
 
   lagrangian_form form = lagrangian_form::lagrangian;
-  GiNaC::ex lagrangian;  // L = T - V, assembled from whichever form the file uses
-  GiNaC::ex kinetic, potential;  // T and V (for the L form: T and V are not separated)
+  GiNaC::ex lagrangian;                      // L = T - V, assembled from whichever form the file uses
+  GiNaC::ex kinetic, potential;              // T and V (for the L form: T and V are not separated)
   std::vector<std::string> lagrangian_text;  // the lines as written, "L = ..." etc.
   std::vector<body> bodies;
   std::vector<drawn_point> points;
   GiNaC::ex gravity;
   int lagrangian_line = 0;
 
-  GiNaC::ex dissipation;                   // Rayleigh function D(q, q_dot, t)
+  GiNaC::ex dissipation;                      // Rayleigh function D(q, q_dot, t)
   std::vector<GiNaC::ex> generalized_forces;  // Q_k, one per coordinate
   std::string dissipation_text;
-  std::vector<std::string> force_text;     // per coordinate, empty when absent
+  std::vector<std::string> force_text;  // per coordinate, empty when absent
   int forces_line = 0;
 
   std::vector<named_expression> outputs;
@@ -208,6 +208,5 @@ bool is_reserved_name(const std::string& name);
 
 // Letters, digits and '_', not starting with a digit.
 bool is_identifier(const std::string& s);
-
 
 }  // namespace elgen

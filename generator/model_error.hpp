@@ -11,16 +11,18 @@ class model_error : public std::runtime_error {
  public:
   model_error(std::string file, int line, std::string item, std::string rule)
       : std::runtime_error(format(file, line, item, rule)),
-        file_(std::move(file)), line_(line), item_(std::move(item)), rule_(std::move(rule)) {}
+        file_(std::move(file)),
+        line_(line),
+        item_(std::move(item)),
+        rule_(std::move(rule)) {}
 
   const std::string& file() const { return file_; }
-  int line() const { return line_; }          // 1-based; 0 when no line applies
+  int line() const { return line_; }  // 1-based; 0 when no line applies
   const std::string& item() const { return item_; }
   const std::string& rule() const { return rule_; }
 
  private:
-  static std::string format(const std::string& file, int line, const std::string& item,
-                            const std::string& rule) {
+  static std::string format(const std::string& file, int line, const std::string& item, const std::string& rule) {
     std::string s = file;
     if (line > 0) s += ":" + std::to_string(line);
     s += ": ";

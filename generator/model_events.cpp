@@ -1,5 +1,3 @@
-#include "model_reader.hpp"
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,7 +12,7 @@
 
 #include "expression.hpp"
 #include "model_error.hpp"
-
+#include "model_reader.hpp"
 #include "polynomial.hpp"
 
 namespace elgen::reading {
@@ -115,8 +113,7 @@ class events_reader : section_reader {
         c.op = op;
         const std::string lhs = t.substr(0, i), rhs = t.substr(i + op.size());
         for (const auto& [side, name] : {std::pair{lhs, "left"}, std::pair{rhs, "right"}})
-          if (trim(side).empty())
-            fail(line, item, "\"" + text + "\": the " + name + " side of '" + op + "' is empty");
+          if (trim(side).empty()) fail(line, item, "\"" + text + "\": the " + name + " side of '" + op + "' is empty");
         try {
           c.lhs = parse_expression(lhs, m_.table);
           c.rhs = parse_expression(rhs, m_.table);
@@ -160,8 +157,7 @@ class events_reader : section_reader {
       if (ev.name.empty()) fail(ev.line, "event " + std::to_string(index), "'name' is required");
       if (!is_identifier(ev.name))
         fail(line_of(e.at("name")), "event '" + ev.name + "'", "an event name must be an identifier");
-      if (!names.insert(ev.name).second)
-        fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
+      if (!names.insert(ev.name).second) fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
       const std::string item = "event '" + ev.name + "'";
       for (const auto& [key, value] : in_file_order(e)) {
         if (!accepts("event", key)) fail(line_of(*value), item, unknown_key(key, keys_of("event")));
@@ -173,16 +169,21 @@ class events_reader : section_reader {
         for (const auto& c : m_.coordinates) reads_state = reads_state || ev.guard.has(c.q) || ev.guard.has(c.q_dot);
         for (const auto& c : m_.controls) reads_state = reads_state || ev.guard.has(c.u) || ev.guard.has(c.u_dot);
         if (!reads_state)
-          fail(line_of(e.at("when")), item, "the guard " + value_text(e.at("when")) +
-                                                " is constant: it never crosses zero (a guard must read the state or t)");
+          fail(line_of(e.at("when")), item,
+               "the guard " + value_text(e.at("when")) +
+                   " is constant: it never crosses zero (a guard must read the state or t)");
       }
       ev.guard_text = value_text(e.at("when"));
       if (e.contains("direction")) {
         const std::string d = string_at(e, "direction", item + " direction", true);
-        if (d == "rising") ev.direction = crossing::rising;
-        else if (d == "falling") ev.direction = crossing::falling;
-        else if (d == "both") ev.direction = crossing::both;
-        else fail(line_of(e.at("direction")), item, "direction '" + d + "' must be rising, falling or both");
+        if (d == "rising")
+          ev.direction = crossing::rising;
+        else if (d == "falling")
+          ev.direction = crossing::falling;
+        else if (d == "both")
+          ev.direction = crossing::both;
+        else
+          fail(line_of(e.at("direction")), item, "direction '" + d + "' must be rising, falling or both");
       }
       if (e.contains("if")) {
         const std::string c = string_at(e, "if", item + " if", true);
@@ -227,7 +228,8 @@ class events_reader : section_reader {
                    " at the parameters' defaults; it must lie in [0, 1] (above 1 every impact adds energy)");
         for (const auto& c : m_.coordinates)
           if (ev.guard.has(c.q_dot))
-            fail(line_of(e.at("when")), item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
+            fail(line_of(e.at("when")), item,
+                 "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
         bool of_configuration = false;
         for (const auto& c : m_.coordinates) of_configuration = of_configuration || ev.guard.has(c.q);
         if (!of_configuration)
@@ -236,8 +238,9 @@ class events_reader : section_reader {
                "this one depends on none");
         if (const auto [f, even] = repeated_factor(m_, ev.guard); !f.empty())
           fail(line_of(e.at("when")), item,
-               "the guard has the repeated factor " + f + ": its gradient vanishes where it is zero, so an impact "
-               "there has no direction; write the factor once");
+               "the guard has the repeated factor " + f +
+                   ": its gradient vanishes where it is zero, so an impact "
+                   "there has no direction; write the factor once");
       }
       if (e.contains("move")) {
         const toml_value& mv = e.at("move");
@@ -250,8 +253,9 @@ class events_reader : section_reader {
         ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
         if (const auto d = at_defaults(m_, ev.move_duration); d && !(*d > 0))
           fail(line_of(mv.at("duration")), item,
-               "the move's duration is " + std::to_string(*d) + " at the parameters' defaults; it must be positive "
-               "(a sudden move is a 'set' without 'move')");
+               "the move's duration is " + std::to_string(*d) +
+                   " at the parameters' defaults; it must be positive "
+                   "(a sudden move is a 'set' without 'move')");
       }
       if (e.contains("terminal")) {
         const toml_value& term = e.at("terminal");
@@ -261,7 +265,6 @@ class events_reader : section_reader {
       m_.events.push_back(std::move(ev));
     }
   }
-
 };
 
 }  // namespace

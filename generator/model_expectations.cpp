@@ -1,5 +1,3 @@
-#include "model_reader.hpp"
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,7 +12,7 @@
 
 #include "expression.hpp"
 #include "model_error.hpp"
-
+#include "model_reader.hpp"
 #include "names.hpp"
 
 namespace elgen::reading {
@@ -58,7 +56,8 @@ class expectations_reader : section_reader {
             fail(line_of(*value), item, "'where' name '" + name + "' must be an identifier that is not reserved");
           if (const std::string kind = declared_kind(name); !kind.empty())
             fail(line_of(*value), item,
-                 "'where' name '" + name + "' is already the model's " + kind + " '" + name + "'; pick another local name");
+                 "'where' name '" + name + "' is already the model's " + kind + " '" + name +
+                     "'; pick another local name");
           if (!value->is_string())
             fail(line_of(*value), item, "'where' value of '" + name + "' must be an expression in a string");
           x.where.emplace_back(name, value->as_string());
@@ -78,7 +77,6 @@ class expectations_reader : section_reader {
       m_.expectations.push_back(std::move(x));
     }
   }
-
 };
 
 }  // namespace

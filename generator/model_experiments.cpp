@@ -1,5 +1,3 @@
-#include "model_reader.hpp"
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,6 +12,7 @@
 
 #include "expression.hpp"
 #include "model_error.hpp"
+#include "model_reader.hpp"
 
 namespace elgen::reading {
 namespace {
@@ -44,8 +43,8 @@ class experiments_reader : section_reader {
     experiment::sweep_range s;
     s.name = name;
     s.line = line_of(*range);
-    const bool is_parameter = std::any_of(m_.parameters.begin(), m_.parameters.end(),
-                                          [&](const parameter& p) { return p.name == s.name; });
+    const bool is_parameter =
+        std::any_of(m_.parameters.begin(), m_.parameters.end(), [&](const parameter& p) { return p.name == s.name; });
     if (!is_parameter && !is_state_variable(s.name))
       fail(s.line, item, "sweep: '" + s.name + "' is not a parameter, a coordinate, a velocity or a control");
     if (!range->is_array() || range->as_array().size() != 3)
@@ -69,8 +68,8 @@ class experiments_reader : section_reader {
       fail(line_of(e.at("transient")), item, "transient must be less than t_end, or no section point is left");
     if (x.draws_points() && e.contains("sample_dt"))
       fail(line_of(e.at("sample_dt")), item,
-           std::string("sample_dt does not apply: ") +
-               (x.sweep.empty() ? "a Poincaré experiment" : "a sweep") + " draws points, not a sampled trajectory");
+           std::string("sample_dt does not apply: ") + (x.sweep.empty() ? "a Poincaré experiment" : "a sweep") +
+               " draws points, not a sampled trajectory");
     if (!x.sweep.empty())
       for (const auto& other : x.parameters)
         if (other.first == x.sweep[0].name)
@@ -86,8 +85,9 @@ class experiments_reader : section_reader {
     if (!x.sweep.empty()) {
       if (pl.x.empty()) pl.x = x.sweep[0].name;
       if (pl.x != x.sweep[0].name)
-        fail(pl.line, item, "a sweep's plot draws against the swept '" + x.sweep[0].name + "': x = \"" + pl.x +
-                                "\" is not it (leave x out)");
+        fail(pl.line, item,
+             "a sweep's plot draws against the swept '" + x.sweep[0].name + "': x = \"" + pl.x +
+                 "\" is not it (leave x out)");
     } else if (pl.x.empty()) {
       pl.x = "time";
     }
@@ -96,8 +96,9 @@ class experiments_reader : section_reader {
     for (const auto& c : columns) {
       if (!is_column(c))
         fail(pl.line, item,
-             "plot column '" + c + "' is not time, a coordinate, a velocity, a control, energy, "
-             "an output or contact_force");
+             "plot column '" + c +
+                 "' is not time, a coordinate, a velocity, a control, energy, "
+                 "an output or contact_force");
       if (c == "contact_force" && !x.poincare.empty())
         fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
     }
@@ -116,7 +117,8 @@ class experiments_reader : section_reader {
       if (!is_identifier(x.name)) fail(line_of(e.at("name")), item, "a name must be an identifier");
       for (const auto& other : m_.experiments)
         if (other.name == x.name)
-          fail(line_of(e.at("name")), item, "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
+          fail(line_of(e.at("name")), item,
+               "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
       x.title = string_at(e, "title", item + " title", false);
       bool has_t_end = false;
       for (const auto& [key, value] : in_file_order(e)) {
@@ -146,7 +148,8 @@ class experiments_reader : section_reader {
         } else if (key == "initial") {
           if (!value->is_table()) fail(line, item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
           for (const auto& [name, v] : in_file_order(*value)) {
-            if (!is_state_variable(name)) fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
+            if (!is_state_variable(name))
+              fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
             x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
           }
         } else if (key == "plots") {
@@ -186,14 +189,14 @@ class experiments_reader : section_reader {
           std::vector<std::string> names;
           for (const auto& ev : m_.events) names.push_back(ev.name);
           if (std::find(names.begin(), names.end(), x.poincare) == names.end())
-            fail(line, item, "poincare = \"" + x.poincare + "\" is not an event of the model" +
-                                 key_suggestion(x.poincare, names) + (names.empty() ? " (it has none)" : ""));
+            fail(line, item,
+                 "poincare = \"" + x.poincare + "\" is not an event of the model" + key_suggestion(x.poincare, names) +
+                     (names.empty() ? " (it has none)" : ""));
         } else if (key == "transient") {
           x.transient = number(*value, item, "transient");
           if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
         } else {
-          fail(line, item,
-               unknown_key(key, keys_of("experiment")));
+          fail(line, item, unknown_key(key, keys_of("experiment")));
         }
       }
       if (!has_t_end) fail(x.line, item, "t_end is required");
@@ -224,7 +227,6 @@ class experiments_reader : section_reader {
       m_.experiments.push_back(std::move(x));
     }
   }
-
 };
 
 }  // namespace

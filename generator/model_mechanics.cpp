@@ -1,5 +1,3 @@
-#include "model_reader.hpp"
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,7 +12,7 @@
 
 #include "expression.hpp"
 #include "model_error.hpp"
-
+#include "model_reader.hpp"
 #include "names.hpp"
 #include "polynomial.hpp"
 
@@ -66,10 +64,10 @@ class mechanics_reader : section_reader {
   void declare(const std::string& name, const std::string& kind, int line) {
     const std::string item = kind + " '" + name + "'";
     if (!is_identifier(name))
-      fail(line, item, "a name must be an identifier (letters, digits, '_', not starting with a "
-                       "digit)");
-    if (name.back() == '_')
-      fail(line, item, "names ending in '_' are reserved for generated code");
+      fail(line, item,
+           "a name must be an identifier (letters, digits, '_', not starting with a "
+           "digit)");
+    if (name.back() == '_') fail(line, item, "names ending in '_' are reserved for generated code");
     for (const char* suffix : {"_before"}) {
       const std::string sfx = suffix;
       if (name.size() > sfx.size() && name.compare(name.size() - sfx.size(), sfx.size(), sfx) == 0)
@@ -104,9 +102,12 @@ class mechanics_reader : section_reader {
         // `m = { value = 30, unit = "kg" }`
         bool has_value = false;
         for (const auto& [key, entry] : in_file_order(*value)) {
-          if (key == "value") p.value = number(*entry, "parameter '" + name + "'", "default"), has_value = true;
-          else if (key == "unit") p.unit = unit_text(*entry, "parameter '" + name + "'");
-          else fail(line_of(*entry), "parameter '" + name + "'", unknown_key(key, keys_of("parameter")));
+          if (key == "value")
+            p.value = number(*entry, "parameter '" + name + "'", "default"), has_value = true;
+          else if (key == "unit")
+            p.unit = unit_text(*entry, "parameter '" + name + "'");
+          else
+            fail(line_of(*entry), "parameter '" + name + "'", unknown_key(key, keys_of("parameter")));
         }
         if (!has_value) fail(line_of(*value), "parameter '" + name + "'", "needs a 'value' (its default)");
       } else {
@@ -124,13 +125,15 @@ class mechanics_reader : section_reader {
     if (u.empty() || u.size() > 24) fail(line_of(v), item, "'unit' must have 1 to 24 characters");
     for (unsigned char c : u)
       if (c < 0x20 || c == 0x7F || std::string("\\\"'`$|<>&{}_@~#").find(static_cast<char>(c)) != std::string::npos)
-        fail(line_of(v), item, "'unit' may not contain control characters or any of \\ \" ' ` $ | < > & { } _ @ ~ # (write powers as m/s^2)");
+        fail(line_of(v), item,
+             "'unit' may not contain control characters or any of \\ \" ' ` $ | < > & { } _ @ ~ # (write powers as "
+             "m/s^2)");
     return u;
   }
 
   // `x = 0.3` or `x = { initial = 0.3, velocity = 0, unit = "rad" }`
-  void read_state_entry(const toml_value& v, const std::string& item, bool with_velocity,
-                        double& initial, double& velocity, std::string& unit) {
+  void read_state_entry(const toml_value& v, const std::string& item, bool with_velocity, double& initial,
+                        double& velocity, std::string& unit) {
     if (!v.is_table()) {
       initial = number(v, item, "initial value");
       return;
@@ -143,16 +146,14 @@ class mechanics_reader : section_reader {
       else if (key == "unit")
         unit = unit_text(*entry, item);
       else
-        fail(line_of(*entry), item,
-             unknown_key(key, keys_of(with_velocity ? "coordinate" : "control")));
+        fail(line_of(*entry), item, unknown_key(key, keys_of(with_velocity ? "coordinate" : "control")));
     }
   }
 
   void read_coordinates(const toml_value& root) {
     const toml_value* coords = table_at(root, "coordinates");
     if (!coords || coords->as_table().empty())
-      fail(coords ? line_of(*coords) : 1, "[coordinates]",
-           "a model needs at least one generalized coordinate");
+      fail(coords ? line_of(*coords) : 1, "[coordinates]", "a model needs at least one generalized coordinate");
     for (const auto& [name, value] : in_file_order(*coords)) {
       const int line = line_of(*value);
       declare(name, "coordinate", line);
@@ -197,8 +198,7 @@ class mechanics_reader : section_reader {
         if (it != declared_.end())
           fail(it->second.second, it->second.first + " '" + base + suffix + "'",
                "name clash: '" + base + suffix + "' is the " +
-                   (suffix == std::string("_dot") ? "velocity" : "acceleration") + " of " + kind +
-                   " '" + base + "'");
+                   (suffix == std::string("_dot") ? "velocity" : "acceleration") + " of " + kind + " '" + base + "'");
       }
     };
     for (const auto& c : m_.coordinates) check(c.name, "coordinate");
@@ -221,7 +221,6 @@ class mechanics_reader : section_reader {
     return d;
   }
 
-
   void read_lagrangian(const toml_value& root) {
     const toml_value* lag = table_at(root, "lagrangian");
     const bool has_bodies = root.contains("body");
@@ -243,11 +242,9 @@ class mechanics_reader : section_reader {
            "missing Lagrangian: give L = \"...\", or T = \"...\" and V = \"...\", or [[body]] "
            "point masses");
     if (has_L && (has_T || has_V))
-      fail(line_at(has_T ? "T" : "V"), "[lagrangian]",
-           "conflicting Lagrangian: L is given, so T and V must not be");
+      fail(line_at(has_T ? "T" : "V"), "[lagrangian]", "conflicting Lagrangian: L is given, so T and V must not be");
     if (has_L && has_bodies)
-      fail(line_at("L"), "[lagrangian]",
-           "conflicting Lagrangian: L is given and [[body]] masses too; use one of them");
+      fail(line_at("L"), "[lagrangian]", "conflicting Lagrangian: L is given and [[body]] masses too; use one of them");
     if (has_T && has_bodies)
       fail(line_at("T"), "[lagrangian]",
            "conflicting Lagrangian: [[body]] masses give T, so T must not be given (V adds a "
@@ -278,8 +275,7 @@ class mechanics_reader : section_reader {
     // Point masses.
     m_.form = lagrangian_form::bodies;
     const toml_value& bodies = root.at("body");
-    if (!bodies.is_array())
-      fail(line_of(bodies), "[[body]]", "must be an array of tables ([[body]])");
+    if (!bodies.is_array()) fail(line_of(bodies), "[[body]]", "must be an array of tables ([[body]])");
     if (given.count("gravity")) {
       m_.gravity = expression(*given.at("gravity"), "[lagrangian] gravity", false);
     } else if (m_.table.count("g") && declared_.at("g").first == "parameter") {
@@ -306,24 +302,21 @@ class mechanics_reader : section_reader {
       bd.mass = expression(b.at("mass"), item + " mass", false);
       bd.mass_text = value_text(b.at("mass"));
       const toml_value& pos = b.at("position");
-      if (!pos.is_array())
-        fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions");
+      if (!pos.is_array()) fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions");
       const auto& comps = pos.as_array();
       if (comps.size() != 2 && comps.size() != 3)
         fail(line_of(pos), item + " position",
-             "has " + std::to_string(comps.size()) +
-                 " components; a position has 2 or 3 (the last one is up)");
+             "has " + std::to_string(comps.size()) + " components; a position has 2 or 3 (the last one is up)");
       if (dimension != 0 && comps.size() != dimension)
         fail(line_of(pos), item + " position",
-             "has " + std::to_string(comps.size()) + " components, but body 1 has " +
-                 std::to_string(dimension) + "; all bodies live in the same space");
+             "has " + std::to_string(comps.size()) + " components, but body 1 has " + std::to_string(dimension) +
+                 "; all bodies live in the same space");
       dimension = comps.size();
       GiNaC::ex speed2 = 0;
       for (std::size_t k = 0; k < comps.size(); ++k) {
         const GiNaC::ex r = expression(comps[k], item + " position[" + std::to_string(k) + "]", false);
         bd.position.push_back(r);
-        bd.position_text.push_back(comps[k].is_string() ? comps[k].as_string()
-                                                         : value_text(comps[k]));
+        bd.position_text.push_back(comps[k].is_string() ? comps[k].as_string() : value_text(comps[k]));
         const GiNaC::ex v = time_derivative_of_position(r);
         speed2 += v * v;
       }
@@ -359,11 +352,13 @@ class mechanics_reader : section_reader {
       if (!v.contains("position")) fail(p.line, item, "'position' is required");
       p.name = string_at(v, "name", item + " name", false);
       if (!p.name.empty() && names.count(p.name))
-        fail(line_of(v.at("name")), item, "the name '" + p.name + "' is already taken (by a body, a point or the pivot)");
+        fail(line_of(v.at("name")), item,
+             "the name '" + p.name + "' is already taken (by a body, a point or the pivot)");
       p.from = string_at(v, "from", item + " from", false);
       if (!p.from.empty() && !names.count(p.from))
         fail(line_of(v.at("from")), item,
-             "'from' names '" + p.from + "', which is no earlier point or body" + key_suggestion(p.from, std::vector<std::string>(names.begin(), names.end())));
+             "'from' names '" + p.from + "', which is no earlier point or body" +
+                 key_suggestion(p.from, std::vector<std::string>(names.begin(), names.end())));
       const toml_value& pos = v.at("position");
       if (!pos.is_array() || (pos.as_array().size() != 2 && pos.as_array().size() != 3))
         fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions (the last one is up)");
@@ -396,13 +391,15 @@ class mechanics_reader : section_reader {
       const auto it = std::find_if(m_.coordinates.begin(), m_.coordinates.end(),
                                    [&](const coordinate& c) { return c.name == named; });
       if (it == m_.coordinates.end()) {
-        const bool is_control = std::any_of(m_.controls.begin(), m_.controls.end(),
-                                            [&](const control& c) { return c.name == named; });
+        const bool is_control =
+            std::any_of(m_.controls.begin(), m_.controls.end(), [&](const control& c) { return c.name == named; });
         fail(line_of(*value), "[forces] " + key,
-             is_control ? "'" + key + "' is a control: it is prescribed, so a force on it has "
-                                       "no effect"
-                        : "'" + key + "' is not a coordinate; [forces] holds 'dissipation' and "
-                                      "generalized forces named by coordinate");
+             is_control ? "'" + key +
+                              "' is a control: it is prescribed, so a force on it has "
+                              "no effect"
+                        : "'" + key +
+                              "' is not a coordinate; [forces] holds 'dissipation' and "
+                              "generalized forces named by coordinate");
       }
       const std::size_t k = static_cast<std::size_t>(it - m_.coordinates.begin());
       m_.generalized_forces[k] = expression(*value, "[forces] " + key, true);

@@ -58,14 +58,13 @@ void section_reader::fail(int line, const std::string& item, const std::string& 
 }
 
 std::string section_reader::string_at(const toml_value& table, const std::string& key, const std::string& item,
-                      bool required) {
+                                      bool required) {
   if (!table.contains(key)) {
     if (required) fail(line_of(table), item, "is required");
     return {};
   }
   const toml_value& v = table.at(key);
-  if (!v.is_string())
-    fail(line_of(v), item, "must be a string, not " + type_name(v));
+  if (!v.is_string()) fail(line_of(v), item, "must be a string, not " + type_name(v));
   return v.as_string();
 }
 
@@ -79,8 +78,7 @@ double section_reader::number(const toml_value& v, const std::string& item, cons
     return static_cast<double>(v.as_integer());
   }
   if (v.is_floating()) {
-    if (!std::isfinite(v.as_floating()))
-      fail(line_of(v), item, what + " " + value_text(v) + " is not a finite number");
+    if (!std::isfinite(v.as_floating())) fail(line_of(v), item, what + " " + value_text(v) + " is not a finite number");
     // toml11 clamps what double precision cannot hold (1e400 reads as 1.8e308, 1e-400 as 0).
     if (const std::string written = literal_text(v); !written.empty()) {
       try {
@@ -107,8 +105,7 @@ double section_reader::number(const toml_value& v, const std::string& item, cons
     }
   }
   fail(line_of(v), item,
-       "non-numeric " + what + " " + value_text(v) +
-           ": write a number or a constant expression such as \"Pi/4\"");
+       "non-numeric " + what + " " + value_text(v) + ": write a number or a constant expression such as \"Pi/4\"");
 }
 
 std::string section_reader::value_text(const toml_value& v) {
@@ -147,15 +144,14 @@ GiNaC::ex section_reader::expression(const toml_value& v, const std::string& ite
     fail(line_of(v), item, rule);
   }
   if (has_non_real_number(e))
-    fail(line_of(v), item, "contains a complex number (I, sqrt of a negative number, log of one): the model's "
-                           "quantities are real");
+    fail(line_of(v), item,
+         "contains a complex number (I, sqrt of a negative number, log of one): the model's "
+         "quantities are real");
   if (!allow_velocities) {
     for (const auto& c : m_.coordinates)
-      if (e.has(c.q_dot))
-        fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
+      if (e.has(c.q_dot)) fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
     for (const auto& c : m_.controls)
-      if (e.has(c.u_dot))
-        fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
+      if (e.has(c.u_dot)) fail(line_of(v), item, "a position may not depend on the velocity '" + c.name + "_dot'");
   }
   return e;
 }
@@ -219,7 +215,6 @@ model read(const std::string& text, const std::string& file) {
 }
 
 }  // namespace
-
 
 model parse_model(const std::string& text, const std::string& file) { return read(text, file); }
 

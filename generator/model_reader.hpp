@@ -10,10 +10,10 @@
 // name, the model read so far, and the vocabulary every part's messages and values are read with.
 // The TOML itself is read by toml_document.hpp.
 
+#include <ginac/ginac.h>
+
 #include <string>
 #include <vector>
-
-#include <ginac/ginac.h>
 
 #include "model.hpp"
 #include "toml_document.hpp"
@@ -52,7 +52,8 @@ bool accepts(const std::string& section, const std::string& key);
 // " (did you mean 'initial'?)" for a key near one of `expected`.
 std::string key_suggestion(const std::string& key, const std::vector<std::string>& expected);
 // The rule broken by an unknown key: the nearest expected key, then every expected key.
-std::string unknown_key(const std::string& key, const std::vector<std::string>& expected, const std::string& where = "");
+std::string unknown_key(const std::string& key, const std::vector<std::string>& expected,
+                        const std::string& where = "");
 
 // The parts, each read into `m` (in this order: each may use what the ones before read).
 void read_mechanics(const std::string& file, model& m, const toml_node& root);

@@ -1,7 +1,5 @@
 #include "printer.hpp"
 
-#include "canonical.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +7,8 @@
 #include <set>
 #include <sstream>
 #include <vector>
+
+#include "canonical.hpp"
 
 namespace elgen {
 namespace {
@@ -54,10 +54,9 @@ std::string expression_printer::literal(double value) {
 
 std::string expression_printer::latex_name(const std::string& name) {
   static const std::set<std::string> greek = {
-      "alpha", "beta",  "gamma", "delta",   "epsilon", "zeta",  "eta",   "theta", "iota",
-      "kappa", "lambda", "mu",   "nu",      "xi",      "pi",    "rho",   "sigma", "tau",
-      "upsilon", "phi", "chi",   "psi",     "omega",   "Gamma", "Delta", "Theta", "Lambda",
-      "Xi",    "Pi",    "Sigma", "Upsilon", "Phi",     "Psi",   "Omega"};
+      "alpha", "beta",  "gamma",  "delta", "epsilon", "zeta",  "eta",     "theta", "iota", "kappa", "lambda", "mu",
+      "nu",    "xi",    "pi",     "rho",   "sigma",   "tau",   "upsilon", "phi",   "chi",  "psi",   "omega",  "Gamma",
+      "Delta", "Theta", "Lambda", "Xi",    "Pi",      "Sigma", "Upsilon", "Phi",   "Psi",  "Omega"};
   std::string base = name, accent;
   for (const std::string suffix : {"_ddot", "_dot"}) {
     if (base.size() > suffix.size() && base.compare(base.size() - suffix.size(), suffix.size(), suffix) == 0) {
@@ -106,8 +105,8 @@ std::string expression_printer::print_numeric(const GiNaC::numeric& x, int conte
     s = integer(x);
   } else if (x.is_rational()) {
     if (dialect_ == dialect::latex) {
-      s = std::string(x.is_negative() ? "-" : "") + "\\frac{" + integer(GiNaC::abs(x.numer())) +
-          "}{" + integer(x.denom()) + "}";
+      s = std::string(x.is_negative() ? "-" : "") + "\\frac{" + integer(GiNaC::abs(x.numer())) + "}{" +
+          integer(x.denom()) + "}";
     } else {
       s = integer(x.numer()) + "/" + integer(x.denom());
       compound = true;
@@ -169,7 +168,8 @@ std::string expression_printer::print(const GiNaC::ex& e, int context) const {
     const GiNaC::numeric& exponent = GiNaC::ex_to<GiNaC::numeric>(e.op(1));
     // An even power of a sum with the sum's canonical sign: (l - h)^2, not (h - l)^2 in some
     // processes (GiNaC orients it by its own term order). Generated code keeps GiNaC's.
-    if (dialect_ != dialect::cpp && is_kind<GiNaC::add>(e.op(0)) && exponent.is_even() && leads_negative(e.op(0), order_))
+    if (dialect_ != dialect::cpp && is_kind<GiNaC::add>(e.op(0)) && exponent.is_even() &&
+        leads_negative(e.op(0), order_))
       return print_power(GiNaC::expand(-e.op(0)), exponent, context);
     return print_power(e.op(0), exponent, context);
   }
@@ -186,8 +186,7 @@ std::string expression_printer::print_mul(const GiNaC::ex& e, int context) const
     if (is_kind<GiNaC::add>(f) && leads_negative(f, order_)) {
       f = -f;
       coefficient = -coefficient;
-    } else if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::add>(f.op(0)) &&
-               is_kind<GiNaC::numeric>(f.op(1)) &&
+    } else if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::add>(f.op(0)) && is_kind<GiNaC::numeric>(f.op(1)) &&
                GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_integer() && leads_negative(f.op(0), order_)) {
       if (GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_odd()) coefficient = -coefficient;
       f = GiNaC::power(-f.op(0), f.op(1)).hold();
@@ -244,8 +243,7 @@ std::string expression_printer::print_mul(const GiNaC::ex& e, int context) const
   return parenthesize(s, !latex && context >= 3 && (top.size() + bottom.size() > 1));
 }
 
-std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::numeric& exponent,
-                                            int context) const {
+std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::numeric& exponent, int context) const {
   const std::string b = print(base, 3);
   if (dialect_ == dialect::latex) {
     if (exponent == GiNaC::numeric(1, 2)) return "\\sqrt{" + print(base, 0) + "}";
@@ -293,15 +291,23 @@ std::string expression_printer::print_power(const GiNaC::ex& base, const GiNaC::
 }
 
 std::string expression_printer::print_function(const GiNaC::ex& e) const {
-  static const std::map<std::string, std::string> cpp_names = {
-      {"sin", "elgen::generated::sin"}, {"cos", "elgen::generated::cos"},     {"tan", "std::tan"},
-      {"exp", "std::exp"},     {"log", "std::log"},     {"asin", "std::asin"},
-      {"acos", "std::acos"},   {"atan", "std::atan"},   {"atan2", "std::atan2"},
-      {"sinh", "std::sinh"},   {"cosh", "std::cosh"},   {"tanh", "std::tanh"},
-      {"asinh", "std::asinh"}, {"acosh", "std::acosh"}, {"atanh", "std::atanh"},
-      {"abs", "std::fabs"}};
-  static const std::set<std::string> latex_operators = {"sin",  "cos",  "tan", "exp",
-                                                        "log",  "sinh", "cosh", "tanh"};
+  static const std::map<std::string, std::string> cpp_names = {{"sin", "elgen::generated::sin"},
+                                                               {"cos", "elgen::generated::cos"},
+                                                               {"tan", "std::tan"},
+                                                               {"exp", "std::exp"},
+                                                               {"log", "std::log"},
+                                                               {"asin", "std::asin"},
+                                                               {"acos", "std::acos"},
+                                                               {"atan", "std::atan"},
+                                                               {"atan2", "std::atan2"},
+                                                               {"sinh", "std::sinh"},
+                                                               {"cosh", "std::cosh"},
+                                                               {"tanh", "std::tanh"},
+                                                               {"asinh", "std::asinh"},
+                                                               {"acosh", "std::acosh"},
+                                                               {"atanh", "std::atanh"},
+                                                               {"abs", "std::fabs"}};
+  static const std::set<std::string> latex_operators = {"sin", "cos", "tan", "exp", "log", "sinh", "cosh", "tanh"};
   const std::string name = GiNaC::ex_to<GiNaC::function>(e).get_name();
   std::string head = name;
   if (dialect_ == dialect::cpp) {

@@ -1,10 +1,9 @@
 #include "report.hpp"
 
-#include "escape.hpp"
-
 #include <sstream>
 
 #include "display.hpp"
+#include "escape.hpp"
 #include "printer.hpp"
 
 namespace elgen {
@@ -46,7 +45,8 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   if (d.accelerations) {
     o << "\naccelerations:\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << m.coordinates[k].name << "_ddot = " << display_quotient(m, (*d.accelerations)[k], dialect::ginac) << "\n";
+      o << "  " << m.coordinates[k].name << "_ddot = " << display_quotient(m, (*d.accelerations)[k], dialect::ginac)
+        << "\n";
   } else if (d.closed_form_accelerations) {
     o << "\naccelerations: by Cramer's rule on M and f in the generated code (the expanded quotient is "
          "too large to show)\n";
@@ -107,8 +107,8 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   if (d.accelerations) {
     o << "Accelerations:\n\\begin{align*}\n";
     for (std::size_t k = 0; k < n; ++k)
-      o << "  " << to_latex(m.coordinates[k].q_ddot) << " &= " << display_quotient(m, (*d.accelerations)[k], dialect::latex)
-        << (k + 1 < n ? " \\\\" : "") << "\n";
+      o << "  " << to_latex(m.coordinates[k].q_ddot)
+        << " &= " << display_quotient(m, (*d.accelerations)[k], dialect::latex) << (k + 1 < n ? " \\\\" : "") << "\n";
     o << "\\end{align*}\n";
   }
   o << "Momenta and energy:\n\\begin{align*}\n";
@@ -129,8 +129,8 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
     o << "\\end{align*}\n";
   }
   for (std::size_t k : d.cyclic)
-    o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{"
-      << to_latex(m.coordinates[k].q) << "}$ is conserved.\n";
+    o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{" << to_latex(m.coordinates[k].q)
+      << "}$ is conserved.\n";
   return o.str();
 }
 
@@ -158,7 +158,8 @@ std::string json_display(const model& m, const derivation& d) {
     o << "}";
   }
   o << ", \"momenta\": {";
-  for (std::size_t k = 0; k < n; ++k) o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << text(d.momenta[k]);
+  for (std::size_t k = 0; k < n; ++k)
+    o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << text(d.momenta[k]);
   o << "}, \"energy\": " << text(d.energy) << "}";
   return o.str();
 }
@@ -204,8 +205,7 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
   if (d.accelerations) {
     o << "  \"accelerations\": {";
     for (std::size_t k = 0; k < n; ++k)
-      o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": "
-        << json_string(str((*d.accelerations)[k]));
+      o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << json_string(str((*d.accelerations)[k]));
     o << "},\n";
   }
   o << "  \"momenta\": {";
@@ -213,8 +213,8 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
     o << (k ? ", " : "") << json_string(m.coordinates[k].name) << ": " << json_string(p[k]);
   o << "},\n  \"energy\": " << json_string(str(d.energy)) << ",\n";
   const auto why = energy_changes_because(m);
-  o << "  \"energy_conserved\": " << (why.empty() ? "true" : "false") << ",\n  \"energy_changes_because\": " << list(why)
-    << ",\n";
+  o << "  \"energy_conserved\": " << (why.empty() ? "true" : "false")
+    << ",\n  \"energy_changes_because\": " << list(why) << ",\n";
   std::vector<std::string> cyclic;
   for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
   o << "  \"cyclic\": " << list(cyclic) << ",\n";
@@ -222,8 +222,9 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
   o << "  \"events\": [";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     const event& ev = m.events[k];
-    o << (k ? ",\n    " : "\n    ") << "{\"name\": " << json_string(ev.name) << ", \"guard\": "
-      << json_string(str(ev.guard)) << ", \"direction\": " << json_string(direction_name(ev.direction));
+    o << (k ? ",\n    " : "\n    ") << "{\"name\": " << json_string(ev.name)
+      << ", \"guard\": " << json_string(str(ev.guard))
+      << ", \"direction\": " << json_string(direction_name(ev.direction));
     if (ev.has_condition) o << ", \"if\": " << json_string(ev.condition_text);
     o << ", \"terminal\": " << (ev.terminal ? "true" : "false");
     // A configuration jump without a closed form: q+ comes from a quadrature in the runtime (and
@@ -241,12 +242,14 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
 
 }  // namespace
 
-std::string derivation_report(const model& m, const derivation& d, const events_derivation& e,
-                              report_format format) {
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format) {
   switch (format) {
-    case report_format::text: return text_report(m, d, e);
-    case report_format::latex: return latex_report(m, d, e);
-    case report_format::json: return json_report(m, d, e);
+    case report_format::text:
+      return text_report(m, d, e);
+    case report_format::latex:
+      return latex_report(m, d, e);
+    case report_format::json:
+      return json_report(m, d, e);
   }
   return {};
 }

@@ -11,7 +11,6 @@ namespace elgen {
 
 enum class report_format { text, latex, json };
 
-std::string derivation_report(const model& m, const derivation& d, const events_derivation& e,
-                              report_format format);
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format);
 
 }  // namespace elgen

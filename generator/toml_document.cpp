@@ -6,9 +6,8 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
-#include <tuple>
-
 #include <toml.hpp>
+#include <tuple>
 
 #include "expression.hpp"
 #include "model_error.hpp"
@@ -23,7 +22,11 @@ void check_utf8(const std::string& text, const std::string& file) {
   for (std::size_t i = 0; i < text.size();) {
     const auto byte = static_cast<unsigned char>(text[i]);
     if (byte == '\n') ++line;
-    std::size_t length = byte < 0x80 ? 1 : (byte >> 5) == 0x6 ? 2 : (byte >> 4) == 0xe ? 3 : (byte >> 3) == 0x1e ? 4 : 0;
+    std::size_t length = byte < 0x80           ? 1
+                         : (byte >> 5) == 0x6  ? 2
+                         : (byte >> 4) == 0xe  ? 3
+                         : (byte >> 3) == 0x1e ? 4
+                                               : 0;
     bool valid = length > 0 && i + length <= text.size();
     std::uint32_t code = length == 1 ? byte : length == 2 ? byte & 0x1f : length == 3 ? byte & 0x0f : byte & 0x07;
     for (std::size_t k = 1; valid && k < length; ++k) {
@@ -37,7 +40,8 @@ void check_utf8(const std::string& text, const std::string& file) {
     if (!valid) {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02X", byte);
-      throw model_error(file, line, "model file", std::string("is not valid UTF-8 (byte ") + hex + "); TOML files are UTF-8");
+      throw model_error(file, line, "model file",
+                        std::string("is not valid UTF-8 (byte ") + hex + "); TOML files are UTF-8");
     }
     i += length;
   }
@@ -60,16 +64,20 @@ void check_nesting(const std::string& text, const std::string& file) {
     }
     if (comment) continue;
     if (quote) {
-      if (c == '\\' && quote == '"') ++i;
-      else if (c == quote) quote = 0;
+      if (c == '\\' && quote == '"')
+        ++i;
+      else if (c == quote)
+        quote = 0;
       continue;
     }
-    if (c == '#') comment = true;
-    else if (c == '"' || c == '\'') quote = c;
+    if (c == '#')
+      comment = true;
+    else if (c == '"' || c == '\'')
+      quote = c;
     else if (c == '[' || c == '{') {
       if (++depth > max_nesting)
-        throw model_error(file, line, "TOML", "arrays or inline tables nested more than " + std::to_string(max_nesting) +
-                                                  " levels deep");
+        throw model_error(file, line, "TOML",
+                          "arrays or inline tables nested more than " + std::to_string(max_nesting) + " levels deep");
     } else if (c == ']' || c == '}') {
       --depth;
     }
@@ -149,12 +157,18 @@ class toml_builder {
     std::ostringstream type;
     type << v.type();
     n.type_name_ = type.str();
-    if (v.is_string()) n.kind_ = toml_node::kind::string, n.string_ = v.as_string().str;
-    else if (v.is_integer()) n.kind_ = toml_node::kind::integer, n.integer_ = v.as_integer();
-    else if (v.is_floating()) n.kind_ = toml_node::kind::floating, n.floating_ = v.as_floating();
-    else if (v.is_boolean()) n.kind_ = toml_node::kind::boolean, n.boolean_ = v.as_boolean();
-    else if (v.is_array()) n.kind_ = toml_node::kind::array, build_array(v, n);
-    else if (v.is_table()) n.kind_ = toml_node::kind::table, build_table(v, n);
+    if (v.is_string())
+      n.kind_ = toml_node::kind::string, n.string_ = v.as_string().str;
+    else if (v.is_integer())
+      n.kind_ = toml_node::kind::integer, n.integer_ = v.as_integer();
+    else if (v.is_floating())
+      n.kind_ = toml_node::kind::floating, n.floating_ = v.as_floating();
+    else if (v.is_boolean())
+      n.kind_ = toml_node::kind::boolean, n.boolean_ = v.as_boolean();
+    else if (v.is_array())
+      n.kind_ = toml_node::kind::array, build_array(v, n);
+    else if (v.is_table())
+      n.kind_ = toml_node::kind::table, build_table(v, n);
     return n;
   }
 

@@ -55,7 +55,7 @@ class toml_node {
   long long integer_ = 0;
   double floating_ = 0;
   bool boolean_ = false;
-  std::vector<toml_node> items_;             // an array's, or a table's values (in file order)
+  std::vector<toml_node> items_;                                   // an array's, or a table's values (in file order)
   std::vector<std::pair<std::string, const toml_node*>> entries_;  // a table's keys, into items_
   int line_ = 0;
   std::string literal_, type_name_;

@@ -71,7 +71,6 @@ struct angle_expander : GiNaC::map_function {
   }
 };
 
-
 GiNaC::ex swapped(const GiNaC::ex& f) { return is_sin(f) ? GiNaC::cos(f.op(0)) : GiNaC::sin(f.op(0)); }
 
 std::string text_of(const GiNaC::ex& e) {
@@ -138,8 +137,10 @@ GiNaC::ex combine_angles(const GiNaC::ex& e) {
         for (std::size_t j = i + 1; j < terms.size() && !done; ++j) {
           if (used[j]) continue;
           int r = 0;
-          if (terms[j].is_equal(partner)) r = 1;
-          else if (terms[j].is_equal(-partner)) r = -1;
+          if (terms[j].is_equal(partner))
+            r = 1;
+          else if (terms[j].is_equal(-partner))
+            r = -1;
           if (r == 0) continue;
           used[j] = true;
           out += combined(c, f[a], f[b], r);
@@ -157,12 +158,12 @@ namespace {
 GiNaC::ex oriented_angle(const GiNaC::ex& angle, bool& flipped) {
   canonical_order order;
   const GiNaC::ex a = GiNaC::expand(angle);
-  flipped = GiNaC::is_a<GiNaC::add>(a) ? leads_negative(a, order)
-                                       : GiNaC::is_a<GiNaC::mul>(a) && GiNaC::is_a<GiNaC::numeric>(a.op(a.nops() - 1)) &&
-                                             GiNaC::ex_to<GiNaC::numeric>(a.op(a.nops() - 1)).is_negative();
+  flipped = GiNaC::is_a<GiNaC::add>(a)
+                ? leads_negative(a, order)
+                : GiNaC::is_a<GiNaC::mul>(a) && GiNaC::is_a<GiNaC::numeric>(a.op(a.nops() - 1)) &&
+                      GiNaC::ex_to<GiNaC::numeric>(a.op(a.nops() - 1)).is_negative();
   return flipped ? GiNaC::ex(-a) : a;
 }
-
 
 GiNaC::ex trig(bool sine, const GiNaC::ex& angle) {
   bool flipped = false;
@@ -192,7 +193,8 @@ bool trig_factor(const GiNaC::ex& term, bool& sine, GiNaC::ex& angle, GiNaC::ex&
 GiNaC::ex times_trig(const GiNaC::ex& linear, bool sine, const GiNaC::ex& angle) {
   GiNaC::ex out = 0;
   const GiNaC::ex x = GiNaC::expand(linear);
-  for (const GiNaC::ex& t : GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
+  for (const GiNaC::ex& t :
+       GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
     bool s = false;
     GiNaC::ex b, rest;
     if (!trig_factor(t, s, b, rest)) {
@@ -201,10 +203,14 @@ GiNaC::ex times_trig(const GiNaC::ex& linear, bool sine, const GiNaC::ex& angle)
     }
     const GiNaC::ex a = angle, sum = a + b, diff = a - b;
     GiNaC::ex product;
-    if (sine && s) product = (trig(false, diff) - trig(false, sum)) / 2;
-    else if (!sine && !s) product = (trig(false, diff) + trig(false, sum)) / 2;
-    else if (sine && !s) product = (trig(true, sum) + trig(true, diff)) / 2;
-    else product = (trig(true, sum) - trig(true, diff)) / 2;
+    if (sine && s)
+      product = (trig(false, diff) - trig(false, sum)) / 2;
+    else if (!sine && !s)
+      product = (trig(false, diff) + trig(false, sum)) / 2;
+    else if (sine && !s)
+      product = (trig(true, sum) + trig(true, diff)) / 2;
+    else
+      product = (trig(true, sum) - trig(true, diff)) / 2;
     out += rest * product;
   }
   return GiNaC::expand(out);
@@ -215,13 +221,15 @@ GiNaC::ex times_trig(const GiNaC::ex& linear, bool sine, const GiNaC::ex& angle)
 GiNaC::ex linearize_angles(const GiNaC::ex& e) {
   const GiNaC::ex x = GiNaC::expand(e);
   GiNaC::ex out = 0;
-  for (const GiNaC::ex& t : GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
+  for (const GiNaC::ex& t :
+       GiNaC::is_a<GiNaC::add>(x) ? std::vector<GiNaC::ex>(x.begin(), x.end()) : std::vector<GiNaC::ex>{x}) {
     GiNaC::ex linear = 1;
     for (const GiNaC::ex& f : product_factors(t)) {
       if (is_sin(f) || is_cos(f)) {
         linear = times_trig(linear, is_sin(f), f.op(0));
-      } else if (GiNaC::is_a<GiNaC::power>(f) && (is_sin(f.op(0)) || is_cos(f.op(0))) && GiNaC::is_a<GiNaC::numeric>(f.op(1)) &&
-                 GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_pos_integer() && GiNaC::ex_to<GiNaC::numeric>(f.op(1)) <= 16) {
+      } else if (GiNaC::is_a<GiNaC::power>(f) && (is_sin(f.op(0)) || is_cos(f.op(0))) &&
+                 GiNaC::is_a<GiNaC::numeric>(f.op(1)) && GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_pos_integer() &&
+                 GiNaC::ex_to<GiNaC::numeric>(f.op(1)) <= 16) {
         for (int k = 0; k < GiNaC::ex_to<GiNaC::numeric>(f.op(1)).to_int(); ++k)
           linear = times_trig(linear, is_sin(f.op(0)), f.op(0).op(0));
       } else {

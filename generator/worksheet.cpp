@@ -46,8 +46,10 @@ std::string number(double x, int digits = 10) {
 std::string cell_math(const std::string& latex) {
   std::string out;
   for (char c : latex) {
-    if (c == '|') out += "\\vert ";
-    else out += c;
+    if (c == '|')
+      out += "\\vert ";
+    else
+      out += c;
   }
   return "$" + out + "$";
 }
@@ -119,17 +121,23 @@ std::string generated_form(const model& m, const derivation& d, const events_der
 void model_section(std::ostream& o, const model& m) {
   o << "## 1. The model\n\n";
   // A unit column where the model gives units.
-  const auto unit_cell = [](const std::string& unit) { return unit.empty() ? std::string(" |") : " " + markdown_text(unit) + " |"; };
-  const bool coordinate_units = std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
-  const bool parameter_units = std::any_of(m.parameters.begin(), m.parameters.end(), [](const parameter& p) { return !p.unit.empty(); });
-  o << "| coordinate | initial value | initial velocity |" << (coordinate_units ? " unit |\n|---|---|---|---|\n" : "\n|---|---|---|\n");
+  const auto unit_cell = [](const std::string& unit) {
+    return unit.empty() ? std::string(" |") : " " + markdown_text(unit) + " |";
+  };
+  const bool coordinate_units =
+      std::any_of(m.coordinates.begin(), m.coordinates.end(), [](const coordinate& c) { return !c.unit.empty(); });
+  const bool parameter_units =
+      std::any_of(m.parameters.begin(), m.parameters.end(), [](const parameter& p) { return !p.unit.empty(); });
+  o << "| coordinate | initial value | initial velocity |"
+    << (coordinate_units ? " unit |\n|---|---|---|---|\n" : "\n|---|---|---|\n");
   for (const auto& c : m.coordinates)
-    o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " | "
-      << number(c.velocity) << " |" << (coordinate_units ? unit_cell(c.unit) : "") << "\n";
+    o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " | " << number(c.velocity)
+      << " |" << (coordinate_units ? unit_cell(c.unit) : "") << "\n";
   o << "\n";
   if (!m.controls.empty()) {
     o << "Controls (prescribed, constant between events):\n\n| control | initial value |\n|---|---|\n";
-    for (const auto& c : m.controls) o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " |\n";
+    for (const auto& c : m.controls)
+      o << "| $" << name_latex(c.name) << "$ (`" << c.name << "`) | " << number(c.initial) << " |\n";
     o << "\n";
   }
   if (!m.parameters.empty()) {
@@ -153,7 +161,8 @@ void model_section(std::ostream& o, const model& m) {
     for (const auto& l : m.lagrangian_text) typed += l + "\n";
     o << "As written in the model file:\n\n" << markdown_code_block(typed) << "\n";
   }
-  if (!m.dissipation.is_zero() || std::any_of(m.force_text.begin(), m.force_text.end(), [](const std::string& s) { return !s.empty(); })) {
+  if (!m.dissipation.is_zero() ||
+      std::any_of(m.force_text.begin(), m.force_text.end(), [](const std::string& s) { return !s.empty(); })) {
     o << "Forces:\n\n";
     if (!m.dissipation.is_zero()) o << "$$D = " << to_latex(m.dissipation) << "$$\n\n";
     for (std::size_t k = 0; k < m.n(); ++k)
@@ -170,7 +179,8 @@ void model_section(std::ostream& o, const model& m) {
     for (const auto& ev : m.events) {
       std::string effect;
       auto add = [&](const std::string& s) { effect += (effect.empty() ? "" : "; ") + s; };
-      for (const auto& [k, value] : ev.set) add("set " + cell_math(name_latex(m.controls[k].name) + " \\to " + to_latex(value)));
+      for (const auto& [k, value] : ev.set)
+        add("set " + cell_math(name_latex(m.controls[k].name) + " \\to " + to_latex(value)));
       if (ev.has_move) add("over " + cell_math(to_latex(ev.move_duration)));
       if (ev.has_impact) add("impact, restitution " + cell_math(to_latex(ev.restitution)));
       for (const auto& [k, value] : ev.reset) {
@@ -189,7 +199,8 @@ void model_section(std::ostream& o, const model& m) {
 void derivation_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e) {
   o << "## 2. The derivation\n\n";
   o << "The Lagrangian $L = T - V$"
-    << (m.controls.empty() ? "" : " (the controls' rates are kept here; after differentiating they are zero between events)")
+    << (m.controls.empty() ? ""
+                           : " (the controls' rates are kept here; after differentiating they are zero between events)")
     << ":\n\n$$" << display_equation(m, "L", d.lagrangian) << "$$\n\n";
   plain_block lagrangian;
   lagrangian.add("L", d.lagrangian);
@@ -199,7 +210,8 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
     const std::string q = name_latex(c.name), qd = to_latex(c.q_dot);
     o << "### Coordinate $" << q << "$\n\n";
     o << "$$" << display_equation(m, "\\frac{\\partial L}{\\partial " + qd + "}", d.dL_dqdot[k]) << "$$\n\n";
-    o << "$$" << display_equation(m, "\\frac{d}{dt}\\frac{\\partial L}{\\partial " + qd + "}", d.ddt_dL_dqdot[k]) << "$$\n\n";
+    o << "$$" << display_equation(m, "\\frac{d}{dt}\\frac{\\partial L}{\\partial " + qd + "}", d.ddt_dL_dqdot[k])
+      << "$$\n\n";
     o << "$$" << display_equation(m, "\\frac{\\partial L}{\\partial " + q + "}", d.dL_dq[k]) << "$$\n\n";
     plain_block b;
     b.add("dL/d" + c.name + "_dot", d.dL_dqdot[k]);
@@ -216,8 +228,9 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
       b.add("Q_" + c.name, m.generalized_forces[k]);
       extra += " - Q_{" + q + "}";
     }
-    o << "Euler–Lagrange equation $\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd << "} - \\frac{\\partial L}{\\partial " << q
-      << "}" << extra << " = 0$:\n\n$$" << display_equation(m, "", d.residual[k]) << "$$\n\n";
+    o << "Euler–Lagrange equation $\\frac{d}{dt}\\frac{\\partial L}{\\partial " << qd
+      << "} - \\frac{\\partial L}{\\partial " << q << "}" << extra << " = 0$:\n\n$$"
+      << display_equation(m, "", d.residual[k]) << "$$\n\n";
     b.add("EL_" + c.name, d.residual[k]);
     o << b.str();
   }
@@ -226,7 +239,8 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   for (std::size_t i = 0; i < m.n(); ++i)
     for (std::size_t j = i; j < m.n(); ++j) {
       o << "$$"
-        << display_equation(m, "M_{" + name_latex(m.coordinates[i].name) + "\\," + name_latex(m.coordinates[j].name) + "}",
+        << display_equation(m,
+                            "M_{" + name_latex(m.coordinates[i].name) + "\\," + name_latex(m.coordinates[j].name) + "}",
                             d.mass_matrix(i, j))
         << "$$\n\n";
       mf.add("M[" + m.coordinates[i].name + "," + m.coordinates[j].name + "]", d.mass_matrix(i, j));
@@ -275,8 +289,8 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
          "control conserves the momenta, $[\\partial L/\\partial\\dot q] = 0$.\n\n";
     for (std::size_t i = 0; i < m.events.size(); ++i) {
       const auto& ev = m.events[i];
-      o << "**" << ev.name << "**: when $" << to_latex(ev.guard) << "$ crosses zero (" << direction_name(ev.direction) << ")"
-        << (ev.has_condition ? " if " + markdown_code(ev.condition_text) : "") << ".\n\n";
+      o << "**" << ev.name << "**: when $" << to_latex(ev.guard) << "$ crosses zero (" << direction_name(ev.direction)
+        << ")" << (ev.has_condition ? " if " + markdown_code(ev.condition_text) : "") << ".\n\n";
       plain_block jb;
       for (const auto& [var, value] : e.events[i].jump) {
         o << "$$" << display_quotient_equation(m, name_latex(var) + "^{+}", value) << "$$\n\n";
@@ -312,7 +326,8 @@ struct hand_holes {
   // The LaTeX with every hole replaced by what it stands for.
   std::string fill(std::string latex) const {
     for (auto it = filled.rbegin(); it != filled.rend(); ++it)
-      for (std::size_t at = latex.find(it->first); at != std::string::npos; at = latex.find(it->first, at + it->second.size()))
+      for (std::size_t at = latex.find(it->first); at != std::string::npos;
+           at = latex.find(it->first, at + it->second.size()))
         latex.replace(at, it->first.size(), it->second);
     return latex;
   }
@@ -328,8 +343,8 @@ GiNaC::ex hand_side(const model& m, const std::string& text, const GiNaC::symtab
     const std::size_t close = dt ? matching(s, open, '(', ')') : matching(s, open, '[', ']');
     if (close == std::string::npos) throw expression_error("unbalanced brackets");
     // A long d/dt(...) or [...] breaks inside its brackets.
-    const std::string inner =
-        holes.fill(display_block(m, hand_side(m, s.substr(open + 1, close - open - 1), model_table, holes), display_width / 2));
+    const std::string inner = holes.fill(
+        display_block(m, hand_side(m, s.substr(open + 1, close - open - 1), model_table, holes), display_width / 2));
     const std::string hole = "elgenhole" + std::to_string(holes.count++);
     table[hole] = GiNaC::realsymbol(hole);
     holes.filled.emplace_back(expression_printer::latex_name(hole),
@@ -405,7 +420,6 @@ std::string hand_latex(const model& m, const std::string& what, const std::strin
 
 // ---- the check section ----------------------------------------------------------------
 
-
 // At most `limit` characters (UTF-8 aware), an ellipsis marking a cut.
 std::string shortened(const std::string& s, std::size_t limit) {
   std::size_t chars = 0, i = 0;
@@ -436,14 +450,25 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
     switch (r.outcome) {
       case check_result::verdict::agrees:
       case check_result::verdict::agrees_numerically:
-      case check_result::verdict::agrees_up_to_constant: ++agree; break;
+      case check_result::verdict::agrees_up_to_constant:
+        ++agree;
+        break;
       case check_result::verdict::differs:
       case check_result::verdict::agrees_up_to_factor:
       case check_result::verdict::vacuous:
-      case check_result::verdict::trivial: ++differ; expected += r.expected_differs ? 1 : 0; break;
-      case check_result::verdict::as_prescribed: ++prescribed; break;
-      case check_result::verdict::not_checked: ++unchecked; break;
-      case check_result::verdict::error: ++errors; break;
+      case check_result::verdict::trivial:
+        ++differ;
+        expected += r.expected_differs ? 1 : 0;
+        break;
+      case check_result::verdict::as_prescribed:
+        ++prescribed;
+        break;
+      case check_result::verdict::not_checked:
+        ++unchecked;
+        break;
+      case check_result::verdict::error:
+        ++errors;
+        break;
     }
   }
   o << checks.size() << " entries: " << agree << " agree, " << differ << " differ";
@@ -496,7 +521,8 @@ void check_block(std::ostream& o, const model& m, const derivation& d, const eve
   if (!hand.empty()) {
     o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ":\n\n$$" << hand << "$$\n\n";
   } else {
-    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ": " << markdown_code(r.value) << "\n\n";
+    o << "Hand-derived" << (conditions.empty() ? "" : " (with " + conditions + ")") << ": " << markdown_code(r.value)
+      << "\n\n";
   }
   const std::string gen = generated_form(m, d, e, r.what);
   if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
@@ -524,16 +550,16 @@ void checks_section(std::ostream& o, const model& m, const derivation& d, const 
 
 // What a run of an experiment left: files, the simulator's report, figures and the event log.
 struct experiment_output {
-  std::string trajectory_csv, events_csv;  // file names relative to the worksheet
-  std::string run_summary;                 // the simulator's report line
+  std::string trajectory_csv, events_csv;                    // file names relative to the worksheet
+  std::string run_summary;                                   // the simulator's report line
   std::vector<std::pair<std::string, std::string>> figures;  // (file name, caption)
-  csv_table event_log;                     // read once: the figures' markers and the table
-  csv_table fine_trajectory;               // the same run sampled finely, for the figures
-  std::string mechanism_svg;               // the strip of snapshots (empty: nothing to draw)
-  std::string mechanism_data;              // the HTML animation's frames (mechanism_json)
-  std::string problem;                     // non-empty: not run, and why
-  csv_table point_rows;                    // a sweep's or a section's rows (the data file)
-  bool some_failed = false;                // a run stopped on a numerical failure (exit status 3)
+  csv_table event_log;                                       // read once: the figures' markers and the table
+  csv_table fine_trajectory;                                 // the same run sampled finely, for the figures
+  std::string mechanism_svg;                                 // the strip of snapshots (empty: nothing to draw)
+  std::string mechanism_data;                                // the HTML animation's frames (mechanism_json)
+  std::string problem;                                       // non-empty: not run, and why
+  csv_table point_rows;                                      // a sweep's or a section's rows (the data file)
+  bool some_failed = false;                                  // a run stopped on a numerical failure (exit status 3)
 };
 
 // The values in a table cell: 6 digits, and 0 for rounding residues, |x| <= 1e-12 of the largest
@@ -600,8 +626,7 @@ std::string plot_caption(const model& m, const experiment& x, const plot& p) {
                                                [&](const elgen::parameter& q) { return q.name == p.x; });
       caption += (x.poincare.empty() ? " at t = " + number(x.t_end) : " at each " + x.poincare) + " against " +
                  (swept_parameter ? "" : "the initial ") + p.x;
-    }
-    else if (!x.poincare.empty())
+    } else if (!x.poincare.empty())
       caption += " against " + p.x + " at each " + x.poincare + " (Poincaré section)";
     else
       caption += p.x == "time" ? " against time" : " against " + p.x + " (phase portrait)";
@@ -661,8 +686,8 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
     return cmd + " 2> " + shell_quote(log.string());
   };
   const fs::path log = dir / (stem + ".log");
-  const int status = run(command(x.sample_dt, dir / out.trajectory_csv,
-                                 out.events_csv.empty() ? fs::path() : dir / out.events_csv, log));
+  const int status = run(
+      command(x.sample_dt, dir / out.trajectory_csv, out.events_csv.empty() ? fs::path() : dir / out.events_csv, log));
   out.run_summary = simulator_report(log);
   if (status != 0 && status != 3) {
     out.problem = "the simulator '" + options.simulator + "' failed (exit status " + std::to_string(status) +
@@ -720,11 +745,12 @@ experiment_output run_points_experiment(const model& m, const experiment& x, con
   out.trajectory_csv = stem + ".csv";
   std::string cmd = run_command(m, x, options);
   for (const auto& s : x.sweep)
-    cmd += " --sweep " + shell_quote(s.name + "=" + number(s.from, 17) + ":" + number(s.to, 17) + ":" + std::to_string(s.count));
+    cmd += " --sweep " +
+           shell_quote(s.name + "=" + number(s.from, 17) + ":" + number(s.to, 17) + ":" + std::to_string(s.count));
   if (!x.poincare.empty()) cmd += " --poincare " + shell_quote(x.poincare);
   const fs::path log = dir / (stem + ".log");
-  const int status = run(cmd + " --output " + shell_quote((dir / out.trajectory_csv).string()) + " 2> " +
-                         shell_quote(log.string()));
+  const int status =
+      run(cmd + " --output " + shell_quote((dir / out.trajectory_csv).string()) + " 2> " + shell_quote(log.string()));
   // A sweep's first report line names the threads it ran on: not the worksheet's business.
   out.run_summary = simulator_report(log, {m.name + ": sweep of "});
   if (status != 0 && status != 3) {
@@ -790,7 +816,8 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
   }
   if (!x.poincare.empty())
     o << "Section: the state just after each " << markdown_code(x.poincare)
-      << (x.transient > 0 ? ", from $t = " + number(x.transient) + "$ on (the firings before it are the transient)" : "")
+      << (x.transient > 0 ? ", from $t = " + number(x.transient) + "$ on (the firings before it are the transient)"
+                          : "")
       << ".\n\n";
   else if (!x.sweep.empty())
     o << "Each run's state at $t = " << number(x.t_end) << "$.\n\n";
@@ -817,7 +844,8 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
     std::map<std::string, std::size_t> outcomes;
     const long outcome = rows.column("outcome");
     for (const auto& row : rows.rows)
-      if (outcome >= 0 && static_cast<std::size_t>(outcome) < row.size()) ++outcomes[row[static_cast<std::size_t>(outcome)]];
+      if (outcome >= 0 && static_cast<std::size_t>(outcome) < row.size())
+        ++outcomes[row[static_cast<std::size_t>(outcome)]];
     o << ", outcomes:";
     bool first = true;
     for (const auto& [name, n] : outcomes) {
@@ -848,8 +876,8 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
   o << ".\n\n";
   for (const auto& [file, caption] : r.figures) o << "![" << markdown_text(caption) << "](" << file << ")\n\n";
   if (!r.mechanism_svg.empty())
-    o << "![The mechanism at a few times and at the first events](" << r.mechanism_svg << ")\n\n<!-- mechanism: " << x.name
-      << " -->\n\n";
+    o << "![The mechanism at a few times and at the first events](" << r.mechanism_svg
+      << ")\n\n<!-- mechanism: " << x.name << " -->\n\n";
   if (r.events_csv.empty()) return;
   const csv_table& log = r.event_log;
   if (log.rows.empty()) {
@@ -876,11 +904,13 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
     // A jump that adds energy beyond rounding: the model's reset or set does work on the system.
     if (change > 1e-9 * std::max(1.0, std::fabs(before))) ++raised;
     if (i >= shown) continue;
-    o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | " << markdown_table_code(row[2]) << " | " << number(before, 8)
-      << " | " << number(after, 8) << " | " << number(change, 3) << " | " << event_changes(log, row) << " |\n";
+    o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | " << markdown_table_code(row[2]) << " | "
+      << number(before, 8) << " | " << number(after, 8) << " | " << number(change, 3) << " | "
+      << event_changes(log, row) << " |\n";
   }
   if (raised > 0)
-    o << "\n" << raised << " of the " << log.rows.size()
+    o << "\n"
+      << raised << " of the " << log.rows.size()
       << " events raise the energy: their jump law does work on the system (a pumping move, or a reset or "
          "restitution that adds energy).\n";
   if (shown < log.rows.size())
@@ -901,7 +931,8 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
     << html_comment_text(options.model_file.empty() ? m.file : options.model_file)
     << ": do not edit; rerun `elgen worksheet`. -->\n\n";
   if (!m.description.empty()) o << markdown_text(m.description) << "\n\n";
-  o << "Model `" << m.name << "`. Every expression below is derived by elgen from the model file; each "
+  o << "Model `" << m.name
+    << "`. Every expression below is derived by elgen from the model file; each "
        "derivation step has its plain-text form (GiNaC syntax) folded under it.\n\n";
   model_section(o, m);
   derivation_section(o, m, d, e);
@@ -919,7 +950,8 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
       r = x.draws_points() ? run_points_experiment(m, x, options, result.figures)
                            : run_experiment(m, x, options, result.figures);
     }
-    if (!r.problem.empty() && options.run_experiments) result.problems.push_back("experiment '" + x.name + "': " + r.problem);
+    if (!r.problem.empty() && options.run_experiments)
+      result.problems.push_back("experiment '" + x.name + "': " + r.problem);
     if (!r.mechanism_data.empty()) mechanisms[x.name] = r.mechanism_data;
     experiment_section(o, m, x, r);
   }
@@ -951,9 +983,12 @@ std::vector<std::pair<std::string, std::string>> worksheet_plain_text(const std:
   std::string line;
   bool in_summary = false, in_block = false;
   while (std::getline(in, line)) {
-    if (line.find("<summary>plain text</summary>") != std::string::npos) in_summary = true;
-    else if (in_summary && line == "```text") in_block = true;
-    else if (in_block && line == "```") in_block = in_summary = false;
+    if (line.find("<summary>plain text</summary>") != std::string::npos)
+      in_summary = true;
+    else if (in_summary && line == "```text")
+      in_block = true;
+    else if (in_block && line == "```")
+      in_block = in_summary = false;
     else if (in_block) {
       const auto eq = line.find(" = ");
       if (eq != std::string::npos) out.emplace_back(line.substr(0, eq), line.substr(eq + 3));

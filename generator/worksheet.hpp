@@ -18,20 +18,20 @@ namespace elgen {
 
 struct worksheet_options {
   std::string output_dir;
-  std::string simulator;        // program with elsim's command line
+  std::string simulator;  // program with elsim's command line
   // What the simulator is asked to run: the model's name where its built-in model was generated
   // from this very file (same hash), else the model file's path (compiled and cached by elsim).
   std::string simulated_model;
   std::string gnuplot = "gnuplot";
   bool run_experiments = true;
-  std::string model_file;       // as shown in the banner (e.g. models/seated_swing.toml)
-  bool html = false;            // DIR/<name>.html (KaTeX copied beside it) instead of DIR/<name>.md
+  std::string model_file;  // as shown in the banner (e.g. models/seated_swing.toml)
+  bool html = false;       // DIR/<name>.html (KaTeX copied beside it) instead of DIR/<name>.md
   // A sweep's or a section's data file larger than this is not drawn (the experiment says why).
   std::uintmax_t max_points_file_bytes = std::uintmax_t{256} << 20;
 };
 
 struct worksheet_result {
-  std::string markdown_path;    // the page written: <name>.md, or <name>.html
+  std::string markdown_path;          // the page written: <name>.md, or <name>.html
   std::vector<std::string> figures;   // paths of the SVG files written
   std::vector<std::string> problems;  // what could not be done (the worksheet says so too)
 };

@@ -38,8 +38,9 @@ std::string chromium() {
 }
 
 std::string browser_command(const std::string& browser) {
-  return "'" + browser + "' --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1000,900 "
-                         "--virtual-time-budget=20000 ";
+  return "'" + browser +
+         "' --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1000,900 "
+         "--virtual-time-budget=20000 ";
 }
 
 long integer_field(const std::string& json, const std::string& key) {
@@ -106,7 +107,9 @@ std::vector<std::pair<double, double>> expected_positions(const model& m, const 
 
 TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_trajectory) {
   const std::string browser = chromium();
-  if (browser.empty()) GTEST_SKIP() << "Chromium is not installed (Debian's chromium, or set ELGEN_CHROMIUM): the HTML worksheets are not checked in a browser";
+  if (browser.empty())
+    GTEST_SKIP() << "Chromium is not installed (Debian's chromium, or set ELGEN_CHROMIUM): the HTML worksheets are not "
+                    "checked in a browser";
   const fs::path dir = fs::path(ELGEN_TEST_WORK_DIR) / "browser";
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -120,7 +123,8 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
     ASSERT_TRUE(fs::exists(page));
     ASSERT_TRUE(fs::exists(dir / "katex" / "katex.min.js"));
     const std::string html = read(page);
-    EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org/2000/svg")) << "the page loads nothing from the network";
+    EXPECT_EQ(html.find("http://"), html.find("http://www.w3.org/2000/svg"))
+        << "the page loads nothing from the network";
     EXPECT_EQ(html.find("https://"), std::string::npos);
     const fs::path dom = dir / (name + ".dom.html");
     ASSERT_EQ(run(browser_command(browser) + "--dump-dom 'file://" + page.string() + "#selftest' > " + dom.string() +
@@ -132,7 +136,8 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
     const std::string json = result.substr(begin, result.find("</pre>", begin) - begin);
     EXPECT_GT(integer_field(json, "math"), 20) << "the math was not typeset";
     EXPECT_EQ(integer_field(json, "katex_errors"), 0);
-    EXPECT_EQ(integer_field(json, "wide_math"), 0) << "a display is wider than its 1000-pixel column: " << json.substr(0, 2000);
+    EXPECT_EQ(integer_field(json, "wide_math"), 0)
+        << "a display is wider than its 1000-pixel column: " << json.substr(0, 2000);
     EXPECT_LE(integer_field(json, "page_overflow"), 0) << "the page scrolls sideways at 1000 pixels";
     // Each animation at two times: the positions drawn are the trajectory's, and they move.
     const model m = read_model(model_file);
@@ -148,10 +153,13 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
       ASSERT_EQ(samples.size(), 2u) << json;
       for (const sample& s : samples) {
         const auto expected = expected_positions(m, x, data, s.t);
-        ASSERT_EQ(expected.size(), s.drawn.size()) << "t = " << s.t << " is no row of the trajectory, or points are missing";
+        ASSERT_EQ(expected.size(), s.drawn.size())
+            << "t = " << s.t << " is no row of the trajectory, or points are missing";
         for (std::size_t k = 0; k < expected.size(); ++k) {
-          EXPECT_NEAR(s.drawn[k].first, expected[k].first, 1e-5 * std::max(1.0, std::abs(expected[k].first))) << "point " << k;
-          EXPECT_NEAR(s.drawn[k].second, expected[k].second, 1e-5 * std::max(1.0, std::abs(expected[k].second))) << "point " << k;
+          EXPECT_NEAR(s.drawn[k].first, expected[k].first, 1e-5 * std::max(1.0, std::abs(expected[k].first)))
+              << "point " << k;
+          EXPECT_NEAR(s.drawn[k].second, expected[k].second, 1e-5 * std::max(1.0, std::abs(expected[k].second)))
+              << "point " << k;
         }
       }
       EXPECT_GT(samples[1].t, samples[0].t);
@@ -181,12 +189,12 @@ TEST(browser, every_shipped_model_typesets_within_the_column) {
   for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR)) {
     const std::string name = entry.path().stem().string();
     SCOPED_TRACE(name);
-    ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + entry.path().string() + " --format html --no-experiments --output-dir " +
-                  dir.string() + " > /dev/null"),
+    ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + entry.path().string() +
+                  " --format html --no-experiments --output-dir " + dir.string() + " > /dev/null"),
               0);
     const fs::path dom = dir / (name + ".dom.html");
-    ASSERT_EQ(run(browser_command(browser) + "--dump-dom 'file://" + (dir / (name + ".html")).string() + "#selftest' > " +
-                  dom.string() + " 2> /dev/null"),
+    ASSERT_EQ(run(browser_command(browser) + "--dump-dom 'file://" + (dir / (name + ".html")).string() +
+                  "#selftest' > " + dom.string() + " 2> /dev/null"),
               0);
     const std::string result = read(dom);
     const auto begin = result.find("<pre id=\"selftest\">");

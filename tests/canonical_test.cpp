@@ -24,12 +24,19 @@ TEST(kind_of, agrees_with_is_a) {
   GiNaC::symbol s("s");
   GiNaC::possymbol p("p");
   // D[0](sin)(x): an fderivative, a subclass of function the type table does not list.
-  const GiNaC::ex derivative = GiNaC::fderivative(GiNaC::function::find_function("sin", 1), 0, GiNaC::exvector{x}).hold();
+  const GiNaC::ex derivative =
+      GiNaC::fderivative(GiNaC::function::find_function("sin", 1), 0, GiNaC::exvector{x}).hold();
   const std::vector<std::pair<GiNaC::ex, node_kind>> cases = {
-      {GiNaC::numeric(3, 4), node_kind::numeric}, {x, node_kind::symbol},       {s, node_kind::symbol},
-      {p, node_kind::symbol},                     {GiNaC::Pi, node_kind::constant}, {x + y, node_kind::add},
-      {x * y, node_kind::mul},                    {GiNaC::pow(x, y), node_kind::power},
-      {GiNaC::sin(x), node_kind::function},       {derivative, node_kind::function},
+      {GiNaC::numeric(3, 4), node_kind::numeric},
+      {x, node_kind::symbol},
+      {s, node_kind::symbol},
+      {p, node_kind::symbol},
+      {GiNaC::Pi, node_kind::constant},
+      {x + y, node_kind::add},
+      {x * y, node_kind::mul},
+      {GiNaC::pow(x, y), node_kind::power},
+      {GiNaC::sin(x), node_kind::function},
+      {derivative, node_kind::function},
       {x == y, node_kind::other},
   };
   for (const auto& [e, kind] : cases) EXPECT_EQ(kind_of(e), kind) << e;

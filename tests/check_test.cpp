@@ -2,15 +2,14 @@
 // at high precision where it cannot, with witnesses for what differs.
 #include "check.hpp"
 
-#include "equation_match.hpp"
-#include "expression.hpp"
-#include "report.hpp"
-#include "trig_forms.hpp"
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "equation_match.hpp"
+#include "expression.hpp"
+#include "report.hpp"
 #include "test_support.hpp"
+#include "trig_forms.hpp"
 
 using namespace elgen;
 using ::testing::HasSubstr;
@@ -29,19 +28,17 @@ struct fixture {
   }
 };
 
-bool agrees(const check_result& r) {
-  return r.outcome == verdict::agrees || r.outcome == verdict::agrees_numerically;
-}
+bool agrees(const check_result& r) { return r.outcome == verdict::agrees || r.outcome == verdict::agrees_numerically; }
 
 }  // namespace
 
 TEST(check, an_equation_agrees_in_any_arrangement) {
   const fixture f("simple_pendulum");
-  for (const char* form : {"m*l^2*theta_ddot = -m*g*l*sin(theta)",            // as derived
-                           "m*l^2*theta_ddot + m*g*l*sin(theta) = 0",         // terms moved
-                           "2*m*l^2*theta_ddot = -2*m*g*l*sin(theta)",        // multiplied by 2
-                           "l^2*theta_ddot = -g*l*sin(theta)",                // divided by m
-                           "dt(m*l^2*theta_dot) = -m*g*l*sin(theta)"}) {      // with dt(...)
+  for (const char* form : {"m*l^2*theta_ddot = -m*g*l*sin(theta)",        // as derived
+                           "m*l^2*theta_ddot + m*g*l*sin(theta) = 0",     // terms moved
+                           "2*m*l^2*theta_ddot = -2*m*g*l*sin(theta)",    // multiplied by 2
+                           "l^2*theta_ddot = -g*l*sin(theta)",            // divided by m
+                           "dt(m*l^2*theta_dot) = -m*g*l*sin(theta)"}) {  // with dt(...)
     const check_result r = f.check("equation.theta", form);
     EXPECT_TRUE(agrees(r)) << form << ": " << r.detail;
   }
@@ -78,8 +75,7 @@ TEST(check, identities_the_normal_form_misses_still_agree) {
   const check_result pythagoras =
       s.check("energy", "1/2*m*l^2*theta_dot^2*(sin(theta)^2 + cos(theta)^2) - m*g*l*cos(theta)");
   EXPECT_TRUE(agrees(pythagoras)) << pythagoras.detail;
-  const check_result double_angle =
-      s.check("energy", "1/2*m*l^2*theta_dot^2 - m*g*l*(2*cos(theta/2)^2 - 1)");
+  const check_result double_angle = s.check("energy", "1/2*m*l^2*theta_dot^2 - m*g*l*(2*cos(theta/2)^2 - 1)");
   EXPECT_TRUE(agrees(double_angle)) << double_angle.detail;
   EXPECT_EQ(double_angle.detail, "agrees numerically (12 points, 60 digits)");
   const check_result sine = f.check("output.x2", "l1*sin(theta1) + 2*l2*sin(theta2/2)*cos(theta2/2)");
@@ -99,7 +95,11 @@ TEST(check, accelerations_are_checked_against_the_dynamics_even_without_a_closed
   ASSERT_FALSE(c.d.accelerations.has_value());
   // The chain's first equation, M q'' − f with the derived M and f, must agree; twice it too.
   std::string lhs;
-  const auto text = [](const GiNaC::ex& e) { std::ostringstream s; s << e; return s.str(); };
+  const auto text = [](const GiNaC::ex& e) {
+    std::ostringstream s;
+    s << e;
+    return s.str();
+  };
   for (std::size_t j = 0; j < 3; ++j)
     lhs += (j ? " + (" : "(") + text(c.d.mass_matrix(0, j)) + ")*" + c.m.coordinates[j].name + "_ddot";
   const check_result r = c.check("equation.theta1", lhs + " = " + text(c.d.forcing[0]));
@@ -135,7 +135,9 @@ TEST(check, reports_and_exit_rules) {
 TEST(check, lagrangians_conservation_laws_and_local_names) {
   const fixture s("seated_swing");
   // L with the body's rate phi_dot: the phi_dot terms are compared too.
-  EXPECT_EQ(s.check("lagrangian", "1/2*m*((l^2+a^2)*theta_dot^2 - 2*a^2*theta_dot*phi_dot + a^2*phi_dot^2) + m*g*l*cos(theta)").outcome,
+  EXPECT_EQ(s.check("lagrangian",
+                    "1/2*m*((l^2+a^2)*theta_dot^2 - 2*a^2*theta_dot*phi_dot + a^2*phi_dot^2) + m*g*l*cos(theta)")
+                .outcome,
             verdict::agrees);
   const check_result no_rate = s.check("lagrangian", "1/2*m*(l^2+a^2)*theta_dot^2 + m*g*l*cos(theta)");
   ASSERT_EQ(no_rate.outcome, verdict::differs);
@@ -173,10 +175,12 @@ TEST(check, jump_equations_with_brackets_and_assumptions) {
   EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^2*theta_dot", {}, lengths).outcome,
             verdict::differs);  // at any length before standing
   EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^2*theta_dot", {}, lengths,
-                      {{"length", "l - alpha*h"}}).outcome,
+                      {{"length", "l - alpha*h"}})
+                .outcome,
             verdict::agrees);
   EXPECT_EQ(check_one(st.m, st.d, st.e, "jump.stand.theta_dot", "(L_sq/L_st)^3*theta_dot", {}, lengths,
-                      {{"length", "l - alpha*h"}}).outcome,
+                      {{"length", "l - alpha*h"}})
+                .outcome,
             verdict::differs);
   const check_result statement = st.check("statement", "anything at all");
   EXPECT_EQ(statement.outcome, verdict::not_checked);
@@ -235,41 +239,40 @@ TEST(check_sheet, a_double_pendulum_sheet_gets_every_verdict_right) {
                 {"D11", A, nullptr},
                 {"D12", verdict::agrees_up_to_constant, nullptr},
                 {"D13", A, nullptr},
-                {"D14", verdict::agrees_up_to_constant, nullptr},  // L + dt(theta1^2)
-                {"D15", verdict::vacuous, nullptr},                // 0 = 0
-                {"D16", verdict::vacuous, nullptr},                // theta1_ddot = theta1_ddot
-                {"D17", D, nullptr},                               // the theta2 equation
-                {"D18", D, nullptr},                               // the sum of both
-                {"D19", verdict::agrees_up_to_factor, nullptr},    // times theta1_dot
-                {"D20", verdict::agrees_up_to_factor, nullptr},    // times cos(theta2)
-                {"D21", verdict::trivial, nullptr},                // m1 g "conserved"
-                {"D22", D, "m2*l1*l2*theta2_dot^2*sin(theta1-theta2)"},                  // sign
-                {"D23", D, "(m1+m2)*g*l1*sin(theta1)"},                                  // missing term
-                {"D24", D, "m2*l1*l2*theta2_ddot*cos(theta1-theta2)"},                   // factor 2
+                {"D14", verdict::agrees_up_to_constant, nullptr},        // L + dt(theta1^2)
+                {"D15", verdict::vacuous, nullptr},                      // 0 = 0
+                {"D16", verdict::vacuous, nullptr},                      // theta1_ddot = theta1_ddot
+                {"D17", D, nullptr},                                     // the theta2 equation
+                {"D18", D, nullptr},                                     // the sum of both
+                {"D19", verdict::agrees_up_to_factor, nullptr},          // times theta1_dot
+                {"D20", verdict::agrees_up_to_factor, nullptr},          // times cos(theta2)
+                {"D21", verdict::trivial, nullptr},                      // m1 g "conserved"
+                {"D22", D, "m2*l1*l2*theta2_dot^2*sin(theta1-theta2)"},  // sign
+                {"D23", D, "(m1+m2)*g*l1*sin(theta1)"},                  // missing term
+                {"D24", D, "m2*l1*l2*theta2_ddot*cos(theta1-theta2)"},   // factor 2
                 {"D25", D, "m2*l1*l2*theta2_ddot*(sin(theta1-theta2) - cos(theta1-theta2))"},  // sin for cos
-                {"D26", D, "m2*l1^2*theta1_ddot"},                                       // wrong mass
-                {"D27", D, "m2*(l1^2-l2^2)*theta2_ddot"},                                // wrong length
-                {"D28", D, "m2*l1*l2*(theta1_dot - theta1_dot^2)*sin(theta1-theta2)"},   // wrong power
-                {"D29", D, "m2*g*l2*sin(theta2)"},                                       // sign of gravity
-                {"D30", D, "(m1-m2)*g*l2*sin(theta2)"},                                  // wrong mass
-                {"D31", D, "m2*l1*l2*theta1_ddot*cos(theta1-theta2)"}});                 // missing term
+                {"D26", D, "m2*l1^2*theta1_ddot"},                                             // wrong mass
+                {"D27", D, "m2*(l1^2-l2^2)*theta2_ddot"},                                      // wrong length
+                {"D28", D, "m2*l1*l2*(theta1_dot - theta1_dot^2)*sin(theta1-theta2)"},         // wrong power
+                {"D29", D, "m2*g*l2*sin(theta2)"},                                             // sign of gravity
+                {"D30", D, "(m1-m2)*g*l2*sin(theta2)"},                                        // wrong mass
+                {"D31", D, "m2*l1*l2*theta1_ddot*cos(theta1-theta2)"}});                       // missing term
 }
 
 TEST(check_sheet, a_cart_pendulum_sheet_gets_every_verdict_right) {
   const verdict A = verdict::agrees, D = verdict::differs;
-  expect_sheet("cart_pendulum_sheet.toml",
-               {{"C1", A, nullptr},
-                {"C2", A, nullptr},  // dt(p_x) = 0
-                {"C3", A, nullptr},  // the textbook theta equation, divided by m l
-                {"C4", A, nullptr},
-                {"C5", A, nullptr},
-                {"C6", A, nullptr},  // the cyclic momentum is conserved
-                {"C7", A, nullptr},
-                {"C8", D, nullptr},  // the theta equation filed under x
-                {"C9", verdict::agrees_up_to_factor, nullptr},
-                {"C10", D, "m*l*x_ddot*(sin(theta) - cos(theta))"},  // sin for cos
-                {"C11", D, "m*l*theta_dot^2*sin(theta)"},            // sign
-                {"C12", D, nullptr}});                               // not conserved
+  expect_sheet("cart_pendulum_sheet.toml", {{"C1", A, nullptr},
+                                            {"C2", A, nullptr},  // dt(p_x) = 0
+                                            {"C3", A, nullptr},  // the textbook theta equation, divided by m l
+                                            {"C4", A, nullptr},
+                                            {"C5", A, nullptr},
+                                            {"C6", A, nullptr},  // the cyclic momentum is conserved
+                                            {"C7", A, nullptr},
+                                            {"C8", D, nullptr},  // the theta equation filed under x
+                                            {"C9", verdict::agrees_up_to_factor, nullptr},
+                                            {"C10", D, "m*l*x_ddot*(sin(theta) - cos(theta))"},  // sin for cos
+                                            {"C11", D, "m*l*theta_dot^2*sin(theta)"},            // sign
+                                            {"C12", D, nullptr}});                               // not conserved
 }
 
 TEST(check_sheet, golden_verdict_lines) {
@@ -290,7 +293,8 @@ TEST(check_sheet, golden_verdict_lines) {
   EXPECT_THAT(text, HasSubstr("    difference (hand - generated) = -m2*theta1_ddot*l1^2\n"));
   const std::string json = check_report(check_expectations(m, d, e), true);
   EXPECT_THAT(json, HasSubstr("\"status\": \"vacuous\""));
-  EXPECT_THAT(json, HasSubstr("\"status\": \"agrees_up_to_factor\", \"verdict\": \"agrees up to the factor theta1_dot"));
+  EXPECT_THAT(json,
+              HasSubstr("\"status\": \"agrees_up_to_factor\", \"verdict\": \"agrees up to the factor theta1_dot"));
   EXPECT_THAT(json, HasSubstr("\"witness\": {\"point\": {\"theta1\": "));
 }
 
@@ -355,7 +359,8 @@ value = "-g/l*sin(theta)"
 [[expect]]
 what = "jump.botom.theta"
 value = "theta"
-)toml", "models/m.toml");
+)toml",
+                        "models/m.toml");
   const derivation d = derive(m);
   const events_derivation e = derive_events(m, d);
   const auto results = check_expectations(m, d, e);

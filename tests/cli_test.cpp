@@ -23,9 +23,7 @@ using process_support::run;
 
 const std::string elgen = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
 
-std::string temp_path(const std::string& name) {
-  return std::string(::testing::TempDir()) + "/" + name;
-}
+std::string temp_path(const std::string& name) { return std::string(::testing::TempDir()) + "/" + name; }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
@@ -45,21 +43,21 @@ process_support::process_result run_into_full_disk(const std::string& command) {
 // a message (issue: derive, check, --describe, --list and --periodic-orbit said nothing, exit 0).
 TEST(cli, every_output_on_a_full_disk_is_exit_1_with_a_message) {
   const std::string pendulum = models + "/simple_pendulum.toml", swing = models + "/seated_swing.toml";
-  for (const std::string& command : std::vector<std::string>
-       {elgen + " derive " + pendulum, elgen + " derive " + pendulum + " --format latex",
-        elgen + " derive " + pendulum + " --format json", elgen + " check " + swing,
-        elgen + " check " + swing + " --format json", elgen + " help", elsim + " --list",
-        elsim + " simple_pendulum --describe", elsim + " simple_pendulum --describe --format json",
-        elsim + " simple_pendulum --t-end 1", elsim + " bouncing_ball --poincare floor --t-end 3",
-        elsim + " simple_pendulum --sweep l=1:2:3", elsim + " bouncing_ball --sensitivity --t-end 0.5"}) {
+  for (const std::string& command : std::vector<std::string>{
+           elgen + " derive " + pendulum, elgen + " derive " + pendulum + " --format latex",
+           elgen + " derive " + pendulum + " --format json", elgen + " check " + swing,
+           elgen + " check " + swing + " --format json", elgen + " help", elsim + " --list",
+           elsim + " simple_pendulum --describe", elsim + " simple_pendulum --describe --format json",
+           elsim + " simple_pendulum --t-end 1", elsim + " bouncing_ball --poincare floor --t-end 3",
+           elsim + " simple_pendulum --sweep l=1:2:3", elsim + " bouncing_ball --sensitivity --t-end 0.5"}) {
     const auto r = run_into_full_disk(command);
     EXPECT_EQ(r.status, 1) << command << "\n" << r.output;
     EXPECT_THAT(r.output, HasSubstr("failed")) << command;
   }
   // Files on a full disk.
-  for (const std::string& command : std::vector<std::string>
-       {elsim + " bouncing_ball --t-end 1 --output /dev/null --events /dev/full",
-        elsim + " simple_pendulum --sweep l=1:2:3 --output /dev/full"}) {
+  for (const std::string& command :
+       std::vector<std::string>{elsim + " bouncing_ball --t-end 1 --output /dev/null --events /dev/full",
+                                elsim + " simple_pendulum --sweep l=1:2:3 --output /dev/full"}) {
     const auto r = run(command);
     EXPECT_EQ(r.status, 1) << command << "\n" << r.output;
     EXPECT_THAT(r.output, HasSubstr("/dev/full")) << command;
@@ -87,10 +85,10 @@ TEST(elgen_cli, derive_prints_text_latex_and_json) {
   EXPECT_THAT(latex.output, HasSubstr("\\sin\\left(\\theta\\right)"));
   const auto json = run(elgen + " derive " + models + "/orthogonal_pendulum.toml --format json");
   EXPECT_EQ(json.status, 0);
-  for (const char* key : {"\"name\": \"orthogonal_pendulum\"", "\"coordinates\": [\"theta1\", \"theta2\"]",
-                          "\"controls\": []", "\"parameters\": {\"g\": 9.8", "\"lagrangian\":",
-                          "\"mass_matrix\": [[", "\"forcing\": [", "\"accelerations\": {\"theta1\":",
-                          "\"momenta\": {", "\"energy\":", "\"events\": []"})
+  for (const char* key :
+       {"\"name\": \"orthogonal_pendulum\"", "\"coordinates\": [\"theta1\", \"theta2\"]", "\"controls\": []",
+        "\"parameters\": {\"g\": 9.8", "\"lagrangian\":", "\"mass_matrix\": [[", "\"forcing\": [",
+        "\"accelerations\": {\"theta1\":", "\"momenta\": {", "\"energy\":", "\"events\": []"})
     EXPECT_THAT(json.output, HasSubstr(key));
 }
 
@@ -146,18 +144,20 @@ source = "student"
 TEST(elsim_cli, lists_every_shipped_model) {
   const auto r = run(elsim + " --list");
   EXPECT_EQ(r.status, 0);
-  for (const char* m : {"simple_pendulum", "double_pendulum", "spherical_pendulum",
-                        "damped_driven_pendulum", "planar_chain", "orthogonal_pendulum",
-                        "seated_swing", "standing_swing", "furze_pivot", "furze_pivot_impact",
-                        "bouncing_ball", "double_pendulum_wall"})
+  for (const char* m : {"simple_pendulum", "double_pendulum", "spherical_pendulum", "damped_driven_pendulum",
+                        "planar_chain", "orthogonal_pendulum", "seated_swing", "standing_swing", "furze_pivot",
+                        "furze_pivot_impact", "bouncing_ball", "double_pendulum_wall"})
     EXPECT_THAT(r.output, HasSubstr(m));
 }
 
 TEST(elsim_cli, writes_the_trajectory_csv) {
   const std::string csv = temp_path("traj.csv");
-  const auto r = run(elsim + " orthogonal_pendulum --t-end 1 --sample-dt 0.25 --rtol 1e-9 --atol 1e-9"
-                             " --method dopri5 --output " + csv + " --param m1=50 --initial theta1=-0.4"
-                             " --initial theta2_dot=-1.5");
+  const auto r = run(elsim +
+                     " orthogonal_pendulum --t-end 1 --sample-dt 0.25 --rtol 1e-9 --atol 1e-9"
+                     " --method dopri5 --output " +
+                     csv +
+                     " --param m1=50 --initial theta1=-0.4"
+                     " --initial theta2_dot=-1.5");
   ASSERT_EQ(r.status, 0) << r.output;
   std::istringstream lines(read_file(csv));
   std::string header, first, line, last;
@@ -186,7 +186,8 @@ TEST(elsim_cli, bad_arguments_get_clear_messages) {
     std::string args, message;
   } cases[] = {
       {"no_such_model", "unknown model 'no_such_model' (models: "},
-      {"simple_pendulum --param x=1", "--param x=1: 'x' is not a parameter of model 'simple_pendulum' (parameters: g, l, m)"},
+      {"simple_pendulum --param x=1",
+       "--param x=1: 'x' is not a parameter of model 'simple_pendulum' (parameters: g, l, m)"},
       {"simple_pendulum --param g=abc", "--param g=abc: 'abc' is not a finite number"},
       {"simple_pendulum --param g", "--param g: expected name=value"},
       {"simple_pendulum --initial phi=1", "'phi' is not a coordinate, velocity or control of model 'simple_pendulum'"},
@@ -212,8 +213,9 @@ TEST(elsim_cli, writes_the_event_log) {
   std::string header, first;
   std::getline(lines, header);
   std::getline(lines, first);
-  EXPECT_EQ(header, "index,time,event,energy_before,energy_after,theta,theta_dot,phi,theta_before,"
-                    "theta_dot_before,phi_before,zeno_impacts,zeno_remainder");
+  EXPECT_EQ(header,
+            "index,time,event,energy_before,energy_after,theta,theta_dot,phi,theta_before,"
+            "theta_dot_before,phi_before,zeno_impacts,zeno_remainder");
   EXPECT_THAT(first, ::testing::StartsWith("1,"));
   EXPECT_THAT(first, HasSubstr(",sit_up,"));
   EXPECT_THAT(read_file(traj), ::testing::StartsWith("time,theta,theta_dot,phi,energy,tension\n"));
@@ -351,7 +353,9 @@ TEST(elsim_cli, suggestions_and_a_start_time) {
   // The damped driven pendulum has explicit time: a run from t = 0 to 2 and a restart at
   // t = 1 from the row there end in the same state (to the integration's tolerance).
   const std::string full = temp_path("full.csv"), restart = temp_path("restart.csv");
-  ASSERT_EQ(run(elsim + " damped_driven_pendulum --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --output " + full).status, 0);
+  ASSERT_EQ(run(elsim + " damped_driven_pendulum --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --output " + full)
+                .status,
+            0);
   std::istringstream rows(read_file(full));
   std::string header, line, at_one, last;
   std::getline(rows, header);
@@ -363,8 +367,12 @@ TEST(elsim_cli, suggestions_and_a_start_time) {
   std::vector<std::string> cells;
   std::stringstream cut(at_one);
   for (std::string c; std::getline(cut, c, ',');) cells.push_back(c);
-  ASSERT_EQ(run(elsim + " damped_driven_pendulum --t-start 1 --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --initial theta=" +
-                cells[1] + " --initial theta_dot=" + cells[2] + " --output " + restart).status, 0);
+  ASSERT_EQ(
+      run(elsim +
+          " damped_driven_pendulum --t-start 1 --t-end 2 --sample-dt 0.5 --rtol 1e-12 --atol 1e-12 --initial theta=" +
+          cells[1] + " --initial theta_dot=" + cells[2] + " --output " + restart)
+          .status,
+      0);
   std::istringstream again(read_file(restart));
   std::string restart_last;
   while (std::getline(again, line)) restart_last = line;
@@ -421,7 +429,10 @@ TEST(elgen_cli, derive_says_whether_the_energy_is_conserved) {
   EXPECT_THAT(free_pendulum.output, HasSubstr("conserved between events\n"));
   EXPECT_THAT(free_pendulum.output, HasSubstr("momenta (dL/dq_dot with the controls at rest, u_dot = 0"));
   const auto json = run(elgen + " derive " + models + "/damped_driven_pendulum.toml --format json");
-  EXPECT_THAT(json.output, HasSubstr("\"energy_conserved\": false,\n  \"energy_changes_because\": [\"generalized forces act\", \"dissipation\"]"));
+  EXPECT_THAT(
+      json.output,
+      HasSubstr(
+          "\"energy_conserved\": false,\n  \"energy_changes_because\": [\"generalized forces act\", \"dissipation\"]"));
   // Explicit time in L: a pendulum whose length is driven.
   const std::string file = temp_path("driven_length.toml");
   std::ofstream(file) << "name = \"driven_length\"\n[parameters]\ng = 9.8\n[coordinates]\ntheta = 0.5\n"
@@ -500,8 +511,10 @@ std::vector<double> json_numbers(const std::string& json, const std::string& key
   std::size_t i = at + key.size() + 4;
   int depth = 0;
   do {
-    if (json[i] == '[' || json[i] == '{') ++depth;
-    else if (json[i] == ']' || json[i] == '}') --depth;
+    if (json[i] == '[' || json[i] == '{')
+      ++depth;
+    else if (json[i] == ']' || json[i] == '}')
+      --depth;
     else if (std::isdigit(static_cast<unsigned char>(json[i])) || json[i] == '-') {
       std::size_t used = 0;
       out.push_back(std::stod(json.substr(i), &used));
@@ -566,8 +579,8 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
 // accumulate, with exit status 3.
 TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
   const std::string out = temp_path("sensitivity.csv");
-  const auto r = run(elsim + " bouncing_ball --t-end 0.6 --sensitivity --rtol 1e-12 --atol 1e-12 --output " + out +
-                     " 2>&1");
+  const auto r =
+      run(elsim + " bouncing_ball --t-end 0.6 --sensitivity --rtol 1e-12 --atol 1e-12 --output " + out + " 2>&1");
   ASSERT_EQ(r.status, 0) << r.output;
   std::istringstream lines(read_file(out));
   std::string header, line, last;
@@ -582,7 +595,8 @@ TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
   const double g = 9.8, e = 0.8, t_hit = std::sqrt(2 / g), v = -g * t_hit;
   using m2 = std::array<double, 4>;  // row-major 2 x 2
   const auto times = [](const m2& a, const m2& b) {
-    return m2{a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2], a[2] * b[1] + a[3] * b[3]};
+    return m2{a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2],
+              a[2] * b[1] + a[3] * b[3]};
   };
   const m2 flight1{1, t_hit, 0, 1}, flight2{1, t - t_hit, 0, 1}, jump{-e, 0, -(1 + e) * g / v, -e};
   const m2 expected = times(flight2, times(jump, flight1));
@@ -606,8 +620,8 @@ TEST(elsim_cli, sweep_rows_are_the_single_runs_bit_for_bit) {
   std::string header, line;
   std::getline(lines, header);
   EXPECT_EQ(header, "r,theta_star,time,theta1,theta2,theta1_dot,theta2_dot,energy,contact_force,outcome,events");
-  std::vector<std::pair<std::string, std::string>> expected_order = {
-      {"0.5", "0.1"}, {"0.5", "0.2"}, {"0.7", "0.1"}, {"0.7", "0.2"}, {"0.9", "0.1"}, {"0.9", "0.2"}};
+  std::vector<std::pair<std::string, std::string>> expected_order = {{"0.5", "0.1"}, {"0.5", "0.2"}, {"0.7", "0.1"},
+                                                                     {"0.7", "0.2"}, {"0.9", "0.1"}, {"0.9", "0.2"}};
   std::size_t rows = 0;
   while (std::getline(lines, line)) {
     ASSERT_LT(rows, expected_order.size());
@@ -636,7 +650,7 @@ TEST(elsim_cli, sweep_rows_are_the_single_runs_bit_for_bit) {
   std::getline(srows, header);
   EXPECT_EQ(header, "e,time,z,z_dot,energy,contact_force");
   while (std::getline(srows, line)) (line.rfind("0.5,", 0) == 0 ? at_05 : at_08)++;
-  EXPECT_EQ(at_08, 4u);  // the 0.8 ball's impacts before t = 2.5 (see the Poincare test)
+  EXPECT_EQ(at_08, 4u);     // the 0.8 ball's impacts before t = 2.5 (see the Poincare test)
   EXPECT_GT(at_05, at_08);  // a smaller e bounces more often
   // Usage errors.
   for (const std::string bad : {" --sweep r=0.5:0.9", " --sweep q=0:1:3", " --sweep r=0:1:0", " --sweep r=0:1:2.5",

@@ -1,26 +1,26 @@
 // Generated C++ of every shipped model against GiNaC's evaluation of the derived expressions.
 #include "codegen.hpp"
-#include "events.hpp"
 
+#include <cln/rational.h>
+#include <cln/real.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <array>
-#include <cln/real.h>
-#include <cln/rational.h>
 
 #include "bouncing_ball.hpp"
 #include "damped_driven_pendulum.hpp"
+#include "double_pendulum.hpp"
 #include "double_pendulum_wall.hpp"
+#include "events.hpp"
 #include "furze_pivot.hpp"
 #include "furze_pivot_impact.hpp"
-#include "seated_swing.hpp"
-#include "standing_swing.hpp"
-#include "double_pendulum.hpp"
 #include "orthogonal_pendulum.hpp"
 #include "planar_chain.hpp"
+#include "seated_swing.hpp"
 #include "simple_pendulum.hpp"
 #include "spherical_pendulum.hpp"
+#include "standing_swing.hpp"
 #include "test_support.hpp"
 
 using namespace elgen;
@@ -54,8 +54,8 @@ void compare_with_ginac(int points = 40) {
   for (std::size_t k = 0; k < n; ++k) EXPECT_STREQ(Model::coordinate_names[k], m.coordinates[k].name.c_str());
 
   std::mt19937_64 rng(2024);
-  std::uniform_real_distribution<double> param(0.5, 2.0), angle(-3.0, 3.0), speed(-2.0, 2.0),
-      control(-1.0, 1.0), time(0.0, 5.0);
+  std::uniform_real_distribution<double> param(0.5, 2.0), angle(-3.0, 3.0), speed(-2.0, 2.0), control(-1.0, 1.0),
+      time(0.0, 5.0);
   for (int point = 0; point < points; ++point) {
     std::array<double, Model::n_state> y{};
     std::array<double, Model::n_controls> u{};
@@ -86,8 +86,7 @@ void compare_with_ginac(int points = 40) {
       }
       for (std::size_t i = 0; i < want.size(); ++i)
         EXPECT_LE(relative_difference(got[i], ref[i], scale), generated_tolerance)
-            << Model::name << " " << what << "[" << i << "] at point " << point << ": " << got[i]
-            << " vs " << ref[i];
+            << Model::name << " " << what << "[" << i << "] at point " << point << ": " << got[i] << " vs " << ref[i];
     };
     std::array<double, n * n> M{};
     std::array<double, n> f{}, M_f_f{}, mom{};
@@ -170,31 +169,25 @@ void compare_with_ginac(int points = 40) {
 TEST(generated_code, simple_pendulum_agrees_with_ginac) { compare_with_ginac<models::simple_pendulum>(); }
 TEST(generated_code, double_pendulum_agrees_with_ginac) { compare_with_ginac<models::double_pendulum>(); }
 TEST(generated_code, spherical_pendulum_agrees_with_ginac) { compare_with_ginac<models::spherical_pendulum>(); }
-TEST(generated_code, damped_driven_pendulum_agrees_with_ginac) {
-  compare_with_ginac<models::damped_driven_pendulum>();
-}
+TEST(generated_code, damped_driven_pendulum_agrees_with_ginac) { compare_with_ginac<models::damped_driven_pendulum>(); }
 TEST(generated_code, planar_chain_agrees_with_ginac) { compare_with_ginac<models::planar_chain>(); }
-TEST(generated_code, orthogonal_pendulum_agrees_with_ginac) {
-  compare_with_ginac<models::orthogonal_pendulum>();
-}
+TEST(generated_code, orthogonal_pendulum_agrees_with_ginac) { compare_with_ginac<models::orthogonal_pendulum>(); }
 
 TEST(generated_code, bouncing_ball_agrees_with_ginac) { compare_with_ginac<models::bouncing_ball>(); }
 TEST(generated_code, seated_swing_agrees_with_ginac) { compare_with_ginac<models::seated_swing>(); }
 TEST(generated_code, standing_swing_agrees_with_ginac) { compare_with_ginac<models::standing_swing>(); }
 TEST(generated_code, furze_pivot_agrees_with_ginac) { compare_with_ginac<models::furze_pivot>(); }
 TEST(generated_code, furze_pivot_impact_agrees_with_ginac) { compare_with_ginac<models::furze_pivot_impact>(); }
-TEST(generated_code, double_pendulum_wall_agrees_with_ginac) {
-  compare_with_ginac<models::double_pendulum_wall>();
-}
+TEST(generated_code, double_pendulum_wall_agrees_with_ginac) { compare_with_ginac<models::double_pendulum_wall>(); }
 
 TEST(generated_code, exposes_names_and_defaults) {
   using op = models::orthogonal_pendulum;
   static_assert(op::n_coordinates == 2 && op::n_parameters == 5 && op::n_outputs == 1);
   EXPECT_STREQ(op::parameter_names[0], "g");
   EXPECT_STREQ(op::velocity_names[1], "theta2_dot");
-  EXPECT_DOUBLE_EQ(op::default_parameters[1], 60.0);     // m1 of experiment (a)
-  EXPECT_DOUBLE_EQ(op::default_state[0], -0.5222969);    // θ1(0)
-  EXPECT_DOUBLE_EQ(op::default_state[3], -1.7836296);    // θ2'(0)
+  EXPECT_DOUBLE_EQ(op::default_parameters[1], 60.0);   // m1 of experiment (a)
+  EXPECT_DOUBLE_EQ(op::default_state[0], -0.5222969);  // θ1(0)
+  EXPECT_DOUBLE_EQ(op::default_state[3], -1.7836296);  // θ2'(0)
   EXPECT_EQ(models::spherical_pendulum::n_cyclic, 1u);
   EXPECT_EQ(models::spherical_pendulum::cyclic_coordinates[0], 1u);
   EXPECT_FALSE(models::planar_chain::has_accelerations && false);
@@ -207,10 +200,11 @@ TEST(generated_code, banner_and_determinism_within_a_run) {
   const std::string a = generate_header(m, d, e, "text"), b = generate_header(m, d, e, "text");
   EXPECT_EQ(a, b);
   EXPECT_THAT(a, ::testing::StartsWith("// simple_pendulum.hpp: generated by elgen " + generator_version() +
-                                       " (GiNaC " + ginac_version() + ") from the model file "
+                                       " (GiNaC " + ginac_version() +
+                                       ") from the model file "
                                        "simple_pendulum.toml"));
   EXPECT_THAT(a, ::testing::HasSubstr("Do not edit"));
-  EXPECT_THAT(a, ::testing::Not(::testing::HasSubstr("pow(")));   // no std::pow for squares
+  EXPECT_THAT(a, ::testing::Not(::testing::HasSubstr("pow(")));  // no std::pow for squares
   EXPECT_THAT(a, ::testing::Not(::testing::HasSubstr("Pi")));
   // A changed model file changes the banner's hash.
   EXPECT_NE(a, generate_header(m, d, e, "text2"));
@@ -247,7 +241,8 @@ TEST(generated_code, the_linearization_only_where_asked) {
   EXPECT_THAT(plain, ::testing::HasSubstr("static constexpr bool has_linearization = false;"));
   EXPECT_THAT(with, ::testing::HasSubstr("static constexpr bool has_linearization = true;"));
   EXPECT_THAT(with, ::testing::HasSubstr("double_pendulum_wall.toml, with the linearization\n"));
-  for (const char* f : {"residual_jacobian", "residual_parameter_jacobian", "residual_time_derivative", "guard_jacobian"}) {
+  for (const char* f :
+       {"residual_jacobian", "residual_parameter_jacobian", "residual_time_derivative", "guard_jacobian"}) {
     EXPECT_EQ(function_text(plain, f), "") << f;
     EXPECT_NE(function_text(with, f), "") << f;
   }

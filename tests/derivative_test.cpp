@@ -50,12 +50,15 @@ TEST(differentiator, powers_functions_and_a_variable_that_is_a_realsymbol) {
   const GiNaC::realsymbol x("x"), y("y");
   const GiNaC::symbol z("z");
   const std::vector<ex> cases{3 * x * GiNaC::sin(x * y) + GiNaC::pow(x, 3) * y,
-                              GiNaC::pow(x, y), GiNaC::pow(y, x),  // symbolic exponents
+                              GiNaC::pow(x, y),
+                              GiNaC::pow(y, x),  // symbolic exponents
                               GiNaC::pow(GiNaC::sin(x) + y, -2) * GiNaC::cos(x * x),
                               GiNaC::exp(GiNaC::sqrt(1 + x * x)) / (2 + GiNaC::cos(y)),
                               GiNaC::atan2(y, x) + GiNaC::abs(z) * GiNaC::tanh(x),
                               x * x * GiNaC::sin(x) * GiNaC::sin(x) * z,  // repeated factors
-                              ex(5), z, x};
+                              ex(5),
+                              z,
+                              x};
   for (const GiNaC::symbol* v : std::vector<const GiNaC::symbol*>{&x, &y, &z}) {
     differentiator d(*v);
     for (const auto& e : cases) {

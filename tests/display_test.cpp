@@ -44,7 +44,8 @@ TEST(display, every_display_form_of_every_shipped_model_equals_its_expression) {
     const derived_model x(entry.path().stem().string());
     for (const GiNaC::ex& e : printed_expressions(x)) {
       const display_form f = make_display(x.m, e);
-      EXPECT_TRUE(vanishes_identically(f.value() - e)) << x.m.name << ": " << e << " shown as " << print_display(f, dialect::ginac);
+      EXPECT_TRUE(vanishes_identically(f.value() - e))
+          << x.m.name << ": " << e << " shown as " << print_display(f, dialect::ginac);
       ++checked;
     }
   }
@@ -93,7 +94,8 @@ TEST(display, the_text_form_reads_back_to_the_same_expression) {
 // Accelerations are shown as a quotient of two display forms; the text reads back to them.
 TEST(display, accelerations_read_back_from_their_quotient) {
   std::size_t checked = 0;
-  for (const char* name : {"double_pendulum", "orthogonal_pendulum", "seated_swing", "spherical_pendulum", "bouncing_ball"}) {
+  for (const char* name :
+       {"double_pendulum", "orthogonal_pendulum", "seated_swing", "spherical_pendulum", "bouncing_ball"}) {
     const derived_model x(name);
     if (!x.d.accelerations) continue;
     for (const GiNaC::ex& a : *x.d.accelerations) {
@@ -115,7 +117,8 @@ g = 9.8
 theta = 0.5
 [lagrangian]
 L = "1/2*length^2*theta_dot^2*sin(theta)^2 + g*length*cos(theta)"
-)toml", "m.toml");
+)toml",
+                        "m.toml");
   const derivation d = derive(m);
   const std::string latex = display_latex(m, d.mass_matrix(0, 0));
   EXPECT_EQ(latex, "\\mathrm{length}^{2}\\,\\sin^{2}\\left(\\theta\\right)");
@@ -127,7 +130,8 @@ TEST(display, the_orthogonal_pendulum_mass_matrix_and_forcing_are_golden) {
   EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 0)), "(m1 + m2)*l1^2");
   EXPECT_EQ(display_text(x.m, x.d.mass_matrix(0, 1)), "m2*l1*l2*sin(theta1)*sin(theta2)");
   EXPECT_EQ(display_text(x.m, x.d.mass_matrix(1, 1)), "m2*l2^2");
-  EXPECT_EQ(display_text(x.m, x.d.forcing[0]), "-m2*l1*l2*cos(theta2)*sin(theta1)*theta2_dot^2 - (m1 + m2)*g*l1*sin(theta1)");
+  EXPECT_EQ(display_text(x.m, x.d.forcing[0]),
+            "-m2*l1*l2*cos(theta2)*sin(theta1)*theta2_dot^2 - (m1 + m2)*g*l1*sin(theta1)");
   EXPECT_EQ(display_text(x.m, x.d.forcing[1]), "-m2*l1*l2*cos(theta1)*sin(theta2)*theta1_dot^2 - g*m2*l2*sin(theta2)");
 }
 
@@ -154,7 +158,8 @@ TEST(display, jump_maps_read_back_from_their_display) {
     for (const auto& ev : e.events)
       for (const auto& [var, value] : ev.jump) {
         const std::string text = display_quotient(x.m, value, dialect::ginac);
-        EXPECT_TRUE(vanishes_identically(parse_expression(text, table) - value)) << x.m.name << ": " << var << " = " << text;
+        EXPECT_TRUE(vanishes_identically(parse_expression(text, table) - value))
+            << x.m.name << ": " << var << " = " << text;
         ++checked;
       }
   }

@@ -59,7 +59,8 @@ TEST(docs, every_option_of_both_programs_is_in_the_command_line_reference) {
   for (const char* sub : {"derive", "generate", "check", "worksheet"})
     for (const auto& o : options_in_help(std::string(ELGEN_EXE) + " " + sub)) options.insert(o);
   EXPECT_GE(options.size(), 20u);
-  for (const auto& o : options) EXPECT_NE(reference.find("`" + o), std::string::npos) << o << " is not in docs/command-line.md";
+  for (const auto& o : options)
+    EXPECT_NE(reference.find("`" + o), std::string::npos) << o << " is not in docs/command-line.md";
 }
 
 TEST(docs, every_column_elsim_writes_is_in_the_file_formats) {
@@ -68,7 +69,8 @@ TEST(docs, every_column_elsim_writes_is_in_the_file_formats) {
                              "_before", "zeno_impacts", "zeno_remainder", "grazing:", "zeno:", "release:"})
     EXPECT_NE(formats.find(column), std::string::npos) << column << " is not in docs/file-formats.md";
   // The event log's header as elsim writes it.
-  const auto run = process_support::run(std::string(ELSIM_EXE) + " bouncing_ball --t-end 1 --output /dev/null --events -");
+  const auto run =
+      process_support::run(std::string(ELSIM_EXE) + " bouncing_ball --t-end 1 --output /dev/null --events -");
   const std::string header = run.output.substr(0, run.output.find('\n'));
   std::stringstream cells(header);
   for (std::string c; std::getline(cells, c, ',');)
@@ -80,7 +82,8 @@ TEST(docs, every_column_elsim_writes_is_in_the_file_formats) {
 TEST(docs, the_readme_links_the_docs_and_nothing_points_outside_the_project) {
   const std::string readme = read_file(root + "/README.md");
   for (const char* page : {"docs/model-files.md", "docs/command-line.md", "docs/file-formats.md"}) {
-    EXPECT_NE(readme.find(std::string("(") + page + ")"), std::string::npos) << page << " is not linked from the README";
+    EXPECT_NE(readme.find(std::string("(") + page + ")"), std::string::npos)
+        << page << " is not linked from the README";
     const std::string text = read_file(root + "/" + page);
     EXPECT_FALSE(text.empty()) << page;
     EXPECT_EQ(text.find("../shared"), std::string::npos) << page;

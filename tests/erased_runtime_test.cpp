@@ -12,28 +12,28 @@
 #include <string>
 #include <vector>
 
+#include "bead_on_rod_runs.hpp"
 #include "bouncing_ball_runs.hpp"
+#include "clock_runs.hpp"
 #include "damped_driven_pendulum_runs.hpp"
 #include "double_pendulum_runs.hpp"
 #include "double_pendulum_wall_runs.hpp"
 #include "elgen/runtime/erased_model.hpp"
 #include "elgen/runtime/simulation.hpp"
-#include "furze_pivot_runs.hpp"
 #include "furze_pivot_impact_runs.hpp"
+#include "furze_pivot_runs.hpp"
+#include "mover_runs.hpp"
 #include "orthogonal_pendulum_runs.hpp"
 #include "planar_chain_runs.hpp"
+#include "reverser_runs.hpp"
+#include "seated_swing_move_runs.hpp"
 #include "seated_swing_runs.hpp"
+#include "sideways_push_runs.hpp"
 #include "simple_pendulum_runs.hpp"
+#include "slider_quadrature_runs.hpp"
 #include "spherical_pendulum_runs.hpp"
 #include "standing_swing_runs.hpp"
 #include "table_ball_runs.hpp"
-#include "bead_on_rod_runs.hpp"
-#include "mover_runs.hpp"
-#include "slider_quadrature_runs.hpp"
-#include "seated_swing_move_runs.hpp"
-#include "sideways_push_runs.hpp"
-#include "reverser_runs.hpp"
-#include "clock_runs.hpp"
 
 namespace {
 
@@ -55,9 +55,9 @@ std::vector<double> trace(const lagrangian_system<Model>& system, const typename
     out.push_back(force);
   };
   const event_function<Model> log = [&](const event_record<Model>& e) {
-    out.insert(out.end(), {static_cast<double>(e.index), e.time, static_cast<double>(e.event),
-                           static_cast<double>(e.label.size()), e.energy_before, e.energy_after,
-                           static_cast<double>(e.zeno_impacts), e.zeno_remainder});
+    out.insert(out.end(),
+               {static_cast<double>(e.index), e.time, static_cast<double>(e.event), static_cast<double>(e.label.size()),
+                e.energy_before, e.energy_after, static_cast<double>(e.zeno_impacts), e.zeno_remainder});
     for (std::size_t i = 0; i < n_state; ++i) out.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
     for (std::size_t i = 0; i < n_state; ++i) out.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
     for (std::size_t c = 0; c < n_controls; ++c) out.push_back(e.u_after[c]);
@@ -109,8 +109,8 @@ void expect_same_runs(const char* pair, double t_end) {
       const std::vector<double> a = trace<Model, Stages>(built, y0, o);
       const std::vector<double> b = trace<erased_model, Stages>(erased, z0, o);
       EXPECT_GT(a.size(), 20u);
-      EXPECT_TRUE(same_bits(a, b)) << Model::name << " " << pair << " start " << start << " tol " << tol
-                                   << ": sizes " << a.size() << ", " << b.size() << "; first difference at "
+      EXPECT_TRUE(same_bits(a, b)) << Model::name << " " << pair << " start " << start << " tol " << tol << ": sizes "
+                                   << a.size() << ", " << b.size() << "; first difference at "
                                    << first_difference(a, b);
       ++checked;
     }

@@ -103,7 +103,8 @@ TEST(escape, the_cpp_compiler_reads_back_every_literal_and_no_comment_swallows_c
   source << "  std::printf(\"%d\", lines);\n}\n";
   source.close();
   const std::string exe = (dir / "read").string();
-  const auto compiled = process_support::run("c++ -std=c++17 -Wall -Wextra -Werror -o " + exe + " " + (dir / "read.cpp").string());
+  const auto compiled =
+      process_support::run("c++ -std=c++17 -Wall -Wextra -Werror -o " + exe + " " + (dir / "read.cpp").string());
   ASSERT_EQ(compiled.status, 0) << compiled.output;
   const auto r = process_support::run(exe);
   std::string expected;
@@ -125,7 +126,8 @@ TEST(escape, python_reads_back_every_json_string) {
   const fs::path dir = scratch("json");
   std::ofstream json(dir / "strings.json", std::ios::binary);
   json << "[";
-  for (std::size_t i = 0; i < hostile_strings().size(); ++i) json << (i ? ",\n" : "") << elgen::json_string(hostile_strings()[i]);
+  for (std::size_t i = 0; i < hostile_strings().size(); ++i)
+    json << (i ? ",\n" : "") << elgen::json_string(hostile_strings()[i]);
   json << "]";
   json.close();
   std::ofstream script(dir / "read.py");
@@ -203,7 +205,8 @@ TEST(escape, the_converter_itself_refuses_unsafe_links_and_raw_html) {
   const std::string md =
       "[x](javascript:alert(1)) [y](JavaScript:alert(1)) [z]( javascript:alert(1)) [w](java\tscript:alert(1))\n\n"
       "![i](data:image/svg+xml,<svg/onload=alert(1)>)\n\n<details><script>alert(1)</script>\n\n"
-      "<details><summary><img src=x onerror=alert(1)></summary>\n\n[ok](https://example.org/a) [rel](figure.svg) [f](#top)\n";
+      "<details><summary><img src=x onerror=alert(1)></summary>\n\n[ok](https://example.org/a) [rel](figure.svg) "
+      "[f](#top)\n";
   const std::string html = elgen::worksheet_html("t", md, {});
   expect_no_markup_from(html);
   EXPECT_THAT(html, Not(HasSubstr("<img src=x")));
@@ -218,10 +221,11 @@ TEST(escape, the_converter_itself_refuses_unsafe_links_and_raw_html) {
 }
 
 TEST(escape, link_targets) {
-  for (const std::string ok : {"a.svg", "dir/a.csv", "#x", "https://example.org", "HTTP://x", "mailto:a@b", "a?b:c", "./x:y"})
+  for (const std::string ok :
+       {"a.svg", "dir/a.csv", "#x", "https://example.org", "HTTP://x", "mailto:a@b", "a?b:c", "./x:y"})
     EXPECT_TRUE(elgen::is_safe_link_target(ok)) << ok;
-  for (const std::string bad : {"javascript:alert(1)", "JAVASCRIPT:x", "data:text/html,x", "vbscript:x", "file:///etc/passwd",
-                                "//evil.example/x", "java\nscript:x", "a\tb.svg"})
+  for (const std::string bad : {"javascript:alert(1)", "JAVASCRIPT:x", "data:text/html,x", "vbscript:x",
+                                "file:///etc/passwd", "//evil.example/x", "java\nscript:x", "a\tb.svg"})
     EXPECT_FALSE(elgen::is_safe_link_target(bad)) << bad;
 }
 
@@ -243,8 +247,8 @@ TEST(escape, an_html_comment_cannot_be_ended_early) {
 TEST(escape, latex_text_has_no_special_character_left_unescaped) {
   for (const auto& s : hostile_strings()) {
     std::string t = elgen::latex_text(s);
-    for (const std::string escape : {"\\textbackslash{}", "\\textasciitilde{}", "\\textasciicircum{}", "\\#", "\\$", "\\%",
-                                     "\\&", "\\_", "\\{", "\\}"})
+    for (const std::string escape : {"\\textbackslash{}", "\\textasciitilde{}", "\\textasciicircum{}", "\\#", "\\$",
+                                     "\\%", "\\&", "\\_", "\\{", "\\}"})
       for (std::size_t at = t.find(escape); at != std::string::npos; at = t.find(escape)) t.erase(at, escape.size());
     EXPECT_EQ(t.find_first_of("\\{}$&#^_~%\n\r"), std::string::npos) << s << " -> " << elgen::latex_text(s);
   }

@@ -25,15 +25,15 @@ ex paper_equation(const model& m, const std::string& momentum, const std::string
   return total_time_derivative(m, parse(m, momentum)) - parse(m, rhs);
 }
 
-void expect_agree_at_random_points(const model& m, const ex& derived, const ex& expected,
-                                   const std::string& what, int points = 25) {
+void expect_agree_at_random_points(const model& m, const ex& derived, const ex& expected, const std::string& what,
+                                   int points = 25) {
   precision_guard digits(40);
   std::mt19937_64 rng(12345);
   for (int i = 0; i < points; ++i) {
     const auto p = random_point(m, rng);
     const double a = as_double(value_at(derived, p)), b = as_double(value_at(expected, p));
-    EXPECT_LE(relative_difference(a, b, 1e-300), derivation_tolerance) << what << " at point " << i
-                                                                         << ": " << a << " vs " << b;
+    EXPECT_LE(relative_difference(a, b, 1e-300), derivation_tolerance)
+        << what << " at point " << i << ": " << a << " vs " << b;
   }
 }
 
@@ -43,13 +43,11 @@ TEST(euler_lagrange, orthogonal_pendulum_agrees_with_paper_5_3_and_5_4) {
   const model m = read_model(model_path("orthogonal_pendulum"));
   const derivation d = derive(m);
   // (5.3) d/dt((m1+m2) l1² θ1' + m2 l1 l2 θ2' sinθ1 sinθ2) = m2 l1 l2 θ1' θ2' cosθ1 sinθ2 − (m1+m2) g l1 sinθ1
-  const ex eq53 = paper_equation(
-      m, "(m1+m2)*l1^2*theta1_dot + m2*l1*l2*theta2_dot*sin(theta1)*sin(theta2)",
-      "m2*l1*l2*theta1_dot*theta2_dot*cos(theta1)*sin(theta2) - (m1+m2)*g*l1*sin(theta1)");
+  const ex eq53 = paper_equation(m, "(m1+m2)*l1^2*theta1_dot + m2*l1*l2*theta2_dot*sin(theta1)*sin(theta2)",
+                                 "m2*l1*l2*theta1_dot*theta2_dot*cos(theta1)*sin(theta2) - (m1+m2)*g*l1*sin(theta1)");
   // (5.4) d/dt(m2 l2² θ2' + m2 l1 l2 θ1' sinθ1 sinθ2) = m2 l1 l2 θ1' θ2' sinθ1 cosθ2 − m2 g l2 sinθ2
-  const ex eq54 = paper_equation(
-      m, "m2*l2^2*theta2_dot + m2*l1*l2*theta1_dot*sin(theta1)*sin(theta2)",
-      "m2*l1*l2*theta1_dot*theta2_dot*sin(theta1)*cos(theta2) - m2*g*l2*sin(theta2)");
+  const ex eq54 = paper_equation(m, "m2*l2^2*theta2_dot + m2*l1*l2*theta1_dot*sin(theta1)*sin(theta2)",
+                                 "m2*l1*l2*theta1_dot*theta2_dot*sin(theta1)*cos(theta2) - m2*g*l2*sin(theta2)");
   expect_agree_at_random_points(m, d.residual[0], eq53, "(5.3)");
   expect_agree_at_random_points(m, d.residual[1], eq54, "(5.4)");
   // M q̈ − f is the same residual.
@@ -104,15 +102,14 @@ TEST(euler_lagrange, spherical_pendulum_has_a_cyclic_azimuth) {
   const derivation d = derive(m);
   ASSERT_EQ(d.cyclic.size(), 1u);
   EXPECT_EQ(m.coordinates[d.cyclic[0]].name, "phi");
-  EXPECT_TRUE(simplify_trigonometry(d.momenta[1] - parse(m, "m*l^2*sin(theta)^2*phi_dot")).is_zero())
-      << d.momenta[1];
+  EXPECT_TRUE(simplify_trigonometry(d.momenta[1] - parse(m, "m*l^2*sin(theta)^2*phi_dot")).is_zero()) << d.momenta[1];
   // θ'' = sinθ cosθ φ'² − g/l sinθ
   ASSERT_TRUE(d.accelerations.has_value());
-  expect_agree_at_random_points(m, (*d.accelerations)[0],
-                                parse(m, "sin(theta)*cos(theta)*phi_dot^2 - g/l*sin(theta)"), "theta''");
+  expect_agree_at_random_points(m, (*d.accelerations)[0], parse(m, "sin(theta)*cos(theta)*phi_dot^2 - g/l*sin(theta)"),
+                                "theta''");
   // φ'' = −2 cosθ/sinθ θ' φ'
-  expect_agree_at_random_points(m, (*d.accelerations)[1],
-                                parse(m, "-2*cos(theta)/sin(theta)*theta_dot*phi_dot"), "phi''");
+  expect_agree_at_random_points(m, (*d.accelerations)[1], parse(m, "-2*cos(theta)/sin(theta)*theta_dot*phi_dot"),
+                                "phi''");
 }
 
 TEST(euler_lagrange, planar_double_pendulum_matches_the_textbook) {
@@ -121,12 +118,10 @@ TEST(euler_lagrange, planar_double_pendulum_matches_the_textbook) {
   expect_agree_at_random_points(m, d.mass_matrix(0, 0), parse(m, "(m1+m2)*l1^2"), "M11");
   expect_agree_at_random_points(m, d.mass_matrix(0, 1), parse(m, "m2*l1*l2*cos(theta1-theta2)"), "M12");
   expect_agree_at_random_points(m, d.mass_matrix(1, 1), parse(m, "m2*l2^2"), "M22");
-  expect_agree_at_random_points(
-      m, d.forcing[0],
-      parse(m, "-m2*l1*l2*sin(theta1-theta2)*theta2_dot^2 - (m1+m2)*g*l1*sin(theta1)"), "f1");
-  expect_agree_at_random_points(
-      m, d.forcing[1], parse(m, "m2*l1*l2*sin(theta1-theta2)*theta1_dot^2 - m2*g*l2*sin(theta2)"),
-      "f2");
+  expect_agree_at_random_points(m, d.forcing[0],
+                                parse(m, "-m2*l1*l2*sin(theta1-theta2)*theta2_dot^2 - (m1+m2)*g*l1*sin(theta1)"), "f1");
+  expect_agree_at_random_points(m, d.forcing[1],
+                                parse(m, "m2*l1*l2*sin(theta1-theta2)*theta1_dot^2 - m2*g*l2*sin(theta2)"), "f2");
 }
 
 TEST(euler_lagrange, the_three_lagrangian_forms_give_the_same_equations) {
@@ -158,7 +153,8 @@ theta = 0.2
 phi = 0.1
 [lagrangian]
 L = "1/2*m*((l^2+a^2)*theta_dot^2 - 2*a^2*theta_dot*phi_dot + a^2*phi_dot^2) + m*g*l*cos(theta)"
-)toml", "m.toml");
+)toml",
+                              "m.toml");
   const derivation d = derive(m);
   ASSERT_TRUE(d.accelerations.has_value());
   EXPECT_TRUE(GiNaC::normal((*d.accelerations)[0] - parse(m, "-g*l*sin(theta)/(l^2+a^2)")).is_zero())
@@ -170,8 +166,8 @@ L = "1/2*m*((l^2+a^2)*theta_dot^2 - 2*a^2*theta_dot*phi_dot + a^2*phi_dot^2) + m
 TEST(euler_lagrange, total_time_derivative_is_the_chain_rule) {
   const model m = read_model(model_path("simple_pendulum"));
   const ex e = parse(m, "t*sin(theta)*theta_dot");
-  const ex expected = parse(m, "sin(theta)*theta_dot + t*cos(theta)*theta_dot^2") +
-                      parse(m, "t*sin(theta)") * m.coordinates[0].q_ddot;
+  const ex expected =
+      parse(m, "sin(theta)*theta_dot + t*cos(theta)*theta_dot^2") + parse(m, "t*sin(theta)") * m.coordinates[0].q_ddot;
   EXPECT_TRUE((total_time_derivative(m, e) - expected).is_zero());
 }
 

@@ -1,10 +1,11 @@
 // Events: location, order, directions, conditions, grazing, terminal events, the jump
 // conditions of sudden control moves and derived impacts, against closed forms.
+#include "events.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -14,21 +15,20 @@
 #include "bouncing_ball_runs.hpp"
 #include "clock_runs.hpp"
 #include "double_pendulum_wall_runs.hpp"
-#include "growing_bounces_runs.hpp"
-#include "lifted_ball_runs.hpp"
 #include "elgen/runtime/events/jump.hpp"
 #include "elgen/runtime/simulation.hpp"
-#include "furze_pivot_runs.hpp"
-#include "runtime_support.hpp"
-#include "events.hpp"
 #include "expression.hpp"
+#include "furze_pivot_runs.hpp"
+#include "growing_bounces_runs.hpp"
+#include "lifted_ball_runs.hpp"
 #include "model_error.hpp"
 #include "reverser_runs.hpp"
-#include "seated_swing_runs.hpp"
+#include "runtime_support.hpp"
 #include "seated_swing_move_runs.hpp"
+#include "seated_swing_runs.hpp"
 #include "sideways_push_runs.hpp"
-#include "slider_runs.hpp"
 #include "slider_quadrature_runs.hpp"
+#include "slider_runs.hpp"
 #include "standing_swing_runs.hpp"
 
 using namespace elgen::runtime;
@@ -60,7 +60,6 @@ run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_
       [&](const event_record<Model>& e) { out.events.push_back(e); });
   return out;
 }
-
 
 // Event times located to a few ulps of t.
 bool within_ulps(double t, double expected, double ulps = 8) {
@@ -324,8 +323,7 @@ set = { phi = "1" }
     FAIL() << "the model was accepted";
   } catch (const elgen::model_error& e) {
     EXPECT_THAT(std::string(e.what()),
-                ::testing::AllOf(HasSubstr("models/m.toml:8: event 'move': dL/dtheta contains "),
-                                 HasSubstr("phi_dot"),
+                ::testing::AllOf(HasSubstr("models/m.toml:8: event 'move': dL/dtheta contains "), HasSubstr("phi_dot"),
                                  HasSubstr("unbounded during a sudden move of 'phi'"),
                                  HasSubstr("use an explicit 'reset' or a finite-time move")));
   }
@@ -520,8 +518,8 @@ TEST(zeno, a_ball_that_comes_to_rest_stays_on_the_floor_with_lambda_mg) {
     const auto log = run(s, default_state<ball>(), o);
     ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
     // The accumulation is logged with the impacts resolved before it and the remainder.
-    const auto zeno = std::find_if(log.events.begin(), log.events.end(),
-                                   [](const auto& ev) { return ev.label == "zeno:floor"; });
+    const auto zeno =
+        std::find_if(log.events.begin(), log.events.end(), [](const auto& ev) { return ev.label == "zeno:floor"; });
     ASSERT_NE(zeno, log.events.end());
     EXPECT_NEAR(zeno->time / t_inf, 1.0, 1e-10);
     EXPECT_GT(zeno->zeno_impacts, 20u);
@@ -546,8 +544,8 @@ TEST(zeno, a_ball_lifted_off_the_floor_leaves_when_the_contact_force_vanishes) {
   o.integrator.rtol = o.integrator.atol = 1e-12;
   const auto log = run(s, default_state<lb>(), o);
   ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
-  const auto release = std::find_if(log.events.begin(), log.events.end(),
-                                    [](const auto& ev) { return ev.label == "release:floor"; });
+  const auto release =
+      std::find_if(log.events.begin(), log.events.end(), [](const auto& ev) { return ev.label == "release:floor"; });
   ASSERT_NE(release, log.events.end());
   ASSERT_NE(release, log.events.begin());
   EXPECT_EQ(std::prev(release)->label, "zeno:floor");
@@ -590,7 +588,8 @@ TEST(zeno, the_pivot_with_buffers_runs_to_t_20_through_its_accumulations) {
     if (i + 2 < log.events.size()) {
       const auto& next = log.events[i + 2];
       EXPECT_FALSE(next.label == "grazing:" + label.substr(5) && next.time - log.events[i + 1].time < 1e-6)
-          << next.label << " at t = " << next.time << ", " << next.time - log.events[i + 1].time << " after the release";
+          << next.label << " at t = " << next.time << ", " << next.time - log.events[i + 1].time
+          << " after the release";
     }
   }
   EXPECT_GE(zenos, 1u);

@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 using namespace elgen;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
-using ::testing::AllOf;
 using ::testing::ThrowsMessage;
 
 TEST(exact_decimals, decimal_literals_become_exact_rationals) {
@@ -33,8 +33,7 @@ TEST(parse_expression, uses_only_the_symbols_of_the_table) {
               ThrowsMessage<expression_error>(HasSubstr("does not parse")));
   EXPECT_THAT([&] { parse_expression("foo(x)", table); },
               ThrowsMessage<expression_error>(HasSubstr("unknown function 'foo'")));
-  EXPECT_THAT([&] { parse_expression("  ", table); },
-              ThrowsMessage<expression_error>(HasSubstr("empty")));
+  EXPECT_THAT([&] { parse_expression("  ", table); }, ThrowsMessage<expression_error>(HasSubstr("empty")));
 }
 
 // What a user from another language writes, and what the reader says about it.
@@ -92,10 +91,10 @@ TEST(evaluate, agrees_with_substitution_and_evalf) {
 TEST(evaluate, gives_nothing_it_cannot_compute) {
   GiNaC::realsymbol x("x"), z("z");
   const symbol_values values{{x, 0.0}};
-  EXPECT_FALSE(evaluate(x + z, values));                     // z has no value
-  EXPECT_FALSE(evaluate(GiNaC::zeta(x + 2), values));        // a function it does not know
-  EXPECT_FALSE(evaluate(1 / x, values));                     // not finite
-  EXPECT_FALSE(evaluate(GiNaC::sqrt(x - 1), values));        // not real
+  EXPECT_FALSE(evaluate(x + z, values));               // z has no value
+  EXPECT_FALSE(evaluate(GiNaC::zeta(x + 2), values));  // a function it does not know
+  EXPECT_FALSE(evaluate(1 / x, values));               // not finite
+  EXPECT_FALSE(evaluate(GiNaC::sqrt(x - 1), values));  // not real
 }
 
 // The parser's depth: each open parenthesis, and each sign where an operand is expected (GiNaC
@@ -105,7 +104,7 @@ TEST(expression_depth, counts_parentheses_and_signs_of_operands) {
   EXPECT_EQ(expression_depth("x - y*z"), 0);
   EXPECT_EQ(expression_depth("-x"), 1);
   EXPECT_EQ(expression_depth("a*-b"), 1);
-  EXPECT_EQ(expression_depth("-a - b - c"), 1);   // only the first sign is of an operand
+  EXPECT_EQ(expression_depth("-a - b - c"), 1);    // only the first sign is of an operand
   EXPECT_EQ(expression_depth("-a - -b - -c"), 3);  // nested: each sign takes the rest
   EXPECT_EQ(expression_depth("z+-z+-z"), 2);
   EXPECT_EQ(expression_depth("(a)+(b)"), 1);

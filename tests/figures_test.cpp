@@ -54,7 +54,8 @@ TEST(figures, a_thinned_circle_keeps_few_points_and_stays_within_the_tolerance) 
   double worst = 0;
   polyline scaled;
   for (const auto& q : thin) scaled.push_back({q.x / 2, q.y / 6});
-  for (std::size_t i = 0; i < circle.size(); i += 7) worst = std::max(worst, distance_to_polyline({circle[i].x / 2, circle[i].y / 6}, scaled));
+  for (std::size_t i = 0; i < circle.size(); i += 7)
+    worst = std::max(worst, distance_to_polyline({circle[i].x / 2, circle[i].y / 6}, scaled));
   EXPECT_LE(worst, 1e-3 + 1e-12);
   EXPECT_EQ(thin.front().x, circle.front().x);
   EXPECT_EQ(thin.back().y, circle.back().y);
@@ -116,7 +117,8 @@ length = 2
 L = "1/2*theta1_dot^2 + 1/2*length_dot^2 - g*length"
 [outputs]
 pull_force = "g"
-)toml", "m.toml");
+)toml",
+                              "m.toml");
   EXPECT_EQ(m.parameters[0].unit, "m/s^2");
   EXPECT_EQ(axis_label(m, "theta1"), "θ_{1} (rad)");
   EXPECT_EQ(axis_label(m, "theta1_dot"), "θ\xCC\x87_{1} (rad/s)");
@@ -144,9 +146,9 @@ TEST(figures, sweep_points_take_the_swept_column_and_leave_out_the_transient) {
   // A sweep over an initial value: its first column has the name of a state column.
   csv_table rows;
   rows.header = {"theta_dot", "time", "theta", "theta_dot", "energy", "contact_force"};
-  rows.rows = {{"0.5", "1", "0.1", "-3", "2", "nan"},     // before the transient
+  rows.rows = {{"0.5", "1", "0.1", "-3", "2", "nan"},  // before the transient
                {"0.5", "6", "0.2", "-4", "2", "nan"},
-               {"1", "7", "0.3", "nan", "2", "nan"},      // no value: left out
+               {"1", "7", "0.3", "nan", "2", "nan"},  // no value: left out
                {"1", "8", "0.4", "-5", "2.5", "nan"}};
   plot p;
   p.x = "theta_dot";
@@ -191,7 +193,8 @@ position = ["sin(a)", "-cos(a)"]
 [[body]]
 mass = "1"
 position = ["sin(a) + sin(b)", "-cos(a) - cos(b)"]
-)toml", "m.toml");
+)toml",
+                                  "m.toml");
   const mechanism_shape s = shape_of(chain);
   EXPECT_EQ(s.segments, (std::vector<std::pair<int, int>>{{-1, 0}, {0, 1}}));
   EXPECT_EQ(s.discs, (std::vector<int>{0, 1}));
@@ -223,7 +226,8 @@ position = ["l*sin(theta) + 0.3", "-l*cos(theta)"]
 [[point]]
 position = ["0.5*l*sin(theta)", "-0.5*l*cos(theta)"]
 from = "pivot"
-)toml", "m.toml");
+)toml",
+                                  "m.toml");
   const mechanism_shape d = shape_of(drawn);
   EXPECT_EQ(d.segments, (std::vector<std::pair<int, int>>{{-1, 0}, {0, 1}, {-1, 2}}));
   EXPECT_TRUE(d.discs.empty());
@@ -240,5 +244,7 @@ L = "1/2*theta_dot^2 + g*cos(theta)"
 [[point]]
 position = ["sin(theta)", "-cos(theta)"]
 from = "seet"
-)toml", "m.toml"), model_error);
+)toml",
+                           "m.toml"),
+               model_error);
 }

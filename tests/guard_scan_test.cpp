@@ -1,13 +1,14 @@
 // The guard scanner alone, on guards given as functions of t: every crossing of a guard that
 // changes sign many times inside one step, touches, starts at zero, and the shape test that
 // decides where a piece is halved. The locator: a root to a few ulps.
+#include "elgen/runtime/events/guard_scan.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
 #include "elgen/runtime/events/event_location.hpp"
-#include "elgen/runtime/events/guard_scan.hpp"
 
 using namespace elgen::runtime;
 
@@ -80,20 +81,20 @@ TEST(guard_scan, every_crossing_of_a_guard_oscillating_inside_one_step) {
 
 TEST(guard_scan, a_dip_across_zero_between_samples_is_two_crossings_and_a_touch_is_grazing) {
   // (t - 0.3)(t - 0.301): both roots inside the first piece, same sign at its ends.
-  const auto two = all_hits([](double t) { return (t - 0.3) * (t - 0.301); }, [](double t) { return 2 * t - 0.601; },
-                            0.0, 1.0);
+  const auto two =
+      all_hits([](double t) { return (t - 0.3) * (t - 0.301); }, [](double t) { return 2 * t - 0.601; }, 0.0, 1.0);
   ASSERT_EQ(two.size(), 2u);
   EXPECT_NEAR(two[0].time, 0.3, 4 * eps);
   EXPECT_NEAR(two[1].time, 0.301, 4 * eps);
-  const auto touch = all_hits([](double t) { return (t - 0.4) * (t - 0.4); }, [](double t) { return 2 * (t - 0.4); },
-                              0.0, 1.0);
+  const auto touch =
+      all_hits([](double t) { return (t - 0.4) * (t - 0.4); }, [](double t) { return 2 * (t - 0.4); }, 0.0, 1.0);
   ASSERT_EQ(touch.size(), 1u);
   EXPECT_EQ(touch[0].kind, hit_kind::grazing);
   EXPECT_NEAR(touch[0].time, 0.4, 1e-8);
   // A near miss that stays clear of zero by more than its bound is nothing.
-  EXPECT_TRUE(all_hits([](double t) { return (t - 0.4) * (t - 0.4) + 1e-6; }, [](double t) { return 2 * (t - 0.4); },
-                       0.0, 1.0)
-                  .empty());
+  EXPECT_TRUE(
+      all_hits([](double t) { return (t - 0.4) * (t - 0.4) + 1e-6; }, [](double t) { return 2 * (t - 0.4); }, 0.0, 1.0)
+          .empty());
 }
 
 TEST(guard_scan, a_guard_at_zero_that_drops_beyond_its_bound_is_a_crossing_never_a_silent_passage) {

@@ -17,15 +17,15 @@
 #include "double_pendulum_wall_runs.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "fast_guard_runs.hpp"
-#include "furze_pivot_runs.hpp"
 #include "furze_pivot_impact_runs.hpp"
+#include "furze_pivot_runs.hpp"
 #include "lifted_ball_runs.hpp"
 #include "mover_runs.hpp"
 #include "runtime_support.hpp"
 #include "seated_swing_runs.hpp"
 #include "standing_swing_runs.hpp"
-#include "table_ball_runs.hpp"
 #include "table_ball_reset_runs.hpp"
+#include "table_ball_runs.hpp"
 
 using namespace elgen::runtime;
 using elgen::testing::default_state;
@@ -169,7 +169,8 @@ typename lagrangian_system<Model>::vector state(std::initializer_list<double> va
 TEST(hybrid_sweep, the_pivot_with_buffers_from_several_starts) {
   const lagrangian_system<models::furze_pivot> s;
   sweep("furze_pivot shipped start", s, default_state<models::furze_pivot>(), 14.0, 3);
-  sweep("furze_pivot from -0.5, 0.501, 1.88, -1.892", s, state<models::furze_pivot>({-0.5, 1.88, 0.501, -1.892}), 14.0, 1);
+  sweep("furze_pivot from -0.5, 0.501, 1.88, -1.892", s, state<models::furze_pivot>({-0.5, 1.88, 0.501, -1.892}), 14.0,
+        1);
   sweep("furze_pivot from 0.2", s, state<models::furze_pivot>({0.2, 1.0, 0.0, 0.0}), 10.0, 0);
 }
 
@@ -247,14 +248,16 @@ TEST(hybrid_property, random_starts_of_the_pivot_never_pass_a_buffer) {
       {
         const lagrangian_system<models::furze_pivot> s;
         const auto log = run(s, state<models::furze_pivot>({y[0], y[1], y[2], y[3]}), tolerance(tol, 6.0, 0.002));
-        EXPECT_EQ(log.result.status, outcome::completed) << "start " << i << " at " << tol << ": " << log.result.message;
+        EXPECT_EQ(log.result.status, outcome::completed)
+            << "start " << i << " at " << tol << ": " << log.result.message;
         EXPECT_LT(worst_past_stop(s, log), past_stop_bound) << "furze_pivot start " << i << " at " << tol;
       }
       {
         const lagrangian_system<models::furze_pivot_impact> s;
         const auto log =
             run(s, state<models::furze_pivot_impact>({y[0], y[1], y[2], y[3]}), tolerance(tol, 6.0, 0.002));
-        EXPECT_EQ(log.result.status, outcome::completed) << "start " << i << " at " << tol << ": " << log.result.message;
+        EXPECT_EQ(log.result.status, outcome::completed)
+            << "start " << i << " at " << tol << ": " << log.result.message;
         EXPECT_LT(worst_past_stop(s, log), past_stop_bound) << "furze_pivot_impact start " << i << " at " << tol;
       }
     }
@@ -332,8 +335,8 @@ TEST(contact, a_ball_resting_on_a_moving_table_stays_on_it_with_the_tables_accel
   const double g = s.p[0], m = s.p[1], A = s.p[2], w = s.p[3];
   const auto log = run(s, state<models::table_ball>({0.05, 0.0}), tolerance(1e-10, 6.0));
   ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
-  const auto zeno = std::find_if(log.events.begin(), log.events.end(),
-                                 [](const auto& ev) { return ev.label == "zeno:table"; });
+  const auto zeno =
+      std::find_if(log.events.begin(), log.events.end(), [](const auto& ev) { return ev.label == "zeno:table"; });
   ASSERT_NE(zeno, log.events.end());
   EXPECT_EQ(log.events.back().label, "zeno:table");  // A w^2 < g: never released
   std::size_t checked = 0;
@@ -407,8 +410,9 @@ TEST(contact, the_guard_and_its_rate_stay_at_zero_while_sticking) {
     lagrangian_system<models::double_pendulum_wall> wall;
     wall.p[5] = -0.2;
     wall.p[6] = 0.5;
-    expect_contact_held(wall, run(wall, state<models::double_pendulum_wall>({-0.3, -0.3, 0.0, 0.0}), tolerance(tol, 10.0)),
-                        0, "leaning double pendulum");
+    expect_contact_held(wall,
+                        run(wall, state<models::double_pendulum_wall>({-0.3, -0.3, 0.0, 0.0}), tolerance(tol, 10.0)), 0,
+                        "leaning double pendulum");
     const lagrangian_system<models::furze_pivot> pivot;
     expect_contact_held(pivot, run(pivot, default_state<models::furze_pivot>(), tolerance(tol, 5.0)), 1, "pivot");
   }

@@ -1,13 +1,14 @@
 // The integrators on problems with known solutions: orders, dense output, failures.
 #include "elgen/runtime/integrator.hpp"
-#include "elgen/runtime/system.hpp"
-#include "double_pendulum_runs.hpp"
 
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <vector>
+
+#include "double_pendulum_runs.hpp"
+#include "elgen/runtime/system.hpp"
 
 using namespace elgen::runtime;
 
@@ -23,9 +24,7 @@ struct kepler {
     const double r3 = r2 * std::sqrt(r2);
     d << y[2], y[3], -y[0] / r3, -y[1] / r3;
   }
-  static vector initial(double e = 0.5) {
-    return vector(1 - e, 0, 0, std::sqrt((1 + e) / (1 - e)));
-  }
+  static vector initial(double e = 0.5) { return vector(1 - e, 0, 0, std::sqrt((1 + e) / (1 - e))); }
 };
 
 struct exponential {
@@ -49,8 +48,8 @@ struct nan_rhs {
 };
 
 template <template <class> class Stages, class System>
-typename System::vector solve(const System& s, typename System::vector y0, double t_end,
-                              integrator_options o, integrator_stats* stats = nullptr) {
+typename System::vector solve(const System& s, typename System::vector y0, double t_end, integrator_options o,
+                              integrator_stats* stats = nullptr) {
   integrator<System, Stages> ode(s, o);
   ode.start(0, y0, t_end);
   step_status st;
@@ -207,7 +206,7 @@ TEST(lagrangian_system, the_mass_matrix_is_positive_definite_where_its_determina
   };
   EXPECT_TRUE(s.mass_matrix_positive_definite(0, state(0.4, -1.1)));
   EXPECT_TRUE(s.mass_matrix_positive_definite(0, state(0.7, 0.7)));  // m1 > 0: det = l1^2 l2^2 m1 m2
-  const std::size_t m1 = 1, m2 = 2;  // parameter_names: g, m1, m2, l1, l2
+  const std::size_t m1 = 1, m2 = 2;                                  // parameter_names: g, m1, m2, l1, l2
   ASSERT_STREQ(model::parameter_names[m1], "m1");
   ASSERT_STREQ(model::parameter_names[m2], "m2");
   s.p[m1] = 0;  // det = l1^2 l2^2 m2^2 sin^2 d
@@ -240,5 +239,6 @@ TEST(spd_solver, solves_positive_definite_systems_and_falls_back_on_others) {
   const Eigen::Vector3d c(1, 2, 3);
   const Eigen::Vector3d z = elgen::runtime::spd_solver<3>(S).solve(c);
   EXPECT_LT((S * z - c).norm(), 1e-12);
-  EXPECT_DOUBLE_EQ(elgen::runtime::spd_solver<1>(Eigen::Matrix<double, 1, 1>(4.0)).solve(Eigen::Matrix<double, 1, 1>(2.0))[0], 0.5);
+  EXPECT_DOUBLE_EQ(
+      elgen::runtime::spd_solver<1>(Eigen::Matrix<double, 1, 1>(4.0)).solve(Eigen::Matrix<double, 1, 1>(2.0))[0], 0.5);
 }

@@ -133,7 +133,8 @@ TEST(model_cache, a_planted_foreign_or_truncated_shared_object_is_never_loaded) 
   // A library whose constructor runs code, planted in the entry's place: never mapped.
   const fs::path marker = box.dir / "constructor_ran";
   std::ofstream(box.dir / "planted.cpp") << "#include <cstdio>\n__attribute__((constructor)) static void planted() { "
-                                            "std::fclose(std::fopen(\"" << marker.string() << "\", \"w\")); }\n";
+                                            "std::fclose(std::fopen(\""
+                                         << marker.string() << "\", \"w\")); }\n";
   ASSERT_EQ(run("c++ -shared -fPIC -o " + library.string() + " " + (box.dir / "planted.cpp").string()).status, 0);
   r = run(run_file(box, model, " --output " + out.string()));
   ASSERT_EQ(r.status, 0) << r.output;
@@ -218,7 +219,8 @@ TEST(model_cache, without_a_home_the_cache_is_a_private_directory_of_the_user) {
   const fs::path model = box.model(), tmp = box.dir / "tmp";
   fs::create_directories(tmp);
   fs::permissions(tmp, fs::perms::all | fs::perms::sticky_bit);
-  const std::string as_user = "setpriv --reuid=47113 --regid=47113 --clear-groups env -u HOME -u XDG_CACHE_HOME TMPDIR=";
+  const std::string as_user =
+      "setpriv --reuid=47113 --regid=47113 --clear-groups env -u HOME -u XDG_CACHE_HOME TMPDIR=";
   if (run(as_user + tmp.string() + " " + elsim + " --version").status != 0)
     GTEST_SKIP() << "another user cannot run this build's elsim (setpriv missing, or the build tree is private)";
   const fs::path out = box.dir / "out.csv";

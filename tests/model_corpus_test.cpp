@@ -80,11 +80,11 @@ void runs_from_its_defaults() {
   o.t_end = 2;
   o.sample_dt = 0.01;
   double last_t = -1, last_energy = 0;
-  const auto result = elgen::runtime::simulate(s, elgen::testing::default_state<Model>(), o,
-                                               [&](double t, const auto& y) {
-                                                 last_t = t;
-                                                 last_energy = s.energy(t, y);
-                                               });
+  const auto result =
+      elgen::runtime::simulate(s, elgen::testing::default_state<Model>(), o, [&](double t, const auto& y) {
+        last_t = t;
+        last_energy = s.energy(t, y);
+      });
   EXPECT_EQ(result.status, elgen::runtime::outcome::completed) << Model::name << ": " << result.message;
   EXPECT_DOUBLE_EQ(last_t, 2.0) << Model::name;
   EXPECT_TRUE(std::isfinite(last_energy)) << Model::name;
@@ -110,7 +110,8 @@ TEST(odd_models, every_command_reads_each_and_derive_prints_every_format) {
   for (const std::string& name : files_in(test_dir + "/odd_models")) {
     const std::string path = test_dir + "/odd_models/" + name + ".toml";
     for (const std::string format : {"text", "latex", "json"}) {
-      const auto r = process_support::run("timeout 60 " + elgen + " derive " + path + " --format " + format + " > /dev/null");
+      const auto r =
+          process_support::run("timeout 60 " + elgen + " derive " + path + " --format " + format + " > /dev/null");
       EXPECT_EQ(r.status, 0) << name << " " << format << ": " << r.output;
     }
     const auto c = process_support::run("timeout 60 " + elgen + " check " + path + " > /dev/null");

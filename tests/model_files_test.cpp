@@ -155,7 +155,8 @@ TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) 
   ASSERT_EQ(e.status, 0) << e.output;
   EXPECT_EQ(read_file(sensitive), read_file(built_sensitive));
   EXPECT_THAT(read_file(sensitive), HasSubstr("phi:z:z_dot"));
-  const auto f = run(box.env() + elsim + " " + file.string() + " --sensitivity --method dopri5 --t-end 0.5 --output /dev/null");
+  const auto f =
+      run(box.env() + elsim + " " + file.string() + " --sensitivity --method dopri5 --t-end 0.5 --output /dev/null");
   ASSERT_EQ(f.status, 0) << f.output;
   EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
   EXPECT_EQ(box.entries(), 3u);
@@ -167,7 +168,8 @@ TEST(model_files, specialize_compiles_the_runtime_for_the_model_and_gives_the_sa
   const sandbox box("specialize");
   const fs::path file = box.copy("furze_pivot");
   const std::string table = (box.dir / "table.csv").string(), special = (box.dir / "special.csv").string();
-  const auto a = run(box.env() + elsim + " " + file.string() + " --t-end 5 --output " + table + " --events " + table + ".events");
+  const auto a =
+      run(box.env() + elsim + " " + file.string() + " --t-end 5 --output " + table + " --events " + table + ".events");
   ASSERT_EQ(a.status, 0) << a.output;
   const auto b = run(box.env() + elsim + " " + file.string() + " --specialize --t-end 5 --output " + special +
                      " --events " + special + ".events");
@@ -187,8 +189,10 @@ TEST(model_files, specialize_compiles_the_runtime_for_the_model_and_gives_the_sa
 TEST(model_files, a_model_too_large_for_the_table_runtime_is_compiled_for_its_sizes) {
   const sandbox box("large");
   std::ostringstream m;
-  m << "name = \"seventeen_springs\"\ntitle = \"Seventeen coupled springs\"\n\n[parameters]\nk = 2.0\n\n[coordinates]\n";
-  for (int i = 1; i <= 17; ++i) m << "x" << i << " = { initial = " << (i == 1 ? "0.5" : "0.0") << ", velocity = 0.0 }\n";
+  m << "name = \"seventeen_springs\"\ntitle = \"Seventeen coupled springs\"\n\n[parameters]\nk = "
+       "2.0\n\n[coordinates]\n";
+  for (int i = 1; i <= 17; ++i)
+    m << "x" << i << " = { initial = " << (i == 1 ? "0.5" : "0.0") << ", velocity = 0.0 }\n";
   m << "\n[lagrangian]\nT = \"";
   for (int i = 1; i <= 17; ++i) m << (i > 1 ? " + " : "") << "1/2*x" << i << "_dot^2";
   m << "\"\nV = \"1/2*k*x1^2";
@@ -196,7 +200,8 @@ TEST(model_files, a_model_too_large_for_the_table_runtime_is_compiled_for_its_si
   m << "\"\n";
   const fs::path file = box.dir / "models" / "seventeen_springs.toml";
   std::ofstream(file) << m.str();
-  const std::string command = box.env() + elsim + " " + file.string() + " --t-end 2 --output " + (box.dir / "out.csv").string();
+  const std::string command =
+      box.env() + elsim + " " + file.string() + " --t-end 2 --output " + (box.dir / "out.csv").string();
   const auto first = run(command);
   ASSERT_EQ(first.status, 0) << first.output;
   EXPECT_EQ(count(first.output, "elsim: compiling"), 2u) << first.output;  // the table, then the runtime
@@ -246,8 +251,8 @@ TEST(model_files, an_edited_copy_of_a_shipped_model_is_never_run_as_the_shipped_
   ASSERT_EQ(w.status, 0) << w.output;
   const std::string sheet = read_file(out / "furze_pivot.md");
   EXPECT_THAT(sheet, HasSubstr("Run: `" + edited.output.substr(edited.output.rfind("furze_pivot: completed"),
-                                                                edited.output.rfind('\n') -
-                                                                    edited.output.rfind("furze_pivot: completed"))));
+                                                               edited.output.rfind('\n') -
+                                                                   edited.output.rfind("furze_pivot: completed"))));
   EXPECT_THAT(sheet, ::testing::Not(HasSubstr(energy(shipped.output).substr(0, 40))));
   // The shipped file itself still runs as the built-in model (same hash): nothing compiled.
   const auto original = run(box.env() + elgen + " worksheet " + models + "/furze_pivot.toml --output-dir " +
@@ -271,7 +276,10 @@ TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
             "events:\n"
             "  floor (falling): impact\n"
             "outputs: none\n"
-            "model file hash: " + run(elsim + " --list").output.substr(run(elsim + " --list").output.find("bouncing_ball\tBouncing ball\t") + 28, 16) + "\n");
+            "model file hash: " +
+                run(elsim + " --list")
+                    .output.substr(run(elsim + " --list").output.find("bouncing_ball\tBouncing ball\t") + 28, 16) +
+                "\n");
   const auto json = run(elsim + " seated_swing --describe --format json");
   ASSERT_EQ(json.status, 0) << json.output;
   for (const char* key : {"\"name\": \"seated_swing\"", "\"parameters\": {", "\"coordinates\": [{\"name\": \"theta\"",

@@ -60,7 +60,8 @@ T = "1/2*(z_dot^2 + a_dot^2)"
 V = "zeta*z^2 + alpha*a^2 + u"
 [outputs]
 s = "z + a"
-)toml", "m.toml");
+)toml",
+                              "m.toml");
   ASSERT_EQ(m.parameters.size(), 2u);
   EXPECT_EQ(m.parameters[0].name, "zeta");
   EXPECT_EQ(m.parameters[1].name, "alpha");
@@ -83,7 +84,8 @@ TEST(read_model, decimals_in_expressions_are_exact) {
   EXPECT_TRUE((m.lagrangian.coeff(w, 2) - GiNaC::pow(l, 2) / 2).is_zero()) << m.lagrangian;
   const model scientific = parse_model(with("g*l*cos", "98e-1*l*cos"), "m.toml");
   EXPECT_TRUE((scientific.lagrangian.coeff(GiNaC::cos(scientific.table.at("theta")), 1) -
-               GiNaC::numeric(49, 5) * scientific.table.at("l")).is_zero());
+               GiNaC::numeric(49, 5) * scientific.table.at("l"))
+                  .is_zero());
 }
 
 TEST(model_errors, unknown_symbol) {
@@ -113,8 +115,7 @@ TEST(model_errors, name_clash_with_a_velocity) {
 TEST(model_errors, reserved_name) {
   EXPECT_THAT(error_of(with("l = 1.5\n", "l = 1.5\nsin = 2\n")),
               AllOf(HasSubstr("m.toml:5: parameter 'sin'"), HasSubstr("reserved")));
-  EXPECT_THAT(error_of(with("l = 1.5\n", "l = 1.5\nt = 2\n")),
-              HasSubstr("m.toml:5: parameter 't': 't' is reserved"));
+  EXPECT_THAT(error_of(with("l = 1.5\n", "l = 1.5\nt = 2\n")), HasSubstr("m.toml:5: parameter 't': 't' is reserved"));
 }
 
 TEST(model_errors, missing_lagrangian) {
@@ -129,10 +130,9 @@ TEST(model_errors, conflicting_lagrangian) {
   EXPECT_EQ(error_of(with("L = \"", "T = \"theta_dot^2\"\nL = \"")),
             "models/m.toml:8: [lagrangian]: conflicting Lagrangian: L is given, so T and V must "
             "not be");
-  EXPECT_THAT(error_of(std::string(pendulum) +
-                       "[[body]]\nmass = \"1\"\nposition = [\"l*sin(theta)\", \"-l*cos(theta)\"]\n"),
-              AllOf(HasSubstr("m.toml:8: [lagrangian]"),
-                    HasSubstr("L is given and [[body]] masses too")));
+  EXPECT_THAT(
+      error_of(std::string(pendulum) + "[[body]]\nmass = \"1\"\nposition = [\"l*sin(theta)\", \"-l*cos(theta)\"]\n"),
+      AllOf(HasSubstr("m.toml:8: [lagrangian]"), HasSubstr("L is given and [[body]] masses too")));
 }
 
 TEST(model_errors, body_position_of_the_wrong_length) {
@@ -160,8 +160,8 @@ position = ["x", "0"]
 mass = "1"
 position = ["x", "0", "1"]
 )toml";
-  EXPECT_THAT(error_of(mixed), AllOf(HasSubstr("m.toml:11: body 2 position"),
-                                     HasSubstr("all bodies live in the same space")));
+  EXPECT_THAT(error_of(mixed),
+              AllOf(HasSubstr("m.toml:11: body 2 position"), HasSubstr("all bodies live in the same space")));
 }
 
 TEST(model_errors, body_position_must_not_depend_on_velocities) {
@@ -174,8 +174,8 @@ x = 0
 mass = "1"
 position = ["x_dot", "0"]
 )toml";
-  EXPECT_THAT(error_of(text), AllOf(HasSubstr("m.toml:8: body 1 position[0]"),
-                                    HasSubstr("may not depend on the velocity 'x_dot'")));
+  EXPECT_THAT(error_of(text),
+              AllOf(HasSubstr("m.toml:8: body 1 position[0]"), HasSubstr("may not depend on the velocity 'x_dot'")));
 }
 
 TEST(model_errors, bodies_without_gravity) {
@@ -186,16 +186,15 @@ x = 0
 mass = "1"
 position = ["x", "0"]
 )toml";
-  EXPECT_THAT(error_of(text), AllOf(HasSubstr("m.toml:4: [[body]]"),
-                                    HasSubstr("declare a parameter 'g' or write gravity")));
+  EXPECT_THAT(error_of(text),
+              AllOf(HasSubstr("m.toml:4: [[body]]"), HasSubstr("declare a parameter 'g' or write gravity")));
 }
 
 TEST(model_errors, non_numeric_default) {
   EXPECT_EQ(error_of(with("l = 1.5", "l = \"long\"")),
             "models/m.toml:4: parameter 'l': non-numeric default \"long\": write a number or a "
             "constant expression such as \"Pi/4\"");
-  EXPECT_THAT(error_of(with("l = 1.5", "l = true")),
-              HasSubstr("m.toml:4: parameter 'l': non-numeric default true"));
+  EXPECT_THAT(error_of(with("l = 1.5", "l = true")), HasSubstr("m.toml:4: parameter 'l': non-numeric default true"));
   EXPECT_THAT(error_of(with("initial = 0.5", "initial = \"g\"")),
               HasSubstr("m.toml:6: coordinate 'theta': non-numeric initial value \"g\""));
 }
@@ -219,10 +218,8 @@ TEST(model_errors, non_finite_default) {
 }
 
 TEST(model_errors, toml_syntax_error) {
-  EXPECT_THAT(error_of(with("l = 1.5", "l = = 1.5")),
-              AllOf(HasSubstr("models/m.toml:4: TOML syntax error")));
-  EXPECT_THAT(error_of(with("[coordinates]", "[coordinates")),
-              AllOf(HasSubstr("models/m.toml:5: TOML syntax error")));
+  EXPECT_THAT(error_of(with("l = 1.5", "l = = 1.5")), AllOf(HasSubstr("models/m.toml:4: TOML syntax error")));
+  EXPECT_THAT(error_of(with("[coordinates]", "[coordinates")), AllOf(HasSubstr("models/m.toml:5: TOML syntax error")));
 }
 
 TEST(model_errors, empty_file) {
@@ -252,8 +249,7 @@ TEST(model_errors, singular_mass_matrix) {
 TEST(model_errors, name_must_match_the_file) {
   EXPECT_EQ(error_of(with("name = \"m\"", "name = \"other\"")),
             "models/m.toml:1: name 'other': must equal the file name's stem 'm'");
-  EXPECT_THAT(error_of(with("name = \"m\"", "name = \"2m\"")),
-              HasSubstr("must be a C++ identifier"));
+  EXPECT_THAT(error_of(with("name = \"m\"", "name = \"2m\"")), HasSubstr("must be a C++ identifier"));
   EXPECT_THAT(error_of(with("name = \"m\"\n", "")), HasSubstr("name: is required"));
 }
 
@@ -264,8 +260,7 @@ TEST(model_errors, unknown_keys_and_forces) {
               AllOf(HasSubstr("m.toml:10: [forces] phi: 'phi' is not a coordinate")));
   EXPECT_THAT(error_of(with("velocity = -1", "speed = -1")),
               HasSubstr("m.toml:6: coordinate 'theta': unknown key 'speed'"));
-  EXPECT_THAT(error_of(with("[coordinates]\ntheta = { initial = 0.5, velocity = -1 }\n",
-                            "[coordinates]\n")),
+  EXPECT_THAT(error_of(with("[coordinates]\ntheta = { initial = 0.5, velocity = -1 }\n", "[coordinates]\n")),
               HasSubstr("[coordinates]: a model needs at least one generalized coordinate"));
 }
 
@@ -275,8 +270,7 @@ TEST(model_errors, event_rules) {
   EXPECT_THAT(error_of(base), HasSubstr("m.toml:11: event 'e': 'when' (the guard expression) is required"));
   EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { psi = \"1\" }\n"),
               HasSubstr("m.toml:14: event 'e': 'reset' names 'psi', which is not a coordinate or velocity"));
-  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { u = \"1\" }\n"),
-              HasSubstr("(a control jumps with 'set')"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { u = \"1\" }\n"), HasSubstr("(a control jumps with 'set')"));
   EXPECT_THAT(error_of(base + "when = \"theta\"\nset = { theta = \"1\" }\n"),
               HasSubstr("m.toml:14: event 'e': 'set' names 'theta', which is not a control"));
   EXPECT_THAT(error_of(base + "when = \"theta\"\ndirection = \"up\"\n"),
@@ -289,10 +283,10 @@ TEST(model_errors, event_rules) {
               HasSubstr("m.toml:13: event 'e': an impact needs a guard of the configuration only"));
   EXPECT_THAT(error_of(base + "when = \"theta\"\nterminal = \"yes\"\n"),
               HasSubstr("m.toml:14: event 'e': 'terminal' must be true or false"));
-  EXPECT_THAT(error_of(base + "when = \"theta\"\nreset = { theta = \"1\" }\n[[event]]\nname = \"e\"\nwhen = \"theta\"\n"),
-              HasSubstr("m.toml:16: event 'e': duplicate event name"));
-  EXPECT_THAT(error_of(base + "when = \"theta\"\nsize = 2\n"),
-              HasSubstr("m.toml:14: event 'e': unknown key 'size'"));
+  EXPECT_THAT(
+      error_of(base + "when = \"theta\"\nreset = { theta = \"1\" }\n[[event]]\nname = \"e\"\nwhen = \"theta\"\n"),
+      HasSubstr("m.toml:16: event 'e': duplicate event name"));
+  EXPECT_THAT(error_of(base + "when = \"theta\"\nsize = 2\n"), HasSubstr("m.toml:14: event 'e': unknown key 'size'"));
 }
 
 TEST(model_errors, expect_and_experiment_rules) {
@@ -312,7 +306,8 @@ TEST(model_errors, expect_and_experiment_rules) {
               HasSubstr("m.toml:12: experiment 'a': plot column 'height' is not time, a coordinate"));
   EXPECT_THAT(error_of(experiment + "t_end = 1\nmethod = \"euler\"\n"),
               HasSubstr("m.toml:12: experiment 'a': method \"euler\" must be dopri5 or dop853"));
-  EXPECT_THAT(error_of(experiment + "t_end = 1\ncolour = 1\n"), HasSubstr("m.toml:12: experiment 'a': unknown key 'colour'"));
+  EXPECT_THAT(error_of(experiment + "t_end = 1\ncolour = 1\n"),
+              HasSubstr("m.toml:12: experiment 'a': unknown key 'colour'"));
   EXPECT_THAT(error_of(experiment + "t_end = 1\n[[experiment]]\nname = \"a\"\nt_end = 2\n"),
               HasSubstr("m.toml:13: experiment 'a': duplicate experiment name (first on line 9)"));
   // A valid experiment with the default plots: the coordinate, then its phase portrait.
@@ -341,7 +336,8 @@ if = "theta_dot > 0 && (u < 1 || theta > 2)"
 reset = { theta_dot = "-theta_dot" }
 set = { u = "1" }
 terminal = true
-)toml", "m.toml");
+)toml",
+                              "m.toml");
   ASSERT_EQ(m.events.size(), 1u);
   const event& e = m.events[0];
   EXPECT_EQ(e.name, "e");
@@ -372,9 +368,10 @@ TEST(model_errors, what_would_crash_or_hang_a_parser_is_refused_with_its_line) {
   EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta)*()")), HasSubstr("has empty parentheses '()'"));
   // Deep nesting in an expression, in a condition, and in TOML arrays and inline tables.
   const std::string deep = std::string(10000, '(') + "theta" + std::string(10000, ')');
-  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(" + deep + ")")), HasSubstr("levels deep; at most 200 are read"));
-  const std::string event = "\n[[event]]\nname = \"e\"\nwhen = \"theta\"\nif = \"" + std::string(5000, '(') + "theta > 0" +
-                            std::string(5000, ')') + "\"\n";
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(" + deep + ")")),
+              HasSubstr("levels deep; at most 200 are read"));
+  const std::string event = "\n[[event]]\nname = \"e\"\nwhen = \"theta\"\nif = \"" + std::string(5000, '(') +
+                            "theta > 0" + std::string(5000, ')') + "\"\n";
   EXPECT_THAT(error_of(std::string(pendulum) + event), HasSubstr("models/m.toml:13: event 'e' if: "));
   EXPECT_THAT(error_of(std::string(pendulum) + event), HasSubstr("levels deep"));
   EXPECT_THAT(error_of(std::string(pendulum) + "x = " + std::string(100000, '[') + std::string(100000, ']') + "\n"),
@@ -384,10 +381,14 @@ TEST(model_errors, what_would_crash_or_hang_a_parser_is_refused_with_its_line) {
   // Brackets inside strings and comments do not count.
   EXPECT_EQ(error_of(std::string(pendulum) + "# " + std::string(500, '[') + "\n"), "no error");
   // Numbers beyond double precision and powers beyond 1000 (they used to take minutes or wrap).
-  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e999999999*theta")), HasSubstr("out of the range of double"));
-  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e400*theta")), HasSubstr("out of the range of double"));
-  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-400*theta")), HasSubstr("out of the range of double"));
-  EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^100000000")), HasSubstr("the power 100000000 is larger than 1000"));
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e999999999*theta")),
+              HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e400*theta")),
+              HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-400*theta")),
+              HasSubstr("out of the range of double"));
+  EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^100000000")),
+              HasSubstr("the power 100000000 is larger than 1000"));
   EXPECT_THAT(error_of(with("theta_dot^2", "theta_dot^18446744073709551618")), HasSubstr("is larger than 1000"));
   EXPECT_EQ(error_of(with("g*l*cos(theta)", "g*l*cos(theta) + 1e-5*theta^3 + 2.5e300*0*theta")), "no error");
 }
@@ -409,7 +410,8 @@ TEST(model_errors, what_would_give_a_silently_wrong_result_or_a_header_that_does
               HasSubstr("output 'theta_dot': name clash: 'theta_dot' is the velocity of coordinate 'theta'"));
   for (const char* name : {"std", "class", "elgen"}) {
     try {
-      parse_model(with("name = \"m\"", std::string("name = \"") + name + "\""), std::string("models/") + name + ".toml");
+      parse_model(with("name = \"m\"", std::string("name = \"") + name + "\""),
+                  std::string("models/") + name + ".toml");
       ADD_FAILURE() << name << " accepted";
     } catch (const model_error& e) {
       EXPECT_THAT(std::string(e.what()), HasSubstr("is reserved")) << name;
@@ -417,7 +419,8 @@ TEST(model_errors, what_would_give_a_silently_wrong_result_or_a_header_that_does
   }
   // Events that cannot work.
   const std::string event = "\n[[event]]\nname = \"e\"\n";
-  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"0\"\n"), HasSubstr("is constant: it never crosses zero"));
+  EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"0\"\n"),
+              HasSubstr("is constant: it never crosses zero"));
   EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"g - l\"\n"), HasSubstr("is constant"));
   EXPECT_THAT(error_of(std::string(pendulum) + event + "when = \"theta\"\nimpact = { restitution = \"1.5\" }\n"),
               HasSubstr("it must lie in [0, 1]"));
@@ -425,8 +428,8 @@ TEST(model_errors, what_would_give_a_silently_wrong_result_or_a_header_that_does
               HasSubstr("it must lie in [0, 1]"));
   EXPECT_EQ(error_of(std::string(pendulum) + event + "when = \"theta\"\nimpact = { restitution = \"l/2\" }\n"),
             "no error");
-  const std::string moving = with("[lagrangian]", "[controls]\nphi = 0\n[lagrangian]") + event +
-                             "when = \"theta\"\nset = { phi = \"1\" }\n";
+  const std::string moving =
+      with("[lagrangian]", "[controls]\nphi = 0\n[lagrangian]") + event + "when = \"theta\"\nset = { phi = \"1\" }\n";
   EXPECT_THAT(error_of(moving + "move = { duration = \"0\" }\n"), HasSubstr("it must be positive"));
   EXPECT_THAT(error_of(moving + "move = { duration = \"-l\" }\n"), HasSubstr("it must be positive"));
 }

@@ -34,13 +34,13 @@ std::vector<std::string> hostile_names() {
       "FP_INFINITE", "EXIT_SUCCESS", "EXIT_FAILURE", "RAND_MAX", "EOF", "NULL", "INFINITY", "NAN", "HUGE_VAL",
       "CHAR_BIT", "INT_MAX", "LONG_MIN", "DBL_MAX", "DBL_EPSILON", "FLT_EVAL_METHOD", "SIGINT", "SIGSEGV", "O_RDONLY",
       "S_IRUSR", "EINVAL", "ERANGE", "EDOM", "BUFSIZ", "FILENAME_MAX", "L_tmpnam", "SEEK_SET", "stdin", "stdout",
-      "stderr", "errno", "assert", "offsetof", "alloca", "math_errhandling", "linux", "unix", "major", "minor",
-      "isnan", "signbit", "fpclassify", "isinf", "isfinite", "char16_t", "char32_t", "char8_t", "wchar_t",
-      "concept", "requires", "co_await", "typeof", "asm", "restrict", "constinit", "consteval",
-      "__linux", "__linux__", "_GNU_SOURCE", "__int128", "__GNUC__", "__cplusplus", "_Pragma", "__func__",
-      "__FILE__", "__LINE__", "_X", "a__b", "EIGEN_VERSION_AT_LEAST", "EIGEN_WORLD_VERSION", "eigen_assert",
-      "std", "Eigen", "elgen", "elsim", "models", "generated", "y", "p", "u", "dydt", "M", "f", "q", "out",
-      "model", "state", "result", "value", "k", "i", "n", "sin", "Pi", "t", "time", "energy",
+      "stderr", "errno", "assert", "offsetof", "alloca", "math_errhandling", "linux", "unix", "major", "minor", "isnan",
+      "signbit", "fpclassify", "isinf", "isfinite", "char16_t", "char32_t", "char8_t", "wchar_t", "concept", "requires",
+      "co_await", "typeof", "asm", "restrict", "constinit", "consteval", "__linux", "__linux__", "_GNU_SOURCE",
+      "__int128", "__GNUC__", "__cplusplus", "_Pragma", "__func__", "__FILE__", "__LINE__", "_X", "a__b",
+      "EIGEN_VERSION_AT_LEAST", "EIGEN_WORLD_VERSION", "eigen_assert", "std", "Eigen", "elgen", "elsim", "models",
+      "generated", "y", "p", "u", "dydt", "M", "f", "q", "out", "model", "state", "result", "value", "k", "i", "n",
+      "sin", "Pi", "t", "time", "energy",
       // ordinary names: accepted, and they must compile too
       "theta", "x1", "length", "omega_0", "alpha"};
   for (const auto& member : elgen::generated_member_names()) names.push_back(member);
@@ -51,17 +51,23 @@ std::vector<std::string> hostile_names() {
 }
 
 enum class role { model_name, coordinate, control, parameter, output, event };
-const std::vector<role> roles = {role::model_name, role::coordinate, role::control, role::parameter, role::output,
-                                 role::event};
+const std::vector<role> roles = {role::model_name, role::coordinate, role::control,
+                                 role::parameter,  role::output,     role::event};
 
 const char* role_name(role r) {
   switch (r) {
-    case role::model_name: return "model name";
-    case role::coordinate: return "coordinate";
-    case role::control: return "control";
-    case role::parameter: return "parameter";
-    case role::output: return "output";
-    case role::event: return "event";
+    case role::model_name:
+      return "model name";
+    case role::coordinate:
+      return "coordinate";
+    case role::control:
+      return "control";
+    case role::parameter:
+      return "parameter";
+    case role::output:
+      return "output";
+    case role::event:
+      return "event";
   }
   return "";
 }
@@ -94,7 +100,8 @@ std::string model_text(role r, const std::vector<std::string>& names, const std:
       case role::event:
         events += "[[event]]\nname = \"" + n + "\"\nwhen = \"zq - 0.05\"\ndirection = \"falling\"\n";
         break;
-      case role::model_name: break;
+      case role::model_name:
+        break;
     }
   }
   return "name = \"" + model_name + "\"\n" + parameters + coordinates + controls + "[lagrangian]\nL = \"" + kinetic +
@@ -161,8 +168,9 @@ TEST(names, every_accepted_hostile_name_compiles_in_every_role) {
   source.close();
   EXPECT_GT(refused, 100u);
   EXPECT_GT(accepted, 20u);
-  const auto r = process_support::run(std::string(ELGEN_TEST_CXX) + " -std=gnu++17 -DNDEBUG -Wall -Wextra -Werror -fsyntax-only " +
-                                      ELGEN_TEST_INCLUDES + " -I" + dir.string() + " " + (dir / "all.cpp").string());
+  const auto r =
+      process_support::run(std::string(ELGEN_TEST_CXX) + " -std=gnu++17 -DNDEBUG -Wall -Wextra -Werror -fsyntax-only " +
+                           ELGEN_TEST_INCLUDES + " -I" + dir.string() + " " + (dir / "all.cpp").string());
   EXPECT_EQ(r.status, 0) << r.output.substr(0, 6000);
   fs::remove_all(dir);
 }

@@ -7,8 +7,8 @@
 #include "damped_driven_pendulum_runs.hpp"
 #include "double_pendulum_runs.hpp"
 #include "elgen/runtime/simulation.hpp"
-#include "runtime_support.hpp"
 #include "orthogonal_pendulum_runs.hpp"
+#include "runtime_support.hpp"
 #include "simple_pendulum_runs.hpp"
 #include "spherical_pendulum_runs.hpp"
 #include "test_support.hpp"
@@ -21,8 +21,8 @@ namespace {
 
 template <class Model>
 std::vector<std::pair<double, typename lagrangian_system<Model>::vector>> trajectory(
-    const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0,
-    double t_end, double tol, method m = method::dop853, double dt = 0.01) {
+    const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0, double t_end, double tol,
+    method m = method::dop853, double dt = 0.01) {
   run_options o;
   o.t_end = t_end;
   o.sample_dt = dt;
@@ -33,7 +33,6 @@ std::vector<std::pair<double, typename lagrangian_system<Model>::vector>> trajec
   EXPECT_EQ(r.status, outcome::completed) << r.message;
   return rows;
 }
-
 
 }  // namespace
 
@@ -151,8 +150,8 @@ namespace {
 
 // The planar double pendulum's accelerations as found in textbooks, typed in independently of
 // the derivation, as GiNaC expressions of the state symbols.
-std::vector<GiNaC::ex> textbook_double_pendulum(const std::vector<GiNaC::ex>& y, double g, double m1,
-                                                double m2, double l1, double l2) {
+std::vector<GiNaC::ex> textbook_double_pendulum(const std::vector<GiNaC::ex>& y, double g, double m1, double m2,
+                                                double l1, double l2) {
   using GiNaC::cos;
   using GiNaC::sin;
   const GiNaC::ex d = y[0] - y[1];
@@ -160,10 +159,9 @@ std::vector<GiNaC::ex> textbook_double_pendulum(const std::vector<GiNaC::ex>& y,
   const GiNaC::ex a1 = (-g * (2 * m1 + m2) * sin(y[0]) - m2 * g * sin(y[0] - 2 * y[1]) -
                         2 * sin(d) * m2 * (y[3] * y[3] * l2 + y[2] * y[2] * l1 * cos(d))) /
                        (l1 * den);
-  const GiNaC::ex a2 = (2 * sin(d) *
-                        (y[2] * y[2] * l1 * (m1 + m2) + g * (m1 + m2) * cos(y[0]) +
-                         y[3] * y[3] * l2 * m2 * cos(d))) /
-                       (l2 * den);
+  const GiNaC::ex a2 =
+      (2 * sin(d) * (y[2] * y[2] * l1 * (m1 + m2) + g * (m1 + m2) * cos(y[0]) + y[3] * y[3] * l2 * m2 * cos(d))) /
+      (l2 * den);
   return {y[2], y[3], a1, a2};
 }
 
@@ -180,9 +178,8 @@ TEST(physics, double_pendulum_short_time_trajectory_matches_its_taylor_expansion
   const int order = 22;
   std::vector<GiNaC::ex> series(4);
   for (int i = 0; i < 4; ++i) series[i] = GiNaC::numeric(y0[i]);
-  const double g = dbl::default_parameters[0], m1 = dbl::default_parameters[1],
-               m2 = dbl::default_parameters[2], l1 = dbl::default_parameters[3],
-               l2 = dbl::default_parameters[4];
+  const double g = dbl::default_parameters[0], m1 = dbl::default_parameters[1], m2 = dbl::default_parameters[2],
+               l1 = dbl::default_parameters[3], l2 = dbl::default_parameters[4];
   for (int pass = 0; pass < order; ++pass) {
     const auto f = textbook_double_pendulum(series, g, m1, m2, l1, l2);
     std::vector<GiNaC::ex> next(4);

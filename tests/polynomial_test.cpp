@@ -3,10 +3,9 @@
 // subs, and the cosine reduction gives the unique form with cos of degree at most one.
 #include "polynomial.hpp"
 
-#include "canonical.hpp"
-
 #include <gtest/gtest.h>
 
+#include "canonical.hpp"
 #include "euler_lagrange.hpp"
 
 namespace elgen {
@@ -30,11 +29,11 @@ TEST(polynomial, expansion_is_ginac_expand) {
       (s.a + s.b) * (s.a - s.b),
       GiNaC::pow(s.a + 2 * s.b - s.c, 3) - s.a * (s.b + s.c) / 3,
       (s.a + GiNaC::sin(s.x)) * (s.b - GiNaC::cos(s.x) * s.a) * GiNaC::cos(s.x),
-      s.a / (s.b + s.c) + s.a * s.b / (s.b + s.c),       // a negative power of a sum stays an atom
-      GiNaC::pow(s.a * s.b, -2) * (s.a + s.b),          // monomials with negative exponents
-      GiNaC::sin(s.x * (s.a + s.b)) * (1 + s.a),        // function arguments left alone
-      GiNaC::sqrt((s.a + s.b) * (s.a - s.b)) * (s.c + 1),  // and bases of fractional powers
-      (s.a + 0.5) * (s.b - 0.25),                       // floating-point coefficients
+      s.a / (s.b + s.c) + s.a * s.b / (s.b + s.c),           // a negative power of a sum stays an atom
+      GiNaC::pow(s.a * s.b, -2) * (s.a + s.b),               // monomials with negative exponents
+      GiNaC::sin(s.x * (s.a + s.b)) * (1 + s.a),             // function arguments left alone
+      GiNaC::sqrt((s.a + s.b) * (s.a - s.b)) * (s.c + 1),    // and bases of fractional powers
+      (s.a + 0.5) * (s.b - 0.25),                            // floating-point coefficients
       (s.a + s.b) * (s.a + s.b) - GiNaC::pow(s.a + s.b, 2),  // cancels to zero
   };
   for (const auto& e : cases) {
@@ -46,8 +45,13 @@ TEST(polynomial, expansion_is_ginac_expand) {
 TEST(polynomial, size_is_expression_size_of_the_result) {
   const symbols s;
   const std::vector<GiNaC::ex> cases = {
-      s.a, 2 * s.a, GiNaC::pow(s.a, 2), 3 * GiNaC::pow(s.a, 2) * s.b,
-      s.a + 1, (s.a + GiNaC::sin(s.x)) * (s.b - 2 * GiNaC::cos(s.x)), s.a / (s.b + s.c) - 4,
+      s.a,
+      2 * s.a,
+      GiNaC::pow(s.a, 2),
+      3 * GiNaC::pow(s.a, 2) * s.b,
+      s.a + 1,
+      (s.a + GiNaC::sin(s.x)) * (s.b - 2 * GiNaC::cos(s.x)),
+      s.a / (s.b + s.c) - 4,
   };
   for (const auto& e : cases) {
     polynomial_ring ring;
@@ -78,12 +82,11 @@ TEST(polynomial, total_time_derivative_by_the_chain_rule_on_atoms) {
   const symbols s;
   const GiNaC::realsymbol x_dot("x_dot"), y_dot("y_dot");
   polynomial_ring ring;
-  atom_rule by_t([&](const GiNaC::ex& atom) {
-    return atom.diff(s.x) * x_dot + atom.diff(s.y) * y_dot + atom.diff(s.t);
-  });
+  atom_rule by_t(
+      [&](const GiNaC::ex& atom) { return atom.diff(s.x) * x_dot + atom.diff(s.y) * y_dot + atom.diff(s.t); });
   const GiNaC::ex e = GiNaC::sin(s.x) * s.y * s.y * s.t;
-  const GiNaC::ex want = GiNaC::cos(s.x) * x_dot * s.y * s.y * s.t + 2 * GiNaC::sin(s.x) * s.y * y_dot * s.t +
-                         GiNaC::sin(s.x) * s.y * s.y;
+  const GiNaC::ex want =
+      GiNaC::cos(s.x) * x_dot * s.y * s.y * s.t + 2 * GiNaC::sin(s.x) * s.y * y_dot * s.t + GiNaC::sin(s.x) * s.y * s.y;
   expect_same(ring.to_ex(ring.derivative(ring.from_ex(e), by_t)), GiNaC::expand(want));
 }
 

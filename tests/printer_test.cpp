@@ -103,8 +103,9 @@ TEST_F(printer_test, ginac_dialect_reads_back) {
   // What it prints parses back to the same expression.
   GiNaC::symtab table{{"x", x}, {"y", y}, {"Pi", GiNaC::Pi}};
   GiNaC::parser reader(table, true);
-  for (const ex& e : {ex(GiNaC::pow(x, 2) / 2 - 3 * GiNaC::sin(y)), ex(x / (y * (x - y)) - GiNaC::pow(y, numeric(-3, 2))),
-                      ex(-GiNaC::cos(x + y) * GiNaC::pow(x, -3) + numeric(7, 3))})
+  for (const ex& e :
+       {ex(GiNaC::pow(x, 2) / 2 - 3 * GiNaC::sin(y)), ex(x / (y * (x - y)) - GiNaC::pow(y, numeric(-3, 2))),
+        ex(-GiNaC::cos(x + y) * GiNaC::pow(x, -3) + numeric(7, 3))})
     EXPECT_TRUE((reader(ginac.print(e)) - e).is_zero()) << ginac.print(e);
   EXPECT_EQ(ginac.print(GiNaC::pow(x, numeric(3, 2))), "x^(3/2)");
 }

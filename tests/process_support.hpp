@@ -1,10 +1,11 @@
 #pragma once
 // Running the programs from the tests: exit status and everything they print.
 
+#include <sys/wait.h>
+
 #include <array>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 namespace process_support {
 

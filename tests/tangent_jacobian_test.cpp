@@ -2,9 +2,6 @@
 // parameter and guard Jacobians) against differences of the generated functions, for every
 // shipped model. (The state transition matrix and periodic orbits: tangent_test.cpp.)
 
-#include "elgen/runtime/tangent.hpp"
-#include "elgen/runtime/periodic_orbit.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,8 +12,10 @@
 #include "damped_driven_pendulum_runs.hpp"
 #include "double_pendulum_runs.hpp"
 #include "double_pendulum_wall_runs.hpp"
-#include "furze_pivot_runs.hpp"
+#include "elgen/runtime/periodic_orbit.hpp"
+#include "elgen/runtime/tangent.hpp"
 #include "furze_pivot_impact_runs.hpp"
+#include "furze_pivot_runs.hpp"
 #include "orthogonal_pendulum_runs.hpp"
 #include "planar_chain_runs.hpp"
 #include "seated_swing_runs.hpp"
@@ -36,7 +35,8 @@ template <class Model>
 typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> shift(-0.3, 0.3);
   typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
+  for (std::size_t i = 0; i < Model::n_state; ++i)
+    y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
   return y;
 }
 
@@ -56,11 +56,11 @@ double scaled_difference(const A& a, const B& b) {
 template <class Model>
 class generated_jacobians : public ::testing::Test {};
 
-using shipped = ::testing::Types<models::bouncing_ball, models::damped_driven_pendulum, models::double_pendulum,
-                                 models::double_pendulum_wall, models::furze_pivot, models::furze_pivot_impact,
-                                 models::orthogonal_pendulum, models::planar_chain, models::seated_swing,
-                                 models::simple_pendulum, models::spherical_pendulum, models::standing_swing,
-                                 models::table_ball>;
+using shipped =
+    ::testing::Types<models::bouncing_ball, models::damped_driven_pendulum, models::double_pendulum,
+                     models::double_pendulum_wall, models::furze_pivot, models::furze_pivot_impact,
+                     models::orthogonal_pendulum, models::planar_chain, models::seated_swing, models::simple_pendulum,
+                     models::spherical_pendulum, models::standing_swing, models::table_ball>;
 TYPED_TEST_SUITE(generated_jacobians, shipped);
 
 // dF/dX from the residual Jacobian against extrapolated differences of F itself (the closed-form
@@ -89,7 +89,8 @@ TYPED_TEST(generated_jacobians, field_jacobian_equals_differences_of_the_field) 
     if constexpr (D > N)
       differences.col(N) = extrapolated_difference([&](double h) { return extended_field(s, t + h, y); }, 1e-3);
     EXPECT_LT(scaled_difference(A, differences), 1e-8) << Model::name << " trial " << trial << "\nA =\n"
-                                                       << A << "\ndifferences =\n" << differences;
+                                                       << A << "\ndifferences =\n"
+                                                       << differences;
   }
 }
 
@@ -106,7 +107,8 @@ TYPED_TEST(generated_jacobians, parameter_jacobian_equals_differences_of_the_fie
   s(t, y, f);
   Eigen::Matrix<double, n, P, Eigen::RowMajor> Jp;
   const typename lagrangian_system<Model>::controls none{};
-  Model::residual_parameter_jacobian(t, y.data(), s.u.data(), s.p.data(), f.data(), none.data(), none.data(), Jp.data());
+  Model::residual_parameter_jacobian(t, y.data(), s.u.data(), s.p.data(), f.data(), none.data(), none.data(),
+                                     Jp.data());
   Eigen::Matrix<double, n, n> M;
   Model::mass_matrix(t, y.data(), s.u.data(), s.p.data(), M.data());
   for (int j = 0; j < P; ++j) {

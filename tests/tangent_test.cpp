@@ -3,11 +3,8 @@
 // (The generated Jacobians against differences: tangent_jacobian_test.cpp.)
 
 #include "elgen/runtime/tangent.hpp"
-#include "elgen/runtime/periodic_orbit.hpp"
 
 #include <gtest/gtest.h>
-
-#include "elgen/runtime/dense_algebra.hpp"
 
 #include <algorithm>
 #include <complex>
@@ -17,8 +14,10 @@
 #include "damped_driven_pendulum_runs.hpp"
 #include "double_pendulum_runs.hpp"
 #include "double_pendulum_wall_runs.hpp"
-#include "furze_pivot_runs.hpp"
+#include "elgen/runtime/dense_algebra.hpp"
+#include "elgen/runtime/periodic_orbit.hpp"
 #include "furze_pivot_impact_runs.hpp"
+#include "furze_pivot_runs.hpp"
 #include "orthogonal_pendulum_runs.hpp"
 #include "planar_chain_runs.hpp"
 #include "seated_swing_runs.hpp"
@@ -38,7 +37,8 @@ template <class Model>
 typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> shift(-0.3, 0.3);
   typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
+  for (std::size_t i = 0; i < Model::n_state; ++i)
+    y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
   return y;
 }
 
@@ -80,7 +80,8 @@ linearized<Model> run_linearized(const lagrangian_system<Model>& s, double t0,
   linearized<Model> out;
   state_transition<Model> tracker(o.integrator, t1, section_event, stop_after);
   auto sink = [&](double, const auto& y, const auto&, double) { out.y_end = y; };
-  const run_result r = simulate(s, y0, o, sink, [](const auto&) {}, &tracker);
+  const run_result r = simulate(
+      s, y0, o, sink, [](const auto&) {}, &tracker);
   out.t_stop = r.t_stop;
   out.events = r.events;
   out.phi = tracker.phi_at(r.t_stop);
@@ -104,7 +105,7 @@ void expect_flow_derivative(const lagrangian_system<Model>& s, const typename la
     EXPECT_EQ(r.events, nominal.events) << "a perturbed run crossed a different number of events";
     tangent_vector<Model> x;
     x.template head<N>() = r.y_end;
-    if constexpr (tangent_dimension<Model> > N) x[N] = r.t_stop;
+    if constexpr (tangent_dimension < Model >> N) x[N] = r.t_stop;
     return x;
   };
   for (int j = 0; j < N; ++j)
@@ -115,10 +116,12 @@ void expect_flow_derivative(const lagrangian_system<Model>& s, const typename la
           return end_state(0.0, y);
         },
         1e-4);
-  if constexpr (tangent_dimension<Model> > N)
+  if constexpr (tangent_dimension < Model >> N)
     differences.col(N) = extrapolated_difference([&](double h) { return end_state(h, y0); }, 1e-4);
   EXPECT_LT(scaled_difference(nominal.phi, differences), agreement)
-      << Model::name << " at rtol " << tolerance << "\nPhi =\n" << nominal.phi << "\ndifferences =\n" << differences;
+      << Model::name << " at rtol " << tolerance << "\nPhi =\n"
+      << nominal.phi << "\ndifferences =\n"
+      << differences;
 }
 
 TEST(state_transition, across_impacts_of_the_bouncing_ball) {
@@ -191,7 +194,8 @@ TEST(state_transition, across_impacts_on_a_moving_table) {
 // Phi against differences of the flow wherever the linearization says it follows the run (and
 // at least once per model), the agreement scaled with the tolerance.
 template <class Model>
-void random_starts_agree(double duration, const typename lagrangian_system<Model>::parameters& p = Model::default_parameters) {
+void random_starts_agree(double duration,
+                         const typename lagrangian_system<Model>::parameters& p = Model::default_parameters) {
   std::mt19937_64 rng(101);
   std::size_t clean = 0;
   for (int trial = 0; trial < 3; ++trial) {
@@ -254,7 +258,8 @@ TEST(state_transition, section_map_equals_differences_of_the_firings) {
         1e-5);
   differences.col(2) = extrapolated_difference([&](double h) { return section_point(h, y0); }, 1e-5);
   EXPECT_LT(scaled_difference(nominal.firings.back().section, differences), 1e-6)
-      << nominal.firings.back().section << "\ndifferences\n" << differences;
+      << nominal.firings.back().section << "\ndifferences\n"
+      << differences;
 }
 
 TEST(state_transition, reports_what_it_does_not_follow) {
@@ -291,7 +296,8 @@ table_orbit table_closed_form(double g, double A, double w, double e) {
 
 // Sorted by real part, then imaginary.
 std::vector<std::complex<double>> sorted(std::vector<std::complex<double>> v) {
-  std::sort(v.begin(), v.end(), [](auto a, auto b) { return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag(); });
+  std::sort(v.begin(), v.end(),
+            [](auto a, auto b) { return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag(); });
   return v;
 }
 

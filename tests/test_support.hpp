@@ -32,9 +32,7 @@ inline int run_status(const std::string& command) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-inline std::string model_path(const std::string& name) {
-  return std::string(ELGEN_MODELS_DIR) + "/" + name + ".toml";
-}
+inline std::string model_path(const std::string& name) { return std::string(ELGEN_MODELS_DIR) + "/" + name + ".toml"; }
 
 // A random point: parameters in [0.5, 2], coordinates in [-3, 3], velocities and accelerations
 // in [-2, 2], controls in [-1, 1], t in [0, 5]. Exact rationals, so evaluation is exact up to

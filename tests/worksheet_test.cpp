@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <map>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 
@@ -42,8 +42,8 @@ void build_founding(const fs::path& dir) {
   std::string models;
   for (const auto& m : founding) models += (models.empty() ? "" : ";") + m;
   const std::string cmd = std::string("cmake -DELGEN=") + ELGEN_EXE + " -DELSIM=" + ELSIM_EXE +
-                          " -DSOURCE_DIR=" + ELGEN_SOURCE_DIR + " -DOUTPUT_DIR=" + dir.string() + " '-DMODELS=" +
-                          models + "' -P " + ELGEN_SOURCE_DIR + "/cmake/worksheets.cmake > " +
+                          " -DSOURCE_DIR=" + ELGEN_SOURCE_DIR + " -DOUTPUT_DIR=" + dir.string() +
+                          " '-DMODELS=" + models + "' -P " + ELGEN_SOURCE_DIR + "/cmake/worksheets.cmake > " +
                           (dir / "build.log").string() + " 2>&1";
   ASSERT_EQ(run(cmd), 0) << read(dir / "build.log");
 }
@@ -270,8 +270,9 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   const fs::path dir = scratch("cli");
   // A shipped model with an experiment of its own.
   std::string text = read(elgen::testing::model_path("simple_pendulum"));
-  text += "\n[[experiment]]\nname = \"swing\"\nt_end = 5\ninitial = { theta = 1.0 }\n"
-          "plots = [ { y = [\"theta\", \"theta_dot\"] } ]\n";
+  text +=
+      "\n[[experiment]]\nname = \"swing\"\nt_end = 5\ninitial = { theta = 1.0 }\n"
+      "plots = [ { y = [\"theta\", \"theta_dot\"] } ]\n";
   fs::create_directories(dir / "in");
   std::ofstream(dir / "in" / "simple_pendulum.toml") << text;
   const std::string base = std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / "simple_pendulum.toml").string();
@@ -282,7 +283,9 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
   EXPECT_EQ(xml_problem(read(dir / "ok" / "simple_pendulum_swing_1.svg")), "");
   // A simulator that does not exist: the worksheet is written, the experiment says why not.
   const std::string err = (dir / "err.txt").string();
-  EXPECT_EQ(run(base + " --output-dir " + (dir / "bad").string() + " --simulator /nonexistent/elsim > /dev/null 2> " + err), 1);
+  EXPECT_EQ(
+      run(base + " --output-dir " + (dir / "bad").string() + " --simulator /nonexistent/elsim > /dev/null 2> " + err),
+      1);
   EXPECT_THAT(read(err), HasSubstr("the simulator '/nonexistent/elsim' failed"));
   EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("**Not run:**"));
   EXPECT_THAT(read(dir / "bad" / "simple_pendulum.md"), HasSubstr("## 2. The derivation"));
@@ -309,8 +312,9 @@ TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurca
   const fs::path dir = scratch("sweep");
   fs::create_directories(dir / "in");
   std::string text = read(fs::path(ELGEN_TEST_DIR) / "models" / "table_ball.toml");
-  text += "\n[[experiment]]\nname = \"amplitude\"\ninitial = { y = 0.05, y_dot = 1.5 }\nt_end = 60\n"
-          "sweep = { A = [0.027, 0.039, 13] }\npoincare = \"table\"\ntransient = 45\nplots = [ { y = \"y_dot\" } ]\n";
+  text +=
+      "\n[[experiment]]\nname = \"amplitude\"\ninitial = { y = 0.05, y_dot = 1.5 }\nt_end = 60\n"
+      "sweep = { A = [0.027, 0.039, 13] }\npoincare = \"table\"\ntransient = 45\nplots = [ { y = \"y_dot\" } ]\n";
   const fs::path model = dir / "in" / "table_ball.toml";
   std::ofstream(model) << text;
   const std::string cache = "XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
@@ -376,7 +380,8 @@ TEST(worksheet, a_sweep_draws_every_runs_section_points_and_they_are_the_bifurca
   const std::string a_text = lines.rbegin()->first;
   ASSERT_EQ(run(cache + ELSIM_EXE + " " + model.string() + " --param A=" + a_text +
                 " --initial y=0.05 --initial y_dot=1.5 --t-end 60 --rtol 1e-10 --atol 1e-10 --method dop853"
-                " --poincare table --output " + (dir / "single.csv").string() + " 2> /dev/null"),
+                " --poincare table --output " +
+                (dir / "single.csv").string() + " 2> /dev/null"),
             0);
   std::ifstream single(dir / "single.csv");
   std::string line;
@@ -393,8 +398,9 @@ TEST(worksheet, a_section_of_one_run_and_a_sweep_of_a_start_are_drawn_as_points)
   const fs::path dir = scratch("section");
   fs::create_directories(dir / "in");
   std::string text = read(fs::path(ELGEN_TEST_DIR) / "models" / "strobed_pendulum.toml");
-  text += "\n[[experiment]]\nname = \"section\"\nt_end = 200\npoincare = \"strobe\"\ntransient = 50\n"
-          "\n[[experiment]]\nname = \"start\"\nt_end = 5\nsweep = { theta = [-3, 3, 31] }\n";
+  text +=
+      "\n[[experiment]]\nname = \"section\"\nt_end = 200\npoincare = \"strobe\"\ntransient = 50\n"
+      "\n[[experiment]]\nname = \"start\"\nt_end = 5\nsweep = { theta = [-3, 3, 31] }\n";
   const fs::path model = dir / "in" / "strobed_pendulum.toml";
   std::ofstream(model) << text;
   const std::string err = (dir / "err.txt").string();
@@ -418,8 +424,10 @@ TEST(worksheet, a_section_of_one_run_and_a_sweep_of_a_start_are_drawn_as_points)
     }
   }
   EXPECT_EQ(rows, 63u);  // t = pi, 2 pi, ..., 63 pi < 200
-  EXPECT_THAT(md, HasSubstr(std::to_string(rows) + " section points (" + std::to_string(after) + " after the transient)"));
-  EXPECT_THAT(md, HasSubstr("![theta\\_dot against theta at each strobe (Poincaré section)](strobed_pendulum_section_1.svg)"));
+  EXPECT_THAT(md,
+              HasSubstr(std::to_string(rows) + " section points (" + std::to_string(after) + " after the transient)"));
+  EXPECT_THAT(
+      md, HasSubstr("![theta\\_dot against theta at each strobe (Poincaré section)](strobed_pendulum_section_1.svg)"));
   EXPECT_GE(first_curve_points(read(dir / "out" / "strobed_pendulum_section_1.svg")), 10u);
   // The sweep of the start: one row per start, in order, each with its outcome.
   EXPECT_THAT(md, HasSubstr("Initial state: $\\theta$ swept"));
@@ -506,7 +514,8 @@ what = "energy"
 value = "1/2*l^2*theta_dot^2 - g*l*cos(theta)"
 source = "book *p. 3* | eq_1"
 note = "a*b_c"
-)toml", "m.toml");
+)toml",
+                        "m.toml");
   const derivation d = derive(m);
   const events_derivation e = derive_events(m, d);
   worksheet_options options;
@@ -539,7 +548,8 @@ source = "a source long enough to need cutting, from a book with a very long tit
 what = "energy"
 value = "1/2*l^2*theta_dot^2 + g*l*cos(theta)"
 source = "wrong sign"
-)toml", "m.toml");
+)toml",
+                        "m.toml");
   const derivation d = derive(m);
   const events_derivation e = derive_events(m, d);
   worksheet_options options;
@@ -561,9 +571,13 @@ source = "wrong sign"
   EXPECT_EQ(rows, 3u);  // the header and two entries
   EXPECT_THAT(section, HasSubstr("| 2 | wrong sign | `energy` | **differs** |"));
   // Verdict first, then the forms as math; the text as typed folded.
-  EXPECT_THAT(section, HasSubstr("(`equation.theta`): agrees.\n\nHand-derived (with $R = l$):\n\n$$\\frac{d}{dt}\\left("));
+  EXPECT_THAT(section,
+              HasSubstr("(`equation.theta`): agrees.\n\nHand-derived (with $R = l$):\n\n$$\\frac{d}{dt}\\left("));
   EXPECT_THAT(section, HasSubstr("(`energy`): **differs**.\n\nHand-derived:\n\n$$E = "));
-  EXPECT_THAT(section, HasSubstr("<details><summary>as typed</summary>\n\n```text\ndt(R^2*theta_dot) + g*R*sin(theta) = 0\nwhere R = l\n```"));
+  EXPECT_THAT(
+      section,
+      HasSubstr(
+          "<details><summary>as typed</summary>\n\n```text\ndt(R^2*theta_dot) + g*R*sin(theta) = 0\nwhere R = l\n```"));
   EXPECT_THAT(section, HasSubstr("The difference (hand − generated) is"));
 }
 
@@ -578,12 +592,19 @@ TEST(worksheet, a_hostile_model_file_runs_no_command_and_adds_no_markup) {
   std::string model = read(elgen::testing::model_path("simple_pendulum"));
   model.replace(model.find("title = "), model.find('\n', model.find("title = ")) - model.find("title = "),
                 "title = \"" + inject + "\"");
-  model.replace(model.find("description = "), model.find('\n', model.find("description = ")) - model.find("description = "),
+  model.replace(model.find("description = "),
+                model.find('\n', model.find("description = ")) - model.find("description = "),
                 "description = \"" + inject + "\"");
-  model += "\n[[expect]]\nwhat = \"energy" + inject + "\"\nvalue = \"1" + inject + "\"\nsource = \"" + inject + "\"\n"
-           "[[expect]]\nwhat = \"energy\"\nvalue = \"m*g\"\nsource = \"" + inject + "\"\n"
-           "[[experiment]]\nname = \"swing\"\ntitle = \"" + inject + "\"\nt_end = 1\n"
-           "plots = [ { y = [\"theta\"], title = \"" + inject + "\" } ]\n";
+  model += "\n[[expect]]\nwhat = \"energy" + inject + "\"\nvalue = \"1" + inject + "\"\nsource = \"" + inject +
+           "\"\n"
+           "[[expect]]\nwhat = \"energy\"\nvalue = \"m*g\"\nsource = \"" +
+           inject +
+           "\"\n"
+           "[[experiment]]\nname = \"swing\"\ntitle = \"" +
+           inject +
+           "\"\nt_end = 1\n"
+           "plots = [ { y = [\"theta\"], title = \"" +
+           inject + "\" } ]\n";
   fs::create_directories(dir / "in");
   std::ofstream(dir / "in" / "simple_pendulum.toml") << model;
   const fs::path out = dir / "out\nsystem \"touch MARKER2\" #";

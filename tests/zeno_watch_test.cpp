@@ -1,10 +1,10 @@
 // The Zeno watcher alone: geometric sequences of firings, their accumulation time, sequences
 // that are not geometric, and when a rebound is too small to resolve.
+#include "elgen/runtime/events/zeno_watch.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "elgen/runtime/events/zeno_watch.hpp"
 
 using namespace elgen::runtime;
 

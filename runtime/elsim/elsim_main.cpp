@@ -8,15 +8,16 @@
 //   elsim MODEL --sweep NAME=FROM:TO:COUNT [--sweep ...] [--threads N] [--poincare EVENT]
 //   elsim --list
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <optional>
-#include <unistd.h>
 #include <cstdlib>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #ifdef ELSIM_WITH_MPI
@@ -96,17 +97,15 @@ struct usage_error : std::runtime_error {
 
 // "name=value" -> (index into names, value).
 std::pair<std::size_t, double> assignment(const std::string& option, const std::string& text,
-                                          const std::vector<std::string>& names,
-                                          const std::string& what, const std::string& plural,
-                                          const std::string& model) {
+                                          const std::vector<std::string>& names, const std::string& what,
+                                          const std::string& plural, const std::string& model) {
   const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw usage_error(option + " " + text + ": expected name=value");
+  if (eq == std::string::npos || eq == 0) throw usage_error(option + " " + text + ": expected name=value");
   const std::string name = text.substr(0, eq), value_text = text.substr(eq + 1);
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end())
-    throw usage_error(option + " " + text + ": '" + name + "' is not " + what + " of model '" +
-                      model + "'" + did_you_mean(name, names) + " (" + plural + ": " + join(names) + ")");
+    throw usage_error(option + " " + text + ": '" + name + "' is not " + what + " of model '" + model + "'" +
+                      did_you_mean(name, names) + " (" + plural + ": " + join(names) + ")");
   double value = 0;
   if (!parse_number(value_text, value))
     throw usage_error(option + " " + text + ": '" + value_text + "' is not a finite number");
@@ -126,7 +125,8 @@ struct ranks {
   int rank = 0, size = 1;
   std::vector<std::size_t> share(std::size_t total) const {
     std::vector<std::size_t> mine;
-    for (std::size_t k = static_cast<std::size_t>(rank); k < total; k += static_cast<std::size_t>(size)) mine.push_back(k);
+    for (std::size_t k = static_cast<std::size_t>(rank); k < total; k += static_cast<std::size_t>(size))
+      mine.push_back(k);
     return mine;
   }
   // Rank 0 gets all points in grid order; the others get nothing back.
@@ -232,8 +232,9 @@ std::vector<std::string> sweep_columns(const elsim::model_entry& model, const el
 
 // Runs this rank's points, with a progress line on a terminal (rank 0).
 std::vector<elsim::sweep_point> run_points(const elsim::model_entry& model, const elsim::run_request& base,
-                                           const std::vector<elsim::sweep_axis>& axes, const std::vector<std::size_t>& mine,
-                                           unsigned threads, bool shows_progress, std::vector<std::string>& columns) {
+                                           const std::vector<elsim::sweep_axis>& axes,
+                                           const std::vector<std::size_t>& mine, unsigned threads, bool shows_progress,
+                                           std::vector<std::string>& columns) {
   std::mutex shown;
   std::size_t finished = 0;
   const bool terminal = shows_progress && isatty(STDERR_FILENO);
@@ -328,7 +329,10 @@ struct command_line {
 // A repeatable option with one value per occurrence: `--param m=2 simple_pendulum` leaves the
 // model name alone.
 void repeatable(CLI::App& app, const char* name, std::vector<std::string>& values, const char* help) {
-  app.add_option(name, values, help)->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option(name, values, help)
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 }
 
 // What runs, from where, with which values and tolerances.
@@ -370,8 +374,9 @@ void declare_mode_options(CLI::App& app, command_line& c) {
                  "find a periodic orbit through this event's section from the initial state (JSON on standard "
                  "output; exit status 3 when Newton's method does not converge)");
   app.add_option("--returns", c.returns, "for --periodic-orbit: returns to the section per period (default 1)");
-  app.add_option("--period", c.period,
-                 "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
+  app.add_option(
+      "--period", c.period,
+      "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
   repeatable(app, "--sweep", c.sweeps,
              "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
              "output row per run (or per section point with --poincare)");
@@ -458,12 +463,13 @@ verdict find_model(const command_line& c, const elsim::model_entry*& found) {
   if (c.specialize)
     return usage("--specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes");
   const auto& models = elsim::shipped_models();
-  const auto it = std::find_if(models.begin(), models.end(), [&](const elsim::model_entry& m) { return m.name == c.model_name; });
+  const auto it =
+      std::find_if(models.begin(), models.end(), [&](const elsim::model_entry& m) { return m.name == c.model_name; });
   if (it == models.end()) {
     std::vector<std::string> names;
     for (const auto& m : models) names.push_back(m.name);
-    return usage("unknown model '" + c.model_name + "'" + did_you_mean(c.model_name, names) + " (models: " + join(names) +
-                 "; or name a model file, PATH.toml, or - for standard input)");
+    return usage("unknown model '" + c.model_name + "'" + did_you_mean(c.model_name, names) +
+                 " (models: " + join(names) + "; or name a model file, PATH.toml, or - for standard input)");
   }
   found = &*it;
   return std::nullopt;
@@ -496,8 +502,9 @@ verdict check_launcher(const command_line& c) {
     return usage("under mpirun elsim spreads the runs of a --sweep over the ranks; " + std::to_string(launched) +
                  " ranks of one run would write the same output");
   if (c.output == "-")  // mpirun forwards the ranks' standard output and does not say when it could not write it
-    return usage("under mpirun give the sweep's file with --output FILE (standard output passes through mpirun, "
-                 "which does not report a failed write)");
+    return usage(
+        "under mpirun give the sweep's file with --output FILE (standard output passes through mpirun, "
+        "which does not report a failed write)");
   return std::nullopt;
 #else
   return usage("this elsim was built without MPI (configure with ELGEN_WITH_MPI=ON and OpenMPI installed); its " +
@@ -553,10 +560,12 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
     state_names.insert(state_names.end(), model.velocities.begin(), model.velocities.end());
     state_names.insert(state_names.end(), model.controls.begin(), model.controls.end());
     for (const auto& s : c.initials) {
-      const auto [k, v] = assignment("--initial", s, state_names, "a coordinate, velocity or control", "state variables",
-                                     model.name);
-      if (k < request.state.size()) request.state[k] = v;
-      else request.controls[k - request.state.size()] = v;
+      const auto [k, v] =
+          assignment("--initial", s, state_names, "a coordinate, velocity or control", "state variables", model.name);
+      if (k < request.state.size())
+        request.state[k] = v;
+      else
+        request.controls[k - request.state.size()] = v;
     }
     if (const std::string problem = elgen::runtime::check_run_options(c.options); !problem.empty())
       throw usage_error(problem);
@@ -608,8 +617,10 @@ int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
                model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop, r.stats.accepted, r.stats.rejected,
                r.stats.evaluations, summary.rows, summary.events, summary.energy_start, summary.energy_end);
   if (!summary.sensitivity_problem.empty()) {
-    std::fprintf(stderr, "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
-                 "NaN from there on\n", model.name.c_str(), summary.sensitivity_problem.c_str());
+    std::fprintf(stderr,
+                 "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
+                 "NaN from there on\n",
+                 model.name.c_str(), summary.sensitivity_problem.c_str());
     return 3;
   }
   if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {

@@ -6,17 +6,15 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
 #include <vector>
 
-#include <limits>
-
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/erased_model.hpp"
-
 #include "elgen/runtime/periodic_orbit.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/tangent.hpp"
@@ -28,8 +26,8 @@ struct run_request {
   std::vector<double> state;       // q then q_dot
   std::vector<double> controls;
   elgen::runtime::run_options options;
-  std::string output = "-";        // trajectory CSV path, "-" for standard output
-  std::string events;              // event log CSV path, empty for none
+  std::string output = "-";  // trajectory CSV path, "-" for standard output
+  std::string events;        // event log CSV path, empty for none
   // A Poincare section: the trajectory output has one row per firing of this event (its name),
   // with the time and the post-event state, instead of the samples. Empty: the samples.
   std::string poincare;
@@ -71,14 +69,12 @@ struct model_entry {
   std::string hash;  // FNV-1a of the model file the model was generated from
   std::vector<std::string> parameters, coordinates, velocities, controls, outputs;
   std::vector<double> default_parameters, default_state, default_controls;
-  bool autonomous = true;  // no explicit t
+  bool autonomous = true;   // no explicit t
   bool linearized = false;  // run supports --sensitivity, orbit is set
   // The integration pairs run has (a model compiled at run time for its own sizes has the one its
   // run asked for).
   bool runs_dopri5 = true, runs_dop853 = true;
-  bool runs(elgen::runtime::method m) const {
-    return m == elgen::runtime::method::dopri5 ? runs_dopri5 : runs_dop853;
-  }
+  bool runs(elgen::runtime::method m) const { return m == elgen::runtime::method::dopri5 ? runs_dopri5 : runs_dop853; }
   std::function<run_summary(const run_request&)> run;
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
@@ -158,8 +154,10 @@ run_summary run_with(const Model& model, const run_request& request) {
   };
   auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
                   double contact_force) {
-    if (request.poincare.empty()) write_row(t, y, u, contact_force);
-    else summary.energy_end = model.energy(t, y.data(), u.data(), system.p.data());  // (the last sample's)
+    if (request.poincare.empty())
+      write_row(t, y, u, contact_force);
+    else
+      summary.energy_end = model.energy(t, y.data(), u.data(), system.p.data());  // (the last sample's)
   };
 
   // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
@@ -186,8 +184,8 @@ run_summary run_with(const Model& model, const run_request& request) {
     for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_after[i]);
     for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
     for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_before[i]);
-    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values,
-                      e.label.rfind("zeno:", 0) == 0, e.zeno_impacts, e.zeno_remainder);
+    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values, e.label.rfind("zeno:", 0) == 0,
+                      e.zeno_impacts, e.zeno_remainder);
   };
   // Behind std::function: the driver is instantiated once per pair, shared with find_orbit's.
   const elgen::runtime::sample_function<Model> samples = sink;
@@ -358,7 +356,8 @@ inline std::string orbit_json(const model_entry& m, const std::string& event, st
     << ", \"t_section\": " << number_text(r.t_section) << ", \"state\": {";
   const std::size_t n = m.coordinates.size();
   for (std::size_t i = 0; i < 2 * n; ++i)
-    o << (i ? ", " : "") << json_text(i < n ? m.coordinates[i] : m.velocities[i - n]) << ": " << number_text(r.state[i]);
+    o << (i ? ", " : "") << json_text(i < n ? m.coordinates[i] : m.velocities[i - n]) << ": "
+      << number_text(r.state[i]);
   o << "}, \"multipliers\": [";
   for (std::size_t i = 0; i < r.multipliers.size(); ++i)
     o << (i ? ", " : "") << "[" << number_text(r.multipliers[i].real()) << ", " << number_text(r.multipliers[i].imag())
@@ -375,23 +374,24 @@ inline std::string describe_json(const model_entry& m) {
     for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + json_text(v[i]);
     return s + "]";
   };
-  o << "{\"name\": " << json_text(m.name) << ", \"title\": " << json_text(m.title) << ", \"hash\": " << json_text(m.hash)
-    << ",\n \"parameters\": {";
+  o << "{\"name\": " << json_text(m.name) << ", \"title\": " << json_text(m.title)
+    << ", \"hash\": " << json_text(m.hash) << ",\n \"parameters\": {";
   for (std::size_t i = 0; i < m.parameters.size(); ++i)
     o << (i ? ", " : "") << json_text(m.parameters[i]) << ": " << number_text(m.default_parameters[i]);
   const std::size_t n = m.coordinates.size();
   o << "},\n \"coordinates\": [";
   for (std::size_t i = 0; i < n; ++i)
-    o << (i ? ", " : "") << "{\"name\": " << json_text(m.coordinates[i]) << ", \"initial\": " << number_text(m.default_state[i])
-      << ", \"velocity\": " << json_text(m.velocities[i]) << ", \"initial_velocity\": " << number_text(m.default_state[n + i])
-      << "}";
+    o << (i ? ", " : "") << "{\"name\": " << json_text(m.coordinates[i])
+      << ", \"initial\": " << number_text(m.default_state[i]) << ", \"velocity\": " << json_text(m.velocities[i])
+      << ", \"initial_velocity\": " << number_text(m.default_state[n + i]) << "}";
   o << "],\n \"controls\": {";
   for (std::size_t i = 0; i < m.controls.size(); ++i)
     o << (i ? ", " : "") << json_text(m.controls[i]) << ": " << number_text(m.default_controls[i]);
   o << "},\n \"events\": [";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     const auto& e = m.events[k];
-    o << (k ? ", " : "") << "{\"name\": " << json_text(e.name) << ", \"direction\": " << json_text(direction_text(e.direction))
+    o << (k ? ", " : "") << "{\"name\": " << json_text(e.name)
+      << ", \"direction\": " << json_text(direction_text(e.direction))
       << ", \"condition\": " << (e.condition ? "true" : "false") << ", \"effects\": " << names(e.effects) << "}";
   }
   o << "],\n \"outputs\": " << names(m.outputs) << "}\n";

@@ -1,7 +1,5 @@
 #include "model_cache.hpp"
 
-#include "elgen/runtime/text.hpp"
-
 #include <fcntl.h>
 #include <pwd.h>
 #include <sys/file.h>
@@ -18,6 +16,8 @@
 #include <fstream>
 #include <sstream>
 #include <vector>
+
+#include "elgen/runtime/text.hpp"
 
 namespace fs = std::filesystem;
 
@@ -42,7 +42,8 @@ std::string account_home() {
 bool make_directories(const fs::path& path, int& error) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) return true;
-  if (path.has_parent_path() && path.parent_path() != path && !make_directories(path.parent_path(), error)) return false;
+  if (path.has_parent_path() && path.parent_path() != path && !make_directories(path.parent_path(), error))
+    return false;
   if (mkdir(path.c_str(), 0700) != 0 && errno != EEXIST) {
     error = errno;
     return false;

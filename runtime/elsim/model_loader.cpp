@@ -1,7 +1,5 @@
 #include "model_loader.hpp"
 
-#include "elgen/runtime/text.hpp"
-
 #include <dlfcn.h>
 #include <fcntl.h>
 #include <spawn.h>
@@ -19,6 +17,8 @@
 #include <fstream>
 #include <sstream>
 #include <vector>
+
+#include "elgen/runtime/text.hpp"
 
 extern char** environ;
 
@@ -40,8 +40,9 @@ std::vector<std::string> words(const std::string& text) {
 std::string display(const std::vector<std::string>& argv) {
   std::string out;
   for (const auto& a : argv) {
-    const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
-                                                          "_-+=/.,:@%") == std::string::npos;
+    const bool plain = !a.empty() && a.find_first_not_of(
+                                         "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789"
+                                         "_-+=/.,:@%") == std::string::npos;
     out += (out.empty() ? "" : " ") + (plain ? a : elgen::runtime::shell_quote(a));
   }
   return out;
@@ -248,7 +249,8 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
   }
   const auto generate = generate_command(source, dir, s, kind == entry_kind::compiled && s.linearization);
   if (run_logged(generate, input, log) != 0)
-    return "elgen could not generate the model (" + display(generate) + "):\n" + elgen::runtime::read_file(log.string());
+    return "elgen could not generate the model (" + display(generate) + "):\n" +
+           elgen::runtime::read_file(log.string());
   const std::string stem = generated_stem(dir);
   if (stem.empty()) return "elgen generated no header (" + display(generate) + ")";
   // One translation unit: split by integration pair and compiled side by side it took longer on
@@ -276,7 +278,8 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
     if (run_logged(compile, {}, log) == 0) return {};
   }
   return "the model's shared object did not compile (this should not happen; please report it).\n"
-         "command: " + display(compile) + "\n" + elgen::runtime::read_file(log.string());
+         "command: " +
+         display(compile) + "\n" + elgen::runtime::read_file(log.string());
 }
 
 // What distinguishes the kinds of entry in the cache key: a table runs with either pair and needs
@@ -336,9 +339,9 @@ loaded_model load_entry(const model_source& source, const loader_settings& s, en
     out.error = cache.error;
     return out;
   }
-  const std::string hash = elgen::runtime::model_hash(source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" +
-                                     program_identity(s.compiler) + "\n" + s.flags + "\n" +
-                                     runtime_headers_identity(s.flags) + entry_key(s, kind));
+  const std::string hash = elgen::runtime::model_hash(
+      source.bytes + "\n" + s.version + "\n" + program_identity(s.elgen) + "\n" + program_identity(s.compiler) + "\n" +
+      s.flags + "\n" + runtime_headers_identity(s.flags) + entry_key(s, kind));
   const fs::path root = cache.path, entry_dir = root / cache_entry_name(source.key_stem, hash);
   out.library = (entry_dir / "model.so").string();
   // A complete entry never changes: looked up without a lock (a read-only cache serves too).

@@ -31,13 +31,13 @@
 namespace elsim {
 
 struct loader_settings {
-  std::string elgen;         // the elgen program (ELGEN overrides)
-  std::string compiler;      // the C++ compiler (ELGEN_CXX overrides)
-  std::string flags;         // compile flags, include directories among them
-  std::string pch;           // a header precompiled with those flags (PATH.gch beside it), or empty
-  std::string version;       // elgen's version
-  std::string cache_dir;     // empty: the user's cache (model_cache.hpp)
-  std::string layout;        // "build" or "installed at <prefix>": where the above were found
+  std::string elgen;      // the elgen program (ELGEN overrides)
+  std::string compiler;   // the C++ compiler (ELGEN_CXX overrides)
+  std::string flags;      // compile flags, include directories among them
+  std::string pch;        // a header precompiled with those flags (PATH.gch beside it), or empty
+  std::string version;    // elgen's version
+  std::string cache_dir;  // empty: the user's cache (model_cache.hpp)
+  std::string layout;     // "build" or "installed at <prefix>": where the above were found
   // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
   // takes about as long to compile as the rest, so plain runs go without it.
   bool linearization = false;
@@ -53,9 +53,9 @@ loader_settings default_loader_settings();
 
 struct loaded_model {
   const model_entry* entry = nullptr;
-  bool compiled = false;     // this call compiled it (else it came from the cache)
-  std::string library;       // the shared object's path
-  std::string error;         // when entry is null: what went wrong (with the command used)
+  bool compiled = false;  // this call compiled it (else it came from the cache)
+  std::string library;    // the shared object's path
+  std::string error;      // when entry is null: what went wrong (with the command used)
 };
 
 // Whether `argument` names a model file rather than a built-in model.

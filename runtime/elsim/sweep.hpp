@@ -81,9 +81,12 @@ inline run_request grid_request(const run_request& base, const std::vector<sweep
     k /= axes[a].count;
     values[a] = axes[a].value(i);
     const sweep_axis& x = axes[a];
-    if (x.parameter) r.parameters[x.index] = values[a];
-    else if (x.index < r.state.size()) r.state[x.index] = values[a];
-    else r.controls[x.index - r.state.size()] = values[a];
+    if (x.parameter)
+      r.parameters[x.index] = values[a];
+    else if (x.index < r.state.size())
+      r.state[x.index] = values[a];
+    else
+      r.controls[x.index - r.state.size()] = values[a];
   }
   return r;
 }
@@ -206,7 +209,8 @@ inline void write_sweep(std::FILE* out, const std::vector<sweep_axis>& axes, con
       }
     } else {
       prefix();
-      if (p.rows.size() >= width) row(0);
+      if (p.rows.size() >= width)
+        row(0);
       else
         for (std::size_t i = 0; i < width; ++i) std::fprintf(out, "%snan", i ? "," : "");
       std::fprintf(out, ",%s,%zu\n", p.outcome.c_str(), p.events);

@@ -4,11 +4,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "elgen/runtime/dense_algebra.hpp"
-
 #include "elgen/runtime/csv.hpp"
-#include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/dense_algebra.hpp"
 #include "elgen/runtime/events/messages.hpp"
+#include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/run.hpp"
 
 namespace elgen::runtime {
@@ -37,15 +36,24 @@ const char* method_name(method m) { return m == method::dopri5 ? "dopri5" : "dop
 
 const char* outcome_name(outcome o) {
   switch (o) {
-    case outcome::completed: return "completed";
-    case outcome::terminal_event: return "terminal event";
-    case outcome::too_many_events: return "too many events";
-    case outcome::event_storm: return "event storm";
-    case outcome::zeno: return "Zeno";
-    case outcome::step_size_underflow: return "step size underflow";
-    case outcome::non_finite: return "non-finite state";
-    case outcome::too_many_steps: return "too many steps";
-    case outcome::singular_mass_matrix: return "singular mass matrix";
+    case outcome::completed:
+      return "completed";
+    case outcome::terminal_event:
+      return "terminal event";
+    case outcome::too_many_events:
+      return "too many events";
+    case outcome::event_storm:
+      return "event storm";
+    case outcome::zeno:
+      return "Zeno";
+    case outcome::step_size_underflow:
+      return "step size underflow";
+    case outcome::non_finite:
+      return "non-finite state";
+    case outcome::too_many_steps:
+      return "too many steps";
+    case outcome::singular_mass_matrix:
+      return "singular mass matrix";
   }
   return "unknown";
 }
@@ -53,11 +61,9 @@ const char* outcome_name(outcome o) {
 std::string check_run_options(const run_options& o) {
   if (!std::isfinite(o.t_start) || !std::isfinite(o.t_end)) return "the time span must be finite";
   if (!(o.t_end > o.t_start)) return "--t-end must be greater than the start time";
-  if (!(o.integrator.rtol > 0) || !std::isfinite(o.integrator.rtol))
-    return "--rtol must be a positive number";
+  if (!(o.integrator.rtol > 0) || !std::isfinite(o.integrator.rtol)) return "--rtol must be a positive number";
   if (o.integrator.rtol < 1e-15) return "--rtol below 1e-15 cannot be met in double precision";
-  if (!(o.integrator.atol > 0) || !std::isfinite(o.integrator.atol))
-    return "--atol must be a positive number";
+  if (!(o.integrator.atol > 0) || !std::isfinite(o.integrator.atol)) return "--atol must be a positive number";
   if (!std::isfinite(o.sample_dt) || o.sample_dt < 0) return "--sample-dt must be >= 0";
   if (o.integrator.fixed_step < 0) return "the fixed step must be >= 0";
   if (o.max_events == 0) return "--max-events must be at least 1";
@@ -79,8 +85,7 @@ csv_writer::~csv_writer() {
 }
 
 void csv_writer::header(const std::vector<std::string>& columns) {
-  for (std::size_t i = 0; i < columns.size(); ++i)
-    std::fprintf(file_, "%s%s", i ? "," : "", columns[i].c_str());
+  for (std::size_t i = 0; i < columns.size(); ++i) std::fprintf(file_, "%s%s", i ? "," : "", columns[i].c_str());
   std::fputc('\n', file_);
 }
 
@@ -103,9 +108,8 @@ void csv_writer::row(const double* values, std::size_t n) {
   std::fputc('\n', file_);
 }
 
-void csv_writer::event_row(std::size_t index, double time, const std::string& label,
-                           double energy_before, double energy_after,
-                           const std::vector<double>& values, bool zeno, std::size_t zeno_impacts,
+void csv_writer::event_row(std::size_t index, double time, const std::string& label, double energy_before,
+                           double energy_after, const std::vector<double>& values, bool zeno, std::size_t zeno_impacts,
                            double zeno_remainder) {
   std::fprintf(file_, "%zu", index);
   put_number(file_, time, true);
@@ -128,12 +132,14 @@ void csv_writer::flush() {
                              " failed (disk full, or not writable)");
 }
 
-
 outcome step_failure_outcome(step_status st) {
   switch (st) {
-    case step_status::step_size_underflow: return outcome::step_size_underflow;
-    case step_status::non_finite: return outcome::non_finite;
-    default: return outcome::too_many_steps;
+    case step_status::step_size_underflow:
+      return outcome::step_size_underflow;
+    case step_status::non_finite:
+      return outcome::non_finite;
+    default:
+      return outcome::too_many_steps;
   }
 }
 
@@ -141,9 +147,15 @@ std::string step_failure_message(step_status st, double t, double next_step, std
   std::ostringstream m;
   m.precision(17);
   switch (st) {
-    case step_status::step_size_underflow: m << "step size underflow at t = " << t << " (step " << next_step << ")"; break;
-    case step_status::non_finite: m << "the state or its derivative became NaN or infinite after t = " << t; break;
-    default: m << "more than " << max_steps << " steps before t = " << t; break;
+    case step_status::step_size_underflow:
+      m << "step size underflow at t = " << t << " (step " << next_step << ")";
+      break;
+    case step_status::non_finite:
+      m << "the state or its derivative became NaN or infinite after t = " << t;
+      break;
+    default:
+      m << "more than " << max_steps << " steps before t = " << t;
+      break;
   }
   return m.str();
 }

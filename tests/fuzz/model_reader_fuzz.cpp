@@ -2,11 +2,11 @@
 // contract under test: bad input is refused with a model_error (or, for the parser alone, an
 // expression_error), never a crash, a hang, another exception or a sanitizer report.
 //   scripts/fuzz [SECONDS]   builds this with clang and runs it from the seed corpus
+#include <ginac/ginac.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
-
-#include <ginac/ginac.h>
 
 #include "expression.hpp"
 #include "model.hpp"

@@ -41,12 +41,31 @@ void require(bool ok, const char* what) {
 // The tags the page converter writes in the body, the attributes each may have (values in
 // double quotes, which html_escape never leaves raw inside), and only safe link targets.
 void check_page_body(const std::string& html) {
-  static const std::map<std::string, std::set<std::string>> tags = {
-      {"p", {}},     {"h1", {}},     {"h2", {}},     {"h3", {}},     {"h4", {}},     {"h5", {}},
-      {"h6", {}},    {"code", {}},   {"pre", {}},    {"strong", {}}, {"a", {"href"}}, {"figure", {}},
-      {"img", {"src", "alt"}}, {"figcaption", {}}, {"table", {}}, {"tr", {}}, {"th", {}}, {"td", {}},
-      {"div", {"class"}}, {"span", {"class"}}, {"details", {}}, {"summary", {}}, {"main", {}}, {"body", {}},
-      {"html", {}}};
+  static const std::map<std::string, std::set<std::string>> tags = {{"p", {}},
+                                                                    {"h1", {}},
+                                                                    {"h2", {}},
+                                                                    {"h3", {}},
+                                                                    {"h4", {}},
+                                                                    {"h5", {}},
+                                                                    {"h6", {}},
+                                                                    {"code", {}},
+                                                                    {"pre", {}},
+                                                                    {"strong", {}},
+                                                                    {"a", {"href"}},
+                                                                    {"figure", {}},
+                                                                    {"img", {"src", "alt"}},
+                                                                    {"figcaption", {}},
+                                                                    {"table", {}},
+                                                                    {"tr", {}},
+                                                                    {"th", {}},
+                                                                    {"td", {}},
+                                                                    {"div", {"class"}},
+                                                                    {"span", {"class"}},
+                                                                    {"details", {}},
+                                                                    {"summary", {}},
+                                                                    {"main", {}},
+                                                                    {"body", {}},
+                                                                    {"html", {}}};
   const auto start = html.find("<main>");
   require(start != std::string::npos, "the page has a <main>");
   for (std::size_t i = html.find('<', start); i != std::string::npos; i = html.find('<', i + 1)) {
@@ -67,7 +86,8 @@ void check_page_body(const std::string& html) {
       const std::size_t close = html.find('"', e + 2);
       require(close != std::string::npos, "the value is closed");
       std::string value = html.substr(e + 2, close - e - 2);
-      for (std::size_t p = value.find("&amp;"); p != std::string::npos; p = value.find("&amp;", p + 1)) value.replace(p, 5, "&");
+      for (std::size_t p = value.find("&amp;"); p != std::string::npos; p = value.find("&amp;", p + 1))
+        value.replace(p, 5, "&");
       if (attribute == "href" || attribute == "src") require(elgen::is_safe_link_target(value), "a safe link target");
       k = close + 1;
     }
@@ -101,7 +121,8 @@ std::string decode_cpp(const std::string& s) {
       continue;
     }
     const char e = s[++i];
-    if (e == 'n') out += '\n';
+    if (e == 'n')
+      out += '\n';
     else if (e >= '0' && e <= '7') {
       out += static_cast<char>((e - '0') * 64 + (s[i + 1] - '0') * 8 + (s[i + 2] - '0'));
       i += 2;
@@ -121,12 +142,13 @@ void check_escapers(const std::string& s) {
   require(unquote_gnuplot(elgen::gnuplot_string(s)) == line, "a gnuplot string reads back");
   require(decode_cpp(elgen::cpp_string_literal(s)) == s, "a C++ literal reads back");
   const std::string comment = elgen::cpp_comment_text(s);
-  require(comment.find('\n') == std::string::npos && (comment.empty() || comment.back() != '\\'), "a // comment stays one line");
+  require(comment.find('\n') == std::string::npos && (comment.empty() || comment.back() != '\\'),
+          "a // comment stays one line");
   const std::string html_comment = elgen::html_comment_text(s);
   require(html_comment.find("--") == std::string::npos, "an HTML comment cannot end early");
   std::string latex = elgen::latex_text(s);
-  for (const std::string e : {"\\textbackslash{}", "\\textasciitilde{}", "\\textasciicircum{}", "\\#", "\\$", "\\%", "\\&",
-                              "\\_", "\\{", "\\}"})
+  for (const std::string e : {"\\textbackslash{}", "\\textasciitilde{}", "\\textasciicircum{}", "\\#", "\\$", "\\%",
+                              "\\&", "\\_", "\\{", "\\}"})
     for (std::size_t at = latex.find(e); at != std::string::npos; at = latex.find(e)) latex.erase(at, e.size());
   require(latex.find_first_of("\\{}$&#^_~%\n\r") == std::string::npos, "LaTeX text has no special character left");
   require(elgen::json_in_script(elgen::json_string(s)).find('<') == std::string::npos, "JSON in a script has no '<'");
@@ -157,8 +179,10 @@ void check_model(const std::string& text) {
       options.run_experiments = false;
       options.html = html;
       const auto r = elgen::write_worksheet(m, d, e, {}, options);
-      if (html) check_page_body(elgen::read_file(r.markdown_path));
-      else check_page_body(elgen::worksheet_html("t", elgen::read_file(r.markdown_path), {}));
+      if (html)
+        check_page_body(elgen::read_file(r.markdown_path));
+      else
+        check_page_body(elgen::worksheet_html("t", elgen::read_file(r.markdown_path), {}));
     }
   } catch (const elgen::model_error&) {
   } catch (const std::runtime_error&) {  // a derivation the model does not allow (singular M, ...)
@@ -171,9 +195,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const std::string text(reinterpret_cast<const char*>(data) + 1, size - 1);
   switch (data[0] % 3) {
-    case 0: check_escapers(text); break;
-    case 1: check_page_body(elgen::worksheet_html("t", text, {})); break;
-    default: check_model(text); break;
+    case 0:
+      check_escapers(text);
+      break;
+    case 1:
+      check_page_body(elgen::worksheet_html("t", text, {}));
+      break;
+    default:
+      check_model(text);
+      break;
   }
   return 0;
 }

@@ -22,9 +22,9 @@ class csv_writer {
   void row(const double* values, std::size_t n);
   // index,time,label,energy_before,energy_after,values...,zeno_impacts,zeno_remainder (the last
   // two empty unless `zeno`).
-  void event_row(std::size_t index, double time, const std::string& label, double energy_before,
-                 double energy_after, const std::vector<double>& values, bool zeno = false,
-                 std::size_t zeno_impacts = 0, double zeno_remainder = 0);
+  void event_row(std::size_t index, double time, const std::string& label, double energy_before, double energy_after,
+                 const std::vector<double>& values, bool zeno = false, std::size_t zeno_impacts = 0,
+                 double zeno_remainder = 0);
   // Flushes; throws std::runtime_error when anything written so far failed (a full disk,
   // /dev/full): a run never reports success for output that was not written.
   void flush();

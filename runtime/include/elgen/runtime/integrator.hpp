@@ -32,7 +32,7 @@ struct integrator_options {
   double atol = 1e-10;
   double initial_step = 0;  // 0: chosen by Hairer's starting-step algorithm
   double max_step = std::numeric_limits<double>::infinity();
-  double fixed_step = 0;    // > 0: no step control, every step of this size (order studies)
+  double fixed_step = 0;  // > 0: no step control, every step of this size (order studies)
   std::size_t max_steps = 50'000'000;
 };
 
@@ -108,16 +108,16 @@ class dopri5_stages {
  public:
   static constexpr int N = System::dimension;
   using vector = state_vector<System>;
-  static constexpr int order = 5;        // order of the propagated solution
-  static constexpr double beta = 0.04;   // Lund stabilisation of the step controller
+  static constexpr int order = 5;       // order of the propagated solution
+  static constexpr double beta = 0.04;  // Lund stabilisation of the step controller
   static constexpr double expo = 0.2 - beta * 0.75;
   static constexpr double fac_min = 0.2, fac_max = 10.0, safety = 0.9;
 
   // One attempt from (t, y) with f0 = f(t, y); writes y_new, f_new and returns the error norm.
   // (The sums are written out entry by entry, in the order an Eigen expression of them adds:
   // the same bits, and a fraction of the templates to compile per model.)
-  double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
-                 vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
+  double attempt(const System& f, double t, const vector& y, const vector& f0, double h, vector& y_new, vector& f_new,
+                 const integrator_options& o, std::size_t& evals) {
     using namespace dopri5_tableau;
     const Eigen::Index n = y.size();
     k1_ = f0;
@@ -146,8 +146,8 @@ class dopri5_stages {
   }
 
   // Called once a step is accepted, before dense() is used in it.
-  void prepare_dense(const System&, double, const vector& y, double h, const vector& y_new,
-                     const vector& f_new, std::size_t&) {
+  void prepare_dense(const System&, double, const vector& y, double h, const vector& y_new, const vector& f_new,
+                     std::size_t&) {
     using namespace dopri5_tableau;
     r1_ = y;
     r2_ = r3_ = r4_ = r5_ = y;  // (their size)
@@ -187,8 +187,8 @@ class dop853_stages {
   static constexpr double expo = 1.0 / 8.0 - beta * 0.2;
   static constexpr double fac_min = 0.333, fac_max = 6.0, safety = 0.9;
 
-  double attempt(const System& f, double t, const vector& y, const vector& f0, double h,
-                 vector& y_new, vector& f_new, const integrator_options& o, std::size_t& evals) {
+  double attempt(const System& f, double t, const vector& y, const vector& f0, double h, vector& y_new, vector& f_new,
+                 const integrator_options& o, std::size_t& evals) {
     k_[0] = f0;
     stages(f, t, y, h, std::index_sequence<1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11>());
     evals += 11;
@@ -209,8 +209,8 @@ class dop853_stages {
     return std::abs(h) * err5 / std::sqrt(deno * static_cast<double>(y.size()));
   }
 
-  void prepare_dense(const System& f, double t, const vector& y, double h, const vector& y_new,
-                     const vector& f_new, std::size_t& evals) {
+  void prepare_dense(const System& f, double t, const vector& y, double h, const vector& y_new, const vector& f_new,
+                     std::size_t& evals) {
     k_[12] = f_new;
     stages(f, t, y, h, std::index_sequence<13, 14, 15>());
     evals += 3;
@@ -291,8 +291,8 @@ class dop853_stages {
   }
 
   vector k_[16];
-  vector y_stage_ = initial_vector<vector>(), error5_ = initial_vector<vector>(),
-         error3_ = initial_vector<vector>(), y_old_ = initial_vector<vector>();
+  vector y_stage_ = initial_vector<vector>(), error5_ = initial_vector<vector>(), error3_ = initial_vector<vector>(),
+         y_old_ = initial_vector<vector>();
   vector r_[7];
 };
 
@@ -304,8 +304,7 @@ class integrator {
   using vector = state_vector<System>;
   using stages = Stages<System>;
 
-  integrator(const System& system, const integrator_options& options)
-      : f_(system), o_(options) {}
+  integrator(const System& system, const integrator_options& options) : f_(system), o_(options) {}
 
   // Starts at (t0, y0) towards t_end > t0.
   void start(double t0, const vector& y0, double t_end) {
@@ -424,8 +423,10 @@ class integrator {
 
  private:
   static constexpr bool stepper_evaluated_f_new() {
-    if constexpr (std::is_same_v<stages, dop853_stages<System>>) return false;
-    else return true;
+    if constexpr (std::is_same_v<stages, dop853_stages<System>>)
+      return false;
+    else
+      return true;
   }
 
   double initial_step() {
@@ -440,8 +441,7 @@ class integrator {
     ++stats_.evaluations;
     const double der2 = std::sqrt(ordered_squares((f1 - f0_).cwiseQuotient(scale))) / h;
     const double der12 = std::max(std::abs(der2), std::sqrt(dnf));
-    const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3)
-                                     : std::pow(0.01 / der12, 1.0 / stages::order);
+    const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3) : std::pow(0.01 / der12, 1.0 / stages::order);
     return std::min({100.0 * h, h1, o_.max_step});
   }
 

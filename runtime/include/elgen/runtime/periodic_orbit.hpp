@@ -30,25 +30,25 @@
 namespace elgen::runtime {
 
 struct orbit_options {
-  std::size_t event = 0;       // the section's event
-  std::size_t returns = 1;     // K
-  double period = 0;           // T, required (> 0) for models with explicit time; unused otherwise
-  double t_limit = 1000;       // the longest one return map may take
+  std::size_t event = 0;    // the section's event
+  std::size_t returns = 1;  // K
+  double period = 0;        // T, required (> 0) for models with explicit time; unused otherwise
+  double t_limit = 1000;    // the longest one return map may take
   std::size_t max_iterations = 40;
-  double tolerance = 1e-9;     // on max |r| / max(1, max |X|)
-  run_options run;             // integrator tolerances and event limits
+  double tolerance = 1e-9;  // on max |r| / max(1, max |X|)
+  run_options run;          // integrator tolerances and event limits
 };
 
 struct orbit_result {
   bool converged = false;
-  std::string message;  // why not, when not converged
-  std::vector<double> state;    // y just after the section event
-  double t_section = 0;         // its time
-  double period = 0;            // time between two passes (K returns)
+  std::string message;        // why not, when not converged
+  std::vector<double> state;  // y just after the section event
+  double t_section = 0;       // its time
+  double period = 0;          // time between two passes (K returns)
   std::vector<std::complex<double>> multipliers;
-  double residual = 0;          // max |r| / max(1, max |X|) at the last evaluation
-  bool stable = false;          // every multiplier inside the unit circle
-  std::size_t iterations = 0;   // Newton steps taken
+  double residual = 0;         // max |r| / max(1, max |X|) at the last evaluation
+  bool stable = false;         // every multiplier inside the unit circle
+  std::size_t iterations = 0;  // Newton steps taken
 };
 
 namespace detail {
@@ -85,8 +85,8 @@ return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tang
   if (!tracker.problem().empty()) {
     m << "the linearization does not follow the run: " << tracker.problem();
   } else if (firings < o.returns) {
-    m << "'" << Model::event_names[o.event] << "' fired " << firings << " time" << (firings == 1 ? "" : "s")
-      << " of " << o.returns << " from t = " << t0 << " (the run ended at t = " << r.t_stop << ": "
+    m << "'" << Model::event_names[o.event] << "' fired " << firings << " time" << (firings == 1 ? "" : "s") << " of "
+      << o.returns << " from t = " << t0 << " (the run ended at t = " << r.t_stop << ": "
       << (r.message.empty() ? "t_limit reached" : r.message) << ")";
   } else {
     const tangent_event<Model>& last = tracker.events().back();
@@ -139,7 +139,8 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
   using X_t = tangent_vector<Model>;
   orbit_result out;
   if (!Model::is_autonomous && !(o.period > 0)) {
-    out.message = "the model depends on time explicitly: the orbit's period must be given (a multiple of the forcing's)";
+    out.message =
+        "the model depends on time explicitly: the orbit's period must be given (a multiple of the forcing's)";
     return out;
   }
   X_t shift = X_t::Zero();
@@ -154,8 +155,8 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
   detail::return_map_value<Model> value = detail::return_map(s, X, o);
   for (std::size_t iteration = 0;; ++iteration) {
     if (!value.ok) {
-      out.message = (iteration > 0 ? "after " + std::to_string(iteration) + " Newton step" + (iteration == 1 ? "" : "s") +
-                                         ", from the iterate: "
+      out.message = (iteration > 0 ? "after " + std::to_string(iteration) + " Newton step" +
+                                         (iteration == 1 ? "" : "s") + ", from the iterate: "
                                    : std::string()) +
                     value.problem;
       return out;
@@ -226,13 +227,13 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
 
 // In <name>_runs.hpp (a model generated with the linearization): its state transition and
 // periodic orbits are compiled elsewhere, in <name>_runs.cpp (ELGEN_DEFINE_LINEARIZED_RUNS).
-#define ELGEN_DECLARE_LINEARIZED_RUNS(Model)                                                                       \
-  extern template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>;                \
-  extern template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(                     \
-      const ::elgen::runtime::lagrangian_system<Model>&, double,                                                   \
+#define ELGEN_DECLARE_LINEARIZED_RUNS(Model)                                                        \
+  extern template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>; \
+  extern template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(        \
+      const ::elgen::runtime::lagrangian_system<Model>&, double,                                    \
       const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)
-#define ELGEN_DEFINE_LINEARIZED_RUNS(Model)                                                                        \
-  template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>;                       \
-  template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(                            \
-      const ::elgen::runtime::lagrangian_system<Model>&, double,                                                   \
+#define ELGEN_DEFINE_LINEARIZED_RUNS(Model)                                                  \
+  template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>; \
+  template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(        \
+      const ::elgen::runtime::lagrangian_system<Model>&, double,                             \
       const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)

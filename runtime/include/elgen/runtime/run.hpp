@@ -22,7 +22,7 @@ enum class outcome {
   singular_mass_matrix,
   too_many_events,
   event_storm,
-  zeno,            // impacts accumulate: the run stops at the estimated accumulation time
+  zeno,  // impacts accumulate: the run stops at the estimated accumulation time
 };
 
 const char* outcome_name(outcome o);

@@ -32,7 +32,8 @@ template <class Model>
 run_result simulate(const lagrangian_system<Model>& system, const typename lagrangian_system<Model>::vector& y0,
                     const run_options& options, const sample_function<Model>& sink,
                     const event_function<Model>& log = {}, run_observer<Model>* observer = nullptr) {
-  if (options.integration == method::dopri5) return simulate_pair<Model, dopri5_stages>(system, y0, options, sink, log, observer);
+  if (options.integration == method::dopri5)
+    return simulate_pair<Model, dopri5_stages>(system, y0, options, sink, log, observer);
   return simulate_pair<Model, dop853_stages>(system, y0, options, sink, log, observer);
 }
 
@@ -45,9 +46,12 @@ sample_function<Model> as_sample_function(Sink& sink) {
   using vector = typename lagrangian_system<Model>::vector;
   using controls = typename lagrangian_system<Model>::controls;
   return [&sink](double t, const vector& y, const controls& u, double lambda) {
-    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>) sink(t, y, u, lambda);
-    else if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&>) sink(t, y, u);
-    else sink(t, y);
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>)
+      sink(t, y, u, lambda);
+    else if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&>)
+      sink(t, y, u);
+    else
+      sink(t, y);
   };
 }
 
@@ -59,7 +63,8 @@ event_function<Model> as_event_function(Log& log) {
 }  // namespace detail
 
 // The same with any callable sink (and event log, and observer): adapted, then the run above.
-template <class Model, class Sink, std::enable_if_t<!std::is_same_v<std::decay_t<Sink>, sample_function<Model>>, int> = 0>
+template <class Model, class Sink,
+          std::enable_if_t<!std::is_same_v<std::decay_t<Sink>, sample_function<Model>>, int> = 0>
 run_result simulate(const lagrangian_system<Model>& system, const typename lagrangian_system<Model>::vector& y0,
                     const run_options& options, Sink&& sink) {
   return simulate(system, y0, options, detail::as_sample_function<Model>(sink));
@@ -76,11 +81,12 @@ run_result simulate(const lagrangian_system<Model>& system, const typename lagra
 }  // namespace elgen::runtime
 
 // In <name>_runs.hpp: the runs of `Model` are compiled elsewhere (its <name>_runs.cpp).
-#define ELGEN_DECLARE_RUNS_OF_PAIR(Model, Stages)                                                                 \
+#define ELGEN_DECLARE_RUNS_OF_PAIR(Model, Stages)                                                               \
   extern template ::elgen::runtime::run_result elgen::runtime::simulate_pair<Model, Stages>(                    \
-      const ::elgen::runtime::lagrangian_system<Model>&, const typename ::elgen::runtime::lagrangian_system<Model>::vector&, \
-      const ::elgen::runtime::run_options&, const ::elgen::runtime::sample_function<Model>&,                      \
-      const ::elgen::runtime::event_function<Model>&, ::elgen::runtime::run_observer<Model>*)
+      const ::elgen::runtime::lagrangian_system<Model>&,                                                        \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::run_options&, \
+      const ::elgen::runtime::sample_function<Model>&, const ::elgen::runtime::event_function<Model>&,          \
+      ::elgen::runtime::run_observer<Model>*)
 #define ELGEN_DECLARE_RUNS(Model)                                     \
   ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dopri5_stages); \
   ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dop853_stages)

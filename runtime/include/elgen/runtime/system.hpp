@@ -41,8 +41,7 @@ struct shape {
   static constexpr bool dynamic = false;
   static constexpr int n = static_cast<int>(Model::n_coordinates), max_n = n;
   static constexpr int dimension = 2 * n, max_dimension = dimension;
-  static constexpr std::size_t controls = Model::n_controls, parameters = Model::n_parameters,
-                               events = Model::n_events;
+  static constexpr std::size_t controls = Model::n_controls, parameters = Model::n_parameters, events = Model::n_events;
   static constexpr bool may_have_accelerations = Model::has_accelerations;
 };
 template <class Model>
@@ -99,10 +98,12 @@ class spd_solver {
 
  private:
   int size() const {
-    if constexpr (n == Eigen::Dynamic) return static_cast<int>(A_.rows());
-    else return n;
+    if constexpr (n == Eigen::Dynamic)
+      return static_cast<int>(A_.rows());
+    else
+      return n;
   }
-  matrix A_;  // L below the diagonal, D on it
+  matrix A_;                                 // L below the diagonal, D on it
   std::optional<Eigen::LDLT<matrix>> ldlt_;  // only when needed
   bool pivoting_ = false;
 };
@@ -151,16 +152,22 @@ struct lagrangian_system : model_access<Model> {
   matrix zero_matrix() const { return matrix::Zero(coordinate_count(), coordinate_count()); }
   // Of the model's sizes, for the generated functions to fill (their entries unspecified).
   matrix new_matrix() const {
-    if constexpr (shape_t::dynamic) return matrix(coordinate_count(), coordinate_count());
-    else return matrix();
+    if constexpr (shape_t::dynamic)
+      return matrix(coordinate_count(), coordinate_count());
+    else
+      return matrix();
   }
   vector new_state() const {
-    if constexpr (shape_t::dynamic) return vector(state_size());
-    else return vector();
+    if constexpr (shape_t::dynamic)
+      return vector(state_size());
+    else
+      return vector();
   }
   coordinates new_coordinates() const {
-    if constexpr (shape_t::dynamic) return coordinates(coordinate_count());
-    else return coordinates();
+    if constexpr (shape_t::dynamic)
+      return coordinates(coordinate_count());
+    else
+      return coordinates();
   }
 
   // The controls and their first two derivatives at t (constant when no move is active).
@@ -257,12 +264,16 @@ struct lagrangian_system : model_access<Model> {
 
  private:
   static parameters initial_parameters() {
-    if constexpr (shape_t::dynamic) return parameters{};  // the table's defaults are set by its user
-    else return Model::default_parameters;
+    if constexpr (shape_t::dynamic)
+      return parameters{};  // the table's defaults are set by its user
+    else
+      return Model::default_parameters;
   }
   static controls initial_controls() {
-    if constexpr (shape_t::dynamic) return controls{};
-    else return Model::default_controls;
+    if constexpr (shape_t::dynamic)
+      return controls{};
+    else
+      return Model::default_controls;
   }
 };
 

@@ -34,8 +34,8 @@
 #include <string>
 #include <vector>
 
-#include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/events/jump.hpp"
+#include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/system.hpp"
 
@@ -43,9 +43,9 @@ namespace elgen::runtime {
 
 // The linearization's Jacobians are generated only where asked: `elgen generate --linearization`,
 // elgen_add_model(<target> MODEL <file> LINEARIZATION).
-#define ELGEN_REQUIRE_LINEARIZATION(Model)                                                          \
-  static_assert(Model::has_linearization,                                                          \
-                "this model was generated without the linearization: generate it with `elgen "    \
+#define ELGEN_REQUIRE_LINEARIZATION(Model)                                                     \
+  static_assert(Model::has_linearization,                                                      \
+                "this model was generated without the linearization: generate it with `elgen " \
                 "generate --linearization` (CMake: elgen_add_model(... LINEARIZATION))")
 
 // The extended state's size: 2n, plus theta = t for models with explicit time.
@@ -226,8 +226,7 @@ class state_transition final : public run_observer<Model> {
   static constexpr int D = tangent_dimension<Model>;
 
   // `stop_after`: end the run at the stop_after-th firing of event `section_event` (0: never).
-  state_transition(const integrator_options& o, double t_end, std::size_t section_event = 0,
-                   std::size_t stop_after = 0)
+  state_transition(const integrator_options& o, double t_end, std::size_t section_event = 0, std::size_t stop_after = 0)
       : t_end_(t_end), ode_(field_, o), section_event_(section_event), stop_after_(stop_after) {}
 
   void restarted(double t, const vector& y, const system_t& s) override;
@@ -269,7 +268,7 @@ void state_transition<Model, Stages>::restarted(double t, const vector& y, const
 
 template <class Model, template <class> class Stages>
 bool state_transition<Model, Stages>::jumped(std::size_t k, double t, int from, const system_t& before,
-                                          const vector& y_before, const system_t& after, const vector& y_after) {
+                                             const vector& y_before, const system_t& after, const vector& y_after) {
   const matrix phi_before = phi_at(t);
   const tangent_vector<Model> F_before = extended_field(before, t, y_before);
   const tangent_vector<Model> F_after = extended_field(after, t, y_after);
@@ -330,8 +329,10 @@ void state_transition<Model, Stages>::start(double t, const vector& y, const sys
   Eigen::Map<matrix>(x.data() + N) = phi;
   t0_ = t;
   phi0_ = phi;
-  if (!started_) ode_.start(t, x, t_end_);
-  else ode_.restart(t, x, ode_.next_step_size(), t_end_);
+  if (!started_)
+    ode_.start(t, x, t_end_);
+  else
+    ode_.restart(t, x, ode_.next_step_size(), t_end_);
   started_ = true;
 }
 

@@ -32,20 +32,26 @@ using state_vector = column<System::dimension, max_dimension_of<System>::value>;
 // fixed-size block when n is known).
 template <int n, class V>
 auto leading(V& v, [[maybe_unused]] int m) {
-  if constexpr (n == Eigen::Dynamic) return v.head(m);
-  else return v.template head<n>();
+  if constexpr (n == Eigen::Dynamic)
+    return v.head(m);
+  else
+    return v.template head<n>();
 }
 template <int n, class V>
 auto trailing(V& v, [[maybe_unused]] int m) {
-  if constexpr (n == Eigen::Dynamic) return v.tail(m);
-  else return v.template tail<n>();
+  if constexpr (n == Eigen::Dynamic)
+    return v.tail(m);
+  else
+    return v.template tail<n>();
 }
 
 // Zero for a fixed size; empty (sized by its first assignment) for a run-time size.
 template <class V>
 V initial_vector() {
-  if constexpr (V::SizeAtCompileTime == Eigen::Dynamic) return V();
-  else return V::Zero();
+  if constexpr (V::SizeAtCompileTime == Eigen::Dynamic)
+    return V();
+  else
+    return V::Zero();
 }
 
 // sum_i a_i b_i, in index order.

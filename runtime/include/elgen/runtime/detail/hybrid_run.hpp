@@ -33,7 +33,6 @@
 // produced; a stop's guard beyond its bound on the forbidden side is always a crossing (never a
 // silent passage), at the latest at the start of the piece where it went there.
 
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -47,13 +46,13 @@
 #include "elgen/runtime/events/contact.hpp"
 #include "elgen/runtime/events/event_location.hpp"
 #include "elgen/runtime/events/guard_scan.hpp"
-#include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/events/jump.hpp"
 #include "elgen/runtime/events/messages.hpp"
+#include "elgen/runtime/events/zeno_watch.hpp"
+#include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/run.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/system.hpp"
-#include "elgen/runtime/events/zeno_watch.hpp"
 
 namespace elgen::runtime {
 
@@ -115,7 +114,13 @@ class hybrid_run {
 
   hybrid_run(const system_t& s, const vector& y0, const run_options& o, Sink& sink, Log& log,
              run_observer<Model>* observer = nullptr)
-      : system_(s), y0_(y0), o_(o), sink_(sink), log_(log), ode_(system_, o.integrator), geometry_(system_),
+      : system_(s),
+        y0_(y0),
+        o_(o),
+        sink_(sink),
+        log_(log),
+        ode_(system_, o.integrator),
+        geometry_(system_),
         observer_(observer) {}
 
   run_result run() {
@@ -277,8 +282,10 @@ class hybrid_run {
     auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
     while (true) {
       guard_values<K> va, vb;
-      if (a == carry_.t) va = carry_.values;
-      else sample(a, va);
+      if (a == carry_.t)
+        va = carry_.values;
+      else
+        sample(a, va);
       scan_options so;
       so.watch_release = system_.contact.active;
       if (a == released_.time) so.no_touch_in_first_piece = released_.event;
@@ -288,7 +295,8 @@ class hybrid_run {
         carry_.t = b;
         carry_.values = vb;
         for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
-          if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
+          if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) &&
+              std::abs(vb.g[k]) > vb.bound[k])
             side_[k] = sign_of(vb.g[k]);
         return stage::nothing;
       }
@@ -325,8 +333,10 @@ class hybrid_run {
     if (later) geometry_.values(te + window, state_at(te + window), v2, contact_side_);
     for (std::size_t k = 0; k < events(); ++k) {
       if (k == hit.k || side_[k] == 0 || sign_of(va.g[k]) != side_[k]) continue;
-      if (sign_of(v.g[k]) != side_[k]) crossing[k] = true;
-      else if (later && sign_of(v2.g[k]) != side_[k]) crossing[k] = true;
+      if (sign_of(v.g[k]) != side_[k])
+        crossing[k] = true;
+      else if (later && sign_of(v2.g[k]) != side_[k])
+        crossing[k] = true;
     }
     return crossing;
   }
@@ -457,7 +467,7 @@ class hybrid_run {
       return stage::nothing;
     }
     const double before = std::abs(geometry_.normal_velocity(k, te, rec.y_before));
-    const double away = from * geometry_.normal_velocity(k, te, state_);  // > 0: back to the allowed side
+    const double away = from * geometry_.normal_velocity(k, te, state_);       // > 0: back to the allowed side
     const double back = -from * geometry_.normal_acceleration(k, te, state_);  // > 0: towards the stop
     const double bound = geometry_.bound(k, te, state_);
     const double e = before > 0 ? away / before : 0.0;
@@ -517,8 +527,9 @@ class hybrid_run {
     const bool stick = model().event_can_stick[k];
     // With contact to follow, on the stop exactly (position and velocity): a release at once then
     // starts from the stop, not from a rounding residue inside it.
-    const vector limit =
-        !stick ? state_ : o_.zeno_follow ? geometry_.project_onto(k, te, state_) : geometry_.limit_velocity(k, te, state_);
+    const vector limit = !stick           ? state_
+                         : o_.zeno_follow ? geometry_.project_onto(k, te, state_)
+                                          : geometry_.limit_velocity(k, te, state_);
     event_record<Model> row = zeno_row(k, te, z, rec);
     watchers_[k].clear();
     if (observer_)
@@ -646,10 +657,10 @@ class hybrid_run {
   std::size_t next_sample_ = 1;
   vector scratch_ = initial_vector<vector>(), state_ = initial_vector<vector>();
   double t_restart_ = 0;
-  std::array<int, K> side_{};     // each guard's side as last seen (0: at zero, or held there)
-  scan_carry<K> carry_;            // where the last step scanned without events ended
+  std::array<int, K> side_{};  // each guard's side as last seen (0: at zero, or held there)
+  scan_carry<K> carry_;        // where the last step scanned without events ended
   std::array<zeno_watcher, K> watchers_{};
-  int contact_side_ = 0;           // the allowed side of the stop in contact
+  int contact_side_ = 0;  // the allowed side of the stop in contact
   storm_counter storms_;
   release_memory released_;
 };
@@ -684,11 +695,12 @@ run_result simulate_pair(const lagrangian_system<Model>& initial_system,
 }  // namespace elgen::runtime
 
 // The runs of `Model` with the pair `Stages`, compiled here (in <name>_runs.cpp).
-#define ELGEN_DEFINE_RUNS_OF_PAIR(Model, Stages)                                                                 \
+#define ELGEN_DEFINE_RUNS_OF_PAIR(Model, Stages)                                                                \
   template ::elgen::runtime::run_result elgen::runtime::simulate_pair<Model, Stages>(                           \
-      const ::elgen::runtime::lagrangian_system<Model>&, const typename ::elgen::runtime::lagrangian_system<Model>::vector&, \
-      const ::elgen::runtime::run_options&, const ::elgen::runtime::sample_function<Model>&,                      \
-      const ::elgen::runtime::event_function<Model>&, ::elgen::runtime::run_observer<Model>*)
+      const ::elgen::runtime::lagrangian_system<Model>&,                                                        \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::run_options&, \
+      const ::elgen::runtime::sample_function<Model>&, const ::elgen::runtime::event_function<Model>&,          \
+      ::elgen::runtime::run_observer<Model>*)
 
 // The runs of `Model` with both pairs.
 #define ELGEN_DEFINE_RUNS(Model)                                     \

@@ -45,7 +45,7 @@ struct scan_hit {
 
 struct scan_options {
   int pieces = 4;
-  int max_depth = 12;  // a piece is halved at most this often (4096 leaves per piece)
+  int max_depth = 12;          // a piece is halved at most this often (4096 leaves per piece)
   bool watch_release = false;  // a contact holds: look for push changing sign
   // No touch of this guard is looked for in the first piece of the scan, and no crossing while
   // its value stays within its rounding band (the body has just been released from it: its

@@ -93,8 +93,7 @@ typename lagrangian_system<Model>::coordinates move_configuration(
 template <class Model>
 typename lagrangian_system<Model>::vector continuous_momenta(
     const lagrangian_system<Model>& s, double t, const typename lagrangian_system<Model>::vector& before,
-    const typename lagrangian_system<Model>::controls& u,
-    const typename lagrangian_system<Model>::coordinates& q_after,
+    const typename lagrangian_system<Model>::controls& u, const typename lagrangian_system<Model>::coordinates& q_after,
     const typename lagrangian_system<Model>::controls& u_after) {
   using system_t = lagrangian_system<Model>;
   constexpr int n = system_t::n;
