@@ -86,18 +86,17 @@ if(ELGEN_BUILD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# Installation and the CMake package: find_package(elgen) gives elgen::elgen, elgen::runtime
-# and elgen_add_model().
+# Installation and the CMake package: find_package(elgen) gives elgen::elgen, elgen::runtime,
+# elgen::simulator, elgen_add_model() and elgen_add_simulator().
 include(CMakePackageConfigHelpers)
-install(TARGETS elgen elgen_runtime EXPORT elgenTargets
+install(TARGETS elgen elgen_runtime elgen_simulator EXPORT elgenTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES runtime/elsim/elsim_main.cpp runtime/elsim/elsim_model.hpp runtime/elsim/model_loader.hpp runtime/elsim/sweep.hpp
-              runtime/elsim/model_loader.cpp runtime/elsim/model_cache.hpp runtime/elsim/model_cache.cpp
-              runtime/elsim/erased_runs.cpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
+# The headers a simulator's generated program and the models it compiles at run time include.
+install(FILES runtime/elsim/elsim_model.hpp runtime/elsim/simulator.hpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
 install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
 configure_package_config_file(cmake/elgenConfig.cmake.in

@@ -96,7 +96,7 @@ target_compile_definitions(docs_test PRIVATE ELGEN_SOURCE_DIR="${PROJECT_SOURCE_
 add_dependencies(docs_test elgen elsim)
 elgen_add_test(model_files_test SOURCES model_files_test.cpp LIBS elgen::runtime)
 target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>"
-  ELSIM_PCH="${PROJECT_BINARY_DIR}/runtime/elsim/elsim_pch/elsim_pch.hpp")
+  ELSIM_PCH="${PROJECT_BINARY_DIR}/elgen_models_pch/elsim_pch.hpp")
 add_dependencies(model_files_test elgen elsim)
 elgen_add_test(model_cache_test SOURCES model_cache_test.cpp LIBS elgen::runtime)
 target_compile_definitions(model_cache_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -103,18 +104,36 @@ std::vector<std::pair<double, double>> expected_positions(const model& m, const 
   return out;
 }
 
+// The shipped models' names (models/*.toml), sorted.
+std::vector<std::string> shipped_models() {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR))
+    if (entry.path().extension() == ".toml") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// An empty directory of this test's own (tests run in parallel).
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(ELGEN_TEST_WORK_DIR) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
 }  // namespace
 
-TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_trajectory) {
+// One founding worksheet per test (each a browser run of a few seconds).
+class founding_page : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(founding_page, typesets_fits_the_page_and_animates_the_trajectory) {
   const std::string browser = chromium();
   if (browser.empty())
     GTEST_SKIP() << "Chromium is not installed (Debian's chromium, or set ELGEN_CHROMIUM): the HTML worksheets are not "
                     "checked in a browser";
-  const fs::path dir = fs::path(ELGEN_TEST_WORK_DIR) / "browser";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  for (const auto& name : founding) {
-    SCOPED_TRACE(name);
+  const std::string name = GetParam();
+  const fs::path dir = fresh_dir("browser_" + name);
+  {
     const std::string model_file = std::string(ELGEN_MODELS_DIR) + "/" + name + ".toml";
     ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model_file + " --format html --output-dir " + dir.string() +
                   " --simulator " + ELSIM_EXE + " > /dev/null"),
@@ -177,19 +196,23 @@ TEST(browser, the_founding_html_worksheets_typeset_fit_the_page_and_animate_the_
   }
 }
 
+INSTANTIATE_TEST_SUITE_P(browser, founding_page, ::testing::ValuesIn(founding),
+                         [](const auto& info) { return info.param; });
+
+TEST(browser, the_founding_models_are_checked) { EXPECT_GE(founding.size(), 4u); }
+
 // Every shipped model's derivation as an HTML page: typeset without an error, nothing wider than
 // the 1000-pixel column (the widest displays are the double pendulum's impact laws).
-TEST(browser, every_shipped_model_typesets_within_the_column) {
+class shipped_page : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(shipped_page, typesets_within_the_column) {
   const std::string browser = chromium();
   if (browser.empty()) GTEST_SKIP() << "Chromium is not installed (Debian's chromium, or set ELGEN_CHROMIUM)";
-  const fs::path dir = fs::path(ELGEN_TEST_WORK_DIR) / "browser_all";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  std::size_t pages = 0;
-  for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR)) {
-    const std::string name = entry.path().stem().string();
-    SCOPED_TRACE(name);
-    ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + entry.path().string() +
+  const std::string name = GetParam();
+  const fs::path dir = fresh_dir("browser_all_" + name);
+  const fs::path model_file = fs::path(ELGEN_MODELS_DIR) / (name + ".toml");
+  {
+    ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + model_file.string() +
                   " --format html --no-experiments --output-dir " + dir.string() + " > /dev/null"),
               0);
     const fs::path dom = dir / (name + ".dom.html");
@@ -204,7 +227,10 @@ TEST(browser, every_shipped_model_typesets_within_the_column) {
     EXPECT_EQ(integer_field(json, "katex_errors"), 0);
     EXPECT_EQ(integer_field(json, "wide_math"), 0) << json.substr(0, 1500);
     EXPECT_LE(integer_field(json, "page_overflow"), 0);
-    ++pages;
   }
-  EXPECT_GE(pages, 10u);
 }
+
+INSTANTIATE_TEST_SUITE_P(browser, shipped_page, ::testing::ValuesIn(shipped_models()),
+                         [](const auto& info) { return info.param; });
+
+TEST(browser, every_shipped_model_is_checked) { EXPECT_GE(shipped_models().size(), 10u); }

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -81,7 +82,8 @@ TEST(docs, every_column_elsim_writes_is_in_the_file_formats) {
 
 TEST(docs, the_readme_links_the_docs_and_nothing_points_outside_the_project) {
   const std::string readme = read_file(root + "/README.md");
-  for (const char* page : {"docs/model-files.md", "docs/command-line.md", "docs/file-formats.md"}) {
+  for (const char* page : {"docs/model-files.md", "docs/command-line.md", "docs/file-formats.md", "docs/security.md",
+                           "docs/architecture.md"}) {
     EXPECT_NE(readme.find(std::string("(") + page + ")"), std::string::npos)
         << page << " is not linked from the README";
     const std::string text = read_file(root + "/" + page);
@@ -91,4 +93,40 @@ TEST(docs, the_readme_links_the_docs_and_nothing_points_outside_the_project) {
   }
   EXPECT_EQ(readme.find("../shared"), std::string::npos);
   EXPECT_EQ(readme.find("DESIGN.md"), std::string::npos);
+}
+
+// The architecture page names every part of the generator (the layers of tests/layering.cmake)
+// and every header of the runtime, so that a new part cannot go unmentioned.
+TEST(docs, the_architecture_names_every_generator_part_and_runtime_header) {
+  const std::string page = read_file(root + "/docs/architecture.md");
+  ASSERT_FALSE(page.empty());
+  const std::string layering = read_file(root + "/tests/layering.cmake");
+  // The layers' quoted names, from set(layers to the statement after it.
+  const std::size_t begin = layering.find("set(layers"), end = layering.find("set(level 0)", begin);
+  ASSERT_NE(begin, std::string::npos);
+  ASSERT_NE(end, std::string::npos);
+  std::size_t parts = 0;
+  const std::regex quoted("\"([^\"]*)\"");
+  const std::string layers = layering.substr(begin, end - begin);
+  for (auto it = std::sregex_iterator(layers.begin(), layers.end(), quoted); it != std::sregex_iterator(); ++it) {
+    std::istringstream names(it->str(1));
+    for (std::string name; names >> name; ++parts)
+      EXPECT_THAT(page, HasSubstr("`" + name + "`")) << "generator part " << name << " is not in docs/architecture.md";
+  }
+  EXPECT_GT(parts, 30u);
+  std::size_t headers = 0;
+  for (const char* dir : {"", "events/", "detail/"}) {
+    const std::string path = root + "/runtime/include/elgen/runtime/" + dir;
+    for (const auto& entry : std::filesystem::directory_iterator(path)) {
+      if (entry.path().extension() != ".hpp") continue;
+      ++headers;
+      const std::string name = std::string(dir) + entry.path().filename().string();
+      const std::string stem = entry.path().stem().string();
+      const bool named = page.find("`" + name + "`") != std::string::npos ||
+                         page.find("`" + std::string(dir) + stem + "`") != std::string::npos ||
+                         page.find("`" + stem + "`") != std::string::npos;
+      EXPECT_TRUE(named) << "runtime header " << name << " is not in docs/architecture.md";
+    }
+  }
+  EXPECT_GT(headers, 15u);
 }

@@ -148,19 +148,76 @@ TEST(physics, orthogonal_pendulum_accelerations_agree_with_a_hand_derivation_of_
 
 namespace {
 
+// A truncated power series in h with 40-digit coefficients (Taylor-mode arithmetic): sums,
+// products, quotients, sines and cosines by the usual coefficient recurrences.
+struct series {
+  std::vector<GiNaC::numeric> c;
+};
+
+series constant(const GiNaC::numeric& v, std::size_t n) {
+  series s{std::vector<GiNaC::numeric>(n, 0)};
+  s.c[0] = v;
+  return s;
+}
+series operator+(series a, const series& b) {
+  for (std::size_t k = 0; k < a.c.size(); ++k) a.c[k] += b.c[k];
+  return a;
+}
+series operator-(series a, const series& b) {
+  for (std::size_t k = 0; k < a.c.size(); ++k) a.c[k] -= b.c[k];
+  return a;
+}
+series operator*(const GiNaC::numeric& x, series a) {
+  for (auto& v : a.c) v *= x;
+  return a;
+}
+series operator*(const series& a, const series& b) {
+  series p = constant(0, a.c.size());
+  for (std::size_t k = 0; k < a.c.size(); ++k)
+    for (std::size_t j = 0; j <= k; ++j) p.c[k] += a.c[j] * b.c[k - j];
+  return p;
+}
+series operator/(const series& a, const series& b) {
+  series q = constant(0, a.c.size());
+  for (std::size_t k = 0; k < a.c.size(); ++k) {
+    GiNaC::numeric v = a.c[k];
+    for (std::size_t j = 1; j <= k; ++j) v -= b.c[j] * q.c[k - j];
+    q.c[k] = v / b.c[0];
+  }
+  return q;
+}
+// sin and cos of u together: s' = u' c, c' = -u' s, coefficient by coefficient.
+std::pair<series, series> sin_cos(const series& u) {
+  const std::size_t n = u.c.size();
+  series s = constant(GiNaC::sin(u.c[0]), n), c = constant(GiNaC::cos(u.c[0]), n);
+  for (std::size_t k = 1; k < n; ++k) {
+    GiNaC::numeric sk = 0, ck = 0;
+    for (std::size_t j = 1; j <= k; ++j) {
+      sk += GiNaC::numeric(static_cast<long>(j)) * u.c[j] * c.c[k - j];
+      ck -= GiNaC::numeric(static_cast<long>(j)) * u.c[j] * s.c[k - j];
+    }
+    s.c[k] = sk / static_cast<long>(k);
+    c.c[k] = ck / static_cast<long>(k);
+  }
+  return {s, c};
+}
+series sin(const series& u) { return sin_cos(u).first; }
+series cos(const series& u) { return sin_cos(u).second; }
+
 // The planar double pendulum's accelerations as found in textbooks, typed in independently of
-// the derivation, as GiNaC expressions of the state symbols.
-std::vector<GiNaC::ex> textbook_double_pendulum(const std::vector<GiNaC::ex>& y, double g, double m1, double m2,
-                                                double l1, double l2) {
-  using GiNaC::cos;
-  using GiNaC::sin;
-  const GiNaC::ex d = y[0] - y[1];
-  const GiNaC::ex den = 2 * m1 + m2 - m2 * cos(2 * d);
-  const GiNaC::ex a1 = (-g * (2 * m1 + m2) * sin(y[0]) - m2 * g * sin(y[0] - 2 * y[1]) -
-                        2 * sin(d) * m2 * (y[3] * y[3] * l2 + y[2] * y[2] * l1 * cos(d))) /
-                       (l1 * den);
-  const GiNaC::ex a2 =
-      (2 * sin(d) * (y[2] * y[2] * l1 * (m1 + m2) + g * (m1 + m2) * cos(y[0]) + y[3] * y[3] * l2 * m2 * cos(d))) /
+// the derivation.
+std::vector<series> textbook_double_pendulum(const std::vector<series>& y, const GiNaC::numeric& g,
+                                             const GiNaC::numeric& m1, const GiNaC::numeric& m2,
+                                             const GiNaC::numeric& l1, const GiNaC::numeric& l2) {
+  const std::size_t n = y[0].c.size();
+  const series d = y[0] - y[1];
+  const series den = constant(2 * m1 + m2, n) - m2 * cos(2 * d);
+  const series a1 = (-(g * (2 * m1 + m2)) * sin(y[0]) - (m2 * g) * sin(y[0] - 2 * y[1]) -
+                     (2 * m2) * sin(d) * (l2 * (y[3] * y[3]) + l1 * (y[2] * y[2] * cos(d)))) /
+                    (l1 * den);
+  const series a2 =
+      (2 * sin(d) *
+       (l1 * (m1 + m2) * (y[2] * y[2]) + (g * (m1 + m2)) * cos(y[0]) + (l2 * m2) * (y[3] * y[3] * cos(d)))) /
       (l2 * den);
   return {y[2], y[3], a1, a2};
 }
@@ -172,28 +229,28 @@ TEST(physics, double_pendulum_short_time_trajectory_matches_its_taylor_expansion
   const lagrangian_system<dbl> s;
   const auto y0 = default_state<dbl>();
   const double h_end = 0.05;
-  // Picard iteration on truncated power series in h, at 40 digits: each pass gains one order.
+  // The Taylor coefficients of the solution at 40 digits: y_{k+1} = f(y)_k / (k + 1), each
+  // pass evaluating the textbook right-hand side on the series known so far.
   elgen::testing::precision_guard digits(40);
-  const GiNaC::realsymbol h("h");
-  const int order = 22;
-  std::vector<GiNaC::ex> series(4);
-  for (int i = 0; i < 4; ++i) series[i] = GiNaC::numeric(y0[i]);
-  const double g = dbl::default_parameters[0], m1 = dbl::default_parameters[1], m2 = dbl::default_parameters[2],
-               l1 = dbl::default_parameters[3], l2 = dbl::default_parameters[4];
-  for (int pass = 0; pass < order; ++pass) {
-    const auto f = textbook_double_pendulum(series, g, m1, m2, l1, l2);
-    std::vector<GiNaC::ex> next(4);
-    for (int i = 0; i < 4; ++i) {
-      const GiNaC::ex poly = GiNaC::series_to_poly(f[i].series(h == 0, order));
-      next[i] = GiNaC::expand(GiNaC::numeric(y0[i]) + GiNaC::integral(h, 0, h, poly).eval_integ());
-    }
-    series = next;
+  const std::size_t order = 30;
+  const GiNaC::numeric g = dbl::default_parameters[0], m1 = dbl::default_parameters[1], m2 = dbl::default_parameters[2],
+                       l1 = dbl::default_parameters[3], l2 = dbl::default_parameters[4];
+  std::vector<series> taylor(4);
+  for (int i = 0; i < 4; ++i) taylor[i] = constant(GiNaC::numeric(y0[i]), order + 1);
+  for (std::size_t k = 0; k < order; ++k) {
+    const auto f = textbook_double_pendulum(taylor, g, m1, m2, l1, l2);
+    for (int i = 0; i < 4; ++i) taylor[i].c[k + 1] = f[i].c[k] / static_cast<long>(k + 1);
   }
+  // The last terms are below the tolerance: the truncation cannot hide a difference.
+  for (int i = 0; i < 4; ++i)
+    EXPECT_LT(std::abs((taylor[i].c[order] * GiNaC::numeric(h_end).power(static_cast<long>(order))).to_double()),
+              1e-16);
   const auto rows = trajectory(s, y0, h_end, 1e-14, method::dop853, 0.01);
   for (const auto& [t, y] : rows) {
     for (int i = 0; i < 4; ++i) {
-      const double taylor = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(series[i].subs(h == t))).to_double();
-      EXPECT_NEAR(y[i], taylor, 1e-12) << "t = " << t << " component " << i;
+      GiNaC::numeric sum = 0;  // Horner at 40 digits
+      for (std::size_t k = order + 1; k-- > 0;) sum = sum * GiNaC::numeric(t) + taylor[i].c[k];
+      EXPECT_NEAR(y[i], sum.to_double(), 1e-12) << "t = " << t << " component " << i;
     }
   }
 }

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "elgen/runtime/text.hpp"
+#include "simulator.hpp"
 
 extern char** environ;
 
@@ -105,39 +106,30 @@ std::string runtime_headers_identity(const std::string& flags) {
 // The installed layout around a program at `self` (<prefix>/bin/elsim), if it is one: elgen beside
 // it, the runtime's headers and elsim's in the prefix. Empty when they are not all there.
 std::string installed_prefix(const fs::path& self) {
-#if defined(ELSIM_INSTALL_BINDIR) && defined(ELSIM_INSTALL_INCLUDEDIR) && defined(ELSIM_INSTALL_DATADIR)
+  const build_facts& facts = simulator_build_facts();
+  if (!facts.install_bindir || !facts.install_includedir || !facts.install_datadir) return "";
   std::error_code ec;
   fs::path prefix = self.parent_path();
-  for (const auto& part : fs::path(ELSIM_INSTALL_BINDIR)) {
+  for (const auto& part : fs::path(facts.install_bindir)) {
     (void)part;
     prefix = prefix.parent_path();
   }
   if (fs::exists(self.parent_path() / "elgen", ec) &&
-      fs::exists(prefix / ELSIM_INSTALL_INCLUDEDIR / "elgen" / "runtime" / "simulation.hpp", ec) &&
-      fs::exists(prefix / ELSIM_INSTALL_DATADIR / "elgen" / "elsim" / "elsim_model.hpp", ec))
+      fs::exists(prefix / facts.install_includedir / "elgen" / "runtime" / "simulation.hpp", ec) &&
+      fs::exists(prefix / facts.install_datadir / "elgen" / "elsim" / "elsim_model.hpp", ec))
     return prefix.string();
-#else
-  (void)self;
-#endif
   return "";
 }
 
 // The settings of an elsim installed at `prefix`: its elgen, its headers, no precompiled runtime.
 void use_installed_layout(loader_settings& s, const fs::path& self, const fs::path& prefix) {
+  const build_facts& facts = simulator_build_facts();
   s.elgen = (self.parent_path() / "elgen").string();
-  s.flags.clear();
-#ifdef ELSIM_BASE_FLAGS
-  s.flags = ELSIM_BASE_FLAGS;
-#endif
-#if defined(ELSIM_INSTALL_INCLUDEDIR) && defined(ELSIM_INSTALL_DATADIR)
-  s.flags += " -I" + (prefix / ELSIM_INSTALL_INCLUDEDIR).string();
-#endif
-#ifdef ELSIM_EXTERNAL_INCLUDES
-  for (const std::string& dir : words(ELSIM_EXTERNAL_INCLUDES)) s.flags += " -I" + dir;
-#endif
-#ifdef ELSIM_INSTALL_DATADIR
-  s.flags += " -I" + (prefix / ELSIM_INSTALL_DATADIR / "elgen" / "elsim").string();
-#endif
+  s.flags = facts.base_flags ? facts.base_flags : "";
+  s.flags += " -I" + (prefix / facts.install_includedir).string();
+  if (facts.external_includes)
+    for (const std::string& dir : words(facts.external_includes)) s.flags += " -I" + dir;
+  s.flags += " -I" + (prefix / facts.install_datadir / "elgen" / "elsim").string();
   s.pch.clear();
   s.layout = "installed at " + prefix.string();
 }
@@ -388,32 +380,23 @@ bool names_a_file(const std::string& argument) {
 }
 
 loader_settings default_loader_settings() {
+  const build_facts& facts = simulator_build_facts();
   loader_settings s;
-#ifdef ELSIM_ELGEN
-  s.elgen = ELSIM_ELGEN;
-#endif
-#ifdef ELSIM_CXX
-  s.compiler = ELSIM_CXX;
-#endif
-#ifdef ELSIM_FLAGS
-  s.flags = ELSIM_FLAGS;
-#endif
-#ifdef ELSIM_VERSION
-  s.version = ELSIM_VERSION;
-#endif
-#ifdef ELSIM_PCH
-  s.pch = ELSIM_PCH;
-#endif
+  if (facts.elgen) s.elgen = facts.elgen;
+  if (facts.compiler) s.compiler = facts.compiler;
+  if (facts.flags) s.flags = facts.flags;
+  if (facts.version) s.version = facts.version;
+  if (facts.pch) s.pch = facts.pch;
   s.layout = "build";
   // Not where it was built (installed, perhaps moved since): elgen and the headers beside it.
   std::error_code ec;
   const fs::path self = fs::canonical("/proc/self/exe", ec);
-#ifdef ELSIM_SELF
-  std::error_code built_ec;
-  const fs::path built = fs::weakly_canonical(ELSIM_SELF, built_ec);
-  if (!ec && self != built)
-    if (const std::string prefix = installed_prefix(self); !prefix.empty()) use_installed_layout(s, self, prefix);
-#endif
+  if (facts.self) {
+    std::error_code built_ec;
+    const fs::path built = fs::weakly_canonical(facts.self, built_ec);
+    if (!ec && self != built)
+      if (const std::string prefix = installed_prefix(self); !prefix.empty()) use_installed_layout(s, self, prefix);
+  }
   if (const char* e = std::getenv("ELGEN"); e && *e) s.elgen = e;
   if (const char* c = std::getenv("ELGEN_CXX"); c && *c) s.compiler = c;
   if (const char* h = std::getenv("ELGEN_PCH")) s.pch = h;  // empty: none
