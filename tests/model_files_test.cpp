@@ -123,9 +123,8 @@ TEST(model_files, the_second_run_loads_from_the_cache_and_a_broken_entry_is_rebu
 
 // A plain run's entry is the model's table (its functions, run by the runtime compiled into
 // elsim): it serves both integration pairs. A run with the linearization (--sensitivity) compiles
-// the runtime for the model, one entry per pair, against the precompiled runtime; one GCC cannot
-// read (here the first 4 KiB of the build's) is not fatal.
-TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) {
+// the runtime for the model, one entry per pair, against the precompiled runtime (the tests below).
+TEST(model_files, a_table_serves_both_pairs) {
   const sandbox box("pairs");
   const fs::path file = box.copy("bouncing_ball");
   const std::string out = (box.dir / "dopri5.csv").string(), built = (box.dir / "built.csv").string();
@@ -139,7 +138,13 @@ TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) 
   ASSERT_EQ(c.status, 0) << c.output;
   EXPECT_EQ(count(c.output, "elsim: compiling"), 0u) << c.output;
   EXPECT_EQ(box.entries(), 1u);
+}
 
+// A precompiled runtime GCC cannot read (here the first 4 KiB of the build's) is not fatal: the
+// compile goes without it, and the linearized entry gives the built-in model's sensitivities.
+TEST(model_files, a_linearized_entry_compiles_without_a_broken_precompiled_header) {
+  const sandbox box("broken_pch");
+  const fs::path file = box.copy("bouncing_ball");
   const fs::path pch = box.dir / "pch" / "elsim_pch.hpp";
   fs::create_directories(pch.parent_path());
   fs::copy_file(ELSIM_PCH, pch);
@@ -155,11 +160,26 @@ TEST(model_files, a_table_serves_both_pairs_and_a_linearized_entry_is_per_pair) 
   ASSERT_EQ(e.status, 0) << e.output;
   EXPECT_EQ(read_file(sensitive), read_file(built_sensitive));
   EXPECT_THAT(read_file(sensitive), HasSubstr("phi:z:z_dot"));
-  const auto f =
-      run(box.env() + elsim + " " + file.string() + " --sensitivity --method dopri5 --t-end 0.5 --output /dev/null");
-  ASSERT_EQ(f.status, 0) << f.output;
-  EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
-  EXPECT_EQ(box.entries(), 3u);
+  EXPECT_EQ(box.entries(), 1u);
+}
+
+// A linearized entry holds one integration pair: the other pair compiles an entry of its own,
+// and each gives the built-in model's sensitivities with its pair.
+TEST(model_files, a_linearized_entry_is_per_pair) {
+  const sandbox box("linearized_pairs");
+  const fs::path file = box.copy("bouncing_ball");
+  for (const std::string pair : {"dopri5", "dop853"}) {
+    SCOPED_TRACE(pair);
+    const std::string mine = (box.dir / (pair + ".csv")).string(), built = (box.dir / (pair + "_built.csv")).string();
+    const std::string options = " --sensitivity --method " + pair + " --t-end 0.5 --output ";
+    const auto f = run(box.env() + elsim + " " + file.string() + options + mine);
+    ASSERT_EQ(f.status, 0) << f.output;
+    EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
+    const auto g = run(elsim + " bouncing_ball" + options + built);
+    ASSERT_EQ(g.status, 0) << g.output;
+    EXPECT_EQ(read_file(mine), read_file(built));
+  }
+  EXPECT_EQ(box.entries(), 2u);
 }
 
 // --specialize compiles the runtime for the model's sizes: the same output as its table's run,
