@@ -66,9 +66,26 @@ ${linearized_define}")
   add_library(${target} STATIC "${runs_source}" "${header}")
   target_include_directories(${target} PUBLIC "$<BUILD_INTERFACE:${ARG_OUTPUT_DIR}>")
   target_link_libraries(${target} PUBLIC elgen::runtime)
+  _elgen_runs_pch()
+  target_precompile_headers(${target} REUSE_FROM _elgen_runs_pch)
   target_compile_features(${target} PUBLIC cxx_std_17)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
   set_target_properties(${target} PROPERTIES ELGEN_MODEL_HEADER "${header}" ELGEN_MODEL_NAME "${model_name}")
+endfunction()
+
+# The runtime's driver, linearization and Eigen, precompiled once per project for every model's
+# runs (each would otherwise parse them again), with the flags the runs are compiled with.
+function(_elgen_runs_pch)
+  if(TARGET _elgen_runs_pch)
+    return()
+  endif()
+  set(source "${CMAKE_BINARY_DIR}/elgen_runs_pch/runs_pch.cpp")
+  file(GENERATE OUTPUT "${source}" CONTENT "// Makes the precompiled runtime of the models' runs (elgen_add_model).\n")
+  add_library(_elgen_runs_pch OBJECT "${source}")
+  target_link_libraries(_elgen_runs_pch PRIVATE elgen::runtime)
+  target_compile_options(_elgen_runs_pch PRIVATE -Wall -Wextra -Werror)
+  target_precompile_headers(_elgen_runs_pch PRIVATE "<elgen/runtime/detail/hybrid_run.hpp>"
+    "<elgen/runtime/periodic_orbit.hpp>")
 endfunction()
 
 # Where elsim's sources are: the source tree sets this; an installed elgen has them in

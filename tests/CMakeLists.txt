@@ -1,11 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# elgen_add_test(<name> SOURCES ... LIBS ...): a GoogleTest executable, its tests discovered.
-function(elgen_add_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;LIBS")
-  add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE GTest::gmock GTest::gtest_main ${ARG_LIBS})
+# The flags and definitions of every test unit (the precompiled headers below need them equal).
+function(_elgen_test_flags name)
   target_compile_options(${name} PRIVATE ${ELGEN_GENERATED_WARNINGS})
   # GCC 12 under AddressSanitizer reports libstdc++'s own std::regex internals as
   # maybe-uninitialized (a false positive in the library's headers): not an error there.
@@ -15,6 +12,29 @@ function(elgen_add_test name)
   target_compile_definitions(${name} PRIVATE
     ELGEN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     ELGEN_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+endfunction()
+
+# The headers most test units parse (GoogleTest, GiNaC, Eigen, the heavy parts of the standard
+# library), precompiled once and reused by every test unit: each would otherwise parse them
+# again (about 2 s of CPU a unit).
+add_library(elgen_test_pch OBJECT test_pch.cpp)
+target_link_libraries(elgen_test_pch PUBLIC GTest::gmock GTest::gtest PkgConfig::GINAC Eigen3::Eigen)
+_elgen_test_flags(elgen_test_pch)
+target_precompile_headers(elgen_test_pch PRIVATE <gmock/gmock.h> <gtest/gtest.h> <ginac/ginac.h> <Eigen/Dense>
+  <filesystem> <fstream> <functional> <map> <random> <regex> <sstream> <string> <vector>)
+
+# elgen_add_test(<name> SOURCES ... LIBS ... [NO_PCH]): a GoogleTest executable, its tests
+# discovered. NO_PCH for a unit whose flags differ from the others' (-ffast-math).
+function(elgen_add_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "NO_PCH" "" "SOURCES;LIBS")
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gmock GTest::gtest_main ${ARG_LIBS})
+  _elgen_test_flags(${name})
+  if(NOT ARG_NO_PCH)
+    # GiNaC's headers define static objects: a unit that includes them links GiNaC.
+    target_link_libraries(${name} PRIVATE PkgConfig::GINAC Eigen3::Eigen)
+    target_precompile_headers(${name} REUSE_FROM elgen_test_pch)
+  endif()
   # Under the sanitizers (scripts/test --sanitize) GiNaC-heavy tests run 5 to 10 times slower.
   set(timeout 300)
   if(CMAKE_CXX_FLAGS MATCHES "sanitize=")
@@ -80,7 +100,7 @@ elgen_add_test(erased_runtime_test SOURCES erased_runtime_test.cpp
        test_model_slider_quadrature test_model_seated_swing_move test_model_sideways_push test_model_reverser
        test_model_clock)
 elgen_add_test(trig_test SOURCES trig_test.cpp LIBS elgen_model_orthogonal_pendulum)
-elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum)
+elgen_add_test(trig_fast_math_test SOURCES trig_fast_math_test.cpp LIBS elgen_model_orthogonal_pendulum NO_PCH)
 target_compile_options(trig_fast_math_test PRIVATE -ffast-math)
 elgen_add_test(physics_test SOURCES physics_test.cpp LIBS elgen::core elgen::runtime ${all_models})
 elgen_add_test(allocation_test SOURCES allocation_test.cpp LIBS elgen::runtime elgen_model_orthogonal_pendulum elgen_model_planar_chain)
