@@ -4,6 +4,13 @@ include(GoogleTest)
 # The flags and definitions of every test unit (the precompiled headers below need them equal).
 function(_elgen_test_flags name)
   target_compile_options(${name} PRIVATE ${ELGEN_GENERATED_WARNINGS})
+  # The tests' own code at -O1 (it compiles in 60% of the time of -O3): what they test, the
+  # generator, the runtime and the models' runs, is compiled in its libraries at the build's
+  # level. (Floating point is the same at every level: no -ffast-math, no contraction into FMA
+  # on the baseline x86-64 target.)
+  if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+    target_compile_options(${name} PRIVATE -O1)
+  endif()
   # GCC 12 under AddressSanitizer reports libstdc++'s own std::regex internals as
   # maybe-uninitialized (a false positive in the library's headers): not an error there.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "sanitize=address")
