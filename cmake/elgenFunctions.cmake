@@ -1,4 +1,5 @@
-# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION [NO_LINEARIZED_RUNS]])
+# elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION [NO_LINEARIZED_RUNS]]
+#                 [PAIRS dopri5|dop853 ...])
 #
 # Generates <name>.hpp from the model file into OUTPUT_DIR (default
 # ${CMAKE_CURRENT_BINARY_DIR}/generated) at build time, whenever the model file or elgen
@@ -14,8 +15,29 @@
 # (extern templates): a unit that runs the model compiles none of the driver. NO_LINEARIZED_RUNS
 # keeps the linearization in the header (compiled under -Werror like the rest) but compiles no
 # state transition or periodic orbits for the model (they are a large part of its compile).
+# PAIRS compiles the runs of the integration pairs named only (default both; each is about half
+# of the plain runs' compile): a run with another pair throws std::logic_error saying so.
 function(elgen_add_model target)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION;NO_LINEARIZED_RUNS" "MODEL;OUTPUT_DIR" "")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION;NO_LINEARIZED_RUNS" "MODEL;OUTPUT_DIR" "PAIRS")
+  if(NOT ARG_PAIRS)
+    set(ARG_PAIRS dopri5 dop853)
+  endif()
+  set(pairs_declare "")
+  set(pairs_define "")
+  foreach(pair IN LISTS ARG_PAIRS)
+    if(NOT pair MATCHES "^(dopri5|dop853)$")
+      message(FATAL_ERROR "elgen_add_model(${target}): PAIRS names dopri5 or dop853, not '${pair}'")
+    endif()
+  endforeach()
+  foreach(pair dopri5 dop853)
+    if(pair IN_LIST ARG_PAIRS)
+      string(APPEND pairs_declare "ELGEN_DECLARE_RUNS_OF_PAIR(<model>, ::elgen::runtime::${pair}_stages);\n")
+      string(APPEND pairs_define "ELGEN_DEFINE_RUNS_OF_PAIR(<model>, ::elgen::runtime::${pair}_stages);\n")
+    else()
+      string(APPEND pairs_declare "ELGEN_DECLARE_MISSING_RUNS_OF_PAIR(<model>, ::elgen::runtime::${pair}_stages);\n")
+      string(APPEND pairs_define "ELGEN_DEFINE_MISSING_RUNS_OF_PAIR(<model>, ::elgen::runtime::${pair}_stages, \"${pair}\")\n")
+    endif()
+  endforeach()
   if(NOT ARG_MODEL)
     message(FATAL_ERROR "elgen_add_model(${target}): MODEL <file.toml> is required")
   endif()
@@ -47,6 +69,8 @@ function(elgen_add_model target)
     set(linearized_declare "ELGEN_DECLARE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
     set(linearized_define "ELGEN_DEFINE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
   endif()
+  string(REPLACE "<model>" "elgen::models::${model_name}" pairs_declare "${pairs_declare}")
+  string(REPLACE "<model>" "elgen::models::${model_name}" pairs_define "${pairs_define}")
   file(GENERATE OUTPUT "${runs_header}" CONTENT
 "// The runs of the model ${model_name}, compiled once in its library (elgen_add_model): include
 // this to run the model (elgen::runtime::simulate); none of the runtime's driver is compiled here.
@@ -54,15 +78,13 @@ function(elgen_add_model target)
 #include \"${model_name}.hpp\"
 #include \"elgen/runtime/simulation.hpp\"
 ${linearized_include}
-ELGEN_DECLARE_RUNS(elgen::models::${model_name});
-${linearized_declare}")
+${pairs_declare}${linearized_declare}")
   file(GENERATE OUTPUT "${runs_source}" CONTENT
 "// Compiles the model ${model_name} and its runs once (elgen_add_model), under the warnings
 // generated code must pass.
 #include \"${model_name}_runs.hpp\"
 #include \"elgen/runtime/detail/hybrid_run.hpp\"
-ELGEN_DEFINE_RUNS(elgen::models::${model_name});
-${linearized_define}")
+${pairs_define}${linearized_define}")
   add_library(${target} STATIC "${runs_source}" "${header}")
   target_include_directories(${target} PUBLIC "$<BUILD_INTERFACE:${ARG_OUTPUT_DIR}>")
   target_link_libraries(${target} PUBLIC elgen::runtime)

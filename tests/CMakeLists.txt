@@ -58,23 +58,29 @@ endforeach()
 # Models only the tests use, generated into the build tree like the shipped ones. Only the two that
 # tangent_test follows compile their state transition and periodic orbits (the others keep the
 # linearization in their headers, compiled under -Werror, and compile faster).
-foreach(name strobed_pendulum table_ball)
-  elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
-                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
-endforeach()
-foreach(name clock reverser slider seated_swing_move growing_bounces lifted_ball table_ball_reset bead_on_rod fast_guard mover slider_quadrature sideways_push)
+# Those that only dop853 runs (the default pair) compile that pair's runs only (PAIRS dop853);
+# the others are compared pair by pair with their tables (erased_runtime_test).
+elgen_add_model(test_model_table_ball MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/table_ball.toml
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION)
+elgen_add_model(test_model_strobed_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/strobed_pendulum.toml
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
+foreach(name clock reverser seated_swing_move bead_on_rod mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS)
 endforeach()
+foreach(name slider growing_bounces lifted_ball table_ball_reset fast_guard)
+  elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
+endforeach()
 
 # Odd model files that must be accepted: generated (with the linearization, the larger header)
-# and compiled under -Wall -Wextra -Werror.
+# and compiled under -Wall -Wextra -Werror, and run with the default pair.
 file(GLOB odd_model_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/odd_models/*.toml)
 set(odd_models "")
 foreach(file IN LISTS odd_model_files)
   get_filename_component(name ${file} NAME_WE)
   elgen_add_model(test_model_${name} MODEL ${file} OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION
-                  NO_LINEARIZED_RUNS)
+                  NO_LINEARIZED_RUNS PAIRS dop853)
   list(APPEND odd_models test_model_${name})
 endforeach()
 

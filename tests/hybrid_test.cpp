@@ -472,6 +472,24 @@ TEST(fast_guard, every_crossing_of_a_guard_oscillating_inside_one_step_is_found)
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(log.events[i].time, want[i], 1e-13) << i;
 }
 
+// fast_guard's runs are compiled for dop853 only (elgen_add_model PAIRS dop853): a dopri5 run
+// says so instead of running.
+TEST(fast_guard, a_run_with_a_pair_left_out_of_its_build_says_so) {
+  const lagrangian_system<models::fast_guard> s;
+  run_options o = tolerance(1e-8, 0.1, 0.0);
+  o.integration = method::dopri5;
+  try {
+    run(s, default_state<models::fast_guard>(), o);
+    ADD_FAILURE() << "the dopri5 run did not throw";
+  } catch (const std::logic_error& e) {
+    EXPECT_STREQ(e.what(),
+                 "the dopri5 runs of the model fast_guard were not compiled (its elgen_add_model has PAIRS without "
+                 "dopri5)");
+  }
+  o.integration = method::dop853;
+  EXPECT_EQ(run(s, default_state<models::fast_guard>(), o).result.status, outcome::completed);
+}
+
 TEST(moves, events_are_found_during_a_finite_time_move_including_guards_of_the_moving_control) {
   const lagrangian_system<models::mover> s;
   const auto log = run(s, default_state<models::mover>(), tolerance(1e-10, 1.0, 0.01));

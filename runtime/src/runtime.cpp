@@ -9,6 +9,7 @@
 #include "elgen/runtime/events/messages.hpp"
 #include "elgen/runtime/integrator.hpp"
 #include "elgen/runtime/run.hpp"
+#include "elgen/runtime/simulation.hpp"
 
 namespace elgen::runtime {
 
@@ -190,6 +191,11 @@ std::string zeno_message(const char* event, double t_inf, std::size_t events, do
   m << "impacts of '" << event << "' accumulate (Zeno) at t = " << t_inf << " after " << events
     << " events; estimated remainder " << remainder << " (ratio " << ratio << ", error below " << error << ")";
   return m.str();
+}
+
+void detail::pair_not_compiled(const char* model, const char* pair) {
+  throw std::logic_error(std::string("the ") + pair + " runs of the model " + model +
+                         " were not compiled (its elgen_add_model has PAIRS without " + pair + ")");
 }
 
 }  // namespace elgen::runtime

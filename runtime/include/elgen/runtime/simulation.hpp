@@ -90,3 +90,27 @@ run_result simulate(const lagrangian_system<Model>& system, const typename lagra
 #define ELGEN_DECLARE_RUNS(Model)                                     \
   ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dopri5_stages); \
   ELGEN_DECLARE_RUNS_OF_PAIR(Model, ::elgen::runtime::dop853_stages)
+
+namespace elgen::runtime::detail {
+// What a run with a pair whose runs were not compiled for the model throws.
+[[noreturn]] void pair_not_compiled(const char* model, const char* pair);
+}  // namespace elgen::runtime::detail
+
+// In <name>_runs.hpp, for a pair elgen_add_model(... PAIRS ...) leaves out: that pair's run is a
+// specialization (in <name>_runs.cpp) that throws std::logic_error saying so.
+#define ELGEN_DECLARE_MISSING_RUNS_OF_PAIR(Model, Stages)                                                       \
+  template <>                                                                                                   \
+  ::elgen::runtime::run_result elgen::runtime::simulate_pair<Model, Stages>(                                    \
+      const ::elgen::runtime::lagrangian_system<Model>&,                                                        \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::run_options&, \
+      const ::elgen::runtime::sample_function<Model>&, const ::elgen::runtime::event_function<Model>&,          \
+      ::elgen::runtime::run_observer<Model>*)
+#define ELGEN_DEFINE_MISSING_RUNS_OF_PAIR(Model, Stages, pair_name)                                             \
+  template <>                                                                                                   \
+  ::elgen::runtime::run_result elgen::runtime::simulate_pair<Model, Stages>(                                    \
+      const ::elgen::runtime::lagrangian_system<Model>&,                                                        \
+      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::run_options&, \
+      const ::elgen::runtime::sample_function<Model>&, const ::elgen::runtime::event_function<Model>&,          \
+      ::elgen::runtime::run_observer<Model>*) {                                                                 \
+    ::elgen::runtime::detail::pair_not_compiled(Model::name, pair_name);                                        \
+  }
