@@ -35,6 +35,9 @@ target_link_libraries(elgen_core PUBLIC PkgConfig::GINAC elgen::runtime PRIVATE 
 target_compile_features(elgen_core PUBLIC cxx_std_17)
 target_compile_options(elgen_core PRIVATE ${ELGEN_WARNINGS})
 target_compile_definitions(elgen_core PRIVATE ELGEN_VERSION="${PROJECT_VERSION}")
+# GiNaC and the standard library's common headers, parsed once for all the generator's units.
+target_precompile_headers(elgen_core PRIVATE <ginac/ginac.h> <algorithm> <map> <optional> <set> <sstream> <string>
+  <vector>)
 
 add_executable(elgen elgen_main.cpp)
 add_executable(elgen::elgen ALIAS elgen)
