@@ -124,16 +124,7 @@ class hybrid_run {
         observer_(observer) {}
 
   run_result run() {
-    result_.t_stop = o_.t_start;
-    if (!system_.mass_matrix_positive_definite(o_.t_start, y0_)) {
-      result_.status = outcome::singular_mass_matrix;
-      result_.message = "the mass matrix is singular or not positive definite at the initial state";
-      return result_;
-    }
-    ode_.start(o_.t_start, y0_, o_.t_end);
-    if (observer_) observer_->restarted(o_.t_start, y0_, system_);
-    emit(o_.t_start, y0_);
-    if constexpr (K > 0) sides_at_start();
+    if (!started()) return result_;
     while (true) {
       const step_status st = ode_.step();
       if (st == step_status::finished) {
@@ -147,17 +138,9 @@ class hybrid_run {
         fail(st);
         break;
       }
-      if constexpr (K > 0) {
-        if (events() > 0) {  // (a model given as data may have none: no scan, no dense output)
-          const stage r = events_in_step();
-          if (r == stage::ended) return result_;
-          if (r == stage::restarted) continue;
-        }
-      }
-      samples_before(ode_.t(), false);
-      if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
-      if constexpr (K > 0)
-        if (system_.contact.active && hold_contact() == stage::ended) return result_;
+      const stage r = after_step();
+      if (r == stage::ended) return result_;
+      if (r == stage::restarted) continue;
     }
     result_.t_stop = ode_.t();
     result_.stats = ode_.stats();
@@ -169,6 +152,37 @@ class hybrid_run {
   // What a stage did: nothing, changed the state (restart from it), restarted the integration
   // already, or ended the run.
   enum class stage { nothing, changed, restarted, ended };
+
+  // The run's start: the mass matrix checked at the initial state, the integration started, the
+  // first row, the guards' sides. False when the run cannot start (result_ says why).
+  bool started() {
+    result_.t_stop = o_.t_start;
+    if (!system_.mass_matrix_positive_definite(o_.t_start, y0_)) {
+      result_.status = outcome::singular_mass_matrix;
+      result_.message = "the mass matrix is singular or not positive definite at the initial state";
+      return false;
+    }
+    ode_.start(o_.t_start, y0_, o_.t_end);
+    if (observer_) observer_->restarted(o_.t_start, y0_, system_);
+    emit(o_.t_start, y0_);
+    if constexpr (K > 0) sides_at_start();
+    return true;
+  }
+
+  // After an accepted step: its events, its samples, the contact held through it.
+  stage after_step() {
+    if constexpr (K > 0) {
+      if (events() > 0) {  // (a model given as data may have none: no scan, no dense output)
+        const stage r = events_in_step();
+        if (r == stage::ended || r == stage::restarted) return r;
+      }
+    }
+    samples_before(ode_.t(), false);
+    if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
+    if constexpr (K > 0)
+      if (system_.contact.active && hold_contact() == stage::ended) return stage::ended;
+    return stage::nothing;
+  }
 
   // The model's facts and functions (system.hpp), and its events in use (the first of the K
   // entries of each per-event array).
@@ -279,25 +293,11 @@ class hybrid_run {
   stage events_in_step() {
     double a = ode_.t_previous();
     const double b = ode_.t();
-    auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
     while (true) {
       guard_values<K> va, vb;
-      if (a == carry_.t)
-        va = carry_.values;
-      else
-        sample(a, va);
-      scan_options so;
-      so.watch_release = system_.contact.active;
-      if (a == released_.time) so.no_touch_in_first_piece = released_.event;
-      guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
-      const std::optional<scan_hit> hit = scanner.scan(a, va, b, vb);
+      const std::optional<scan_hit> hit = scan_piece(a, b, va, vb);
       if (!hit) {
-        carry_.t = b;
-        carry_.values = vb;
-        for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
-          if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) &&
-              std::abs(vb.g[k]) > vb.bound[k])
-            side_[k] = sign_of(vb.g[k]);
+        passed(b, vb);
         return stage::nothing;
       }
       const double te = hit->time;
@@ -312,14 +312,41 @@ class hybrid_run {
       const stage fired = fire_all(crossing, te);
       if (fired == stage::ended || fired == stage::restarted) return fired;
       if (fired == stage::changed) return restart(t_restart_, state_);
-      // Nothing changed the state: the crossed guards are on their new sides; scan on.
-      guard_values<K> ve;
-      geometry_.values(te, y, ve, contact_side_);
-      for (std::size_t k = 0; k < events(); ++k)
-        if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
+      crossed_sides(crossing, te, y);  // nothing changed the state: scan on
       a = te;
       if (!(a < b)) return stage::nothing;
     }
+  }
+
+  // The first hit in [a, b] from the guards' sides, or none; va and vb: the values at the ends.
+  std::optional<scan_hit> scan_piece(double a, double b, guard_values<K>& va, guard_values<K>& vb) {
+    auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
+    if (a == carry_.t)
+      va = carry_.values;
+    else
+      sample(a, va);
+    scan_options so;
+    so.watch_release = system_.contact.active;
+    if (a == released_.time) so.no_touch_in_first_piece = released_.event;
+    guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
+    return scanner.scan(a, va, b, vb);
+  }
+
+  // A step with no hit left in it: its end values carried to the next step's scan.
+  void passed(double b, const guard_values<K>& vb) {
+    carry_.t = b;
+    carry_.values = vb;
+    for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
+      if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
+        side_[k] = sign_of(vb.g[k]);
+  }
+
+  // Events that left the state as it was: the crossed guards are on their new sides.
+  void crossed_sides(const std::array<bool, K>& crossing, double te, const vector& y) {
+    guard_values<K> ve;
+    geometry_.values(te, y, ve, contact_side_);
+    for (std::size_t k = 0; k < events(); ++k)
+      if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
   }
 
   // Every guard crossing within a few ulps of te (from its side at a) crosses with the hit.

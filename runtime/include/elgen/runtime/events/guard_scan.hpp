@@ -158,44 +158,55 @@ class guard_scanner {
                                const guard_values<K>& v1, bool first) {
     const int s = side_[k];
     if (s == 0) return std::nullopt;
+    if (!(s * v1.g[k] > 0)) return ends_beyond(k, t0, v0, t1, v1, first);
+    const double p0 = s * v0.g[k], q0 = s * v0.rate[k], q1 = s * v1.rate[k];
+    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && k == o_.no_touch_in_first_piece))
+      return turns_inside(k, t0, v0, t1, v1);
+    return std::nullopt;
+  }
+
+  // Guard k ends the piece at zero or beyond it (on the far side of its side s).
+  std::optional<scan_hit> ends_beyond(std::size_t k, double t0, const guard_values<K>& v0, double t1,
+                                      const guard_values<K>& v1, bool first) {
+    const int s = side_[k];
     const double p0 = s * v0.g[k], p1 = s * v1.g[k];
     const double q0 = s * v0.rate[k], q1 = s * v1.rate[k];
     auto g = [&](double t) { return value(t).g[k]; };
+    // Just released from this stop, at zero rate towards it: a value still within the band of
+    // zero is a rounding residue of the separation, not a crossing (a true penetration leaves
+    // the band, and is a crossing below).
+    if (first && k == o_.no_touch_in_first_piece && p1 >= -v1.bound[k]) return std::nullopt;
+    if (p0 > 0) return scan_hit{locate_sign_change(g, t0, t1, s), k, hit_kind::crossing};
+    // The piece starts at zero (after an event): the crossing follows an excursion onto side s.
+    if (q0 > 0 && q1 < 0) {
+      auto rate = [&](double t) { return value(t).rate[k]; };
+      const double tm = locate_sign_change(rate, t0, t1, s);
+      if (s * g(tm) > 0) return scan_hit{locate_sign_change(g, tm, t1, s), k, hit_kind::crossing};
+    }
+    if (!(p1 < -v1.bound[k])) return std::nullopt;
+    // Clearly on the far side with no excursion seen: where it left the band of zero.
+    if (!(p0 + v0.bound[k] > 0)) return scan_hit{t0, k, hit_kind::crossing};
+    auto beyond = [&](double t) {
+      const guard_values<K>& v = value(t);
+      return s * v.g[k] + v.bound[k];
+    };
+    return scan_hit{locate_sign_change(beyond, t0, t1, 1), k, hit_kind::crossing};
+  }
+
+  // Guard k goes towards zero and away again inside the piece: at its extremum it crossed
+  // (beyond rounding), grazed (within it) or stayed on its side.
+  std::optional<scan_hit> turns_inside(std::size_t k, double t0, const guard_values<K>& v0, double t1,
+                                       const guard_values<K>& v1) {
+    const int s = side_[k];
+    auto g = [&](double t) { return value(t).g[k]; };
     auto rate = [&](double t) { return value(t).rate[k]; };
-    if (!(p1 > 0)) {
-      // Just released from this stop, at zero rate towards it: a value still within the band of
-      // zero is a rounding residue of the separation, not a crossing (a true penetration leaves
-      // the band, and is a crossing below).
-      if (first && k == o_.no_touch_in_first_piece && p1 >= -v1.bound[k]) return std::nullopt;
-      if (p0 > 0) return scan_hit{locate_sign_change(g, t0, t1, s), k, hit_kind::crossing};
-      // The piece starts at zero (after an event): the crossing follows an excursion onto side s.
-      if (q0 > 0 && q1 < 0) {
-        const double tm = locate_sign_change(rate, t0, t1, s);
-        if (s * g(tm) > 0) return scan_hit{locate_sign_change(g, tm, t1, s), k, hit_kind::crossing};
-      }
-      if (p1 < -v1.bound[k]) {
-        // Clearly on the far side with no excursion seen: where it left the band of zero.
-        if (p0 + v0.bound[k] > 0) {
-          auto beyond = [&](double t) {
-            const guard_values<K>& v = value(t);
-            return s * v.g[k] + v.bound[k];
-          };
-          return scan_hit{locate_sign_change(beyond, t0, t1, 1), k, hit_kind::crossing};
-        }
-        return scan_hit{t0, k, hit_kind::crossing};
-      }
-      return std::nullopt;
-    }
-    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && k == o_.no_touch_in_first_piece)) {
-      // Towards zero and away again inside the piece: its extremum.
-      const double tm = locate_sign_change(rate, t0, t1, -s);
-      const guard_values<K> vm = value(tm);
-      const double gm = s * vm.g[k];
-      const double tiny = std::max(vm.bound[k], 1e3 * std::numeric_limits<double>::epsilon() *
-                                                    std::max({1.0, std::abs(v0.g[k]), std::abs(v1.g[k])}));
-      if (gm < 0 && std::abs(gm) > tiny) return scan_hit{locate_sign_change(g, t0, tm, s), k, hit_kind::crossing};
-      if (std::abs(gm) <= tiny) return scan_hit{tm, k, hit_kind::grazing};
-    }
+    const double tm = locate_sign_change(rate, t0, t1, -s);
+    const guard_values<K> vm = value(tm);
+    const double gm = s * vm.g[k];
+    const double tiny = std::max(vm.bound[k], 1e3 * std::numeric_limits<double>::epsilon() *
+                                                  std::max({1.0, std::abs(v0.g[k]), std::abs(v1.g[k])}));
+    if (gm < 0 && std::abs(gm) > tiny) return scan_hit{locate_sign_change(g, t0, tm, s), k, hit_kind::crossing};
+    if (std::abs(gm) <= tiny) return scan_hit{tm, k, hit_kind::grazing};
     return std::nullopt;
   }
 

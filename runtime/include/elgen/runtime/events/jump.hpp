@@ -114,6 +114,52 @@ typename lagrangian_system<Model>::vector continuous_momenta(
   return after;
 }
 
+// The set of event k: the controls jump (or a move starts), and unless a move starts the
+// configuration and the velocities follow from [dL/dq_dot] = 0.
+template <class Model>
+void apply_set(const lagrangian_system<Model>& s, std::size_t k, double t,
+               const typename lagrangian_system<Model>::vector& state,
+               const typename lagrangian_system<Model>::controls& u, jump_result<Model>& out) {
+  constexpr int n = lagrangian_system<Model>::n;
+  const auto& model = s.model;
+  if (k >= model.n_events) return;  // (GCC cannot otherwise see the bounds of the event tables)
+  model.event_controls(k, t, state.data(), u.data(), s.p.data(), out.u_after.data());
+  if (model.event_has_move[k]) {
+    out.move_duration = model.event_move_duration(k, t, state.data(), u.data(), s.p.data());
+    out.starts_move = out.move_duration > 0;
+  }
+  if (out.starts_move) return;
+  typename lagrangian_system<Model>::coordinates q_after = leading<n>(state, s.coordinate_count());
+  if (model.event_configuration_jumps[k]) {
+    if (model.event_configuration_closed_form[k])
+      model.event_configuration(k, t, state.data(), u.data(), s.p.data(), q_after.data());
+    else
+      q_after = move_configuration<Model>(s, t, state, u, out.u_after);
+  }
+  out.after = continuous_momenta<Model>(s, t, state, u, q_after, out.u_after);
+}
+
+// The impact of event k on out.after (after the set): Newton's law on the relative normal
+// velocity, when the guard approaches from side `from`.
+template <class Model>
+void apply_impact(const lagrangian_system<Model>& s, std::size_t k, double t,
+                  const typename lagrangian_system<Model>::controls& u, int from, jump_result<Model>& out) {
+  constexpr int n = lagrangian_system<Model>::n;
+  if (k >= s.model.n_events) return;  // (as in apply_set)
+  lagrangian_system<Model> at = s;  // the geometry after the set, with the controls after it
+  at.move.active = false;
+  at.u = out.starts_move ? u : out.u_after;
+  const guard_geometry<Model> geometry(at);
+  const double v = geometry.normal_velocity(k, t, out.after);
+  out.normal_velocity_before = v;
+  if (!(from * v < 0)) {
+    out.not_approaching = true;
+    return;
+  }
+  const double e = s.model.event_restitution(k, t, out.after.data(), at.u.data(), s.p.data());
+  trailing<n>(out.after, s.coordinate_count()) -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
+}
+
 // Event k at t on `state` with controls u (their values at t), crossing from side `from`.
 // The system's own controls are not read (a move may be under way); `s` supplies M, p and the
 // parameters, and must hold u in its controls only when no move is active.
@@ -121,46 +167,14 @@ template <class Model>
 jump_result<Model> apply_jump(const lagrangian_system<Model>& s, std::size_t k, double t,
                               const typename lagrangian_system<Model>::vector& state,
                               const typename lagrangian_system<Model>::controls& u, int from) {
-  constexpr int n = lagrangian_system<Model>::n;
-  const int m = s.coordinate_count();
   const auto& model = s.model;
   jump_result<Model> out;
   out.after = state;
   out.u_after = u;
   if (k >= model.n_events) return out;  // no such event (and GCC can see the bounds)
-  if constexpr (shape<Model>::controls > 0) {
-    if (model.event_has_set[k]) {
-      model.event_controls(k, t, state.data(), u.data(), s.p.data(), out.u_after.data());
-      if (model.event_has_move[k]) {
-        out.move_duration = model.event_move_duration(k, t, state.data(), u.data(), s.p.data());
-        out.starts_move = out.move_duration > 0;
-      }
-      if (!out.starts_move) {
-        typename lagrangian_system<Model>::coordinates q_after = leading<n>(state, m);
-        if (model.event_configuration_jumps[k]) {
-          if (model.event_configuration_closed_form[k])
-            model.event_configuration(k, t, state.data(), u.data(), s.p.data(), q_after.data());
-          else
-            q_after = move_configuration<Model>(s, t, state, u, out.u_after);
-        }
-        out.after = continuous_momenta<Model>(s, t, state, u, q_after, out.u_after);
-      }
-    }
-  }
-  if (model.event_has_impact[k]) {
-    lagrangian_system<Model> at = s;  // the geometry after the set, with the controls after it
-    at.move.active = false;
-    at.u = out.starts_move ? u : out.u_after;
-    const guard_geometry<Model> geometry(at);
-    const double v = geometry.normal_velocity(k, t, out.after);
-    out.normal_velocity_before = v;
-    if (!(from * v < 0)) {
-      out.not_approaching = true;
-    } else {
-      const double e = model.event_restitution(k, t, out.after.data(), at.u.data(), s.p.data());
-      trailing<n>(out.after, m) -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
-    }
-  }
+  if constexpr (shape<Model>::controls > 0)
+    if (model.event_has_set[k]) apply_set<Model>(s, k, t, state, u, out);
+  if (model.event_has_impact[k]) apply_impact<Model>(s, k, t, u, from, out);
   if (model.event_has_reset[k]) model.event_reset(k, t, state.data(), u.data(), s.p.data(), out.after.data());
   return out;
 }
