@@ -146,7 +146,7 @@ void apply_impact(const lagrangian_system<Model>& s, std::size_t k, double t,
                   const typename lagrangian_system<Model>::controls& u, int from, jump_result<Model>& out) {
   constexpr int n = lagrangian_system<Model>::n;
   if (k >= s.model.n_events) return;  // (as in apply_set)
-  lagrangian_system<Model> at = s;  // the geometry after the set, with the controls after it
+  lagrangian_system<Model> at = s;    // the geometry after the set, with the controls after it
   at.move.active = false;
   at.u = out.starts_move ? u : out.u_after;
   const guard_geometry<Model> geometry(at);
