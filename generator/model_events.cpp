@@ -151,119 +151,143 @@ class events_reader : section_reader {
     for (const toml_value& e : events.as_array()) {
       ++index;
       if (!e.is_table()) fail(line_of(e), "event " + std::to_string(index), "must be a table");
-      event ev;
-      ev.line = line_of(e);
-      ev.name = e.contains("name") ? string_at(e, "name", "event " + std::to_string(index) + " name", true) : "";
-      if (ev.name.empty()) fail(ev.line, "event " + std::to_string(index), "'name' is required");
-      if (!is_identifier(ev.name))
-        fail(line_of(e.at("name")), "event '" + ev.name + "'", "an event name must be an identifier");
-      if (!names.insert(ev.name).second) fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
-      const std::string item = "event '" + ev.name + "'";
-      for (const auto& [key, value] : in_file_order(e)) {
-        if (!accepts("event", key)) fail(line_of(*value), item, unknown_key(key, keys_of("event")));
-      }
-      if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
-      ev.guard = expression(e.at("when"), item + " when", true);
-      {
-        bool reads_state = ev.guard.has(m_.t);
-        for (const auto& c : m_.coordinates) reads_state = reads_state || ev.guard.has(c.q) || ev.guard.has(c.q_dot);
-        for (const auto& c : m_.controls) reads_state = reads_state || ev.guard.has(c.u) || ev.guard.has(c.u_dot);
-        if (!reads_state)
-          fail(line_of(e.at("when")), item,
-               "the guard " + value_text(e.at("when")) +
-                   " is constant: it never crosses zero (a guard must read the state or t)");
-      }
-      ev.guard_text = value_text(e.at("when"));
-      if (e.contains("direction")) {
-        const std::string d = string_at(e, "direction", item + " direction", true);
-        if (d == "rising")
-          ev.direction = crossing::rising;
-        else if (d == "falling")
-          ev.direction = crossing::falling;
-        else if (d == "both")
-          ev.direction = crossing::both;
-        else
-          fail(line_of(e.at("direction")), item, "direction '" + d + "' must be rising, falling or both");
-      }
-      if (e.contains("if")) {
-        const std::string c = string_at(e, "if", item + " if", true);
-        ev.has_condition = true;
-        ev.condition_text = c;
-        ev.when = parse_condition(c, line_of(e.at("if")), item + " if");
-      }
-      auto assignments = [&](const std::string& key) {
-        std::vector<std::pair<std::string, const toml_value*>> out;
-        if (!e.contains(key)) return out;
-        const toml_value& t = e.at(key);
-        if (!t.is_table()) fail(line_of(t), item, "'" + key + "' must be a table such as { x = \"...\" }");
-        return in_file_order(t);
-      };
-      for (const auto& [name, value] : assignments("reset")) {
-        const long k = state_index(name);
-        if (k < 0) {
-          const bool is_control = control_index(name) >= 0;
-          fail(line_of(*value), item,
-               "'reset' names '" + name + "', which is not a coordinate or velocity" +
-                   (is_control ? " (a control jumps with 'set')" : ""));
-        }
-        ev.reset.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " reset " + name, true));
-      }
-      for (const auto& [name, value] : assignments("set")) {
-        const long k = control_index(name);
-        if (k < 0) fail(line_of(*value), item, "'set' names '" + name + "', which is not a control");
-        ev.set.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " set " + name, true));
-      }
-      if (e.contains("impact")) {
-        const toml_value& imp = e.at("impact");
-        if (!imp.is_table()) fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
-        for (const auto& [key, value] : in_file_order(imp))
-          if (!accepts("impact", key)) fail(line_of(*value), item, unknown_key(key, keys_of("impact"), " in 'impact'"));
-        if (!imp.contains("restitution"))
-          fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
-        ev.has_impact = true;
-        ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
-        if (const auto r = at_defaults(m_, ev.restitution); r && !(*r >= 0 && *r <= 1))
-          fail(line_of(imp.at("restitution")), item,
-               "the restitution is " + value_text(imp.at("restitution")) + " = " + std::to_string(*r) +
-                   " at the parameters' defaults; it must lie in [0, 1] (above 1 every impact adds energy)");
-        for (const auto& c : m_.coordinates)
-          if (ev.guard.has(c.q_dot))
-            fail(line_of(e.at("when")), item,
-                 "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
-        bool of_configuration = false;
-        for (const auto& c : m_.coordinates) of_configuration = of_configuration || ev.guard.has(c.q);
-        if (!of_configuration)
-          fail(line_of(e.at("when")), item,
-               "an impact needs a guard of the coordinates (its gradient is the direction of the impulse); "
-               "this one depends on none");
-        if (const auto [f, even] = repeated_factor(m_, ev.guard); !f.empty())
-          fail(line_of(e.at("when")), item,
-               "the guard has the repeated factor " + f +
-                   ": its gradient vanishes where it is zero, so an impact "
-                   "there has no direction; write the factor once");
-      }
-      if (e.contains("move")) {
-        const toml_value& mv = e.at("move");
-        if (!mv.is_table() || !mv.contains("duration"))
-          fail(line_of(mv), item, "'move' must be a table { duration = \"...\" }");
-        for (const auto& [key, value] : in_file_order(mv))
-          if (!accepts("move", key)) fail(line_of(*value), item, unknown_key(key, keys_of("move"), " in 'move'"));
-        if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
-        ev.has_move = true;
-        ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
-        if (const auto d = at_defaults(m_, ev.move_duration); d && !(*d > 0))
-          fail(line_of(mv.at("duration")), item,
-               "the move's duration is " + std::to_string(*d) +
-                   " at the parameters' defaults; it must be positive "
-                   "(a sudden move is a 'set' without 'move')");
-      }
-      if (e.contains("terminal")) {
-        const toml_value& term = e.at("terminal");
-        if (!term.is_boolean()) fail(line_of(term), item, "'terminal' must be true or false");
-        ev.terminal = term.as_boolean();
-      }
-      m_.events.push_back(std::move(ev));
+      m_.events.push_back(read_event(e, index, names));
     }
+  }
+
+  // One [[event]], key by key in the order of its rules.
+  event read_event(const toml_value& e, int index, std::set<std::string>& names) {
+    event ev;
+    ev.line = line_of(e);
+    ev.name = e.contains("name") ? string_at(e, "name", "event " + std::to_string(index) + " name", true) : "";
+    if (ev.name.empty()) fail(ev.line, "event " + std::to_string(index), "'name' is required");
+    if (!is_identifier(ev.name))
+      fail(line_of(e.at("name")), "event '" + ev.name + "'", "an event name must be an identifier");
+    if (!names.insert(ev.name).second) fail(line_of(e.at("name")), "event '" + ev.name + "'", "duplicate event name");
+    const std::string item = "event '" + ev.name + "'";
+    for (const auto& [key, value] : in_file_order(e)) {
+      if (!accepts("event", key)) fail(line_of(*value), item, unknown_key(key, keys_of("event")));
+    }
+    read_guard(e, item, ev);
+    read_direction(e, item, ev);
+    if (e.contains("if")) {
+      const std::string c = string_at(e, "if", item + " if", true);
+      ev.has_condition = true;
+      ev.condition_text = c;
+      ev.when = parse_condition(c, line_of(e.at("if")), item + " if");
+    }
+    read_resets_and_sets(e, item, ev);
+    if (e.contains("impact")) read_impact(e, item, ev);
+    if (e.contains("move")) read_move(e.at("move"), item, ev);
+    if (e.contains("terminal")) {
+      const toml_value& term = e.at("terminal");
+      if (!term.is_boolean()) fail(line_of(term), item, "'terminal' must be true or false");
+      ev.terminal = term.as_boolean();
+    }
+    return ev;
+  }
+
+  // `when`: required, and reading the state or t (a constant never crosses zero).
+  void read_guard(const toml_value& e, const std::string& item, event& ev) {
+    if (!e.contains("when")) fail(ev.line, item, "'when' (the guard expression) is required");
+    ev.guard = expression(e.at("when"), item + " when", true);
+    bool reads_state = ev.guard.has(m_.t);
+    for (const auto& c : m_.coordinates) reads_state = reads_state || ev.guard.has(c.q) || ev.guard.has(c.q_dot);
+    for (const auto& c : m_.controls) reads_state = reads_state || ev.guard.has(c.u) || ev.guard.has(c.u_dot);
+    if (!reads_state)
+      fail(line_of(e.at("when")), item,
+           "the guard " + value_text(e.at("when")) +
+               " is constant: it never crosses zero (a guard must read the state or t)");
+    ev.guard_text = value_text(e.at("when"));
+  }
+
+  void read_direction(const toml_value& e, const std::string& item, event& ev) {
+    if (!e.contains("direction")) return;
+    const std::string d = string_at(e, "direction", item + " direction", true);
+    if (d == "rising")
+      ev.direction = crossing::rising;
+    else if (d == "falling")
+      ev.direction = crossing::falling;
+    else if (d == "both")
+      ev.direction = crossing::both;
+    else
+      fail(line_of(e.at("direction")), item, "direction '" + d + "' must be rising, falling or both");
+  }
+
+  // The entries of the table `key` ({ x = "..." }) in file order; none when it is absent.
+  std::vector<std::pair<std::string, const toml_value*>> assignments(const toml_value& e, const std::string& key,
+                                                                     const std::string& item) {
+    std::vector<std::pair<std::string, const toml_value*>> out;
+    if (!e.contains(key)) return out;
+    const toml_value& t = e.at(key);
+    if (!t.is_table()) fail(line_of(t), item, "'" + key + "' must be a table such as { x = \"...\" }");
+    return in_file_order(t);
+  }
+
+  // `reset` names coordinates and velocities; `set` names controls.
+  void read_resets_and_sets(const toml_value& e, const std::string& item, event& ev) {
+    for (const auto& [name, value] : assignments(e, "reset", item)) {
+      const long k = state_index(name);
+      if (k < 0) {
+        const bool is_control = control_index(name) >= 0;
+        fail(line_of(*value), item,
+             "'reset' names '" + name + "', which is not a coordinate or velocity" +
+                 (is_control ? " (a control jumps with 'set')" : ""));
+      }
+      ev.reset.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " reset " + name, true));
+    }
+    for (const auto& [name, value] : assignments(e, "set", item)) {
+      const long k = control_index(name);
+      if (k < 0) fail(line_of(*value), item, "'set' names '" + name + "', which is not a control");
+      ev.set.emplace_back(static_cast<std::size_t>(k), expression(*value, item + " set " + name, true));
+    }
+  }
+
+  // `impact`: a restitution in [0, 1] at the defaults, and a guard that gives the impulse a
+  // direction (of the configuration, with no repeated factor).
+  void read_impact(const toml_value& e, const std::string& item, event& ev) {
+    const toml_value& imp = e.at("impact");
+    if (!imp.is_table()) fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
+    for (const auto& [key, value] : in_file_order(imp))
+      if (!accepts("impact", key)) fail(line_of(*value), item, unknown_key(key, keys_of("impact"), " in 'impact'"));
+    if (!imp.contains("restitution")) fail(line_of(imp), item, "'impact' must be a table { restitution = \"...\" }");
+    ev.has_impact = true;
+    ev.restitution = expression(imp.at("restitution"), item + " impact restitution", false);
+    if (const auto r = at_defaults(m_, ev.restitution); r && !(*r >= 0 && *r <= 1))
+      fail(line_of(imp.at("restitution")), item,
+           "the restitution is " + value_text(imp.at("restitution")) + " = " + std::to_string(*r) +
+               " at the parameters' defaults; it must lie in [0, 1] (above 1 every impact adds energy)");
+    const int when = line_of(e.at("when"));
+    for (const auto& c : m_.coordinates)
+      if (ev.guard.has(c.q_dot))
+        fail(when, item, "an impact needs a guard of the configuration only, not of '" + c.name + "_dot'");
+    bool of_configuration = false;
+    for (const auto& c : m_.coordinates) of_configuration = of_configuration || ev.guard.has(c.q);
+    if (!of_configuration)
+      fail(when, item,
+           "an impact needs a guard of the coordinates (its gradient is the direction of the impulse); "
+           "this one depends on none");
+    if (const auto [f, even] = repeated_factor(m_, ev.guard); !f.empty())
+      fail(when, item,
+           "the guard has the repeated factor " + f +
+               ": its gradient vanishes where it is zero, so an impact "
+               "there has no direction; write the factor once");
+  }
+
+  // `move`: the positive duration of the event's set.
+  void read_move(const toml_value& mv, const std::string& item, event& ev) {
+    if (!mv.is_table() || !mv.contains("duration"))
+      fail(line_of(mv), item, "'move' must be a table { duration = \"...\" }");
+    for (const auto& [key, value] : in_file_order(mv))
+      if (!accepts("move", key)) fail(line_of(*value), item, unknown_key(key, keys_of("move"), " in 'move'"));
+    if (ev.set.empty()) fail(line_of(mv), item, "'move' gives the duration of a 'set'; this event sets no control");
+    ev.has_move = true;
+    ev.move_duration = expression(mv.at("duration"), item + " move duration", false);
+    if (const auto d = at_defaults(m_, ev.move_duration); d && !(*d > 0))
+      fail(line_of(mv.at("duration")), item,
+           "the move's duration is " + std::to_string(*d) +
+               " at the parameters' defaults; it must be positive "
+               "(a sudden move is a 'set' without 'move')");
   }
 };
 

@@ -110,121 +110,148 @@ class experiments_reader : section_reader {
     if (!list.is_array()) fail(line_of(list), "[[experiment]]", "must be an array of tables ([[experiment]])");
     for (const toml_value& e : list.as_array()) {
       if (!e.is_table()) fail(line_of(e), "[[experiment]]", "must be a table");
-      experiment x;
-      x.line = line_of(e);
-      x.name = string_at(e, "name", "[[experiment]] name", true);
-      const std::string item = "experiment '" + x.name + "'";
-      if (!is_identifier(x.name)) fail(line_of(e.at("name")), item, "a name must be an identifier");
-      for (const auto& other : m_.experiments)
-        if (other.name == x.name)
-          fail(line_of(e.at("name")), item,
-               "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
-      x.title = string_at(e, "title", item + " title", false);
-      bool has_t_end = false;
-      for (const auto& [key, value] : in_file_order(e)) {
-        const int line = line_of(*value);
-        if (key == "name" || key == "title") continue;
-        if (key == "t_end") {
-          x.t_end = number(*value, item, "t_end");
-          if (!(x.t_end > 0)) fail(line, item, "t_end must be positive");
-          has_t_end = true;
-        } else if (key == "sample_dt" || key == "rtol" || key == "atol") {
-          const double v = number(*value, item, key);
-          if (!(v > 0)) fail(line, item, key + " must be positive");
-          (key == "sample_dt" ? x.sample_dt : key == "rtol" ? x.rtol : x.atol) = v;
-        } else if (key == "method") {
-          x.method = string_at(e, "method", item + " method", true);
-          if (x.method != "dopri5" && x.method != "dop853")
-            fail(line, item, "method \"" + x.method + "\" must be dopri5 or dop853");
-        } else if (key == "parameters") {
-          if (!value->is_table()) fail(line, item, "'parameters' must be a table, e.g. { m1 = 60 }");
-          for (const auto& [name, v] : in_file_order(*value)) {
-            const std::string& named = name;  // a structured binding cannot be captured in C++17
-            const bool known = std::any_of(m_.parameters.begin(), m_.parameters.end(),
-                                           [&](const parameter& p) { return p.name == named; });
-            if (!known) fail(line_of(*v), item, "'" + name + "' is not a parameter of the model");
-            x.parameters.emplace_back(name, number(*v, item, "value of '" + name + "'"));
+      m_.experiments.push_back(read_experiment(e));
+    }
+  }
+
+  // One [[experiment]]: its name and title, its keys in file order, then the checks across keys
+  // and the default figures.
+  experiment read_experiment(const toml_value& e) {
+    experiment x;
+    x.line = line_of(e);
+    x.name = string_at(e, "name", "[[experiment]] name", true);
+    const std::string item = "experiment '" + x.name + "'";
+    if (!is_identifier(x.name)) fail(line_of(e.at("name")), item, "a name must be an identifier");
+    for (const auto& other : m_.experiments)
+      if (other.name == x.name)
+        fail(line_of(e.at("name")), item,
+             "duplicate experiment name (first on line " + std::to_string(other.line) + ")");
+    x.title = string_at(e, "title", item + " title", false);
+    bool has_t_end = false;
+    for (const auto& [key, value] : in_file_order(e)) {
+      if (key == "name" || key == "title") continue;
+      has_t_end = read_experiment_key(e, key, *value, item, x) || has_t_end;
+    }
+    if (!has_t_end) fail(x.line, item, "t_end is required");
+    check_points_keys(e, item, x);
+    for (plot& pl : x.plots) check_plot_columns(item, x, pl);
+    if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
+    default_plots(x);
+    return x;
+  }
+
+  // One key of an experiment; true when it was t_end.
+  bool read_experiment_key(const toml_value& e, const std::string& key, const toml_value& value,
+                           const std::string& item, experiment& x) {
+    const int line = line_of(value);
+    if (key == "t_end") {
+      x.t_end = number(value, item, "t_end");
+      if (!(x.t_end > 0)) fail(line, item, "t_end must be positive");
+      return true;
+    }
+    if (key == "sample_dt" || key == "rtol" || key == "atol") {
+      const double v = number(value, item, key);
+      if (!(v > 0)) fail(line, item, key + " must be positive");
+      (key == "sample_dt" ? x.sample_dt : key == "rtol" ? x.rtol : x.atol) = v;
+    } else if (key == "method") {
+      x.method = string_at(e, "method", item + " method", true);
+      if (x.method != "dopri5" && x.method != "dop853")
+        fail(line, item, "method \"" + x.method + "\" must be dopri5 or dop853");
+    } else if (key == "parameters") {
+      read_parameter_values(value, item, x);
+    } else if (key == "initial") {
+      read_initial_values(value, item, x);
+    } else if (key == "plots") {
+      if (!value.is_array()) fail(line, item, "'plots' must be an array of tables { x = \"...\", y = [\"...\"] }");
+      for (const toml_value& p : value.as_array()) x.plots.push_back(read_plot(p, item));
+    } else if (key == "sweep") {
+      read_sweep(value, item, x);
+    } else if (key == "poincare") {
+      read_poincare(e, line, item, x);
+    } else if (key == "transient") {
+      x.transient = number(value, item, "transient");
+      if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
+    } else {
+      fail(line, item, unknown_key(key, keys_of("experiment")));
+    }
+    return false;
+  }
+
+  void read_parameter_values(const toml_value& value, const std::string& item, experiment& x) {
+    if (!value.is_table()) fail(line_of(value), item, "'parameters' must be a table, e.g. { m1 = 60 }");
+    for (const auto& [name, v] : in_file_order(value)) {
+      const std::string& named = name;  // a structured binding cannot be captured in C++17
+      const bool known =
+          std::any_of(m_.parameters.begin(), m_.parameters.end(), [&](const parameter& p) { return p.name == named; });
+      if (!known) fail(line_of(*v), item, "'" + name + "' is not a parameter of the model");
+      x.parameters.emplace_back(name, number(*v, item, "value of '" + name + "'"));
+    }
+  }
+
+  void read_initial_values(const toml_value& value, const std::string& item, experiment& x) {
+    if (!value.is_table()) fail(line_of(value), item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
+    for (const auto& [name, v] : in_file_order(value)) {
+      if (!is_state_variable(name))
+        fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
+      x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
+    }
+  }
+
+  // One plot { x = "...", y = ["..."], title = "..." } (its columns are checked later).
+  plot read_plot(const toml_value& p, const std::string& item) {
+    if (!p.is_table()) fail(line_of(p), item, "each plot must be a table { x = \"...\", y = [\"...\"] }");
+    plot pl;
+    pl.line = line_of(p);
+    for (const auto& [pk, pv] : in_file_order(p)) {
+      if (pk == "x") {
+        pl.x = string_at(p, "x", item + " plot x", true);
+      } else if (pk == "title") {
+        pl.title = string_at(p, "title", item + " plot title", true);
+      } else if (pk == "y") {
+        if (pv->is_string()) {
+          pl.y.push_back(pv->as_string());
+        } else if (pv->is_array()) {
+          for (const toml_value& c : pv->as_array()) {
+            if (!c.is_string()) fail(line_of(c), item, "plot y must list column names as strings");
+            pl.y.push_back(c.as_string());
           }
-        } else if (key == "initial") {
-          if (!value->is_table()) fail(line, item, "'initial' must be a table, e.g. { theta = 0.3, theta_dot = 0 }");
-          for (const auto& [name, v] : in_file_order(*value)) {
-            if (!is_state_variable(name))
-              fail(line_of(*v), item, "'" + name + "' is not a coordinate, a velocity or a control");
-            x.initial.emplace_back(name, number(*v, item, "initial value of '" + name + "'"));
-          }
-        } else if (key == "plots") {
-          if (!value->is_array()) fail(line, item, "'plots' must be an array of tables { x = \"...\", y = [\"...\"] }");
-          for (const toml_value& p : value->as_array()) {
-            if (!p.is_table()) fail(line_of(p), item, "each plot must be a table { x = \"...\", y = [\"...\"] }");
-            plot pl;
-            pl.line = line_of(p);
-            for (const auto& [pk, pv] : in_file_order(p)) {
-              if (pk == "x") {
-                pl.x = string_at(p, "x", item + " plot x", true);
-              } else if (pk == "title") {
-                pl.title = string_at(p, "title", item + " plot title", true);
-              } else if (pk == "y") {
-                if (pv->is_string()) {
-                  pl.y.push_back(pv->as_string());
-                } else if (pv->is_array()) {
-                  for (const toml_value& c : pv->as_array()) {
-                    if (!c.is_string()) fail(line_of(c), item, "plot y must list column names as strings");
-                    pl.y.push_back(c.as_string());
-                  }
-                } else {
-                  fail(line_of(*pv), item, "plot y must be a column name or a list of them");
-                }
-              } else {
-                fail(line_of(*pv), item, unknown_key(pk, keys_of("plot"), " in a plot"));
-              }
-            }
-            if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
-            if (!p.contains("x")) pl.x.clear();  // the default depends on sweep (checked below)
-            x.plots.push_back(std::move(pl));
-          }
-        } else if (key == "sweep") {
-          read_sweep(*value, item, x);
-        } else if (key == "poincare") {
-          x.poincare = string_at(e, "poincare", item + " poincare", true);
-          std::vector<std::string> names;
-          for (const auto& ev : m_.events) names.push_back(ev.name);
-          if (std::find(names.begin(), names.end(), x.poincare) == names.end())
-            fail(line, item,
-                 "poincare = \"" + x.poincare + "\" is not an event of the model" + key_suggestion(x.poincare, names) +
-                     (names.empty() ? " (it has none)" : ""));
-        } else if (key == "transient") {
-          x.transient = number(*value, item, "transient");
-          if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
         } else {
-          fail(line, item, unknown_key(key, keys_of("experiment")));
+          fail(line_of(*pv), item, "plot y must be a column name or a list of them");
         }
+      } else {
+        fail(line_of(*pv), item, unknown_key(pk, keys_of("plot"), " in a plot"));
       }
-      if (!has_t_end) fail(x.line, item, "t_end is required");
-      check_points_keys(e, item, x);
-      for (plot& pl : x.plots) check_plot_columns(item, x, pl);
-      if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
-      if (x.draws_points()) {
-        // A sweep's default figures are chosen from its results (every state variable that
-        // varies); a single run's section, each coordinate's phase plane.
-        if (x.plots.empty() && x.sweep.empty())
-          for (const auto& q : m_.coordinates) {
-            plot phase;
-            phase.x = q.name;
-            phase.y = {q.name + "_dot"};
-            x.plots.push_back(phase);
-          }
-      } else if (x.plots.empty()) {
-        plot series;
-        for (const auto& q : m_.coordinates) series.y.push_back(q.name);
-        x.plots.push_back(series);
-        for (const auto& q : m_.coordinates) {
-          plot phase;
-          phase.x = q.name;
-          phase.y = {q.name + "_dot"};
-          x.plots.push_back(phase);
-        }
-      }
-      m_.experiments.push_back(std::move(x));
+    }
+    if (pl.y.empty()) fail(pl.line, item, "a plot needs y = [\"...\"]");
+    if (!p.contains("x")) pl.x.clear();  // the default depends on sweep (checked below)
+    return pl;
+  }
+
+  void read_poincare(const toml_value& e, int line, const std::string& item, experiment& x) {
+    x.poincare = string_at(e, "poincare", item + " poincare", true);
+    std::vector<std::string> names;
+    for (const auto& ev : m_.events) names.push_back(ev.name);
+    if (std::find(names.begin(), names.end(), x.poincare) == names.end())
+      fail(line, item,
+           "poincare = \"" + x.poincare + "\" is not an event of the model" + key_suggestion(x.poincare, names) +
+               (names.empty() ? " (it has none)" : ""));
+  }
+
+  // Without plots: a single run draws each coordinate against time and in its phase plane; a
+  // single run's section, each coordinate's phase plane; a sweep's figures are chosen from its
+  // results (every state variable that varies).
+  void default_plots(experiment& x) const {
+    if (!x.plots.empty() || !x.sweep.empty()) return;
+    if (!x.draws_points()) {
+      plot series;
+      for (const auto& q : m_.coordinates) series.y.push_back(q.name);
+      x.plots.push_back(series);
+    }
+    for (const auto& q : m_.coordinates) {
+      plot phase;
+      phase.x = q.name;
+      phase.y = {q.name + "_dot"};
+      x.plots.push_back(phase);
     }
   }
 };

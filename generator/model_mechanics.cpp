@@ -224,17 +224,50 @@ class mechanics_reader : section_reader {
   void read_lagrangian(const toml_value& root) {
     const toml_value* lag = table_at(root, "lagrangian");
     const bool has_bodies = root.contains("body");
-    std::map<std::string, const toml_value*> given;
-    if (lag) {
-      m_.lagrangian_line = line_of(*lag);
-      for (const auto& [key, value] : in_file_order(*lag)) {
-        if (!accepts("lagrangian", key))
-          fail(line_of(*value), "[lagrangian] " + key,
-               "unknown key" + key_suggestion(key, keys_of("lagrangian")) +
-                   "; expected L, or T and V, or gravity (with [[body]])");
-        given[key] = value;
-      }
+    const std::map<std::string, const toml_value*> given = lagrangian_keys(lag);
+    check_lagrangian_form(given, lag, has_bodies);
+    const bool has_V = given.count("V");
+    if (given.count("L")) {
+      m_.form = lagrangian_form::lagrangian;
+      m_.lagrangian = expression(*given.at("L"), "[lagrangian] L", true);
+      m_.lagrangian_text.push_back("L = " + value_text(*given.at("L")));
+      m_.kinetic = m_.potential = GiNaC::ex();
+      return;
     }
+    GiNaC::ex V = 0;
+    if (has_V) {
+      V = expression(*given.at("V"), "[lagrangian] V", true);
+    }
+    if (given.count("T")) {
+      m_.form = lagrangian_form::kinetic_potential;
+      m_.kinetic = expression(*given.at("T"), "[lagrangian] T", true);
+      m_.potential = V;
+      m_.lagrangian = m_.kinetic - m_.potential;
+      m_.lagrangian_text.push_back("T = " + value_text(*given.at("T")));
+      m_.lagrangian_text.push_back("V = " + (has_V ? value_text(*given.at("V")) : std::string("0")));
+      return;
+    }
+    read_bodies(root, given, V);
+  }
+
+  // [lagrangian]'s keys, each one checked.
+  std::map<std::string, const toml_value*> lagrangian_keys(const toml_value* lag) {
+    std::map<std::string, const toml_value*> given;
+    if (!lag) return given;
+    m_.lagrangian_line = line_of(*lag);
+    for (const auto& [key, value] : in_file_order(*lag)) {
+      if (!accepts("lagrangian", key))
+        fail(line_of(*value), "[lagrangian] " + key,
+             "unknown key" + key_suggestion(key, keys_of("lagrangian")) +
+                 "; expected L, or T and V, or gravity (with [[body]])");
+      given[key] = value;
+    }
+    return given;
+  }
+
+  // One form of the Lagrangian: L, or T and V, or [[body]] masses (with V added).
+  void check_lagrangian_form(const std::map<std::string, const toml_value*>& given, const toml_value* lag,
+                             bool has_bodies) const {
     auto line_at = [&](const std::string& key) { return line_of(*given.at(key)); };
     const bool has_L = given.count("L"), has_T = given.count("T"), has_V = given.count("V");
     if (!has_L && !has_T && !has_bodies)
@@ -251,28 +284,10 @@ class mechanics_reader : section_reader {
            "potential)");
     if (given.count("gravity") && !has_bodies)
       fail(line_at("gravity"), "[lagrangian] gravity", "gravity applies to [[body]] masses only");
+  }
 
-    if (has_L) {
-      m_.form = lagrangian_form::lagrangian;
-      m_.lagrangian = expression(*given.at("L"), "[lagrangian] L", true);
-      m_.lagrangian_text.push_back("L = " + value_text(*given.at("L")));
-      m_.kinetic = m_.potential = GiNaC::ex();
-      return;
-    }
-    GiNaC::ex V = 0;
-    if (has_V) {
-      V = expression(*given.at("V"), "[lagrangian] V", true);
-    }
-    if (has_T) {
-      m_.form = lagrangian_form::kinetic_potential;
-      m_.kinetic = expression(*given.at("T"), "[lagrangian] T", true);
-      m_.potential = V;
-      m_.lagrangian = m_.kinetic - m_.potential;
-      m_.lagrangian_text.push_back("T = " + value_text(*given.at("T")));
-      m_.lagrangian_text.push_back("V = " + (has_V ? value_text(*given.at("V")) : std::string("0")));
-      return;
-    }
-    // Point masses.
+  // Point masses: T and V from their positions, gravity along the last component.
+  void read_bodies(const toml_value& root, const std::map<std::string, const toml_value*>& given, const GiNaC::ex& V) {
     m_.form = lagrangian_form::bodies;
     const toml_value& bodies = root.at("body");
     if (!bodies.is_array()) fail(line_of(bodies), "[[body]]", "must be an array of tables ([[body]])");
@@ -289,37 +304,8 @@ class mechanics_reader : section_reader {
     std::size_t dimension = 0;
     int index = 0;
     for (const toml_value& b : bodies.as_array()) {
-      ++index;
-      const std::string item = "body " + std::to_string(index);
-      if (!b.is_table()) fail(line_of(b), item, "must be a table with 'mass' and 'position'");
-      body bd;
-      bd.line = line_of(b);
-      for (const auto& [key, value] : in_file_order(b))
-        if (!accepts("body", key)) fail(line_of(*value), item, unknown_key(key, keys_of("body")));
-      if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
-      if (!b.contains("position")) fail(bd.line, item, "'position' is required");
-      bd.name = string_at(b, "name", item + " name", false);
-      bd.mass = expression(b.at("mass"), item + " mass", false);
-      bd.mass_text = value_text(b.at("mass"));
-      const toml_value& pos = b.at("position");
-      if (!pos.is_array()) fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions");
-      const auto& comps = pos.as_array();
-      if (comps.size() != 2 && comps.size() != 3)
-        fail(line_of(pos), item + " position",
-             "has " + std::to_string(comps.size()) + " components; a position has 2 or 3 (the last one is up)");
-      if (dimension != 0 && comps.size() != dimension)
-        fail(line_of(pos), item + " position",
-             "has " + std::to_string(comps.size()) + " components, but body 1 has " + std::to_string(dimension) +
-                 "; all bodies live in the same space");
-      dimension = comps.size();
       GiNaC::ex speed2 = 0;
-      for (std::size_t k = 0; k < comps.size(); ++k) {
-        const GiNaC::ex r = expression(comps[k], item + " position[" + std::to_string(k) + "]", false);
-        bd.position.push_back(r);
-        bd.position_text.push_back(comps[k].is_string() ? comps[k].as_string() : value_text(comps[k]));
-        const GiNaC::ex v = time_derivative_of_position(r);
-        speed2 += v * v;
-      }
+      body bd = read_body(b, ++index, dimension, speed2);
       T += bd.mass * speed2 / 2;
       Vb += bd.mass * m_.gravity * bd.position.back();
       m_.bodies.push_back(std::move(bd));
@@ -328,7 +314,42 @@ class mechanics_reader : section_reader {
     m_.kinetic = T;
     m_.potential = Vb + V;
     m_.lagrangian = m_.kinetic - m_.potential;
-    if (has_V) m_.lagrangian_text.push_back("V = " + value_text(*given.at("V")) + " (added)");
+    if (given.count("V")) m_.lagrangian_text.push_back("V = " + value_text(*given.at("V")) + " (added)");
+  }
+
+  // One [[body]]: mass and a position of 2 or 3 components (as many as the first body's), and
+  // the square of its speed.
+  body read_body(const toml_value& b, int index, std::size_t& dimension, GiNaC::ex& speed2) {
+    const std::string item = "body " + std::to_string(index);
+    if (!b.is_table()) fail(line_of(b), item, "must be a table with 'mass' and 'position'");
+    body bd;
+    bd.line = line_of(b);
+    for (const auto& [key, value] : in_file_order(b))
+      if (!accepts("body", key)) fail(line_of(*value), item, unknown_key(key, keys_of("body")));
+    if (!b.contains("mass")) fail(bd.line, item, "'mass' is required");
+    if (!b.contains("position")) fail(bd.line, item, "'position' is required");
+    bd.name = string_at(b, "name", item + " name", false);
+    bd.mass = expression(b.at("mass"), item + " mass", false);
+    bd.mass_text = value_text(b.at("mass"));
+    const toml_value& pos = b.at("position");
+    if (!pos.is_array()) fail(line_of(pos), item, "'position' must be an array of 2 or 3 expressions");
+    const auto& comps = pos.as_array();
+    if (comps.size() != 2 && comps.size() != 3)
+      fail(line_of(pos), item + " position",
+           "has " + std::to_string(comps.size()) + " components; a position has 2 or 3 (the last one is up)");
+    if (dimension != 0 && comps.size() != dimension)
+      fail(line_of(pos), item + " position",
+           "has " + std::to_string(comps.size()) + " components, but body 1 has " + std::to_string(dimension) +
+               "; all bodies live in the same space");
+    dimension = comps.size();
+    for (std::size_t k = 0; k < comps.size(); ++k) {
+      const GiNaC::ex r = expression(comps[k], item + " position[" + std::to_string(k) + "]", false);
+      bd.position.push_back(r);
+      bd.position_text.push_back(comps[k].is_string() ? comps[k].as_string() : value_text(comps[k]));
+      const GiNaC::ex v = time_derivative_of_position(r);
+      speed2 += v * v;
+    }
+    return bd;
   }
 
   // [[point]]: positions drawn in the mechanism pictures.
