@@ -19,6 +19,7 @@
 
 #include "figures.hpp"
 #include "model.hpp"
+#include "runtime_support.hpp"
 #include "test_support.hpp"
 
 using namespace elgen;
@@ -105,13 +106,7 @@ std::vector<std::pair<double, double>> expected_positions(const model& m, const 
 }
 
 // The shipped models' names (models/*.toml), sorted.
-std::vector<std::string> shipped_models() {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(ELGEN_MODELS_DIR))
-    if (entry.path().extension() == ".toml") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> shipped_models() { return elgen::testing::model_files_in(ELGEN_MODELS_DIR); }
 
 // An empty directory of this test's own (tests run in parallel).
 fs::path fresh_dir(const std::string& name) {

@@ -34,13 +34,7 @@ namespace {
 const std::string elgen = ELGEN_EXE;
 const std::string test_dir = ELGEN_TEST_DIR;
 
-std::vector<std::string> files_in(const std::string& dir) {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".toml") names.push_back(entry.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+using elgen::testing::model_files_in;
 
 std::string expectation_of(const std::string& path) {
   std::ifstream in(path);
@@ -67,10 +61,10 @@ TEST_P(bad_model, is_refused_with_its_message_by_every_command) {
   EXPECT_FALSE(fs::exists(out_dir + "/" + GetParam() + ".hpp")) << "a refused model wrote a header";
 }
 
-INSTANTIATE_TEST_SUITE_P(corpus, bad_model, ::testing::ValuesIn(files_in(test_dir + "/bad_models")),
+INSTANTIATE_TEST_SUITE_P(corpus, bad_model, ::testing::ValuesIn(model_files_in(test_dir + "/bad_models")),
                          [](const auto& info) { return info.param; });
 
-TEST(bad_model_corpus, has_at_least_60_kinds) { EXPECT_GE(files_in(test_dir + "/bad_models").size(), 60u); }
+TEST(bad_model_corpus, has_at_least_60_kinds) { EXPECT_GE(model_files_in(test_dir + "/bad_models").size(), 60u); }
 
 // Runs a model for two time units from its defaults: it completes, with a finite energy.
 template <class Model>
@@ -100,14 +94,14 @@ TEST(odd_models, each_generates_compiles_and_runs) {
   runs_from_its_defaults<models::odd_names>();
   runs_from_its_defaults<models::odd_outputs>();
   runs_from_its_defaults<models::odd_title>();
-  EXPECT_EQ(files_in(test_dir + "/odd_models").size(), 8u) << "a new odd model must be run here too";
+  EXPECT_EQ(model_files_in(test_dir + "/odd_models").size(), 8u) << "a new odd model must be run here too";
 }
 
 // What the title and description become in the generated code: the same text (escaped).
 // Every command reads every odd model (and in seconds: odd_constants' theta^1000 made `elgen derive`
 // factor a degree-999 polynomial for minutes).
 TEST(odd_models, every_command_reads_each_and_derive_prints_every_format) {
-  for (const std::string& name : files_in(test_dir + "/odd_models")) {
+  for (const std::string& name : model_files_in(test_dir + "/odd_models")) {
     const std::string path = test_dir + "/odd_models/" + name + ".toml";
     for (const std::string format : {"text", "latex", "json"}) {
       const auto r =

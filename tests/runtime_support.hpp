@@ -1,9 +1,23 @@
 #pragma once
-// Shared helpers of the runtime tests.
+// Shared helpers of the runtime tests (and of any test: no generator headers).
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "elgen/runtime/system.hpp"
 
 namespace elgen::testing {
+
+// The stems of the model files (*.toml) in `dir`, sorted.
+inline std::vector<std::string> model_files_in(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    if (entry.path().extension() == ".toml") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
 
 // The model file's initial state as the system's state vector.
 template <class Model>
