@@ -272,6 +272,40 @@ class events_reader : section_reader {
            "the guard has the repeated factor " + f +
                ": its gradient vanishes where it is zero, so an impact "
                "there has no direction; write the factor once");
+    if (!e.contains("direction"))
+      ev.direction = side_kept(e, item, ev);
+    else if (ev.direction == crossing::both)
+      fail(line_of(e.at("direction")), item,
+           "an impact forbids one side of its guard: direction \"both\" would let the body through it; write "
+           "\"falling\" (the guard stays >= 0) or \"rising\" (it stays <= 0), or leave it out (the side the initial "
+           "state is on)");
+  }
+
+  // An impact forbids one side of its guard: without a direction, the side the initial state is
+  // not on (the model file's defaults, t = 0). Falling keeps g >= 0, rising keeps g <= 0.
+  crossing side_kept(const toml_value& e, const std::string& item, const event& ev) const {
+    GiNaC::exmap at;
+    at[m_.t] = 0;
+    for (const auto& p : m_.parameters) at[p.symbol] = GiNaC::numeric(p.value);
+    for (const auto& c : m_.coordinates) {
+      at[c.q] = GiNaC::numeric(c.initial);
+      at[c.q_dot] = GiNaC::numeric(c.velocity);
+    }
+    for (const auto& c : m_.controls) {
+      at[c.u] = GiNaC::numeric(c.initial);
+      at[c.u_dot] = 0;
+    }
+    const GiNaC::ex g = GiNaC::evalf(ev.guard.subs(at));
+    if (GiNaC::is_a<GiNaC::numeric>(g) && GiNaC::ex_to<GiNaC::numeric>(g).is_real()) {
+      if (GiNaC::ex_to<GiNaC::numeric>(g).is_positive()) return crossing::falling;
+      if (GiNaC::ex_to<GiNaC::numeric>(g).is_negative()) return crossing::rising;
+    }
+    fail(line_of(e.at("when")), item,
+         "an impact without 'direction' keeps the side of its guard the initial state is on, but the guard " +
+             value_text(e.at("when")) +
+             " is zero there, or not a real number (at the defaults, t = 0): give direction = \"falling\" (the guard "
+             "stays >= 0) or "
+             "\"rising\" (it stays <= 0)");
   }
 
   // `move`: the positive duration of the event's set.

@@ -92,6 +92,68 @@ TEST(model_files, a_model_file_outside_models_runs_exactly_as_the_built_in_model
   }
 }
 
+// A pendulum on a rope of length l (polar coordinates theta, r; the stop l - r with a plastic
+// impact), started slack: without a direction the impact keeps the initial side, r <= l, and
+// runs exactly as the same model with direction = "falling" written out, at every tolerance.
+TEST(model_files, an_impact_without_a_direction_keeps_the_side_of_the_initial_state) {
+  const sandbox box("rope");
+  const std::string rope = R"toml(name = "rope"
+[parameters]
+g = 9.8
+m = 1
+l = 1
+[coordinates]
+theta = { initial = 1.2, velocity = 0 }
+r = { initial = 0.8, velocity = 0 }
+[lagrangian]
+L = "m/2*(r_dot^2 + r^2*theta_dot^2) + m*g*r*cos(theta)"
+
+[[event]]
+name = "taut"
+when = "l - r"
+impact = { restitution = "0" }
+)toml";
+  const fs::path plain = box.dir / "models" / "rope.toml";
+  std::ofstream(plain) << rope;
+  fs::create_directories(box.dir / "falling");
+  const fs::path falling = box.dir / "falling" / "rope.toml";
+  std::ofstream(falling) << rope << "direction = \"falling\"\n";
+  const auto derived = run(std::string(ELGEN_EXE) + " derive " + plain.string());
+  ASSERT_EQ(derived.status, 0) << derived.output;
+  EXPECT_THAT(derived.output, HasSubstr("taut: when l - r crosses 0 (falling)"));
+  for (const std::string tol : {"1e-6", "1e-10", "1e-13"}) {
+    SCOPED_TRACE(tol);
+    const std::string options = " --t-end 4 --rtol " + tol + " --atol " + tol + " --output ";
+    const std::string a = (box.dir / ("plain" + tol + ".csv")).string(),
+                      b = (box.dir / ("falling" + tol + ".csv")).string();
+    const auto ra = run(box.env() + elsim + " " + plain.string() + options + a + " --events " + a + ".events");
+    ASSERT_EQ(ra.status, 0) << ra.output;
+    const auto rb = run(box.env() + elsim + " " + falling.string() + options + b + " --events " + b + ".events");
+    ASSERT_EQ(rb.status, 0) << rb.output;
+    EXPECT_EQ(read_file(a), read_file(b));
+    EXPECT_EQ(read_file(a + ".events"), read_file(b + ".events"));
+    EXPECT_THAT(read_file(a + ".events"), HasSubstr("taut"));  // the rope went taut
+    std::istringstream rows(read_file(a));
+    std::string line;
+    std::getline(rows, line);
+    ASSERT_EQ(line.rfind("time,theta,r,", 0), 0u) << line;
+    double r_max = 0;
+    std::size_t n = 0;
+    while (std::getline(rows, line)) {
+      std::istringstream cells(line);
+      std::string t, theta, r;
+      std::getline(cells, t, ',');
+      std::getline(cells, theta, ',');
+      std::getline(cells, r, ',');
+      r_max = std::max(r_max, std::stod(r));
+      ++n;
+    }
+    EXPECT_GT(n, 100u);
+    EXPECT_GT(r_max, 1 - 1e-6);  // it reached the rope's length
+    EXPECT_LT(r_max, 1 + 1e-6);  // and never went beyond it
+  }
+}
+
 TEST(model_files, the_second_run_loads_from_the_cache_and_a_broken_entry_is_rebuilt) {
   const sandbox box("cache");
   const fs::path file = box.copy("bouncing_ball");
