@@ -25,21 +25,6 @@ GiNaC::ex total_time_derivative(const model& m, const GiNaC::ex& e) {
   return d;
 }
 
-GiNaC::exmap initial_point(const model& m) {
-  GiNaC::exmap point;
-  for (const auto& p : m.parameters) point[p.symbol] = GiNaC::numeric(p.value);
-  for (const auto& c : m.coordinates) {
-    point[c.q] = GiNaC::numeric(c.initial);
-    point[c.q_dot] = GiNaC::numeric(c.velocity);
-  }
-  for (const auto& c : m.controls) {
-    point[c.u] = GiNaC::numeric(c.initial);
-    point[c.u_dot] = 0;
-  }
-  point[m.t] = 0;
-  return point;
-}
-
 namespace {
 
 // Controls are constant between events: their velocities and accelerations vanish.

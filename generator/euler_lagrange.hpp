@@ -72,10 +72,6 @@ std::optional<std::vector<GiNaC::ex>> solve_symbolic(const GiNaC::matrix& M, con
 // num / den with the monomial and integer content common to both (expanded) sides cancelled.
 GiNaC::ex cancel_content(const GiNaC::ex& num, const GiNaC::ex& den);
 
-// Substitution of the model's parameters by their default values and of the state by the
-// initial state (for checks at the initial state).
-GiNaC::exmap initial_point(const model& m);
-
 // Throws model_error when M is not positive definite at the initial state with default
 // parameters (a coordinate without kinetic energy, or a singular mass matrix).
 void check_mass_matrix(const model& m, const derivation& d);

@@ -60,4 +60,19 @@ std::string read_model_file(const std::string& path) {
 
 model read_model(const std::string& path) { return parse_model(read_model_file(path), path); }
 
+GiNaC::exmap initial_point(const model& m) {
+  GiNaC::exmap point;
+  for (const auto& p : m.parameters) point[p.symbol] = GiNaC::numeric(p.value);
+  for (const auto& c : m.coordinates) {
+    point[c.q] = GiNaC::numeric(c.initial);
+    point[c.q_dot] = GiNaC::numeric(c.velocity);
+  }
+  for (const auto& c : m.controls) {
+    point[c.u] = GiNaC::numeric(c.initial);
+    point[c.u_dot] = 0;
+  }
+  point[m.t] = 0;
+  return point;
+}
+
 }  // namespace elgen

@@ -188,6 +188,10 @@ struct model {
 // Reads and validates a model file; throws model_error naming file, line, item and rule.
 model read_model(const std::string& path);
 
+// The model file's defaults as a substitution: parameters, the initial state (coordinates,
+// velocities, controls, control rates 0) and t = 0.
+GiNaC::exmap initial_point(const model& m);
+
 // A model file's bytes; throws model_error when it cannot be read.
 std::string read_model_file(const std::string& path);
 

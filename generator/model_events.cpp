@@ -284,18 +284,7 @@ class events_reader : section_reader {
   // An impact forbids one side of its guard: without a direction, the side the initial state is
   // not on (the model file's defaults, t = 0). Falling keeps g >= 0, rising keeps g <= 0.
   crossing side_kept(const toml_value& e, const std::string& item, const event& ev) const {
-    GiNaC::exmap at;
-    at[m_.t] = 0;
-    for (const auto& p : m_.parameters) at[p.symbol] = GiNaC::numeric(p.value);
-    for (const auto& c : m_.coordinates) {
-      at[c.q] = GiNaC::numeric(c.initial);
-      at[c.q_dot] = GiNaC::numeric(c.velocity);
-    }
-    for (const auto& c : m_.controls) {
-      at[c.u] = GiNaC::numeric(c.initial);
-      at[c.u_dot] = 0;
-    }
-    const GiNaC::ex g = GiNaC::evalf(ev.guard.subs(at));
+    const GiNaC::ex g = GiNaC::evalf(ev.guard.subs(initial_point(m_)));
     if (GiNaC::is_a<GiNaC::numeric>(g) && GiNaC::ex_to<GiNaC::numeric>(g).is_real()) {
       if (GiNaC::ex_to<GiNaC::numeric>(g).is_positive()) return crossing::falling;
       if (GiNaC::ex_to<GiNaC::numeric>(g).is_negative()) return crossing::rising;
