@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,22 @@ typename elgen::runtime::lagrangian_system<Model>::vector default_state() {
   typename elgen::runtime::lagrangian_system<Model>::vector y;
   for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
   return y;
+}
+
+// A state near the model's default one (angles and velocities moved by up to 0.3).
+template <class Model>
+typename elgen::runtime::lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> shift(-0.3, 0.3);
+  typename elgen::runtime::lagrangian_system<Model>::vector y;
+  for (std::size_t i = 0; i < Model::n_state; ++i)
+    y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
+  return y;
+}
+
+// max |a - b| over max(1, max |b|).
+template <class A, class B>
+double scaled_difference(const A& a, const B& b) {
+  return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
 }
 
 }  // namespace elgen::testing

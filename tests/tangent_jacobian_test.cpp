@@ -18,6 +18,7 @@
 #include "furze_pivot_runs.hpp"
 #include "orthogonal_pendulum_runs.hpp"
 #include "planar_chain_runs.hpp"
+#include "runtime_support.hpp"
 #include "seated_swing_runs.hpp"
 #include "simple_pendulum_runs.hpp"
 #include "spherical_pendulum_runs.hpp"
@@ -30,28 +31,8 @@ namespace {
 using namespace elgen::runtime;
 namespace models = elgen::models;
 
-// A state near the model's default one (angles and velocities moved by up to 0.3).
-template <class Model>
-typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> shift(-0.3, 0.3);
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i)
-    y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
-  return y;
-}
-
-template <class Model>
-typename lagrangian_system<Model>::vector default_start() {
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
-  return y;
-}
-
-// max |a - b| over max(1, max |b|).
-template <class A, class B>
-double scaled_difference(const A& a, const B& b) {
-  return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
-}
+using elgen::testing::scaled_difference;
+using elgen::testing::state_near_default;
 
 template <class Model>
 class generated_jacobians : public ::testing::Test {};

@@ -20,6 +20,7 @@
 #include "furze_pivot_runs.hpp"
 #include "orthogonal_pendulum_runs.hpp"
 #include "planar_chain_runs.hpp"
+#include "runtime_support.hpp"
 #include "seated_swing_runs.hpp"
 #include "simple_pendulum_runs.hpp"
 #include "spherical_pendulum_runs.hpp"
@@ -32,28 +33,8 @@ namespace {
 using namespace elgen::runtime;
 namespace models = elgen::models;
 
-// A state near the model's default one (angles and velocities moved by up to 0.3).
-template <class Model>
-typename lagrangian_system<Model>::vector state_near_default(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> shift(-0.3, 0.3);
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i)
-    y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
-  return y;
-}
-
-template <class Model>
-typename lagrangian_system<Model>::vector default_start() {
-  typename lagrangian_system<Model>::vector y;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y[static_cast<Eigen::Index>(i)] = Model::default_state[i];
-  return y;
-}
-
-// max |a - b| over max(1, max |b|).
-template <class A, class B>
-double scaled_difference(const A& a, const B& b) {
-  return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
-}
+using elgen::testing::scaled_difference;
+using elgen::testing::state_near_default;
 
 // ---- the flow across events -------------------------------------------------------------------
 
@@ -150,13 +131,13 @@ TEST(state_transition, bouncing_ball_equals_its_closed_form) {
 
 TEST(state_transition, across_impacts_of_the_double_pendulum_on_a_wall) {
   lagrangian_system<models::double_pendulum_wall> s;
-  const auto y0 = default_start<models::double_pendulum_wall>();
+  const auto y0 = elgen::testing::default_state<models::double_pendulum_wall>();
   expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
 }
 
 TEST(state_transition, across_the_buffers_reset_of_the_furze_pivot) {
   lagrangian_system<models::furze_pivot> s;
-  const auto y0 = default_start<models::furze_pivot>();
+  const auto y0 = elgen::testing::default_state<models::furze_pivot>();
   expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
 }
 
