@@ -1,4 +1,4 @@
-add_library(elgen_runtime STATIC src/runtime.cpp src/erased_runs.cpp)
+add_library(elgen_runtime STATIC src/runtime.cpp src/complementarity.cpp src/erased_runs.cpp)
 add_library(elgen::runtime ALIAS elgen_runtime)
 target_include_directories(elgen_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

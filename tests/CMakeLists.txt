@@ -68,7 +68,7 @@ foreach(name clock reverser seated_swing_move bead_on_rod mover slider_quadratur
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS)
 endforeach()
-foreach(name slider growing_bounces lifted_ball table_ball_reset fast_guard)
+foreach(name slider growing_bounces lifted_ball table_ball_reset fast_guard groove pressed_bead)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
 endforeach()
@@ -99,10 +99,12 @@ elgen_add_test(codegen_test SOURCES codegen_test.cpp LIBS elgen::core elgen::run
 elgen_add_test(integrator_test SOURCES integrator_test.cpp LIBS elgen::runtime elgen_model_double_pendulum)
 elgen_add_test(guard_scan_test SOURCES guard_scan_test.cpp LIBS elgen::runtime)
 elgen_add_test(zeno_watch_test SOURCES zeno_watch_test.cpp LIBS elgen::runtime)
+elgen_add_test(complementarity_test SOURCES complementarity_test.cpp LIBS elgen::runtime)
 elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
   LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset test_model_bead_on_rod test_model_fast_guard test_model_mover
        test_model_lifted_ball elgen_model_bouncing_ball elgen_model_furze_pivot elgen_model_furze_pivot_impact
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
+elgen_add_test(contact_test SOURCES contact_test.cpp LIBS elgen::runtime test_model_groove test_model_pressed_bead)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
 elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}

@@ -612,7 +612,7 @@ TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
 // each run's section points.
 TEST(elsim_cli, sweep_rows_are_the_single_runs_bit_for_bit) {
   const std::string two = temp_path("sweep2.csv"), one = temp_path("sweep1.csv"), single = temp_path("single.csv");
-  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.1:0.2:2";
+  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.5:0.7:2";
   ASSERT_EQ(run(elsim + grid + " --threads 2 --output " + two + " 2>&1").status, 0);
   ASSERT_EQ(run(elsim + grid + " --threads 1 --output " + one + " 2>&1").status, 0);
   EXPECT_EQ(read_file(two), read_file(one));
@@ -620,8 +620,8 @@ TEST(elsim_cli, sweep_rows_are_the_single_runs_bit_for_bit) {
   std::string header, line;
   std::getline(lines, header);
   EXPECT_EQ(header, "r,theta_star,time,theta1,theta2,theta1_dot,theta2_dot,energy,contact_force,outcome,events");
-  std::vector<std::pair<std::string, std::string>> expected_order = {{"0.5", "0.1"}, {"0.5", "0.2"}, {"0.7", "0.1"},
-                                                                     {"0.7", "0.2"}, {"0.9", "0.1"}, {"0.9", "0.2"}};
+  std::vector<std::pair<std::string, std::string>> expected_order = {{"0.5", "0.5"}, {"0.5", "0.7"}, {"0.7", "0.5"},
+                                                                     {"0.7", "0.7"}, {"0.9", "0.5"}, {"0.9", "0.7"}};
   std::size_t rows = 0;
   while (std::getline(lines, line)) {
     ASSERT_LT(rows, expected_order.size());
@@ -665,7 +665,7 @@ TEST(elsim_cli, sweep_on_two_mpi_ranks_writes_the_same_file) {
   GTEST_SKIP() << "elsim was built without MPI (ELGEN_WITH_MPI off)";
 #else
   const std::string ranks = temp_path("sweep_mpi.csv"), threads = temp_path("sweep_threads.csv");
-  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.1:0.2:3";
+  const std::string grid = " furze_pivot_impact --t-end 8 --sweep r=0.5:0.9:3 --sweep theta_star=0.5:0.7:3";
   ASSERT_EQ(run(elsim + grid + " --output " + threads + " 2>&1").status, 0);
   const auto r = run(std::string(ELGEN_TEST_MPIRUN) + " --allow-run-as-root --oversubscribe -np 2 " + elsim + grid +
                      " --threads 1 --output " + ranks + " 2>&1");

@@ -139,7 +139,8 @@ TEST(guard_scan, a_release_is_where_the_contact_force_stops_pushing) {
     v.g[0] = 0;
     v.rate[0] = 0;
     v.bound[0] = 1e-15;
-    v.push = 0.7 - t;
+    v.push[0] = 0.7 - t;
+    v.push_rate[0] = -1;
   };
   std::array<int, 1> side{0};  // held at zero
   scan_options o;
@@ -150,6 +151,6 @@ TEST(guard_scan, a_release_is_where_the_contact_force_stops_pushing) {
   const auto hit = scanner.scan(0.0, va, 1.0, vb);
   ASSERT_TRUE(hit);
   EXPECT_EQ(hit->kind, hit_kind::release);
-  EXPECT_EQ(hit->k, 1u);
+  EXPECT_EQ(hit->k, 0u);
   EXPECT_NEAR(hit->time, 0.7, 4 * eps);
 }

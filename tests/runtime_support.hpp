@@ -2,8 +2,10 @@
 // Shared helpers of the runtime tests (and of any test: no generator headers).
 
 #include <algorithm>
+#include <array>
 #include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,36 @@ typename elgen::runtime::lagrangian_system<Model>::vector state_near_default(std
   for (std::size_t i = 0; i < Model::n_state; ++i)
     y[static_cast<Eigen::Index>(i)] = Model::default_state[i] + shift(rng);
   return y;
+}
+
+// Sets the parameter `name` of a generated model's system (a name it does not have fails the test
+// program at once: a misspelt parameter must not leave a default in place).
+template <class Model>
+void set_parameter(elgen::runtime::lagrangian_system<Model>& s, const std::string& name, double value) {
+  for (std::size_t i = 0; i < Model::n_parameters; ++i)
+    if (name == Model::parameter_names[i]) {
+      s.p[i] = value;
+      return;
+    }
+  throw std::invalid_argument("no parameter " + name);
+}
+
+// state_near_default, drawn again until it is not beyond any impact's guard at t = 0 with the
+// parameters p (a run refuses to start inside a stop).
+template <class Model>
+typename elgen::runtime::lagrangian_system<Model>::vector state_near_default_outside_stops(
+    std::mt19937_64& rng, const typename elgen::runtime::lagrangian_system<Model>::parameters& p) {
+  while (true) {
+    const auto y = state_near_default<Model>(rng);
+    bool inside = false;
+    if constexpr (Model::n_events > 0) {
+      std::array<double, Model::n_events> g{};
+      Model::guards(0.0, y.data(), Model::default_controls.data(), p.data(), g.data());
+      for (std::size_t k = 0; k < Model::n_events; ++k)
+        inside = inside || (Model::event_has_impact[k] && Model::event_directions[k] * g[k] > 0);
+    }
+    if (!inside) return y;
+  }
 }
 
 // max |a - b| over max(1, max |b|).

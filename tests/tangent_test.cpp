@@ -34,7 +34,7 @@ using namespace elgen::runtime;
 namespace models = elgen::models;
 
 using elgen::testing::scaled_difference;
-using elgen::testing::state_near_default;
+using elgen::testing::state_near_default_outside_stops;
 
 // ---- the flow across events -------------------------------------------------------------------
 
@@ -182,7 +182,7 @@ void random_starts_agree(double duration,
   for (int trial = 0; trial < 3; ++trial) {
     lagrangian_system<Model> s;
     s.p = p;
-    const auto y0 = state_near_default<Model>(rng);
+    const auto y0 = state_near_default_outside_stops<Model>(rng, p);
     for (double tolerance : {1e-8, 1e-10, 1e-12}) {
       const linearized<Model> probe = run_linearized(s, 0.0, y0, duration, tolerance);
       if (!probe.problem.empty() || probe.events == 0) continue;

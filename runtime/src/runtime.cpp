@@ -55,6 +55,8 @@ const char* outcome_name(outcome o) {
       return "too many steps";
     case outcome::singular_mass_matrix:
       return "singular mass matrix";
+    case outcome::inside_stop:
+      return "start inside a stop";
   }
   return "unknown";
 }
@@ -174,6 +176,14 @@ std::string too_many_events_message(std::size_t max_events) {
 }
 
 std::string terminal_event_message(const char* event) { return std::string("terminal event '") + event + "'"; }
+
+std::string inside_stop_message(const char* event, double g, double t) {
+  std::ostringstream m;
+  m.precision(17);
+  m << "the initial state at t = " << t << " is beyond the stop '" << event << "' (its guard is " << g
+    << ", on the side its direction forbids); the run does not start inside a stop";
+  return m.str();
+}
 
 std::string through_stop_message(const char* event, double te) {
   std::ostringstream m;

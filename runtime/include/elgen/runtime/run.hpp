@@ -22,7 +22,8 @@ enum class outcome {
   singular_mass_matrix,
   too_many_events,
   event_storm,
-  zeno,  // impacts accumulate: the run stops at the estimated accumulation time
+  zeno,         // impacts accumulate: the run stops at the estimated accumulation time
+  inside_stop,  // the initial state is beyond an impact's guard, on the side it forbids
 };
 
 const char* outcome_name(outcome o);

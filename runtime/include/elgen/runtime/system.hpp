@@ -19,6 +19,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "elgen/runtime/complementarity.hpp"
 #include "elgen/runtime/dense_algebra.hpp"
 #include "elgen/runtime/erased_model.hpp"
 #include "elgen/runtime/vectors.hpp"
@@ -190,38 +191,70 @@ struct lagrangian_system : model_access<Model> {
     }
   }
 
-  // Persistent contact with a stop (after impacts accumulated): the guard of event `event` is
-  // held at zero by a force lambda along its gradient, M q_ddot = f + G^T lambda,
-  // G q_ddot + curvature = 0.
+  // Persistent contact with stops (after impacts accumulated): the guards of the held events are
+  // held at zero by forces lambda_i along their gradients, M q_ddot = f + sum_i G_i^T lambda_i,
+  // G_i q_ddot + curvature_i = 0. Each held stop has an allowed side s_i; its force pushes there
+  // (s_i lambda_i > 0) while the contact holds.
   struct contact_state {
-    bool active = false;
-    std::size_t event = 0;
+    std::size_t count = 0;  // held stops, in the order they began
+    std::array<std::size_t, max_complementarity_size> events{};
+    std::array<int, max_complementarity_size> sides{};
+    bool active() const { return count > 0; }
+    bool holds(std::size_t k) const { return index_of(k) < count; }
+    std::size_t index_of(std::size_t k) const {
+      std::size_t i = 0;
+      while (i < count && events[i] != k) ++i;
+      return i;
+    }
+    int side_of(std::size_t k) const { return holds(k) ? sides[index_of(k)] : 0; }
+    void hold(std::size_t k, int side) {
+      if (holds(k) || count == events.size()) return;
+      events[count] = k;
+      sides[count++] = side;
+    }
+    void release(std::size_t k) {
+      const std::size_t i = index_of(k);
+      if (i >= count) return;
+      for (std::size_t j = i + 1; j < count; ++j) {
+        events[j - 1] = events[j];
+        sides[j - 1] = sides[j];
+      }
+      --count;
+    }
+    void clear() { count = 0; }
   };
   contact_state contact;
+  using contact_forces = std::array<double, max_complementarity_size>;
 
-  // lambda of the contact at (t, y); writes the constrained accelerations when asked.
-  double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr) const {
+  // The sum of the held stops' lambda at (t, y) (one stop: its lambda); writes the constrained
+  // accelerations and each stop's lambda (in contact.events' order) when asked.
+  double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr, contact_forces* each = nullptr) const {
     matrix M = new_matrix();
-    coordinates f = new_coordinates(), G = zero_coordinates();
+    coordinates f = new_coordinates();
     model.mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
-    double gamma = 0;
-    if constexpr (shape_t::events > 0) {
-      model.guard_gradient(contact.event, t, y.data(), u.data(), p.data(), G.data());
-      gamma = model.guard_curvature(contact.event, t, y.data(), u.data(), p.data());
-    }
     const spd_solver<n, max_n> solver(M);
-    const coordinates free = solver.solve(f), w = solver.solve(G);
-    const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
-    if (q_ddot) *q_ddot = free + lambda * w;
-    return lambda;
+    const coordinates free = solver.solve(f);
+    if (contact.count <= 1) {
+      coordinates G = zero_coordinates();
+      double gamma = 0;
+      if constexpr (shape_t::events > 0) {
+        model.guard_gradient(contact.events[0], t, y.data(), u.data(), p.data(), G.data());
+        gamma = model.guard_curvature(contact.events[0], t, y.data(), u.data(), p.data());
+      }
+      const coordinates w = solver.solve(G);
+      const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
+      if (q_ddot) *q_ddot = free + lambda * w;
+      if (each) (*each)[0] = lambda;
+      return lambda;
+    }
+    return held_forces(t, y, solver, free, q_ddot, each);
   }
-
   void operator()(double t, const vector& y, vector& dydt) const {
     const int m = coordinate_count();
     if constexpr (shape_t::dynamic) dydt.resize(y.size());
     leading<n>(dydt, m) = trailing<n>(y, m);
     if constexpr (shape_t::events > 0) {  // only an impact event can leave the system sticking
-      if (contact.active) {
+      if (contact.active()) {
         coordinates q_ddot;
         contact_force(t, y, &q_ddot);
         trailing<n>(dydt, m) = q_ddot;
@@ -263,6 +296,34 @@ struct lagrangian_system : model_access<Model> {
   }
 
  private:
+  // contact_force of two or more held stops: A lambda = -b with A_ij = G_i M^-1 G_j^T and
+  // b_i = G_i q_ddot_free + curvature_i (a redundant stop carries nothing).
+  double held_forces(double t, const vector& y, const spd_solver<n, max_n>& solver, const coordinates& free,
+                     coordinates* q_ddot, contact_forces* each) const {
+    const std::size_t c = contact.count;
+    std::array<coordinates, max_complementarity_size> G, w;
+    std::array<double, max_complementarity_size * max_complementarity_size> A{};
+    contact_forces b{}, lambda{};
+    for (std::size_t i = 0; i < c; ++i) {
+      G[i] = zero_coordinates();
+      model.guard_gradient(contact.events[i], t, y.data(), u.data(), p.data(), G[i].data());
+      w[i] = solver.solve(G[i]);
+      b[i] = ordered_dot(G[i], free) + model.guard_curvature(contact.events[i], t, y.data(), u.data(), p.data());
+    }
+    for (std::size_t i = 0; i < c; ++i)
+      for (std::size_t j = 0; j < c; ++j) A[i + c * j] = ordered_dot(G[i], w[j]);
+    solve_held(A.data(), b.data(), static_cast<int>(c), lambda.data());
+    coordinates acc = free;
+    double sum = 0;
+    for (std::size_t i = 0; i < c; ++i) {
+      acc += lambda[i] * w[i];
+      sum += lambda[i];
+    }
+    if (q_ddot) *q_ddot = acc;
+    if (each) *each = lambda;
+    return sum;
+  }
+
   static parameters initial_parameters() {
     if constexpr (shape_t::dynamic)
       return parameters{};  // the table's defaults are set by its user

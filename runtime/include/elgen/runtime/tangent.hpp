@@ -262,7 +262,7 @@ template <class Model, template <class> class Stages>
 void state_transition<Model, Stages>::restarted(double t, const vector& y, const system_t& s) {
   const matrix phi = started_ ? phi_at(t) : matrix::Identity();
   if (s.move.active) note(t, "a finite-time control move (its dependence on the start time is not followed)");
-  if (s.contact.active) note(t, "a persistent contact");
+  if (s.contact.active()) note(t, "a persistent contact");
   start(t, y, s, phi);
 }
 

@@ -36,6 +36,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -62,14 +63,28 @@ namespace detail {
 
 inline constexpr std::size_t no_event = std::numeric_limits<std::size_t>::max();
 
-// The stop last released from, and when: the body leaves it with zero velocity towards it, up to
-// a rounding residue of either sign, which is no touch of the stop (the next scan skips it).
+// The stops last released from (k < 64: bit k), and when: the body leaves them with zero velocity
+// towards them, up to a rounding residue of either sign, which is no touch of a stop (the next
+// scan skips it).
 struct release_memory {
-  std::size_t event = no_event;
+  std::uint64_t events = 0;
   double time = -std::numeric_limits<double>::infinity();
   void remember(std::size_t k, double t) {
-    event = k;
+    if (t != time) events = 0;
     time = t;
+    if (k < 64) events |= std::uint64_t{1} << k;
+  }
+};
+
+// Stops released together, and the sides they are on.
+struct released_stops {
+  std::size_t count = 0;
+  std::array<std::size_t, max_complementarity_size> events{};
+  std::array<int, max_complementarity_size> sides{};
+  void add(std::size_t k, int side) {
+    if (count == events.size()) return;
+    events[count] = k;
+    sides[count++] = side;
   }
 };
 
@@ -165,8 +180,26 @@ class hybrid_run {
     ode_.start(o_.t_start, y0_, o_.t_end);
     if (observer_) observer_->restarted(o_.t_start, y0_, system_);
     emit(o_.t_start, y0_);
-    if constexpr (K > 0) sides_at_start();
+    if constexpr (K > 0) {
+      if (inside_a_stop()) return false;
+      sides_at_start();
+    }
     return true;
+  }
+
+  // An initial state beyond an impact's guard (beyond its rounding bound, on the side its
+  // direction forbids) is refused: the run would begin inside the stop.
+  bool inside_a_stop() {
+    guard_values<K> v;
+    geometry_.values(o_.t_start, y0_, v);
+    for (std::size_t k = 0; k < events(); ++k) {
+      const int dir = model().event_directions[k];
+      if (!model().event_has_impact[k] || dir == 0 || !(dir * v.g[k] > v.bound[k])) continue;
+      result_.status = outcome::inside_stop;
+      result_.message = inside_stop_message(model().event_names[k], v.g[k], o_.t_start);
+      return true;
+    }
+    return false;
   }
 
   // After an accepted step: its events, its samples, the contact held through it.
@@ -180,7 +213,7 @@ class hybrid_run {
     samples_before(ode_.t(), false);
     if (o_.sample_dt <= 0 && ode_.t() < o_.t_end) emit(ode_.t(), ode_.y());
     if constexpr (K > 0)
-      if (system_.contact.active && hold_contact() == stage::ended) return stage::ended;
+      if (system_.contact.active() && hold_contact() == stage::ended) return stage::ended;
     return stage::nothing;
   }
 
@@ -197,8 +230,8 @@ class hybrid_run {
     vector state = sampled;
     double lambda = 0.0;
     if constexpr (K > 0) {
-      if (system_.contact.active) {
-        state = geometry_.project_onto(system_.contact.event, t, sampled);
+      if (system_.contact.active()) {
+        state = geometry_.project_onto_held(t, sampled);
         lambda = system_.contact_force(t, state);
       }
     }
@@ -257,16 +290,21 @@ class hybrid_run {
   // ---- sides and restarts ---------------------------------------------------------------------
   void sample(double t, guard_values<K>& v) {
     ode_.dense(t, scratch_);
-    geometry_.values(t, scratch_, v, contact_side_);
+    geometry_.values(t, scratch_, v);
   }
 
   // The sides of all guards at (t, y); returns the values they were taken from.
   guard_values<K> sides_from(double t, const vector& y) {
     guard_values<K> v;
-    geometry_.values(t, y, v, contact_side_);
-    for (std::size_t k = 0; k < events(); ++k) side_[k] = guard_side(v.g[k], v.rate[k], v.bound[k], t);
-    if constexpr (K > 0)
-      if (system_.contact.active) side_[system_.contact.event] = 0;  // held at zero
+    geometry_.values(t, y, v);
+    for (std::size_t k = 0; k < events(); ++k) {
+      side_[k] = system_.contact.holds(k) ? 0 : guard_side(v.g[k], v.rate[k], v.bound[k], t);  // held at zero
+      // An impact's guard is never taken to be on its forbidden side: found there (a rounding
+      // residue after another stop's event, as in a corner), it is on its allowed side, and the
+      // scan finds it crossing at once where the motion goes on into the stop.
+      if (model().event_has_impact[k] && model().event_directions[k] != 0 && side_[k] == model().event_directions[k])
+        side_[k] = -model().event_directions[k];
+    }
     return v;
   }
 
@@ -304,7 +342,7 @@ class hybrid_run {
       samples_before(te, false);
       vector y;
       ode_.dense(te, y);
-      if (hit->kind == hit_kind::release) return release(te, y);
+      if (hit->kind == hit_kind::release) return release(hit->k, te, y);
       const std::array<bool, K> crossing = simultaneous(*hit, te, b, va);
       if (hit->kind == hit_kind::grazing) log_grazing(hit->k, te, y);
       state_ = y;
@@ -326,8 +364,8 @@ class hybrid_run {
     else
       sample(a, va);
     scan_options so;
-    so.watch_release = system_.contact.active;
-    if (a == released_.time) so.no_touch_in_first_piece = released_.event;
+    so.watch_release = system_.contact.active();
+    if (a == released_.time) so.no_touch_in_first_piece = released_.events;
     guard_scanner<K, decltype(sampler)> scanner(sampler, side_, so, events());
     return scanner.scan(a, va, b, vb);
   }
@@ -337,14 +375,13 @@ class hybrid_run {
     carry_.t = b;
     carry_.values = vb;
     for (std::size_t k = 0; k < events(); ++k)  // a guard that started at zero at rest has left it
-      if (side_[k] == 0 && !(system_.contact.active && system_.contact.event == k) && std::abs(vb.g[k]) > vb.bound[k])
-        side_[k] = sign_of(vb.g[k]);
+      if (side_[k] == 0 && !system_.contact.holds(k) && std::abs(vb.g[k]) > vb.bound[k]) side_[k] = sign_of(vb.g[k]);
   }
 
   // Events that left the state as it was: the crossed guards are on their new sides.
   void crossed_sides(const std::array<bool, K>& crossing, double te, const vector& y) {
     guard_values<K> ve;
-    geometry_.values(te, y, ve, contact_side_);
+    geometry_.values(te, y, ve);
     for (std::size_t k = 0; k < events(); ++k)
       if (crossing[k]) side_[k] = guard_side(ve.g[k], ve.rate[k], ve.bound[k], te);
   }
@@ -354,16 +391,22 @@ class hybrid_run {
     const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(te));
     std::array<bool, K> crossing{};
     crossing[hit.k] = hit.kind == hit_kind::crossing;
+    for (std::size_t k = 0; k < events() && k < 64; ++k)
+      if ((hit.together >> k) & 1u) crossing[k] = true;
     guard_values<K> v, v2;
-    geometry_.values(te, state_at(te), v, contact_side_);
+    geometry_.values(te, state_at(te), v);
     const bool later = te + window <= b;
-    if (later) geometry_.values(te + window, state_at(te + window), v2, contact_side_);
+    if (later) geometry_.values(te + window, state_at(te + window), v2);
     for (std::size_t k = 0; k < events(); ++k) {
-      if (k == hit.k || side_[k] == 0 || sign_of(va.g[k]) != side_[k]) continue;
-      if (sign_of(v.g[k]) != side_[k])
-        crossing[k] = true;
-      else if (later && sign_of(v2.g[k]) != side_[k])
-        crossing[k] = true;
+      const int s = side_[k];
+      if (k == hit.k || s == 0 || sign_of(va.g[k]) == -s) continue;
+      // A guard that started the piece at zero (it fired there, or moved with the one that did)
+      // crosses only beyond its rounding band: within it is the residue of its own event.
+      const bool from_zero = sign_of(va.g[k]) != s;
+      auto beyond = [&](const guard_values<K>& at) {
+        return from_zero ? s * at.g[k] < -at.bound[k] : sign_of(at.g[k]) != s;
+      };
+      if (beyond(v) || (later && beyond(v2))) crossing[k] = true;
     }
     return crossing;
   }
@@ -516,25 +559,37 @@ class hybrid_run {
   // after a release (its rate towards the stop is a rounding residue of either sign, which is no
   // crossing and no touch).
   stage leave_at_rest(std::size_t k, double te, int from, event_record<Model>& rec) {
-    state_ = geometry_.project_onto(k, te, state_);
+    state_ = onto_stop(k, from, te, state_);
     rec.y_after = state_;
     rec.energy_after = system_.energy(te, state_);
     log_(rec);
     if (limits(k, te) == stage::ended) return stage::ended;
     t_restart_ = te;
-    return restart_released(k, te, state_, from);
+    released_stops gone;
+    gone.add(k, from);
+    return restart_released(gone, te, state_);
   }
 
-  // On from stop k at te, which the motion has just left with zero rate towards it (a release,
-  // or a plastic impact moving away): the next scan skips that rate's rounding residue; the
-  // guard is on `side`.
-  stage restart_released(std::size_t k, double te, const vector& y, int side) {
-    watchers_[k].clear();
-    released_.remember(k, te);
+  // On from the stops `gone` at te, which the motion has just left with zero rate towards them (a
+  // release, or a plastic impact moving away): the next scan skips that rate's rounding residue;
+  // each guard is on its side.
+  stage restart_released(const released_stops& gone, double te, const vector& y) {
+    for (std::size_t i = 0; i < gone.count; ++i) {
+      watchers_[gone.events[i]].clear();
+      released_.remember(gone.events[i], te);
+    }
     const stage s = restart(te, y);
     if (s == stage::ended) return s;
-    side_[k] = side;
+    for (std::size_t i = 0; i < gone.count; ++i) side_[gone.events[i]] = gone.sides[i];
     return stage::restarted;
+  }
+
+  // State y moved onto stop k (its side `side`) and onto every stop held, at once.
+  vector onto_stop(std::size_t k, int side, double t, const vector& y) const {
+    if (!system_.contact.active()) return geometry_.project_onto(k, t, y);
+    system_t with = system_;
+    with.contact.hold(k, side);
+    return guard_geometry<Model>(with).project_onto_held(t, y);
   }
 
   // The normal velocity after a stop, relative to the approach speed, that is a rounding residue
@@ -555,14 +610,16 @@ class hybrid_run {
     // With contact to follow, on the stop exactly (position and velocity): a release at once then
     // starts from the stop, not from a rounding residue inside it.
     const vector limit = !stick           ? state_
-                         : o_.zeno_follow ? geometry_.project_onto(k, te, state_)
+                         : o_.zeno_follow ? onto_stop(k, from, te, state_)
                                           : geometry_.limit_velocity(k, te, state_);
     event_record<Model> row = zeno_row(k, te, z, rec);
     watchers_[k].clear();
     if (observer_)
       observer_->not_differentiable(te, std::string("impacts of '") + model().event_names[k] + "' accumulating");
     if (o_.zeno_follow && stick) return into_contact(k, te, from, limit, rec, row);
-    row.y_after = stick ? advance_in_contact(te, limit, row.time) : limit;
+    system_t held = system_;
+    held.contact.hold(k, from);
+    row.y_after = stick ? advance_in_contact(held, te, limit, row.time) : limit;
     row.energy_after = system_.energy(row.time, row.y_after);
     log_(rec);
     log_(row);
@@ -570,7 +627,7 @@ class hybrid_run {
     result_.zeno_impacts = rec.index;
     result_.zeno_remainder = z.remainder;
     result_.zeno_error = z.error;
-    system_.contact.active = false;
+    system_.contact.clear();
     return end_with(outcome::zeno,
                     zeno_message(model().event_names[k], row.time, rec.index, z.remainder, z.ratio, z.error), row.time,
                     row.y_after);
@@ -592,81 +649,115 @@ class hybrid_run {
     return row;
   }
 
-  // After an accumulation at stop k: held in contact from te on the stop (`limit`), and released
-  // at once if the contact force would pull.
+  // After an accumulation at stop k: held in contact from te on the stop (`limit`) with the stops
+  // held already; those whose force would pull (k among them) leave at once.
   stage into_contact(std::size_t k, double te, int from, const vector& limit, const event_record<Model>& rec,
                      event_record<Model>& row) {
-    system_.contact.active = true;
-    system_.contact.event = k;
-    contact_side_ = from;
-    row.y_after = advance_in_contact(te, limit, row.time);
+    system_.contact.hold(k, from);
+    const released_stops gone = settle_contacts(te, limit);
+    row.y_after = advance_in_contact(system_, te, limit, row.time);
     row.energy_after = system_.energy(row.time, row.y_after);
     log_(rec);
     log_(row);
-    if (!(from * system_.contact_force(te, limit) > 0)) release_at_once(k, te, limit, row);
+    for (std::size_t i = 0; i < gone.count; ++i) log_release_at_once(gone.events[i], te, limit, row);
     state_ = limit;
     t_restart_ = te;
     // Accumulation, contact and release over and over at one instant is a storm, not progress.
     if (limits(k, te) == stage::ended) return stage::ended;
     const stage s = restart(te, limit);
     if (s == stage::ended) return s;
-    if (!system_.contact.active) side_[k] = from;
+    for (std::size_t i = 0; i < gone.count; ++i) side_[gone.events[i]] = gone.sides[i];
     return stage::restarted;
   }
 
-  // The contact force at the start of a contact would pull: the body leaves the stop at once.
-  void release_at_once(std::size_t k, double te, const vector& limit, const event_record<Model>& row) {
-    system_.contact.active = false;
+  // The held stops at (t, y) whose forces are not needed: of the complementarity problem of all
+  // held stops (each force >= 0, each normal acceleration >= 0, one of each pair zero), those
+  // with zero force leave the contact (returned, with their sides; released in system_).
+  released_stops settle_contacts(double t, const vector& y) {
+    released_stops gone;
+    auto& c = system_.contact;
+    if (c.count == 1) {  // one stop: its force's sign
+      if (!(c.sides[0] * system_.contact_force(t, y) > 0)) gone.add(c.events[0], c.sides[0]);
+    } else {
+      const auto coupling = geometry_.couple(c.events.data(), c.sides.data(), c.count, t, y);
+      std::array<double, max_complementarity_size> b{}, force{};
+      for (std::size_t i = 0; i < c.count; ++i) b[i] = c.sides[i] * geometry_.normal_acceleration(c.events[i], t, y);
+      if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c.count), force.data()))
+        return gone;  // (no solution within rounding: the held forces' signs decide, by the scan)
+      for (std::size_t i = 0; i < c.count; ++i)
+        if (!(force[i] > 0)) gone.add(c.events[i], c.sides[i]);
+    }
+    for (std::size_t i = 0; i < gone.count; ++i) c.release(gone.events[i]);
+    for (std::size_t i = 0; i < gone.count; ++i) released_.remember(gone.events[i], t);
+    return gone;
+  }
+
+  // The release row of stop k, which leaves the contact it was to begin at te (after `row`).
+  void log_release_at_once(std::size_t k, double te, const vector& limit, const event_record<Model>& row) {
     event_record<Model> rel = row;
     rel.index = ++result_.events;
     rel.time = te;
+    rel.event = k;
     rel.label = std::string("release:") + model().event_names[k];
     rel.y_before = rel.y_after = limit;
     rel.energy_before = rel.energy_after = system_.energy(te, limit);
     rel.zeno_impacts = 0;
     rel.zeno_remainder = 0;
     log_(rel);
-    released_.remember(k, te);
   }
 
-  // The contact dynamics of stop k (active in system_) from (t0, y) to t1, projected at the end.
-  vector advance_in_contact(double t0, const vector& y, double t1) {
+  // The contact dynamics of the stops held in `held` from (t0, y) to t1, projected at the end.
+  vector advance_in_contact(const system_t& held, double t0, const vector& y, double t1) {
     if (!(t1 > t0)) return y;
-    const system_t held = system_;
     integrator<system_t, Stages> sub(held, o_.integrator);
     sub.start(t0, y, t1);
     while (sub.step() == step_status::accepted) {
     }
-    return guard_geometry<Model>(held).project_onto(system_.contact.event, t1, sub.y());
+    return guard_geometry<Model>(held).project_onto_held(t1, sub.y());
   }
 
   // ---- contact ----------------------------------------------------------------------------------
-  // After a step in contact: drift of g or dg/dt beyond 1e-13 of the guard's scale is projected away.
+  // After a step in contact: drift of a held g or dg/dt beyond 1e-13 of its guard's scale is
+  // projected away (from every held guard at once).
   stage hold_contact() {
-    const std::size_t k = system_.contact.event;
     const double t = ode_.t();
     const vector& y = ode_.y();
-    const double scale = geometry_.bound(k, t, y) / (guard_rounding_factor * std::numeric_limits<double>::epsilon());
-    const double tolerance = contact_drift * scale;
-    if (std::abs(geometry_.guard(k, t, y)) <= tolerance && std::abs(geometry_.normal_velocity(k, t, y)) <= tolerance)
-      return stage::nothing;
-    const vector projected = geometry_.project_onto(k, t, y);
+    bool drifted = false;
+    for (std::size_t i = 0; i < system_.contact.count && !drifted; ++i) {
+      const std::size_t k = system_.contact.events[i];
+      const double scale = geometry_.bound(k, t, y) / (guard_rounding_factor * std::numeric_limits<double>::epsilon());
+      const double tolerance = contact_drift * scale;
+      drifted =
+          std::abs(geometry_.guard(k, t, y)) > tolerance || std::abs(geometry_.normal_velocity(k, t, y)) > tolerance;
+    }
+    if (!drifted) return stage::nothing;
+    const vector projected = geometry_.project_onto_held(t, y);
     return restart(t, projected);
   }
 
-  // Release: free flight again from the stop, on its allowed side.
-  stage release(double te, const vector& at_release) {
-    const std::size_t k = system_.contact.event;
-    // On the stop exactly: the contact lets g drift by up to contact_drift of its scale, beyond the
-    // guard's rounding band, and free flight from just inside would hit the stop again at once.
-    const vector y = geometry_.project_onto(k, te, at_release);
+  // Release of stop k, whose force stopped pushing at te: free of it again, on its allowed side;
+  // the stops still held are settled anew (a release can end other contacts, each with its row).
+  stage release(std::size_t k, double te, const vector& at_release) {
+    // On the stops exactly: the contact lets g drift by up to contact_drift of its scale, beyond
+    // the guard's rounding band, and free flight from just inside would hit the stop again at once.
+    const vector y = geometry_.project_onto_held(te, at_release);
     event_record<Model> rel = record(k, te, at_release, std::string("release:") + model().event_names[k]);
     rel.y_after = y;
     rel.u_after = rel.u_before;
     rel.energy_after = rel.energy_before;
     log_(rel);
-    system_.contact.active = false;
-    return restart_released(k, te, y, contact_side_);
+    released_stops gone;
+    gone.add(k, system_.contact.side_of(k));
+    system_.contact.release(k);
+    released_.remember(k, te);
+    if (system_.contact.active()) {
+      const released_stops more = settle_contacts(te, y);
+      for (std::size_t i = 0; i < more.count; ++i) {
+        log_release_at_once(more.events[i], te, y, rel);
+        gone.add(more.events[i], more.sides[i]);
+      }
+    }
+    return restart_released(gone, te, y);
   }
 
   // Relative to the guard's scale: what a contact lets g and dg/dt drift before projecting.
@@ -687,7 +778,6 @@ class hybrid_run {
   std::array<int, K> side_{};  // each guard's side as last seen (0: at zero, or held there)
   scan_carry<K> carry_;        // where the last step scanned without events ended
   std::array<zeno_watcher, K> watchers_{};
-  int contact_side_ = 0;  // the allowed side of the stop in contact
   storm_counter storms_;
   release_memory released_;
 };

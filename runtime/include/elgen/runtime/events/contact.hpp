@@ -8,11 +8,13 @@
 // so that a contact holds g = 0 and dg/dt = 0 including the stop's own motion.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
 
+#include "elgen/runtime/complementarity.hpp"
 #include "elgen/runtime/events/guard_scan.hpp"
 #include "elgen/runtime/system.hpp"
 
@@ -42,8 +44,8 @@ class guard_geometry {
     return u;
   }
 
-  // Everything the scanner samples at (t, y); push: the contact force towards contact_side.
-  void values(double t, const vector& y, guard_values<K>& v, int contact_side = 0) const {
+  // Everything the scanner samples at (t, y); push: each held stop's force towards its side.
+  void values(double t, const vector& y, guard_values<K>& v) const {
     if constexpr (K > 0) {
       controls u{}, ud{}, udd{};
       s_.controls_at(t, u, ud, udd);
@@ -53,7 +55,26 @@ class guard_geometry {
       s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
       s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
-      v.push = s_.contact.active ? contact_side * s_.contact_force(t, y) : 0.0;
+      v.push.fill(0.0);
+      v.push_rate.fill(0.0);
+      if (s_.contact.active()) pushes(t, y, dy, v);
+    }
+  }
+
+  // Each held stop's force towards its allowed side, and its rate along the flow (a central
+  // difference over t +- h, y +- h dy/dt: the scanner's shape test needs a few digits of it).
+  void pushes(double t, const vector& y, const vector& dy, guard_values<K>& v) const {
+    typename system_t::contact_forces now{}, ahead{}, behind{};
+    s_.contact_force(t, y, nullptr, &now);
+    const double h = 6e-6 * std::max(1.0, std::abs(t));
+    s_.contact_force(t + h, y + h * dy, nullptr, &ahead);
+    s_.contact_force(t - h, y - h * dy, nullptr, &behind);
+    for (std::size_t i = 0; i < s_.contact.count; ++i) {
+      const std::size_t k = s_.contact.events[i];
+      const int side = s_.contact.sides[i];
+      if (k >= K) continue;
+      v.push[k] = side * now[i];
+      v.push_rate[k] = side * (ahead[i] - behind[i]) / (2 * h);
     }
   }
 
@@ -93,7 +114,7 @@ class guard_geometry {
   // d²g/dt² of the free motion (no contact force) at (t, y).
   double normal_acceleration(std::size_t k, double t, const vector& y) const {
     system_t free = s_;
-    free.contact.active = false;
+    free.contact.clear();
     vector dy;
     free(t, y, dy);
     const coordinates G = gradient(k, t, y);
@@ -131,6 +152,65 @@ class guard_geometry {
     return limit_velocity(k, t, out);
   }
 
+  // The stops `stops` (count c): A_ij = s_i G_i M^-1 G_j^T s_j at (t, y), and M^-1 G_i^T s_i.
+  struct coupling {
+    std::array<double, max_complementarity_size * max_complementarity_size> A{};
+    std::array<coordinates, max_complementarity_size> w;
+  };
+  coupling couple(const std::size_t* stops, const int* sides, std::size_t c, double t, const vector& y) const {
+    coupling out;
+    typename system_t::matrix M = s_.new_matrix();
+    const controls u = controls_at(t);
+    s_.model.mass_matrix(t, y.data(), u.data(), s_.p.data(), M.data());
+    const spd_solver<n, system_t::max_n> solver(M);
+    std::array<coordinates, max_complementarity_size> G;
+    for (std::size_t i = 0; i < c; ++i) {
+      G[i] = sides[i] * gradient(stops[i], t, y);
+      out.w[i] = solver.solve(G[i]);
+    }
+    for (std::size_t i = 0; i < c; ++i)
+      for (std::size_t j = 0; j < c; ++j) out.A[i + c * j] = ordered_dot(G[i], out.w[j]);
+    return out;
+  }
+
+  // Onto every held stop at once (g_i = 0, then dg_i/dt = 0) by the M-orthogonal projection;
+  // with one stop held, project_onto.
+  vector project_onto_held(double t, const vector& y) const {
+    const auto& c = s_.contact;
+    if (c.count == 1) return project_onto(c.events[0], t, y);
+    vector out = y;
+    const int m = s_.coordinate_count();
+    for (int it = 0; it < 3; ++it) {
+      std::array<double, max_complementarity_size> r{};
+      bool zero = true;
+      for (std::size_t i = 0; i < c.count; ++i) {
+        r[i] = c.sides[i] * guard(c.events[i], t, out);
+        zero = zero && r[i] == 0.0;
+      }
+      if (zero) break;
+      leading<n>(out, m) -= held_correction(t, out, r);
+    }
+    std::array<double, max_complementarity_size> v{};
+    for (std::size_t i = 0; i < c.count; ++i) v[i] = c.sides[i] * normal_velocity(c.events[i], t, out);
+    trailing<n>(out, m) -= held_correction(t, out, v);
+    return out;
+  }
+
+ private:
+  // sum_i M^-1 G_i^T s_i x_i with A x = r (A of the held stops): the least M-norm change of q or
+  // q_dot that changes the held stops' s_i g_i (or their rates) by r.
+  coordinates held_correction(double t, const vector& y, const std::array<double, max_complementarity_size>& r) const {
+    const auto& c = s_.contact;
+    const coupling k = couple(c.events.data(), c.sides.data(), c.count, t, y);
+    std::array<double, max_complementarity_size> minus_r{}, x{};
+    for (std::size_t i = 0; i < c.count; ++i) minus_r[i] = -r[i];
+    solve_held(k.A.data(), minus_r.data(), static_cast<int>(c.count), x.data());
+    coordinates d = s_.zero_coordinates();
+    for (std::size_t i = 0; i < c.count; ++i) d += x[i] * k.w[i];
+    return d;
+  }
+
+ public:
  private:
   const system_t& s_;
 };

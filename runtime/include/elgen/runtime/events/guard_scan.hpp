@@ -3,7 +3,9 @@
 // Model independent: the guards come from a sampling function
 //   void sample(double t, guard_values<K>& v)
 // that fills g_k(t), their rates dg_k/dt and bounds on their rounding errors (|g_k| <= bound_k
-// is "at zero"), and, while a contact holds, the contact force towards the allowed side.
+// is "at zero"), and, while contacts hold, each held stop's contact force towards its allowed
+// side and that force's rate (a release is where a force stops pushing: it is scanned like a
+// guard, its pieces halved where its shape is not resolved, its sign change located).
 //
 // The step (a, b] is cut into `pieces` pieces. A piece whose sampled values and rates do not
 // explain the guard's shape (its cubic Hermite model changes sign more often than the end
@@ -22,6 +24,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
 
@@ -32,25 +35,31 @@ namespace elgen::runtime {
 template <std::size_t K>
 struct guard_values {
   std::array<double, K> g{}, rate{}, bound{};
-  double push = 0;  // contact force towards the allowed side (> 0: the contact holds)
+  // Of a held stop: its contact force towards its allowed side (> 0: the contact holds) and that
+  // force's rate; zero for every other guard.
+  std::array<double, K> push{}, push_rate{};
 };
 
 enum class hit_kind { crossing, grazing, release };
 
 struct scan_hit {
   double time = 0;
-  std::size_t k = 0;  // the guard (K for a release)
+  std::size_t k = 0;  // the guard (of a release: the stop released)
   hit_kind kind = hit_kind::crossing;
+  // Of a crossing: the guards k < 64 (bit k) found crossing in the same piece within a few ulps
+  // of `time` (simultaneous with it: two guards equal along the motion cross together).
+  std::uint64_t together = 0;
 };
 
 struct scan_options {
   int pieces = 4;
   int max_depth = 12;          // a piece is halved at most this often (4096 leaves per piece)
-  bool watch_release = false;  // a contact holds: look for push changing sign
-  // No touch of this guard is looked for in the first piece of the scan, and no crossing while
-  // its value stays within its rounding band (the body has just been released from it: its
-  // rate towards the guard is a rounding residue of either sign).
-  std::size_t no_touch_in_first_piece = std::numeric_limits<std::size_t>::max();
+  bool watch_release = false;  // contacts hold: look for each held stop's push changing sign
+  // Guards k < 64 with bit k set: no touch is looked for in the first piece of the scan, and no
+  // crossing while the value stays within its rounding band (the body has just been released
+  // from them: its rate towards the guard is a rounding residue of either sign).
+  std::uint64_t no_touch_in_first_piece = 0;
+  bool just_released(std::size_t k) const { return k < 64 && ((no_touch_in_first_piece >> k) & 1u) != 0; }
 };
 
 // The side of a guard: its sign where it is clearly nonzero, else its rate's (after an event
@@ -137,9 +146,19 @@ class guard_scanner {
     auto consider = [&](std::optional<scan_hit> h) {
       if (h && (!best || h->time < best->time)) best = h;
     };
-    for (std::size_t k = 0; k < count_; ++k) consider(leaf(k, t0, v0, t1, v1, first));
-    if (o_.watch_release && v0.push > 0 && !(v1.push > 0))
-      consider(scan_hit{locate_sign_change([&](double t) { return value(t).push; }, t0, t1, 1), K, hit_kind::release});
+    std::array<std::optional<scan_hit>, K> crossings{};
+    for (std::size_t k = 0; k < count_; ++k) consider(crossings[k] = leaf(k, t0, v0, t1, v1, first));
+    if (best && best->kind == hit_kind::crossing) {
+      const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(best->time));
+      for (std::size_t k = 0; k < count_ && k < 64; ++k)
+        if (crossings[k] && crossings[k]->kind == hit_kind::crossing && crossings[k]->time <= best->time + window)
+          best->together |= std::uint64_t{1} << k;
+    }
+    if (o_.watch_release)
+      for (std::size_t k = 0; k < count_; ++k)
+        if (v0.push[k] > 0 && !(v1.push[k] > 0))
+          consider(scan_hit{locate_sign_change([&](double t) { return value(t).push[k]; }, t0, t1, 1), k,
+                            hit_kind::release});
     return best;
   }
 
@@ -151,6 +170,11 @@ class guard_scanner {
       const double bound = std::max(v0.bound[k], v1.bound[k]);
       if (unresolved_shape(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h, bound)) return true;
     }
+    if (o_.watch_release)  // a held stop's force is scanned like a guard: a dip inside is halved
+      for (std::size_t k = 0; k < count_; ++k)
+        if (v0.push[k] > 0 && v1.push[k] > 0 &&
+            unresolved_shape(v0.push[k], v1.push[k], v0.push_rate[k] * h, v1.push_rate[k] * h, 0))
+          return true;
     return false;
   }
 
@@ -160,8 +184,7 @@ class guard_scanner {
     if (s == 0) return std::nullopt;
     if (!(s * v1.g[k] > 0)) return ends_beyond(k, t0, v0, t1, v1, first);
     const double p0 = s * v0.g[k], q0 = s * v0.rate[k], q1 = s * v1.rate[k];
-    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && k == o_.no_touch_in_first_piece))
-      return turns_inside(k, t0, v0, t1, v1);
+    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && o_.just_released(k))) return turns_inside(k, t0, v0, t1, v1);
     return std::nullopt;
   }
 
@@ -175,7 +198,7 @@ class guard_scanner {
     // Just released from this stop, at zero rate towards it: a value still within the band of
     // zero is a rounding residue of the separation, not a crossing (a true penetration leaves
     // the band, and is a crossing below).
-    if (first && k == o_.no_touch_in_first_piece && p1 >= -v1.bound[k]) return std::nullopt;
+    if (first && o_.just_released(k) && p1 >= -v1.bound[k]) return std::nullopt;
     if (p0 > 0) return scan_hit{locate_sign_change(g, t0, t1, s), k, hit_kind::crossing};
     // The piece starts at zero (after an event): the crossing follows an excursion onto side s.
     if (q0 > 0 && q1 < 0) {

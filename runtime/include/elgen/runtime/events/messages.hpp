@@ -20,6 +20,9 @@ std::string too_many_events_message(std::size_t max_events);
 
 std::string terminal_event_message(const char* event);
 
+// The initial state at t is beyond the impact `event`, whose guard is g there.
+std::string inside_stop_message(const char* event, double g, double t);
+
 // After stop `event` at te the motion goes on through its guard.
 std::string through_stop_message(const char* event, double te);
 
