@@ -2,13 +2,13 @@
 // degenerate ones (redundant stops, a singular A), and random positive semidefinite problems
 // whose A x is checked against an independent method (projected gradient descent on the
 // equivalent convex program min x'Ax/2 + b'x over x >= 0, where A x is unique).
+#include "elgen/runtime/complementarity.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <random>
 #include <vector>
-
-#include "elgen/runtime/complementarity.hpp"
 
 using namespace elgen::runtime;
 

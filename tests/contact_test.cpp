@@ -5,6 +5,8 @@
 // it stops pushing, back by a plastic impact: closed-form release times, return times the roots
 // of the closed-form free flight). At every tolerance from 1e-6 to 1e-13 and from random starts;
 // invariants: no guard beyond its rounding bound on a forbidden side, no held force pulling.
+#include "elgen/runtime/events/contact.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -15,7 +17,6 @@
 #include <string>
 #include <vector>
 
-#include "elgen/runtime/events/contact.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "groove_runs.hpp"
 #include "pressed_bead_runs.hpp"
@@ -113,30 +114,41 @@ double right_time(const groove_start& s, double g, double e) {
   return accumulation_time((s.y - s.x) / std::sqrt(2.0), (s.vy - s.vx) / std::sqrt(2.0), g / std::sqrt(2.0), e);
 }
 
-void expect_rest_in_the_corner(const groove_start& start, double tol) {
+// A run of the groove with walls of slope k from `start`: completed, never beyond a wall, no
+// release, both walls' impacts accumulated once, at rest in the corner held by both (forces
+// summing to m g). Returns the run.
+run_log<models::groove> expect_rest_in_the_corner(const groove_start& start, double tol, double k, double t_end) {
   using model = models::groove;
-  const lagrangian_system<model> s;  // g = 9.8, m = 1, k = 1, e = 0.5
-  const double g = 9.8, e = 0.5;
+  lagrangian_system<model> s;  // g = 9.8, m = 1, e = 0.5
+  set_parameter(s, "k", k);
   const auto y0 = (lagrangian_system<model>::vector() << start.x, start.y, start.vx, start.vy).finished();
-  const double t_left = left_time(start, g, e), t_right = right_time(start, g, e);
-  const double t_end = std::max(t_left, t_right) + 1.0;
-  const auto log = run(s, y0, tol, t_end, 0.002);
+  auto log = run(s, y0, tol, t_end, 0.002);
   std::ostringstream label;
-  label << "from (" << start.x << ", " << start.y << ", " << start.vx << ", " << start.vy << ") at " << tol;
+  label << "k = " << k << " from (" << start.x << ", " << start.y << ", " << start.vx << ", " << start.vy << ") at "
+        << tol;
   const std::string what = label.str();
-  ASSERT_EQ(log.result.status, outcome::completed) << what << ": " << log.result.message;
+  EXPECT_EQ(log.result.status, outcome::completed) << what << ": " << log.result.message;
   EXPECT_LE(worst_past_stop(s, log, tol), 1.0) << what;
   EXPECT_EQ(count_with_prefix(log, "release:"), 0u) << what << ": nothing pulls the mass off a wall";
-  const std::vector<double> zl = times_of(log, "zeno:left"), zr = times_of(log, "zeno:right");
-  ASSERT_EQ(zl.size(), 1u) << what;
-  ASSERT_EQ(zr.size(), 1u) << what;
-  // The accumulation times (the geometric tail's estimate, within the Zeno detection's bound).
-  EXPECT_NEAR(zl[0], t_left, 1e4 * tol * t_end) << what;
-  EXPECT_NEAR(zr[0], t_right, 1e4 * tol * t_end) << what;
-  // At rest in the corner, held by both walls with m g / 2 each.
+  EXPECT_EQ(times_of(log, "zeno:left").size(), 1u) << what;
+  EXPECT_EQ(times_of(log, "zeno:right").size(), 1u) << what;
   const auto& last = log.rows.back();
   EXPECT_LT(last.cwiseAbs().maxCoeff(), 1e-12) << what << ": " << last.transpose();
-  EXPECT_NEAR(log.forces.back(), g, 1e-9) << what;
+  EXPECT_NEAR(log.forces.back(), 9.8, 1e-9) << what;  // with k: lambda_l = lambda_r = m g / 2
+  return log;
+}
+
+// The right angle: the accumulation times of the two decoupled bouncing balls.
+void expect_the_closed_form(const groove_start& start, double tol) {
+  const double g = 9.8, e = 0.5;
+  const double t_left = left_time(start, g, e), t_right = right_time(start, g, e);
+  const double t_end = std::max(t_left, t_right) + 1.0;
+  const auto log = expect_rest_in_the_corner(start, tol, 1.0, t_end);
+  const std::vector<double> zl = times_of(log, "zeno:left"), zr = times_of(log, "zeno:right");
+  if (zl.size() != 1 || zr.size() != 1) return;
+  // Within the Zeno detection's bound on the geometric tail's estimate.
+  EXPECT_NEAR(zl[0], t_left, 1e4 * tol * t_end) << start.x << ", " << start.y << " at " << tol;
+  EXPECT_NEAR(zr[0], t_right, 1e4 * tol * t_end) << start.x << ", " << start.y << " at " << tol;
 }
 
 }  // namespace
@@ -144,7 +156,7 @@ void expect_rest_in_the_corner(const groove_start& start, double tol) {
 TEST(groove, the_mass_comes_to_rest_in_the_corner_held_by_both_walls_at_every_tolerance) {
   // One wall's impacts accumulate while the mass is held by the other: the second contact joins
   // the first (before, the first was dropped without a row and the mass slid out through it).
-  for (double tol : tolerances) expect_rest_in_the_corner({0.3, 1.0, 0.0, 0.0}, tol);
+  for (double tol : tolerances) expect_the_closed_form({0.3, 1.0, 0.0, 0.0}, tol);
 }
 
 TEST(groove, random_starts_come_to_rest_in_the_corner) {
@@ -153,22 +165,48 @@ TEST(groove, random_starts_come_to_rest_in_the_corner) {
   for (int i = 0; i < 12; ++i) {
     const double y = height(rng);
     const groove_start start{across(rng) * y, y, speed(rng), speed(rng)};
-    expect_rest_in_the_corner(start, tolerances[static_cast<std::size_t>(i) % tolerances.size()]);
+    expect_the_closed_form(start, tolerances[static_cast<std::size_t>(i) % tolerances.size()]);
+  }
+}
+
+TEST(groove, coupled_walls_bring_random_starts_to_rest_in_the_corner) {
+  // k = 2: the walls' normals are not orthogonal, so an impact at one wall while the mass slides
+  // on the other is a joint jump (Newton's law at the wall hit, the held wall kept unpassed).
+  std::mt19937_64 rng(2028);
+  std::uniform_real_distribution<double> height(0.3, 2.0), across(-0.45, 0.45), speed(-1.0, 1.0);
+  for (int i = 0; i < 10; ++i) {
+    const double y = height(rng);
+    const groove_start start{across(rng) * y, y, speed(rng), speed(rng)};
+    expect_rest_in_the_corner(start, tolerances[static_cast<std::size_t>(i) % tolerances.size()], 2.0, 6.0);
   }
 }
 
 TEST(groove, a_mass_dropped_onto_the_corner_hits_both_walls_at_once) {
-  // x = 0: every impact is at both walls at one instant (orthogonal normals: each wall reverses
-  // its own normal velocity times e), and both accumulate together.
-  for (double tol : tolerances) {
-    expect_rest_in_the_corner({0.0, 1.0, 0.0, 0.0}, tol);
-    using model = models::groove;
-    const auto log = run(lagrangian_system<model>{}, (lagrangian_system<model>::vector() << 0.0, 1.0, 0.0, 0.0).finished(),
-                         tol, 2.0);
-    const std::vector<double> left = times_of(log, "left"), right = times_of(log, "right");
-    ASSERT_EQ(left.size(), right.size()) << tol;
-    for (std::size_t i = 0; i < left.size(); ++i) EXPECT_EQ(left[i], right[i]) << tol << " impact " << i;
-  }
+  // x = 0: every impact is at both walls at one instant, one joint jump by Newton's law at each:
+  // the impulses are equal, so the mass bounces straight up with e times its speed, as a ball on
+  // a floor (v = sqrt(2 g h) at t1 = sqrt(2 h / g), accumulating at t1 (1 + e) / (1 - e)) also
+  // where the walls' normals are coupled (k = 2; impacts applied one after the other would send
+  // it sideways).
+  const double g = 9.8, e = 0.5, h = 1.0;
+  const double t1 = std::sqrt(2 * h / g), v = std::sqrt(2 * g * h), t_inf = t1 * (1 + e) / (1 - e);
+  for (double k : {1.0, 2.0})
+    for (double tol : tolerances) {
+      const auto log = expect_rest_in_the_corner({0.0, h, 0.0, 0.0}, tol, k, 2.5);
+      const std::vector<double> left = times_of(log, "left"), right = times_of(log, "right");
+      // Together until one wall's accumulation is detected (the other's follows, held by the first).
+      ASSERT_GE(std::min(left.size(), right.size()), 5u) << k << " at " << tol;
+      for (std::size_t i = 0; i < std::min(left.size(), right.size()); ++i)
+        EXPECT_EQ(left[i], right[i]) << k << " at " << tol << " impact " << i;
+      const auto& first = log.events.front();
+      EXPECT_NEAR(first.time, t1, 10 * tol) << k << " at " << tol;
+      EXPECT_NEAR(first.y_after[2], 0.0, 1e-14) << k << " at " << tol;
+      EXPECT_NEAR(first.y_after[3], e * v, 10 * tol) << k << " at " << tol;
+      for (const std::string zeno : {"zeno:left", "zeno:right"}) {
+        const std::vector<double> at = times_of(log, zeno);
+        ASSERT_EQ(at.size(), 1u) << zeno << " " << k << " at " << tol;
+        EXPECT_NEAR(at[0], t_inf, 1e4 * tol * 2.5) << zeno << " " << k << " at " << tol;
+      }
+    }
 }
 
 // ---- the pressed bead ---------------------------------------------------------------------------
@@ -265,16 +303,13 @@ TEST(pressed_bead, short_pulls_inside_long_contact_steps_are_found) {
 TEST(groove, a_start_beyond_a_wall_is_refused) {
   // Below the corner: beyond both walls. The run does not start (before, it went on inside).
   using model = models::groove;
-  const auto log = run(lagrangian_system<model>{}, (lagrangian_system<model>::vector() << 0.0, -0.1, 0.0, 0.0).finished(),
-                       1e-10, 1.0);
+  const auto log = run(lagrangian_system<model>{},
+                       (lagrangian_system<model>::vector() << 0.0, -0.1, 0.0, 0.0).finished(), 1e-10, 1.0);
   EXPECT_EQ(log.result.status, outcome::inside_stop);
   EXPECT_THAT(log.result.message, ::testing::HasSubstr("beyond the stop 'left'"));
   EXPECT_STREQ(outcome_name(log.result.status), "start inside a stop");
   EXPECT_TRUE(log.events.empty());
   EXPECT_EQ(log.result.t_stop, 0.0);
   // On a wall exactly is allowed: the mass slides down it into the corner.
-  const auto on = run(lagrangian_system<model>{}, (lagrangian_system<model>::vector() << 0.5, 0.5, 0.0, 0.0).finished(),
-                      1e-10, 3.0);
-  EXPECT_EQ(on.result.status, outcome::completed) << on.result.message;
-  EXPECT_LT(on.rows.back().cwiseAbs().maxCoeff(), 1e-12);
+  expect_rest_in_the_corner({0.5, 0.5, 0.0, 0.0}, 1e-10, 1.0, 3.0);
 }

@@ -185,6 +185,14 @@ std::string inside_stop_message(const char* event, double g, double t) {
   return m.str();
 }
 
+std::string joint_impact_message(const char* event, double te) {
+  std::ostringstream m;
+  m.precision(17);
+  m << "the impacts at several stops at t = " << te << " (the first '" << event
+    << "') have no impulses that keep every stop unpassed; the run stops rather than pass through one";
+  return m.str();
+}
+
 std::string through_stop_message(const char* event, double te) {
   std::ostringstream m;
   m.precision(17);

@@ -417,6 +417,12 @@ class hybrid_run {
     return y;
   }
 
+  // The row of an impact, unless fire_joint logged it already.
+  void log_row(const event_record<Model>& rec) {
+    if (rec.index >= joint_rows_.first && rec.index <= joint_rows_.last) return;
+    log_(rec);
+  }
+
   void log_grazing(std::size_t k, double te, const vector& y) {
     if (observer_)
       observer_->not_differentiable(te, std::string("a grazing touch of '") + model().event_names[k] + "'");
@@ -441,23 +447,105 @@ class hybrid_run {
 
   // ---- firing events --------------------------------------------------------------------------
   // The crossing events in model-file order, each on the state the one before left.
+  // Impacts (without set or reset) at several stops at once, or at a stop while others are held,
+  // are one joint jump (fire_joint) at the place of the first of them.
   stage fire_all(const std::array<bool, K>& crossing, double te) {
     bool changed = false;
+    std::array<bool, K> joint{};
+    const bool together = joint_impacts(crossing, te, joint);
+    bool joint_fired = false;
     for (std::size_t k = 0; k < events(); ++k) {
       if (!crossing[k]) continue;
-      const int from = side_[k];
-      const int dir = model().event_directions[k];
-      const bool rising = from < 0;
-      if ((dir == 1 && !rising) || (dir == -1 && rising)) continue;
-      const controls u = geometry_.controls_at(te);
-      if (model().event_has_condition[k] && !model().event_condition(k, te, state_.data(), u.data(), system_.p.data()))
+      if (together && joint[k]) {
+        if (joint_fired) continue;
+        const stage s = fire_joint(joint, te);
+        if (s == stage::ended || s == stage::restarted) return s;
+        changed = joint_fired = true;
         continue;
-      const stage s = fire(k, te, from);
+      }
+      if (!fires(k, te)) continue;
+      const stage s = fire(k, te, side_[k]);
       if (s == stage::ended) return s;
       if (s == stage::restarted) return s;  // a contact began (and restarted the run): the rest is moot
       changed = changed || s == stage::changed;
     }
     return changed ? stage::changed : stage::nothing;
+  }
+
+  // Whether crossing event k fires at te on state_: its direction and its `if`.
+  bool fires(std::size_t k, double te) const {
+    const int from = side_[k];
+    const int dir = model().event_directions[k];
+    const bool rising = from < 0;
+    if ((dir == 1 && !rising) || (dir == -1 && rising)) return false;
+    const controls u = geometry_.controls_at(te);
+    return !model().event_has_condition[k] || model().event_condition(k, te, state_.data(), u.data(), system_.p.data());
+  }
+
+  // The crossing impacts that fire together (joint): true when they are two or more, or one
+  // while stops are held.
+  bool joint_impacts(const std::array<bool, K>& crossing, double te, std::array<bool, K>& joint) const {
+    std::size_t count = 0;
+    for (std::size_t k = 0; k < events(); ++k) {
+      joint[k] = crossing[k] && model().event_has_impact[k] && !model().event_has_reset[k] &&
+                 !(shape<Model>::controls > 0 && model().event_has_set[k]) && model().event_can_stick[k] &&
+                 fires(k, te);
+      if (joint[k]) ++count;
+    }
+    return count + system_.contact.count >= 2 && count >= 1 &&
+           count + system_.contact.count <= max_complementarity_size;
+  }
+
+  // The joint jump of the impacts `joint` at te (with the held stops kept unpassed): each logs
+  // its row with the state before and after the joint jump; then each goes on as after its own
+  // impact (rebound, accumulation, contact).
+  stage fire_joint(const std::array<bool, K>& joint, double te) {
+    const vector before = state_;
+    std::array<std::size_t, max_complementarity_size> stops{};
+    std::array<int, max_complementarity_size> sides{};
+    std::array<double, max_complementarity_size> e{};
+    std::size_t c = 0;
+    const controls u = geometry_.controls_at(te);
+    for (std::size_t k = 0; k < events(); ++k)
+      if (joint[k]) {
+        stops[c] = k;
+        sides[c] = side_[k];
+        e[c++] = model().event_restitution(k, te, before.data(), u.data(), system_.p.data());
+      }
+    const std::size_t impacts = c;
+    for (std::size_t i = 0; i < system_.contact.count; ++i) {
+      stops[c] = system_.contact.events[i];
+      sides[c++] = system_.contact.sides[i];  // held: e = 0
+    }
+    std::array<bool, K> approaching{};
+    for (std::size_t i = 0; i < impacts; ++i)
+      approaching[stops[i]] = sides[i] * geometry_.normal_velocity(stops[i], te, before) < 0;
+    if (!apply_joint_impacts<Model>(system_, te, state_, stops.data(), sides.data(), e.data(), c))
+      return end_with(outcome::event_storm, joint_impact_message(model().event_names[stops[0]], te), te, state_);
+    if (observer_) observer_->not_differentiable(te, "impacts at several stops at once");
+    for (std::size_t j = 0; j < events(); ++j)
+      if (!joint[j] && is_stop(model(), j)) watchers_[j].clear();
+    std::array<event_record<Model>, K> rows;
+    joint_rows_.first = result_.events + 1;
+    for (std::size_t i = 0; i < impacts; ++i) {
+      const std::size_t k = stops[i];
+      rows[k] = record(k, te, before, model().event_names[k]);
+      rows[k].y_after = state_;
+      rows[k].u_after = rows[k].u_before;
+      rows[k].energy_after = system_.energy(te, state_);
+      log_(rows[k]);
+    }
+    joint_rows_.last = result_.events;
+    for (std::size_t i = 0; i < impacts; ++i) {
+      const std::size_t k = stops[i];
+      jump_result<Model> jump;
+      jump.after = state_;
+      jump.u_after = u;
+      jump.not_approaching = !approaching[k];
+      if (const stage s = after_stop(k, te, sides[i], jump, rows[k]); s != stage::nothing) return s;
+      if (const stage s = limits(k, te); s == stage::ended) return s;
+    }
+    return stage::changed;
   }
 
   stage fire(std::size_t k, double te, int from) {
@@ -562,7 +650,7 @@ class hybrid_run {
     state_ = onto_stop(k, from, te, state_);
     rec.y_after = state_;
     rec.energy_after = system_.energy(te, state_);
-    log_(rec);
+    log_row(rec);
     if (limits(k, te) == stage::ended) return stage::ended;
     t_restart_ = te;
     released_stops gone;
@@ -599,7 +687,7 @@ class hybrid_run {
   double tail_limit(double te) const { return o_.zeno_tail * o_.integrator.rtol * std::max(1.0, std::abs(te)); }
 
   stage goes_through(std::size_t k, double te, const event_record<Model>& rec) {
-    log_(rec);
+    log_row(rec);
     return end_with(outcome::event_storm, through_stop_message(model().event_names[k], te), te, state_);
   }
 
@@ -621,7 +709,7 @@ class hybrid_run {
     held.contact.hold(k, from);
     row.y_after = stick ? advance_in_contact(held, te, limit, row.time) : limit;
     row.energy_after = system_.energy(row.time, row.y_after);
-    log_(rec);
+    log_row(rec);
     log_(row);
     result_.zeno_event = k;
     result_.zeno_impacts = rec.index;
@@ -657,7 +745,7 @@ class hybrid_run {
     const released_stops gone = settle_contacts(te, limit);
     row.y_after = advance_in_contact(system_, te, limit, row.time);
     row.energy_after = system_.energy(row.time, row.y_after);
-    log_(rec);
+    log_row(rec);
     log_(row);
     for (std::size_t i = 0; i < gone.count; ++i) log_release_at_once(gone.events[i], te, limit, row);
     state_ = limit;
@@ -780,6 +868,11 @@ class hybrid_run {
   std::array<zeno_watcher, K> watchers_{};
   storm_counter storms_;
   release_memory released_;
+  // The rows fire_joint logged (indices first..last): the stages after each stop's impact do not
+  // log them again.
+  struct {
+    std::size_t first = 1, last = 0;
+  } joint_rows_;
 };
 
 }  // namespace detail

@@ -160,6 +160,27 @@ void apply_impact(const lagrangian_system<Model>& s, std::size_t k, double t,
   trailing<n>(out.after, s.coordinate_count()) -= (1 + e) * v * geometry.impulse_direction(k, t, out.after);
 }
 
+// Impacts at several stops at one instant (or at a stop while others are held): the stops `stops`
+// (count c, allowed sides s_i, restitutions e_i; a held stop has e_i = 0) take impulses P_i >= 0
+// along s_i G_i that solve the complementarity problem
+//   w = (1 + e) s v- + A P >= 0,  P >= 0,  P_i w_i = 0     (A = S G M^-1 G^T S, v = dg/dt)
+// Newton's law at every stop that takes an impulse, and none left approaching its stop. For one
+// stop alone this is apply_impact's law. y's velocities are changed; false (y unchanged) when
+// the problem has no solution within rounding.
+template <class Model>
+bool apply_joint_impacts(const lagrangian_system<Model>& s, double t, typename lagrangian_system<Model>::vector& y,
+                         const std::size_t* stops, const int* sides, const double* e, std::size_t c) {
+  constexpr int n = lagrangian_system<Model>::n;
+  const guard_geometry<Model> geometry(s);
+  const auto coupling = geometry.couple(stops, sides, c, t, y);
+  std::array<double, max_complementarity_size> b{}, P{};
+  for (std::size_t i = 0; i < c; ++i) b[i] = (1 + e[i]) * sides[i] * geometry.normal_velocity(stops[i], t, y);
+  if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c), P.data())) return false;
+  auto velocities = trailing<n>(y, s.coordinate_count());
+  for (std::size_t i = 0; i < c; ++i) velocities += P[i] * coupling.w[i];
+  return true;
+}
+
 // Event k at t on `state` with controls u (their values at t), crossing from side `from`.
 // The system's own controls are not read (a move may be under way); `s` supplies M, p and the
 // parameters, and must hold u in its controls only when no move is active.

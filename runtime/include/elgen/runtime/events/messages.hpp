@@ -23,6 +23,10 @@ std::string terminal_event_message(const char* event);
 // The initial state at t is beyond the impact `event`, whose guard is g there.
 std::string inside_stop_message(const char* event, double g, double t);
 
+// The impacts at several stops at te (the first `event`) have no impulses that keep every stop
+// unpassed (their complementarity problem has no solution within rounding).
+std::string joint_impact_message(const char* event, double te);
+
 // After stop `event` at te the motion goes on through its guard.
 std::string through_stop_message(const char* event, double te);
 
