@@ -105,6 +105,7 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
        test_model_lifted_ball elgen_model_bouncing_ball elgen_model_furze_pivot elgen_model_furze_pivot_impact
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
 elgen_add_test(contact_test SOURCES contact_test.cpp LIBS elgen::runtime test_model_groove test_model_pressed_bead)
+elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
 elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}

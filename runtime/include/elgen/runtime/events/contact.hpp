@@ -55,9 +55,23 @@ class guard_geometry {
       s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
       s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
+      accelerations(t, y, u, dy, v);
       v.push.fill(0.0);
       v.push_rate.fill(0.0);
       if (s_.contact.active()) pushes(t, y, dy, v);
+    }
+  }
+
+  // d2g/dt2 along the motion (dy/dt = dy) of each stop's guard of q and t: G q_ddot + curvature.
+  void accelerations(double t, const vector& y, const controls& u, const vector& dy, guard_values<K>& v) const {
+    const int m = s_.coordinate_count();
+    for (std::size_t k = 0; k < s_.model.n_events && k < K; ++k) {
+      v.acceleration[k] = std::numeric_limits<double>::quiet_NaN();
+      if (!s_.model.event_can_stick[k]) continue;
+      coordinates G = s_.zero_coordinates();
+      s_.model.guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
+      v.acceleration[k] =
+          ordered_dot(G, trailing<n>(dy, m)) + s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data());
     }
   }
 

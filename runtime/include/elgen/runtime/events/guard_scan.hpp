@@ -33,8 +33,19 @@
 namespace elgen::runtime {
 
 template <std::size_t K>
+constexpr std::array<double, K> unknown_values() {
+  std::array<double, K> a{};
+  for (auto& x : a) x = std::numeric_limits<double>::quiet_NaN();
+  return a;
+}
+
+template <std::size_t K>
 struct guard_values {
   std::array<double, K> g{}, rate{}, bound{};
+  // d2g/dt2 along the motion where it is known (a stop's guard of q and t), else NaN: with it the
+  // shape test also checks the rate, so a guard moving fast by its own time dependence (a
+  // vibrating table) inside a long step of a smooth motion is halved until it is resolved.
+  std::array<double, K> acceleration = unknown_values<K>();
   // Of a held stop: its contact force towards its allowed side (> 0: the contact holds) and that
   // force's rate; zero for every other guard.
   std::array<double, K> push{}, push_rate{};
@@ -94,6 +105,45 @@ class guard_scanner {
     }
     at_b = v0;
     return std::nullopt;
+  }
+
+  // Whether the rate's samples at the ends of a piece (d: s*rate*h) leave it unresolved given the
+  // accelerations c (s*d2g/dt2*h^2): the trapezoid rule's defect on the rate, |d1 - d0 - (c0 +
+  // c1)/2|, above half the distance of the nearer end from zero.
+  static bool unresolved_rate(double p0, double p1, double d0, double d1, double c0, double c1, double bound) {
+    if (!std::isfinite(c0) || !std::isfinite(c1)) return false;
+    const bool zero0 = std::abs(p0) <= bound, zero1 = std::abs(p1) <= bound;
+    if (zero0 && zero1) return false;
+    const double nearest = zero0 ? std::abs(p1) : zero1 ? std::abs(p0) : std::min(std::abs(p0), std::abs(p1));
+    return std::abs((d1 - d0) - 0.5 * (c0 + c1)) > 0.5 * nearest;
+  }
+
+  // Whether the guard's Taylor parabola at the start of a piece (p0 + d0 x + c0 x^2 / 2, x in
+  // units of the piece) returns to zero early in it, where the end values cannot show how often:
+  // from zero (or a rounding residue beyond it, after an event), moving away and accelerating
+  // back, a return in the piece's first half (a longer piece may hold several returns and
+  // departures, as a table moving fast under a ball); from side s, a zero of the parabola inside
+  // a piece that ends clearly on side s (a dip below zero and back).
+  static bool hidden_return(double p0, double p1, double d0, double c0, double bound) {
+    if (!std::isfinite(c0)) return false;
+    if (p0 <= bound) {
+      if (!(d0 > 0 && c0 < 0)) return false;
+      const double x = (-d0 - std::sqrt(std::max(0.0, d0 * d0 - 2 * c0 * p0))) / c0;
+      return x < (p1 > bound ? 1.0 : 0.5);
+    }
+    if (!(p1 > bound)) return false;
+    double x = std::numeric_limits<double>::infinity();  // the first root in (0, inf)
+    if (c0 == 0) {
+      if (d0 < 0) x = -p0 / d0;
+    } else {
+      const double disc = d0 * d0 - 2 * c0 * p0;
+      if (disc >= 0) {
+        const double r = std::sqrt(disc);
+        for (double root : {(-d0 - r) / c0, (-d0 + r) / c0})
+          if (root > 0) x = std::min(x, root);
+      }
+    }
+    return x < 1;
   }
 
   // Whether the samples at the ends of a piece leave the guard's shape on it unresolved. p: s*g
@@ -169,6 +219,11 @@ class guard_scanner {
       if (s == 0) continue;
       const double bound = std::max(v0.bound[k], v1.bound[k]);
       if (unresolved_shape(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h, bound)) return true;
+      if (unresolved_rate(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h,
+                          s * v0.acceleration[k] * h * h, s * v1.acceleration[k] * h * h, bound))
+        return true;
+      if (hidden_return(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v0.acceleration[k] * h * h, bound))
+        return true;
     }
     if (o_.watch_release)  // a held stop's force is scanned like a guard: a dip inside is halved
       for (std::size_t k = 0; k < count_; ++k)
