@@ -49,6 +49,13 @@ target_link_libraries(bench_events PRIVATE benchmark::benchmark Boost::boost elg
   ${SUNDIALS_CVODE} ${SUNDIALS_NVECSERIAL} ${SUNDIALS_FIXEDPOINT})
 target_compile_options(bench_events PRIVATE -O3 -march=native)
 
+# Benchmark 8: the cost of contact with 1, 2 and 4 stops held against free flight.
+elgen_add_model(bench_shelf_balls MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/shelf_balls.toml
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_executable(bench_contact contact_bench.cpp)
+target_link_libraries(bench_contact PRIVATE bench_shelf_balls)
+target_compile_options(bench_contact PRIVATE -O3 -march=native)
+
 # Benchmark 4: derivation and code generation in process (SymPy's side: bench/peers/).
 add_executable(bench_derive derive_bench.cpp)
 target_link_libraries(bench_derive PRIVATE benchmark::benchmark elgen::core)

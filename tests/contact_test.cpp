@@ -313,3 +313,11 @@ TEST(groove, a_start_beyond_a_wall_is_refused) {
   // On a wall exactly is allowed: the mass slides down it into the corner.
   expect_rest_in_the_corner({0.5, 0.5, 0.0, 0.0}, 1e-10, 1.0, 3.0);
 }
+
+TEST(groove, a_mass_at_rest_in_the_corner_is_held_by_both_walls_from_the_start) {
+  // Both guards zero at rest: the first contact begins, and the other wall, at zero with zero
+  // rate, is still a stop the mass presses into (before, it was left without a side and the mass
+  // sank through it).
+  for (double k : {1.0, 2.0})
+    for (double tol : tolerances) expect_rest_in_the_corner({0.0, 0.0, 0.0, 0.0}, tol, k, 1.0);
+}

@@ -79,8 +79,10 @@ std::vector<reference_event> reference(const table& tb, double y0, double v0, do
     while (true) {
       const double next = s + std::min(1e-4, std::max(h, (s - t) / 8));
       if (next >= t_end || !(flight(next) > 0)) {
-        if (next < t_end) s = bisect(flight, s == t ? t + 0.5 * h : s, next);
-        else s = t_end;
+        if (next < t_end)
+          s = bisect(flight, s == t ? t + 0.5 * h : s, next);
+        else
+          s = t_end;
         break;
       }
       s = next;
@@ -153,7 +155,9 @@ void expect_the_reference(const table& tb, double y0, double tol, const std::vec
     if (!r.impact) want_releases.push_back(r.time);
   }
   // Near t_end an event of one may fall after the other's end: compare up to t_end - 0.05.
-  auto before_end = [&](std::vector<double>& v) { v.erase(std::remove_if(v.begin(), v.end(), [&](double t) { return t > t_end - 0.05; }), v.end()); };
+  auto before_end = [&](std::vector<double>& v) {
+    v.erase(std::remove_if(v.begin(), v.end(), [&](double t) { return t > t_end - 0.05; }), v.end());
+  };
   before_end(impacts);
   before_end(releases);
   before_end(want_impacts);
@@ -162,7 +166,8 @@ void expect_the_reference(const table& tb, double y0, double tol, const std::vec
   ASSERT_EQ(impacts.size(), want_impacts.size()) << what;
   ASSERT_EQ(releases.size(), want_releases.size()) << what;
   const double bound = 1e-8 + 1e4 * tol;
-  for (std::size_t i = 0; i < impacts.size(); ++i) EXPECT_NEAR(impacts[i], want_impacts[i], bound) << what << " impact " << i;
+  for (std::size_t i = 0; i < impacts.size(); ++i)
+    EXPECT_NEAR(impacts[i], want_impacts[i], bound) << what << " impact " << i;
   for (std::size_t i = 0; i < releases.size(); ++i)
     EXPECT_NEAR(releases[i], want_releases[i], bound) << what << " release " << i;
 }

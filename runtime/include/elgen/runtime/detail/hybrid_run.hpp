@@ -299,10 +299,11 @@ class hybrid_run {
     geometry_.values(t, y, v);
     for (std::size_t k = 0; k < events(); ++k) {
       side_[k] = system_.contact.holds(k) ? 0 : guard_side(v.g[k], v.rate[k], v.bound[k], t);  // held at zero
-      // An impact's guard is never taken to be on its forbidden side: found there (a rounding
-      // residue after another stop's event, as in a corner), it is on its allowed side, and the
-      // scan finds it crossing at once where the motion goes on into the stop.
-      if (model().event_has_impact[k] && model().event_directions[k] != 0 && side_[k] == model().event_directions[k])
+      // An impact's guard not held is always on its allowed side: found on the forbidden one (a
+      // rounding residue after another stop's event, as in a corner) or at zero at rest (a body
+      // resting on a stop while another's contact began), the scan finds it crossing at once
+      // where the motion goes on into the stop.
+      if (model().event_has_impact[k] && model().event_directions[k] != 0 && !system_.contact.holds(k))
         side_[k] = -model().event_directions[k];
     }
     return v;

@@ -51,15 +51,29 @@ class guard_geometry {
       s_.controls_at(t, u, ud, udd);
       s_.model.guards(t, y.data(), u.data(), s_.p.data(), v.g.data());
       vector dy;
-      s_(t, y, dy);
+      typename system_t::contact_forces forces{};
+      if (s_.contact.active())
+        held_motion(t, y, dy, forces);
+      else
+        s_(t, y, dy);
       s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
       s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
       accelerations(t, y, u, dy, v);
       v.push.fill(0.0);
       v.push_rate.fill(0.0);
-      if (s_.contact.active()) pushes(t, y, dy, v);
+      if (s_.contact.active()) pushes(t, y, dy, forces, v);
     }
+  }
+
+  // dy/dt in contact and the held forces, from one solve (what s_(t, y, dy) computes in contact).
+  void held_motion(double t, const vector& y, vector& dy, typename system_t::contact_forces& forces) const {
+    const int m = s_.coordinate_count();
+    dy = s_.zero_state();
+    leading<n>(dy, m) = trailing<n>(y, m);
+    coordinates q_ddot = s_.zero_coordinates();
+    s_.contact_force(t, y, &q_ddot, &forces);
+    trailing<n>(dy, m) = q_ddot;
   }
 
   // d2g/dt2 along the motion (dy/dt = dy) of each stop's guard of q and t: G q_ddot + curvature.
@@ -75,20 +89,20 @@ class guard_geometry {
     }
   }
 
-  // Each held stop's force towards its allowed side, and its rate along the flow (a central
-  // difference over t +- h, y +- h dy/dt: the scanner's shape test needs a few digits of it).
-  void pushes(double t, const vector& y, const vector& dy, guard_values<K>& v) const {
-    typename system_t::contact_forces now{}, ahead{}, behind{};
-    s_.contact_force(t, y, nullptr, &now);
-    const double h = 6e-6 * std::max(1.0, std::abs(t));
+  // Each held stop's force towards its allowed side (`now`: the forces at (t, y)), and its rate
+  // along the flow (a forward difference over h, y + h dy/dt: the scanner's shape test needs a
+  // few digits of it).
+  void pushes(double t, const vector& y, const vector& dy, const typename system_t::contact_forces& now,
+              guard_values<K>& v) const {
+    typename system_t::contact_forces ahead{};
+    const double h = 1e-7 * std::max(1.0, std::abs(t));
     s_.contact_force(t + h, y + h * dy, nullptr, &ahead);
-    s_.contact_force(t - h, y - h * dy, nullptr, &behind);
     for (std::size_t i = 0; i < s_.contact.count; ++i) {
       const std::size_t k = s_.contact.events[i];
       const int side = s_.contact.sides[i];
       if (k >= K) continue;
       v.push[k] = side * now[i];
-      v.push_rate[k] = side * (ahead[i] - behind[i]) / (2 * h);
+      v.push_rate[k] = side * (ahead[i] - now[i]) / h;
     }
   }
 
