@@ -40,7 +40,8 @@ double per_step(int held) {
     held_after = zeno_rows;
     times.push_back(std::chrono::duration<double, std::nano>(stop - start).count());
   }
-  if (held_after != static_cast<std::size_t>(held)) std::fprintf(stderr, "expected %d contacts, saw %zu\n", held, held_after);
+  if (held_after != static_cast<std::size_t>(held))
+    std::fprintf(stderr, "expected %d contacts, saw %zu\n", held, held_after);
   std::sort(times.begin(), times.end());
   return times[times.size() / 2] / static_cast<double>(steps);
 }

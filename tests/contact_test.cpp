@@ -20,9 +20,11 @@
 #include "elgen/runtime/simulation.hpp"
 #include "groove_runs.hpp"
 #include "pressed_bead_runs.hpp"
+#include "run_log.hpp"
 #include "runtime_support.hpp"
 
 using namespace elgen::runtime;
+using elgen::testing::run_log;
 using elgen::testing::set_parameter;
 namespace models = elgen::models;
 
@@ -31,31 +33,13 @@ namespace {
 const std::vector<double> tolerances = {1e-6, 1e-8, 1e-10, 1e-12, 1e-13};
 
 template <class Model>
-struct run_log {
-  using vector = typename lagrangian_system<Model>::vector;
-  run_result result;
-  std::vector<event_record<Model>> events;
-  std::vector<double> times, forces;
-  std::vector<vector> rows;
-};
-
-template <class Model>
 run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0, double tol,
                    double t_end, double dt = 0.001) {
   run_options o;
   o.t_end = t_end;
   o.sample_dt = dt;
   o.integrator.rtol = o.integrator.atol = tol;
-  run_log<Model> out;
-  out.result = simulate(
-      s, y0, o,
-      [&](double t, const auto& y, const auto&, double lambda) {
-        out.times.push_back(t);
-        out.rows.push_back(y);
-        out.forces.push_back(lambda);
-      },
-      [&](const event_record<Model>& e) { out.events.push_back(e); });
-  return out;
+  return elgen::testing::record_run(s, y0, o);
 }
 
 // The largest excursion of a stop's guard onto its forbidden side in the samples, over its bound
@@ -134,7 +118,7 @@ run_log<models::groove> expect_rest_in_the_corner(const groove_start& start, dou
   EXPECT_EQ(times_of(log, "zeno:right").size(), 1u) << what;
   const auto& last = log.rows.back();
   EXPECT_LT(last.cwiseAbs().maxCoeff(), 1e-12) << what << ": " << last.transpose();
-  EXPECT_NEAR(log.forces.back(), 9.8, 1e-9) << what;  // with k: lambda_l = lambda_r = m g / 2
+  EXPECT_NEAR(log.contact_force.back(), 9.8, 1e-9) << what;  // with k: lambda_l = lambda_r = m g / 2
   return log;
 }
 
@@ -272,16 +256,16 @@ void expect_every_release(const bead_parameters& b, double tol) {
   // The force column: the closed form while held, never a pull; zero in flight.
   for (std::size_t i = 1; i < log.times.size(); ++i) {  // (the first row is before the contact begins)
     const double t = log.times[i];
-    EXPECT_GE(log.forces[i], 0.0) << what << " t = " << t;
+    EXPECT_GE(log.contact_force[i], 0.0) << what << " t = " << t;
     bool in_flight = false;
     for (std::size_t j = 0; j < releases.size(); ++j) {
       const double back = j < returns.size() ? returns[j] : t_end;
       in_flight = in_flight || (t > releases[j] + 1e-6 && t < back - 1e-6);
     }
     if (in_flight) {
-      EXPECT_EQ(log.forces[i], 0.0) << what << " t = " << t;
+      EXPECT_EQ(log.contact_force[i], 0.0) << what << " t = " << t;
     } else if (std::abs(b.force(t)) > 1e-6) {
-      EXPECT_NEAR(log.forces[i], b.force(t), 1e-9) << what << " t = " << t;
+      EXPECT_NEAR(log.contact_force[i], b.force(t), 1e-9) << what << " t = " << t;
     }
   }
 }

@@ -21,6 +21,7 @@
 #include "furze_pivot_runs.hpp"
 #include "lifted_ball_runs.hpp"
 #include "mover_runs.hpp"
+#include "run_log.hpp"
 #include "runtime_support.hpp"
 #include "seated_swing_runs.hpp"
 #include "standing_swing_runs.hpp"
@@ -29,6 +30,7 @@
 
 using namespace elgen::runtime;
 using elgen::testing::default_state;
+using elgen::testing::run_log;
 namespace models = elgen::models;
 
 namespace {
@@ -41,28 +43,9 @@ const std::vector<double> sweep_tolerances = {1e-6, 1e-8, 1e-10, 1e-12, 1e-13};
 constexpr double past_stop_bound = 1e-11;
 
 template <class Model>
-struct run_log {
-  using vector = typename lagrangian_system<Model>::vector;
-  run_result result;
-  std::vector<event_record<Model>> events;
-  std::vector<double> times;
-  std::vector<vector> rows;
-  std::vector<double> contact_force;
-};
-
-template <class Model>
 run_log<Model> run(const lagrangian_system<Model>& s, const typename lagrangian_system<Model>::vector& y0,
-                   run_options o) {
-  run_log<Model> out;
-  out.result = simulate(
-      s, y0, o,
-      [&](double t, const auto& y, const auto&, double lambda) {
-        out.times.push_back(t);
-        out.rows.push_back(y);
-        out.contact_force.push_back(lambda);
-      },
-      [&](const event_record<Model>& e) { out.events.push_back(e); });
-  return out;
+                   const run_options& o) {
+  return elgen::testing::record_run(s, y0, o);
 }
 
 run_options tolerance(double tol, double t_end, double dt = 0.001) {
