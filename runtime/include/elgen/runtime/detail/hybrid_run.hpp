@@ -7,31 +7,38 @@
 // The event engine is built from parts, each in its own header (events/) with its own tests:
 //   event_location.hpp  locate_sign_change: a root of a function of t to a few ulps
 //   guard_scan.hpp      guard_scanner: the earliest crossing, touch or release in a step
-//   jump.hpp            apply_jump: set, impact, reset of one event
+//   jump.hpp            apply_jump: set, impact, reset of one event; apply_joint_impacts
 //   zeno_watch.hpp      zeno_watcher, rebound_resolvable: when a stop's impacts accumulate
-//   contact.hpp         guard_geometry: normal velocity, bounds, contact projections
+//   contact.hpp         guard_geometry: normal velocity, bounds, held forces, projections
+//   ../complementarity.hpp  which of several stops keep a force, joint impulses
 // and this driver (hybrid_run) composes them. One step of the driver:
 //
 //   step:     integrate one accepted step (a, b] (to t_end, or to the end of a finite move)
-//   scan:     the earliest hit in (a, b] over all guards (and the contact's release)
-//             nothing:   samples up to b; in contact, project drift back onto g = 0, dg/dt = 0
-//             release:   leave the contact at the release time; restart there
+//   scan:     the earliest hit in (a, b] over all guards (and each held stop's release)
+//             nothing:   samples up to b; in contact, project drift back onto every held g = 0,
+//                        dg/dt = 0
+//             release:   the stop whose force stopped pushing leaves the contact; the others
+//                        held are settled anew (settle_contacts); restart there
 //             crossing:  samples up to te; every guard crossing within a few ulps of te is
 //                        simultaneous; in model-file order, each whose direction and `if` hold
-//                        fires on the state the one before left (fire)
+//                        fires on the state the one before left (fire); impacts at several
+//                        stops at once, or at a stop while others are held, are one joint jump
+//                        (fire_joint)
 //   fire:     apply_jump; for a stop (impact, or reset with a direction): if the motion does not
 //             turn back, or its rebound is below what double precision resolves, or the stop's
 //             recent impacts shrink geometrically with a tail below the tolerance's time
 //             resolution, the impacts have accumulated (accumulate); limits, storms, terminal
 //   accumulate: a zeno:<event> row at the estimated accumulation time; then either contact
-//             (from the last impact, velocity projected onto dg/dt = 0) or the end of the run
+//             (from the last impact, projected onto the stop and every stop held, which of
+//             them keep a force settled by their complementarity problem) or the end of the run
 //   restart:  from the post-event state, sides of all guards from the new state; or go on
 //             scanning the rest of the step when nothing changed.
 //
 // After every event the side of each guard is taken from the new state (from its rate where it
 // is within its rounding bound of zero), so an event never re-fires on the state its own reset
-// produced; a stop's guard beyond its bound on the forbidden side is always a crossing (never a
-// silent passage), at the latest at the start of the piece where it went there.
+// produced; an impact's guard not held is always on its allowed side, so a stop's guard beyond
+// its bound on the forbidden side is always a crossing (never a silent passage), at the latest
+// at the start of the piece where it went there. A start beyond an impact's guard is refused.
 
 #include <algorithm>
 #include <array>
