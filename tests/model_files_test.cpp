@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -121,7 +122,10 @@ impact = { restitution = "0" }
   const auto derived = run(std::string(ELGEN_EXE) + " derive " + plain.string());
   ASSERT_EQ(derived.status, 0) << derived.output;
   EXPECT_THAT(derived.output, HasSubstr("taut: when l - r crosses 0 (falling)"));
-  for (const std::string tol : {"1e-6", "1e-10", "1e-13"}) {
+  // Slack at the start, at rest: free fall at x = 0.8 sin 1.2 until x^2 + y^2 = l^2, in closed form.
+  const double x = 0.8 * std::sin(1.2), y0 = -0.8 * std::cos(1.2);
+  const double taut_time = std::sqrt((y0 + std::sqrt(1 - x * x)) / (9.8 / 2));
+  for (const std::string tol : {"1e-6", "1e-8", "1e-10", "1e-12", "1e-13"}) {
     SCOPED_TRACE(tol);
     const std::string options = " --t-end 4 --rtol " + tol + " --atol " + tol + " --output ";
     const std::string a = (box.dir / ("plain" + tol + ".csv")).string(),
@@ -133,6 +137,16 @@ impact = { restitution = "0" }
     EXPECT_EQ(read_file(a), read_file(b));
     EXPECT_EQ(read_file(a + ".events"), read_file(b + ".events"));
     EXPECT_THAT(read_file(a + ".events"), HasSubstr("taut"));  // the rope went taut
+    {  // first at the closed-form time (the events file: index,time,event,...)
+      std::istringstream events(read_file(a + ".events"));
+      std::string line, index, time;
+      std::getline(events, line);
+      std::getline(events, line);
+      std::istringstream cells(line);
+      std::getline(cells, index, ',');
+      std::getline(cells, time, ',');
+      EXPECT_NEAR(std::stod(time), taut_time, 1e-12 + 10 * std::stod(tol)) << line;
+    }
     std::istringstream rows(read_file(a));
     std::string line;
     std::getline(rows, line);
