@@ -68,8 +68,6 @@ namespace detail {
 
 // ---- the driver's state, in named parts -------------------------------------------------------
 
-inline constexpr std::size_t no_event = std::numeric_limits<std::size_t>::max();
-
 // The stops last released from (k < 64: bit k), and when: the body leaves them with zero velocity
 // towards them, up to a rounding residue of either sign, which is no touch of a stop (the next
 // scan skips it).
@@ -755,7 +753,7 @@ class hybrid_run {
     row.energy_after = system_.energy(row.time, row.y_after);
     log_row(rec);
     log_(row);
-    for (std::size_t i = 0; i < gone.count; ++i) log_release_at_once(gone.events[i], te, limit, row);
+    for (std::size_t i = 0; i < gone.count; ++i) log_release(gone.events[i], te, limit, limit);
     state_ = limit;
     t_restart_ = te;
     // Accumulation, contact and release over and over at one instant is a storm, not progress.
@@ -788,17 +786,12 @@ class hybrid_run {
     return gone;
   }
 
-  // The release row of stop k, which leaves the contact it was to begin at te (after `row`).
-  void log_release_at_once(std::size_t k, double te, const vector& limit, const event_record<Model>& row) {
-    event_record<Model> rel = row;
-    rel.index = ++result_.events;
-    rel.time = te;
-    rel.event = k;
-    rel.label = std::string("release:") + model().event_names[k];
-    rel.y_before = rel.y_after = limit;
-    rel.energy_before = rel.energy_after = system_.energy(te, limit);
-    rel.zeno_impacts = 0;
-    rel.zeno_remainder = 0;
+  // The release row of stop k at te: from `before` to `after` (on the stop), the energy unchanged.
+  void log_release(std::size_t k, double te, const vector& before, const vector& after) {
+    event_record<Model> rel = record(k, te, before, std::string("release:") + model().event_names[k]);
+    rel.y_after = after;
+    rel.u_after = rel.u_before;
+    rel.energy_after = rel.energy_before;
     log_(rel);
   }
 
@@ -837,11 +830,7 @@ class hybrid_run {
     // On the stops exactly: the contact lets g drift by up to contact_drift of its scale, beyond
     // the guard's rounding band, and free flight from just inside would hit the stop again at once.
     const vector y = geometry_.project_onto_held(te, at_release);
-    event_record<Model> rel = record(k, te, at_release, std::string("release:") + model().event_names[k]);
-    rel.y_after = y;
-    rel.u_after = rel.u_before;
-    rel.energy_after = rel.energy_before;
-    log_(rel);
+    log_release(k, te, at_release, y);
     released_stops gone;
     gone.add(k, system_.contact.side_of(k));
     system_.contact.release(k);
@@ -849,7 +838,7 @@ class hybrid_run {
     if (system_.contact.active()) {
       const released_stops more = settle_contacts(te, y);
       for (std::size_t i = 0; i < more.count; ++i) {
-        log_release_at_once(more.events[i], te, y, rel);
+        log_release(more.events[i], te, y, y);
         gone.add(more.events[i], more.sides[i]);
       }
     }
