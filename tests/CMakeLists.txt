@@ -190,3 +190,4 @@ target_compile_definitions(names_test PRIVATE ELGEN_TEST_CXX="${CMAKE_CXX_COMPIL
 add_test(NAME installed_elsim_is_relocatable
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_relocated.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(installed_elsim_is_relocatable PROPERTIES TIMEOUT 300)
+elgen_add_test(buffer_tail_test SOURCES buffer_tail_test.cpp LIBS elgen::runtime elgen_model_furze_pivot)

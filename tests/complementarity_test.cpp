@@ -125,3 +125,39 @@ TEST(complementarity, the_held_solve_drops_a_dependent_row) {
   EXPECT_NEAR(x[0], 2.0, 1e-15);
   EXPECT_EQ(x[1], 0.0);
 }
+
+TEST(complementarity, a_nonsymmetric_problem_of_stops_held_by_their_resets) {
+  // Random nonsymmetric A (a reset's direction is not M^-1 G^T) with a P-matrix (diagonally
+  // dominant, positive diagonal): the solution is unique; checked against its conditions, and
+  // the held solve against Eigen's LU, including a dependent row (dropped: x_2 = 0).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int m = 1 + trial % 5;
+    problem p{Eigen::MatrixXd(m, m), Eigen::VectorXd(m)};
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < m; ++j) p.A(i, j) = u(rng);
+      p.A(i, i) = m + 1.0 + u(rng);
+      p.b[i] = 3 * u(rng);
+    }
+    Eigen::VectorXd x(m);
+    ASSERT_TRUE(solve_complementarity(p.A.data(), p.b.data(), m, x.data(), false)) << trial;
+    const Eigen::VectorXd w = p.A * x + p.b;
+    for (int i = 0; i < m; ++i) {
+      EXPECT_GE(x[i], 0.0);
+      EXPECT_GE(w[i], -1e-12);
+      EXPECT_LT(std::abs(x[i] * w[i]), 1e-12);
+    }
+    Eigen::VectorXd held(m);
+    solve_held(p.A.data(), p.b.data(), m, held.data(), false);
+    EXPECT_LT((held - p.A.lu().solve(-p.b)).norm(), 1e-12 * (1 + held.norm())) << trial;
+  }
+  // Rows 0 and 2 dependent: row 2 = 2 row 0, with b consistent.
+  Eigen::Matrix3d A;
+  A << 2, 1, 0.5, 0.3, 3, 1, 4, 2, 1;
+  const Eigen::Vector3d b(-1, 2, -2);
+  Eigen::Vector3d x;
+  solve_held(A.data(), b.data(), 3, x.data(), false);
+  EXPECT_LT((A * x + b).norm(), 1e-13);
+  EXPECT_EQ(x.cwiseAbs().minCoeff(), 0.0);
+}

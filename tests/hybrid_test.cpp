@@ -151,7 +151,7 @@ typename lagrangian_system<Model>::vector state(std::initializer_list<double> va
 
 TEST(hybrid_sweep, the_pivot_with_buffers_from_several_starts) {
   const lagrangian_system<models::furze_pivot> s;
-  sweep("furze_pivot shipped start", s, default_state<models::furze_pivot>(), 14.0, 3);
+  sweep("furze_pivot shipped start", s, default_state<models::furze_pivot>(), 14.0, 2);
   sweep("furze_pivot from -0.5, 0.501, 1.88, -1.892", s, state<models::furze_pivot>({-0.5, 1.88, 0.501, -1.892}), 14.0,
         1);
   sweep("furze_pivot from 0.2", s, state<models::furze_pivot>({0.2, 1.0, 0.0, 0.0}), 10.0, 0);

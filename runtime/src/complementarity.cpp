@@ -48,7 +48,7 @@ bool complementary(const double* A, const double* b, int m, const double* x, uns
 }
 
 // The x of the set `mask`: A_HH x_H = -b_H, zero elsewhere.
-void solve_set(const double* A, const double* b, int m, unsigned mask, double* x) {
+void solve_set(const double* A, const double* b, int m, unsigned mask, double* x, bool symmetric) {
   std::array<int, cap> rows{};
   int c = 0;
   for (int i = 0; i < m; ++i)
@@ -56,7 +56,7 @@ void solve_set(const double* A, const double* b, int m, unsigned mask, double* x
   matrix As{};
   vector bs{}, xs{};
   subproblem(A, b, m, rows.data(), c, As.data(), bs.data());
-  solve_held(As.data(), bs.data(), c, xs.data());
+  solve_held(As.data(), bs.data(), c, xs.data(), symmetric);
   std::fill(x, x + m, 0.0);
   for (int j = 0; j < c; ++j) x[rows[j]] = xs[j];
 }
@@ -67,9 +67,55 @@ unsigned next_of_same_size(unsigned v) {
   return (t + 1) | (((~t & -~t) - 1) >> (__builtin_ctz(v) + 1));
 }
 
+// A x = -b by elimination with complete pivoting; a pivot below dependent_pivot times the
+// largest entry ends the elimination, and the remaining unknowns are zero.
+void solve_general(const double* A, const double* b, int m, double* x) {
+  matrix U{};
+  vector r{};
+  std::array<int, cap> column{};
+  double largest = 0;
+  for (int i = 0; i < m; ++i) {
+    r[i] = -b[i];
+    column[i] = i;
+    for (int j = 0; j < m; ++j) {
+      U[i + cap * j] = A[i + m * j];
+      largest = std::max(largest, std::abs(A[i + m * j]));
+    }
+  }
+  int rank = 0;
+  for (; rank < m; ++rank) {
+    int pr = rank, pc = rank;
+    for (int i = rank; i < m; ++i)
+      for (int j = rank; j < m; ++j)
+        if (std::abs(U[i + cap * j]) > std::abs(U[pr + cap * pc])) pr = i, pc = j;
+    if (!(std::abs(U[pr + cap * pc]) > dependent_pivot * largest)) break;
+    for (int j = 0; j < m; ++j) std::swap(U[rank + cap * j], U[pr + cap * j]);
+    std::swap(r[rank], r[pr]);
+    for (int i = 0; i < m; ++i) std::swap(U[i + cap * rank], U[i + cap * pc]);
+    std::swap(column[rank], column[pc]);
+    for (int i = rank + 1; i < m; ++i) {
+      const double f = U[i + cap * rank] / U[rank + cap * rank];
+      for (int j = rank; j < m; ++j) U[i + cap * j] -= f * U[rank + cap * j];
+      r[i] -= f * r[rank];
+    }
+  }
+  vector y{};
+  for (int i = rank - 1; i >= 0; --i) {
+    double s = r[i];
+    for (int j = i + 1; j < rank; ++j) s -= U[i + cap * j] * y[j];
+    y[i] = s / U[i + cap * i];
+  }
+  std::fill(x, x + m, 0.0);
+  for (int i = 0; i < rank; ++i) x[column[i]] = y[i];
+}
+
 }  // namespace
 
-void solve_held(const double* A, const double* b, int m, double* x) {
+void solve_held(const double* A, const double* b, int m, double* x, bool symmetric) {
+  if (!symmetric) {
+    solve_general(A, b, m, x);
+    return;
+  }
   matrix L{};
   vector d{};
   std::array<bool, cap> dropped{};
@@ -105,7 +151,7 @@ void solve_held(const double* A, const double* b, int m, double* x) {
   std::copy(y.begin(), y.begin() + m, x);
 }
 
-bool solve_complementarity(const double* A, const double* b, int m, double* x) {
+bool solve_complementarity(const double* A, const double* b, int m, double* x, bool symmetric) {
   std::fill(x, x + m, 0.0);
   if (m <= 0) return true;
   if (m > cap) return false;
@@ -117,7 +163,7 @@ bool solve_complementarity(const double* A, const double* b, int m, double* x) {
     const unsigned last = 1u << m;
     for (unsigned mask = size == 0 ? 0u : (1u << size) - 1; mask < last;
          mask = size == 0 ? last : next_of_same_size(mask)) {
-      solve_set(A, b, m, mask, candidate.data());
+      solve_set(A, b, m, mask, candidate.data(), symmetric);
       const double scale = largest_magnitude(b, m) + largest_A * largest_magnitude(candidate.data(), m);
       if (complementary(A, b, m, candidate.data(), mask, slack * scale + tiny)) {
         for (int i = 0; i < m; ++i) x[i] = std::max(candidate[i], 0.0);

@@ -17,11 +17,15 @@ inline constexpr int max_complementarity_size = 16;
 // that a redundant stop carries nothing where another carries its load), each solved exactly.
 // False when no set satisfies the conditions within rounding (then x is zero): the problem is
 // infeasible, which a positive semidefinite A with the b of a mechanical model never makes it.
-bool solve_complementarity(const double* A, const double* b, int m, double* x);
+// A need not be symmetric (`symmetric` false: a stop held by its reset's own law, whose
+// direction is not M^-1 G^T); the sets are then solved by elimination with complete pivoting.
+bool solve_complementarity(const double* A, const double* b, int m, double* x, bool symmetric = true);
 
 // A x = -b for symmetric positive semidefinite A (column-major, m x m): an LDL^T factorization
 // whose pivots at the rounding level of the largest are dropped (their x_i = 0), so a redundant
 // row adds nothing; then the residual is the rounding error where b is in A's range.
-void solve_held(const double* A, const double* b, int m, double* x);
+// With `symmetric` false, any square A: Gaussian elimination with complete pivoting, the pivots
+// at the rounding level of the largest dropped alike.
+void solve_held(const double* A, const double* b, int m, double* x, bool symmetric = true);
 
 }  // namespace elgen::runtime

@@ -192,9 +192,10 @@ struct lagrangian_system : model_access<Model> {
   }
 
   // Persistent contact with stops (after impacts accumulated): the guards of the held events are
-  // held at zero by forces lambda_i along their gradients, M q_ddot = f + sum_i G_i^T lambda_i,
-  // G_i q_ddot + curvature_i = 0. Each held stop has an allowed side s_i; its force pushes there
-  // (s_i lambda_i > 0) while the contact holds.
+  // held at zero by forces lambda_i, q_ddot = M^-1 f + sum_i D_i lambda_i, G_i q_ddot +
+  // curvature_i = 0, with D_i = M^-1 G_i^T for an impact (forces along the gradients) and the
+  // reset's own direction for a reset (stop_direction). Each held stop has an allowed side s_i;
+  // its force pushes there (s_i lambda_i > 0) while the contact holds.
   struct contact_state {
     std::size_t count = 0;  // held stops, in the order they began
     std::array<std::size_t, max_complementarity_size> events{};
@@ -241,7 +242,7 @@ struct lagrangian_system : model_access<Model> {
         model.guard_gradient(contact.events[0], t, y.data(), u.data(), p.data(), G.data());
         gamma = model.guard_curvature(contact.events[0], t, y.data(), u.data(), p.data());
       }
-      const coordinates w = solver.solve(G);
+      const coordinates w = stop_direction(contact.events[0], t, y, G, solver.solve(G));
       const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
       if (q_ddot) *q_ddot = free + lambda * w;
       if (each) (*each)[0] = lambda;
@@ -285,6 +286,28 @@ struct lagrangian_system : model_access<Model> {
 
   double energy(double t, const vector& y) const { return model.energy(t, y.data(), u.data(), p.data()); }
 
+  // Whether stop k holds its contact by its reset's own law (a reset without an impact) rather
+  // than by Newton's impulse along M^-1 G^T.
+  bool reset_law(std::size_t k) const {
+    if constexpr (shape_t::events > 0)
+      return k < model.n_events && model.event_has_reset[k] && !model.event_has_impact[k];
+    else
+      return false;
+  }
+
+  // The change of the accelerations that stop k's force lambda makes, per unit of lambda, given
+  // its gradient G and w = M^-1 G^T: Newton's w for an impact. For a reset, the direction d in
+  // which the reset changes the velocities (G d = 1), scaled so that G D = G w: the limit of the
+  // reset's own impacts, which hold the stop with the velocities the reset leaves alone moving
+  // freely (theta1_dot -> -r theta1_dot holds theta1 and leaves theta2 its free acceleration);
+  // one stop's lambda is the same for either law.
+  coordinates stop_direction(std::size_t k, double t, const vector& y, const coordinates& G,
+                             const coordinates& w) const {
+    if (!reset_law(k)) return w;
+    const std::optional<coordinates> d = reset_change(k, t, y, G, w);
+    return d ? coordinates(*d * ordered_dot(G, w)) : w;
+  }
+
   // True when M(q, t) is numerically positive definite (what the model's motion needs).
   bool mass_matrix_positive_definite(double t, const vector& y) const {
     matrix M = zero_matrix();
@@ -296,23 +319,53 @@ struct lagrangian_system : model_access<Model> {
   }
 
  private:
-  // contact_force of two or more held stops: A lambda = -b with A_ij = G_i M^-1 G_j^T and
-  // b_i = G_i q_ddot_free + curvature_i (a redundant stop carries nothing).
+  // d for stop_direction: the reset's change of the velocities per unit change of the normal
+  // velocity, from two approaches along w (towards the stop, sigma apart, the velocities along
+  // the stop unchanged); none when the reset leaves the normal velocity as it is.
+  std::optional<coordinates> reset_change(std::size_t k, double t, const vector& y, const coordinates& G,
+                                          const coordinates& w) const {
+    if constexpr (shape_t::events > 0) {
+      const int m = coordinate_count();
+      const coordinates along = w / ordered_dot(G, w);  // G along = 1
+      const double v = ordered_dot(G, trailing<n>(y, m));
+      const double sigma = 1e-3 * std::max(1.0, trailing<n>(y, m).cwiseAbs().maxCoeff());
+      const int approach = model.event_directions[k] < 0 ? -1 : 1;  // the sign of dg/dt towards the stop
+      auto change = [&](double speed) {
+        vector before = y;
+        trailing<n>(before, m) += (approach * speed - v) * along;
+        vector after = before;
+        model.event_reset(k, t, before.data(), u.data(), p.data(), after.data());
+        return coordinates(trailing<n>(after, m) - trailing<n>(before, m));
+      };
+      const coordinates d = change(2 * sigma) - change(sigma);
+      const double normal = ordered_dot(G, d);
+      if (!d.allFinite() || !(std::abs(normal) > 1e-6 * sigma)) return std::nullopt;
+      return coordinates(d / normal);
+    } else {
+      return std::nullopt;
+    }
+  }
+
+  // contact_force of two or more held stops: A lambda = -b with A_ij = G_i D_j (D of
+  // stop_direction: M^-1 G_j^T for impacts, and A symmetric) and b_i = G_i q_ddot_free +
+  // curvature_i (a redundant stop carries nothing).
   double held_forces(double t, const vector& y, const spd_solver<n, max_n>& solver, const coordinates& free,
                      coordinates* q_ddot, contact_forces* each) const {
     const std::size_t c = contact.count;
     std::array<coordinates, max_complementarity_size> G, w;
     std::array<double, max_complementarity_size * max_complementarity_size> A{};
     contact_forces b{}, lambda{};
+    bool symmetric = true;
     for (std::size_t i = 0; i < c; ++i) {
       G[i] = zero_coordinates();
       model.guard_gradient(contact.events[i], t, y.data(), u.data(), p.data(), G[i].data());
-      w[i] = solver.solve(G[i]);
+      w[i] = stop_direction(contact.events[i], t, y, G[i], solver.solve(G[i]));
+      symmetric = symmetric && !reset_law(contact.events[i]);
       b[i] = ordered_dot(G[i], free) + model.guard_curvature(contact.events[i], t, y.data(), u.data(), p.data());
     }
     for (std::size_t i = 0; i < c; ++i)
       for (std::size_t j = 0; j < c; ++j) A[i + c * j] = ordered_dot(G[i], w[j]);
-    solve_held(A.data(), b.data(), static_cast<int>(c), lambda.data());
+    solve_held(A.data(), b.data(), static_cast<int>(c), lambda.data(), symmetric);
     coordinates acc = free;
     double sum = 0;
     for (std::size_t i = 0; i < c; ++i) {

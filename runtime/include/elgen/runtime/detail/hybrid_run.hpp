@@ -776,7 +776,8 @@ class hybrid_run {
       const auto coupling = geometry_.couple(c.events.data(), c.sides.data(), c.count, t, y);
       std::array<double, max_complementarity_size> b{}, force{};
       for (std::size_t i = 0; i < c.count; ++i) b[i] = c.sides[i] * geometry_.normal_acceleration(c.events[i], t, y);
-      if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c.count), force.data()))
+      if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c.count), force.data(),
+                                 coupling.symmetric))
         return gone;  // (no solution within rounding: the held forces' signs decide, by the scan)
       for (std::size_t i = 0; i < c.count; ++i)
         if (!(force[i] > 0)) gone.add(c.events[i], c.sides[i]);

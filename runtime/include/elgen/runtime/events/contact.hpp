@@ -3,9 +3,12 @@
 // bounds for the scanner; for a stop (a guard of q and t) its gradient G = dg/dq, the relative
 // normal velocity v = dg/dt = G q_dot + dg/dt|explicit (a moving stop has dg/dt|explicit != 0),
 // the normal acceleration of the free motion; and the contact mode's projections:
-//   limit_velocity:  q_dot -> q_dot − v M^-1 G^T / (G M^-1 G^T)   (v = 0, the Zeno limit),
-//   project_onto:    q -> q − g M^-1 G^T / (G M^-1 G^T) (Newton), then limit_velocity,
-// so that a contact holds g = 0 and dg/dt = 0 including the stop's own motion.
+//   limit_velocity:  q_dot -> q_dot − v D / (G D)   (v = 0, the Zeno limit),
+//   project_onto:    q -> q − g D / (G D) (Newton), then limit_velocity,
+// so that a contact holds g = 0 and dg/dt = 0 including the stop's own motion. D is the stop's
+// law (lagrangian_system::stop_direction): M^-1 G^T for an impact, the direction of its own
+// velocity changes for a reset; so the summed effect of an accumulating tail of impacts, the
+// normal velocity removed along D, is the tail's under the event's own law.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -162,28 +165,41 @@ class guard_geometry {
     return w / ordered_dot(G, w);
   }
 
-  // The Zeno limit: the relative normal velocity removed by an M-orthogonal projection.
+  // The direction of stop k's law, D / (G D) (impulse_direction for an impact).
+  coordinates law_direction(std::size_t k, double t, const vector& y) const {
+    if (!s_.reset_law(k)) return impulse_direction(k, t, y);
+    typename system_t::matrix M = s_.new_matrix();
+    const controls u = controls_at(t);
+    s_.model.mass_matrix(t, y.data(), u.data(), s_.p.data(), M.data());
+    const coordinates G = gradient(k, t, y);
+    const coordinates D = s_.stop_direction(k, t, y, G, spd_solver<n, system_t::max_n>(M).solve(G));
+    return D / ordered_dot(G, D);
+  }
+
+  // The Zeno limit: the relative normal velocity removed along the stop's law.
   vector limit_velocity(std::size_t k, double t, const vector& y) const {
     vector out = y;
-    trailing<n>(out, s_.coordinate_count()) -= normal_velocity(k, t, y) * impulse_direction(k, t, y);
+    trailing<n>(out, s_.coordinate_count()) -= normal_velocity(k, t, y) * law_direction(k, t, y);
     return out;
   }
 
-  // Back onto g = 0 (a few Newton steps along the impulse direction) and dg/dt = 0.
+  // Back onto g = 0 (a few Newton steps along the law's direction) and dg/dt = 0.
   vector project_onto(std::size_t k, double t, const vector& y) const {
     vector out = y;
     for (int it = 0; it < 3; ++it) {
       const double g = guard(k, t, out);
       if (g == 0.0) break;
-      leading<n>(out, s_.coordinate_count()) -= g * impulse_direction(k, t, out);
+      leading<n>(out, s_.coordinate_count()) -= g * law_direction(k, t, out);
     }
     return limit_velocity(k, t, out);
   }
 
-  // The stops `stops` (count c): A_ij = s_i G_i M^-1 G_j^T s_j at (t, y), and M^-1 G_i^T s_i.
+  // The stops `stops` (count c): A_ij = s_i G_i D_j s_j at (t, y), and D_i s_i (D of the stop's
+  // law: M^-1 G_i^T for an impact, when A is symmetric).
   struct coupling {
     std::array<double, max_complementarity_size * max_complementarity_size> A{};
     std::array<coordinates, max_complementarity_size> w;
+    bool symmetric = true;
   };
   coupling couple(const std::size_t* stops, const int* sides, std::size_t c, double t, const vector& y) const {
     coupling out;
@@ -194,15 +210,16 @@ class guard_geometry {
     std::array<coordinates, max_complementarity_size> G;
     for (std::size_t i = 0; i < c; ++i) {
       G[i] = sides[i] * gradient(stops[i], t, y);
-      out.w[i] = solver.solve(G[i]);
+      out.w[i] = s_.stop_direction(stops[i], t, y, G[i], solver.solve(G[i]));
+      out.symmetric = out.symmetric && !s_.reset_law(stops[i]);
     }
     for (std::size_t i = 0; i < c; ++i)
       for (std::size_t j = 0; j < c; ++j) out.A[i + c * j] = ordered_dot(G[i], out.w[j]);
     return out;
   }
 
-  // Onto every held stop at once (g_i = 0, then dg_i/dt = 0) by the M-orthogonal projection;
-  // with one stop held, project_onto.
+  // Onto every held stop at once (g_i = 0, then dg_i/dt = 0) along the stops' laws (for
+  // impacts the M-orthogonal projection); with one stop held, project_onto.
   vector project_onto_held(double t, const vector& y) const {
     const auto& c = s_.contact;
     if (c.count == 1) return project_onto(c.events[0], t, y);
@@ -225,14 +242,14 @@ class guard_geometry {
   }
 
  private:
-  // sum_i M^-1 G_i^T s_i x_i with A x = r (A of the held stops): the least M-norm change of q or
-  // q_dot that changes the held stops' s_i g_i (or their rates) by r.
+  // sum_i D_i s_i x_i with A x = r (A of the held stops): the change of q or q_dot along the
+  // stops' laws (for impacts the least M-norm one) that changes their s_i g_i (or rates) by r.
   coordinates held_correction(double t, const vector& y, const std::array<double, max_complementarity_size>& r) const {
     const auto& c = s_.contact;
     const coupling k = couple(c.events.data(), c.sides.data(), c.count, t, y);
     std::array<double, max_complementarity_size> minus_r{}, x{};
     for (std::size_t i = 0; i < c.count; ++i) minus_r[i] = -r[i];
-    solve_held(k.A.data(), minus_r.data(), static_cast<int>(c.count), x.data());
+    solve_held(k.A.data(), minus_r.data(), static_cast<int>(c.count), x.data(), k.symmetric);
     coordinates d = s_.zero_coordinates();
     for (std::size_t i = 0; i < c.count; ++i) d += x[i] * k.w[i];
     return d;

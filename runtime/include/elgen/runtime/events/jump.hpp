@@ -175,7 +175,8 @@ bool apply_joint_impacts(const lagrangian_system<Model>& s, double t, typename l
   const auto coupling = geometry.couple(stops, sides, c, t, y);
   std::array<double, max_complementarity_size> b{}, P{};
   for (std::size_t i = 0; i < c; ++i) b[i] = (1 + e[i]) * sides[i] * geometry.normal_velocity(stops[i], t, y);
-  if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c), P.data())) return false;
+  if (!solve_complementarity(coupling.A.data(), b.data(), static_cast<int>(c), P.data(), coupling.symmetric))
+    return false;
   auto velocities = trailing<n>(y, s.coordinate_count());
   for (std::size_t i = 0; i < c; ++i) velocities += P[i] * coupling.w[i];
   return true;
