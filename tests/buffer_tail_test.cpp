@@ -227,3 +227,23 @@ TEST(buffer_tail, accumulation_and_release_times_converge_with_the_tolerance) {
     }
   }
 }
+
+TEST(buffer_tail, a_start_beyond_a_buffer_is_refused_and_one_on_it_runs) {
+  // A reset with a direction is a stop like an impact: (6.1) at the lower buffer (falling)
+  // forbids theta1 < -theta_star. On the buffer exactly, moving off it, the run goes on.
+  const lagrangian_system<fp> s;
+  run_options o;
+  o.t_end = 1;
+  o.sample_dt = 0.01;
+  auto y0 = default_state<fp>();
+  for (double beyond : {-1e-3, -1.0}) {
+    y0[0] = -0.5 + beyond;
+    const auto log = elgen::testing::record_run(s, y0, o);
+    EXPECT_EQ(log.result.status, outcome::inside_stop) << beyond;
+    EXPECT_NE(log.result.message.find("lower_buffer"), std::string::npos) << log.result.message;
+    EXPECT_TRUE(log.events.empty());
+  }
+  y0[0] = 0.7;  // beyond the upper buffer (rising: forbids theta1 > theta_star)
+  EXPECT_EQ(elgen::testing::record_run(s, y0, o).result.status, outcome::inside_stop);
+  EXPECT_EQ(elgen::testing::record_run(s, default_state<fp>(), o).result.status, outcome::completed);
+}

@@ -137,7 +137,8 @@ TEST(state_transition, across_impacts_of_the_double_pendulum_on_a_wall) {
 
 TEST(state_transition, across_the_buffers_reset_of_the_furze_pivot) {
   lagrangian_system<models::furze_pivot> s;
-  const auto y0 = elgen::testing::default_state<models::furze_pivot>();
+  auto y0 = elgen::testing::default_state<models::furze_pivot>();
+  y0[0] += 1e-3;  // off the buffer, so that the differences' starts are not beyond it
   expect_flow_derivative(s, y0, 3.0, 2, 1e-12, 1e-6);
 }
 

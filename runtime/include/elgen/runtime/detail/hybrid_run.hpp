@@ -36,9 +36,10 @@
 //
 // After every event the side of each guard is taken from the new state (from its rate where it
 // is within its rounding bound of zero), so an event never re-fires on the state its own reset
-// produced; an impact's guard not held is always on its allowed side, so a stop's guard beyond
-// its bound on the forbidden side is always a crossing (never a silent passage), at the latest
-// at the start of the piece where it went there. A start beyond an impact's guard is refused.
+// produced; a stop's guard not held (an impact, or a reset with a direction on a guard of the
+// configuration) is always on its allowed side, so its guard beyond its bound on the forbidden
+// side is always a crossing (never a silent passage), at the latest at the start of the piece
+// where it went there. A start beyond a stop's guard is refused.
 
 #include <algorithm>
 #include <array>
@@ -192,14 +193,20 @@ class hybrid_run {
     return true;
   }
 
-  // An initial state beyond an impact's guard (beyond its rounding bound, on the side its
+  // Whether event k forbids one side of its guard: an impact, or a reset with a direction on a
+  // guard of the configuration (a stop that can hold a contact).
+  bool forbids_a_side(std::size_t k) const {
+    return is_stop(model(), k) && (model().event_has_impact[k] || model().event_can_stick[k]);
+  }
+
+  // An initial state beyond a stop's guard (beyond its rounding bound, on the side its
   // direction forbids) is refused: the run would begin inside the stop.
   bool inside_a_stop() {
     guard_values<K> v;
     geometry_.values(o_.t_start, y0_, v);
     for (std::size_t k = 0; k < events(); ++k) {
       const int dir = model().event_directions[k];
-      if (!model().event_has_impact[k] || dir == 0 || !(dir * v.g[k] > v.bound[k])) continue;
+      if (!forbids_a_side(k) || !(dir * v.g[k] > v.bound[k])) continue;
       result_.status = outcome::inside_stop;
       result_.message = inside_stop_message(model().event_names[k], v.g[k], o_.t_start);
       return true;
@@ -304,12 +311,11 @@ class hybrid_run {
     geometry_.values(t, y, v);
     for (std::size_t k = 0; k < events(); ++k) {
       side_[k] = system_.contact.holds(k) ? 0 : guard_side(v.g[k], v.rate[k], v.bound[k], t);  // held at zero
-      // An impact's guard not held is always on its allowed side: found on the forbidden one (a
+      // A stop's guard not held is always on its allowed side: found on the forbidden one (a
       // rounding residue after another stop's event, as in a corner) or at zero at rest (a body
       // resting on a stop while another's contact began), the scan finds it crossing at once
       // where the motion goes on into the stop.
-      if (model().event_has_impact[k] && model().event_directions[k] != 0 && !system_.contact.holds(k))
-        side_[k] = -model().event_directions[k];
+      if (forbids_a_side(k) && !system_.contact.holds(k)) side_[k] = -model().event_directions[k];
     }
     return v;
   }
