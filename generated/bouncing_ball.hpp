@@ -136,6 +136,7 @@ struct bouncing_ball {
   static constexpr std::array<bool, n_events> event_is_observer{{false}};
   static constexpr std::array<bool, n_events> event_has_move{{false}};
   static constexpr std::array<bool, n_events> event_can_stick{{true}};
+  static constexpr std::array<bool, n_events> event_guard_moves{{false}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, double* g_) {

@@ -272,6 +272,7 @@ struct seated_swing {
   static constexpr std::array<bool, n_events> event_is_observer{{false, false}};
   static constexpr std::array<bool, n_events> event_has_move{{false, false}};
   static constexpr std::array<bool, n_events> event_can_stick{{false, false}};
+  static constexpr std::array<bool, n_events> event_guard_moves{{false, false}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* /*p_*/, double* g_) {

@@ -320,6 +320,7 @@ struct spherical_pendulum {
   static constexpr std::array<bool, n_events> event_is_observer{{}};
   static constexpr std::array<bool, n_events> event_has_move{{}};
   static constexpr std::array<bool, n_events> event_can_stick{{}};
+  static constexpr std::array<bool, n_events> event_guard_moves{{}};
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero.
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {

@@ -561,11 +561,13 @@ class emitter {
     array("bool", "event_configuration_jumps", jumps);
     array("bool", "event_configuration_closed_form", closed);
     array("bool", "event_is_observer", observer);
-    std::vector<std::string> moves, sticks;
+    std::vector<std::string> moves, sticks, moving_guards;
     for (const auto& ev : m_.events) moves.push_back(flag(ev.has_move));
     for (const auto& ed : e_.events) sticks.push_back(flag(ed.can_stick));
+    for (const auto& ed : e_.events) moving_guards.push_back(flag(ed.guard_moves));
     array("bool", "event_has_move", moves);
     array("bool", "event_can_stick", sticks);
+    array("bool", "event_guard_moves", moving_guards);  // a stop whose guard reads t or a control
     o << "\n";
     std::vector<GiNaC::ex> guards, rates, scales;
     for (std::size_t k = 0; k < k_events; ++k) {

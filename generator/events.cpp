@@ -97,6 +97,8 @@ void guard_facts(const model& m, const event& ev, event_derivation& ed) {
   ed.can_stick =
       configuration_guard && (ev.has_impact || (!ev.reset.empty() && ev.direction != crossing::both)) && ev.set.empty();
   if (!ed.can_stick) return;
+  ed.guard_moves = ev.guard.has(m.t);
+  for (const auto& c : m.controls) ed.guard_moves = ed.guard_moves || ev.guard.has(c.u);
   GiNaC::exmap no_acceleration;
   for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
   for (const auto& c : m.controls) {

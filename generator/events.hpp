@@ -32,6 +32,9 @@ struct event_derivation {
   // after impacts accumulate: M q_ddot = f + G^T lambda with G q_ddot + curvature = 0.
   bool can_stick = false;
   GiNaC::ex curvature;  // d²g/dt² at q_ddot = 0
+  // Of a stop: its guard reads t or a control, so it moves by itself (a vibrating table) and the
+  // scan also follows its second derivative; a fixed stop's guard needs only its rate.
+  bool guard_moves = false;
   // Sudden control moves:
   bool configuration_jumps = false;  // B != 0 for a moved control
   bool closed_form = true;           // q+ below is valid (else: runtime quadrature)

@@ -152,6 +152,7 @@ const std::vector<std::string>& generated_member_names() {
                                                  "event_configuration_jumps",
                                                  "event_controls",
                                                  "event_directions",
+                                                 "event_guard_moves",
                                                  "event_has_condition",
                                                  "event_has_impact",
                                                  "event_has_move",

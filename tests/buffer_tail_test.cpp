@@ -243,6 +243,7 @@ TEST(buffer_tail, a_start_beyond_a_buffer_is_refused_and_one_on_it_runs) {
     EXPECT_NE(log.result.message.find("lower_buffer"), std::string::npos) << log.result.message;
     EXPECT_TRUE(log.events.empty());
   }
+  EXPECT_FALSE(fp::event_guard_moves[0] || fp::event_guard_moves[1]);  // fixed buffers
   y0[0] = 0.7;  // beyond the upper buffer (rising: forbids theta1 > theta_star)
   EXPECT_EQ(elgen::testing::record_run(s, y0, o).result.status, outcome::inside_stop);
   EXPECT_EQ(elgen::testing::record_run(s, default_state<fp>(), o).result.status, outcome::completed);

@@ -608,3 +608,31 @@ TEST(zeno, stop_mode_ends_the_pivot_at_its_first_accumulation_without_passing_a_
   const double theta_star = s.p[5];
   for (const auto& [t, y] : log.rows) EXPECT_LE(std::abs(y[0]), theta_star + 1e-9) << "t = " << t;
 }
+
+TEST(events, a_stop_whose_guard_reads_t_or_a_control_moves_by_itself) {
+  // guard_moves: the scan follows such a guard's second derivative; a fixed stop's guard, or an
+  // event that is no stop, does not move.
+  const std::string head = R"toml(name = "m"
+[parameters]
+g = 9.8
+[controls]
+w = { initial = 0.5 }
+[coordinates]
+x = { initial = 1.0, velocity = 0.0 }
+[lagrangian]
+L = "1/2*x_dot^2 - g*x"
+)toml";
+  auto moves = [&](const std::string& when, const std::string& effect) {
+    const elgen::model m = elgen::parse_model(
+        head + "[[event]]\nname = \"e\"\nwhen = \"" + when + "\"\ndirection = \"falling\"\n" + effect + "\n",
+        "models/m.toml");
+    const elgen::derivation d = elgen::derive(m);
+    return elgen::derive_events(m, d).events.at(0).guard_moves;
+  };
+  const std::string impact = "impact = { restitution = \"0.5\" }";
+  EXPECT_FALSE(moves("x", impact));
+  EXPECT_TRUE(moves("x - 0.1*sin(3*t)", impact));
+  EXPECT_TRUE(moves("x - w", impact));
+  EXPECT_TRUE(moves("x - w", "reset = { x_dot = \"-x_dot\" }"));
+  EXPECT_FALSE(moves("x - w", "terminal = true"));  // not a stop
+}

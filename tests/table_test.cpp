@@ -216,3 +216,10 @@ TEST(vibrating_table, the_run_does_not_depend_on_t_end) {
     EXPECT_GT(compared, 10u);
   }
 }
+
+TEST(table, the_generated_code_knows_the_table_moves_and_the_buffers_do_not) {
+  // event_guard_moves: a stop's guard reading t (or a control) moves by itself, and only then
+  // does the scan follow its second derivative.
+  EXPECT_TRUE(models::table_ball::event_guard_moves[0]);
+  EXPECT_TRUE(models::table_ball_reset::event_guard_moves[0]);
+}

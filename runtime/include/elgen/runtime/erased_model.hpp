@@ -50,6 +50,7 @@ struct erased_model {
   const bool* event_configuration_closed_form = nullptr;
   const bool* event_is_observer = nullptr;
   const bool* event_has_move = nullptr;
+  const bool* event_guard_moves = nullptr;
   const bool* event_can_stick = nullptr;
 
   // (t, y, u, p, out...): the generated functions' own signatures.
@@ -128,6 +129,7 @@ erased_model erase_model() {
   m.event_configuration_closed_form = Model::event_configuration_closed_form.data();
   m.event_is_observer = Model::event_is_observer.data();
   m.event_has_move = Model::event_has_move.data();
+  m.event_guard_moves = Model::event_guard_moves.data();
   m.event_can_stick = Model::event_can_stick.data();
   m.mass_matrix = &Model::mass_matrix;
   m.mass_matrix_and_forcing = &Model::mass_matrix_and_forcing;

@@ -79,12 +79,13 @@ class guard_geometry {
     trailing<n>(dy, m) = q_ddot;
   }
 
-  // d2g/dt2 along the motion (dy/dt = dy) of each stop's guard of q and t: G q_ddot + curvature.
+  // d2g/dt2 along the motion (dy/dt = dy) of each moving stop's guard of q and t: G q_ddot +
+  // curvature (NaN for the others: a fixed stop's guard is resolved by its rate alone).
   void accelerations(double t, const vector& y, const controls& u, const vector& dy, guard_values<K>& v) const {
     const int m = s_.coordinate_count();
     for (std::size_t k = 0; k < s_.model.n_events && k < K; ++k) {
       v.acceleration[k] = std::numeric_limits<double>::quiet_NaN();
-      if (!s_.model.event_can_stick[k]) continue;
+      if (!s_.model.event_can_stick[k] || !s_.model.event_guard_moves[k]) continue;
       coordinates G = s_.zero_coordinates();
       s_.model.guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
       v.acceleration[k] =

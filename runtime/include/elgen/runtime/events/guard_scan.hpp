@@ -196,13 +196,16 @@ class guard_scanner {
     auto consider = [&](std::optional<scan_hit> h) {
       if (h && (!best || h->time < best->time)) best = h;
     };
-    std::array<std::optional<scan_hit>, K> crossings{};
-    for (std::size_t k = 0; k < count_; ++k) consider(crossings[k] = leaf(k, t0, v0, t1, v1, first));
+    std::array<double, K> crossing_at;  // each guard's crossing in the piece (+inf: none)
+    for (std::size_t k = 0; k < count_; ++k) {
+      const std::optional<scan_hit> h = leaf(k, t0, v0, t1, v1, first);
+      crossing_at[k] = h && h->kind == hit_kind::crossing ? h->time : std::numeric_limits<double>::infinity();
+      consider(h);
+    }
     if (best && best->kind == hit_kind::crossing) {
       const double window = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(best->time));
       for (std::size_t k = 0; k < count_ && k < 64; ++k)
-        if (crossings[k] && crossings[k]->kind == hit_kind::crossing && crossings[k]->time <= best->time + window)
-          best->together |= std::uint64_t{1} << k;
+        if (crossing_at[k] <= best->time + window) best->together |= std::uint64_t{1} << k;
     }
     if (o_.watch_release)
       for (std::size_t k = 0; k < count_; ++k)
@@ -238,9 +241,18 @@ class guard_scanner {
     const int s = side_[k];
     if (s == 0) return std::nullopt;
     if (!(s * v1.g[k] > 0)) return ends_beyond(k, t0, v0, t1, v1, first);
-    const double p0 = s * v0.g[k], q0 = s * v0.rate[k], q1 = s * v1.rate[k];
-    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && o_.just_released(k))) return turns_inside(k, t0, v0, t1, v1);
+    const double p0 = s * v0.g[k], p1 = s * v1.g[k], q0 = s * v0.rate[k], q1 = s * v1.rate[k];
+    if (p0 > 0 && q0 < 0 && q1 > 0 && !(first && o_.just_released(k)) && may_reach_zero(p0, p1, q0, q1, t1 - t0))
+      return turns_inside(k, t0, v0, t1, v1);
     return std::nullopt;
+  }
+
+  // Whether a guard clearly on its side at both ends of a resolved piece (p = s g, q = s rate,
+  // over a piece of length h) can come near zero inside it: the cubic Hermite model stays within
+  // (4/27)(|q0| + |q1|) h of the chord (a turn that stays far from zero, or the rounding noise
+  // of a rate that is zero, as of a stop's guard while another holds the body, needs no search).
+  static bool may_reach_zero(double p0, double p1, double q0, double q1, double h) {
+    return !((4.0 / 27) * (std::abs(q0) + std::abs(q1)) * h < 0.5 * std::min(p0, p1));
   }
 
   // Guard k ends the piece at zero or beyond it (on the far side of its side s).
