@@ -23,8 +23,20 @@ using elgen::testing::read_text;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
+// This process's scratch directories, under one root removed when the process exits.
+const fs::path& scratch_root() {
+  static const struct root {
+    fs::path path = fs::temp_directory_path() / ("elgen_escape_test_" + std::to_string(::getpid()));
+    ~root() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } r;
+  return r.path;
+}
+
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("elgen_escape_test_" + std::to_string(::getpid())) / name;
+  const fs::path dir = scratch_root() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -222,6 +222,7 @@ class guard_scanner {
       if (s == 0) continue;
       const double bound = std::max(v0.bound[k], v1.bound[k]);
       if (unresolved_shape(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h, bound)) return true;
+      if (!std::isfinite(v0.acceleration[k])) continue;  // a guard that does not move by itself
       if (unresolved_rate(s * v0.g[k], s * v1.g[k], s * v0.rate[k] * h, s * v1.rate[k] * h,
                           s * v0.acceleration[k] * h * h, s * v1.acceleration[k] * h * h, bound))
         return true;
