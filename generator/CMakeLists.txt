@@ -7,6 +7,7 @@ add_library(elgen_core STATIC
   model_expectations.cpp
   model_experiments.cpp
   euler_lagrange.cpp
+  constraints.cpp
   polynomial.cpp
   canonical.cpp
   cse.cpp

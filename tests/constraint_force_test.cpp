@@ -1,0 +1,91 @@
+// The force that holds a relaxed length at its value (constraints.hpp), against hand
+// derivations: the simple pendulum's rope tension m (l theta_dot^2 + g cos theta); a pendulum in
+// 3 d on a spherical rope (the same with the azimuth's centripetal part); the seated swing's rope
+// (the dumbbell's centre of mass is the seat, so the rope's pull is that of a point mass m
+// there: m (l theta_dot^2 + g cos theta)); a model with L written as a string cannot say.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "constraints.hpp"
+#include "euler_lagrange.hpp"
+#include "expression.hpp"
+#include "test_support.hpp"
+
+using namespace elgen;
+
+namespace {
+
+GiNaC::ex force_of(const model& m, const std::string& relaxed) {
+  const derivation d = derive(m);
+  const auto f = constraint_force(m, d, m.table.at(relaxed));
+  EXPECT_TRUE(f.has_value());
+  return f ? *f : GiNaC::ex(0);
+}
+
+bool same(const model& m, const GiNaC::ex& a, const std::string& b) {
+  return simplify_trigonometry(GiNaC::normal(a - parse_expression(b, m.table))).is_zero();
+}
+
+}  // namespace
+
+TEST(constraint_force, the_simple_pendulums_rope_pulls_with_m_l_theta_dot_squared_plus_m_g_cos_theta) {
+  const model m = parse_model(R"toml(name = "p"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = 0.3
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+)toml",
+                              "p.toml");
+  const GiNaC::ex S = force_of(m, "l");
+  EXPECT_TRUE(same(m, S, "m*(l*theta_dot^2 + g*cos(theta))")) << S;
+  EXPECT_FALSE(same(m, S, "m*(l*theta_dot^2 - g*cos(theta))"));  // the check can fail
+}
+
+TEST(constraint_force, a_spherical_pendulums_rope_has_both_centripetal_parts) {
+  // r = l (sin th cos ph, sin th sin ph, -cos th): S = m (l th'^2 + l sin^2 th ph'^2 + g cos th).
+  const model m = parse_model(R"toml(name = "s"
+[parameters]
+m = 1
+g = 9.8
+l = 1
+[coordinates]
+th = 0.4
+ph = { initial = 0, velocity = 1 }
+[[body]]
+mass = "m"
+position = ["l*sin(th)*cos(ph)", "l*sin(th)*sin(ph)", "-l*cos(th)"]
+)toml",
+                              "s.toml");
+  const GiNaC::ex S = force_of(m, "l");
+  EXPECT_TRUE(same(m, S, "m*(l*th_dot^2 + l*sin(th)^2*ph_dot^2 + g*cos(th))")) << S;
+}
+
+TEST(constraint_force, the_seated_swings_rope_pulls_as_on_a_point_mass_at_the_seat) {
+  const model m = read_model(elgen::testing::model_path("seated_swing"));
+  const GiNaC::ex S = force_of(m, "l");
+  EXPECT_TRUE(same(m, S, "m*(l*theta_dot^2 + g*cos(theta))")) << S;
+  // The paper's (3.7), m l theta_dot^2 + m g l^2/(l^2+a^2) cos theta, is this force only for
+  // a = 0: it differs by m g a^2/(l^2+a^2) cos theta.
+  EXPECT_FALSE(same(m, S, "m*l*theta_dot^2 + m*g*l^2/(l^2+a^2)*cos(theta)"));
+}
+
+TEST(constraint_force, a_lagrangian_written_as_a_string_does_not_say_how_it_depends_on_r_dot) {
+  const model m = parse_model(R"toml(name = "p"
+[parameters]
+m = 1
+g = 9.8
+l = 1
+[coordinates]
+theta = 0.3
+[lagrangian]
+L = "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
+)toml",
+                              "p.toml");
+  EXPECT_FALSE(constraint_force(m, derive(m), m.table.at("l")).has_value());
+}
