@@ -4,6 +4,7 @@ add_library(elgen_core STATIC
   model_reader.cpp
   model_mechanics.cpp
   model_events.cpp
+  model_constraints.cpp
   model_expectations.cpp
   model_experiments.cpp
   euler_lagrange.cpp

@@ -9,8 +9,8 @@
 // says so through its positions; a Lagrangian written as a string does not (its L is that of the
 // constrained motion only). Controls are held constant (between moves).
 //
-// This is the derivation only: model files do not yet declare [[constraint]] (issue 29 builds
-// on it: the reader, `elgen derive`, the checker, the trajectory column and the slack events).
+// Model files declare it with [[constraint]] (model_constraints.cpp); `elgen derive` prints it.
+// Not yet: the checker's entries, the trajectory column and the runs that watch it.
 
 #include <ginac/ginac.h>
 

@@ -23,7 +23,7 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
   static const std::vector<std::pair<std::string, std::vector<std::string>>> keys = {
       {"top level",
        {"name", "title", "description", "parameters", "coordinates", "controls", "lagrangian", "body", "point",
-        "forces", "outputs", "event", "expect", "experiment"}},
+        "forces", "outputs", "event", "constraint", "expect", "experiment"}},
       {"parameter", {"value", "unit"}},
       {"coordinate", {"initial", "velocity", "unit"}},
       {"control", {"initial", "unit"}},
@@ -33,6 +33,7 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"forces", {"dissipation"}},  // and one key per coordinate
       {"event", {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}},
       {"impact", {"restitution"}},
+      {"constraint", {"name", "relax", "unilateral", "restitution"}},
       {"move", {"duration"}},
       {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
       {"experiment",

@@ -95,6 +95,17 @@ struct event {
   bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
 };
 
+// A [[constraint]]: the force that holds a parameter (a rope's length) at its value, derived
+// from the model with that parameter relaxed into a coordinate (constraints.hpp).
+struct constraint {
+  std::string name;           // the force's name
+  std::string relax;          // the parameter held
+  GiNaC::ex relaxed;          // its symbol
+  bool unilateral = false;    // a rope: the force may not become negative (a rod: it may)
+  GiNaC::ex restitution = 0;  // when a slack rope goes taut again
+  int line = 0;
+};
+
 // An [[expect]] entry: a hand-derived result that `elgen check` compares with the derivation.
 struct expectation {
   std::string what;   // acceleration.<q>, equation.<q>, momentum.<q>, energy,
@@ -177,6 +188,7 @@ struct model {
 
   std::vector<named_expression> outputs;
   std::vector<event> events;
+  std::vector<constraint> constraints;
   std::vector<expectation> expectations;
   std::vector<experiment> experiments;
 

@@ -191,7 +191,7 @@ void check_top_level(const std::string& file, const toml_node& root) {
                         "unknown top-level key" + reading::key_suggestion(key, known) +
                             "; expected one of name, title, description, [parameters], "
                             "[coordinates], [controls], [lagrangian], [[body]], [[point]], [forces], [outputs], "
-                            "[[event]], [[expect]], [[experiment]]");
+                            "[[event]], [[constraint]], [[expect]], [[experiment]]");
   }
 }
 
@@ -209,6 +209,7 @@ model read(const std::string& text, const std::string& file) {
   check_top_level(file, root);
   reading::read_mechanics(file, m, root);
   reading::read_events(file, m, root);
+  reading::read_constraints(file, m, root);
   reading::read_expectations(file, m, root);
   reading::read_experiments(file, m, root);
   return m;

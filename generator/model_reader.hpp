@@ -4,6 +4,7 @@
 //   mechanics     name, title, description, [parameters], [coordinates], [controls], the
 //                 Lagrangian ([lagrangian] or [[body]] and [[point]]), [forces], [outputs]
 //   events        [[event]]: guards, directions, conditions, effects
+//   constraints   [[constraint]]: the forces that hold a parameter (a rope's length) at its value
 //   expectations  [[expect]]: the hand-derived results `elgen check` compares
 //   experiments   [[experiment]]: runs, sweeps, sections and their plots
 // Each part has its reader, which shares with the others only the context below: the file's
@@ -58,6 +59,7 @@ std::string unknown_key(const std::string& key, const std::vector<std::string>& 
 // The parts, each read into `m` (in this order: each may use what the ones before read).
 void read_mechanics(const std::string& file, model& m, const toml_node& root);
 void read_events(const std::string& file, model& m, const toml_node& root);
+void read_constraints(const std::string& file, model& m, const toml_node& root);
 void read_expectations(const std::string& file, model& m, const toml_node& root);
 void read_experiments(const std::string& file, model& m, const toml_node& root);
 

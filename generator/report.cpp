@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "constraints.hpp"
 #include "display.hpp"
 #include "escape.hpp"
 #include "printer.hpp"
@@ -15,6 +16,17 @@ std::string str(const GiNaC::ex& e) { return to_text(e); }
 const char* direction_name(crossing c) {
   return c == crossing::rising ? "rising" : c == crossing::falling ? "falling" : "both";
 }
+
+// Each [[constraint]]'s derived force (none where the model cannot give it: the reader refuses
+// such a model, so this is never empty for one it accepted).
+std::vector<std::pair<const constraint*, GiNaC::ex>> constraint_forces(const model& m, const derivation& d) {
+  std::vector<std::pair<const constraint*, GiNaC::ex>> out;
+  for (const constraint& k : m.constraints)
+    if (const auto f = constraint_force(m, d, k.relaxed)) out.emplace_back(&k, *f);
+  return out;
+}
+
+std::string constraint_kind(const constraint& k) { return k.unilateral ? "unilateral: a rope" : "a rod"; }
 
 std::string text_report(const model& m, const derivation& d, const events_derivation& e) {
   std::ostringstream o;
@@ -82,6 +94,12 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
     for (const auto& [var, value] : e.events[k].jump) o << "    " << var << "+ = " << str(value) << "\n";
     for (const auto& note : e.events[k].notes) o << "    (" << note << ")\n";
   }
+  if (!m.constraints.empty()) {
+    o << "\nconstraint forces (each holds a parameter at its value on this motion; a pull is positive):\n";
+    for (const auto& [k, force] : constraint_forces(m, d))
+      o << "  " << k->name << " (holds " << k->relax << ", " << constraint_kind(*k) << ") = " << display_text(m, force)
+        << "\n";
+  }
   return o.str();
 }
 
@@ -131,6 +149,9 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   for (std::size_t k : d.cyclic)
     o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{" << to_latex(m.coordinates[k].q)
       << "}$ is conserved.\n";
+  for (const auto& [k, force] : constraint_forces(m, d))
+    o << "Constraint force, holding $" << to_latex(k->relaxed) << "$:\n\\begin{align*}\n  "
+      << expression_printer::latex_name(k->name) << " &= " << display_latex(m, force) << "\n\\end{align*}\n";
   return o.str();
 }
 
@@ -219,6 +240,14 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
   for (std::size_t k : d.cyclic) cyclic.push_back(m.coordinates[k].name);
   o << "  \"cyclic\": " << list(cyclic) << ",\n";
   o << "  \"display\": " << json_display(m, d) << ",\n";
+  o << "  \"constraints\": [";
+  const auto forces = constraint_forces(m, d);
+  for (std::size_t i = 0; i < forces.size(); ++i)
+    o << (i ? ", " : "") << "{\"name\": " << json_string(forces[i].first->name)
+      << ", \"relax\": " << json_string(forces[i].first->relax)
+      << ", \"unilateral\": " << (forces[i].first->unilateral ? "true" : "false")
+      << ", \"force\": " << json_string(str(forces[i].second)) << "}";
+  o << "],\n";
   o << "  \"events\": [";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     const event& ev = m.events[k];

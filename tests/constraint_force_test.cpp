@@ -9,7 +9,9 @@
 
 #include "constraints.hpp"
 #include "euler_lagrange.hpp"
+#include "events.hpp"
 #include "expression.hpp"
+#include "report.hpp"
 #include "test_support.hpp"
 
 using namespace elgen;
@@ -88,4 +90,45 @@ L = "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
 )toml",
                               "p.toml");
   EXPECT_FALSE(constraint_force(m, derive(m), m.table.at("l")).has_value());
+}
+
+TEST(constraint_force, derive_prints_each_declared_constraint_in_every_format) {
+  const model m = parse_model(R"toml(name = "rope"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 0.3, velocity = 0 }
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[constraint]]
+name = "tension"
+relax = "l"
+unilateral = true
+)toml",
+                              "rope.toml");
+  ASSERT_EQ(m.constraints.size(), 1u);
+  EXPECT_TRUE(m.constraints[0].unilateral);
+  EXPECT_TRUE(m.constraints[0].restitution.is_zero());
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const std::string text = derivation_report(m, d, e, report_format::text);
+  EXPECT_NE(text.find("tension (holds l, unilateral: a rope) = m*l*theta_dot^2 + m*g*cos(theta)"), std::string::npos)
+      << text;
+  const std::string json = derivation_report(m, d, e, report_format::json);
+  EXPECT_NE(json.find(R"("constraints": [{"name": "tension", "relax": "l", "unilateral": true, "force": ")"),
+            std::string::npos)
+      << json;
+  const std::string latex = derivation_report(m, d, e, report_format::latex);
+  EXPECT_NE(latex.find(R"(\mathrm{tension} &= m\,l\,\dot{\theta}^{2} + m\,g\,\cos\left(\theta\right))"),
+            std::string::npos)
+      << latex;
+  // A model without constraints says nothing of them in text, and has an empty list in JSON.
+  const model plain = read_model(elgen::testing::model_path("double_pendulum"));
+  const derivation dp = derive(plain);
+  const events_derivation ep = derive_events(plain, dp);
+  EXPECT_EQ(derivation_report(plain, dp, ep, report_format::text).find("constraint"), std::string::npos);
+  EXPECT_NE(derivation_report(plain, dp, ep, report_format::json).find(R"("constraints": [])"), std::string::npos);
 }

@@ -6,7 +6,7 @@ set(layers
   "polynomial"                              # 2: polynomial ring, trigonometric reduction
   "model trig_forms cse printer derivative" # 3: model files; angle forms; CSE; printing; derivatives
   "model_reader"                            # 4: the reading context (and parse_model)
-  "model_mechanics model_events model_expectations model_experiments"  # 5: a reader per part of a model file
+  "model_mechanics model_events model_constraints model_expectations model_experiments"  # 5: a reader per part
   "euler_lagrange antiderivative display"   # 6: derivation; closed-form jumps; display forms
   "equation_match events constraints"       # 7: matching equations; events; constraint forces
   "report codegen"                          # 8: derive output; generated C++

@@ -1,0 +1,116 @@
+// [[constraint]]: the forces that hold a parameter (a rope's length) at its value. The force is
+// derived (constraints.hpp) from the model with the parameter relaxed into a coordinate, which
+// needs the relaxed kinetic energy: the model's [[body]] positions give it.
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "model_error.hpp"
+#include "model_reader.hpp"
+
+namespace elgen::reading {
+namespace {
+
+// Trajectory columns that are not the model's names.
+bool is_column_name(const std::string& s) { return s == "time" || s == "energy" || s == "contact_force"; }
+
+class constraints_reader : section_reader {
+ public:
+  using section_reader::section_reader;
+
+  void read(const toml_value& root) {
+    if (!root.contains("constraint")) return;
+    const toml_value& all = root.at("constraint");
+    if (!all.is_array()) fail(line_of(all), "[[constraint]]", "must be an array of tables ([[constraint]])");
+    std::set<std::string> names;
+    int index = 0;
+    for (const toml_value& c : all.as_array()) {
+      ++index;
+      if (!c.is_table()) fail(line_of(c), "constraint " + std::to_string(index), "must be a table");
+      m_.constraints.push_back(read_one(c, index, names));
+    }
+  }
+
+ private:
+  constraint read_one(const toml_value& c, int index, std::set<std::string>& names) {
+    constraint k;
+    k.line = line_of(c);
+    const std::string numbered = "constraint " + std::to_string(index);
+    k.name = string_at(c, "name", numbered + " name", false);
+    if (k.name.empty()) fail(k.line, numbered, "'name' is required (the force's name)");
+    const std::string item = "constraint '" + k.name + "'";
+    for (const auto& [key, value] : in_file_order(c))
+      if (!accepts("constraint", key)) fail(line_of(*value), item, unknown_key(key, keys_of("constraint")));
+    read_name(c, item, k, names);
+    read_relax(c, item, k);
+    if (c.contains("unilateral")) {
+      const toml_value& u = c.at("unilateral");
+      if (!u.is_boolean()) fail(line_of(u), item, "'unilateral' must be true (a rope) or false (a rod)");
+      k.unilateral = u.as_boolean();
+    }
+    if (c.contains("restitution")) read_restitution(c.at("restitution"), item, k);
+    return k;
+  }
+
+  // An identifier of its own: a trajectory column beside the model's names.
+  void read_name(const toml_value& c, const std::string& item, const constraint& k, std::set<std::string>& names) {
+    const int line = line_of(c.at("name"));
+    if (!is_identifier(k.name)) fail(line, item, "a constraint's name must be an identifier");
+    if (is_reserved_name(k.name)) fail(line, item, "'" + k.name + "' is a reserved name");
+    if (const std::string kind = declared_kind(k.name); !kind.empty())
+      fail(line, item, "the name is already the " + kind + " '" + k.name + "' (the force is a column of its own)");
+    if (is_column_name(k.name)) fail(line, item, "'" + k.name + "' is a trajectory column already");
+    if (!names.insert(k.name).second) fail(line, item, "duplicate constraint name");
+  }
+
+  // `relax`: a parameter that occurs in a [[body]] position (the positions say how the kinetic
+  // energy depends on its rate once it moves).
+  void read_relax(const toml_value& c, const std::string& item, constraint& k) {
+    k.relax = string_at(c, "relax", item + " relax", false);
+    if (!c.contains("relax")) fail(line_of(c), item, "'relax' is required: the parameter the constraint holds");
+    const int line = line_of(c.at("relax"));
+    const std::string kind = declared_kind(k.relax);
+    if (kind == "control")
+      fail(line, item, "'relax' names the control '" + k.relax + "'; only a parameter can be relaxed so far");
+    if (kind != "parameter") {
+      std::vector<std::string> parameters;
+      for (const auto& p : m_.parameters) parameters.push_back(p.name);
+      fail(line, item,
+           "'relax' must name a parameter; '" + k.relax + "' is " + (kind.empty() ? "not declared" : "a " + kind) +
+               key_suggestion(k.relax, parameters));
+    }
+    k.relaxed = m_.table.at(k.relax);
+    if (m_.form != lagrangian_form::bodies)
+      fail(line, item,
+           "the Lagrangian is written as a string, which does not say how it depends on the rate of '" + k.relax +
+               "' once it is relaxed; write the model with [[body]] masses whose positions contain it");
+    bool occurs = false;
+    for (const body& b : m_.bodies)
+      for (const GiNaC::ex& x : b.position) occurs = occurs || x.has(k.relaxed);
+    if (!occurs) fail(line, item, "'" + k.relax + "' occurs in no [[body]] position, so holding it takes no force");
+  }
+
+  void read_restitution(const toml_value& v, const std::string& item, constraint& k) {
+    k.restitution = expression(v, item + " restitution", false);
+    GiNaC::exmap at;
+    for (const auto& p : m_.parameters) at[p.symbol] = GiNaC::numeric(p.value);
+    const GiNaC::ex e = GiNaC::evalf(k.restitution.subs(at));
+    const bool constant = GiNaC::is_a<GiNaC::numeric>(e) && GiNaC::ex_to<GiNaC::numeric>(e).is_real();
+    const double r = constant ? GiNaC::ex_to<GiNaC::numeric>(e).to_double() : -1;
+    if (!constant)
+      fail(line_of(v), item, "the restitution must be an expression of the parameters, not of the state or t");
+    if (!(r >= 0 && r <= 1))
+      fail(line_of(v), item,
+           "the restitution is " + value_text(v) + " = " + std::to_string(r) +
+               " at the parameters' defaults; it must lie in [0, 1]");
+  }
+};
+
+}  // namespace
+
+void read_constraints(const std::string& file, model& m, const toml_node& root) {
+  constraints_reader(file, m).read(root);
+}
+
+}  // namespace elgen::reading
