@@ -5,6 +5,7 @@
 #include <random>
 #include <sstream>
 
+#include "constraints.hpp"
 #include "equation_match.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
@@ -273,6 +274,7 @@ std::string kind_forms(const std::string& kind) {
                                                            {"conserved", "conserved"},
                                                            {"mass_matrix", "mass_matrix.<i>.<j>"},
                                                            {"output", "output.<name>"},
+                                                           {"constraint", "constraint.<name>"},
                                                            {"jump", "jump.<event> or jump.<event>.<variable>"},
                                                            {"statement", "statement"}};
   const auto it = forms.find(kind);
@@ -396,8 +398,8 @@ check_result check_jump_by_quadrature(const model& m, const event& ev, const eve
 
 const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds() {
   static const std::vector<std::pair<std::string, std::size_t>> kinds = {
-      {"lagrangian", 1},  {"acceleration", 2}, {"equation", 2}, {"momentum", 2}, {"energy", 1},   {"conserved", 1},
-      {"mass_matrix", 3}, {"output", 2},       {"jump", 2},     {"jump", 3},     {"statement", 1}};
+      {"lagrangian", 1},  {"acceleration", 2}, {"equation", 2},   {"momentum", 2}, {"energy", 1}, {"conserved", 1},
+      {"mass_matrix", 3}, {"output", 2},       {"constraint", 2}, {"jump", 2},     {"jump", 3},   {"statement", 1}};
   return kinds;
 }
 
@@ -609,13 +611,22 @@ std::optional<check_result> compare_quantity(const entry& x, comparison& c, cons
     if (it == x.m.outputs.end())
       throw expression_error("'" + x.parts[1] + "' is not an output" + suggestion(x.parts[1], x.m.outputs));
     c.derived = it->value;
+  } else if (kind == "constraint" && size == 2) {
+    const auto it = std::find_if(x.m.constraints.begin(), x.m.constraints.end(),
+                                 [&](const auto& k) { return k.name == x.parts[1]; });
+    if (it == x.m.constraints.end())
+      throw expression_error("'" + x.parts[1] + "' is not a constraint" + suggestion(x.parts[1], x.m.constraints));
+    const std::optional<GiNaC::ex> force = constraint_force(x.m, x.d, it->relaxed);
+    if (!force) throw expression_error("the force of '" + x.parts[1] + "' cannot be derived for this model");
+    c.derived = *force;
   } else if (kind == "jump" && size == 3) {
     return compare_jump_of(x, c, options, r);
   } else {
     throw expression_error("'" + x.what +
                            "' is not something to check: use lagrangian, acceleration.<q>, "
                            "equation.<q>, momentum.<q>, energy, conserved, mass_matrix.<i>.<j>, "
-                           "jump.<event>, jump.<event>.<variable>, output.<name> or statement");
+                           "jump.<event>, jump.<event>.<variable>, output.<name>, constraint.<name> or "
+                           "statement");
   }
   return std::nullopt;
 }

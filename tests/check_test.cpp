@@ -372,3 +372,38 @@ value = "theta"
                               "event; did you mean 'bottom'?\n"));
   EXPECT_THAT(check_report(results, true), HasSubstr("\"location\": \"models/m.toml:13\""));
 }
+
+// constraint.<name>: a hand-derived rope force against the derived one (constraints.hpp), with
+// the one-term difference for a sign slip and the nearest name for a misspelt constraint.
+TEST(check_sheet, a_hand_derived_rope_force_is_checked_against_the_derived_one) {
+  const std::string head = R"toml(name = "rope"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 0.3, velocity = 0 }
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[constraint]]
+name = "tension"
+relax = "l"
+unilateral = true
+)toml";
+  auto entry = [](const std::string& what, const std::string& value) {
+    return "[[expect]]\nwhat = \"" + what + "\"\nvalue = \"" + value + "\"\n";
+  };
+  const model m = parse_model(head + entry("constraint.tension", "m*l*theta_dot^2 + m*g*cos(theta)") +
+                                  entry("constraint.tension", "m*l*theta_dot^2 - m*g*cos(theta)") +
+                                  entry("constraint.tensoin", "0"),
+                              "rope.toml");
+  const derivation d = derive(m);
+  const std::vector<check_result> r = check_expectations(m, d, derive_events(m, d));
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].outcome, verdict::agrees) << r[0].detail;
+  EXPECT_EQ(r[1].outcome, verdict::differs) << r[1].detail;
+  EXPECT_EQ(r[1].difference, "-2*g*m*cos(theta)");
+  EXPECT_EQ(r[2].outcome, verdict::error);
+  EXPECT_THAT(r[2].detail, HasSubstr("'tensoin' is not a constraint; did you mean 'tension'?"));
+}
