@@ -119,7 +119,7 @@ struct bouncing_ball {
     return m*sf0_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*out_*/) {
   }
 

@@ -265,7 +265,7 @@ struct damped_driven_pendulum {
     return l*m*sf2_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double t, const double* /*y_*/, const double* /*u_*/, const double* p_, double* out_) {
     const double A = p_[4];
     const double w = p_[5];

@@ -405,7 +405,7 @@ struct double_pendulum_wall {
     return -l1*sf28_ - l2*m2*sf29_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* out_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];

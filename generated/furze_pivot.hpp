@@ -372,7 +372,7 @@ struct furze_pivot {
     return -l1*sf18_ - l2*m2*sf19_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*out_*/) {
   }
 

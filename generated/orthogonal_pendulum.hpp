@@ -368,7 +368,7 @@ struct orthogonal_pendulum {
     return -l1*sf18_ - l2*m2*sf19_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* out_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];

@@ -585,7 +585,7 @@ struct planar_chain {
     return l1*sf78_ - l2*m2*sf79_ - m3*sf74_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*out_*/) {
   }
 

@@ -233,7 +233,7 @@ struct standing_swing {
     return length*m*sf2_;
   }
 
-  // Named outputs, in the order of output_names.
+  // Named outputs (then each constraint's force), in the order of output_names.
   static void outputs(double /*t*/, const double* y_, const double* u_, const double* p_, double* out_) {
     const double theta = y_[0];
     const double theta_dot = y_[1];

@@ -8,10 +8,12 @@
 #include <sstream>
 
 #include "canonical.hpp"
+#include "constraints.hpp"
 #include "cse.hpp"
 #include "derivative.hpp"
 #include "elgen/runtime/text.hpp"
 #include "escape.hpp"
+#include "model_error.hpp"
 #include "printer.hpp"
 
 #ifndef ELGEN_VERSION
@@ -137,7 +139,7 @@ struct input {
 class emitter {
  public:
   emitter(const model& m, const derivation& d, const events_derivation& e, const header_options& options)
-      : m_(m), d_(d), e_(e), options_(options) {
+      : m_(m), d_(d), e_(e), options_(options), columns_(output_columns(m, d)) {
     const std::size_t n = m.n();
     inputs_.push_back({m.t, "t", "", "t"});
     for (std::size_t k = 0; k < n; ++k)
@@ -191,7 +193,7 @@ class emitter {
     o << "  static constexpr std::size_t n_state = " << 2 * n << ";\n";
     o << "  static constexpr std::size_t n_controls = " << m_.controls.size() << ";\n";
     o << "  static constexpr std::size_t n_parameters = " << m_.parameters.size() << ";\n";
-    o << "  static constexpr std::size_t n_outputs = " << m_.outputs.size() << ";\n";
+    o << "  static constexpr std::size_t n_outputs = " << columns_.size() << ";\n";
     o << "  static constexpr std::size_t n_cyclic = " << d_.cyclic.size() << ";\n";
     o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
     o << "  static constexpr bool has_accelerations = " << (d_.closed_form_accelerations ? "true" : "false") << ";\n";
@@ -226,7 +228,7 @@ class emitter {
       params.push_back(p.name);
       pvalues.push_back(expression_printer::literal(p.value));
     }
-    for (const auto& out : m_.outputs) outputs.push_back(out.name);
+    for (const auto& out : columns_) outputs.push_back(out.name);
     for (std::size_t k : d_.cyclic) cyclic.push_back(std::to_string(k));
     names("coordinate_names", "n_coordinates", coords);
     names("velocity_names", "n_coordinates", velocities);
@@ -243,7 +245,7 @@ class emitter {
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t j = 0; j < n; ++j) M.push_back(d_.mass_matrix(i, j));
     std::vector<GiNaC::ex> outs;
-    for (const auto& out : m_.outputs) outs.push_back(out.value);
+    for (const auto& out : columns_) outs.push_back(out.value);
 
     function(o, "Mass matrix M(q, t), row-major n x n.", "mass_matrix", {{"M_", M}});
     function(o, "Forcing f(q, q_dot, t) of M q_ddot = f.", "forcing", {{"f_", d_.forcing}});
@@ -255,7 +257,8 @@ class emitter {
     if (options_.linearization) residual_jacobians(o);
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
-    function(o, "Named outputs, in the order of output_names.", "outputs", {{"out_", outs}});
+    function(o, "Named outputs (then each constraint's force), in the order of output_names.", "outputs",
+             {{"out_", outs}});
     events(o);
     o << "};\n\n}  // namespace elgen::models\n";
     return o.str();
@@ -678,10 +681,29 @@ class emitter {
                    "double", "", durations);
   }
 
+  // The outputs, then each constraint's force (a trajectory column like an output). A force is
+  // an expression of the state where the accelerations have a closed form; otherwise it reads
+  // q_ddot, which an output cannot, and the model is refused.
+  static std::vector<named_expression> output_columns(const model& m, const derivation& d) {
+    std::vector<named_expression> columns = m.outputs;
+    for (const constraint& k : m.constraints) {
+      const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed);
+      bool reads_accelerations = !force;
+      for (const auto& c : m.coordinates) reads_accelerations = reads_accelerations || (force && force->has(c.q_ddot));
+      if (reads_accelerations)
+        throw model_error(m.file, k.line, "constraint '" + k.name + "'",
+                          "its force needs the accelerations in closed form, which this model does not have "
+                          "(at most 3 coordinates and a small M and f); elgen derive and elgen check show it");
+      columns.push_back({k.name, *force, "", k.line});
+    }
+    return columns;
+  }
+
   const model& m_;
   const derivation& d_;
   const events_derivation& e_;
   const header_options options_;
+  const std::vector<named_expression> columns_;  // output_columns
   std::vector<input> inputs_;
   // Sums factored once for all the functions of the header (M and f appear in several).
   mutable factoring_cache factoring_{"s"};

@@ -29,6 +29,8 @@ class experiments_reader : section_reader {
     if (c == "time" || c == "energy" || c == "contact_force" || is_state_variable(c)) return true;
     for (const auto& o : m_.outputs)
       if (c == o.name) return true;
+    for (const auto& k : m_.constraints)
+      if (c == k.name) return true;
     return false;
   }
 
@@ -98,7 +100,7 @@ class experiments_reader : section_reader {
         fail(pl.line, item,
              "plot column '" + c +
                  "' is not time, a coordinate, a velocity, a control, energy, "
-                 "an output or contact_force");
+                 "an output, a constraint or contact_force");
       if (c == "contact_force" && !x.poincare.empty())
         fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
     }

@@ -7,10 +7,12 @@
 
 #include <string>
 
+#include "codegen.hpp"
 #include "constraints.hpp"
 #include "euler_lagrange.hpp"
 #include "events.hpp"
 #include "expression.hpp"
+#include "model_error.hpp"
 #include "report.hpp"
 #include "test_support.hpp"
 
@@ -131,4 +133,32 @@ unilateral = true
   const events_derivation ep = derive_events(plain, dp);
   EXPECT_EQ(derivation_report(plain, dp, ep, report_format::text).find("constraint"), std::string::npos);
   EXPECT_NE(derivation_report(plain, dp, ep, report_format::json).find(R"("constraints": [])"), std::string::npos);
+}
+
+TEST(constraint_force, a_force_that_reads_accelerations_is_derived_but_not_generated_as_a_column) {
+  // Four pendulums in a chain: no closed-form accelerations (more than 3 coordinates), so the
+  // first rope's force keeps the q_ddot of the others; derive shows it, generate refuses it.
+  std::string text = "name = \"chain\"\n[parameters]\ng = 9.8\nm = 1\nl = 1\nl2 = 1\n[coordinates]\n";
+  for (int k = 1; k <= 4; ++k) text += "q" + std::to_string(k) + " = 0.1\n";
+  std::string x = "l*sin(q1)", y = "-l*cos(q1)";
+  for (int k = 1; k <= 4; ++k) {
+    if (k > 1) {
+      x += " + l2*sin(q" + std::to_string(k) + ")";
+      y += " - l2*cos(q" + std::to_string(k) + ")";
+    }
+    text += "[[body]]\nmass = \"m\"\nposition = [\"" + x + "\", \"" + y + "\"]\n";
+  }
+  text += "[[constraint]]\nname = \"tension\"\nrelax = \"l\"\n";
+  const model m = parse_model(text, "chain.toml");
+  const derivation d = derive(m);
+  ASSERT_FALSE(d.accelerations.has_value());
+  const GiNaC::ex S = *constraint_force(m, d, m.table.at("l"));
+  EXPECT_TRUE(S.has(m.coordinates[1].q_ddot)) << S;
+  try {
+    generate_header(m, d, derive_events(m, d), text);
+    ADD_FAILURE() << "generated a column that reads accelerations";
+  } catch (const model_error& e) {
+    EXPECT_NE(std::string(e.what()).find("chain.toml:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("needs the accelerations in closed form"), std::string::npos) << e.what();
+  }
 }

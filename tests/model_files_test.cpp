@@ -407,3 +407,48 @@ TEST(model_files, a_model_on_standard_input_runs_as_the_same_file_by_path) {
   EXPECT_EQ(broken.status, 1) << broken.output;
   EXPECT_THAT(broken.output, HasSubstr("<stdin>:1: name: must be a string, not integer"));
 }
+
+// A [[constraint]]'s force is a trajectory column: the simple pendulum's rope tension, derived
+// by elgen, against m (l theta_dot^2 + g cos theta) computed here from the same row's state.
+TEST(model_files, a_constraint_force_is_a_trajectory_column) {
+  const sandbox box("constraint");
+  const fs::path model = box.dir / "models" / "rope_tension.toml";
+  std::ofstream(model) << R"toml(name = "rope_tension"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 2.5, velocity = 0 }
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[constraint]]
+name = "tension"
+relax = "l"
+unilateral = true
+)toml";
+  const std::string out = (box.dir / "run.csv").string();
+  const auto r = run(box.env() + elsim + " " + model.string() + " --t-end 3 --sample-dt 0.01 --output " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream rows(read_file(out));
+  std::string line;
+  std::getline(rows, line);
+  ASSERT_EQ(line, "time,theta,theta_dot,energy,tension");
+  std::size_t n = 0;
+  double lowest = 1e300;
+  while (std::getline(rows, line)) {
+    double v[5];
+    char comma;
+    std::istringstream cells(line);
+    cells >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3] >> comma >> v[4];
+    const double expected = 2 * (1.5 * v[2] * v[2] + 9.8 * std::cos(v[1]));
+    EXPECT_NEAR(v[4], expected, 1e-12 * std::max(1.0, std::abs(expected))) << line;
+    lowest = std::min(lowest, v[4]);
+    ++n;
+  }
+  EXPECT_EQ(n, 301u);
+  EXPECT_LT(lowest, 0.0);  // from 2.5 rad the rope would have to push near the top (not yet watched)
+  const auto described = run(box.env() + elsim + " " + model.string() + " --describe");
+  EXPECT_THAT(described.output, HasSubstr("tension"));
+}
