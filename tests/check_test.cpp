@@ -8,6 +8,7 @@
 #include "equation_match.hpp"
 #include "expression.hpp"
 #include "report.hpp"
+#include "rope_model.hpp"
 #include "test_support.hpp"
 #include "trig_forms.hpp"
 
@@ -376,21 +377,7 @@ value = "theta"
 // constraint.<name>: a hand-derived rope force against the derived one (constraints.hpp), with
 // the one-term difference for a sign slip and the nearest name for a misspelt constraint.
 TEST(check_sheet, a_hand_derived_rope_force_is_checked_against_the_derived_one) {
-  const std::string head = R"toml(name = "rope"
-[parameters]
-m = 2
-g = 9.8
-l = 1.5
-[coordinates]
-theta = { initial = 0.3, velocity = 0 }
-[[body]]
-mass = "m"
-position = ["l*sin(theta)", "-l*cos(theta)"]
-[[constraint]]
-name = "tension"
-relax = "l"
-unilateral = true
-)toml";
+  const std::string head = elgen::testing::rope_tension_model("rope", "0.3");
   auto entry = [](const std::string& what, const std::string& value) {
     return "[[expect]]\nwhat = \"" + what + "\"\nvalue = \"" + value + "\"\n";
   };

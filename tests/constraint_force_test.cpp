@@ -14,6 +14,7 @@
 #include "expression.hpp"
 #include "model_error.hpp"
 #include "report.hpp"
+#include "rope_model.hpp"
 #include "test_support.hpp"
 
 using namespace elgen;
@@ -95,22 +96,7 @@ L = "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
 }
 
 TEST(constraint_force, derive_prints_each_declared_constraint_in_every_format) {
-  const model m = parse_model(R"toml(name = "rope"
-[parameters]
-m = 2
-g = 9.8
-l = 1.5
-[coordinates]
-theta = { initial = 0.3, velocity = 0 }
-[[body]]
-mass = "m"
-position = ["l*sin(theta)", "-l*cos(theta)"]
-[[constraint]]
-name = "tension"
-relax = "l"
-unilateral = true
-)toml",
-                              "rope.toml");
+  const model m = parse_model(elgen::testing::rope_tension_model("rope", "0.3"), "rope.toml");
   ASSERT_EQ(m.constraints.size(), 1u);
   EXPECT_TRUE(m.constraints[0].unilateral);
   EXPECT_TRUE(m.constraints[0].restitution.is_zero());

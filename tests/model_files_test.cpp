@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "process_support.hpp"
+#include "rope_model.hpp"
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -24,7 +25,7 @@ namespace {
 
 using process_support::run;
 
-const std::string elgen = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
+const std::string elgen_exe = ELGEN_EXE, elsim = ELSIM_EXE, models = ELGEN_MODELS_DIR;
 
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -343,7 +344,7 @@ TEST(model_files, an_edited_copy_of_a_shipped_model_is_never_run_as_the_shipped_
   EXPECT_NE(energy(edited.output), energy(shipped.output));
   // elgen worksheet runs the edited file, not the built-in model of the same name.
   const fs::path out = box.dir / "worksheet";
-  const auto w = run(box.env() + elgen + " worksheet " + file.string() + " --output-dir " + out.string());
+  const auto w = run(box.env() + elgen_exe + " worksheet " + file.string() + " --output-dir " + out.string());
   ASSERT_EQ(w.status, 0) << w.output;
   const std::string sheet = read_file(out / "furze_pivot.md");
   EXPECT_THAT(sheet, HasSubstr("Run: `" + edited.output.substr(edited.output.rfind("furze_pivot: completed"),
@@ -351,7 +352,7 @@ TEST(model_files, an_edited_copy_of_a_shipped_model_is_never_run_as_the_shipped_
                                                                    edited.output.rfind("furze_pivot: completed"))));
   EXPECT_THAT(sheet, ::testing::Not(HasSubstr(energy(shipped.output).substr(0, 40))));
   // The shipped file itself still runs as the built-in model (same hash): nothing compiled.
-  const auto original = run(box.env() + elgen + " worksheet " + models + "/furze_pivot.toml --output-dir " +
+  const auto original = run(box.env() + elgen_exe + " worksheet " + models + "/furze_pivot.toml --output-dir " +
                             (box.dir / "original").string());
   ASSERT_EQ(original.status, 0) << original.output;
   EXPECT_EQ(box.entries(), 1u);
@@ -413,21 +414,7 @@ TEST(model_files, a_model_on_standard_input_runs_as_the_same_file_by_path) {
 TEST(model_files, a_constraint_force_is_a_trajectory_column) {
   const sandbox box("constraint");
   const fs::path model = box.dir / "models" / "rope_tension.toml";
-  std::ofstream(model) << R"toml(name = "rope_tension"
-[parameters]
-m = 2
-g = 9.8
-l = 1.5
-[coordinates]
-theta = { initial = 2.5, velocity = 0 }
-[[body]]
-mass = "m"
-position = ["l*sin(theta)", "-l*cos(theta)"]
-[[constraint]]
-name = "tension"
-relax = "l"
-unilateral = true
-)toml";
+  std::ofstream(model) << elgen::testing::rope_tension_model("rope_tension", "2.5");
   const std::string out = (box.dir / "run.csv").string();
   const auto r = run(box.env() + elsim + " " + model.string() + " --t-end 3 --sample-dt 0.01 --output " + out);
   ASSERT_EQ(r.status, 0) << r.output;
