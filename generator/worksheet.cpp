@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "codegen.hpp"
+#include "constraints.hpp"
 #include "display.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
@@ -196,6 +197,25 @@ void model_section(std::ostream& o, const model& m) {
   }
 }
 
+// Each [[constraint]]'s derived force (constraints.hpp), after the energy and momenta.
+void constraint_forces_section(std::ostream& o, const model& m, const derivation& d) {
+  if (m.constraints.empty()) return;
+  o << "### Constraint forces\n\n"
+    << "Each holds a parameter at its value: with the parameter relaxed into a coordinate $r$, the force is "
+       "$-\\left(\\frac{d}{dt}\\frac{\\partial L}{\\partial\\dot r} - \\frac{\\partial L}{\\partial r}\\right)$ at "
+       "$r$ equal to its value, on the constrained motion (a pull is positive).\n\n";
+  plain_block forces;
+  for (const constraint& k : m.constraints) {
+    const std::optional<GiNaC::ex> f = constraint_force(m, d, k.relaxed);
+    if (!f) continue;
+    o << "**" << markdown_text(k.name) << "** (holds $" << name_latex(k.relax) << "$"
+      << (k.unilateral ? "; a rope: the model is valid while it is positive" : "; a rod") << "):\n\n$$"
+      << display_equation(m, name_latex(k.name), *f) << "$$\n\n";
+    forces.add(k.name, *f);
+  }
+  o << forces.str();
+}
+
 void derivation_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e) {
   o << "## 2. The derivation\n\n";
   o << "The Lagrangian $L = T - V$"
@@ -283,6 +303,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
     o << ".\n\n";
   }
   o << em.str();
+  constraint_forces_section(o, m, d);
   if (!m.events.empty()) {
     o << "### Events and their jump maps\n\n";
     o << "Values after an event ($^{+}$) as functions of the state before it; a sudden move of a "

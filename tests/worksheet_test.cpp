@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "expression.hpp"
+#include "rope_model.hpp"
 #include "test_support.hpp"
 
 using namespace elgen;
@@ -638,4 +639,22 @@ TEST(worksheet, a_hostile_model_file_runs_no_command_and_adds_no_markup) {
       EXPECT_NE(line.rfind("<details><script", 0), 0u) << line;
     }
   }
+}
+
+// A [[constraint]]'s derived force in the derivation (its name escaped as text).
+TEST(worksheet, the_derivation_shows_each_constraint_force) {
+  model m = parse_model(elgen::testing::rope_tension_model("rope", "0.3"), "rope.toml");
+  m.constraints[0].name = "rope_tension";
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  worksheet_options options;
+  options.output_dir = scratch("constraint").string();
+  options.run_experiments = false;
+  const std::string text = read(write_worksheet(m, d, e, check_expectations(m, d, e), options).markdown_path);
+  EXPECT_NE(text.find("### Constraint forces"), std::string::npos) << text;
+  EXPECT_NE(text.find("**rope\\_tension** (holds $l$; a rope: the model is valid while it is positive)"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("= m\\,l\\,\\dot{\\theta}^{2} + m\\,g\\,\\cos\\left(\\theta\\right)$$"), std::string::npos)
+      << text;
 }
