@@ -1,5 +1,6 @@
 #include "codegen.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <iomanip>
@@ -683,15 +684,23 @@ class emitter {
 
   // The outputs, then each constraint's force (a trajectory column like an output). A force is
   // an expression of the state where the accelerations have a closed form; otherwise it reads
-  // q_ddot, which an output cannot, and the model is refused.
+  // q_ddot, which an output cannot, and the model is refused. A unilateral constraint is refused
+  // too: runs do not yet watch where its force changes sign, and one that went on past a slack
+  // rope would show motion the model cannot describe as if it were a result.
   static std::vector<named_expression> output_columns(const model& m, const derivation& d) {
     std::vector<named_expression> columns = m.outputs;
     for (const constraint& k : m.constraints) {
+      const std::string item = "constraint '" + k.name + "'";
+      if (k.unilateral)
+        throw model_error(m.file, k.line, item,
+                          "runs do not yet watch a unilateral constraint (where the rope goes slack the run would "
+                          "go on as if it still pulled); elgen derive and elgen check show its force, and "
+                          "unilateral = false (a rod) gives it as a trajectory column");
       const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed);
-      bool reads_accelerations = !force;
-      for (const auto& c : m.coordinates) reads_accelerations = reads_accelerations || (force && force->has(c.q_ddot));
+      const bool reads_accelerations = !force || std::any_of(m.coordinates.begin(), m.coordinates.end(),
+                                                             [&](const coordinate& c) { return force->has(c.q_ddot); });
       if (reads_accelerations)
-        throw model_error(m.file, k.line, "constraint '" + k.name + "'",
+        throw model_error(m.file, k.line, item,
                           "its force needs the accelerations in closed form, which this model does not have "
                           "(at most 3 coordinates and a small M and f); elgen derive and elgen check show it");
       columns.push_back({k.name, *force, "", k.line});

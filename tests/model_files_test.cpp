@@ -409,12 +409,13 @@ TEST(model_files, a_model_on_standard_input_runs_as_the_same_file_by_path) {
   EXPECT_THAT(broken.output, HasSubstr("<stdin>:1: name: must be a string, not integer"));
 }
 
-// A [[constraint]]'s force is a trajectory column: the simple pendulum's rope tension, derived
-// by elgen, against m (l theta_dot^2 + g cos theta) computed here from the same row's state.
+// A [[constraint]]'s force is a trajectory column: the simple pendulum's rod force, derived by
+// elgen, against m (l theta_dot^2 + g cos theta) computed here from the same row's state. A rope
+// (unilateral) is refused until runs watch where it goes slack.
 TEST(model_files, a_constraint_force_is_a_trajectory_column) {
   const sandbox box("constraint");
   const fs::path model = box.dir / "models" / "rope_tension.toml";
-  std::ofstream(model) << elgen::testing::rope_tension_model("rope_tension", "2.5");
+  std::ofstream(model) << elgen::testing::rope_tension_model("rope_tension", "2.5", false);
   const std::string out = (box.dir / "run.csv").string();
   const auto r = run(box.env() + elsim + " " + model.string() + " --t-end 3 --sample-dt 0.01 --output " + out);
   ASSERT_EQ(r.status, 0) << r.output;
@@ -435,7 +436,13 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
     ++n;
   }
   EXPECT_EQ(n, 301u);
-  EXPECT_LT(lowest, 0.0);  // from 2.5 rad the rope would have to push near the top (not yet watched)
+  EXPECT_LT(lowest, 0.0);  // from 2.5 rad the rod pushes near the top
   const auto described = run(box.env() + elsim + " " + model.string() + " --describe");
   EXPECT_THAT(described.output, HasSubstr("tension"));
+  const fs::path rope = box.dir / "models" / "rope.toml";
+  std::ofstream(rope) << elgen::testing::rope_tension_model("rope", "2.5", true);
+  const auto refused = run(box.env() + elsim + " " + rope.string() + " --t-end 3 --output /dev/null");
+  EXPECT_NE(refused.status, 0);
+  EXPECT_THAT(refused.output, HasSubstr("rope.toml:"));
+  EXPECT_THAT(refused.output, HasSubstr("runs do not yet watch a unilateral constraint"));
 }

@@ -6,7 +6,8 @@
 
 namespace elgen::testing {
 
-inline std::string rope_tension_model(const std::string& name, const std::string& theta0) {
+// unilateral: a rope (true) or a rod (false).
+inline std::string rope_tension_model(const std::string& name, const std::string& theta0, bool unilateral = true) {
   return "name = \"" + name + R"toml("
 [parameters]
 m = 2
@@ -21,8 +22,8 @@ position = ["l*sin(theta)", "-l*cos(theta)"]
 [[constraint]]
 name = "tension"
 relax = "l"
-unilateral = true
-)toml";
+unilateral = )toml" +
+         std::string(unilateral ? "true" : "false") + "\n";
 }
 
 }  // namespace elgen::testing
