@@ -12,9 +12,6 @@
 namespace elgen::reading {
 namespace {
 
-// Trajectory columns that are not the model's names.
-bool is_column_name(const std::string& s) { return s == "time" || s == "energy" || s == "contact_force"; }
-
 class constraints_reader : section_reader {
  public:
   using section_reader::section_reader;
@@ -60,7 +57,7 @@ class constraints_reader : section_reader {
     if (is_reserved_name(k.name)) fail(line, item, "'" + k.name + "' is a reserved name");
     if (const std::string kind = declared_kind(k.name); !kind.empty())
       fail(line, item, "the name is already the " + kind + " '" + k.name + "' (the force is a column of its own)");
-    if (is_column_name(k.name)) fail(line, item, "'" + k.name + "' is a trajectory column already");
+    if (is_builtin_column(k.name)) fail(line, item, "'" + k.name + "' is a trajectory column already");
     if (!names.insert(k.name).second) fail(line, item, "duplicate constraint name");
   }
 
@@ -93,16 +90,11 @@ class constraints_reader : section_reader {
 
   void read_restitution(const toml_value& v, const std::string& item, constraint& k) {
     k.restitution = expression(v, item + " restitution", false);
-    GiNaC::exmap at;
-    for (const auto& p : m_.parameters) at[p.symbol] = GiNaC::numeric(p.value);
-    const GiNaC::ex e = GiNaC::evalf(k.restitution.subs(at));
-    const bool constant = GiNaC::is_a<GiNaC::numeric>(e) && GiNaC::ex_to<GiNaC::numeric>(e).is_real();
-    const double r = constant ? GiNaC::ex_to<GiNaC::numeric>(e).to_double() : -1;
-    if (!constant)
-      fail(line_of(v), item, "the restitution must be an expression of the parameters, not of the state or t");
-    if (!(r >= 0 && r <= 1))
+    const std::optional<double> r = at_defaults(m_, k.restitution);
+    if (!r) fail(line_of(v), item, "the restitution must be an expression of the parameters, not of the state or t");
+    if (!(*r >= 0 && *r <= 1))
       fail(line_of(v), item,
-           "the restitution is " + value_text(v) + " = " + std::to_string(r) +
+           "the restitution is " + value_text(v) + " = " + std::to_string(*r) +
                " at the parameters' defaults; it must lie in [0, 1]");
   }
 };

@@ -18,15 +18,6 @@
 namespace elgen::reading {
 namespace {
 
-// The value of a constant expression of the parameters at their defaults, if it has one.
-std::optional<double> at_defaults(const model& m, const GiNaC::ex& e) {
-  GiNaC::exmap at;
-  for (const auto& p : m.parameters) at[p.symbol] = GiNaC::numeric(p.value);
-  const GiNaC::ex v = GiNaC::evalf(e.subs(at));
-  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) return std::nullopt;
-  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
-}
-
 // A factor of `guard` raised to a power of 2 or more that depends on the state or t (z^2,
 // (x - l)^2 once expanded), printed, and whether the power is even; empty when there is none.
 std::pair<std::string, bool> repeated_factor(const model& m, const GiNaC::ex& guard) {

@@ -26,7 +26,7 @@ class experiments_reader : section_reader {
  private:
   // Trajectory columns an experiment may plot.
   bool is_column(const std::string& c) const {
-    if (c == "time" || c == "energy" || c == "contact_force" || is_state_variable(c)) return true;
+    if (is_builtin_column(c) || is_state_variable(c)) return true;
     for (const auto& o : m_.outputs)
       if (c == o.name) return true;
     for (const auto& k : m_.constraints)

@@ -27,6 +27,18 @@ bool has_non_real_number(const GiNaC::ex& e) {
 
 }  // namespace
 
+std::optional<double> at_defaults(const model& m, const GiNaC::ex& e) {
+  GiNaC::exmap at;
+  for (const auto& p : m.parameters) at[p.symbol] = GiNaC::numeric(p.value);
+  const GiNaC::ex v = GiNaC::evalf(e.subs(at));
+  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real()) return std::nullopt;
+  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+}
+
+bool is_builtin_column(const std::string& name) {
+  return name == "time" || name == "energy" || name == "contact_force";
+}
+
 bool accepts(const std::string& section, const std::string& key) {
   const auto& keys = keys_of(section);
   return std::find(keys.begin(), keys.end(), key) != keys.end();

@@ -13,6 +13,7 @@
 
 #include <ginac/ginac.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,13 @@ class section_reader {
   const std::string& file_;
   model& m_;
 };
+
+// The value of a constant expression of the parameters at their defaults, if it has one (none
+// where it reads the state or t).
+std::optional<double> at_defaults(const model& m, const GiNaC::ex& e);
+
+// The trajectory columns that are not the model's own names: time, energy, contact_force.
+bool is_builtin_column(const std::string& name);
 
 // Whether `section` (a key of model_file_keys) accepts `key`.
 bool accepts(const std::string& section, const std::string& key);

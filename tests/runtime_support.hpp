@@ -65,9 +65,8 @@ typename elgen::runtime::lagrangian_system<Model>::vector state_near_default_out
       std::array<double, Model::n_events> g{};
       Model::guards(0.0, y.data(), Model::default_controls.data(), p.data(), g.data());
       for (std::size_t k = 0; k < Model::n_events; ++k)
-        inside = inside ||
-                 (elgen::runtime::detail::is_stop<Model>(k) &&
-                  (Model::event_has_impact[k] || Model::event_can_stick[k]) && Model::event_directions[k] * g[k] > 0);
+        inside =
+            inside || (elgen::runtime::detail::forbids_a_side(Model{}, k) && Model::event_directions[k] * g[k] > 0);
     }
     if (!inside) return y;
   }

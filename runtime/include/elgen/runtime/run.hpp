@@ -111,6 +111,13 @@ constexpr bool is_stop(std::size_t k) {  // of a generated model
   return is_stop(Model{}, k);
 }
 
+// A stop that forbids one side of its guard: an impact, or a reset with a direction on a guard
+// of the configuration (one that can hold a contact). A start beyond it is refused.
+template <class Model>
+constexpr bool forbids_a_side(const Model& model, std::size_t k) {
+  return is_stop(model, k) && (model.event_has_impact[k] || model.event_can_stick[k]);
+}
+
 }  // namespace detail
 
 // Where a run's samples and events go. A sample: (t, y, u, contact force), every sample_dt and at

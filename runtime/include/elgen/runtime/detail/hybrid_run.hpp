@@ -193,11 +193,7 @@ class hybrid_run {
     return true;
   }
 
-  // Whether event k forbids one side of its guard: an impact, or a reset with a direction on a
-  // guard of the configuration (a stop that can hold a contact).
-  bool forbids_a_side(std::size_t k) const {
-    return is_stop(model(), k) && (model().event_has_impact[k] || model().event_can_stick[k]);
-  }
+  bool forbids_a_side(std::size_t k) const { return detail::forbids_a_side(model(), k); }
 
   // An initial state beyond a stop's guard (beyond its rounding bound, on the side its
   // direction forbids) is refused: the run would begin inside the stop.
