@@ -25,6 +25,7 @@ struct bouncing_ball {
   static constexpr std::size_t n_controls = 0;
   static constexpr std::size_t n_parameters = 3;
   static constexpr std::size_t n_outputs = 0;
+  static constexpr std::size_t n_constraints = 0;  // the last outputs are the constraints' forces
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 1;
   static constexpr bool has_accelerations = true;

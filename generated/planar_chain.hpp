@@ -106,6 +106,7 @@ struct planar_chain {
   static constexpr std::size_t n_controls = 0;
   static constexpr std::size_t n_parameters = 7;
   static constexpr std::size_t n_outputs = 0;
+  static constexpr std::size_t n_constraints = 0;  // the last outputs are the constraints' forces
   static constexpr std::size_t n_cyclic = 0;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = false;

@@ -106,6 +106,7 @@ struct spherical_pendulum {
   static constexpr std::size_t n_controls = 0;
   static constexpr std::size_t n_parameters = 3;
   static constexpr std::size_t n_outputs = 1;
+  static constexpr std::size_t n_constraints = 0;  // the last outputs are the constraints' forces
   static constexpr std::size_t n_cyclic = 1;
   static constexpr std::size_t n_events = 0;
   static constexpr bool has_accelerations = true;

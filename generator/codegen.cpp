@@ -195,6 +195,8 @@ class emitter {
     o << "  static constexpr std::size_t n_controls = " << m_.controls.size() << ";\n";
     o << "  static constexpr std::size_t n_parameters = " << m_.parameters.size() << ";\n";
     o << "  static constexpr std::size_t n_outputs = " << columns_.size() << ";\n";
+    o << "  static constexpr std::size_t n_constraints = " << m_.constraints.size()
+      << ";  // the last outputs are the constraints' forces\n";
     o << "  static constexpr std::size_t n_cyclic = " << d_.cyclic.size() << ";\n";
     o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
     o << "  static constexpr bool has_accelerations = " << (d_.closed_form_accelerations ? "true" : "false") << ";\n";
@@ -682,29 +684,11 @@ class emitter {
                    "double", "", durations);
   }
 
-  // The outputs, then each constraint's force (a trajectory column like an output). A force is
-  // an expression of the state where the accelerations have a closed form; otherwise it reads
-  // q_ddot, which an output cannot, and the model is refused. A unilateral constraint is refused
-  // too: runs do not yet watch where its force changes sign, and one that went on past a slack
-  // rope would show motion the model cannot describe as if it were a result.
+  // The outputs, then each constraint's force (a trajectory column like an output; refused
+  // where it reads accelerations that have no closed form).
   static std::vector<named_expression> output_columns(const model& m, const derivation& d) {
     std::vector<named_expression> columns = m.outputs;
-    for (const constraint& k : m.constraints) {
-      const std::string item = "constraint '" + k.name + "'";
-      if (k.unilateral)
-        throw model_error(m.file, k.line, item,
-                          "runs do not yet watch a unilateral constraint (where the rope goes slack the run would "
-                          "go on as if it still pulled); elgen derive and elgen check show its force, and "
-                          "unilateral = false (a rod) gives it as a trajectory column");
-      const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed);
-      const bool reads_accelerations = !force || std::any_of(m.coordinates.begin(), m.coordinates.end(),
-                                                             [&](const coordinate& c) { return force->has(c.q_ddot); });
-      if (reads_accelerations)
-        throw model_error(m.file, k.line, item,
-                          "its force needs the accelerations in closed form, which this model does not have "
-                          "(at most 3 coordinates and a small M and f); elgen derive and elgen check show it");
-      columns.push_back({k.name, *force, "", k.line});
-    }
+    for (const constraint& k : m.constraints) columns.push_back({k.name, force_of_state(m, d, k), "", k.line});
     return columns;
   }
 

@@ -1,11 +1,17 @@
 #include "constraints.hpp"
 
+#include <algorithm>
+#include <string>
+
+#include "elgen/runtime/names.hpp"
+#include "model_error.hpp"
 #include "polynomial.hpp"
 
 namespace elgen {
 namespace {
 
-// The relaxed model's Lagrangian: each body's velocity gains dx/dr r_dot.
+// The relaxed model's Lagrangian: each body's velocity gains dx/dr r_dot (r_dot = 0 when r is a
+// control, whose rate the positions' time derivative has already).
 GiNaC::ex relaxed_lagrangian(const model& m, const GiNaC::ex& relaxed, const GiNaC::ex& r_dot) {
   GiNaC::ex T = 0;
   for (const body& b : m.bodies) {
@@ -19,16 +25,29 @@ GiNaC::ex relaxed_lagrangian(const model& m, const GiNaC::ex& relaxed, const GiN
   return T - m.potential;
 }
 
+// The control u the constraint relaxes, when it relaxes one.
+const control* relaxed_control(const model& m, const GiNaC::ex& relaxed) {
+  for (const control& c : m.controls)
+    if (relaxed.is_equal(c.u)) return &c;
+  return nullptr;
+}
+
 }  // namespace
 
 std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed) {
   if (m.form != lagrangian_form::bodies || !GiNaC::is_a<GiNaC::symbol>(relaxed)) return std::nullopt;
   const GiNaC::symbol& r = GiNaC::ex_to<GiNaC::symbol>(relaxed);
-  const GiNaC::realsymbol r_dot("r_dot"), r_ddot("r_ddot");
-  const GiNaC::ex L = relaxed_lagrangian(m, relaxed, r_dot);
-  const GiNaC::ex p_r = L.diff(r_dot);
-  const GiNaC::ex ddt_p_r = total_time_derivative(m, p_r) + p_r.diff(r) * r_dot + p_r.diff(r_dot) * r_ddot;
-  GiNaC::exmap held{{r_dot, 0}, {r_ddot, 0}};
+  // A control is a coordinate of the relaxed model already (its rates are those of the bodies'
+  // positions); a parameter gains a rate r_dot.
+  const control* u = relaxed_control(m, relaxed);
+  const GiNaC::realsymbol rate("r_dot"), acceleration("r_ddot");
+  const GiNaC::ex r_dot = u ? GiNaC::ex(u->u_dot) : GiNaC::ex(rate);
+  const GiNaC::ex r_ddot = u ? GiNaC::ex(u->u_ddot) : GiNaC::ex(acceleration);
+  const GiNaC::ex L = u ? relaxed_lagrangian(m, relaxed, 0) : relaxed_lagrangian(m, relaxed, r_dot);
+  const GiNaC::ex p_r = L.diff(GiNaC::ex_to<GiNaC::symbol>(r_dot));
+  GiNaC::ex ddt_p_r = total_time_derivative(m, p_r);
+  if (!u) ddt_p_r += p_r.diff(r) * r_dot + p_r.diff(GiNaC::ex_to<GiNaC::symbol>(r_dot)) * r_ddot;
+  GiNaC::exmap held{{r_dot, 0}, {r_ddot, 0}};  // between moves, every control held too
   for (const auto& c : m.controls) held[c.u_dot] = 0, held[c.u_ddot] = 0;
   GiNaC::ex force = -(ddt_p_r - L.diff(r)).subs(held);
   if (d.accelerations) {
@@ -37,6 +56,42 @@ std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, c
     force = force.subs(motion);
   }
   return simplify_trigonometry(GiNaC::normal(force));
+}
+
+GiNaC::ex force_of_state(const model& m, const derivation& d, const constraint& k) {
+  const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed);
+  const bool reads_accelerations = !force || std::any_of(m.coordinates.begin(), m.coordinates.end(),
+                                                         [&](const coordinate& c) { return force->has(c.q_ddot); });
+  const std::string item = "constraint '" + k.name + "'";
+  if (reads_accelerations)
+    throw model_error(m.file, k.line, item,
+                      "its force needs the accelerations in closed form, which this model does not have "
+                      "(at most 3 coordinates and a small M and f); elgen derive and elgen check show it");
+  for (const event& ev : m.events)
+    if (ev.has_move)
+      throw model_error(m.file, k.line, item,
+                        "runs do not yet evaluate a constraint's force while the controls move over a finite time "
+                        "(event '" +
+                            ev.name +
+                            "' moves them; their rates enter the force); elgen derive and "
+                            "elgen check show it between moves");
+  return *force;
+}
+
+model with_slack_events(const model& m, const derivation& d) {
+  model watched = m;
+  for (const constraint& k : m.constraints) {
+    if (!k.unilateral) continue;
+    event slack;
+    slack.name = std::string(runtime::slack_event_prefix) + k.name;
+    slack.line = k.line;
+    slack.guard = force_of_state(m, d, k);
+    slack.guard_text = k.name;
+    slack.direction = crossing::falling;
+    slack.terminal = true;
+    watched.events.push_back(slack);
+  }
+  return watched;
 }
 
 }  // namespace elgen

@@ -9,8 +9,9 @@
 // says so through its positions; a Lagrangian written as a string does not (its L is that of the
 // constrained motion only). Controls are held constant (between moves).
 //
-// Model files declare it with [[constraint]] (model_constraints.cpp); `elgen derive` prints it.
-// Not yet: the checker's entries, the trajectory column and the runs that watch it.
+// Model files declare it with [[constraint]] (model_constraints.cpp); `elgen derive` prints it,
+// `elgen check` compares hand derivations with it, runs have a column per constraint, and a
+// rope's force reaching zero is an event of the generated model (with_slack_events).
 
 #include <ginac/ginac.h>
 
@@ -24,5 +25,15 @@ namespace elgen {
 // The force holding `relaxed` (a parameter's symbol) at its value, for a model of [[body]]
 // masses; nothing for a model whose Lagrangian is given as L or T and V.
 std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed);
+
+// Constraint k's force as an expression of (t, q, q_dot, u), for the generated code (a
+// trajectory column, a rope's slack guard). Refused (model_error at k's line) where it needs the
+// accelerations and the model has them in no closed form.
+GiNaC::ex force_of_state(const model& m, const derivation& d, const constraint& k);
+
+// The model as its runs are generated: after the file's events, one terminal event per
+// unilateral constraint, "slack:<name>", whose guard is the force and which fires where it falls
+// through zero (the rope would have to push: the constrained model stops being valid there).
+model with_slack_events(const model& m, const derivation& d);
 
 }  // namespace elgen

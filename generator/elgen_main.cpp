@@ -13,6 +13,7 @@
 
 #include "check.hpp"
 #include "codegen.hpp"
+#include "constraints.hpp"
 #include "elgen/runtime/program.hpp"
 #include "euler_lagrange.hpp"
 #include "expression.hpp"
@@ -159,7 +160,9 @@ int program_main(int argc, char** argv) {
         from_stdin ? (stdin_name.empty() ? elgen::standard_input_name : stdin_name) : model_path;
     const elgen::model m = elgen::parse_model(model_text, file_name);
     elgen::derive_options derive_options;
-    derive_options.steps = !generate->parsed();  // the generated code needs no intermediate steps
+    // The generated code needs no intermediate steps, except the accelerations' closed form that
+    // a constraint's force is written with.
+    derive_options.steps = !generate->parsed() || !m.constraints.empty();
     const elgen::derivation d = elgen::derive(m, derive_options);
     elgen::check_mass_matrix(m, d);
     const elgen::events_derivation e = elgen::derive_events(m, d);
@@ -212,7 +215,11 @@ int program_main(int argc, char** argv) {
     }
     elgen::header_options header_options;
     header_options.linearization = linearization;
-    const std::string header = elgen::generate_header(m, d, e, model_text, header_options);
+    // The generated model watches its ropes: a slack event per unilateral constraint.
+    const elgen::model watched = elgen::with_slack_events(m, d);
+    const std::string header = elgen::generate_header(
+        watched, d, watched.events.size() == m.events.size() ? e : elgen::derive_events(watched, d), model_text,
+        header_options);
     std::filesystem::create_directories(output_dir);
     elgen::write_file_if_changed((std::filesystem::path(output_dir) / (m.name + ".hpp")).string(), header);
     return 0;

@@ -95,11 +95,11 @@ struct event {
   bool is_observer() const { return reset.empty() && set.empty() && !has_impact && !terminal; }
 };
 
-// A [[constraint]]: the force that holds a parameter (a rope's length) at its value, derived
-// from the model with that parameter relaxed into a coordinate (constraints.hpp).
+// A [[constraint]]: the force that holds a parameter or a control (a rope's length) at its
+// value, derived from the model with it relaxed into a coordinate (constraints.hpp).
 struct constraint {
   std::string name;           // the force's name
-  std::string relax;          // the parameter held
+  std::string relax;          // the parameter or control held
   GiNaC::ex relaxed;          // its symbol
   bool unilateral = false;    // a rope: the force may not become negative (a rod: it may)
   GiNaC::ex restitution = 0;  // when a slack rope goes taut again

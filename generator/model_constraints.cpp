@@ -1,5 +1,5 @@
-// [[constraint]]: the forces that hold a parameter (a rope's length) at its value. The force is
-// derived (constraints.hpp) from the model with the parameter relaxed into a coordinate, which
+// [[constraint]]: the forces that hold a parameter or a control (a rope's length) at its value.
+// The force is derived (constraints.hpp) from the model with it relaxed into a coordinate, which
 // needs the relaxed kinetic energy: the model's [[body]] positions give it.
 #include <optional>
 #include <set>
@@ -61,21 +61,21 @@ class constraints_reader : section_reader {
     if (!names.insert(k.name).second) fail(line, item, "duplicate constraint name");
   }
 
-  // `relax`: a parameter that occurs in a [[body]] position (the positions say how the kinetic
-  // energy depends on its rate once it moves).
+  // `relax`: a parameter or a control that occurs in a [[body]] position (the positions say how
+  // the kinetic energy depends on its rate once it moves).
   void read_relax(const toml_value& c, const std::string& item, constraint& k) {
     k.relax = string_at(c, "relax", item + " relax", false);
-    if (!c.contains("relax")) fail(line_of(c), item, "'relax' is required: the parameter the constraint holds");
+    if (!c.contains("relax"))
+      fail(line_of(c), item, "'relax' is required: the parameter or control the constraint holds");
     const int line = line_of(c.at("relax"));
     const std::string kind = declared_kind(k.relax);
-    if (kind == "control")
-      fail(line, item, "'relax' names the control '" + k.relax + "'; only a parameter can be relaxed so far");
-    if (kind != "parameter") {
-      std::vector<std::string> parameters;
-      for (const auto& p : m_.parameters) parameters.push_back(p.name);
+    if (kind != "parameter" && kind != "control") {
+      std::vector<std::string> names;
+      for (const auto& p : m_.parameters) names.push_back(p.name);
+      for (const auto& u : m_.controls) names.push_back(u.name);
       fail(line, item,
-           "'relax' must name a parameter; '" + k.relax + "' is " + (kind.empty() ? "not declared" : "a " + kind) +
-               key_suggestion(k.relax, parameters));
+           "'relax' must name a parameter or a control; '" + k.relax + "' is " +
+               (kind.empty() ? "not declared" : "a " + kind) + key_suggestion(k.relax, names));
     }
     k.relaxed = m_.table.at(k.relax);
     if (m_.form != lagrangian_form::bodies)

@@ -180,6 +180,7 @@ const std::vector<std::string>& generated_member_names() {
                                                  "model_file",
                                                  "model_hash",
                                                  "momenta",
+                                                 "n_constraints",
                                                  "n_controls",
                                                  "n_coordinates",
                                                  "n_cyclic",

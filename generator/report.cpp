@@ -95,7 +95,8 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
     for (const auto& note : e.events[k].notes) o << "    (" << note << ")\n";
   }
   if (!m.constraints.empty()) {
-    o << "\nconstraint forces (each holds a parameter at its value on this motion; a pull is positive):\n";
+    o << "\nconstraint forces (each holds a parameter or a control at its value on this motion, between moves; a pull "
+         "is positive):\n";
     for (const auto& [k, force] : constraint_forces(m, d))
       o << "  " << k->name << " (holds " << k->relax << ", " << constraint_kind(*k) << ") = " << display_text(m, force)
         << "\n";

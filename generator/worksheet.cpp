@@ -201,7 +201,7 @@ void model_section(std::ostream& o, const model& m) {
 void constraint_forces_section(std::ostream& o, const model& m, const derivation& d) {
   if (m.constraints.empty()) return;
   o << "### Constraint forces\n\n"
-    << "Each holds a parameter at its value: with the parameter relaxed into a coordinate $r$, the force is "
+    << "Each holds a parameter or a control at its value: relaxed into a coordinate $r$, the force is "
        "$-\\left(\\frac{d}{dt}\\frac{\\partial L}{\\partial\\dot r} - \\frac{\\partial L}{\\partial r}\\right)$ at "
        "$r$ equal to its value, on the constrained motion (a pull is positive).\n\n";
   plain_block forces;
@@ -844,6 +844,28 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
     o << "Each run's state at $t = " << number(x.t_end) << "$.\n\n";
 }
 
+// Where a sweep's outcome changes between consecutive runs (the swept value is the first column):
+// "`slack` up to h = 1.02, `completed` from h = 1.05", one sentence per change.
+void outcome_changes(std::ostream& o, const csv_table& rows) {
+  const long outcome = rows.column("outcome");
+  if (outcome < 0 || rows.header.empty()) return;
+  const auto at = static_cast<std::size_t>(outcome);
+  const std::string& swept = rows.header.front();
+  std::size_t changes = 0;
+  for (std::size_t i = 1; i < rows.rows.size(); ++i) {
+    const auto& before = rows.rows[i - 1];
+    const auto& after = rows.rows[i];
+    if (at >= before.size() || at >= after.size() || before[at] == after[at]) continue;
+    if (++changes > 10) {
+      o << "(More changes of outcome follow: see the data file.)\n\n";
+      return;
+    }
+    o << "The outcome changes from " << markdown_code(before[at]) << " at " << markdown_text(swept) << " = "
+      << markdown_text(before.front()) << " to " << markdown_code(after[at]) << " at " << markdown_text(swept) << " = "
+      << markdown_text(after.front()) << ".\n\n";
+  }
+}
+
 // A sweep's or a section's results: what ran, the data file, how many points, the figures.
 void points_experiment_section(std::ostream& o, const experiment& x, const experiment_output& r) {
   if (!r.run_summary.empty()) o << "Run: " << markdown_code(r.run_summary) << "\n\n";
@@ -874,6 +896,7 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
       first = false;
     }
     o << ".\n\n";
+    outcome_changes(o, rows);
   }
   if (r.some_failed)
     o << "**Some runs stopped on a numerical failure** (the run report above names the first): their points end where "

@@ -68,7 +68,8 @@ foreach(name clock reverser seated_swing_move bead_on_rod mover slider_quadratur
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS)
 endforeach()
-foreach(name slider growing_bounces lifted_ball table_ball_reset fast_guard groove pressed_bead)
+foreach(name slider growing_bounces lifted_ball table_ball_reset fast_guard groove pressed_bead rope_pendulum
+        spherical_rope two_ropes)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
 endforeach()
@@ -106,6 +107,8 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
        test_model_lifted_ball elgen_model_bouncing_ball elgen_model_furze_pivot elgen_model_furze_pivot_impact
        elgen_model_double_pendulum_wall elgen_model_seated_swing elgen_model_standing_swing)
 elgen_add_test(contact_test SOURCES contact_test.cpp LIBS elgen::runtime test_model_groove test_model_pressed_bead)
+elgen_add_test(rope_test SOURCES rope_test.cpp LIBS elgen::runtime test_model_rope_pendulum test_model_spherical_rope
+  test_model_two_ropes elgen_model_standing_swing)
 elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)

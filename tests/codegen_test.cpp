@@ -9,6 +9,7 @@
 #include <array>
 
 #include "bouncing_ball.hpp"
+#include "constraints.hpp"
 #include "damped_driven_pendulum.hpp"
 #include "double_pendulum.hpp"
 #include "double_pendulum_wall.hpp"
@@ -38,14 +39,15 @@ GiNaC::numeric exact(double x) { return GiNaC::numeric(cln::cl_N(cln::rational(c
 template <class Model>
 void compare_with_ginac(int points = 40) {
   precision_guard digits(40);
-  const model m = read_model(model_path(Model::name));
-  const derivation d = derive(m);
+  const model file = read_model(model_path(Model::name));
+  const derivation d = derive(file);
+  const model m = with_slack_events(file, d);  // as generated: a slack event per rope
   const events_derivation e = derive_events(m, d);
   constexpr std::size_t n = Model::n_coordinates;
   static_assert(Model::n_state == 2 * n);
   ASSERT_EQ(m.n(), n);
   ASSERT_EQ(m.parameters.size(), Model::n_parameters);
-  ASSERT_EQ(m.outputs.size(), Model::n_outputs);
+  ASSERT_EQ(m.outputs.size() + m.constraints.size(), Model::n_outputs);
   ASSERT_EQ(d.closed_form_accelerations, Model::has_accelerations);
   // The simplified quotient the derivation shows, an independent form of the same accelerations.
   if (Model::has_accelerations) {
@@ -159,6 +161,7 @@ void compare_with_ginac(int points = 40) {
       Model::outputs(t, y.data(), u.data(), p.data(), out.data());
       std::vector<GiNaC::ex> want;
       for (const auto& o : m.outputs) want.push_back(o.value);
+      for (const auto& k : m.constraints) want.push_back(*constraint_force(m, d, k.relaxed));
       check("outputs", out.data(), want);
     }
   }

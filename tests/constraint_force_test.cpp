@@ -2,7 +2,8 @@
 // derivations: the simple pendulum's rope tension m (l theta_dot^2 + g cos theta); a pendulum in
 // 3 d on a spherical rope (the same with the azimuth's centripetal part); the seated swing's rope
 // (the dumbbell's centre of mass is the seat, so the rope's pull is that of a point mass m
-// there: m (l theta_dot^2 + g cos theta)); a model with L written as a string cannot say.
+// there: m (l theta_dot^2 + g cos theta)); the standing swing's, which holds a control; a model
+// with L written as a string cannot say.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -80,6 +81,17 @@ TEST(constraint_force, the_seated_swings_rope_pulls_as_on_a_point_mass_at_the_se
   EXPECT_FALSE(same(m, S, "m*l*theta_dot^2 + m*g*l^2/(l^2+a^2)*cos(theta)"));
 }
 
+TEST(constraint_force, the_standing_swings_rope_holds_the_control_length) {
+  // A point mass m at distance 'length' (a control) along the rope; between moves the radial
+  // balance gives m (length theta_dot^2 + g cos theta), the control's rates held at zero.
+  const model m = read_model(elgen::testing::model_path("standing_swing"));
+  ASSERT_EQ(m.constraints.size(), 1u);
+  const GiNaC::ex S = force_of(m, "length");
+  EXPECT_TRUE(same(m, S, "m*(length*theta_dot^2 + g*cos(theta))")) << S;
+  EXPECT_FALSE(same(m, S, "m*(l*theta_dot^2 + g*cos(theta))"));  // the rope's length is not l
+  EXPECT_FALSE(S.has(m.controls[0].u_dot) || S.has(m.controls[0].u_ddot)) << S;
+}
+
 TEST(constraint_force, a_lagrangian_written_as_a_string_does_not_say_how_it_depends_on_r_dot) {
   const model m = parse_model(R"toml(name = "p"
 [parameters]
@@ -146,5 +158,40 @@ TEST(constraint_force, a_force_that_reads_accelerations_is_derived_but_not_gener
   } catch (const model_error& e) {
     EXPECT_NE(std::string(e.what()).find("chain.toml:"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("needs the accelerations in closed form"), std::string::npos) << e.what();
+  }
+}
+
+TEST(constraint_force, a_force_during_a_finite_move_is_derived_but_not_generated) {
+  // The control l moves over 0.1 s: the force then depends on its rates, which runs do not pass.
+  const std::string text = R"toml(name = "moving"
+[parameters]
+m = 2
+g = 9.8
+[coordinates]
+theta = { initial = 0.3, velocity = 0 }
+[controls]
+l = { initial = 1.5 }
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[event]]
+name = "shorten"
+when = "theta"
+set = { l = "1.4" }
+move = { duration = "0.1" }
+[[constraint]]
+name = "tension"
+relax = "l"
+)toml";
+  const model m = parse_model(text, "moving.toml");
+  const derivation d = derive(m);
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l")), "m*(l*theta_dot^2 + g*cos(theta))"));
+  try {
+    generate_header(m, d, derive_events(m, d), text);
+    ADD_FAILURE() << "generated a column whose force misses the controls' rates during a move";
+  } catch (const model_error& e) {
+    EXPECT_NE(std::string(e.what()).find("moving.toml:17: constraint 'tension': runs do not yet evaluate"),
+              std::string::npos)
+        << e.what();
   }
 }

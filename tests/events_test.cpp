@@ -218,36 +218,58 @@ TEST(events, standing_swing_amplitudes_follow_4_5) {
   }
 }
 
+// (4.6) is where one half swing from the widest swing a taut rope allows (theta = pi/2 at rest,
+// squatting) reaches the top: after standing up at the bottom, H = L_st theta_dot^2 / 2 - g cos
+// theta (4.3) reaches g, the value at the top at rest, exactly when (L_sq/L_st)^3 = 2. There the
+// tension m (L theta_dot^2 + g cos theta) = m (2 H + 3 g cos theta) is -m g: the rope has gone
+// slack on the way up, on both sides of (4.6). Over the top with the rope taut needs
+// 2 H - 3 g >= 0 at the top, (L_sq/L_st)^3 >= 5/2 (derived here by hand): bracketed by runs.
 TEST(events, standing_swing_turnover_threshold_4_6_is_bracketed) {
   using st = models::standing_swing;
-  const double l = st::default_parameters[2], alpha = 0.5;
-  const double c = std::pow(2.0, -1.0 / 3.0);
-  const double h_critical = (1 - c) / (1 - c * alpha) * l;  // (4.6)
-  // From the widest swing the rope allows (theta = pi/2 at rest, squatting), one half swing
-  // reaches the top exactly when h passes the threshold.
-  auto reaches_top = [&](double h) {
+  const double l = st::default_parameters[2], g = st::default_parameters[1], alpha = 0.5;
+  auto threshold = [&](double ratio3) {  // h where (L_sq/L_st)^3 = ratio3
+    const double c = std::pow(ratio3, -1.0 / 3.0);
+    return (1 - c) / (1 - c * alpha) * l;
+  };
+  const double h_4_6 = threshold(2.0), h_taut = threshold(2.5);
+  struct half_swing {
+    double H = 0;               // after standing up
+    bool over_the_top = false;  // theta < -pi before the run ended
+    outcome status = outcome::completed;
+  };
+  auto from_the_widest_swing = [&](double h) {
     lagrangian_system<st> s;
     s.p[3] = h;
     s.p[4] = alpha;
     s.u[0] = l - alpha * h;
-    lagrangian_system<st>::vector y0(M_PI / 2, 0.0);
     run_options o;
-    o.t_end = 8.0;
+    o.t_end = 4.0;
     o.sample_dt = 0.001;
     o.integrator.rtol = o.integrator.atol = 1e-12;
-    const auto log = run(s, y0, o);
-    double first_turn = o.t_end;
+    const auto log = run(s, lagrangian_system<st>::vector(M_PI / 2, 0.0), o);
+    half_swing out;
+    out.status = log.result.status;
     for (const auto& e : log.events)
-      if (e.label == "squat") {
-        first_turn = e.time;
+      if (e.label == "stand") {
+        out.H = (l - h) * e.y_after[1] * e.y_after[1] / 2 - g;
         break;
       }
-    for (const auto& [t, y] : log.rows)
-      if (t <= first_turn && y[0] < -M_PI) return true;
-    return false;
+    for (const auto& [t, y] : log.rows) out.over_the_top = out.over_the_top || y[0] < -M_PI;
+    return out;
   };
-  EXPECT_FALSE(reaches_top(h_critical * (1 - 1e-3)));
-  EXPECT_TRUE(reaches_top(h_critical * (1 + 1e-3)));
+  const half_swing below = from_the_widest_swing(h_4_6 * (1 - 1e-3)), above = from_the_widest_swing(h_4_6 * (1 + 1e-3));
+  EXPECT_LT(below.H, g);
+  EXPECT_GT(above.H, g);
+  for (const half_swing& r : {below, above}) {
+    EXPECT_EQ(r.status, outcome::slack);  // before the top: the run ends there
+    EXPECT_FALSE(r.over_the_top);
+  }
+  const half_swing slack = from_the_widest_swing(h_taut * (1 - 1e-3)),
+                   taut = from_the_widest_swing(h_taut * (1 + 1e-3));
+  EXPECT_EQ(slack.status, outcome::slack);
+  EXPECT_FALSE(slack.over_the_top);
+  EXPECT_NEAR(slack.H, 1.5 * g, 1e-2 * g);
+  EXPECT_TRUE(taut.over_the_top) << outcome_name(taut.status);
 }
 
 namespace {

@@ -204,12 +204,14 @@ TEST(hybrid_sweep, a_ball_on_a_moving_table_comes_to_rest_on_it) {
 TEST(hybrid_sweep, the_swings_fire_the_same_events_at_converging_times_at_every_tolerance) {
   auto same_events = [](const std::string& what, auto system, auto y0, double t_end) {
     using Model = typename decltype(system)::model_type;
+    // (The standing swing's rope goes slack at t = 13.7: its runs end there, with a slack event.)
     const auto reference = run(system, y0, tolerance(1e-13, t_end));
-    ASSERT_EQ(reference.result.status, outcome::completed) << what;
+    ASSERT_TRUE(ended_as_modelled(reference.result.status)) << what << ": " << reference.result.message;
     ASSERT_GE(reference.events.size(), 2u) << what;
     for (std::size_t i = 0; i + 1 < sweep_tolerances.size(); ++i) {
       const double tol = sweep_tolerances[i];
       const run_log<Model> log = run(system, y0, tolerance(tol, t_end));
+      ASSERT_EQ(log.result.status, reference.result.status) << what << " at " << tol << ": " << log.result.message;
       ASSERT_EQ(labels(log), labels(reference)) << what << " at " << tol;
       for (std::size_t j = 0; j < log.events.size(); ++j)
         EXPECT_NEAR(log.events[j].time, reference.events[j].time, 1e3 * tol * t_end) << what << " at " << tol;

@@ -358,7 +358,7 @@ TEST(model_files, an_edited_copy_of_a_shipped_model_is_never_run_as_the_shipped_
   EXPECT_EQ(box.entries(), 1u);
 }
 
-TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
+TEST(model_files, describe_names_parameters_coordinates_events_outputs_and_constraints) {
   const auto text = run(elsim + " bouncing_ball --describe");
   ASSERT_EQ(text.status, 0) << text.output;
   EXPECT_EQ(text.output,
@@ -373,6 +373,7 @@ TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
             "events:\n"
             "  floor (falling): impact\n"
             "outputs: none\n"
+            "constraints (a force each, a trajectory column): none\n"
             "model file hash: " +
                 run(elsim + " --list")
                     .output.substr(run(elsim + " --list").output.find("bouncing_ball\tBouncing ball\t") + 28, 16) +
@@ -380,7 +381,8 @@ TEST(model_files, describe_names_parameters_coordinates_events_and_outputs) {
   const auto json = run(elsim + " seated_swing --describe --format json");
   ASSERT_EQ(json.status, 0) << json.output;
   for (const char* key : {"\"name\": \"seated_swing\"", "\"parameters\": {", "\"coordinates\": [{\"name\": \"theta\"",
-                          "\"controls\": {\"phi\": 0}", "\"effects\": [\"set\"]", "\"outputs\": ["})
+                          "\"controls\": {\"phi\": 0}", "\"effects\": [\"set\"]", "\"outputs\": []",
+                          "\"constraints\": [{\"name\": \"tension\", \"unilateral\": true}]"})
     EXPECT_THAT(json.output, HasSubstr(key));
 }
 
@@ -411,7 +413,7 @@ TEST(model_files, a_model_on_standard_input_runs_as_the_same_file_by_path) {
 
 // A [[constraint]]'s force is a trajectory column: the simple pendulum's rod force, derived by
 // elgen, against m (l theta_dot^2 + g cos theta) computed here from the same row's state. A rope
-// (unilateral) is refused until runs watch where it goes slack.
+// (unilateral) slack at the start ends its run there.
 TEST(model_files, a_constraint_force_is_a_trajectory_column) {
   const sandbox box("constraint");
   const fs::path model = box.dir / "models" / "rope_tension.toml";
@@ -438,11 +440,16 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
   EXPECT_EQ(n, 301u);
   EXPECT_LT(lowest, 0.0);  // from 2.5 rad the rod pushes near the top
   const auto described = run(box.env() + elsim + " " + model.string() + " --describe");
-  EXPECT_THAT(described.output, HasSubstr("tension"));
+  EXPECT_THAT(described.output, HasSubstr("outputs: none\nconstraints (a force each, a trajectory column):\n"
+                                          "  tension (a rod: it may push)\n"));
+  // A rope from 2.5 rad at rest is slack at once: the run ends there, saying so, exit status 0.
   const fs::path rope = box.dir / "models" / "rope.toml";
   std::ofstream(rope) << elgen::testing::rope_tension_model("rope", "2.5", true);
-  const auto refused = run(box.env() + elsim + " " + rope.string() + " --t-end 3 --output /dev/null");
-  EXPECT_NE(refused.status, 0);
-  EXPECT_THAT(refused.output, HasSubstr("rope.toml:"));
-  EXPECT_THAT(refused.output, HasSubstr("runs do not yet watch a unilateral constraint"));
+  const auto slack = run(box.env() + elsim + " " + rope.string() + " --t-end 3 --output /dev/null");
+  EXPECT_EQ(slack.status, 0) << slack.output;
+  EXPECT_THAT(slack.output, HasSubstr("rope: slack at t = 0;"));
+  EXPECT_THAT(slack.output, HasSubstr("the constraint 'tension' is slack at the start"));
+  const auto rope_described = run(box.env() + elsim + " " + rope.string() + " --describe --format json");
+  EXPECT_THAT(rope_described.output, HasSubstr(R"("constraints": [{"name": "tension", "unilateral": true}])"));
+  EXPECT_THAT(rope_described.output, HasSubstr(R"({"name": "slack:tension", "direction": "falling")"));
 }

@@ -15,6 +15,7 @@
 #include <regex>
 #include <sstream>
 
+#include "constraints.hpp"
 #include "expression.hpp"
 #include "rope_model.hpp"
 #include "test_support.hpp"
@@ -143,6 +144,8 @@ void expect_plain_text_equals_derivation(const model& m, const derivation& d, co
   }
   for (std::size_t i = 0; i < m.events.size(); ++i)
     for (const auto& [var, value] : e.events[i].jump) derived["jump " + m.events[i].name + " " + var] = value;
+  for (const constraint& k : m.constraints)
+    if (const auto force = constraint_force(m, d, k.relaxed)) derived[k.name] = *force;
 
   GiNaC::symtab table = m.table;
   for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;

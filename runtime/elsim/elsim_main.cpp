@@ -335,7 +335,8 @@ void declare_mode_options(CLI::App& app, command_line& c) {
   app.add_flag("--cache-info", c.cache_info,
                "where the cache of compiled model files is, its entries and size, and how models are compiled");
   app.add_flag("--cache-clear", c.cache_clear, "remove every entry of the cache of compiled model files");
-  app.add_flag("--describe", c.describe, "describe the model: parameters, coordinates, controls, events, outputs");
+  app.add_flag("--describe", c.describe,
+               "describe the model: parameters, coordinates, controls, events, outputs, constraints");
   app.add_option("--format", c.describe_format, "for --describe: text or json")->check(CLI::IsMember({"text", "json"}));
   app.add_option("--poincare", c.poincare,
                  "a Poincare section: one output row per firing of this event (the time and the state after it) "
@@ -593,7 +594,7 @@ int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
                  model.name.c_str(), summary.sensitivity_problem.c_str());
     return 3;
   }
-  if (r.status == elgen::runtime::outcome::terminal_event || r.status == elgen::runtime::outcome::zeno) {
+  if (r.status != elgen::runtime::outcome::completed && elgen::runtime::ended_as_modelled(r.status)) {
     std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
     return 0;
   }

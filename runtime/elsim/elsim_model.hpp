@@ -63,9 +63,16 @@ struct event_info {
   bool condition = false;            // has an `if`
 };
 
+// A [[constraint]]: its force is a trajectory column; a rope's run ends where it goes slack.
+struct constraint_info {
+  std::string name;
+  bool unilateral = false;
+};
+
 struct model_entry {
   std::string name, title;
   std::vector<event_info> events;
+  std::vector<constraint_info> constraints;
   std::string hash;  // FNV-1a of the model file the model was generated from
   std::vector<std::string> parameters, coordinates, velocities, controls, outputs;
   std::vector<double> default_parameters, default_state, default_controls;
@@ -244,7 +251,13 @@ inline model_entry entry_info(const elgen::runtime::erased_model& m) {
   e.coordinates.assign(m.coordinate_names, m.coordinate_names + m.n_coordinates);
   e.velocities.assign(m.velocity_names, m.velocity_names + m.n_coordinates);
   e.controls.assign(m.control_names, m.control_names + m.n_controls);
-  e.outputs.assign(m.output_names, m.output_names + m.n_outputs);
+  e.outputs.assign(m.output_names, m.output_names + (m.n_outputs - m.n_constraints));
+  for (std::size_t i = m.n_outputs - m.n_constraints; i < m.n_outputs; ++i) {
+    constraint_info k{m.output_names[i], false};
+    for (std::size_t j = 0; j < m.n_events; ++j)
+      k.unilateral = k.unilateral || m.event_names[j] == std::string(elgen::runtime::slack_event_prefix) + k.name;
+    e.constraints.push_back(k);
+  }
   e.default_parameters.assign(m.default_parameters, m.default_parameters + m.n_parameters);
   e.default_state.assign(m.default_state, m.default_state + m.n_state);
   e.default_controls.assign(m.default_controls, m.default_controls + m.n_controls);
@@ -344,6 +357,12 @@ inline std::string describe_text(const model_entry& m) {
   }
   o << "outputs:" << (m.outputs.empty() ? " none" : "") << "\n";
   for (const auto& x : m.outputs) o << "  " << x << "\n";
+  o << "constraints (a force each, a trajectory column):" << (m.constraints.empty() ? " none" : "") << "\n";
+  for (const auto& k : m.constraints)
+    o << "  " << k.name
+      << (k.unilateral ? " (a rope: the run ends with outcome slack where it goes slack, event slack:" + k.name + ")"
+                       : " (a rod: it may push)")
+      << "\n";
   o << "model file hash: " << m.hash << "\n";
   return o.str();
 }
@@ -394,7 +413,11 @@ inline std::string describe_json(const model_entry& m) {
       << ", \"direction\": " << json_text(direction_text(e.direction))
       << ", \"condition\": " << (e.condition ? "true" : "false") << ", \"effects\": " << names(e.effects) << "}";
   }
-  o << "],\n \"outputs\": " << names(m.outputs) << "}\n";
+  o << "],\n \"outputs\": " << names(m.outputs) << ",\n \"constraints\": [";
+  for (std::size_t k = 0; k < m.constraints.size(); ++k)
+    o << (k ? ", " : "") << "{\"name\": " << json_text(m.constraints[k].name)
+      << ", \"unilateral\": " << (m.constraints[k].unilateral ? "true" : "false") << "}";
+  o << "]}\n";
   return o.str();
 }
 

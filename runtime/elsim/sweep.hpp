@@ -119,9 +119,7 @@ inline std::vector<sweep_point> run_grid(const model_entry& m, const run_request
         p.outcome = elgen::runtime::outcome_name(s.result.status);
         p.message = s.result.message;
         p.events = s.events;
-        p.failed = s.result.status != elgen::runtime::outcome::completed &&
-                   s.result.status != elgen::runtime::outcome::terminal_event &&
-                   s.result.status != elgen::runtime::outcome::zeno;
+        p.failed = !elgen::runtime::ended_as_modelled(s.result.status);
       } catch (const std::exception& e) {
         p.outcome = "error";
         p.message = e.what();

@@ -57,6 +57,8 @@ const char* outcome_name(outcome o) {
       return "singular mass matrix";
     case outcome::inside_stop:
       return "start inside a stop";
+    case outcome::slack:
+      return "slack";
   }
   return "unknown";
 }
@@ -176,6 +178,19 @@ std::string too_many_events_message(std::size_t max_events) {
 }
 
 std::string terminal_event_message(const char* event) { return std::string("terminal event '") + event + "'"; }
+
+std::string slack_message(const char* event, double force, double t, bool at_start) {
+  const std::string_view name = std::string_view(event).substr(slack_event_prefix.size());
+  std::ostringstream m;
+  m.precision(17);
+  m << "the constraint '" << name << "' ";
+  if (at_start)
+    m << "is slack at the start, t = " << t << " (its force is " << force << ")";
+  else
+    m << "goes slack at t = " << t << " (its force falls through zero)";
+  m << ": it would have to push, so the constrained model stops being valid there; the run ends";
+  return m.str();
+}
 
 std::string inside_stop_message(const char* event, double g, double t) {
   std::ostringstream m;

@@ -28,6 +28,7 @@ struct erased_model {
   const char* title = "";
   const char* model_hash = "";
   std::size_t n_coordinates = 0, n_state = 0, n_controls = 0, n_parameters = 0, n_outputs = 0, n_events = 0;
+  std::size_t n_constraints = 0;  // the last n_constraints outputs are constraint forces
   bool has_accelerations = false, is_autonomous = true, has_linearization = false;
 
   const char* const* coordinate_names = nullptr;
@@ -106,6 +107,7 @@ erased_model erase_model() {
   m.n_controls = Model::n_controls;
   m.n_parameters = Model::n_parameters;
   m.n_outputs = Model::n_outputs;
+  m.n_constraints = Model::n_constraints;
   m.n_events = Model::n_events;
   m.has_accelerations = Model::has_accelerations;
   m.is_autonomous = Model::is_autonomous;

@@ -1,12 +1,22 @@
 #pragma once
 // "Did you mean ...?": the nearest of a list of names to one that was misspelt, for the
-// messages of the model reader, the checker and the command lines.
+// messages of the model reader, the checker and the command lines; and the names the generator
+// gives the events it adds (a rope's slack event), which the runtime recognizes.
 
 #include <algorithm>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace elgen::runtime {
+
+// The event a unilateral constraint's force reaching zero is logged as, "slack:<name>": the
+// generator appends one per rope to the model's events; a run ends there with outcome slack.
+// (A model file's event names are identifiers, so no event of the file has this form.)
+inline constexpr std::string_view slack_event_prefix = "slack:";
+inline bool is_slack_event(std::string_view event_name) {
+  return event_name.substr(0, slack_event_prefix.size()) == slack_event_prefix;
+}
 
 // Levenshtein distance: insertions, deletions and substitutions.
 inline std::size_t edit_distance(const std::string& a, const std::string& b) {

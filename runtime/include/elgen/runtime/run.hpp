@@ -9,6 +9,7 @@
 #include <string>
 
 #include "elgen/runtime/integrator.hpp"
+#include "elgen/runtime/names.hpp"
 #include "elgen/runtime/system.hpp"
 
 namespace elgen::runtime {
@@ -24,9 +25,16 @@ enum class outcome {
   event_storm,
   zeno,         // impacts accumulate: the run stops at the estimated accumulation time
   inside_stop,  // the initial state is beyond an impact's guard, on the side it forbids
+  slack,        // a unilateral constraint's force reached zero: the constrained model stops being valid
 };
 
 const char* outcome_name(outcome o);
+
+// A run that ended where its model says it ends (t_end, a terminal event, an accumulation of
+// impacts it stops at, a rope going slack) rather than failing: exit status 0, no failed point.
+constexpr bool ended_as_modelled(outcome o) {
+  return o == outcome::completed || o == outcome::terminal_event || o == outcome::zeno || o == outcome::slack;
+}
 
 struct run_options {
   double t_start = 0;
@@ -116,6 +124,12 @@ constexpr bool is_stop(std::size_t k) {  // of a generated model
 template <class Model>
 constexpr bool forbids_a_side(const Model& model, std::size_t k) {
   return is_stop(model, k) && (model.event_has_impact[k] || model.event_can_stick[k]);
+}
+
+// The event of a rope going slack (the generator's "slack:<name>", terminal, falling).
+template <class Model>
+bool is_slack(const Model& model, std::size_t k) {
+  return is_slack_event(model.event_names[k]);
 }
 
 }  // namespace detail

@@ -187,7 +187,7 @@ class hybrid_run {
     if (observer_) observer_->restarted(o_.t_start, y0_, system_);
     emit(o_.t_start, y0_);
     if constexpr (K > 0) {
-      if (inside_a_stop()) return false;
+      if (inside_a_stop() || slack_at_start()) return false;
       sides_at_start();
     }
     return true;
@@ -205,6 +205,20 @@ class hybrid_run {
       if (!forbids_a_side(k) || !(dir * v.g[k] > v.bound[k])) continue;
       result_.status = outcome::inside_stop;
       result_.message = inside_stop_message(model().event_names[k], v.g[k], o_.t_start);
+      return true;
+    }
+    return false;
+  }
+
+  // A rope slack at the start (its force below zero beyond its rounding bound): the constrained
+  // model is not valid there, and the run ends at once.
+  bool slack_at_start() {
+    guard_values<K> v;
+    geometry_.values(o_.t_start, y0_, v);
+    for (std::size_t k = 0; k < events(); ++k) {
+      if (!is_slack(model(), k) || !(v.g[k] < -v.bound[k])) continue;
+      result_.status = outcome::slack;
+      result_.message = slack_message(model().event_names[k], v.g[k], o_.t_start, true);
       return true;
     }
     return false;
@@ -316,11 +330,13 @@ class hybrid_run {
     return v;
   }
 
-  // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once.
+  // A stop whose guard starts at zero is on its allowed side: moving into it, it is hit at once;
+  // likewise a rope whose force starts at zero and falls.
   void sides_at_start() {
     const guard_values<K> v = sides_from(o_.t_start, y0_);
     for (std::size_t k = 0; k < events(); ++k)
-      if (is_stop(model(), k) && std::abs(v.g[k]) <= v.bound[k]) side_[k] = -model().event_directions[k];
+      if ((is_stop(model(), k) || is_slack(model(), k)) && std::abs(v.g[k]) <= v.bound[k])
+        side_[k] = -model().event_directions[k];
   }
 
   stage restart(double t, const vector& y) {
@@ -617,6 +633,7 @@ class hybrid_run {
       return end_with(outcome::event_storm, storm_message(o_.storm_events, te, name), te, state_);
     if (result_.events >= o_.max_events)
       return end_with(outcome::too_many_events, too_many_events_message(o_.max_events), te, state_);
+    if (is_slack(model(), k)) return end_with(outcome::slack, slack_message(name, 0.0, te, false), te, state_);
     if (model().event_terminal[k]) return end_with(outcome::terminal_event, terminal_event_message(name), te, state_);
     return stage::nothing;
   }

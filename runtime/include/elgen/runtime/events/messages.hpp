@@ -20,6 +20,10 @@ std::string too_many_events_message(std::size_t max_events);
 
 std::string terminal_event_message(const char* event);
 
+// The rope of slack event `event` ("slack:<name>") goes slack at t, or is slack at the start
+// with force `force` there.
+std::string slack_message(const char* event, double force, double t, bool at_start);
+
 // The initial state at t is beyond the impact `event`, whose guard is g there.
 std::string inside_stop_message(const char* event, double g, double t);
 

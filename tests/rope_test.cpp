@@ -1,0 +1,295 @@
+// Ropes watched by runs: a unilateral [[constraint]]'s force reaching zero ends the run with
+// outcome slack at the slack:<name> event, located like a guard. Against references written
+// here: the pendulum on a rope (slack where cos(theta) = (2 g - v0^2/l) / (3 g), reached at the
+// time of a quadrature of 1/theta_dot), the spherical pendulum (its own RK4 with the tension by
+// hand), two ropes in a chain (the tensions by Newton's balance of each mass, with the double
+// pendulum's accelerations by hand) and the standing swing, whose rope holds a control.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "elgen/runtime/simulation.hpp"
+#include "rope_pendulum_runs.hpp"
+#include "run_log.hpp"
+#include "runtime_support.hpp"
+#include "spherical_rope_runs.hpp"
+#include "standing_swing_runs.hpp"
+#include "two_ropes_runs.hpp"
+
+using namespace elgen::runtime;
+namespace models = elgen::models;
+
+namespace {
+
+constexpr double g = 9.8;
+
+run_options tolerance(double rtol, double t_end, double sample_dt = 0.01) {
+  run_options o;
+  o.t_end = t_end;
+  o.sample_dt = sample_dt;
+  o.integrator.rtol = rtol;
+  o.integrator.atol = rtol * 1e-2;
+  return o;
+}
+
+// The model's output columns (its constraints' forces) at a sample.
+template <class Model>
+std::array<double, Model::n_outputs> forces(const lagrangian_system<Model>& s, double t,
+                                            const typename lagrangian_system<Model>::vector& y) {
+  std::array<double, Model::n_outputs> out{};
+  Model::outputs(t, y.data(), s.u.data(), s.p.data(), out.data());
+  return out;
+}
+
+// ∫_a^b f by 5-point Gauss–Legendre on `panels` equal panels.
+double integral(const std::function<double(double)>& f, double a, double b, int panels) {
+  static const double x[5] = {0, -0.5384693101056831, 0.5384693101056831, -0.9061798459386640, 0.9061798459386640};
+  static const double w[5] = {0.5688888888888889, 0.4786286704993665, 0.4786286704993665, 0.2369268850561891,
+                              0.2369268850561891};
+  double sum = 0;
+  const double h = (b - a) / panels;
+  for (int p = 0; p < panels; ++p)
+    for (int i = 0; i < 5; ++i) sum += w[i] * f(a + h * (p + 0.5) + h / 2 * x[i]) * h / 2;
+  return sum;
+}
+
+// ---- the pendulum on a rope -------------------------------------------------------------------
+
+using rp = models::rope_pendulum;
+constexpr double rope_l = 1.5, rope_m = 2;
+
+struct slack_point {
+  double angle = 0, time = 0;
+};
+
+// From the bottom with speed v0 = l theta_dot(0): the energy gives theta_dot(theta)^2 =
+// v0^2/l^2 - 2 g/l (1 - cos theta), the tension m (l theta_dot^2 + g cos theta) = m (v0^2/l -
+// 2 g + 3 g cos theta), zero at cos theta = (2 g - v0^2/l) / (3 g); the time to get there is
+// the integral of 1/theta_dot over the angle (theta_dot > 0 all the way for v0^2 > 2 g l).
+slack_point rope_slack(double v0) {
+  slack_point s;
+  s.angle = std::acos((2 * g - v0 * v0 / rope_l) / (3 * g));
+  const auto inverse_rate = [&](double th) {
+    return 1 / std::sqrt(v0 * v0 / (rope_l * rope_l) - 2 * g / rope_l * (1 - std::cos(th)));
+  };
+  s.time = integral(inverse_rate, 0, s.angle, 400);
+  return s;
+}
+
+elgen::testing::run_log<rp> rope_run(double v0, const run_options& o, double theta0 = 0) {
+  const lagrangian_system<rp> s;
+  return elgen::testing::record_run(s, lagrangian_system<rp>::vector(theta0, v0 / rope_l), o);
+}
+
+TEST(rope, the_pendulum_goes_slack_where_and_when_the_closed_form_says) {
+  for (const double v0 : {5.6, 6.5, 7.0, 7.5, 8.4}) {  // sqrt(2 g l) = 5.42 < v0 < sqrt(5 g l) = 8.57
+    SCOPED_TRACE("v0 = " + std::to_string(v0));
+    const slack_point ref = rope_slack(v0);
+    const auto log = rope_run(v0, tolerance(1e-12, 5));
+    ASSERT_EQ(log.result.status, outcome::slack) << log.result.message;
+    ASSERT_EQ(log.events.size(), 1u);
+    const auto& e = log.events.back();
+    EXPECT_EQ(e.label, "slack:tension");
+    EXPECT_NEAR(e.time, ref.time, 1e-10);
+    EXPECT_NEAR(e.y_before[0], ref.angle, 1e-10);
+    EXPECT_DOUBLE_EQ(log.result.t_stop, e.time);
+    EXPECT_NE(log.result.message.find("the constraint 'tension' goes slack"), std::string::npos);
+    // The tension column is positive before, zero (to rounding) at the end.
+    const lagrangian_system<rp> s;
+    for (std::size_t i = 0; i + 1 < log.rows.size(); ++i) EXPECT_GT(forces(s, log.times[i], log.rows[i])[0], 0.0);
+    EXPECT_NEAR(forces(s, e.time, e.y_before)[0], 0.0, 1e-9 * rope_m * g);
+  }
+}
+
+TEST(rope, the_slack_time_and_angle_converge_with_the_tolerance) {
+  const double v0 = 7.0;
+  const slack_point ref = rope_slack(v0);
+  for (const double rtol : {1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13}) {
+    const auto log = rope_run(v0, tolerance(rtol, 5));
+    ASSERT_EQ(log.result.status, outcome::slack) << rtol;
+    EXPECT_NEAR(log.result.t_stop, ref.time, 100 * rtol + 1e-13) << rtol;
+    EXPECT_NEAR(log.events.back().y_before[0], ref.angle, 100 * rtol + 1e-13) << rtol;
+  }
+}
+
+TEST(rope, a_swing_below_the_pivot_or_over_the_top_keeps_its_rope_taut) {
+  for (const double v0 : {5.0, 9.0}) {  // below sqrt(2 g l); above sqrt(5 g l)
+    const auto log = rope_run(v0, tolerance(1e-10, 6, 0.0005));
+    EXPECT_EQ(log.result.status, outcome::completed) << v0 << ": " << log.result.message;
+    const lagrangian_system<rp> s;
+    double lowest = 1e300;
+    for (std::size_t i = 0; i < log.rows.size(); ++i)
+      lowest = std::min(lowest, forces(s, log.times[i], log.rows[i])[0]);
+    // by hand: the lowest tension is at the highest point, m (v0^2/l - 2 g + 3 g cos theta_max)
+    const double c = v0 < 6 ? 1 - v0 * v0 / (2 * g * rope_l) : -1;
+    EXPECT_NEAR(lowest, rope_m * (v0 * v0 / rope_l - 2 * g + 3 * g * c), 1e-3) << v0;
+  }
+}
+
+TEST(rope, a_rope_slack_at_the_start_ends_the_run_there) {
+  // At rest at 2.5 rad the tension m g cos(2.5) is negative.
+  const auto at_rest = rope_run(0.0, tolerance(1e-10, 3), 2.5);
+  EXPECT_EQ(at_rest.result.status, outcome::slack);
+  EXPECT_EQ(at_rest.result.t_stop, 0.0);
+  EXPECT_NE(at_rest.result.message.find("is slack at the start"), std::string::npos) << at_rest.result.message;
+  // At zero tension and falling: theta_dot = w with cos(theta0) = -l w^2 / g, the force's rate
+  // -3 m g w sin(theta0) < 0. The rope goes slack at once.
+  const double w = 1.0, theta0 = std::acos(-rope_l * w * w / g);
+  const auto on_zero = rope_run(rope_l * w, tolerance(1e-10, 3), theta0);
+  EXPECT_EQ(on_zero.result.status, outcome::slack) << on_zero.result.message;
+  EXPECT_LT(on_zero.result.t_stop, 1e-9);
+  // ... and rising (theta_dot = -w, towards the bottom): the rope tightens, the run goes on.
+  const auto rising = rope_run(-rope_l * w, tolerance(1e-10, 0.5), theta0);
+  EXPECT_EQ(rising.result.status, outcome::completed) << rising.result.message;
+}
+
+// ---- the spherical pendulum on a rope ---------------------------------------------------------
+
+using sr = models::spherical_rope;
+using state4 = std::array<double, 4>;  // theta, phi, theta_dot, phi_dot
+constexpr double sph_m = 1.5, sph_l = 0.8;
+
+// By hand: theta'' = sin th cos th phi'^2 - g/l sin th, phi'' = -2 th' phi' cos th / sin th;
+// tension m (l (th'^2 + sin^2 th phi'^2) + g cos th).
+state4 spherical_rate(const state4& y) {
+  const double s = std::sin(y[0]), c = std::cos(y[0]);
+  return {y[2], y[3], s * c * y[3] * y[3] - g / sph_l * s, -2 * y[2] * y[3] * c / s};
+}
+double spherical_tension(const state4& y) {
+  const double s = std::sin(y[0]);
+  return sph_m * (sph_l * (y[2] * y[2] + s * s * y[3] * y[3]) + g * std::cos(y[0]));
+}
+state4 spherical_rk4(const state4& y, double h) {
+  auto add = [](const state4& a, const state4& b, double c) {
+    state4 r;
+    for (int i = 0; i < 4; ++i) r[i] = a[i] + c * b[i];
+    return r;
+  };
+  const state4 k1 = spherical_rate(y), k2 = spherical_rate(add(y, k1, h / 2)), k3 = spherical_rate(add(y, k2, h / 2)),
+               k4 = spherical_rate(add(y, k3, h));
+  state4 r;
+  for (int i = 0; i < 4; ++i) r[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+  return r;
+}
+
+// The first time the hand tension falls through zero: RK4 steps of h, then bisection of the
+// step's length.
+double spherical_slack_time(const state4& y0, double h) {
+  state4 y = y0;
+  double t = 0;
+  while (true) {
+    const state4 next = spherical_rk4(y, h);
+    if (spherical_tension(next) < 0) {
+      double lo = 0, hi = h;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = (lo + hi) / 2;
+        (spherical_tension(spherical_rk4(y, mid)) < 0 ? hi : lo) = mid;
+      }
+      return t + (lo + hi) / 2;
+    }
+    y = next;
+    t += h;
+  }
+}
+
+TEST(rope, a_spherical_pendulums_rope_goes_slack_when_its_tension_by_hand_reaches_zero) {
+  const lagrangian_system<sr> s;
+  const auto y0 = elgen::testing::default_state<sr>();
+  const auto log = elgen::testing::record_run(s, y0, tolerance(1e-12, 3, 0.005));
+  ASSERT_EQ(log.result.status, outcome::slack) << log.result.message;
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
+    const auto& y = log.rows[i];
+    const double hand = spherical_tension({y[0], y[1], y[2], y[3]});
+    EXPECT_NEAR(forces(s, log.times[i], y)[0], hand, 1e-11 * std::max(1.0, std::abs(hand))) << log.times[i];
+  }
+  const state4 start{y0[0], y0[1], y0[2], y0[3]};
+  const double reference = spherical_slack_time(start, 1e-4), coarser = spherical_slack_time(start, 2e-4);
+  ASSERT_LT(std::abs(reference - coarser), 1e-11);  // the reference's own error
+  EXPECT_NEAR(log.result.t_stop, reference, 1e-10);
+}
+
+// ---- two ropes --------------------------------------------------------------------------------
+
+using tr = models::two_ropes;
+constexpr double m1 = 1, m2 = 0.5, l1 = 1, l2 = 0.7;
+
+// The double pendulum's accelerations by hand (the usual closed form), then each rope's tension
+// by Newton: m2 a2 = -T2 e2 - m2 g z, m1 a1 = -T1 e1 + T2 e2 - m1 g z, with e_k the unit vector
+// along rope k away from its upper end.
+std::array<double, 2> newton_tensions(const lagrangian_system<tr>::vector& y) {
+  const double t1 = y[0], t2 = y[1], w1 = y[2], w2 = y[3], d = t1 - t2;
+  const double den = 2 * m1 + m2 - m2 * std::cos(2 * d);
+  const double a1 = (-g * (2 * m1 + m2) * std::sin(t1) - m2 * g * std::sin(t1 - 2 * t2) -
+                     2 * std::sin(d) * m2 * (w2 * w2 * l2 + w1 * w1 * l1 * std::cos(d))) /
+                    (l1 * den);
+  const double a2 = 2 * std::sin(d) *
+                    (w1 * w1 * l1 * (m1 + m2) + g * (m1 + m2) * std::cos(t1) + w2 * w2 * l2 * m2 * std::cos(d)) /
+                    (l2 * den);
+  const double acc1[2] = {l1 * (a1 * std::cos(t1) - w1 * w1 * std::sin(t1)),
+                          l1 * (a1 * std::sin(t1) + w1 * w1 * std::cos(t1))};
+  const double acc2[2] = {acc1[0] + l2 * (a2 * std::cos(t2) - w2 * w2 * std::sin(t2)),
+                          acc1[1] + l2 * (a2 * std::sin(t2) + w2 * w2 * std::cos(t2))};
+  const double e1[2] = {std::sin(t1), -std::cos(t1)}, e2[2] = {std::sin(t2), -std::cos(t2)};
+  const double T2 = -m2 * (e2[0] * acc2[0] + e2[1] * (acc2[1] + g));
+  const double T1 = -(e1[0] * (m1 * acc1[0] - T2 * e2[0]) + e1[1] * (m1 * (acc1[1] + g) - T2 * e2[1]));
+  return {T1, T2};
+}
+
+TEST(rope, two_ropes_pull_as_newton_says_and_the_first_to_go_slack_ends_the_run) {
+  const lagrangian_system<tr> s;
+  const auto log = elgen::testing::record_run(s, elgen::testing::default_state<tr>(), tolerance(1e-12, 5));
+  ASSERT_EQ(log.result.status, outcome::slack) << log.result.message;
+  ASSERT_EQ(std::string(tr::output_names[0]), "upper");
+  ASSERT_EQ(std::string(tr::output_names[1]), "lower");
+  for (std::size_t i = 0; i < log.rows.size(); ++i) {
+    const auto hand = newton_tensions(log.rows[i]);
+    const auto column = forces(s, log.times[i], log.rows[i]);
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(column[k], hand[k], 1e-10 * (m1 + m2) * g) << log.times[i] << " rope " << k;
+  }
+  const auto& e = log.events.back();
+  const auto at_end = newton_tensions(e.y_before);
+  const int slack = e.label == "slack:upper" ? 0 : 1;
+  ASSERT_TRUE(e.label == "slack:upper" || e.label == "slack:lower") << e.label;
+  EXPECT_NEAR(at_end[slack], 0.0, 1e-9);
+  EXPECT_GT(at_end[1 - slack], 0.0);
+  // From a start where the lower rope is the first: its tension alone reaches zero.
+  EXPECT_EQ(e.label, "slack:lower");
+}
+
+// ---- the standing swing: a rope that holds a control --------------------------------------------
+
+TEST(rope, the_standing_swings_rope_goes_slack_before_it_can_turn_over) {
+  using st = models::standing_swing;
+  const lagrangian_system<st> s;
+  const double m = st::default_parameters[0];
+  for (const double rtol : {1e-7, 1e-10, 1e-13}) {
+    SCOPED_TRACE(rtol);
+    const auto log = elgen::testing::record_run(s, elgen::testing::default_state<st>(), tolerance(rtol, 30, 0.005));
+    ASSERT_EQ(log.result.status, outcome::slack) << log.result.message;
+    EXPECT_EQ(log.events.back().label, "slack:tension");
+    EXPECT_NEAR(log.result.t_stop, 13.716, 5e-3);  // where the old worksheet's typed tension turned negative
+    const auto& slack = log.events.back();
+    EXPECT_NEAR(m * (slack.u_before[0] * slack.y_before[1] * slack.y_before[1] + g * std::cos(slack.y_before[0])), 0.0,
+                1e-9 * m * g);
+    std::vector<double> lengths;
+    for (const auto& e : log.events) lengths.push_back(e.u_after[0]);
+    // The column against m (length theta_dot^2 + g cos theta), with the length of the moment.
+    std::size_t event = 0;
+    double length = st::default_controls[0];
+    for (std::size_t i = 0; i < log.rows.size(); ++i) {
+      while (event < log.events.size() && log.events[event].time <= log.times[i]) length = lengths[event++];
+      const auto& y = log.rows[i];
+      lagrangian_system<st> at = s;
+      at.u[0] = length;
+      const double hand = m * (length * y[1] * y[1] + g * std::cos(y[0]));
+      EXPECT_NEAR(forces(at, log.times[i], y)[0], hand, 1e-9 * m * g) << log.times[i];
+      EXPECT_LT(std::abs(y[0]), M_PI);  // never over the top
+    }
+  }
+}
+
+}  // namespace
