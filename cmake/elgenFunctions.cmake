@@ -1,5 +1,5 @@
 # elgen_add_model(<target> MODEL <file.toml> [OUTPUT_DIR <dir>] [LINEARIZATION [NO_LINEARIZED_RUNS]]
-#                 [PAIRS dopri5|dop853 ...])
+#                 [PAIRS dopri5|dop853 ...] [RELAXED])
 #
 # Generates <name>.hpp from the model file into OUTPUT_DIR (default
 # ${CMAKE_CURRENT_BINARY_DIR}/generated) at build time, whenever the model file or elgen
@@ -17,8 +17,10 @@
 # state transition or periodic orbits for the model (they are a large part of its compile).
 # PAIRS compiles the runs of the integration pairs named only (default both; each is about half
 # of the plain runs' compile): a run with another pair throws std::logic_error saying so.
+# RELAXED makes the model's relaxed twin instead (elgen generate --relaxed): <name>_relaxed.hpp,
+# elgen::models::<name>_relaxed, whose ropes can go slack.
 function(elgen_add_model target)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION;NO_LINEARIZED_RUNS" "MODEL;OUTPUT_DIR" "PAIRS")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "LINEARIZATION;NO_LINEARIZED_RUNS;RELAXED" "MODEL;OUTPUT_DIR" "PAIRS")
   if(NOT ARG_PAIRS)
     set(ARG_PAIRS dopri5 dop853)
   endif()
@@ -43,6 +45,12 @@ function(elgen_add_model target)
   endif()
   get_filename_component(model_file "${ARG_MODEL}" ABSOLUTE)
   get_filename_component(model_name "${model_file}" NAME_WE)
+  get_filename_component(model_file_name "${model_file}" NAME)
+  set(relaxed "")
+  if(ARG_RELAXED)
+    set(model_name "${model_name}_relaxed")
+    set(relaxed "--relaxed")
+  endif()
   if(NOT ARG_OUTPUT_DIR)
     set(ARG_OUTPUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/generated")
   endif()
@@ -53,9 +61,9 @@ function(elgen_add_model target)
   endif()
   add_custom_command(
     OUTPUT "${header}"
-    COMMAND elgen::elgen generate "${model_file}" --output-dir "${ARG_OUTPUT_DIR}" ${linearization}
+    COMMAND elgen::elgen generate "${model_file}" --output-dir "${ARG_OUTPUT_DIR}" ${linearization} ${relaxed}
     DEPENDS "${model_file}" elgen::elgen
-    COMMENT "elgen: generating ${model_name}.hpp from ${model_name}.toml"
+    COMMENT "elgen: generating ${model_name}.hpp from ${model_file_name}"
     VERBATIM)
   # The runs, declared (<name>_runs.hpp, beside the header) and compiled once (keyed by target:
   # one model may have several targets, elgen_add_model and elgen_add_worksheet).

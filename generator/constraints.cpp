@@ -94,4 +94,89 @@ model with_slack_events(const model& m, const derivation& d) {
   return watched;
 }
 
+namespace {
+
+// A name for the coordinate r of `relax` that no item of m has ("r_l", then "r_l_", ...).
+std::string free_name(const model& m, const std::string& relax) {
+  std::string name = "r_" + relax;
+  while (m.table.count(name) || m.table.count(name + "_dot") || m.table.count(name + "_ddot")) name += "_";
+  return name;
+}
+
+// The bodies' kinetic energy and gravity's potential from their positions (model_mechanics).
+void assemble_bodies(model& r, const GiNaC::ex& added_potential) {
+  GiNaC::ex T = 0, V = 0;
+  for (const body& b : r.bodies) {
+    GiNaC::ex speed2 = 0;
+    for (const GiNaC::ex& x : b.position) {
+      const GiNaC::ex v = total_time_derivative(r, x);
+      speed2 += v * v;
+    }
+    T += b.mass * speed2 / 2;
+    V += b.mass * r.gravity * b.position.back();
+  }
+  r.kinetic = T;
+  r.potential = V + added_potential;
+  r.lagrangian = r.kinetic - r.potential;
+}
+
+}  // namespace
+
+model relaxed_model(const model& m) {
+  model r = m;
+  r.name = m.name + "_relaxed";
+  r.title = (m.title.empty() ? m.name : m.title) + " (ropes free to go slack)";
+  r.constraints.clear();
+  r.expectations.clear();
+  r.experiments.clear();
+  GiNaC::ex gravity_potential = 0;
+  for (const body& b : m.bodies) gravity_potential += b.mass * m.gravity * b.position.back();
+  const GiNaC::ex added_potential = m.potential - gravity_potential;
+  const std::size_t n_file = m.n();
+  std::vector<event> stops;
+  for (const constraint& k : m.constraints) {
+    if (!k.unilateral) continue;
+    if (relaxed_control(m, k.relaxed))
+      throw model_error(m.file, k.line, "constraint '" + k.name + "'",
+                        "its rope holds the control '" + k.relax +
+                            "', which the model moves: a slack phase is not followed for it yet (with the rope "
+                            "slack, what a move of '" +
+                            k.relax + "' does is not this model's to say)");
+    coordinate c;
+    c.name = free_name(r, k.relax);
+    c.q = GiNaC::realsymbol(c.name);
+    c.q_dot = GiNaC::realsymbol(c.name + "_dot");
+    c.q_ddot = GiNaC::realsymbol(c.name + "_ddot");
+    c.initial = GiNaC::ex_to<GiNaC::numeric>(GiNaC::evalf(k.relaxed.subs(initial_point(m)))).to_double();
+    c.line = k.line;
+    r.table[c.name] = c.q;
+    r.table[c.name + "_dot"] = c.q_dot;
+    r.table[c.name + "_ddot"] = c.q_ddot;
+    for (body& b : r.bodies)
+      for (GiNaC::ex& x : b.position) x = x.subs(k.relaxed == c.q);
+    r.coordinates.push_back(c);
+    r.generalized_forces.push_back(0);
+    r.force_text.emplace_back();
+    event taut;
+    taut.name = "taut:" + k.name;
+    taut.line = k.line;
+    taut.guard = k.relaxed - c.q;
+    taut.guard_text = k.relax + " - " + c.name;
+    taut.direction = crossing::falling;  // forbids value - r < 0
+    taut.has_impact = true;
+    taut.restitution = k.restitution;
+    stops.push_back(taut);
+  }
+  if (stops.empty())
+    throw model_error(m.file, m.constraints.empty() ? 1 : m.constraints.front().line, "[[constraint]]",
+                      "the model has no unilateral constraint (a rope) to relax");
+  const std::size_t added = r.n() - n_file;
+  for (event& ev : r.events)
+    for (auto& [index, value] : ev.reset)
+      if (index >= n_file) index += added;  // a velocity: after the new coordinates
+  r.events.insert(r.events.end(), stops.begin(), stops.end());
+  assemble_bodies(r, added_potential);
+  return r;
+}
+
 }  // namespace elgen

@@ -36,4 +36,15 @@ GiNaC::ex force_of_state(const model& m, const derivation& d, const constraint& 
 // through zero (the rope would have to push: the constrained model stops being valid there).
 model with_slack_events(const model& m, const derivation& d);
 
+// The relaxed model of the same file, in which the ropes can go slack: `<name>_relaxed`, each
+// unilateral constraint's relaxed quantity replaced in the [[body]] positions by a coordinate
+// `r_<relax>` (starting at the quantity's default, at rest), bounded by it as a stop: the impact
+// `taut:<name>` (guard value - r, falling: r may not exceed the value) with the constraint's
+// restitution. In contact with that stop the relaxed model moves as the constrained one, its
+// contact force being the rope's tension; its release is where the rope goes slack. The file's
+// events are kept (a reset's velocity indices move past the new coordinates); its constraints,
+// expectations and experiments are not. Models without a unilateral constraint are refused, and
+// so are ropes that hold a control (what a move does while the rope is slack is not said).
+model relaxed_model(const model& m);
+
 }  // namespace elgen

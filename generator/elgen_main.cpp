@@ -77,6 +77,12 @@ int program_main(int argc, char** argv) {
   bool linearization = false;
   generate->add_flag("--linearization", linearization,
                      "also generate the Jacobians that sensitivities and periodic orbits need");
+  bool relaxed = false;
+  const std::string relaxed_help =
+      "the model with its ropes free to go slack (<name>_relaxed: each unilateral constraint's quantity a "
+      "coordinate r_<relax>, bounded by the stop taut:<name>)";
+  generate->add_flag("--relaxed", relaxed, relaxed_help);
+  derive->add_flag("--relaxed", relaxed, relaxed_help);
 
   std::string check_format = "text";
   CLI::App* check = app.add_subcommand("check", "compare the model's [[expect]] entries with the derivation");
@@ -158,7 +164,8 @@ int program_main(int argc, char** argv) {
         from_stdin ? std::string(std::istreambuf_iterator<char>(std::cin), {}) : elgen::read_model_file(model_path);
     const std::string file_name =
         from_stdin ? (stdin_name.empty() ? elgen::standard_input_name : stdin_name) : model_path;
-    const elgen::model m = elgen::parse_model(model_text, file_name);
+    const elgen::model file_model = elgen::parse_model(model_text, file_name);
+    const elgen::model m = relaxed ? elgen::relaxed_model(file_model) : file_model;
     elgen::derive_options derive_options;
     // The generated code needs no intermediate steps, except the accelerations' closed form that
     // a constraint's force is written with.

@@ -195,3 +195,59 @@ relax = "l"
         << e.what();
   }
 }
+
+TEST(constraint_force, the_relaxed_seated_swing_frees_the_seat_along_the_rope) {
+  // By hand, with the seat at distance r along the rope: the dumbbell's halves at r e +- a f
+  // (e the rope's direction, f across the dumbbell), their cross terms cancel:
+  //   T = m/2 (r_dot^2 + r^2 theta_dot^2) + m/2 a^2 (phi_dot - theta_dot)^2,  V = -m g r cos theta.
+  const model m = read_model(elgen::testing::model_path("seated_swing"));
+  const model r = relaxed_model(m);
+  EXPECT_EQ(r.name, "seated_swing_relaxed");
+  ASSERT_EQ(r.n(), 2u);
+  EXPECT_EQ(r.coordinates[1].name, "r_l");
+  EXPECT_DOUBLE_EQ(r.coordinates[1].initial, 2.5);
+  EXPECT_TRUE(r.constraints.empty() && r.expectations.empty() && r.experiments.empty());
+  const GiNaC::ex L = parse_expression(
+      "m/2*(r_l_dot^2 + r_l^2*theta_dot^2) + m/2*a^2*(phi_dot - theta_dot)^2 + m*g*r_l*cos(theta)", r.table);
+  EXPECT_TRUE(simplify_trigonometry(GiNaC::normal(r.lagrangian - L)).is_zero()) << r.lagrangian;
+  ASSERT_EQ(r.events.size(), 3u);
+  const event& taut = r.events.back();
+  EXPECT_EQ(taut.name, "taut:tension");
+  EXPECT_TRUE(taut.has_impact);
+  EXPECT_TRUE(taut.restitution.is_zero());
+  EXPECT_EQ(taut.direction, crossing::falling);
+  EXPECT_TRUE((taut.guard - parse_expression("l - r_l", r.table)).is_zero()) << taut.guard;
+  // The relaxed model derives: its r equation is the rope's tension by another road.
+  const derivation d = derive(r);
+  EXPECT_TRUE(
+      simplify_trigonometry(
+          GiNaC::normal(d.residual[1] - parse_expression("m*r_l_ddot - m*r_l*theta_dot^2 - m*g*cos(theta)", r.table)))
+          .is_zero())
+      << d.residual[1];
+}
+
+TEST(constraint_force, the_relaxed_model_keeps_resets_on_their_velocities_and_refuses_what_it_cannot_relax) {
+  // theta_dot is state index 1 in the file, 2 in the relaxed model (theta, r_l, theta_dot, r_l_dot).
+  const model m = parse_model(elgen::testing::rope_tension_model("rope", "0.3") + R"toml(
+[[event]]
+name = "kick"
+when = "theta"
+direction = "rising"
+reset = { theta_dot = "2*theta_dot" }
+)toml",
+                              "rope.toml");
+  const model r = relaxed_model(m);
+  ASSERT_EQ(r.events.size(), 2u);
+  ASSERT_EQ(r.events[0].reset.size(), 1u);
+  EXPECT_EQ(r.events[0].reset[0].first, 2u);
+  const model rod = parse_model(elgen::testing::rope_tension_model("rod", "0.3", false), "rod.toml");
+  EXPECT_THROW(relaxed_model(rod), model_error);
+  try {
+    relaxed_model(read_model(elgen::testing::model_path("standing_swing")));
+    ADD_FAILURE() << "relaxed a rope that holds a control";
+  } catch (const model_error& e) {
+    EXPECT_NE(std::string(e.what()).find("constraint 'tension': its rope holds the control 'length'"),
+              std::string::npos)
+        << e.what();
+  }
+}

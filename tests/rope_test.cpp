@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "elgen/runtime/simulation.hpp"
+#include "rope_pendulum_relaxed_runs.hpp"
 #include "rope_pendulum_runs.hpp"
 #include "run_log.hpp"
 #include "runtime_support.hpp"
@@ -145,6 +146,62 @@ TEST(rope, a_rope_slack_at_the_start_ends_the_run_there) {
   // ... and rising (theta_dot = -w, towards the bottom): the rope tightens, the run goes on.
   const auto rising = rope_run(-rope_l * w, tolerance(1e-10, 0.5), theta0);
   EXPECT_EQ(rising.result.status, outcome::completed) << rising.result.message;
+}
+
+// ---- the slack phase: the relaxed model --------------------------------------------------------
+
+using rr = models::rope_pendulum_relaxed;  // theta, r_l; its stop taut:tension keeps r_l <= l
+
+// The projectile from where the rope went slack (position P0, velocity V0 perpendicular to it)
+// until it is l from the pivot again: |P0 + V0 t - g t^2 / 2 z|^2 = l^2, the first root t > 0.
+struct flight {
+  double P0[2], V0[2], t_taut = 0;
+  std::array<double, 2> at(double t) const { return {P0[0] + V0[0] * t, P0[1] + V0[1] * t - g * t * t / 2}; }
+  std::array<double, 2> velocity(double t) const { return {V0[0], V0[1] - g * t}; }
+};
+flight projectile(double theta, double theta_dot) {
+  flight f{{rope_l * std::sin(theta), -rope_l * std::cos(theta)},
+           {rope_l * theta_dot * std::cos(theta), rope_l * theta_dot * std::sin(theta)}};
+  const auto outside = [&](double t) {
+    const auto p = f.at(t);
+    return p[0] * p[0] + p[1] * p[1] - rope_l * rope_l;
+  };
+  double lo = 1e-3, hi = lo;
+  while (outside(hi) < 0) lo = hi, hi += 1e-3;
+  for (int i = 0; i < 80; ++i) ((outside((lo + hi) / 2) < 0) ? lo : hi) = (lo + hi) / 2;
+  f.t_taut = (lo + hi) / 2;
+  return f;
+}
+
+TEST(rope, the_slack_bob_flies_as_a_projectile_and_the_rope_jerks_taut_at_its_length) {
+  const double v0 = 7.0;
+  const slack_point slack = rope_slack(v0);
+  const double theta_dot =
+      std::sqrt(v0 * v0 / (rope_l * rope_l) - 2 * g / rope_l * (1 - std::cos(slack.angle)));  // (energy)
+  const flight f = projectile(slack.angle, theta_dot);
+  const lagrangian_system<rr> s;
+  const auto log = elgen::testing::record_run(s, lagrangian_system<rr>::vector(slack.angle, rope_l, theta_dot, 0.0),
+                                              tolerance(1e-12, f.t_taut + 0.5, 0.01));
+  ASSERT_GE(log.events.size(), 1u) << log.result.message;
+  const auto& taut = log.events.front();
+  EXPECT_EQ(taut.label, "taut:tension");
+  EXPECT_NEAR(taut.time, f.t_taut, 1e-9);
+  // Free flight until then: the bob on the parabola, inside the rope's reach.
+  for (std::size_t i = 0; i < log.rows.size() && log.times[i] < taut.time; ++i) {
+    const auto& y = log.rows[i];
+    const auto p = f.at(log.times[i]);
+    EXPECT_NEAR(y[1] * std::sin(y[0]), p[0], 1e-9) << log.times[i];
+    EXPECT_NEAR(-y[1] * std::cos(y[0]), p[1], 1e-9) << log.times[i];
+    EXPECT_LE(y[1], rope_l * (1 + 1e-12));
+  }
+  // The jerk: the rope's impulse is along it, so the angular momentum m r^2 theta_dot is kept
+  // and the radial velocity (r x_dot + z z_dot)/r is lost (restitution 0).
+  const auto p = f.at(f.t_taut), v = f.velocity(f.t_taut);
+  EXPECT_NEAR(taut.y_before[0], std::atan2(p[0], -p[1]), 1e-9);
+  EXPECT_NEAR(taut.y_before[3], (p[0] * v[0] + p[1] * v[1]) / rope_l, 1e-8);
+  EXPECT_NEAR(taut.y_after[2], (p[0] * v[1] - p[1] * v[0]) / (rope_l * rope_l), 1e-8);
+  EXPECT_NEAR(taut.y_after[3], 0.0, 1e-12);
+  EXPECT_NEAR(taut.energy_before - taut.energy_after, rope_m * taut.y_before[3] * taut.y_before[3] / 2, 1e-8);
 }
 
 // ---- the spherical pendulum on a rope ---------------------------------------------------------
