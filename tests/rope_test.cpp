@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,36 @@ TEST(rope, a_swing_below_the_pivot_or_over_the_top_keeps_its_rope_taut) {
     const double c = v0 < 6 ? 1 - v0 * v0 / (2 * g * rope_l) : -1;
     EXPECT_NEAR(lowest, rope_m * (v0 * v0 / rope_l - 2 * g + 3 * g * c), 1e-3) << v0;
   }
+}
+
+// Random starts at random tolerances, against the energy: E = l^2 theta_dot^2 / 2 - g l cos theta
+// (per unit mass), the tension m (2 E / l + 3 g cos theta). A rope taut at the start goes slack
+// iff 0 < E < 3 g l / 2, where cos theta = -2 E / (3 g l); otherwise it stays taut.
+TEST(rope, random_starts_go_slack_where_the_energy_says_or_never) {
+  std::mt19937_64 rng(20261224);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), rate(-8, 8), exponent(6, 13);
+  int slack = 0, taut = 0;
+  for (int i = 0; i < 60; ++i) {
+    const double theta0 = angle(rng), theta_dot0 = rate(rng), rtol = std::pow(10.0, -exponent(rng));
+    const double E = rope_l * rope_l * theta_dot0 * theta_dot0 / 2 - g * rope_l * std::cos(theta0);
+    const double T0 = rope_m * (2 * E / rope_l + 3 * g * std::cos(theta0));
+    if (T0 < 1e-3 || std::abs(E) < 1e-2 || std::abs(E - 1.5 * g * rope_l) < 1e-2) continue;  // not at a boundary
+    SCOPED_TRACE("theta0 = " + std::to_string(theta0) + ", theta_dot0 = " + std::to_string(theta_dot0) +
+                 ", rtol = " + std::to_string(rtol));
+    const lagrangian_system<rp> s;
+    const auto log =
+        elgen::testing::record_run(s, lagrangian_system<rp>::vector(theta0, theta_dot0), tolerance(rtol, 8));
+    if (E > 0 && E < 1.5 * g * rope_l) {
+      ++slack;
+      ASSERT_EQ(log.result.status, outcome::slack) << log.result.message;
+      EXPECT_NEAR(std::cos(log.events.back().y_before[0]), -2 * E / (3 * g * rope_l), 1e3 * rtol);
+    } else {
+      ++taut;
+      EXPECT_EQ(log.result.status, outcome::completed) << log.result.message;
+    }
+  }
+  EXPECT_GE(slack, 10);
+  EXPECT_GE(taut, 10);
 }
 
 TEST(rope, a_rope_slack_at_the_start_ends_the_run_there) {
