@@ -96,7 +96,7 @@ install(TARGETS elgen elgen_runtime elgen_simulator EXPORT elgenTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS elsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The headers a simulator's generated program and the models it compiles at run time include.
-install(FILES runtime/elsim/elsim_model.hpp runtime/elsim/simulator.hpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
+install(FILES runtime/elsim/elsim_model.hpp runtime/elsim/elsim_follow.hpp runtime/elsim/simulator.hpp DESTINATION ${CMAKE_INSTALL_DATADIR}/elgen/elsim)
 install(DIRECTORY runtime/include/elgen DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT elgenTargets NAMESPACE elgen:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/elgen)
 configure_package_config_file(cmake/elgenConfig.cmake.in

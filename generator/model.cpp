@@ -38,7 +38,7 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
       {"experiment",
        {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots", "sweep",
-        "poincare", "transient"}},
+        "poincare", "transient", "slack"}},
       {"plot", {"x", "y", "title"}},
   };
   return keys;

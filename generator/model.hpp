@@ -141,7 +141,8 @@ struct experiment {
   double sample_dt = 0;  // 0: t_end / 2000
   double rtol = 1e-10, atol = 1e-10;
   std::string method = "dop853";
-  std::vector<plot> plots;  // empty: the coordinates against time and each phase portrait
+  bool slack_follow = false;  // `slack = "follow"`: a rope followed through its slack phases
+  std::vector<plot> plots;    // empty: the coordinates against time and each phase portrait
   // A swept value (`sweep = { r = [0.5, 0.95, 48] }`): the experiment is one run per value,
   // count values from `from` to `to` evenly (as `elsim --sweep NAME=FROM:TO:COUNT`), and its
   // figures draw the section points (or the state at t_end) against the swept value.

@@ -64,6 +64,8 @@ class experiments_reader : section_reader {
 
   // The keys that only a sweep or a section takes, and the keys they do not take.
   void check_points_keys(const toml_value& e, const std::string& item, const experiment& x) {
+    if (x.slack_follow && x.draws_points())
+      fail(line_of(e.at("slack")), item, "slack = \"follow\" runs one trajectory: not with sweep or poincare");
     if (x.transient > 0 && x.poincare.empty())
       fail(line_of(e.at("transient")), item, "transient leaves out section points: it needs poincare = \"EVENT\"");
     if (x.transient >= x.t_end)
@@ -173,10 +175,34 @@ class experiments_reader : section_reader {
     } else if (key == "transient") {
       x.transient = number(value, item, "transient");
       if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
+    } else if (key == "slack") {
+      read_slack(e, line, item, x);
     } else {
       fail(line, item, unknown_key(key, keys_of("experiment")));
     }
     return false;
+  }
+
+  // `slack = "stop"` (the run ends where a rope goes slack) or "follow" (elsim --slack follow):
+  // for a model with one rope, which holds a parameter.
+  void read_slack(const toml_value& e, int line, const std::string& item, experiment& x) {
+    const std::string mode = string_at(e, "slack", item + " slack", true);
+    if (mode != "stop" && mode != "follow") fail(line, item, "slack \"" + mode + "\" must be \"stop\" or \"follow\"");
+    x.slack_follow = mode == "follow";
+    if (!x.slack_follow) return;
+    std::size_t ropes = 0;
+    for (const constraint& k : m_.constraints) {
+      if (!k.unilateral) continue;
+      ++ropes;
+      if (declared_kind(k.relax) == "control")
+        fail(line, item,
+             "slack = \"follow\": the rope '" + k.name + "' holds the control '" + k.relax +
+                 "'; a slack phase is followed only for a rope that holds a parameter");
+    }
+    if (ropes != 1)
+      fail(line, item,
+           "slack = \"follow\" follows one rope (a [[constraint]] with unilateral = true); the model has " +
+               std::to_string(ropes));
   }
 
   void read_parameter_values(const toml_value& value, const std::string& item, experiment& x) {

@@ -614,8 +614,12 @@ constexpr double figure_samples = 20000;
 
 // The simulator's command line for a run of `x` (its outputs are added by the caller).
 std::string run_command(const model& m, const experiment& x, const worksheet_options& options) {
-  std::string cmd = shell_quote(options.simulator) + " " +
-                    shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model);
+  // A followed rope runs the model file by path (its relaxed twin is compiled with it).
+  const std::string simulated = x.slack_follow                    ? fs::absolute(options.model_file).string()
+                                : options.simulated_model.empty() ? m.name
+                                                                  : options.simulated_model;
+  std::string cmd =
+      shell_quote(options.simulator) + " " + shell_quote(simulated) + (x.slack_follow ? " --slack follow" : "");
   for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
   for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
   return cmd + " --t-end " + number(x.t_end, 17) + " --rtol " + number(x.rtol, 17) + " --atol " + number(x.atol, 17) +
@@ -697,7 +701,10 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   const fs::path dir(options.output_dir);
   const std::string stem = m.name + "_" + x.name;
   out.trajectory_csv = stem + ".csv";
-  out.events_csv = m.events.empty() ? "" : stem + "_events.csv";
+  // A rope's slack (and a followed rope's jerks) are events too.
+  const bool has_rope =
+      std::any_of(m.constraints.begin(), m.constraints.end(), [](const constraint& k) { return k.unilateral; });
+  out.events_csv = m.events.empty() && !has_rope ? "" : stem + "_events.csv";
   // The run as the experiment asks, for the data files; then the same run sampled finely for
   // the figures (thinned again when drawn).
   const auto command = [&](double sample_dt, const fs::path& trajectory, const fs::path& events, const fs::path& log) {

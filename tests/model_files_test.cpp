@@ -453,3 +453,100 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
   EXPECT_THAT(rope_described.output, HasSubstr(R"("constraints": [{"name": "tension", "unilateral": true}])"));
   EXPECT_THAT(rope_described.output, HasSubstr(R"({"name": "slack:tension", "direction": "falling")"));
 }
+
+// `elsim PATH.toml --slack follow`: the pendulum on a rope goes slack, flies, is jerked taut and
+// swings on. Up to the slack its run is the plain run's own (the same rows, the slack at the same
+// instant); the rope's free length is a column, the tension 0 while slack. A built-in model, a
+// rope holding a control and a sweep are refused, each saying why.
+TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
+  const sandbox box("follow");
+  const fs::path model = box.dir / "models" / "rope_follow.toml";
+  std::ofstream(model) << R"toml(name = "rope_follow"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 0, velocity = 4.666666666666667 }
+[[body]]
+mass = "m"
+position = ["l*sin(theta)", "-l*cos(theta)"]
+[[constraint]]
+name = "tension"
+relax = "l"
+unilateral = true
+[[experiment]]
+name = "flight"
+t_end = 4
+sample_dt = 0.01
+slack = "follow"
+)toml";
+  const std::string plain_csv = (box.dir / "plain.csv").string(), csv = (box.dir / "follow.csv").string(),
+                    events = (box.dir / "events.csv").string();
+  const auto plain = run(box.env() + elsim + " " + model.string() + " --t-end 4 --output " + plain_csv);
+  ASSERT_EQ(plain.status, 0) << plain.output;
+  ASSERT_THAT(plain.output, HasSubstr("rope_follow: slack at t = "));
+  const auto r = run(box.env() + elsim + " " + model.string() + " --slack follow --t-end 4 --output " + csv +
+                     " --events " + events);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("rope_follow: completed at t = 4;"));
+  const auto rows = [](const std::string& path) {
+    std::vector<std::vector<double>> out;
+    std::istringstream lines(read_file(path));
+    std::string line;
+    std::getline(lines, line);
+    while (std::getline(lines, line)) {
+      std::vector<double> v;
+      std::istringstream cells(line);
+      for (std::string cell; std::getline(cells, cell, ',');) v.push_back(std::stod(cell));
+      out.push_back(v);
+    }
+    return out;
+  };
+  EXPECT_EQ(read_file(csv).substr(0, read_file(csv).find('\n')), "time,theta,theta_dot,energy,tension,r_l");
+  const auto p = rows(plain_csv), f = rows(csv);
+  ASSERT_GE(p.size(), 50u);
+  const double t_slack = p.back()[0];
+  for (std::size_t i = 0; i + 1 < p.size(); ++i)
+    for (std::size_t j = 0; j < 5; ++j) ASSERT_EQ(f[i][j], p[i][j]) << "row " << i;
+  std::size_t slack_rows = 0;
+  for (const auto& row : f) {
+    if (row[5] < 1.5) {
+      ++slack_rows;
+      EXPECT_EQ(row[4], 0.0) << row[0];
+      EXPECT_GE(row[0], t_slack);
+    } else {
+      EXPECT_EQ(row[5], 1.5);
+    }
+  }
+  EXPECT_GT(slack_rows, 80u);
+  EXPECT_EQ(f.back()[0], 4.0);
+  const std::string log = read_file(events);
+  const auto slack_at = log.find(",slack:tension,"), taut_at = log.find(",taut:tension,");
+  ASSERT_NE(slack_at, std::string::npos) << log;
+  ASSERT_NE(taut_at, std::string::npos) << log;
+  EXPECT_LT(slack_at, taut_at);
+  EXPECT_EQ(std::stod(log.substr(log.find('\n') + 3)), t_slack);  // "1,<time>,slack:tension,..."
+  // The worksheet's experiment runs the same followed run (the compiled entry is the same).
+  const fs::path sheet = box.dir / "sheet";
+  const auto w = run(box.env() + elgen_exe + " worksheet " + model.string() + " --output-dir " + sheet.string());
+  ASSERT_EQ(w.status, 0) << w.output;
+  const std::string md = read_file(sheet / "rope_follow.md");
+  EXPECT_THAT(md, HasSubstr("Run: `rope_follow: completed at t = 4;"));
+  EXPECT_THAT(md, HasSubstr("`slack:tension`"));
+  EXPECT_THAT(md, HasSubstr("`taut:tension`"));
+  EXPECT_EQ(read_file(sheet / "rope_follow_flight.csv"), read_file(csv));
+
+  const auto builtin = run(elsim + " seated_swing --slack follow --output /dev/null");
+  EXPECT_EQ(builtin.status, 2);
+  EXPECT_THAT(builtin.output,
+              HasSubstr("--slack follow goes with a model file (PATH.toml, e.g. models/seated_swing.toml)"));
+  const fs::path standing = box.copy("standing_swing");
+  const auto control = run(box.env() + elsim + " " + standing.string() + " --slack follow --output /dev/null");
+  EXPECT_EQ(control.status, 1);
+  EXPECT_THAT(control.output, HasSubstr("constraint 'tension': its rope holds the control 'length'"));
+  const auto sweep =
+      run(box.env() + elsim + " " + model.string() + " --slack follow --sweep l=1:2:3 --output /dev/null");
+  EXPECT_EQ(sweep.status, 2);
+  EXPECT_THAT(sweep.output, HasSubstr("--slack follow runs one trajectory"));
+}

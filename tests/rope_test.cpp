@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "elgen/runtime/simulation.hpp"
+#include "elgen/runtime/slack_follow.hpp"
 #include "rope_pendulum_relaxed_runs.hpp"
 #include "rope_pendulum_runs.hpp"
 #include "run_log.hpp"
@@ -233,6 +234,90 @@ TEST(rope, the_slack_bob_flies_as_a_projectile_and_the_rope_jerks_taut_at_its_le
   EXPECT_NEAR(taut.y_after[2], (p[0] * v[1] - p[1] * v[0]) / (rope_l * rope_l), 1e-8);
   EXPECT_NEAR(taut.y_after[3], 0.0, 1e-12);
   EXPECT_NEAR(taut.energy_before - taut.energy_after, rope_m * taut.y_before[3] * taut.y_before[3] / 2, 1e-8);
+}
+
+// The whole story, followed: slack where the closed form says, the projectile, the jerk at the
+// rope's length, and the pendulum again from the state after it (its energy by hand: the jerk
+// keeps m l^2 theta_dot and loses the radial part). The rows are on one sample grid, each
+// instant once, with the rope's free length; the tension column is the constrained model's.
+TEST(rope, a_followed_rope_goes_slack_flies_and_swings_again_after_the_jerk) {
+  const double v0 = 7.0;
+  const slack_point slack = rope_slack(v0);
+  const double theta_dot = std::sqrt(v0 * v0 / (rope_l * rope_l) - 2 * g / rope_l * (1 - std::cos(slack.angle)));
+  const flight f = projectile(slack.angle, theta_dot);
+  const lagrangian_system<rp> c;
+  const lagrangian_system<rr> r;
+  std::vector<double> times, lengths;
+  std::vector<bool> slack_rows;
+  std::vector<event_record<rp>> events;
+  const run_options o = tolerance(1e-12, 4, 0.01);
+  const run_result result = follow_slack(
+      c, r, lagrangian_system<rp>::vector(0.0, v0 / rope_l), o,
+      [&](const follow_sample<rp>& sample) {
+        times.push_back(sample.t);
+        lengths.push_back(sample.rope);
+        slack_rows.push_back(sample.slack);
+      },
+      [&](const event_record<rp>& e) { events.push_back(e); });
+  ASSERT_EQ(result.status, outcome::completed) << result.message;
+  EXPECT_EQ(result.t_stop, 4.0);
+  ASSERT_GE(events.size(), 2u);
+  EXPECT_EQ(events[0].label, "slack:tension");
+  EXPECT_NEAR(events[0].time, slack.time, 1e-10);
+  EXPECT_EQ(events[1].label, "taut:tension");
+  EXPECT_NEAR(events[1].time, slack.time + f.t_taut, 1e-9);
+  for (std::size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].index, i + 1);
+  // After the jerk: E = l^2 theta_dot^2 / 2 - g l cos theta with theta_dot from the angular
+  // momentum; E < 0 here, so the rope stays taut from then on (no more events).
+  const auto p = f.at(f.t_taut), v = f.velocity(f.t_taut);
+  const double w = (p[0] * v[1] - p[1] * v[0]) / (rope_l * rope_l), theta = std::atan2(p[0], -p[1]);
+  EXPECT_NEAR(events[1].y_after[1], w, 1e-8);
+  const double E = rope_l * rope_l * w * w / 2 - g * rope_l * std::cos(theta);
+  ASSERT_LT(E, 0.0);
+  EXPECT_EQ(events.size(), 2u);
+  // The rows: strictly increasing times, on the grid k * 0.01 except the events' instants and the
+  // end; slack between the two events only, with r < l there.
+  for (std::size_t i = 1; i < times.size(); ++i) ASSERT_GT(times[i], times[i - 1]);
+  std::size_t off_grid = 0, slack_count = 0;
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const double k = std::round(times[i] / 0.01);
+    if (std::abs(times[i] - k * 0.01) > 1e-12) ++off_grid;
+    if (slack_rows[i]) {
+      ++slack_count;
+      EXPECT_GE(times[i], events[0].time);
+      EXPECT_LE(times[i], events[1].time);
+      EXPECT_LE(lengths[i], rope_l * (1 + 1e-12));
+    } else {
+      EXPECT_EQ(lengths[i], rope_l);
+    }
+  }
+  EXPECT_LE(off_grid, 3u);      // the slack row, the jerk's row, and the end (on the grid here)
+  EXPECT_GT(slack_count, 80u);  // 0.93 s of flight
+}
+
+// Faster (v0 = 8.3): after the jerk E = 17.1 J/kg lies in (0, 3 g l / 2), so the rope goes slack
+// again where cos theta = -2 E / (3 g l), and again after the next jerk: slack and taut alternate.
+TEST(rope, a_followed_rope_goes_slack_again_where_the_energy_after_the_jerk_says) {
+  const double v0 = 8.3;
+  const lagrangian_system<rp> c;
+  const lagrangian_system<rr> r;
+  std::vector<event_record<rp>> events;
+  for (const double rtol : {1e-8, 1e-11}) {
+    events.clear();
+    const run_result result = follow_slack(c, r, lagrangian_system<rp>::vector(0.0, v0 / rope_l), tolerance(rtol, 6),
+                                           {}, [&](const event_record<rp>& e) { events.push_back(e); });
+    ASSERT_EQ(result.status, outcome::completed) << result.message;
+    ASSERT_GE(events.size(), 4u) << rtol;
+    for (std::size_t i = 0; i < events.size(); ++i)
+      EXPECT_EQ(events[i].label, i % 2 == 0 ? "slack:tension" : "taut:tension") << i;
+    for (std::size_t i = 1; i + 1 < events.size(); i += 2) {
+      const auto& after = events[i].y_after;  // theta, theta_dot after the jerk
+      const double E = rope_l * rope_l * after[1] * after[1] / 2 - g * rope_l * std::cos(after[0]);
+      EXPECT_NEAR(std::cos(events[i + 1].y_before[0]), -2 * E / (3 * g * rope_l), 1e3 * rtol) << i;
+      EXPECT_NEAR(events[i + 1].energy_before, events[i].energy_after, 1e3 * rtol * std::abs(events[i].energy_after));
+      EXPECT_LT(events[i].energy_after, events[i].energy_before);  // each jerk loses energy
+    }
+  }
 }
 
 // ---- the spherical pendulum on a rope ---------------------------------------------------------

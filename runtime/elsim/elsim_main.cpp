@@ -285,6 +285,7 @@ int run_sweep(const elsim::model_entry& model, elsim::run_request base, const st
 // Everything the command line says.
 struct command_line {
   std::string model_name, method = "dop853", output = "-", events, poincare, orbit_event, zeno = "follow";
+  std::string slack = "stop";
   std::string describe_format = "text";
   std::vector<std::string> params, initials, sweeps;
   bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
@@ -324,6 +325,10 @@ void declare_run_options(CLI::App& app, command_line& c) {
   app.add_option("--zeno", c.zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
       ->check(CLI::IsMember({"follow", "stop"}));
   app.add_option("--method", c.method, "dopri5 or dop853 (default)")->check(CLI::IsMember({"dopri5", "dop853"}));
+  app.add_option("--slack", c.slack,
+                 "where a rope goes slack: stop (default: the run ends there, outcome slack) or follow (a model "
+                 "file's rope followed through free flight to the jerk that makes it taut again)")
+      ->check(CLI::IsMember({"stop", "follow"}));
   app.add_flag("--specialize", c.specialize,
                "for a model file: compile the runtime for the model's sizes (a first run of seconds; event-heavy "
                "runs up to twice as fast) instead of running its functions on elsim's shared runtime");
@@ -418,6 +423,7 @@ verdict load_file(const command_line& c, const elsim::model_entry*& found) {
   elsim::loader_settings settings = elsim::default_loader_settings();
   settings.linearization = c.sensitivity || !c.orbit_event.empty();
   settings.specialize = c.specialize;
+  settings.slack_follow = c.slack == "follow";
   settings.integration = c.integration();
   const elsim::loaded_model loaded =
       c.model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
@@ -435,6 +441,9 @@ verdict find_model(const command_line& c, const elsim::model_entry*& found) {
   if (c.model_name == "-" || elsim::names_a_file(c.model_name)) return load_file(c, found);
   if (c.specialize)
     return usage("--specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes");
+  if (c.slack == "follow")
+    return usage("--slack follow goes with a model file (PATH.toml, e.g. models/" + c.model_name +
+                 ".toml): its rope's relaxed twin is compiled with it");
   const auto& models = elsim::shipped_models();
   const auto it =
       std::find_if(models.begin(), models.end(), [&](const elsim::model_entry& m) { return m.name == c.model_name; });
@@ -485,6 +494,10 @@ verdict check_launcher(const command_line& c) {
 
 // The options that go together (and with this model).
 verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
+  if (c.slack == "follow" && (!c.sweeps.empty() || !c.orbit_event.empty() || c.sensitivity || !c.poincare.empty()))
+    return usage(
+        "--slack follow runs one trajectory: it does not combine yet with --sweep, --periodic-orbit, "
+        "--sensitivity or --poincare");
   if (!c.sweeps.empty() && (!c.orbit_event.empty() || c.sensitivity || !c.events.empty()))
     return usage("--sweep does not combine with --periodic-orbit, --sensitivity or --events");
   if (c.sweeps.empty() && c.threads != 0) return usage("--threads goes with --sweep");
@@ -522,6 +535,7 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
   request.events = c.events;
   request.options = c.options;
   request.sensitivity = c.sensitivity;
+  request.slack_follow = c.slack == "follow";
   try {
     for (const auto& p : c.params) {
       const auto [k, v] = assignment("--param", p, model.parameters, "a parameter", "parameters", model.name);
@@ -615,7 +629,7 @@ int run_once(const elsim::model_entry& model, elsim::run_request request) {
   }
   elsim::run_summary summary;
   try {
-    summary = model.run(request);
+    summary = request.slack_follow ? model.run_following(request) : model.run(request);
   } catch (const std::exception& e) {
     if (progress) progress->clear();
     std::cerr << "elsim: " << e.what() << "\n";

@@ -39,6 +39,8 @@ struct run_request {
   // section, every section row; else the last row only), and the columns' names.
   std::vector<double>* capture = nullptr;
   std::vector<std::string>* capture_columns = nullptr;
+  // --slack follow: the rope followed through its slack phases (model_entry::run_following).
+  bool slack_follow = false;
 };
 
 // `elsim --periodic-orbit EVENT`: a fixed point of the K-th return map to EVENT's section.
@@ -83,6 +85,9 @@ struct model_entry {
   bool runs_dopri5 = true, runs_dop853 = true;
   bool runs(elgen::runtime::method m) const { return m == elgen::runtime::method::dopri5 ? runs_dopri5 : runs_dop853; }
   std::function<run_summary(const run_request&)> run;
+  // A run with the rope followed through its slack phases (elsim_follow.hpp): only for a model
+  // file compiled with its relaxed twin (elsim PATH.toml --slack follow).
+  std::function<run_summary(const run_request&)> run_following;
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
 

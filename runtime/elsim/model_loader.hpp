@@ -44,6 +44,9 @@ struct loader_settings {
   // The runtime compiled for the model's sizes (as with the linearization) rather than its table
   // run on the program's shared runtime (elsim --specialize).
   bool specialize = false;
+  // --slack follow: the model compiled with its relaxed twin (elgen generate --relaxed) and the
+  // follower between them (a compiled entry of its own).
+  bool slack_follow = false;
   // The integration pair a compiled entry has (a cache entry per pair; a table runs either).
   elgen::runtime::method integration = elgen::runtime::method::dop853;
 };

@@ -70,6 +70,7 @@ std::string check_run_options(const run_options& o) {
   if (o.integrator.rtol < 1e-15) return "--rtol below 1e-15 cannot be met in double precision";
   if (!(o.integrator.atol > 0) || !std::isfinite(o.integrator.atol)) return "--atol must be a positive number";
   if (!std::isfinite(o.sample_dt) || o.sample_dt < 0) return "--sample-dt must be >= 0";
+  if (o.sample_origin > o.t_start) return "the samples' origin must not be after the start time";
   if (o.integrator.fixed_step < 0) return "the fixed step must be >= 0";
   if (o.max_events == 0) return "--max-events must be at least 1";
   return {};

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "elgen/runtime/integrator.hpp"
@@ -40,6 +41,9 @@ struct run_options {
   double t_start = 0;
   double t_end = 10;
   double sample_dt = 0.01;  // <= 0: one row per accepted step
+  // The samples' grid is sample_origin + k sample_dt (NaN: t_start), so that runs continued from
+  // where others ended (a followed slack phase) keep one grid.
+  double sample_origin = std::numeric_limits<double>::quiet_NaN();
   method integration = method::dop853;
   integrator_options integrator;
   std::size_t max_events = 1'000'000;

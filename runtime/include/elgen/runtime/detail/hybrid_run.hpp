@@ -142,7 +142,13 @@ class hybrid_run {
         log_(log),
         ode_(system_, o.integrator),
         geometry_(system_),
-        observer_(observer) {}
+        observer_(observer) {
+    sample_origin_ = std::isnan(o.sample_origin) ? o.t_start : o.sample_origin;
+    if (o.sample_dt > 0 && sample_origin_ < o.t_start)
+      next_sample_ = static_cast<std::size_t>(std::floor((o.t_start - sample_origin_) / o.sample_dt)) + 1;
+    while (o.sample_dt > 0 && sample_origin_ + static_cast<double>(next_sample_) * o.sample_dt <= o.t_start)
+      ++next_sample_;
+  }
 
   run_result run() {
     if (!started()) return result_;
@@ -267,7 +273,7 @@ class hybrid_run {
   void samples_before(double t_limit, bool inclusive) {
     if (o_.sample_dt <= 0) return;
     while (true) {
-      const double ts = o_.t_start + static_cast<double>(next_sample_) * o_.sample_dt;
+      const double ts = sample_origin_ + static_cast<double>(next_sample_) * o_.sample_dt;
       if (ts > t_limit || (!inclusive && ts >= t_limit) || ts >= o_.t_end) break;
       vector y;
       ode_.dense(ts, y);
@@ -877,7 +883,8 @@ class hybrid_run {
   guard_geometry<Model> geometry_;
   run_observer<Model>* observer_;
   run_result result_;
-  std::size_t next_sample_ = 1;
+  std::size_t next_sample_ = 1;  // of the grid sample_origin_ + k sample_dt; the first after t_start
+  double sample_origin_ = 0;
   vector scratch_ = initial_vector<vector>(), state_ = initial_vector<vector>();
   double t_restart_ = 0;
   std::array<int, K> side_{};  // each guard's side as last seen (0: at zero, or held there)

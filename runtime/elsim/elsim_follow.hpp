@@ -1,0 +1,98 @@
+#pragma once
+// `elsim PATH.toml --slack follow`: the model's run with its rope followed through its slack
+// phases (elgen::runtime::follow_slack: the constrained model while the rope is taut, its relaxed
+// twin while it is slack). Included by the entry elsim compiles for such a model file, with both
+// generated headers.
+//
+// The trajectory has the constrained run's columns (the constraint's column is 0 while the rope
+// is slack: it pulls with no force; the energy is the twin's there, its motion along the rope
+// counted), then the rope's free length r_<relax> (its value while taut). The event log has the
+// constrained model's columns; its rows are slack:<name> and taut:<name> beside the file's events.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "elgen/runtime/slack_follow.hpp"
+#include "elsim_model.hpp"
+
+namespace elsim {
+
+template <class Model, class Relaxed, template <class> class Stages>
+run_summary run_following(const run_request& request) {
+  using system_t = elgen::runtime::lagrangian_system<Model>;
+  system_t system;
+  elgen::runtime::lagrangian_system<Relaxed> twin;
+  for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = twin.p[i] = request.parameters[i];
+  for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = twin.u[i] = request.controls[i];
+  constexpr std::size_t N = Model::n_state, n_controls = Model::n_controls, n = Model::n_coordinates;
+  typename system_t::vector y0;
+  for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+
+  elgen::runtime::csv_writer csv(request.output);
+  std::vector<std::string> columns{"time"};
+  for (std::size_t i = 0; i < n; ++i) columns.emplace_back(Model::coordinate_names[i]);
+  for (std::size_t i = 0; i < n; ++i) columns.emplace_back(Model::velocity_names[i]);
+  for (std::size_t i = 0; i < n_controls; ++i) columns.emplace_back(Model::control_names[i]);
+  columns.emplace_back("energy");
+  for (std::size_t i = 0; i < Model::n_outputs; ++i) columns.emplace_back(Model::output_names[i]);
+  bool sticks = false;
+  for (std::size_t k = 0; k < Model::n_events; ++k) sticks = sticks || Model::event_can_stick[k];
+  if (sticks) columns.emplace_back("contact_force");
+  columns.emplace_back(Relaxed::coordinate_names[n]);
+  csv.header(columns);
+
+  run_summary summary;
+  summary.energy_start = system.energy(request.options.t_start, y0);
+  std::vector<double> row(columns.size());
+  const std::size_t first_constraint = Model::n_outputs - Model::n_constraints;
+  const elgen::runtime::follow_sample_function<Model> sink = [&](const elgen::runtime::follow_sample<Model>& s) {
+    std::size_t k = 0;
+    row[k++] = s.t;
+    for (std::size_t i = 0; i < N; ++i) row[k++] = s.y[static_cast<Eigen::Index>(i)];
+    for (std::size_t i = 0; i < n_controls; ++i) row[k++] = s.u[i];
+    row[k++] = s.energy;
+    summary.energy_end = s.energy;
+    if constexpr (Model::n_outputs > 0) {
+      Model::outputs(s.t, s.y.data(), s.u.data(), system.p.data(), row.data() + k);
+      if (s.slack)
+        for (std::size_t i = first_constraint; i < Model::n_outputs; ++i) row[k + i] = 0.0;
+      k += Model::n_outputs;
+    }
+    if (sticks) row[k++] = s.contact;
+    row[k++] = s.rope;
+    csv.row(row.data(), k);
+    ++summary.rows;
+    if (request.progress) request.progress(s.t);
+  };
+
+  std::optional<elgen::runtime::csv_writer> events;
+  std::vector<std::string> state_names(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
+  for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(Model::control_names[i]);
+  if (!request.events.empty()) {
+    events.emplace(request.events);
+    std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
+    for (const auto& s : state_names) header.push_back(s);
+    for (const auto& s : state_names) header.push_back(s + "_before");
+    header.push_back("zeno_impacts");
+    header.push_back("zeno_remainder");
+    events->header(header);
+  }
+  const elgen::runtime::event_function<Model> log = [&](const elgen::runtime::event_record<Model>& e) {
+    ++summary.events;
+    if (!events) return;
+    std::vector<double> values;
+    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_after[i]);
+    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_before[i]);
+    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values, e.label.rfind("zeno:", 0) == 0,
+                      e.zeno_impacts, e.zeno_remainder);
+  };
+  summary.result = elgen::runtime::follow_slack_pair<Stages>(system, twin, y0, request.options, sink, log);
+  csv.flush();
+  if (events) events->flush();
+  return summary;
+}
+
+}  // namespace elsim
