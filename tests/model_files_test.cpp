@@ -550,3 +550,12 @@ slack = "follow"
   EXPECT_EQ(sweep.status, 2);
   EXPECT_THAT(sweep.output, HasSubstr("--slack follow runs one trajectory"));
 }
+
+TEST(model_files, a_followed_model_with_two_ropes_is_refused_saying_so) {
+  const sandbox box("follow_two");
+  const fs::path model = box.dir / "models" / "two_ropes.toml";
+  std::ofstream(model) << read_file(fs::path(ELGEN_TEST_DIR) / "models" / "two_ropes.toml");
+  const auto r = run(box.env() + elsim + " " + model.string() + " --slack follow --output /dev/null");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("two_ropes: --slack follow follows one rope; this model has 2"));
+}

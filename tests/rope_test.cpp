@@ -19,6 +19,7 @@
 #include "rope_pendulum_runs.hpp"
 #include "run_log.hpp"
 #include "runtime_support.hpp"
+#include "spherical_rope_relaxed_runs.hpp"
 #include "spherical_rope_runs.hpp"
 #include "standing_swing_runs.hpp"
 #include "two_ropes_runs.hpp"
@@ -295,6 +296,25 @@ TEST(rope, a_followed_rope_goes_slack_flies_and_swings_again_after_the_jerk) {
   EXPECT_GT(slack_count, 80u);  // 0.93 s of flight
 }
 
+// The slack and taut times of the followed run at every tolerance, against the closed forms.
+TEST(rope, followed_slack_and_taut_times_converge_with_the_tolerance) {
+  const double v0 = 7.0;
+  const slack_point slack = rope_slack(v0);
+  const double theta_dot = std::sqrt(v0 * v0 / (rope_l * rope_l) - 2 * g / rope_l * (1 - std::cos(slack.angle)));
+  const double t_taut = slack.time + projectile(slack.angle, theta_dot).t_taut;
+  const lagrangian_system<rp> c;
+  const lagrangian_system<rr> r;
+  for (const double rtol : {1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13}) {
+    std::vector<event_record<rp>> events;
+    const run_result result = follow_slack(c, r, lagrangian_system<rp>::vector(0.0, v0 / rope_l), tolerance(rtol, 2),
+                                           {}, [&](const event_record<rp>& e) { events.push_back(e); });
+    ASSERT_EQ(result.status, outcome::completed) << rtol << ": " << result.message;
+    ASSERT_EQ(events.size(), 2u) << rtol;
+    EXPECT_NEAR(events[0].time, slack.time, 100 * rtol + 1e-13) << rtol;
+    EXPECT_NEAR(events[1].time, t_taut, 100 * rtol + 1e-12) << rtol;
+  }
+}
+
 // Faster (v0 = 8.3): after the jerk E = 17.1 J/kg lies in (0, 3 g l / 2), so the rope goes slack
 // again where cos theta = -2 E / (3 g l), and again after the next jerk: slack and taut alternate.
 TEST(rope, a_followed_rope_goes_slack_again_where_the_energy_after_the_jerk_says) {
@@ -383,6 +403,52 @@ TEST(rope, a_spherical_pendulums_rope_goes_slack_when_its_tension_by_hand_reache
   const double reference = spherical_slack_time(start, 1e-4), coarser = spherical_slack_time(start, 2e-4);
   ASSERT_LT(std::abs(reference - coarser), 1e-11);  // the reference's own error
   EXPECT_NEAR(log.result.t_stop, reference, 1e-10);
+}
+
+// Followed: from the slack point the bob flies the 3-d parabola until it is l from the pivot,
+// where the jerk keeps the velocity across the rope and loses the part along it.
+TEST(rope, a_followed_spherical_rope_flies_the_parabola_and_keeps_the_velocity_across_it) {
+  const lagrangian_system<sr> c;
+  const lagrangian_system<models::spherical_rope_relaxed> r;
+  std::vector<event_record<sr>> events;
+  const run_result result = follow_slack(c, r, elgen::testing::default_state<sr>(), tolerance(1e-12, 1.5), {},
+                                         [&](const event_record<sr>& e) { events.push_back(e); });
+  ASSERT_EQ(result.status, outcome::completed) << result.message;
+  ASSERT_GE(events.size(), 2u);
+  ASSERT_EQ(events[0].label, "slack:tension");
+  ASSERT_EQ(events[1].label, "taut:tension");
+  using v3 = std::array<double, 3>;
+  auto frame = [](double th, double ph) {  // position / l, e_theta, e_phi
+    return std::array<v3, 3>{v3{std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), -std::cos(th)},
+                             v3{std::cos(th) * std::cos(ph), std::cos(th) * std::sin(ph), std::sin(th)},
+                             v3{-std::sin(ph), std::cos(ph), 0}};
+  };
+  const auto& y = events[0].y_after;  // theta, phi, theta_dot, phi_dot
+  EXPECT_NEAR(spherical_tension({y[0], y[1], y[2], y[3]}), 0.0, 1e-9);
+  const auto f0 = frame(y[0], y[1]);
+  v3 P, V;
+  for (int i = 0; i < 3; ++i) {
+    P[i] = sph_l * f0[0][i];
+    V[i] = sph_l * (y[2] * f0[1][i] + std::sin(y[0]) * y[3] * f0[2][i]);
+  }
+  auto at = [&](double t) { return v3{P[0] + V[0] * t, P[1] + V[1] * t, P[2] + V[2] * t - g * t * t / 2}; };
+  auto outside = [&](double t) {
+    const v3 p = at(t);
+    return p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - sph_l * sph_l;
+  };
+  double lo = 1e-3, hi = lo;
+  while (outside(hi) < 0) lo = hi, hi += 1e-3;
+  for (int i = 0; i < 80; ++i) ((outside((lo + hi) / 2) < 0) ? lo : hi) = (lo + hi) / 2;
+  const double flight = (lo + hi) / 2;
+  EXPECT_NEAR(events[1].time - events[0].time, flight, 1e-9);
+  const v3 p = at(flight), v{V[0], V[1], V[2] - g * flight};
+  const auto& after = events[1].y_after;
+  const auto f1 = frame(after[0], after[1]);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(sph_l * f1[0][i], p[i], 1e-9) << i;
+  double along_theta = 0, along_phi = 0;
+  for (int i = 0; i < 3; ++i) along_theta += v[i] * f1[1][i], along_phi += v[i] * f1[2][i];
+  EXPECT_NEAR(after[2], along_theta / sph_l, 1e-8);
+  EXPECT_NEAR(after[3], along_phi / (sph_l * std::sin(after[0])), 1e-8);
 }
 
 // ---- two ropes --------------------------------------------------------------------------------

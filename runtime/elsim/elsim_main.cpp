@@ -627,6 +627,12 @@ int run_once(const elsim::model_entry& model, elsim::run_request request) {
     progress.emplace(model.name, request.options.t_start, request.options.t_end);
     request.progress = [&](double t) { (*progress)(t); };
   }
+  if (request.slack_follow && !model.run_following) {
+    const auto ropes = std::count_if(model.constraints.begin(), model.constraints.end(),
+                                     [](const elsim::constraint_info& k) { return k.unilateral; });
+    std::cerr << "elsim: " << model.name << ": --slack follow follows one rope; this model has " << ropes << "\n";
+    return 1;
+  }
   elsim::run_summary summary;
   try {
     summary = request.slack_follow ? model.run_following(request) : model.run(request);

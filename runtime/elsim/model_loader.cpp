@@ -225,9 +225,10 @@ std::string entry_source(const std::string& stem, entry_kind kind, const loader_
       << "  static const elsim::model_entry entry = [] {\n"
       << "    elsim::model_entry e = elsim::make_entry<model, model::has_linearization, elsim::pairs::" << pair
       << ">();\n";
-  if (s.slack_follow)
-    out << "    e.run_following = &elsim::run_following<model, elgen::models::" << stem
-        << "_relaxed, elgen::runtime::" << pair << "_stages>;\n";
+  if (s.slack_follow)  // one rope: a twin with one coordinate more (else run_following stays empty)
+    out << "    using twin = elgen::models::" << stem << "_relaxed;\n"
+        << "    if constexpr (twin::n_coordinates == model::n_coordinates + 1)\n"
+        << "      e.run_following = &elsim::run_following<model, twin, elgen::runtime::" << pair << "_stages>;\n";
   out << "    return e;\n  }();\n  return &entry;\n}\n";
   return out.str();
 }
