@@ -461,26 +461,8 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
 TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   const sandbox box("follow");
   const fs::path model = box.dir / "models" / "rope_follow.toml";
-  std::ofstream(model) << R"toml(name = "rope_follow"
-[parameters]
-m = 2
-g = 9.8
-l = 1.5
-[coordinates]
-theta = { initial = 0, velocity = 4.666666666666667 }
-[[body]]
-mass = "m"
-position = ["l*sin(theta)", "-l*cos(theta)"]
-[[constraint]]
-name = "tension"
-relax = "l"
-unilateral = true
-[[experiment]]
-name = "flight"
-t_end = 4
-sample_dt = 0.01
-slack = "follow"
-)toml";
+  std::ofstream(model) << elgen::testing::rope_tension_model("rope_follow", "0", true, "4.666666666666667")
+                       << "[[experiment]]\nname = \"flight\"\nt_end = 4\nsample_dt = 0.01\nslack = \"follow\"\n";
   const std::string plain_csv = (box.dir / "plain.csv").string(), csv = (box.dir / "follow.csv").string(),
                     events = (box.dir / "events.csv").string();
   const auto plain = run(box.env() + elsim + " " + model.string() + " --t-end 4 --output " + plain_csv);

@@ -9,7 +9,6 @@
 // counted), then the rope's free length r_<relax> (its value while taut). The event log has the
 // constrained model's columns; its rows are slack:<name> and taut:<name> beside the file's events.
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,32 +65,16 @@ run_summary run_following(const run_request& request) {
     if (request.progress) request.progress(s.t);
   };
 
-  std::optional<elgen::runtime::csv_writer> events;
   std::vector<std::string> state_names(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
   for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(Model::control_names[i]);
-  if (!request.events.empty()) {
-    events.emplace(request.events);
-    std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
-    for (const auto& s : state_names) header.push_back(s);
-    for (const auto& s : state_names) header.push_back(s + "_before");
-    header.push_back("zeno_impacts");
-    header.push_back("zeno_remainder");
-    events->header(header);
-  }
+  event_log_writer events(request.events, state_names);
   const elgen::runtime::event_function<Model> log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
-    if (!events) return;
-    std::vector<double> values;
-    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_after[i]);
-    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_before[i]);
-    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values, e.label.rfind("zeno:", 0) == 0,
-                      e.zeno_impacts, e.zeno_remainder);
+    events.write(e, N, n_controls);
   };
   summary.result = elgen::runtime::follow_slack_pair<Stages>(system, twin, y0, request.options, sink, log);
   csv.flush();
-  if (events) events->flush();
+  events.flush();
   return summary;
 }
 

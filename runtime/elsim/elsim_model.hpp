@@ -91,6 +91,41 @@ struct model_entry {
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
 };
 
+// The event log CSV (`--events`): index,time,event,energy_before,energy_after, the post-event
+// state and controls, the pre-event ones (<name>_before), zeno_impacts, zeno_remainder. Nothing
+// when no file is asked for.
+class event_log_writer {
+ public:
+  event_log_writer(const std::string& path, const std::vector<std::string>& state_names) {
+    if (path.empty()) return;
+    csv_.emplace(path);
+    std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
+    for (const auto& s : state_names) header.push_back(s);
+    for (const auto& s : state_names) header.push_back(s + "_before");
+    header.push_back("zeno_impacts");
+    header.push_back("zeno_remainder");
+    csv_->header(header);
+  }
+  template <class Record>
+  void write(const Record& e, std::size_t n_state, std::size_t n_controls) {
+    if (!csv_) return;
+    values_.clear();
+    for (std::size_t i = 0; i < n_state; ++i) values_.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values_.push_back(e.u_after[i]);
+    for (std::size_t i = 0; i < n_state; ++i) values_.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
+    for (std::size_t i = 0; i < n_controls; ++i) values_.push_back(e.u_before[i]);
+    csv_->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values_, e.label.rfind("zeno:", 0) == 0,
+                    e.zeno_impacts, e.zeno_remainder);
+  }
+  void flush() {
+    if (csv_) csv_->flush();
+  }
+
+ private:
+  std::optional<elgen::runtime::csv_writer> csv_;
+  std::vector<double> values_;
+};
+
 // One run of `model` (a generated model type, or elgen::runtime::erased_model with its table) with
 // the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of --sensitivity
 // (generated models only).
@@ -172,32 +207,15 @@ run_summary run_with(const Model& model, const run_request& request) {
       summary.energy_end = model.energy(t, y.data(), u.data(), system.p.data());  // (the last sample's)
   };
 
-  // Event log: index,time,event,energy_before,energy_after, post-event state, pre-event state.
-  std::optional<elgen::runtime::csv_writer> events;
   std::vector<std::string> state_names(state_columns);
   for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(model.control_names[i]);
-  if (!request.events.empty()) {
-    events.emplace(request.events);
-    std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
-    for (const auto& s : state_names) header.push_back(s);
-    for (const auto& s : state_names) header.push_back(s + "_before");
-    header.push_back("zeno_impacts");
-    header.push_back("zeno_remainder");
-    events->header(header);
-  }
+  event_log_writer events(request.events, state_names);
   auto log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
     // A section row: the state just after the event; the contact force is not defined there.
     if (!request.poincare.empty() && e.label == request.poincare)
       write_row(e.time, e.y_after, e.u_after, std::numeric_limits<double>::quiet_NaN());
-    if (!events) return;
-    std::vector<double> values;
-    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_after[i]);
-    for (std::size_t i = 0; i < N; ++i) values.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
-    for (std::size_t i = 0; i < n_controls; ++i) values.push_back(e.u_before[i]);
-    events->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values, e.label.rfind("zeno:", 0) == 0,
-                      e.zeno_impacts, e.zeno_remainder);
+    events.write(e, N, n_controls);
   };
   // Behind std::function: the driver is instantiated once per pair, shared with find_orbit's.
   const elgen::runtime::sample_function<Model> samples = sink;
@@ -209,7 +227,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   if constexpr (linearized)
     if (tracker) summary.sensitivity_problem = tracker->problem();
   if (csv) csv->flush();
-  if (events) events->flush();
+  events.flush();
   return summary;
 }
 

@@ -77,57 +77,120 @@ class stop_at_jerk : public run_observer<Model> {
   std::size_t stop_;
 };
 
-}  // namespace detail
-
-// The run from y0 (the constrained model's state) with its rope followed through slack phases.
-// `relaxed` carries the same parameters; its controls follow the constrained run's.
-// With the integration pair Stages (both models' runs of that pair are called).
+// The follower's steps: a taut phase (the constrained model to its rope's slack event), a slack
+// phase (the twin to the jerk), the maps between their states, and the hand-out of samples and
+// records.
 template <template <class> class Stages, class Constrained, class Relaxed>
-run_result follow_slack_pair(const lagrangian_system<Constrained>& constrained,
-                             const lagrangian_system<Relaxed>& relaxed,
-                             const typename lagrangian_system<Constrained>::vector& y0, const run_options& options,
-                             const typename detail::not_deduced<follow_sample_function<Constrained>>::type& sink,
-                             const typename detail::not_deduced<event_function<Constrained>>::type& log = {}) {
+class slack_follower {
+ public:
   using cvector = typename lagrangian_system<Constrained>::vector;
   using rvector = typename lagrangian_system<Relaxed>::vector;
-  constexpr std::size_t n = Constrained::n_coordinates;
+  static constexpr std::size_t n = Constrained::n_coordinates;
   static_assert(Relaxed::n_coordinates == n + 1, "follow_slack follows one rope: its twin has one coordinate more");
-  // The twin's stop and the rope's value there (its guard is value - r).
-  std::size_t stop = Relaxed::n_events;
-  for (std::size_t k = 0; k < Relaxed::n_events; ++k)
-    if (std::string(Relaxed::event_names[k]).rfind("taut:", 0) == 0) stop = k;
-  if (stop == Relaxed::n_events) throw std::logic_error("follow_slack: the relaxed model has no taut: stop");
-  const std::string rope = std::string(Relaxed::event_names[stop]).substr(5);
 
-  run_result total;
-  std::size_t events = 0;
-  // Each sample is handed out when the next one is later: at a switch's instant the phase after
-  // it replaces the row of the phase before (the state after the jerk is the taut rope's).
-  follow_sample<Constrained> sample, pending;
-  bool has_pending = false;
-  auto hand_out = [&]() {
-    if (has_pending && sample.t != pending.t && sink) sink(pending);
-    pending = sample;
-    has_pending = true;
-  };
-  auto flush = [&]() {
-    if (has_pending && sink) sink(pending);
-    has_pending = false;
-  };
-  auto file_state = [&](const rvector& y) {
+  slack_follower(const lagrangian_system<Constrained>& constrained, const lagrangian_system<Relaxed>& relaxed,
+                 const run_options& options, const follow_sample_function<Constrained>& sink,
+                 const event_function<Constrained>& log)
+      : c_(constrained), r_(relaxed), o_(options), sink_(sink), log_(log) {
+    for (std::size_t k = 0; k < Relaxed::n_events; ++k)
+      if (std::string(Relaxed::event_names[k]).rfind("taut:", 0) == 0) stop_ = k;
+    if (stop_ == Relaxed::n_events) throw std::logic_error("follow_slack: the relaxed model has no taut: stop");
+    rope_ = std::string(Relaxed::event_names[stop_]).substr(5);
+    if (std::isnan(o_.sample_origin)) o_.sample_origin = o_.t_start;
+  }
+
+  run_result run(cvector y) {
+    while (true) {
+      const run_result taut = taut_phase(y);
+      if (taut.status != outcome::slack) return finish(taut);
+      if (storm_at(taut.t_stop))
+        return finish(outcome::event_storm, "the rope '" + rope_ + "' goes slack and taut again and again at t = " +
+                                                std::to_string(taut.t_stop));
+      detail::stop_at_jerk<Relaxed> watch(stop_);
+      const run_result slack = slack_phase(taut.t_stop, y, watch);
+      if (!watch.jerked || slack.status != outcome::completed || slack.t_stop >= o_.t_end) return finish(slack);
+      y = file_state(jerk_.y_after);  // taut again: the constrained model from the state after the jerk
+      detail::copy_controls(jerk_.u_after, c_.u);
+      o_.t_start = slack.t_stop;
+    }
+  }
+
+ private:
+  // The constrained model from (t_start, y) to t_end or its rope's slack event; y becomes the
+  // state where it went slack. A phase that starts slack logs its slack:<name> row here.
+  run_result taut_phase(cvector& y) {
+    bool slack_logged = false;
+    const double value = rope_value(o_.t_start, rvector::Zero());
+    const sample_function<Constrained> samples = [&](double t, const cvector& s, const auto& u, double contact) {
+      sample_.t = t, sample_.y = s, sample_.u = u, sample_.contact = contact;
+      sample_.rope = value, sample_.rope_rate = 0, sample_.slack = false, sample_.energy = c_.energy(t, s);
+      hand_out();
+    };
+    const event_function<Constrained> events = [&](const event_record<Constrained>& e) {
+      if (e.label == "slack:" + rope_) {
+        y = e.y_after;
+        c_.u = e.u_after;
+        slack_logged = true;
+      }
+      log(e);
+    };
+    const run_result r = simulate_pair<Constrained, Stages>(c_, y, o_, samples, events, nullptr);
+    add(r);
+    if (r.status == outcome::slack && !slack_logged) log(slack_record(r.t_stop, y));
+    return r;
+  }
+
+  // The twin from where the rope went slack (r at its value, at rest along it) until the jerk
+  // (watch ends it there when the jerk is plastic) or t_end.
+  run_result slack_phase(double ts, const cvector& y, detail::stop_at_jerk<Relaxed>& watch) {
+    detail::copy_controls(c_.u, r_.u);
+    rvector yr = rvector::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      yr[static_cast<Eigen::Index>(i)] = y[static_cast<Eigen::Index>(i)];
+      yr[static_cast<Eigen::Index>(n + 1 + i)] = y[static_cast<Eigen::Index>(n + i)];
+    }
+    yr[static_cast<Eigen::Index>(n)] = rope_value(ts, yr);
+    o_.t_start = ts;
+    const sample_function<Relaxed> samples = [&](double t, const rvector& s, const auto& u, double contact) {
+      sample_.t = t, sample_.y = file_state(s), sample_.contact = contact;
+      detail::copy_controls(u, sample_.u);
+      sample_.rope = s[static_cast<Eigen::Index>(n)], sample_.rope_rate = s[static_cast<Eigen::Index>(2 * n + 1)];
+      sample_.slack = true, sample_.energy = r_.energy(t, s);
+      hand_out();
+    };
+    const event_function<Relaxed> events = [&](const event_record<Relaxed>& e) {
+      jerk_ = e;
+      log(as_record(e));
+    };
+    const run_result r = simulate_pair<Relaxed, Stages>(r_, yr, o_, samples, events, &watch);
+    add(r);
+    return r;
+  }
+
+  // The rope's value at (t, y): the twin's stop guard, value - r, at r = 0.
+  double rope_value(double t, rvector y) const {
+    y[static_cast<Eigen::Index>(n)] = 0;
+    std::array<double, Relaxed::n_events> g{};
+    Relaxed::guards(t, y.data(), r_.u.data(), r_.p.data(), g.data());
+    return g[stop_];
+  }
+
+  // The twin's state without r.
+  static cvector file_state(const rvector& y) {
     cvector c;
     for (std::size_t i = 0; i < n; ++i) {
       c[static_cast<Eigen::Index>(i)] = y[static_cast<Eigen::Index>(i)];
       c[static_cast<Eigen::Index>(n + i)] = y[static_cast<Eigen::Index>(n + 1 + i)];
     }
     return c;
-  };
-  auto as_record = [&](const event_record<Relaxed>& e) {
+  }
+
+  // A twin's record as the constrained model's (a release from the stop is the rope going slack).
+  event_record<Constrained> as_record(const event_record<Relaxed>& e) const {
     event_record<Constrained> c;
-    c.index = ++events;
     c.time = e.time;
     c.event = Constrained::n_events;  // (no event of the constrained model)
-    c.label = e.label == "release:taut:" + rope ? "slack:" + rope : e.label;
+    c.label = e.label == "release:taut:" + rope_ ? "slack:" + rope_ : e.label;
     c.energy_before = e.energy_before;
     c.energy_after = e.energy_after;
     c.y_before = file_state(e.y_before);
@@ -137,115 +200,87 @@ run_result follow_slack_pair(const lagrangian_system<Constrained>& constrained,
     c.zeno_impacts = e.zeno_impacts;
     c.zeno_remainder = e.zeno_remainder;
     return c;
-  };
-  auto rope_value = [&](double t, const rvector& y, const lagrangian_system<Relaxed>& s) {
-    rvector at = y;
-    at[static_cast<Eigen::Index>(n)] = 0;
-    std::array<double, Relaxed::n_events> g{};
-    Relaxed::guards(t, at.data(), s.u.data(), s.p.data(), g.data());
-    return g[stop];
-  };
-
-  lagrangian_system<Constrained> c = constrained;
-  lagrangian_system<Relaxed> r = relaxed;
-  run_options o = options;
-  o.sample_origin = std::isnan(options.sample_origin) ? options.t_start : options.sample_origin;
-  cvector y = y0;
-  std::size_t switches_here = 0;
-  double last_switch = -std::numeric_limits<double>::infinity();
-  while (true) {
-    // Taut: the constrained model, to t_end or its rope's slack event.
-    event_record<Constrained> last{};
-    bool any = false;
-    const double value = rope_value(o.t_start, rvector::Zero(), r);
-    const sample_function<Constrained> taut_samples = [&](double t, const cvector& s, const auto& u, double contact) {
-      sample.t = t, sample.y = s, sample.u = u, sample.contact = contact;
-      sample.rope = value, sample.rope_rate = 0, sample.slack = false, sample.energy = c.energy(t, s);
-      hand_out();
-    };
-    const event_function<Constrained> taut_events = [&](const event_record<Constrained>& e) {
-      last = e;
-      any = true;
-      event_record<Constrained> numbered = e;
-      numbered.index = ++events;
-      if (log) log(numbered);
-    };
-    const run_result taut = simulate_pair<Constrained, Stages>(c, y, o, taut_samples, taut_events, nullptr);
-    total.stats.accepted += taut.stats.accepted;
-    total.stats.rejected += taut.stats.rejected;
-    total.stats.evaluations += taut.stats.evaluations;
-    total.t_stop = taut.t_stop;
-    total.events = events;
-    if (taut.status != outcome::slack) {
-      total.status = taut.status;
-      total.message = taut.message;
-      flush();
-      return total;
-    }
-    const double ts = taut.t_stop;
-    if (any && last.time == ts && last.label == "slack:" + rope) {
-      y = last.y_after;
-      c.u = last.u_after;
-    } else if (log) {  // slack at the start of this phase (after a jerk, or at the run's start)
-      event_record<Constrained> e;
-      e.index = ++events;
-      e.time = ts;
-      e.event = Constrained::n_events;
-      e.label = "slack:" + rope;
-      e.energy_before = e.energy_after = c.energy(ts, y);
-      e.y_before = e.y_after = y;
-      e.u_before = e.u_after = c.u;
-      log(e);
-    }
-    switches_here = ts - last_switch <= 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(ts))
-                        ? switches_here + 1
-                        : 0;
-    last_switch = ts;
-    if (switches_here > 20) {
-      total.status = outcome::event_storm;
-      total.message = "the rope '" + rope + "' goes slack and taut again and again at t = " + std::to_string(ts);
-      flush();
-      return total;
-    }
-    // Slack: the twin from the rope's value, at rest along it.
-    detail::copy_controls(c.u, r.u);
-    rvector yr = rvector::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      yr[static_cast<Eigen::Index>(i)] = y[static_cast<Eigen::Index>(i)];
-      yr[static_cast<Eigen::Index>(n + 1 + i)] = y[static_cast<Eigen::Index>(n + i)];
-    }
-    yr[static_cast<Eigen::Index>(n)] = rope_value(ts, yr, r);
-    o.t_start = ts;
-    detail::stop_at_jerk<Relaxed> watch(stop);
-    event_record<Relaxed> jerk{};
-    const sample_function<Relaxed> slack_samples = [&](double t, const rvector& s, const auto& u, double contact) {
-      sample.t = t, sample.y = file_state(s), sample.contact = contact;
-      detail::copy_controls(u, sample.u);
-      sample.rope = s[static_cast<Eigen::Index>(n)], sample.rope_rate = s[static_cast<Eigen::Index>(2 * n + 1)];
-      sample.slack = true, sample.energy = r.energy(t, s);
-      hand_out();
-    };
-    const event_function<Relaxed> slack_events = [&](const event_record<Relaxed>& e) {
-      jerk = e;
-      if (log) log(as_record(e));
-    };
-    const run_result slack = simulate_pair<Relaxed, Stages>(r, yr, o, slack_samples, slack_events, &watch);
-    total.stats.accepted += slack.stats.accepted;
-    total.stats.rejected += slack.stats.rejected;
-    total.stats.evaluations += slack.stats.evaluations;
-    total.t_stop = slack.t_stop;
-    total.events = events;
-    if (!watch.jerked || slack.status != outcome::completed || slack.t_stop >= o.t_end) {
-      total.status = slack.status;
-      total.message = slack.message;
-      flush();
-      return total;
-    }
-    // Taut again: the constrained model from the state after the jerk.
-    y = file_state(jerk.y_after);
-    detail::copy_controls(jerk.u_after, c.u);
-    o.t_start = slack.t_stop;
   }
+
+  // The row of a rope slack at a taut phase's start (after a jerk, or at the run's start).
+  event_record<Constrained> slack_record(double t, const cvector& y) const {
+    event_record<Constrained> e;
+    e.time = t;
+    e.event = Constrained::n_events;
+    e.label = "slack:" + rope_;
+    e.energy_before = e.energy_after = c_.energy(t, y);
+    e.y_before = e.y_after = y;
+    e.u_before = e.u_after = c_.u;
+    return e;
+  }
+
+  // Numbered over the whole run.
+  void log(event_record<Constrained> e) {
+    e.index = ++events_;
+    if (log_) log_(e);
+  }
+
+  // Each sample is handed out when the next one is later: at a switch's instant the phase after
+  // it replaces the row of the phase before (the state after the jerk is the taut rope's).
+  void hand_out() {
+    if (has_pending_ && sample_.t != pending_.t && sink_) sink_(pending_);
+    pending_ = sample_;
+    has_pending_ = true;
+  }
+
+  // Switches less than 1000 ulps of t apart, more than 20 in a row: a storm, not progress.
+  bool storm_at(double t) {
+    const double window = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t));
+    switches_here_ = t - last_switch_ <= window ? switches_here_ + 1 : 0;
+    last_switch_ = t;
+    return switches_here_ > 20;
+  }
+
+  void add(const run_result& r) {
+    total_.stats.accepted += r.stats.accepted;
+    total_.stats.rejected += r.stats.rejected;
+    total_.stats.evaluations += r.stats.evaluations;
+    total_.t_stop = r.t_stop;
+  }
+
+  run_result finish(const run_result& last) { return finish(last.status, last.message); }
+  run_result finish(outcome status, const std::string& message) {
+    if (has_pending_ && sink_) sink_(pending_);
+    has_pending_ = false;
+    total_.status = status;
+    total_.message = message;
+    total_.events = events_;
+    return total_;
+  }
+
+  lagrangian_system<Constrained> c_;
+  lagrangian_system<Relaxed> r_;
+  run_options o_;
+  const follow_sample_function<Constrained>& sink_;
+  const event_function<Constrained>& log_;
+  std::size_t stop_ = Relaxed::n_events;
+  std::string rope_;
+  run_result total_;
+  std::size_t events_ = 0;
+  follow_sample<Constrained> sample_, pending_;
+  bool has_pending_ = false;
+  event_record<Relaxed> jerk_{};
+  std::size_t switches_here_ = 0;
+  double last_switch_ = -std::numeric_limits<double>::infinity();
+};
+
+}  // namespace detail
+
+// The run from y0 (the constrained model's state) with its rope followed through slack phases,
+// with the integration pair Stages (both models' runs of that pair are called). `relaxed`
+// carries the same parameters; its controls follow the constrained run's.
+template <template <class> class Stages, class Constrained, class Relaxed>
+run_result follow_slack_pair(const lagrangian_system<Constrained>& constrained,
+                             const lagrangian_system<Relaxed>& relaxed,
+                             const typename lagrangian_system<Constrained>::vector& y0, const run_options& options,
+                             const typename detail::not_deduced<follow_sample_function<Constrained>>::type& sink,
+                             const typename detail::not_deduced<event_function<Constrained>>::type& log = {}) {
+  return detail::slack_follower<Stages, Constrained, Relaxed>(constrained, relaxed, options, sink, log).run(y0);
 }
 
 // With the pair options.integration names.
