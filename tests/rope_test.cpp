@@ -315,6 +315,45 @@ TEST(rope, followed_slack_and_taut_times_converge_with_the_tolerance) {
   }
 }
 
+// Random starts at random tolerances, followed: slack and taut rows alternate; at each slack the
+// tension by hand (m (2 E / l + 3 g cos theta) from the state) is zero and the energy is the one
+// the constrained motion kept; the flight keeps the energy too, and each jerk loses some. Every
+// run completes, never a storm.
+TEST(rope, random_followed_starts_alternate_slack_and_taut_and_only_the_jerks_lose_energy) {
+  std::mt19937_64 rng(20261225);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), rate(-6.5, 6.5), exponent(7, 12);
+  const lagrangian_system<rp> c;
+  const lagrangian_system<rr> r;
+  int followed = 0;
+  for (int i = 0; i < 30; ++i) {
+    const double theta0 = angle(rng), theta_dot0 = rate(rng), rtol = std::pow(10.0, -exponent(rng));
+    SCOPED_TRACE("theta0 = " + std::to_string(theta0) + ", theta_dot0 = " + std::to_string(theta_dot0) +
+                 ", rtol = " + std::to_string(rtol));
+    std::vector<event_record<rp>> events;
+    const run_result result = follow_slack(c, r, lagrangian_system<rp>::vector(theta0, theta_dot0), tolerance(rtol, 5),
+                                           {}, [&](const event_record<rp>& e) { events.push_back(e); });
+    ASSERT_EQ(result.status, outcome::completed) << result.message;
+    followed += events.empty() ? 0 : 1;
+    const double scale = rope_m * g * rope_l;
+    for (std::size_t k = 0; k < events.size(); ++k) {
+      const auto& e = events[k];
+      ASSERT_EQ(e.label, k % 2 == 0 ? "slack:tension" : "taut:tension") << k;
+      if (k % 2 == 0) {
+        const double th = e.y_before[0], w = e.y_before[1];
+        const double tension = rope_m * (rope_l * w * w + g * std::cos(th));
+        EXPECT_LE(tension, 1e3 * rtol * rope_m * g + 1e-9) << k;  // zero, or negative when it starts slack
+        if (k > 0) {
+          EXPECT_NEAR(e.energy_before, events[k - 1].energy_after, 1e3 * rtol * scale) << k;
+        }
+      } else {
+        EXPECT_NEAR(e.energy_before, events[k - 1].energy_after, 1e3 * rtol * scale) << k;  // the flight
+        EXPECT_LE(e.energy_after, e.energy_before + 1e-9 * scale) << k;                     // the jerk
+      }
+    }
+  }
+  EXPECT_GE(followed, 10);
+}
+
 // Faster (v0 = 8.3): after the jerk E = 17.1 J/kg lies in (0, 3 g l / 2), so the rope goes slack
 // again where cos theta = -2 E / (3 g l), and again after the next jerk: slack and taut alternate.
 TEST(rope, a_followed_rope_goes_slack_again_where_the_energy_after_the_jerk_says) {
