@@ -136,12 +136,6 @@ model relaxed_model(const model& m) {
   std::vector<event> stops;
   for (const constraint& k : m.constraints) {
     if (!k.unilateral) continue;
-    if (relaxed_control(m, k.relaxed))
-      throw model_error(m.file, k.line, "constraint '" + k.name + "'",
-                        "its rope holds the control '" + k.relax +
-                            "', which the model moves: a slack phase is not followed for it yet (with the rope "
-                            "slack, what a move of '" +
-                            k.relax + "' does is not this model's to say)");
     coordinate c;
     c.name = free_name(r, k.relax);
     c.q = GiNaC::realsymbol(c.name);
@@ -154,6 +148,8 @@ model relaxed_model(const model& m) {
     r.table[c.name + "_ddot"] = c.q_ddot;
     for (body& b : r.bodies)
       for (GiNaC::ex& x : b.position) x = x.subs(k.relaxed == c.q);
+    for (drawn_point& p : r.points)  // (the pictures draw where the rope lets the bodies be)
+      for (GiNaC::ex& x : p.position) x = x.subs(k.relaxed == c.q);
     r.coordinates.push_back(c);
     r.generalized_forces.push_back(0);
     r.force_text.emplace_back();

@@ -43,8 +43,9 @@ model with_slack_events(const model& m, const derivation& d);
 // restitution. In contact with that stop the relaxed model moves as the constrained one, its
 // contact force being the rope's tension; its release is where the rope goes slack. The file's
 // events are kept (a reset's velocity indices move past the new coordinates); its constraints,
-// expectations and experiments are not. Models without a unilateral constraint are refused, and
-// so are ropes that hold a control (what a move does while the rope is slack is not said).
+// expectations and experiments are not. Models without a unilateral constraint are refused. A
+// rope that holds a control (the standing swing's 'length') bounds r by the control's value: a
+// move while the rope is slack moves the stop, not the body (whose position is continuous).
 model relaxed_model(const model& m);
 
 }  // namespace elgen

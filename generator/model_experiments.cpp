@@ -98,14 +98,21 @@ class experiments_reader : section_reader {
     std::vector<std::string> columns = pl.y;
     if (x.sweep.empty()) columns.push_back(pl.x);
     for (const auto& c : columns) {
-      if (!is_column(c))
+      if (!is_column(c) && !(x.slack_follow && is_rope_length(c)))
         fail(pl.line, item,
              "plot column '" + c +
                  "' is not time, a coordinate, a velocity, a control, energy, "
-                 "an output, a constraint or contact_force");
+                 "an output, a constraint or contact_force" +
+                 (x.slack_follow ? ", nor a rope's free length r_<relax>" : ""));
       if (c == "contact_force" && !x.poincare.empty())
         fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
     }
+  }
+
+  // A followed rope's free length, the column r_<relax> of `elsim --slack follow`.
+  bool is_rope_length(const std::string& c) const {
+    return std::any_of(m_.constraints.begin(), m_.constraints.end(),
+                       [&](const constraint& k) { return k.unilateral && c == "r_" + k.relax; });
   }
 
   void read_experiments(const toml_value& root) {
@@ -184,21 +191,14 @@ class experiments_reader : section_reader {
   }
 
   // `slack = "stop"` (the run ends where a rope goes slack) or "follow" (elsim --slack follow):
-  // for a model with one rope, which holds a parameter.
+  // for a model with one rope.
   void read_slack(const toml_value& e, int line, const std::string& item, experiment& x) {
     const std::string mode = string_at(e, "slack", item + " slack", true);
     if (mode != "stop" && mode != "follow") fail(line, item, "slack \"" + mode + "\" must be \"stop\" or \"follow\"");
     x.slack_follow = mode == "follow";
     if (!x.slack_follow) return;
     std::size_t ropes = 0;
-    for (const constraint& k : m_.constraints) {
-      if (!k.unilateral) continue;
-      ++ropes;
-      if (declared_kind(k.relax) == "control")
-        fail(line, item,
-             "slack = \"follow\": the rope '" + k.name + "' holds the control '" + k.relax +
-                 "'; a slack phase is followed only for a rope that holds a parameter");
-    }
+    for (const constraint& k : m_.constraints) ropes += k.unilateral ? 1 : 0;
     if (ropes != 1)
       fail(line, item,
            "slack = \"follow\" follows one rope (a [[constraint]] with unilateral = true); the model has " +

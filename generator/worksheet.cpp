@@ -734,14 +734,16 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
     out.problem = draw_figure(m, p, data, stem, k, plot_caption(m, x, p), options, out, figures_written);
     if (!out.problem.empty()) return out;
   }
-  // The mechanism at the data file's samples: a strip of snapshots, and the animation's frames.
+  // The mechanism at the data file's samples: a strip of snapshots, and the animation's frames
+  // (of the relaxed twin when a rope is followed: the bodies where the slack rope lets them be).
   const csv_table data = read_csv((dir / out.trajectory_csv).string());
-  const std::vector<mechanism_frame> frames = mechanism_frames(m, x.parameters, data);
+  const model drawn = x.slack_follow ? relaxed_model(m) : m;
+  const std::vector<mechanism_frame> frames = mechanism_frames(drawn, x.parameters, data);
   if (!frames.empty()) {
     out.mechanism_svg = stem + "_mechanism.svg";
-    write_file((dir / out.mechanism_svg).string(), mechanism_strip_svg(m, frames, out.event_log));
+    write_file((dir / out.mechanism_svg).string(), mechanism_strip_svg(drawn, frames, out.event_log));
     figures_written.push_back((dir / out.mechanism_svg).string());
-    out.mechanism_data = mechanism_json(shape_of(m), frames, out.event_log);
+    out.mechanism_data = mechanism_json(shape_of(drawn), frames, out.event_log);
   }
   return out;
 }

@@ -226,7 +226,7 @@ TEST(constraint_force, the_relaxed_seated_swing_frees_the_seat_along_the_rope) {
       << d.residual[1];
 }
 
-TEST(constraint_force, the_relaxed_model_keeps_resets_on_their_velocities_and_refuses_what_it_cannot_relax) {
+TEST(constraint_force, the_relaxed_model_keeps_resets_on_their_velocities_and_relaxes_a_control_too) {
   // theta_dot is state index 1 in the file, 2 in the relaxed model (theta, r_l, theta_dot, r_l_dot).
   const model m = parse_model(elgen::testing::rope_tension_model("rope", "0.3") + R"toml(
 [[event]]
@@ -242,12 +242,13 @@ reset = { theta_dot = "2*theta_dot" }
   EXPECT_EQ(r.events[0].reset[0].first, 2u);
   const model rod = parse_model(elgen::testing::rope_tension_model("rod", "0.3", false), "rod.toml");
   EXPECT_THROW(relaxed_model(rod), model_error);
-  try {
-    relaxed_model(read_model(elgen::testing::model_path("standing_swing")));
-    ADD_FAILURE() << "relaxed a rope that holds a control";
-  } catch (const model_error& e) {
-    EXPECT_NE(std::string(e.what()).find("constraint 'tension': its rope holds the control 'length'"),
-              std::string::npos)
-        << e.what();
-  }
+  // A rope that holds a control: r_length bounded by the control's value, a moving stop.
+  const model st = relaxed_model(read_model(elgen::testing::model_path("standing_swing")));
+  ASSERT_EQ(st.n(), 2u);
+  EXPECT_EQ(st.coordinates[1].name, "r_length");
+  EXPECT_DOUBLE_EQ(st.coordinates[1].initial, 2.25);
+  EXPECT_TRUE((st.events.back().guard - parse_expression("length - r_length", st.table)).is_zero());
+  const GiNaC::ex L =
+      parse_expression("m/2*(r_length_dot^2 + r_length^2*theta_dot^2) + m*g*r_length*cos(theta)", st.table);
+  EXPECT_TRUE(simplify_trigonometry(GiNaC::normal(st.lagrangian - L)).is_zero()) << st.lagrangian;
 }

@@ -456,8 +456,8 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
 
 // `elsim PATH.toml --slack follow`: the pendulum on a rope goes slack, flies, is jerked taut and
 // swings on. Up to the slack its run is the plain run's own (the same rows, the slack at the same
-// instant); the rope's free length is a column, the tension 0 while slack. A built-in model, a
-// rope holding a control and a sweep are refused, each saying why.
+// instant); the rope's free length is a column, the tension 0 while slack. A built-in model and a
+// sweep are refused, each saying why.
 TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   const sandbox box("follow");
   const fs::path model = box.dir / "models" / "rope_follow.toml";
@@ -523,10 +523,6 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   EXPECT_EQ(builtin.status, 2);
   EXPECT_THAT(builtin.output,
               HasSubstr("--slack follow goes with a model file (PATH.toml, e.g. models/seated_swing.toml)"));
-  const fs::path standing = box.copy("standing_swing");
-  const auto control = run(box.env() + elsim + " " + standing.string() + " --slack follow --output /dev/null");
-  EXPECT_EQ(control.status, 1);
-  EXPECT_THAT(control.output, HasSubstr("constraint 'tension': its rope holds the control 'length'"));
   const auto sweep =
       run(box.env() + elsim + " " + model.string() + " --slack follow --sweep l=1:2:3 --output /dev/null");
   EXPECT_EQ(sweep.status, 2);

@@ -21,6 +21,7 @@
 #include "runtime_support.hpp"
 #include "spherical_rope_relaxed_runs.hpp"
 #include "spherical_rope_runs.hpp"
+#include "standing_swing_relaxed_runs.hpp"
 #include "standing_swing_runs.hpp"
 #include "two_ropes_runs.hpp"
 
@@ -568,6 +569,51 @@ TEST(rope, the_standing_swings_rope_goes_slack_before_it_can_turn_over) {
       EXPECT_LT(std::abs(y[0]), M_PI);  // never over the top
     }
   }
+}
+
+// Followed, the standing swing's rope goes slack where its plain run ends, the child flies (its
+// moves go on: a squat at a turning point of the flight moves the rope's reach, not the child),
+// the rope is jerked taut, and so on: slack and taut alternate, the tension by hand is zero at
+// each slack, only the jerks lose energy (the moves change it as (4.4) says), and the swing never
+// goes over the top.
+TEST(rope, the_followed_standing_swing_flies_between_jerks_and_never_turns_over) {
+  using st = models::standing_swing;
+  const lagrangian_system<st> c;
+  const lagrangian_system<models::standing_swing_relaxed> r;
+  const double m = st::default_parameters[0];
+  const auto plain = elgen::testing::record_run(c, elgen::testing::default_state<st>(), tolerance(1e-11, 30));
+  ASSERT_EQ(plain.result.status, outcome::slack);
+  std::vector<event_record<st>> events;
+  double highest = 0;
+  const run_result result = follow_slack(
+      c, r, elgen::testing::default_state<st>(), tolerance(1e-11, 30, 0.005),
+      [&](const follow_sample<st>& s) { highest = std::max(highest, std::abs(s.y[0])); },
+      [&](const event_record<st>& e) { events.push_back(e); });
+  ASSERT_EQ(result.status, outcome::completed) << result.message;
+  EXPECT_LT(highest, M_PI);
+  std::size_t slacks = 0, jerks = 0;
+  bool slack = false;
+  for (std::size_t k = 0; k < events.size(); ++k) {
+    const auto& e = events[k];
+    if (e.label == "slack:tension") {
+      ASSERT_FALSE(slack) << k;
+      slack = true;
+      if (slacks++ == 0) {
+        EXPECT_DOUBLE_EQ(e.time, plain.result.t_stop);
+      }
+      const double tension = m * (e.u_before[0] * e.y_before[1] * e.y_before[1] + g * std::cos(e.y_before[0]));
+      EXPECT_NEAR(tension, 0.0, 1e-6 * m * g) << k;
+    } else if (e.label == "taut:tension") {
+      ASSERT_TRUE(slack) << k;
+      slack = false;
+      ++jerks;
+      EXPECT_LT(e.energy_after, e.energy_before) << k;
+    } else if (k > 0) {
+      EXPECT_TRUE(e.label == "squat" || e.label == "stand") << e.label;
+    }
+  }
+  EXPECT_GE(slacks, 3u);
+  EXPECT_GE(jerks, 3u);
 }
 
 }  // namespace

@@ -120,10 +120,10 @@ class slack_follower {
   // state where it went slack. A phase that starts slack logs its slack:<name> row here.
   run_result taut_phase(cvector& y) {
     bool slack_logged = false;
-    const double value = rope_value(o_.t_start, rvector::Zero());
     const sample_function<Constrained> samples = [&](double t, const cvector& s, const auto& u, double contact) {
       sample_.t = t, sample_.y = s, sample_.u = u, sample_.contact = contact;
-      sample_.rope = value, sample_.rope_rate = 0, sample_.slack = false, sample_.energy = c_.energy(t, s);
+      sample_.rope = rope_value(t, rvector::Zero(), u), sample_.rope_rate = 0;
+      sample_.slack = false, sample_.energy = c_.energy(t, s);
       hand_out();
     };
     const event_function<Constrained> events = [&](const event_record<Constrained>& e) {
@@ -149,7 +149,7 @@ class slack_follower {
       yr[static_cast<Eigen::Index>(i)] = y[static_cast<Eigen::Index>(i)];
       yr[static_cast<Eigen::Index>(n + 1 + i)] = y[static_cast<Eigen::Index>(n + i)];
     }
-    yr[static_cast<Eigen::Index>(n)] = rope_value(ts, yr);
+    yr[static_cast<Eigen::Index>(n)] = rope_value(ts, yr, c_.u);
     o_.t_start = ts;
     const sample_function<Relaxed> samples = [&](double t, const rvector& s, const auto& u, double contact) {
       sample_.t = t, sample_.y = file_state(s), sample_.contact = contact;
@@ -167,11 +167,15 @@ class slack_follower {
     return r;
   }
 
-  // The rope's value at (t, y): the twin's stop guard, value - r, at r = 0.
-  double rope_value(double t, rvector y) const {
+  // The rope's value at (t, y) with the controls u (a rope may hold a control): the twin's stop
+  // guard, value - r, at r = 0.
+  template <class Controls>
+  double rope_value(double t, rvector y, const Controls& u) const {
     y[static_cast<Eigen::Index>(n)] = 0;
+    typename lagrangian_system<Relaxed>::controls ur{};
+    detail::copy_controls(u, ur);
     std::array<double, Relaxed::n_events> g{};
-    Relaxed::guards(t, y.data(), r_.u.data(), r_.p.data(), g.data());
+    Relaxed::guards(t, y.data(), ur.data(), r_.p.data(), g.data());
     return g[stop_];
   }
 
