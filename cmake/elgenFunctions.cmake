@@ -133,10 +133,18 @@ function(elgen_add_simulator target)
   cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "MODELS")
   set(includes "")
   set(entries "")
+  set(twins "")
   foreach(model_target IN LISTS ARG_MODELS)
     get_target_property(name ${model_target} ELGEN_MODEL_NAME)
+    get_target_property(twin ${model_target} ELGEN_MODEL_TWIN)
     string(APPEND includes "#include \"${name}_runs.hpp\"\n")
-    string(APPEND entries "      make_entry<elgen::models::${name}>(),\n")
+    if(twin)  # a model with a rope and its relaxed twin (ELGEN_MODEL_TWIN): --slack follow built in
+      string(APPEND includes "#include \"${name}_relaxed_runs.hpp\"\n#include \"elsim_follow.hpp\"\n")
+      string(APPEND entries "      make_following_entry<elgen::models::${name}, elgen::models::${name}_relaxed>(),\n")
+      list(APPEND twins ${twin})
+    else()
+      string(APPEND entries "      make_entry<elgen::models::${name}>(),\n")
+    endif()
   endforeach()
   # `<target> PATH.toml` compiles a model file at run time with the same compiler, runtime
   # headers and C++ standard as the built-in models (see model_loader.hpp), against the
@@ -205,7 +213,7 @@ const rank_transport* simulator_ranks() {
 int main(int argc, char** argv) { return elsim::simulator_main(argc, argv); }
 ")
   add_executable(${target} "${program}")
-  target_link_libraries(${target} PRIVATE elgen::simulator ${ARG_MODELS})
+  target_link_libraries(${target} PRIVATE elgen::simulator ${ARG_MODELS} ${twins})
   add_dependencies(${target} _elgen_models_pch)
   # A model compiled at run time finds the runtime's compiled parts (csv_writer, ...) in the program.
   set_target_properties(${target} PROPERTIES ENABLE_EXPORTS ON)

@@ -614,12 +614,9 @@ constexpr double figure_samples = 20000;
 
 // The simulator's command line for a run of `x` (its outputs are added by the caller).
 std::string run_command(const model& m, const experiment& x, const worksheet_options& options) {
-  // A followed rope runs the model file by path (its relaxed twin is compiled with it).
-  const std::string simulated = x.slack_follow                    ? fs::absolute(options.model_file).string()
-                                : options.simulated_model.empty() ? m.name
-                                                                  : options.simulated_model;
-  std::string cmd =
-      shell_quote(options.simulator) + " " + shell_quote(simulated) + (x.slack_follow ? " --slack follow" : "");
+  std::string cmd = shell_quote(options.simulator) + " " +
+                    shell_quote(options.simulated_model.empty() ? m.name : options.simulated_model) +
+                    (x.slack_follow ? " --slack follow" : "");
   for (const auto& [k, v] : x.parameters) cmd += " --param " + shell_quote(k + "=" + number(v, 17));
   for (const auto& [k, v] : x.initial) cmd += " --initial " + shell_quote(k + "=" + number(v, 17));
   return cmd + " --t-end " + number(x.t_end, 17) + " --rtol " + number(x.rtol, 17) + " --atol " + number(x.atol, 17) +

@@ -456,8 +456,9 @@ TEST(model_files, a_constraint_force_is_a_trajectory_column) {
 
 // `elsim PATH.toml --slack follow`: the pendulum on a rope goes slack, flies, is jerked taut and
 // swings on. Up to the slack its run is the plain run's own (the same rows, the slack at the same
-// instant); the rope's free length is a column, the tension 0 while slack. A built-in model and a
-// sweep are refused, each saying why.
+// instant); the rope's free length is a column, the tension 0 while slack. The shipped standing
+// swing follows built in; a model without a rope or without its twin, and a sweep, are refused,
+// each saying why.
 TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   const sandbox box("follow");
   const fs::path model = box.dir / "models" / "rope_follow.toml";
@@ -519,10 +520,22 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   EXPECT_THAT(md, HasSubstr("`taut:tension`"));
   EXPECT_EQ(read_file(sheet / "rope_follow_flight.csv"), read_file(csv));
 
-  const auto builtin = run(elsim + " seated_swing --slack follow --output /dev/null");
-  EXPECT_EQ(builtin.status, 2);
-  EXPECT_THAT(builtin.output,
-              HasSubstr("--slack follow goes with a model file (PATH.toml, e.g. models/seated_swing.toml)"));
+  // Built in: the standing swing's twin is in elsim; the seated swing's is not (elgen refuses it:
+  // a sudden lean with the rope free); the bouncing ball has no rope.
+  const std::string standing_events = (box.dir / "standing_events.csv").string();
+  const auto standing =
+      run(elsim + " standing_swing --slack follow --t-end 20 --output /dev/null --events " + standing_events);
+  EXPECT_EQ(standing.status, 0) << standing.output;
+  EXPECT_THAT(standing.output, HasSubstr("standing_swing: completed at t = 20;"));
+  EXPECT_THAT(read_file(standing_events), HasSubstr(",slack:tension,"));  // at t = 13.7
+  EXPECT_THAT(read_file(standing_events), HasSubstr(",taut:tension,"));
+  const auto seated = run(elsim + " seated_swing --slack follow --output /dev/null");
+  EXPECT_EQ(seated.status, 1);
+  EXPECT_THAT(seated.output, HasSubstr("seated_swing: its rope is not followed by this simulator"));
+  const auto ball = run(elsim + " bouncing_ball --slack follow --output /dev/null");
+  EXPECT_EQ(ball.status, 1);
+  EXPECT_THAT(ball.output, HasSubstr("bouncing_ball: --slack follow follows one rope"));
+  EXPECT_THAT(ball.output, HasSubstr("this model has 0"));
   const auto sweep =
       run(box.env() + elsim + " " + model.string() + " --slack follow --sweep l=1:2:3 --output /dev/null");
   EXPECT_EQ(sweep.status, 2);
@@ -535,5 +548,8 @@ TEST(model_files, a_followed_model_with_two_ropes_is_refused_saying_so) {
   std::ofstream(model) << read_file(fs::path(ELGEN_TEST_DIR) / "models" / "two_ropes.toml");
   const auto r = run(box.env() + elsim + " " + model.string() + " --slack follow --output /dev/null");
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("two_ropes: --slack follow follows one rope; this model has 2"));
+  EXPECT_THAT(
+      r.output,
+      HasSubstr(
+          "two_ropes: --slack follow follows one rope (a [[constraint]] with unilateral = true); this model has 2"));
 }

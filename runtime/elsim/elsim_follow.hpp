@@ -78,4 +78,18 @@ run_summary run_following(const run_request& request) {
   return summary;
 }
 
+// A built-in model with its relaxed twin (both compiled in their libraries): its entry runs
+// --slack follow too, when the twin has one coordinate more (one rope).
+template <class Model, class Relaxed>
+model_entry make_following_entry() {
+  model_entry e = make_entry<Model>();
+  if constexpr (Relaxed::n_coordinates == Model::n_coordinates + 1)
+    e.run_following = [](const run_request& request) {
+      if (request.options.integration == elgen::runtime::method::dopri5)
+        return run_following<Model, Relaxed, elgen::runtime::dopri5_stages>(request);
+      return run_following<Model, Relaxed, elgen::runtime::dop853_stages>(request);
+    };
+  return e;
+}
+
 }  // namespace elsim

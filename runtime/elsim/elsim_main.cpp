@@ -441,9 +441,6 @@ verdict find_model(const command_line& c, const elsim::model_entry*& found) {
   if (c.model_name == "-" || elsim::names_a_file(c.model_name)) return load_file(c, found);
   if (c.specialize)
     return usage("--specialize goes with a model file (PATH.toml); a built-in model is compiled for its sizes");
-  if (c.slack == "follow")
-    return usage("--slack follow goes with a model file (PATH.toml, e.g. models/" + c.model_name +
-                 ".toml): its rope's relaxed twin is compiled with it");
   const auto& models = elsim::shipped_models();
   const auto it =
       std::find_if(models.begin(), models.end(), [&](const elsim::model_entry& m) { return m.name == c.model_name; });
@@ -630,7 +627,13 @@ int run_once(const elsim::model_entry& model, elsim::run_request request) {
   if (request.slack_follow && !model.run_following) {
     const auto ropes = std::count_if(model.constraints.begin(), model.constraints.end(),
                                      [](const elsim::constraint_info& k) { return k.unilateral; });
-    std::cerr << "elsim: " << model.name << ": --slack follow follows one rope; this model has " << ropes << "\n";
+    std::cerr << "elsim: " << model.name << ": ";
+    if (ropes == 1)  // a built-in model without its twin
+      std::cerr << "its rope is not followed by this simulator; run its model file (PATH.toml --slack follow), "
+                   "which compiles its relaxed twin\n";
+    else
+      std::cerr << "--slack follow follows one rope (a [[constraint]] with unilateral = true); this model has " << ropes
+                << "\n";
     return 1;
   }
   elsim::run_summary summary;
