@@ -77,6 +77,12 @@ endforeach()
 # The ropes' relaxed twins (their ropes free to go slack), for rope_test.
 elgen_add_model(test_model_rope_pendulum_relaxed MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/rope_pendulum.toml RELAXED
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
+foreach(name bouncy_rope)
+  elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
+  elgen_add_model(test_model_${name}_relaxed MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml RELAXED
+                  OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
+endforeach()
 elgen_add_model(test_model_spherical_rope_relaxed MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/spherical_rope.toml RELAXED
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS PAIRS dop853)
 
@@ -115,7 +121,7 @@ elgen_add_test(hybrid_test SOURCES hybrid_test.cpp
 elgen_add_test(contact_test SOURCES contact_test.cpp LIBS elgen::runtime test_model_groove test_model_pressed_bead)
 elgen_add_test(rope_test SOURCES rope_test.cpp LIBS elgen::runtime test_model_rope_pendulum test_model_spherical_rope
   test_model_two_ropes elgen_model_standing_swing test_model_rope_pendulum_relaxed test_model_spherical_rope_relaxed
-  elgen_model_standing_swing_relaxed)
+  elgen_model_standing_swing_relaxed test_model_bouncy_rope test_model_bouncy_rope_relaxed)
 elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "bouncy_rope_relaxed_runs.hpp"
+#include "bouncy_rope_runs.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/slack_follow.hpp"
 #include "rope_pendulum_relaxed_runs.hpp"
@@ -353,6 +355,41 @@ TEST(rope, random_followed_starts_alternate_slack_and_taut_and_only_the_jerks_lo
     }
   }
   EXPECT_GE(followed, 10);
+}
+
+// With a restitution of 0.5 the first jerk returns half the radial speed: the energy lost is
+// m (1 - e^2) r_dot^2 / 2 with r_dot the projectile's at the rope's length. The bob bounces
+// inside the rope's reach; the twin goes on (its bounces accumulate into the taut rope, its
+// contact), and the run completes with the bob never beyond the rope's length.
+TEST(rope, a_rope_with_restitution_returns_half_the_radial_speed_and_the_bounces_settle) {
+  using br = models::bouncy_rope;
+  const double v0 = 7.0, e = 0.5;
+  const slack_point slack = rope_slack(v0);
+  const double theta_dot = std::sqrt(v0 * v0 / (rope_l * rope_l) - 2 * g / rope_l * (1 - std::cos(slack.angle)));
+  const flight f = projectile(slack.angle, theta_dot);
+  const auto p = f.at(f.t_taut), v = f.velocity(f.t_taut);
+  const double radial = (p[0] * v[0] + p[1] * v[1]) / rope_l;
+  const lagrangian_system<br> c;
+  const lagrangian_system<models::bouncy_rope_relaxed> r;
+  std::vector<event_record<br>> events;
+  double longest = 0;
+  const run_result result = follow_slack(
+      c, r, lagrangian_system<br>::vector(0.0, v0 / rope_l), tolerance(1e-11, 4, 0.005),
+      [&](const follow_sample<br>& s) { longest = std::max(longest, s.rope); },
+      [&](const event_record<br>& ev) { events.push_back(ev); });
+  ASSERT_EQ(result.status, outcome::completed) << result.message;
+  ASSERT_GE(events.size(), 3u);
+  EXPECT_EQ(events[0].label, "slack:tension");
+  EXPECT_NEAR(events[0].time, slack.time, 1e-9);
+  EXPECT_EQ(events[1].label, "taut:tension");
+  EXPECT_NEAR(events[1].time, slack.time + f.t_taut, 1e-8);
+  EXPECT_NEAR(events[1].energy_before - events[1].energy_after, rope_m * (1 - e * e) * radial * radial / 2, 1e-6);
+  EXPECT_EQ(events[2].label, "taut:tension");  // the second bounce, sooner
+  EXPECT_LT(events[2].time - events[1].time, events[1].time - events[0].time);
+  EXPECT_LE(longest, rope_l * (1 + 1e-9));
+  bool settled = false;
+  for (const auto& ev : events) settled = settled || ev.label == "zeno:taut:tension";
+  EXPECT_TRUE(settled);
 }
 
 // Faster (v0 = 8.3): after the jerk E = 17.1 J/kg lies in (0, 3 g l / 2), so the rope goes slack
