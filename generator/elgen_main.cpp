@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "check.hpp"
@@ -172,7 +173,11 @@ int program_main(int argc, char** argv) {
     derive_options.steps = !generate->parsed() || !m.constraints.empty();
     const elgen::derivation d = elgen::derive(m, derive_options);
     elgen::check_mass_matrix(m, d);
-    const elgen::events_derivation e = elgen::derive_events(m, d);
+    // A generated model watches its ropes (a slack event per unilateral constraint); its events
+    // are derived once, for what is generated or shown.
+    std::optional<elgen::model> watched;
+    if (generate->parsed()) watched = elgen::with_slack_events(m, d);
+    const elgen::events_derivation e = elgen::derive_events(watched ? *watched : m, d);
     if (check->parsed()) {
       if (m.expectations.empty()) {
         std::cout << m.file << ": the model file has no [[expect]] entries: nothing to check\n";
@@ -222,11 +227,7 @@ int program_main(int argc, char** argv) {
     }
     elgen::header_options header_options;
     header_options.linearization = linearization;
-    // The generated model watches its ropes: a slack event per unilateral constraint.
-    const elgen::model watched = elgen::with_slack_events(m, d);
-    const std::string header = elgen::generate_header(
-        watched, d, watched.events.size() == m.events.size() ? e : elgen::derive_events(watched, d), model_text,
-        header_options);
+    const std::string header = elgen::generate_header(*watched, d, e, model_text, header_options);
     std::filesystem::create_directories(output_dir);
     elgen::write_file_if_changed((std::filesystem::path(output_dir) / (m.name + ".hpp")).string(), header);
     return 0;

@@ -29,15 +29,8 @@ run_summary run_following(const run_request& request) {
   for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
   elgen::runtime::csv_writer csv(request.output);
-  std::vector<std::string> columns{"time"};
-  for (std::size_t i = 0; i < n; ++i) columns.emplace_back(Model::coordinate_names[i]);
-  for (std::size_t i = 0; i < n; ++i) columns.emplace_back(Model::velocity_names[i]);
-  for (std::size_t i = 0; i < n_controls; ++i) columns.emplace_back(Model::control_names[i]);
-  columns.emplace_back("energy");
-  for (std::size_t i = 0; i < Model::n_outputs; ++i) columns.emplace_back(Model::output_names[i]);
   bool sticks = false;
-  for (std::size_t k = 0; k < Model::n_events; ++k) sticks = sticks || Model::event_can_stick[k];
-  if (sticks) columns.emplace_back("contact_force");
+  std::vector<std::string> columns = trajectory_columns(Model{}, sticks);
   columns.emplace_back(Relaxed::coordinate_names[n]);
   csv.header(columns);
 

@@ -126,6 +126,22 @@ class event_log_writer {
   std::vector<double> values_;
 };
 
+// A trajectory's columns: time, coordinates, velocities, controls, energy, outputs (constraint
+// forces last), and contact_force for a model whose stops can hold a contact (`sticks`: it has).
+template <class Model>
+std::vector<std::string> trajectory_columns(const Model& model, bool& sticks) {
+  std::vector<std::string> columns{"time"};
+  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.coordinate_names[i]);
+  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.velocity_names[i]);
+  for (std::size_t i = 0; i < model.n_controls; ++i) columns.emplace_back(model.control_names[i]);
+  columns.emplace_back("energy");
+  for (std::size_t i = 0; i < model.n_outputs; ++i) columns.emplace_back(model.output_names[i]);
+  sticks = false;
+  for (std::size_t k = 0; k < model.n_events; ++k) sticks = sticks || model.event_can_stick[k];
+  if (sticks) columns.emplace_back("contact_force");
+  return columns;
+}
+
 // One run of `model` (a generated model type, or elgen::runtime::erased_model with its table) with
 // the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of --sensitivity
 // (generated models only).
@@ -142,16 +158,8 @@ run_summary run_with(const Model& model, const run_request& request) {
 
   std::optional<elgen::runtime::csv_writer> csv;
   if (!request.capture) csv.emplace(request.output);
-  std::vector<std::string> columns{"time"};
-  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.coordinate_names[i]);
-  for (std::size_t i = 0; i < model.n_coordinates; ++i) columns.emplace_back(model.velocity_names[i]);
-  for (std::size_t i = 0; i < n_controls; ++i) columns.emplace_back(model.control_names[i]);
-  columns.emplace_back("energy");
-  for (std::size_t i = 0; i < model.n_outputs; ++i) columns.emplace_back(model.output_names[i]);
-  // Models whose stops can hold a contact get its force (0 while free).
   bool sticks = false;
-  for (std::size_t k = 0; k < model.n_events; ++k) sticks = sticks || model.event_can_stick[k];
-  if (sticks) columns.emplace_back("contact_force");
+  std::vector<std::string> columns = trajectory_columns(model, sticks);
   std::vector<std::string> state_columns(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
   if (request.sensitivity)
     for (const auto& r : state_columns)

@@ -96,6 +96,8 @@ class slack_follower {
       if (std::string(Relaxed::event_names[k]).rfind("taut:", 0) == 0) stop_ = k;
     if (stop_ == Relaxed::n_events) throw std::logic_error("follow_slack: the relaxed model has no taut: stop");
     rope_ = std::string(Relaxed::event_names[stop_]).substr(5);
+    slack_label_ = std::string(slack_event_prefix) + rope_;
+    release_label_ = std::string("release:") + Relaxed::event_names[stop_];
     if (std::isnan(o_.sample_origin)) o_.sample_origin = o_.t_start;
   }
 
@@ -127,7 +129,7 @@ class slack_follower {
       hand_out();
     };
     const event_function<Constrained> events = [&](const event_record<Constrained>& e) {
-      if (e.label == "slack:" + rope_) {
+      if (e.label == slack_label_) {
         y = e.y_after;
         c_.u = e.u_after;
         slack_logged = true;
@@ -194,7 +196,7 @@ class slack_follower {
     event_record<Constrained> c;
     c.time = e.time;
     c.event = Constrained::n_events;  // (no event of the constrained model)
-    c.label = e.label == "release:taut:" + rope_ ? "slack:" + rope_ : e.label;
+    c.label = e.label == release_label_ ? slack_label_ : e.label;
     c.energy_before = e.energy_before;
     c.energy_after = e.energy_after;
     c.y_before = file_state(e.y_before);
@@ -211,7 +213,7 @@ class slack_follower {
     event_record<Constrained> e;
     e.time = t;
     e.event = Constrained::n_events;
-    e.label = "slack:" + rope_;
+    e.label = slack_label_;
     e.energy_before = e.energy_after = c_.energy(t, y);
     e.y_before = e.y_after = y;
     e.u_before = e.u_after = c_.u;
@@ -264,6 +266,7 @@ class slack_follower {
   const event_function<Constrained>& log_;
   std::size_t stop_ = Relaxed::n_events;
   std::string rope_;
+  std::string slack_label_, release_label_;  // slack:<name>; the twin's release from its stop
   run_result total_;
   std::size_t events_ = 0;
   follow_sample<Constrained> sample_, pending_;
