@@ -406,8 +406,8 @@ struct double_pendulum_wall {
     return -l1*sf28_ - l2*m2*sf29_;
   }
 
-  // Named outputs (then each constraint's force), in the order of output_names.
-  static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* out_) {
+  // Named outputs (then each constraint's force), in the order of output_names, given the controls' rates (zero between finite-time moves).
+  static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* out_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
     const double l1 = p_[3];
@@ -432,8 +432,8 @@ struct double_pendulum_wall {
   static constexpr std::array<bool, n_events> event_can_stick{{true}};
   static constexpr std::array<bool, n_events> event_guard_moves{{false}};
 
-  // Guards g_k(t, y, u): event k fires where g_k crosses zero.
-  static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* g_) {
+  // Guards g_k(t, y, u): event k fires where g_k crosses zero (a rope's force reads the controls' rates, zero between finite-time moves).
+  static void guards(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* g_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
     const double l1 = p_[3];
@@ -444,8 +444,8 @@ struct double_pendulum_wall {
     g_[0] = -d + l1*s0_ + l2*s1_;
   }
 
-  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
-  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* g_dot_) {
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates (and jerks, which only a rope's force during a move reads).
+  static void guard_rates(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, const double* /*uddd_*/, double* g_dot_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
     const double theta1_dot = y_[2];
@@ -472,7 +472,7 @@ struct double_pendulum_wall {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
-  static void guard_scales(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* s_) {
+  static void guard_scales(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* s_) {
     const double theta1 = y_[0];
     const double theta2 = y_[1];
     const double l1 = p_[3];

@@ -228,8 +228,8 @@ struct simple_pendulum {
     return l*m*sf2_;
   }
 
-  // Named outputs (then each constraint's force), in the order of output_names.
-  static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, double* out_) {
+  // Named outputs (then each constraint's force), in the order of output_names, given the controls' rates (zero between finite-time moves).
+  static void outputs(double /*t*/, const double* y_, const double* /*u_*/, const double* p_, const double* /*ud_*/, const double* /*udd_*/, double* out_) {
     const double theta = y_[0];
     const double l = p_[1];
     const double s0_ = elgen::generated::sin(theta);
@@ -253,12 +253,12 @@ struct simple_pendulum {
   static constexpr std::array<bool, n_events> event_can_stick{{}};
   static constexpr std::array<bool, n_events> event_guard_moves{{}};
 
-  // Guards g_k(t, y, u): event k fires where g_k crosses zero.
-  static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*g_*/) {
+  // Guards g_k(t, y, u): event k fires where g_k crosses zero (a rope's force reads the controls' rates, zero between finite-time moves).
+  static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_*/) {
   }
 
-  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.
-  static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_dot_*/) {
+  // Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates (and jerks, which only a rope's force during a move reads).
+  static void guard_rates(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*dydt_*/, const double* /*ud_*/, const double* /*udd_*/, const double* /*uddd_*/, double* /*g_dot_*/) {
   }
 
   // Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).
@@ -266,7 +266,7 @@ struct simple_pendulum {
   }
 
   // Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding error of guards().
-  static void guard_scales(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, double* /*s_*/) {
+  static void guard_scales(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*s_*/) {
   }
 
   // Control coupling B = d2L/dq_dot du_dot, row-major n x n_controls.

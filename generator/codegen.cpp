@@ -159,6 +159,8 @@ class emitter {
       inputs_.push_back({m.controls[k].u_dot, m.controls[k].name + "_dot", "ud_[" + std::to_string(k) + "]", "ud_"});
       inputs_.push_back(
           {m.controls[k].u_ddot, m.controls[k].name + "_ddot", "udd_[" + std::to_string(k) + "]", "udd_"});
+      inputs_.push_back(
+          {m.controls[k].u_dddot, m.controls[k].name + "_dddot", "uddd_[" + std::to_string(k) + "]", "uddd_"});
     }
   }
 
@@ -260,8 +262,10 @@ class emitter {
     if (options_.linearization) residual_jacobians(o);
     function(o, "Momenta p_k = dL/dq_dot_k.", "momenta", {{"p_out_", d_.momenta}});
     scalar_function(o, "Energy (the Jacobi integral sum q_dot dL/dq_dot - L).", "energy", d_.energy);
-    function(o, "Named outputs (then each constraint's force), in the order of output_names.", "outputs",
-             {{"out_", outs}});
+    function(o,
+             "Named outputs (then each constraint's force), in the order of output_names, given the controls' "
+             "rates (zero between finite-time moves).",
+             "outputs", {{"out_", outs}}, false, true);
     events(o);
     o << "};\n\n}  // namespace elgen::models\n";
     return o.str();
@@ -350,11 +354,16 @@ class emitter {
              "residual_time_derivative", {{"rt_", Jt}}, true, true);
   }
 
+  // Between moves: linearizations do not follow finite-time moves (tangent.hpp says so), and a
+  // rope's force is the only guard that reads the controls' rates.
   void guard_jacobian(std::ostringstream& o) const {
+    GiNaC::exmap held;
+    for (const auto& c : m_.controls) held[c.u_dot] = 0, held[c.u_ddot] = 0;
     std::vector<GiNaC::ex> jacobian;
     for (const auto& ev : m_.events) {
-      for (const auto& c : m_.coordinates) jacobian.push_back(ev.guard.diff(c.q));
-      for (const auto& c : m_.coordinates) jacobian.push_back(ev.guard.diff(c.q_dot));
+      const GiNaC::ex g = ev.guard.subs(held);
+      for (const auto& c : m_.coordinates) jacobian.push_back(g.diff(c.q));
+      for (const auto& c : m_.coordinates) jacobian.push_back(g.diff(c.q_dot));
     }
     function(o, "Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).", "guard_jacobian",
              {{"Gy_", jacobian}});
@@ -445,8 +454,8 @@ class emitter {
   using output_block = std::pair<std::string, std::vector<GiNaC::ex>>;
 
   void function(std::ostringstream& o, const std::string& doc, const std::string& fname,
-                const std::vector<output_block>& blocks, bool with_rates = false,
-                bool with_control_rates = false) const {
+                const std::vector<output_block>& blocks, bool with_rates = false, bool with_control_rates = false,
+                bool with_control_jerk = false) const {
     std::ostringstream b;
     std::set<std::string> used;
     std::vector<GiNaC::ex> all;
@@ -460,6 +469,7 @@ class emitter {
     if (with_rates) o << ", " << arg(used, "const double* ", "dydt_");
     if (with_control_rates)
       o << ", " << arg(used, "const double* ", "ud_") << ", " << arg(used, "const double* ", "udd_");
+    if (with_control_jerk) o << ", " << arg(used, "const double* ", "uddd_");
     for (const auto& [target, exprs] : blocks) o << ", double* " << (exprs.empty() ? "/*" + target + "*/" : target);
     o << ") {\n" << b.str() << "  }\n\n";
   }
@@ -581,14 +591,19 @@ class emitter {
       rates.push_back(e_.events[k].guard_rate);
       scales.push_back(e_.events[k].guard_scale);
     }
-    function(o, "Guards g_k(t, y, u): event k fires where g_k crosses zero.", "guards", {{"g_", guards}});
-    function(o, "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates.", "guard_rates",
-             {{"g_dot_", rates}}, true, true);
+    function(o,
+             "Guards g_k(t, y, u): event k fires where g_k crosses zero (a rope's force reads the controls' "
+             "rates, zero between finite-time moves).",
+             "guards", {{"g_", guards}}, false, true);
+    function(o,
+             "Rates dg_k/dt along the motion, given dydt = (q_dot, q_ddot) and the controls' rates (and jerks, "
+             "which only a rope's force during a move reads).",
+             "guard_rates", {{"g_dot_", rates}}, true, true, true);
     if (options_.linearization) guard_jacobian(o);
     function(o,
              "Sizes of the guards' terms (sum |term| + sum |x dg/dx|): eps times these bound the rounding "
              "error of guards().",
-             "guard_scales", {{"s_", scales}});
+             "guard_scales", {{"s_", scales}}, false, true);
     std::vector<GiNaC::ex> B;
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t c = 0; c < m_.controls.size(); ++c) B.push_back(e_.coupling(i, c));

@@ -32,9 +32,27 @@ const control* relaxed_control(const model& m, const GiNaC::ex& relaxed) {
   return nullptr;
 }
 
+// The constrained motion's accelerations in closed form: the derivation's (controls held), or
+// during finite-time moves those of M q_ddot = f_moving (u_dot and u_ddot kept); nothing where
+// no closed form exists.
+std::optional<std::vector<GiNaC::ex>> constrained_accelerations(const model& m, const derivation& d,
+                                                                bool during_moves) {
+  if (!during_moves || m.controls.empty()) return d.accelerations;
+  if (!d.closed_form_accelerations) return std::nullopt;
+  try {
+    std::optional<std::vector<GiNaC::ex>> a = solve_symbolic(d.mass_matrix, d.forcing_moving);
+    if (a)
+      for (GiNaC::ex& x : *a) x = simplify_trigonometry(GiNaC::normal(x));
+    return a;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
 }  // namespace
 
-std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed) {
+std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed,
+                                          bool during_moves) {
   if (m.form != lagrangian_form::bodies || !GiNaC::is_a<GiNaC::symbol>(relaxed)) return std::nullopt;
   const GiNaC::symbol& r = GiNaC::ex_to<GiNaC::symbol>(relaxed);
   // A control is a coordinate of the relaxed model already (its rates are those of the bodies'
@@ -47,34 +65,30 @@ std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, c
   const GiNaC::ex p_r = L.diff(GiNaC::ex_to<GiNaC::symbol>(r_dot));
   GiNaC::ex ddt_p_r = total_time_derivative(m, p_r);
   if (!u) ddt_p_r += p_r.diff(r) * r_dot + p_r.diff(GiNaC::ex_to<GiNaC::symbol>(r_dot)) * r_ddot;
-  GiNaC::exmap held{{r_dot, 0}, {r_ddot, 0}};  // between moves, every control held too
-  for (const auto& c : m.controls) held[c.u_dot] = 0, held[c.u_ddot] = 0;
+  GiNaC::exmap held{{rate, 0}, {acceleration, 0}};  // a parameter's r stays at its value
+  if (!during_moves)
+    for (const auto& c : m.controls) held[c.u_dot] = 0, held[c.u_ddot] = 0;  // between moves
   GiNaC::ex force = -(ddt_p_r - L.diff(r)).subs(held);
-  if (d.accelerations) {
+  const std::optional<std::vector<GiNaC::ex>> q_ddot = constrained_accelerations(m, d, during_moves);
+  if (q_ddot) {
     GiNaC::exmap motion;
-    for (std::size_t k = 0; k < m.n(); ++k) motion[m.coordinates[k].q_ddot] = (*d.accelerations)[k];
+    for (std::size_t k = 0; k < m.n(); ++k) motion[m.coordinates[k].q_ddot] = (*q_ddot)[k];
     force = force.subs(motion);
   }
   return simplify_trigonometry(GiNaC::normal(force));
 }
 
 GiNaC::ex force_of_state(const model& m, const derivation& d, const constraint& k) {
-  const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed);
+  const bool moves = std::any_of(m.events.begin(), m.events.end(), [](const event& ev) { return ev.has_move; });
+  const std::optional<GiNaC::ex> force = constraint_force(m, d, k.relaxed, moves);
   const bool reads_accelerations = !force || std::any_of(m.coordinates.begin(), m.coordinates.end(),
                                                          [&](const coordinate& c) { return force->has(c.q_ddot); });
-  const std::string item = "constraint '" + k.name + "'";
   if (reads_accelerations)
-    throw model_error(m.file, k.line, item,
-                      "its force needs the accelerations in closed form, which this model does not have "
-                      "(at most 3 coordinates and a small M and f); elgen derive and elgen check show it");
-  for (const event& ev : m.events)
-    if (ev.has_move)
-      throw model_error(m.file, k.line, item,
-                        "runs do not yet evaluate a constraint's force while the controls move over a finite time "
-                        "(event '" +
-                            ev.name +
-                            "' moves them; their rates enter the force); elgen derive and "
-                            "elgen check show it between moves");
+    throw model_error(m.file, k.line, "constraint '" + k.name + "'",
+                      std::string("its force needs the accelerations in closed form") +
+                          (moves ? " (with the controls' rates of its finite-time moves)" : "") +
+                          ", which this model does not have (at most 3 coordinates and a small M and f); elgen "
+                          "derive and elgen check show it");
   return *force;
 }
 
@@ -123,6 +137,11 @@ void assemble_bodies(model& r, const GiNaC::ex& added_potential) {
 }  // namespace
 
 model relaxed_model(const model& m) {
+  for (const event& ev : m.events)
+    if (ev.has_move)
+      throw model_error(m.file, ev.line, "event '" + ev.name + "'",
+                        "a slack rope is not followed through finite-time moves (this event moves the controls "
+                        "over a time); runs watch the rope and stop where it goes slack");
   model r = m;
   r.name = m.name + "_relaxed";
   r.title = (m.title.empty() ? m.name : m.title) + " (ropes free to go slack)";

@@ -22,11 +22,15 @@
 
 namespace elgen {
 
-// The force holding `relaxed` (a parameter's symbol) at its value, for a model of [[body]]
-// masses; nothing for a model whose Lagrangian is given as L or T and V.
-std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed);
+// The force holding `relaxed` (a parameter's or a control's symbol) at its value, for a model of
+// [[body]] masses; nothing for a model whose Lagrangian is given as L or T and V. Between moves
+// (the controls held), or `during_moves`: with the controls' u_dot and u_ddot, the accelerations
+// those of the moving controls.
+std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed,
+                                          bool during_moves = false);
 
-// Constraint k's force as an expression of (t, q, q_dot, u), for the generated code (a
+// Constraint k's force as an expression of (t, q, q_dot, u), and of the controls' u_dot and u_ddot
+// when the model has finite-time moves (zero between moves), for the generated code (a
 // trajectory column, a rope's slack guard). Refused (model_error at k's line) where it needs the
 // accelerations and the model has them in no closed form.
 GiNaC::ex force_of_state(const model& m, const derivation& d, const constraint& k);
@@ -46,6 +50,7 @@ model with_slack_events(const model& m, const derivation& d);
 // expectations and experiments are not. Models without a unilateral constraint are refused. A
 // rope that holds a control (the standing swing's 'length') bounds r by the control's value: a
 // move while the rope is slack moves the stop, not the body (whose position is continuous).
+// Models with finite-time moves are refused (the follower does not carry a move across phases).
 model relaxed_model(const model& m);
 
 }  // namespace elgen

@@ -85,11 +85,16 @@ GiNaC::matrix control_coupling(const model& m) {
 // (a guard of the configuration, an impact or a reset with a direction, no set), and then the
 // curvature term of its second derivative.
 void guard_facts(const model& m, const event& ev, event_derivation& ed) {
-  ed.guard_rate = simplify_trigonometry(total_time_derivative(m, ev.guard));
+  // A guard may read u_ddot (a rope's force during a move): its rate then reads the jerk too.
+  GiNaC::ex rate = total_time_derivative(m, ev.guard);
+  for (const auto& c : m.controls)
+    if (ev.guard.has(c.u_ddot)) rate += ev.guard.diff(c.u_ddot) * c.u_dddot;
+  ed.guard_rate = simplify_trigonometry(rate);
   for (const auto& c : m.coordinates) ed.guard_gradient.push_back(simplify_trigonometry(ev.guard.diff(c.q)));
   ed.guard_scale = guard_scale(m, ev.guard);
   GiNaC::exmap between_events;  // the controls are constant between events
-  for (const auto& c : m.controls) between_events[c.u_dot] = 0, between_events[c.u_ddot] = 0;
+  for (const auto& c : m.controls)
+    between_events[c.u_dot] = 0, between_events[c.u_ddot] = 0, between_events[c.u_dddot] = 0;
   ed.normal_velocity = ed.guard_rate.subs(between_events);
   bool configuration_guard = true;
   for (const auto& c : m.coordinates) configuration_guard = configuration_guard && !ev.guard.has(c.q_dot);

@@ -31,6 +31,7 @@ struct coordinate {
 struct control {
   std::string name;
   GiNaC::realsymbol u, u_dot, u_ddot;
+  GiNaC::realsymbol u_dddot;  // (only in the rate of a guard that reads u_ddot: a rope's force during a move)
   double initial = 0;
   std::string unit;
   int line = 0;

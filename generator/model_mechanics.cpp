@@ -182,6 +182,7 @@ class mechanics_reader : section_reader {
       c.u = GiNaC::realsymbol(name);
       c.u_dot = GiNaC::realsymbol(name + "_dot");
       c.u_ddot = GiNaC::realsymbol(name + "_ddot");
+      c.u_dddot = GiNaC::realsymbol(name + "_dddot");
       double unused = 0;
       read_state_entry(*value, "control '" + name + "'", false, c.initial, unused, c.unit);
       m_.table[name] = c.u;

@@ -121,17 +121,19 @@ void compare_with_ginac(int points = 40) {
         dydt[n + k] = speed(rng);
         at[m.coordinates[k].q_ddot] = exact(dydt[n + k]);
       }
-      std::array<double, Model::n_controls> ud{}, udd{};
+      std::array<double, Model::n_controls> ud{}, udd{}, uddd{};
       for (std::size_t c = 0; c < Model::n_controls; ++c) {
         ud[c] = speed(rng);
         udd[c] = speed(rng);
+        uddd[c] = speed(rng);
         at[m.controls[c].u_dot] = exact(ud[c]);
         at[m.controls[c].u_ddot] = exact(udd[c]);
+        at[m.controls[c].u_dddot] = exact(uddd[c]);
       }
       std::array<double, Model::n_events> scales{};
-      Model::guards(t, y.data(), u.data(), p.data(), g.data());
-      Model::guard_rates(t, y.data(), u.data(), p.data(), dydt.data(), ud.data(), udd.data(), rate.data());
-      Model::guard_scales(t, y.data(), u.data(), p.data(), scales.data());
+      Model::guards(t, y.data(), u.data(), p.data(), ud.data(), udd.data(), g.data());
+      Model::guard_rates(t, y.data(), u.data(), p.data(), dydt.data(), ud.data(), udd.data(), uddd.data(), rate.data());
+      Model::guard_scales(t, y.data(), u.data(), p.data(), ud.data(), udd.data(), scales.data());
       std::vector<GiNaC::ex> guards, rates, scale_exprs;
       for (std::size_t k = 0; k < Model::n_events; ++k) {
         guards.push_back(m.events[k].guard);
@@ -158,7 +160,8 @@ void compare_with_ginac(int points = 40) {
     }
     if constexpr (Model::n_outputs > 0) {
       std::array<double, Model::n_outputs> out{};
-      Model::outputs(t, y.data(), u.data(), p.data(), out.data());
+      const std::array<double, Model::n_controls> held{};  // between moves
+      Model::outputs(t, y.data(), u.data(), p.data(), held.data(), held.data(), out.data());
       std::vector<GiNaC::ex> want;
       for (const auto& o : m.outputs) want.push_back(o.value);
       for (const auto& k : m.constraints) want.push_back(*constraint_force(m, d, k.relaxed));

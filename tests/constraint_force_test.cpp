@@ -29,8 +29,11 @@ GiNaC::ex force_of(const model& m, const std::string& relaxed) {
   return f ? *f : GiNaC::ex(0);
 }
 
+// (b may name a control's acceleration u_ddot: a force during a finite-time move reads it.)
 bool same(const model& m, const GiNaC::ex& a, const std::string& b) {
-  return simplify_trigonometry(GiNaC::normal(a - parse_expression(b, m.table))).is_zero();
+  auto table = m.table;
+  for (const control& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  return simplify_trigonometry(GiNaC::normal(a - parse_expression(b, table))).is_zero();
 }
 
 }  // namespace
@@ -161,8 +164,9 @@ TEST(constraint_force, a_force_that_reads_accelerations_is_derived_but_not_gener
   }
 }
 
-TEST(constraint_force, a_force_during_a_finite_move_is_derived_but_not_generated) {
-  // The control l moves over 0.1 s: the force then depends on its rates, which runs do not pass.
+TEST(constraint_force, a_force_during_a_finite_move_reads_the_controls_rates) {
+  // The control l moves over 0.1 s. By hand, the radial balance of the bob with its rope's length
+  // moving: m (l_ddot - l theta_dot^2) = m g cos(theta) - T; the theta equation does not enter.
   const std::string text = R"toml(name = "moving"
 [parameters]
 m = 2
@@ -186,14 +190,98 @@ relax = "l"
   const model m = parse_model(text, "moving.toml");
   const derivation d = derive(m);
   EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l")), "m*(l*theta_dot^2 + g*cos(theta))"));
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l"), true), "m*(l*theta_dot^2 + g*cos(theta) - l_ddot)"));
+  EXPECT_TRUE(same(m, force_of_state(m, d, m.constraints[0]), "m*(l*theta_dot^2 + g*cos(theta) - l_ddot)"));
+  EXPECT_NO_THROW(generate_header(m, d, derive_events(m, d), text));
+}
+
+TEST(constraint_force, a_force_during_a_finite_move_reads_the_velocities_coupled_to_the_move) {
+  // A bead on a rod turned through the angle u (a control moving over a time), in a horizontal
+  // plane, at distance l along the rod (held by a string to the axis) and x across it: P = l e +
+  // x f with e = (cos u, sin u), f = (sin u, -cos u), de/du = -f, df/du = e. By hand, with l
+  // relaxed to r: P_dot = (r_dot + x u_dot) e + (x_dot - r u_dot) f, p_r = m (r_dot + x u_dot),
+  // dL/dr = -m u_dot (x_dot - r u_dot); at r = l, r_dot = r_ddot = 0 the string pulls
+  // T = -(m (x_dot u_dot + x u_ddot) + m u_dot (x_dot - l u_dot)) = m (l u_dot^2 - 2 x_dot u_dot - x u_ddot).
+  const std::string text = R"toml(name = "spun_bead"
+[parameters]
+m = 2
+l = 0.5
+[coordinates]
+x = { initial = 0.1, velocity = 0 }
+[controls]
+u = { initial = 0 }
+[lagrangian]
+gravity = "0"
+[[body]]
+mass = "m"
+position = ["l*cos(u) + x*sin(u)", "l*sin(u) - x*cos(u)", "0"]
+[[event]]
+name = "turn"
+when = "x - 0.2"
+set = { u = "1" }
+move = { duration = "0.5" }
+[[constraint]]
+name = "string"
+relax = "l"
+unilateral = true
+)toml";
+  const model m = parse_model(text, "spun_bead.toml");
+  const derivation d = derive(m);
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l")), "0"));  // between moves: nothing pulls
+  EXPECT_TRUE(same(m, force_of_state(m, d, m.constraints[0]), "m*(l*u_dot^2 - 2*x_dot*u_dot - x*u_ddot)"));
   try {
-    generate_header(m, d, derive_events(m, d), text);
-    ADD_FAILURE() << "generated a column whose force misses the controls' rates during a move";
+    relaxed_model(m);
+    ADD_FAILURE() << "a twin followed through a finite-time move";
   } catch (const model_error& e) {
-    EXPECT_NE(std::string(e.what()).find("moving.toml:17: constraint 'tension': runs do not yet evaluate"),
+    EXPECT_NE(std::string(e.what()).find("spun_bead.toml:14: event 'turn': a slack rope is not followed through "
+                                         "finite-time moves"),
               std::string::npos)
         << e.what();
   }
+}
+
+TEST(constraint_force, a_force_during_a_finite_move_takes_the_accelerations_of_the_move) {
+  // A cart (mass M, coordinate x) on a platform that moves by the control u, a pendulum (m, rope
+  // l) hung from the cart. The platform cannot push the frictionless cart: the cart's absolute
+  // acceleration a = u_ddot + x_ddot obeys the free cart-pendulum's (M + m) a + m l (cos(theta)
+  // theta_ddot - sin(theta) theta_dot^2) = 0 with l theta_ddot + a cos(theta) + g sin(theta) = 0,
+  // so a = m sin(theta) (l theta_dot^2 + g cos(theta)) / (M + m sin(theta)^2), and the bob's radial
+  // balance m (a sin(theta) - l theta_dot^2) = m g cos(theta) - T gives, whatever u_ddot is,
+  // T = m M (l theta_dot^2 + g cos(theta)) / (M + m sin(theta)^2). The u_ddot of the explicit
+  // terms cancels the u_ddot in x_ddot only with the accelerations of the moving platform.
+  const std::string text = R"toml(name = "platform"
+[parameters]
+M = 3
+m = 2
+g = 9.8
+l = 1.2
+[coordinates]
+x = { initial = 0, velocity = 0 }
+theta = { initial = 0.3, velocity = 0 }
+[controls]
+u = { initial = 0 }
+[[body]]
+mass = "M"
+position = ["u + x", "0"]
+[[body]]
+mass = "m"
+position = ["u + x + l*sin(theta)", "-l*cos(theta)"]
+[[event]]
+name = "shove"
+when = "theta"
+set = { u = "0.5" }
+move = { duration = "0.2" }
+[[constraint]]
+name = "rope"
+relax = "l"
+unilateral = true
+)toml";
+  const model m = parse_model(text, "platform.toml");
+  const derivation d = derive(m);
+  const std::string by_hand = "m*M*(l*theta_dot^2 + g*cos(theta))/(M + m*sin(theta)^2)";
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l")), by_hand));
+  EXPECT_TRUE(same(m, force_of_state(m, d, m.constraints[0]), by_hand));
+  EXPECT_NO_THROW(generate_header(m, d, derive_events(m, d), text));
 }
 
 TEST(constraint_force, the_relaxed_seated_swing_frees_the_seat_along_the_rope) {

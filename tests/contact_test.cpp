@@ -50,8 +50,10 @@ double worst_past_stop(const lagrangian_system<Model>& s, const run_log<Model>& 
   double worst = 0;
   for (std::size_t i = 0; i < log.rows.size(); ++i) {
     std::array<double, Model::n_events> g{}, scale{};
-    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), g.data());
-    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), scale.data());
+    const typename lagrangian_system<Model>::controls held{};  // (no finite-time moves)
+    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), held.data(), held.data(), g.data());
+    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), held.data(), held.data(),
+                        scale.data());
     for (std::size_t k = 0; k < Model::n_events; ++k) {
       const double bound =
           (guard_rounding_factor * std::numeric_limits<double>::epsilon() + 1e-2 * tol) * std::max(1.0, scale[k]);

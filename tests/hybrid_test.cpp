@@ -63,8 +63,10 @@ double worst_past_stop(const lagrangian_system<Model>& s, const run_log<Model>& 
   double worst = 0;
   for (std::size_t i = 0; i < log.rows.size(); ++i) {
     std::array<double, Model::n_events> g{}, scale{};
-    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), g.data());
-    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), scale.data());
+    const typename lagrangian_system<Model>::controls held{};  // (no finite-time moves)
+    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), held.data(), held.data(), g.data());
+    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), held.data(), held.data(),
+                        scale.data());
     for (std::size_t k = 0; k < Model::n_events; ++k) {
       if (!detail::is_stop<Model>(k)) continue;
       const double forbidden = Model::event_directions[k] * g[k];  // > 0: past the stop
@@ -376,11 +378,11 @@ void expect_contact_held(const lagrangian_system<Model>& s, const run_log<Model>
     std::array<double, Model::n_events> g{}, scale{}, rate{};
     typename lagrangian_system<Model>::vector dy = log.rows[i];
     dy.template head<lagrangian_system<Model>::n>() = log.rows[i].template tail<lagrangian_system<Model>::n>();
-    const typename lagrangian_system<Model>::controls ud{}, udd{};
-    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), g.data());
-    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), scale.data());
+    const typename lagrangian_system<Model>::controls ud{}, udd{}, uddd{};
+    Model::guards(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), ud.data(), udd.data(), g.data());
+    Model::guard_scales(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), ud.data(), udd.data(), scale.data());
     Model::guard_rates(log.times[i], log.rows[i].data(), s.u.data(), s.p.data(), dy.data(), ud.data(), udd.data(),
-                       rate.data());
+                       uddd.data(), rate.data());
     EXPECT_LT(std::abs(g[k]), 1e-12 * scale[k]) << what << " t = " << log.times[i];
     EXPECT_LT(std::abs(rate[k]), 1e-12 * scale[k]) << what << " t = " << log.times[i];
     ++checked;

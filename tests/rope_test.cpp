@@ -48,7 +48,8 @@ template <class Model>
 std::array<double, Model::n_outputs> forces(const lagrangian_system<Model>& s, double t,
                                             const typename lagrangian_system<Model>::vector& y) {
   std::array<double, Model::n_outputs> out{};
-  Model::outputs(t, y.data(), s.u.data(), s.p.data(), out.data());
+  const typename lagrangian_system<Model>::controls held{};  // (no finite-time moves)
+  Model::outputs(t, y.data(), s.u.data(), s.p.data(), held.data(), held.data(), out.data());
   return out;
 }
 

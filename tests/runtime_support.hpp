@@ -63,7 +63,8 @@ typename elgen::runtime::lagrangian_system<Model>::vector state_near_default_out
     bool inside = false;
     if constexpr (Model::n_events > 0) {
       std::array<double, Model::n_events> g{};
-      Model::guards(0.0, y.data(), Model::default_controls.data(), p.data(), g.data());
+      const std::array<double, Model::n_controls> held{};
+      Model::guards(0.0, y.data(), Model::default_controls.data(), p.data(), held.data(), held.data(), g.data());
       for (std::size_t k = 0; k < Model::n_events; ++k)
         inside =
             inside || (elgen::runtime::detail::forbids_a_side(Model{}, k) && Model::event_directions[k] * g[k] > 0);

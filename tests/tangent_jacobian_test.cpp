@@ -124,7 +124,8 @@ TYPED_TEST(generated_jacobians, guard_jacobian_equals_differences_of_the_guards)
             auto x = y;
             x[j] += h;
             Eigen::Matrix<double, K, 1> g;
-            Model::guards(0.3, x.data(), s.u.data(), s.p.data(), g.data());
+            const typename lagrangian_system<Model>::controls held{};
+            Model::guards(0.3, x.data(), s.u.data(), s.p.data(), held.data(), held.data(), g.data());
             return g;
           },
           1e-3);

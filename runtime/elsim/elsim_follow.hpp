@@ -46,7 +46,8 @@ run_summary run_following(const run_request& request) {
     row[k++] = s.energy;
     summary.energy_end = s.energy;
     if constexpr (Model::n_outputs > 0) {
-      Model::outputs(s.t, s.y.data(), s.u.data(), system.p.data(), row.data() + k);
+      Model::outputs(s.t, s.y.data(), s.u.data(), system.p.data(), s.u_rate.data(), s.u_acceleration.data(),
+                     row.data() + k);
       if (s.slack)
         for (std::size_t i = first_constraint; i < Model::n_outputs; ++i) row[k + i] = 0.0;
       k += Model::n_outputs;

@@ -177,7 +177,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   const std::size_t width = 1 + N + n_controls + 1 + model.n_outputs + 1;
   const std::size_t used = width - (sticks ? 0 : 1);
   std::vector<double> row(width + (request.sensitivity ? N * N : 0));
-  auto write_row = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
+  auto write_row = [&](double t, const typename system_t::vector& y, const elgen::runtime::sampled_controls<Model>& u,
                        double contact_force) {
     std::size_t k = 0;
     row[k++] = t;
@@ -185,7 +185,8 @@ run_summary run_with(const Model& model, const run_request& request) {
     for (std::size_t i = 0; i < n_controls; ++i) row[k++] = u[i];
     row[k++] = model.energy(t, y.data(), u.data(), system.p.data());
     summary.energy_end = row[k - 1];
-    if (model.n_outputs > 0) model.outputs(t, y.data(), u.data(), system.p.data(), row.data() + k);
+    if (model.n_outputs > 0)
+      model.outputs(t, y.data(), u.data(), system.p.data(), u.rate.data(), u.acceleration.data(), row.data() + k);
     row[width - 1] = contact_force;
     std::size_t c = used;
     if constexpr (linearized) {
@@ -207,7 +208,7 @@ run_summary run_with(const Model& model, const run_request& request) {
     ++summary.rows;
     if (request.progress) request.progress(t);
   };
-  auto sink = [&](double t, const typename system_t::vector& y, const typename system_t::controls& u,
+  auto sink = [&](double t, const typename system_t::vector& y, const elgen::runtime::sampled_controls<Model>& u,
                   double contact_force) {
     if (request.poincare.empty())
       write_row(t, y, u, contact_force);
@@ -221,8 +222,12 @@ run_summary run_with(const Model& model, const run_request& request) {
   auto log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
     // A section row: the state just after the event; the contact force is not defined there.
-    if (!request.poincare.empty() && e.label == request.poincare)
-      write_row(e.time, e.y_after, e.u_after, std::numeric_limits<double>::quiet_NaN());
+    if (!request.poincare.empty() && e.label == request.poincare) {
+      elgen::runtime::sampled_controls<Model> u;
+      static_cast<typename system_t::controls&>(u) = e.u_after;
+      u.rate = e.u_rate_after, u.acceleration = e.u_acceleration_after;
+      write_row(e.time, e.y_after, u, std::numeric_limits<double>::quiet_NaN());
+    }
     events.write(e, N, n_controls);
   };
   // Behind std::function: the driver is instantiated once per pair, shared with find_orbit's.

@@ -57,8 +57,12 @@ struct erased_model {
   // (t, y, u, p, out...): the generated functions' own signatures.
   using values_fn = void (*)(double, const double*, const double*, const double*, double*);
   using scalar_fn = double (*)(double, const double*, const double*, const double*);
+  // (t, y, u, p, u_dot, u_ddot, out): of the state and the controls' rates.
+  using moving_values_fn = void (*)(double, const double*, const double*, const double*, const double*, const double*,
+                                    double*);
+  // (t, y, u, p, dydt, u_dot, u_ddot, u_dddot, out).
   using rates_fn = void (*)(double, const double*, const double*, const double*, const double*, const double*,
-                            const double*, double*);
+                            const double*, const double*, double*);
   using event_values_fn = void (*)(std::size_t, double, const double*, const double*, const double*, double*);
   using event_scalar_fn = double (*)(std::size_t, double, const double*, const double*, const double*);
 
@@ -69,10 +73,10 @@ struct erased_model {
   values_fn accelerations = nullptr;  // null unless has_accelerations
   values_fn momenta = nullptr;
   scalar_fn energy = nullptr;
-  values_fn outputs = nullptr;
-  values_fn guards = nullptr;
+  moving_values_fn outputs = nullptr;
+  moving_values_fn guards = nullptr;
   rates_fn guard_rates = nullptr;
-  values_fn guard_scales = nullptr;
+  moving_values_fn guard_scales = nullptr;
   values_fn control_coupling = nullptr;
   bool (*event_condition)(std::size_t, double, const double*, const double*, const double*) = nullptr;
   event_values_fn event_controls = nullptr;

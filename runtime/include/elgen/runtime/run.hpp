@@ -84,6 +84,7 @@ struct event_record {
   double energy_before = 0, energy_after = 0;
   vector y_before, y_after;
   controls u_before{}, u_after{};
+  controls u_rate_after{}, u_acceleration_after{};  // the controls' rates just after (a move under way)
   // For zeno:<event> rows: the impacts of the geometric sequence resolved before the limit, and
   // the estimated remainder t_inf − t_last.
   std::size_t zeno_impacts = 0;
@@ -138,12 +139,19 @@ bool is_slack(const Model& model, std::size_t k) {
 
 }  // namespace detail
 
+// The controls of a sample: their values (what a sink taking `controls` reads) and their rates
+// at the sample's time (zero between finite-time moves), which a rope's force reads.
+template <class Model>
+struct sampled_controls : lagrangian_system<Model>::controls {
+  typename lagrangian_system<Model>::controls rate{}, acceleration{};
+};
+
 // Where a run's samples and events go. A sample: (t, y, u, contact force), every sample_dt and at
 // the end, in increasing t; an event: each event applied or observed, each grazing, accumulation
 // and release.
 template <class Model>
 using sample_function = std::function<void(double, const typename lagrangian_system<Model>::vector&,
-                                           const typename lagrangian_system<Model>::controls&, double)>;
+                                           const sampled_controls<Model>&, double)>;
 template <class Model>
 using event_function = std::function<void(const event_record<Model>&)>;
 

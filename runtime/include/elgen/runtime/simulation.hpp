@@ -39,14 +39,15 @@ run_result simulate(const lagrangian_system<Model>& system, const typename lagra
 
 namespace detail {
 
-// A sink taking (t, y), (t, y, u) or (t, y, u, contact force), called in place (not copied: a
+// A sink taking (t, y), (t, y, u) or (t, y, u, contact force) (u: the controls, or with their rates
+// as sampled_controls), called in place (not copied: a
 // sink that counts or collects keeps what it was given).
 template <class Model, class Sink>
 sample_function<Model> as_sample_function(Sink& sink) {
   using vector = typename lagrangian_system<Model>::vector;
   using controls = typename lagrangian_system<Model>::controls;
-  return [&sink](double t, const vector& y, const controls& u, double lambda) {
-    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>)
+  return [&sink](double t, const vector& y, const sampled_controls<Model>& u, double lambda) {
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const sampled_controls<Model>&, double>)
       sink(t, y, u, lambda);
     else if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&>)
       sink(t, y, u);

@@ -36,6 +36,7 @@ struct follow_sample {
   double t = 0;
   typename lagrangian_system<Constrained>::vector y;
   typename lagrangian_system<Constrained>::controls u{};
+  typename lagrangian_system<Constrained>::controls u_rate{}, u_acceleration{};  // zero between moves
   double contact = 0, rope = 0, rope_rate = 0, energy = 0;
   bool slack = false;
 };
@@ -124,6 +125,7 @@ class slack_follower {
     bool slack_logged = false;
     const sample_function<Constrained> samples = [&](double t, const cvector& s, const auto& u, double contact) {
       sample_.t = t, sample_.y = s, sample_.u = u, sample_.contact = contact;
+      sample_.u_rate = u.rate, sample_.u_acceleration = u.acceleration;
       sample_.rope = rope_value(t, rvector::Zero(), u), sample_.rope_rate = 0;
       sample_.slack = false, sample_.energy = c_.energy(t, s);
       hand_out();
@@ -156,6 +158,8 @@ class slack_follower {
     const sample_function<Relaxed> samples = [&](double t, const rvector& s, const auto& u, double contact) {
       sample_.t = t, sample_.y = file_state(s), sample_.contact = contact;
       detail::copy_controls(u, sample_.u);
+      detail::copy_controls(u.rate, sample_.u_rate);
+      detail::copy_controls(u.acceleration, sample_.u_acceleration);
       sample_.rope = s[static_cast<Eigen::Index>(n)], sample_.rope_rate = s[static_cast<Eigen::Index>(2 * n + 1)];
       sample_.slack = true, sample_.energy = r_.energy(t, s);
       hand_out();
@@ -174,10 +178,10 @@ class slack_follower {
   template <class Controls>
   double rope_value(double t, rvector y, const Controls& u) const {
     y[static_cast<Eigen::Index>(n)] = 0;
-    typename lagrangian_system<Relaxed>::controls ur{};
+    typename lagrangian_system<Relaxed>::controls ur{}, held{};  // (a twin has no finite-time moves)
     detail::copy_controls(u, ur);
     std::array<double, Relaxed::n_events> g{};
-    Relaxed::guards(t, y.data(), ur.data(), r_.p.data(), g.data());
+    Relaxed::guards(t, y.data(), ur.data(), r_.p.data(), held.data(), held.data(), g.data());
     return g[stop_];
   }
 

@@ -171,23 +171,28 @@ struct lagrangian_system : model_access<Model> {
       return coordinates();
   }
 
-  // The controls and their first two derivatives at t (constant when no move is active).
-  void controls_at(double t, controls& value, controls& rate, controls& acceleration) const {
+  // The controls and their first two derivatives at t (constant when no move is active), and
+  // their third when asked (a rope's force during a move reads u_ddot: its rate reads the jerk).
+  void controls_at(double t, controls& value, controls& rate, controls& acceleration, controls* jerk = nullptr) const {
     if (!move.active) {
       value = u;
       rate.fill(0.0);
       acceleration.fill(0.0);
+      if (jerk) jerk->fill(0.0);
       return;
     }
     const double s = std::clamp((t - move.t0) / move.duration, 0.0, 1.0);
+    const double d = move.duration;
     const double S = s * s * s * (10 + s * (-15 + 6 * s));
-    const double dS = 30 * s * s * (1 - s) * (1 - s) / move.duration;
-    const double ddS = 60 * s * (1 - s) * (1 - 2 * s) / (move.duration * move.duration);
+    const double dS = 30 * s * s * (1 - s) * (1 - s) / d;
+    const double ddS = 60 * s * (1 - s) * (1 - 2 * s) / (d * d);
+    const double dddS = 60 * (1 + s * (-6 + 6 * s)) / (d * d * d);
     for (std::size_t c = 0; c < model.n_controls; ++c) {
       const double delta = move.to[c] - move.from[c];
       value[c] = move.from[c] + delta * S;
       rate[c] = delta * dS;
       acceleration[c] = delta * ddS;
+      if (jerk) (*jerk)[c] = delta * dddS;
     }
   }
 

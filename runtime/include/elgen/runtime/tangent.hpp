@@ -135,13 +135,13 @@ Eigen::Matrix<double, 1, tangent_dimension<Model>> guard_gradient_extended(
   Eigen::Matrix<double, 1, tangent_dimension<Model>> g = Eigen::Matrix<double, 1, tangent_dimension<Model>>::Zero();
   rate = 0;
   if constexpr (K > 0) {  // (instantiated without guards too, never called there)
-    typename lagrangian_system<Model>::controls u{}, ud{}, udd{};
-    s.controls_at(t, u, ud, udd);
+    typename lagrangian_system<Model>::controls u{}, ud{}, udd{}, uddd{};
+    s.controls_at(t, u, ud, udd, &uddd);
     Eigen::Matrix<double, static_cast<int>(K), N, Eigen::RowMajor> Gy;
     Model::guard_jacobian(t, y.data(), u.data(), s.p.data(), Gy.data());
     std::array<double, K> rates{};
     const typename lagrangian_system<Model>::vector f = field.template head<N>();
-    Model::guard_rates(t, y.data(), u.data(), s.p.data(), f.data(), ud.data(), udd.data(), rates.data());
+    Model::guard_rates(t, y.data(), u.data(), s.p.data(), f.data(), ud.data(), udd.data(), uddd.data(), rates.data());
     rate = rates[k];
     g.template head<N>() = Gy.row(static_cast<Eigen::Index>(k));
     if constexpr (!Model::is_autonomous) g[N] = rate - Gy.row(static_cast<Eigen::Index>(k)).dot(f);

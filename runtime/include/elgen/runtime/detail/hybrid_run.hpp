@@ -251,10 +251,20 @@ class hybrid_run {
   std::size_t events() const { return model().n_events; }
 
   // ---- output -------------------------------------------------------------------------------
+  // An event's row, with the controls' rates just after it (a move under way goes on through an
+  // impact; a set starts its move at rest).
+  void write_log(const event_record<Model>& rec) {
+    event_record<Model> row = rec;
+    controls value{};
+    system_.controls_at(row.time, value, row.u_rate_after, row.u_acceleration_after);
+    log_(row);
+  }
+
   // A sample in contact is projected onto g = 0, dg/dt = 0: the dense output between the
   // projections at step ends drifts by the integration error.
   void emit(double t, const vector& sampled) {
-    const controls u = geometry_.controls_at(t);
+    sampled_controls<Model> u;
+    system_.controls_at(t, u, u.rate, u.acceleration);
     vector state = sampled;
     double lambda = 0.0;
     if constexpr (K > 0) {
@@ -263,7 +273,7 @@ class hybrid_run {
         lambda = system_.contact_force(t, state);
       }
     }
-    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const controls&, double>)
+    if constexpr (std::is_invocable_v<Sink&, double, const vector&, const sampled_controls<Model>&, double>)
       sink_(t, state, u, lambda);
     else
       sink_(t, state, u);
@@ -450,7 +460,7 @@ class hybrid_run {
   // The row of an impact, unless fire_joint logged it already.
   void log_row(const event_record<Model>& rec) {
     if (rec.index >= joint_rows_.first && rec.index <= joint_rows_.last) return;
-    log_(rec);
+    write_log(rec);
   }
 
   void log_grazing(std::size_t k, double te, const vector& y) {
@@ -460,7 +470,7 @@ class hybrid_run {
     rec.y_after = y;
     rec.u_after = rec.u_before;
     rec.energy_after = rec.energy_before;
-    log_(rec);
+    write_log(rec);
   }
 
   event_record<Model> record(std::size_t k, double t, const vector& before, std::string label) {
@@ -563,7 +573,7 @@ class hybrid_run {
       rows[k].y_after = state_;
       rows[k].u_after = rows[k].u_before;
       rows[k].energy_after = system_.energy(te, state_);
-      log_(rows[k]);
+      write_log(rows[k]);
     }
     joint_rows_.last = result_.events;
     for (std::size_t i = 0; i < impacts; ++i) {
@@ -590,7 +600,7 @@ class hybrid_run {
         rec.y_after = state_;
         rec.u_after = u;
         rec.energy_after = rec.energy_before;
-        log_(rec);
+        write_log(rec);
         return limits(k, te) == stage::ended ? stage::ended : stage::nothing;
       }
       if (model().event_has_set[k]) set_controls(te, u, jump);
@@ -600,7 +610,7 @@ class hybrid_run {
     rec.energy_after = system_.energy(te, jump.after);
     state_ = jump.after;
     if (observer_ && !observer_->jumped(k, te, from, *before, rec.y_before, system_, state_)) {
-      log_(rec);
+      write_log(rec);
       return end_here(te, state_);
     }
     if (is_stop(model(), k)) {
@@ -609,7 +619,7 @@ class hybrid_run {
       const stage s = after_stop(k, te, from, jump, rec);
       if (s != stage::nothing) return s;
     }
-    log_(rec);
+    write_log(rec);
     if (const stage s = limits(k, te); s == stage::ended) return s;
     return model().event_is_observer[k] ? stage::nothing : stage::changed;
   }
@@ -741,7 +751,7 @@ class hybrid_run {
     row.y_after = stick ? advance_in_contact(held, te, limit, row.time) : limit;
     row.energy_after = system_.energy(row.time, row.y_after);
     log_row(rec);
-    log_(row);
+    write_log(row);
     result_.zeno_event = k;
     result_.zeno_impacts = rec.index;
     result_.zeno_remainder = z.remainder;
@@ -777,7 +787,7 @@ class hybrid_run {
     row.y_after = advance_in_contact(system_, te, limit, row.time);
     row.energy_after = system_.energy(row.time, row.y_after);
     log_row(rec);
-    log_(row);
+    write_log(row);
     for (std::size_t i = 0; i < gone.count; ++i) log_release(gone.events[i], te, limit, limit);
     state_ = limit;
     t_restart_ = te;
@@ -818,7 +828,7 @@ class hybrid_run {
     rel.y_after = after;
     rel.u_after = rel.u_before;
     rel.energy_after = rel.energy_before;
-    log_(rel);
+    write_log(rel);
   }
 
   // The contact dynamics of the stops held in `held` from (t0, y) to t1, projected at the end.

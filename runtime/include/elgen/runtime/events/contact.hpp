@@ -50,17 +50,18 @@ class guard_geometry {
   // Everything the scanner samples at (t, y); push: each held stop's force towards its side.
   void values(double t, const vector& y, guard_values<K>& v) const {
     if constexpr (K > 0) {
-      controls u{}, ud{}, udd{};
-      s_.controls_at(t, u, ud, udd);
-      s_.model.guards(t, y.data(), u.data(), s_.p.data(), v.g.data());
+      controls u{}, ud{}, udd{}, uddd{};
+      s_.controls_at(t, u, ud, udd, &uddd);
+      s_.model.guards(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.g.data());
       vector dy;
       typename system_t::contact_forces forces{};
       if (s_.contact.active())
         held_motion(t, y, dy, forces);
       else
         s_(t, y, dy);
-      s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), v.rate.data());
-      s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), v.bound.data());
+      s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), uddd.data(),
+                           v.rate.data());
+      s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
       accelerations(t, y, u, dy, v);
       v.push.fill(0.0);
@@ -112,15 +113,17 @@ class guard_geometry {
 
   double guard(std::size_t k, double t, const vector& y) const {
     std::array<double, K> g{};
-    const controls u = controls_at(t);
-    s_.model.guards(t, y.data(), u.data(), s_.p.data(), g.data());
+    controls u{}, ud{}, udd{};
+    s_.controls_at(t, u, ud, udd);
+    s_.model.guards(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), g.data());
     return g[k];
   }
 
   double bound(std::size_t k, double t, const vector& y) const {
     std::array<double, K> b{};
-    const controls u = controls_at(t);
-    s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), b.data());
+    controls u{}, ud{}, udd{};
+    s_.controls_at(t, u, ud, udd);
+    s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), b.data());
     return guard_rounding_factor * std::numeric_limits<double>::epsilon() * b[k];
   }
 
@@ -133,13 +136,13 @@ class guard_geometry {
 
   // dg/dt of a guard of q and t at (t, y): G q_dot + dg/dt|explicit.
   double normal_velocity(std::size_t k, double t, const vector& y) const {
-    controls u{}, ud{}, udd{};
-    s_.controls_at(t, u, ud, udd);
+    controls u{}, ud{}, udd{}, uddd{};
+    s_.controls_at(t, u, ud, udd, &uddd);
     const int m = s_.coordinate_count();
     vector dy = s_.zero_state();
     leading<n>(dy, m) = trailing<n>(y, m);  // a guard of q and t reads no q_ddot
     std::array<double, K> r{};
-    s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), r.data());
+    s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), uddd.data(), r.data());
     return r[k];
   }
 
