@@ -298,8 +298,8 @@ struct simple_pendulum {
     return 0.0;
   }
 
-  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).
-  static double guard_curvature(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/) {
+  // d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0), given the controls' rates (a stop that a finite-time move carries).
+  static double guard_curvature(std::size_t /*k*/, double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*ud_*/, const double* /*udd_*/) {
     return 0.0;
   }
 

@@ -492,7 +492,8 @@ class emitter {
   };
 
   void event_function(std::ostringstream& o, const std::string& doc, const std::string& fname, const std::string& kind,
-                      const std::string& target, const std::vector<std::optional<event_case>>& cases) const {
+                      const std::string& target, const std::vector<std::optional<event_case>>& cases,
+                      bool with_control_rates = false) const {
     std::ostringstream b;
     std::set<std::string> used;
     bool any = false;
@@ -515,6 +516,8 @@ class emitter {
     const std::string fallback = kind == "void" ? "return;" : kind == "double" ? "return 0.0;" : "return true;";
     o << "  // " << doc << "\n  static " << kind << " " << fname << "(" << (any ? "std::size_t k" : "std::size_t /*k*/")
       << ", " << signature(used);
+    if (with_control_rates)
+      o << ", " << arg(used, "const double* ", "ud_") << ", " << arg(used, "const double* ", "udd_");
     if (kind == "void") o << ", double* " << (any ? target : "/*" + target + "*/");
     o << ") {\n";
     if (any) o << "    switch (k) {\n" << b.str() << "      default:\n        break;\n    }\n";
@@ -682,8 +685,10 @@ class emitter {
                    "q_out_", configurations);
     event_function(o, "Gradient dg_k/dq of event k's guard (impacts).", "guard_gradient", "void", "G_", gradients);
     event_function(o, "Restitution coefficient of event k's impact.", "event_restitution", "double", "", restitutions);
-    event_function(o, "d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0).",
-                   "guard_curvature", "double", "", curvatures);
+    event_function(o,
+                   "d2g_k/dt2 at q_ddot = 0 (holding a stop's guard at zero: G q_ddot + this = 0), given the "
+                   "controls' rates (a stop that a finite-time move carries).",
+                   "guard_curvature", "double", "", curvatures, true);
     event_function(o, "Explicit reset of event k, from the pre-event state (writes only what it names).", "event_reset",
                    "void", "y_out_", resets);
     std::vector<std::optional<event_case>> durations;

@@ -104,12 +104,9 @@ void guard_facts(const model& m, const event& ev, event_derivation& ed) {
   if (!ed.can_stick) return;
   ed.guard_moves = ev.guard.has(m.t);
   for (const auto& c : m.controls) ed.guard_moves = ed.guard_moves || ev.guard.has(c.u);
+  // (The controls' rates stay: during a finite-time move a stop on a control moves with it.)
   GiNaC::exmap no_acceleration;
   for (const auto& c : m.coordinates) no_acceleration[c.q_ddot] = 0;
-  for (const auto& c : m.controls) {
-    no_acceleration[c.u_dot] = 0;
-    no_acceleration[c.u_ddot] = 0;
-  }
   ed.curvature = simplify_trigonometry(total_time_derivative(m, ed.guard_rate).subs(no_acceleration));
 }
 

@@ -83,7 +83,8 @@ struct erased_model {
   event_values_fn event_configuration = nullptr;
   event_values_fn guard_gradient = nullptr;
   event_scalar_fn event_restitution = nullptr;
-  event_scalar_fn guard_curvature = nullptr;
+  double (*guard_curvature)(std::size_t, double, const double*, const double*, const double*, const double*,
+                            const double*) = nullptr;  // (k, t, y, u, p, u_dot, u_ddot)
   event_values_fn event_reset = nullptr;
   event_scalar_fn event_move_duration = nullptr;
 };

@@ -234,18 +234,23 @@ struct lagrangian_system : model_access<Model> {
 
   // The sum of the held stops' lambda at (t, y) (one stop: its lambda); writes the constrained
   // accelerations and each stop's lambda (in contact.events' order) when asked.
+  // (During a finite-time move: with the controls where the move has them, M and f of the
+  // moving controls, and each stop's curvature with their rates: a stop on a control moves.)
   double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr, contact_forces* each = nullptr) const {
+    controls_now c;
+    controls_at(t, c.value, c.rate, c.acceleration);
     matrix M = new_matrix();
     coordinates f = new_coordinates();
-    model.mass_matrix_and_forcing(t, y.data(), u.data(), p.data(), M.data(), f.data());
+    mass_matrix_and_forcing(t, y, c, M, f);
     const spd_solver<n, max_n> solver(M);
     const coordinates free = solver.solve(f);
     if (contact.count <= 1) {
       coordinates G = zero_coordinates();
       double gamma = 0;
       if constexpr (shape_t::events > 0) {
-        model.guard_gradient(contact.events[0], t, y.data(), u.data(), p.data(), G.data());
-        gamma = model.guard_curvature(contact.events[0], t, y.data(), u.data(), p.data());
+        model.guard_gradient(contact.events[0], t, y.data(), c.value.data(), p.data(), G.data());
+        gamma = model.guard_curvature(contact.events[0], t, y.data(), c.value.data(), p.data(), c.rate.data(),
+                                      c.acceleration.data());
       }
       const coordinates w = stop_direction(contact.events[0], t, y, G, solver.solve(G));
       const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
@@ -253,7 +258,7 @@ struct lagrangian_system : model_access<Model> {
       if (each) (*each)[0] = lambda;
       return lambda;
     }
-    return held_forces(t, y, solver, free, q_ddot, each);
+    return held_forces(t, y, c, solver, free, q_ddot, each);
   }
   void operator()(double t, const vector& y, vector& dydt) const {
     const int m = coordinate_count();
@@ -268,12 +273,11 @@ struct lagrangian_system : model_access<Model> {
       }
     }
     if (shape_t::controls > 0 && move.active) {
-      controls value{}, rate{}, acceleration{};
-      controls_at(t, value, rate, acceleration);
+      controls_now c;
+      controls_at(t, c.value, c.rate, c.acceleration);
       matrix M = new_matrix();
       coordinates f = new_coordinates();
-      model.mass_matrix(t, y.data(), value.data(), p.data(), M.data());
-      model.forcing_moving(t, y.data(), value.data(), p.data(), rate.data(), acceleration.data(), f.data());
+      mass_matrix_and_forcing(t, y, c, M, f);
       trailing<n>(dydt, m) = spd_solver<n, max_n>(M).solve(f);
       return;
     }
@@ -289,7 +293,12 @@ struct lagrangian_system : model_access<Model> {
     trailing<n>(dydt, m) = spd_solver<n, max_n>(M).solve(f);
   }
 
-  double energy(double t, const vector& y) const { return model.energy(t, y.data(), u.data(), p.data()); }
+  // (with the controls where a finite-time move has them at t)
+  double energy(double t, const vector& y) const {
+    controls value{}, rate{}, acceleration{};
+    controls_at(t, value, rate, acceleration);
+    return model.energy(t, y.data(), value.data(), p.data());
+  }
 
   // Whether stop k holds its contact by its reset's own law (a reset without an impact) rather
   // than by Newton's impulse along M^-1 G^T.
@@ -316,7 +325,9 @@ struct lagrangian_system : model_access<Model> {
   // True when M(q, t) is numerically positive definite (what the model's motion needs).
   bool mass_matrix_positive_definite(double t, const vector& y) const {
     matrix M = zero_matrix();
-    model.mass_matrix(t, y.data(), u.data(), p.data(), M.data());
+    controls value{}, rate{}, acceleration{};
+    controls_at(t, value, rate, acceleration);
+    model.mass_matrix(t, y.data(), value.data(), p.data(), M.data());
     if (!M.allFinite()) return false;
     const std::vector<double> eigenvalues = symmetric_eigenvalues(M.data(), coordinate_count());  // increasing
     const double largest = std::max(std::abs(eigenvalues.front()), std::abs(eigenvalues.back()));
@@ -324,6 +335,20 @@ struct lagrangian_system : model_access<Model> {
   }
 
  private:
+  struct controls_now {
+    controls value{}, rate{}, acceleration{};
+  };
+
+  // M and f at (t, y) with the controls c: of the moving controls during a finite-time move.
+  void mass_matrix_and_forcing(double t, const vector& y, const controls_now& c, matrix& M, coordinates& f) const {
+    if (shape_t::controls > 0 && move.active) {
+      model.mass_matrix(t, y.data(), c.value.data(), p.data(), M.data());
+      model.forcing_moving(t, y.data(), c.value.data(), p.data(), c.rate.data(), c.acceleration.data(), f.data());
+    } else {
+      model.mass_matrix_and_forcing(t, y.data(), c.value.data(), p.data(), M.data(), f.data());
+    }
+  }
+
   // d for stop_direction: the reset's change of the velocities per unit change of the normal
   // velocity, from two approaches along w (towards the stop, sigma apart, the velocities along
   // the stop unchanged); none when the reset leaves the normal velocity as it is.
@@ -335,11 +360,13 @@ struct lagrangian_system : model_access<Model> {
       const double v = ordered_dot(G, trailing<n>(y, m));
       const double sigma = 1e-3 * std::max(1.0, trailing<n>(y, m).cwiseAbs().maxCoeff());
       const int approach = model.event_directions[k] < 0 ? -1 : 1;  // the sign of dg/dt towards the stop
+      controls value{}, rate{}, acceleration{};
+      controls_at(t, value, rate, acceleration);
       auto change = [&](double speed) {
         vector before = y;
         trailing<n>(before, m) += (approach * speed - v) * along;
         vector after = before;
-        model.event_reset(k, t, before.data(), u.data(), p.data(), after.data());
+        model.event_reset(k, t, before.data(), value.data(), p.data(), after.data());
         return coordinates(trailing<n>(after, m) - trailing<n>(before, m));
       };
       const coordinates d = change(2 * sigma) - change(sigma);
@@ -354,8 +381,8 @@ struct lagrangian_system : model_access<Model> {
   // contact_force of two or more held stops: A lambda = -b with A_ij = G_i D_j (D of
   // stop_direction: M^-1 G_j^T for impacts, and A symmetric) and b_i = G_i q_ddot_free +
   // curvature_i (a redundant stop carries nothing).
-  double held_forces(double t, const vector& y, const spd_solver<n, max_n>& solver, const coordinates& free,
-                     coordinates* q_ddot, contact_forces* each) const {
+  double held_forces(double t, const vector& y, const controls_now& u_now, const spd_solver<n, max_n>& solver,
+                     const coordinates& free, coordinates* q_ddot, contact_forces* each) const {
     const std::size_t c = contact.count;
     std::array<coordinates, max_complementarity_size> G, w;
     std::array<double, max_complementarity_size * max_complementarity_size> A{};
@@ -363,10 +390,11 @@ struct lagrangian_system : model_access<Model> {
     bool symmetric = true;
     for (std::size_t i = 0; i < c; ++i) {
       G[i] = zero_coordinates();
-      model.guard_gradient(contact.events[i], t, y.data(), u.data(), p.data(), G[i].data());
+      model.guard_gradient(contact.events[i], t, y.data(), u_now.value.data(), p.data(), G[i].data());
       w[i] = stop_direction(contact.events[i], t, y, G[i], solver.solve(G[i]));
       symmetric = symmetric && !reset_law(contact.events[i]);
-      b[i] = ordered_dot(G[i], free) + model.guard_curvature(contact.events[i], t, y.data(), u.data(), p.data());
+      b[i] = ordered_dot(G[i], free) + model.guard_curvature(contact.events[i], t, y.data(), u_now.value.data(),
+                                                             p.data(), u_now.rate.data(), u_now.acceleration.data());
     }
     for (std::size_t i = 0; i < c; ++i)
       for (std::size_t j = 0; j < c; ++j) A[i + c * j] = ordered_dot(G[i], w[j]);

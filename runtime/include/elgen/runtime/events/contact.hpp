@@ -63,7 +63,7 @@ class guard_geometry {
                            v.rate.data());
       s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.bound.data());
       for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
-      accelerations(t, y, u, dy, v);
+      accelerations(t, y, u, ud, udd, dy, v);
       v.push.fill(0.0);
       v.push_rate.fill(0.0);
       if (s_.contact.active()) pushes(t, y, dy, forces, v);
@@ -82,15 +82,16 @@ class guard_geometry {
 
   // d2g/dt2 along the motion (dy/dt = dy) of each moving stop's guard of q and t: G q_ddot +
   // curvature (NaN for the others: a fixed stop's guard is resolved by its rate alone).
-  void accelerations(double t, const vector& y, const controls& u, const vector& dy, guard_values<K>& v) const {
+  void accelerations(double t, const vector& y, const controls& u, const controls& ud, const controls& udd,
+                     const vector& dy, guard_values<K>& v) const {
     const int m = s_.coordinate_count();
     for (std::size_t k = 0; k < s_.model.n_events && k < K; ++k) {
       v.acceleration[k] = std::numeric_limits<double>::quiet_NaN();
       if (!s_.model.event_can_stick[k] || !s_.model.event_guard_moves[k]) continue;
       coordinates G = s_.zero_coordinates();
       s_.model.guard_gradient(k, t, y.data(), u.data(), s_.p.data(), G.data());
-      v.acceleration[k] =
-          ordered_dot(G, trailing<n>(dy, m)) + s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data());
+      v.acceleration[k] = ordered_dot(G, trailing<n>(dy, m)) +
+                          s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data());
     }
   }
 
@@ -153,8 +154,9 @@ class guard_geometry {
     vector dy;
     free(t, y, dy);
     const coordinates G = gradient(k, t, y);
-    const controls u = controls_at(t);
-    const double gamma = s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data());
+    controls u{}, ud{}, udd{};
+    s_.controls_at(t, u, ud, udd);
+    const double gamma = s_.model.guard_curvature(k, t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data());
     return ordered_dot(G, trailing<n>(dy, s_.coordinate_count())) + gamma;
   }
 

@@ -1,10 +1,13 @@
-// A rope's force while the controls move over a finite time: the generated force reads the
-// controls' rates, which runs pass to it (zero between moves). Against references written here:
+// Forces while the controls move over a finite time: a rope's force reads the controls' rates,
+// which runs pass to it (zero between moves), and a stop carried by a move holds its contact with
+// the moving controls' accelerations. Against references written here:
 // a pendulum whose rope is paid out along the runtime's smoothstep (tests/models/reeled_rope.toml),
 // its tension by Newton's radial balance T = m (g cos(theta) + length theta_dot^2 - length_ddot),
 // its motion by an RK4 of theta_ddot = -(g sin(theta) + 2 length_dot theta_dot) / length written
 // here; and the seated swing leaning over a finite time with its rope declared, whose tension the
-// lean's rates do not change (the two halves' centre of mass stays at the seat).
+// lean's rates do not change (the two halves' centre of mass stays at the seat); a ball on a table
+// raised along the smoothstep (tests/models/raised_table.toml), pushed with m (g + h_ddot), let go
+// where h_ddot = -g, landing where its parabola meets the table.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -13,6 +16,7 @@
 #include <vector>
 
 #include "elgen/runtime/simulation.hpp"
+#include "raised_table_runs.hpp"
 #include "reeled_rope_runs.hpp"
 #include "seated_rope_move_runs.hpp"
 
@@ -38,6 +42,7 @@ struct move_log {
   std::vector<double> times;
   std::vector<typename lagrangian_system<Model>::vector> rows;
   std::vector<sampled_controls<Model>> controls;
+  std::vector<double> contact;  // the held stops' force (0 in free flight)
 };
 
 template <class Model>
@@ -46,10 +51,11 @@ move_log<Model> record(const lagrangian_system<Model>& s, const typename lagrang
   move_log<Model> out;
   out.result = simulate(
       s, y0, o,
-      [&](double t, const auto& y, const sampled_controls<Model>& u, double) {
+      [&](double t, const auto& y, const sampled_controls<Model>& u, double lambda) {
         out.times.push_back(t);
         out.rows.push_back(y);
         out.controls.push_back(u);
+        out.contact.push_back(lambda);
       },
       [&](const event_record<Model>& e) { out.events.push_back(e); });
   return out;
@@ -60,17 +66,26 @@ move_log<Model> record(const lagrangian_system<Model>& s, const typename lagrang
 using reeled = models::reeled_rope;
 constexpr double m = 2, g = 9.8, t_pay = 0.5, l_in = 1, l_out = 1.5;
 
-// The length and its first three derivatives at t, paid out over tau from t_pay along
-// S(s) = 10 s^3 - 15 s^4 + 6 s^5.
+// A control moved from `from` to `to` over [t0, t0 + tau] along S(s) = 10 s^3 - 15 s^4 + 6 s^5:
+// its value and first three derivatives at t.
+struct smoothstep_at {
+  double x, x_dot, x_ddot, x_dddot;
+  smoothstep_at(double t, double t0, double tau, double from, double to) {
+    const double s = std::min(std::max((t - t0) / tau, 0.0), 1.0), d = to - from;
+    const bool moving = t > t0 && t < t0 + tau;
+    x = from + d * (10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5));
+    x_dot = moving ? d * (30 * s * s - 60 * std::pow(s, 3) + 30 * std::pow(s, 4)) / tau : 0;
+    x_ddot = moving ? d * (60 * s - 180 * s * s + 120 * std::pow(s, 3)) / (tau * tau) : 0;
+    x_dddot = moving ? d * (60 - 360 * s + 360 * s * s) / (tau * tau * tau) : 0;
+  }
+};
+
+// The rope's length paid out over tau from t_pay.
 struct length_at {
   double l, l_dot, l_ddot, l_dddot;
   length_at(double t, double tau) {
-    const double s = std::min(std::max((t - t_pay) / tau, 0.0), 1.0), d = l_out - l_in;
-    const bool moving = t > t_pay && t < t_pay + tau;
-    l = l_in + d * (10 * std::pow(s, 3) - 15 * std::pow(s, 4) + 6 * std::pow(s, 5));
-    l_dot = moving ? d * (30 * s * s - 60 * std::pow(s, 3) + 30 * std::pow(s, 4)) / tau : 0;
-    l_ddot = moving ? d * (60 * s - 180 * s * s + 120 * std::pow(s, 3)) / (tau * tau) : 0;
-    l_dddot = moving ? d * (60 - 360 * s + 360 * s * s) / (tau * tau * tau) : 0;
+    const smoothstep_at x(t, t_pay, tau, l_in, l_out);
+    l = x.x, l_dot = x.x_dot, l_ddot = x.x_ddot, l_dddot = x.x_dddot;
   }
 };
 
@@ -260,6 +275,70 @@ TEST(rope_move, the_seated_swings_rope_pulls_as_its_seat_needs_through_the_finit
     if (std::abs(u.acceleration[0]) > 1) ++leaning;
   }
   EXPECT_GT(leaning, 20u);  // samples inside the 0.01 s leans, where phi_ddot reaches 1e3
+}
+
+// ---- a stop carried by a finite-time move ---------------------------------------------------------
+
+using table = models::raised_table;
+constexpr double raise_at = 0.1, raise_tau = 0.5;
+
+smoothstep_at table_at(double t) { return smoothstep_at(t, raise_at, raise_tau, 0, 1); }
+
+// Where the table decelerates at g: h_ddot = -g in the move's second half (bisection on s).
+double release_by_hand() {
+  double lo = raise_at + raise_tau / 2, hi = raise_at + raise_tau * (1 - 1e-9);
+  for (int i = 0; i < 200; ++i) {
+    const double mid = (lo + hi) / 2;
+    (table_at(mid).x_ddot > -g ? lo : hi) = mid;
+  }
+  return (lo + hi) / 2;
+}
+
+TEST(moving_stop, a_raised_table_pushes_m_g_plus_h_ddot_and_lets_the_ball_fly_where_it_decelerates_faster_than_g) {
+  ASSERT_STREQ(table::parameter_names[2], "tau");
+  const lagrangian_system<table> s;
+  const double mass = s.p[0];
+  const double t_release = release_by_hand();
+  const smoothstep_at at_release = table_at(t_release);
+  ASSERT_LT(at_release.x, 1.0);
+  // The parabola from the table's height and speed there meets the table at rest at height 1.
+  const double v = at_release.x_dot, rise = 1 - at_release.x;
+  const double t_land = t_release + (v + std::sqrt(v * v - 2 * g * rise)) / g;
+  ASSERT_GT(t_land, raise_at + raise_tau);
+  const auto parabola = [&](double t) {
+    return at_release.x + v * (t - t_release) - g / 2 * std::pow(t - t_release, 2);
+  };
+  for (const double rtol : {1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13}) {
+    SCOPED_TRACE("rtol = " + std::to_string(rtol));
+    const auto log = record(s, lagrangian_system<table>::vector(0.0, 0.0), tolerance(rtol, 1.5, 0.01));
+    ASSERT_EQ(log.result.status, outcome::completed) << log.result.message;
+    std::vector<std::string> labels;
+    for (const auto& e : log.events) labels.push_back(e.label);
+    // (At rest on the table at the start: the contact is found at once.)
+    ASSERT_EQ(labels,
+              (std::vector<std::string>{"table", "zeno:table", "raise", "release:table", "table", "zeno:table"}));
+    EXPECT_NEAR(log.events[3].time, t_release, 100 * rtol + 1e-11);
+    EXPECT_NEAR(log.events[4].time, t_land, 100 * rtol + 1e-11);
+    std::size_t pushed = 0, flying = 0;
+    for (std::size_t i = 0; i < log.times.size(); ++i) {
+      const double t = log.times[i], z = log.rows[i][0];
+      const smoothstep_at h = table_at(t);
+      EXPECT_GE(z - h.x, -1e-9) << t;  // never into the table
+      if (t < t_release - 1e-6 || t > t_land + 1e-6) {
+        EXPECT_NEAR(z, h.x, 1e-9) << t;
+        if (t > 0) {  // (the contact is found just after the row at t = 0)
+          EXPECT_NEAR(log.contact[i], mass * (g + h.x_ddot), 1e-8 * mass * g) << t;
+        }
+        if (h.x_ddot != 0) ++pushed;
+      } else if (t > t_release + 1e-6 && t < t_land - 1e-6) {
+        EXPECT_EQ(log.contact[i], 0.0) << t;
+        EXPECT_NEAR(z, parabola(t), 100 * rtol + 1e-10) << t;
+        ++flying;
+      }
+    }
+    EXPECT_GT(pushed, 20u);
+    EXPECT_GT(flying, 40u);
+  }
 }
 
 }  // namespace
