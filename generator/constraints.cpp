@@ -10,9 +10,27 @@
 namespace elgen {
 namespace {
 
+// The constraint that relaxes `relaxed`, if the model declares one.
+const constraint* constraint_of(const model& m, const GiNaC::ex& relaxed) {
+  for (const constraint& k : m.constraints)
+    if (k.relaxed.is_equal(relaxed)) return &k;
+  return nullptr;
+}
+
+// The relaxed form a model whose L is a string gives (its constraint's `lagrangian`), if any.
+const constraint* given_relaxed_form(const model& m, const GiNaC::ex& relaxed) {
+  const constraint* k = constraint_of(m, relaxed);
+  return k && !k->lagrangian_text.empty() ? k : nullptr;
+}
+
 // The relaxed model's Lagrangian: each body's velocity gains dx/dr r_dot (r_dot = 0 when r is a
-// control, whose rate the positions' time derivative has already).
+// control, whose rate the positions' time derivative has already); a string L's relaxed form
+// with its rate as r_dot (a control's rate is its own u_dot already).
 GiNaC::ex relaxed_lagrangian(const model& m, const GiNaC::ex& relaxed, const GiNaC::ex& r_dot) {
+  if (m.form != lagrangian_form::bodies) {
+    const constraint& k = *given_relaxed_form(m, relaxed);
+    return r_dot.is_zero() ? k.lagrangian : k.lagrangian.subs(k.rate == r_dot);
+  }
   GiNaC::ex T = 0;
   for (const body& b : m.bodies) {
     GiNaC::ex speed2 = 0;
@@ -53,7 +71,8 @@ std::optional<std::vector<GiNaC::ex>> constrained_accelerations(const model& m, 
 
 std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed,
                                           bool during_moves) {
-  if (m.form != lagrangian_form::bodies || !GiNaC::is_a<GiNaC::symbol>(relaxed)) return std::nullopt;
+  if (!GiNaC::is_a<GiNaC::symbol>(relaxed)) return std::nullopt;
+  if (m.form != lagrangian_form::bodies && !given_relaxed_form(m, relaxed)) return std::nullopt;
   const GiNaC::symbol& r = GiNaC::ex_to<GiNaC::symbol>(relaxed);
   // A control is a coordinate of the relaxed model already (its rates are those of the bodies'
   // positions); a parameter gains a rate r_dot.
@@ -150,7 +169,14 @@ model relaxed_model(const model& m) {
   r.experiments.clear();
   GiNaC::ex gravity_potential = 0;
   for (const body& b : m.bodies) gravity_potential += b.mass * m.gravity * b.position.back();
-  const GiNaC::ex added_potential = m.potential - gravity_potential;
+  const bool bodies = m.form == lagrangian_form::bodies;
+  const GiNaC::ex added_potential = bodies ? m.potential - gravity_potential : GiNaC::ex(0);
+  const auto ropes =
+      std::count_if(m.constraints.begin(), m.constraints.end(), [](const constraint& k) { return k.unilateral; });
+  if (!bodies && ropes > 1)
+    throw model_error(m.file, m.constraints.back().line, "[[constraint]]",
+                      "a twin of a Lagrangian written as a string relaxes one rope (each constraint's 'lagrangian' "
+                      "relaxes its own only); write the model with [[body]] masses");
   const std::size_t n_file = m.n();
   std::vector<event> stops;
   for (const constraint& k : m.constraints) {
@@ -167,6 +193,7 @@ model relaxed_model(const model& m) {
     r.table[c.name + "_ddot"] = c.q_ddot;
     for (body& b : r.bodies)
       for (GiNaC::ex& x : b.position) x = x.subs(k.relaxed == c.q);
+    if (!bodies) r.lagrangian = k.lagrangian.subs(GiNaC::lst{k.relaxed == c.q, k.rate == c.q_dot});
     for (drawn_point& p : r.points)  // (the pictures draw where the rope lets the bodies be)
       for (GiNaC::ex& x : p.position) x = x.subs(k.relaxed == c.q);
     r.coordinates.push_back(c);
@@ -190,7 +217,12 @@ model relaxed_model(const model& m) {
     for (auto& [index, value] : ev.reset)
       if (index >= n_file) index += added;  // a velocity: after the new coordinates
   r.events.insert(r.events.end(), stops.begin(), stops.end());
-  assemble_bodies(r, added_potential);
+  if (bodies) {
+    assemble_bodies(r, added_potential);
+  } else {
+    r.form = lagrangian_form::lagrangian;
+    r.kinetic = r.potential = GiNaC::ex();
+  }
   return r;
 }
 

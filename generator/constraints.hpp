@@ -7,7 +7,8 @@
 //
 // The relaxed kinetic energy must know how it depends on ṙ: a model given by [[body]] masses
 // says so through its positions; a Lagrangian written as a string does not (its L is that of the
-// constrained motion only). Controls are held constant (between moves).
+// constrained motion only), so its constraint gives the relaxed L (`lagrangian`). Controls are
+// held constant (between moves), or, during finite-time moves, their rates stay in the force.
 //
 // Model files declare it with [[constraint]] (model_constraints.cpp); `elgen derive` prints it,
 // `elgen check` compares hand derivations with it, runs have a column per constraint, and a
@@ -23,7 +24,8 @@
 namespace elgen {
 
 // The force holding `relaxed` (a parameter's or a control's symbol) at its value, for a model of
-// [[body]] masses; nothing for a model whose Lagrangian is given as L or T and V. Between moves
+// [[body]] masses, or whose L is a string and whose constraint gives its relaxed form
+// (`lagrangian`); nothing otherwise. Between moves
 // (the controls held), or `during_moves`: with the controls' u_dot and u_ddot, the accelerations
 // those of the moving controls.
 std::optional<GiNaC::ex> constraint_force(const model& m, const derivation& d, const GiNaC::ex& relaxed,

@@ -33,7 +33,7 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"forces", {"dissipation"}},  // and one key per coordinate
       {"event", {"name", "when", "direction", "if", "reset", "set", "impact", "terminal", "move"}},
       {"impact", {"restitution"}},
-      {"constraint", {"name", "relax", "unilateral", "restitution"}},
+      {"constraint", {"name", "relax", "unilateral", "restitution", "lagrangian"}},
       {"move", {"duration"}},
       {"expect", {"what", "value", "source", "expected", "where", "given", "note"}},
       {"experiment",

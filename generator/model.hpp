@@ -104,6 +104,10 @@ struct constraint {
   GiNaC::ex relaxed;          // its symbol
   bool unilateral = false;    // a rope: the force may not become negative (a rod: it may)
   GiNaC::ex restitution = 0;  // when a slack rope goes taut again
+  // A model whose Lagrangian is a string gives its relaxed form: L with `relax` free to move, in
+  // `relax` and its rate `<relax>_dot` (the `rate` symbol; a control's u_dot).
+  std::string lagrangian_text;  // empty for [[body]] models (their positions give it)
+  GiNaC::ex lagrangian, rate;
   int line = 0;
 };
 

@@ -1,6 +1,7 @@
 // [[constraint]]: the forces that hold a parameter or a control (a rope's length) at its value.
 // The force is derived (constraints.hpp) from the model with it relaxed into a coordinate, which
-// needs the relaxed kinetic energy: the model's [[body]] positions give it.
+// needs the relaxed kinetic energy: the model's [[body]] positions give it, or a model whose L is
+// a string gives the relaxed form as the constraint's `lagrangian`.
 #include <optional>
 #include <set>
 #include <string>
@@ -8,6 +9,7 @@
 
 #include "model_error.hpp"
 #include "model_reader.hpp"
+#include "polynomial.hpp"
 
 namespace elgen::reading {
 namespace {
@@ -78,14 +80,51 @@ class constraints_reader : section_reader {
                (kind.empty() ? "not declared" : "a " + kind) + key_suggestion(k.relax, names));
     }
     k.relaxed = m_.table.at(k.relax);
-    if (m_.form != lagrangian_form::bodies)
-      fail(line, item,
-           "the Lagrangian is written as a string, which does not say how it depends on the rate of '" + k.relax +
-               "' once it is relaxed; write the model with [[body]] masses whose positions contain it");
+    if (m_.form != lagrangian_form::bodies) {
+      read_relaxed_lagrangian(c, item, k);
+      return;
+    }
+    if (c.contains("lagrangian"))
+      fail(line_of(c.at("lagrangian")), item,
+           "'lagrangian' is for a model whose Lagrangian is a string; the [[body]] positions give the relaxed form");
     bool occurs = false;
     for (const body& b : m_.bodies)
       for (const GiNaC::ex& x : b.position) occurs = occurs || x.has(k.relaxed);
     if (!occurs) fail(line, item, "'" + k.relax + "' occurs in no [[body]] position, so holding it takes no force");
+  }
+
+  // `lagrangian` of a model whose L is a string: L with `relax` free, in `relax` and `<relax>_dot`.
+  // It must read the rate, and differ from the model's L (at the rate 0 for a parameter) only by
+  // terms without the coordinates, so that it moves them as the model does.
+  void read_relaxed_lagrangian(const toml_value& c, const std::string& item, constraint& k) {
+    const std::string rate_name = k.relax + "_dot";
+    if (!c.contains("lagrangian"))
+      fail(line_of(c.at("relax")), item,
+           "the Lagrangian is written as a string, which does not say how it depends on '" + rate_name + "' once '" +
+               k.relax + "' is relaxed: give it as 'lagrangian' (L with " + k.relax +
+               " free to move), or write the model with [[body]] masses whose positions contain it");
+    const control* u = nullptr;
+    for (const control& x : m_.controls)
+      if (x.name == k.relax) u = &x;
+    k.rate = u ? GiNaC::ex(u->u_dot) : GiNaC::ex(GiNaC::realsymbol(rate_name));
+    const bool added = !m_.table.count(rate_name);
+    if (added) m_.table[rate_name] = k.rate;
+    const toml_value& v = c.at("lagrangian");
+    k.lagrangian_text = v.is_string() ? v.as_string() : value_text(v);
+    k.lagrangian = expression(v, item + " lagrangian", true);
+    if (added) m_.table.erase(rate_name);
+    const int line = line_of(v);
+    if (!k.lagrangian.has(k.rate))
+      fail(line, item, "'lagrangian' must contain '" + rate_name + "' (how L depends on the rate of " + k.relax + ")");
+    GiNaC::ex difference = k.lagrangian - m_.lagrangian;
+    if (!u) difference = difference.subs(k.rate == 0);
+    for (const coordinate& q : m_.coordinates)
+      for (const GiNaC::ex& x : {GiNaC::ex(q.q), GiNaC::ex(q.q_dot)})
+        if (!simplify_trigonometry(GiNaC::normal(difference.diff(GiNaC::ex_to<GiNaC::symbol>(x)))).is_zero())
+          fail(line, item,
+               "'lagrangian' must be the model's L" + std::string(u ? "" : " at " + rate_name + " = 0") +
+                   " up to terms without the coordinates; it differs by a term in '" +
+                   GiNaC::ex_to<GiNaC::symbol>(x).get_name() + "'");
   }
 
   void read_restitution(const toml_value& v, const std::string& item, constraint& k) {

@@ -110,6 +110,80 @@ L = "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
   EXPECT_FALSE(constraint_force(m, derive(m), m.table.at("l")).has_value());
 }
 
+// The pendulum on a rope written with a string L and its relaxed form, and with a [[body]].
+std::string string_rope(const std::string& relaxed_form) {
+  return R"toml(name = "string_rope"
+[parameters]
+m = 2
+g = 9.8
+l = 1.5
+[coordinates]
+theta = { initial = 0.3, velocity = 0 }
+[lagrangian]
+L = "1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
+[[constraint]]
+name = "tension"
+relax = "l"
+unilateral = true
+lagrangian = ")toml" +
+         relaxed_form + "\"\n";
+}
+
+TEST(constraint_force, a_string_lagrangian_with_its_relaxed_form_gives_the_bodies_force_and_twin) {
+  const model m = parse_model(string_rope("1/2*m*(l_dot^2 + l^2*theta_dot^2) + m*g*l*cos(theta)"), "string_rope.toml");
+  const derivation d = derive(m);
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("l")), "m*(l*theta_dot^2 + g*cos(theta))"));
+  EXPECT_TRUE(same(m, force_of_state(m, d, m.constraints[0]), "m*(l*theta_dot^2 + g*cos(theta))"));
+  // Its twin is the body model's: the same Lagrangian in theta and r_l, the same stop.
+  const model bodies = parse_model(elgen::testing::rope_tension_model("rope", "0.3"), "rope.toml");
+  const model twin = relaxed_model(m), body_twin = relaxed_model(bodies);
+  ASSERT_EQ(twin.n(), 2u);
+  ASSERT_EQ(twin.coordinates[1].name, "r_l");
+  GiNaC::exmap to_body;
+  for (std::size_t i = 0; i < 2; ++i) {
+    to_body[twin.coordinates[i].q] = body_twin.coordinates[i].q;
+    to_body[twin.coordinates[i].q_dot] = body_twin.coordinates[i].q_dot;
+  }
+  for (const auto& p : twin.parameters) to_body[p.symbol] = body_twin.table.at(p.name);
+  EXPECT_TRUE(simplify_trigonometry(GiNaC::normal(twin.lagrangian.subs(to_body) - body_twin.lagrangian)).is_zero())
+      << twin.lagrangian << " vs " << body_twin.lagrangian;
+  ASSERT_EQ(twin.events.size(), 1u);
+  EXPECT_EQ(twin.events[0].name, "taut:tension");
+  EXPECT_TRUE(twin.events[0].has_impact);
+  const derivation twin_d = derive(twin);  // (derives: M diagonal, m r_l^2 and m)
+  EXPECT_TRUE(same(twin, twin_d.mass_matrix(1, 1), "m"));
+}
+
+TEST(constraint_force, a_string_lagrangian_of_a_control_rope_may_drop_the_controls_own_terms) {
+  // L without 1/2 m length_dot^2 (a function of t only while length is prescribed) moves theta
+  // as the true L does, but the force needs it: the relaxed form gives it.
+  const model m = parse_model(R"toml(name = "reel"
+[parameters]
+m = 2
+g = 9.8
+[coordinates]
+theta = { initial = 0.3, velocity = 0 }
+[controls]
+length = { initial = 1 }
+[lagrangian]
+L = "1/2*m*length^2*theta_dot^2 + m*g*length*cos(theta)"
+[[event]]
+name = "pay_out"
+when = "theta"
+set = { length = "1.2" }
+move = { duration = "0.2" }
+[[constraint]]
+name = "tension"
+relax = "length"
+unilateral = true
+lagrangian = "1/2*m*(length_dot^2 + length^2*theta_dot^2) + m*g*length*cos(theta)"
+)toml",
+                              "reel.toml");
+  const derivation d = derive(m);
+  EXPECT_TRUE(same(m, *constraint_force(m, d, m.table.at("length")), "m*(length*theta_dot^2 + g*cos(theta))"));
+  EXPECT_TRUE(same(m, force_of_state(m, d, m.constraints[0]), "m*(length*theta_dot^2 + g*cos(theta) - length_ddot)"));
+}
+
 TEST(constraint_force, derive_prints_each_declared_constraint_in_every_format) {
   const model m = parse_model(elgen::testing::rope_tension_model("rope", "0.3"), "rope.toml");
   ASSERT_EQ(m.constraints.size(), 1u);
