@@ -456,14 +456,27 @@ void check_mass_matrix(const model& m, const derivation& d) {
   }
 }
 
+bool depends_on_time_explicitly(const model& m) {
+  if (!m.lagrangian.has(m.t)) return false;
+  // Decided on dL/dt simplified, not on how L is written: a hoop turned at omega has t in its
+  // positions and none in L = 1/2 m R^2 (theta_dot^2 + omega^2 sin(theta)^2) + ...
+  const GiNaC::ex dLdt = m.lagrangian.diff(m.t).subs(constant_controls(m));
+  return !simplify_trigonometry(GiNaC::normal(GiNaC::expand(dLdt))).is_zero();
+}
+
 std::vector<std::string> energy_changes_because(const model& m) {
   std::vector<std::string> why;
-  if (m.lagrangian.has(m.t)) why.push_back("L depends on t explicitly");
+  if (depends_on_time_explicitly(m)) why.push_back("L depends on t explicitly");
   bool forced = false;
   for (const auto& q : m.generalized_forces) forced = forced || !q.is_zero();
   if (forced) why.push_back("generalized forces act");
   if (!m.dissipation.is_zero()) why.push_back("dissipation");
   return why;
+}
+
+bool events_change_the_state(const model& m) {
+  return std::any_of(m.events.begin(), m.events.end(),
+                     [](const event& ev) { return ev.has_impact || !ev.reset.empty() || !ev.set.empty(); });
 }
 
 }  // namespace elgen

@@ -54,9 +54,17 @@ struct derive_options {
 
 derivation derive(const model& m, const derive_options& options = {});
 
+// Whether dL/dt (the controls held, as between events) is not identically zero once simplified:
+// decided on the derived L, not on whether the input reads t.
+bool depends_on_time_explicitly(const model& m);
+
 // Why the energy (the Jacobi integral) is not conserved between events: "L depends on t",
 // "generalized forces", "dissipation" (empty: conserved between events; events may change it).
 std::vector<std::string> energy_changes_because(const model& m);
+
+// Whether some event changes the state (an impact, a reset, a set):
+// a conserved quantity is then conserved between events.
+bool events_change_the_state(const model& m);
 
 // The total time derivative of `e` along a motion: ∂e/∂t + Σ ∂e/∂q q̇ + ∂e/∂q̇ q̈ (coordinates
 // and controls).

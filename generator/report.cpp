@@ -82,7 +82,7 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
   o << "\n";
   for (std::size_t k : d.cyclic)
     o << "  " << m.coordinates[k].name << ": p_" << m.coordinates[k].name << " = " << display_text(m, d.momenta[k])
-      << " is conserved\n";
+      << " is conserved" << (events_change_the_state(m) ? " between events" : "") << "\n";
   o << "\nevents:";
   if (m.events.empty()) o << " none";
   o << "\n";
@@ -149,7 +149,7 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   }
   for (std::size_t k : d.cyclic)
     o << "Cyclic coordinate $" << to_latex(m.coordinates[k].q) << "$: $p_{" << to_latex(m.coordinates[k].q)
-      << "}$ is conserved.\n";
+      << "}$ is conserved" << (events_change_the_state(m) ? " between events" : "") << ".\n";
   for (const auto& [k, force] : constraint_forces(m, d))
     o << "Constraint force, holding $" << to_latex(k->relaxed) << "$:\n\\begin{align*}\n  "
       << expression_printer::latex_name(k->name) << " &= " << display_latex(m, force) << "\n\\end{align*}\n";

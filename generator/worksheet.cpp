@@ -298,7 +298,8 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   if (d.cyclic.empty()) {
     o << "No coordinate is cyclic, so no momentum is conserved by itself.\n\n";
   } else {
-    o << "Cyclic coordinates (their momenta are conserved):";
+    o << "Cyclic coordinates (their momenta are conserved"
+      << (events_change_the_state(m) ? " between events; an event may change them" : "") << "):";
     for (std::size_t k : d.cyclic) o << " $" << name_latex(m.coordinates[k].name) << "$";
     o << ".\n\n";
   }
@@ -512,13 +513,20 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
   o << "\n";
 }
 
+// What the checker says after "differs" (": it is the x equation, not the theta equation", " (against
+// a quadrature ...)"), or nothing.
+std::string differs_detail(const check_result& r) {
+  const std::string word = "differs";
+  return r.detail.rfind(word, 0) == 0 ? r.detail.substr(word.size()) : "";
+}
+
 // One entry: verdict first, then the hand form and the generated form as math, the text as typed
 // folded under them.
 void check_block(std::ostream& o, const model& m, const derivation& d, const events_derivation& e, std::size_t i,
                  const check_result& r, const expectation* x) {
   o << "**#" << i + 1 << " " << markdown_text(r.source) << "** (" << markdown_code(r.what) << "): ";
-  if (r.outcome == check_result::verdict::differs)
-    o << "**differs**" << (r.expected_differs ? " (as expected)" : "");
+  if (r.outcome == check_result::verdict::differs)  // the verdict in bold, then what the checker says of it
+    o << "**differs**" << markdown_text(differs_detail(r)) << (r.expected_differs ? " (as expected)" : "");
   else
     o << markdown_text(r.detail);
   if (!r.note.empty()) o << "; " << markdown_text(r.note);
@@ -547,7 +555,7 @@ void check_block(std::ostream& o, const model& m, const derivation& d, const eve
   }
   const std::string gen = generated_form(m, d, e, r.what);
   if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
-  if (r.outcome == check_result::verdict::differs) {
+  if (r.outcome == check_result::verdict::differs && !r.point.empty()) {  // (a witness only where there is one)
     o << "At " << markdown_text(r.point) << " the hand-derived form is " << markdown_text(r.hand_value)
       << " and the generated one " << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
     o << markdown_code_block(r.difference) << "\n";

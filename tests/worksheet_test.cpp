@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "constraints.hpp"
+#include "escape.hpp"
 #include "expression.hpp"
 #include "rope_model.hpp"
 #include "test_support.hpp"
@@ -583,6 +584,85 @@ source = "wrong sign"
       HasSubstr(
           "<details><summary>as typed</summary>\n\n```text\ndt(R^2*theta_dot) + g*R*sin(theta) = 0\nwhere R = l\n```"));
   EXPECT_THAT(section, HasSubstr("The difference (hand − generated) is"));
+}
+
+// Each entry's block in the page: from its "**#k " to the next entry's (or the section's end).
+std::string entry_block(const std::string& page, std::size_t k, const std::string& open, const std::string& end) {
+  const std::size_t at = page.find(open + std::to_string(k) + " ");
+  if (at == std::string::npos) return "";
+  std::size_t next = page.find(open + std::to_string(k + 1) + " ", at);
+  if (next == std::string::npos) next = page.find(end, at);
+  return page.substr(at, next == std::string::npos ? std::string::npos : next - at);
+}
+
+// Every entry of elgen check, in both formats: its full verdict text, and a witness exactly where
+// the checker found one (issue: "differs: it is the x equation, not the theta equation" became an
+// empty sentence and an empty witness box).
+TEST(worksheet, every_check_entry_shows_its_verdict_and_a_witness_only_where_there_is_one) {
+  std::vector<model> models;
+  for (const std::string name : {"seated_swing", "standing_swing", "orthogonal_pendulum", "furze_pivot"})
+    models.push_back(read_model(elgen::testing::model_path(name)));
+  models.push_back(parse_model(R"toml(name = "slider_pendulum"
+[parameters]
+m = 1
+g = 9.8
+l = 1
+[coordinates]
+x = 0
+theta = 0.3
+[[body]]
+mass = "m"
+position = ["x", "0"]
+[[body]]
+mass = "m"
+position = ["x + l*sin(theta)", "-l*cos(theta)"]
+[[expect]]
+what = "equation.theta"
+value = "2*m*x_ddot + m*l*cos(theta)*theta_ddot - m*l*sin(theta)*theta_dot^2 = 0"
+source = "the x equation, typed as the theta equation"
+[[expect]]
+what = "energy"
+value = "m*x_dot^2 + m*l*cos(theta)*x_dot*theta_dot + 1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
+source = "a sign wrong"
+)toml",
+                               "slider_pendulum.toml"));
+  std::size_t checked = 0, without_witness = 0, with_witness = 0;
+  for (const model& m : models) {
+    SCOPED_TRACE(m.name);
+    const derivation d = derive(m);
+    const events_derivation e = derive_events(m, d);
+    const std::vector<check_result> checks = check_expectations(m, d, e);
+    worksheet_options options;
+    options.output_dir = scratch("verdicts_" + m.name).string();
+    options.run_experiments = false;
+    const std::string markdown = read(write_worksheet(m, d, e, checks, options).markdown_path);
+    options.html = true;
+    const std::string html = read(write_worksheet(m, d, e, checks, options).markdown_path);
+    for (std::size_t i = 0; i < checks.size(); ++i) {
+      const check_result& r = checks[i];
+      SCOPED_TRACE("entry " + std::to_string(i + 1) + ": " + r.detail);
+      const bool differs = r.outcome == check_result::verdict::differs;
+      const std::string said = differs ? r.detail.substr(std::string("differs").size()) : r.detail;
+      const std::string md = entry_block(markdown, i + 1, "**#", "\n## "),
+                        page = entry_block(html, i + 1, "<strong>#", "<h2");
+      ASSERT_FALSE(md.empty());
+      ASSERT_FALSE(page.empty());
+      EXPECT_THAT(md, HasSubstr((differs ? "**differs**" : "") + markdown_text(said))) << md;
+      EXPECT_THAT(page, HasSubstr(html_escape(said))) << page;
+      const bool witness = differs && !r.point.empty();
+      EXPECT_EQ(md.find("The difference (hand − generated) is") != std::string::npos, witness) << md;
+      EXPECT_EQ(page.find("The difference (hand − generated) is") != std::string::npos, witness) << page;
+      if (witness) {
+        EXPECT_THAT(md, HasSubstr("At " + markdown_text(r.point))) << md;
+      }
+      ++checked;
+      without_witness += differs && !witness;
+      with_witness += witness;
+    }
+  }
+  EXPECT_GE(checked, 31u);
+  EXPECT_GE(without_witness, 1u);  // the x equation
+  EXPECT_GE(with_witness, 1u);     // the wrong sign
 }
 
 // A model file written to break out of every place its texts reach (issue: a plot title ran a
