@@ -481,6 +481,10 @@ struct entry {
   std::vector<std::string> parts;
   bool has_given = false;
   hand_context hand;
+  // A jump entry's event: its points lie on the guard (solved for a variable it is linear in, as
+  // an assumption, else by Newton's method), cross it in its direction and satisfy its 'if'.
+  const event* on_guard = nullptr;
+  bool guard_solved = false;
   GiNaC::ex parse(const std::string& text) const { return parse_with_dt(m, text, hand.table).subs(hand.local); }
 };
 
@@ -549,6 +553,74 @@ std::size_t event_of(const entry& x) {
   if (it == x.m.events.end())
     throw expression_error("'" + x.parts[1] + "' is not an event" + suggestion(x.parts[1], x.m.events));
   return static_cast<std::size_t>(it - x.m.events.begin());
+}
+
+// A jump map holds where its event fires: on the guard. Solved for the first coordinate (then
+// velocity) the guard is linear in, as an assumption of the hand derivation (so that a hand jump
+// written with the guard substituted, theta1 = -theta_star at a buffer, is compared there).
+void place_on_the_guard(entry& x) {
+  x.on_guard = &x.m.events[event_of(x)];
+  const GiNaC::ex g = GiNaC::expand(x.on_guard->guard.subs(x.hand.assumptions));
+  std::vector<GiNaC::ex> candidates;
+  for (const auto& c : x.m.coordinates) candidates.push_back(c.q);
+  for (const auto& c : x.m.coordinates) candidates.push_back(c.q_dot);
+  for (const GiNaC::ex& v : candidates) {
+    if (x.hand.assumptions.count(v) || !g.has(v) || !g.is_polynomial(v) || g.degree(v) != 1) continue;
+    const GiNaC::ex a = g.coeff(v, 1), b = g.coeff(v, 0);
+    if (a.has(v) || GiNaC::normal(a).is_zero()) continue;
+    const GiNaC::ex solved = GiNaC::normal(-b / a);
+    x.hand.assumed.emplace_back(v, solved);
+    x.hand.assumptions[v] = solved;
+    x.guard_solved = true;
+    return;
+  }
+}
+
+// Whether condition c holds at the point.
+bool holds_at(const condition& c, const GiNaC::exmap& at) {
+  if (c.type == condition::kind::all)
+    return std::all_of(c.parts.begin(), c.parts.end(), [&](const condition& p) { return holds_at(p, at); });
+  if (c.type == condition::kind::any)
+    return std::any_of(c.parts.begin(), c.parts.end(), [&](const condition& p) { return holds_at(p, at); });
+  const GiNaC::numeric l = evaluate(c.lhs, at), r = evaluate(c.rhs, at);
+  if (c.op == "<") return l < r;
+  if (c.op == "<=") return l <= r;
+  if (c.op == ">") return l > r;
+  if (c.op == ">=") return l >= r;
+  if (c.op == "==") return l == r;
+  return l != r;
+}
+
+// Puts a random point of a jump entry on its event's guard (Newton's method in the first
+// coordinate the guard reads, where it was not solved for one); false where the point is not
+// one where the event fires (Newton failed, the crossing goes the other way, the 'if' fails).
+bool place_point_on_the_guard(const entry& x, GiNaC::exmap& at) {
+  const event& ev = *x.on_guard;
+  if (!x.guard_solved) {
+    const auto read = std::find_if(x.m.coordinates.begin(), x.m.coordinates.end(),
+                                   [&](const coordinate& c) { return ev.guard.has(c.q); });
+    if (read == x.m.coordinates.end()) return false;
+    const GiNaC::ex slope = ev.guard.diff(read->q);
+    for (int i = 0; i < 60; ++i) {
+      const GiNaC::numeric g = evaluate(ev.guard, at), dg = evaluate(slope, at);
+      if (dg.is_zero()) return false;
+      at[read->q] = GiNaC::ex_to<GiNaC::numeric>(at[read->q]) - g / dg;
+    }
+    const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(GiNaC::Digits - 10)));
+    if (GiNaC::abs(evaluate(ev.guard, at)) > tolerance) return false;
+  }
+  if (ev.direction != crossing::both) {
+    const GiNaC::ex rate = total_time_derivative(x.m, ev.guard);
+    GiNaC::exmap full = at;
+    if (std::any_of(x.m.coordinates.begin(), x.m.coordinates.end(),
+                    [&](const coordinate& c) { return rate.has(c.q_ddot); })) {
+      const GiNaC::exmap acc = accelerations_at(x.m, x.d, at);
+      full.insert(acc.begin(), acc.end());
+    }
+    const GiNaC::numeric r = evaluate(rate, full);
+    if (ev.direction == crossing::falling ? r > 0 : r < 0) return false;
+  }
+  return !ev.has_condition || holds_at(ev.when, at);
 }
 
 // jump.<event>: an equation between jumps [x] = x+ - x- of the event, e.g. "[theta] = a^2/(l^2+a^2)*[phi]"
@@ -713,9 +785,12 @@ std::optional<witness_point> differing_point(const entry& x, const comparison& c
   GiNaC::Digits = options.digits;
   std::mt19937_64 rng(20261212);
   std::optional<witness_point> witness;
-  for (int i = 0; i < options.points && !witness; ++i) {
+  int accepted = 0;  // (a jump entry's points: where its event fires, among 50 times as many draws)
+  for (int draw = 0; accepted < options.points && !witness && draw < 50 * options.points; ++draw) {
     GiNaC::exmap at = random_point(x.m, rng, c.keep_control_rates);
     for (const auto& [symbol, value_given] : x.hand.assumed) at[symbol] = evaluate(value_given, at);
+    if (x.on_guard && !place_point_on_the_guard(x, at)) continue;
+    ++accepted;
     GiNaC::exmap full = at;
     if (solve) {
       const GiNaC::exmap acc = accelerations_at(x.m, x.d, at);
@@ -733,6 +808,11 @@ std::optional<witness_point> differing_point(const entry& x, const comparison& c
     if (diff > tolerance * scale && diff > tolerance) witness = witness_point{full, h, g};
   }
   GiNaC::Digits = saved;
+  if (!witness && accepted < options.points)
+    throw expression_error("found " + std::to_string(accepted) + " of " + std::to_string(options.points) +
+                           " random points where event '" + x.on_guard->name +
+                           "' fires (on its guard, crossing in its direction, where its 'if' holds); give the "
+                           "hand derivation's assumptions with 'given'");
   return witness;
 }
 
@@ -826,6 +906,7 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
   try {
     check_kind(split_what(what));
     entry x{m, d, e, what, value, split_what(what), !given.empty(), make_hand_context(m, where, given)};
+    if (x.parts[0] == "jump" && x.parts.size() >= 2) place_on_the_guard(x);
     comparison c;
     if (const auto decided = make_comparison(x, c, options, r)) return *decided;
     return decide(x, c, options, r);

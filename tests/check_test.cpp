@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "equation_match.hpp"
 #include "expression.hpp"
 #include "report.hpp"
@@ -393,4 +395,66 @@ TEST(check_sheet, a_hand_derived_rope_force_is_checked_against_the_derived_one) 
   EXPECT_EQ(r[1].difference, "-2*g*m*cos(theta)");
   EXPECT_EQ(r[2].outcome, verdict::error);
   EXPECT_THAT(r[2].detail, HasSubstr("'tensoin' is not a constraint; did you mean 'tension'?"));
+}
+
+// A jump map holds where its event fires: a hand jump written with the guard substituted (a
+// textbook writes sin(theta1) = -sin(theta_star) at the lower buffer) agrees, and a witness of one
+// that differs lies on the guard, crossing it in its direction (issue: "differs" at a point off
+// the guard, restitution 1.53).
+TEST(check, a_jump_is_checked_on_its_events_guard) {
+  const fixture f("furze_pivot_impact");
+  // Newton's impulse at the buffer theta1 = -+theta_star, by hand with the guard substituted.
+  EXPECT_TRUE(agrees(
+      f.check("jump.lower_buffer.theta2_dot", "theta2_dot - (1 + r)*l1*theta1_dot*sin(theta_star)*sin(theta2)/l2")));
+  EXPECT_TRUE(agrees(
+      f.check("jump.upper_buffer.theta2_dot", "theta2_dot + (1 + r)*l1*theta1_dot*sin(theta_star)*sin(theta2)/l2")));
+  const check_result wrong =
+      f.check("jump.lower_buffer.theta2_dot", "theta2_dot + (1 + r)*l1*theta1_dot*sin(theta_star)*sin(theta2)/l2");
+  ASSERT_EQ(wrong.outcome, verdict::differs) << wrong.detail;
+  std::map<std::string, double> at(wrong.witness.begin(), wrong.witness.end());
+  ASSERT_TRUE(at.count("theta1") && at.count("theta_star") && at.count("theta1_dot")) << wrong.point;
+  EXPECT_NEAR(at["theta1"], -at["theta_star"], 1e-12) << wrong.point;  // on the guard
+  EXPECT_LT(at["theta1_dot"], 0.0) << wrong.point;                     // falling through it
+}
+
+TEST(check, a_jump_at_a_guard_solved_by_newton_keeps_to_the_events_if) {
+  // |theta1| = theta_star as one guard, theta1^2 - theta_star^2 (not linear in any variable),
+  // the lower buffer picked by the event's 'if'.
+  const std::string text = R"toml(name = "buffers"
+[parameters]
+g = 9.8
+m1 = 1
+m2 = 80
+l1 = 0.05
+l2 = 2.5
+theta_star = 0.5
+r = 0.3
+[coordinates]
+theta1 = { initial = 0.1, velocity = 0.659 }
+theta2 = { initial = 0.2, velocity = 0 }
+[[body]]
+mass = "m1"
+position = ["l1*sin(theta1)", "0", "-l1*cos(theta1)"]
+[[body]]
+mass = "m2"
+position = ["l1*sin(theta1)", "l2*sin(theta2)", "-l1*cos(theta1) - l2*cos(theta2)"]
+[[event]]
+name = "lower"
+when = "theta_star^2 - theta1^2"
+direction = "falling"
+if = "theta1 < 0"
+impact = { restitution = "r" }
+)toml";
+  const model m = parse_model(text, "buffers.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const check_result right =
+      check_one(m, d, e, "jump.lower.theta2_dot", "theta2_dot - (1 + r)*l1*theta1_dot*sin(theta_star)*sin(theta2)/l2");
+  EXPECT_TRUE(agrees(right)) << right.detail;
+  const check_result other_buffer =
+      check_one(m, d, e, "jump.lower.theta2_dot", "theta2_dot + (1 + r)*l1*theta1_dot*sin(theta_star)*sin(theta2)/l2");
+  ASSERT_EQ(other_buffer.outcome, verdict::differs) << other_buffer.detail;
+  std::map<std::string, double> at(other_buffer.witness.begin(), other_buffer.witness.end());
+  EXPECT_NEAR(at["theta1"], -at["theta_star"], 1e-12) << other_buffer.point;  // the 'if' picked the root
+  EXPECT_LT(at["theta1_dot"], 0.0) << other_buffer.point;  // falling: theta1 moves out past -theta_star
 }
