@@ -96,13 +96,14 @@ GiNaC::exmap accelerations_at(const model& m, const derivation& d, const GiNaC::
   return out;
 }
 
-std::string point_text(const model& m, const GiNaC::exmap& at) {
+// The point's names that `shown` reads (all of them where `shown` is empty), 6 digits each.
+std::string point_text(const model& m, const GiNaC::exmap& at, const GiNaC::ex& shown) {
   std::ostringstream s;
   s.precision(6);
   bool first = true;
   auto put = [&](const std::string& name, const GiNaC::ex& symbol) {
     const auto it = at.find(symbol);
-    if (it == at.end()) return;
+    if (it == at.end() || (!shown.is_zero() && !shown.has(symbol))) return;
     s << (first ? "" : ", ") << name << " = " << GiNaC::ex_to<GiNaC::numeric>(it->second).to_double();
     first = false;
   };
@@ -114,15 +115,15 @@ std::string point_text(const model& m, const GiNaC::exmap& at) {
   return s.str();
 }
 
+// A value of a witness, to 8 significant digits (what tells two values apart on a page).
 std::string number_text(const GiNaC::numeric& x) {
   std::ostringstream s;
-  s.precision(20);
-  s << x.to_double();
+  s.precision(8);
   if (x.is_real()) {
-    std::ostringstream full;
-    full << GiNaC::ex(x);
-    const std::string f = full.str();
-    return f.size() > 40 ? f.substr(0, 40) : f;
+    s << x.to_double();
+  } else {
+    const GiNaC::numeric re = x.real(), im = x.imag();
+    s << re.to_double() << (im < 0 ? " - " : " + ") << std::abs(im.to_double()) << "*I";
   }
   return s.str();
 }
@@ -335,11 +336,13 @@ bool null_lagrangian(const model& m, const GiNaC::ex& delta) {
   return true;
 }
 
-std::vector<std::pair<std::string, double>> witness_values(const model& m, const GiNaC::exmap& at) {
+std::vector<std::pair<std::string, double>> witness_values(const model& m, const GiNaC::exmap& at,
+                                                           const GiNaC::ex& shown) {
   std::vector<std::pair<std::string, double>> out;
   auto put = [&](const std::string& name, const GiNaC::ex& symbol) {
     const auto it = at.find(symbol);
-    if (it != at.end()) out.emplace_back(name, GiNaC::ex_to<GiNaC::numeric>(it->second).to_double());
+    if (it != at.end() && (shown.is_zero() || shown.has(symbol)))
+      out.emplace_back(name, GiNaC::ex_to<GiNaC::numeric>(it->second).to_double());
   };
   for (const auto& c : m.coordinates) put(c.name, c.q);
   for (const auto& c : m.coordinates) put(c.name + "_dot", c.q_dot);
@@ -349,12 +352,13 @@ std::vector<std::pair<std::string, double>> witness_values(const model& m, const
   return out;
 }
 
-// A differing verdict's witness: the point and both values there.
+// A differing verdict's witness: the point (the names `shown` reads: what the two sides read,
+// and the equations' where accelerations were solved for) and both values there.
 void set_witness(check_result& r, const model& m, const GiNaC::exmap& at, const GiNaC::numeric& hand,
-                 const GiNaC::numeric& derived) {
+                 const GiNaC::numeric& derived, const GiNaC::ex& shown = 0) {
   r.outcome = check_result::verdict::differs;
-  r.point = point_text(m, at);
-  r.witness = witness_values(m, at);
+  r.point = point_text(m, at, shown);
+  r.witness = witness_values(m, at, shown);
   r.hand_value = number_text(hand);
   r.derived_value = number_text(derived);
 }
@@ -869,6 +873,20 @@ void explain_match(const equation_match& match, check_result& r) {
   }
 }
 
+// What a comparison reads: both sides, and where they have accelerations (solved for at the
+// point), the equations of motion; as one expression whose symbols are those names.
+GiNaC::ex names_read(const entry& x, const comparison& c, const GiNaC::ex& difference) {
+  GiNaC::lst all{c.hand, c.derived};
+  if (has_accelerations(x, difference))
+    for (std::size_t i = 0; i < x.m.n(); ++i) {
+      all.append(x.d.forcing[i]);
+      for (std::size_t j = 0; j < x.m.n(); ++j) all.append(x.d.mass_matrix(i, j));
+    }
+  GiNaC::ex sum = 0;
+  for (const GiNaC::ex& e : all) sum += GiNaC::pow(e, 2) + 1;  // (1: never empty, never zero)
+  return sum;
+}
+
 // The verdict of a comparison that no kind decided by itself.
 check_result decide(const entry& x, const comparison& c, const check_options& options, check_result& r) {
   const GiNaC::ex difference = c.hand - c.derived;
@@ -881,7 +899,8 @@ check_result decide(const entry& x, const comparison& c, const check_options& op
     return r;
   }
   r.detail = "differs";
-  set_witness(r, x.m, witness->at, witness->hand, witness->derived);
+  r.equation = c.equation;
+  set_witness(r, x.m, witness->at, witness->hand, witness->derived, names_read(x, c, difference));
   const bool matched = c.match && c.match->result != equation_match::kind::undecided;
   r.difference =
       to_text(!matched && symbolic_on_dynamics(x, difference) ? simplest_difference(x, c, difference) : difference);
@@ -992,7 +1011,10 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
     o << "\n";
     if (r.outcome == check_result::verdict::differs && !r.point.empty()) {
       o << "  at " << r.point << ":\n";
-      o << "    hand-derived = " << r.hand_value << "\n    generated    = " << r.derived_value << "\n";
+      if (r.equation)  // (the derived equation holds there: its residual is 0)
+        o << "    hand-derived left - right side = " << r.hand_value << " on the derived motion (must be 0)\n";
+      else
+        o << "    hand-derived = " << r.hand_value << "\n    generated    = " << r.derived_value << "\n";
       if (r.factor.empty() || r.factor == "1")
         o << "    difference (hand - generated) = " << r.difference << "\n";
       else

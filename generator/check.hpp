@@ -42,6 +42,7 @@ struct check_result {
   std::string point, hand_value, derived_value, difference;
   std::vector<std::pair<std::string, double>> witness;  // the point, name -> value
   std::string factor;                                   // the factor c of "hand - c * derived" or "up to the factor c"
+  bool equation = false;  // an equation compared by its residual (left - right), the derived one's 0
 
   // Counted as a mistake (exit status 1) unless marked expected.
   bool unexpected() const {

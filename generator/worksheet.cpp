@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "codegen.hpp"
@@ -513,6 +514,60 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
   o << "\n";
 }
 
+// A witness's number (C++ stream form, "-1.2e-05") as math: -1.2 \times 10^{-5}.
+std::string number_latex(const std::string& text) {
+  const std::size_t e = text.find_first_of("eE");
+  if (e == std::string::npos) return text;
+  const int exponent = std::stoi(text.substr(e + 1));
+  return text.substr(0, e) + " \\times 10^{" + std::to_string(exponent) + "}";
+}
+
+// A checker's expression text as LaTeX where it reads back as an expression of the model's
+// names (and accelerations); nothing where it does not.
+std::optional<std::string> checker_latex(const model& m, const std::string& text) {
+  GiNaC::symtab table = m.table;
+  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
+  for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  try {
+    return to_latex(parse_expression(text, table));
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+// The difference as math, else as code.
+std::string difference_block(const model& m, const std::string& difference) {
+  const auto latex = checker_latex(m, difference);
+  return latex ? "$$" + *latex + "$$\n\n" : markdown_code_block(difference) + "\n";
+}
+
+// Where a differing entry was found to differ, as math: the point (the names the comparison
+// reads), both values there (an equation: its residual, which the derived equation's is 0) and
+// the difference.
+void witness_paragraph(std::ostream& o, const model& m, const check_result& r) {
+  std::string point;
+  for (const auto& [name, value] : r.witness) {
+    std::ostringstream v;
+    v.precision(6);
+    v << value;
+    point += (point.empty() ? "" : ",\\; ") + name_latex(name) + " = " + number_latex(v.str());
+  }
+  o << "At $" << point << "$ ";
+  if (r.equation)
+    o << "the hand-derived equation's left side minus its right side is $" << number_latex(r.hand_value)
+      << "$ on the derived motion, where it must vanish. ";
+  else
+    o << "the hand-derived form is $" << number_latex(r.hand_value) << "$ and the generated one $"
+      << number_latex(r.derived_value) << "$. ";
+  const bool scaled = !r.factor.empty() && r.factor != "1";
+  o << "The difference (hand − " << (scaled ? "c × generated" : "generated") << ") is\n\n"
+    << difference_block(m, r.difference);
+  if (scaled) {
+    const auto c = checker_latex(m, r.factor);
+    o << "with " << (c ? "$c = " + *c + "$" : "c = " + markdown_code(r.factor)) << ".\n\n";
+  }
+}
+
 // What the checker says after "differs" (": it is the x equation, not the theta equation", " (against
 // a quadrature ...)"), or nothing.
 std::string differs_detail(const check_result& r) {
@@ -555,11 +610,8 @@ void check_block(std::ostream& o, const model& m, const derivation& d, const eve
   }
   const std::string gen = generated_form(m, d, e, r.what);
   if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
-  if (r.outcome == check_result::verdict::differs && !r.point.empty()) {  // (a witness only where there is one)
-    o << "At " << markdown_text(r.point) << " the hand-derived form is " << markdown_text(r.hand_value)
-      << " and the generated one " << markdown_text(r.derived_value) << ". The difference (hand − generated) is\n\n";
-    o << markdown_code_block(r.difference) << "\n";
-  }
+  if (r.outcome == check_result::verdict::differs && !r.point.empty())  // (a witness only where there is one)
+    witness_paragraph(o, m, r);
   o << "<details><summary>as typed</summary>\n\n" << markdown_code_block(typed) << "\n</details>\n\n";
 }
 

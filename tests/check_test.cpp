@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <map>
 
 #include "equation_match.hpp"
@@ -16,6 +17,7 @@
 
 using namespace elgen;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using verdict = check_result::verdict;
 
 namespace {
@@ -53,8 +55,9 @@ TEST(check, wrong_sign_coefficient_or_missing_term_differ_with_a_witness) {
   const check_result coefficient = f.check("mass_matrix.1.1", "(m1+2*m2)*l1^2");
   ASSERT_EQ(coefficient.outcome, verdict::differs) << coefficient.detail;
   EXPECT_NE(coefficient.hand_value, coefficient.derived_value);
-  EXPECT_EQ(coefficient.difference, "m2*l1^2");  // the simplest form of hand − derived
-  EXPECT_THAT(coefficient.point, HasSubstr("theta1 = "));
+  EXPECT_EQ(coefficient.difference, "m2*l1^2");        // the simplest form of hand − derived
+  EXPECT_THAT(coefficient.point, HasSubstr("m2 = "));  // (M11 reads no coordinate: none is shown)
+  EXPECT_THAT(coefficient.point, Not(HasSubstr("theta1 = ")));
   const check_result missing = f.check("mass_matrix.theta1.theta1", "m1*l1^2");
   ASSERT_EQ(missing.outcome, verdict::differs);
   EXPECT_EQ(missing.difference, "-m2*l1^2");
@@ -457,4 +460,52 @@ impact = { restitution = "r" }
   std::map<std::string, double> at(other_buffer.witness.begin(), other_buffer.witness.end());
   EXPECT_NEAR(at["theta1"], -at["theta_star"], 1e-12) << other_buffer.point;  // the 'if' picked the root
   EXPECT_LT(at["theta1_dot"], 0.0) << other_buffer.point;  // falling: theta1 moves out past -theta_star
+}
+
+// A witness names only what the comparison reads, each value to a few digits; an equation's is
+// its residual (issue: 39-digit values, names with random values that occur nowhere in the
+// entry, "generated = 0" unexplained).
+TEST(check, a_witness_shows_the_names_the_comparison_reads_to_eight_digits) {
+  const model m = parse_model(R"toml(name = "slider_pendulum"
+[parameters]
+m = 1
+g = 9.8
+l = 1
+k = 3
+[coordinates]
+x = 0
+theta = 0.3
+[[body]]
+mass = "m"
+position = ["x", "0"]
+[[body]]
+mass = "m"
+position = ["x + l*sin(theta)", "-l*cos(theta)"]
+)toml",
+                              "slider_pendulum.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const check_result p = check_one(m, d, e, "momentum.x", "2*m*x_dot");  // misses m l cos(theta) theta_dot
+  ASSERT_EQ(p.outcome, verdict::differs);
+  std::vector<std::string> names;
+  for (const auto& [name, value] : p.witness) names.push_back(name);
+  EXPECT_EQ(names, (std::vector<std::string>{"theta", "x_dot", "theta_dot", "m", "l"})) << p.point;
+  EXPECT_EQ(p.point.find("k ="), std::string::npos) << p.point;
+  EXPECT_EQ(p.point.find("g ="), std::string::npos) << p.point;
+  for (const std::string& v : {p.hand_value, p.derived_value}) {
+    std::size_t digits = 0;
+    for (char ch : v.substr(0, v.find('e'))) digits += std::isdigit(static_cast<unsigned char>(ch)) != 0;
+    EXPECT_LE(digits, 9u) << v;  // 8 significant digits (and a leading 0)
+    EXPECT_NEAR(std::stod(v), 0, 1e9);
+  }
+  EXPECT_FALSE(p.equation);
+  // An equation: its residual on the derived motion, which reads the equations' names too.
+  const check_result q = check_one(m, d, e, "equation.theta", "l*theta_ddot + g*sin(theta) + cos(theta)*x_ddot = 1");
+  ASSERT_EQ(q.outcome, verdict::differs);
+  EXPECT_TRUE(q.equation);
+  EXPECT_EQ(q.point.find("k ="), std::string::npos) << q.point;
+  EXPECT_NE(q.point.find("g ="), std::string::npos) << q.point;
+  const std::string text = check_report({q}, false);
+  EXPECT_THAT(text, HasSubstr("hand-derived left - right side = ")) << text;
+  EXPECT_THAT(text, HasSubstr("on the derived motion (must be 0)")) << text;
 }

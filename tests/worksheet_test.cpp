@@ -18,6 +18,7 @@
 #include "constraints.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
+#include "printer.hpp"
 #include "rope_model.hpp"
 #include "test_support.hpp"
 
@@ -238,7 +239,9 @@ TEST(worksheet, the_founding_worksheets_build_with_valid_svg_figures) {
   // The verdicts of the printed equations are the worksheet's content.
   const std::string op = read(dir / "orthogonal_pendulum.md");
   EXPECT_THAT(op, HasSubstr("| paper (5.5) | `acceleration.theta1` |"));
-  EXPECT_THAT(op, HasSubstr("g*sin(theta2)^2*sin(theta1)*(m1 - m2)/(l1*(m1 + m2 - m2*sin(theta1)^2*sin(theta2)^2))"));
+  // (5.5)'s difference, as math: g sin^2(theta2) sin(theta1) (m1 - m2) / (l1 (m1 + m2 - m2 sin^2 sin^2)).
+  EXPECT_THAT(op, HasSubstr("$$\\frac{g \\sin^{2}\\left(\\theta_{2}\\right) \\sin\\left(\\theta_{1}\\right) "
+                            "\\left(m_{1} - m_{2}\\right)}{l_{1} \\left(m_{1} + m_{2} - m_{2}"));
   EXPECT_THAT(op, HasSubstr("| paper (5.3) | `equation.theta1` |"));
 }
 
@@ -650,10 +653,11 @@ source = "a sign wrong"
       EXPECT_THAT(md, HasSubstr((differs ? "**differs**" : "") + markdown_text(said))) << md;
       EXPECT_THAT(page, HasSubstr(html_escape(said))) << page;
       const bool witness = differs && !r.point.empty();
-      EXPECT_EQ(md.find("The difference (hand − generated) is") != std::string::npos, witness) << md;
-      EXPECT_EQ(page.find("The difference (hand − generated) is") != std::string::npos, witness) << page;
-      if (witness) {
-        EXPECT_THAT(md, HasSubstr("At " + markdown_text(r.point))) << md;
+      EXPECT_EQ(md.find("The difference (hand − ") != std::string::npos, witness) << md;
+      EXPECT_EQ(page.find("The difference (hand − ") != std::string::npos, witness) << page;
+      if (witness) {  // the point as math, each name the comparison reads
+        EXPECT_THAT(md, HasSubstr("At $" + expression_printer::latex_name(r.witness.front().first) + " = ")) << md;
+        EXPECT_THAT(page, Not(HasSubstr("<code>" + r.difference))) << page;
       }
       ++checked;
       without_witness += differs && !witness;
