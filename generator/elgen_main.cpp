@@ -70,6 +70,10 @@ int program_main(int argc, char** argv) {
   derive->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   stdin_name_option(derive);
   derive->add_option("--format", format, "text, latex or json")->check(CLI::IsMember({"text", "latex", "json"}));
+  bool standalone = false;
+  derive->add_flag(
+      "--standalone", standalone,
+      "with --format latex: a whole document (\\documentclass ... \\end{document}) that pdflatex compiles");
 
   CLI::App* generate = app.add_subcommand("generate", "write <name>.hpp for the model");
   generate->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
@@ -219,9 +223,14 @@ int program_main(int argc, char** argv) {
                                                                                                                    : 1;
     }
     if (derive->parsed()) {
-      const auto f = format == "json"    ? elgen::report_format::json
-                     : format == "latex" ? elgen::report_format::latex
-                                         : elgen::report_format::text;
+      if (standalone && format != "latex") {
+        std::cerr << "elgen derive: --standalone needs --format latex\n";
+        return 2;
+      }
+      const auto f = format == "json" ? elgen::report_format::json
+                     : format == "latex"
+                         ? (standalone ? elgen::report_format::latex_document : elgen::report_format::latex)
+                         : elgen::report_format::text;
       std::cout << elgen::derivation_report(m, d, e, f);
       return 0;
     }

@@ -9,7 +9,9 @@
 
 namespace elgen {
 
-enum class report_format { text, latex, json };
+// latex: a fragment (align* blocks, for a document of one's own); latex_document: the same as a
+// document pdflatex compiles (--standalone).
+enum class report_format { text, latex, latex_document, json };
 
 std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format);
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -688,4 +689,94 @@ TEST(elsim_cli, sweep_on_two_mpi_ranks_writes_the_same_file) {
   EXPECT_EQ(to_stdout.status, 2) << to_stdout.output;
   EXPECT_THAT(to_stdout.output, HasSubstr("under mpirun give the sweep's file with --output FILE"));
 #endif
+}
+
+// Jump maps in book form in derive's text and LaTeX, as the worksheets show them (issue: the raw
+// expanded form, -\dot{x} e, where the worksheet showed (e + 1)).
+TEST(elgen_cli, derive_prints_jump_maps_in_book_form) {
+  const auto text = run(elgen + " derive " + models + "/furze_pivot_impact.toml");
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_THAT(text.output,
+              HasSubstr("theta2_dot+ = ((r + 1)*l1*sin(theta1)*sin(theta2)*theta1_dot + l2*theta2_dot)/l2\n"));
+  const auto latex = run(elgen + " derive " + models + "/furze_pivot_impact.toml --format latex");
+  ASSERT_EQ(latex.status, 0) << latex.output;
+  EXPECT_THAT(latex.output, HasSubstr("\\dot{\\theta}_{2}^{+} &= \\frac{\\left(r + 1\\right)"));
+  const auto ball = run(elgen + " derive " + models + "/bouncing_ball.toml");
+  EXPECT_THAT(ball.output, HasSubstr("z_dot+ = -e*z_dot\n"));
+}
+
+namespace {
+
+// Every \begin{x} has its \end{x}, in order (one document: a title's \end{document} would close
+// it), and the braces balance (\{ and \} aside), outside comments.
+std::string latex_structure_problem(const std::string& doc) {
+  std::vector<std::string> open;
+  int braces = 0;
+  for (std::size_t i = 0; i < doc.size(); ++i) {
+    if (doc[i] == '\\' && i + 1 < doc.size() && !std::isalpha(static_cast<unsigned char>(doc[i + 1]))) {
+      ++i;  // \{ \} \% \$ \& \_ \\ : a character, not syntax
+      continue;
+    }
+    if (doc[i] == '%') {  // a comment, to the end of the line
+      while (i < doc.size() && doc[i] != '\n') ++i;
+      continue;
+    }
+    braces += doc[i] == '{' ? 1 : doc[i] == '}' ? -1 : 0;
+    if (braces < 0) return "a } without its { at " + std::to_string(i);
+    for (const std::string kind : {"begin", "end"}) {
+      const std::string tag = "\\" + kind + "{";
+      if (doc.compare(i, tag.size(), tag) != 0) continue;
+      const std::size_t close = doc.find('}', i);
+      const std::string env = doc.substr(i + tag.size(), close - i - tag.size());
+      if (kind == "begin") {
+        open.push_back(env);
+      } else {
+        if (open.empty() || open.back() != env) return "\\end{" + env + "} closes nothing open at " + std::to_string(i);
+        open.pop_back();
+      }
+    }
+  }
+  if (braces != 0) return "unbalanced braces";
+  if (!open.empty()) return "\\begin{" + open.back() + "} never ends";
+  return "";
+}
+
+}  // namespace
+
+// --standalone makes derive's LaTeX a document: every shipped model's, and a title that is
+// LaTeX's own syntax becomes text (issue: --format latex was a fragment, not a document).
+TEST(elgen_cli, derive_latex_standalone_is_a_whole_document) {
+  std::vector<std::string> files;
+  for (const auto& entry : std::filesystem::directory_iterator(models))
+    if (entry.path().extension() == ".toml") files.push_back(entry.path().string());
+  const std::string hostile = temp_path("latex_title.toml");
+  std::ofstream(hostile) << "name = \"latex_title\"\ntitle = \"50% of $x & y_{z}} \\\\end{document} ~^\"\n"
+                            "[coordinates]\nx = 0\n[lagrangian]\nL = \"x_dot^2/2 - x^2/2\"\n";
+  files.push_back(hostile);
+  ASSERT_GE(files.size(), 13u);
+  for (const std::string& file : files) {
+    SCOPED_TRACE(file);
+    const auto r = run(elgen + " derive " + file + " --format latex --standalone");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("\n\\documentclass{article}\n\\usepackage{amsmath}\n"));
+    EXPECT_THAT(r.output, HasSubstr("\\begin{document}\n"));
+    EXPECT_EQ(r.output.substr(r.output.size() - 15), "\\end{document}\n");
+    EXPECT_EQ(latex_structure_problem(r.output), "");
+  }
+  const auto refused = run(elgen + " derive " + models + "/simple_pendulum.toml --standalone");
+  EXPECT_EQ(refused.status, 2);
+  EXPECT_THAT(refused.output, HasSubstr("--standalone needs --format latex"));
+}
+
+// Where TeX Live is installed (Debian's texlive-latex-base), the documents compile.
+TEST(elgen_cli, derive_latex_standalone_compiles_with_pdflatex) {
+  if (run("command -v pdflatex").status != 0) GTEST_SKIP() << "pdflatex is not installed (texlive-latex-base)";
+  const std::string dir = temp_path("pdflatex");
+  std::filesystem::create_directories(dir);
+  for (const std::string name : {"seated_swing", "furze_pivot_impact", "planar_chain"}) {
+    const auto r =
+        run(elgen + " derive " + models + "/" + name + ".toml --format latex --standalone > " + dir + "/" + name +
+            ".tex && cd " + dir + " && pdflatex -interaction=nonstopmode -halt-on-error " + name + ".tex");
+    EXPECT_EQ(r.status, 0) << name << ": " << r.output;
+  }
 }
