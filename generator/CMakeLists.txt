@@ -9,6 +9,7 @@ add_library(elgen_core STATIC
   model_experiments.cpp
   euler_lagrange.cpp
   constraints.cpp
+  linearization.cpp
   polynomial.cpp
   canonical.cpp
   cse.cpp

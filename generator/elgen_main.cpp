@@ -70,6 +70,10 @@ int program_main(int argc, char** argv) {
   derive->add_option("model", model_path, "model file (TOML; - reads standard input)")->required();
   stdin_name_option(derive);
   derive->add_option("--format", format, "text, latex or json")->check(CLI::IsMember({"text", "latex", "json"}));
+  std::vector<std::string> linearize_about;
+  derive->add_option("--linearize", linearize_about,
+                     "NAME=VALUE (repeatable): the small oscillations about that equilibrium (coordinates not named at "
+                     "their initial values, velocities 0, controls at their defaults unless named)");
   bool standalone = false;
   derive->add_flag(
       "--standalone", standalone,
@@ -231,7 +235,16 @@ int program_main(int argc, char** argv) {
                      : format == "latex"
                          ? (standalone ? elgen::report_format::latex_document : elgen::report_format::latex)
                          : elgen::report_format::text;
-      std::cout << elgen::derivation_report(m, d, e, f);
+      std::optional<elgen::small_oscillations> lin;
+      if (!linearize_about.empty()) {
+        try {
+          lin = elgen::linearize(m, d, linearize_about);
+        } catch (const elgen::linearization_error& err) {
+          std::cerr << "elgen derive: " << model_path << ": " << err.what() << "\n";
+          return 1;
+        }
+      }
+      std::cout << elgen::derivation_report(m, d, e, f, lin ? &*lin : nullptr);
       return 0;
     }
     elgen::header_options header_options;

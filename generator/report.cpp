@@ -1,5 +1,6 @@
 #include "report.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "constraints.hpp"
@@ -28,7 +29,157 @@ std::vector<std::pair<const constraint*, GiNaC::ex>> constraint_forces(const mod
 
 std::string constraint_kind(const constraint& k) { return k.unilateral ? "unilateral: a rope" : "a rod"; }
 
-std::string text_report(const model& m, const derivation& d, const events_derivation& e) {
+// ---- small oscillations (--linearize) ---------------------------------------------------------
+
+// A number in JSON: 17 significant digits (finite: the modes at the defaults are).
+std::string json_number(double x) {
+  std::ostringstream o;
+  o.precision(17);
+  o << (std::abs(x) < 1e-300 ? 0.0 : x);
+  return o.str();
+}
+
+std::string about_text(const small_oscillations& s) {
+  std::string out;
+  for (const auto& [name, value] : s.about) out += (out.empty() ? "" : ", ") + name + " = " + str(value);
+  return out;
+}
+
+std::string shape_text(const model& m, const normal_mode& mode) {
+  std::ostringstream o;
+  o.precision(6);
+  for (std::size_t i = 0; i < mode.shape.size(); ++i)
+    o << (i ? ", " : "") << m.coordinates[i].name << ": " << (std::abs(mode.shape[i]) < 1e-12 ? 0.0 : mode.shape[i]);
+  return o.str();
+}
+
+// omega at the defaults, 8 digits (a stable mode's: omega^2 >= 0).
+std::string omega_value(const normal_mode& mode) {
+  std::ostringstream o;
+  o.precision(8);
+  o << std::sqrt(mode.omega_squared);
+  return o.str();
+}
+
+// A number in LaTeX, 8 digits: 1.2 \times 10^{-5} for 1.2e-05.
+std::string number_latex_text(double x) {
+  std::ostringstream o;
+  o.precision(8);
+  o << x;
+  const std::string t = o.str();
+  const std::size_t e = t.find('e');
+  return e == std::string::npos ? t
+                                : t.substr(0, e) + " \\times 10^{" + std::to_string(std::stoi(t.substr(e + 1))) + "}";
+}
+
+void linearization_text(std::ostream& o, const model& m, const small_oscillations& s) {
+  const std::size_t n = m.n();
+  o << "\nsmall oscillations about " << about_text(s)
+    << " (velocities 0): M0 dq_ddot + C0 dq_dot + K0 dq = 0 for the displacement dq\n";
+  const auto matrix = [&](const char* name, const GiNaC::matrix& a) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = 0; j < n; ++j)
+        o << "  " << name << "[" << m.coordinates[i].name << "," << m.coordinates[j].name
+          << "] = " << display_text(m, a(static_cast<unsigned>(i), static_cast<unsigned>(j))) << "\n";
+  };
+  matrix("M0", s.mass);
+  if (s.damped)
+    matrix("C0", s.damping);
+  else
+    o << "  C0 = 0\n";
+  matrix("K0", s.stiffness);
+  o << "  normal modes (K0 v = omega^2 M0 v" << (s.damped ? "; C0 left out" : "") << "):\n";
+  for (std::size_t k = 0; k < s.modes.size(); ++k) {
+    const normal_mode& mode = s.modes[k];
+    if (mode.omega_squared < 0)  // (no real frequency: the displacement along it grows)
+      o << "    omega_" << k + 1 << "^2 = "
+        << (mode.omega_squared_expression ? display_quotient(m, *mode.omega_squared_expression, dialect::ginac) + " = "
+                                          : "")
+        << mode.omega_squared << " at the defaults: unstable; shape " << shape_text(m, mode) << "\n";
+    else
+      o << "    omega_" << k + 1 << " = "
+        << (mode.omega ? display_quotient(m, *mode.omega, dialect::ginac) + " = " : "") << omega_value(mode)
+        << " at the defaults; shape " << shape_text(m, mode) << "\n";
+  }
+}
+
+void linearization_latex(std::ostream& o, const model& m, const small_oscillations& s) {
+  const std::size_t n = m.n();
+  std::string about;
+  for (const auto& [name, value] : s.about)
+    about += (about.empty() ? "" : ",\\ ") + expression_printer::latex_name(name) + " = " + to_latex(value);
+  o << "Small oscillations about $" << about
+    << "$, $M_0\\,\\delta\\ddot q + C_0\\,\\delta\\dot q + K_0\\,\\delta q = 0$:\n"
+    << "\\begin{align*}\n";
+  const auto matrix = [&](const char* name, const GiNaC::matrix& a, bool last) {
+    o << "  " << name << " &= \\begin{pmatrix}";
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j)
+        o << (j ? " & " : " ") << display_latex(m, a(static_cast<unsigned>(i), static_cast<unsigned>(j)));
+      o << (i + 1 < n ? " \\\\" : " ");
+    }
+    o << "\\end{pmatrix}" << (last ? "" : " \\\\") << "\n";
+  };
+  matrix("M_0", s.mass, false);
+  matrix("C_0", s.damping, false);
+  matrix("K_0", s.stiffness, s.modes.empty());
+  for (std::size_t k = 0; k < s.modes.size(); ++k) {
+    const normal_mode& mode = s.modes[k];
+    if (mode.omega_squared < 0)
+      o << "  \\omega_{" << k + 1 << "}^{2} &= "
+        << (mode.omega_squared_expression ? display_quotient(m, *mode.omega_squared_expression, dialect::latex) + " = "
+                                          : "")
+        << number_latex_text(mode.omega_squared) << " \\quad\\text{(unstable)}";
+    else
+      o << "  \\omega_{" << k + 1
+        << "} &= " << (mode.omega ? display_quotient(m, *mode.omega, dialect::latex) + " = " : "")
+        << number_latex_text(std::sqrt(mode.omega_squared));
+    o << (k + 1 < s.modes.size() ? " \\\\" : "") << "\n";
+  }
+  o << "\\end{align*}\n";
+}
+
+void linearization_json(std::ostream& o, const model& m, const small_oscillations& s) {
+  const std::size_t n = m.n();
+  o << "  \"linearization\": {\"about\": {";
+  for (std::size_t i = 0; i < s.about.size(); ++i)
+    o << (i ? ", " : "") << json_string(s.about[i].first) << ": " << json_string(str(s.about[i].second));
+  o << "}";
+  const auto matrix = [&](const char* key, const GiNaC::matrix& a) {
+    o << ", " << json_string(key) << ": [";
+    for (std::size_t i = 0; i < n; ++i) {
+      o << (i ? ", [" : "[");
+      for (std::size_t j = 0; j < n; ++j)
+        o << (j ? ", " : "") << json_string(str(a(static_cast<unsigned>(i), static_cast<unsigned>(j))));
+      o << "]";
+    }
+    o << "]";
+  };
+  matrix("mass", s.mass);
+  matrix("damping", s.damping);
+  matrix("stiffness", s.stiffness);
+  o << ", \"frequencies\": [";
+  for (std::size_t k = 0; k < s.modes.size(); ++k) {
+    const normal_mode& mode = s.modes[k];
+    std::ostringstream v;
+    v.precision(17);
+    v << std::sqrt(std::max(mode.omega_squared, 0.0));
+    o << (k ? ", " : "") << "{\"expression\": " << (mode.omega ? json_string(str(*mode.omega)) : "null")
+      << ", \"value\": " << (mode.omega_squared < 0 ? "null" : v.str())
+      << ", \"omega_squared\": " << json_number(mode.omega_squared)
+      << ", \"stable\": " << (mode.omega_squared >= 0 ? "true" : "false") << "}";
+  }
+  o << "], \"modes\": [";
+  for (std::size_t k = 0; k < s.modes.size(); ++k) {
+    o << (k ? ", [" : "[");
+    for (std::size_t i = 0; i < n; ++i) o << (i ? ", " : "") << json_number(s.modes[k].shape[i]);
+    o << "]";
+  }
+  o << "]},\n";
+}
+
+std::string text_report(const model& m, const derivation& d, const events_derivation& e,
+                        const small_oscillations* lin) {
   std::ostringstream o;
   const std::size_t n = m.n();
   o << m.name << ": " << plain_line(m.title) << "\n";
@@ -102,10 +253,12 @@ std::string text_report(const model& m, const derivation& d, const events_deriva
       o << "  " << k->name << " (holds " << k->relax << ", " << constraint_kind(*k) << ") = " << display_text(m, force)
         << "\n";
   }
+  if (lin) linearization_text(o, m, *lin);
   return o.str();
 }
 
-std::string latex_report(const model& m, const derivation& d, const events_derivation& e) {
+std::string latex_report(const model& m, const derivation& d, const events_derivation& e,
+                         const small_oscillations* lin) {
   std::ostringstream o;
   const std::size_t n = m.n();
   o << "% " << m.name << ": " << latex_comment_text(m.title) << " (elgen derive)\n";
@@ -155,6 +308,7 @@ std::string latex_report(const model& m, const derivation& d, const events_deriv
   for (const auto& [k, force] : constraint_forces(m, d))
     o << "Constraint force, holding $" << to_latex(k->relaxed) << "$:\n\\begin{align*}\n  "
       << expression_printer::latex_name(k->name) << " &= " << display_latex(m, force) << "\n\\end{align*}\n";
+  if (lin) linearization_latex(o, m, *lin);
   return o.str();
 }
 
@@ -188,7 +342,8 @@ std::string json_display(const model& m, const derivation& d) {
   return o.str();
 }
 
-std::string json_report(const model& m, const derivation& d, const events_derivation& e) {
+std::string json_report(const model& m, const derivation& d, const events_derivation& e,
+                        const small_oscillations* lin) {
   std::ostringstream o;
   const std::size_t n = m.n();
   auto list = [&](const std::vector<std::string>& items) {
@@ -251,6 +406,7 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
       << ", \"unilateral\": " << (forces[i].first->unilateral ? "true" : "false")
       << ", \"force\": " << json_string(str(forces[i].second)) << "}";
   o << "],\n";
+  if (lin) linearization_json(o, m, *lin);
   o << "  \"events\": [";
   for (std::size_t k = 0; k < m.events.size(); ++k) {
     const event& ev = m.events[k];
@@ -276,26 +432,28 @@ std::string json_report(const model& m, const derivation& d, const events_deriva
 
 // The LaTeX report as a document of its own (pdflatex compiles it: amsmath only), titled with the
 // model's title as LaTeX text.
-std::string latex_document(const model& m, const derivation& d, const events_derivation& e) {
+std::string latex_document(const model& m, const derivation& d, const events_derivation& e,
+                           const small_oscillations* lin) {
   std::ostringstream o;
   o << "% " << m.name << ": generated by elgen derive --format latex --standalone\n"
     << "\\documentclass{article}\n\\usepackage{amsmath}\n"
     << "\\allowdisplaybreaks\n\\begin{document}\n\\section*{" << latex_text(m.title.empty() ? m.name : m.title)
     << "}\n\n"
-    << latex_report(m, d, e) << "\n\\end{document}\n";
+    << latex_report(m, d, e, lin) << "\n\\end{document}\n";
   return o.str();
 }
 
-std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format) {
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format,
+                              const small_oscillations* lin) {
   switch (format) {
     case report_format::latex_document:
-      return latex_document(m, d, e);
+      return latex_document(m, d, e, lin);
     case report_format::text:
-      return text_report(m, d, e);
+      return text_report(m, d, e, lin);
     case report_format::latex:
-      return latex_report(m, d, e);
+      return latex_report(m, d, e, lin);
     case report_format::json:
-      return json_report(m, d, e);
+      return json_report(m, d, e, lin);
   }
   return {};
 }

@@ -5,6 +5,7 @@
 
 #include "euler_lagrange.hpp"
 #include "events.hpp"
+#include "linearization.hpp"
 #include "model.hpp"
 
 namespace elgen {
@@ -13,6 +14,7 @@ namespace elgen {
 // document pdflatex compiles (--standalone).
 enum class report_format { text, latex, latex_document, json };
 
-std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format);
+std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format,
+                              const small_oscillations* linearization = nullptr);
 
 }  // namespace elgen

@@ -773,10 +773,29 @@ TEST(elgen_cli, derive_latex_standalone_compiles_with_pdflatex) {
   if (run("command -v pdflatex").status != 0) GTEST_SKIP() << "pdflatex is not installed (texlive-latex-base)";
   const std::string dir = temp_path("pdflatex");
   std::filesystem::create_directories(dir);
-  for (const std::string name : {"seated_swing", "furze_pivot_impact", "planar_chain"}) {
+  for (const std::string name : {"seated_swing", "furze_pivot_impact", "planar_chain", "double_pendulum"}) {
+    const std::string about = name == "double_pendulum" ? " --linearize theta1=0 --linearize theta2=0" : "";
     const auto r =
-        run(elgen + " derive " + models + "/" + name + ".toml --format latex --standalone > " + dir + "/" + name +
-            ".tex && cd " + dir + " && pdflatex -interaction=nonstopmode -halt-on-error " + name + ".tex");
+        run(elgen + " derive " + models + "/" + name + ".toml --format latex --standalone" + about + " > " + dir + "/" +
+            name + ".tex && cd " + dir + " && pdflatex -interaction=nonstopmode -halt-on-error " + name + ".tex");
     EXPECT_EQ(r.status, 0) << name << ": " << r.output;
   }
+}
+
+// --linearize on the command line: the small oscillations in each format, a refusal with exit 1.
+TEST(elgen_cli, derive_linearize_prints_the_small_oscillations) {
+  const std::string op =
+      elgen + " derive " + models + "/orthogonal_pendulum.toml --linearize theta1=0 --linearize theta2=0";
+  const auto text = run(op);
+  ASSERT_EQ(text.status, 0) << text.output;
+  EXPECT_THAT(text.output, HasSubstr("small oscillations about theta1 = 0, theta2 = 0 (velocities 0)"));
+  EXPECT_THAT(text.output, HasSubstr("omega_1 = sqrt(g/l2) = 1.979899 at the defaults; shape theta1: 0, theta2: 1"));
+  const auto json = run(op + " --format json");
+  ASSERT_EQ(json.status, 0) << json.output;
+  EXPECT_THAT(json.output, HasSubstr("\"linearization\": {\"about\": {\"theta1\": \"0\", \"theta2\": \"0\"}"));
+  EXPECT_THAT(json.output, HasSubstr("{\"expression\": \"sqrt(g/l1)\", \"value\": 2.2135943621178655"));
+  EXPECT_THAT(run(op + " --format latex").output, HasSubstr("\\omega_{2} &= \\sqrt{\\frac{g}{l_{1}}} = 2.2135944"));
+  const auto refused = run(elgen + " derive " + models + "/simple_pendulum.toml --linearize theta=0.3");
+  EXPECT_EQ(refused.status, 1);
+  EXPECT_THAT(refused.output, HasSubstr("simple_pendulum.toml: not an equilibrium: the force on theta there is"));
 }

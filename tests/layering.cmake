@@ -8,7 +8,7 @@ set(layers
   "model_reader"                            # 4: the reading context (and parse_model)
   "model_mechanics model_events model_constraints model_expectations model_experiments"  # 5: a reader per part
   "euler_lagrange antiderivative display"   # 6: derivation; closed-form jumps; display forms
-  "equation_match events constraints"       # 7: matching equations; events; constraint forces
+  "equation_match events constraints linearization"  # 7: matching equations; events; constraint forces; small oscillations
   "report codegen"                          # 8: derive output; generated C++
   "check"                                   # 9: hand against derived
   "figures html"                            # 10: figure data and scripts; the HTML page
