@@ -1,5 +1,7 @@
 #include "check.hpp"
 
+#include <cctype>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <random>
@@ -9,6 +11,7 @@
 #include "equation_match.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
+#include "linearization.hpp"
 #include "polynomial.hpp"
 #include "printer.hpp"
 #include "report.hpp"
@@ -277,6 +280,7 @@ std::string kind_forms(const std::string& kind) {
                                                            {"output", "output.<name>"},
                                                            {"constraint", "constraint.<name>"},
                                                            {"jump", "jump.<event> or jump.<event>.<variable>"},
+                                                           {"frequencies", "frequencies (with about = {...})"},
                                                            {"statement", "statement"}};
   const auto it = forms.find(kind);
   return it == forms.end() ? kind : it->second;
@@ -295,7 +299,8 @@ void check_kind(const std::vector<std::string>& parts) {
     throw expression_error("unknown kind '" + kind + "'" +
                            (!nearest.empty() ? "; did you mean '" + nearest + "' (" + kind_forms(nearest) + ")?" : "") +
                            " Kinds: lagrangian, acceleration.<q>, equation.<q>, momentum.<q>, energy, conserved, "
-                           "mass_matrix.<i>.<j>, jump.<event>, jump.<event>.<variable>, output.<name>, statement");
+                           "mass_matrix.<i>.<j>, jump.<event>, jump.<event>.<variable>, output.<name>, frequencies, "
+                           "statement");
   }
   if (!arity) throw expression_error("'" + kind + "' is written " + kind_forms(kind));
 }
@@ -402,8 +407,9 @@ check_result check_jump_by_quadrature(const model& m, const event& ev, const eve
 
 const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds() {
   static const std::vector<std::pair<std::string, std::size_t>> kinds = {
-      {"lagrangian", 1},  {"acceleration", 2}, {"equation", 2},   {"momentum", 2}, {"energy", 1}, {"conserved", 1},
-      {"mass_matrix", 3}, {"output", 2},       {"constraint", 2}, {"jump", 2},     {"jump", 3},   {"statement", 1}};
+      {"lagrangian", 1}, {"acceleration", 2}, {"equation", 2},   {"momentum", 2},   {"energy", 1},
+      {"conserved", 1},  {"mass_matrix", 3},  {"output", 2},     {"constraint", 2}, {"jump", 2},
+      {"jump", 3},       {"statement", 1},    {"frequencies", 1}};
   return kinds;
 }
 
@@ -908,15 +914,150 @@ check_result decide(const entry& x, const comparison& c, const check_options& op
   return r;
 }
 
+// ---- frequencies: the normal modes about an equilibrium ----------------------------------------
+
+// "[a, b, ...]": the entries, split at the commas outside parentheses and brackets.
+std::vector<std::string> list_entries(const std::string& value) {
+  std::string v = value;
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.front()))) v.erase(v.begin());
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
+  if (v.size() < 2 || v.front() != '[' || v.back() != ']')
+    throw expression_error("frequencies are a list: \"[sqrt(g/l1), sqrt(g/l2)]\"");
+  std::vector<std::string> out(1);
+  int depth = 0;
+  for (char c : v.substr(1, v.size() - 2)) {
+    depth += (c == '(' || c == '[') ? 1 : (c == ')' || c == ']') ? -1 : 0;
+    if (c == ',' && depth == 0)
+      out.emplace_back();
+    else
+      out.back() += c;
+  }
+  return out;
+}
+
+// The model with other parameter values (its defaults are where linearize evaluates).
+model with_parameters(const model& m, const GiNaC::exmap& at) {
+  model out = m;
+  for (auto& p : out.parameters) p.value = GiNaC::ex_to<GiNaC::numeric>(at.at(p.symbol)).to_double();
+  return out;
+}
+
+// Whether the hand list is the modes' frequencies at these parameters, as sets: omega = sqrt(w)
+// for w = omega^2 >= 0 (positive), omega^2 = w for an unstable mode.
+bool frequencies_agree(const std::vector<GiNaC::ex>& hand, const small_oscillations& s, const GiNaC::exmap& at,
+                       std::string& hand_text, std::string& derived_text) {
+  std::vector<GiNaC::numeric> h;
+  for (const auto& e : hand) h.push_back(evaluate(e, at));
+  std::vector<bool> used(h.size(), false);
+  bool all = true;
+  std::ostringstream ht, dt;
+  dt.precision(8);
+  for (std::size_t k = 0; k < s.modes.size(); ++k) {
+    const double w = s.modes[k].omega_squared;
+    dt << (k ? ", " : "[") << (w >= 0 ? std::sqrt(w) : w);
+    bool found = false;
+    for (std::size_t i = 0; i < h.size() && !found; ++i) {
+      if (used[i]) continue;
+      const double re = h[i].real().to_double(), im = h[i].imag().to_double();
+      const double square = re * re - im * im;
+      const bool match =
+          w >= 0 ? std::abs(im) <= 1e-12 && std::abs(re - std::sqrt(w)) <= 1e-9 * std::max(1.0, std::sqrt(w))
+                 : std::abs(square - w) <= 1e-9 * std::max(1.0, std::abs(w));
+      if (match) used[i] = found = true;
+    }
+    all = all && found;
+  }
+  for (std::size_t i = 0; i < h.size(); ++i) ht << (i ? ", " : "[") << number_text(h[i]);
+  hand_text = ht.str() + "]";
+  derived_text = dt.str() + "]";
+  return all;
+}
+
+check_result check_frequencies(const model& m, const derivation& d, const std::string& value,
+                               const std::vector<std::pair<std::string, std::string>>& where,
+                               const std::vector<std::pair<std::string, std::string>>& about,
+                               const check_options& options, check_result r) {
+  std::vector<std::string> point;
+  std::string about_text;
+  for (const auto& [name, v] : about) {
+    point.push_back(name + "=" + v);
+    about_text += (about_text.empty() ? "" : ", ") + name + " = " + v;
+  }
+  const hand_context hand = make_hand_context(m, where, {});
+  std::vector<GiNaC::ex> entries;
+  for (const std::string& text : list_entries(value))
+    entries.push_back(parse_with_dt(m, text, hand.table).subs(hand.local));
+  const small_oscillations s = linearize(m, d, point);
+  if (entries.size() != s.modes.size()) {
+    r.outcome = check_result::verdict::differs;
+    r.detail = "differs: it lists " + std::to_string(entries.size()) + " frequencies; the small oscillations about " +
+               about_text + " have " + std::to_string(s.modes.size());
+    return r;
+  }
+  // Exactly: each mode's closed form is one of the entries.
+  std::vector<bool> used(entries.size(), false);
+  bool exact = true;
+  for (const normal_mode& mode : s.modes) {
+    bool found = false;
+    for (std::size_t i = 0; i < entries.size() && !found && mode.omega; ++i)
+      if (!used[i] && simplify_trigonometry(GiNaC::normal(entries[i] - *mode.omega)).is_zero()) used[i] = found = true;
+    exact = exact && found;
+  }
+  if (exact) {
+    r.outcome = check_result::verdict::agrees;
+    r.detail = "agrees: the normal-mode frequencies about " + about_text;
+    return r;
+  }
+  // Else at the defaults and at random parameters (each a linearization of its own).
+  std::mt19937_64 rng(20261224);
+  const long saved = GiNaC::Digits;
+  GiNaC::Digits = options.digits;
+  for (int i = 0; i <= options.points; ++i) {
+    GiNaC::exmap at;
+    for (const auto& p : m.parameters) at[p.symbol] = GiNaC::numeric(p.value);
+    if (i > 0) at = random_point(m, rng, false);
+    const small_oscillations here = i == 0 ? s : linearize(with_parameters(m, at), d, point);
+    std::string hand_text, derived_text;
+    if (!frequencies_agree(entries, here, at, hand_text, derived_text)) {
+      GiNaC::Digits = saved;
+      GiNaC::exmap parameters;
+      for (const auto& p : m.parameters) parameters[p.symbol] = at[p.symbol];
+      r.outcome = check_result::verdict::differs;
+      r.detail = "differs";
+      r.point = point_text(m, parameters, 0);
+      r.witness = witness_values(m, parameters, 0);
+      r.hand_value = hand_text;
+      r.derived_value = derived_text;
+      r.difference = "the frequencies about " + about_text + " are " + derived_text;
+      return r;
+    }
+  }
+  GiNaC::Digits = saved;
+  r.outcome = check_result::verdict::agrees_numerically;
+  r.detail = "agrees numerically: the normal-mode frequencies about " + about_text + " at " +
+             std::to_string(options.points + 1) + " parameter points";
+  return r;
+}
+
 }  // namespace
 
 check_result check_one(const model& m, const derivation& d, const events_derivation& e, const std::string& what,
                        const std::string& value, const check_options& options,
                        const std::vector<std::pair<std::string, std::string>>& where,
-                       const std::vector<std::pair<std::string, std::string>>& given) {
+                       const std::vector<std::pair<std::string, std::string>>& given,
+                       const std::vector<std::pair<std::string, std::string>>& about) {
   check_result r;
   r.what = what;
   r.value = value;
+  if (what == "frequencies") {
+    try {
+      return check_frequencies(m, d, value, where, about, options, r);
+    } catch (const std::exception& ex) {
+      r.outcome = check_result::verdict::error;
+      r.detail = std::string("cannot check: ") + ex.what();
+      return r;
+    }
+  }
   if (what == "statement") {
     r.outcome = check_result::verdict::not_checked;
     r.detail = "not checked (a statement of a kind elgen does not derive)";
@@ -963,7 +1104,7 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
                                              const check_options& options) {
   std::vector<check_result> out;
   for (const auto& x : m.expectations) {
-    check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given);
+    check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given, x.about);
     r.source = x.source;
     r.location = m.file + ":" + std::to_string(x.line);
     r.note = x.note;

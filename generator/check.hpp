@@ -71,7 +71,8 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
 check_result check_one(const model& m, const derivation& d, const events_derivation& e, const std::string& what,
                        const std::string& value, const check_options& options = {},
                        const std::vector<std::pair<std::string, std::string>>& where = {},
-                       const std::vector<std::pair<std::string, std::string>>& given = {});
+                       const std::vector<std::pair<std::string, std::string>>& given = {},
+                       const std::vector<std::pair<std::string, std::string>>& about = {});
 
 // The coordinate a part of `what` names, by name or 1-based index; -1 for none.
 long coordinate_index(const model& m, const std::string& token);

@@ -123,6 +123,8 @@ struct expectation {
   std::vector<std::pair<std::string, std::string>> where;
   // State variables fixed by the hand derivation's assumptions (`given = { length = "l - h" }`).
   std::vector<std::pair<std::string, std::string>> given;
+  // For what = "frequencies": the equilibrium (`about = { theta1 = 0 }`), coordinates and controls.
+  std::vector<std::pair<std::string, std::string>> about;
   std::string note;  // shown beside the verdict in worksheets
   int line = 0;
 };

@@ -74,7 +74,33 @@ class expectations_reader : section_reader {
           x.given.emplace_back(name, value->as_string());
         }
       }
+      read_about(e, item, x);
       m_.expectations.push_back(std::move(x));
+    }
+  }
+
+  // `about` of a frequencies entry: the equilibrium, each value a number or an expression of the
+  // parameters in a string; required there and nowhere else.
+  void read_about(const toml_value& e, const std::string& item, expectation& x) {
+    const bool frequencies = x.what == "frequencies";
+    if (!e.contains("about")) {
+      if (frequencies)
+        fail(line_of(e), item,
+             "what = \"frequencies\" needs about = { q = value, ... }: the equilibrium the small oscillations are "
+             "about");
+      return;
+    }
+    const toml_value& a = e.at("about");
+    if (!frequencies) fail(line_of(a), item, "'about' is for what = \"frequencies\" (the equilibrium)");
+    if (!a.is_table()) fail(line_of(a), item, "'about' must be a table, e.g. about = { theta = 0 }");
+    for (const auto& [name, value] : in_file_order(a)) {
+      bool known = false;
+      for (const auto& c : m_.coordinates) known = known || c.name == name;
+      for (const auto& c : m_.controls) known = known || c.name == name;
+      if (!known) fail(line_of(*value), item, "'about' names '" + name + "', which is not a coordinate or a control");
+      if (!value->is_string() && !value->is_integer() && !value->is_floating())
+        fail(line_of(*value), item, "'about' value of '" + name + "' must be a number or an expression in a string");
+      x.about.emplace_back(name, value->is_string() ? value->as_string() : value_text(*value));
     }
   }
 };

@@ -20,6 +20,7 @@
 #include "figures.hpp"
 #include "files.hpp"
 #include "html.hpp"
+#include "linearization.hpp"
 #include "mechanism.hpp"
 #include "printer.hpp"
 #include "report.hpp"
@@ -217,6 +218,66 @@ void constraint_forces_section(std::ostream& o, const model& m, const derivation
   o << forces.str();
 }
 
+// "Small oscillations" about each equilibrium a `frequencies` entry names (the model asks for
+// it): M0 and K0 (and C0), each mode's frequency and shape; the entry's check is in section 3.
+void small_oscillations_section(std::ostream& o, const model& m, const derivation& d) {
+  std::vector<std::vector<std::pair<std::string, std::string>>> points;
+  for (const expectation& x : m.expectations)
+    if (x.what == "frequencies" && std::find(points.begin(), points.end(), x.about) == points.end())
+      points.push_back(x.about);
+  for (const auto& about : points) {
+    std::vector<std::string> items;
+    for (const auto& [name, value] : about) items.push_back(name + "=" + value);
+    small_oscillations s;
+    try {
+      s = linearize(m, d, items);
+    } catch (const std::exception& err) {
+      o << "### Small oscillations\n\nNot derived: " << markdown_text(err.what()) << ".\n\n";
+      continue;
+    }
+    std::string at;
+    for (const auto& [name, value] : s.about)
+      at += (at.empty() ? "" : ",\\; ") + name_latex(name) + " = " + to_latex(value);
+    o << "### Small oscillations\n\nAbout $" << at << "$ (velocities zero) the displacement $\\delta q$ obeys "
+      << "$M_0\\,\\delta\\ddot q + C_0\\,\\delta\\dot q + K_0\\,\\delta q = 0$ with\n\n";
+    const std::size_t n = m.n();
+    const auto matrix = [&](const std::string& name, const GiNaC::matrix& a) {
+      o << "$$" << name << " = \\begin{pmatrix}";
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = 0; j < n; ++j)
+          o << (j ? " & " : " ") << display_latex(m, a(static_cast<unsigned>(i), static_cast<unsigned>(j)));
+        o << (i + 1 < n ? " \\\\" : " ");
+      }
+      o << "\\end{pmatrix}$$\n\n";
+    };
+    matrix("M_0", s.mass);
+    if (s.damped) matrix("C_0", s.damping);
+    matrix("K_0", s.stiffness);
+    o << "Normal modes ($K_0 v = \\omega^2 M_0 v$" << (s.damped ? ", without $C_0$" : "") << "):\n\n";
+    plain_block modes;
+    for (std::size_t k = 0; k < s.modes.size(); ++k) {
+      const normal_mode& mode = s.modes[k];
+      std::ostringstream value, shape;
+      value.precision(8);
+      shape.precision(6);
+      for (std::size_t i = 0; i < mode.shape.size(); ++i)
+        shape << (i ? ",\\; " : "") << name_latex(m.coordinates[i].name) << ": "
+              << (std::abs(mode.shape[i]) < 1e-12 ? 0.0 : mode.shape[i]);
+      const std::string w = "\\omega_{" + std::to_string(k + 1) + "}";
+      if (mode.omega_squared < 0) {
+        value << mode.omega_squared;
+        o << "- $" << w << "^{2} = " << value.str() << "$ at the defaults: unstable; shape $" << shape.str() << "$\n";
+      } else {
+        value << std::sqrt(mode.omega_squared);
+        o << "- $" << w << " = " << (mode.omega ? display_quotient(m, *mode.omega, dialect::latex) + " = " : "")
+          << value.str() << "$ at the defaults; shape $" << shape.str() << "$\n";
+      }
+      if (mode.omega) modes.add("omega_" + std::to_string(k + 1), *mode.omega);
+    }
+    o << "\n" << modes.str();
+  }
+}
+
 void derivation_section(std::ostream& o, const model& m, const derivation& d, const events_derivation& e) {
   o << "## 2. The derivation\n\n";
   o << "The Lagrangian $L = T - V$"
@@ -306,6 +367,7 @@ void derivation_section(std::ostream& o, const model& m, const derivation& d, co
   }
   o << em.str();
   constraint_forces_section(o, m, d);
+  small_oscillations_section(o, m, d);
   if (!m.events.empty()) {
     o << "### Events and their jump maps\n\n";
     o << "Values after an event ($^{+}$) as functions of the state before it; a sudden move of a "
@@ -415,10 +477,34 @@ std::string hand_lhs(const model& m, const std::string& what) {
 // A hand-typed value (an expression, or an equation with one '=') in LaTeX, in display form and
 // broken over lines like the generated forms; empty when it does not parse (the worksheet then
 // shows the text only).
+// A hand list of frequencies, "[a, b]", as \omega = a,\; b (empty where an entry does not parse).
+std::string frequencies_latex(const model& m, const std::string& value, const GiNaC::symtab& table) {
+  const std::size_t open = value.find('['), close = value.rfind(']');
+  if (open == std::string::npos || close == std::string::npos || close < open) return "";
+  std::vector<std::string> entries(1);
+  int depth = 0;
+  for (char c : value.substr(open + 1, close - open - 1)) {
+    depth += (c == '(' || c == '[') ? 1 : (c == ')' || c == ']') ? -1 : 0;
+    if (c == ',' && depth == 0)
+      entries.emplace_back();
+    else
+      entries.back() += c;
+  }
+  std::string out;
+  try {
+    for (const std::string& e : entries)
+      out += (out.empty() ? "" : ",\\; ") + display_quotient(m, parse_expression(e, table), dialect::latex);
+  } catch (const std::exception&) {
+    return "";
+  }
+  return "\\omega = " + out;
+}
+
 std::string hand_latex(const model& m, const std::string& what, const std::string& value) {
   GiNaC::symtab table = m.table;
   for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
   for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  if (what == "frequencies") return frequencies_latex(m, value, table);
   hand_holes holes;
   try {
     int depth = 0;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "check.hpp"
 #include "euler_lagrange.hpp"
 #include "events.hpp"
 #include "expression.hpp"
@@ -138,4 +139,46 @@ TEST(linearization, points_that_are_not_equilibria_and_names_that_are_not_the_mo
   const model sp = read_model(elgen::testing::model_path("spherical_pendulum"));
   const derivation spd = derive(sp);
   EXPECT_THROW(linearize(sp, spd, {"theta=0"}), linearization_error);
+}
+
+// [[expect]] what = "frequencies" with about = {...}: a hand list of the normal-mode frequencies.
+TEST(linearization, a_hand_list_of_frequencies_is_checked_exactly_numerically_and_can_differ) {
+  const model op = read_model(elgen::testing::model_path("orthogonal_pendulum"));
+  const derivation opd = derive(op);
+  const events_derivation ope = derive_events(op, opd);
+  const std::vector<std::pair<std::string, std::string>> bottom = {{"theta1", "0"}, {"theta2", "0"}};
+  const auto check = [&](const model& m, const derivation& d, const events_derivation& e, const std::string& value) {
+    return check_one(m, d, e, "frequencies", value, {}, {}, {}, bottom);
+  };
+  const check_result both = check(op, opd, ope, "[sqrt(g/l2), sqrt(g/l1)]");
+  EXPECT_EQ(both.outcome, check_result::verdict::agrees) << both.detail;
+  EXPECT_EQ(both.detail, "agrees: the normal-mode frequencies about theta1 = 0, theta2 = 0");
+  EXPECT_EQ(check(op, opd, ope, "[sqrt(g/l1), sqrt(g/l2)]").outcome, check_result::verdict::agrees);  // any order
+  const check_result wrong = check(op, opd, ope, "[sqrt(g/l1), sqrt(g/(2*l2))]");
+  ASSERT_EQ(wrong.outcome, check_result::verdict::differs) << wrong.detail;
+  EXPECT_FALSE(wrong.witness.empty());
+  const check_result one = check(op, opd, ope, "[sqrt(g/l1)]");
+  EXPECT_EQ(one.outcome, check_result::verdict::differs);
+  EXPECT_NE(one.detail.find("it lists 1 frequencies; the small oscillations about theta1 = 0, theta2 = 0 have 2"),
+            std::string::npos)
+      << one.detail;
+  // The double pendulum's, by hand from m1 l1 l2 w^2 - g (m1+m2)(l1+l2) w + (m1+m2) g^2 = 0,
+  // written otherwise than GiNaC's roots.
+  const model dp = read_model(elgen::testing::model_path("double_pendulum"));
+  const derivation dpd = derive(dp);
+  const events_derivation dpe = derive_events(dp, dpd);
+  const std::string root = "sqrt((m1+m2)*((m1+m2)*(l1+l2)^2 - 4*m1*l1*l2))";
+  const check_result general = check(
+      dp, dpd, dpe,
+      "[sqrt(g*((m1+m2)*(l1+l2) - " + root + ")/(2*m1*l1*l2)), sqrt(g*((m1+m2)*(l1+l2) + " + root + ")/(2*m1*l1*l2))]");
+  EXPECT_TRUE(general.outcome == check_result::verdict::agrees ||
+              general.outcome == check_result::verdict::agrees_numerically)
+      << general.detail;
+  // (2 -+ sqrt 2) g/l holds for equal links only: at other parameters it differs.
+  const check_result equal = check(dp, dpd, dpe, "[sqrt((2 - sqrt(2))*g/l1), sqrt((2 + sqrt(2))*g/l1)]");
+  EXPECT_EQ(equal.outcome, check_result::verdict::differs) << equal.detail;
+  // An about that is no equilibrium cannot be checked.
+  const check_result tilted = check_one(op, opd, ope, "frequencies", "[1, 2]", {}, {}, {}, {{"theta1", "0.3"}});
+  EXPECT_EQ(tilted.outcome, check_result::verdict::error);
+  EXPECT_NE(tilted.detail.find("not an equilibrium"), std::string::npos) << tilted.detail;
 }

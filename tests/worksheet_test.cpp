@@ -18,6 +18,7 @@
 #include "constraints.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
+#include "linearization.hpp"
 #include "printer.hpp"
 #include "rope_model.hpp"
 #include "test_support.hpp"
@@ -148,6 +149,14 @@ void expect_plain_text_equals_derivation(const model& m, const derivation& d, co
     for (const auto& [var, value] : e.events[i].jump) derived["jump " + m.events[i].name + " " + var] = value;
   for (const constraint& k : m.constraints)
     if (const auto force = constraint_force(m, d, k.relaxed)) derived[k.name] = *force;
+  for (const expectation& x : m.expectations) {  // the small oscillations a frequencies entry asks for
+    if (x.what != "frequencies") continue;
+    std::vector<std::string> about;
+    for (const auto& [name, value] : x.about) about.push_back(name + "=" + value);
+    const small_oscillations s = linearize(m, d, about);
+    for (std::size_t k = 0; k < s.modes.size(); ++k)
+      if (s.modes[k].omega) derived["omega_" + std::to_string(k + 1)] = *s.modes[k].omega;
+  }
 
   GiNaC::symtab table = m.table;
   for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
