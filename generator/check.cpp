@@ -448,12 +448,20 @@ struct hand_context {
   GiNaC::exmap local;
   std::vector<std::pair<GiNaC::ex, GiNaC::ex>> assumed;
   GiNaC::exmap assumptions;
+  GiNaC::ex small;  // an asymptotic entry's eps (order = { eps = N }); 0 otherwise
 };
 
 hand_context make_hand_context(const model& m, const std::vector<std::pair<std::string, std::string>>& where,
-                               const std::vector<std::pair<std::string, std::string>>& given) {
+                               const std::vector<std::pair<std::string, std::string>>& given,
+                               const std::string& small = "") {
   hand_context h;
   h.table = check_table(m);
+  h.small = 0;
+  if (!small.empty()) {
+    const GiNaC::realsymbol eps(small);
+    h.table[small] = eps;
+    h.small = eps;
+  }
   for (const auto& [name, text] : where) {
     if (h.table.count(name)) throw expression_error("'where' name '" + name + "' is already a name of the model");
     const GiNaC::ex definition = parse_with_dt(m, text, h.table).subs(h.local);
@@ -465,6 +473,7 @@ hand_context make_hand_context(const model& m, const std::vector<std::pair<std::
     bool state = false;
     for (const auto& c : m.coordinates) state = state || name == c.name || name == c.name + "_dot";
     for (const auto& c : m.controls) state = state || name == c.name;
+    for (const auto& p : m.parameters) state = state || (!small.empty() && name == p.name);  // (l1 = eps*l2)
     if (!state) throw expression_error("'given' names '" + name + "', which is not a coordinate, velocity or control");
     const GiNaC::ex value_given = parse_with_dt(m, text, h.table).subs(h.local);
     h.assumed.emplace_back(m.table.at(name), value_given);
@@ -491,6 +500,7 @@ struct entry {
   std::vector<std::string> parts;
   bool has_given = false;
   hand_context hand;
+  int order = 0;  // an asymptotic entry: agrees when the difference is O(eps^order)
   // A jump entry's event: its points lie on the guard (solved for a variable it is linear in, as
   // an assumption, else by Newton's method), cross it in its direction and satisfy its 'if'.
   const event* on_guard = nullptr;
@@ -893,9 +903,58 @@ GiNaC::ex names_read(const entry& x, const comparison& c, const GiNaC::ex& diffe
   return sum;
 }
 
+// Whether a coefficient of an asymptotic difference vanishes: simplified, or at random points in
+// high precision where simplification cannot tell.
+bool coefficient_vanishes(const entry& x, const GiNaC::ex& coefficient, const check_options& options) {
+  if (simplify_trigonometry(GiNaC::normal(coefficient)).is_zero()) return true;
+  const long saved = GiNaC::Digits;
+  GiNaC::Digits = options.digits;
+  std::mt19937_64 rng(20261225);
+  bool zero = true;
+  for (int i = 0; i < options.points && zero; ++i) {
+    const GiNaC::exmap at = random_point(x.m, rng, false);
+    const GiNaC::numeric v = evaluate(coefficient, at);
+    zero = GiNaC::abs(v) < GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(options.digits - 15)));
+  }
+  GiNaC::Digits = saved;
+  return zero;
+}
+
+// order = { eps = N }: the difference on the derived motion (with the entry's `given`, l1 =
+// eps*l2), as a series in eps, must start at eps^N or later.
+check_result asymptotic_verdict(const entry& x, const comparison& c, const GiNaC::ex& difference,
+                                const check_options& options, check_result& r) {
+  if (has_accelerations(x, difference) && !x.d.accelerations)
+    throw expression_error("an asymptotic check of an expression with accelerations needs them in closed form");
+  const GiNaC::symbol& eps = GiNaC::ex_to<GiNaC::symbol>(x.hand.small);
+  const std::string name = eps.get_name(), order = name + "^" + std::to_string(x.order);
+  const GiNaC::ex on = difference.subs(dynamics_of(x, c)).subs(x.hand.assumptions);
+  GiNaC::ex polynomial;
+  try {
+    polynomial = GiNaC::series_to_poly(on.series(eps == 0, x.order));
+  } catch (const std::exception& e) {
+    throw expression_error("the difference has no series in " + name + " at 0 (" + e.what() + ")");
+  }
+  polynomial = GiNaC::expand(polynomial);
+  for (int k = std::min(polynomial.ldegree(eps), 0); k < x.order; ++k) {
+    const GiNaC::ex coefficient = polynomial.coeff(eps, k);
+    if (coefficient_vanishes(x, coefficient, options)) continue;
+    const GiNaC::ex term = simplify_trigonometry(GiNaC::normal(coefficient)) * GiNaC::pow(eps, k);
+    r.outcome = check_result::verdict::differs;
+    r.detail = "differs: the difference is of order " + name + "^" + std::to_string(k) + ", not " + order +
+               " (its leading term is shown)";
+    r.difference = to_text(factored_if_product(term));
+    return r;
+  }
+  r.outcome = check_result::verdict::agrees;
+  r.detail = "agrees to order " + order + " (the difference is O(" + order + "))";
+  return r;
+}
+
 // The verdict of a comparison that no kind decided by itself.
 check_result decide(const entry& x, const comparison& c, const check_options& options, check_result& r) {
   const GiNaC::ex difference = c.hand - c.derived;
+  if (x.order > 0) return asymptotic_verdict(x, c, difference, options, r);
   if (const auto v = symbolic_verdict(x, c, difference, r)) return *v;
   const std::optional<witness_point> witness = differing_point(x, c, options, has_accelerations(x, difference));
   if (!witness) {
@@ -1045,7 +1104,8 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
                        const std::string& value, const check_options& options,
                        const std::vector<std::pair<std::string, std::string>>& where,
                        const std::vector<std::pair<std::string, std::string>>& given,
-                       const std::vector<std::pair<std::string, std::string>>& about) {
+                       const std::vector<std::pair<std::string, std::string>>& about, const std::string& order_name,
+                       int order) {
   check_result r;
   r.what = what;
   r.value = value;
@@ -1065,7 +1125,15 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
   }
   try {
     check_kind(split_what(what));
-    entry x{m, d, e, what, value, split_what(what), !given.empty(), make_hand_context(m, where, given)};
+    entry x{m,
+            d,
+            e,
+            what,
+            value,
+            split_what(what),
+            !given.empty() || order > 0,
+            make_hand_context(m, where, given, order > 0 ? order_name : "")};
+    x.order = order;
     if (x.parts[0] == "jump" && x.parts.size() >= 2) place_on_the_guard(x);
     comparison c;
     if (const auto decided = make_comparison(x, c, options, r)) return *decided;
@@ -1104,7 +1172,7 @@ std::vector<check_result> check_expectations(const model& m, const derivation& d
                                              const check_options& options) {
   std::vector<check_result> out;
   for (const auto& x : m.expectations) {
-    check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given, x.about);
+    check_result r = check_one(m, d, e, x.what, x.value, options, x.where, x.given, x.about, x.order_name, x.order);
     r.source = x.source;
     r.location = m.file + ":" + std::to_string(x.line);
     r.note = x.note;
@@ -1138,6 +1206,8 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
         }
         o << "}, \"hand\": " << json_string(r.hand_value) << ", \"derived\": " << json_string(r.derived_value)
           << ", \"difference\": " << json_string(r.difference) << "}";
+      } else if (r.outcome == check_result::verdict::differs && !r.difference.empty()) {
+        o << ", \"difference\": " << json_string(r.difference);  // (an asymptotic entry's leading term)
       }
       o << "}";
     }
@@ -1160,6 +1230,8 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
         o << "    difference (hand - generated) = " << r.difference << "\n";
       else
         o << "    difference (hand - c * generated, c = " << r.factor << ") = " << r.difference << "\n";
+    } else if (r.outcome == check_result::verdict::differs && !r.difference.empty()) {
+      o << "  leading term of the difference (hand - generated) = " << r.difference << "\n";
     }
   }
   return o.str();

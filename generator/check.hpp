@@ -72,7 +72,8 @@ check_result check_one(const model& m, const derivation& d, const events_derivat
                        const std::string& value, const check_options& options = {},
                        const std::vector<std::pair<std::string, std::string>>& where = {},
                        const std::vector<std::pair<std::string, std::string>>& given = {},
-                       const std::vector<std::pair<std::string, std::string>>& about = {});
+                       const std::vector<std::pair<std::string, std::string>>& about = {},
+                       const std::string& order_name = "", int order = 0);
 
 // The coordinate a part of `what` names, by name or 1-based index; -1 for none.
 long coordinate_index(const model& m, const std::string& token);

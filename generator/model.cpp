@@ -35,7 +35,7 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"impact", {"restitution"}},
       {"constraint", {"name", "relax", "unilateral", "restitution", "lagrangian"}},
       {"move", {"duration"}},
-      {"expect", {"what", "value", "source", "expected", "where", "given", "note", "about"}},
+      {"expect", {"what", "value", "source", "expected", "where", "given", "note", "about", "order"}},
       {"experiment",
        {"name", "title", "parameters", "initial", "t_end", "sample_dt", "rtol", "atol", "method", "plots", "sweep",
         "poincare", "transient", "slack"}},

@@ -125,6 +125,10 @@ struct expectation {
   std::vector<std::pair<std::string, std::string>> given;
   // For what = "frequencies": the equilibrium (`about = { theta1 = 0 }`), coordinates and controls.
   std::vector<std::pair<std::string, std::string>> about;
+  // An asymptotic entry (`order = { eps = 2 }`): it agrees when the difference is O(eps^N) as eps
+  // -> 0, eps a name of the entry's own (its `given` may then fix parameters, l1 = "eps*l2").
+  std::string order_name;
+  int order = 0;
   std::string note;  // shown beside the verdict in worksheets
   int line = 0;
 };

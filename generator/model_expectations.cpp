@@ -63,12 +63,15 @@ class expectations_reader : section_reader {
           x.where.emplace_back(name, value->as_string());
         }
       }
+      read_order(e, item, x);
       if (e.contains("given")) {
         const toml_value& g = e.at("given");
         if (!g.is_table()) fail(line_of(g), item, "'given' must be a table, e.g. given = { length = \"l - h\" }");
         for (const auto& [name, value] : in_file_order(g)) {
-          if (!is_state_variable(name))
-            fail(line_of(*value), item, "'given' names '" + name + "', which is not a coordinate, velocity or control");
+          if (!is_state_variable(name) && !(x.order > 0 && declared_kind(name) == "parameter"))
+            fail(line_of(*value), item,
+                 "'given' names '" + name + "', which is not a coordinate, velocity or control" +
+                     (declared_kind(name) == "parameter" ? " (a parameter only with order = { eps = N })" : ""));
           if (!value->is_string())
             fail(line_of(*value), item, "'given' value of '" + name + "' must be an expression in a string");
           x.given.emplace_back(name, value->as_string());
@@ -77,6 +80,27 @@ class expectations_reader : section_reader {
       read_about(e, item, x);
       m_.expectations.push_back(std::move(x));
     }
+  }
+
+  // `order = { eps = N }`: one name of the entry's own (an identifier that is not the model's) and a
+  // positive integer N.
+  void read_order(const toml_value& e, const std::string& item, expectation& x) {
+    if (!e.contains("order")) return;
+    const toml_value& o = e.at("order");
+    if (!o.is_table() || o.as_table().size() != 1)
+      fail(line_of(o), item, "'order' must be a table of one name, e.g. order = { eps = 2 } (agrees to O(eps^2))");
+    for (const auto& [name, value] : in_file_order(o)) {
+      if (!is_identifier(name) || is_reserved_name(name))
+        fail(line_of(*value), item, "'order' name '" + name + "' must be an identifier that is not reserved");
+      if (const std::string kind = declared_kind(name); !kind.empty())
+        fail(line_of(*value), item, "'order' name '" + name + "' is already the model's " + kind);
+      if (!value->is_integer() || value->as_integer() < 1 || value->as_integer() > 8)
+        fail(line_of(*value), item, "'order' of '" + name + "' must be an integer from 1 to 8");
+      x.order_name = name;
+      x.order = static_cast<int>(value->as_integer());
+    }
+    if (x.what == "frequencies" || x.what == "statement")
+      fail(line_of(o), item, "'order' is for a derived expression or equation, not for " + x.what);
   }
 
   // `about` of a frequencies entry: the equilibrium, each value a number or an expression of the

@@ -627,6 +627,15 @@ std::string difference_block(const model& m, const std::string& difference) {
   return latex ? "$$" + *latex + "$$\n\n" : markdown_code_block(difference) + "\n";
 }
 
+// An asymptotic entry's leading term as math, its eps a name of the entry's own.
+std::string difference_block_of(const model& m, const check_result& r) {
+  model with_small = m;
+  for (const expectation& x : m.expectations)
+    if (!x.order_name.empty() && !with_small.table.count(x.order_name))
+      with_small.table[x.order_name] = GiNaC::realsymbol(x.order_name);
+  return difference_block(with_small, r.difference);
+}
+
 // Where a differing entry was found to differ, as math: the point (the names the comparison
 // reads), both values there (an equation: its residual, which the derived equation's is 0) and
 // the difference.
@@ -698,6 +707,8 @@ void check_block(std::ostream& o, const model& m, const derivation& d, const eve
   if (!gen.empty()) o << "Generated:\n\n$$" << gen << "$$\n\n";
   if (r.outcome == check_result::verdict::differs && !r.point.empty())  // (a witness only where there is one)
     witness_paragraph(o, m, r);
+  else if (r.outcome == check_result::verdict::differs && !r.difference.empty())  // an asymptotic entry's
+    o << "The leading term of the difference (hand − generated) is\n\n" << difference_block_of(m, r);
   o << "<details><summary>as typed</summary>\n\n" << markdown_code_block(typed) << "\n</details>\n\n";
 }
 

@@ -509,3 +509,53 @@ position = ["x + l*sin(theta)", "-l*cos(theta)"]
   EXPECT_THAT(text, HasSubstr("hand-derived left - right side = ")) << text;
   EXPECT_THAT(text, HasSubstr("on the derived motion (must be 0)")) << text;
 }
+
+// order = { eps = N } with given = { m = "eps*M" }: a cart of mass M under a light pendulum bob
+// (m = eps M). By hand, (M + m) x_ddot + m l (theta_ddot cos - theta_dot^2 sin) = 0 and
+// l theta_ddot + x_ddot cos + g sin = 0 give theta_ddot = -g/l sin(theta) + O(eps) and
+// x_ddot = eps (l theta_dot^2 sin + g sin cos) + O(eps^2).
+TEST(check, an_asymptotic_entry_agrees_to_its_order_and_shows_the_leading_term_where_not) {
+  const model m = parse_model(R"toml(name = "cart"
+[parameters]
+M = 10
+m = 0.1
+l = 1
+g = 9.8
+[coordinates]
+x = 0
+theta = 0.3
+[[body]]
+mass = "M"
+position = ["x", "0"]
+[[body]]
+mass = "m"
+position = ["x + l*sin(theta)", "-l*cos(theta)"]
+)toml",
+                              "cart.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  const auto asymptotic = [&](const std::string& what, const std::string& value, int order) {
+    return check_one(m, d, e, what, value, {}, {}, {{"m", "eps*M"}}, {}, "eps", order);
+  };
+  const check_result pendulum = asymptotic("acceleration.theta", "-g/l*sin(theta)", 1);
+  EXPECT_EQ(pendulum.outcome, verdict::agrees) << pendulum.detail;
+  EXPECT_EQ(pendulum.detail, "agrees to order eps^1 (the difference is O(eps^1))");
+  const check_result not_second = asymptotic("acceleration.theta", "-g/l*sin(theta)", 2);
+  ASSERT_EQ(not_second.outcome, verdict::differs);
+  EXPECT_THAT(not_second.detail, HasSubstr("the difference is of order eps^1, not eps^2"));
+  EXPECT_TRUE(agrees(asymptotic("acceleration.x", "0", 1)));
+  EXPECT_TRUE(agrees(asymptotic("acceleration.x", "eps*(l*theta_dot^2*sin(theta) + g*sin(theta)*cos(theta))", 2)));
+  const check_result recoil = asymptotic("acceleration.x", "eps*l*theta_dot^2*sin(theta)", 2);
+  ASSERT_EQ(recoil.outcome, verdict::differs);
+  const GiNaC::realsymbol eps("eps");
+  GiNaC::symtab table = m.table;
+  table["eps"] = eps;
+  EXPECT_TRUE(GiNaC::normal(parse_expression(recoil.difference, table) -
+                            parse_expression("-eps*g*sin(theta)*cos(theta)", table))
+                  .is_zero())
+      << recoil.difference;
+  EXPECT_THAT(check_report({recoil}, false), HasSubstr("leading term of the difference (hand - generated) = "));
+  // Without 'order', a parameter in 'given' is refused.
+  const check_result plain = check_one(m, d, e, "acceleration.x", "0", {}, {}, {{"m", "eps*M"}});
+  EXPECT_EQ(plain.outcome, verdict::error) << plain.detail;
+}

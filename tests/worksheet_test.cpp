@@ -636,6 +636,12 @@ source = "the x equation, typed as the theta equation"
 what = "energy"
 value = "m*x_dot^2 + m*l*cos(theta)*x_dot*theta_dot + 1/2*m*l^2*theta_dot^2 + m*g*l*cos(theta)"
 source = "a sign wrong"
+[[expect]]
+what = "acceleration.theta"
+value = "-g/l*sin(theta)"
+given = { l = "1/eps" }
+order = { eps = 1 }
+source = "a long pendulum, to the wrong order"
 )toml",
                                "slider_pendulum.toml"));
   std::size_t checked = 0, without_witness = 0, with_witness = 0;
@@ -668,12 +674,15 @@ source = "a sign wrong"
         EXPECT_THAT(md, HasSubstr("At $" + expression_printer::latex_name(r.witness.front().first) + " = ")) << md;
         EXPECT_THAT(page, Not(HasSubstr("<code>" + r.difference))) << page;
       }
+      if (differs && !witness && !r.difference.empty()) {  // an asymptotic entry: its leading term, as math
+        EXPECT_THAT(md, HasSubstr("The leading term of the difference (hand − generated) is\n\n$$")) << md;
+      }
       ++checked;
       without_witness += differs && !witness;
       with_witness += witness;
     }
   }
-  EXPECT_GE(checked, 31u);
+  EXPECT_GE(checked, 33u);
   EXPECT_GE(without_witness, 1u);  // the x equation
   EXPECT_GE(with_witness, 1u);     // the wrong sign
 }
