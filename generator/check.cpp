@@ -584,6 +584,7 @@ void place_on_the_guard(entry& x) {
   std::vector<GiNaC::ex> candidates;
   for (const auto& c : x.m.coordinates) candidates.push_back(c.q);
   for (const auto& c : x.m.coordinates) candidates.push_back(c.q_dot);
+  candidates.push_back(x.m.t);  // (a guard of time alone: the event's instant)
   for (const GiNaC::ex& v : candidates) {
     if (x.hand.assumptions.count(v) || !g.has(v) || !g.is_polynomial(v) || g.degree(v) != 1) continue;
     const GiNaC::ex a = g.coeff(v, 1), b = g.coeff(v, 0);
@@ -619,12 +620,16 @@ bool place_point_on_the_guard(const entry& x, GiNaC::exmap& at) {
   if (!x.guard_solved) {
     const auto read = std::find_if(x.m.coordinates.begin(), x.m.coordinates.end(),
                                    [&](const coordinate& c) { return ev.guard.has(c.q); });
-    if (read == x.m.coordinates.end()) return false;
-    const GiNaC::ex slope = ev.guard.diff(read->q);
+    GiNaC::ex v = x.m.t;  // the first coordinate the guard reads, else t
+    if (read != x.m.coordinates.end())
+      v = read->q;
+    else if (!ev.guard.has(x.m.t))
+      return false;
+    const GiNaC::ex slope = ev.guard.diff(GiNaC::ex_to<GiNaC::symbol>(v));
     for (int i = 0; i < 60; ++i) {
       const GiNaC::numeric g = evaluate(ev.guard, at), dg = evaluate(slope, at);
       if (dg.is_zero()) return false;
-      at[read->q] = GiNaC::ex_to<GiNaC::numeric>(at[read->q]) - g / dg;
+      at[v] = GiNaC::ex_to<GiNaC::numeric>(at[v]) - g / dg;
     }
     const GiNaC::numeric tolerance = GiNaC::pow(GiNaC::numeric(10), GiNaC::numeric(-(GiNaC::Digits - 10)));
     if (GiNaC::abs(evaluate(ev.guard, at)) > tolerance) return false;

@@ -73,6 +73,9 @@ void require_equilibrium(const model& m, const derivation& d, const GiNaC::exmap
   for (std::size_t k = 0; k < m.n(); ++k) {
     const GiNaC::ex f = simplified(d.forcing[k].subs(at));
     if (f.is_zero()) continue;
+    if (f.has(m.t))
+      throw linearization_error("not an equilibrium: the force on " + m.coordinates[k].name + " there depends on t (" +
+                                to_text(f) + "): a driven model has no fixed point to linearize about");
     const double v = value_at_defaults(m, f);
     if (std::abs(v) > 1e-12 * std::max(1.0, std::abs(value_at_defaults(m, d.mass_matrix(k, k).subs(at)))))
       throw linearization_error("not an equilibrium: the force on " + m.coordinates[k].name + " there is " +

@@ -559,3 +559,30 @@ position = ["x + l*sin(theta)", "-l*cos(theta)"]
   const check_result plain = check_one(m, d, e, "acceleration.x", "0", {}, {}, {{"m", "eps*M"}});
   EXPECT_EQ(plain.outcome, verdict::error) << plain.detail;
 }
+
+// A guard of time alone is solved for t: a kick at t = t_k whose reset reads t, written by hand
+// with the instant substituted, agrees there; a wrong instant differs.
+TEST(check, a_jump_at_an_instant_is_checked_at_that_instant) {
+  const model m = parse_model(R"toml(name = "kicked"
+[parameters]
+t_k = 1.5
+[coordinates]
+x = { initial = 0, velocity = 1 }
+[lagrangian]
+L = "1/2*x_dot^2"
+[[event]]
+name = "kick"
+when = "t - t_k"
+direction = "rising"
+reset = { x_dot = "x_dot + t^2" }
+)toml",
+                              "kicked.toml");
+  const derivation d = derive(m);
+  const events_derivation e = derive_events(m, d);
+  // (the model's own reset, restated: "as prescribed", decided on the guard)
+  EXPECT_EQ(check_one(m, d, e, "jump.kick.x_dot", "x_dot + t_k^2").outcome, verdict::as_prescribed);
+  const check_result wrong = check_one(m, d, e, "jump.kick.x_dot", "x_dot + 2*t_k");
+  ASSERT_EQ(wrong.outcome, verdict::differs) << wrong.detail;
+  std::map<std::string, double> at(wrong.witness.begin(), wrong.witness.end());
+  EXPECT_NEAR(at["t"], at["t_k"], 1e-12) << wrong.point;
+}

@@ -135,6 +135,15 @@ TEST(linearization, points_that_are_not_equilibria_and_names_that_are_not_the_mo
   EXPECT_NE(message({"theta"}).find("write NAME=VALUE"), std::string::npos);
   EXPECT_NE(message({"theta=theta_dot"}).find("a value is an expression of the parameters"), std::string::npos);
   EXPECT_EQ(message({"theta=0"}), "accepted");
+  // A driven pendulum has no fixed point.
+  const model driven = read_model(elgen::testing::model_path("damped_driven_pendulum"));
+  const derivation dd = derive(driven);
+  try {
+    linearize(driven, dd, {"theta=0"});
+    ADD_FAILURE() << "linearized a driven model";
+  } catch (const linearization_error& e) {
+    EXPECT_NE(std::string(e.what()).find("depends on t"), std::string::npos) << e.what();
+  }
   // The spherical pendulum's coordinates are singular at the pole: no modes there.
   const model sp = read_model(elgen::testing::model_path("spherical_pendulum"));
   const derivation spd = derive(sp);
