@@ -469,3 +469,28 @@ TEST(periodic_orbit, standing_swing_return_map_reproduces_4_5_and_its_derivative
 }
 
 }  // namespace
+
+// A multiplier of modulus 1 to rounding is neutral, not stable (issue 31): the e = 1 bouncing
+// ball, whose every height is periodic (its return map is the identity on the section).
+TEST(periodic_orbit, the_elastic_bouncing_balls_orbit_is_neutral) {
+  lagrangian_system<models::bouncing_ball> s;
+  ASSERT_STREQ(models::bouncing_ball::parameter_names[2], "e");
+  s.p[2] = 1.0;
+  orbit_options o;
+  o.event = 0;
+  o.run.integrator.rtol = o.run.integrator.atol = 1e-12;
+  o.tolerance = 1e-10;
+  const orbit_result r = find_periodic_orbit(s, 0.0, lagrangian_system<models::bouncing_ball>::vector(1.0, 0.0), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_EQ(r.multipliers.size(), 1u);
+  EXPECT_NEAR(std::abs(r.multipliers[0]), 1.0, 1e-7);
+  EXPECT_EQ(r.stability, "neutral");
+  EXPECT_FALSE(r.stable);
+  // Any height is periodic (Newton stops on one of them): its period is that of the bounce
+  // leaving the floor at r.state's speed, 2 v / g.
+  EXPECT_NEAR(r.period, 2 * r.state[1] / s.p[0], 1e-8);
+  // The classification itself: inside, on and outside the band.
+  EXPECT_EQ(detail::stability_of({{0.5, 0.0}, {0.9, 0.1}}, 1e-7), "stable");
+  EXPECT_EQ(detail::stability_of({{0.5, 0.0}, {1.0 - 1e-8, 0.0}}, 1e-7), "neutral");
+  EXPECT_EQ(detail::stability_of({{1.0 - 1e-8, 0.0}, {-1.001, 0.0}}, 1e-7), "unstable");
+}

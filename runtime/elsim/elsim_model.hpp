@@ -418,7 +418,7 @@ inline std::string orbit_json(const model_entry& m, const std::string& event, st
     o << (i ? ", " : "") << "[" << number_text(r.multipliers[i].real()) << ", " << number_text(r.multipliers[i].imag())
       << "]";
   o << "], \"residual\": " << number_text(r.residual) << ", \"stable\": " << (r.stable ? "true" : "false")
-    << ", \"iterations\": " << r.iterations << "}\n";
+    << ", \"stability\": " << json_text(r.stability) << ", \"iterations\": " << r.iterations << "}\n";
   return o.str();
 }
 

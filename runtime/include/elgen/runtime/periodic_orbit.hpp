@@ -46,12 +46,33 @@ struct orbit_result {
   double t_section = 0;       // its time
   double period = 0;          // time between two passes (K returns)
   std::vector<std::complex<double>> multipliers;
-  double residual = 0;         // max |r| / max(1, max |X|) at the last evaluation
-  bool stable = false;         // every multiplier inside the unit circle
+  double residual = 0;  // max |r| / max(1, max |X|) at the last evaluation
+  bool stable = false;  // every multiplier inside the unit circle (beyond the rounding band)
+  // "stable", "unstable" (a multiplier outside the circle) or "neutral" (none outside, one on it
+  // to within the band the integration's accuracy allows: |1 - |mu|| <= neutral_band; the e = 1
+  // bouncing ball, where every height is periodic).
+  std::string stability;
   std::size_t iterations = 0;  // Newton steps taken
 };
 
 namespace detail {
+
+// How far from the unit circle a multiplier may be and still be on it: the variational
+// equations are integrated to rtol, Newton stops at its tolerance.
+inline double neutral_band(const orbit_options& o) {
+  return std::max({1e-9, 1e3 * o.run.integrator.rtol, 10 * o.tolerance});
+}
+
+// "unstable" if a multiplier lies outside the circle by more than `band`, else "neutral" if one
+// lies on it to within `band`, else "stable".
+inline std::string stability_of(const std::vector<std::complex<double>>& multipliers, double band) {
+  bool on_circle = false;
+  for (const auto& m : multipliers) {
+    if (std::abs(m) > 1.0 + band) return "unstable";
+    on_circle = on_circle || std::abs(m) >= 1.0 - band;
+  }
+  return on_circle ? "neutral" : "stable";
+}
 
 template <class Model>
 struct return_map_value {
@@ -218,8 +239,8 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
     return out;
   }
   out.multipliers = detail::section_multipliers<Model>(value.D, F);
-  out.stable = true;
-  for (const auto& m : out.multipliers) out.stable = out.stable && std::abs(m) < 1.0;
+  out.stability = detail::stability_of(out.multipliers, detail::neutral_band(o));
+  out.stable = out.stability == "stable";
   return out;
 }
 
