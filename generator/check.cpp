@@ -51,13 +51,6 @@ GiNaC::ex parse_with_dt(const model& m, const std::string& input, const GiNaC::s
   return parse_expression(s, local).subs(placeholders);
 }
 
-GiNaC::symtab check_table(const model& m) {
-  GiNaC::symtab t = m.table;
-  for (const auto& c : m.coordinates) t[c.name + "_ddot"] = c.q_ddot;
-  for (const auto& c : m.controls) t[c.name + "_ddot"] = c.u_ddot;
-  return t;
-}
-
 GiNaC::exmap random_point(const model& m, std::mt19937_64& rng, bool control_rates) {
   std::uniform_int_distribution<long> d(1, 999999);
   auto uniform = [&](long lo, long hi) {
@@ -980,25 +973,6 @@ check_result decide(const entry& x, const comparison& c, const check_options& op
 
 // ---- frequencies: the normal modes about an equilibrium ----------------------------------------
 
-// "[a, b, ...]": the entries, split at the commas outside parentheses and brackets.
-std::vector<std::string> list_entries(const std::string& value) {
-  std::string v = value;
-  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.front()))) v.erase(v.begin());
-  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
-  if (v.size() < 2 || v.front() != '[' || v.back() != ']')
-    throw expression_error("frequencies are a list: \"[sqrt(g/l1), sqrt(g/l2)]\"");
-  std::vector<std::string> out(1);
-  int depth = 0;
-  for (char c : v.substr(1, v.size() - 2)) {
-    depth += (c == '(' || c == '[') ? 1 : (c == ')' || c == ']') ? -1 : 0;
-    if (c == ',' && depth == 0)
-      out.emplace_back();
-    else
-      out.back() += c;
-  }
-  return out;
-}
-
 // The model with other parameter values (its defaults are where linearize evaluates).
 model with_parameters(const model& m, const GiNaC::exmap& at) {
   model out = m;
@@ -1240,6 +1214,31 @@ std::string check_report(const std::vector<check_result>& results, bool json) {
     }
   }
   return o.str();
+}
+
+GiNaC::symtab check_table(const model& m) {
+  GiNaC::symtab t = m.table;
+  for (const auto& c : m.coordinates) t[c.name + "_ddot"] = c.q_ddot;
+  for (const auto& c : m.controls) t[c.name + "_ddot"] = c.u_ddot;
+  return t;
+}
+
+std::vector<std::string> list_entries(const std::string& value) {
+  std::string v = value;
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.front()))) v.erase(v.begin());
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
+  if (v.size() < 2 || v.front() != '[' || v.back() != ']')
+    throw expression_error("frequencies are a list: \"[sqrt(g/l1), sqrt(g/l2)]\"");
+  std::vector<std::string> out(1);
+  int depth = 0;
+  for (char c : v.substr(1, v.size() - 2)) {
+    depth += (c == '(' || c == '[') ? 1 : (c == ')' || c == ']') ? -1 : 0;
+    if (c == ',' && depth == 0)
+      out.emplace_back();
+    else
+      out.back() += c;
+  }
+  return out;
 }
 
 }  // namespace elgen

@@ -65,6 +65,13 @@ const std::vector<std::pair<std::string, std::size_t>>& expectation_kinds();
 std::vector<check_result> check_expectations(const model& m, const derivation& d, const events_derivation& e,
                                              const check_options& options = {});
 
+// The names a hand derivation may read: the model's, and each coordinate's and control's _ddot.
+GiNaC::symtab check_table(const model& m);
+
+// A hand list, "[a, b, ...]": its entries, split at the commas outside parentheses and brackets
+// (expression_error where it is no list).
+std::vector<std::string> list_entries(const std::string& value);
+
 // One comparison, for tests and for entries built in code: `what`, `value`, `where` (local
 // names, substituted in order) and `given` (state variables fixed by the hand derivation's
 // assumptions, e.g. length = l - alpha*h before standing up) as in [[expect]].

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "expression.hpp"
+#include "model_reader.hpp"
 #include "polynomial.hpp"
 #include "printer.hpp"
 
@@ -54,18 +55,10 @@ GiNaC::exmap point_of(const model& m, const std::vector<std::string>& given,
   return at;
 }
 
-// The parameters at their defaults.
-GiNaC::exmap defaults(const model& m) {
-  GiNaC::exmap at;
-  for (const auto& p : m.parameters) at[p.symbol] = GiNaC::numeric(p.value);
-  return at;
-}
-
 double value_at_defaults(const model& m, const GiNaC::ex& e) {
-  const GiNaC::ex v = GiNaC::evalf(e.subs(defaults(m)));
-  if (!GiNaC::is_a<GiNaC::numeric>(v) || !GiNaC::ex_to<GiNaC::numeric>(v).is_real())
-    throw linearization_error("the linearization does not evaluate to a number at the defaults: " + to_text(v));
-  return GiNaC::ex_to<GiNaC::numeric>(v).to_double();
+  const std::optional<double> v = reading::at_defaults(m, e);
+  if (!v) throw linearization_error("the linearization does not evaluate to a number at the defaults: " + to_text(e));
+  return *v;
 }
 
 // Refuses a point where a force is left: f(q0, 0) must vanish (exactly, or at the defaults).

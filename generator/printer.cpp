@@ -327,6 +327,12 @@ std::string expression_printer::print_function(const GiNaC::ex& e) const {
 
 std::string to_latex(const GiNaC::ex& e) { return expression_printer(dialect::latex).print(e); }
 
+std::string latex_number(const std::string& stream_text) {
+  const std::size_t e = stream_text.find_first_of("eE");
+  if (e == std::string::npos) return stream_text;
+  return stream_text.substr(0, e) + " \\times 10^{" + std::to_string(std::stoi(stream_text.substr(e + 1))) + "}";
+}
+
 std::string to_text(const GiNaC::ex& e) { return expression_printer(dialect::ginac).print(e); }
 
 }  // namespace elgen

@@ -61,6 +61,9 @@ class expression_printer {
 // An expression in LaTeX, with coordinates as \theta_{1}, velocities as \dot{\theta}_{1}.
 std::string to_latex(const GiNaC::ex& e);
 
+// A number as a C++ stream writes it ("-1.2e-05") in LaTeX: -1.2 \times 10^{-5}.
+std::string latex_number(const std::string& stream_text);
+
 // An expression in GiNaC's input syntax, terms in canonical order (reads back with the parser).
 std::string to_text(const GiNaC::ex& e);
 

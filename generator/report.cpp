@@ -66,11 +66,23 @@ std::string number_latex_text(double x) {
   std::ostringstream o;
   o.precision(8);
   o << x;
-  const std::string t = o.str();
-  const std::size_t e = t.find('e');
-  return e == std::string::npos ? t
-                                : t.substr(0, e) + " \\times 10^{" + std::to_string(std::stoi(t.substr(e + 1))) + "}";
+  return latex_number(o.str());
 }
+
+}  // namespace
+
+std::string matrix_latex(const model& m, const GiNaC::matrix& a) {
+  std::ostringstream o;
+  o << "\\begin{pmatrix}";
+  for (unsigned i = 0; i < a.rows(); ++i) {
+    for (unsigned j = 0; j < a.cols(); ++j) o << (j ? " & " : " ") << display_latex(m, a(i, j));
+    o << (i + 1 < a.rows() ? " \\\\" : " ");
+  }
+  o << "\\end{pmatrix}";
+  return o.str();
+}
+
+namespace {
 
 void linearization_text(std::ostream& o, const model& m, const small_oscillations& s) {
   const std::size_t n = m.n();
@@ -104,7 +116,6 @@ void linearization_text(std::ostream& o, const model& m, const small_oscillation
 }
 
 void linearization_latex(std::ostream& o, const model& m, const small_oscillations& s) {
-  const std::size_t n = m.n();
   std::string about;
   for (const auto& [name, value] : s.about)
     about += (about.empty() ? "" : ",\\ ") + expression_printer::latex_name(name) + " = " + to_latex(value);
@@ -112,13 +123,7 @@ void linearization_latex(std::ostream& o, const model& m, const small_oscillatio
     << "$, $M_0\\,\\delta\\ddot q + C_0\\,\\delta\\dot q + K_0\\,\\delta q = 0$:\n"
     << "\\begin{align*}\n";
   const auto matrix = [&](const char* name, const GiNaC::matrix& a, bool last) {
-    o << "  " << name << " &= \\begin{pmatrix}";
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j)
-        o << (j ? " & " : " ") << display_latex(m, a(static_cast<unsigned>(i), static_cast<unsigned>(j)));
-      o << (i + 1 < n ? " \\\\" : " ");
-    }
-    o << "\\end{pmatrix}" << (last ? "" : " \\\\") << "\n";
+    o << "  " << name << " &= " << matrix_latex(m, a) << (last ? "" : " \\\\") << "\n";
   };
   matrix("M_0", s.mass, false);
   matrix("C_0", s.damping, false);

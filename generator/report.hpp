@@ -14,6 +14,9 @@ namespace elgen {
 // document pdflatex compiles (--standalone).
 enum class report_format { text, latex, latex_document, json };
 
+// A symbolic matrix as a LaTeX pmatrix of display forms.
+std::string matrix_latex(const model& m, const GiNaC::matrix& a);
+
 std::string derivation_report(const model& m, const derivation& d, const events_derivation& e, report_format format,
                               const small_oscillations* linearization = nullptr);
 

@@ -240,15 +240,8 @@ void small_oscillations_section(std::ostream& o, const model& m, const derivatio
       at += (at.empty() ? "" : ",\\; ") + name_latex(name) + " = " + to_latex(value);
     o << "### Small oscillations\n\nAbout $" << at << "$ (velocities zero) the displacement $\\delta q$ obeys "
       << "$M_0\\,\\delta\\ddot q + C_0\\,\\delta\\dot q + K_0\\,\\delta q = 0$ with\n\n";
-    const std::size_t n = m.n();
     const auto matrix = [&](const std::string& name, const GiNaC::matrix& a) {
-      o << "$$" << name << " = \\begin{pmatrix}";
-      for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t j = 0; j < n; ++j)
-          o << (j ? " & " : " ") << display_latex(m, a(static_cast<unsigned>(i), static_cast<unsigned>(j)));
-        o << (i + 1 < n ? " \\\\" : " ");
-      }
-      o << "\\end{pmatrix}$$\n\n";
+      o << "$$" << name << " = " << matrix_latex(m, a) << "$$\n\n";
     };
     matrix("M_0", s.mass);
     if (s.damped) matrix("C_0", s.damping);
@@ -479,20 +472,9 @@ std::string hand_lhs(const model& m, const std::string& what) {
 // shows the text only).
 // A hand list of frequencies, "[a, b]", as \omega = a,\; b (empty where an entry does not parse).
 std::string frequencies_latex(const model& m, const std::string& value, const GiNaC::symtab& table) {
-  const std::size_t open = value.find('['), close = value.rfind(']');
-  if (open == std::string::npos || close == std::string::npos || close < open) return "";
-  std::vector<std::string> entries(1);
-  int depth = 0;
-  for (char c : value.substr(open + 1, close - open - 1)) {
-    depth += (c == '(' || c == '[') ? 1 : (c == ')' || c == ']') ? -1 : 0;
-    if (c == ',' && depth == 0)
-      entries.emplace_back();
-    else
-      entries.back() += c;
-  }
   std::string out;
   try {
-    for (const std::string& e : entries)
+    for (const std::string& e : list_entries(value))
       out += (out.empty() ? "" : ",\\; ") + display_quotient(m, parse_expression(e, table), dialect::latex);
   } catch (const std::exception&) {
     return "";
@@ -501,9 +483,7 @@ std::string frequencies_latex(const model& m, const std::string& value, const Gi
 }
 
 std::string hand_latex(const model& m, const std::string& what, const std::string& value) {
-  GiNaC::symtab table = m.table;
-  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
-  for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
+  const GiNaC::symtab table = check_table(m);
   if (what == "frequencies") return frequencies_latex(m, value, table);
   hand_holes holes;
   try {
@@ -600,22 +580,11 @@ void checks_summary(std::ostream& o, const std::vector<check_result>& checks) {
   o << "\n";
 }
 
-// A witness's number (C++ stream form, "-1.2e-05") as math: -1.2 \times 10^{-5}.
-std::string number_latex(const std::string& text) {
-  const std::size_t e = text.find_first_of("eE");
-  if (e == std::string::npos) return text;
-  const int exponent = std::stoi(text.substr(e + 1));
-  return text.substr(0, e) + " \\times 10^{" + std::to_string(exponent) + "}";
-}
-
 // A checker's expression text as LaTeX where it reads back as an expression of the model's
 // names (and accelerations); nothing where it does not.
 std::optional<std::string> checker_latex(const model& m, const std::string& text) {
-  GiNaC::symtab table = m.table;
-  for (const auto& c : m.coordinates) table[c.name + "_ddot"] = c.q_ddot;
-  for (const auto& c : m.controls) table[c.name + "_ddot"] = c.u_ddot;
   try {
-    return to_latex(parse_expression(text, table));
+    return to_latex(parse_expression(text, check_table(m)));
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -645,15 +614,15 @@ void witness_paragraph(std::ostream& o, const model& m, const check_result& r) {
     std::ostringstream v;
     v.precision(6);
     v << value;
-    point += (point.empty() ? "" : ",\\; ") + name_latex(name) + " = " + number_latex(v.str());
+    point += (point.empty() ? "" : ",\\; ") + name_latex(name) + " = " + latex_number(v.str());
   }
   o << "At $" << point << "$ ";
   if (r.equation)
-    o << "the hand-derived equation's left side minus its right side is $" << number_latex(r.hand_value)
+    o << "the hand-derived equation's left side minus its right side is $" << latex_number(r.hand_value)
       << "$ on the derived motion, where it must vanish. ";
   else
-    o << "the hand-derived form is $" << number_latex(r.hand_value) << "$ and the generated one $"
-      << number_latex(r.derived_value) << "$. ";
+    o << "the hand-derived form is $" << latex_number(r.hand_value) << "$ and the generated one $"
+      << latex_number(r.derived_value) << "$. ";
   const bool scaled = !r.factor.empty() && r.factor != "1";
   o << "The difference (hand − " << (scaled ? "c × generated" : "generated") << ") is\n\n"
     << difference_block(m, r.difference);
