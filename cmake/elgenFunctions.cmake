@@ -73,7 +73,7 @@ function(elgen_add_model target)
   set(linearized_declare "")
   set(linearized_define "")
   if(ARG_LINEARIZATION AND NOT ARG_NO_LINEARIZED_RUNS)
-    set(linearized_include "#include \"elgen/runtime/periodic_orbit.hpp\"\n")
+    set(linearized_include "#include \"elgen/runtime/continuation.hpp\"\n")
     set(linearized_declare "ELGEN_DECLARE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
     set(linearized_define "ELGEN_DEFINE_LINEARIZED_RUNS(elgen::models::${model_name});\n")
   endif()
@@ -115,7 +115,7 @@ function(_elgen_runs_pch)
   target_link_libraries(_elgen_runs_pch PRIVATE elgen::runtime)
   target_compile_options(_elgen_runs_pch PRIVATE -Wall -Wextra -Werror)
   target_precompile_headers(_elgen_runs_pch PRIVATE "<elgen/runtime/detail/hybrid_run.hpp>"
-    "<elgen/runtime/periodic_orbit.hpp>")
+    "<elgen/runtime/continuation.hpp>")
 endfunction()
 
 # Where elsim's sources are: the source tree sets this; an installed elgen has them in

@@ -575,6 +575,80 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
   EXPECT_EQ(run(elsim + " bouncing_ball --returns 2 2>&1").status, 2);
 }
 
+// --continue: the table ball's period-1 branch in A as CSV (every row on the closed form
+// v+ = g T / 2, the phase from A w cos(w t*) = g T (1 - e) / (2 (1 + e))), the period doubling in
+// the JSON at its closed-form amplitude, and the usage errors.
+TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) {
+  const double g = 9.8, w = 10.0, e = 0.5, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  const double A_min = V / w,
+               A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / (w * w);
+  const double A0 = 1.1 * A_min, t0 = std::acos(V / (A0 * w)) / w + 0.002;
+  const std::string csv = temp_path("branch.csv");
+  std::ostringstream command;
+  command.precision(17);
+  command << elsim << " " << ELGEN_TEST_DIR << "/models/table_ball.toml --periodic-orbit table --period " << T
+          << " --param w=" << w << " --param e=" << e << " --t-start " << t0 << " --initial y=" << A0 * std::sin(w * t0)
+          << " --initial y_dot=" << g * T / 2 * 1.01 << " --rtol 1e-12 --atol 1e-12";
+  const std::string base = command.str();
+  std::ostringstream range;
+  range.precision(17);
+  range << " --continue A=" << A0 << ":" << 2 * A_min;
+  const auto r = run(base + range.str() + " --output " + csv + " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\"parameter\": \"A\""));
+  EXPECT_THAT(r.output, HasSubstr("\"reached\": true"));
+  EXPECT_THAT(r.output, HasSubstr("\"label\": \"period_doubling\""));
+  const auto pd = json_numbers(r.output, "A");
+  ASSERT_EQ(pd.size(), 1u) << r.output;
+  EXPECT_NEAR(pd[0] / A_pd, 1.0, 1e-7);
+  std::istringstream lines(read_file(csv));
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "A,period,t_section,y,y_dot,mu1_re,mu1_im,mu2_re,mu2_im,stable,stability,label");
+  std::size_t rows = 0, doublings = 0;
+  std::string last;
+  while (std::getline(lines, line)) {
+    double A = 0, period = 0, t = 0, y = 0, yd = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &A, &period, &t, &y, &yd), 5) << line;
+    EXPECT_NEAR(period, T, 1e-15);
+    EXPECT_NEAR(yd, g * T / 2, 1e-7) << line;
+    EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << line;
+    EXPECT_NEAR(y, A * std::sin(w * t), 1e-9) << line;
+    const bool stable = line.find(",1,stable,") != std::string::npos;
+    if (line.find("period_doubling") == std::string::npos) {
+      EXPECT_EQ(stable, A < A_pd) << line;
+    }
+    doublings += line.find(",period_doubling") != std::string::npos;
+    ++rows;
+    last = line;
+  }
+  EXPECT_GE(rows, 10u);
+  EXPECT_EQ(doublings, 1u);
+  EXPECT_THAT(last, testing::EndsWith(",end"));
+  // Usage errors (exit status 2) name what is wrong.
+  const std::pair<std::string, std::string> wrong[] = {
+      {range.str(), "--output FILE"},
+      {" --continue B=0.1:0.2 --output " + csv, "'B' is not a parameter"},
+      {" --continue A=0.1:0.1 --output " + csv, "range is empty"},
+      {" --continue A=0.1 --output " + csv, "NAME=FROM:TO"},
+      {" --continue A=0.1:x --output " + csv, "finite numbers"},
+      {range.str() + " --step 2 --output " + csv, "--step"},
+  };
+  for (const auto& [options, message] : wrong) {
+    const auto bad = run(base + options + " 2>&1");
+    EXPECT_EQ(bad.status, 2) << options << ": " << bad.output;
+    EXPECT_THAT(bad.output, HasSubstr(message)) << options;
+  }
+  EXPECT_EQ(run(elsim + " bouncing_ball --continue e=0.5:0.6 2>&1").status, 2);
+  EXPECT_EQ(run(elsim + " bouncing_ball --step 0.1 2>&1").status, 2);
+  // Below the fold there is no orbit to start from: exit status 3 with the reason.
+  const auto none =
+      run(base + " --param A=" + std::to_string(0.5 * A_min) + " --continue A=" + std::to_string(0.5 * A_min) + ":" +
+          std::to_string(0.9 * A_min) + " --output " + csv + " 2>&1");
+  EXPECT_EQ(none.status, 3) << none.output;
+  EXPECT_THAT(none.output, HasSubstr("no branch"));
+}
+
 // --sensitivity: the state transition matrix of the bouncing ball through one impact in closed
 // form (flight [[1, t], [0, 1]], impact [[-e, 0], [-(1 + e) g / v, -e]]); NaN where impacts
 // accumulate, with exit status 3.

@@ -1,6 +1,6 @@
 # What every simulator program shares, compiled once (elgen_add_simulator links it): the command
 # line, runs, orbits, sweeps, and model files run by path (loader and cache).
-add_library(elgen_simulator STATIC elsim_main.cpp model_loader.cpp model_cache.cpp erased_runs.cpp)
+add_library(elgen_simulator STATIC elsim_main.cpp orbit_commands.cpp model_loader.cpp model_cache.cpp erased_runs.cpp)
 add_library(elgen::simulator ALIAS elgen_simulator)
 target_include_directories(elgen_simulator PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>

@@ -5,6 +5,7 @@
 //   elsim - [options]              (a model file on standard input)
 //   elsim MODEL|PATH.toml --describe [--format json]
 //   elsim MODEL --periodic-orbit EVENT [--returns K] [--period T] [--initial ...]
+//         [--continue NAME=FROM:TO [--step H] --output branch.csv]
 //   elsim MODEL --sweep NAME=FROM:TO:COUNT [--sweep ...] [--threads N] [--poincare EVENT]
 //   elsim --list
 
@@ -24,6 +25,7 @@
 #include "elgen/runtime/program.hpp"
 #include "elsim_model.hpp"
 #include "model_loader.hpp"
+#include "orbit_commands.hpp"
 #include "simulator.hpp"
 #include "sweep.hpp"
 
@@ -286,6 +288,8 @@ int run_sweep(const elsim::model_entry& model, elsim::run_request base, const st
 struct command_line {
   std::string model_name, method = "dop853", output = "-", events, poincare, orbit_event, zeno = "follow";
   std::string slack = "stop";
+  std::string continued;  // --continue NAME=FROM:TO
+  double step = 0;
   std::string describe_format = "text";
   std::vector<std::string> params, initials, sweeps;
   bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
@@ -355,6 +359,11 @@ void declare_mode_options(CLI::App& app, command_line& c) {
   app.add_option(
       "--period", c.period,
       "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
+  app.add_option("--continue", c.continued,
+                 "with --periodic-orbit: follow the orbit's branch as parameter NAME goes from FROM to TO "
+                 "(NAME=FROM:TO; pseudo-arclength continuation, bifurcations located; the branch to --output FILE "
+                 "as CSV, a JSON summary on standard output)");
+  app.add_option("--step", c.step, "for --continue: the first step, as a fraction of the range (default 0.02)");
   repeatable(app, "--sweep", c.sweeps,
              "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
              "output row per run (or per section point with --poincare)");
@@ -498,8 +507,9 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
   if (!c.sweeps.empty() && (!c.orbit_event.empty() || c.sensitivity || !c.events.empty()))
     return usage("--sweep does not combine with --periodic-orbit, --sensitivity or --events");
   if (c.sweeps.empty() && c.threads != 0) return usage("--threads goes with --sweep");
-  if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0))
-    return usage("--returns and --period go with --periodic-orbit EVENT");
+  if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0 || !c.continued.empty()))
+    return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
+  if (c.continued.empty() && c.step != 0) return usage("--step goes with --continue");
   if (c.orbit_event.empty()) return std::nullopt;
   if (c.returns < 1) return usage("--returns must be at least 1");
   if (!model.autonomous && !(c.period > 0))
@@ -558,37 +568,6 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
 }
 
 // ---- what runs ----------------------------------------------------------------------------------
-
-// --periodic-orbit: Newton's tolerance follows the integration's (the residual cannot be smaller
-// than its error).
-int run_orbit(const command_line& c, const elsim::model_entry& model, const elsim::run_request& request) {
-  const std::vector<std::string> names = event_names_of(model);
-  elsim::orbit_request o;
-  o.parameters = request.parameters;
-  o.state = request.state;
-  o.controls = request.controls;
-  o.t_start = c.options.t_start;
-  o.options.event = static_cast<std::size_t>(std::find(names.begin(), names.end(), c.orbit_event) - names.begin());
-  o.options.returns = static_cast<std::size_t>(c.returns);
-  o.options.period = c.period;
-  o.options.t_limit = c.options.t_end - c.options.t_start;
-  o.options.run = c.options;
-  o.options.tolerance = std::max(1e-12, 100 * std::max(c.options.integrator.rtol, c.options.integrator.atol));
-  elgen::runtime::orbit_result r;
-  try {
-    r = model.orbit(o);
-  } catch (const std::exception& e) {
-    std::cerr << "elsim: " << e.what() << "\n";
-    return 1;
-  }
-  if (!r.converged) {
-    std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << c.orbit_event << "' found: " << r.message
-              << "\n";
-    return 3;
-  }
-  std::cout << elsim::orbit_json(model, c.orbit_event, o.options.returns, r);
-  return 0;
-}
 
 // The summary line on standard error, and the exit status of how the run ended.
 int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
@@ -676,7 +655,16 @@ int program_main(int argc, char** argv) {
   elsim::run_request request;
   if (const verdict v = make_request(c, model, request)) return *v;
   if (const verdict v = check_capabilities(c, model)) return *v;
-  if (!c.orbit_event.empty()) return run_orbit(c, model, request);
+  if (!c.orbit_event.empty()) {
+    elsim::orbit_command o;
+    o.event = c.orbit_event;
+    o.returns = static_cast<std::size_t>(c.returns);
+    o.period = c.period;
+    o.continued = c.continued;
+    o.step = c.step;
+    o.output = c.output;
+    return elsim::run_orbit_command(o, model, request);
+  }
   if (!c.sweeps.empty()) return run_sweep(model, request, c.sweeps, c.threads);
   return run_once(model, request);
 }

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <functional>
 #include <limits>
@@ -13,9 +14,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "elgen/runtime/continuation.hpp"
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/erased_model.hpp"
-#include "elgen/runtime/periodic_orbit.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/tangent.hpp"
 
@@ -47,6 +48,13 @@ struct run_request {
 struct orbit_request {
   std::vector<double> parameters, state, controls;
   elgen::runtime::orbit_options options;
+  double t_start = 0;
+};
+
+// `elsim --periodic-orbit EVENT --continue NAME=FROM:TO`: the branch through the orbit at FROM.
+struct branch_request {
+  std::vector<double> parameters, state, controls;
+  elgen::runtime::continuation_options options;
   double t_start = 0;
 };
 
@@ -89,6 +97,7 @@ struct model_entry {
   // file compiled with its relaxed twin (elsim PATH.toml --slack follow).
   std::function<run_summary(const run_request&)> run_following;
   elgen::runtime::orbit_result (*orbit)(const orbit_request&) = nullptr;
+  elgen::runtime::branch_result (*branch)(const branch_request&) = nullptr;  // set with orbit
 };
 
 // The event log CSV (`--events`): index,time,event,energy_before,energy_after, the post-event
@@ -277,6 +286,16 @@ elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
   return elgen::runtime::find_periodic_orbit(system, request.t_start, y0, request.options);
 }
 
+template <class Model>
+elgen::runtime::branch_result find_branch(const branch_request& request) {
+  elgen::runtime::lagrangian_system<Model> system;
+  for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = request.parameters[i];
+  for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = request.controls[i];
+  typename elgen::runtime::lagrangian_system<Model>::vector y0;
+  for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+  return elgen::runtime::continue_periodic_orbits(system, request.t_start, y0, request.options);
+}
+
 // The model's names, defaults and events; no run function (instantiates no integrator).
 inline model_entry entry_info(const elgen::runtime::erased_model& m) {
   model_entry e;
@@ -325,7 +344,10 @@ model_entry make_entry() {
   e.run = &run_model<Model, linearized, compiled>;
   e.runs_dopri5 = compiled != pairs::dop853;
   e.runs_dop853 = compiled != pairs::dopri5;
-  if constexpr (linearized) e.orbit = &find_orbit<Model>;
+  if constexpr (linearized) {
+    e.orbit = &find_orbit<Model>;
+    e.branch = &find_branch<Model>;
+  }
   e.linearized = linearized;
   return e;
 }
@@ -403,22 +425,36 @@ inline std::string describe_text(const model_entry& m) {
   return o.str();
 }
 
+// {"q": 0.1, "q_dot": 2} of a state in the model's order.
+inline std::string state_json(const model_entry& m, const std::vector<double>& state) {
+  std::ostringstream o;
+  const std::size_t n = m.coordinates.size();
+  o << "{";
+  for (std::size_t i = 0; i < 2 * n; ++i)
+    o << (i ? ", " : "") << json_text(i < n ? m.coordinates[i] : m.velocities[i - n]) << ": " << number_text(state[i]);
+  o << "}";
+  return o.str();
+}
+
+// [[re, im], ...]
+inline std::string multipliers_json(const std::vector<std::complex<double>>& mu) {
+  std::ostringstream o;
+  o << "[";
+  for (std::size_t i = 0; i < mu.size(); ++i)
+    o << (i ? ", " : "") << "[" << number_text(mu[i].real()) << ", " << number_text(mu[i].imag()) << "]";
+  o << "]";
+  return o.str();
+}
+
 // `elsim --periodic-orbit`'s answer (one JSON object).
 inline std::string orbit_json(const model_entry& m, const std::string& event, std::size_t returns,
                               const elgen::runtime::orbit_result& r) {
   std::ostringstream o;
   o << "{\"event\": " << json_text(event) << ", \"returns\": " << returns << ", \"period\": " << number_text(r.period)
-    << ", \"t_section\": " << number_text(r.t_section) << ", \"state\": {";
-  const std::size_t n = m.coordinates.size();
-  for (std::size_t i = 0; i < 2 * n; ++i)
-    o << (i ? ", " : "") << json_text(i < n ? m.coordinates[i] : m.velocities[i - n]) << ": "
-      << number_text(r.state[i]);
-  o << "}, \"multipliers\": [";
-  for (std::size_t i = 0; i < r.multipliers.size(); ++i)
-    o << (i ? ", " : "") << "[" << number_text(r.multipliers[i].real()) << ", " << number_text(r.multipliers[i].imag())
-      << "]";
-  o << "], \"residual\": " << number_text(r.residual) << ", \"stable\": " << (r.stable ? "true" : "false")
-    << ", \"stability\": " << json_text(r.stability) << ", \"iterations\": " << r.iterations << "}\n";
+    << ", \"t_section\": " << number_text(r.t_section) << ", \"state\": " << state_json(m, r.state)
+    << ", \"multipliers\": " << multipliers_json(r.multipliers) << ", \"residual\": " << number_text(r.residual)
+    << ", \"stable\": " << (r.stable ? "true" : "false") << ", \"stability\": " << json_text(r.stability)
+    << ", \"iterations\": " << r.iterations << "}\n";
   return o.str();
 }
 

@@ -114,6 +114,12 @@ void csv_writer::row(const double* values, std::size_t n) {
   std::fputc('\n', file_);
 }
 
+void csv_writer::row(const double* values, std::size_t n, const std::vector<std::string>& text) {
+  for (std::size_t i = 0; i < n; ++i) put_number(file_, values[i], i > 0);
+  for (std::size_t i = 0; i < text.size(); ++i) std::fprintf(file_, "%s%s", n + i > 0 ? "," : "", text[i].c_str());
+  std::fputc('\n', file_);
+}
+
 void csv_writer::event_row(std::size_t index, double time, const std::string& label, double energy_before,
                            double energy_after, const std::vector<double>& values, bool zeno, std::size_t zeno_impacts,
                            double zeno_remainder) {

@@ -20,6 +20,8 @@ class csv_writer {
 
   void header(const std::vector<std::string>& columns);
   void row(const double* values, std::size_t n);
+  // The numbers, then text cells (words of the program's own, or names: no quoting).
+  void row(const double* values, std::size_t n, const std::vector<std::string>& text);
   // index,time,label,energy_before,energy_after,values...,zeno_impacts,zeno_remainder (the last
   // two empty unless `zeno`).
   void event_row(std::size_t index, double time, const std::string& label, double energy_before, double energy_after,

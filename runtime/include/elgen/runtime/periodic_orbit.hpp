@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "elgen/runtime/dense_algebra.hpp"
+#include "elgen/runtime/events/contact.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/tangent.hpp"
 
@@ -83,10 +84,44 @@ struct return_map_value {
   double t_end = 0;
 };
 
+// A start a little beyond the section's stop (on the side it forbids) but leaving it, which a
+// run refuses: a fixed point lies on the guard and Newton's iterates (and a branch's predictors)
+// on either side. Such a start is moved along the flow to just inside the allowed side (a few
+// Newton steps on the guard): the return map is extended by the flow, P(X) = P(flow_tau(X)),
+// its fixed points are those of P (they lie on the guard, tau = 0), and its derivative is D to
+// first order in tau (D F = 0: a start moved along the flow reaches the same section point).
+// A start deep inside the stop, or not leaving it, is left for the run to refuse.
+template <class Model>
+tangent_vector<Model> onto_allowed_side(const lagrangian_system<Model>& s, const tangent_vector<Model>& X_start,
+                                        const orbit_options& o) {
+  constexpr int N = static_cast<int>(Model::n_state);
+  const std::size_t k = o.event;
+  if constexpr (shape<Model>::events == 0) {
+    return X_start;
+  } else {
+    if (!detail::forbids_a_side(s.model, k)) return X_start;
+    const int dir = Model::event_directions[k];
+    const double near = 1e-2 * std::max(1.0, X_start.cwiseAbs().maxCoeff());
+    tangent_vector<Model> X = X_start;
+    for (int step = 0; step < 6; ++step) {
+      const double t = Model::is_autonomous ? 0.0 : X[N];
+      const typename lagrangian_system<Model>::vector y = X.template head<N>();
+      guard_values<shape<Model>::events> v;
+      guard_geometry<Model>(s).values(t, y, v);
+      const double margin = 4 * v.bound[k];
+      if (!(dir * v.g[k] > -margin)) return X;  // on the allowed side
+      if (dir * v.g[k] > near || !(dir * v.rate[k] < 0)) return X_start;
+      X += (-dir * 2 * margin - v.g[k]) / v.rate[k] * extended_field(s, t, y);
+    }
+    return X_start;
+  }
+}
+
 // The K-th return of the run from X0 to the section, with its derivative.
 template <class Model>
-return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tangent_vector<Model>& X0,
+return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tangent_vector<Model>& X_start,
                                    const orbit_options& o) {
+  const tangent_vector<Model> X0 = onto_allowed_side(s, X_start, o);
   constexpr int N = static_cast<int>(Model::n_state);
   return_map_value<Model> out;
   const double t0 = Model::is_autonomous ? 0.0 : X0[tangent_dimension<Model> - 1];
@@ -245,16 +280,3 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
 }
 
 }  // namespace elgen::runtime
-
-// In <name>_runs.hpp (a model generated with the linearization): its state transition and
-// periodic orbits are compiled elsewhere, in <name>_runs.cpp (ELGEN_DEFINE_LINEARIZED_RUNS).
-#define ELGEN_DECLARE_LINEARIZED_RUNS(Model)                                                        \
-  extern template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>; \
-  extern template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(        \
-      const ::elgen::runtime::lagrangian_system<Model>&, double,                                    \
-      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)
-#define ELGEN_DEFINE_LINEARIZED_RUNS(Model)                                                  \
-  template class ::elgen::runtime::state_transition<Model, ::elgen::runtime::dop853_stages>; \
-  template ::elgen::runtime::orbit_result elgen::runtime::find_periodic_orbit<Model>(        \
-      const ::elgen::runtime::lagrangian_system<Model>&, double,                             \
-      const typename ::elgen::runtime::lagrangian_system<Model>::vector&, const ::elgen::runtime::orbit_options&)

@@ -1,0 +1,209 @@
+// Branches of periodic orbits (continuation.hpp) against closed forms: the ball on a vibrating
+// table's period-1 orbits at every point of the branch, the period doubling and the fold located
+// on it, and the test functions themselves.
+
+#include "elgen/runtime/continuation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <complex>
+
+#include "elgen/runtime/dense_algebra.hpp"
+#include "table_ball_runs.hpp"
+
+namespace {
+
+using namespace elgen::runtime;
+using Model = elgen::models::table_ball;
+
+constexpr double g = 9.8, w = 10.0, e = 0.5, T = 2 * M_PI / w;
+// The smallest amplitude with a period-1 orbit (the fold: both branches are born there) and the
+// period doubling on the stable branch: (A w^2)^2 = (2 g (1 + e^2) / (1 + e)^2)^2 + (pi g (1 - e) / (1 + e))^2.
+const double A_fold = M_PI * g * (1 - e) / (w * w * (1 + e));
+const double A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI* g*(1 - e) / (1 + e)) / (w * w);
+
+// The period-1 orbit at amplitude A in closed form (the derivation is in tangent_test.cpp): the
+// ball leaves with v+ = g T / 2 when the table's velocity is V = A w cos(w t*) =
+// g T (1 - e) / (2 (1 + e)); sin(w t*) > 0 on the branch that is stable at first, < 0 on the other.
+struct table_orbit {
+  double phase;  // w t* in (-pi, pi]
+  double v_plus;
+  std::vector<std::complex<double>> multipliers;
+};
+
+table_orbit closed_form(double A, bool upper) {
+  const double V = g * T * (1 - e) / (2 * (1 + e)), c = V / (A * w);
+  const double sn = (upper ? 1 : -1) * std::sqrt(std::max(0.0, 1 - c * c));
+  table_orbit o;
+  o.phase = std::atan2(sn, c);
+  o.v_plus = g * T / 2;
+  const double a = (1 + e) / g, dV = -A * w * w * sn;
+  Eigen::Matrix2d J;
+  J << 1, a, (1 + e) * dV, ((1 + e) * dV + e * g) * a - e;
+  o.multipliers = eigenvalues(J.data(), 2);
+  return o;
+}
+
+lagrangian_system<Model> table(double A) {
+  lagrangian_system<Model> s;
+  s.p = {g, 1.0, A, w, e};
+  return s;
+}
+
+continuation_options options(double from, double to) {
+  continuation_options o;
+  o.parameter = 2;  // A
+  EXPECT_STREQ(Model::parameter_names[o.parameter], "A");
+  o.from = from, o.to = to;
+  o.orbit.event = 0;
+  o.orbit.period = T;
+  o.orbit.t_limit = 5 * T;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  return o;
+}
+
+// A start near the closed-form orbit at A (off it, so that the branch's first Newton solve works).
+branch_result branch_from(double from, double to, bool upper) {
+  const table_orbit exact = closed_form(from, upper);
+  const double t0 = exact.phase / w + 1e-3;
+  return continue_periodic_orbits(table(from), t0,
+                                  lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001),
+                                  options(from, to));
+}
+
+double distance(std::vector<std::complex<double>> a, std::vector<std::complex<double>> b) {
+  auto order = [](auto x, auto y) { return x.real() != y.real() ? x.real() < y.real() : x.imag() < y.imag(); };
+  std::sort(a.begin(), a.end(), order);
+  std::sort(b.begin(), b.end(), order);
+  double d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
+  return d;
+}
+
+// Every point (a labelled one too) on the closed form of its branch.
+void expect_on_closed_form(const branch_point& p, bool upper) {
+  const table_orbit exact = closed_form(p.parameter, upper);
+  EXPECT_NEAR(std::remainder(w * p.t_section - exact.phase, 2 * M_PI), 0.0, 1e-7)
+      << "A = " << p.parameter << " " << p.label;
+  EXPECT_NEAR(p.state[1], exact.v_plus, 1e-7) << "A = " << p.parameter;
+  EXPECT_NEAR(p.state[0], p.parameter * std::sin(w * p.t_section), 1e-9);
+  ASSERT_EQ(p.multipliers.size(), 2u);
+  EXPECT_LT(distance(p.multipliers, exact.multipliers), 1e-6) << "A = " << p.parameter << " " << p.label;
+  EXPECT_DOUBLE_EQ(p.period, T);
+}
+
+TEST(continuation, table_ball_branch_equals_its_closed_form_and_locates_the_period_doubling) {
+  const double from = 1.1 * A_fold, to = 2.0 * A_fold;
+  const branch_result b = branch_from(from, to, true);
+  ASSERT_TRUE(b.started) << b.message;
+  ASSERT_TRUE(b.reached) << b.message;
+  EXPECT_NE(b.message.find("reached"), std::string::npos) << b.message;
+  ASSERT_GE(b.points.size(), 10u);
+  EXPECT_NEAR(b.points.front().parameter, from, 1e-15);
+  EXPECT_EQ(b.points.back().label, "end");
+  EXPECT_NEAR(b.points.back().parameter, to, 1e-15);
+  std::size_t doublings = 0;
+  double previous = from;
+  for (const branch_point& p : b.points) {
+    expect_on_closed_form(p, true);
+    EXPECT_GE(p.parameter, previous - 1e-12) << "the branch has no fold: A only grows";
+    previous = p.parameter;
+    if (p.label == "period_doubling") {
+      ++doublings;
+      EXPECT_NEAR(p.parameter / A_pd, 1.0, 1e-7);
+      // A multiplier at -1 there.
+      double nearest = 1e300;
+      for (auto m : p.multipliers) nearest = std::min(nearest, std::abs(m + 1.0));
+      EXPECT_LT(nearest, 1e-6);
+    } else if (p.label.empty()) {
+      EXPECT_EQ(p.stable, p.parameter < A_pd) << "A = " << p.parameter;
+    }
+    EXPECT_TRUE(p.label.empty() || p.label == "period_doubling" || p.label == "end") << p.label;
+  }
+  EXPECT_EQ(doublings, 1u);
+}
+
+// Downwards from the stable branch: the fold at A_fold (a multiplier through +1, where the
+// branch turns), then the other branch (sin(w t*) < 0, a saddle) back up and out of the range.
+TEST(continuation, table_ball_branch_turns_at_the_fold) {
+  const double from = 1.3 * A_fold, to = 0.5 * A_fold;
+  const branch_result b = branch_from(from, to, true);
+  ASSERT_TRUE(b.started) << b.message;
+  ASSERT_TRUE(b.reached) << b.message;
+  EXPECT_NE(b.message.find("turned back"), std::string::npos) << b.message;
+  const auto fold =
+      std::find_if(b.points.begin(), b.points.end(), [](const branch_point& p) { return p.label == "fold"; });
+  ASSERT_NE(fold, b.points.end());
+  EXPECT_EQ(std::count_if(b.points.begin(), b.points.end(), [](const branch_point& p) { return p.label == "fold"; }),
+            1);
+  EXPECT_NEAR(fold->parameter / A_fold, 1.0, 1e-6);
+  double nearest = 1e300;
+  for (auto m : fold->multipliers) nearest = std::min(nearest, std::abs(m - 1.0));
+  EXPECT_LT(nearest, 1e-5);
+  for (auto p = b.points.begin(); p != b.points.end(); ++p) {
+    if (p == fold) continue;
+    const bool upper = p < fold;
+    expect_on_closed_form(*p, upper);
+    if (!upper) {
+      EXPECT_FALSE(p->stable) << "A = " << p->parameter << ": the lower branch is a saddle";
+    }
+  }
+  EXPECT_EQ(b.points.back().label, "end");
+  EXPECT_NEAR(b.points.back().parameter, from, 1e-15);
+}
+
+// At every tolerance the period doubling is where the closed form puts it, to the accuracy the
+// integration allows.
+TEST(continuation, period_doubling_at_every_tolerance) {
+  for (double rtol : {1e-6, 1e-8, 1e-10, 1e-13}) {
+    const double from = 1.2 * A_fold;
+    const table_orbit exact = closed_form(from, true);
+    const double t0 = exact.phase / w + 1e-3;
+    continuation_options o = options(from, 1.8 * A_fold);
+    o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = rtol;
+    o.orbit.tolerance = std::max(1e-12, 100 * rtol);
+    const branch_result b = continue_periodic_orbits(
+        table(from), t0, lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001), o);
+    ASSERT_TRUE(b.reached) << "rtol " << rtol << ": " << b.message;
+    const auto pd = std::find_if(b.points.begin(), b.points.end(),
+                                 [](const branch_point& p) { return p.label == "period_doubling"; });
+    ASSERT_NE(pd, b.points.end()) << "rtol " << rtol;
+    EXPECT_NEAR(pd->parameter / A_pd, 1.0, std::max(1e-7, 1e3 * rtol)) << "rtol " << rtol;
+  }
+}
+
+TEST(continuation, refuses_an_empty_range_and_says_when_no_orbit_starts_it) {
+  const branch_result empty = branch_from(1.2 * A_fold, 1.2 * A_fold, true);
+  EXPECT_FALSE(empty.started);
+  EXPECT_NE(empty.message.find("range is empty"), std::string::npos) << empty.message;
+  // Below the fold there is no period-1 orbit to start from.
+  const branch_result none = continue_periodic_orbits(
+      table(0.5 * A_fold), 0.0, lagrangian_system<Model>::vector(0.0, g * T / 2), options(0.5 * A_fold, 0.9 * A_fold));
+  EXPECT_FALSE(none.started);
+  EXPECT_NE(none.message.find("no periodic orbit"), std::string::npos) << none.message;
+}
+
+// The test functions change sign where a multiplier crosses +1, -1, or a complex pair the circle,
+// and a real pair whose product passes 1 is no Neimark-Sacker point.
+TEST(continuation, test_functions_change_sign_at_their_bifurcations) {
+  using detail::test_value;
+  using C = std::complex<double>;
+  EXPECT_LT(
+      test_value({C(0.9, 0), C(0.2, 0)}, detail::fold_test) * test_value({C(1.1, 0), C(0.2, 0)}, detail::fold_test), 0);
+  EXPECT_LT(test_value({C(-0.9, 0), C(0.2, 0)}, detail::period_doubling_test) *
+                test_value({C(-1.1, 0), C(0.2, 0)}, detail::period_doubling_test),
+            0);
+  EXPECT_GT(
+      test_value({C(-0.9, 0), C(0.2, 0)}, detail::fold_test) * test_value({C(-1.1, 0), C(0.2, 0)}, detail::fold_test),
+      0);
+  const double a = 0.7;
+  EXPECT_LT(test_value({std::polar(0.95, a), std::polar(0.95, -a)}, detail::neimark_sacker_test) *
+                test_value({std::polar(1.05, a), std::polar(1.05, -a)}, detail::neimark_sacker_test),
+            0);
+  EXPECT_TRUE(detail::has_complex_pair_on_circle({std::polar(1.0, a), std::polar(1.0, -a)}, 1e-9));
+  EXPECT_FALSE(detail::has_complex_pair_on_circle({C(2.0, 0), C(0.5, 0)}, 1e-9));
+}
+
+}  // namespace
