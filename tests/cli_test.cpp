@@ -575,6 +575,41 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
   EXPECT_EQ(run(elsim + " bouncing_ball --returns 2 2>&1").status, 2);
 }
 
+// Without --initial the orbit starts from a plain run's settled section point: the damped driven
+// pendulum's stroboscopic orbit, the same as from a start near it; K chosen by the period (2 T:
+// two returns), the elastic bouncing ball's neutral orbit; too few section points say what to try.
+TEST(elsim_cli, periodic_orbit_seeded_from_a_plain_run) {
+  const std::string model = std::string(ELGEN_TEST_DIR) + "/models/strobed_pendulum.toml";
+  const std::string T = " --period 3.141592653589793", options = " --t-end 60 --rtol 1e-12 --atol 1e-12";
+  const auto seeded = run(elsim + " " + model + " --periodic-orbit strobe" + T + options + " 2>&1");
+  ASSERT_EQ(seeded.status, 0) << seeded.output;
+  EXPECT_THAT(seeded.output, HasSubstr("starting from the plain run's section point at t = "));
+  EXPECT_THAT(seeded.output, HasSubstr("\"seed\": {\"t\": "));
+  EXPECT_THAT(seeded.output, HasSubstr("\"returns\": 1"));
+  const auto given = run(elsim + " " + model + " --periodic-orbit strobe" + T + options + " --initial theta=0.3 2>&1");
+  ASSERT_EQ(given.status, 0) << given.output;
+  EXPECT_THAT(given.output, testing::Not(HasSubstr("seed")));
+  const auto a = json_numbers(seeded.output, "state"), b = json_numbers(given.output, "state");
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(a[i], b[i], 1e-9);
+  const auto twice =
+      run(elsim + " " + model + " --periodic-orbit strobe --period 6.283185307179586" + options + " 2>&1");
+  ASSERT_EQ(twice.status, 0) << twice.output;
+  EXPECT_THAT(twice.output, HasSubstr("(2 returns apart by"));
+  const auto c = json_numbers(twice.output, "state");
+  ASSERT_EQ(c.size(), 2u);
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(c[i], b[i], 1e-9);
+  const auto elastic = run(elsim + " bouncing_ball --param e=1 --periodic-orbit floor 2>&1");
+  ASSERT_EQ(elastic.status, 0) << elastic.output;
+  EXPECT_THAT(elastic.output, HasSubstr("\"stability\": \"neutral\""));
+  const auto few = run(elsim + " bouncing_ball --periodic-orbit floor --t-end 0.5 2>&1");
+  EXPECT_EQ(few.status, 3) << few.output;
+  EXPECT_THAT(few.output, HasSubstr("passed the section 1 time up to t = 0.5"));
+  EXPECT_THAT(few.output, HasSubstr("try --returns K"));
+  EXPECT_THAT(few.output, HasSubstr("--initial"));
+}
+
 // --continue: the table ball's period-1 branch in A as CSV (every row on the closed form
 // v+ = g T / 2, the phase from A w cos(w t*) = g T (1 - e) / (2 (1 + e))), the period doubling in
 // the JSON at its closed-form amplitude, and the usage errors.

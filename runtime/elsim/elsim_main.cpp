@@ -290,6 +290,7 @@ struct command_line {
   std::string slack = "stop";
   std::string continued;  // --continue NAME=FROM:TO
   double step = 0;
+  bool returns_given = false;
   std::string describe_format = "text";
   std::vector<std::string> params, initials, sweeps;
   bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
@@ -635,6 +636,7 @@ int program_main(int argc, char** argv) {
   declare_run_options(app, c);
   declare_mode_options(app, c);
   if (const verdict v = parse(app, argc, argv)) return *v;
+  c.returns_given = app.count("--returns") > 0;
   if (const verdict v = check_options(c)) return *v;
   if (c.cache_info || c.cache_clear) return cache_command(c);
   if (c.list) {
@@ -663,6 +665,8 @@ int program_main(int argc, char** argv) {
     o.continued = c.continued;
     o.step = c.step;
     o.output = c.output;
+    o.returns_given = c.returns_given;
+    o.seeded = c.initials.empty();
     return elsim::run_orbit_command(o, model, request);
   }
   if (!c.sweeps.empty()) return run_sweep(model, request, c.sweeps, c.threads);

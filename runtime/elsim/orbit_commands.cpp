@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
+#include <optional>
 #include <sstream>
 
 #include "elgen/runtime/csv.hpp"
@@ -16,9 +18,9 @@ namespace {
 elgen::runtime::orbit_options orbit_options_of(const orbit_command& c, const model_entry& model,
                                                const run_request& request) {
   elgen::runtime::orbit_options o;
-  o.event = static_cast<std::size_t>(std::find_if(model.events.begin(), model.events.end(),
-                                                  [&](const event_info& e) { return e.name == c.event; }) -
-                                     model.events.begin());
+  o.event = static_cast<std::size_t>(
+      std::find_if(model.events.begin(), model.events.end(), [&](const event_info& e) { return e.name == c.event; }) -
+      model.events.begin());
   o.returns = c.returns;
   o.period = c.period;
   o.t_limit = request.options.t_end - request.options.t_start;
@@ -28,20 +30,83 @@ elgen::runtime::orbit_options orbit_options_of(const orbit_command& c, const mod
   return o;
 }
 
+// The seed's distance between section points i and i + K (time included for explicit time).
+double return_distance(const std::vector<double>& rows, std::size_t stride, std::size_t n, std::size_t i, std::size_t K,
+                       double period) {
+  const double* a = rows.data() + i * stride;
+  const double* b = rows.data() + (i + K) * stride;
+  double scale = 1, gap = 0;
+  for (std::size_t j = 1; j <= n; ++j) {
+    scale = std::max(scale, std::abs(a[j]));
+    gap = std::max(gap, std::abs(b[j] - a[j]));
+  }
+  double d = gap / scale;
+  if (period > 0) d = std::max(d, std::abs(b[0] - a[0] - period) / period);
+  return d;
+}
+
+// What to try when no orbit is found.
+std::string advice(const orbit_command& c, const model_entry& model) {
+  std::string a = "; try ";
+  if (!c.returns_given) a += "--returns K (returns to the section per period), ";
+  if (!model.autonomous) a += "another --period (a multiple of the forcing's), ";
+  return a + "a start near the orbit (--initial, --t-start) or a longer --t-end";
+}
+
+// The start the command line gives, or the seed (its time, state, controls and K).
+bool start_of(const orbit_command& c, const model_entry& model, const run_request& request, run_request& start,
+              orbit_command& used, std::optional<orbit_seed>& seed) {
+  start = request;
+  used = c;
+  if (!c.seeded) return true;
+  seed = seed_orbit(c, model, request);
+  if (!seed->ok) {
+    std::cerr << "elsim: " << model.name << ": no start for the orbit through '" << c.event << "': " << seed->problem
+              << advice(c, model) << "\n";
+    return false;
+  }
+  start.options.t_start = seed->t;
+  start.state = seed->state;
+  start.controls = seed->controls;
+  used.returns = seed->returns;
+  std::cerr << "elsim: " << model.name
+            << ": starting from the plain run's section point at t = " << number_text(seed->t) << " (" << seed->returns
+            << " return" << (seed->returns == 1 ? "" : "s") << " apart by " << number_text(seed->distance) << ", of "
+            << seed->points << " section points)"
+            << (seed->distance > 1e-3 ? "; the run has not settled on a periodic motion there, Newton's method may "
+                                        "need a better start"
+                                      : "")
+            << "\n";
+  return true;
+}
+
+std::string seed_json(const std::optional<orbit_seed>& seed) {
+  if (!seed) return "";
+  return ", \"seed\": {\"t\": " + number_text(seed->t) + ", \"returns\": " + std::to_string(seed->returns) +
+         ", \"distance\": " + number_text(seed->distance) + ", \"section_points\": " + std::to_string(seed->points) +
+         "}";
+}
+
 int one_orbit(const orbit_command& c, const model_entry& model, const run_request& request) {
+  run_request start;
+  orbit_command used;
+  std::optional<orbit_seed> seed;
+  if (!start_of(c, model, request, start, used, seed)) return 3;
   orbit_request o;
-  o.parameters = request.parameters;
-  o.state = request.state;
-  o.controls = request.controls;
-  o.t_start = request.options.t_start;
-  o.options = orbit_options_of(c, model, request);
+  o.parameters = start.parameters;
+  o.state = start.state;
+  o.controls = start.controls;
+  o.t_start = start.options.t_start;
+  o.options = orbit_options_of(used, model, start);
   const elgen::runtime::orbit_result r = model.orbit(o);
   if (!r.converged) {
     std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << c.event << "' found: " << r.message
-              << "\n";
+              << (c.seeded || r.message.find("try") == std::string::npos ? advice(used, model) : "") << "\n";
     return 3;
   }
-  std::cout << orbit_json(model, c.event, o.options.returns, r);
+  std::string json = orbit_json(model, c.event, o.options.returns, r);
+  json.insert(json.size() - 2, seed_json(seed));  // before "}\n"
+  std::cout << json;
   return 0;
 }
 
@@ -108,9 +173,10 @@ std::string branch_json(const orbit_command& c, const model_entry& model, const 
   const std::string& name = model.parameters[r.parameter];
   std::ostringstream o;
   o << "{\"event\": " << json_text(c.event) << ", \"returns\": " << c.returns << ", \"parameter\": " << json_text(name)
-    << ", \"from\": " << number_text(r.from) << ", \"to\": " << number_text(r.to) << ",\n \"branch\": {\"output\": "
-    << json_text(output) << ", \"points\": " << b.points.size() << ", \"reached\": " << (b.reached ? "true" : "false")
-    << ", \"message\": " << json_text(b.message) << "},\n \"bifurcations\": [";
+    << ", \"from\": " << number_text(r.from) << ", \"to\": " << number_text(r.to)
+    << ",\n \"branch\": {\"output\": " << json_text(output) << ", \"points\": " << b.points.size()
+    << ", \"reached\": " << (b.reached ? "true" : "false") << ", \"message\": " << json_text(b.message)
+    << "},\n \"bifurcations\": [";
   bool first = true;
   for (const auto& p : b.points) {
     if (p.label.empty() || p.label == "end") continue;
@@ -139,36 +205,91 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
     std::cerr << "elsim: --step is the first step in units of the range: a number in (0, 1]\n";
     return 2;
   }
+  run_request at_from = request, start;
+  at_from.parameters[r.parameter] = r.from;
+  orbit_command used;
+  std::optional<orbit_seed> seed;
+  if (!start_of(c, model, at_from, start, used, seed)) return 3;
   branch_request q;
-  q.parameters = request.parameters;
-  q.parameters[r.parameter] = r.from;
-  q.state = request.state;
-  q.controls = request.controls;
-  q.t_start = request.options.t_start;
-  q.options.orbit = orbit_options_of(c, model, request);
+  q.parameters = start.parameters;
+  q.state = start.state;
+  q.controls = start.controls;
+  q.t_start = start.options.t_start;
+  q.options.orbit = orbit_options_of(used, model, start);
   q.options.parameter = r.parameter;
   q.options.from = r.from;
   q.options.to = r.to;
   if (c.step > 0) q.options.step = c.step;
   const elgen::runtime::branch_result b = model.branch(q);
   if (!b.started) {
-    std::cerr << "elsim: " << model.name << ": no branch: " << b.message << "\n";
+    std::cerr << "elsim: " << model.name << ": no branch: " << b.message << advice(used, model) << "\n";
     return 3;
   }
   elgen::runtime::csv_writer csv(c.output);
   csv.header(branch_header(model, model.parameters[r.parameter], b.points.front().multipliers.size()));
   for (const auto& p : b.points) write_branch(csv, model, p);
   csv.flush();
-  std::cout << branch_json(c, model, r, c.output, b);
+  std::string json = branch_json(used, model, r, c.output, b);
+  json.insert(json.size() - 2, seed_json(seed));
+  std::cout << json;
   if (!b.reached) {
-    std::cerr << "elsim: " << model.name << ": " << b.message << " (the branch up to there is in " << c.output
-              << ")\n";
+    std::cerr << "elsim: " << model.name << ": " << b.message << " (the branch up to there is in " << c.output << ")\n";
     return 3;
   }
   return 0;
 }
 
 }  // namespace
+
+orbit_seed seed_orbit(const orbit_command& c, const model_entry& model, const run_request& request) {
+  orbit_seed seed;
+  run_request r = request;
+  r.poincare = c.event;
+  r.events.clear();
+  r.sensitivity = false;
+  r.progress = nullptr;
+  std::vector<double> rows;
+  std::vector<std::string> columns;
+  r.capture = &rows;
+  r.capture_columns = &columns;
+  const run_summary summary = model.run(r);
+  const std::size_t stride = columns.size(), n = model.default_state.size();
+  seed.points = stride ? rows.size() / stride : 0;
+  // The first half of the section points is the transient; K up to 4 as the rest allows.
+  const std::size_t settled = seed.points / 2, K_min = c.returns_given ? c.returns : 1;
+  const std::size_t K_max = c.returns_given ? c.returns : std::min<std::size_t>(4, seed.points - settled - 1);
+  if (seed.points < 3 || seed.points < settled + K_min + 1) {
+    std::ostringstream m;
+    m << "the plain run from the initial state passed the section " << seed.points << " time"
+      << (seed.points == 1 ? "" : "s") << " up to t = " << number_text(summary.result.t_stop)
+      << (summary.result.message.empty() ? "" : " (" + summary.result.message + ")")
+      << ", too few for a settled return (the last half of them, " << K_min << " return" << (K_min == 1 ? "" : "s")
+      << " apart)";
+    seed.problem = m.str();
+    return seed;
+  }
+  // The best return for each K, then the smallest K within 10 times the best of all (a period-1
+  // orbit is also a period-2 one).
+  std::vector<double> best(K_max + 1, std::numeric_limits<double>::infinity());
+  std::vector<std::size_t> where(K_max + 1, 0);
+  for (std::size_t K = K_min; K <= K_max; ++K)
+    for (std::size_t i = settled; i + K < seed.points; ++i) {
+      const double d = return_distance(rows, stride, n, i, K, model.autonomous ? 0.0 : c.period);
+      if (d < best[K]) best[K] = d, where[K] = i;
+    }
+  const double lowest = *std::min_element(best.begin(), best.end());
+  std::size_t K = K_min;
+  while (best[K] > 10 * lowest + 1e-12) ++K;
+  const double* row = rows.data() + where[K] * stride;
+  seed.ok = std::isfinite(best[K]);
+  seed.t = row[0];
+  seed.state.assign(row + 1, row + 1 + n);
+  seed.controls.assign(row + 1 + n, row + 1 + n + model.default_controls.size());
+  seed.returns = K;
+  seed.distance = best[K];
+  if (!seed.ok) seed.problem = "the section points are not finite";
+  return seed;
+}
 
 int run_orbit_command(const orbit_command& c, const model_entry& model, const run_request& request) {
   try {

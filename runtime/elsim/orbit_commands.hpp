@@ -10,13 +10,29 @@
 namespace elsim {
 
 struct orbit_command {
-  std::string event;       // --periodic-orbit
-  std::size_t returns = 1; // --returns
-  double period = 0;       // --period (models with explicit time)
-  std::string continued;   // --continue NAME=FROM:TO; empty: one orbit
-  double step = 0;         // --step (0: the default)
-  std::string output;      // --output: the branch's CSV
+  std::string event;           // --periodic-orbit
+  std::size_t returns = 1;     // --returns
+  double period = 0;           // --period (models with explicit time)
+  std::string continued;       // --continue NAME=FROM:TO; empty: one orbit
+  double step = 0;             // --step (0: the default)
+  std::string output;          // --output: the branch's CSV
+  bool returns_given = false;  // --returns on the command line (else a seed chooses K)
+  // No --initial: the start is a settled section point of a plain run from the defaults.
+  bool seeded = false;
 };
+
+// A start for Newton's method from a plain run: its section points after a transient, and the
+// best near-return among the next returns for K = 1..4 (only the given K with --returns).
+struct orbit_seed {
+  bool ok = false;
+  std::string problem;                  // why there is none
+  double t = 0;                         // the section point's time
+  std::vector<double> state, controls;  // just after the section event
+  std::size_t returns = 1;              // K
+  double distance = 0;                  // max |y_{i+K} - y_i| / max(1, max |y_i|) (and |t_{i+K} - t_i - T| / T)
+  std::size_t points = 0;               // section points the run had
+};
+orbit_seed seed_orbit(const orbit_command& c, const model_entry& model, const run_request& request);
 
 // The exit status: 0 (the orbit found; the branch continued to the range's end), 2 (usage),
 // 3 (no orbit; a branch that stopped early, its points so far written), 1 (writing failed).
