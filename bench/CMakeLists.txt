@@ -66,3 +66,10 @@ add_executable(bench_tangent tangent_bench.cpp)
 target_link_libraries(bench_tangent PRIVATE elgen::runtime elgen_model_simple_pendulum elgen_model_double_pendulum
   elgen_model_furze_pivot_impact elgen_model_planar_chain)
 target_compile_options(bench_tangent PRIVATE -O3 -march=native)
+
+# Benchmark 9: a branch of periodic orbits against separate orbit searches.
+elgen_add_model(bench_table_ball MODEL ${PROJECT_SOURCE_DIR}/tests/models/table_ball.toml LINEARIZATION
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_executable(bench_branch branch_bench.cpp)
+target_link_libraries(bench_branch PRIVATE bench_table_ball)
+target_compile_options(bench_branch PRIVATE -O3 -march=native)
