@@ -550,6 +550,8 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
   EXPECT_THAT(full.output, HasSubstr("elsim: writing standard output failed"));
   EXPECT_THAT(r.output, HasSubstr("\"event\": \"table\", \"returns\": 1"));
   EXPECT_THAT(r.output, HasSubstr("\"stable\": true"));
+  EXPECT_THAT(r.output, HasSubstr("\"eigenvectors\": [{\"y\": ["));
+  EXPECT_THAT(r.output, HasSubstr(", \"t\": ["));
   const auto period = json_numbers(r.output, "period"), t = json_numbers(r.output, "t_section"),
              state = json_numbers(r.output, "state"), multipliers = json_numbers(r.output, "multipliers");
   ASSERT_EQ(period.size(), 1u);

@@ -320,6 +320,19 @@ TEST(periodic_orbit, table_ball_period_one_orbit_and_multipliers_equal_the_close
     for (int i = 0; i < 2; ++i) EXPECT_LT(std::abs(found[i] - expected[i]), 1e-8) << "A = " << A << " multiplier " << i;
     EXPECT_NEAR(std::real(found[0] * found[1]), e * e, 1e-8);
     EXPECT_EQ(r.stable, A < A_pd) << "A = " << A;
+    // Each multiplier's eigenvector (dy, dv, dt) lies along the section (dy = V dt, V the table's
+    // velocity at impact) and is J's: (J - mu I) (dt, dv) = 0 gives dv / dt = (mu - 1) / a.
+    ASSERT_EQ(r.eigenvectors.size(), 2u);
+    const double a = (1 + e) / g, V = A * w * std::cos(w * exact.t_star);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const auto& v = r.eigenvectors[k];
+      ASSERT_EQ(v.size(), 3u);
+      EXPECT_LT(std::abs(v[0] / v[2] - V), 1e-6) << "A = " << A << " eigenvector " << k;
+      EXPECT_LT(std::abs(v[1] / v[2] - (r.multipliers[k] - 1.0) / a), 1e-6) << "A = " << A << " eigenvector " << k;
+      double largest = 0;
+      for (const auto& c : v) largest = std::max(largest, std::abs(c));
+      EXPECT_NEAR(largest, 1.0, 1e-12);
+    }
   }
 }
 

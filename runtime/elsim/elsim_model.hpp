@@ -452,9 +452,19 @@ inline std::string orbit_json(const model_entry& m, const std::string& event, st
   std::ostringstream o;
   o << "{\"event\": " << json_text(event) << ", \"returns\": " << returns << ", \"period\": " << number_text(r.period)
     << ", \"t_section\": " << number_text(r.t_section) << ", \"state\": " << state_json(m, r.state)
-    << ", \"multipliers\": " << multipliers_json(r.multipliers) << ", \"residual\": " << number_text(r.residual)
-    << ", \"stable\": " << (r.stable ? "true" : "false") << ", \"stability\": " << json_text(r.stability)
-    << ", \"iterations\": " << r.iterations << "}\n";
+    << ", \"multipliers\": " << multipliers_json(r.multipliers) << ", \"eigenvectors\": [";
+  for (std::size_t k = 0; k < r.eigenvectors.size(); ++k) {
+    o << (k ? ", " : "") << "{";
+    const std::size_t n = m.coordinates.size();
+    for (std::size_t i = 0; i < r.eigenvectors[k].size(); ++i) {
+      const std::string name = i < n ? m.coordinates[i] : i < 2 * n ? m.velocities[i - n] : "t";
+      o << (i ? ", " : "") << json_text(name) << ": [" << number_text(r.eigenvectors[k][i].real()) << ", "
+        << number_text(r.eigenvectors[k][i].imag()) << "]";
+    }
+    o << "}";
+  }
+  o << "], \"residual\": " << number_text(r.residual) << ", \"stable\": " << (r.stable ? "true" : "false")
+    << ", \"stability\": " << json_text(r.stability) << ", \"iterations\": " << r.iterations << "}\n";
   return o.str();
 }
 

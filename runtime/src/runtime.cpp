@@ -21,6 +21,24 @@ std::vector<std::complex<double>> eigenvalues(const double* a, int n) {
   return out;
 }
 
+std::vector<std::vector<std::complex<double>>> eigenvectors_for(const double* a, int n,
+                                                                const std::vector<std::complex<double>>& values) {
+  const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
+  const Eigen::EigenSolver<Eigen::MatrixXd> solver(A, true);
+  std::vector<std::vector<std::complex<double>>> out;
+  for (const auto& value : values) {
+    int nearest = 0;
+    for (int i = 1; i < n; ++i)
+      if (std::abs(solver.eigenvalues()[i] - value) < std::abs(solver.eigenvalues()[nearest] - value)) nearest = i;
+    Eigen::VectorXcd v = solver.eigenvectors().col(nearest);
+    Eigen::Index largest = 0;
+    v.cwiseAbs().maxCoeff(&largest);
+    v /= v[largest];
+    out.emplace_back(v.data(), v.data() + n);
+  }
+  return out;
+}
+
 std::vector<double> symmetric_eigenvalues(const double* a, int n) {
   const Eigen::MatrixXd A = Eigen::Map<const Eigen::MatrixXd>(a, n, n);
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(A, Eigen::EigenvaluesOnly);

@@ -47,6 +47,9 @@ struct orbit_result {
   double t_section = 0;       // its time
   double period = 0;          // time between two passes (K returns)
   std::vector<std::complex<double>> multipliers;
+  // Each multiplier's eigenvector of the return map's derivative, in the state's order (then the
+  // time, for models with explicit time), its largest component 1: a direction along the section.
+  std::vector<std::vector<std::complex<double>>> eigenvectors;
   double residual = 0;  // max |r| / max(1, max |X|) at the last evaluation
   bool stable = false;  // every multiplier inside the unit circle (beyond the rounding band)
   // "stable", "unstable" (a multiplier outside the circle) or "neutral" (none outside, one on it
@@ -274,6 +277,7 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
     return out;
   }
   out.multipliers = detail::section_multipliers<Model>(value.D, F);
+  out.eigenvectors = eigenvectors_for(value.D.data(), d, out.multipliers);
   out.stability = detail::stability_of(out.multipliers, detail::neutral_band(o));
   out.stable = out.stability == "stable";
   return out;
