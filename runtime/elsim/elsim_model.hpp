@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "elgen/runtime/continuation.hpp"
@@ -276,23 +277,27 @@ run_summary run_model(const run_request& request) {
 // part of elsim) for every model that fits its capacities (elgen::runtime::fits_erased_runtime).
 run_summary run_erased(const elgen::runtime::erased_model& model, const run_request& request);
 
-template <class Model>
-elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
+// The system and initial state of an orbit's or a branch's request.
+template <class Model, class Request>
+std::pair<elgen::runtime::lagrangian_system<Model>, typename elgen::runtime::lagrangian_system<Model>::vector>
+system_and_start(const Request& request) {
   elgen::runtime::lagrangian_system<Model> system;
   for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = request.parameters[i];
   for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = request.controls[i];
   typename elgen::runtime::lagrangian_system<Model>::vector y0;
   for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+  return {system, y0};
+}
+
+template <class Model>
+elgen::runtime::orbit_result find_orbit(const orbit_request& request) {
+  const auto [system, y0] = system_and_start<Model>(request);
   return elgen::runtime::find_periodic_orbit(system, request.t_start, y0, request.options);
 }
 
 template <class Model>
 elgen::runtime::branch_result find_branch(const branch_request& request) {
-  elgen::runtime::lagrangian_system<Model> system;
-  for (std::size_t i = 0; i < Model::n_parameters; ++i) system.p[i] = request.parameters[i];
-  for (std::size_t i = 0; i < Model::n_controls; ++i) system.u[i] = request.controls[i];
-  typename elgen::runtime::lagrangian_system<Model>::vector y0;
-  for (std::size_t i = 0; i < Model::n_state; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
+  const auto [system, y0] = system_and_start<Model>(request);
   return elgen::runtime::continue_periodic_orbits(system, request.t_start, y0, request.options);
 }
 

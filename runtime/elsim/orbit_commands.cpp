@@ -87,16 +87,22 @@ std::string seed_json(const std::optional<orbit_seed>& seed) {
          "}";
 }
 
+// An orbit's or a branch's start: the parameters, state, controls and time of `start`.
+template <class Request>
+void take_start(Request& q, const run_request& start) {
+  q.parameters = start.parameters;
+  q.state = start.state;
+  q.controls = start.controls;
+  q.t_start = start.options.t_start;
+}
+
 int one_orbit(const orbit_command& c, const model_entry& model, const run_request& request) {
   run_request start;
   orbit_command used;
   std::optional<orbit_seed> seed;
   if (!start_of(c, model, request, start, used, seed)) return 3;
   orbit_request o;
-  o.parameters = start.parameters;
-  o.state = start.state;
-  o.controls = start.controls;
-  o.t_start = start.options.t_start;
+  take_start(o, start);
   o.options = orbit_options_of(used, model, start);
   const elgen::runtime::orbit_result r = model.orbit(o);
   if (!r.converged) {
@@ -211,10 +217,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   std::optional<orbit_seed> seed;
   if (!start_of(c, model, at_from, start, used, seed)) return 3;
   branch_request q;
-  q.parameters = start.parameters;
-  q.state = start.state;
-  q.controls = start.controls;
-  q.t_start = start.options.t_start;
+  take_start(q, start);
   q.options.orbit = orbit_options_of(used, model, start);
   q.options.parameter = r.parameter;
   q.options.from = r.from;
