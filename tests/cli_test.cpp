@@ -641,12 +641,13 @@ TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) 
   std::istringstream lines(read_file(csv));
   std::string line;
   std::getline(lines, line);
-  EXPECT_EQ(line, "A,period,t_section,y,y_dot,mu1_re,mu1_im,mu2_re,mu2_im,stable,stability,label");
+  EXPECT_EQ(line, "A,period,returns,t_section,y,y_dot,mu1_re,mu1_im,mu2_re,mu2_im,stable,stability,label");
   std::size_t rows = 0, doublings = 0;
   std::string last;
   while (std::getline(lines, line)) {
-    double A = 0, period = 0, t = 0, y = 0, yd = 0;
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &A, &period, &t, &y, &yd), 5) << line;
+    double A = 0, period = 0, returns = 0, t = 0, y = 0, yd = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &A, &period, &returns, &t, &y, &yd), 6) << line;
+    EXPECT_EQ(returns, 1.0);
     EXPECT_NEAR(period, T, 1e-15);
     EXPECT_NEAR(yd, g * T / 2, 1e-7) << line;
     EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << line;
@@ -676,6 +677,24 @@ TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) 
     EXPECT_EQ(bad.status, 2) << options << ": " << bad.output;
     EXPECT_THAT(bad.output, HasSubstr(message)) << options;
   }
+  // --switch: past the period doubling the rows are the doubled branch's (2 returns, period 2 T).
+  const auto switched = run(base + range.str() + " --switch --output " + csv + " 2>&1");
+  ASSERT_EQ(switched.status, 0) << switched.output;
+  EXPECT_THAT(switched.output, HasSubstr("\"switched\": true"));
+  std::istringstream doubled(read_file(csv));
+  std::getline(doubled, line);
+  bool past = false;
+  std::size_t rows2 = 0;
+  while (std::getline(doubled, line)) {
+    double A = 0, period = 0, returns = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf", &A, &period, &returns), 3) << line;
+    EXPECT_EQ(returns, past ? 2.0 : 1.0) << line;
+    EXPECT_NEAR(period, past ? 2 * T : T, 1e-15) << line;
+    rows2 += past;
+    past = past || line.find(",period_doubling") != std::string::npos;
+  }
+  EXPECT_GE(rows2, 5u);
+  EXPECT_EQ(run(base + " --switch 2>&1").status, 2);
   EXPECT_EQ(run(elsim + " bouncing_ball --continue e=0.5:0.6 2>&1").status, 2);
   EXPECT_EQ(run(elsim + " bouncing_ball --step 0.1 2>&1").status, 2);
   // Below the fold there is no orbit to start from: exit status 3 with the reason.

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <complex>
 
 #include "elgen/runtime/dense_algebra.hpp"
@@ -172,6 +173,84 @@ TEST(continuation, period_doubling_at_every_tolerance) {
     ASSERT_NE(pd, b.points.end()) << "rtol " << rtol;
     EXPECT_NEAR(pd->parameter / A_pd, 1.0, std::max(1e-7, 1e3 * rtol)) << "rtol " << rtol;
   }
+}
+
+// The table ball's impact map in closed form, independent of the integrator: from an impact at
+// t with the ball leaving at u (position A sin(w t)), the next impact is the first root tau > 0
+// of A sin(w t) + u tau - g tau^2 / 2 = A sin(w (t + tau)) (scanned, then bisected), where
+// Newton's law gives u' = (1 + e) V - e (u - g tau), V the table's velocity.
+std::array<double, 2> impact_map(double A, double t, double u) {
+  auto gap = [&](double tau) {
+    return A * std::sin(w * t) + u * tau - g * tau * tau / 2 - A * std::sin(w * (t + tau));
+  };
+  double lo = 1e-9, hi = lo;
+  const double dt = T / 2000;
+  while (gap(hi) > 0) lo = hi, hi += dt;
+  for (int i = 0; i < 200 && hi - lo > 1e-16 * hi; ++i) {
+    const double mid = (lo + hi) / 2;
+    (gap(mid) > 0 ? lo : hi) = mid;
+  }
+  const double tau = (lo + hi) / 2, V = A * w * std::cos(w * (t + tau));
+  return {t + tau, (1 + e) * V - e * (u - g * tau)};
+}
+
+// With switching: the period doubling at its closed-form amplitude, then the doubled branch
+// (2 returns, period 2 T), every point of which is a fixed point of the closed-form impact map
+// applied twice and not once, with the multipliers of that twice-applied map (by differences);
+// the doubling found on it (the cascade's period 4) has that map's multiplier -1.
+TEST(continuation, switches_at_the_period_doubling_onto_the_doubled_branch) {
+  const double from = 1.2 * A_fold, to = 1.6 * A_fold;
+  const table_orbit exact = closed_form(from, true);
+  const double t0 = exact.phase / w + 1e-3;
+  continuation_options o = options(from, to);
+  o.switch_at_doubling = true;
+  const branch_result b = continue_periodic_orbits(
+      table(from), t0, lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001), o);
+  ASSERT_TRUE(b.reached) << b.message;
+  EXPECT_TRUE(b.switched);
+  const auto pd = std::find_if(b.points.begin(), b.points.end(),
+                               [](const branch_point& p) { return p.label == "period_doubling"; });
+  ASSERT_NE(pd, b.points.end());
+  EXPECT_NEAR(pd->parameter / A_pd, 1.0, 1e-7);
+  EXPECT_EQ(pd->returns, 1u);
+  std::size_t doubled = 0, cascade = 0;
+  for (auto p = pd + 1; p != b.points.end(); ++p) {
+    EXPECT_EQ(p->returns, 2u);
+    EXPECT_DOUBLE_EQ(p->period, 2 * T);
+    EXPECT_GT(p->parameter, A_pd) << "the doubling is supercritical: the doubled branch lies beyond it";
+    const double t = p->t_section, u = p->state[1];
+    const auto once = impact_map(p->parameter, t, u), twice = impact_map(p->parameter, once[0], once[1]);
+    EXPECT_NEAR(twice[0] - t, 2 * T, 1e-8) << "A = " << p->parameter;
+    EXPECT_NEAR(twice[1], u, 1e-7) << "A = " << p->parameter;
+    if (p->parameter > 1.02 * A_pd) {
+      EXPECT_GT(std::abs(once[1] - u), 1e-3) << "A = " << p->parameter << ": a period-1 point";
+    }
+    // The multipliers of the twice-applied map on (t, u), by central differences.
+    auto map2 = [&](double dt, double du) {
+      const auto a = impact_map(p->parameter, t + dt, u + du);
+      return impact_map(p->parameter, a[0], a[1]);
+    };
+    const double h = 1e-6;
+    Eigen::Matrix2d J;
+    for (int j = 0; j < 2; ++j) {
+      const auto plus = map2(j == 0 ? h : 0, j == 1 ? h : 0), minus = map2(j == 0 ? -h : 0, j == 1 ? -h : 0);
+      J(0, j) = (plus[0] - minus[0]) / (2 * h);
+      J(1, j) = (plus[1] - minus[1]) / (2 * h);
+    }
+    const auto independent = eigenvalues(J.data(), 2);
+    EXPECT_LT(distance(p->multipliers, independent), 1e-5) << "A = " << p->parameter;
+    if (p->label == "period_doubling") {  // the next doubling of the cascade (period 4)
+      double nearest = 1e300;
+      for (auto m : independent) nearest = std::min(nearest, std::abs(m + 1.0));
+      EXPECT_LT(nearest, 1e-5) << "A = " << p->parameter;
+      ++cascade;
+    }
+    doubled += p->label.empty();
+  }
+  EXPECT_GE(doubled, 5u);
+  EXPECT_EQ(cascade, 1u) << "the doubled branch doubles again before 1.6 A_fold";
+  EXPECT_EQ(b.points.back().label, "end");
+  EXPECT_NEAR(b.points.back().parameter, to, 1e-15);
 }
 
 TEST(continuation, refuses_an_empty_range_and_says_when_no_orbit_starts_it) {

@@ -290,7 +290,7 @@ struct command_line {
   std::string slack = "stop";
   std::string continued;  // --continue NAME=FROM:TO
   double step = 0;
-  bool returns_given = false;
+  bool returns_given = false, switch_at_doubling = false;
   std::string describe_format = "text";
   std::vector<std::string> params, initials, sweeps;
   bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
@@ -365,6 +365,8 @@ void declare_mode_options(CLI::App& app, command_line& c) {
                  "(NAME=FROM:TO; pseudo-arclength continuation, bifurcations located; the branch to --output FILE "
                  "as CSV, a JSON summary on standard output)");
   app.add_option("--step", c.step, "for --continue: the first step, as a fraction of the range (default 0.02)");
+  app.add_flag("--switch", c.switch_at_doubling,
+               "for --continue: at the first period doubling go on along the doubled branch (2K returns, period 2T)");
   repeatable(app, "--sweep", c.sweeps,
              "run a grid: NAME=FROM:TO:COUNT for a parameter or initial value (repeat for a product grid); one "
              "output row per run (or per section point with --poincare)");
@@ -510,7 +512,8 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
   if (c.sweeps.empty() && c.threads != 0) return usage("--threads goes with --sweep");
   if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0 || !c.continued.empty()))
     return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
-  if (c.continued.empty() && c.step != 0) return usage("--step goes with --continue");
+  if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling))
+    return usage("--step and --switch go with --continue");
   if (c.orbit_event.empty()) return std::nullopt;
   if (c.returns < 1) return usage("--returns must be at least 1");
   if (!model.autonomous && !(c.period > 0))
@@ -664,6 +667,7 @@ int program_main(int argc, char** argv) {
     o.period = c.period;
     o.continued = c.continued;
     o.step = c.step;
+    o.switch_at_doubling = c.switch_at_doubling;
     o.output = c.output;
     o.returns_given = c.returns_given;
     o.seeded = c.initials.empty();

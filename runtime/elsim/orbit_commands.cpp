@@ -150,7 +150,7 @@ std::string read_range(const std::string& text, const model_entry& model, range&
 }
 
 std::vector<std::string> branch_header(const model_entry& model, const std::string& name, std::size_t multipliers) {
-  std::vector<std::string> h{name, "period"};
+  std::vector<std::string> h{name, "period", "returns"};
   if (!model.autonomous) h.emplace_back("t_section");
   for (const auto& q : model.coordinates) h.push_back(q);
   for (const auto& v : model.velocities) h.push_back(v);
@@ -163,7 +163,7 @@ std::vector<std::string> branch_header(const model_entry& model, const std::stri
 }
 
 void write_branch(elgen::runtime::csv_writer& csv, const model_entry& model, const elgen::runtime::branch_point& p) {
-  std::vector<double> v{p.parameter, p.period};
+  std::vector<double> v{p.parameter, p.period, static_cast<double>(p.returns)};
   if (!model.autonomous) v.push_back(p.t_section);
   v.insert(v.end(), p.state.begin(), p.state.end());
   for (const auto& m : p.multipliers) {
@@ -181,13 +181,13 @@ std::string branch_json(const orbit_command& c, const model_entry& model, const 
   o << "{\"event\": " << json_text(c.event) << ", \"returns\": " << c.returns << ", \"parameter\": " << json_text(name)
     << ", \"from\": " << number_text(r.from) << ", \"to\": " << number_text(r.to)
     << ",\n \"branch\": {\"output\": " << json_text(output) << ", \"points\": " << b.points.size()
-    << ", \"reached\": " << (b.reached ? "true" : "false") << ", \"message\": " << json_text(b.message)
-    << "},\n \"bifurcations\": [";
+    << ", \"reached\": " << (b.reached ? "true" : "false") << ", \"switched\": " << (b.switched ? "true" : "false")
+    << ", \"message\": " << json_text(b.message) << "},\n \"bifurcations\": [";
   bool first = true;
   for (const auto& p : b.points) {
     if (p.label.empty() || p.label == "end") continue;
     o << (first ? "\n  " : ",\n  ") << "{\"label\": " << json_text(p.label) << ", " << json_text(name) << ": "
-      << number_text(p.parameter) << ", \"period\": " << number_text(p.period)
+      << number_text(p.parameter) << ", \"period\": " << number_text(p.period) << ", \"returns\": " << p.returns
       << ", \"t_section\": " << number_text(p.t_section) << ", \"state\": " << state_json(model, p.state)
       << ", \"multipliers\": " << multipliers_json(p.multipliers) << "}";
     first = false;
@@ -223,6 +223,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   q.options.from = r.from;
   q.options.to = r.to;
   if (c.step > 0) q.options.step = c.step;
+  q.options.switch_at_doubling = c.switch_at_doubling;
   const elgen::runtime::branch_result b = model.branch(q);
   if (!b.started) {
     std::cerr << "elsim: " << model.name << ": no branch: " << b.message << advice(used, model) << "\n";

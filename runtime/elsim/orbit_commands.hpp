@@ -10,13 +10,14 @@
 namespace elsim {
 
 struct orbit_command {
-  std::string event;           // --periodic-orbit
-  std::size_t returns = 1;     // --returns
-  double period = 0;           // --period (models with explicit time)
-  std::string continued;       // --continue NAME=FROM:TO; empty: one orbit
-  double step = 0;             // --step (0: the default)
-  std::string output;          // --output: the branch's CSV
-  bool returns_given = false;  // --returns on the command line (else a seed chooses K)
+  std::string event;                // --periodic-orbit
+  std::size_t returns = 1;          // --returns
+  double period = 0;                // --period (models with explicit time)
+  std::string continued;            // --continue NAME=FROM:TO; empty: one orbit
+  double step = 0;                  // --step (0: the default)
+  bool switch_at_doubling = false;  // --switch
+  std::string output;               // --output: the branch's CSV
+  bool returns_given = false;       // --returns on the command line (else a seed chooses K)
   // No --initial: the start is a settled section point of a plain run from the defaults.
   bool seeded = false;
 };

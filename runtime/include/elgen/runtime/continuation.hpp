@@ -22,6 +22,9 @@
 //                                 no bifurcation: a neutral saddle, not labelled)
 //                each located by regula falsi (Illinois) along the secant, the corrected point
 //                inserted in the branch with its label.
+//   switching:   at a period doubling (when asked) the branch goes on along the doubled one: the
+//                2K-th return map's fixed points, from the doubling point along the eigenvector of
+//                the multiplier -1 (the doubled branch's tangent there, the parameter's component 0).
 // Grazing (the orbit touching a guard) is not detected yet.
 
 #include <Eigen/Core>
@@ -46,6 +49,8 @@ struct continuation_options {
   double step_max = 0.1;      // the longest step
   std::size_t max_points = 2000;
   std::size_t corrector_iterations = 8;
+  // At the first period doubling go on along the doubled branch (2K returns, period 2T).
+  bool switch_at_doubling = false;
 };
 
 struct branch_point {
@@ -53,6 +58,7 @@ struct branch_point {
   std::vector<double> state;  // y just after the section event
   double t_section = 0;       // its time (models with explicit time)
   double period = 0;
+  std::size_t returns = 1;  // K of the return map the point is a fixed point of
   std::vector<std::complex<double>> multipliers;
   std::string stability;  // stable, unstable, neutral (periodic_orbit.hpp)
   bool stable = false;
@@ -61,9 +67,10 @@ struct branch_point {
 };
 
 struct branch_result {
-  bool started = false;  // the orbit at FROM was found
-  std::string message;   // how the branch ended: TO reached, the range left, or why it stopped
-  bool reached = false;  // it ended at TO (or at FROM after turning back: left the range)
+  bool started = false;   // the orbit at FROM was found
+  std::string message;    // how the branch ended: TO reached, the range left, or why it stopped
+  bool reached = false;   // it ended at TO (or at FROM after turning back: left the range)
+  bool switched = false;  // it went on along a doubled branch at a period doubling
   std::vector<branch_point> points;
 };
 
@@ -225,6 +232,7 @@ class continuer {
     b.state.assign(point.map.X.data(), point.map.X.data() + N);
     b.t_section = Model::is_autonomous ? 0.0 : point.map.t_end;
     b.period = Model::is_autonomous ? point.map.t_end : o_.orbit.period;
+    b.returns = o_.orbit.returns;
     b.multipliers = point.multipliers;
     b.stability = stability_of(point.multipliers, neutral_band(o_.orbit));
     b.stable = b.stability == "stable";
@@ -294,6 +302,9 @@ class continuer {
   }
 
   branch_result run(const X_t& start) const;
+  void follow(branch_state<Model> here, Z_t tau, bool quiet_first, branch_result& out) const;
+  void follow_doubled(const branch_state<Model>& doubling, branch_result& out) const;
+  void end_at_bound(const branch_state<Model>& here, const branch_state<Model>& next, branch_result& out) const;
 
  private:
   lagrangian_system<Model> at(double parameter) const {
@@ -345,7 +356,34 @@ branch_result continuer<Model>::run(const X_t& start) const {
     out.message = problem;
     return out;
   }
+  follow(here, tau, false, out);
+  return out;
+}
+
+// The doubled branch from a period doubling of the K-return branch (this continuer has 2K
+// returns): the period-doubling point is a fixed point of the 2K-th return map too, where the
+// doubled branch crosses the K one in the direction of the multiplier -1's eigenvector v (a
+// pitchfork of the 2K map); the first predictor goes along (v, 0).
+template <class Model>
+void continuer<Model>::follow_doubled(const branch_state<Model>& doubling, branch_result& out) const {
+  const std::vector<std::vector<std::complex<double>>> v = eigenvectors_for(doubling.map.D.data(), d, {-1.0});
+  Z_t tau = Z_t::Zero();
+  for (int i = 0; i < d; ++i) tau[i] = v[0][static_cast<std::size_t>(i)].real();
+  const branch_state<Model> here = evaluate(doubling.Z);
+  if (!here.map.ok || !(tau.norm() > 0)) {
+    out.message = "the doubled branch could not start at the period doubling: " + here.map.problem;
+    return;
+  }
+  follow(here, tau.normalized(), true, out);
+}
+
+// From `here` along `tau` to the range's end; `quiet_first`: no bifurcation looked for on the
+// first step (a switched branch starts at a multiplier +1 of its map).
+template <class Model>
+void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_first, branch_result& out) const {
+  std::string problem;
   double h = std::clamp(o_.step, o_.step_min, o_.step_max);
+  bool first_step = true;
   while (out.points.size() < o_.max_points) {
     branch_state<Model> next;
     if (!correct(here.Z + h * tau, tau, next, problem)) {
@@ -356,14 +394,14 @@ branch_result continuer<Model>::run(const X_t& start) const {
         m << "the branch stops at " << parameter_of(here.Z) << ": no corrected point at steps down to " << o_.step_min
           << " (" << problem << ")";
         out.message = m.str();
-        return out;
+        return;
       }
       continue;
     }
     classify(next);
     std::vector<branch_state<Model>> found;  // the bifurcations between here and next, in order
     std::vector<int> labels;
-    for (int which : crossings(here, next)) {
+    for (int which : (quiet_first && first_step) ? std::vector<int>{} : crossings(here, next)) {
       branch_state<Model> point;
       if (!locate(here, next, which, point) || !inside(parameter_of(point.Z))) continue;
       if (which == neimark_sacker_test && !has_complex_pair_on_circle(point.multipliers, neutral_band(o_.orbit)))
@@ -373,26 +411,23 @@ branch_result continuer<Model>::run(const X_t& start) const {
       found.insert(found.begin() + static_cast<std::ptrdiff_t>(k), point);
       labels.insert(labels.begin() + static_cast<std::ptrdiff_t>(k), which);
     }
-    for (std::size_t k = 0; k < found.size(); ++k) out.points.push_back(report(found[k], test_labels[labels[k]]));
+    first_step = false;
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      out.points.push_back(report(found[k], test_labels[labels[k]]));
+      if (o_.switch_at_doubling && labels[k] == period_doubling_test) {  // on along the doubled branch
+        continuation_options doubled = o_;
+        doubled.orbit.returns *= 2;
+        if constexpr (!Model::is_autonomous) doubled.orbit.period *= 2;
+        doubled.switch_at_doubling = false;
+        out.switched = true;
+        continuer<Model>(system_, doubled).follow_doubled(found[k], out);
+        return;
+      }
+    }
     const double lambda = parameter_of(next.Z);
     if (!inside(lambda)) {  // the range's end: the orbit at TO (or at FROM, having turned back)
-      const double bound = (lambda - o_.to) * direction_ > 0 ? o_.to : o_.from;
-      // From the chord's point at the bound (nearer than next).
-      const double part = (bound / scale_ - here.Z[d]) / (next.Z[d] - here.Z[d]);
-      branch_state<Model> last;
-      std::ostringstream m;
-      m.precision(10);
-      if (!settle(here.Z + part * (next.Z - here.Z), bound, last, problem)) {
-        m << "the branch stops at " << parameter_of(here.Z) << ": the orbit at the range's end " << bound
-          << " was not found (" << problem << ")";
-        out.message = m.str();
-        return out;
-      }
-      out.points.push_back(report(last, "end"));
-      out.reached = true;
-      m << (bound == o_.to ? "reached " : "turned back and left the range at ") << bound;
-      out.message = m.str();
-      return out;
+      end_at_bound(here, next, out);
+      return;
     }
     out.points.push_back(report(next, ""));
     if (next.iterations <= 3)
@@ -403,7 +438,30 @@ branch_result continuer<Model>::run(const X_t& start) const {
     here = next;
   }
   out.message = "the branch has " + std::to_string(o_.max_points) + " points (the most it may have)";
-  return out;
+}
+
+// The last point, where the branch leaves the range between here and next: solved at the bound
+// from the chord's point there (nearer than next).
+template <class Model>
+void continuer<Model>::end_at_bound(const branch_state<Model>& here, const branch_state<Model>& next,
+                                    branch_result& out) const {
+  const double lambda = parameter_of(next.Z);
+  const double bound = (lambda - o_.to) * direction_ > 0 ? o_.to : o_.from;
+  const double part = (bound / scale_ - here.Z[d]) / (next.Z[d] - here.Z[d]);
+  branch_state<Model> last;
+  std::string problem;
+  std::ostringstream m;
+  m.precision(10);
+  if (!settle(here.Z + part * (next.Z - here.Z), bound, last, problem)) {
+    m << "the branch stops at " << parameter_of(here.Z) << ": the orbit at the range's end " << bound
+      << " was not found (" << problem << ")";
+    out.message = m.str();
+    return;
+  }
+  out.points.push_back(report(last, "end"));
+  out.reached = true;
+  m << (bound == o_.to ? "reached " : "turned back and left the range at ") << bound;
+  out.message = m.str();
 }
 
 }  // namespace detail
