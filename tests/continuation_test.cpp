@@ -11,6 +11,7 @@
 #include <complex>
 
 #include "elgen/runtime/dense_algebra.hpp"
+#include "forced_stop_runs.hpp"
 #include "table_ball_runs.hpp"
 
 namespace {
@@ -251,6 +252,43 @@ TEST(continuation, switches_at_the_period_doubling_onto_the_doubled_branch) {
   EXPECT_EQ(cascade, 1u) << "the doubled branch doubles again before 1.6 A_fold";
   EXPECT_EQ(b.points.back().label, "end");
   EXPECT_NEAR(b.points.back().parameter, to, 1e-15);
+}
+
+// A forced damped oscillator with a stop at x = d: its non-impacting orbit has the amplitude
+// a = F / sqrt((k - m w^2)^2 + (c w)^2), and grazes the stop where a = d. Continued in F, the
+// branch ends at that grazing (labelled, at the closed form to the orbit's accuracy) and says so;
+// every point before it is the linear steady state (its multipliers exp(-c T / 2m) in modulus).
+TEST(continuation, forced_oscillator_branch_ends_at_the_grazing_of_its_stop) {
+  using Stop = elgen::models::forced_stop;
+  lagrangian_system<Stop> s;
+  ASSERT_STREQ(Stop::parameter_names[3], "F");
+  const double m = s.p[0], k = s.p[1], c = s.p[2], w = s.p[4], d = s.p[5], period = 2 * M_PI / w;
+  const double impedance = std::hypot(k - m * w * w, c * w), F_graze = d * impedance;
+  for (double rtol : {1e-9, 1e-12}) {
+    continuation_options o;
+    o.parameter = 3;
+    o.from = 0.8, o.to = 1.6;
+    o.orbit.event = 0;
+    o.orbit.period = period;
+    o.orbit.t_limit = 2 * period;
+    o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = rtol;
+    o.orbit.tolerance = 100 * rtol;
+    s.p[3] = o.from;
+    const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<Stop>::vector(0.0, 0.0), o);
+    ASSERT_TRUE(b.started) << b.message;
+    EXPECT_FALSE(b.reached);
+    EXPECT_NE(b.message.find("grazing of 'stop'"), std::string::npos) << b.message;
+    ASSERT_FALSE(b.points.empty());
+    const branch_point& graze = b.points.back();
+    EXPECT_EQ(graze.label, "grazing");
+    EXPECT_NEAR(graze.parameter / F_graze, 1.0, 1e4 * rtol) << "rtol " << rtol;
+    for (const branch_point& p : b.points) {
+      // On the steady state x = a cos(w t - phi): (x, x_dot / w) on the circle of radius a.
+      const double a = p.parameter / impedance;
+      EXPECT_NEAR(std::hypot(p.state[0], p.state[1] / w), a, 1e3 * rtol) << "F = " << p.parameter;
+      for (const auto& mu : p.multipliers) EXPECT_NEAR(std::abs(mu), std::exp(-c * period / (2 * m)), 1e-6);
+    }
+  }
 }
 
 TEST(continuation, refuses_an_empty_range_and_says_when_no_orbit_starts_it) {

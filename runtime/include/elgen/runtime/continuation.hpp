@@ -25,12 +25,18 @@
 //   switching:   at a period doubling (when asked) the branch goes on along the doubled one: the
 //                2K-th return map's fixed points, from the doubling point along the eigenvector of
 //                the multiplier -1 (the doubled branch's tangent there, the parameter's component 0).
-// Grazing (the orbit touching a guard) is not detected yet.
+//   grazing:     a stop the orbit does not hit has a clearance (its guard's smallest value on
+//                its allowed side along the orbit, by a sampled run); where the branch cannot go
+//                on (no corrected point, or the orbit's events change) and a clearance heads to
+//                zero, the grazing point is extrapolated from the last two points and the branch
+//                ends there (it is not followed through the grazing yet).
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -88,6 +94,9 @@ struct branch_state {
   return_map_value<Model> map;
   double residual = 0;
   std::vector<std::complex<double>> multipliers;
+  // Each stop's smallest guard value on its allowed side along the orbit (NaN for the other
+  // events and for stops the orbit hits): a grazing is where one reaches zero.
+  std::vector<double> clearance;
   std::size_t iterations = 0;
 };
 
@@ -224,6 +233,82 @@ class continuer {
     const typename lagrangian_system<Model>::vector y = point.Z.template head<N>();
     const X_t F = extended_field(s, Model::is_autonomous ? 0.0 : point.Z[d - 1], y);
     point.multipliers = section_multipliers<Model>(point.map.D, F);
+    point.clearance = clearance(s, point);
+  }
+
+  // The stops' clearances along the orbit at `point` (branch_state::clearance): a run over one
+  // period sampled 2048 times, each interior minimum refined by the parabola through its
+  // neighbours.
+  std::vector<double> clearance(const lagrangian_system<Model>& s, const branch_state<Model>& point) const {
+    constexpr std::size_t K = shape<Model>::events;
+    std::vector<double> out(K, std::numeric_limits<double>::quiet_NaN());
+    if constexpr (K > 0) {
+      std::vector<int> side(K, 0);  // +1: the allowed side is g >= 0
+      bool any = false;
+      for (std::size_t k = 0; k < K; ++k)
+        if (detail::forbids_a_side(s.model, k) && point.map.firings[k] == 0) {
+          side[k] = -Model::event_directions[k];
+          any = true;
+        }
+      if (!any) return out;
+      const X_t X = onto_allowed_side(s, X_t(point.Z.template head<d>()), o_.orbit);
+      run_options ro = o_.orbit.run;
+      ro.t_start = Model::is_autonomous ? 0.0 : X[d - 1];
+      const double period = Model::is_autonomous ? point.map.t_end : o_.orbit.period;
+      ro.t_end = ro.t_start + period;
+      ro.sample_dt = period / 2048;
+      const guard_geometry<Model> geometry(s);
+      std::vector<double> lowest(K, std::numeric_limits<double>::infinity()), before(K), last(K);
+      std::size_t samples = 0;
+      const sample_function<Model> sink = [&](double t, const auto& y, const auto&, double) {
+        guard_values<K> v;
+        geometry.values(t, y, v);
+        for (std::size_t k = 0; k < K; ++k) {
+          if (side[k] == 0) continue;
+          const double now = side[k] * v.g[k];
+          if (samples >= 2 && last[k] < before[k] && last[k] <= now) {  // a minimum at the last sample
+            const double curvature = now - 2 * last[k] + before[k];
+            const double vertex =
+                curvature > 0 ? last[k] - (now - before[k]) * (now - before[k]) / (8 * curvature) : last[k];
+            lowest[k] = std::min(lowest[k], vertex);
+          }
+          lowest[k] = std::min(lowest[k], now);
+          before[k] = last[k], last[k] = now;
+        }
+        ++samples;
+      };
+      const event_function<Model> no_log = [](const auto&) {};
+      typename lagrangian_system<Model>::vector y = X.template head<N>();
+      const run_result r = simulate_pair<Model, dop853_stages>(s, y, ro, sink, no_log, nullptr);
+      if (r.status != outcome::completed) return out;
+      for (std::size_t k = 0; k < K; ++k)
+        if (side[k] != 0) out[k] = lowest[k];
+    }
+    return out;
+  }
+
+  // A stop whose clearance falls to zero between the last two points and beyond: the grazing
+  // point by linear extrapolation of the clearance and of Z from them (the clearance is smooth on
+  // the side where the stop is not hit). False when no stop's clearance heads to zero within two
+  // more steps of the same length.
+  bool grazing_beyond(const branch_state<Model>& previous, const branch_state<Model>& here, branch_point& found,
+                      std::size_t& event) const {
+    if (previous.clearance.size() != here.clearance.size()) return false;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < here.clearance.size(); ++k) {
+      const double a = previous.clearance[k], b = here.clearance[k];
+      if (!std::isfinite(a) || !std::isfinite(b) || !(b < a)) continue;
+      const double part = b / (a - b);  // steps (of the last one's length) until zero
+      if (part > 2 || part >= best) continue;
+      best = part, event = k;
+    }
+    if (!std::isfinite(best)) return false;
+    branch_state<Model> at = here;
+    at.Z = here.Z + best * (here.Z - previous.Z);
+    at.map.X = here.map.X + best * (here.map.X - previous.map.X);
+    at.map.t_end = here.map.t_end + best * (here.map.t_end - previous.map.t_end);
+    found = report(at, "grazing");
+    return true;
   }
 
   branch_point report(const branch_state<Model>& point, const std::string& label) const {
@@ -384,6 +469,7 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
   std::string problem;
   double h = std::clamp(o_.step, o_.step_min, o_.step_max);
   bool first_step = true;
+  std::optional<branch_state<Model>> previous;
   while (out.points.size() < o_.max_points) {
     branch_state<Model> next;
     if (!correct(here.Z + h * tau, tau, next, problem)) {
@@ -391,14 +477,38 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
       if (h < o_.step_min) {
         std::ostringstream m;
         m.precision(10);
-        m << "the branch stops at " << parameter_of(here.Z) << ": no corrected point at steps down to " << o_.step_min
-          << " (" << problem << ")";
+        branch_point graze;
+        std::size_t k = 0;
+        if (previous && grazing_beyond(*previous, here, graze, k)) {
+          out.points.push_back(graze);
+          m << "the branch ends at a grazing of '" << Model::event_names[k] << "' at " << graze.parameter
+            << ": beyond it the orbit hits that stop (a branch is not followed through a grazing yet)";
+        } else {
+          m << "the branch stops at " << parameter_of(here.Z) << ": no corrected point at steps down to " << o_.step_min
+            << " (" << problem << ")";
+        }
         out.message = m.str();
         return;
       }
       continue;
     }
     classify(next);
+    if (next.map.firings != here.map.firings) {  // the orbit's events changed: a grazing between
+      std::ostringstream m;
+      m.precision(10);
+      branch_point graze;
+      std::size_t k = 0;
+      if (previous && grazing_beyond(*previous, here, graze, k)) {
+        out.points.push_back(graze);
+        m << "the branch ends at a grazing of '" << Model::event_names[k] << "' at " << graze.parameter
+          << ": beyond it the orbit hits that stop (a branch is not followed through a grazing yet)";
+      } else {
+        m << "the branch stops at " << parameter_of(here.Z)
+          << ": the orbit's events change before the next point (a grazing or a new event not located)";
+      }
+      out.message = m.str();
+      return;
+    }
     std::vector<branch_state<Model>> found;  // the bifurcations between here and next, in order
     std::vector<int> labels;
     for (int which : (quiet_first && first_step) ? std::vector<int>{} : crossings(here, next)) {
@@ -435,6 +545,7 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
     else if (next.iterations > 5)
       h = std::max(o_.step_min, 0.7 * h);
     tau = (next.Z - here.Z).normalized();
+    previous = here;
     here = next;
   }
   out.message = "the branch has " + std::to_string(o_.max_points) + " points (the most it may have)";

@@ -85,6 +85,7 @@ struct return_map_value {
   tangent_vector<Model> X;  // after K returns
   tangent_matrix<Model> D;
   double t_end = 0;
+  std::vector<std::size_t> firings;  // each event's firings over the K returns
 };
 
 // A start a little beyond the section's stop (on the side it forbids) but leaving it, which a
@@ -137,8 +138,9 @@ return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tang
   const sample_function<Model> no_samples = [](double, const auto&, const auto&, double) {};
   const event_function<Model> no_log = [](const auto&) {};
   const run_result r = simulate_pair<Model, dop853_stages>(s, y0, ro, no_samples, no_log, &tracker);
-  std::size_t firings = 0;
-  for (const auto& e : tracker.events()) firings += e.event == o.event;
+  out.firings.assign(shape<Model>::events, 0);
+  for (const auto& e : tracker.events()) ++out.firings[e.event];
+  const std::size_t firings = shape<Model>::events > 0 ? out.firings[o.event] : 0;
   std::ostringstream m;
   m.precision(17);
   if (!tracker.problem().empty()) {
