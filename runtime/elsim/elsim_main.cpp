@@ -434,6 +434,7 @@ int cache_command(const command_line& c) {
 verdict load_file(const command_line& c, const elsim::model_entry*& found) {
   elsim::loader_settings settings = elsim::default_loader_settings();
   settings.linearization = c.sensitivity || !c.orbit_event.empty();
+  settings.continuation = !c.continued.empty();
   settings.specialize = c.specialize;
   settings.slack_follow = c.slack == "follow";
   settings.integration = c.integration();
@@ -533,6 +534,8 @@ verdict check_capabilities(const command_line& c, const elsim::model_entry& mode
     return usage("this model was compiled without the " + c.method + " pair");
   if ((c.sensitivity || !c.orbit_event.empty()) && !model.linearized)
     return usage("this simulator was built without the linearization (--sensitivity, --periodic-orbit)");
+  if (!c.continued.empty() && !model.branch)
+    return usage("this simulator was built without branches of orbits (--continue)");
   return std::nullopt;
 }
 

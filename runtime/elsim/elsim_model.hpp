@@ -343,16 +343,16 @@ model_entry make_entry_info() {
 
 // `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
 // orbit is null); only for a model generated with the linearization.
-template <class Model, bool linearized = Model::has_linearization, pairs compiled = pairs::both>
+// `branches`: with --continue as well (model files compile it only when asked).
+template <class Model, bool linearized = Model::has_linearization, pairs compiled = pairs::both,
+          bool branches = linearized>
 model_entry make_entry() {
   model_entry e = make_entry_info<Model>();
   e.run = &run_model<Model, linearized, compiled>;
   e.runs_dopri5 = compiled != pairs::dop853;
   e.runs_dop853 = compiled != pairs::dopri5;
-  if constexpr (linearized) {
-    e.orbit = &find_orbit<Model>;
-    e.branch = &find_branch<Model>;
-  }
+  if constexpr (linearized) e.orbit = &find_orbit<Model>;
+  if constexpr (linearized && branches) e.branch = &find_branch<Model>;
   e.linearized = linearized;
   return e;
 }

@@ -41,6 +41,9 @@ struct loader_settings {
   // With --sensitivity and --periodic-orbit (a cache entry of its own): the linearization's code
   // takes about as long to compile as the rest, so plain runs go without it.
   bool linearization = false;
+  // With --continue (and the linearization): branches of orbits, compiled only when asked (about
+  // 2 s more per entry; an entry of its own).
+  bool continuation = false;
   // The runtime compiled for the model's sizes (as with the linearization) rather than its table
   // run on the program's shared runtime (elsim --specialize).
   bool specialize = false;

@@ -400,6 +400,13 @@ class continuer {
   X_t residual(const branch_state<Model>& point) const {
     return point.map.X - X_t(point.Z.template head<d>()) - shift_;
   }
+  // Whether the orbits at a and b fire their state-changing events (observers aside) differently.
+  static bool events_changed(const branch_state<Model>& a, const branch_state<Model>& b) {
+    for (std::size_t k = 0; k < a.map.firings.size() && k < b.map.firings.size(); ++k)
+      if (!Model::event_is_observer[k] && a.map.firings[k] != b.map.firings[k]) return true;
+    return false;
+  }
+
   // Which bifurcations lie between a and b.
   std::vector<int> crossings(const branch_state<Model>& a, const branch_state<Model>& b) const {
     std::vector<int> out;
@@ -493,7 +500,7 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
       continue;
     }
     classify(next);
-    if (next.map.firings != here.map.firings) {  // the orbit's events changed: a grazing between
+    if (events_changed(here, next)) {  // the orbit's events changed: a grazing between
       std::ostringstream m;
       m.precision(10);
       branch_point graze;
