@@ -695,6 +695,32 @@ TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) 
   }
   EXPECT_GE(rows2, 5u);
   EXPECT_EQ(run(base + " --switch 2>&1").status, 2);
+  // --sweep with --periodic-orbit: an orbit per value, each from the last, on the same closed
+  // form as the branch, and at TO the branch's end point.
+  std::ostringstream sweep;
+  sweep.precision(17);
+  sweep << " --sweep A=" << A0 << ":" << 2 * A_min << ":7";
+  const auto swept = run(base + sweep.str() + " --output " + csv + " 2>&1");
+  ASSERT_EQ(swept.status, 0) << swept.output;
+  EXPECT_THAT(swept.output, HasSubstr("\"count\": 7, \"found\": 7"));
+  std::istringstream rows_of_sweep(read_file(csv));
+  std::getline(rows_of_sweep, line);
+  EXPECT_EQ(line, "A,period,returns,t_section,y,y_dot,mu1_re,mu1_im,mu2_re,mu2_im,stable,stability,label");
+  std::size_t swept_rows = 0;
+  while (std::getline(rows_of_sweep, line)) {
+    double A = 0, period = 0, returns = 0, t = 0, y = 0, yd = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &A, &period, &returns, &t, &y, &yd), 6) << line;
+    EXPECT_NEAR(A, A0 + (2 * A_min - A0) * static_cast<double>(swept_rows) / 6, 1e-15);
+    EXPECT_NEAR(yd, g * T / 2, 1e-7) << line;
+    EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << line;
+    EXPECT_EQ(line.find(",1,stable,") != std::string::npos, A < A_pd) << line;
+    ++swept_rows;
+  }
+  EXPECT_EQ(swept_rows, 7u);
+  for (const std::string& wrong_sweep : {sweep.str() + sweep.str(), std::string(" --sweep y=0.1:0.2:3"),
+                                         sweep.str() + range.str(), sweep.str() + " --threads 2"})
+    EXPECT_EQ(run(base + wrong_sweep + " --output " + csv + " 2>&1").status, 2) << wrong_sweep;
+  EXPECT_EQ(run(base + sweep.str() + " 2>&1").status, 2);
   EXPECT_EQ(run(elsim + " bouncing_ball --continue e=0.5:0.6 2>&1").status, 2);
   EXPECT_EQ(run(elsim + " bouncing_ball --step 0.1 2>&1").status, 2);
   // Below the fold there is no orbit to start from: exit status 3 with the reason.

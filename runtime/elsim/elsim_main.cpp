@@ -492,9 +492,9 @@ verdict check_launcher(const command_line& c) {
   if (!elsim::simulator_ranks())
     return usage("this elsim was built without MPI (configure with ELGEN_WITH_MPI=ON and OpenMPI installed); its " +
                  std::to_string(launched) + " ranks would each run the whole " + (c.sweeps.empty() ? "run" : "sweep"));
-  if (c.sweeps.empty())
+  if (c.sweeps.empty() || !c.orbit_event.empty())
     return usage("under mpirun elsim spreads the runs of a --sweep over the ranks; " + std::to_string(launched) +
-                 " ranks of one run would write the same output");
+                 " ranks of one run (or of a sweep of orbits, which runs in turn) would write the same output");
   if (c.output == "-")  // mpirun forwards the ranks' standard output and does not say when it could not write it
     return usage(
         "under mpirun give the sweep's file with --output FILE (standard output passes through mpirun, "
@@ -508,9 +508,12 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
     return usage(
         "--slack follow runs one trajectory: it does not combine yet with --sweep, --periodic-orbit, "
         "--sensitivity or --poincare");
-  if (!c.sweeps.empty() && (!c.orbit_event.empty() || c.sensitivity || !c.events.empty()))
-    return usage("--sweep does not combine with --periodic-orbit, --sensitivity or --events");
-  if (c.sweeps.empty() && c.threads != 0) return usage("--threads goes with --sweep");
+  if (!c.sweeps.empty() && !c.orbit_event.empty() && (c.sweeps.size() > 1 || !c.continued.empty()))
+    return usage("--periodic-orbit sweeps one parameter (one --sweep), and not with --continue");
+  if (!c.sweeps.empty() && (c.sensitivity || !c.events.empty()))
+    return usage("--sweep does not combine with --sensitivity or --events");
+  if ((c.sweeps.empty() || !c.orbit_event.empty()) && c.threads != 0)
+    return usage("--threads goes with --sweep (a sweep of orbits runs in turn: each starts from the last)");
   if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0 || !c.continued.empty()))
     return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
   if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling))
@@ -671,6 +674,7 @@ int program_main(int argc, char** argv) {
     o.continued = c.continued;
     o.step = c.step;
     o.switch_at_doubling = c.switch_at_doubling;
+    if (!c.sweeps.empty()) o.sweep = c.sweeps.front();
     o.output = c.output;
     o.returns_given = c.returns_given;
     o.seeded = c.initials.empty();

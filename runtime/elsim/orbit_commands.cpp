@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "elgen/runtime/csv.hpp"
+#include "sweep.hpp"
 
 namespace elsim {
 namespace {
@@ -243,6 +244,87 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   return 0;
 }
 
+// A found orbit as a row of the branch's CSV (its parameter `value`).
+elgen::runtime::branch_point as_point(const elgen::runtime::orbit_result& r, double value, std::size_t returns) {
+  elgen::runtime::branch_point p;
+  p.parameter = value;
+  p.state = r.state;
+  p.t_section = r.t_section;
+  p.period = r.period;
+  p.returns = returns;
+  p.multipliers = r.multipliers;
+  p.stability = r.stability;
+  p.stable = r.stable;
+  return p;
+}
+
+// --periodic-orbit EVENT --sweep NAME=FROM:TO:COUNT: the orbit at each value in turn, each
+// started from the last one found (the first from --initial or the seed); a value without one is
+// a row of NaN labelled not_found, and the next starts from the last orbit found.
+int orbit_sweep(const orbit_command& c, const model_entry& model, const run_request& request) {
+  sweep_axis axis;
+  try {
+    axis = parse_sweep(c.sweep, model);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "elsim: --sweep " << c.sweep << ": " << e.what() << "\n";
+    return 2;
+  }
+  if (!axis.parameter) {
+    std::cerr << "elsim: --sweep with --periodic-orbit sweeps a parameter; '" << axis.name << "' is an initial value\n";
+    return 2;
+  }
+  if (c.output.empty() || c.output == "-") {
+    std::cerr << "elsim: --sweep with --periodic-orbit writes its rows to a file: give it with --output FILE\n";
+    return 2;
+  }
+  run_request at_first = request, start;
+  at_first.parameters[axis.index] = axis.value(0);
+  orbit_command used;
+  std::optional<orbit_seed> seed;
+  if (!start_of(c, model, at_first, start, used, seed)) return 3;
+  elgen::runtime::csv_writer csv(c.output);
+  const std::size_t n_multipliers = model.default_state.size() + (model.autonomous ? 0 : 1) - 1;
+  csv.header(branch_header(model, axis.name, n_multipliers));
+  std::size_t found = 0;
+  std::string first_problem;
+  for (std::size_t i = 0; i < axis.count; ++i) {
+    orbit_request o;
+    take_start(o, start);
+    o.parameters[axis.index] = axis.value(i);
+    o.options = orbit_options_of(used, model, start);
+    const elgen::runtime::orbit_result r = model.orbit(o);
+    if (!r.converged) {
+      if (first_problem.empty()) first_problem = number_text(axis.value(i)) + ": " + r.message;
+      elgen::runtime::branch_point none;
+      none.parameter = axis.value(i);
+      none.period = none.t_section = std::numeric_limits<double>::quiet_NaN();
+      none.returns = used.returns;
+      none.state.assign(model.default_state.size(), none.period);
+      none.multipliers.assign(n_multipliers, {none.period, none.period});
+      none.stability = "none";
+      none.label = "not_found";
+      write_branch(csv, model, none);
+      continue;
+    }
+    ++found;
+    write_branch(csv, model, as_point(r, axis.value(i), used.returns));
+    start.parameters = o.parameters;  // the next from this orbit
+    start.state = r.state;
+    start.options.t_start = r.t_section;
+  }
+  csv.flush();
+  std::cout << "{\"event\": " << json_text(c.event) << ", \"returns\": " << used.returns
+            << ", \"parameter\": " << json_text(axis.name) << ", \"from\": " << number_text(axis.from)
+            << ", \"to\": " << number_text(axis.to) << ", \"count\": " << axis.count << ", \"found\": " << found
+            << ", \"output\": " << json_text(c.output) << seed_json(seed) << "}\n";
+  if (found < axis.count) {
+    std::cerr << "elsim: " << model.name << ": no orbit at " << axis.count - found << " of " << axis.count
+              << " values (the first at " << axis.name << " = " << first_problem << "); their rows are not_found\n";
+    return 3;
+  }
+  return 0;
+}
+
 }  // namespace
 
 orbit_seed seed_orbit(const orbit_command& c, const model_entry& model, const run_request& request) {
@@ -297,6 +379,7 @@ orbit_seed seed_orbit(const orbit_command& c, const model_entry& model, const ru
 
 int run_orbit_command(const orbit_command& c, const model_entry& model, const run_request& request) {
   try {
+    if (!c.sweep.empty()) return orbit_sweep(c, model, request);
     return c.continued.empty() ? one_orbit(c, model, request) : branch(c, model, request);
   } catch (const std::exception& e) {
     std::cerr << "elsim: " << e.what() << "\n";

@@ -1,6 +1,7 @@
 #pragma once
-// elsim's periodic orbits: one orbit (--periodic-orbit EVENT) and its branch in a parameter
-// (--continue NAME=FROM:TO), JSON on standard output, the branch as CSV.
+// elsim's periodic orbits: one orbit (--periodic-orbit EVENT), its branch in a parameter
+// (--continue NAME=FROM:TO) and a sweep of orbits (--sweep NAME=FROM:TO:COUNT), JSON on standard
+// output, the branch or sweep as CSV.
 
 #include <cstddef>
 #include <string>
@@ -16,6 +17,7 @@ struct orbit_command {
   std::string continued;            // --continue NAME=FROM:TO; empty: one orbit
   double step = 0;                  // --step (0: the default)
   bool switch_at_doubling = false;  // --switch
+  std::string sweep;                // --sweep NAME=FROM:TO:COUNT: one orbit per value, each from the last
   std::string output;               // --output: the branch's CSV
   bool returns_given = false;       // --returns on the command line (else a seed chooses K)
   // No --initial: the start is a settled section point of a plain run from the defaults.
