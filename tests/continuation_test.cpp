@@ -10,6 +10,7 @@
 #include <array>
 #include <complex>
 
+#include "duffing_runs.hpp"
 #include "elgen/runtime/dense_algebra.hpp"
 #include "forced_stop_runs.hpp"
 #include "table_ball_runs.hpp"
@@ -288,6 +289,106 @@ TEST(continuation, forced_oscillator_branch_ends_at_the_grazing_of_its_stop) {
       EXPECT_NEAR(std::hypot(p.state[0], p.state[1] / w), a, 1e3 * rtol) << "F = " << p.parameter;
       for (const auto& mu : p.multipliers) EXPECT_NEAR(std::abs(mu), std::exp(-c * period / (2 * m)), 1e-6);
     }
+  }
+}
+
+// The Duffing oscillator's stroboscopic map by a fixed-step RK4 (4000 steps a period), written
+// here independently of the runtime: from (x, v) at t = 0 to t = T.
+struct duffing_reference {
+  double m, c, k, b, w;
+  std::array<double, 2> period_map(double F, double x, double v) const {
+    const int steps = 4000;
+    const double h = 2 * M_PI / w / steps;
+    auto a = [&](double t, double x_, double v_) {
+      return (F * std::cos(w * t) - c * v_ - k * x_ - b * x_ * x_ * x_) / m;
+    };
+    double t = 0;
+    for (int i = 0; i < steps; ++i, t = i * h) {
+      const double k1x = v, k1v = a(t, x, v);
+      const double k2x = v + h / 2 * k1v, k2v = a(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v);
+      const double k3x = v + h / 2 * k2v, k3v = a(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v);
+      const double k4x = v + h * k3v, k4v = a(t + h, x + h * k3x, v + h * k3v);
+      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    }
+    return {x, v};
+  }
+  // The branch parametrized by the section's position xs: (v, F) with P(xs, v; F) = (xs, v), by
+  // Newton's method with differences, from the guess.
+  void solve_at(double xs, double& v, double& F) const {
+    for (int it = 0; it < 20; ++it) {
+      auto r = [&](double v_, double F_) {
+        const auto p = period_map(F_, xs, v_);
+        return std::array<double, 2>{p[0] - xs, p[1] - v_};
+      };
+      const auto r0 = r(v, F);
+      if (std::hypot(r0[0], r0[1]) < 1e-13) return;
+      const double h = 1e-7;
+      const auto rv = r(v + h, F), rF = r(v, F + h);
+      const double a11 = (rv[0] - r0[0]) / h, a21 = (rv[1] - r0[1]) / h, a12 = (rF[0] - r0[0]) / h,
+                   a22 = (rF[1] - r0[1]) / h, det = a11 * a22 - a12 * a21;
+      v -= (a22 * r0[0] - a12 * r0[1]) / det;
+      F -= (-a21 * r0[0] + a11 * r0[1]) / det;
+    }
+  }
+  // The extremal F of the branch near xs (a fold in F), by golden-section search in xs.
+  double fold_near(double xs, double v, double F, bool maximum) const {
+    double lo = xs - 0.05, hi = xs + 0.05;
+    const double ratio = (std::sqrt(5.0) - 1) / 2;
+    auto F_at = [&](double x) {
+      double v_ = v, F_ = F;
+      solve_at(x, v_, F_);
+      return maximum ? F_ : -F_;
+    };
+    double a = hi - ratio * (hi - lo), b = lo + ratio * (hi - lo), fa = F_at(a), fb = F_at(b);
+    for (int i = 0; i < 60; ++i) {
+      if (fa > fb) {
+        hi = b, b = a, fb = fa, a = hi - ratio * (hi - lo), fa = F_at(a);
+      } else {
+        lo = a, a = b, fa = fb, b = lo + ratio * (hi - lo), fb = F_at(b);
+      }
+    }
+    return maximum ? std::max(fa, fb) : -std::max(fa, fb);
+  }
+};
+
+// A fold on a smooth forced oscillator: the hardening Duffing oscillator above its resonance,
+// continued in F, turns twice (the jump phenomenon's folds); each fold is where the branch's F,
+// parametrized by the section position, is extremal in an independent RK4 shooting computation.
+TEST(continuation, duffing_folds_equal_an_independent_shooting_reference) {
+  using Duffing = elgen::models::duffing;
+  lagrangian_system<Duffing> s;
+  ASSERT_STREQ(Duffing::parameter_names[4], "F");
+  const duffing_reference ref{s.p[0], s.p[1], s.p[2], s.p[3], s.p[5]};
+  const double period = 2 * M_PI / ref.w;
+  continuation_options o;
+  o.parameter = 4;
+  o.from = 0.3, o.to = 2.0;
+  o.orbit.event = 0;
+  o.orbit.period = period;
+  o.orbit.t_limit = 2 * period;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  s.p[4] = o.from;
+  // The small-amplitude orbit at F = 0.3 from rest: x = 0 at t = 0 is near it.
+  const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<Duffing>::vector(-0.3, 0.0), o);
+  ASSERT_TRUE(b.reached) << b.message;
+  std::vector<branch_point> folds;
+  for (const auto& p : b.points)
+    if (p.label == "fold") folds.push_back(p);
+  ASSERT_EQ(folds.size(), 2u);
+  EXPECT_GT(folds[0].parameter, folds[1].parameter) << "up to the first fold, back down to the second";
+  for (std::size_t i = 0; i < 2; ++i) {
+    const branch_point& f = folds[i];
+    ASSERT_NEAR(std::remainder(f.t_section, period), 0.0, 1e-9);
+    const auto back = ref.period_map(f.parameter, f.state[0], f.state[1]);
+    EXPECT_NEAR(back[0], f.state[0], 1e-8) << "not a fixed point of the reference's map";
+    EXPECT_NEAR(back[1], f.state[1], 1e-8);
+    const double reference = ref.fold_near(f.state[0], f.state[1], f.parameter, i == 0);
+    EXPECT_NEAR(f.parameter / reference, 1.0, 1e-8) << "fold " << i;
+    double nearest = 1e300;
+    for (auto mu : f.multipliers) nearest = std::min(nearest, std::abs(mu - 1.0));
+    EXPECT_LT(nearest, 1e-6);
   }
 }
 
