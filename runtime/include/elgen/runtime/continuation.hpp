@@ -390,6 +390,8 @@ class continuer {
   void follow(branch_state<Model> here, Z_t tau, bool quiet_first, branch_result& out) const;
   void follow_doubled(const branch_state<Model>& doubling, branch_result& out) const;
   void end_at_bound(const branch_state<Model>& here, const branch_state<Model>& next, branch_result& out) const;
+  void end_where_stuck(const std::optional<branch_state<Model>>& previous, const branch_state<Model>& here,
+                       const std::string& why, branch_result& out) const;
 
  private:
   lagrangian_system<Model> at(double parameter) const {
@@ -484,36 +486,16 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
       if (h < o_.step_min) {
         std::ostringstream m;
         m.precision(10);
-        branch_point graze;
-        std::size_t k = 0;
-        if (previous && grazing_beyond(*previous, here, graze, k)) {
-          out.points.push_back(graze);
-          m << "the branch ends at a grazing of '" << Model::event_names[k] << "' at " << graze.parameter
-            << ": beyond it the orbit hits that stop (a branch is not followed through a grazing yet)";
-        } else {
-          m << "the branch stops at " << parameter_of(here.Z) << ": no corrected point at steps down to " << o_.step_min
-            << " (" << problem << ")";
-        }
-        out.message = m.str();
+        m << "no corrected point at steps down to " << o_.step_min << " (" << problem << ")";
+        end_where_stuck(previous, here, m.str(), out);
         return;
       }
       continue;
     }
     classify(next);
     if (events_changed(here, next)) {  // the orbit's events changed: a grazing between
-      std::ostringstream m;
-      m.precision(10);
-      branch_point graze;
-      std::size_t k = 0;
-      if (previous && grazing_beyond(*previous, here, graze, k)) {
-        out.points.push_back(graze);
-        m << "the branch ends at a grazing of '" << Model::event_names[k] << "' at " << graze.parameter
-          << ": beyond it the orbit hits that stop (a branch is not followed through a grazing yet)";
-      } else {
-        m << "the branch stops at " << parameter_of(here.Z)
-          << ": the orbit's events change before the next point (a grazing or a new event not located)";
-      }
-      out.message = m.str();
+      end_where_stuck(previous, here,
+                      "the orbit's events change before the next point (a grazing or a new event not located)", out);
       return;
     }
     std::vector<branch_state<Model>> found;  // the bifurcations between here and next, in order
@@ -556,6 +538,26 @@ void continuer<Model>::follow(branch_state<Model> here, Z_t tau, bool quiet_firs
     here = next;
   }
   out.message = "the branch has " + std::to_string(o_.max_points) + " points (the most it may have)";
+}
+
+// The branch's end where it cannot go on from `here`: at a grazing a clearance explains (the
+// grazing point added), else at `here`, saying why.
+template <class Model>
+void continuer<Model>::end_where_stuck(const std::optional<branch_state<Model>>& previous,
+                                       const branch_state<Model>& here, const std::string& why,
+                                       branch_result& out) const {
+  std::ostringstream m;
+  m.precision(10);
+  branch_point graze;
+  std::size_t k = 0;
+  if (previous && grazing_beyond(*previous, here, graze, k)) {
+    out.points.push_back(graze);
+    m << "the branch ends at a grazing of '" << Model::event_names[k] << "' at " << graze.parameter
+      << ": beyond it the orbit hits that stop (a branch is not followed through a grazing yet)";
+  } else {
+    m << "the branch stops at " << parameter_of(here.Z) << ": " << why;
+  }
+  out.message = m.str();
 }
 
 // The last point, where the branch leaves the range between here and next: solved at the bound
