@@ -197,11 +197,17 @@ add_test(NAME generation_is_deterministic
   COMMAND ${CMAKE_COMMAND} -DELGEN=$<TARGET_FILE:elgen> -DMODELS=${PROJECT_SOURCE_DIR}/models
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/determinism -P ${CMAKE_CURRENT_SOURCE_DIR}/determinism.cmake)
 
-# An external project: cmake --install, then find_package(elgen) and elgen_add_model.
+# An external project: cmake --install, then find_package(elgen) and elgen_add_model; in two
+# tests (each under the suite's 20 s), the second building the rest of the first's project.
 add_test(NAME external_project_uses_installed_elgen
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
-          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}")
-set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600)
+          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}" project)
+add_test(NAME external_project_builds_a_simulator_and_a_worksheet
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}" simulator)
+set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600 FIXTURES_SETUP external_project)
+set_tests_properties(external_project_builds_a_simulator_and_a_worksheet PROPERTIES TIMEOUT 600
+  FIXTURES_REQUIRED external_project)
 
 # The generator's layering: no back edges between its parts (the order is in layering.cmake).
 add_test(NAME generator_layering
