@@ -132,7 +132,7 @@ elgen_add_test(move_force_test SOURCES move_force_test.cpp LIBS elgen::runtime t
   test_model_seated_rope_move test_model_raised_table)
 elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(continuation_test SOURCES continuation_test.cpp LIBS elgen::runtime test_model_table_ball
-  test_model_forced_stop test_model_duffing)
+  test_model_forced_stop test_model_duffing elgen_model_bouncing_ball)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
 elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}

@@ -10,6 +10,7 @@
 #include <array>
 #include <complex>
 
+#include "bouncing_ball_runs.hpp"
 #include "duffing_runs.hpp"
 #include "elgen/runtime/dense_algebra.hpp"
 #include "forced_stop_runs.hpp"
@@ -390,6 +391,30 @@ TEST(continuation, duffing_folds_equal_an_independent_shooting_reference) {
     for (auto mu : f.multipliers) nearest = std::min(nearest, std::abs(mu - 1.0));
     EXPECT_LT(nearest, 1e-6);
   }
+}
+
+// The elastic bouncing ball: every height is periodic (a multiplier 1), so no branch in g exists;
+// the continuation says so at the start instead of wandering along the family of heights.
+TEST(continuation, refuses_to_continue_a_family_of_orbits) {
+  using Ball = elgen::models::bouncing_ball;
+  lagrangian_system<Ball> s;
+  ASSERT_STREQ(Ball::parameter_names[2], "e");
+  s.p[2] = 1.0;
+  continuation_options o;
+  o.parameter = 0;  // g
+  o.from = s.p[0], o.to = 12.0;
+  o.orbit.event = 0;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<Ball>::vector(1.0, 0.0), o);
+  EXPECT_TRUE(b.started) << b.message;
+  EXPECT_FALSE(b.reached);
+  EXPECT_EQ(b.points.size(), 1u);
+  EXPECT_NE(b.message.find("family of periodic orbits"), std::string::npos) << b.message;
+  // With e < 1 the ball's orbits shrink to rest: no orbit to start from, said as such.
+  s.p[2] = 0.8;
+  const branch_result none = continue_periodic_orbits(s, 0.0, lagrangian_system<Ball>::vector(1.0, 0.0), o);
+  EXPECT_FALSE(none.started);
 }
 
 TEST(continuation, refuses_an_empty_range_and_says_when_no_orbit_starts_it) {

@@ -443,6 +443,19 @@ branch_result continuer<Model>::run(const X_t& start) const {
   }
   out.started = true;
   out.points.push_back(report(here, ""));
+  // A multiplier 1 at the start: the orbit lies in a family of periodic orbits (a conservative
+  // model's energy levels, the elastic ball's heights), along which D - I is singular; the branch
+  // in the parameter is not defined (the continuation would wander along the family).
+  for (const auto& mu : here.multipliers)
+    if (std::abs(mu - 1.0) <= neutral_band(o_.orbit)) {
+      std::ostringstream m;
+      m << "the orbit at the start has the multiplier " << mu.real()
+        << " (1 to within the computation's accuracy): it lies in a family of periodic orbits (each "
+           "member has its own branch) or at a fold, where the branch's direction in the parameter is "
+           "not defined; start away from the fold, or make the model dissipative";
+      out.message = m.str();
+      return out;
+    }
   Z_t orientation = Z_t::Zero();
   orientation[d] = direction_;
   Z_t tau;
