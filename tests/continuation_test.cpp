@@ -69,13 +69,13 @@ continuation_options options(double from, double to) {
 }
 
 // A start near the closed-form orbit at A (off it, so that the branch's first Newton solve works).
-branch_result branch_from(double from, double to, bool upper) {
+branch_result branch_from(double from, bool upper, const continuation_options& o) {
   const table_orbit exact = closed_form(from, upper);
   const double t0 = exact.phase / w + 1e-3;
   return continue_periodic_orbits(table(from), t0,
-                                  lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001),
-                                  options(from, to));
+                                  lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001), o);
 }
+branch_result branch_from(double from, double to, bool upper) { return branch_from(from, upper, options(from, to)); }
 
 double distance(std::vector<std::complex<double>> a, std::vector<std::complex<double>> b) {
   auto order = [](auto x, auto y) { return x.real() != y.real() ? x.real() < y.real() : x.imag() < y.imag(); };
@@ -163,13 +163,10 @@ TEST(continuation, table_ball_branch_turns_at_the_fold) {
 TEST(continuation, period_doubling_at_every_tolerance) {
   for (double rtol : {1e-6, 1e-8, 1e-10, 1e-13}) {
     const double from = 1.2 * A_fold;
-    const table_orbit exact = closed_form(from, true);
-    const double t0 = exact.phase / w + 1e-3;
     continuation_options o = options(from, 1.8 * A_fold);
     o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = rtol;
     o.orbit.tolerance = std::max(1e-12, 100 * rtol);
-    const branch_result b = continue_periodic_orbits(
-        table(from), t0, lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001), o);
+    const branch_result b = branch_from(from, true, o);
     ASSERT_TRUE(b.reached) << "rtol " << rtol << ": " << b.message;
     const auto pd = std::find_if(b.points.begin(), b.points.end(),
                                  [](const branch_point& p) { return p.label == "period_doubling"; });
@@ -203,12 +200,9 @@ std::array<double, 2> impact_map(double A, double t, double u) {
 // the doubling found on it (the cascade's period 4) has that map's multiplier -1.
 TEST(continuation, switches_at_the_period_doubling_onto_the_doubled_branch) {
   const double from = 1.2 * A_fold, to = 1.6 * A_fold;
-  const table_orbit exact = closed_form(from, true);
-  const double t0 = exact.phase / w + 1e-3;
   continuation_options o = options(from, to);
   o.switch_at_doubling = true;
-  const branch_result b = continue_periodic_orbits(
-      table(from), t0, lagrangian_system<Model>::vector(from * std::sin(w * t0), exact.v_plus * 1.001), o);
+  const branch_result b = branch_from(from, true, o);
   ASSERT_TRUE(b.reached) << b.message;
   EXPECT_TRUE(b.switched);
   const auto pd = std::find_if(b.points.begin(), b.points.end(),
