@@ -74,7 +74,7 @@ add_custom_target(update_generated
 
 # worksheets: the founding models' worksheets (Markdown, SVG figures, CSV data) in worksheets/,
 # committed; the runs use elsim and the figures gnuplot.
-set(ELGEN_WORKSHEET_MODELS seated_swing standing_swing orthogonal_pendulum furze_pivot)
+set(ELGEN_WORKSHEET_MODELS seated_swing standing_swing orthogonal_pendulum furze_pivot vibrating_table)
 add_custom_target(worksheets
   COMMAND ${CMAKE_COMMAND} -DELGEN=$<TARGET_FILE:elgen> -DELSIM=$<TARGET_FILE:elsim>
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT_DIR=${CMAKE_CURRENT_SOURCE_DIR}/worksheets

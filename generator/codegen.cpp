@@ -203,7 +203,7 @@ class emitter {
     o << "  static constexpr std::size_t n_events = " << m_.events.size() << ";\n";
     o << "  static constexpr bool has_accelerations = " << (d_.closed_form_accelerations ? "true" : "false") << ";\n";
     o << "  // False when t appears in the equations or in an event.\n"
-      << "  static constexpr bool is_autonomous = " << (depends_on_time() ? "false" : "true") << ";\n";
+      << "  static constexpr bool is_autonomous = " << (has_explicit_time(m_, d_) ? "false" : "true") << ";\n";
     o << "  // True when generated with the linearization (elgen generate --linearization): the Jacobians\n"
       << "  // that sensitivities and periodic orbits (elgen::runtime::state_transition) need.\n"
       << "  static constexpr bool has_linearization = " << (options_.linearization ? "true" : "false") << ";\n\n";
@@ -367,33 +367,6 @@ class emitter {
     }
     function(o, "Jacobian dg/dy of the guards, row-major n_events x 2n (saltation matrices).", "guard_jacobian",
              {{"Gy_", jacobian}});
-  }
-
-  // True when t appears in the equations or in an event (guard, condition, effects): the model
-  // is then non-autonomous, and its periodic orbits are periodic in time as well.
-  bool depends_on_time() const {
-    const auto has_t = [&](const GiNaC::ex& e) { return e.has(m_.t); };
-    for (std::size_t i = 0; i < m_.n(); ++i) {
-      if (has_t(d_.forcing_moving[i])) return true;
-      for (std::size_t k = 0; k < m_.n(); ++k)
-        if (has_t(d_.mass_matrix(i, k))) return true;
-    }
-    std::function<bool(const condition&)> condition_has_t = [&](const condition& c) {
-      if (c.type == condition::kind::compare) return has_t(c.lhs) || has_t(c.rhs);
-      for (const auto& part : c.parts)
-        if (condition_has_t(part)) return true;
-      return false;
-    };
-    for (const auto& ev : m_.events) {
-      if (has_t(ev.guard) || (ev.has_impact && has_t(ev.restitution))) return true;
-      if (ev.has_move && has_t(ev.move_duration)) return true;
-      if (ev.has_condition && condition_has_t(ev.when)) return true;
-      for (const auto& r : ev.reset)
-        if (has_t(r.second)) return true;
-      for (const auto& s : ev.set)
-        if (has_t(s.second)) return true;
-    }
-    return false;
   }
 
   // Aliases of the inputs used, then the temporaries, at `indent`; returns the printed values

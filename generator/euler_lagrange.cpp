@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -462,6 +463,29 @@ bool depends_on_time_explicitly(const model& m) {
   // positions and none in L = 1/2 m R^2 (theta_dot^2 + omega^2 sin(theta)^2) + ...
   const GiNaC::ex dLdt = m.lagrangian.diff(m.t).subs(constant_controls(m));
   return !simplify_trigonometry(GiNaC::normal(GiNaC::expand(dLdt))).is_zero();
+}
+
+bool has_explicit_time(const model& m, const derivation& d) {
+  const auto has_t = [&](const GiNaC::ex& e) { return e.has(m.t); };
+  for (std::size_t i = 0; i < m.n(); ++i) {
+    if (has_t(d.forcing_moving[i])) return true;
+    for (std::size_t k = 0; k < m.n(); ++k)
+      if (has_t(d.mass_matrix(i, k))) return true;
+  }
+  std::function<bool(const condition&)> condition_has_t = [&](const condition& c) {
+    if (c.type == condition::kind::compare) return has_t(c.lhs) || has_t(c.rhs);
+    return std::any_of(c.parts.begin(), c.parts.end(), condition_has_t);
+  };
+  for (const auto& ev : m.events) {
+    if (has_t(ev.guard) || (ev.has_impact && has_t(ev.restitution))) return true;
+    if (ev.has_move && has_t(ev.move_duration)) return true;
+    if (ev.has_condition && condition_has_t(ev.when)) return true;
+    for (const auto& r : ev.reset)
+      if (has_t(r.second)) return true;
+    for (const auto& s : ev.set)
+      if (has_t(s.second)) return true;
+  }
+  return false;
 }
 
 std::vector<std::string> energy_changes_because(const model& m) {

@@ -58,6 +58,11 @@ derivation derive(const model& m, const derive_options& options = {});
 // decided on the derived L, not on whether the input reads t.
 bool depends_on_time_explicitly(const model& m);
 
+// True when t appears in the equations of motion or in an event (guard, condition, effects):
+// the model is then non-autonomous (its periodic orbits are periodic in time as well, with a
+// period that must be given).
+bool has_explicit_time(const model& m, const derivation& d);
+
 // Why the energy (the Jacobi integral) is not conserved between events: "L depends on t",
 // "generalized forces", "dissipation" (empty: conserved between events; events may change it).
 std::vector<std::string> energy_changes_because(const model& m);

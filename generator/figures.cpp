@@ -121,6 +121,15 @@ const std::vector<std::pair<int, std::string>>& marker_styles() {
   return styles;
 }
 
+// gnuplot's style for a curve of style `style` (figure_curve::style).
+std::string curve_style(const std::string& style, bool points) {
+  if (style == "stable") return "with lines lw 2 lc rgb '#1f77b4'";
+  if (style == "unstable") return "with lines lw 1.5 dt 2 lc rgb '#ff7f0e'";
+  if (style == "brute_force") return "with points pt 7 ps 0.35 lc rgb '#a0a0a0'";
+  if (style == "reference") return "with lines lw 1 dt 3 lc rgb '#555555'";
+  return points ? "with points pt 7 ps 0.3" : "with lines lw 1.5";
+}
+
 }  // namespace
 
 long csv_table::column(const std::string& name) const {
@@ -307,6 +316,152 @@ figure_data make_points_figure_data(const plot& p, const csv_table& rows, const 
   return f;
 }
 
+namespace {
+
+// One point of a branch: its parameter, stability and label, and a column's value at each of
+// its returns to the section.
+struct branch_orbit {
+  double parameter = 0;
+  std::string stability, label;
+  std::vector<double> values;
+};
+
+std::string branch_cell(const csv_table& branch, std::size_t row, const std::string& column) {
+  const long c = branch.column(column);
+  if (c < 0 || row >= branch.rows.size() || static_cast<std::size_t>(c) >= branch.rows[row].size()) return "";
+  return branch.rows[row][static_cast<std::size_t>(c)];
+}
+
+// The branch's orbits with column `y` at each return (sections: NAME, point, return, ...).
+std::vector<branch_orbit> branch_orbits(const csv_table& sections, const csv_table& branch, const std::string& y) {
+  std::vector<branch_orbit> orbits(branch.rows.size());
+  for (std::size_t i = 0; i < orbits.size(); ++i) {
+    orbits[i].parameter = cell_number(branch.rows[i].empty() ? "" : branch.rows[i][0]);
+    orbits[i].stability = branch_cell(branch, i, "stability");
+    orbits[i].label = branch_cell(branch, i, "label");
+  }
+  const long c = sections.column(y);
+  if (c < 0) return orbits;
+  for (const auto& row : sections.rows) {
+    if (row.size() <= static_cast<std::size_t>(c) || row.size() < 3) continue;
+    const double point = cell_number(row[1]);
+    if (!(point >= 1 && point <= static_cast<double>(orbits.size()))) continue;
+    orbits[static_cast<std::size_t>(point) - 1].values.push_back(cell_number(row[static_cast<std::size_t>(c)]));
+  }
+  return orbits;
+}
+
+// Segments between consecutive orbits, joined into polylines per (style, return): a doubled
+// branch's returns each start from the doubling point's value.
+void branch_lines(const std::vector<branch_orbit>& orbits, figure_curve& stable, figure_curve& unstable) {
+  std::map<std::pair<bool, std::size_t>, std::pair<std::size_t, std::size_t>> open;  // -> (piece, last orbit)
+  for (std::size_t i = 1; i < orbits.size(); ++i) {
+    const branch_orbit &a = orbits[i - 1], &b = orbits[i];
+    if (a.values.empty()) continue;
+    const bool solid =
+        a.stability != "unstable" && b.stability != "unstable" && (a.stability == "stable" || b.stability == "stable");
+    figure_curve& curve = solid ? stable : unstable;
+    for (std::size_t k = 0; k < b.values.size(); ++k) {
+      const plot_point from{a.parameter, a.values[k % a.values.size()]}, to{b.parameter, b.values[k]};
+      if (!std::isfinite(from.y) || !std::isfinite(to.y)) continue;
+      const auto key = std::make_pair(solid, k);
+      const auto it = open.find(key);
+      if (it != open.end() && it->second.second == i - 1 && a.values.size() == b.values.size()) {
+        curve.pieces[it->second.first].push_back(to);
+        it->second.second = i;
+      } else {
+        curve.pieces.push_back({from, to});
+        open[key] = {curve.pieces.size() - 1, i};
+      }
+    }
+  }
+}
+
+// One marker set per bifurcation label, at the points `value` gives (orbit index -> y values).
+template <class Values>
+std::vector<figure_markers> bifurcation_markers(const std::vector<branch_orbit>& orbits, const Values& value) {
+  std::vector<figure_markers> out;
+  for (std::size_t i = 0; i < orbits.size(); ++i) {
+    const std::string& label = orbits[i].label;
+    if (label.empty() || label == "end") continue;
+    const std::string name = bifurcation_name(label);
+    auto it = std::find_if(out.begin(), out.end(), [&](const figure_markers& m) { return m.event == name; });
+    if (it == out.end()) it = out.insert(out.end(), figure_markers{name, {}});
+    for (const double y : value(i))
+      if (std::isfinite(y)) it->points.push_back({orbits[i].parameter, y});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string bifurcation_name(const std::string& label) {
+  std::string out = label;
+  std::replace(out.begin(), out.end(), '_', ' ');
+  if (label == "neimark_sacker") out = "Neimark–Sacker";
+  return out;
+}
+
+figure_data make_branch_figure_data(const plot& p, const csv_table& sections, const csv_table& branch,
+                                    const csv_table& brute, double transient) {
+  figure_data f;
+  f.marker_size = 1.0;
+  const std::string y = p.y.empty() ? "" : p.y.front();
+  if (!brute.rows.empty()) {
+    plot q = p;
+    q.y = {y};
+    figure_curve dots = make_points_figure_data(q, brute, p.x, transient).curves.front();
+    dots.style = "brute_force";
+    dots.title = "brute force";
+    f.curves.push_back(dots);
+  }
+  const std::vector<branch_orbit> orbits = branch_orbits(sections, branch, y);
+  figure_curve stable{y, {}, "stable", "stable"}, unstable{y, {}, "unstable", "unstable"};
+  branch_lines(orbits, stable, unstable);
+  f.curves.push_back(stable);
+  f.curves.push_back(unstable);
+  f.markers = bifurcation_markers(orbits, [&](std::size_t i) { return orbits[i].values; });
+  return f;
+}
+
+figure_data make_multiplier_figure_data(const std::string& parameter, const csv_table& branch) {
+  figure_data f;
+  f.marker_size = 1.0;
+  f.y_label = "|μ|";
+  std::vector<branch_orbit> orbits(branch.rows.size());
+  double lo = INFINITY, hi = -INFINITY;
+  for (std::size_t i = 0; i < orbits.size(); ++i) {
+    orbits[i].parameter = cell_number(branch.rows[i].empty() ? "" : branch.rows[i][0]);
+    orbits[i].label = branch_cell(branch, i, "label");
+    lo = std::min(lo, orbits[i].parameter), hi = std::max(hi, orbits[i].parameter);
+    for (std::size_t k = 1; branch.column("mu" + std::to_string(k) + "_re") >= 0; ++k)
+      orbits[i].values.push_back(std::hypot(cell_number(branch_cell(branch, i, "mu" + std::to_string(k) + "_re")),
+                                            cell_number(branch_cell(branch, i, "mu" + std::to_string(k) + "_im"))));
+  }
+  const std::size_t count = orbits.empty() ? 0 : orbits.front().values.size();
+  for (std::size_t k = 0; k < count; ++k) {
+    figure_curve c{parameter, {}, "", "|μ_" + std::to_string(k + 1) + "|"};
+    polyline piece;
+    for (std::size_t i = 0; i < orbits.size(); ++i) {
+      // The returns change at a switch onto a doubled branch: its multipliers are another map's.
+      if (i > 0 && branch_cell(branch, i, "returns") != branch_cell(branch, i - 1, "returns") && !piece.empty())
+        c.pieces.push_back(piece), piece.clear();
+      if (std::isfinite(orbits[i].values[k])) piece.push_back({orbits[i].parameter, orbits[i].values[k]});
+    }
+    if (!piece.empty()) c.pieces.push_back(piece);
+    f.curves.push_back(c);
+  }
+  if (lo < hi) f.curves.push_back(figure_curve{parameter, {{{lo, 1.0}, {hi, 1.0}}}, "reference", "|μ| = 1"});
+  // A bifurcation's marker at its critical multiplier (the modulus nearest 1).
+  f.markers = bifurcation_markers(orbits, [&](std::size_t i) {
+    double nearest = NAN;
+    for (const double v : orbits[i].values)
+      if (!(std::abs(v - 1) >= std::abs(nearest - 1))) nearest = v;
+    return std::vector<double>{nearest};
+  });
+  return f;
+}
+
 std::string axis_label(const model& m, const std::string& column) {
   std::string label;
   if (column == "time") {
@@ -374,8 +529,9 @@ std::string figure_script(const model& m, const plot& p, const figure_data& data
     << "set offsets 0, 0, graph 0.05, graph 0.05\n"  // a curve along an extreme stays off the border
     << "set title " << gnuplot_enhanced_string(caption) << "\n"
     << "set xlabel " << gnuplot_string(label(p.x)) << "\n";
-  std::string ylabel;
-  for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + label(y);
+  std::string ylabel = data.y_label;
+  if (ylabel.empty())
+    for (const auto& y : p.y) ylabel += (ylabel.empty() ? "" : ", ") + label(y);
   s << "set ylabel " << gnuplot_string(ylabel) << "\n";
   // Energy differences are small: enough digits on the ticks to see them.
   if (!data.points && std::find(p.y.begin(), p.y.end(), "energy") != p.y.end()) s << "set format y '%.3g'\n";
@@ -384,14 +540,15 @@ std::string figure_script(const model& m, const plot& p, const figure_data& data
   bool first = true;
   for (const auto& c : data.curves) {
     s << (first ? "" : ", \\\n     ") << gnuplot_string(data_file) << " index " << index++ << " using 1:2 "
-      << (data.points ? "with points pt 7 ps 0.3" : "with lines lw 1.5") << " title "
-      << gnuplot_string(label(c.column));
+      << curve_style(c.style, data.points) << " title "
+      << (c.title.empty() ? gnuplot_string(label(c.column)) : gnuplot_enhanced_string(c.title));
     first = false;
   }
   for (std::size_t k = 0; k < data.markers.size(); ++k) {
     const auto& [pt, colour] = marker_styles()[k % marker_styles().size()];
     s << ", \\\n     " << gnuplot_string(data_file) << " index " << index++ << " using 1:2 with points pt " << pt
-      << " ps 0.6 lc rgb '" << colour << "' title " << gnuplot_enhanced_string(data.markers[k].event);
+      << " ps " << data.marker_size << " lc rgb '" << colour << "' title "
+      << gnuplot_enhanced_string(data.markers[k].event);
   }
   s << "\n";
   return s.str();

@@ -28,6 +28,7 @@ double cell_number(const std::string& cell);  // 0 for an empty or malformed cel
 struct plot_point {
   double x = 0, y = 0;
 };
+inline bool operator==(const plot_point& a, const plot_point& b) { return a.x == b.x && a.y == b.y; }
 using polyline = std::vector<plot_point>;
 
 // The points of `line` that keep it within `tolerance` of itself, distances measured in units
@@ -38,6 +39,10 @@ polyline simplify_polyline(const polyline& line, double x_range, double y_range,
 struct figure_curve {
   std::string column;  // the trajectory column plotted against x
   std::vector<polyline> pieces;
+  // A branch's figure draws its curves in styles of their own: "stable" (solid), "unstable"
+  // (dashed), "brute_force" (grey points), "reference" (a dotted guide line); empty: the
+  // figure's lines or points. A title replaces the column's axis label in the legend.
+  std::string style, title;
 };
 
 // One event's markers in a figure: the points just before each firing, on every curve.
@@ -51,6 +56,8 @@ struct figure_data {
   std::vector<figure_markers> markers;
   double energy_reference = 0;  // E0, subtracted from the energy column
   bool points = false;          // drawn as points (a section or a sweep), not as lines
+  std::string y_label;          // non-empty: the vertical axis's label (else from the plot's columns)
+  double marker_size = 0.6;
 };
 
 // The figure of plot `p` from a trajectory (columns as elsim writes them) and its event log.
@@ -62,6 +69,23 @@ figure_data make_figure_data(const plot& p, const csv_table& trajectory, const c
 // plot; rows before `transient` (their time) are left out, rows with a NaN cell too, and points
 // that fall within a thousandth of the figure's ranges of one drawn already are drawn once.
 figure_data make_points_figure_data(const plot& p, const csv_table& rows, const std::string& swept, double transient);
+
+// A branch of periodic orbits against its parameter (the figure of plot `p`, whose x is the
+// parameter): from `sections` (elsim --section-points: NAME, point, return, time, state, stable)
+// and `branch` (elsim --continue's rows, with stability and label), its stable parts solid and
+// its unstable parts dashed, one line per return of the orbit (a doubled branch has two, drawn
+// from the doubling point), the bifurcations marked by label; behind them the brute-force
+// diagram's points (`brute`: elsim --sweep --poincare rows, those before `transient` left out;
+// empty: none).
+figure_data make_branch_figure_data(const plot& p, const csv_table& sections, const csv_table& branch,
+                                    const csv_table& brute, double transient);
+
+// The moduli of a branch's multipliers against its parameter (`branch`: elsim --continue's rows),
+// the unit circle's |mu| = 1 as a guide and the bifurcations marked.
+figure_data make_multiplier_figure_data(const std::string& parameter, const csv_table& branch);
+
+// "period_doubling" -> "period doubling".
+std::string bifurcation_name(const std::string& label);
 
 // The points of `points` that are not within `resolution` (in units of the ranges) of an
 // earlier one, in their order.

@@ -168,7 +168,19 @@ struct experiment {
   // Poincaré section), as points; firings before `transient` are left out.
   std::string poincare;
   double transient = 0;
-  bool draws_points() const { return !sweep.empty() || !poincare.empty(); }
+  // A branch of periodic orbits: `periodic_orbit = "EVENT"` with `continue = { A = [FROM, TO] }`
+  // (elsim --periodic-orbit EVENT --continue A=FROM:TO), drawn with its stable and unstable parts
+  // and its bifurcations over the brute-force diagram of the same range (`brute_force` runs of
+  // elsim --sweep --poincare EVENT; 0: none).
+  std::string periodic_orbit;
+  sweep_range continued;  // count unused; name empty: no branch
+  double period = 0;      // the orbit's period (models with explicit time)
+  int returns = 0;        // returns to the section per period (0: the seed chooses)
+  double step = 0;        // the first step as a fraction of the range (0: elsim's default)
+  bool switch_at_doubling = false;
+  int brute_force = 40;
+  bool is_branch() const { return !continued.name.empty(); }
+  bool draws_points() const { return !sweep.empty() || !poincare.empty() || is_branch(); }
   int line = 0;
 };
 

@@ -62,11 +62,76 @@ class experiments_reader : section_reader {
     x.sweep.push_back(s);
   }
 
+  // `continue = { A = [FROM, TO] }`: the parameter a branch of periodic orbits is continued in.
+  void read_continue(const toml_value& value, const std::string& item, experiment& x) {
+    const int line = line_of(value);
+    if (!value.is_table() || value.as_table().size() != 1)
+      fail(line, item, "continue must name one parameter, e.g. continue = { A = [0.12, 0.2] }");
+    const auto& [name, range] = in_file_order(value).front();
+    experiment::sweep_range& c = x.continued;
+    c.name = name;
+    c.line = line_of(*range);
+    const bool is_parameter =
+        std::any_of(m_.parameters.begin(), m_.parameters.end(), [&](const parameter& p) { return p.name == c.name; });
+    if (!is_parameter) fail(c.line, item, "continue: '" + c.name + "' is not a parameter of the model");
+    if (!range->is_array() || range->as_array().size() != 2)
+      fail(c.line, item, "continue: '" + c.name + "' takes [FROM, TO], e.g. [0.12, 0.2]");
+    c.from = number(range->as_array()[0], item, "continue FROM");
+    c.to = number(range->as_array()[1], item, "continue TO");
+    if (c.from == c.to) fail(c.line, item, "continue: FROM and TO must differ");
+  }
+
+  // An event's name at `key`.
+  std::string event_at(const toml_value& e, const std::string& key, int line, const std::string& item) {
+    const std::string name = string_at(e, key, item + " " + key, true);
+    std::vector<std::string> names;
+    for (const auto& ev : m_.events) names.push_back(ev.name);
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      fail(line, item,
+           key + " = \"" + name + "\" is not an event of the model" + key_suggestion(name, names) +
+               (names.empty() ? " (it has none)" : ""));
+    return name;
+  }
+
+  int whole_number(const toml_value& value, const std::string& item, const std::string& key, int lo, int hi) {
+    const double v = number(value, item, key);
+    if (!(v >= lo && v <= hi && v == std::floor(v)))
+      fail(line_of(value), item,
+           key + " must be a whole number from " + std::to_string(lo) + " to " + std::to_string(hi));
+    return static_cast<int>(v);
+  }
+
+  // A branch's keys go together: continue with periodic_orbit, not with sweep, poincare or a
+  // followed rope; the continued parameter not also set; the orbit's keys only with a branch.
+  void check_branch_keys(const toml_value& e, const std::string& item, experiment& x) {
+    for (const char* key : {"period", "returns", "step", "switch", "brute_force"})
+      if (!x.is_branch() && e.contains(key))
+        fail(line_of(e.at(key)), item,
+             std::string(key) + " goes with a branch of periodic orbits (continue = { NAME = [FROM, TO] })");
+    if (x.is_branch() != !x.periodic_orbit.empty())
+      fail(line_of(e.at(x.is_branch() ? "continue" : "periodic_orbit")), item,
+           x.is_branch()
+               ? "continue follows a periodic orbit's branch: it needs periodic_orbit = \"EVENT\" (its section)"
+               : "periodic_orbit needs continue = { NAME = [FROM, TO] } (the parameter its branch is continued in)");
+    if (!x.is_branch()) return;
+    for (const char* key : {"sweep", "poincare", "slack"})
+      if (e.contains(key))
+        fail(line_of(e.at(key)), item,
+             std::string(key) +
+                 " does not go with a branch (its brute-force diagram is elsim --sweep over the "
+                 "continued range with --poincare at periodic_orbit)");
+    for (const auto& other : x.parameters)
+      if (other.first == x.continued.name)
+        fail(x.continued.line, item, "'" + other.first + "' is both continued and set in parameters");
+    // The brute-force runs settle for their first half by default.
+    if (!e.contains("transient")) x.transient = x.t_end / 2;
+  }
+
   // The keys that only a sweep or a section takes, and the keys they do not take.
   void check_points_keys(const toml_value& e, const std::string& item, const experiment& x) {
     if (x.slack_follow && x.draws_points())
       fail(line_of(e.at("slack")), item, "slack = \"follow\" runs one trajectory: not with sweep or poincare");
-    if (x.transient > 0 && x.poincare.empty())
+    if (x.transient > 0 && x.poincare.empty() && !x.is_branch())
       fail(line_of(e.at("transient")), item, "transient leaves out section points: it needs poincare = \"EVENT\"");
     if (x.transient >= x.t_end)
       fail(line_of(e.at("transient")), item, "transient must be less than t_end, or no section point is left");
@@ -86,6 +151,10 @@ class experiments_reader : section_reader {
 
   // A plot's columns: trajectory columns; for a sweep, x is the swept value (its default).
   void check_plot_columns(const std::string& item, const experiment& x, plot& pl) {
+    if (x.is_branch()) {
+      check_branch_plot(item, x, pl);
+      return;
+    }
     if (!x.sweep.empty()) {
       if (pl.x.empty()) pl.x = x.sweep[0].name;
       if (pl.x != x.sweep[0].name)
@@ -106,6 +175,21 @@ class experiments_reader : section_reader {
                  (x.slack_follow ? ", nor a rope's free length r_<relax>" : ""));
       if (c == "contact_force" && !x.poincare.empty())
         fail(pl.line, item, "contact_force is not defined at a section point (the state just after an event)");
+    }
+  }
+
+  // A branch's plot: a coordinate or velocity at the section against the continued parameter.
+  void check_branch_plot(const std::string& item, const experiment& x, plot& pl) {
+    if (pl.x.empty()) pl.x = x.continued.name;
+    if (pl.x != x.continued.name)
+      fail(pl.line, item,
+           "a branch's plot draws against the continued '" + x.continued.name + "': x = \"" + pl.x +
+               "\" is not it (leave x out)");
+    for (const auto& c : pl.y) {
+      bool state = false;
+      for (const auto& q : m_.coordinates) state = state || c == q.name || c == q.name + "_dot";
+      if (!state)
+        fail(pl.line, item, "a branch's plot draws a coordinate or a velocity at the section: '" + c + "' is neither");
     }
   }
 
@@ -144,6 +228,7 @@ class experiments_reader : section_reader {
       has_t_end = read_experiment_key(e, key, *value, item, x) || has_t_end;
     }
     if (!has_t_end) fail(x.line, item, "t_end is required");
+    check_branch_keys(e, item, x);
     check_points_keys(e, item, x);
     for (plot& pl : x.plots) check_plot_columns(item, x, pl);
     if (x.sample_dt == 0) x.sample_dt = x.t_end / 2000;
@@ -178,12 +263,30 @@ class experiments_reader : section_reader {
     } else if (key == "sweep") {
       read_sweep(value, item, x);
     } else if (key == "poincare") {
-      read_poincare(e, line, item, x);
+      x.poincare = event_at(e, key, line, item);
     } else if (key == "transient") {
       x.transient = number(value, item, "transient");
       if (!(x.transient >= 0)) fail(line, item, "transient must be zero or positive");
     } else if (key == "slack") {
       read_slack(e, line, item, x);
+    } else if (key == "periodic_orbit") {
+      x.periodic_orbit = event_at(e, key, line, item);
+    } else if (key == "continue") {
+      read_continue(value, item, x);
+    } else if (key == "period" || key == "step") {
+      const double v = number(value, item, key);
+      if (key == "period" && !(v > 0)) fail(line, item, "period must be positive (the orbit's period)");
+      if (key == "step" && !(v > 0 && v <= 1))
+        fail(line, item, "step is the first step as a fraction of the range: a number in (0, 1]");
+      (key == "period" ? x.period : x.step) = v;
+    } else if (key == "returns" || key == "brute_force") {
+      x.returns = key == "returns" ? whole_number(value, item, key, 1, 64) : x.returns;
+      x.brute_force = key == "brute_force" ? whole_number(value, item, key, 0, 2000) : x.brute_force;
+      if (key == "brute_force" && x.brute_force == 1)
+        fail(line, item, "brute_force is a number of runs: 0 (no brute-force diagram) or from 2 to 2000");
+    } else if (key == "switch") {
+      if (!value.is_boolean()) fail(line, item, "switch must be true (go on along the doubled branch) or false");
+      x.switch_at_doubling = value.as_boolean();
     } else {
       fail(line, item, unknown_key(key, keys_of("experiment")));
     }
@@ -255,21 +358,11 @@ class experiments_reader : section_reader {
     return pl;
   }
 
-  void read_poincare(const toml_value& e, int line, const std::string& item, experiment& x) {
-    x.poincare = string_at(e, "poincare", item + " poincare", true);
-    std::vector<std::string> names;
-    for (const auto& ev : m_.events) names.push_back(ev.name);
-    if (std::find(names.begin(), names.end(), x.poincare) == names.end())
-      fail(line, item,
-           "poincare = \"" + x.poincare + "\" is not an event of the model" + key_suggestion(x.poincare, names) +
-               (names.empty() ? " (it has none)" : ""));
-  }
-
   // Without plots: a single run draws each coordinate against time and in its phase plane; a
-  // single run's section, each coordinate's phase plane; a sweep's figures are chosen from its
-  // results (every state variable that varies).
+  // single run's section, each coordinate's phase plane; a sweep's and a branch's figures are
+  // chosen from their results (every state variable that varies).
   void default_plots(experiment& x) const {
-    if (!x.plots.empty() || !x.sweep.empty()) return;
+    if (!x.plots.empty() || !x.sweep.empty() || x.is_branch()) return;
     if (!x.draws_points()) {
       plot series;
       for (const auto& q : m_.coordinates) series.y.push_back(q.name);

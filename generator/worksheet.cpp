@@ -707,11 +707,21 @@ struct experiment_output {
   std::string problem;                                       // non-empty: not run, and why
   csv_table point_rows;                                      // a sweep's or a section's rows (the data file)
   bool some_failed = false;                                  // a run stopped on a numerical failure (exit status 3)
+  // A branch of periodic orbits: its rows (the data file), each point's returns, the
+  // brute-force runs' file, and how the continuation ended.
+  csv_table branch_rows, section_rows;
+  std::string sections_csv, brute_csv, branch_message;
+  bool branch_reached = false;
 };
 
 // The values in a table cell: 6 digits, and 0 for rounding residues, |x| <= 1e-12 of the largest
 // |x| the variable takes in the log (a velocity of 1e-16 at a turning point is a zero).
 std::string change_value(double x, double scale) { return number(std::abs(x) <= 1e-12 * scale ? 0.0 : x, 6); }
+
+// An event's ΔE, 3 digits, and 0 for a rounding residue (|ΔE| <= 1e-12 of max(1, |E|)).
+std::string energy_change(double change, double before) {
+  return number(std::abs(change) <= 1e-12 * std::max(1.0, std::abs(before)) ? 0.0 : change, 3);
+}
 
 // The state variables an event changed, as "name before → after"; a change that does not show in
 // the table's digits is none.
@@ -933,13 +943,174 @@ experiment_output run_points_experiment(const model& m, const experiment& x, con
   return out;
 }
 
+// The string value of `"key": "..."` in elsim's JSON summary (its escapes undone), or "".
+std::string json_field(const std::string& json, const std::string& key) {
+  const std::string open = "\"" + key + "\": \"";
+  const auto at = json.find(open);
+  if (at == std::string::npos) return "";
+  std::string out;
+  for (std::size_t i = at + open.size(); i < json.size() && json[i] != '"'; ++i) {
+    if (json[i] != '\\' || i + 1 >= json.size()) {
+      out += json[i];
+      continue;
+    }
+    const char c = json[++i];
+    if (c == 'u' && i + 4 < json.size()) {
+      out += static_cast<char>(std::stoi(json.substr(i + 1, 4), nullptr, 16) & 0x7f);
+      i += 4;
+    } else {
+      out += c == 'n' ? '\n' : c == 't' ? '\t' : c;
+    }
+  }
+  return out;
+}
+
+// elsim's options for experiment `x`'s branch: --periodic-orbit EVENT --continue NAME=FROM:TO
+// and the orbit's keys.
+std::string branch_options(const experiment& x) {
+  const auto& c = x.continued;
+  std::string cmd = " --periodic-orbit " + shell_quote(x.periodic_orbit) + " --continue " +
+                    shell_quote(c.name + "=" + number(c.from, 17) + ":" + number(c.to, 17));
+  if (x.period > 0) cmd += " --period " + number(x.period, 17);
+  if (x.returns > 0) cmd += " --returns " + std::to_string(x.returns);
+  if (x.step > 0) cmd += " --step " + number(x.step, 17);
+  return cmd + (x.switch_at_doubling ? " --switch" : "");
+}
+
+// The brute-force diagram of a branch's range: elsim --sweep NAME=FROM:TO:N --poincare EVENT.
+// Empty on success (the rows in out.point_rows), else the problem.
+std::string run_brute_force(const model& m, const experiment& x, const worksheet_options& options,
+                            experiment_output& out) {
+  const fs::path dir(options.output_dir);
+  const std::string stem = m.name + "_" + x.name;
+  out.brute_csv = stem + "_brute_force.csv";
+  const auto& c = x.continued;
+  const std::string cmd =
+      run_command(m, x, options) + " --sweep " +
+      shell_quote(c.name + "=" + number(c.from, 17) + ":" + number(c.to, 17) + ":" + std::to_string(x.brute_force)) +
+      " --poincare " + shell_quote(x.periodic_orbit);
+  const fs::path log = dir / (stem + ".log");
+  const int status =
+      run(cmd + " --output " + shell_quote((dir / out.brute_csv).string()) + " 2> " + shell_quote(log.string()));
+  const std::string report = simulator_report(log, {m.name + ": sweep of "});
+  if (status != 0 && status != 3)
+    return "the brute-force runs failed (exit status " + std::to_string(status) +
+           "): " + (report.empty() ? "no message" : report);
+  out.some_failed = status == 3;
+  std::error_code ec;
+  const auto bytes = fs::file_size(dir / out.brute_csv, ec);
+  if (!ec && bytes > options.max_points_file_bytes)
+    return "the brute-force runs wrote " + std::to_string(bytes >> 20) + " MiB of section points to " + out.brute_csv +
+           ", too many to draw: fewer runs (brute_force), a shorter t_end or a rarer event";
+  out.point_rows = read_csv((dir / out.brute_csv).string());
+  return "";
+}
+
+// A branch's default figures: each coordinate and velocity that varies over its section
+// points (a section on a guard fixes its coordinate).
+std::vector<plot> varying_branch_plots(const model& m, const experiment& x, const csv_table& sections) {
+  std::vector<plot> plots;
+  for (const auto& q : m.coordinates)
+    for (const std::string& name : {q.name, q.name + "_dot"}) {
+      const long c = sections.column(name);
+      double lo = INFINITY, hi = -INFINITY;
+      for (const auto& row : sections.rows)
+        if (c >= 0 && static_cast<std::size_t>(c) < row.size()) {
+          const double v = cell_number(row[static_cast<std::size_t>(c)]);
+          lo = std::min(lo, v), hi = std::max(hi, v);
+        }
+      if (!(hi - lo > 1e-9 * std::max({1.0, std::abs(lo), std::abs(hi)}))) continue;
+      plot p;
+      p.x = x.continued.name;
+      p.y = {name};
+      plots.push_back(p);
+    }
+  return plots;
+}
+
+// A branch of periodic orbits: elsim --periodic-orbit --continue (the branch, each point's
+// returns), the brute-force diagram of the same range, the figures.
+experiment_output run_branch_experiment(const model& m, const derivation& d, const experiment& x,
+                                        const worksheet_options& options, std::vector<std::string>& figures_written) {
+  experiment_output out;
+  const bool timed = has_explicit_time(m, d);
+  if (timed != (x.period > 0)) {
+    out.problem = timed ? "the model depends on time explicitly: a branch needs the orbits' period, period = T (a "
+                          "multiple of the forcing's period)"
+                        : "the model does not depend on time: its orbits' periods are found (leave period out)";
+    return out;
+  }
+  const fs::path dir(options.output_dir);
+  const std::string stem = m.name + "_" + x.name;
+  out.trajectory_csv = stem + ".csv";
+  out.sections_csv = stem + "_sections.csv";
+  const fs::path log = dir / (stem + ".log"), json = dir / (stem + ".json");
+  const int status = run(run_command(m, x, options) + branch_options(x) + " --output " +
+                         shell_quote((dir / out.trajectory_csv).string()) + " --section-points " +
+                         shell_quote((dir / out.sections_csv).string()) + " > " + shell_quote(json.string()) + " 2> " +
+                         shell_quote(log.string()));
+  out.run_summary = simulator_report(log);
+  const std::string summary = read_file(json.string());
+  fs::remove(json);
+  if ((status != 0 && status != 3) || !fs::exists(dir / out.trajectory_csv)) {
+    out.problem = "no branch (the simulator '" + options.simulator + "' exited with status " + std::to_string(status) +
+                  "): " + (out.run_summary.empty() ? "no message" : out.run_summary);
+    return out;
+  }
+  out.branch_message = json_field(summary, "message");
+  out.branch_reached = summary.find("\"reached\": true") != std::string::npos;
+  out.branch_rows = read_csv((dir / out.trajectory_csv).string());
+  out.section_rows = read_csv((dir / out.sections_csv).string());
+  if (x.brute_force > 0) {
+    out.problem = run_brute_force(m, x, options, out);
+    if (!out.problem.empty()) return out;
+  }
+  const std::vector<plot> plots = x.plots.empty() ? varying_branch_plots(m, x, out.section_rows) : x.plots;
+  for (std::size_t k = 0; k < plots.size(); ++k) {
+    const plot& p = plots[k];
+    const figure_data data = make_branch_figure_data(p, out.section_rows, out.branch_rows, out.point_rows, x.transient);
+    std::string caption = p.title;
+    if (caption.empty())
+      caption = p.y.front() + " at each " + x.periodic_orbit + " of the periodic orbits against " + p.x;
+    out.problem = draw_figure(m, p, data, stem, k, caption, options, out, figures_written);
+    if (!out.problem.empty()) return out;
+  }
+  plot moduli;
+  moduli.x = x.continued.name;
+  moduli.y = {"multipliers"};
+  out.problem =
+      draw_figure(m, moduli, make_multiplier_figure_data(moduli.x, out.branch_rows), stem, plots.size(),
+                  "moduli of the multipliers along the branch (stable: all below 1)", options, out, figures_written);
+  return out;
+}
+
+// What a branch experiment continues, and its brute-force runs.
+void branch_head(std::ostream& o, const experiment& x) {
+  const auto& c = x.continued;
+  o << "Branch: the periodic orbits through the section " << markdown_code(x.periodic_orbit)
+    << " (the state just after "
+    << "it), continued in $" << name_latex(c.name) << "$ from " << number(c.from) << " to " << number(c.to)
+    << " by pseudo-arclength continuation";
+  if (x.returns > 0) o << ", " << x.returns << " return" << (x.returns == 1 ? "" : "s") << " per period";
+  if (x.period > 0) o << ", period " << number(x.period);
+  o << "; the first orbit found from "
+    << (x.initial.empty() ? "a plain run's settled section points" : "the initial state")
+    << (x.switch_at_doubling ? "; at the first period doubling the branch goes on along the doubled orbits" : "")
+    << ".\n\n";
+  if (x.brute_force > 0)
+    o << "Brute force: " << x.brute_force << " runs from the initial state, $" << name_latex(c.name)
+      << "$ in equal steps "
+      << "over the same range, each run's state just after each " << markdown_code(x.periodic_orbit)
+      << " from $t = " << number(x.transient) << "$ on.\n\n";
+}
+
 // The experiment's title, parameters, initial state and integration, as the section's head.
 void experiment_head(std::ostream& o, const model& m, const experiment& x) {
   o << "### " << (x.title.empty() ? "Experiment " + x.name : markdown_text(x.title)) << "\n\n";
-  const std::string swept = x.sweep.empty() ? "" : x.sweep.front().name;
+  const std::string swept = x.is_branch() ? x.continued.name : x.sweep.empty() ? "" : x.sweep.front().name;
   // "$r = 0.3$", or "$r$ swept" for the swept value.
   const auto value = [&](const std::string& latex, const std::string& name, double v) {
-    return "$" + latex + (name == swept ? "$ swept" : " = " + number(v) + "$");
+    return "$" + latex + (name == swept ? (x.is_branch() ? "$ continued" : "$ swept") : " = " + number(v) + "$");
   };
   std::map<std::string, double> values;
   for (const auto& p : m.parameters) values[p.name] = p.value;
@@ -967,6 +1138,7 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
     o << "Sweep: " << s.count << " runs, $" << name_latex(s.name) << "$ from " << number(s.from) << " to "
       << number(s.to) << " in equal steps.\n\n";
   }
+  if (x.is_branch()) branch_head(o, x);
   if (!x.poincare.empty())
     o << "Section: the state just after each " << markdown_code(x.poincare)
       << (x.transient > 0 ? ", from $t = " + number(x.transient) + "$ on (the firings before it are the transient)"
@@ -1036,10 +1208,71 @@ void points_experiment_section(std::ostream& o, const experiment& x, const exper
   for (const auto& [file, caption] : r.figures) o << "![" << markdown_text(caption) << "](" << file << ")\n\n";
 }
 
+// A branch point's multipliers from its row: "−0.25, −1" (complex ones as a ± bi), 6 digits.
+std::string branch_multipliers(const csv_table& rows, const std::vector<std::string>& row) {
+  std::string out;
+  for (std::size_t k = 1;; ++k) {
+    const long re = rows.column("mu" + std::to_string(k) + "_re"), im = rows.column("mu" + std::to_string(k) + "_im");
+    if (re < 0 || im < 0 || static_cast<std::size_t>(std::max(re, im)) >= row.size()) break;
+    const double a = cell_number(row[static_cast<std::size_t>(re)]), b = cell_number(row[static_cast<std::size_t>(im)]);
+    if (b < 0) continue;  // its conjugate is shown as a ± bi
+    out += (out.empty() ? "" : ", ") + number(a, 6) + (b > 0 ? " ± " + number(b, 6) + "i" : "");
+  }
+  return out;
+}
+
+// How many of the branch's points are stable, unstable or neutral.
+std::string stability_counts(const csv_table& rows) {
+  std::map<std::string, std::size_t> counts;
+  const long c = rows.column("stability");
+  for (const auto& row : rows.rows)
+    if (c >= 0 && static_cast<std::size_t>(c) < row.size()) ++counts[row[static_cast<std::size_t>(c)]];
+  std::string out;
+  for (const auto& [name, n] : counts) out += ", " + std::to_string(n) + " " + markdown_text(name);
+  return out;
+}
+
+// A branch's results: how it ended, its data files, the bifurcations found, the figures.
+void branch_experiment_section(std::ostream& o, const experiment& x, const experiment_output& r) {
+  if (!r.run_summary.empty()) o << "Run: " << markdown_code(r.run_summary) << "\n\n";
+  o << "Data: the branch [" << r.trajectory_csv << "](" << r.trajectory_csv
+    << "), each orbit's returns to the section [" << r.sections_csv << "](" << r.sections_csv << ")";
+  if (!r.brute_csv.empty())
+    o << ", the brute-force runs' section points [" << r.brute_csv << "](" << r.brute_csv << ")";
+  o << ".\n\n";
+  const csv_table& rows = r.branch_rows;
+  o << "The branch has " << rows.rows.size() << " points" << stability_counts(rows) << "; "
+    << (r.branch_reached ? "it " : "**it stopped early:** ") << markdown_text(r.branch_message) << ".\n\n";
+  const long label = rows.column("label"), period = rows.column("period"), returns = rows.column("returns");
+  std::string table;
+  for (const auto& row : rows.rows) {
+    if (label < 0 || static_cast<std::size_t>(label) >= row.size()) continue;
+    const std::string& l = row[static_cast<std::size_t>(label)];
+    if (l.empty() || l == "end") continue;
+    // Located to about Newton's tolerance (100 rtol): 8 digits.
+    table += "| " + markdown_text(bifurcation_name(l)) + " | " + number(cell_number(row[0]), 8) + " | " +
+             number(cell_number(row[static_cast<std::size_t>(period)]), 8) + " | " +
+             row[static_cast<std::size_t>(returns)] + " | " + branch_multipliers(rows, row) + " |\n";
+  }
+  if (table.empty())
+    o << "No bifurcation on the branch.\n\n";
+  else
+    o << "| bifurcation | $" << name_latex(x.continued.name)
+      << "$ | period | returns | multipliers |\n|---|---|---|---|---|\n"
+      << table << "\n";
+  if (r.some_failed)
+    o << "**Some brute-force runs stopped on a numerical failure**: their points end where they stopped.\n\n";
+  for (const auto& [file, caption] : r.figures) o << "![" << markdown_text(caption) << "](" << file << ")\n\n";
+}
+
 void experiment_section(std::ostream& o, const model& m, const experiment& x, const experiment_output& r) {
   experiment_head(o, m, x);
   if (!r.problem.empty()) {
     o << "**Not run:** " << markdown_text(r.problem) << "\n\n";
+    return;
+  }
+  if (x.is_branch()) {
+    branch_experiment_section(o, x, r);
     return;
   }
   if (x.draws_points()) {
@@ -1081,7 +1314,7 @@ void experiment_section(std::ostream& o, const model& m, const experiment& x, co
     if (change > 1e-9 * std::max(1.0, std::fabs(before))) ++raised;
     if (i >= shown) continue;
     o << "| " << row[0] << " | " << number(cell_number(row[1]), 12) << " | " << markdown_table_code(row[2]) << " | "
-      << number(before, 8) << " | " << number(after, 8) << " | " << number(change, 3) << " | "
+      << number(before, 8) << " | " << number(after, 8) << " | " << energy_change(change, before) << " | "
       << event_changes(log, row) << " |\n";
   }
   if (raised > 0)
@@ -1123,8 +1356,9 @@ worksheet_result write_worksheet(const model& m, const derivation& d, const even
     } else if (options.simulator.empty()) {
       r.problem = "no simulator program that knows model '" + m.name + "' (give --simulator)";
     } else {
-      r = x.draws_points() ? run_points_experiment(m, x, options, result.figures)
-                           : run_experiment(m, x, options, result.figures);
+      r = x.is_branch()      ? run_branch_experiment(m, d, x, options, result.figures)
+          : x.draws_points() ? run_points_experiment(m, x, options, result.figures)
+                             : run_experiment(m, x, options, result.figures);
     }
     if (!r.problem.empty() && options.run_experiments)
       result.problems.push_back("experiment '" + x.name + "': " + r.problem);

@@ -612,6 +612,35 @@ TEST(elsim_cli, periodic_orbit_seeded_from_a_plain_run) {
   EXPECT_THAT(few.output, HasSubstr("--initial"));
 }
 
+// A model with explicit time: the orbits' accuracy does not depend on when they are found. The
+// branch from a seed at t = 244 (a plain run to t = 400) is on the closed form to Newton's
+// tolerance (1e-8 of the state's size, 3.08, over |1 - mu| >= 1/2), as one found near t = 0 is:
+// the residual was once scaled by the time as well, and the points were 100 times less accurate.
+TEST(elsim_cli, a_branch_found_late_in_time_is_as_accurate_as_one_found_early) {
+  const double g = 9.8, w = 10.0, e = 0.5, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  const std::string csv = temp_path("late_branch.csv");
+  std::ostringstream command;
+  command.precision(17);
+  command << elsim << " vibrating_table --periodic-orbit table --period " << T
+          << " --continue A=0.12:0.149 --t-end 400 --output " << csv << " 2>&1";
+  const auto r = run(command.str());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("starting from the plain run's section point at t = 2"));
+  std::istringstream lines(read_file(csv));
+  std::string line;
+  std::getline(lines, line);
+  std::size_t rows = 0;
+  while (std::getline(lines, line)) {
+    double A = 0, period = 0, returns = 0, t = 0, y = 0, yd = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &A, &period, &returns, &t, &y, &yd), 6) << line;
+    EXPECT_GT(t, 200.0);
+    EXPECT_NEAR(yd, g * T / 2, 6e-8) << line;
+    EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 6e-8 * w / g) << line;
+    ++rows;
+  }
+  EXPECT_GE(rows, 10u);
+}
+
 // --continue: the table ball's period-1 branch in A as CSV (every row on the closed form
 // v+ = g T / 2, the phase from A w cos(w t*) = g T (1 - e) / (2 (1 + e))), the period doubling in
 // the JSON at its closed-form amplitude, and the usage errors.

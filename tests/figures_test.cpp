@@ -178,6 +178,64 @@ TEST(figures, sweep_points_take_the_swept_column_and_leave_out_the_transient) {
   EXPECT_THAT(figure_script(m, phase, g, "out.svg", "out.dat", "c"), HasSubstr("set ylabel 'E'"));
 }
 
+// A branch's figure: stable parts solid and unstable ones dashed (a segment is stable when
+// neither end is unstable and one is stable), one line per return, a doubled branch's two lines
+// both drawn from the doubling point, the bifurcations marked by label, the brute-force points
+// behind; its multipliers' moduli broken where the returns change.
+TEST(figures, a_branch_is_drawn_by_stability_and_return_with_its_bifurcations) {
+  csv_table branch, sections, brute;
+  branch.header = {"A",      "period", "returns", "y",         "mu1_re", "mu1_im",
+                   "mu2_re", "mu2_im", "stable",  "stability", "label"};
+  branch.rows = {{"1", "2", "1", "0", "0.5", "0", "0.2", "0", "1", "stable", ""},
+                 {"2", "2", "1", "0", "-1", "0", "0.2", "0", "0", "neutral", "period_doubling"},
+                 {"3", "4", "2", "0", "0.9", "0", "0.1", "0", "1", "stable", ""},
+                 {"4", "4", "2", "0", "-1.5", "0", "0.1", "0", "0", "unstable", ""},
+                 {"5", "4", "2", "0", "-2", "0", "0.1", "0", "0", "unstable", "end"}};
+  sections.header = {"A", "point", "return", "time", "y", "y_dot", "stable"};
+  sections.rows = {{"1", "1", "1", "0", "10", "0", "1"}, {"2", "2", "1", "0", "20", "0", "0"},
+                   {"3", "3", "1", "0", "31", "0", "1"}, {"3", "3", "2", "0", "29", "0", "1"},
+                   {"4", "4", "1", "0", "42", "0", "0"}, {"4", "4", "2", "0", "38", "0", "0"},
+                   {"5", "5", "1", "0", "53", "0", "0"}, {"5", "5", "2", "0", "47", "0", "0"}};
+  brute.header = {"A", "time", "y", "y_dot"};
+  brute.rows = {{"1", "1", "99", "0"}, {"1", "6", "10", "0"}, {"3", "7", "31", "0"}};
+  plot p;
+  p.x = "A";
+  p.y = {"y"};
+  const figure_data f = make_branch_figure_data(p, sections, branch, brute, 5.0);
+  ASSERT_EQ(f.curves.size(), 3u);
+  EXPECT_EQ(f.curves[0].style, "brute_force");
+  ASSERT_EQ(f.curves[0].pieces.at(0).size(), 2u);  // the row before the transient left out
+  EXPECT_EQ(f.curves[0].pieces[0][0].y, 10);
+  const figure_curve &stable = f.curves[1], &unstable = f.curves[2];
+  EXPECT_EQ(stable.style, "stable");
+  EXPECT_EQ(unstable.style, "unstable");
+  // Stable: 1 -> 2 (stable to neutral), then both returns from the doubling point to A = 3;
+  // unstable: 3 -> 4 (stable to unstable is not stable) and on to 5, per return.
+  ASSERT_EQ(stable.pieces.size(), 3u);
+  EXPECT_EQ(stable.pieces[0], (polyline{{1, 10}, {2, 20}}));
+  EXPECT_EQ(stable.pieces[1], (polyline{{2, 20}, {3, 31}}));
+  EXPECT_EQ(stable.pieces[2], (polyline{{2, 20}, {3, 29}}));
+  ASSERT_EQ(unstable.pieces.size(), 2u);
+  EXPECT_EQ(unstable.pieces[0], (polyline{{3, 31}, {4, 42}, {5, 53}}));
+  EXPECT_EQ(unstable.pieces[1], (polyline{{3, 29}, {4, 38}, {5, 47}}));
+  ASSERT_EQ(f.markers.size(), 1u);  // "end" is not a bifurcation
+  EXPECT_EQ(f.markers[0].event, "period doubling");
+  EXPECT_EQ(f.markers[0].points, (polyline{{2, 20}}));
+  const figure_data moduli = make_multiplier_figure_data("A", branch);
+  ASSERT_EQ(moduli.curves.size(), 3u);  // |mu_1|, |mu_2|, the guide |mu| = 1
+  EXPECT_EQ(moduli.curves[0].pieces.size(), 2u) << "broken where the returns change";
+  EXPECT_EQ(moduli.curves[0].pieces[1].back().y, 2);
+  EXPECT_EQ(moduli.curves[2].style, "reference");
+  EXPECT_EQ(moduli.curves[2].pieces.at(0), (polyline{{1, 1}, {5, 1}}));
+  EXPECT_EQ(moduli.markers.at(0).points, (polyline{{2, 1}}));  // the critical multiplier
+  const model m =
+      parse_model("name = \"m\"\n[parameters]\nA = 1\n[coordinates]\ny = 0\n[lagrangian]\nL = \"y_dot^2\"\n", "m.toml");
+  const std::string script = figure_script(m, p, f, "out.svg", "out.dat", "c");
+  EXPECT_THAT(script, HasSubstr("dt 2"));  // dashed unstable parts
+  EXPECT_THAT(script, HasSubstr("title 'stable'"));
+  EXPECT_THAT(figure_script(m, p, moduli, "out.svg", "out.dat", "c"), HasSubstr("set ylabel '|μ|'"));
+}
+
 // Mechanism pictures: a chain from the pivot through the bodies, or the [[point]]s' segments;
 // the frames' positions are the bodies' at each row.
 TEST(mechanism, shapes_frames_and_the_strip) {

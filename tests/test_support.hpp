@@ -20,8 +20,10 @@
 namespace elgen::testing {
 
 // The four models of the swing paper, whose worksheets are committed.
+// The models whose worksheets are shipped in worksheets/: the swing paper's, and the vibrating
+// table (a branch of periodic orbits beside its brute-force diagram).
 inline const std::vector<std::string> founding_models = {"seated_swing", "standing_swing", "orthogonal_pendulum",
-                                                         "furze_pivot"};
+                                                         "furze_pivot", "vibrating_table"};
 
 // A file's bytes (empty when it cannot be read).
 inline std::string read_text(const std::filesystem::path& p) { return elgen::runtime::read_file(p.string()); }

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include "constraints.hpp"
 #include "escape.hpp"
 #include "expression.hpp"
+#include "figures.hpp"
 #include "linearization.hpp"
 #include "printer.hpp"
 #include "rope_model.hpp"
@@ -319,6 +321,131 @@ TEST(worksheet, the_command_line_runs_experiments_and_reports_what_it_cannot_do)
             0)
       << read(err);
   EXPECT_THAT(read(dir / "mine" / "my_pendulum.md"), HasSubstr("my_pendulum: completed at t = 5"));
+}
+
+namespace {
+
+std::vector<std::vector<double>> csv_numbers(const fs::path& path, std::vector<std::string>& header) {
+  const csv_table t = read_csv(path.string());
+  header = t.header;
+  std::vector<std::vector<double>> rows;
+  for (const auto& r : t.rows) {
+    std::vector<double> v;
+    for (const auto& c : r) v.push_back(cell_number(c));
+    rows.push_back(v);
+  }
+  return rows;
+}
+
+}  // namespace
+
+// The shipped branch experiment (models/vibrating_table.toml) against the closed form and
+// against its own brute-force runs: the period-1 points leave the table at g T / 2 at the phase
+// A w cos(w t*) = g T (1 - e) / (2 (1 + e)), the period doubling is at its closed-form amplitude,
+// the doubled orbits' two returns are where the brute-force runs settle, and the figures draw
+// the stable and unstable parts, the bifurcations and the brute-force points.
+TEST(worksheet, a_branch_experiment_agrees_with_the_closed_form_and_with_its_brute_force_runs) {
+  const fs::path dir = scratch("branch");
+  const std::string err = (dir / "err.txt").string();
+  ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + elgen::testing::model_path("vibrating_table") +
+                " --output-dir " + dir.string() + " --simulator " + ELSIM_EXE + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  const double g = 9.8, w = 10, e = 0.5, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  const double A_pd = std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / (w * w);
+  const std::string md = read(dir / "vibrating_table.md");
+  EXPECT_THAT(md, HasSubstr("$A$ continued"));
+  EXPECT_THAT(md, HasSubstr("Brute force: 48 runs from the initial state"));
+  EXPECT_THAT(md, HasSubstr("; it reached 0.2."));
+  std::smatch first;
+  ASSERT_TRUE(std::regex_search(md, first,
+                                std::regex(R"(\| period doubling \| ([0-9.]+) \| 0\.62831853 \| 1 \| -0\.25, -1 \|)")))
+      << md;
+  EXPECT_NEAR(std::stod(first[1]), A_pd, 2e-8);
+  EXPECT_THAT(md, ::testing::ContainsRegex(R"(\| period doubling \| 0\.163[0-9]+ \| 1\.2566371 \| 2 \|)"));
+  // Every orbit's returns (the section points file), on the closed form while period 1.
+  std::vector<std::string> h;
+  const auto sections = csv_numbers(dir / "vibrating_table_branch_sections.csv", h);
+  ASSERT_EQ(h, (std::vector<std::string>{"A", "point", "return", "time", "y", "y_dot", "stable"}));
+  std::map<double, std::vector<std::array<double, 2>>> doubled;  // A -> (y, y_dot) of each return
+  std::size_t period_1 = 0;
+  for (std::size_t i = 0; i < sections.size(); ++i) {
+    const auto& r = sections[i];
+    const bool alone =
+        (i == 0 || sections[i - 1][1] != r[1]) && (i + 1 == sections.size() || sections[i + 1][1] != r[1]);
+    if (alone) {
+      ++period_1;
+      EXPECT_LE(r[0], A_pd * (1 + 1e-7));
+      EXPECT_NEAR(r[5], g * T / 2, 1e-7) << "A = " << r[0];
+      EXPECT_NEAR(std::remainder(w * r[3] - std::acos(V / (r[0] * w)), 2 * M_PI), 0.0, 1e-7) << "A = " << r[0];
+      EXPECT_NEAR(r[4], r[0] * std::sin(w * r[3]), 1e-9);
+    } else {
+      doubled[r[0]].push_back({r[4], r[5]});
+    }
+  }
+  EXPECT_GE(period_1, 5u);
+  EXPECT_GE(doubled.size(), 10u);
+  // The brute-force runs: one point per A after the transient below A_pd, the doubled branch's
+  // two returns where that branch is stable (up to its own doubling at 0.1634).
+  const auto brute = csv_numbers(dir / "vibrating_table_branch_brute_force.csv", h);
+  ASSERT_EQ(h.front(), "A");
+  std::size_t compared_1 = 0, compared_2 = 0;
+  for (const auto& r : brute) {
+    if (r[1] < 20) continue;  // the transient
+    const double A = r[0];
+    if (A < 0.92 * A_pd) {  // nearer A_pd a multiplier near -1 makes the runs settle slowly
+      EXPECT_NEAR(r[3], g * T / 2, 1e-7) << "A = " << A;
+      ++compared_1;
+    } else if (A > 1.02 * A_pd && A < 0.1620) {
+      // The nearest branch point's returns (steps of the branch are ~1e-3 in A here).
+      const auto near = std::min_element(doubled.begin(), doubled.end(), [&](const auto& a, const auto& b) {
+        return std::abs(a.first - A) < std::abs(b.first - A);
+      });
+      ASSERT_NE(near, doubled.end());
+      double best = INFINITY;
+      for (const auto& ret : near->second) best = std::min(best, std::abs(ret[1] - r[3]));
+      EXPECT_LT(best, 0.05) << "A = " << A << ": the run settles on neither return of the doubled orbit";
+      ++compared_2;
+    }
+  }
+  EXPECT_GE(compared_1, 80u);
+  EXPECT_GE(compared_2, 20u);
+  // The figures: solid and dashed parts, the bifurcations, the brute-force points, |mu|.
+  const std::string fig = read(dir / "vibrating_table_branch_1.svg");
+  EXPECT_EQ(xml_problem(fig), "");
+  for (const std::string title : {"brute force", "stable", "unstable", "period doubling"})
+    EXPECT_THAT(fig, HasSubstr("<title>" + title + "</title>"));
+  EXPECT_THAT(fig, HasSubstr("stroke-dasharray"));
+  const std::string moduli = read(dir / "vibrating_table_branch_3.svg");
+  EXPECT_THAT(moduli, HasSubstr("<title>|μ| = 1</title>"));
+}
+
+// A branch in a model with explicit time needs the orbits' period; a model without it takes none.
+// Both are said in the worksheet, before anything runs.
+TEST(worksheet, a_branch_says_when_its_period_is_missing_or_not_wanted) {
+  const fs::path dir = scratch("branch_period");
+  fs::create_directories(dir / "in");
+  std::string table = read(elgen::testing::model_path("vibrating_table"));
+  table = table.substr(0, table.find("[[experiment]]")) +
+          "[[experiment]]\nname = \"branch\"\nt_end = 40\nperiodic_orbit = \"table\"\ncontinue = { A = [0.12, 0.2] }\n";
+  std::ofstream(dir / "in" / "vibrating_table.toml") << table;
+  std::string ball = read(elgen::testing::model_path("bouncing_ball"));
+  ball +=
+      "\n[[experiment]]\nname = \"branch\"\nt_end = 40\nperiodic_orbit = \"floor\"\ncontinue = { e = [0.5, 0.9] }\n"
+      "period = 1\n";
+  std::ofstream(dir / "in" / "bouncing_ball.toml") << ball;
+  const std::string err = (dir / "err.txt").string();
+  for (const auto& [name, message] :
+       {std::pair<std::string, std::string>{"vibrating_table",
+                                            "the model depends on time explicitly: a branch needs "
+                                            "the orbits' period, period = T"},
+        {"bouncing_ball", "the model does not depend on time: its orbits' periods are found"}}) {
+    EXPECT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + (dir / "in" / (name + ".toml")).string() + " --output-dir " +
+                  (dir / name).string() + " --simulator /nonexistent/elsim > /dev/null 2> " + err),
+              1);
+    EXPECT_THAT(read(err), HasSubstr(message)) << name;
+    EXPECT_THAT(read(dir / name / (name + ".md")), HasSubstr("**Not run:** " + markdown_text(message))) << name;
+  }
 }
 
 // A bifurcation diagram whose content is known: the ball on a vibrating table (y_table = A sin w t,

@@ -288,7 +288,8 @@ int run_sweep(const elsim::model_entry& model, elsim::run_request base, const st
 struct command_line {
   std::string model_name, method = "dop853", output = "-", events, poincare, orbit_event, zeno = "follow";
   std::string slack = "stop";
-  std::string continued;  // --continue NAME=FROM:TO
+  std::string continued;       // --continue NAME=FROM:TO
+  std::string section_points;  // --section-points FILE
   double step = 0;
   bool returns_given = false, switch_at_doubling = false;
   std::string describe_format = "text";
@@ -365,6 +366,9 @@ void declare_mode_options(CLI::App& app, command_line& c) {
                  "(NAME=FROM:TO; pseudo-arclength continuation, bifurcations located; the branch to --output FILE "
                  "as CSV, a JSON summary on standard output)");
   app.add_option("--step", c.step, "for --continue: the first step, as a fraction of the range (default 0.02)");
+  app.add_option("--section-points", c.section_points,
+                 "for --continue: write each branch point's returns to the section (a doubled branch has two) to "
+                 "this CSV file (NAME, point, return, time, state, stable)");
   app.add_flag("--switch", c.switch_at_doubling,
                "for --continue: at the first period doubling go on along the doubled branch (2K returns, period 2T)");
   repeatable(app, "--sweep", c.sweeps,
@@ -516,8 +520,8 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
     return usage("--threads goes with --sweep (a sweep of orbits runs in turn: each starts from the last)");
   if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0 || !c.continued.empty()))
     return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
-  if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling))
-    return usage("--step and --switch go with --continue");
+  if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling || !c.section_points.empty()))
+    return usage("--step, --switch and --section-points go with --continue");
   if (c.orbit_event.empty()) return std::nullopt;
   if (c.returns < 1) return usage("--returns must be at least 1");
   if (!model.autonomous && !(c.period > 0))
@@ -676,6 +680,7 @@ int program_main(int argc, char** argv) {
     o.switch_at_doubling = c.switch_at_doubling;
     if (!c.sweeps.empty()) o.sweep = c.sweeps.front();
     o.output = c.output;
+    o.section_points = c.section_points;
     o.returns_given = c.returns_given;
     o.seeded = c.initials.empty();
     return elsim::run_orbit_command(o, model, request);

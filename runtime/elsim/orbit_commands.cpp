@@ -175,6 +175,26 @@ void write_branch(elgen::runtime::csv_writer& csv, const model_entry& model, con
   csv.row(v.data(), v.size(), {p.stability, p.label});
 }
 
+// --section-points FILE: one row per return of each branch point (NAME, point, return, time,
+// state), the points a bifurcation diagram draws (a doubled branch has two per value).
+void write_section_points(const std::string& path, const model_entry& model, const std::string& name,
+                          const std::vector<elgen::runtime::branch_point>& points) {
+  elgen::runtime::csv_writer csv(path);
+  std::vector<std::string> h{name, "point", "return", "time"};
+  for (const auto& q : model.coordinates) h.push_back(q);
+  for (const auto& v : model.velocities) h.push_back(v);
+  h.emplace_back("stable");
+  csv.header(h);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    for (std::size_t k = 0; k < points[i].section_points.size(); ++k) {
+      std::vector<double> v{points[i].parameter, static_cast<double>(i + 1), static_cast<double>(k + 1)};
+      v.insert(v.end(), points[i].section_points[k].begin(), points[i].section_points[k].end());
+      v.push_back(points[i].stable ? 1 : 0);
+      csv.row(v.data(), v.size());
+    }
+  csv.flush();
+}
+
 std::string branch_json(const orbit_command& c, const model_entry& model, const range& r, const std::string& output,
                         const elgen::runtime::branch_result& b) {
   const std::string& name = model.parameters[r.parameter];
@@ -208,6 +228,10 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
                  "the JSON summary)\n";
     return 2;
   }
+  if (c.section_points == "-" || (!c.section_points.empty() && c.section_points == c.output)) {
+    std::cerr << "elsim: --section-points names a file of its own (not '-', not the --output file)\n";
+    return 2;
+  }
   if (c.step < 0 || c.step > 1) {
     std::cerr << "elsim: --step is the first step in units of the range: a number in (0, 1]\n";
     return 2;
@@ -234,6 +258,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   csv.header(branch_header(model, model.parameters[r.parameter], b.points.front().multipliers.size()));
   for (const auto& p : b.points) write_branch(csv, model, p);
   csv.flush();
+  if (!c.section_points.empty()) write_section_points(c.section_points, model, model.parameters[r.parameter], b.points);
   std::string json = branch_json(used, model, r, c.output, b);
   json.insert(json.size() - 2, seed_json(seed));
   std::cout << json;

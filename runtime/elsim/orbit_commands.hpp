@@ -19,6 +19,7 @@ struct orbit_command {
   bool switch_at_doubling = false;  // --switch
   std::string sweep;                // --sweep NAME=FROM:TO:COUNT: one orbit per value, each from the last
   std::string output;               // --output: the branch's CSV
+  std::string section_points;       // --section-points: each branch point's K returns, as CSV
   bool returns_given = false;       // --returns on the command line (else a seed chooses K)
   // No --initial: the start is a settled section point of a plain run from the defaults.
   bool seeded = false;

@@ -70,6 +70,9 @@ struct branch_point {
   bool stable = false;
   std::string label;           // "", fold, period_doubling, neimark_sacker, end
   std::size_t iterations = 0;  // corrector iterations
+  // Each of the orbit's K returns to the section in time order: its time (from the start of the
+  // period for an autonomous model), then the state just after it (the last is `state`).
+  std::vector<std::vector<double>> section_points;
 };
 
 struct branch_result {
@@ -307,6 +310,11 @@ class continuer {
     at.Z = here.Z + best * (here.Z - previous.Z);
     at.map.X = here.map.X + best * (here.map.X - previous.map.X);
     at.map.t_end = here.map.t_end + best * (here.map.t_end - previous.map.t_end);
+    if (previous.map.section_states.size() == here.map.section_states.size())
+      for (std::size_t k = 0; k < here.map.section_states.size(); ++k) {
+        at.map.section_times[k] += best * (here.map.section_times[k] - previous.map.section_times[k]);
+        at.map.section_states[k] += best * (here.map.section_states[k] - previous.map.section_states[k]);
+      }
     found = report(at, "grazing");
     return true;
   }
@@ -323,6 +331,11 @@ class continuer {
     b.stable = b.stability == "stable";
     b.label = label;
     b.iterations = point.iterations;
+    for (std::size_t k = 0; k < point.map.section_states.size(); ++k) {
+      std::vector<double> row{point.map.section_times[k]};  // an autonomous run starts at 0
+      row.insert(row.end(), point.map.section_states[k].data(), point.map.section_states[k].data() + N);
+      b.section_points.push_back(std::move(row));
+    }
     return b;
   }
 

@@ -86,6 +86,10 @@ struct return_map_value {
   tangent_matrix<Model> D;
   double t_end = 0;
   std::vector<std::size_t> firings;  // each event's firings over the K returns
+  // The K section points (the section event's firings) in time order: their times and the
+  // states just after them (the last is X's).
+  std::vector<double> section_times;
+  std::vector<typename lagrangian_system<Model>::vector> section_states;
 };
 
 // A start a little beyond the section's stop (on the side it forbids) but leaving it, which a
@@ -139,7 +143,12 @@ return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tang
   const event_function<Model> no_log = [](const auto&) {};
   const run_result r = simulate_pair<Model, dop853_stages>(s, y0, ro, no_samples, no_log, &tracker);
   out.firings.assign(shape<Model>::events, 0);
-  for (const auto& e : tracker.events()) ++out.firings[e.event];
+  for (const auto& e : tracker.events()) {
+    ++out.firings[e.event];
+    if (e.event != o.event) continue;
+    out.section_times.push_back(e.time);
+    out.section_states.push_back(e.y_after);
+  }
   const std::size_t firings = shape<Model>::events > 0 ? out.firings[o.event] : 0;
   std::ostringstream m;
   m.precision(17);
@@ -168,7 +177,10 @@ return_map_value<Model> return_map(const lagrangian_system<Model>& s, const tang
 
 template <class Model>
 double scaled_norm(const tangent_vector<Model>& r, const tangent_vector<Model>& X) {
-  return r.cwiseAbs().maxCoeff() / std::max(1.0, X.cwiseAbs().maxCoeff());
+  // The state's size scales the residual; the time (of a model with explicit time) does not: it
+  // is a phase, and an orbit found from t = 32 must be as accurate as one found from t = 0.
+  constexpr int N = static_cast<int>(Model::n_state);
+  return r.cwiseAbs().maxCoeff() / std::max(1.0, X.template head<N>().cwiseAbs().maxCoeff());
 }
 
 // The eigenvalues of D on a complement of the flow direction F (D F = 0).
