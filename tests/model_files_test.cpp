@@ -20,6 +20,7 @@
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 
@@ -240,24 +241,32 @@ TEST(model_files, a_linearized_entry_compiles_without_a_broken_precompiled_heade
   EXPECT_EQ(box.entries(), 1u);
 }
 
-// A linearized entry holds one integration pair: the other pair compiles an entry of its own,
-// and each gives the built-in model's sensitivities with its pair.
-TEST(model_files, a_linearized_entry_is_per_pair) {
-  const sandbox box("linearized_pairs");
+// A linearized entry holds one integration pair (the other pair compiles an entry of its own:
+// its entry names its pair and not the other), and gives the built-in model's sensitivities with
+// its pair. One test per pair: each compiles an entry of a few seconds.
+void expect_a_linearized_entry_of_its_pair(const std::string& pair, const std::string& other) {
+  const sandbox box("linearized_" + pair);
   const fs::path file = box.copy("bouncing_ball");
-  for (const std::string pair : {"dopri5", "dop853"}) {
-    SCOPED_TRACE(pair);
-    const std::string mine = (box.dir / (pair + ".csv")).string(), built = (box.dir / (pair + "_built.csv")).string();
-    const std::string options = " --sensitivity --method " + pair + " --t-end 0.5 --output ";
-    const auto f = run(box.env() + elsim + " " + file.string() + options + mine);
-    ASSERT_EQ(f.status, 0) << f.output;
-    EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
-    const auto g = run(elsim + " bouncing_ball" + options + built);
-    ASSERT_EQ(g.status, 0) << g.output;
-    EXPECT_EQ(read_file(mine), read_file(built));
+  const std::string mine = (box.dir / (pair + ".csv")).string(), built = (box.dir / (pair + "_built.csv")).string();
+  const std::string options = " --sensitivity --method " + pair + " --t-end 0.5 --output ";
+  const auto f = run(box.env() + elsim + " " + file.string() + options + mine);
+  ASSERT_EQ(f.status, 0) << f.output;
+  EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
+  const auto g = run(elsim + " bouncing_ball" + options + built);
+  ASSERT_EQ(g.status, 0) << g.output;
+  EXPECT_EQ(read_file(mine), read_file(built));
+  ASSERT_EQ(box.entries(), 1u);
+  for (const auto& e : fs::directory_iterator(box.dir / "cache" / "elgen")) {
+    if (!e.is_directory()) continue;
+    const std::string entry = read_file(e.path() / "entry.cpp");
+    EXPECT_THAT(entry, HasSubstr("elsim::pairs::" + pair));
+    EXPECT_THAT(entry, Not(HasSubstr("elsim::pairs::" + other)));
   }
-  EXPECT_EQ(box.entries(), 2u);
 }
+
+TEST(model_files, a_linearized_entry_holds_dopri5_alone) { expect_a_linearized_entry_of_its_pair("dopri5", "dop853"); }
+
+TEST(model_files, a_linearized_entry_holds_dop853_alone) { expect_a_linearized_entry_of_its_pair("dop853", "dopri5"); }
 
 // --specialize compiles the runtime for the model's sizes: the same output as its table's run,
 // another cache entry; for a built-in model it is a usage error.
