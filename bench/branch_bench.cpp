@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 #include <vector>
 
 #include "elgen/runtime/continuation.hpp"
 #include "table_ball_runs.hpp"
+#include "timing.hpp"
 
 namespace {
 
@@ -22,14 +24,7 @@ const double A_fold = M_PI * g * (1 - e) / (w * w * (1 + e));
 
 template <class F>
 double median_seconds(F&& f) {
-  std::vector<double> times;
-  for (int r = 0; r < 5; ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    f();
-    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  return bench::median_seconds(std::forward<F>(f), 5);
 }
 
 }  // namespace

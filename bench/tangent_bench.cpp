@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <utility>
 #include <vector>
 
 #include "double_pendulum_runs.hpp"
@@ -12,6 +13,7 @@
 #include "furze_pivot_impact_runs.hpp"
 #include "planar_chain_runs.hpp"
 #include "simple_pendulum_runs.hpp"
+#include "timing.hpp"
 
 namespace {
 
@@ -21,14 +23,7 @@ constexpr double h = 1e-3;
 
 template <class F>
 double median_seconds(F&& f) {
-  std::vector<double> times;
-  for (int r = 0; r < 9; ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    f();
-    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  return bench::median_seconds(std::forward<F>(f), 9);
 }
 
 template <class System>

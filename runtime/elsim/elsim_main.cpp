@@ -31,18 +31,12 @@
 
 namespace {
 
+using elsim::parse_number;
+
 std::string join(const std::vector<std::string>& names) {
   std::string s;
   for (std::size_t i = 0; i < names.size(); ++i) s += (i ? ", " : "") + names[i];
   return s.empty() ? "none" : s;
-}
-
-bool parse_number(const std::string& text, double& value) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  value = std::strtod(text.c_str(), &end);
-  return end && *end == '\0' && errno == 0 && std::isfinite(value);
 }
 
 std::string did_you_mean(const std::string& given, const std::vector<std::string>& names) {

@@ -122,14 +122,6 @@ struct range {
   double from = 0, to = 0;
 };
 
-bool read_number(const std::string& text, double& v) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  v = std::strtod(text.c_str(), &end);
-  return end && *end == '\0' && errno == 0 && std::isfinite(v);
-}
-
 // NAME=FROM:TO of a parameter; empty on success, else what is wrong.
 std::string read_range(const std::string& text, const model_entry& model, range& r) {
   const auto eq = text.find('='), colon = text.find(':', eq == std::string::npos ? 0 : eq);
@@ -144,7 +136,7 @@ std::string read_range(const std::string& text, const model_entry& model, range&
            "' (parameters: " + (names.empty() ? "none" : names) + ")";
   }
   r.parameter = static_cast<std::size_t>(it - model.parameters.begin());
-  if (!read_number(text.substr(eq + 1, colon - eq - 1), r.from) || !read_number(text.substr(colon + 1), r.to))
+  if (!parse_number(text.substr(eq + 1, colon - eq - 1), r.from) || !parse_number(text.substr(colon + 1), r.to))
     return "--continue " + text + ": FROM and TO must be finite numbers";
   if (r.from == r.to) return "--continue " + text + ": FROM and TO are equal (the range is empty)";
   return "";

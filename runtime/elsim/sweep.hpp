@@ -4,6 +4,7 @@
 // written in grid order whatever the threads' timing (each run is a single run: the same bytes).
 
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -28,6 +29,15 @@ struct sweep_axis {
   }
 };
 
+// A finite number written whole (no trailing text, not out of range), as every option takes it.
+inline bool parse_number(const std::string& text, double& value) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  value = std::strtod(text.c_str(), &end);
+  return end && *end == '\0' && errno == 0 && std::isfinite(value);
+}
+
 // "NAME=FROM:TO:COUNT" against the model's names; throws std::invalid_argument with the reason.
 inline sweep_axis parse_sweep(const std::string& text, const model_entry& m) {
   const auto eq = text.find('=');
@@ -43,15 +53,10 @@ inline sweep_axis parse_sweep(const std::string& text, const model_entry& m) {
     start = colon + 1;
   }
   if (fields.size() != 3) throw std::invalid_argument("expected NAME=FROM:TO:COUNT");
-  auto number = [](const std::string& f, double& v) {
-    char* end = nullptr;
-    v = std::strtod(f.c_str(), &end);
-    return !f.empty() && end && *end == '\0' && std::isfinite(v);
-  };
   double count = 0;
-  if (!number(fields[0], a.from) || !number(fields[1], a.to))
+  if (!parse_number(fields[0], a.from) || !parse_number(fields[1], a.to))
     throw std::invalid_argument("FROM and TO must be finite numbers");
-  if (!number(fields[2], count) || count < 1 || count != std::floor(count) || count > 1e7)
+  if (!parse_number(fields[2], count) || count < 1 || count != std::floor(count) || count > 1e7)
     throw std::invalid_argument("COUNT must be a whole number from 1 to 10^7");
   a.count = static_cast<std::size_t>(count);
   std::vector<std::string> state = m.coordinates;
