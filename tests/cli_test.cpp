@@ -793,6 +793,116 @@ TEST(elsim_cli, sensitivity_columns_are_the_state_transition_matrix) {
   EXPECT_THAT(read_file(out), HasSubstr(",nan,nan,nan,nan"));
 }
 
+namespace {
+
+// The last row of a CSV as numbers, and its header (the report lines elsim writes on standard
+// error, which run() merges, left out: a row starts with its time).
+std::vector<double> last_row(const std::string& csv, std::string& header) {
+  std::istringstream lines(csv);
+  std::string line, last;
+  std::getline(lines, header);
+  while (std::getline(lines, line))
+    if (!line.empty() && (std::isdigit(static_cast<unsigned char>(line[0])) || line[0] == '-')) last = line;
+  std::vector<double> v;
+  std::stringstream cells(last);
+  for (std::string c; std::getline(cells, c, ',');) v.push_back(c == "nan" ? NAN : std::stod(c));
+  return v;
+}
+
+// The bouncing ball from rest at height 1 in closed form at time t: (z, z_dot) after its impacts
+// (each at the floor, z_dot -> -e z_dot).
+std::array<double, 2> bouncing_ball_at(double t, double e, double g) {
+  double t0 = 0, z0 = 1, v0 = 0;
+  for (;;) {
+    const double hit = t0 + (v0 + std::sqrt(v0 * v0 + 2 * g * z0)) / g;  // z0 + v0 s - g s^2 / 2 = 0
+    if (hit > t) break;
+    v0 = -e * (v0 - g * (hit - t0));
+    t0 = hit, z0 = 0;
+  }
+  const double s = t - t0;
+  return {z0 + v0 * s - g * s * s / 2, v0 - g * s};
+}
+
+}  // namespace
+
+// --sensitivity-to: the bouncing ball's dz/de, dz/dg (and z_dot's) after one and after two
+// impacts against central differences of its closed form, at tolerances from 1e-8 to 1e-12; the
+// vibrating table's derivatives in A and w (its guard moves with them) and e against central
+// differences of runs at 1e-13; with --sensitivity beside them Phi is unchanged; NaN where
+// impacts accumulate (exit status 3); the usage errors.
+TEST(elsim_cli, sensitivity_to_parameters_through_impacts) {
+  for (const double t : {0.8, 1.4})
+    for (const char* tolerance : {"1e-8", "1e-10", "1e-12"}) {
+      SCOPED_TRACE(std::string("t = ") + std::to_string(t) + ", rtol " + tolerance);
+      const auto r =
+          run(elsim + " bouncing_ball --t-end " + std::to_string(t) + " --sensitivity-to e --sensitivity-to g --rtol " +
+              tolerance + " --atol " + tolerance + " --output - 2> /dev/null");
+      ASSERT_EQ(r.status, 0) << r.output;
+      std::string header;
+      const auto v = last_row(r.output, header);
+      ASSERT_EQ(header, "time,z,z_dot,energy,contact_force,phi:z:e,phi:z:g,phi:z_dot:e,phi:z_dot:g");
+      ASSERT_EQ(v.size(), 9u);
+      const double e = 0.8, g = 9.8, h = 1e-5, within = 1e3 * std::stod(tolerance) + 1e-8;
+      const auto de = [&](int i) {
+        return (bouncing_ball_at(t, e + h, g)[i] - bouncing_ball_at(t, e - h, g)[i]) / (2 * h);
+      };
+      const auto dg = [&](int i) {
+        return (bouncing_ball_at(t, e, g + h)[i] - bouncing_ball_at(t, e, g - h)[i]) / (2 * h);
+      };
+      EXPECT_NEAR(v[5], de(0), within);
+      EXPECT_NEAR(v[6], dg(0), within);
+      EXPECT_NEAR(v[7], de(1), within);
+      EXPECT_NEAR(v[8], dg(1), within);
+    }
+  // A guard that moves with the parameters (y - A sin(w t)): against central differences of runs.
+  const std::string base = elsim + " vibrating_table --t-end 1.5 --output - ";
+  std::string header;
+  const auto r = run(base + "--sensitivity-to A --sensitivity-to w --sensitivity-to e --rtol 1e-12 --atol 1e-12 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("3 events"));
+  const auto v = last_row(r.output, header);
+  ASSERT_EQ(header, "time,y,y_dot,energy,contact_force,phi:y:A,phi:y:w,phi:y:e,phi:y_dot:A,phi:y_dot:w,phi:y_dot:e");
+  const std::pair<const char*, double> parameters[] = {{"A", 0.12}, {"w", 10.0}, {"e", 0.5}};
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto [name, value] = parameters[j];
+    const double h = 1e-5 * value;
+    std::ostringstream plus, minus;
+    plus.precision(17), minus.precision(17);
+    plus << base << "--param " << name << "=" << value + h << " --rtol 1e-13 --atol 1e-13 2> /dev/null";
+    minus << base << "--param " << name << "=" << value - h << " --rtol 1e-13 --atol 1e-13 2> /dev/null";
+    const auto a = last_row(run(plus.str()).output, header), b = last_row(run(minus.str()).output, header);
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double difference = (a[1 + i] - b[1 + i]) / (2 * h);
+      EXPECT_NEAR(v[5 + 3 * i + j], difference, 1e-6 * std::max(1.0, std::abs(difference))) << name << " " << i;
+    }
+  }
+  // Beside --sensitivity: its Phi columns are those of --sensitivity alone.
+  const auto both = run(base + "--sensitivity --sensitivity-to A --rtol 1e-12 --atol 1e-12 2> /dev/null");
+  const auto alone = run(base + "--sensitivity --rtol 1e-12 --atol 1e-12 2> /dev/null");
+  const auto w = last_row(both.output, header);
+  EXPECT_EQ(header,
+            "time,y,y_dot,energy,contact_force,phi:y:y,phi:y:y_dot,phi:y_dot:y,phi:y_dot:y_dot,phi:y:A,phi:y_dot:A");
+  const auto u = last_row(alone.output, header);
+  ASSERT_EQ(w.size(), u.size() + 2);
+  for (std::size_t i = 0; i < u.size(); ++i) EXPECT_EQ(w[i], u[i]) << i;
+  EXPECT_DOUBLE_EQ(w[9], v[5]);
+  // Accumulating impacts: not followed, NaN from there, exit status 3.
+  const auto zeno = run(elsim + " bouncing_ball --t-end 6 --sensitivity-to e --output - 2>&1");
+  EXPECT_EQ(zeno.status, 3);
+  EXPECT_THAT(zeno.output, HasSubstr("the run's derivatives are not followed through"));
+  EXPECT_THAT(zeno.output, HasSubstr(",nan,nan"));
+  const std::pair<std::string, std::string> wrong[] = {
+      {" --sensitivity-to k", "--sensitivity-to: 'k' is not a parameter of model 'bouncing_ball'"},
+      {" --sensitivity-to e --sensitivity-to e", "--sensitivity-to e is given twice"},
+      {" --sensitivity-to e --sweep e=0.5:0.9:3", "--sweep does not combine with --sensitivity"},
+  };
+  for (const auto& [options, message] : wrong) {
+    const auto bad = run(elsim + " bouncing_ball --output /dev/null" + options + " 2>&1");
+    EXPECT_EQ(bad.status, 2) << options;
+    EXPECT_THAT(bad.output, HasSubstr(message)) << options;
+  }
+}
+
 // --sweep: every row is the last row of the single run at its grid point (the same bytes), in
 // grid order (first --sweep slowest), the same on 1 and 2 threads; with --poincare the rows are
 // each run's section points.

@@ -268,6 +268,30 @@ TEST(model_files, a_linearized_entry_holds_dopri5_alone) { expect_a_linearized_e
 
 TEST(model_files, a_linearized_entry_holds_dop853_alone) { expect_a_linearized_entry_of_its_pair("dop853", "dopri5"); }
 
+// --sensitivity-to compiles the parameters' derivatives into an entry of its own (a plain
+// linearized entry goes without them: about 2 s less to compile), equal to the built-in model's.
+TEST(model_files, parameter_sensitivities_compile_into_an_entry_of_their_own) {
+  const sandbox box("parameter_sensitivity");
+  const fs::path file = box.copy("bouncing_ball");
+  const std::string mine = (box.dir / "mine.csv").string(), built = (box.dir / "built.csv").string();
+  const std::string options = " --sensitivity-to e --sensitivity-to g --t-end 1.4 --output ";
+  const auto f = run(box.env() + elsim + " " + file.string() + options + mine);
+  ASSERT_EQ(f.status, 0) << f.output;
+  EXPECT_EQ(count(f.output, "elsim: compiling"), 1u) << f.output;
+  const auto g = run(elsim + " bouncing_ball" + options + built);
+  ASSERT_EQ(g.status, 0) << g.output;
+  EXPECT_EQ(read_file(mine), read_file(built));
+  EXPECT_THAT(read_file(mine), HasSubstr("phi:z_dot:g"));
+  ASSERT_EQ(box.entries(), 1u);
+  for (const auto& e : fs::directory_iterator(box.dir / "cache" / "elgen"))
+    if (e.is_directory()) {
+      EXPECT_THAT(read_file(e.path() / "entry.cpp"),
+                  HasSubstr("elsim::pairs::dop853, false, model::has_linearization>"));
+    }
+  const auto again = run(box.env() + elsim + " " + file.string() + options + mine);
+  EXPECT_EQ(count(again.output, "elsim: compiling"), 0u) << again.output;
+}
+
 // --specialize compiles the runtime for the model's sizes: the same output as its table's run,
 // another cache entry; for a built-in model it is a usage error.
 TEST(model_files, specialize_compiles_the_runtime_for_the_model_and_gives_the_same_output) {

@@ -288,12 +288,15 @@ struct command_line {
   bool returns_given = false, switch_at_doubling = false;
   std::string describe_format = "text";
   std::vector<std::string> params, initials, sweeps;
+  std::vector<std::string> sensitivity_to;  // --sensitivity-to NAME: parameters
   bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
   elgen::runtime::run_options options;
   long long max_events = 1'000'000, returns = 1;
   double period = 0;
   unsigned threads = 0;
   command_line() { options.integrator.rtol = options.integrator.atol = 1e-10; }
+  // --sensitivity or --sensitivity-to: a run with derivatives beside it.
+  bool derivatives() const { return sensitivity || !sensitivity_to.empty(); }
   elgen::runtime::method integration() const {
     return method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
   }
@@ -348,6 +351,9 @@ void declare_mode_options(CLI::App& app, command_line& c) {
                  "instead of the samples");
   app.add_flag("--sensitivity", c.sensitivity,
                "add the state transition matrix dy(t)/dy(t_start) as columns phi:<y_i>:<y_j>");
+  repeatable(app, "--sensitivity-to", c.sensitivity_to,
+             "add the derivatives dy(t)/dNAME of the state in this parameter as columns phi:<y_i>:NAME, followed "
+             "through the events (repeatable)");
   app.add_option("--periodic-orbit", c.orbit_event,
                  "find a periodic orbit through this event's section from the initial state (JSON on standard "
                  "output; exit status 3 when Newton's method does not converge)");
@@ -431,8 +437,9 @@ int cache_command(const command_line& c) {
 // built in.
 verdict load_file(const command_line& c, const elsim::model_entry*& found) {
   elsim::loader_settings settings = elsim::default_loader_settings();
-  settings.linearization = c.sensitivity || !c.orbit_event.empty();
+  settings.linearization = c.derivatives() || !c.orbit_event.empty();
   settings.continuation = !c.continued.empty();
+  settings.parameter_sensitivity = !c.sensitivity_to.empty();
   settings.specialize = c.specialize;
   settings.slack_follow = c.slack == "follow";
   settings.integration = c.integration();
@@ -502,13 +509,13 @@ verdict check_launcher(const command_line& c) {
 
 // The options that go together (and with this model).
 verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
-  if (c.slack == "follow" && (!c.sweeps.empty() || !c.orbit_event.empty() || c.sensitivity || !c.poincare.empty()))
+  if (c.slack == "follow" && (!c.sweeps.empty() || !c.orbit_event.empty() || c.derivatives() || !c.poincare.empty()))
     return usage(
         "--slack follow runs one trajectory: it does not combine yet with --sweep, --periodic-orbit, "
         "--sensitivity or --poincare");
   if (!c.sweeps.empty() && !c.orbit_event.empty() && (c.sweeps.size() > 1 || !c.continued.empty()))
     return usage("--periodic-orbit sweeps one parameter (one --sweep), and not with --continue");
-  if (!c.sweeps.empty() && (c.sensitivity || !c.events.empty()))
+  if (!c.sweeps.empty() && (c.derivatives() || !c.events.empty()))
     return usage("--sweep does not combine with --sensitivity or --events");
   if ((c.sweeps.empty() || !c.orbit_event.empty()) && c.threads != 0)
     return usage("--threads goes with --sweep (a sweep of orbits runs in turn: each starts from the last)");
@@ -524,7 +531,7 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
                  "period)");
   if (model.autonomous && c.period != 0)
     return usage("--period: model '" + model.name + "' does not depend on time; its orbits' periods are found");
-  if (c.sensitivity || !c.poincare.empty())
+  if (c.derivatives() || !c.poincare.empty())
     return usage("--periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare");
   return std::nullopt;
 }
@@ -533,8 +540,10 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
 verdict check_capabilities(const command_line& c, const elsim::model_entry& model) {
   if (!model.runs(c.options.integration))  // (a model compiled at run time has the pair it was asked for)
     return usage("this model was compiled without the " + c.method + " pair");
-  if ((c.sensitivity || !c.orbit_event.empty()) && !model.linearized)
+  if ((c.derivatives() || !c.orbit_event.empty()) && !model.linearized)
     return usage("this simulator was built without the linearization (--sensitivity, --periodic-orbit)");
+  if (!c.sensitivity_to.empty() && !model.by_parameter)
+    return usage("this simulator was built without the parameters' sensitivities (--sensitivity-to)");
   if (!c.continued.empty() && !model.branch)
     return usage("this simulator was built without branches of orbits (--continue)");
   return std::nullopt;
@@ -550,6 +559,17 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
   request.events = c.events;
   request.options = c.options;
   request.sensitivity = c.sensitivity;
+  for (const auto& name : c.sensitivity_to) {
+    const auto it = std::find(model.parameters.begin(), model.parameters.end(), name);
+    if (it == model.parameters.end())
+      return usage("--sensitivity-to: '" + name + "' is not a parameter of model '" + model.name +
+                   "' (parameters: " + join(model.parameters) + ")" + did_you_mean(name, model.parameters));
+    const auto j = static_cast<std::size_t>(it - model.parameters.begin());
+    if (std::find(request.parameter_sensitivity.begin(), request.parameter_sensitivity.end(), j) !=
+        request.parameter_sensitivity.end())
+      return usage("--sensitivity-to " + name + " is given twice");
+    request.parameter_sensitivity.push_back(j);
+  }
   request.slack_follow = c.slack == "follow";
   try {
     for (const auto& p : c.params) {
@@ -587,7 +607,7 @@ int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
                r.stats.evaluations, summary.rows, summary.events, summary.energy_start, summary.energy_end);
   if (!summary.sensitivity_problem.empty()) {
     std::fprintf(stderr,
-                 "elsim: %s: the state transition matrix is not followed through %s; the phi columns are "
+                 "elsim: %s: the run's derivatives are not followed through %s; the phi columns are "
                  "NaN from there on\n",
                  model.name.c_str(), summary.sensitivity_problem.c_str());
     return 3;

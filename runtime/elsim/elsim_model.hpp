@@ -18,6 +18,7 @@
 #include "elgen/runtime/continuation.hpp"
 #include "elgen/runtime/csv.hpp"
 #include "elgen/runtime/erased_model.hpp"
+#include "elgen/runtime/parameter_sensitivity.hpp"
 #include "elgen/runtime/simulation.hpp"
 #include "elgen/runtime/tangent.hpp"
 
@@ -37,6 +38,9 @@ struct run_request {
   // The state transition matrix dy(t)/dy(t_start) as phi:<y_i>:<y_j> columns after the others
   // (NaN from where the linearization stops following the run; run_summary says why).
   bool sensitivity = false;
+  // The derivatives dy(t)/dp of these parameters (indices) as phi:<y_i>:<p> columns after those
+  // (--sensitivity-to NAME; NaN likewise from where they are not followed).
+  std::vector<std::size_t> parameter_sensitivity;
   // Rows kept in memory instead of written (sweeps): the output's values row after row (with a
   // section, every section row; else the last row only), and the columns' names.
   std::vector<double>* capture = nullptr;
@@ -87,8 +91,9 @@ struct model_entry {
   std::string hash;  // FNV-1a of the model file the model was generated from
   std::vector<std::string> parameters, coordinates, velocities, controls, outputs;
   std::vector<double> default_parameters, default_state, default_controls;
-  bool autonomous = true;   // no explicit t
-  bool linearized = false;  // run supports --sensitivity, orbit is set
+  bool autonomous = true;     // no explicit t
+  bool linearized = false;    // run supports --sensitivity, orbit is set
+  bool by_parameter = false;  // run supports --sensitivity-to
   // The integration pairs run has (a model compiled at run time for its own sizes has the one its
   // run asked for).
   bool runs_dopri5 = true, runs_dop853 = true;
@@ -154,8 +159,8 @@ std::vector<std::string> trajectory_columns(const Model& model, bool& sticks) {
 
 // One run of `model` (a generated model type, or elgen::runtime::erased_model with its table) with
 // the pair Stages (dopri5_stages or dop853_stages); `linearized`: with the code of --sensitivity
-// (generated models only).
-template <class Model, template <class> class Stages, bool linearized>
+// (generated models only); `parameter_code`: with the code of --sensitivity-to as well.
+template <class Model, template <class> class Stages, bool linearized, bool parameter_code = linearized>
 run_summary run_with(const Model& model, const run_request& request) {
   using system_t = elgen::runtime::lagrangian_system<Model>;
   system_t system;
@@ -174,19 +179,29 @@ run_summary run_with(const Model& model, const run_request& request) {
   if (request.sensitivity)
     for (const auto& r : state_columns)
       for (const auto& c : state_columns) columns.push_back("phi:" + r + ":" + c);
+  const std::vector<std::size_t>& by_parameter = request.parameter_sensitivity;
+  for (const auto& r : state_columns)
+    for (const std::size_t j : by_parameter) columns.push_back("phi:" + r + ":" + model.parameter_names[j]);
   if (csv) csv->header(columns);
   if (request.capture_columns) *request.capture_columns = columns;
   struct no_tracker {};
   using tracker_t = std::conditional_t<linearized, elgen::runtime::state_transition<Model>, no_tracker>;
+  constexpr bool with_parameters = linearized && parameter_code;
+  using parameter_tracker_t =
+      std::conditional_t<with_parameters, elgen::runtime::parameter_transition<Model>, no_tracker>;
   std::optional<tracker_t> tracker;
-  if constexpr (linearized)
+  std::optional<parameter_tracker_t> parameter_tracker;
+  if constexpr (linearized) {
     if (request.sensitivity) tracker.emplace(request.options.integrator, request.options.t_end);
+    if constexpr (with_parameters)
+      if (!by_parameter.empty()) parameter_tracker.emplace(request.options.integrator, request.options.t_end);
+  }
 
   run_summary summary;
   summary.energy_start = system.energy(request.options.t_start, y0);
   const std::size_t width = 1 + N + n_controls + 1 + model.n_outputs + 1;
   const std::size_t used = width - (sticks ? 0 : 1);
-  std::vector<double> row(width + (request.sensitivity ? N * N : 0));
+  std::vector<double> row(width + (request.sensitivity ? N * N : 0) + N * by_parameter.size());
   auto write_row = [&](double t, const typename system_t::vector& y, const elgen::runtime::sampled_controls<Model>& u,
                        double contact_force) {
     std::size_t k = 0;
@@ -208,6 +223,15 @@ run_summary run_with(const Model& model, const run_request& request) {
             row[c++] = trusted ? phi(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))
                                : std::numeric_limits<double>::quiet_NaN();
       }
+      if constexpr (with_parameters)
+        if (parameter_tracker) {
+          const auto S = parameter_tracker->at(t);
+          const bool trusted = parameter_tracker->problem().empty();
+          for (std::size_t i = 0; i < N; ++i)
+            for (const std::size_t j : by_parameter)
+              row[c++] = trusted ? S(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j))
+                                 : std::numeric_limits<double>::quiet_NaN();
+        }
     }
     if (csv) {
       csv->row(row.data(), c);
@@ -244,11 +268,21 @@ run_summary run_with(const Model& model, const run_request& request) {
   const elgen::runtime::sample_function<Model> samples = sink;
   const elgen::runtime::event_function<Model> logged = log;
   elgen::runtime::run_observer<Model>* observer = nullptr;
-  if constexpr (linearized)
+  std::optional<std::conditional_t<with_parameters, elgen::runtime::observer_pair<Model>, no_tracker>> both;
+  if constexpr (linearized) {
     if (tracker) observer = &*tracker;
+    if constexpr (with_parameters) {
+      if (parameter_tracker) observer = &*parameter_tracker;
+      if (tracker && parameter_tracker) observer = &both.emplace(*tracker, *parameter_tracker);
+    }
+  }
   summary.result = elgen::runtime::simulate_pair<Model, Stages>(system, y0, request.options, samples, logged, observer);
-  if constexpr (linearized)
+  if constexpr (linearized) {
     if (tracker) summary.sensitivity_problem = tracker->problem();
+    if constexpr (with_parameters)
+      if (parameter_tracker && summary.sensitivity_problem.empty())
+        summary.sensitivity_problem = parameter_tracker->problem();
+  }
   if (csv) csv->flush();
   events.flush();
   return summary;
@@ -259,17 +293,17 @@ run_summary run_with(const Model& model, const run_request& request) {
 enum class pairs { both, dopri5, dop853 };
 
 // Called only for a pair the entry has (model_entry::runs).
-template <class Model, bool linearized, pairs compiled>
+template <class Model, bool linearized, pairs compiled, bool by_parameter>
 run_summary run_model(const run_request& request) {
   const Model model{};
   if constexpr (compiled == pairs::dopri5) {
-    return run_with<Model, elgen::runtime::dopri5_stages, linearized>(model, request);
+    return run_with<Model, elgen::runtime::dopri5_stages, linearized, by_parameter>(model, request);
   } else if constexpr (compiled == pairs::dop853) {
-    return run_with<Model, elgen::runtime::dop853_stages, linearized>(model, request);
+    return run_with<Model, elgen::runtime::dop853_stages, linearized, by_parameter>(model, request);
   } else {
     if (request.options.integration == elgen::runtime::method::dopri5)
-      return run_with<Model, elgen::runtime::dopri5_stages, linearized>(model, request);
-    return run_with<Model, elgen::runtime::dop853_stages, linearized>(model, request);
+      return run_with<Model, elgen::runtime::dopri5_stages, linearized, by_parameter>(model, request);
+    return run_with<Model, elgen::runtime::dop853_stages, linearized, by_parameter>(model, request);
   }
 }
 
@@ -343,12 +377,14 @@ model_entry make_entry_info() {
 
 // `linearized`: with --sensitivity and --periodic-orbit (else run refuses --sensitivity and
 // orbit is null); only for a model generated with the linearization.
-// `branches`: with --continue as well (model files compile it only when asked).
+// `branches`: with --continue as well, `by_parameter`: with --sensitivity-to (model files compile
+// each only when asked: seconds of compile each).
 template <class Model, bool linearized = Model::has_linearization, pairs compiled = pairs::both,
-          bool branches = linearized>
+          bool branches = linearized, bool by_parameter = linearized>
 model_entry make_entry() {
   model_entry e = make_entry_info<Model>();
-  e.run = &run_model<Model, linearized, compiled>;
+  e.run = &run_model < Model, linearized, compiled, linearized && by_parameter > ;
+  e.by_parameter = linearized && by_parameter;
   e.runs_dopri5 = compiled != pairs::dop853;
   e.runs_dop853 = compiled != pairs::dopri5;
   if constexpr (linearized) e.orbit = &find_orbit<Model>;

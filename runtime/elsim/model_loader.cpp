@@ -224,7 +224,8 @@ std::string entry_source(const std::string& stem, entry_kind kind, const loader_
       << "  using model = elgen::models::" << stem << ";\n"
       << "  static const elsim::model_entry entry = [] {\n"
       << "    elsim::model_entry e = elsim::make_entry<model, model::has_linearization, elsim::pairs::" << pair
-      << (s.linearization && s.continuation ? ", model::has_linearization" : ", false") << ">();\n";
+      << (s.linearization && s.continuation ? ", model::has_linearization" : ", false")
+      << (s.linearization && s.parameter_sensitivity ? ", model::has_linearization" : ", false") << ">();\n";
   if (s.slack_follow)  // one rope: a twin with one coordinate more (else run_following stays empty)
     out << "    using twin = elgen::models::" << stem << "_relaxed;\n"
         << "    if constexpr (twin::n_coordinates == model::n_coordinates + 1)\n"
@@ -299,7 +300,8 @@ std::string build_entry(const model_source& source, const fs::path& dir, const l
 std::string entry_key(const loader_settings& s, entry_kind kind) {
   if (kind == entry_kind::table) return "\ntable";
   return std::string("\ncompiled") + (s.linearization ? "\nlinearization" : "") +
-         (s.linearization && s.continuation ? "\ncontinuation" : "") + (s.slack_follow ? "\nfollow" : "") +
+         (s.linearization && s.continuation ? "\ncontinuation" : "") +
+         (s.linearization && s.parameter_sensitivity ? "\nparameters" : "") + (s.slack_follow ? "\nfollow" : "") +
          (has_precompiled_header(s) ? "\n" + program_identity(s.pch + ".gch") : "") + "\n" +
          elgen::runtime::method_name(s.integration);
 }

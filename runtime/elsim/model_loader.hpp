@@ -44,6 +44,9 @@ struct loader_settings {
   // With --continue (and the linearization): branches of orbits, compiled only when asked (about
   // 2 s more per entry; an entry of its own).
   bool continuation = false;
+  // With --sensitivity-to (and the linearization): the parameters' derivatives, compiled only when
+  // asked (about 2 s more per entry; an entry of its own).
+  bool parameter_sensitivity = false;
   // The runtime compiled for the model's sizes (as with the linearization) rather than its table
   // run on the program's shared runtime (elsim --specialize).
   bool specialize = false;
