@@ -612,6 +612,69 @@ TEST(elsim_cli, periodic_orbit_seeded_from_a_plain_run) {
   EXPECT_THAT(few.output, HasSubstr("--initial"));
 }
 
+// A forcing frequency continued (--period-scales inverse: T = 2 pi / w follows w): the vibrating
+// table's period-1 orbits in w, each on the closed form (take-off at g T / 2, the phase from
+// A w cos(w t*) = g T (1 - e) / (2 (1 + e))) with T = 2 pi / w, and the period doubling where
+// A w^2 reaches its closed-form value; a sweep of orbits in w with the same scaling gives the same
+// orbits, and without it a point that returns once is not taken for an orbit; the usage errors.
+TEST(elsim_cli, a_branch_in_the_forcing_frequency_has_its_period_follow_it) {
+  const double g = 9.8, A = 0.12, e = 0.5;
+  const double w_pd =
+      std::sqrt(std::hypot(2 * g * (1 + e * e) / ((1 + e) * (1 + e)), M_PI * g * (1 - e) / (1 + e)) / A);
+  const std::string base = elsim + " vibrating_table --periodic-orbit table --period 0.6283185307179586 --t-end 40 ";
+  const auto check_rows = [&](const std::string& file, std::size_t& rows) {
+    std::istringstream lines(read_file(file));
+    std::string line;
+    std::getline(lines, line);
+    ASSERT_EQ(line.rfind("w,period,returns,t_section,y,y_dot,", 0), 0u) << line;
+    while (std::getline(lines, line)) {
+      double w = 0, period = 0, returns = 0, t = 0, y = 0, yd = 0;
+      ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf", &w, &period, &returns, &t, &y, &yd), 6) << line;
+      const double T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+      EXPECT_NEAR(period, T, 1e-14) << line;
+      EXPECT_NEAR(yd, g * T / 2, 1e-7) << line;
+      EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << line;
+      ++rows;
+    }
+  };
+  const std::string branch = temp_path("w_branch.csv");
+  const auto r = run(base + "--period-scales inverse --continue w=10:11.5 --output " + branch + " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto pd = json_numbers(r.output, "w");
+  ASSERT_EQ(pd.size(), 1u) << r.output;
+  EXPECT_NEAR(pd[0], w_pd, 1e-7 * w_pd);
+  std::size_t rows = 0;
+  check_rows(branch, rows);
+  EXPECT_GE(rows, 10u);
+  const std::string swept = temp_path("w_sweep.csv");
+  const auto s = run(base + "--period-scales inverse --sweep w=10:11:6 --output " + swept + " 2>&1");
+  ASSERT_EQ(s.status, 0) << s.output;
+  rows = 0;
+  check_rows(swept, rows);
+  EXPECT_EQ(rows, 6u);
+  // Without the scaling the period stays 2 pi / 10: at w = 10.5 a point returns after it once (a
+  // fixed point of that map) but the motion does not repeat; no orbit, and the reason.
+  const auto fixed = run(base + "--sweep w=10:10.5:2 --output " + swept + " 2>&1");
+  EXPECT_EQ(fixed.status, 3) << fixed.output;
+  EXPECT_THAT(fixed.output, HasSubstr("T is not a period of the model's forcing"));
+  EXPECT_THAT(read_file(swept), HasSubstr("not_found"));
+  const std::pair<std::string, std::string> wrong[] = {
+      {"--period-scales inverse --output " + swept, "--period-scales goes with --periodic-orbit and --continue"},
+      {"--period-scales inverse --continue w=-1:1 --output " + swept, "whose range must not reach 0"},
+      {"--period-scales twice --continue w=10:11 --output " + swept, "--period-scales"},
+  };
+  for (const auto& [options, message] : wrong) {
+    const auto bad = run(base + options + " 2>&1");
+    EXPECT_EQ(bad.status, 2) << options << ": " << bad.output;
+    EXPECT_THAT(bad.output, HasSubstr(message)) << options;
+  }
+  const auto autonomous =
+      run(elsim + " bouncing_ball --periodic-orbit floor --period-scales inverse --continue e=0.5:0.9 --output " +
+          swept + " 2>&1");
+  EXPECT_EQ(autonomous.status, 2);
+  EXPECT_THAT(autonomous.output, HasSubstr("does not depend on time"));
+}
+
 // A model with explicit time: the orbits' accuracy does not depend on when they are found. The
 // branch from a seed at t = 244 (a plain run to t = 400) is on the closed form to Newton's
 // tolerance (1e-8 of the state's size, 3.08, over |1 - mu| >= 1/2), as one found near t = 0 is:

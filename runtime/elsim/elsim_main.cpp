@@ -284,6 +284,7 @@ struct command_line {
   std::string slack = "stop";
   std::string continued;       // --continue NAME=FROM:TO
   std::string section_points;  // --section-points FILE
+  std::string period_scales;   // --period-scales inverse|proportional
   double step = 0;
   bool returns_given = false, switch_at_doubling = false;
   std::string describe_format = "text";
@@ -366,6 +367,11 @@ void declare_mode_options(CLI::App& app, command_line& c) {
                  "(NAME=FROM:TO; pseudo-arclength continuation, bifurcations located; the branch to --output FILE "
                  "as CSV, a JSON summary on standard output)");
   app.add_option("--step", c.step, "for --continue: the first step, as a fraction of the range (default 0.02)");
+  app.add_option("--period-scales", c.period_scales,
+                 "for --continue (or --sweep) of orbits on a model with explicit time: the orbit's period (--period, "
+                 "at FROM) changes with the parameter: inverse (the parameter is a forcing frequency) or proportional "
+                 "(a forcing period)")
+      ->check(CLI::IsMember({"inverse", "proportional"}));
   app.add_option("--section-points", c.section_points,
                  "for --continue: write each branch point's returns to the section (a doubled branch has two) to "
                  "this CSV file (NAME, point, return, time, state, stable)");
@@ -521,6 +527,10 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
     return usage("--threads goes with --sweep (a sweep of orbits runs in turn: each starts from the last)");
   if (c.orbit_event.empty() && (c.returns != 1 || c.period != 0 || !c.continued.empty()))
     return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
+  if (!c.period_scales.empty() && (c.orbit_event.empty() || (c.continued.empty() && c.sweeps.empty())))
+    return usage("--period-scales goes with --periodic-orbit and --continue (or --sweep)");
+  if (!c.period_scales.empty() && model.autonomous)
+    return usage("--period-scales: model '" + model.name + "' does not depend on time; its orbits' periods are found");
   if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling || !c.section_points.empty()))
     return usage("--step, --switch and --section-points go with --continue");
   if (c.orbit_event.empty()) return std::nullopt;
@@ -689,6 +699,7 @@ int program_main(int argc, char** argv) {
     o.event = c.orbit_event;
     o.returns = static_cast<std::size_t>(c.returns);
     o.period = c.period;
+    o.period_exponent = c.period_scales == "inverse" ? -1 : c.period_scales == "proportional" ? 1 : 0;
     o.continued = c.continued;
     o.step = c.step;
     o.switch_at_doubling = c.switch_at_doubling;

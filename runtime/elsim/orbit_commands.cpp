@@ -220,6 +220,11 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
                  "the JSON summary)\n";
     return 2;
   }
+  if (c.period_exponent != 0 && !(r.from / r.to > 0)) {
+    std::cerr << "elsim: --period-scales: the period scales with " << model.parameters[r.parameter]
+              << ", whose range must not reach 0\n";
+    return 2;
+  }
   if (c.section_points == "-" || (!c.section_points.empty() && c.section_points == c.output)) {
     std::cerr << "elsim: --section-points names a file of its own (not '-', not the --output file)\n";
     return 2;
@@ -241,6 +246,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   q.options.to = r.to;
   if (c.step > 0) q.options.step = c.step;
   q.options.switch_at_doubling = c.switch_at_doubling;
+  q.options.period_exponent = c.period_exponent;
   const elgen::runtime::branch_result b = model.branch(q);
   if (!b.started) {
     std::cerr << "elsim: " << model.name << ": no branch: " << b.message << advice(used, model) << "\n";
@@ -294,6 +300,10 @@ int orbit_sweep(const orbit_command& c, const model_entry& model, const run_requ
     std::cerr << "elsim: --sweep with --periodic-orbit writes its rows to a file: give it with --output FILE\n";
     return 2;
   }
+  if (c.period_exponent != 0 && !(axis.from / axis.to > 0)) {
+    std::cerr << "elsim: --period-scales: the period scales with " << axis.name << ", whose range must not reach 0\n";
+    return 2;
+  }
   run_request at_first = request, start;
   at_first.parameters[axis.index] = axis.value(0);
   orbit_command used;
@@ -309,6 +319,7 @@ int orbit_sweep(const orbit_command& c, const model_entry& model, const run_requ
     take_start(o, start);
     o.parameters[axis.index] = axis.value(i);
     o.options = orbit_options_of(used, model, start);
+    if (c.period_exponent != 0) o.options.period *= std::pow(axis.value(i) / axis.value(0), c.period_exponent);
     const elgen::runtime::orbit_result r = model.orbit(o);
     if (!r.converged) {
       if (first_problem.empty()) first_problem = number_text(axis.value(i)) + ": " + r.message;

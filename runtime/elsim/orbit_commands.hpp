@@ -11,9 +11,12 @@
 namespace elsim {
 
 struct orbit_command {
-  std::string event;                // --periodic-orbit
-  std::size_t returns = 1;          // --returns
-  double period = 0;                // --period (models with explicit time)
+  std::string event;        // --periodic-orbit
+  std::size_t returns = 1;  // --returns
+  double period = 0;        // --period (models with explicit time)
+  // --period-scales: the period changes with the continued or swept parameter as
+  // (value / FROM)^period_exponent (-1 inverse: a forcing frequency; 1 proportional; 0 fixed).
+  int period_exponent = 0;
   std::string continued;            // --continue NAME=FROM:TO; empty: one orbit
   double step = 0;                  // --step (0: the default)
   bool switch_at_doubling = false;  // --switch

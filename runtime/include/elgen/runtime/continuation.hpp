@@ -57,6 +57,10 @@ struct continuation_options {
   std::size_t corrector_iterations = 8;
   // At the first period doubling go on along the doubled branch (2K returns, period 2T).
   bool switch_at_doubling = false;
+  // A model with explicit time whose forcing's period changes with the parameter: the orbit's
+  // period is orbit.period (its value at FROM) times (parameter / FROM)^period_exponent: -1 for
+  // a forcing frequency (sin(w t)), 1 for a forcing period; 0: fixed.
+  int period_exponent = 0;
 };
 
 struct branch_point {
@@ -135,8 +139,18 @@ class continuer {
   using X_t = tangent_vector<Model>;
 
   continuer(const lagrangian_system<Model>& s, const continuation_options& o)
-      : system_(s), o_(o), scale_(std::abs(o.to - o.from)), direction_(o.to >= o.from ? 1.0 : -1.0) {
-    if constexpr (!Model::is_autonomous) shift_[N] = o.orbit.period;
+      : system_(s), o_(o), scale_(std::abs(o.to - o.from)), direction_(o.to >= o.from ? 1.0 : -1.0) {}
+
+  // The orbit's period at `parameter` (models with explicit time; continuation_options).
+  double period_at(double parameter) const {
+    return o_.period_exponent == 0 ? o_.orbit.period
+                                   : o_.orbit.period * std::pow(parameter / o_.from, o_.period_exponent);
+  }
+  // The residual's shift in time, T(parameter) (zero for an autonomous model).
+  X_t shift_at(double parameter) const {
+    X_t shift = X_t::Zero();
+    if constexpr (!Model::is_autonomous) shift[N] = period_at(parameter);
+    return shift;
   }
 
   double parameter_of(const Z_t& Z) const { return Z[d] * scale_; }
@@ -157,11 +171,11 @@ class continuer {
     plus[d] += h, minus[d] -= h;
     const branch_state<Model> p = evaluate(plus), m = evaluate(minus);
     if (p.map.ok && m.map.ok)
-      column = (p.map.X - m.map.X) / (2 * h);
+      column = (p.map.X - shift_of(p) - m.map.X + shift_of(m)) / (2 * h);
     else if (p.map.ok)
-      column = (p.map.X - at_point.map.X) / h;
+      column = (p.map.X - shift_of(p) - at_point.map.X + shift_of(at_point)) / h;
     else if (m.map.ok)
-      column = (at_point.map.X - m.map.X) / h;
+      column = (at_point.map.X - shift_of(at_point) - m.map.X + shift_of(m)) / h;
     else {
       problem = "the return map fails on both sides of the parameter: " + p.map.problem;
       return false;
@@ -201,6 +215,10 @@ class continuer {
       }
       const double along = tau.dot(point.Z - predictor);
       if (point.residual <= o_.orbit.tolerance && std::abs(along) <= 1e-3 * o_.step_min) {
+        orbit_options at_point = o_.orbit;
+        at_point.period = period_at(parameter_of(point.Z));
+        problem = detail::repeat_problem(at(parameter_of(point.Z)), point.map, shift_of(point), at_point);
+        if (!problem.empty()) return false;
         point.iterations = iteration;
         out = point;
         return true;
@@ -257,7 +275,7 @@ class continuer {
       const X_t X = onto_allowed_side(s, X_t(point.Z.template head<d>()), o_.orbit);
       run_options ro = o_.orbit.run;
       ro.t_start = Model::is_autonomous ? 0.0 : X[d - 1];
-      const double period = Model::is_autonomous ? point.map.t_end : o_.orbit.period;
+      const double period = Model::is_autonomous ? point.map.t_end : period_at(parameter_of(point.Z));
       ro.t_end = ro.t_start + period;
       ro.sample_dt = period / 2048;
       const guard_geometry<Model> geometry(s);
@@ -324,7 +342,7 @@ class continuer {
     b.parameter = parameter_of(point.Z);
     b.state.assign(point.map.X.data(), point.map.X.data() + N);
     b.t_section = Model::is_autonomous ? 0.0 : point.map.t_end;
-    b.period = Model::is_autonomous ? point.map.t_end : o_.orbit.period;
+    b.period = Model::is_autonomous ? point.map.t_end : period_at(b.parameter);
     b.returns = o_.orbit.returns;
     b.multipliers = point.multipliers;
     b.stability = stability_of(point.multipliers, neutral_band(o_.orbit));
@@ -413,8 +431,9 @@ class continuer {
     return s;
   }
   X_t residual(const branch_state<Model>& point) const {
-    return point.map.X - X_t(point.Z.template head<d>()) - shift_;
+    return point.map.X - X_t(point.Z.template head<d>()) - shift_of(point);
   }
+  X_t shift_of(const branch_state<Model>& point) const { return shift_at(parameter_of(point.Z)); }
   // Whether the orbits at a and b fire their state-changing events (observers aside) differently.
   static bool events_changed(const branch_state<Model>& a, const branch_state<Model>& b) {
     for (std::size_t k = 0; k < a.map.firings.size() && k < b.map.firings.size(); ++k)
@@ -442,7 +461,6 @@ class continuer {
   lagrangian_system<Model> system_;
   continuation_options o_;
   double scale_, direction_;
-  X_t shift_ = X_t::Zero();
 };
 
 template <class Model>

@@ -201,6 +201,31 @@ std::vector<std::complex<double>> section_multipliers(const tangent_matrix<Model
   return out;
 }
 
+// A model with explicit time: a section point X of an orbit (P(X_0) = X + T from the start X_0
+// before it) returns again after another T, P(X) = X + T, as every point of a periodic orbit of
+// a T-periodic model does. A T that is no period of the model's forcing gives a point that
+// returns once and then not: that is no periodic orbit. Empty when X repeats (to Newton's
+// tolerance, allowing for its growth through D), else why not.
+template <class Model>
+std::string repeat_problem(const lagrangian_system<Model>& s, const return_map_value<Model>& found,
+                           const tangent_vector<Model>& shift, const orbit_options& o) {
+  if constexpr (Model::is_autonomous) {
+    return "";
+  } else {
+    const return_map_value<Model> again = return_map(s, found.X, o);
+    if (!again.ok) return "the orbit does not repeat after another period: " + again.problem;
+    const double r = scaled_norm<Model>(again.X - found.X - shift, found.X);
+    const double growth = std::max(1.0, found.D.cwiseAbs().rowwise().sum().maxCoeff());
+    if (r <= 10 * o.tolerance * growth) return "";
+    std::ostringstream m;
+    m.precision(6);
+    m << "the motion returns to the section point after T = " << o.period << " but not after another T (residual " << r
+      << "): T is not a period of the model's forcing (give a multiple of the forcing's period; for a branch in a "
+         "forcing frequency or period, --period-scales)";
+    return m.str();
+  }
+}
+
 }  // namespace detail
 
 // From the start (t0, y0) with the controls and parameters of s.
@@ -270,6 +295,10 @@ orbit_result find_periodic_orbit(const lagrangian_system<Model>& s, double t0,
       out.message = "Newton's iterates went far from the start (no orbit near it)";
       return out;
     }
+  }
+  if (const std::string problem = detail::repeat_problem(s, value, shift, o); !problem.empty()) {
+    out.message = problem;
+    return out;
   }
   // Converged: report the section point X_K (the start moved onto the section).
   out.converged = true;
