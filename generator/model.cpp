@@ -36,9 +36,10 @@ const std::vector<std::pair<std::string, std::vector<std::string>>>& model_file_
       {"constraint", {"name", "relax", "unilateral", "restitution", "lagrangian"}},
       {"move", {"duration"}},
       {"expect", {"what", "value", "source", "expected", "where", "given", "note", "about", "order"}},
-      {"experiment", {"name",           "title",    "parameters", "initial", "t_end",    "sample_dt", "rtol",
-                      "atol",           "method",   "plots",      "sweep",   "poincare", "transient", "slack",
-                      "periodic_orbit", "continue", "period",     "returns", "step",     "switch",    "brute_force"}},
+      {"experiment",
+       {"name",   "title",   "parameters", "initial",  "t_end",       "sample_dt",    "rtol",           "atol",
+        "method", "plots",   "sweep",      "poincare", "transient",   "slack",        "periodic_orbit", "continue",
+        "period", "returns", "step",       "switch",   "brute_force", "period_scales"}},
       {"plot", {"x", "y", "title"}},
   };
   return keys;

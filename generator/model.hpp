@@ -173,10 +173,11 @@ struct experiment {
   // and its bifurcations over the brute-force diagram of the same range (`brute_force` runs of
   // elsim --sweep --poincare EVENT; 0: none).
   std::string periodic_orbit;
-  sweep_range continued;  // count unused; name empty: no branch
-  double period = 0;      // the orbit's period (models with explicit time)
-  int returns = 0;        // returns to the section per period (0: the seed chooses)
-  double step = 0;        // the first step as a fraction of the range (0: elsim's default)
+  sweep_range continued;      // count unused; name empty: no branch
+  double period = 0;          // the orbit's period (models with explicit time)
+  std::string period_scales;  // "inverse" or "proportional": the period follows the continued parameter
+  int returns = 0;            // returns to the section per period (0: the seed chooses)
+  double step = 0;            // the first step as a fraction of the range (0: elsim's default)
   bool switch_at_doubling = false;
   int brute_force = 40;
   bool is_branch() const { return !continued.name.empty(); }

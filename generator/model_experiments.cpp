@@ -104,7 +104,7 @@ class experiments_reader : section_reader {
   // A branch's keys go together: continue with periodic_orbit, not with sweep, poincare or a
   // followed rope; the continued parameter not also set; the orbit's keys only with a branch.
   void check_branch_keys(const toml_value& e, const std::string& item, experiment& x) {
-    for (const char* key : {"period", "returns", "step", "switch", "brute_force"})
+    for (const char* key : {"period", "returns", "step", "switch", "brute_force", "period_scales"})
       if (!x.is_branch() && e.contains(key))
         fail(line_of(e.at(key)), item,
              std::string(key) + " goes with a branch of periodic orbits (continue = { NAME = [FROM, TO] })");
@@ -123,6 +123,11 @@ class experiments_reader : section_reader {
     for (const auto& other : x.parameters)
       if (other.first == x.continued.name)
         fail(x.continued.line, item, "'" + other.first + "' is both continued and set in parameters");
+    if (!x.period_scales.empty() && !(x.period > 0))
+      fail(line_of(e.at("period_scales")), item, "period_scales scales the orbits' period: it needs period = T");
+    if (!x.period_scales.empty() && !(x.continued.from / x.continued.to > 0))
+      fail(line_of(e.at("period_scales")), item,
+           "period_scales: the period scales with '" + x.continued.name + "', whose range must not reach 0");
     // The brute-force runs settle for their first half by default.
     if (!e.contains("transient")) x.transient = x.t_end / 2;
   }
@@ -284,6 +289,13 @@ class experiments_reader : section_reader {
       x.brute_force = key == "brute_force" ? whole_number(value, item, key, 0, 2000) : x.brute_force;
       if (key == "brute_force" && x.brute_force == 1)
         fail(line, item, "brute_force is a number of runs: 0 (no brute-force diagram) or from 2 to 2000");
+    } else if (key == "period_scales") {
+      x.period_scales = string_at(e, key, item + " " + key, true);
+      if (x.period_scales != "inverse" && x.period_scales != "proportional")
+        fail(line, item,
+             "period_scales \"" + x.period_scales +
+                 "\" must be \"inverse\" (the continued parameter is a forcing frequency) or \"proportional\" (a "
+                 "forcing period)");
     } else if (key == "switch") {
       if (!value.is_boolean()) fail(line, item, "switch must be true (go on along the doubled branch) or false");
       x.switch_at_doubling = value.as_boolean();

@@ -972,6 +972,7 @@ std::string branch_options(const experiment& x) {
   std::string cmd = " --periodic-orbit " + shell_quote(x.periodic_orbit) + " --continue " +
                     shell_quote(c.name + "=" + number(c.from, 17) + ":" + number(c.to, 17));
   if (x.period > 0) cmd += " --period " + number(x.period, 17);
+  if (!x.period_scales.empty()) cmd += " --period-scales " + x.period_scales;
   if (x.returns > 0) cmd += " --returns " + std::to_string(x.returns);
   if (x.step > 0) cmd += " --step " + number(x.step, 17);
   return cmd + (x.switch_at_doubling ? " --switch" : "");
@@ -1092,7 +1093,11 @@ void branch_head(std::ostream& o, const experiment& x) {
     << "it), continued in $" << name_latex(c.name) << "$ from " << number(c.from) << " to " << number(c.to)
     << " by pseudo-arclength continuation";
   if (x.returns > 0) o << ", " << x.returns << " return" << (x.returns == 1 ? "" : "s") << " per period";
-  if (x.period > 0) o << ", period " << number(x.period);
+  if (x.period > 0)
+    o << ", period " << number(x.period)
+      << (x.period_scales == "inverse"        ? " at the start, in inverse proportion to $" + name_latex(c.name) + "$"
+          : x.period_scales == "proportional" ? " at the start, in proportion to $" + name_latex(c.name) + "$"
+                                              : "");
   o << "; the first orbit found from "
     << (x.initial.empty() ? "a plain run's settled section points" : "the initial state")
     << (x.switch_at_doubling ? "; at the first period doubling the branch goes on along the doubled orbits" : "")

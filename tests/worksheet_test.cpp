@@ -363,6 +363,15 @@ TEST(worksheet, a_branch_experiment_agrees_with_the_closed_form_and_with_its_bru
       << md;
   EXPECT_NEAR(std::stod(first[1]), A_pd, 2e-8);
   EXPECT_THAT(md, ::testing::ContainsRegex(R"(\| period doubling \| 0\.163[0-9]+ \| 1\.2566371 \| 2 \|)"));
+  // The branch in the frequency (its period follows w): the doubling where A w^2 takes the value
+  // of A_pd w0^2, w = 11.166.
+  EXPECT_THAT(md, HasSubstr("period 0.6283185307 at the start, in inverse proportion to $w$"));
+  std::smatch in_w;
+  ASSERT_TRUE(std::regex_search(md, in_w, std::regex(R"(\| period doubling \| (11\.[0-9]+) \| ([0-9.]+) \| 1 \|)")))
+      << md;
+  const double w_pd = w * std::sqrt(A_pd / 0.12);
+  EXPECT_NEAR(std::stod(in_w[1]), w_pd, 1e-7 * w_pd);
+  EXPECT_NEAR(std::stod(in_w[2]), 2 * M_PI / w_pd, 1e-7);
   // Every orbit's returns (the section points file), on the closed form while period 1.
   std::vector<std::string> h;
   const auto sections = csv_numbers(dir / "vibrating_table_branch_sections.csv", h);
