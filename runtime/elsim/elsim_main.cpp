@@ -363,7 +363,7 @@ void declare_mode_options(CLI::App& app, command_line& c) {
       "--period", c.period,
       "for --periodic-orbit on a model with explicit time: the orbit's period (a multiple of the forcing's)");
   app.add_option("--continue", c.continued,
-                 "with --periodic-orbit: follow the orbit's branch as parameter NAME goes from FROM to TO "
+                 "with --periodic-orbit: follow the orbit's branch as parameter (or control) NAME goes from FROM to TO "
                  "(NAME=FROM:TO; pseudo-arclength continuation, bifurcations located; the branch to --output FILE "
                  "as CSV, a JSON summary on standard output)");
   app.add_option("--step", c.step, "for --continue: the first step, as a fraction of the range (default 0.02)");

@@ -118,7 +118,9 @@ int one_orbit(const orbit_command& c, const model_entry& model, const run_reques
 }
 
 struct range {
-  std::size_t parameter = 0;
+  std::size_t parameter = 0;  // into the parameters, or into the controls
+  bool control = false;
+  std::string name;
   double from = 0, to = 0;
 };
 
@@ -128,14 +130,18 @@ std::string read_range(const std::string& text, const model_entry& model, range&
   if (eq == std::string::npos || colon == std::string::npos)
     return "--continue " + text + ": write NAME=FROM:TO (a parameter and its range)";
   const std::string name = text.substr(0, eq);
+  r.name = name;
   const auto it = std::find(model.parameters.begin(), model.parameters.end(), name);
-  if (it == model.parameters.end()) {
+  const auto control = std::find(model.controls.begin(), model.controls.end(), name);
+  if (it == model.parameters.end() && control == model.controls.end()) {
     std::string names;
     for (const auto& p : model.parameters) names += (names.empty() ? "" : ", ") + p;
-    return "--continue: '" + name + "' is not a parameter of model '" + model.name +
+    for (const auto& u : model.controls) names += (names.empty() ? "" : ", ") + u + " (a control)";
+    return "--continue: '" + name + "' is not a parameter or a control of model '" + model.name +
            "' (parameters: " + (names.empty() ? "none" : names) + ")";
   }
-  r.parameter = static_cast<std::size_t>(it - model.parameters.begin());
+  r.control = it == model.parameters.end();
+  r.parameter = static_cast<std::size_t>(r.control ? control - model.controls.begin() : it - model.parameters.begin());
   if (!parse_number(text.substr(eq + 1, colon - eq - 1), r.from) || !parse_number(text.substr(colon + 1), r.to))
     return "--continue " + text + ": FROM and TO must be finite numbers";
   if (r.from == r.to) return "--continue " + text + ": FROM and TO are equal (the range is empty)";
@@ -189,7 +195,7 @@ void write_section_points(const std::string& path, const model_entry& model, con
 
 std::string branch_json(const orbit_command& c, const model_entry& model, const range& r, const std::string& output,
                         const elgen::runtime::branch_result& b) {
-  const std::string& name = model.parameters[r.parameter];
+  const std::string& name = r.name;
   std::ostringstream o;
   o << "{\"event\": " << json_text(c.event) << ", \"returns\": " << c.returns << ", \"parameter\": " << json_text(name)
     << ", \"from\": " << number_text(r.from) << ", \"to\": " << number_text(r.to)
@@ -221,8 +227,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
     return 2;
   }
   if (c.period_exponent != 0 && !(r.from / r.to > 0)) {
-    std::cerr << "elsim: --period-scales: the period scales with " << model.parameters[r.parameter]
-              << ", whose range must not reach 0\n";
+    std::cerr << "elsim: --period-scales: the period scales with " << r.name << ", whose range must not reach 0\n";
     return 2;
   }
   if (c.section_points == "-" || (!c.section_points.empty() && c.section_points == c.output)) {
@@ -234,7 +239,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
     return 2;
   }
   run_request at_from = request, start;
-  at_from.parameters[r.parameter] = r.from;
+  (r.control ? at_from.controls : at_from.parameters)[r.parameter] = r.from;
   orbit_command used;
   std::optional<orbit_seed> seed;
   if (!start_of(c, model, at_from, start, used, seed)) return 3;
@@ -242,6 +247,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   take_start(q, start);
   q.options.orbit = orbit_options_of(used, model, start);
   q.options.parameter = r.parameter;
+  q.options.control = r.control;
   q.options.from = r.from;
   q.options.to = r.to;
   if (c.step > 0) q.options.step = c.step;
@@ -253,10 +259,10 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
     return 3;
   }
   elgen::runtime::csv_writer csv(c.output);
-  csv.header(branch_header(model, model.parameters[r.parameter], b.points.front().multipliers.size()));
+  csv.header(branch_header(model, r.name, b.points.front().multipliers.size()));
   for (const auto& p : b.points) write_branch(csv, model, p);
   csv.flush();
-  if (!c.section_points.empty()) write_section_points(c.section_points, model, model.parameters[r.parameter], b.points);
+  if (!c.section_points.empty()) write_section_points(c.section_points, model, r.name, b.points);
   std::string json = branch_json(used, model, r, c.output, b);
   json.insert(json.size() - 2, seed_json(seed));
   std::cout << json;

@@ -48,11 +48,14 @@ namespace elgen::runtime {
 
 struct continuation_options {
   orbit_options orbit;        // the section, K, T, integration and Newton's tolerance
-  std::size_t parameter = 0;  // the continued parameter's index in p
-  double from = 0, to = 1;    // its range: the branch starts at FROM and ends where it leaves the range
-  double step = 0.02;         // the first arclength step, in units of the range (|TO - FROM| = 1)
-  double step_min = 1e-6;     // shorter steps end the branch
-  double step_max = 0.1;      // the longest step
+  std::size_t parameter = 0;  // the continued parameter's index in p (or in u, with `control`)
+  // The continued value is a control's (held between events; an event that sets it makes the
+  // orbits' controls differ from the start, and no orbit is found), not a parameter's.
+  bool control = false;
+  double from = 0, to = 1;  // its range: the branch starts at FROM and ends where it leaves the range
+  double step = 0.02;       // the first arclength step, in units of the range (|TO - FROM| = 1)
+  double step_min = 1e-6;   // shorter steps end the branch
+  double step_max = 0.1;    // the longest step
   std::size_t max_points = 2000;
   std::size_t corrector_iterations = 8;
   // At the first period doubling go on along the doubled branch (2K returns, period 2T).
@@ -427,7 +430,10 @@ class continuer {
  private:
   lagrangian_system<Model> at(double parameter) const {
     lagrangian_system<Model> s = system_;
-    s.p[o_.parameter] = parameter;
+    if (o_.control)
+      s.u[o_.parameter] = parameter;
+    else
+      s.p[o_.parameter] = parameter;
     return s;
   }
   X_t residual(const branch_state<Model>& point) const {
@@ -641,8 +647,8 @@ branch_result continue_periodic_orbits(const lagrangian_system<Model>& s, double
     out.message = "the parameter's range is empty (FROM = TO)";
     return out;
   }
-  if (o.parameter >= Model::n_parameters) {
-    out.message = "no such parameter";
+  if (o.parameter >= (o.control ? Model::n_controls : Model::n_parameters)) {
+    out.message = o.control ? "no such control" : "no such parameter";
     return out;
   }
   tangent_vector<Model> X;
