@@ -68,6 +68,8 @@ elgen_add_model(test_model_forced_stop MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
 elgen_add_model(test_model_duffing MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/duffing.toml
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
+elgen_add_model(test_model_forced_van_der_pol MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/forced_van_der_pol.toml
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
 foreach(name clock reverser seated_swing_move bead_on_rod mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
                   OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION NO_LINEARIZED_RUNS)
@@ -132,7 +134,7 @@ elgen_add_test(move_force_test SOURCES move_force_test.cpp LIBS elgen::runtime t
   test_model_seated_rope_move test_model_raised_table)
 elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(continuation_test SOURCES continuation_test.cpp LIBS elgen::runtime test_model_table_ball
-  test_model_forced_stop test_model_duffing elgen_model_bouncing_ball)
+  test_model_forced_stop test_model_duffing test_model_forced_van_der_pol elgen_model_bouncing_ball)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
 elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}

@@ -1,6 +1,7 @@
 // Branches of periodic orbits (continuation.hpp) against closed forms: the ball on a vibrating
 // table's period-1 orbits at every point of the branch, the period doubling and the fold located
-// on it, and the test functions themselves.
+// on it, and the test functions themselves; against independent RK4 shooting references: the
+// Duffing oscillator's folds and the forced van der Pol oscillator's Neimark-Sacker point.
 
 #include "elgen/runtime/continuation.hpp"
 
@@ -14,6 +15,7 @@
 #include "duffing_runs.hpp"
 #include "elgen/runtime/dense_algebra.hpp"
 #include "forced_stop_runs.hpp"
+#include "forced_van_der_pol_runs.hpp"
 #include "table_ball_runs.hpp"
 
 namespace {
@@ -444,3 +446,97 @@ TEST(continuation, test_functions_change_sign_at_their_bifurcations) {
 }
 
 }  // namespace
+
+// The forced van der Pol oscillator's stroboscopic map by a fixed-step RK4 (4000 steps a period),
+// independent of the runtime: from (x, v) at t = 0 to t = T = 2 pi / w.
+struct van_der_pol_reference {
+  double mu, w;
+  std::array<double, 2> period_map(double F, double x, double v) const {
+    const int steps = 4000;
+    const double h = 2 * M_PI / w / steps;
+    auto a = [&](double t, double x_, double v_) { return mu * (1 - x_ * x_) * v_ - x_ + F * std::cos(w * t); };
+    double t = 0;
+    for (int i = 0; i < steps; ++i, t = i * h) {
+      const double k1x = v, k1v = a(t, x, v);
+      const double k2x = v + h / 2 * k1v, k2v = a(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v);
+      const double k3x = v + h / 2 * k2v, k3v = a(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v);
+      const double k4x = v + h * k3v, k4v = a(t + h, x + h * k3x, v + h * k3v);
+      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    }
+    return {x, v};
+  }
+  // The fixed point at F by Newton's method with differences (from the guess), and the modulus
+  // of its map's multipliers (the map is 2 x 2: the determinant is |mu|^2 for a complex pair).
+  double complex_modulus(double F, double& x, double& v) const {
+    const double h = 1e-7;
+    double J[4] = {};
+    for (int it = 0; it < 30; ++it) {
+      const auto p = period_map(F, x, v), px = period_map(F, x + h, v), pv = period_map(F, x, v + h);
+      J[0] = (px[0] - p[0]) / h, J[1] = (pv[0] - p[0]) / h, J[2] = (px[1] - p[1]) / h, J[3] = (pv[1] - p[1]) / h;
+      const double r0 = p[0] - x, r1 = p[1] - v;
+      const double a = J[0] - 1, b = J[1], c = J[2], d = J[3] - 1, det = a * d - b * c;
+      x -= (d * r0 - b * r1) / det;
+      v -= (-c * r0 + a * r1) / det;
+      if (std::hypot(r0, r1) < 1e-13) break;
+    }
+    const double trace = J[0] + J[3], det = J[0] * J[3] - J[1] * J[2];
+    EXPECT_LT(trace * trace, 4 * det) << "F = " << F << ": the reference's multipliers are not a complex pair";
+    return std::sqrt(det);
+  }
+};
+
+// A Neimark-Sacker bifurcation on a smooth forced oscillator: the forced van der Pol oscillator
+// off its resonance, continued in F from the quasi-periodic side (an unstable focus of the
+// stroboscopic map) into locking, is labelled neimark_sacker where its complex pair crosses the
+// unit circle; that F is where an independent RK4 shooting computation's pair has modulus 1
+// (bisection), and the branch is unstable below it and stable above.
+TEST(continuation, a_neimark_sacker_point_equals_an_independent_shooting_reference) {
+  using VdP = elgen::models::forced_van_der_pol;
+  lagrangian_system<VdP> s;
+  ASSERT_STREQ(VdP::parameter_names[1], "F");
+  const van_der_pol_reference ref{s.p[0], s.p[2]};
+  const double period = 2 * M_PI / ref.w;
+  continuation_options o;
+  o.parameter = 1;
+  o.from = 0.3, o.to = 0.5;
+  o.orbit.event = 0;
+  o.orbit.period = period;
+  o.orbit.t_limit = 2 * period;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  s.p[1] = o.from;
+  // Near the (unstable) orbit at F = 0.3, as a plain run's section points approach it.
+  double x0 = -0.98, v0 = -0.74;
+  const double mu_at_from = ref.complex_modulus(o.from, x0, v0);
+  ASSERT_GT(mu_at_from, 1.05);
+  const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<VdP>::vector(x0, v0), o);
+  ASSERT_TRUE(b.reached) << b.message;
+  std::vector<branch_point> ns;
+  for (const auto& p : b.points)
+    if (p.label == "neimark_sacker") ns.push_back(p);
+  ASSERT_EQ(ns.size(), 1u);
+  for (const auto& m : ns[0].multipliers) {
+    EXPECT_NEAR(std::abs(m), 1.0, 1e-6);
+    EXPECT_GT(std::abs(m.imag()), 0.1);
+  }
+  for (const auto& p : b.points)
+    if (p.label.empty()) {
+      EXPECT_EQ(p.stable, p.parameter > ns[0].parameter) << "F = " << p.parameter;
+    }
+  // The reference: bisection on |mu(F)| - 1 between F = 0.3 and 0.5.
+  double lo = 0.3, hi = 0.5, x = x0, v = v0;
+  for (int i = 0; i < 40; ++i) {
+    const double mid = (lo + hi) / 2;
+    double xm = x, vm = v;
+    if (ref.complex_modulus(mid, xm, vm) > 1) {
+      lo = mid, x = xm, v = vm;
+    } else {
+      hi = mid;
+    }
+  }
+  EXPECT_NEAR(ns[0].parameter, (lo + hi) / 2, 1e-7);  // they agree to 7e-9
+  const auto back = ref.period_map(ns[0].parameter, ns[0].state[0], ns[0].state[1]);
+  EXPECT_NEAR(back[0], ns[0].state[0], 1e-8) << "not a fixed point of the reference's map";
+  EXPECT_NEAR(back[1], ns[0].state[1], 1e-8);
+}
