@@ -73,7 +73,10 @@ class experiments_reader : section_reader {
     c.line = line_of(*range);
     const bool is_parameter =
         std::any_of(m_.parameters.begin(), m_.parameters.end(), [&](const parameter& p) { return p.name == c.name; });
-    if (!is_parameter) fail(c.line, item, "continue: '" + c.name + "' is not a parameter of the model");
+    const bool is_control =
+        std::any_of(m_.controls.begin(), m_.controls.end(), [&](const control& u) { return u.name == c.name; });
+    if (!is_parameter && !is_control)
+      fail(c.line, item, "continue: '" + c.name + "' is not a parameter or a control of the model");
     if (!range->is_array() || range->as_array().size() != 2)
       fail(c.line, item, "continue: '" + c.name + "' takes [FROM, TO], e.g. [0.12, 0.2]");
     c.from = number(range->as_array()[0], item, "continue FROM");
@@ -123,6 +126,9 @@ class experiments_reader : section_reader {
     for (const auto& other : x.parameters)
       if (other.first == x.continued.name)
         fail(x.continued.line, item, "'" + other.first + "' is both continued and set in parameters");
+    for (const auto& other : x.initial)
+      if (other.first == x.continued.name)
+        fail(x.continued.line, item, "'" + other.first + "' is both continued and set in initial");
     if (!x.period_scales.empty() && !(x.period > 0))
       fail(line_of(e.at("period_scales")), item, "period_scales scales the orbits' period: it needs period = T");
     if (!x.period_scales.empty() && !(x.continued.from / x.continued.to > 0))
