@@ -33,7 +33,7 @@ target_precompile_headers(elgen_test_pch PRIVATE <gmock/gmock.h> <gtest/gtest.h>
 # elgen_add_test(<name> SOURCES ... LIBS ... [NO_PCH]): a GoogleTest executable, its tests
 # discovered. NO_PCH for a unit whose flags differ from the others' (-ffast-math).
 function(elgen_add_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 ARG "NO_PCH" "" "SOURCES;LIBS")
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "NO_PCH" "" "SOURCES;LIBS;PROPERTIES")
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gmock GTest::gtest_main ${ARG_LIBS})
   _elgen_test_flags(${name})
@@ -47,7 +47,7 @@ function(elgen_add_test name)
   if(CMAKE_CXX_FLAGS MATCHES "sanitize=")
     set(timeout 1800)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${timeout})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${timeout} ${ARG_PROPERTIES})
 endfunction()
 
 set(all_models "")
@@ -69,6 +69,8 @@ elgen_add_model(test_model_forced_stop MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/
 elgen_add_model(test_model_duffing MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/duffing.toml
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
 elgen_add_model(test_model_forced_van_der_pol MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/forced_van_der_pol.toml
+                OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
+elgen_add_model(test_model_vibrating_table_height MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/vibrating_table_height.toml
                 OUTPUT_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated LINEARIZATION PAIRS dop853)
 foreach(name clock reverser seated_swing_move bead_on_rod mover slider_quadrature sideways_push)
   elgen_add_model(test_model_${name} MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/${name}.toml
@@ -134,7 +136,8 @@ elgen_add_test(move_force_test SOURCES move_force_test.cpp LIBS elgen::runtime t
   test_model_seated_rope_move test_model_raised_table)
 elgen_add_test(table_test SOURCES table_test.cpp LIBS elgen::runtime test_model_table_ball test_model_table_ball_reset)
 elgen_add_test(continuation_test SOURCES continuation_test.cpp LIBS elgen::runtime test_model_table_ball
-  test_model_forced_stop test_model_duffing test_model_forced_van_der_pol elgen_model_bouncing_ball)
+  test_model_forced_stop test_model_duffing test_model_forced_van_der_pol
+  test_model_vibrating_table_height elgen_model_bouncing_ball)
 elgen_add_test(tangent_test SOURCES tangent_test.cpp LIBS elgen::runtime ${all_models} test_model_table_ball
   test_model_strobed_pendulum)
 elgen_add_test(tangent_jacobian_test SOURCES tangent_jacobian_test.cpp LIBS elgen::runtime ${all_models}
@@ -176,7 +179,9 @@ add_dependencies(cli_test elgen elsim)
 elgen_add_worksheet(test_worksheet_stopped_pendulum MODEL ${CMAKE_CURRENT_SOURCE_DIR}/models/stopped_pendulum.toml)
 elgen_add_test(figures_test SOURCES figures_test.cpp LIBS elgen::core)
 # The HTML worksheets in headless Chromium (skipped where it is not installed).
-elgen_add_test(browser_test SOURCES browser_test.cpp LIBS elgen::core)
+# Chromium runs several processes at once: each page test takes both cores (ctest runs it alone,
+# and a model compiled beside it does not take twice its time).
+elgen_add_test(browser_test SOURCES browser_test.cpp LIBS elgen::core PROPERTIES PROCESSORS 2)
 target_compile_definitions(browser_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>"
   ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
 add_dependencies(browser_test elgen elsim)
@@ -204,12 +209,18 @@ add_test(NAME generation_is_deterministic
 add_test(NAME external_project_uses_installed_elgen
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}" project)
+add_test(NAME external_project_builds_the_readme_example
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}" readme)
 add_test(NAME external_project_builds_a_simulator_and_a_worksheet
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/external/run.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/external ${CMAKE_CURRENT_SOURCE_DIR}/external "${CMAKE_CXX_FLAGS}" simulator)
+# In turn, on one build tree: the project, then the README's example, then the simulator.
 set_tests_properties(external_project_uses_installed_elgen PROPERTIES TIMEOUT 600 FIXTURES_SETUP external_project)
+set_tests_properties(external_project_builds_the_readme_example PROPERTIES TIMEOUT 600
+  FIXTURES_REQUIRED external_project FIXTURES_SETUP external_readme)
 set_tests_properties(external_project_builds_a_simulator_and_a_worksheet PROPERTIES TIMEOUT 600
-  FIXTURES_REQUIRED external_project)
+  FIXTURES_REQUIRED "external_project;external_readme")
 
 # The generator's layering: no back edges between its parts (the order is in layering.cmake).
 add_test(NAME generator_layering

@@ -675,48 +675,14 @@ TEST(elsim_cli, a_branch_in_the_forcing_frequency_has_its_period_follow_it) {
   EXPECT_THAT(autonomous.output, HasSubstr("does not depend on time"));
 }
 
-// A branch in a control's value (tests/models/vibrating_table_height.toml: the table's mean
-// height h, held): the motion shifts with h, so every point leaves the table at g T / 2 at the
-// same phase, its section height is h + A sin(w t*) and its multipliers are those at h = 0.
-TEST(elsim_cli, a_branch_in_a_controls_value_shifts_with_it) {
-  const double g = 9.8, A = 0.12, w = 10, e = 0.5, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
-  const std::string csv = temp_path("h_branch.csv");
+// --continue names a parameter or a control; anything else is refused with both lists (the
+// branch in a control itself: continuation_test).
+TEST(elsim_cli, continue_takes_a_parameter_or_a_control) {
   const auto r =
-      run(elsim + " " + ELGEN_TEST_DIR + "/models/vibrating_table_height.toml --periodic-orbit table --period " +
-          "0.6283185307179586 --t-end 40 --continue h=0:0.5 --output " + csv + " 2>&1");
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("\"parameter\": \"h\""));
-  std::istringstream lines(read_file(csv));
-  std::string line;
-  std::getline(lines, line);
-  ASSERT_EQ(line.rfind("h,period,returns,t_section,y,y_dot,mu1_re,mu1_im,mu2_re,mu2_im,", 0), 0u) << line;
-  std::size_t rows = 0;
-  double first_mu[4] = {};
-  double last_h = 0;
-  while (std::getline(lines, line)) {
-    double h = 0, period = 0, returns = 0, t = 0, y = 0, yd = 0, mu[4] = {};
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &h, &period, &returns, &t, &y, &yd,
-                          &mu[0], &mu[1], &mu[2], &mu[3]),
-              10)
-        << line;
-    EXPECT_NEAR(yd, g * T / 2, 1e-7) << line;
-    EXPECT_NEAR(std::remainder(w * t - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << line;
-    EXPECT_NEAR(y, h + A * std::sin(w * t), 1e-9) << line;
-    for (int k = 0; k < 4; ++k) {
-      if (rows == 0) first_mu[k] = mu[k];
-      EXPECT_NEAR(mu[k], first_mu[k], 1e-6) << line;
-    }
-    last_h = h;
-    ++rows;
-  }
-  EXPECT_GE(rows, 5u);
-  EXPECT_DOUBLE_EQ(last_h, 0.5);
-  const auto unknown =
-      run(elsim + " " + ELGEN_TEST_DIR + "/models/vibrating_table_height.toml --periodic-orbit table " +
-          "--period 0.6283185307179586 --continue k=0:1 --output " + csv + " 2>&1");
-  EXPECT_EQ(unknown.status, 2);
-  EXPECT_THAT(unknown.output, HasSubstr("'k' is not a parameter or a control"));
-  EXPECT_THAT(unknown.output, HasSubstr("h (a control)"));
+      run(elsim + " seated_swing --periodic-orbit sit_up --continue k=0:1 --output " + temp_path("k.csv") + " 2>&1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("'k' is not a parameter or a control of model 'seated_swing'"));
+  EXPECT_THAT(r.output, HasSubstr("(a control)"));
 }
 
 // A model with explicit time: the orbits' accuracy does not depend on when they are found. The

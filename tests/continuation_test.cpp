@@ -17,6 +17,7 @@
 #include "forced_stop_runs.hpp"
 #include "forced_van_der_pol_runs.hpp"
 #include "table_ball_runs.hpp"
+#include "vibrating_table_height_runs.hpp"
 
 namespace {
 
@@ -289,26 +290,32 @@ TEST(continuation, forced_oscillator_branch_ends_at_the_grazing_of_its_stop) {
   }
 }
 
-// The Duffing oscillator's stroboscopic map by a fixed-step RK4 (4000 steps a period), written
-// here independently of the runtime: from (x, v) at t = 0 to t = T.
+// A forced oscillator's stroboscopic map x'' = a(t, x, x') by a fixed-step RK4 (4000 steps a
+// period), written here independently of the runtime: from (x, v) at t = 0 to t = period.
+template <class Acceleration>
+std::array<double, 2> rk4_period_map(const Acceleration& a, double period, double x, double v) {
+  const int steps = 4000;
+  const double h = period / steps;
+  double t = 0;
+  for (int i = 0; i < steps; ++i, t = i * h) {
+    const double k1x = v, k1v = a(t, x, v);
+    const double k2x = v + h / 2 * k1v, k2v = a(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v);
+    const double k3x = v + h / 2 * k2v, k3v = a(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v);
+    const double k4x = v + h * k3v, k4v = a(t + h, x + h * k3x, v + h * k3v);
+    x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+  }
+  return {x, v};
+}
+
+// The Duffing oscillator's stroboscopic map (rk4_period_map).
 struct duffing_reference {
   double m, c, k, b, w;
   std::array<double, 2> period_map(double F, double x, double v) const {
-    const int steps = 4000;
-    const double h = 2 * M_PI / w / steps;
-    auto a = [&](double t, double x_, double v_) {
+    const auto a = [&](double t, double x_, double v_) {
       return (F * std::cos(w * t) - c * v_ - k * x_ - b * x_ * x_ * x_) / m;
     };
-    double t = 0;
-    for (int i = 0; i < steps; ++i, t = i * h) {
-      const double k1x = v, k1v = a(t, x, v);
-      const double k2x = v + h / 2 * k1v, k2v = a(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v);
-      const double k3x = v + h / 2 * k2v, k3v = a(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v);
-      const double k4x = v + h * k3v, k4v = a(t + h, x + h * k3x, v + h * k3v);
-      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    }
-    return {x, v};
+    return rk4_period_map(a, 2 * M_PI / w, x, v);
   }
   // The branch parametrized by the section's position xs: (v, F) with P(xs, v; F) = (xs, v), by
   // Newton's method with differences, from the guess.
@@ -447,24 +454,12 @@ TEST(continuation, test_functions_change_sign_at_their_bifurcations) {
 
 }  // namespace
 
-// The forced van der Pol oscillator's stroboscopic map by a fixed-step RK4 (4000 steps a period),
-// independent of the runtime: from (x, v) at t = 0 to t = T = 2 pi / w.
+// The forced van der Pol oscillator's stroboscopic map (rk4_period_map), T = 2 pi / w.
 struct van_der_pol_reference {
   double mu, w;
   std::array<double, 2> period_map(double F, double x, double v) const {
-    const int steps = 4000;
-    const double h = 2 * M_PI / w / steps;
-    auto a = [&](double t, double x_, double v_) { return mu * (1 - x_ * x_) * v_ - x_ + F * std::cos(w * t); };
-    double t = 0;
-    for (int i = 0; i < steps; ++i, t = i * h) {
-      const double k1x = v, k1v = a(t, x, v);
-      const double k2x = v + h / 2 * k1v, k2v = a(t + h / 2, x + h / 2 * k1x, v + h / 2 * k1v);
-      const double k3x = v + h / 2 * k2v, k3v = a(t + h / 2, x + h / 2 * k2x, v + h / 2 * k2v);
-      const double k4x = v + h * k3v, k4v = a(t + h, x + h * k3x, v + h * k3v);
-      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    }
-    return {x, v};
+    const auto a = [&](double t, double x_, double v_) { return mu * (1 - x_ * x_) * v_ - x_ + F * std::cos(w * t); };
+    return rk4_period_map(a, 2 * M_PI / w, x, v);
   }
   // The fixed point at F by Newton's method with differences (from the guess), and the modulus
   // of its map's multipliers (the map is 2 x 2: the determinant is |mu|^2 for a complex pair).
@@ -539,4 +534,41 @@ TEST(continuation, a_neimark_sacker_point_equals_an_independent_shooting_referen
   const auto back = ref.period_map(ns[0].parameter, ns[0].state[0], ns[0].state[1]);
   EXPECT_NEAR(back[0], ns[0].state[0], 1e-8) << "not a fixed point of the reference's map";
   EXPECT_NEAR(back[1], ns[0].state[1], 1e-8);
+}
+
+// A branch in a control's value (tests/models/vibrating_table_height.toml: the table's mean
+// height h, held between events): the motion shifts with h, so every point leaves the table at
+// g T / 2 at the same phase, its section height is h + A sin(w t*) and its multipliers are those
+// at h = 0.
+TEST(continuation, a_branch_in_a_controls_value_shifts_with_it) {
+  using Raised = elgen::models::vibrating_table_height;
+  lagrangian_system<Raised> s;
+  ASSERT_STREQ(Raised::control_names[0], "h");
+  const double g = s.p[0], A = s.p[2], w = s.p[3], e = s.p[4], T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  continuation_options o;
+  o.parameter = 0;
+  o.control = true;
+  o.from = 0, o.to = 0.5;
+  o.orbit.event = 0;
+  o.orbit.period = T;
+  o.orbit.t_limit = 2 * T;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  // Just after the stable orbit's impact at h = 0 (models/vibrating_table.toml's start).
+  const double t0 = std::acos(V / (A * w)) / w + 1e-3;
+  const lagrangian_system<Raised>::vector y0(A * std::sin(w * t0) + 1e-3 * (g * T / 2), g * T / 2);
+  const branch_result b = continue_periodic_orbits(s, t0, y0, o);
+  ASSERT_TRUE(b.reached) << b.message;
+  ASSERT_GE(b.points.size(), 5u);
+  for (const auto& p : b.points) {
+    SCOPED_TRACE("h = " + std::to_string(p.parameter));
+    EXPECT_NEAR(p.state[1], g * T / 2, 1e-8);
+    EXPECT_NEAR(std::remainder(w * p.t_section - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-8);
+    EXPECT_NEAR(p.state[0], p.parameter + A * std::sin(w * p.t_section), 1e-10);
+    EXPECT_LT(distance(p.multipliers, b.points.front().multipliers), 1e-7);
+  }
+  EXPECT_DOUBLE_EQ(b.points.back().parameter, 0.5);
+  // Not a control of the model: refused.
+  o.parameter = 1;
+  EXPECT_EQ(continue_periodic_orbits(s, t0, y0, o).message, "no such control");
 }

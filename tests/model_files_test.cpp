@@ -219,8 +219,9 @@ TEST(model_files, a_table_serves_both_pairs) {
 }
 
 // A precompiled runtime GCC cannot read (here the first 4 KiB of the build's) is not fatal: the
-// compile goes without it, and the linearized entry gives the built-in model's sensitivities.
-TEST(model_files, a_linearized_entry_compiles_without_a_broken_precompiled_header) {
+// compile goes without it, and the compiled entry (the runtime specialized for the model: the
+// cheapest entry that uses the precompiled runtime) gives the built-in model's output.
+TEST(model_files, a_compiled_entry_compiles_without_a_broken_precompiled_header) {
   const sandbox box("broken_pch");
   const fs::path file = box.copy("bouncing_ball");
   const fs::path pch = box.dir / "pch" / "elsim_pch.hpp";
@@ -229,15 +230,16 @@ TEST(model_files, a_linearized_entry_compiles_without_a_broken_precompiled_heade
   const std::string whole = read_file(std::string(ELSIM_PCH) + ".gch");
   ASSERT_GT(whole.size(), 4096u);
   std::ofstream(pch.string() + ".gch", std::ios::binary) << whole.substr(0, 4096);
-  const std::string sensitive = (box.dir / "sensitive.csv").string(), built_sensitive = (box.dir / "bs.csv").string();
+  const std::string special = (box.dir / "special.csv").string(), built = (box.dir / "built.csv").string();
   const auto d = run(box.env() + "ELGEN_PCH=" + pch.string() + " " + elsim + " " + file.string() +
-                     " --sensitivity --t-end 0.5 --output " + sensitive);
+                     " --specialize --t-end 3 --output " + special + " --events " + special + ".events");
   ASSERT_EQ(d.status, 0) << d.output;
   EXPECT_EQ(count(d.output, "elsim: compiling"), 1u) << d.output;
-  const auto e = run(elsim + " bouncing_ball --sensitivity --t-end 0.5 --output " + built_sensitive);
+  const auto e = run(elsim + " bouncing_ball --t-end 3 --output " + built + " --events " + built + ".events");
   ASSERT_EQ(e.status, 0) << e.output;
-  EXPECT_EQ(read_file(sensitive), read_file(built_sensitive));
-  EXPECT_THAT(read_file(sensitive), HasSubstr("phi:z:z_dot"));
+  EXPECT_EQ(read_file(special), read_file(built));
+  EXPECT_EQ(read_file(special + ".events"), read_file(built + ".events"));
+  EXPECT_GT(read_file(built + ".events").size(), 200u);
   EXPECT_EQ(box.entries(), 1u);
 }
 

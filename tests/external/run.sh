@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
 # Installs the elgen build in $1 into a prefix under $2, then configures, builds and runs the
 # external project in $3 against it, compiled and linked with the flags $4 (the sanitizer build's:
-# its installed runtime library needs them; empty otherwise). In two stages ($5), two tests of
-# which the second uses the first's build: "project" (install, configure, the models and the
-# programs that embed them) and "simulator" (the rest: the simulator and the worksheet).
+# its installed runtime library needs them; empty otherwise). In three stages ($5), three tests
+# each using the build of the one before: "project" (install, configure, a model and the program
+# that embeds it), "readme" (the README's embedding example as written) and "simulator" (the
+# rest: the simulator and the worksheet).
 set -euo pipefail
 build=$1 work=$2 source=$3 flags=${4:-} stage=${5:-project}
+if [ "$stage" = readme ]; then
+  cmake --build "$work/build" -j 2 --target my_program >/dev/null
+  "$work/build/my_program" > "$work/readme/output.txt"
+  test "$(tail -1 "$work/readme/output.txt" | cut -d' ' -f1)" = "2"
+  exit 0
+fi
 if [ "$stage" = simulator ]; then
   cmake --build "$work/build" -j 2 >/dev/null
   "$work/build/user_simulator" --list | grep -q '^user_pendulum'
@@ -26,7 +33,5 @@ sed 's/^name = "user_pendulum"/name = "my_model"/' "$source/user_pendulum.toml" 
 cmake --install "$build" --prefix "$work/prefix" >/dev/null
 cmake -S "$source" -B "$work/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
       -DREADME_EXAMPLE_DIR="$work/readme" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >/dev/null
-cmake --build "$work/build" -j 2 --target pendulum_user my_program >/dev/null
+cmake --build "$work/build" -j 2 --target pendulum_user >/dev/null
 "$work/build/pendulum_user"
-"$work/build/my_program" > "$work/readme/output.txt"
-test "$(tail -1 "$work/readme/output.txt" | cut -d' ' -f1)" = "2"

@@ -140,22 +140,10 @@ class parameter_transition final : public run_observer<Model> {
   bool jumped(std::size_t k, double t, int from, const system_t& before, const vector& y_before, const system_t& after,
               const vector& y_after) override {
     const matrix S_before = at(t);
-    const tangent_vector<Model> F_before = extended_field(before, t, y_before);
-    const tangent_vector<Model> F_after = extended_field(after, t, y_after);
-    double rate = 0;
-    const Eigen::Matrix<double, 1, D> g = guard_gradient_extended(before, k, t, y_before, F_before, rate);
-    const jump_derivative<Model> R = jump_jacobian<Model>(before, k, t, from, y_before);
+    const event_linearization<Model> L = linearize_event(before, k, t, from, y_before, after, y_after, last_jump_time_);
+    if (!L.problem.empty()) note(t, L.problem);
     const parameter_jump_derivative<Model> Rp = parameter_jump_jacobian<Model>(before, k, t, from, y_before);
-    if (R.controls_depend_on_state)
-      note(t, std::string("event '") + Model::event_names[k] + "' sets controls from the state");
-    if (R.changed_side) note(t, std::string("event '") + Model::event_names[k] + "' fired at a grazing approach");
-    if (!Model::event_is_observer[k]) {
-      if (t == last_jump_time_)
-        note(t, "two state-changing events at the same time (the flow is not differentiable there)");
-      last_jump_time_ = t;
-    }
-    const tangent_vector<Model> kick = F_after - R.R * F_before;
-    const matrix S_after = (R.R + kick * g / rate) * S_before + Rp.R_p + kick * Rp.g_p / rate;
+    const matrix S_after = L.saltation() * S_before + Rp.R_p + L.kick() * Rp.g_p / L.rate;
     start(t, y_after, after, S_after);
     return true;
   }

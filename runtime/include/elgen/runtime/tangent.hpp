@@ -199,6 +199,45 @@ jump_derivative<Model> jump_jacobian(const lagrangian_system<Model>& before, std
   return out;
 }
 
+// What a linearization needs of event k at t (the state y_before in the mode `before`, y_after
+// in `after`): the fields on both sides, the guard's gradient and rate, the jump's derivative,
+// and what it does not follow there (empty: all of it; `last_jump_time` notes simultaneous
+// state-changing events).
+template <class Model>
+struct event_linearization {
+  tangent_vector<Model> F_before, F_after;
+  Eigen::Matrix<double, 1, tangent_dimension<Model>> g;
+  double rate = 0;
+  jump_derivative<Model> R;
+  std::string problem;
+  // F+ - R_X F-: how the state after the event moves with the event's time.
+  tangent_vector<Model> kick() const { return F_after - R.R * F_before; }
+  tangent_matrix<Model> saltation() const { return R.R + kick() * g / rate; }
+};
+
+template <class Model>
+event_linearization<Model> linearize_event(const lagrangian_system<Model>& before, std::size_t k, double t, int from,
+                                           const typename lagrangian_system<Model>::vector& y_before,
+                                           const lagrangian_system<Model>& after,
+                                           const typename lagrangian_system<Model>::vector& y_after,
+                                           double& last_jump_time) {
+  event_linearization<Model> e;
+  e.F_before = extended_field(before, t, y_before);
+  e.F_after = extended_field(after, t, y_after);
+  e.g = guard_gradient_extended(before, k, t, y_before, e.F_before, e.rate);
+  e.R = jump_jacobian<Model>(before, k, t, from, y_before);
+  if (e.R.controls_depend_on_state)
+    e.problem = std::string("event '") + Model::event_names[k] + "' sets controls from the state";
+  else if (e.R.changed_side)
+    e.problem = std::string("event '") + Model::event_names[k] + "' fired at a grazing approach";
+  if (!Model::event_is_observer[k]) {
+    if (t == last_jump_time && e.problem.empty())
+      e.problem = "two state-changing events at the same time (the flow is not differentiable there)";
+    last_jump_time = t;
+  }
+  return e;
+}
+
 // ---- following a run ----------------------------------------------------------------------------
 
 // One firing of an event as the linearization saw it.
@@ -270,27 +309,16 @@ template <class Model, template <class> class Stages>
 bool state_transition<Model, Stages>::jumped(std::size_t k, double t, int from, const system_t& before,
                                              const vector& y_before, const system_t& after, const vector& y_after) {
   const matrix phi_before = phi_at(t);
-  const tangent_vector<Model> F_before = extended_field(before, t, y_before);
-  const tangent_vector<Model> F_after = extended_field(after, t, y_after);
-  double rate = 0;
-  const Eigen::Matrix<double, 1, D> g = guard_gradient_extended(before, k, t, y_before, F_before, rate);
-  const jump_derivative<Model> R = jump_jacobian<Model>(before, k, t, from, y_before);
-  if (R.controls_depend_on_state)
-    note(t, std::string("event '") + Model::event_names[k] + "' sets controls from the state");
-  if (R.changed_side) note(t, std::string("event '") + Model::event_names[k] + "' fired at a grazing approach");
-  if (!Model::event_is_observer[k]) {
-    if (t == last_jump_time_)
-      note(t, "two state-changing events at the same time (the flow is not differentiable there)");
-    last_jump_time_ = t;
-  }
-  const matrix S = R.R + (F_after - R.R * F_before) * g / rate;
+  const event_linearization<Model> L = linearize_event(before, k, t, from, y_before, after, y_after, last_jump_time_);
+  if (!L.problem.empty()) note(t, L.problem);
+  const matrix S = L.saltation();
   tangent_event<Model> e;
   e.event = k;
   e.time = t;
   e.y_after = y_after;
   e.controls_after = after.u;
   e.phi_after = S * phi_before;
-  e.section = e.phi_after - F_after * (g * phi_before) / rate;
+  e.section = e.phi_after - L.F_after * (L.g * phi_before) / L.rate;
   start(t, y_after, after, e.phi_after);
   const bool go_on = !(stop_after_ > 0 && k == section_event_ && ++firings_ >= stop_after_);
   events_.push_back(std::move(e));
