@@ -881,58 +881,77 @@ experiment_output run_experiment(const model& m, const experiment& x, const work
   return out;
 }
 
-// A sweep's default figures: each coordinate and velocity whose points vary (a section on a
-// guard fixes its coordinate), against the swept value.
-std::vector<plot> varying_state_plots(const model& m, const experiment& x, const csv_table& rows) {
+// Each coordinate and velocity whose values (values_of(its plot against x)) vary, as that plot.
+template <class Values>
+std::vector<plot> varying_plots(const model& m, const std::string& x, const Values& values_of) {
   std::vector<plot> plots;
   for (const auto& q : m.coordinates)
     for (const std::string& name : {q.name, q.name + "_dot"}) {
       plot p;
-      p.x = x.sweep.front().name;
+      p.x = x;
       p.y = {name};
-      const figure_data d = make_points_figure_data(p, rows, p.x, x.transient);
       double lo = INFINITY, hi = -INFINITY;
-      for (const auto& piece : d.curves.front().pieces)
-        for (const auto& pt : piece) lo = std::min(lo, pt.y), hi = std::max(hi, pt.y);
+      for (const double v : values_of(p)) lo = std::min(lo, v), hi = std::max(hi, v);
       if (hi - lo > 1e-9 * std::max({1.0, std::abs(lo), std::abs(hi)})) plots.push_back(p);
     }
   return plots;
+}
+
+// A sweep's default figures: each coordinate and velocity whose points vary (a section on a
+// guard fixes its coordinate), against the swept value.
+std::vector<plot> varying_state_plots(const model& m, const experiment& x, const csv_table& rows) {
+  return varying_plots(m, x.sweep.front().name, [&](const plot& p) {
+    std::vector<double> values;
+    const figure_data d =
+        make_points_figure_data(p, rows, p.x, x.transient);  // (the loop does not extend a temporary's life)
+    for (const auto& piece : d.curves.front().pieces)
+      for (const auto& pt : piece) values.push_back(pt.y);
+    return values;
+  });
+}
+
+// The rows of elsim's sweep or section for `x` (its run with `points_options`) written to `file`
+// in the output directory, read into out.point_rows; empty on success, else the problem:
+// `runs` failed (its exit status and report), or `writer` wrote too many rows to draw (`advice`). The
+// report (without the sweep's line naming its threads) goes to `report`.
+std::string run_points(const model& m, const experiment& x, const worksheet_options& options,
+                       const std::string& points_options, const std::string& file, const std::string& runs,
+                       const std::string& writer, const std::string& advice, experiment_output& out,
+                       std::string& report) {
+  const fs::path dir(options.output_dir);
+  const fs::path log = dir / (m.name + "_" + x.name + ".log");
+  const int status = run(run_command(m, x, options) + points_options + " --output " +
+                         shell_quote((dir / file).string()) + " 2> " + shell_quote(log.string()));
+  report = simulator_report(log, {m.name + ": sweep of "});
+  if (status != 0 && status != 3)
+    return runs + " failed (exit status " + std::to_string(status) + "): " + (report.empty() ? "no message" : report);
+  out.some_failed = status == 3;
+  // Millions of points draw nothing a reader can see, and reading them would take gigabytes.
+  std::error_code ec;
+  const auto bytes = fs::file_size(dir / file, ec);
+  if (!ec && bytes > options.max_points_file_bytes)
+    return writer + " wrote " + std::to_string(bytes >> 20) + " MiB of " +
+           (x.poincare.empty() && !x.is_branch() ? "rows" : "section points") + " to " + file +
+           ", too many to draw (at most " + std::to_string(options.max_points_file_bytes >> 20) + " MiB): " + advice;
+  out.point_rows = read_csv((dir / file).string());
+  return "";
 }
 
 // A sweep or a Poincaré experiment: `elsim --sweep` and/or `--poincare`, its rows drawn as points.
 experiment_output run_points_experiment(const model& m, const experiment& x, const worksheet_options& options,
                                         std::vector<std::string>& figures_written) {
   experiment_output out;
-  const fs::path dir(options.output_dir);
   const std::string stem = m.name + "_" + x.name;
   out.trajectory_csv = stem + ".csv";
-  std::string cmd = run_command(m, x, options);
+  std::string points;
   for (const auto& s : x.sweep)
-    cmd += " --sweep " +
-           shell_quote(s.name + "=" + number(s.from, 17) + ":" + number(s.to, 17) + ":" + std::to_string(s.count));
-  if (!x.poincare.empty()) cmd += " --poincare " + shell_quote(x.poincare);
-  const fs::path log = dir / (stem + ".log");
-  const int status =
-      run(cmd + " --output " + shell_quote((dir / out.trajectory_csv).string()) + " 2> " + shell_quote(log.string()));
-  // A sweep's first report line names the threads it ran on: not the worksheet's business.
-  out.run_summary = simulator_report(log, {m.name + ": sweep of "});
-  if (status != 0 && status != 3) {
-    out.problem = "the simulator '" + options.simulator + "' failed (exit status " + std::to_string(status) +
-                  "): " + (out.run_summary.empty() ? "no message" : out.run_summary);
-    return out;
-  }
-  out.some_failed = status == 3;
-  // Millions of points draw nothing a reader can see, and reading them would take gigabytes.
-  std::error_code ec;
-  const auto bytes = fs::file_size(dir / out.trajectory_csv, ec);
-  if (!ec && bytes > options.max_points_file_bytes) {
-    out.problem = "the simulator wrote " + std::to_string(bytes >> 20) + " MiB of " +
-                  (x.poincare.empty() ? "rows" : "section points") + " to " + out.trajectory_csv +
-                  ", too many to draw (at most " + std::to_string(options.max_points_file_bytes >> 20) +
-                  " MiB): fewer runs, a shorter t_end or a rarer event";
-    return out;
-  }
-  const csv_table& rows = out.point_rows = read_csv((dir / out.trajectory_csv).string());
+    points += " --sweep " +
+              shell_quote(s.name + "=" + number(s.from, 17) + ":" + number(s.to, 17) + ":" + std::to_string(s.count));
+  if (!x.poincare.empty()) points += " --poincare " + shell_quote(x.poincare);
+  out.problem = run_points(m, x, options, points, out.trajectory_csv, "the simulator '" + options.simulator + "'",
+                           "the simulator", "fewer runs, a shorter t_end or a rarer event", out, out.run_summary);
+  if (!out.problem.empty()) return out;
+  const csv_table& rows = out.point_rows;
   const std::vector<plot> plots = x.plots.empty() ? varying_state_plots(m, x, rows) : x.plots;
   for (std::size_t k = 0; k < plots.size(); ++k) {
     const plot& p = plots[k];
@@ -982,51 +1001,28 @@ std::string branch_options(const experiment& x) {
 // Empty on success (the rows in out.point_rows), else the problem.
 std::string run_brute_force(const model& m, const experiment& x, const worksheet_options& options,
                             experiment_output& out) {
-  const fs::path dir(options.output_dir);
-  const std::string stem = m.name + "_" + x.name;
-  out.brute_csv = stem + "_brute_force.csv";
+  out.brute_csv = m.name + "_" + x.name + "_brute_force.csv";
   const auto& c = x.continued;
-  const std::string cmd =
-      run_command(m, x, options) + " --sweep " +
+  const std::string points =
+      " --sweep " +
       shell_quote(c.name + "=" + number(c.from, 17) + ":" + number(c.to, 17) + ":" + std::to_string(x.brute_force)) +
       " --poincare " + shell_quote(x.periodic_orbit);
-  const fs::path log = dir / (stem + ".log");
-  const int status =
-      run(cmd + " --output " + shell_quote((dir / out.brute_csv).string()) + " 2> " + shell_quote(log.string()));
-  const std::string report = simulator_report(log, {m.name + ": sweep of "});
-  if (status != 0 && status != 3)
-    return "the brute-force runs failed (exit status " + std::to_string(status) +
-           "): " + (report.empty() ? "no message" : report);
-  out.some_failed = status == 3;
-  std::error_code ec;
-  const auto bytes = fs::file_size(dir / out.brute_csv, ec);
-  if (!ec && bytes > options.max_points_file_bytes)
-    return "the brute-force runs wrote " + std::to_string(bytes >> 20) + " MiB of section points to " + out.brute_csv +
-           ", too many to draw: fewer runs (brute_force), a shorter t_end or a rarer event";
-  out.point_rows = read_csv((dir / out.brute_csv).string());
-  return "";
+  std::string report;
+  return run_points(m, x, options, points, out.brute_csv, "the brute-force runs", "the brute-force runs",
+                    "fewer runs (brute_force), a shorter t_end or a rarer event", out, report);
 }
 
 // A branch's default figures: each coordinate and velocity that varies over its section
 // points (a section on a guard fixes its coordinate).
 std::vector<plot> varying_branch_plots(const model& m, const experiment& x, const csv_table& sections) {
-  std::vector<plot> plots;
-  for (const auto& q : m.coordinates)
-    for (const std::string& name : {q.name, q.name + "_dot"}) {
-      const long c = sections.column(name);
-      double lo = INFINITY, hi = -INFINITY;
-      for (const auto& row : sections.rows)
-        if (c >= 0 && static_cast<std::size_t>(c) < row.size()) {
-          const double v = cell_number(row[static_cast<std::size_t>(c)]);
-          lo = std::min(lo, v), hi = std::max(hi, v);
-        }
-      if (!(hi - lo > 1e-9 * std::max({1.0, std::abs(lo), std::abs(hi)}))) continue;
-      plot p;
-      p.x = x.continued.name;
-      p.y = {name};
-      plots.push_back(p);
-    }
-  return plots;
+  return varying_plots(m, x.continued.name, [&](const plot& p) {
+    std::vector<double> values;
+    const long c = sections.column(p.y.front());
+    for (const auto& row : sections.rows)
+      if (c >= 0 && static_cast<std::size_t>(c) < row.size())
+        values.push_back(cell_number(row[static_cast<std::size_t>(c)]));
+    return values;
+  });
 }
 
 // A branch of periodic orbits: elsim --periodic-orbit --continue (the branch, each point's

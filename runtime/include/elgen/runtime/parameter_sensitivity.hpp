@@ -29,24 +29,21 @@ namespace elgen::runtime {
 template <class Model>
 using parameter_matrix = Eigen::Matrix<double, tangent_dimension<Model>, static_cast<int>(Model::n_parameters)>;
 
-// B = dF/dp of the extended state at (t, y) with dydt = F(t, y), in s's mode (not in contact).
-template <class Model>
+// B = dF/dp of the extended state at (t, y) with dydt = F(t, y), in s's mode (not in contact),
+// with the mass matrix's `solver` and the controls (u, rate, acceleration) there.
+template <class Model, class Solver, class Controls>
 parameter_matrix<Model> parameter_field(const lagrangian_system<Model>& s, double t,
                                         const typename lagrangian_system<Model>::vector& y,
-                                        const typename lagrangian_system<Model>::vector& dydt) {
+                                        const typename lagrangian_system<Model>::vector& dydt, const Solver& solver,
+                                        const Controls& u, const Controls& rate, const Controls& acceleration) {
   ELGEN_REQUIRE_LINEARIZATION(Model);
   constexpr int n = static_cast<int>(Model::n_coordinates);
   constexpr int P = static_cast<int>(Model::n_parameters);
   parameter_matrix<Model> B = parameter_matrix<Model>::Zero();
   if constexpr (P > 0) {
-    typename lagrangian_system<Model>::controls u{}, rate{}, acceleration{};
-    s.controls_at(t, u, rate, acceleration);
     Eigen::Matrix<double, n, P, (P > 1 ? Eigen::RowMajor : Eigen::ColMajor)> Jp;
     Model::residual_parameter_jacobian(t, y.data(), u.data(), s.p.data(), dydt.data(), rate.data(), acceleration.data(),
                                        Jp.data());
-    Eigen::Matrix<double, n, n> M;
-    Model::mass_matrix(t, y.data(), u.data(), s.p.data(), M.data());
-    const spd_solver<n> solver(M);
     for (int j = 0; j < P; ++j) B.template block<n, 1>(n, j) = solver.solve(Jp.col(j));
   }
   return B;
@@ -68,8 +65,13 @@ struct parameter_variational_system {
     dxdt.template head<N>() = f;
     Eigen::Map<const parameter_matrix<Model>> S(x.data() + N);
     Eigen::Map<parameter_matrix<Model>> dS(dxdt.data() + N);
-    dS.noalias() = field_jacobian(s, t, y, f) * S;
-    dS += parameter_field(s, t, y, f);
+    parameter_matrix<Model> B;
+    const tangent_matrix<Model> A =
+        field_jacobian(s, t, y, f, [&](const auto& solver, const auto& u, const auto& rate, const auto& acceleration) {
+          B = parameter_field(s, t, y, f, solver, u, rate, acceleration);
+        });
+    dS.noalias() = A * S;
+    dS += B;
   }
 };
 

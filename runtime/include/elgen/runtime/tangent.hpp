@@ -32,6 +32,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "elgen/runtime/events/jump.hpp"
@@ -73,11 +74,14 @@ tangent_vector<Model> extended_field(const lagrangian_system<Model>& s, double t
 }
 
 // A = dF/dX of the extended state at (t, y) with dydt = F(t, y), in s's mode (not in contact):
-// [[0, I, 0], [M^-1 dr/dq, M^-1 dr/dq_dot, M^-1 dr/dt], [0, 0, 0]].
-template <class Model>
+// [[0, I, 0], [M^-1 dr/dq, M^-1 dr/dq_dot, M^-1 dr/dt], [0, 0, 0]]. `also` (when given) is
+// called with M's solver and the controls there, for other derivatives that need them
+// (parameter_sensitivity.hpp), so that M is factorized once.
+template <class Model, class Also = std::nullptr_t>
 tangent_matrix<Model> field_jacobian(const lagrangian_system<Model>& s, double t,
                                      const typename lagrangian_system<Model>::vector& y,
-                                     const typename lagrangian_system<Model>::vector& dydt) {
+                                     const typename lagrangian_system<Model>::vector& dydt,
+                                     const Also& also = nullptr) {
   ELGEN_REQUIRE_LINEARIZATION(Model);
   constexpr int n = static_cast<int>(Model::n_coordinates);
   constexpr int N = static_cast<int>(Model::n_state);
@@ -97,6 +101,7 @@ tangent_matrix<Model> field_jacobian(const lagrangian_system<Model>& s, double t
                                     rt.data());
     A.template block<n, 1>(n, N) = solver.solve(rt);
   }
+  if constexpr (!std::is_same_v<Also, std::nullptr_t>) also(solver, u, rate, acceleration);
   return A;
 }
 
