@@ -62,6 +62,7 @@ foreach(model_file IN LISTS ELGEN_SHIPPED_MODELS)
 endforeach()
 
 add_subdirectory(runtime/elsim)
+add_subdirectory(runtime/python)
 
 # update_generated: refresh the committed snapshots in generated/ from the build tree.
 add_custom_target(update_generated

@@ -6,4 +6,5 @@ target_include_directories(elgen_runtime PUBLIC
 target_link_libraries(elgen_runtime PUBLIC Eigen3::Eigen)
 target_compile_features(elgen_runtime PUBLIC cxx_std_17)
 target_compile_options(elgen_runtime PRIVATE ${ELGEN_WARNINGS})
-set_target_properties(elgen_runtime PROPERTIES EXPORT_NAME runtime)
+# Position independent: the Python module (a shared library) links it.
+set_target_properties(elgen_runtime PROPERTIES EXPORT_NAME runtime POSITION_INDEPENDENT_CODE ON)

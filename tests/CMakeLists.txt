@@ -237,3 +237,17 @@ add_test(NAME installed_elsim_is_relocatable
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_relocated.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(installed_elsim_is_relocatable PROPERTIES TIMEOUT 300)
 elgen_add_test(buffer_tail_test SOURCES buffer_tail_test.cpp LIBS elgen::runtime elgen_model_furze_pivot)
+
+# The Python module (runtime/python): pytest, one test per file, against elsim's and elgen's own
+# output for the same options. Each file's models are compiled on their first use (the cache).
+if(ELGEN_PYTHON_MODULE)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(file IN LISTS python_tests)
+    get_filename_component(stem ${file} NAME_WE)
+    string(REGEX REPLACE "^test_" "" stem ${stem})
+    add_test(NAME python.${stem} COMMAND ${ELGEN_PYTHON} -m pytest -q -p no:cacheprovider ${file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${stem} PROPERTIES TIMEOUT 300 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ELGEN_ELSIM=$<TARGET_FILE:elsim>;ELGEN_ELGEN=$<TARGET_FILE:elgen>;PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

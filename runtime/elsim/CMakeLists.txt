@@ -8,7 +8,7 @@ target_include_directories(elgen_simulator PUBLIC
 find_package(Threads REQUIRED)  # --sweep's pool
 target_link_libraries(elgen_simulator PUBLIC elgen::runtime PRIVATE CLI11::CLI11 ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_options(elgen_simulator PRIVATE ${ELGEN_WARNINGS})
-set_target_properties(elgen_simulator PROPERTIES EXPORT_NAME simulator)
+set_target_properties(elgen_simulator PROPERTIES EXPORT_NAME simulator POSITION_INDEPENDENT_CODE ON)
 
 # elsim links every shipped model (elgen_add_simulator generates its registry).
 set(model_targets "")

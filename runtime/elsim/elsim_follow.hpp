@@ -28,7 +28,7 @@ run_summary run_following(const run_request& request) {
   typename system_t::vector y0;
   for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
-  elgen::runtime::csv_writer csv(request.output);
+  row_writer csv(request);
   bool sticks = false;
   std::vector<std::string> columns = trajectory_columns(Model{}, sticks);
   columns.emplace_back(Relaxed::coordinate_names[n]);
@@ -61,7 +61,7 @@ run_summary run_following(const run_request& request) {
 
   std::vector<std::string> state_names(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
   for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(Model::control_names[i]);
-  event_log_writer events(request.events, state_names);
+  event_log_writer events(request, state_names);
   const elgen::runtime::event_function<Model> log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
     events.write(e, N, n_controls);

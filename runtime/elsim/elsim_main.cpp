@@ -20,13 +20,16 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include "elgen/runtime/names.hpp"
 #include "elgen/runtime/program.hpp"
 #include "elsim_model.hpp"
+#include "embedded.hpp"
 #include "model_loader.hpp"
 #include "orbit_commands.hpp"
 #include "simulator.hpp"
+#include "streams.hpp"
 #include "sweep.hpp"
 
 namespace {
@@ -66,7 +69,7 @@ class progress_line {
     if (now - start_ < std::chrono::seconds(1) || now - last_ < std::chrono::milliseconds(200)) return;
     last_ = now;
     const double fraction = (t - t_start_) / (t_end_ - t_start_);
-    std::fprintf(stderr, "\relsim: %s t = %.6g of %.6g (%.0f%%)\033[K", model_.c_str(), t, t_end_, 100 * fraction);
+    elsim::print_error("\relsim: %s t = %.6g of %.6g (%.0f%%)\033[K", model_.c_str(), t, t_end_, 100 * fraction);
     std::fflush(stderr);
     shown_ = true;
   }
@@ -205,12 +208,12 @@ std::vector<elsim::sweep_point> run_points(const elsim::model_entry& model, cons
                                            std::vector<std::string>& columns) {
   std::mutex shown;
   std::size_t finished = 0;
-  const bool terminal = shows_progress && isatty(STDERR_FILENO);
+  const bool terminal = shows_progress && !elsim::errors_redirected() && isatty(STDERR_FILENO);
   auto done = [&] {
     std::lock_guard<std::mutex> lock(shown);
     ++finished;
-    std::fprintf(stderr, "\relsim: sweep %zu/%zu runs (%.0f%%)\033[K", finished, mine.size(),
-                 100.0 * static_cast<double>(finished) / static_cast<double>(mine.size()));
+    elsim::print_error("\relsim: sweep %zu/%zu runs (%.0f%%)\033[K", finished, mine.size(),
+                       100.0 * static_cast<double>(finished) / static_cast<double>(mine.size()));
   };
   std::vector<elsim::sweep_point> points =
       elsim::run_grid(model, base, axes, mine, threads, columns, terminal ? done : std::function<void()>());
@@ -224,14 +227,14 @@ verdict write_sweep_file(const std::string& output, const std::vector<elsim::swe
                          bool section) {
   std::FILE* out = output == "-" ? stdout : std::fopen(output.c_str(), "w");
   if (!out) {
-    std::cerr << "elsim: cannot open '" << output << "' for writing\n";
+    elsim::standard_error() << "elsim: cannot open '" << output << "' for writing\n";
     return 1;
   }
   elsim::write_sweep(out, axes, columns, points, section, true);
   const bool written = std::fflush(out) == 0 && !std::ferror(out);
   if (out != stdout && std::fclose(out) != 0) return 1;
   if (!written) {
-    std::cerr << "elsim: writing '" << output << "' failed\n";
+    elsim::standard_error() << "elsim: writing '" << output << "' failed\n";
     return 1;
   }
   return std::nullopt;
@@ -244,12 +247,12 @@ int sweep_report(const elsim::model_entry& model, const std::vector<elsim::sweep
   const elsim::sweep_point* first_failure = nullptr;
   for (const auto& p : points)
     if (p.failed && ++failed == 1) first_failure = &p;
-  std::fprintf(stderr, "%s: sweep of %zu runs on %d rank%s of %u thread%s; %zu stopped on a numerical failure\n",
-               model.name.c_str(), points.size(), world.size, world.size == 1 ? "" : "s", threads,
-               threads == 1 ? "" : "s", failed);
+  elsim::print_error("%s: sweep of %zu runs on %d rank%s of %u thread%s; %zu stopped on a numerical failure\n",
+                     model.name.c_str(), points.size(), world.size, world.size == 1 ? "" : "s", threads,
+                     threads == 1 ? "" : "s", failed);
   if (!first_failure) return 0;
-  std::fprintf(stderr, "elsim: %s: the first: %s (its row's outcome column says so for each)\n", model.name.c_str(),
-               first_failure->message.c_str());
+  elsim::print_error("elsim: %s: the first: %s (its row's outcome column says so for each)\n", model.name.c_str(),
+                     first_failure->message.c_str());
   return 3;
 }
 
@@ -260,7 +263,7 @@ int run_sweep(const elsim::model_entry& model, elsim::run_request base, const st
   std::vector<elsim::sweep_axis> axes;
   std::size_t total = 1;
   if (const auto problem = sweep_axes(model, texts, axes, total)) {
-    std::cerr << "elsim: " << *problem << "\n";
+    elsim::standard_error() << "elsim: " << *problem << "\n";
     return 2;
   }
   const mpi_world world;
@@ -278,30 +281,7 @@ int run_sweep(const elsim::model_entry& model, elsim::run_request base, const st
 
 // ---- the command line --------------------------------------------------------------------
 
-// Everything the command line says.
-struct command_line {
-  std::string model_name, method = "dop853", output = "-", events, poincare, orbit_event, zeno = "follow";
-  std::string slack = "stop";
-  std::string continued;       // --continue NAME=FROM:TO
-  std::string section_points;  // --section-points FILE
-  std::string period_scales;   // --period-scales inverse|proportional
-  double step = 0;
-  bool returns_given = false, switch_at_doubling = false;
-  std::string describe_format = "text";
-  std::vector<std::string> params, initials, sweeps;
-  std::vector<std::string> sensitivity_to;  // --sensitivity-to NAME: parameters
-  bool list = false, describe = false, sensitivity = false, specialize = false, cache_info = false, cache_clear = false;
-  elgen::runtime::run_options options;
-  long long max_events = 1'000'000, returns = 1;
-  double period = 0;
-  unsigned threads = 0;
-  command_line() { options.integrator.rtol = options.integrator.atol = 1e-10; }
-  // --sensitivity or --sensitivity-to: a run with derivatives beside it.
-  bool derivatives() const { return sensitivity || !sensitivity_to.empty(); }
-  elgen::runtime::method integration() const {
-    return method == "dopri5" ? elgen::runtime::method::dopri5 : elgen::runtime::method::dop853;
-  }
-};
+using elsim::command_line;
 
 // A repeatable option with one value per occurrence: `--param m=2 simple_pendulum` leaves the
 // model name alone.
@@ -311,6 +291,10 @@ void repeatable(CLI::App& app, const char* name, std::vector<std::string>& value
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 }
+
+// The words --method, --zeno and --slack take.
+const std::vector<std::string> method_words{"dopri5", "dop853"}, zeno_words{"follow", "stop"},
+    slack_words{"stop", "follow"};
 
 // What runs, from where, with which values and tolerances.
 void declare_run_options(CLI::App& app, command_line& c) {
@@ -327,12 +311,12 @@ void declare_run_options(CLI::App& app, command_line& c) {
   app.add_option("--events", c.events, "event log CSV file (default: none)");
   app.add_option("--max-events", c.max_events, "stop after this many events (default 1000000)");
   app.add_option("--zeno", c.zeno, "at a Zeno point: follow (stick to the stop, release) or stop")
-      ->check(CLI::IsMember({"follow", "stop"}));
-  app.add_option("--method", c.method, "dopri5 or dop853 (default)")->check(CLI::IsMember({"dopri5", "dop853"}));
+      ->check(CLI::IsMember(zeno_words));
+  app.add_option("--method", c.method, "dopri5 or dop853 (default)")->check(CLI::IsMember(method_words));
   app.add_option("--slack", c.slack,
                  "where a rope goes slack: stop (default: the run ends there, outcome slack) or follow (a model "
                  "file's rope followed through free flight to the jerk that makes it taut again)")
-      ->check(CLI::IsMember({"stop", "follow"}));
+      ->check(CLI::IsMember(slack_words));
   app.add_flag("--specialize", c.specialize,
                "for a model file: compile the runtime for the model's sizes (a first run of seconds; event-heavy "
                "runs up to twice as fast) instead of running its functions on elsim's shared runtime");
@@ -384,7 +368,7 @@ void declare_mode_options(CLI::App& app, command_line& c) {
 }
 
 verdict usage(const std::string& message) {
-  std::cerr << "elsim: " << message << "\n";
+  elsim::standard_error() << "elsim: " << message << "\n";
   return 2;
 }
 
@@ -394,8 +378,23 @@ verdict parse(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     if (const std::string unknown = elgen::runtime::unknown_option(option_names(app), argc, argv); !unknown.empty())
       return usage(unknown + " (elsim --help lists the options)");
-    const int status = app.exit(e);  // prints the message (or the help)
-    return status == 0 ? 0 : 2;      // every usage error exits with 2
+    const int status = app.exit(e, elsim::standard_output(), elsim::standard_error());  // the message (or the help)
+    return status == 0 ? 0 : 2;  // every usage error exits with 2
+  }
+  return std::nullopt;
+}
+
+// The words of --method, --zeno and --slack, for options not parsed from a command line (an
+// embedding program's): CLI11's message for the same word.
+verdict check_words(command_line& c) {
+  for (auto [option, value, words] :
+       {std::tuple{"--method", &c.method, &method_words}, std::tuple{"--zeno", &c.zeno, &zeno_words},
+        std::tuple{"--slack", &c.slack, &slack_words}}) {
+    std::string given = *value;
+    if (const std::string problem = CLI::IsMember(*words)(given); !problem.empty()) {
+      elsim::standard_error() << option << ": " << problem << "\n";
+      return 2;
+    }
   }
   return std::nullopt;
 }
@@ -422,18 +421,18 @@ int cache_command(const command_line& c) {
     return *usage("--cache-info and --cache-clear go alone");
   const elsim::loader_settings settings = elsim::default_loader_settings();
   if (c.cache_info) {
-    std::cout << elsim::loader_info(settings);
+    elsim::standard_output() << elsim::loader_info(settings);
     return 0;
   }
   std::string error;
   const elsim::cache_directory cache = elsim::open_cache(settings.cache_dir);
   const long removed = elsim::clear_cache(cache, error);
   if (removed < 0) {
-    std::cerr << "elsim: --cache-clear: " << error << "\n";
+    elsim::standard_error() << "elsim: --cache-clear: " << error << "\n";
     return 1;
   }
-  std::cerr << "elsim: removed " << removed << " cache entr" << (removed == 1 ? "y" : "ies") << " from " << cache.path
-            << "\n";
+  elsim::standard_error() << "elsim: removed " << removed << " cache entr" << (removed == 1 ? "y" : "ies") << " from "
+                          << cache.path << "\n";
   return 0;
 }
 
@@ -442,18 +441,12 @@ int cache_command(const command_line& c) {
 // A model file (or standard input): generated, compiled and cached on its first run, then run as
 // built in.
 verdict load_file(const command_line& c, const elsim::model_entry*& found) {
-  elsim::loader_settings settings = elsim::default_loader_settings();
-  settings.linearization = c.derivatives() || !c.orbit_event.empty();
-  settings.continuation = !c.continued.empty();
-  settings.parameter_sensitivity = !c.sensitivity_to.empty();
-  settings.specialize = c.specialize;
-  settings.slack_follow = c.slack == "follow";
-  settings.integration = c.integration();
+  const elsim::loader_settings settings = elsim::settings_for(c);
   const elsim::loaded_model loaded =
       c.model_name == "-" ? elsim::load_model_text(std::string(std::istreambuf_iterator<char>(std::cin), {}), settings)
                           : elsim::load_model_file(c.model_name, settings);
   if (!loaded.entry) {
-    std::cerr << "elsim: " << c.model_name << ": " << loaded.error << "\n";
+    elsim::standard_error() << "elsim: " << c.model_name << ": " << loaded.error << "\n";
     return 1;
   }
   found = loaded.entry;
@@ -610,25 +603,25 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
 // The summary line on standard error, and the exit status of how the run ended.
 int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
   const auto& r = summary.result;
-  std::fprintf(stderr,
-               "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "
-               "%zu events; energy %.12g -> %.12g\n",
-               model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop, r.stats.accepted, r.stats.rejected,
-               r.stats.evaluations, summary.rows, summary.events, summary.energy_start, summary.energy_end);
+  elsim::print_error(
+      "%s: %s at t = %.10g; %zu steps (%zu rejected), %zu evaluations, %zu rows, "
+      "%zu events; energy %.12g -> %.12g\n",
+      model.name.c_str(), elgen::runtime::outcome_name(r.status), r.t_stop, r.stats.accepted, r.stats.rejected,
+      r.stats.evaluations, summary.rows, summary.events, summary.energy_start, summary.energy_end);
   if (!summary.sensitivity_problem.empty()) {
-    std::fprintf(stderr,
-                 "elsim: %s: the run's derivatives are not followed through %s; the phi columns are "
-                 "NaN from there on\n",
-                 model.name.c_str(), summary.sensitivity_problem.c_str());
+    elsim::print_error(
+        "elsim: %s: the run's derivatives are not followed through %s; the phi columns are "
+        "NaN from there on\n",
+        model.name.c_str(), summary.sensitivity_problem.c_str());
     return 3;
   }
   if (r.status != elgen::runtime::outcome::completed && elgen::runtime::ended_as_modelled(r.status)) {
-    std::fprintf(stderr, "elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
+    elsim::print_error("elsim: %s: %s\n", model.name.c_str(), r.message.c_str());
     return 0;
   }
   if (r.status != elgen::runtime::outcome::completed) {
-    std::fprintf(stderr, "elsim: %s: the run stopped: %s (the output up to there is kept)\n", model.name.c_str(),
-                 r.message.c_str());
+    elsim::print_error("elsim: %s: the run stopped: %s (the output up to there is kept)\n", model.name.c_str(),
+                       r.message.c_str());
     return 3;
   }
   return 0;
@@ -637,20 +630,22 @@ int report(const elsim::model_entry& model, const elsim::run_summary& summary) {
 // One run, with a progress line on a terminal.
 int run_once(const elsim::model_entry& model, elsim::run_request request) {
   std::optional<progress_line> progress;
-  if (isatty(STDERR_FILENO)) {
+  if (!elsim::errors_redirected() && isatty(STDERR_FILENO)) {
     progress.emplace(model.name, request.options.t_start, request.options.t_end);
     request.progress = [&](double t) { (*progress)(t); };
   }
   if (request.slack_follow && !model.run_following) {
     const auto ropes = std::count_if(model.constraints.begin(), model.constraints.end(),
                                      [](const elsim::constraint_info& k) { return k.unilateral; });
-    std::cerr << "elsim: " << model.name << ": ";
+    elsim::standard_error() << "elsim: " << model.name << ": ";
     if (ropes == 1)  // a built-in model without its twin
-      std::cerr << "its rope is not followed by this simulator; run its model file (PATH.toml --slack follow), "
-                   "which compiles its relaxed twin\n";
+      elsim::standard_error()
+          << "its rope is not followed by this simulator; run its model file (PATH.toml --slack follow), "
+             "which compiles its relaxed twin\n";
     else
-      std::cerr << "--slack follow follows one rope (a [[constraint]] with unilateral = true); this model has " << ropes
-                << "\n";
+      elsim::standard_error()
+          << "--slack follow follows one rope (a [[constraint]] with unilateral = true); this model has " << ropes
+          << "\n";
     return 1;
   }
   elsim::run_summary summary;
@@ -658,7 +653,7 @@ int run_once(const elsim::model_entry& model, elsim::run_request request) {
     summary = request.slack_follow ? model.run_following(request) : model.run(request);
   } catch (const std::exception& e) {
     if (progress) progress->clear();
-    std::cerr << "elsim: " << e.what() << "\n";
+    elsim::standard_error() << "elsim: " << e.what() << "\n";
     return 1;
   }
   if (progress) progress->clear();
@@ -678,14 +673,16 @@ int program_main(int argc, char** argv) {
   if (c.cache_info || c.cache_clear) return cache_command(c);
   if (c.list) {
     // name, title and the FNV-1a of the model file each built-in model was generated from
-    for (const auto& m : elsim::shipped_models()) std::cout << m.name << "\t" << m.title << "\t" << m.hash << "\n";
+    for (const auto& m : elsim::shipped_models())
+      elsim::standard_output() << m.name << "\t" << m.title << "\t" << m.hash << "\n";
     return 0;
   }
   const elsim::model_entry* found = nullptr;
   if (const verdict v = find_model(c, found)) return *v;
   const elsim::model_entry& model = *found;
   if (c.describe) {
-    std::cout << (c.describe_format == "json" ? elsim::describe_json(model) : elsim::describe_text(model));
+    elsim::standard_output() << (c.describe_format == "json" ? elsim::describe_json(model)
+                                                             : elsim::describe_text(model));
     return 0;
   }
   if (const verdict v = check_event_options(c, model)) return *v;
@@ -720,6 +717,83 @@ namespace elsim {
 
 int simulator_main(int argc, char** argv) {
   return elgen::runtime::run_program("elsim", [&] { return program_main(argc, argv); });
+}
+
+}  // namespace elsim
+
+namespace elsim {
+
+loader_settings settings_for(const command_line& c) {
+  loader_settings settings = default_loader_settings();
+  settings.linearization = c.derivatives() || !c.orbit_event.empty();
+  settings.continuation = !c.continued.empty();
+  settings.parameter_sensitivity = !c.sensitivity_to.empty();
+  settings.specialize = c.specialize;
+  settings.slack_follow = c.slack == "follow";
+  settings.integration = c.integration();
+  return settings;
+}
+
+kept_run run_kept(const model_entry& model, command_line c) {
+  kept_run kept;
+  std::ostringstream out, err;
+  const redirect_streams redirected(out, err);
+  c.output = "-";
+  c.events.clear();
+  run_request request;
+  verdict v = check_words(c);
+  if (!v) v = check_options(c);
+  if (!v) v = check_event_options(c, model);
+  if (!v) v = check_combinations(c, model);
+  if (!v) v = make_request(c, model, request);
+  if (!v) v = check_capabilities(c, model);
+  if (!v && request.slack_follow && !model.run_following)
+    v = usage("--slack follow: " + model.name + " has no rope followed");
+  if (v) {
+    kept.status = *v;
+    kept.message = err.str();
+    return kept;
+  }
+  request.kept = &kept.output;
+  try {
+    kept.summary = request.slack_follow ? model.run_following(request) : model.run(request);
+  } catch (const std::exception& e) {
+    kept.status = 1;
+    kept.message = std::string("elsim: ") + e.what() + "\n";
+    return kept;
+  }
+  std::ostringstream summary_line;
+  {
+    const redirect_streams to_summary(out, summary_line);
+    kept.status = report(model, kept.summary);
+  }
+  // report prints the summary line first: what follows it is the message.
+  const std::string printed = summary_line.str();
+  const auto end_of_summary = printed.find('\n');
+  kept.message = end_of_summary == std::string::npos ? "" : printed.substr(end_of_summary + 1);
+  return kept;
+}
+
+int run_command(const std::vector<std::string>& arguments, std::string& out, std::string& err) {
+  std::vector<std::string> words{"elsim"};
+  words.insert(words.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  std::ostringstream o, e;
+  int status = 0;
+  {
+    const redirect_streams redirected(o, e);
+    try {
+      status = program_main(static_cast<int>(words.size()), argv.data());
+    } catch (const std::exception& x) {
+      e << "elsim: " << x.what() << "\n";
+      status = 1;
+    }
+  }
+  out = o.str();
+  err = e.str();
+  return status;
 }
 
 }  // namespace elsim

@@ -24,6 +24,8 @@
 
 namespace elsim {
 
+struct kept_output;
+
 struct run_request {
   std::vector<double> parameters;  // in the model's order
   std::vector<double> state;       // q then q_dot
@@ -47,6 +49,22 @@ struct run_request {
   std::vector<std::string>* capture_columns = nullptr;
   // --slack follow: the rope followed through its slack phases (model_entry::run_following).
   bool slack_follow = false;
+  // A run kept in memory instead of written (a program that embeds elsim: the Python module):
+  // every row of the output and of the event log, with the CSV files' columns.
+  kept_output* kept = nullptr;
+};
+
+// What a kept run holds: the rows of the output and of the event log as the CSV files would have
+// them, row after row.
+struct kept_output {
+  std::vector<std::string> columns;
+  std::vector<double> rows;
+  std::vector<std::string> event_columns;  // the event log's header (index, time, event, ...)
+  std::vector<std::string> event_labels;   // each event's name
+  // Each event's numbers in the header's order without the label: index, time, energy_before,
+  // energy_after, the state and controls after, before, zeno_impacts, zeno_remainder (the last
+  // two NaN unless it is a Zeno point, whose label starts with "zeno:").
+  std::vector<double> event_values;
 };
 
 // `elsim --periodic-orbit EVENT`: a fixed point of the K-th return map to EVENT's section.
@@ -109,36 +127,79 @@ struct model_entry {
 // The event log CSV (`--events`): index,time,event,energy_before,energy_after, the post-event
 // state and controls, the pre-event ones (<name>_before), zeno_impacts, zeno_remainder. Nothing
 // when no file is asked for.
+// Kept in memory instead (run_request::kept): the same rows.
 class event_log_writer {
  public:
-  event_log_writer(const std::string& path, const std::vector<std::string>& state_names) {
-    if (path.empty()) return;
-    csv_.emplace(path);
+  event_log_writer(const run_request& request, const std::vector<std::string>& state_names) : kept_(request.kept) {
+    if (!kept_ && request.events.empty()) return;
     std::vector<std::string> header{"index", "time", "event", "energy_before", "energy_after"};
     for (const auto& s : state_names) header.push_back(s);
     for (const auto& s : state_names) header.push_back(s + "_before");
     header.push_back("zeno_impacts");
     header.push_back("zeno_remainder");
+    if (kept_) {
+      kept_->event_columns = header;
+      return;
+    }
+    csv_.emplace(request.events);
     csv_->header(header);
   }
   template <class Record>
   void write(const Record& e, std::size_t n_state, std::size_t n_controls) {
-    if (!csv_) return;
+    if (!csv_ && !kept_) return;
     values_.clear();
     for (std::size_t i = 0; i < n_state; ++i) values_.push_back(e.y_after[static_cast<Eigen::Index>(i)]);
     for (std::size_t i = 0; i < n_controls; ++i) values_.push_back(e.u_after[i]);
     for (std::size_t i = 0; i < n_state; ++i) values_.push_back(e.y_before[static_cast<Eigen::Index>(i)]);
     for (std::size_t i = 0; i < n_controls; ++i) values_.push_back(e.u_before[i]);
-    csv_->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values_, e.label.rfind("zeno:", 0) == 0,
-                    e.zeno_impacts, e.zeno_remainder);
+    const bool zeno = e.label.rfind("zeno:", 0) == 0;
+    if (csv_) {
+      csv_->event_row(e.index, e.time, e.label, e.energy_before, e.energy_after, values_, zeno, e.zeno_impacts,
+                      e.zeno_remainder);
+      return;
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    kept_->event_labels.push_back(e.label);
+    auto& v = kept_->event_values;
+    v.insert(v.end(), {static_cast<double>(e.index), e.time, e.energy_before, e.energy_after});
+    v.insert(v.end(), values_.begin(), values_.end());
+    v.insert(v.end(), {zeno ? static_cast<double>(e.zeno_impacts) : nan, zeno ? e.zeno_remainder : nan});
   }
   void flush() {
     if (csv_) csv_->flush();
   }
 
  private:
+  kept_output* kept_ = nullptr;
   std::optional<elgen::runtime::csv_writer> csv_;
   std::vector<double> values_;
+};
+
+// Where a run's rows go: the output CSV file, or memory (run_request::kept).
+class row_writer {
+ public:
+  explicit row_writer(const run_request& request) : kept_(request.kept) {
+    if (!kept_) csv_.emplace(request.output);
+  }
+  void header(const std::vector<std::string>& columns) {
+    if (csv_)
+      csv_->header(columns);
+    else
+      kept_->columns = columns;
+  }
+  void row(const double* values, std::size_t n) {
+    if (csv_)
+      csv_->row(values, n);
+    else
+      kept_->rows.insert(kept_->rows.end(), values, values + n);
+  }
+  void flush() {
+    if (csv_) csv_->flush();
+  }
+
+ private:
+  kept_output* kept_ = nullptr;
+  std::optional<elgen::runtime::csv_writer> csv_;
 };
 
 // A trajectory's columns: time, coordinates, velocities, controls, energy, outputs (constraint
@@ -171,8 +232,8 @@ run_summary run_with(const Model& model, const run_request& request) {
   typename system_t::vector y0 = system.zero_state();
   for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
-  std::optional<elgen::runtime::csv_writer> csv;
-  if (!request.capture) csv.emplace(request.output);
+  std::optional<row_writer> csv;
+  if (!request.capture) csv.emplace(request);
   bool sticks = false;
   std::vector<std::string> columns = trajectory_columns(model, sticks);
   std::vector<std::string> state_columns(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
@@ -252,7 +313,7 @@ run_summary run_with(const Model& model, const run_request& request) {
 
   std::vector<std::string> state_names(state_columns);
   for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(model.control_names[i]);
-  event_log_writer events(request.events, state_names);
+  event_log_writer events(request, state_names);
   auto log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
     // A section row: the state just after the event; the contact force is not defined there.

@@ -20,6 +20,7 @@
 
 #include "elgen/runtime/text.hpp"
 #include "simulator.hpp"
+#include "streams.hpp"
 
 extern char** environ;
 
@@ -110,11 +111,11 @@ std::string installed_prefix(const fs::path& self) {
   if (!facts.install_bindir || !facts.install_includedir || !facts.install_datadir) return "";
   std::error_code ec;
   fs::path prefix = self.parent_path();
-  for (const auto& part : fs::path(facts.install_bindir)) {
+  for (const auto& part : fs::path(facts.install_librarydir ? facts.install_librarydir : facts.install_bindir)) {
     (void)part;
     prefix = prefix.parent_path();
   }
-  if (fs::exists(self.parent_path() / "elgen", ec) &&
+  if (fs::exists(prefix / facts.install_bindir / "elgen", ec) &&
       fs::exists(prefix / facts.install_includedir / "elgen" / "runtime" / "simulation.hpp", ec) &&
       fs::exists(prefix / facts.install_datadir / "elgen" / "elsim" / "elsim_model.hpp", ec))
     return prefix.string();
@@ -122,9 +123,9 @@ std::string installed_prefix(const fs::path& self) {
 }
 
 // The settings of an elsim installed at `prefix`: its elgen, its headers, no precompiled runtime.
-void use_installed_layout(loader_settings& s, const fs::path& self, const fs::path& prefix) {
+void use_installed_layout(loader_settings& s, const fs::path& prefix) {
   const build_facts& facts = simulator_build_facts();
-  s.elgen = (self.parent_path() / "elgen").string();
+  s.elgen = (prefix / facts.install_bindir / "elgen").string();
   s.flags = facts.base_flags ? facts.base_flags : "";
   s.flags += " -I" + (prefix / facts.install_includedir).string();
   if (facts.external_includes)
@@ -325,8 +326,8 @@ loaded_model build_and_load(const model_source& source, const fs::path& root, co
   std::error_code ec;
   out.error = make_private_directory(tmp.string());
   if (!out.error.empty()) return out;
-  std::fprintf(stderr, "elsim: compiling %s (first run of this model file; cached in %s)\n", source.display.c_str(),
-               entry_dir.c_str());
+  elsim::print_error("elsim: compiling %s (first run of this model file; cached in %s)\n", source.display.c_str(),
+                     entry_dir.c_str());
   out.error = build_entry(source, tmp, s, kind);
   if (out.error.empty()) out.error = seal_entry(tmp.string(), (tmp / "model.so").string());
   if (out.error.empty()) {
@@ -373,7 +374,7 @@ loaded_model load_entry(const model_source& source, const loader_settings& s, en
   if ((out.entry = load_existing(entry_dir, kind, why, too_large)) || too_large) return out;
   std::error_code ec;
   if (!why.empty()) {
-    std::fprintf(stderr, "elsim: the cache entry %s is rebuilt: %s\n", entry_dir.c_str(), why.c_str());
+    elsim::print_error("elsim: the cache entry %s is rebuilt: %s\n", entry_dir.c_str(), why.c_str());
     fs::remove_all(entry_dir, ec);
   }
   return build_and_load(source, root, entry_dir, s, kind, too_large);
@@ -401,6 +402,17 @@ bool names_a_file(const std::string& argument) {
   return toml || argument.find('/') != std::string::npos;
 }
 
+// The program's own file: the process's executable, or the library these facts were compiled
+// into (build_facts::install_librarydir).
+static fs::path own_file(const build_facts& facts, std::error_code& ec) {
+  if (facts.install_librarydir) {
+    Dl_info info{};
+    if (dladdr(reinterpret_cast<void*>(&simulator_build_facts), &info) && info.dli_fname)
+      return fs::canonical(info.dli_fname, ec);
+  }
+  return fs::canonical("/proc/self/exe", ec);
+}
+
 loader_settings default_loader_settings() {
   const build_facts& facts = simulator_build_facts();
   loader_settings s;
@@ -412,12 +424,12 @@ loader_settings default_loader_settings() {
   s.layout = "build";
   // Not where it was built (installed, perhaps moved since): elgen and the headers beside it.
   std::error_code ec;
-  const fs::path self = fs::canonical("/proc/self/exe", ec);
+  const fs::path self = own_file(facts, ec);
   if (facts.self) {
     std::error_code built_ec;
     const fs::path built = fs::weakly_canonical(facts.self, built_ec);
     if (!ec && self != built)
-      if (const std::string prefix = installed_prefix(self); !prefix.empty()) use_installed_layout(s, self, prefix);
+      if (const std::string prefix = installed_prefix(self); !prefix.empty()) use_installed_layout(s, prefix);
   }
   if (const char* e = std::getenv("ELGEN"); e && *e) s.elgen = e;
   if (const char* c = std::getenv("ELGEN_CXX"); c && *c) s.compiler = c;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "elgen/runtime/csv.hpp"
+#include "streams.hpp"
 #include "sweep.hpp"
 
 namespace elsim {
@@ -62,22 +63,23 @@ bool start_of(const orbit_command& c, const model_entry& model, const run_reques
   if (!c.seeded) return true;
   seed = seed_orbit(c, model, request);
   if (!seed->ok) {
-    std::cerr << "elsim: " << model.name << ": no start for the orbit through '" << c.event << "': " << seed->problem
-              << advice(c, model) << "\n";
+    elsim::standard_error() << "elsim: " << model.name << ": no start for the orbit through '" << c.event
+                            << "': " << seed->problem << advice(c, model) << "\n";
     return false;
   }
   start.options.t_start = seed->t;
   start.state = seed->state;
   start.controls = seed->controls;
   used.returns = seed->returns;
-  std::cerr << "elsim: " << model.name
-            << ": starting from the plain run's section point at t = " << number_text(seed->t) << " (" << seed->returns
-            << " return" << (seed->returns == 1 ? "" : "s") << " apart by " << number_text(seed->distance) << ", of "
-            << seed->points << " section points)"
-            << (seed->distance > 1e-3 ? "; the run has not settled on a periodic motion there, Newton's method may "
-                                        "need a better start"
-                                      : "")
-            << "\n";
+  elsim::standard_error() << "elsim: " << model.name
+                          << ": starting from the plain run's section point at t = " << number_text(seed->t) << " ("
+                          << seed->returns << " return" << (seed->returns == 1 ? "" : "s") << " apart by "
+                          << number_text(seed->distance) << ", of " << seed->points << " section points)"
+                          << (seed->distance > 1e-3
+                                  ? "; the run has not settled on a periodic motion there, Newton's method may "
+                                    "need a better start"
+                                  : "")
+                          << "\n";
   return true;
 }
 
@@ -107,13 +109,15 @@ int one_orbit(const orbit_command& c, const model_entry& model, const run_reques
   o.options = orbit_options_of(used, model, start);
   const elgen::runtime::orbit_result r = model.orbit(o);
   if (!r.converged) {
-    std::cerr << "elsim: " << model.name << ": no periodic orbit through '" << c.event << "' found: " << r.message
-              << (c.seeded || r.message.find("try") == std::string::npos ? advice(used, model) : "") << "\n";
+    elsim::standard_error() << "elsim: " << model.name << ": no periodic orbit through '" << c.event
+                            << "' found: " << r.message
+                            << (c.seeded || r.message.find("try") == std::string::npos ? advice(used, model) : "")
+                            << "\n";
     return 3;
   }
   std::string json = orbit_json(model, c.event, o.options.returns, r);
   json.insert(json.size() - 2, seed_json(seed));  // before "}\n"
-  std::cout << json;
+  elsim::standard_output() << json;
   return 0;
 }
 
@@ -218,24 +222,26 @@ std::string branch_json(const orbit_command& c, const model_entry& model, const 
 int branch(const orbit_command& c, const model_entry& model, const run_request& request) {
   range r;
   if (const std::string problem = read_range(c.continued, model, r); !problem.empty()) {
-    std::cerr << "elsim: " << problem << "\n";
+    elsim::standard_error() << "elsim: " << problem << "\n";
     return 2;
   }
   if (c.output.empty() || c.output == "-") {
-    std::cerr << "elsim: --continue writes the branch to a file: give it with --output FILE (standard output has "
-                 "the JSON summary)\n";
+    elsim::standard_error()
+        << "elsim: --continue writes the branch to a file: give it with --output FILE (standard output has "
+           "the JSON summary)\n";
     return 2;
   }
   if (c.period_exponent != 0 && !(r.from / r.to > 0)) {
-    std::cerr << "elsim: --period-scales: the period scales with " << r.name << ", whose range must not reach 0\n";
+    elsim::standard_error() << "elsim: --period-scales: the period scales with " << r.name
+                            << ", whose range must not reach 0\n";
     return 2;
   }
   if (c.section_points == "-" || (!c.section_points.empty() && c.section_points == c.output)) {
-    std::cerr << "elsim: --section-points names a file of its own (not '-', not the --output file)\n";
+    elsim::standard_error() << "elsim: --section-points names a file of its own (not '-', not the --output file)\n";
     return 2;
   }
   if (c.step < 0 || c.step > 1) {
-    std::cerr << "elsim: --step is the first step in units of the range: a number in (0, 1]\n";
+    elsim::standard_error() << "elsim: --step is the first step in units of the range: a number in (0, 1]\n";
     return 2;
   }
   run_request at_from = request, start;
@@ -255,7 +261,7 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   q.options.period_exponent = c.period_exponent;
   const elgen::runtime::branch_result b = model.branch(q);
   if (!b.started) {
-    std::cerr << "elsim: " << model.name << ": no branch: " << b.message << advice(used, model) << "\n";
+    elsim::standard_error() << "elsim: " << model.name << ": no branch: " << b.message << advice(used, model) << "\n";
     return 3;
   }
   elgen::runtime::csv_writer csv(c.output);
@@ -265,9 +271,10 @@ int branch(const orbit_command& c, const model_entry& model, const run_request& 
   if (!c.section_points.empty()) write_section_points(c.section_points, model, r.name, b.points);
   std::string json = branch_json(used, model, r, c.output, b);
   json.insert(json.size() - 2, seed_json(seed));
-  std::cout << json;
+  elsim::standard_output() << json;
   if (!b.reached) {
-    std::cerr << "elsim: " << model.name << ": " << b.message << " (the branch up to there is in " << c.output << ")\n";
+    elsim::standard_error() << "elsim: " << model.name << ": " << b.message << " (the branch up to there is in "
+                            << c.output << ")\n";
     return 3;
   }
   return 0;
@@ -295,19 +302,22 @@ int orbit_sweep(const orbit_command& c, const model_entry& model, const run_requ
   try {
     axis = parse_sweep(c.sweep, model);
   } catch (const std::invalid_argument& e) {
-    std::cerr << "elsim: --sweep " << c.sweep << ": " << e.what() << "\n";
+    elsim::standard_error() << "elsim: --sweep " << c.sweep << ": " << e.what() << "\n";
     return 2;
   }
   if (!axis.parameter) {
-    std::cerr << "elsim: --sweep with --periodic-orbit sweeps a parameter; '" << axis.name << "' is an initial value\n";
+    elsim::standard_error() << "elsim: --sweep with --periodic-orbit sweeps a parameter; '" << axis.name
+                            << "' is an initial value\n";
     return 2;
   }
   if (c.output.empty() || c.output == "-") {
-    std::cerr << "elsim: --sweep with --periodic-orbit writes its rows to a file: give it with --output FILE\n";
+    elsim::standard_error()
+        << "elsim: --sweep with --periodic-orbit writes its rows to a file: give it with --output FILE\n";
     return 2;
   }
   if (c.period_exponent != 0 && !(axis.from / axis.to > 0)) {
-    std::cerr << "elsim: --period-scales: the period scales with " << axis.name << ", whose range must not reach 0\n";
+    elsim::standard_error() << "elsim: --period-scales: the period scales with " << axis.name
+                            << ", whose range must not reach 0\n";
     return 2;
   }
   run_request at_first = request, start;
@@ -347,13 +357,15 @@ int orbit_sweep(const orbit_command& c, const model_entry& model, const run_requ
     start.options.t_start = r.t_section;
   }
   csv.flush();
-  std::cout << "{\"event\": " << json_text(c.event) << ", \"returns\": " << used.returns
-            << ", \"parameter\": " << json_text(axis.name) << ", \"from\": " << number_text(axis.from)
-            << ", \"to\": " << number_text(axis.to) << ", \"count\": " << axis.count << ", \"found\": " << found
-            << ", \"output\": " << json_text(c.output) << seed_json(seed) << "}\n";
+  elsim::standard_output() << "{\"event\": " << json_text(c.event) << ", \"returns\": " << used.returns
+                           << ", \"parameter\": " << json_text(axis.name) << ", \"from\": " << number_text(axis.from)
+                           << ", \"to\": " << number_text(axis.to) << ", \"count\": " << axis.count
+                           << ", \"found\": " << found << ", \"output\": " << json_text(c.output) << seed_json(seed)
+                           << "}\n";
   if (found < axis.count) {
-    std::cerr << "elsim: " << model.name << ": no orbit at " << axis.count - found << " of " << axis.count
-              << " values (the first at " << axis.name << " = " << first_problem << "); their rows are not_found\n";
+    elsim::standard_error() << "elsim: " << model.name << ": no orbit at " << axis.count - found << " of " << axis.count
+                            << " values (the first at " << axis.name << " = " << first_problem
+                            << "); their rows are not_found\n";
     return 3;
   }
   return 0;
@@ -416,7 +428,7 @@ int run_orbit_command(const orbit_command& c, const model_entry& model, const ru
     if (!c.sweep.empty()) return orbit_sweep(c, model, request);
     return c.continued.empty() ? one_orbit(c, model, request) : branch(c, model, request);
   } catch (const std::exception& e) {
-    std::cerr << "elsim: " << e.what() << "\n";
+    elsim::standard_error() << "elsim: " << e.what() << "\n";
     return 1;
   }
 }

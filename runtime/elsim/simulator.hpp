@@ -24,6 +24,9 @@ struct build_facts {
   const char* install_bindir = nullptr;     // the installed layout, relative to its prefix
   const char* install_includedir = nullptr;
   const char* install_datadir = nullptr;
+  // A program that is a library (the Python module): where it is installed, relative to the
+  // prefix; it finds itself by the address of its code rather than as the process's executable.
+  const char* install_librarydir = nullptr;
 };
 
 // The MPI ranks a sweep is spread over, for a program built with MPI (mpi_ranks.cpp).

@@ -1,0 +1,97 @@
+# simulate(): the same bytes as elsim's --output and --events for the same options, on hybrid
+# models at several tolerances and from random starts; the arrays are views, not copies.
+import csv
+import random
+import threading
+
+import numpy
+import pytest
+
+import elgen
+from conftest import elsim, model_path, read_bytes
+
+# (model, elsim's options, simulate's keywords): the same run said twice.
+CASES = [
+    ("seated_swing", ["--t-end", "12", "--param", "l=2.1"], dict(t_end=12, params={"l": 2.1})),
+    ("seated_swing", ["--t-end", "6", "--rtol", "1e-6", "--atol", "1e-6", "--method", "dopri5"],
+     dict(t_end=6, rtol=1e-6, atol=1e-6, method="dopri5")),
+    ("bouncing_ball", ["--t-end", "8", "--sample-dt", "0"], dict(t_end=8, sample_dt=0)),
+    ("bouncing_ball", ["--t-end", "20", "--rtol", "1e-13", "--atol", "1e-13"], dict(t_end=20, rtol=1e-13, atol=1e-13)),
+    ("double_pendulum_wall", ["--t-end", "5", "--initial", "theta1=0.7", "--sample-dt", "0.05"],
+     dict(t_end=5, initial={"theta1": 0.7}, sample_dt=0.05)),
+    ("bouncing_ball", ["--t-end", "30", "--poincare", "floor"], dict(t_end=30, poincare="floor")),
+]
+
+
+def same_run_files(tmp_path, name, arguments, keywords):
+    a, ae = tmp_path / "elsim.csv", tmp_path / "elsim_events.csv"
+    elsim(model_path(name), *arguments, "--output", a, "--events", ae)
+    r = elgen.Model(model_path(name)).simulate(**keywords)
+    b, be = tmp_path / "module.csv", tmp_path / "module_events.csv"
+    r.write_csv(b)
+    r.write_events_csv(be)
+    return r, (a, b), (ae, be)
+
+
+@pytest.mark.parametrize("name,arguments,keywords", CASES)
+def test_a_run_has_elsims_bytes(tmp_path, name, arguments, keywords):
+    r, (a, b), (ae, be) = same_run_files(tmp_path, name, arguments, keywords)
+    assert read_bytes(a) == read_bytes(b)
+    assert read_bytes(ae) == read_bytes(be)
+    # and the arrays hold exactly the numbers the CSV spells (shortest round-trip text)
+    with open(a) as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == r.columns
+    table = numpy.array([[float(x) for x in row] for row in rows[1:]])
+    assert table.shape == r.array.shape
+    assert numpy.array_equal(table, r.array, equal_nan=True)
+    with open(ae) as f:
+        events = list(csv.DictReader(f))
+    assert len(events) == len(r.events)
+    for e, k in zip(events, r.events):
+        assert e["event"] == k["event"] and float(e["time"]) == k["time"]
+        assert all(float(e[c]) == k[c] for c in e if c not in ("event", "zeno_impacts", "zeno_remainder"))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_random_starts_and_tolerances_agree_with_elsim(tmp_path, seed):
+    rng = random.Random(seed)
+    rtol = 10.0 ** -rng.randint(6, 13)
+    theta, theta_dot = rng.uniform(-1.2, 1.2), rng.uniform(-1, 1)
+    arguments = ["--t-end", "9", "--rtol", repr(rtol), "--atol", repr(rtol), "--initial", f"theta={theta!r}",
+                 "--initial", f"theta_dot={theta_dot!r}"]
+    keywords = dict(t_end=9, rtol=rtol, atol=rtol, initial={"theta": theta, "theta_dot": theta_dot})
+    r, (a, b), (ae, be) = same_run_files(tmp_path, "seated_swing", arguments, keywords)
+    assert read_bytes(a) == read_bytes(b) and read_bytes(ae) == read_bytes(be)
+    assert r.stats["t_stop"] > 0
+
+
+def test_the_trajectory_is_a_view_of_the_runs_memory():
+    r = elgen.Model(model_path("seated_swing")).simulate(t_end=3)
+    assert not r.array.flags.owndata  # the run's own buffer, handed to numpy
+    for name in r.columns:
+        column = r.trajectory[name]
+        assert numpy.shares_memory(column, r.array)
+    assert r.trajectory["time"][0] == 0 and r.trajectory["time"][-1] == 3
+    assert len(r) == 301 and r["theta"] is r.trajectory["theta"]
+    kept = r.trajectory["theta"]
+    del r  # the arrays keep the run's memory alive
+    assert numpy.isfinite(kept).all() and kept[0] == 0.3
+
+
+def test_runs_on_threads_equal_the_same_runs_in_turn():
+    m = elgen.Model(model_path("bouncing_ball"))
+    lengths = [1.0, 1.5, 2.0, 2.5]
+    serial = [m.simulate(t_end=6, initial={"z": h}).array for h in lengths]
+    parallel = [None] * len(lengths)
+
+    def run(k):
+        parallel[k] = m.simulate(t_end=6, initial={"z": lengths[k]}).array
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(len(lengths))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for a, b in zip(serial, parallel):
+        assert numpy.array_equal(a, b)
