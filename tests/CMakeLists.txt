@@ -250,4 +250,16 @@ if(ELGEN_PYTHON_MODULE)
     set_tests_properties(python.${stem} PROPERTIES TIMEOUT 300 ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ELGEN_ELSIM=$<TARGET_FILE:elsim>;ELGEN_ELGEN=$<TARGET_FILE:elgen>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  # The example notebook, executed where nbconvert is installed (its cells assert what they show).
+  find_program(ELGEN_NBCONVERT jupyter-nbconvert)
+  if(ELGEN_NBCONVERT)
+    add_test(NAME python.notebook_runs
+      COMMAND ${ELGEN_NBCONVERT} --to notebook --execute ${PROJECT_SOURCE_DIR}/docs/elgen-in-python.ipynb
+              --output-dir ${CMAKE_CURRENT_BINARY_DIR}/notebook --output executed --ExecutePreprocessor.timeout=120
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/docs)
+    set_tests_properties(python.notebook_runs PROPERTIES TIMEOUT 300 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYDEVD_DISABLE_FILE_VALIDATION=1;MPLBACKEND=Agg")
+  else()
+    message(STATUS "elgen: the example notebook is not executed by the tests (install jupyter-nbconvert)")
+  endif()
 endif()

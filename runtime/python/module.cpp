@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -225,6 +226,23 @@ PYBIND11_MODULE(_elgen, m) {
              }
              if (!e) return py::make_tuple(1, py::str(error), notes);
              return py::make_tuple(0, entry_facts(*e), notes);
+           })
+      // For bench/python_bench.py: the seconds each of `repeats` runs with these options takes in
+      // C++ (run_kept, the entry loaded), the baseline of a simulate call's overhead.
+      .def("time_runs",
+           [](model_file& f, const py::dict& options, int repeats) {
+             const elsim::command_line c = run_options(options);
+             std::string error, notes;
+             const elsim::model_entry* e = f.entry(c, error, notes);
+             if (!e) throw std::runtime_error(error);
+             std::vector<double> seconds;
+             py::gil_scoped_release free;
+             for (int k = 0; k < repeats; ++k) {
+               const auto start = std::chrono::steady_clock::now();
+               const elsim::kept_run r = elsim::run_kept(*e, c);
+               seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+             }
+             return seconds;
            })
       // (loader notes, the run or null, an error message) of a plain run with these options.
       .def("run", [](model_file& f, const py::dict& options) {

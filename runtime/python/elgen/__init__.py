@@ -192,7 +192,8 @@ class Derivation(dict):
             raise AttributeError(name) from None
 
     def _repr_latex_(self):
-        return self.latex
+        # (without elgen's comment line, which a notebook's MathJax would show as text)
+        return "\n".join(line for line in self.latex.splitlines() if not line.startswith("%"))
 
     def sympy(self):
         """The same with every expression a SymPy expression (needs SymPy)."""
@@ -238,9 +239,10 @@ class Worksheet:
             f.write(self.html)
 
 
-def _elgen_command(arguments):
+def _elgen_command(arguments, text=None):
     program = _elgen.elgen_program()
-    p = _subprocess.run([program] + arguments, capture_output=True)
+    p = _subprocess.run([program] + arguments, capture_output=True,
+                        input=None if text is None else text.encode("utf-8"))
     return p.returncode, p.stdout.decode("utf-8", "replace"), p.stderr.decode("utf-8", "replace")
 
 
@@ -457,23 +459,18 @@ class Model:
         of your own (dicts with the [[expect]] keys, e.g. {"what": "euler_lagrange", "coordinate":
         "theta", "value": "..."}), checked as if the model file had them."""
         if not expect:
-            return self._check_file(self.path)
+            return self._check(["check", self.path, "--format", "json"])
         with open(self.path, "rb") as f:
             text = f.read().decode("utf-8")
         extra = "".join(_expect_table(e) for e in expect)
-        directory = _os.path.dirname(_os.path.abspath(self.path))
-        # Beside the model (its relative paths, if any, stay valid), removed afterwards.
-        fd, copy = _tempfile.mkstemp(prefix="." + _os.path.basename(self.path) + ".", suffix=".toml", dir=directory)
-        try:
-            with _os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text + ("" if text.endswith("\n") else "\n") + extra)
-            return self._check_file(copy)
-        finally:
-            _os.unlink(copy)
+        # The model file's text with the entries after it, read by elgen from its standard input
+        # under the file's name (messages and locations name the file; appended lines follow it).
+        added = text + ("" if text.endswith("\n") else "\n") + extra
+        return self._check(["check", "-", "--stdin-name", self.path, "--format", "json"], added)
 
     @staticmethod
-    def _check_file(path):
-        status, out, err = _elgen_command(["check", path, "--format", "json"])
+    def _check(arguments, text=None):
+        status, out, err = _elgen_command(arguments, text)
         if status not in (0, 1) or not out.strip().startswith("["):
             _raise(1, err or out)
         return _json.loads(out)
