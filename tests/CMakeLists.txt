@@ -234,7 +234,8 @@ target_compile_definitions(names_test PRIVATE ELGEN_TEST_CXX="${CMAKE_CXX_COMPIL
 
 # An installed elsim, moved elsewhere, runs model files without the build or source tree.
 add_test(NAME installed_elsim_is_relocatable
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_relocated.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_relocated.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          "$<$<BOOL:${ELGEN_PYTHON_MODULE}>:${ELGEN_PYTHON}>")
 set_tests_properties(installed_elsim_is_relocatable PROPERTIES TIMEOUT 300)
 elgen_add_test(buffer_tail_test SOURCES buffer_tail_test.cpp LIBS elgen::runtime elgen_model_furze_pivot)
 

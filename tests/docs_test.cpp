@@ -83,7 +83,7 @@ TEST(docs, every_column_elsim_writes_is_in_the_file_formats) {
 TEST(docs, the_readme_links_the_docs_and_nothing_points_outside_the_project) {
   const std::string readme = read_file(root + "/README.md");
   for (const char* page : {"docs/model-files.md", "docs/command-line.md", "docs/file-formats.md", "docs/security.md",
-                           "docs/architecture.md"}) {
+                           "docs/architecture.md", "docs/python.md"}) {
     EXPECT_NE(readme.find(std::string("(") + page + ")"), std::string::npos)
         << page << " is not linked from the README";
     const std::string text = read_file(root + "/" + page);

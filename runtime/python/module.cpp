@@ -10,6 +10,7 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <tuple>
@@ -35,6 +36,7 @@ class model_file {
   // with `error` set when it cannot be. What the loader prints (that it compiles) goes to `notes`.
   const elsim::model_entry* entry(const elsim::command_line& c, std::string& error, std::string& notes) {
     const elsim::loader_settings s = elsim::settings_for(c);
+    const std::lock_guard<std::mutex> lock(loading_);  // runs on threads may load alike
     const auto key = std::make_tuple(s.linearization, s.continuation, s.parameter_sensitivity, s.specialize,
                                      s.slack_follow, static_cast<int>(s.integration));
     if (const auto it = entries_.find(key); it != entries_.end()) return it->second;
@@ -56,6 +58,7 @@ class model_file {
 
  private:
   std::string path_;
+  std::mutex loading_;
   std::map<std::tuple<bool, bool, bool, bool, bool, int>, const elsim::model_entry*> entries_;
 };
 

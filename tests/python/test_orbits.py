@@ -30,3 +30,16 @@ def test_a_sweep_is_elsims_csv(tmp_path):
         assert row[-2] == mine.outcome[k] == "completed" and int(row[-1]) == mine.events[k]
     # a run's final height is not its start: the two z's are told apart
     assert not numpy.array_equal(mine.axes["z"], mine.columns["z"])
+
+
+def test_a_run_with_its_state_transition_matrix_has_elsims_bytes(tmp_path):
+    # The linearized entry (the orbit's): the phi columns through the table's impacts.
+    path = model_path("vibrating_table")
+    a = tmp_path / "elsim.csv"
+    elsim(path, "--t-end", "2", "--sensitivity", "--output", a)
+    r = elgen.Model(path).simulate(t_end=2, sensitivity=True)
+    b = tmp_path / "module.csv"
+    r.write_csv(b)
+    assert a.read_bytes() == b.read_bytes()
+    assert "phi:y:y_dot" in r.columns and r.sensitivity_problem == ""
+    assert len(r.events) > 0 and numpy.isfinite(r.trajectory["phi:y:y_dot"]).all()

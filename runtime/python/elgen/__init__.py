@@ -110,6 +110,10 @@ def _run_options(t_start, t_end, rtol, atol, sample_dt, method, params, initial,
     return o
 
 
+def _is_loader_note(line):
+    return line.startswith("elsim: compiling ") or (line.startswith("elsim: the cache entry ") and " is rebuilt: " in line)
+
+
 def _notes(text):
     if text:
         _sys.stderr.write(text)
@@ -354,7 +358,12 @@ class Model:
 
     def _command(self, arguments):
         status, out, err = _elgen.command([self.path] + arguments)
-        return status, out.decode("utf-8", "replace"), err.decode("utf-8", "replace")
+        err = err.decode("utf-8", "replace")
+        # The loader's notes (a model file compiled, a cache entry rebuilt) are said, not raised.
+        notes = "".join(line for line in err.splitlines(True) if _is_loader_note(line))
+        _notes(notes)
+        err = "".join(line for line in err.splitlines(True) if not _is_loader_note(line))
+        return status, out.decode("utf-8", "replace"), err
 
     @staticmethod
     def _common(params, initial, t_end, rtol, atol, method):
