@@ -3,6 +3,11 @@
 # <build>/python/elgen (PYTHONPATH=<build>/python), installed into ELGEN_PYTHON_INSTALL_DIR.
 # Debian's python3 with its numpy and pybind11 (scripts/install-deps); without pybind11 the
 # module is not built, and said so.
+option(ELGEN_BUILD_PYTHON "Build the Python module elgen (when pybind11 is found)" ON)
+if(NOT ELGEN_BUILD_PYTHON)
+  set(ELGEN_PYTHON_MODULE OFF CACHE INTERNAL "")
+  return()
+endif()
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, whose numpy the module uses (not a pyenv's)
 endif()

@@ -3,6 +3,7 @@
 import csv
 import random
 import threading
+import time
 
 import numpy
 import pytest
@@ -95,3 +96,27 @@ def test_runs_on_threads_equal_the_same_runs_in_turn():
         t.join()
     for a, b in zip(serial, parallel):
         assert numpy.array_equal(a, b)
+
+
+def test_python_goes_on_while_a_run_goes():
+    # The GIL is released during a run: the main thread's loop goes on inside the run's interval
+    # (with the lock held it could not run at all between the run's start and end).
+    m = elgen.Model(model_path("double_pendulum_wall"))
+    m.simulate(t_end=0.01)  # loaded
+    span = {}
+
+    def run():
+        span["start"] = time.perf_counter()
+        m.simulate(t_end=400, sample_dt=0)
+        span["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=run)
+    ticks = []
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    start, end = span["start"], span["end"]
+    third = (end - start) / 3
+    inside = [t for t in ticks if start + third < t < end - third]
+    assert len(inside) > 100, f"{len(inside)} ticks in the middle third of a {end - start:.3f} s run"

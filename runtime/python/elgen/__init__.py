@@ -101,7 +101,11 @@ def _run_options(t_start, t_end, rtol, atol, sample_dt, method, params, initial,
                 raise TypeError(f"{key}: expected a string")
             o[key] = value
     if max_events is not None:
-        o["max_events"] = int(max_events)
+        if isinstance(max_events, bool) or not isinstance(max_events, int):
+            raise TypeError("max_events: expected an integer")
+        if abs(max_events) >= 2 ** 63:
+            raise UsageError(f"elsim: --max-events {max_events}: out of range")
+        o["max_events"] = max_events
     o["params"] = _assignments("params", params)
     o["initial"] = _assignments("initial", initial)
     o["sensitivity"] = bool(sensitivity)
@@ -210,6 +214,11 @@ class Derivation(dict):
                     names[s] = sympy.Symbol(s)
         for p in self.get("parameters", {}):
             names[p] = sympy.Symbol(p)
+        names.setdefault("t", sympy.Symbol("t"))
+        # GiNaC's names for what SymPy calls otherwise (a model's own names come first)
+        for ginac, theirs in (("Pi", sympy.pi), ("step", sympy.Heaviside), ("csgn", sympy.sign),
+                              ("abs", sympy.Abs), ("Euler", sympy.EulerGamma)):
+            names.setdefault(ginac, theirs)
 
         def convert(v, key=None):
             if isinstance(v, str) and key not in ("name", "title", "direction", "relax", "if_text"):
