@@ -75,6 +75,15 @@ def test_bad_python_values_are_refused():
         m.simulate(params=[("l", 2)])
 
 
+def test_numpy_numbers_are_numbers():
+    import numpy
+
+    m = elgen.Model(model_path("seated_swing"))
+    a = m.simulate(t_end=numpy.int64(2), params={"l": numpy.float32(2.5)}, max_events=numpy.int32(50))
+    b = m.simulate(t_end=2, params={"l": float(numpy.float32(2.5))}, max_events=50)
+    assert numpy.array_equal(a.array, b.array)
+
+
 def test_a_missing_or_broken_model_file_is_an_error(tmp_path):
     with pytest.raises(elgen.Error, match="no such file"):
         elgen.Model(tmp_path / "none.toml")

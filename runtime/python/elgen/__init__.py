@@ -17,6 +17,7 @@ import html as _html
 import io as _io
 import json as _json
 import math as _math
+import numbers as _numbers
 import os as _os
 import subprocess as _subprocess
 import sys as _sys
@@ -66,10 +67,10 @@ def _raise(status, message):
 
 def _number(name, value):
     """A value for elsim's name=value: the shortest text that reads back as the same double."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+    if isinstance(value, bool) or not isinstance(value, _numbers.Real):
         raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
-    if isinstance(value, int):
-        return str(value)  # as it would be typed (elsim reads it exactly when |value| < 2^53)
+    if isinstance(value, _numbers.Integral):
+        return str(int(value))  # as it would be typed (elsim reads it exactly when |value| < 2^53)
     return repr(float(value))
 
 
@@ -92,7 +93,7 @@ def _run_options(t_start, t_end, rtol, atol, sample_dt, method, params, initial,
     for key, value in (("t_start", t_start), ("t_end", t_end), ("rtol", rtol), ("atol", atol),
                        ("sample_dt", sample_dt)):
         if value is not None:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, _numbers.Real):
                 raise TypeError(f"{key}: expected a number, got {type(value).__name__}")
             o[key] = float(value)
     for key, value in (("method", method), ("zeno", zeno), ("slack", slack), ("poincare", poincare)):
@@ -101,8 +102,9 @@ def _run_options(t_start, t_end, rtol, atol, sample_dt, method, params, initial,
                 raise TypeError(f"{key}: expected a string")
             o[key] = value
     if max_events is not None:
-        if isinstance(max_events, bool) or not isinstance(max_events, int):
+        if isinstance(max_events, bool) or not isinstance(max_events, _numbers.Integral):
             raise TypeError("max_events: expected an integer")
+        max_events = int(max_events)
         if abs(max_events) >= 2 ** 63:
             raise UsageError(f"elsim: --max-events {max_events}: out of range")
         o["max_events"] = max_events
