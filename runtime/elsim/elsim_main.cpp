@@ -734,7 +734,7 @@ loader_settings settings_for(const command_line& c) {
   return settings;
 }
 
-kept_run run_kept(const model_entry& model, command_line c) {
+kept_run run_kept(const model_entry& model, command_line c, std::function<void(double)> progress) {
   kept_run kept;
   std::ostringstream out, err;
   const redirect_streams redirected(out, err);
@@ -755,6 +755,7 @@ kept_run run_kept(const model_entry& model, command_line c) {
     return kept;
   }
   request.kept = &kept.output;
+  request.progress = std::move(progress);
   try {
     kept.summary = request.slack_follow ? model.run_following(request) : model.run(request);
   } catch (const std::exception& e) {

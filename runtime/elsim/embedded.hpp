@@ -3,6 +3,7 @@
 // messages as the command line, with what elsim would print kept in strings and a plain run's
 // output kept in memory (kept_output) instead of written to CSV files.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -53,8 +54,9 @@ struct kept_run {
 
 // `elsim MODEL <c's options>` as a plain run (no --sweep, --periodic-orbit, --describe), its
 // output and event log kept: every check and message of elsim's. `c.output` and `c.events` are
-// not used.
-kept_run run_kept(const model_entry& model, command_line c);
+// not used. `progress` is called with t at every output row; an exception it throws ends the run
+// (status 1, its message; the rows so far kept).
+kept_run run_kept(const model_entry& model, command_line c, std::function<void(double)> progress = {});
 
 // elsim's whole command line run in this process, `arguments` without the program's name (a
 // model file by path, never a built-in model of a program's own): what it would print on standard

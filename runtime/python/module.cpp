@@ -146,6 +146,42 @@ py::dict entry_facts(const elsim::model_entry& m) {
   return d;
 }
 
+// Python's signals seen during a run (the GIL released): every 64 output rows, at most every 50
+// ms, the GIL is taken and the handlers run; a KeyboardInterrupt (Ctrl-C, a notebook's
+// interrupt) ends the run by an exception through it, the rows so far kept. Any other exception
+// a handler raises stays pending for Python.
+class interrupt_watch {
+ public:
+  struct stop : std::runtime_error {
+    stop() : std::runtime_error("interrupted") {}
+  };
+  void poll() {
+    if ((++calls_ & 63) != 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(50)) return;
+    last_ = now;
+    const py::gil_scoped_acquire held;
+    if (PyErr_CheckSignals() == 0) return;
+    if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+      PyErr_Clear();  // raised again by Python as elgen.RunInterrupted, with the run so far
+      interrupted_ = true;
+    } else {
+      pending_ = true;
+    }
+    throw stop();
+  }
+  // After the run, with the GIL: a handler's other exception raised now.
+  bool interrupted() const {
+    if (pending_) throw py::error_already_set();
+    return interrupted_;
+  }
+
+ private:
+  unsigned calls_ = 0;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  bool interrupted_ = false, pending_ = false;
+};
+
 // Makes this library's symbols visible to the model libraries it loads (they use the runtime's
 // compiled parts from the program that loads them): Python loads extension modules privately.
 void share_own_symbols() {
@@ -247,19 +283,20 @@ PYBIND11_MODULE(_elgen, m) {
              }
              return seconds;
            })
-      // (loader notes, the run or null, an error message) of a plain run with these options.
+      // (loader notes, the run, whether Ctrl-C interrupted it) of a plain run with these options.
       .def("run", [](model_file& f, const py::dict& options) {
         const elsim::command_line c = run_options(options);
         std::string error, notes;
         auto run = std::make_shared<elsim::kept_run>();
+        interrupt_watch watch;
         {
           py::gil_scoped_release free;
           if (const elsim::model_entry* e = f.entry(c, error, notes))
-            *run = elsim::run_kept(*e, c);
+            *run = elsim::run_kept(*e, c, [&](double) { watch.poll(); });
           else
             run->status = 1, run->message = error + "\n";
         }
-        return py::make_tuple(notes, run);
+        return py::make_tuple(notes, run, watch.interrupted());
       });
 
   // elsim's command line in this process: (status, standard output, standard error).

@@ -1,6 +1,8 @@
 # simulate(): the same bytes as elsim's --output and --events for the same options, on hybrid
 # models at several tolerances and from random starts; the arrays are views, not copies.
 import csv
+import os
+import signal
 import random
 import threading
 import time
@@ -120,3 +122,20 @@ def test_python_goes_on_while_a_run_goes():
     third = (end - start) / 3
     inside = [t for t in ticks if start + third < t < end - third]
     assert len(inside) > 100, f"{len(inside)} ticks in the middle third of a {end - start:.3f} s run"
+
+
+def test_ctrl_c_interrupts_a_run_and_keeps_what_it_computed():
+    m = elgen.Model(model_path("double_pendulum_wall"))
+    m.simulate(t_end=0.01)  # loaded
+    timer = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(elgen.RunInterrupted) as raised:
+            m.simulate(t_end=1e5, sample_dt=0)  # minutes, were it not interrupted
+    finally:
+        timer.cancel()
+    run = raised.value.run
+    assert isinstance(raised.value, KeyboardInterrupt)
+    assert run.outcome == "interrupted" and 0 < run.stats["t_stop"] < 1e5
+    assert len(run) > 10 and run.trajectory["time"][-1] == run.stats["t_stop"]
+    assert numpy.isfinite(run.array).all()

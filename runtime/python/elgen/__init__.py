@@ -25,7 +25,7 @@ import tempfile as _tempfile
 
 from . import _elgen
 
-__all__ = ["Model", "Run", "Sweep", "Derivation", "Worksheet", "Error", "UsageError", "RunStopped", "version"]
+__all__ = ["Model", "Run", "Sweep", "Derivation", "Worksheet", "Error", "UsageError", "RunStopped", "RunInterrupted", "version"]
 
 
 class Error(RuntimeError):
@@ -48,6 +48,14 @@ class RunStopped(Error):
 
     def __init__(self, message, run=None):
         super().__init__(message, 3)
+        self.run = run
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (a notebook's interrupt) during a run: `.run` is what was computed up to there."""
+
+    def __init__(self, message, run):
+        super().__init__(message)
         self.run = run
 
 
@@ -359,8 +367,14 @@ class Model:
         The GIL is released while it runs."""
         options = _run_options(t_start, t_end, rtol, atol, sample_dt, method, params, initial, max_events, zeno,
                                slack, poincare, sensitivity, sensitivity_to, specialize)
-        notes, kept = self._file.run(options)
+        notes, kept, interrupted = self._file.run(options)
         _notes(notes)
+        if interrupted:
+            run = Run(kept)
+            t = float(run.array[-1, 0]) if len(run) else float("nan")
+            run.outcome, run.message = "interrupted", f"interrupted at t = {t:.10g}"
+            run.stats = dict(run.stats, t_stop=t, rows=len(run), events=len(kept.event_labels))
+            raise RunInterrupted(f"the run was interrupted at t = {t:.10g} (the run up to there is in .run)", run)
         if kept.status == 0:
             return Run(kept)
         if kept.status == 3 and kept.columns:
