@@ -251,6 +251,7 @@ if(ELGEN_PYTHON_MODULE)
     set_tests_properties(python.${stem} PROPERTIES TIMEOUT 300 ENVIRONMENT
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ELGEN_ELSIM=$<TARGET_FILE:elsim>;ELGEN_ELGEN=$<TARGET_FILE:elgen>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  set_tests_properties(python.worksheet PROPERTIES PROCESSORS 2)  # Chromium's processes take both cores
   # The example notebook, executed where nbconvert is installed (its cells assert what they show).
   find_program(ELGEN_NBCONVERT jupyter-nbconvert)
   if(ELGEN_NBCONVERT)

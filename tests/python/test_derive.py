@@ -1,4 +1,4 @@
-# derive(), check() and worksheet(): elgen's own answers as Python objects, the derivation against
+# derive() and check(): elgen's own answers as Python objects, the derivation against
 # an independent SymPy derivation, a student's hand equation checked (and a wrong one caught).
 import json
 
@@ -73,13 +73,3 @@ def test_a_hand_equations_text_stays_text():
     assert len(results) == len(m.check()) + 1
     with pytest.raises(ValueError):
         m.check(expect=[{"what = 1\nx": "y"}])
-
-
-def test_the_worksheet_stands_alone_and_shows_inline():
-    w = elgen.Model(model_path("seated_swing")).worksheet()
-    assert "<html" in w.html and "Seated swinger" in w.html
-    assert 'src="katex/' not in w.html and 'href="katex/' not in w.html  # KaTeX inlined
-    assert '<img src="seated_swing_' not in w.html and "data:image/svg+xml;base64," in w.html
-    assert "font/woff2" in w.html and "mechanism" in w.html  # KaTeX's fonts; the animation's data
-    shown = w._repr_html_()
-    assert shown.startswith("<iframe") and "<script" not in shown  # the page is the frame's, escaped

@@ -139,3 +139,19 @@ def test_ctrl_c_interrupts_a_run_and_keeps_what_it_computed():
     assert run.outcome == "interrupted" and 0 < run.stats["t_stop"] < 1e5
     assert len(run) > 10 and run.trajectory["time"][-1] == run.stats["t_stop"]
     assert numpy.isfinite(run.array).all()
+
+
+@pytest.mark.parametrize("name", ["seated_swing", "vibrating_table", "double_pendulum_wall", "standing_swing"])
+def test_a_models_facts_are_elsims_description(name):
+    import json
+
+    _, out, _ = elsim(model_path(name), "--describe", "--format", "json")
+    d = json.loads(out)
+    m = elgen.Model(model_path(name))
+    assert (m.name, m.title, m.hash) == (d["name"], d["title"], d["hash"])
+    assert m.parameters == d["parameters"] and m.controls == d["controls"]
+    assert m.coordinates == [c["name"] for c in d["coordinates"]]
+    assert m.velocities == [c["velocity"] for c in d["coordinates"]]
+    assert [m.initial[c["name"]] for c in d["coordinates"]] == [c["initial"] for c in d["coordinates"]]
+    assert m.events == d["events"] and m.constraints == d["constraints"] and m.outputs == d["outputs"]
+    assert m.name == name and len(m.events) > 0
