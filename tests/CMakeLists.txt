@@ -185,12 +185,17 @@ elgen_add_test(browser_test SOURCES browser_test.cpp LIBS elgen::core PROPERTIES
 target_compile_definitions(browser_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>"
   ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
 add_dependencies(browser_test elgen elsim)
+# A worksheet's branch in a control's value, on a simulator with the test model built in.
+elgen_add_simulator(test_vibrating_table_height_simulator MODELS test_model_vibrating_table_height)
 elgen_add_test(worksheet_test SOURCES worksheet_test.cpp LIBS elgen::core)
 target_compile_definitions(worksheet_test PRIVATE
   STOPPED_PENDULUM_SIMULATOR="$<TARGET_FILE:test_worksheet_stopped_pendulum_simulator>"
+  TABLE_HEIGHT_SIMULATOR="$<TARGET_FILE:test_vibrating_table_height_simulator>"
+  TABLE_HEIGHT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/vibrating_table_height.toml"
   ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>" ELGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ELGEN_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/worksheet_work")
-add_dependencies(worksheet_test elgen elsim test_worksheet_stopped_pendulum_simulator)
+add_dependencies(worksheet_test elgen elsim test_worksheet_stopped_pendulum_simulator
+  test_vibrating_table_height_simulator)
 
 # The committed snapshots in generated/ must equal what the build generates.
 foreach(name IN LISTS ELGEN_SHIPPED_MODEL_NAMES)

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "constraints.hpp"
@@ -338,6 +339,44 @@ std::vector<std::vector<double>> csv_numbers(const fs::path& path, std::vector<s
 }
 
 }  // namespace
+
+// A worksheet's branch in a control's value (tests/models/vibrating_table_height.toml, its model
+// built into a simulator): the table's height h shifts the period-1 orbit, so along the branch
+// every orbit leaves the table at the closed-form speed g T / 2 and phase, at the height h above
+// the table's motion, and the brute-force runs in h settle on the same speed.
+TEST(worksheet, a_branch_in_a_controls_value_shifts_the_orbit_with_it) {
+  const fs::path dir = scratch("control_branch");
+  const std::string err = (dir / "err.txt").string();
+  ASSERT_EQ(run(std::string(ELGEN_EXE) + " worksheet " + TABLE_HEIGHT_MODEL + " --output-dir " + dir.string() +
+                " --simulator " + TABLE_HEIGHT_SIMULATOR + " > /dev/null 2> " + err),
+            0)
+      << read(err);
+  const double g = 9.8, w = 10, e = 0.5, A = 0.12, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
+  const std::string md = read(dir / "vibrating_table_height.md");
+  EXPECT_THAT(md, HasSubstr("$h$ continued"));
+  EXPECT_THAT(md, HasSubstr("; it reached 0.1."));
+  std::vector<std::string> h;
+  const auto sections = csv_numbers(dir / "vibrating_table_height_height_sections.csv", h);
+  ASSERT_EQ(h, (std::vector<std::string>{"h", "point", "return", "time", "y", "y_dot", "stable"}));
+  ASSERT_GE(sections.size(), 5u);
+  EXPECT_EQ(sections.front()[0], 0.0);
+  EXPECT_NEAR(sections.back()[0], 0.1, 1e-12);
+  for (const auto& r : sections) {
+    EXPECT_NEAR(r[5], g * T / 2, 1e-7) << "h = " << r[0];
+    EXPECT_NEAR(std::remainder(w * r[3] - std::acos(V / (A * w)), 2 * M_PI), 0.0, 1e-7) << "h = " << r[0];
+    EXPECT_NEAR(r[4] - r[0], A * std::sin(w * r[3]), 1e-9) << "h = " << r[0];  // on the table, h up
+    EXPECT_EQ(r[6], 1.0);
+  }
+  const auto brute = csv_numbers(dir / "vibrating_table_height_height_brute_force.csv", h);
+  ASSERT_EQ(h.front(), "h");
+  std::set<double> settled;
+  for (const auto& r : brute)
+    if (r[1] > 15) {
+      EXPECT_NEAR(r[3], g * T / 2, 1e-7) << "h = " << r[0];
+      settled.insert(r[0]);
+    }
+  EXPECT_EQ(settled.size(), 11u);
+}
 
 // The shipped branch experiment (models/vibrating_table.toml) against the closed form and
 // against its own brute-force runs: the period-1 points leave the table at g T / 2 at the phase
