@@ -195,7 +195,10 @@ function(_elgen_simulator_facts out_var self librarydir)
   # project's precompiled runtime (_elgen_models_pch).
   get_target_property(eigen_includes Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
   set(model_includes "$<TARGET_PROPERTY:elgen::runtime,INTERFACE_INCLUDE_DIRECTORIES>;${ELGEN_ELSIM_SOURCE_DIR}")
-  set(base_flags "-std=c++17 -O2 -DNDEBUG -fPIC")
+  # -fno-gnu-unique: a model's inline data (its names, defaults) stays its own library's, even
+  # where a process loads two versions of one model (the Python module, a file edited between
+  # loads): GCC's unique symbols would bind the second to the first's (-Bsymbolic binds the rest).
+  set(base_flags "-std=c++17 -O2 -DNDEBUG -fPIC -fno-gnu-unique")
   set(flags "${base_flags} -I$<JOIN:${model_includes}, -I>")
   _elgen_models_pch("${base_flags}" "${model_includes}" pch)
   if(elgen_VERSION)  # an installed elgen (find_package); else the source tree's project

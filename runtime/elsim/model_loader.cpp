@@ -445,7 +445,11 @@ loaded_model load_model_file(const std::string& path, const loader_settings& s) 
     out.error = "'" + path + "' is not a model file (no such file)";
     return out;
   }
-  return load_model({elgen::runtime::read_file(path), path, fs::path(path).stem().string(), path}, s);
+  return load_model_bytes(elgen::runtime::read_file(path), path, s);
+}
+
+loaded_model load_model_bytes(const std::string& bytes, const std::string& path, const loader_settings& s) {
+  return load_model({bytes, path, fs::path(path).stem().string(), path}, s);
 }
 
 loaded_model load_model_text(const std::string& bytes, const loader_settings& s) {

@@ -72,6 +72,10 @@ bool names_a_file(const std::string& argument);
 
 loaded_model load_model_file(const std::string& path, const loader_settings& settings);
 
+// The same for the bytes of the model file at `path`, read before (a program that loads several
+// entries of one file, all from the same bytes): named, hashed and cached as that file's.
+loaded_model load_model_bytes(const std::string& bytes, const std::string& path, const loader_settings& settings);
+
 // `elsim --cache-info`: the cache and the programs and flags models are compiled with.
 std::string loader_info(const loader_settings& settings);
 

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,7 @@
 #include <tuple>
 #include <vector>
 
+#include "elgen/runtime/text.hpp"
 #include "elsim_model.hpp"
 #include "embedded.hpp"
 #include "model_loader.hpp"
@@ -30,7 +32,13 @@ namespace {
 // linearized entry of sensitivities; ...), each loaded once.
 class model_file {
  public:
-  explicit model_file(std::string path) : path_(std::move(path)) {}
+  // The file is read once, now: every entry is loaded from these bytes (an edit of the file
+  // afterwards is not half seen), and derivations and checks are made from them too.
+  explicit model_file(std::string path) : path_(std::move(path)) {
+    std::error_code ec;
+    readable_ = std::filesystem::is_regular_file(path_, ec);
+    if (readable_) bytes_ = elgen::runtime::read_file(path_);
+  }
 
   // The entry `c`'s run needs, loaded (and compiled on its first use) now if it was not; null
   // with `error` set when it cannot be. What the loader prints (that it compiles) goes to `notes`.
@@ -44,7 +52,7 @@ class model_file {
     elsim::loaded_model loaded;
     {
       const elsim::redirect_streams redirected(out, err);
-      loaded = elsim::load_model_file(path_, s);
+      loaded = readable_ ? elsim::load_model_bytes(bytes_, path_, s) : elsim::load_model_file(path_, s);
     }
     notes = err.str();
     if (!loaded.entry) {
@@ -55,9 +63,11 @@ class model_file {
     return loaded.entry;
   }
   const std::string& path() const { return path_; }
+  const std::string& bytes() const { return bytes_; }
 
  private:
-  std::string path_;
+  std::string path_, bytes_;
+  bool readable_ = false;
   std::mutex loading_;
   std::map<std::tuple<bool, bool, bool, bool, bool, int>, const elsim::model_entry*> entries_;
 };
@@ -253,6 +263,7 @@ PYBIND11_MODULE(_elgen, m) {
   py::class_<model_file>(m, "ModelFile")
       .def(py::init<std::string>())
       .def_property_readonly("path", &model_file::path)
+      .def_property_readonly("bytes", [](const model_file& f) { return py::bytes(f.bytes()); })
       // (status, facts or message, loader notes) of the entry a run with these options needs.
       .def("load",
            [](model_file& f, const py::dict& options) {

@@ -155,3 +155,20 @@ def test_a_models_facts_are_elsims_description(name):
     assert [m.initial[c["name"]] for c in d["coordinates"]] == [c["initial"] for c in d["coordinates"]]
     assert m.events == d["events"] and m.constraints == d["constraints"] and m.outputs == d["outputs"]
     assert m.name == name and len(m.events) > 0
+
+
+def test_a_model_is_the_file_as_it_was_read(tmp_path):
+    # Edited after Model() read it, the file's new text is seen by none of the Model's entries,
+    # derivations or checks (each would else describe a different model from the facts).
+    path = tmp_path / "bouncing_ball.toml"
+    text = open(model_path("bouncing_ball")).read()
+    path.write_text(text)
+    m = elgen.Model(path)
+    before = m.simulate(t_end=3).array
+    assert "e = 0.8" in text or "e =" in text
+    path.write_text(text.replace("[parameters]", "[parameters]\nk_extra = 1.0", 1))
+    later = m.simulate(t_end=3, method="dopri5")  # another entry, loaded after the edit
+    assert "k_extra" not in m.derive()["parameters"]
+    assert numpy.array_equal(m.simulate(t_end=3).array, before)
+    assert later.columns == m.simulate(t_end=3).columns
+    assert "k_extra" in elgen.Model(path).parameters  # a new Model reads the new text

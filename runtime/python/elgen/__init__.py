@@ -264,8 +264,7 @@ class Worksheet:
 
 def _elgen_command(arguments, text=None):
     program = _elgen.elgen_program()
-    p = _subprocess.run([program] + arguments, capture_output=True,
-                        input=None if text is None else text.encode("utf-8"))
+    p = _subprocess.run([program] + arguments, capture_output=True, input=text)
     return p.returncode, p.stdout.decode("utf-8", "replace"), p.stderr.decode("utf-8", "replace")
 
 
@@ -477,12 +476,17 @@ class Model:
 
     # ---- elgen: derivations, checks, worksheets ------------------------------------------------
 
+    def _from_bytes(self, command):
+        """elgen's arguments for `command` on the bytes this Model read (given on standard input
+        under the file's name)."""
+        return [command, "-", "--stdin-name", self.path]
+
     def derive(self):
         """The derivation (`elgen derive PATH --format json`), shown in a notebook as LaTeX."""
-        status, out, err = _elgen_command(["derive", self.path, "--format", "json"])
+        status, out, err = _elgen_command(self._from_bytes("derive") + ["--format", "json"], self._file.bytes)
         if status != 0:
             _raise(1, err)
-        status, latex, err = _elgen_command(["derive", self.path, "--format", "latex"])
+        status, latex, err = _elgen_command(self._from_bytes("derive") + ["--format", "latex"], self._file.bytes)
         if status != 0:
             _raise(1, err)
         return Derivation(_json.loads(out), latex)
@@ -492,15 +496,15 @@ class Model:
         json`): a list of dicts (source, what, value, status, verdict, ...). `expect` adds entries
         of your own (dicts with the [[expect]] keys, e.g. {"what": "euler_lagrange", "coordinate":
         "theta", "value": "..."}), checked as if the model file had them."""
+        arguments = self._from_bytes("check") + ["--format", "json"]
         if not expect:
-            return self._check(["check", self.path, "--format", "json"])
-        with open(self.path, "rb") as f:
-            text = f.read().decode("utf-8")
+            return self._check(arguments, self._file.bytes)
+        text = self._file.bytes.decode("utf-8")
         extra = "".join(_expect_table(e) for e in expect)
         # The model file's text with the entries after it, read by elgen from its standard input
         # under the file's name (messages and locations name the file; appended lines follow it).
         added = text + ("" if text.endswith("\n") else "\n") + extra
-        return self._check(["check", "-", "--stdin-name", self.path, "--format", "json"], added)
+        return self._check(arguments, added.encode("utf-8"))
 
     @staticmethod
     def _check(arguments, text=None):
@@ -510,7 +514,8 @@ class Model:
         return _json.loads(out)
 
     def worksheet(self, experiments=True):
-        """The model's HTML worksheet (`elgen worksheet PATH --format html`), standing alone."""
+        """The model's HTML worksheet (`elgen worksheet PATH --format html`), standing alone. (Its
+        experiments run the file as it is now.)"""
         with _tempfile.TemporaryDirectory(prefix="elgen-") as d:
             a = ["worksheet", self.path, "--output-dir", d, "--format", "html"]
             if not experiments:
