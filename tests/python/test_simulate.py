@@ -172,3 +172,22 @@ def test_a_model_is_the_file_as_it_was_read(tmp_path):
     assert numpy.array_equal(m.simulate(t_end=3).array, before)
     assert later.columns == m.simulate(t_end=3).columns
     assert "k_extra" in elgen.Model(path).parameters  # a new Model reads the new text
+
+
+def test_two_versions_of_one_model_run_side_by_side(tmp_path):
+    # The same name, different dynamics (gravity doubled in the copy): each Model runs its own, and
+    # the copy's run has elsim's bytes for the copy.
+    copy = tmp_path / "bouncing_ball.toml"
+    text = open(model_path("bouncing_ball")).read()
+    assert "- m*g*z" in text
+    copy.write_text(text.replace("- m*g*z", "- 2*m*g*z"))
+    shipped, doubled = elgen.Model(model_path("bouncing_ball")), elgen.Model(copy)
+    for _ in range(2):
+        a, b = shipped.simulate(t_end=0.3), doubled.simulate(t_end=0.3)
+        assert a.trajectory["z"][-1] == pytest.approx(1 - 9.8 * 0.09 / 2, rel=1e-9)
+        assert b.trajectory["z"][-1] == pytest.approx(1 - 9.8 * 0.09, rel=1e-9)
+    out = tmp_path / "elsim.csv"
+    elsim(copy, "--t-end", "0.3", "--output", out)
+    mine = tmp_path / "mine.csv"
+    b.write_csv(mine)
+    assert read_bytes(out) == read_bytes(mine)

@@ -499,7 +499,10 @@ class Model:
         arguments = self._from_bytes("check") + ["--format", "json"]
         if not expect:
             return self._check(arguments, self._file.bytes)
-        text = self._file.bytes.decode("utf-8")
+        try:
+            text = self._file.bytes.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise Error(f"{self.path}: the model file is not UTF-8 text ({e.reason} at byte {e.start})") from None
         extra = "".join(_expect_table(e) for e in expect)
         # The model file's text with the entries after it, read by elgen from its standard input
         # under the file's name (messages and locations name the file; appended lines follow it).
