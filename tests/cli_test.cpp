@@ -538,8 +538,10 @@ TEST(elsim_cli, periodic_orbit_of_the_table_ball_as_json) {
   const double t_star = std::atan2(std::sqrt(1 - c * c), c) / w, v_plus = g * T / 2;
   std::ostringstream command;
   command.precision(17);
-  command << elsim << " " << ELGEN_TEST_DIR << "/models/table_ball.toml --periodic-orbit table --period " << T
-          << " --param A=" << A << " --param w=" << w << " --param e=" << e << " --t-start " << t_star + 0.002
+  // The shipped vibrating table (the same ball and table as tests/models/table_ball.toml), built in:
+  // nothing is compiled (a branch of a model file by path is tested from Python, test_branches).
+  command << elsim << " vibrating_table --periodic-orbit table --period " << T << " --param A=" << A
+          << " --param w=" << w << " --param e=" << e << " --t-start " << t_star + 0.002
           << " --initial y=" << A * std::sin(w * (t_star + 0.002)) << " --initial y_dot=" << v_plus * 1.01
           << " --t-end 100 --rtol 1e-13 --atol 1e-13";
   const auto r = run(command.str() + " 2>&1");
@@ -725,8 +727,10 @@ TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) 
   const std::string csv = temp_path("branch.csv");
   std::ostringstream command;
   command.precision(17);
-  command << elsim << " " << ELGEN_TEST_DIR << "/models/table_ball.toml --periodic-orbit table --period " << T
-          << " --param w=" << w << " --param e=" << e << " --t-start " << t0 << " --initial y=" << A0 * std::sin(w * t0)
+  // The shipped vibrating table (the same ball and table as tests/models/table_ball.toml), built in:
+  // nothing is compiled (a branch of a model file by path is tested from Python, test_branches).
+  command << elsim << " vibrating_table --periodic-orbit table --period " << T << " --param w=" << w
+          << " --param e=" << e << " --t-start " << t0 << " --initial y=" << A0 * std::sin(w * t0)
           << " --initial y_dot=" << g * T / 2 * 1.01 << " --rtol 1e-12 --atol 1e-12";
   const std::string base = command.str();
   std::ostringstream range;
