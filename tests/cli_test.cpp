@@ -505,6 +505,25 @@ TEST(elsim_cli, poincare_sections_write_the_state_after_each_firing) {
 namespace {
 
 // The numbers after "key": in a JSON text (a flat reading, enough for elsim's answers).
+// A CSV file's cells as text (no quoting: elsim writes none), its header apart.
+std::vector<std::vector<std::string>> csv_rows(const std::string& path, std::vector<std::string>& header) {
+  std::istringstream in(read_file(path));
+  std::vector<std::vector<std::string>> rows;
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::string cell;
+    std::istringstream l(line);
+    while (std::getline(l, cell, ',')) out.push_back(cell);
+    if (!line.empty() && line.back() == ',') out.emplace_back();
+    return out;
+  };
+  std::string line;
+  header.clear();
+  if (std::getline(in, line)) header = cells(line);
+  while (std::getline(in, line)) rows.push_back(cells(line));
+  return rows;
+}
+
 std::vector<double> json_numbers(const std::string& json, const std::string& key) {
   std::vector<double> out;
   const auto at = json.find("\"" + key + "\": ");
@@ -719,6 +738,58 @@ TEST(elsim_cli, a_branch_found_late_in_time_is_as_accurate_as_one_found_early) {
 // --continue: the table ball's period-1 branch in A as CSV (every row on the closed form
 // v+ = g T / 2, the phase from A w cos(w t*) = g T (1 - e) / (2 (1 + e))), the period doubling in
 // the JSON at its closed-form amplitude, and the usage errors.
+// --slack follow with a section and in a sweep (the built-in standing swing, its twin built in;
+// it goes slack at t = 13.7 and is jerked taut again): the section rows are the event log's
+// states just after each squat of the same followed run, slack phases included; a sweep's rows are
+// the last rows of the same followed runs one by one.
+TEST(elsim_cli, slack_follow_gives_sections_and_sweeps_of_the_followed_run) {
+  const std::string events = temp_path("followed_events.csv"), section = temp_path("followed_section.csv");
+  const std::string base = elsim + " standing_swing --slack follow --t-end 20";
+  ASSERT_EQ(run(base + " --output /dev/null --events " + events).status, 0);
+  const auto r = run(base + " --poincare squat --output " + section + " 2>&1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> header;
+  const auto log = csv_rows(events, header);
+  const auto rows = csv_rows(section, header);
+  ASSERT_EQ(header,
+            (std::vector<std::string>{"time", "theta", "theta_dot", "length", "energy", "tension", "r_length"}));
+  std::vector<std::vector<std::string>> squats;
+  bool slack_between = false, slack = false;
+  for (const auto& e : log) {
+    if (e[2] == "slack:tension") slack = true;
+    if (e[2] == "taut:tension") slack = false;
+    if (e[2] != "squat") continue;
+    squats.push_back(e);
+    slack_between = slack_between || slack;
+  }
+  EXPECT_TRUE(slack_between) << "no squat while the rope is slack: the section's slack rows are not tested";
+  ASSERT_EQ(rows.size(), squats.size());
+  ASSERT_GE(rows.size(), 10u);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    EXPECT_EQ(rows[k][0], squats[k][1]);                                              // time
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rows[k][1 + i], squats[k][5 + i]);  // the state after
+    EXPECT_EQ(rows[k][4], squats[k][4]);                                              // energy after
+    EXPECT_EQ(rows[k][6], "nan");
+  }
+  // The sweep: each run's last row, as the same run alone ends.
+  const std::string swept = temp_path("followed_sweep.csv");
+  ASSERT_EQ(run(base + " --sweep theta=0.3:0.34:3 --threads 2 --output " + swept).status, 0);
+  const auto grid = csv_rows(swept, header);
+  ASSERT_EQ(header.front(), "theta");
+  ASSERT_EQ(grid.size(), 3u);
+  for (const auto& g : grid) {
+    const std::string alone = temp_path("followed_alone.csv");
+    ASSERT_EQ(run(base + " --initial theta=" + g[0] + " --sample-dt 20 --output " + alone).status, 0);
+    std::vector<std::string> h;
+    const auto own = csv_rows(alone, h);
+    ASSERT_FALSE(own.empty());
+    const std::vector<std::string> expected(own.back().begin(), own.back().end());
+    EXPECT_EQ(std::vector<std::string>(g.begin() + 1, g.begin() + 1 + static_cast<std::ptrdiff_t>(expected.size())),
+              expected);
+    EXPECT_EQ(g[g.size() - 2], "completed");
+  }
+}
+
 TEST(elsim_cli, continue_writes_the_table_balls_branch_and_its_period_doubling) {
   const double g = 9.8, w = 10.0, e = 0.5, T = 2 * M_PI / w, V = g * T * (1 - e) / (2 * (1 + e));
   const double A_min = V / w,

@@ -571,10 +571,11 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   EXPECT_EQ(ball.status, 1);
   EXPECT_THAT(ball.output, HasSubstr("bouncing_ball: --slack follow follows one rope"));
   EXPECT_THAT(ball.output, HasSubstr("this model has 0"));
-  const auto sweep =
-      run(box.env() + elsim + " " + model.string() + " --slack follow --sweep l=1:2:3 --output /dev/null");
-  EXPECT_EQ(sweep.status, 2);
-  EXPECT_THAT(sweep.output, HasSubstr("--slack follow runs one trajectory"));
+  const auto linearized =
+      run(box.env() + elsim + " " + model.string() + " --slack follow --sensitivity --output /dev/null");
+  EXPECT_EQ(linearized.status, 2);
+  EXPECT_THAT(linearized.output,
+              HasSubstr("--slack follow does not combine yet with --periodic-orbit or --sensitivity"));
 }
 
 TEST(model_files, a_followed_model_with_two_ropes_is_refused_saying_so) {

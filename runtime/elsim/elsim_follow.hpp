@@ -8,6 +8,8 @@
 // is slack: it pulls with no force; the energy is the twin's there, its motion along the rope
 // counted), then the rope's free length r_<relax> (its value while taut). The event log has the
 // constrained model's columns; its rows are slack:<name> and taut:<name> beside the file's events.
+// With a section (--poincare EVENT) the rows are the states just after each EVENT; with a sweep's
+// capture, the last row (or the section rows) of each run.
 
 #include <string>
 #include <vector>
@@ -38,7 +40,8 @@ run_summary run_following(const run_request& request) {
   summary.energy_start = system.energy(request.options.t_start, y0);
   std::vector<double> row(columns.size());
   const std::size_t first_constraint = Model::n_outputs - Model::n_constraints;
-  const elgen::runtime::follow_sample_function<Model> sink = [&](const elgen::runtime::follow_sample<Model>& s) {
+  const bool section = !request.poincare.empty();
+  auto write_row = [&](const elgen::runtime::follow_sample<Model>& s) {
     std::size_t k = 0;
     row[k++] = s.t;
     for (std::size_t i = 0; i < N; ++i) row[k++] = s.y[static_cast<Eigen::Index>(i)];
@@ -58,12 +61,27 @@ run_summary run_following(const run_request& request) {
     ++summary.rows;
     if (request.progress) request.progress(s.t);
   };
+  const elgen::runtime::follow_sample_function<Model> sink = [&](const elgen::runtime::follow_sample<Model>& s) {
+    if (!section) return write_row(s);
+    summary.energy_end = s.energy;  // (the last sample's)
+  };
 
   std::vector<std::string> state_names(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
   for (std::size_t i = 0; i < n_controls; ++i) state_names.emplace_back(Model::control_names[i]);
   event_log_writer events(request, state_names);
   const elgen::runtime::event_function<Model> log = [&](const elgen::runtime::event_record<Model>& e) {
     ++summary.events;
+    // A section row: the state just after the event. A record of the twin's (event n_events) is
+    // one of a slack phase: the rope's force is 0; its length and the contact force are not
+    // known there (NaN).
+    if (section && e.label == request.poincare) {
+      elgen::runtime::follow_sample<Model> s;
+      s.t = e.time, s.y = e.y_after, s.u = e.u_after;  // (a followed model has no finite moves)
+      s.slack = e.event == Model::n_events;
+      s.energy = e.energy_after;  // (the twin's in a slack phase, its motion along the rope counted)
+      s.contact = s.rope = std::numeric_limits<double>::quiet_NaN();
+      write_row(s);
+    }
     events.write(e, N, n_controls);
   };
   summary.result = elgen::runtime::follow_slack_pair<Stages>(system, twin, y0, request.options, sink, log);

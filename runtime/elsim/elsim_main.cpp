@@ -197,7 +197,7 @@ std::vector<std::string> sweep_columns(const elsim::model_entry& model, const el
   probe.capture_columns = &columns;
   probe.options.t_end = probe.options.t_start + 1e-9 * std::max(1.0, std::abs(probe.options.t_start));
   probe.options.sample_dt = 0;
-  model.run(probe);
+  probe.slack_follow ? model.run_following(probe) : model.run(probe);
   return columns;
 }
 
@@ -508,10 +508,10 @@ verdict check_launcher(const command_line& c) {
 
 // The options that go together (and with this model).
 verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
-  if (c.slack == "follow" && (!c.sweeps.empty() || !c.orbit_event.empty() || c.derivatives() || !c.poincare.empty()))
+  if (c.slack == "follow" && (!c.orbit_event.empty() || c.derivatives()))
     return usage(
-        "--slack follow runs one trajectory: it does not combine yet with --sweep, --periodic-orbit, "
-        "--sensitivity or --poincare");
+        "--slack follow does not combine yet with --periodic-orbit or --sensitivity (the linearization is not "
+        "followed through the rope's slack phases)");
   if (!c.sweeps.empty() && !c.orbit_event.empty() && (c.sweeps.size() > 1 || !c.continued.empty()))
     return usage("--periodic-orbit sweeps one parameter (one --sweep), and not with --continue");
   if (!c.sweeps.empty() && (c.derivatives() || !c.events.empty()))
@@ -549,6 +549,20 @@ verdict check_capabilities(const command_line& c, const elsim::model_entry& mode
     return usage("this simulator was built without the parameters' sensitivities (--sensitivity-to)");
   if (!c.continued.empty() && !model.branch)
     return usage("this simulator was built without branches of orbits (--continue)");
+  if (c.slack == "follow" && !model.run_following) {
+    const auto ropes = std::count_if(model.constraints.begin(), model.constraints.end(),
+                                     [](const elsim::constraint_info& k) { return k.unilateral; });
+    elsim::standard_error() << "elsim: " << model.name << ": ";
+    if (ropes == 1)  // a built-in model without its twin
+      elsim::standard_error()
+          << "its rope is not followed by this simulator; run its model file (PATH.toml --slack follow), "
+             "which compiles its relaxed twin\n";
+    else
+      elsim::standard_error()
+          << "--slack follow follows one rope (a [[constraint]] with unilateral = true); this model has " << ropes
+          << "\n";
+    return 1;
+  }
   return std::nullopt;
 }
 
@@ -633,20 +647,6 @@ int run_once(const elsim::model_entry& model, elsim::run_request request) {
   if (!elsim::errors_redirected() && isatty(STDERR_FILENO)) {
     progress.emplace(model.name, request.options.t_start, request.options.t_end);
     request.progress = [&](double t) { (*progress)(t); };
-  }
-  if (request.slack_follow && !model.run_following) {
-    const auto ropes = std::count_if(model.constraints.begin(), model.constraints.end(),
-                                     [](const elsim::constraint_info& k) { return k.unilateral; });
-    elsim::standard_error() << "elsim: " << model.name << ": ";
-    if (ropes == 1)  // a built-in model without its twin
-      elsim::standard_error()
-          << "its rope is not followed by this simulator; run its model file (PATH.toml --slack follow), "
-             "which compiles its relaxed twin\n";
-    else
-      elsim::standard_error()
-          << "--slack follow follows one rope (a [[constraint]] with unilateral = true); this model has " << ropes
-          << "\n";
-    return 1;
   }
   elsim::run_summary summary;
   try {
@@ -747,8 +747,6 @@ kept_run run_kept(const model_entry& model, command_line c, std::function<void(d
   if (!v) v = check_combinations(c, model);
   if (!v) v = make_request(c, model, request);
   if (!v) v = check_capabilities(c, model);
-  if (!v && request.slack_follow && !model.run_following)
-    v = usage("--slack follow: " + model.name + " has no rope followed");
   if (v) {
     kept.status = *v;
     kept.message = err.str();

@@ -175,30 +175,34 @@ class event_log_writer {
   std::vector<double> values_;
 };
 
-// Where a run's rows go: the output CSV file, or memory (run_request::kept).
+// Where a run's rows go: the output CSV file; memory (run_request::kept: every row); or a
+// sweep's capture (run_request::capture: the last row, or every row of a section).
 class row_writer {
  public:
-  explicit row_writer(const run_request& request) : kept_(request.kept) {
-    if (!kept_) csv_.emplace(request.output);
+  explicit row_writer(const run_request& request) : request_(request) {
+    if (!request.kept && !request.capture) csv_.emplace(request.output);
   }
   void header(const std::vector<std::string>& columns) {
-    if (csv_)
-      csv_->header(columns);
-    else
-      kept_->columns = columns;
+    if (csv_) csv_->header(columns);
+    if (request_.kept) request_.kept->columns = columns;
+    if (request_.capture_columns) *request_.capture_columns = columns;
   }
   void row(const double* values, std::size_t n) {
-    if (csv_)
+    if (csv_) {
       csv_->row(values, n);
-    else
-      kept_->rows.insert(kept_->rows.end(), values, values + n);
+    } else if (request_.kept) {
+      request_.kept->rows.insert(request_.kept->rows.end(), values, values + n);
+    } else {
+      if (request_.poincare.empty()) request_.capture->clear();  // the last row only
+      request_.capture->insert(request_.capture->end(), values, values + n);
+    }
   }
   void flush() {
     if (csv_) csv_->flush();
   }
 
  private:
-  kept_output* kept_ = nullptr;
+  const run_request& request_;
   std::optional<elgen::runtime::csv_writer> csv_;
 };
 
@@ -232,8 +236,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   typename system_t::vector y0 = system.zero_state();
   for (std::size_t i = 0; i < N; ++i) y0[static_cast<Eigen::Index>(i)] = request.state[i];
 
-  std::optional<row_writer> csv;
-  if (!request.capture) csv.emplace(request);
+  row_writer csv(request);
   bool sticks = false;
   std::vector<std::string> columns = trajectory_columns(model, sticks);
   std::vector<std::string> state_columns(columns.begin() + 1, columns.begin() + 1 + static_cast<std::ptrdiff_t>(N));
@@ -243,8 +246,7 @@ run_summary run_with(const Model& model, const run_request& request) {
   const std::vector<std::size_t>& by_parameter = request.parameter_sensitivity;
   for (const auto& r : state_columns)
     for (const std::size_t j : by_parameter) columns.push_back("phi:" + r + ":" + model.parameter_names[j]);
-  if (csv) csv->header(columns);
-  if (request.capture_columns) *request.capture_columns = columns;
+  csv.header(columns);
   struct no_tracker {};
   using tracker_t = std::conditional_t<linearized, elgen::runtime::state_transition<Model>, no_tracker>;
   constexpr bool with_parameters = linearized && parameter_code;
@@ -294,12 +296,7 @@ run_summary run_with(const Model& model, const run_request& request) {
                                  : std::numeric_limits<double>::quiet_NaN();
         }
     }
-    if (csv) {
-      csv->row(row.data(), c);
-    } else {
-      if (request.poincare.empty()) request.capture->clear();  // the last row only
-      request.capture->insert(request.capture->end(), row.begin(), row.begin() + static_cast<std::ptrdiff_t>(c));
-    }
+    csv.row(row.data(), c);
     ++summary.rows;
     if (request.progress) request.progress(t);
   };
@@ -344,7 +341,7 @@ run_summary run_with(const Model& model, const run_request& request) {
       if (parameter_tracker && summary.sensitivity_problem.empty())
         summary.sensitivity_problem = parameter_tracker->problem();
   }
-  if (csv) csv->flush();
+  csv.flush();
   events.flush();
   return summary;
 }

@@ -120,7 +120,7 @@ inline std::vector<sweep_point> run_grid(const model_entry& m, const run_request
       r.capture_columns = &names[w];
       r.progress = nullptr;
       try {
-        const run_summary s = m.run(r);
+        const run_summary s = r.slack_follow ? m.run_following(r) : m.run(r);
         p.outcome = elgen::runtime::outcome_name(s.result.status);
         p.message = s.result.message;
         p.events = s.events;
