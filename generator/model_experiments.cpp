@@ -140,8 +140,6 @@ class experiments_reader : section_reader {
 
   // The keys that only a sweep or a section takes, and the keys they do not take.
   void check_points_keys(const toml_value& e, const std::string& item, const experiment& x) {
-    if (x.slack_follow && x.draws_points())
-      fail(line_of(e.at("slack")), item, "slack = \"follow\" runs one trajectory: not with sweep or poincare");
     if (x.transient > 0 && x.poincare.empty() && !x.is_branch())
       fail(line_of(e.at("transient")), item, "transient leaves out section points: it needs poincare = \"EVENT\"");
     if (x.transient >= x.t_end)

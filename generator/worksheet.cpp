@@ -1134,6 +1134,13 @@ void experiment_head(std::ostream& o, const model& m, const experiment& x) {
     << (x.atol != x.rtol ? " / " + number(x.atol) : "");
   if (!x.draws_points()) o << ", samples every " << number(x.sample_dt);
   o << ".\n\n";
+  if (x.slack_follow)
+    for (const auto& k : m.constraints)
+      if (k.unilateral)
+        o << "The rope " << markdown_code(k.name)
+          << " is followed through its slack phases: free flight within its reach, then the jerk that makes it taut "
+             "(`elsim --slack follow`)"
+          << (x.sweep.empty() ? "" : ", in every run") << ".\n\n";
   if (!x.sweep.empty()) {
     const auto& s = x.sweep.front();
     o << "Sweep: " << s.count << " runs, $" << name_latex(s.name) << "$ from " << number(s.from) << " to "

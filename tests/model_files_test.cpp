@@ -498,7 +498,9 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   const sandbox box("follow");
   const fs::path model = box.dir / "models" / "rope_follow.toml";
   std::ofstream(model) << elgen::testing::rope_tension_model("rope_follow", "0", true, "4.666666666666667")
-                       << "[[experiment]]\nname = \"flight\"\nt_end = 4\nsample_dt = 0.01\nslack = \"follow\"\n";
+                       << "[[experiment]]\nname = \"flight\"\nt_end = 4\nsample_dt = 0.01\nslack = \"follow\"\n"
+                       << "[[experiment]]\nname = \"speeds\"\nt_end = 4\nslack = \"follow\"\n"
+                       << "sweep = { theta_dot = [4.0, 5.0, 3] }\n";
   const std::string plain_csv = (box.dir / "plain.csv").string(), csv = (box.dir / "follow.csv").string(),
                     events = (box.dir / "events.csv").string();
   const auto plain = run(box.env() + elsim + " " + model.string() + " --t-end 4 --output " + plain_csv);
@@ -554,6 +556,28 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
   EXPECT_THAT(md, HasSubstr("`slack:tension`"));
   EXPECT_THAT(md, HasSubstr("`taut:tension`"));
   EXPECT_EQ(read_file(sheet / "rope_follow_flight.csv"), read_file(csv));
+  // Its followed sweep: each run's last row is the followed run's own (the first goes slack and is
+  // still flying at t = 4: r_l below its value).
+  EXPECT_THAT(md, HasSubstr("is followed through its slack phases: free flight within its reach, then the jerk that "
+                            "makes it taut (`elsim --slack follow`), in every run."));
+  std::istringstream swept(read_file(sheet / "rope_follow_speeds.csv"));
+  std::string line;
+  std::getline(swept, line);
+  EXPECT_EQ(line, "theta_dot,time,theta,theta_dot,energy,tension,r_l,outcome,events");
+  std::size_t swept_rows = 0;
+  while (std::getline(swept, line)) {
+    const std::string speed = line.substr(0, line.find(','));
+    const std::string alone = (box.dir / ("alone_" + speed + ".csv")).string();
+    ASSERT_EQ(run(box.env() + elsim + " " + model.string() +
+                  " --slack follow --t-end 4 --sample-dt 4 --initial theta_dot=" + speed + " --output " + alone)
+                  .status,
+              0);
+    const std::string own = read_file(alone);
+    const std::string last = own.substr(own.rfind('\n', own.size() - 2) + 1);
+    EXPECT_EQ(line.substr(speed.size() + 1, last.size() - 1), last.substr(0, last.size() - 1)) << speed;
+    ++swept_rows;
+  }
+  EXPECT_EQ(swept_rows, 3u);
 
   // Built in: the standing swing's twin is in elsim; the seated swing's is not (elgen refuses it:
   // a sudden lean with the rope free); the bouncing ball has no rope.

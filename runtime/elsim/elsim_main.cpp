@@ -506,8 +506,9 @@ verdict check_launcher(const command_line& c) {
   return std::nullopt;
 }
 
-// The options that go together (and with this model).
-verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
+// The options that go together, whatever the model: checked before a model file is loaded (a usage
+// error costs no compile).
+verdict check_option_combinations(const command_line& c) {
   if (c.slack == "follow" && (!c.orbit_event.empty() || c.derivatives()))
     return usage(
         "--slack follow does not combine yet with --periodic-orbit or --sensitivity (the linearization is not "
@@ -522,20 +523,26 @@ verdict check_combinations(const command_line& c, const elsim::model_entry& mode
     return usage("--returns, --period and --continue go with --periodic-orbit EVENT");
   if (!c.period_scales.empty() && (c.orbit_event.empty() || (c.continued.empty() && c.sweeps.empty())))
     return usage("--period-scales goes with --periodic-orbit and --continue (or --sweep)");
-  if (!c.period_scales.empty() && model.autonomous)
-    return usage("--period-scales: model '" + model.name + "' does not depend on time; its orbits' periods are found");
   if (c.continued.empty() && (c.step != 0 || c.switch_at_doubling || !c.section_points.empty()))
     return usage("--step, --switch and --section-points go with --continue");
   if (c.orbit_event.empty()) return std::nullopt;
   if (c.returns < 1) return usage("--returns must be at least 1");
+  if (c.derivatives() || !c.poincare.empty())
+    return usage("--periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare");
+  return std::nullopt;
+}
+
+// The options that go with this model (whether it depends on time).
+verdict check_combinations(const command_line& c, const elsim::model_entry& model) {
+  if (!c.period_scales.empty() && model.autonomous)
+    return usage("--period-scales: model '" + model.name + "' does not depend on time; its orbits' periods are found");
+  if (c.orbit_event.empty()) return std::nullopt;
   if (!model.autonomous && !(c.period > 0))
     return usage("--periodic-orbit: model '" + model.name +
                  "' depends on time explicitly: give the orbit's period with --period T (a multiple of the forcing's "
                  "period)");
   if (model.autonomous && c.period != 0)
     return usage("--period: model '" + model.name + "' does not depend on time; its orbits' periods are found");
-  if (c.derivatives() || !c.poincare.empty())
-    return usage("--periodic-orbit writes JSON only; it does not combine with --sensitivity or --poincare");
   return std::nullopt;
 }
 
@@ -677,6 +684,8 @@ int program_main(int argc, char** argv) {
       elsim::standard_output() << m.name << "\t" << m.title << "\t" << m.hash << "\n";
     return 0;
   }
+  if (!c.describe)
+    if (const verdict v = check_option_combinations(c)) return *v;
   const elsim::model_entry* found = nullptr;
   if (const verdict v = find_model(c, found)) return *v;
   const elsim::model_entry& model = *found;
@@ -734,6 +743,16 @@ loader_settings settings_for(const command_line& c) {
   return settings;
 }
 
+int check_without_model(command_line c, std::string& message) {
+  std::ostringstream out, err;
+  const redirect_streams redirected(out, err);
+  verdict v = check_words(c);
+  if (!v) v = check_options(c);
+  if (!v) v = check_option_combinations(c);
+  message = err.str();
+  return v ? *v : 0;
+}
+
 kept_run run_kept(const model_entry& model, command_line c, std::function<void(double)> progress) {
   kept_run kept;
   std::ostringstream out, err;
@@ -744,6 +763,7 @@ kept_run run_kept(const model_entry& model, command_line c, std::function<void(d
   verdict v = check_words(c);
   if (!v) v = check_options(c);
   if (!v) v = check_event_options(c, model);
+  if (!v) v = check_option_combinations(c);
   if (!v) v = check_combinations(c, model);
   if (!v) v = make_request(c, model, request);
   if (!v) v = check_capabilities(c, model);

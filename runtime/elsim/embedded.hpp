@@ -52,6 +52,10 @@ struct kept_run {
   std::string message;
 };
 
+// The checks of `c` that need no model (before a model file is compiled for it): 0, or elsim's
+// exit status with its message.
+int check_without_model(command_line c, std::string& message);
+
 // `elsim MODEL <c's options>` as a plain run (no --sweep, --periodic-orbit, --describe), its
 // output and event log kept: every check and message of elsim's. `c.output` and `c.events` are
 // not used. `progress` is called with t at every output row; an exception it throws ends the run

@@ -302,7 +302,10 @@ PYBIND11_MODULE(_elgen, m) {
         interrupt_watch watch;
         {
           py::gil_scoped_release free;
-          if (const elsim::model_entry* e = f.entry(c, error, notes))
+          std::string refused;
+          if (const int status = elsim::check_without_model(c, refused); status != 0)  // before any compile
+            run->status = status, run->message = refused;
+          else if (const elsim::model_entry* e = f.entry(c, error, notes))
             *run = elsim::run_kept(*e, c, [&](double) { watch.poll(); });
           else
             run->status = 1, run->message = error + "\n";
