@@ -602,6 +602,20 @@ TEST(model_files, a_rope_followed_by_path_goes_slack_flies_and_is_taut_again) {
               HasSubstr("--slack follow does not combine yet with --periodic-orbit or --sensitivity"));
 }
 
+// Options that do not go together are refused before the model file is compiled: no entry is
+// made, nothing is said of compiling.
+TEST(model_files, a_usage_error_compiles_nothing) {
+  const sandbox box("usage_first");
+  const fs::path file = box.copy("bouncing_ball");
+  for (const char* options : {" --slack follow --sensitivity", " --threads 2", " --sweep z=1:2:3 --events e.csv",
+                              " --returns 2", " --max-events 0", " --method euler"}) {
+    const auto r = run(box.env() + elsim + " " + file.string() + options + " --output /dev/null");
+    EXPECT_EQ(r.status, 2) << options << ": " << r.output;
+    EXPECT_THAT(r.output, Not(HasSubstr("compiling"))) << options;
+  }
+  EXPECT_EQ(box.entries(), 0u);
+}
+
 TEST(model_files, a_followed_model_with_two_ropes_is_refused_saying_so) {
   const sandbox box("follow_two");
   const fs::path model = box.dir / "models" / "two_ropes.toml";

@@ -96,3 +96,11 @@ def test_a_missing_or_broken_model_file_is_an_error(tmp_path):
     unnumbered = lambda text: re.sub(r"\.tmp-[0-9]+", ".tmp-N", text.strip())
     assert status == 1 and unnumbered(str(raised.value)) == unnumbered(err)
     assert "broken.toml" in str(raised.value)
+
+
+def test_options_that_do_not_go_together_compile_nothing(capfd):
+    m = elgen.Model(model_path("seated_swing"))
+    capfd.readouterr()
+    with pytest.raises(elgen.UsageError, match="--slack follow does not combine yet"):
+        m.simulate(slack="follow", sensitivity=True)  # would need a followed, linearized entry
+    assert "compiling" not in capfd.readouterr().err
