@@ -3,6 +3,7 @@ import csv
 import json
 
 import numpy
+import pytest
 
 import elgen
 from conftest import elsim, model_path
@@ -30,6 +31,10 @@ def test_a_sweep_is_elsims_csv(tmp_path):
         assert row[-2] == mine.outcome[k] == "completed" and int(row[-1]) == mine.events[k]
     # a run's final height is not its start: the two z's are told apart
     assert not numpy.array_equal(mine.axes["z"], mine.columns["z"])
+    with pytest.raises(ValueError):
+        elgen.Model(model_path("bouncing_ball")).sweep({})
+    with pytest.raises(elgen.UsageError, match="'zz' is neither a parameter nor an initial value"):
+        elgen.Model(model_path("bouncing_ball")).sweep({"zz": (0, 1, 3)})
 
 
 def test_a_run_with_its_state_transition_matrix_has_elsims_bytes(tmp_path):

@@ -460,6 +460,8 @@ class Model:
         numerical failure is its row's outcome."""
         import numpy
 
+        if not isinstance(axes, dict) or not axes:
+            raise ValueError("sweep: axes maps each swept name to (from, to, count); none given")
         with _tempfile.TemporaryDirectory(prefix="elgen-") as d:
             out_csv = _os.path.join(d, "sweep.csv")
             a = ["--output", out_csv] + self._common(params, initial, t_end, rtol, atol, method)
