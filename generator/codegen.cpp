@@ -12,6 +12,7 @@
 #include "constraints.hpp"
 #include "cse.hpp"
 #include "derivative.hpp"
+#include "elgen/runtime/names.hpp"
 #include "elgen/runtime/text.hpp"
 #include "escape.hpp"
 #include "model_error.hpp"
@@ -678,10 +679,16 @@ class emitter {
   }
 
   // The outputs, then each constraint's force (a trajectory column like an output; refused
-  // where it reads accelerations that have no closed form).
+  // where it reads accelerations that have no closed form). A rope's force is its slack event's
+  // guard already (with_slack_events): derived once.
   static std::vector<named_expression> output_columns(const model& m, const derivation& d) {
     std::vector<named_expression> columns = m.outputs;
-    for (const constraint& k : m.constraints) columns.push_back({k.name, force_of_state(m, d, k), "", k.line});
+    for (const constraint& k : m.constraints) {
+      const std::string slack = std::string(runtime::slack_event_prefix) + k.name;
+      const auto watch =
+          std::find_if(m.events.begin(), m.events.end(), [&](const event& e) { return e.name == slack; });
+      columns.push_back({k.name, watch != m.events.end() ? watch->guard : force_of_state(m, d, k), "", k.line});
+    }
     return columns;
   }
 
