@@ -109,7 +109,7 @@ def test_python_goes_on_while_a_run_goes():
 
     def run():
         span["start"] = time.perf_counter()
-        m.simulate(t_end=400, sample_dt=0)
+        m.simulate(t_end=2000, sample_dt=0)  # about half a second: room for a busy machine
         span["end"] = time.perf_counter()
 
     worker = threading.Thread(target=run)
