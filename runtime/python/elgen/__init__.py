@@ -424,13 +424,16 @@ class Model:
         """The branch of periodic orbits through `event`'s section as parameter (or control) `name`
         goes from `start` to `stop` (`elsim --periodic-orbit EVENT --continue NAME=FROM:TO`):
         a dict with `points` (column -> numpy array: name, period, state, multipliers, stable,
-        label) and `bifurcations` (elsim's JSON)."""
+        label), `sections` (every point's returns to the section, as --section-points writes
+        them: name, point, return, time, state, stable; a doubled branch has two per point: a
+        bifurcation diagram) and `bifurcations` (elsim's JSON)."""
         import numpy
 
         with _tempfile.TemporaryDirectory(prefix="elgen-") as d:
-            out_csv = _os.path.join(d, "branch.csv")
+            out_csv, sections_csv = _os.path.join(d, "branch.csv"), _os.path.join(d, "sections.csv")
             a = ["--periodic-orbit", str(event), "--continue", f"{name}={_number(name, start)}:{_number(name, stop)}",
-                 "--output", out_csv] + self._common(params, initial, None, rtol, atol, method)
+                 "--output", out_csv, "--section-points", sections_csv] + self._common(params, initial, None, rtol,
+                                                                                       atol, method)
             if returns is not None:
                 a += ["--returns", str(int(returns))]
             if period is not None:
@@ -447,6 +450,7 @@ class Model:
                 _raise(status, err)
             result = _json.loads(out) if out.strip() else {}
             result["points"] = _read_csv_columns(out_csv, numpy)
+            result["sections"] = _read_csv_columns(sections_csv, numpy) if _os.path.exists(sections_csv) else {}
             if status == 3:
                 result["stopped"] = err.strip()
             return result
