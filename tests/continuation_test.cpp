@@ -356,6 +356,32 @@ struct duffing_reference {
   }
 };
 
+namespace {
+
+// A branch of a forced oscillator's orbits (section event 0, period T) in parameter `which` from
+// `from` to `to`, at tolerances tight enough for the shooting references.
+continuation_options forced_branch(std::size_t which, double from, double to, double period) {
+  continuation_options o;
+  o.parameter = which;
+  o.from = from, o.to = to;
+  o.orbit.event = 0;
+  o.orbit.period = period;
+  o.orbit.t_limit = 2 * period;
+  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
+  o.orbit.tolerance = 1e-10;
+  return o;
+}
+
+// The branch's points labelled `label`.
+std::vector<branch_point> labelled(const branch_result& b, const std::string& label) {
+  std::vector<branch_point> out;
+  for (const auto& p : b.points)
+    if (p.label == label) out.push_back(p);
+  return out;
+}
+
+}  // namespace
+
 // A fold on a smooth forced oscillator: the hardening Duffing oscillator above its resonance,
 // continued in F, turns twice (the jump phenomenon's folds); each fold is where the branch's F,
 // parametrized by the section position, is extremal in an independent RK4 shooting computation.
@@ -365,21 +391,12 @@ TEST(continuation, duffing_folds_equal_an_independent_shooting_reference) {
   ASSERT_STREQ(Duffing::parameter_names[4], "F");
   const duffing_reference ref{s.p[0], s.p[1], s.p[2], s.p[3], s.p[5]};
   const double period = 2 * M_PI / ref.w;
-  continuation_options o;
-  o.parameter = 4;
-  o.from = 0.3, o.to = 2.0;
-  o.orbit.event = 0;
-  o.orbit.period = period;
-  o.orbit.t_limit = 2 * period;
-  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
-  o.orbit.tolerance = 1e-10;
+  const continuation_options o = forced_branch(4, 0.3, 2.0, period);
   s.p[4] = o.from;
   // The small-amplitude orbit at F = 0.3 from rest: x = 0 at t = 0 is near it.
   const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<Duffing>::vector(-0.3, 0.0), o);
   ASSERT_TRUE(b.reached) << b.message;
-  std::vector<branch_point> folds;
-  for (const auto& p : b.points)
-    if (p.label == "fold") folds.push_back(p);
+  const std::vector<branch_point> folds = labelled(b, "fold");
   ASSERT_EQ(folds.size(), 2u);
   EXPECT_GT(folds[0].parameter, folds[1].parameter) << "up to the first fold, back down to the second";
   for (std::size_t i = 0; i < 2; ++i) {
@@ -492,14 +509,7 @@ TEST(continuation, a_neimark_sacker_point_equals_an_independent_shooting_referen
   ASSERT_STREQ(VdP::parameter_names[1], "F");
   const van_der_pol_reference ref{s.p[0], s.p[2]};
   const double period = 2 * M_PI / ref.w;
-  continuation_options o;
-  o.parameter = 1;
-  o.from = 0.3, o.to = 0.5;
-  o.orbit.event = 0;
-  o.orbit.period = period;
-  o.orbit.t_limit = 2 * period;
-  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
-  o.orbit.tolerance = 1e-10;
+  const continuation_options o = forced_branch(1, 0.3, 0.5, period);
   s.p[1] = o.from;
   // Near the (unstable) orbit at F = 0.3, as a plain run's section points approach it.
   double x0 = -0.98, v0 = -0.74;
@@ -507,9 +517,7 @@ TEST(continuation, a_neimark_sacker_point_equals_an_independent_shooting_referen
   ASSERT_GT(mu_at_from, 1.05);
   const branch_result b = continue_periodic_orbits(s, 0.0, lagrangian_system<VdP>::vector(x0, v0), o);
   ASSERT_TRUE(b.reached) << b.message;
-  std::vector<branch_point> ns;
-  for (const auto& p : b.points)
-    if (p.label == "neimark_sacker") ns.push_back(p);
+  const std::vector<branch_point> ns = labelled(b, "neimark_sacker");
   ASSERT_EQ(ns.size(), 1u);
   for (const auto& m : ns[0].multipliers) {
     EXPECT_NEAR(std::abs(m), 1.0, 1e-6);

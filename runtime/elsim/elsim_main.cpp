@@ -619,6 +619,24 @@ verdict make_request(const command_line& c, const elsim::model_entry& model, els
   return std::nullopt;
 }
 
+// The checks that need no model (an embedding program's options are not parsed by CLI11: the
+// words too), before a model file is loaded.
+verdict checks_without_model(command_line& c) {
+  verdict v = check_words(c);
+  if (!v) v = check_options(c);
+  if (!v) v = check_option_combinations(c);
+  return v;
+}
+
+// The checks with the model, and the run they describe.
+verdict checks_with_model(const command_line& c, const elsim::model_entry& model, elsim::run_request& request) {
+  verdict v = check_event_options(c, model);
+  if (!v) v = check_combinations(c, model);
+  if (!v) v = make_request(c, model, request);
+  if (!v) v = check_capabilities(c, model);
+  return v;
+}
+
 // ---- what runs ----------------------------------------------------------------------------------
 
 // The summary line on standard error, and the exit status of how the run ended.
@@ -684,8 +702,10 @@ int program_main(int argc, char** argv) {
       elsim::standard_output() << m.name << "\t" << m.title << "\t" << m.hash << "\n";
     return 0;
   }
-  if (!c.describe)
+  if (!c.describe) {
+    if (const verdict v = check_launcher(c)) return *v;
     if (const verdict v = check_option_combinations(c)) return *v;
+  }
   const elsim::model_entry* found = nullptr;
   if (const verdict v = find_model(c, found)) return *v;
   const elsim::model_entry& model = *found;
@@ -694,12 +714,8 @@ int program_main(int argc, char** argv) {
                                                              : elsim::describe_text(model));
     return 0;
   }
-  if (const verdict v = check_event_options(c, model)) return *v;
-  if (const verdict v = check_launcher(c)) return *v;
-  if (const verdict v = check_combinations(c, model)) return *v;
   elsim::run_request request;
-  if (const verdict v = make_request(c, model, request)) return *v;
-  if (const verdict v = check_capabilities(c, model)) return *v;
+  if (const verdict v = checks_with_model(c, model, request)) return *v;
   if (!c.orbit_event.empty()) {
     elsim::orbit_command o;
     o.event = c.orbit_event;
@@ -746,9 +762,7 @@ loader_settings settings_for(const command_line& c) {
 int check_without_model(command_line c, std::string& message) {
   std::ostringstream out, err;
   const redirect_streams redirected(out, err);
-  verdict v = check_words(c);
-  if (!v) v = check_options(c);
-  if (!v) v = check_option_combinations(c);
+  const verdict v = checks_without_model(c);
   message = err.str();
   return v ? *v : 0;
 }
@@ -760,13 +774,8 @@ kept_run run_kept(const model_entry& model, command_line c, std::function<void(d
   c.output = "-";
   c.events.clear();
   run_request request;
-  verdict v = check_words(c);
-  if (!v) v = check_options(c);
-  if (!v) v = check_event_options(c, model);
-  if (!v) v = check_option_combinations(c);
-  if (!v) v = check_combinations(c, model);
-  if (!v) v = make_request(c, model, request);
-  if (!v) v = check_capabilities(c, model);
+  verdict v = checks_without_model(c);
+  if (!v) v = checks_with_model(c, model, request);
   if (v) {
     kept.status = *v;
     kept.message = err.str();
