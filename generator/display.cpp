@@ -265,6 +265,44 @@ GiNaC::ex display_form::value() const {
 
 display_form make_display(const model& m, const GiNaC::ex& e) { return display_builder(m).build(e); }
 
+namespace {
+
+// A term's product in LaTeX, as books write it: where factors have negative powers, they go under
+// one fraction bar with the number's denominator: -\frac{l_2\,\Omega}{l_1\,(m_1 + m_2)}.
+std::string latex_term(const expression_printer& printer, const GiNaC::numeric& magnitude,
+                       const std::vector<GiNaC::ex>& factors) {
+  const auto product = [](const std::vector<std::string>& parts) {
+    std::string out;
+    for (std::size_t k = 0; k < parts.size(); ++k) out += (k > 0 ? "\\," : "") + parts[k];
+    return out;
+  };
+  std::vector<std::string> top, bottom;
+  std::vector<GiNaC::ex> denominators;
+  for (const auto& f : factors) {
+    if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::numeric>(f.op(1)) &&
+        GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative()) {
+      const GiNaC::numeric exponent = -GiNaC::ex_to<GiNaC::numeric>(f.op(1));
+      denominators.push_back(exponent == 1 ? f.op(0) : GiNaC::ex(GiNaC::power(f.op(0), exponent).hold()));
+    } else {
+      top.push_back(printer.print_factor(f));
+    }
+  }
+  // A leading number needs no parentheses: 1/2*m*l^2 reads back as (1/2)*m*l^2.
+  if (denominators.empty() || !magnitude.is_rational()) {
+    if (magnitude != 1 || factors.empty()) top.insert(top.begin(), printer.print(magnitude));
+    if (denominators.empty()) return product(top);
+  } else {
+    if (magnitude.numer() != 1) top.insert(top.begin(), printer.print(GiNaC::numeric(magnitude.numer())));
+    if (magnitude.denom() != 1) bottom.push_back(printer.print(GiNaC::numeric(magnitude.denom())));
+  }
+  // A lone denominator needs no parentheses under the bar; several are factors of a product.
+  const bool lone = denominators.size() == 1 && bottom.empty();
+  for (const auto& f : denominators) bottom.push_back(lone ? printer.print(f) : printer.print_factor(f));
+  return "\\frac{" + (top.empty() ? std::string("1") : product(top)) + "}{" + product(bottom) + "}";
+}
+
+}  // namespace
+
 std::string print_display(const display_form& f, dialect d) {
   if (f.terms.empty()) return "0";
   const expression_printer printer(d);
@@ -278,14 +316,13 @@ std::string print_display(const display_form& f, dialect d) {
     const display_term& t = f.terms[i];
     const bool negative = t.coefficient.is_negative();
     const GiNaC::numeric magnitude = GiNaC::abs(t.coefficient);
-    std::vector<std::string> parts;
-    // A leading number needs no parentheses: 1/2*m*l^2 reads back as (1/2)*m*l^2.
-    if (magnitude != 1 || t.factors.empty()) parts.push_back(printer.print(magnitude));
-    for (const auto& factor : t.factors) parts.push_back(printer.print_factor(factor));
-    std::string product;
-    for (std::size_t k = 0; k < parts.size(); ++k) {
-      if (k > 0) product += latex ? "\\," : "*";
-      product += parts[k];
+    std::string product = latex ? latex_term(printer, magnitude, t.factors) : "";
+    if (!latex) {
+      std::vector<std::string> parts;
+      // A leading number needs no parentheses: 1/2*m*l^2 reads back as (1/2)*m*l^2.
+      if (magnitude != 1 || t.factors.empty()) parts.push_back(printer.print(magnitude));
+      for (const auto& factor : t.factors) parts.push_back(printer.print_factor(factor));
+      for (std::size_t k = 0; k < parts.size(); ++k) product += (k > 0 ? "*" : "") + parts[k];
     }
     if (i == 0)
       out = negative ? "-" + product : product;

@@ -560,6 +560,36 @@ position = ["x + l*sin(theta)", "-l*cos(theta)"]
   EXPECT_EQ(plain.outcome, verdict::error) << plain.detail;
 }
 
+// The paper's (5.11): for l1 = eps l2 and small theta1 (theta1 = eps theta1), by hand from (5.3),
+// (m1 + m2) l1 theta1_ddot = -sin(theta1) (m2 l2 (theta2_ddot sin(theta2) + theta2_dot^2 cos(theta2))
+// + (m1 + m2) g) with theta2_ddot = -g/l2 sin(theta2) + O(eps): the bracket is l2 Omega, with
+// E2 = theta2_dot^2/2 - omega^2 cos(theta2). A wrong factor in Omega, or E2 with the other sign,
+// differs already at order eps^0.
+TEST(check, the_paper_5_11_stability_coefficient_agrees_to_first_order_in_l1_over_l2) {
+  const fixture f("orthogonal_pendulum");
+  const std::vector<std::pair<std::string, std::string>> given = {{"l1", "eps*l2"}, {"theta1", "eps*theta1"}};
+  const auto entry = [&](const std::string& omega_factor, const std::string& e2, int order) {
+    const std::vector<std::pair<std::string, std::string>> where = {
+        {"omega", "sqrt(g/l2)"},
+        {"E2", e2},
+        {"Omega", "m1*omega^2 + m2*(" + omega_factor + "*omega^2*cos(theta2) + 2*E2)*cos(theta2)"}};
+    return check_one(f.m, f.d, f.e, "acceleration.theta1", "-l2*Omega*theta1/(l1*(m1 + m2))", {}, where, given, {},
+                     "eps", order);
+  };
+  const std::string e2 = "theta2_dot^2/2 - omega^2*cos(theta2)";
+  const check_result printed = entry("3", e2, 1);
+  EXPECT_EQ(printed.outcome, verdict::agrees) << printed.detail;
+  const check_result second = entry("3", e2, 2);  // the theta1_dot^2 term is O(eps)
+  ASSERT_EQ(second.outcome, verdict::differs) << second.detail;
+  EXPECT_THAT(second.detail, HasSubstr("of order eps^1, not eps^2"));
+  for (const auto& [factor, energy] :
+       {std::pair<std::string, std::string>{"2", e2}, {"3", "theta2_dot^2/2 + omega^2*cos(theta2)"}}) {
+    const check_result wrong = entry(factor, energy, 1);
+    ASSERT_EQ(wrong.outcome, verdict::differs) << factor << ", " << energy << ": " << wrong.detail;
+    EXPECT_THAT(wrong.detail, HasSubstr("of order eps^0")) << wrong.detail;
+  }
+}
+
 // A guard of time alone is solved for t: a kick at t = t_k whose reset reads t, written by hand
 // with the instant substituted, agrees there; a wrong instant differs.
 TEST(check, a_jump_at_an_instant_is_checked_at_that_instant) {

@@ -124,6 +124,18 @@ L = "1/2*length^2*theta_dot^2*sin(theta)^2 + g*length*cos(theta)"
   EXPECT_EQ(latex, "\\mathrm{length}^{2}\\,\\sin^{2}\\left(\\theta\\right)");
 }
 
+// A term's negative powers go under one fraction bar with the number's denominator, as books
+// write them; a term without them keeps its leading number (1/2 m l^2). Each form reads back.
+TEST(display, latex_writes_a_term_with_denominators_as_one_fraction) {
+  const derived_model x("orthogonal_pendulum");
+  const auto latex = [&](const std::string& text) { return display_latex(x.m, parse_expression(text, x.m.table)); };
+  EXPECT_EQ(latex("-l2*m2*theta1/(l1*(m1 + m2))"),
+            "-\\frac{m_{2}\\,l_{2}\\,\\theta_{1}}{l_{1}\\,\\left(m_{1} + m_{2}\\right)}");
+  EXPECT_EQ(latex("3*g*cos(theta1)/(2*l1)"), "\\frac{3\\,g\\,\\cos\\left(\\theta_{1}\\right)}{2\\,l_{1}}");
+  EXPECT_EQ(latex("g/l1^2"), "\\frac{g}{l_{1}^{2}}");
+  EXPECT_EQ(latex("1/2*m1*l1^2"), "\\frac{1}{2}\\,m_{1}\\,l_{1}^{2}");
+}
+
 // The orthogonal pendulum's mass matrix and forcing as the paper prints them (5.3)-(5.4).
 TEST(display, the_orthogonal_pendulum_mass_matrix_and_forcing_are_golden) {
   const derived_model x("orthogonal_pendulum");
