@@ -322,6 +322,9 @@ struct spherical_pendulum {
   static constexpr std::array<bool, n_events> event_has_move{{}};
   static constexpr std::array<bool, n_events> event_can_stick{{}};
   static constexpr std::array<bool, n_events> event_guard_moves{{}};
+  // Whether guard_rates() reads the accelerations dydt_[n..2n) (else the event engine samples
+  // the guards without evaluating the equations of motion).
+  static constexpr bool guard_rates_read_accelerations = false;
 
   // Guards g_k(t, y, u): event k fires where g_k crosses zero (a rope's force reads the controls' rates, zero between finite-time moves).
   static void guards(double /*t*/, const double* /*y_*/, const double* /*u_*/, const double* /*p_*/, const double* /*ud_*/, const double* /*udd_*/, double* /*g_*/) {

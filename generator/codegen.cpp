@@ -561,13 +561,18 @@ class emitter {
     array("bool", "event_has_move", moves);
     array("bool", "event_can_stick", sticks);
     array("bool", "event_guard_moves", moving_guards);  // a stop whose guard reads t or a control
-    o << "\n";
     std::vector<GiNaC::ex> guards, rates, scales;
     for (std::size_t k = 0; k < k_events; ++k) {
       guards.push_back(m_.events[k].guard);
       rates.push_back(e_.events[k].guard_rate);
       scales.push_back(e_.events[k].guard_scale);
     }
+    bool rates_read_accelerations = false;
+    for (const GiNaC::ex& rate : rates)
+      for (const auto& c : m_.coordinates) rates_read_accelerations = rates_read_accelerations || rate.has(c.q_ddot);
+    o << "  // Whether guard_rates() reads the accelerations dydt_[n..2n) (else the event engine samples\n"
+      << "  // the guards without evaluating the equations of motion).\n"
+      << "  static constexpr bool guard_rates_read_accelerations = " << flag(rates_read_accelerations) << ";\n\n";
     function(o,
              "Guards g_k(t, y, u): event k fires where g_k crosses zero (a rope's force reads the controls' "
              "rates, zero between finite-time moves).",

@@ -199,6 +199,43 @@ TEST(generated_code, exposes_names_and_defaults) {
   EXPECT_FALSE(models::planar_chain::has_accelerations && false);
 }
 
+namespace {
+
+// Whether the generated guard rates change with the accelerations in dydt (their values at the
+// defaults, the accelerations 0 and then 1.7 + k); the flag the engine trusts must say so.
+template <class Model>
+void check_rates_flag(bool expected) {
+  SCOPED_TRACE(Model::name);
+  if constexpr (Model::n_events > 0) {
+    std::array<double, Model::n_state> dydt{};
+    std::array<double, Model::n_controls + 1> u{}, ud{}, udd{}, uddd{};
+    for (std::size_t k = 0; k < Model::n_controls; ++k) u[k] = Model::default_controls[k];
+    for (std::size_t k = 0; k < Model::n_coordinates; ++k) dydt[k] = Model::default_state[Model::n_coordinates + k];
+    std::array<double, Model::n_events> still{}, moving{};
+    Model::guard_rates(0.3, Model::default_state.data(), u.data(), Model::default_parameters.data(), dydt.data(),
+                       ud.data(), udd.data(), uddd.data(), still.data());
+    for (std::size_t k = 0; k < Model::n_coordinates; ++k) dydt[Model::n_coordinates + k] = 1.7 + double(k);
+    Model::guard_rates(0.3, Model::default_state.data(), u.data(), Model::default_parameters.data(), dydt.data(),
+                       ud.data(), udd.data(), uddd.data(), moving.data());
+    EXPECT_EQ(still != moving, expected);
+  }
+  EXPECT_EQ(Model::guard_rates_read_accelerations, expected);
+}
+
+}  // namespace
+
+// guard_rates_read_accelerations: the event engine samples guards without the equations of
+// motion where no rate reads them (a stop's guard of positions: its rate reads velocities).
+TEST(generated_code, knows_which_guard_rates_read_the_accelerations) {
+  check_rates_flag<models::simple_pendulum>(false);       // no events
+  check_rates_flag<models::bouncing_ball>(false);         // the floor: y
+  check_rates_flag<models::furze_pivot_impact>(false);    // the buffers: theta1 -+ theta_star
+  check_rates_flag<models::double_pendulum_wall>(false);  // the wall: a position
+  check_rates_flag<models::furze_pivot>(false);           // the buffers, as resets
+  check_rates_flag<models::seated_swing>(true);           // leans at theta_dot = 0; the rope's force
+  check_rates_flag<models::standing_swing>(true);         // squats at theta_dot = 0
+}
+
 TEST(generated_code, banner_and_determinism_within_a_run) {
   const model m = read_model(model_path("simple_pendulum"));
   const derivation d = derive(m);

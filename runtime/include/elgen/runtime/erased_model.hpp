@@ -30,6 +30,7 @@ struct erased_model {
   std::size_t n_coordinates = 0, n_state = 0, n_controls = 0, n_parameters = 0, n_outputs = 0, n_events = 0;
   std::size_t n_constraints = 0;  // the last n_constraints outputs are constraint forces
   bool has_accelerations = false, is_autonomous = true, has_linearization = false;
+  bool guard_rates_read_accelerations = true;
 
   const char* const* coordinate_names = nullptr;
   const char* const* velocity_names = nullptr;
@@ -138,6 +139,7 @@ erased_model erase_model() {
   m.event_has_move = Model::event_has_move.data();
   m.event_guard_moves = Model::event_guard_moves.data();
   m.event_can_stick = Model::event_can_stick.data();
+  m.guard_rates_read_accelerations = Model::guard_rates_read_accelerations;
   m.mass_matrix = &Model::mass_matrix;
   m.mass_matrix_and_forcing = &Model::mass_matrix_and_forcing;
   m.forcing_moving = &Model::forcing_moving;

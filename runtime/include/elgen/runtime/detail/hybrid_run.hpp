@@ -331,6 +331,16 @@ class hybrid_run {
     geometry_.values(t, scratch_, v);
   }
 
+  // What the scanner samples: everything at t, or one guard alone (to locate its crossing).
+  struct scan_sampler {
+    hybrid_run& run;
+    void operator()(double t, guard_values<K>& v) { run.sample(t, v); }
+    double guard(double t, std::size_t k) {
+      run.ode_.dense(t, run.scratch_);
+      return run.geometry_.guard(k, t, run.scratch_);
+    }
+  };
+
   // The sides of all guards at (t, y); returns the values they were taken from.
   guard_values<K> sides_from(double t, const vector& y) {
     guard_values<K> v;
@@ -398,7 +408,7 @@ class hybrid_run {
 
   // The first hit in [a, b] from the guards' sides, or none; va and vb: the values at the ends.
   std::optional<scan_hit> scan_piece(double a, double b, guard_values<K>& va, guard_values<K>& vb) {
-    auto sampler = [this](double t, guard_values<K>& v) { sample(t, v); };
+    scan_sampler sampler{*this};
     if (a == carry_.t)
       va = carry_.values;
     else

@@ -38,7 +38,7 @@ class guard_geometry {
   static constexpr int n = system_t::n;
   using coordinates = typename system_t::coordinates;
 
-  explicit guard_geometry(const system_t& s) : s_(s) {}
+  explicit guard_geometry(const system_t& s) : s_(s), needs_motion_(needs_motion(s.model)) {}
 
   // The controls at t (they move only during a finite-time move).
   controls controls_at(double t) const {
@@ -57,17 +57,38 @@ class guard_geometry {
       typename system_t::contact_forces forces{};
       if (s_.contact.active())
         held_motion(t, y, dy, forces);
-      else
+      else if (needs_motion_)
         s_(t, y, dy);
+      else
+        velocities_only(y, dy);
       s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), uddd.data(),
                            v.rate.data());
       s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.bound.data());
-      for (auto& b : v.bound) b *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
+      const std::size_t count = std::min<std::size_t>(s_.model.n_events, K);  // (an erased model's K is a maximum)
+      for (std::size_t k = 0; k < count; ++k)
+        v.bound[k] *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
       accelerations(t, y, u, ud, udd, dy, v);
-      v.push.fill(0.0);
-      v.push_rate.fill(0.0);
+      std::fill_n(v.push.begin(), count, 0.0);
+      std::fill_n(v.push_rate.begin(), count, 0.0);
       if (s_.contact.active()) pushes(t, y, dy, forces, v);
     }
+  }
+
+  // Whether sampling the guards needs the equations of motion: a guard's rate reads the
+  // accelerations, or a moving stop's d2g/dt2 is watched (else a sample costs no evaluation).
+  static bool needs_motion(const Model& model) {
+    bool moving_stop = false;
+    for (std::size_t k = 0; k < model.n_events; ++k)
+      moving_stop = moving_stop || (model.event_can_stick[k] && model.event_guard_moves[k]);
+    return model.guard_rates_read_accelerations || moving_stop;
+  }
+
+  // dy/dt where nothing reads the accelerations: the velocities, the accelerations NaN.
+  void velocities_only(const vector& y, vector& dy) const {
+    const int m = s_.coordinate_count();
+    dy = s_.zero_state();
+    leading<n>(dy, m) = trailing<n>(y, m);
+    trailing<n>(dy, m).setConstant(std::numeric_limits<double>::quiet_NaN());
   }
 
   // dy/dt in contact and the held forces, from one solve (what s_(t, y, dy) computes in contact).
@@ -261,9 +282,9 @@ class guard_geometry {
     return d;
   }
 
- public:
  private:
   const system_t& s_;
+  bool needs_motion_;
 };
 
 }  // namespace elgen::runtime

@@ -27,6 +27,8 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <type_traits>
+#include <utility>
 
 #include "elgen/runtime/events/event_location.hpp"
 
@@ -81,6 +83,13 @@ inline int guard_side(double g, double rate, double bound, double t) {
   if (std::abs(g) > tiny || rate == 0.0) return sign_of(g);
   return sign_of(rate);
 }
+
+// Whether a sampler also gives one guard's value alone: double guard(double t, std::size_t k).
+template <class Sample, class = void>
+struct has_guard_only : std::false_type {};
+template <class Sample>
+struct has_guard_only<Sample, std::void_t<decltype(std::declval<Sample&>().guard(0.0, std::size_t{0}))>>
+    : std::true_type {};
 
 // K: the arrays' length; the first `count` guards are scanned (all K unless fewer are in use).
 template <std::size_t K, class Sample>
@@ -262,7 +271,7 @@ class guard_scanner {
     const int s = side_[k];
     const double p0 = s * v0.g[k], p1 = s * v1.g[k];
     const double q0 = s * v0.rate[k], q1 = s * v1.rate[k];
-    auto g = [&](double t) { return value(t).g[k]; };
+    auto g = [&](double t) { return guard_at(t, k); };
     // Just released from this stop, at zero rate towards it: a value still within the band of
     // zero is a rounding residue of the separation, not a crossing (a true penetration leaves
     // the band, and is a crossing below).
@@ -289,7 +298,7 @@ class guard_scanner {
   std::optional<scan_hit> turns_inside(std::size_t k, double t0, const guard_values<K>& v0, double t1,
                                        const guard_values<K>& v1) {
     const int s = side_[k];
-    auto g = [&](double t) { return value(t).g[k]; };
+    auto g = [&](double t) { return guard_at(t, k); };
     auto rate = [&](double t) { return value(t).rate[k]; };
     const double tm = locate_sign_change(rate, t0, t1, -s);
     const guard_values<K> vm = value(tm);
@@ -304,6 +313,15 @@ class guard_scanner {
   const guard_values<K>& value(double t) {
     sample_(t, scratch_);
     return scratch_;
+  }
+
+  // Guard k alone at t, where the sampler can give it without the rest (locating a crossing
+  // reads nothing else): the same value as value(t).g[k].
+  double guard_at(double t, std::size_t k) {
+    if constexpr (has_guard_only<Sample>::value)
+      return sample_.guard(t, k);
+    else
+      return value(t).g[k];
   }
 
   Sample& sample_;
