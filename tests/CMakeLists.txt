@@ -167,6 +167,7 @@ target_compile_definitions(model_files_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elg
   ELSIM_PCH="${PROJECT_BINARY_DIR}/elgen_models_pch/elsim_pch.hpp")
 add_dependencies(model_files_test elgen elsim)
 elgen_add_test(model_cache_test SOURCES model_cache_test.cpp LIBS elgen::runtime)
+elgen_add_test(model_loader_test SOURCES model_loader_test.cpp LIBS elgen::simulator)
 target_compile_definitions(model_cache_test PRIVATE ELGEN_EXE="$<TARGET_FILE:elgen>" ELSIM_EXE="$<TARGET_FILE:elsim>")
 add_dependencies(model_cache_test elgen elsim)
 target_compile_definitions(cli_test PRIVATE

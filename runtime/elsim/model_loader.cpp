@@ -83,25 +83,6 @@ std::string program_identity(const std::string& program) {
          std::to_string(st.st_mtim.tv_nsec);
 }
 
-// The runtime headers a model is compiled against (elgen/runtime/*.hpp and elsim_model.hpp in the
-// -I directories of the flags), by size and modification time: a cached model built against
-// other headers (another layout of run_request) must not be loaded.
-std::string runtime_headers_identity(const std::string& flags) {
-  std::string out;
-  for (const std::string& w : words(flags)) {
-    if (w.rfind("-I", 0) != 0 || w.size() <= 2) continue;
-    const fs::path dir = w.substr(2);
-    std::error_code ec;
-    std::vector<std::string> files;
-    if (fs::is_directory(dir / "elgen" / "runtime", ec))
-      for (const auto& e : fs::directory_iterator(dir / "elgen" / "runtime", ec)) files.push_back(e.path().string());
-    if (fs::exists(dir / "elsim_model.hpp", ec)) files.push_back((dir / "elsim_model.hpp").string());
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files) out += program_identity(f) + "\n";
-  }
-  return out;
-}
-
 // ---- where elgen and the headers are ----------------------------------------------------
 
 // The installed layout around a program at `self` (<prefix>/bin/elsim), if it is one: elgen beside
@@ -396,6 +377,28 @@ loaded_model load_model(const model_source& source, const loader_settings& s) {
 }
 
 }  // namespace
+
+// The runtime headers a model is compiled against (every file under elgen/runtime/, its events/
+// and detail/ included, and elsim_model.hpp in the -I directories of the flags), by size and
+// modification time: a cached model built against other headers (another layout of run_request,
+// another event engine compiled into a specialized entry) must not be loaded.
+std::string runtime_headers_identity(const std::string& flags) {
+  std::string out;
+  for (const std::string& w : words(flags)) {
+    if (w.rfind("-I", 0) != 0 || w.size() <= 2) continue;
+    const fs::path dir = w.substr(2);
+    std::error_code ec;
+    std::vector<std::string> files;
+    if (fs::is_directory(dir / "elgen" / "runtime", ec))
+      for (auto it = fs::recursive_directory_iterator(dir / "elgen" / "runtime", ec);
+           !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+        if (it->is_regular_file(ec)) files.push_back(it->path().string());
+    if (fs::exists(dir / "elsim_model.hpp", ec)) files.push_back((dir / "elsim_model.hpp").string());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) out += program_identity(f) + "\n";
+  }
+  return out;
+}
 
 bool names_a_file(const std::string& argument) {
   const bool toml = argument.size() > 5 && argument.compare(argument.size() - 5, 5, ".toml") == 0;

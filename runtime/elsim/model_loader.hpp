@@ -76,6 +76,10 @@ loaded_model load_model_file(const std::string& path, const loader_settings& set
 // entries of one file, all from the same bytes): named, hashed and cached as that file's.
 loaded_model load_model_bytes(const std::string& bytes, const std::string& path, const loader_settings& settings);
 
+// What a cached entry's runtime headers are: every file under elgen/runtime/ (and elsim_model.hpp)
+// in the -I directories of `flags`, by path, size and modification time (part of the entry's key).
+std::string runtime_headers_identity(const std::string& flags);
+
 // `elsim --cache-info`: the cache and the programs and flags models are compiled with.
 std::string loader_info(const loader_settings& settings);
 
