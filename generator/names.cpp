@@ -170,6 +170,7 @@ const std::vector<std::string>& generated_member_names() {
                                                  "guard_gradient",
                                                  "guard_jacobian",
                                                  "guard_rates",
+                                                 "guard_rates_read_accelerations",
                                                  "guard_scales",
                                                  "guards",
                                                  "has_accelerations",
