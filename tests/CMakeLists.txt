@@ -258,6 +258,12 @@ if(ELGEN_PYTHON_MODULE)
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ELGEN_ELSIM=$<TARGET_FILE:elsim>;ELGEN_ELGEN=$<TARGET_FILE:elgen>;PYTHONDONTWRITEBYTECODE=1")
   endforeach()
   set_tests_properties(python.worksheet PROPERTIES PROCESSORS 2)  # Chromium's processes take both cores
+  # python.branches' model entry (a continuation's, about 15 s to compile) is made by a test of its
+  # own, so that neither comes near the 20 s a test may take on a busy machine.
+  add_test(NAME python.branches_entry COMMAND elsim ${PROJECT_SOURCE_DIR}/models/vibrating_table.toml
+           --periodic-orbit table --period 0.6283185307179586 --continue A=0.12:0.121 --output /dev/null)
+  set_tests_properties(python.branches_entry PROPERTIES TIMEOUT 300 FIXTURES_SETUP python_branch_entry)
+  set_tests_properties(python.branches PROPERTIES FIXTURES_REQUIRED python_branch_entry)
   # The example notebook, executed where nbconvert is installed (its cells assert what they show).
   find_program(ELGEN_NBCONVERT jupyter-nbconvert)
   if(ELGEN_NBCONVERT)
