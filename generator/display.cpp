@@ -279,13 +279,10 @@ std::string latex_term(const expression_printer& printer, const GiNaC::numeric& 
   std::vector<std::string> top, bottom;
   std::vector<GiNaC::ex> denominators;
   for (const auto& f : factors) {
-    if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::numeric>(f.op(1)) &&
-        GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative()) {
-      const GiNaC::numeric exponent = -GiNaC::ex_to<GiNaC::numeric>(f.op(1));
-      denominators.push_back(exponent == 1 ? f.op(0) : GiNaC::ex(GiNaC::power(f.op(0), exponent).hold()));
-    } else {
+    if (const std::optional<GiNaC::ex> d = denominator_of(f))
+      denominators.push_back(*d);
+    else
       top.push_back(printer.print_factor(f));
-    }
   }
   // A leading number needs no parentheses: 1/2*m*l^2 reads back as (1/2)*m*l^2.
   if (denominators.empty() || !magnitude.is_rational()) {

@@ -34,6 +34,14 @@ bool is_compound(const std::string& s) { return s.find_first_of("*/ ") != std::s
 
 }  // namespace
 
+std::optional<GiNaC::ex> denominator_of(const GiNaC::ex& f) {
+  if (!is_kind<GiNaC::power>(f) || !is_kind<GiNaC::numeric>(f.op(1)) ||
+      !GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative())
+    return std::nullopt;
+  const GiNaC::numeric exponent = -GiNaC::ex_to<GiNaC::numeric>(f.op(1));
+  return exponent == 1 ? f.op(0) : GiNaC::ex(GiNaC::power(f.op(0), exponent).hold());
+}
+
 std::string expression_printer::literal(double value) {
   if (value == std::floor(value) && std::fabs(value) < 1e15) {
     char buf[64];
@@ -193,10 +201,8 @@ std::string expression_printer::print_mul(const GiNaC::ex& e, int context) const
     }
     if (is_kind<GiNaC::numeric>(f)) {
       coefficient *= GiNaC::ex_to<GiNaC::numeric>(f);
-    } else if (is_kind<GiNaC::power>(f) && is_kind<GiNaC::numeric>(f.op(1)) &&
-               GiNaC::ex_to<GiNaC::numeric>(f.op(1)).is_negative()) {
-      const GiNaC::numeric exponent = -GiNaC::ex_to<GiNaC::numeric>(f.op(1));
-      denominator.push_back(exponent == 1 ? f.op(0) : GiNaC::ex(GiNaC::power(f.op(0), exponent).hold()));
+    } else if (const std::optional<GiNaC::ex> d = denominator_of(f)) {
+      denominator.push_back(*d);
     } else {
       numerator.push_back(f);
     }

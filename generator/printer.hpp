@@ -10,12 +10,16 @@
 #include <ginac/ginac.h>
 
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "canonical.hpp"
 
 namespace elgen {
+
+// A factor under the fraction bar: of f = d^-k (k > 0 a number), d^k; of any other factor, none.
+std::optional<GiNaC::ex> denominator_of(const GiNaC::ex& f);
 
 class print_error : public std::runtime_error {
  public:

@@ -58,16 +58,24 @@ lagrangian_system<Model> table(double A) {
   return s;
 }
 
-continuation_options options(double from, double to) {
+// A branch of a forced oscillator's orbits (section event 0, period T) in parameter `which` from
+// `from` to `to`, at tolerances tight enough for the shooting references.
+continuation_options forced_branch(std::size_t which, double from, double to, double period) {
   continuation_options o;
-  o.parameter = 2;  // A
-  EXPECT_STREQ(Model::parameter_names[o.parameter], "A");
+  o.parameter = which;
   o.from = from, o.to = to;
   o.orbit.event = 0;
-  o.orbit.period = T;
-  o.orbit.t_limit = 5 * T;
+  o.orbit.period = period;
+  o.orbit.t_limit = 2 * period;
   o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
   o.orbit.tolerance = 1e-10;
+  return o;
+}
+
+continuation_options options(double from, double to) {
+  continuation_options o = forced_branch(2, from, to, T);  // in A
+  EXPECT_STREQ(Model::parameter_names[o.parameter], "A");
+  o.orbit.t_limit = 5 * T;
   return o;
 }
 
@@ -357,20 +365,6 @@ struct duffing_reference {
 };
 
 namespace {
-
-// A branch of a forced oscillator's orbits (section event 0, period T) in parameter `which` from
-// `from` to `to`, at tolerances tight enough for the shooting references.
-continuation_options forced_branch(std::size_t which, double from, double to, double period) {
-  continuation_options o;
-  o.parameter = which;
-  o.from = from, o.to = to;
-  o.orbit.event = 0;
-  o.orbit.period = period;
-  o.orbit.t_limit = 2 * period;
-  o.orbit.run.integrator.rtol = o.orbit.run.integrator.atol = 1e-12;
-  o.orbit.tolerance = 1e-10;
-  return o;
-}
 
 // The branch's points labelled `label`.
 std::vector<branch_point> labelled(const branch_result& b, const std::string& label) {
