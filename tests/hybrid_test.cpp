@@ -405,6 +405,37 @@ TEST(contact, the_guard_and_its_rate_stay_at_zero_while_sticking) {
   }
 }
 
+// The rate of a held stop's force that the release scan reads (from differences of M, f, the
+// gradient and the curvature, no second solve) is the force's derivative along the motion: for
+// a mass matrix and a guard gradient that change with the state (the leaning double pendulum,
+// the pivot with derived impacts), a stop that moves by itself (the table), and a stop held by
+// its reset's own law (the pivot's buffers: the forces' own difference), from random states.
+template <class Model>
+void expect_held_force_rates(lagrangian_system<Model> s, std::size_t k, double t_max, const char* what) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> angle(-1.2, 1.2), speed(-3, 3), time(0, t_max);
+  s.contact.hold(k, -1);
+  double largest = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    typename lagrangian_system<Model>::vector y;
+    for (int i = 0; i < lagrangian_system<Model>::n; ++i)
+      y[i] = angle(rng), y[i + lagrangian_system<Model>::n] = speed(rng);
+    const auto c = elgen::testing::check_held_force_rates(s, time(rng), y);
+    EXPECT_LT(c.error, 1e-4) << what << ", trial " << trial;
+    largest = std::max(largest, c.largest_rate);
+  }
+  EXPECT_GT(largest, 1.0) << what;
+}
+
+TEST(contact, a_held_forces_rate_is_its_derivative_along_the_motion) {
+  expect_held_force_rates(lagrangian_system<models::double_pendulum_wall>{}, 0, 0, "leaning double pendulum");
+  expect_held_force_rates(lagrangian_system<models::furze_pivot_impact>{}, 0, 0, "pivot, derived impacts");
+  expect_held_force_rates(lagrangian_system<models::furze_pivot>{}, 1, 0, "pivot, reset law");
+  lagrangian_system<models::table_ball> table;
+  table.p[2] = 0.05;  // A
+  expect_held_force_rates(table, 0, 10, "vibrating table");
+}
+
 TEST(contact, a_plastic_impact_goes_straight_into_contact) {
   lagrangian_system<models::bouncing_ball> s;
   s.p[2] = 0;  // e = 0

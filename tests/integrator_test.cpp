@@ -242,3 +242,42 @@ TEST(spd_solver, solves_positive_definite_systems_and_falls_back_on_others) {
   EXPECT_DOUBLE_EQ(
       elgen::runtime::spd_solver<1>(Eigen::Matrix<double, 1, 1>(4.0)).solve(Eigen::Matrix<double, 1, 1>(2.0))[0], 0.5);
 }
+
+TEST(spd_solver, two_right_hand_sides_at_once_give_what_each_alone_gives) {
+  // The pass over both columns (a contact's free accelerations and a stop's direction) does each
+  // column's operations in the same order as one solve: bit for bit the same, for the unpivoted
+  // factorization, the pivoting fallback, a size of one and a run-time size.
+  Eigen::Matrix<double, 5, 5> B;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) B(i, j) = std::cos(0.3 + i * 5 + j * 2);
+  const Eigen::Matrix<double, 5, 5> M = B * B.transpose() + 0.1 * Eigen::Matrix<double, 5, 5>::Identity();
+  Eigen::Matrix<double, 5, 1> a, b, x, y;
+  for (int i = 0; i < 5; ++i) a[i] = 1.0 / (1 + i), b[i] = std::sin(2.0 * i) - 0.4;
+  const elgen::runtime::spd_solver<5> solver(M);
+  solver.solve(a, b, x, y);
+  EXPECT_EQ(x, solver.solve(a));
+  EXPECT_EQ(y, solver.solve(b));
+  EXPECT_LT((M * x - a).norm(), 1e-10 * a.norm());
+  EXPECT_LT((M * y - b).norm(), 1e-10 * b.norm());
+  Eigen::Matrix3d S;  // indefinite: the pivoting LDLT
+  S << 1, 2, 0, 2, 1, 0, 0, 0, 5;
+  const elgen::runtime::spd_solver<3> pivoting(S);
+  Eigen::Vector3d u, v;
+  pivoting.solve(Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(-1, 0, 4), u, v);
+  EXPECT_LT((S * u - Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
+  EXPECT_LT((S * v - Eigen::Vector3d(-1, 0, 4)).norm(), 1e-12);
+  Eigen::Matrix<double, 1, 1> one_x, one_y;
+  elgen::runtime::spd_solver<1>(Eigen::Matrix<double, 1, 1>(4.0))
+      .solve(Eigen::Matrix<double, 1, 1>(2.0), Eigen::Matrix<double, 1, 1>(-1.0), one_x, one_y);
+  EXPECT_EQ(one_x[0], 0.5);
+  EXPECT_EQ(one_y[0], -0.25);
+  using dynamic = elgen::runtime::spd_solver<Eigen::Dynamic, 8>;
+  const dynamic::matrix D = M;
+  const dynamic::vector da = a, db = b;
+  dynamic::vector dx, dy;
+  const dynamic dsolver(D);
+  dsolver.solve(da, db, dx, dy);
+  EXPECT_EQ(dx, dsolver.solve(da));
+  EXPECT_EQ(dy, dsolver.solve(db));
+  EXPECT_EQ((Eigen::Matrix<double, 5, 1>(dx)), x);
+}

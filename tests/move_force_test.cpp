@@ -341,4 +341,29 @@ TEST(moving_stop, a_raised_table_pushes_m_g_plus_h_ddot_and_lets_the_ball_fly_wh
   }
 }
 
+// The rate of the table's push that the release scan reads, during the move: d/dt m (g + h_ddot)
+// = m h_dddot (the stop's curvature and the controls a step ahead, from the move's own law).
+TEST(moving_stop, the_rate_of_a_raised_tables_push_is_m_h_dddot) {
+  lagrangian_system<table> s;
+  s.move.active = true;
+  s.move.t0 = raise_at;
+  s.move.duration = raise_tau;
+  s.move.from = {0.0};
+  s.move.to = {1.0};
+  s.contact.hold(1, 1);
+  const double mass = s.p[0];
+  for (int i = 1; i < 50; ++i) {
+    const double t = raise_at + raise_tau * i / 50.0;
+    const smoothstep_at h = table_at(t);
+    const lagrangian_system<table>::vector y(h.x, h.x_dot);
+    lagrangian_system<table>::held_solution now;
+    lagrangian_system<table>::coordinates z_ddot;
+    s.contact_force(t, y, &z_ddot, nullptr, &now);
+    EXPECT_NEAR(now.lambda[0], mass * (g + h.x_ddot), 1e-12 * mass * g) << t;
+    lagrangian_system<table>::contact_forces rate{};
+    s.held_force_rates(t, y, lagrangian_system<table>::vector(y[1], z_ddot[0]), now, rate);
+    EXPECT_NEAR(rate[0], mass * h.x_dddot, 1e-5 * mass * (std::abs(h.x_dddot) + g / raise_tau)) << t;
+  }
+}
+
 }  // namespace

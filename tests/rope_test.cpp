@@ -1163,3 +1163,33 @@ TEST(rope, followed_the_bob_on_the_slope_lets_its_rope_go_slack_and_slides_down)
 }
 
 }  // namespace
+
+// Several stops held at once in a twin whose mass matrix changes with r: the rates of their
+// forces (from differences of M, f, the gradients and the curvatures, and one solve with the
+// coupling of the held stops) are the forces' derivatives along the motion, from random states:
+// the slope and the rope held together, and both ropes of the double pendulum.
+template <class Model>
+void expect_held_force_rates(lagrangian_system<Model> s, std::array<double, lagrangian_system<Model>::n> radius_at,
+                             const char* what) {
+  constexpr int n = lagrangian_system<Model>::n;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (std::size_t k = 0; k < Model::n_events; ++k) s.contact.hold(k, k == 0 ? 1 : -1);
+  double largest = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    typename lagrangian_system<Model>::vector y;
+    for (int i = 0; i < n; ++i) {
+      y[i] = radius_at[i] > 0 ? radius_at[i] * (1 + 0.3 * unit(rng)) : 1.2 * unit(rng);  // (r > 0)
+      y[i + n] = 3 * unit(rng);
+    }
+    const auto c = elgen::testing::check_held_force_rates(s, 0.0, y);
+    EXPECT_LT(c.error, 1e-4) << what << ", trial " << trial;
+    largest = std::max(largest, c.largest_rate);
+  }
+  EXPECT_GT(largest, 1.0) << what;
+}
+
+TEST(rope_stops, the_rates_of_several_held_forces_are_their_derivatives_along_the_motion) {
+  expect_held_force_rates(lagrangian_system<models::rope_slope_relaxed>{}, {0, 1.5}, "slope and rope");
+  expect_held_force_rates(lagrangian_system<models::two_ropes_relaxed>{}, {0, 0, 1.0, 0.7}, "two ropes");
+}

@@ -79,4 +79,44 @@ double scaled_difference(const A& a, const B& b) {
   return (a - b).cwiseAbs().maxCoeff() / std::max(1.0, b.cwiseAbs().maxCoeff());
 }
 
+// How well lagrangian_system::held_force_rates gives the rates of the forces of the stops `s`
+// holds at (t, y): against a fourth-order central difference of those forces along the motion
+// (t + d, y + d dy/dt in contact, d well below the time the forces take to change), each
+// difference over |that rate| + |the force| / (1 s). held_force_rates differences over 1e-7 s:
+// a first-order error of about 1e-7 |lambda''| / |lambda'|.
+struct force_rate_check {
+  double error = 0;         // the largest of those
+  double largest_rate = 0;  // the largest |rate| (a check of a rate that is zero proves little)
+};
+template <class Model>
+force_rate_check check_held_force_rates(const elgen::runtime::lagrangian_system<Model>& s, double t,
+                                        const typename elgen::runtime::lagrangian_system<Model>::vector& y) {
+  using system_t = elgen::runtime::lagrangian_system<Model>;
+  constexpr int n = system_t::n;
+  typename system_t::held_solution now;
+  typename system_t::coordinates q_ddot;
+  s.contact_force(t, y, &q_ddot, nullptr, &now);
+  typename system_t::vector dy;
+  dy << y.template tail<n>(), q_ddot;
+  typename system_t::contact_forces rate{};
+  s.held_force_rates(t, y, dy, now, rate);
+  auto forces = [&](double d) {
+    typename system_t::contact_forces f{};
+    s.contact_force(t + d, typename system_t::vector(y + d * dy), nullptr, &f);
+    return f;
+  };
+  double fastest = 0;  // 1/s: the forces' relative rate, which sets the difference's step
+  for (std::size_t i = 0; i < s.contact.count; ++i)
+    fastest = std::max(fastest, std::abs(rate[i]) / std::max(std::abs(now.lambda[i]), 1e-300));
+  const double d = 1e-3 / (1 + fastest);
+  const auto p1 = forces(d), m1 = forces(-d), p2 = forces(2 * d), m2 = forces(-2 * d);
+  force_rate_check out;
+  for (std::size_t i = 0; i < s.contact.count; ++i) {
+    const double reference = (8 * (p1[i] - m1[i]) - (p2[i] - m2[i])) / (12 * d);
+    out.error = std::max(out.error, std::abs(rate[i] - reference) / (std::abs(reference) + std::abs(now.lambda[i])));
+    out.largest_rate = std::max(out.largest_rate, std::abs(reference));
+  }
+  return out;
+}
+
 }  // namespace elgen::testing

@@ -64,7 +64,9 @@ class spd_solver {
  public:
   using matrix = Eigen::Matrix<double, n, n, Eigen::ColMajor, max_n, max_n>;
   using vector = column<n, max_n>;
-  explicit spd_solver(const matrix& M) : A_(M) {
+  // (Always inlined: where a caller grows, as the right-hand side does with its contact branch,
+  // GCC would otherwise call them, 8% more instructions in a free-flight step of four balls.)
+  [[gnu::always_inline]] explicit spd_solver(const matrix& M) : A_(M) {
     const int m = size();
     if (m == 1) return;
     for (int j = 0; j < m && !pivoting_; ++j) {
@@ -84,7 +86,7 @@ class spd_solver {
     }
     if (pivoting_) ldlt_.emplace(M);
   }
-  vector solve(const vector& b) const {
+  [[gnu::always_inline]] vector solve(const vector& b) const {
     const int m = size();
     if (m == 1) return b / A_(0, 0);
     if (pivoting_) return ldlt_->solve(b);
@@ -95,6 +97,31 @@ class spd_solver {
     for (int i = m - 1; i >= 0; --i)
       for (int k = i + 1; k < m; ++k) x[i] -= A_(k, i) * x[k];
     return x;
+  }
+  // solve(a) and solve(b) in one pass (the same operations on each, so the same results).
+  [[gnu::always_inline]] void solve(const vector& a, const vector& b, vector& x, vector& y) const {
+    const int m = size();
+    if (m == 1 || pivoting_) {
+      x = solve(a);
+      y = solve(b);
+      return;
+    }
+    x = a;
+    y = b;
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < i; ++k) {
+        x[i] -= A_(i, k) * x[k];
+        y[i] -= A_(i, k) * y[k];
+      }
+    for (int i = 0; i < m; ++i) {
+      x[i] /= A_(i, i);
+      y[i] /= A_(i, i);
+    }
+    for (int i = m - 1; i >= 0; --i)
+      for (int k = i + 1; k < m; ++k) {
+        x[i] -= A_(k, i) * x[k];
+        y[i] -= A_(k, i) * y[k];
+      }
   }
 
  private:
@@ -232,18 +259,31 @@ struct lagrangian_system : model_access<Model> {
   contact_state contact;
   using contact_forces = std::array<double, max_complementarity_size>;
 
+  // What a solve for the held forces found (the held stops in contact.events' order), kept for
+  // their rates (held_force_rates): M and f, the free accelerations M^-1 f, each stop's gradient
+  // G_i (towards +g) and direction D_i, the coupling A_ij = G_i D_j and the forces.
+  struct held_solution {
+    matrix M;
+    coordinates f, free;
+    std::array<coordinates, max_complementarity_size> G, w;
+    std::array<double, max_complementarity_size * max_complementarity_size> A;  // (c x c, column-major)
+    contact_forces lambda{}, curvature{};
+    bool symmetric = true;  // every D_i = M^-1 G_i^T (impacts)
+  };
+
   // The sum of the held stops' lambda at (t, y) (one stop: its lambda); writes the constrained
-  // accelerations and each stop's lambda (in contact.events' order) when asked.
-  // (During a finite-time move: with the controls where the move has them, M and f of the
-  // moving controls, and each stop's curvature with their rates: a stop on a control moves.)
-  double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr, contact_forces* each = nullptr) const {
+  // accelerations and each stop's lambda (in contact.events' order) when asked, and what the
+  // solve found when asked (`solution`). (During a finite-time move: with the controls where the
+  // move has them, M and f of the moving controls, and each stop's curvature with their rates: a
+  // stop on a control moves.) The solves with M go two right-hand sides at a time.
+  double contact_force(double t, const vector& y, coordinates* q_ddot = nullptr, contact_forces* each = nullptr,
+                       held_solution* solution = nullptr) const {
     controls_now c;
     controls_at(t, c.value, c.rate, c.acceleration);
     matrix M = new_matrix();
     coordinates f = new_coordinates();
     mass_matrix_and_forcing(t, y, c, M, f);
     const spd_solver<n, max_n> solver(M);
-    const coordinates free = solver.solve(f);
     if (contact.count <= 1) {
       coordinates G = zero_coordinates();
       double gamma = 0;
@@ -252,14 +292,70 @@ struct lagrangian_system : model_access<Model> {
         gamma = model.guard_curvature(contact.events[0], t, y.data(), c.value.data(), p.data(), c.rate.data(),
                                       c.acceleration.data());
       }
-      const coordinates w = stop_direction(contact.events[0], t, y, G, solver.solve(G));
-      const double lambda = -(gamma + ordered_dot(G, free)) / ordered_dot(G, w);
+      coordinates free = new_coordinates(), impulse = new_coordinates();
+      solver.solve(f, G, free, impulse);
+      if (solution) {
+        solution->M = M;
+        solution->f = f;
+        solution->free = free;
+      }
+      const coordinates w = stop_direction(contact.events[0], t, y, G, impulse);
+      const double A = ordered_dot(G, w);
+      const double lambda = -(gamma + ordered_dot(G, free)) / A;
       if (q_ddot) *q_ddot = free + lambda * w;
       if (each) (*each)[0] = lambda;
+      if (solution) {
+        solution->G[0] = G;
+        solution->w[0] = w;
+        solution->A[0] = A;
+        solution->lambda[0] = lambda;
+        solution->curvature[0] = gamma;
+        solution->symmetric = !reset_law(contact.events[0]);
+      }
       return lambda;
     }
-    return held_forces(t, y, c, solver, free, q_ddot, each);
+    if (solution) {
+      solution->M = M;
+      solution->f = f;
+    }
+    return held_forces(t, y, c, solver, f, q_ddot, each, solution);
   }
+
+  // Each held stop's dlambda_i/dt at (t, y) along the motion dy (the state's rate in contact),
+  // given the solve there (`now`). For impacts, by differentiating G_i q_ddot + curvature_i = 0:
+  //   A dlambda = -(db + dA lambda),  db_i = dcurvature_i + dG_i free + w_i (df - dM free),
+  //   dA_ij = dG_i w_j + w_i dG_j - w_i dM w_j   (w_i = M^-1 G_i^T, d(M^-1) = -M^-1 dM M^-1),
+  // with dM, df, dG_i and dcurvature_i the changes of M, f, G_i and curvature_i a step h along
+  // the motion, over h: one evaluation of the model and no factorization. For a stop held by its
+  // reset's law (D_i is not M^-1 G_i^T), the forces' own difference over h.
+  void held_force_rates(double t, const vector& y, const vector& dy, const held_solution& now,
+                        contact_forces& rate) const {
+    const double h = 1e-7 * std::max(1.0, std::abs(t));
+    const std::size_t count = contact.count;
+    if (!now.symmetric) {
+      contact_forces ahead{};
+      contact_force(t + h, y + h * dy, nullptr, &ahead);
+      for (std::size_t i = 0; i < count; ++i) rate[i] = (ahead[i] - now.lambda[i]) / h;
+      return;
+    }
+    const held_changes d = changes_ahead(t + h, y + h * dy, now);
+    contact_forces rhs{};  // db + dA lambda, both as changes over the step (divided by h at the end)
+    const coordinates df_free = d.f - d.M * now.free;
+    for (std::size_t i = 0; i < count; ++i) {
+      rhs[i] = d.curvature[i] + ordered_dot(d.G[i], now.free) + ordered_dot(now.w[i], df_free);
+      const coordinates dM_wi = d.M * now.w[i];
+      for (std::size_t j = 0; j < count; ++j)
+        rhs[i] += (ordered_dot(d.G[i], now.w[j]) + ordered_dot(now.w[i], d.G[j]) - ordered_dot(dM_wi, now.w[j])) *
+                  now.lambda[j];
+    }
+    if (count == 1) {
+      rate[0] = -rhs[0] / (now.A[0] * h);
+      return;
+    }
+    solve_held(now.A.data(), rhs.data(), static_cast<int>(count), rate.data(), true);
+    for (std::size_t i = 0; i < count; ++i) rate[i] /= h;
+  }
+
   void operator()(double t, const vector& y, vector& dydt) const {
     const int m = coordinate_count();
     if constexpr (shape_t::dynamic) dydt.resize(y.size());
@@ -349,6 +445,36 @@ struct lagrangian_system : model_access<Model> {
     }
   }
 
+  // M, f, each held stop's gradient and curvature at (ta, ya), less their values in `now`.
+  struct held_changes {
+    matrix M;
+    coordinates f;
+    std::array<coordinates, max_complementarity_size> G;
+    contact_forces curvature{};
+  };
+  held_changes changes_ahead(double ta, const vector& ya, const held_solution& now) const {
+    held_changes d;
+    controls_now c;
+    controls_at(ta, c.value, c.rate, c.acceleration);
+    d.M = new_matrix();
+    d.f = new_coordinates();
+    mass_matrix_and_forcing(ta, ya, c, d.M, d.f);
+    d.M -= now.M;
+    d.f -= now.f;
+    for (std::size_t i = 0; i < contact.count; ++i) {
+      d.G[i] = zero_coordinates();
+      if constexpr (shape_t::events > 0) {
+        const std::size_t k = contact.events[i];
+        model.guard_gradient(k, ta, ya.data(), c.value.data(), p.data(), d.G[i].data());
+        d.curvature[i] =
+            model.guard_curvature(k, ta, ya.data(), c.value.data(), p.data(), c.rate.data(), c.acceleration.data()) -
+            now.curvature[i];
+      }
+      d.G[i] -= now.G[i];
+    }
+    return d;
+  }
+
   // d for stop_direction: the reset's change of the velocities per unit change of the normal
   // velocity, from two approaches along w (towards the stop, sigma apart, the velocities along
   // the stop unchanged); none when the reset leaves the normal velocity as it is.
@@ -381,20 +507,33 @@ struct lagrangian_system : model_access<Model> {
   // contact_force of two or more held stops: A lambda = -b with A_ij = G_i D_j (D of
   // stop_direction: M^-1 G_j^T for impacts, and A symmetric) and b_i = G_i q_ddot_free +
   // curvature_i (a redundant stop carries nothing).
-  double held_forces(double t, const vector& y, const controls_now& u_now, const spd_solver<n, max_n>& solver,
-                     const coordinates& free, coordinates* q_ddot, contact_forces* each) const {
+  [[gnu::noinline]] double held_forces(double t, const vector& y, const controls_now& u_now,
+                                       const spd_solver<n, max_n>& solver, const coordinates& f, coordinates* q_ddot,
+                                       contact_forces* each, held_solution* solution) const {
     const std::size_t c = contact.count;
     std::array<coordinates, max_complementarity_size> G, w;
     std::array<double, max_complementarity_size * max_complementarity_size> A{};
-    contact_forces b{}, lambda{};
+    contact_forces b{}, lambda{}, curvature{};
     bool symmetric = true;
+    G[0] = w[0] = zero_coordinates();  // (c >= 2)
     for (std::size_t i = 0; i < c; ++i) {
       G[i] = zero_coordinates();
       model.guard_gradient(contact.events[i], t, y.data(), u_now.value.data(), p.data(), G[i].data());
-      w[i] = stop_direction(contact.events[i], t, y, G[i], solver.solve(G[i]));
+      w[i] = new_coordinates();
+    }
+    coordinates free = new_coordinates();
+    solver.solve(f, G[0], free, w[0]);
+    for (std::size_t i = 1; i < c; i += 2)
+      if (i + 1 < c)
+        solver.solve(G[i], G[i + 1], w[i], w[i + 1]);
+      else
+        w[i] = solver.solve(G[i]);
+    for (std::size_t i = 0; i < c; ++i) {
+      w[i] = stop_direction(contact.events[i], t, y, G[i], w[i]);
       symmetric = symmetric && !reset_law(contact.events[i]);
-      b[i] = ordered_dot(G[i], free) + model.guard_curvature(contact.events[i], t, y.data(), u_now.value.data(),
-                                                             p.data(), u_now.rate.data(), u_now.acceleration.data());
+      curvature[i] = model.guard_curvature(contact.events[i], t, y.data(), u_now.value.data(), p.data(),
+                                           u_now.rate.data(), u_now.acceleration.data());
+      b[i] = ordered_dot(G[i], free) + curvature[i];
     }
     for (std::size_t i = 0; i < c; ++i)
       for (std::size_t j = 0; j < c; ++j) A[i + c * j] = ordered_dot(G[i], w[j]);
@@ -407,6 +546,15 @@ struct lagrangian_system : model_access<Model> {
     }
     if (q_ddot) *q_ddot = acc;
     if (each) *each = lambda;
+    if (solution) {
+      solution->free = free;
+      solution->G = G;
+      solution->w = w;
+      solution->A = A;
+      solution->lambda = lambda;
+      solution->curvature = curvature;
+      solution->symmetric = symmetric;
+    }
     return sum;
   }
 

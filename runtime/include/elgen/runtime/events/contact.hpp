@@ -50,28 +50,36 @@ class guard_geometry {
   // Everything the scanner samples at (t, y); push: each held stop's force towards its side.
   void values(double t, const vector& y, guard_values<K>& v) const {
     if constexpr (K > 0) {
-      controls u{}, ud{}, udd{}, uddd{};
-      s_.controls_at(t, u, ud, udd, &uddd);
-      s_.model.guards(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.g.data());
       vector dy;
-      typename system_t::contact_forces forces{};
-      if (s_.contact.active())
-        held_motion(t, y, dy, forces);
-      else if (needs_motion_)
+      if (s_.contact.active()) {
+        typename system_t::held_solution held;
+        held_motion(t, y, dy, held);
+        values_along(t, y, dy, v);
+        pushes(t, y, dy, held, v);
+        return;
+      }
+      if (needs_motion_)
         s_(t, y, dy);
       else
         velocities_only(y, dy);
-      s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), uddd.data(),
-                           v.rate.data());
-      s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.bound.data());
-      const std::size_t count = std::min<std::size_t>(s_.model.n_events, K);  // (an erased model's K is a maximum)
-      for (std::size_t k = 0; k < count; ++k)
-        v.bound[k] *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
-      accelerations(t, y, u, ud, udd, dy, v);
-      std::fill_n(v.push.begin(), count, 0.0);
-      std::fill_n(v.push_rate.begin(), count, 0.0);
-      if (s_.contact.active()) pushes(t, y, dy, forces, v);
+      values_along(t, y, dy, v);
     }
+  }
+
+  // The guards' values, rates (along dy = dy/dt), bounds and accelerations at (t, y); no pushes.
+  void values_along(double t, const vector& y, const vector& dy, guard_values<K>& v) const {
+    controls u{}, ud{}, udd{}, uddd{};
+    s_.controls_at(t, u, ud, udd, &uddd);
+    s_.model.guards(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.g.data());
+    s_.model.guard_rates(t, y.data(), u.data(), s_.p.data(), dy.data(), ud.data(), udd.data(), uddd.data(),
+                         v.rate.data());
+    s_.model.guard_scales(t, y.data(), u.data(), s_.p.data(), ud.data(), udd.data(), v.bound.data());
+    const std::size_t count = std::min<std::size_t>(s_.model.n_events, K);  // (an erased model's K is a maximum)
+    for (std::size_t k = 0; k < count; ++k)
+      v.bound[k] *= guard_rounding_factor * std::numeric_limits<double>::epsilon();
+    accelerations(t, y, u, ud, udd, dy, v);
+    std::fill_n(v.push.begin(), count, 0.0);
+    std::fill_n(v.push_rate.begin(), count, 0.0);
   }
 
   // Whether sampling the guards needs the equations of motion: a guard's rate reads the
@@ -92,12 +100,12 @@ class guard_geometry {
   }
 
   // dy/dt in contact and the held forces, from one solve (what s_(t, y, dy) computes in contact).
-  void held_motion(double t, const vector& y, vector& dy, typename system_t::contact_forces& forces) const {
+  void held_motion(double t, const vector& y, vector& dy, typename system_t::held_solution& forces) const {
     const int m = s_.coordinate_count();
     dy = s_.zero_state();
     leading<n>(dy, m) = trailing<n>(y, m);
     coordinates q_ddot = s_.zero_coordinates();
-    s_.contact_force(t, y, &q_ddot, &forces);
+    s_.contact_force(t, y, &q_ddot, nullptr, &forces);
     trailing<n>(dy, m) = q_ddot;
   }
 
@@ -116,20 +124,19 @@ class guard_geometry {
     }
   }
 
-  // Each held stop's force towards its allowed side (`now`: the forces at (t, y)), and its rate
-  // along the flow (a forward difference over h, y + h dy/dt: the scanner's shape test needs a
-  // few digits of it).
-  void pushes(double t, const vector& y, const vector& dy, const typename system_t::contact_forces& now,
+  // Each held stop's force towards its allowed side (`now`: the solve at (t, y)), and its rate
+  // along the flow (lagrangian_system::held_force_rates: the scanner's shape test needs a few
+  // digits of it).
+  void pushes(double t, const vector& y, const vector& dy, const typename system_t::held_solution& now,
               guard_values<K>& v) const {
-    typename system_t::contact_forces ahead{};
-    const double h = 1e-7 * std::max(1.0, std::abs(t));
-    s_.contact_force(t + h, y + h * dy, nullptr, &ahead);
+    typename system_t::contact_forces rate{};
+    s_.held_force_rates(t, y, dy, now, rate);
     for (std::size_t i = 0; i < s_.contact.count; ++i) {
       const std::size_t k = s_.contact.events[i];
       const int side = s_.contact.sides[i];
       if (k >= K) continue;
-      v.push[k] = side * now[i];
-      v.push_rate[k] = side * (ahead[i] - now[i]) / h;
+      v.push[k] = side * now.lambda[i];
+      v.push_rate[k] = side * rate[i];
     }
   }
 
