@@ -412,19 +412,21 @@ TEST(contact, the_guard_and_its_rate_stay_at_zero_while_sticking) {
 // its reset's own law (the pivot's buffers: the forces' own difference), from random states.
 template <class Model>
 void expect_held_force_rates(lagrangian_system<Model> s, std::size_t k, double t_max, const char* what) {
+  using vector = typename lagrangian_system<Model>::vector;
+  constexpr int n = lagrangian_system<Model>::n;
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> angle(-1.2, 1.2), speed(-3, 3), time(0, t_max);
   s.contact.hold(k, -1);
-  double largest = 0;
-  for (int trial = 0; trial < 20; ++trial) {
-    typename lagrangian_system<Model>::vector y;
-    for (int i = 0; i < lagrangian_system<Model>::n; ++i)
-      y[i] = angle(rng), y[i + lagrangian_system<Model>::n] = speed(rng);
-    const auto c = elgen::testing::check_held_force_rates(s, time(rng), y);
-    EXPECT_LT(c.error, 1e-4) << what << ", trial " << trial;
-    largest = std::max(largest, c.largest_rate);
-  }
-  EXPECT_GT(largest, 1.0) << what;
+  const auto c = elgen::testing::check_held_force_rates_at(
+      s,
+      [&](std::mt19937_64& r) {
+        vector y;
+        for (int i = 0; i < n; ++i) y[i] = angle(r), y[i + n] = speed(r);
+        return std::pair<double, vector>(time(r), y);
+      },
+      rng);
+  EXPECT_LT(c.error, 1e-4) << what;
+  EXPECT_GT(c.largest_rate, 1.0) << what;
 }
 
 TEST(contact, a_held_forces_rate_is_its_derivative_along_the_motion) {

@@ -1171,22 +1171,24 @@ TEST(rope, followed_the_bob_on_the_slope_lets_its_rope_go_slack_and_slides_down)
 template <class Model>
 void expect_held_force_rates(lagrangian_system<Model> s, std::array<double, lagrangian_system<Model>::n> radius_at,
                              const char* what) {
+  using vector = typename lagrangian_system<Model>::vector;
   constexpr int n = lagrangian_system<Model>::n;
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> unit(-1, 1);
   for (std::size_t k = 0; k < Model::n_events; ++k) s.contact.hold(k, k == 0 ? 1 : -1);
-  double largest = 0;
-  for (int trial = 0; trial < 20; ++trial) {
-    typename lagrangian_system<Model>::vector y;
-    for (int i = 0; i < n; ++i) {
-      y[i] = radius_at[i] > 0 ? radius_at[i] * (1 + 0.3 * unit(rng)) : 1.2 * unit(rng);  // (r > 0)
-      y[i + n] = 3 * unit(rng);
-    }
-    const auto c = elgen::testing::check_held_force_rates(s, 0.0, y);
-    EXPECT_LT(c.error, 1e-4) << what << ", trial " << trial;
-    largest = std::max(largest, c.largest_rate);
-  }
-  EXPECT_GT(largest, 1.0) << what;
+  const auto c = elgen::testing::check_held_force_rates_at(
+      s,
+      [&](std::mt19937_64& r) {
+        vector y;
+        for (int i = 0; i < n; ++i) {
+          y[i] = radius_at[i] > 0 ? radius_at[i] * (1 + 0.3 * unit(r)) : 1.2 * unit(r);  // (r > 0)
+          y[i + n] = 3 * unit(r);
+        }
+        return std::pair<double, vector>(0.0, y);
+      },
+      rng);
+  EXPECT_LT(c.error, 1e-4) << what;
+  EXPECT_GT(c.largest_rate, 1.0) << what;
 }
 
 TEST(rope_stops, the_rates_of_several_held_forces_are_their_derivatives_along_the_motion) {

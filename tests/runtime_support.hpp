@@ -119,4 +119,19 @@ force_rate_check check_held_force_rates(const elgen::runtime::lagrangian_system<
   return out;
 }
 
+// check_held_force_rates at `trials` states: draw(rng) gives each (t, y); the largest error and
+// the largest rate over them.
+template <class Model, class Draw>
+force_rate_check check_held_force_rates_at(const elgen::runtime::lagrangian_system<Model>& s, Draw draw,
+                                           std::mt19937_64& rng, int trials = 20) {
+  force_rate_check worst;
+  for (int trial = 0; trial < trials; ++trial) {
+    const auto [t, y] = draw(rng);
+    const force_rate_check c = check_held_force_rates(s, t, y);
+    worst.error = std::max(worst.error, c.error);
+    worst.largest_rate = std::max(worst.largest_rate, c.largest_rate);
+  }
+  return worst;
+}
+
 }  // namespace elgen::testing

@@ -91,40 +91,32 @@ class spd_solver {
     if (m == 1) return b / A_(0, 0);
     if (pivoting_) return ldlt_->solve(b);
     vector x = b;
-    for (int i = 0; i < m; ++i)
-      for (int k = 0; k < i; ++k) x[i] -= A_(i, k) * x[k];
-    for (int i = 0; i < m; ++i) x[i] /= A_(i, i);
-    for (int i = m - 1; i >= 0; --i)
-      for (int k = i + 1; k < m; ++k) x[i] -= A_(k, i) * x[k];
+    substitute(x);
     return x;
   }
   // solve(a) and solve(b) in one pass (the same operations on each, so the same results).
   [[gnu::always_inline]] void solve(const vector& a, const vector& b, vector& x, vector& y) const {
-    const int m = size();
-    if (m == 1 || pivoting_) {
+    if (size() == 1 || pivoting_) {
       x = solve(a);
       y = solve(b);
       return;
     }
     x = a;
     y = b;
-    for (int i = 0; i < m; ++i)
-      for (int k = 0; k < i; ++k) {
-        x[i] -= A_(i, k) * x[k];
-        y[i] -= A_(i, k) * y[k];
-      }
-    for (int i = 0; i < m; ++i) {
-      x[i] /= A_(i, i);
-      y[i] /= A_(i, i);
-    }
-    for (int i = m - 1; i >= 0; --i)
-      for (int k = i + 1; k < m; ++k) {
-        x[i] -= A_(k, i) * x[k];
-        y[i] -= A_(k, i) * y[k];
-      }
+    substitute(x, y);
   }
 
  private:
+  // Each of xs := M^-1 xs by L, D and L^T, the columns side by side in each loop.
+  template <class... V>
+  [[gnu::always_inline]] void substitute(V&... xs) const {
+    const int m = size();
+    for (int i = 0; i < m; ++i)
+      for (int k = 0; k < i; ++k) ((xs[i] -= A_(i, k) * xs[k]), ...);
+    for (int i = 0; i < m; ++i) ((xs[i] /= A_(i, i)), ...);
+    for (int i = m - 1; i >= 0; --i)
+      for (int k = i + 1; k < m; ++k) ((xs[i] -= A_(k, i) * xs[k]), ...);
+  }
   int size() const {
     if constexpr (n == Eigen::Dynamic)
       return static_cast<int>(A_.rows());
@@ -284,6 +276,10 @@ struct lagrangian_system : model_access<Model> {
     coordinates f = new_coordinates();
     mass_matrix_and_forcing(t, y, c, M, f);
     const spd_solver<n, max_n> solver(M);
+    if (solution) {
+      solution->M = M;
+      solution->f = f;
+    }
     if (contact.count <= 1) {
       coordinates G = zero_coordinates();
       double gamma = 0;
@@ -294,17 +290,13 @@ struct lagrangian_system : model_access<Model> {
       }
       coordinates free = new_coordinates(), impulse = new_coordinates();
       solver.solve(f, G, free, impulse);
-      if (solution) {
-        solution->M = M;
-        solution->f = f;
-        solution->free = free;
-      }
       const coordinates w = stop_direction(contact.events[0], t, y, G, impulse);
       const double A = ordered_dot(G, w);
       const double lambda = -(gamma + ordered_dot(G, free)) / A;
       if (q_ddot) *q_ddot = free + lambda * w;
       if (each) (*each)[0] = lambda;
       if (solution) {
+        solution->free = free;
         solution->G[0] = G;
         solution->w[0] = w;
         solution->A[0] = A;
@@ -314,11 +306,9 @@ struct lagrangian_system : model_access<Model> {
       }
       return lambda;
     }
-    if (solution) {
-      solution->M = M;
-      solution->f = f;
-    }
-    return held_forces(t, y, c, solver, f, q_ddot, each, solution);
+    if (solution) return held_forces(t, y, c, solver, f, q_ddot, each, *solution);
+    held_solution work;
+    return held_forces(t, y, c, solver, f, q_ddot, each, work);
   }
 
   // Each held stop's dlambda_i/dt at (t, y) along the motion dy (the state's rate in contact),
@@ -506,23 +496,24 @@ struct lagrangian_system : model_access<Model> {
 
   // contact_force of two or more held stops: A lambda = -b with A_ij = G_i D_j (D of
   // stop_direction: M^-1 G_j^T for impacts, and A symmetric) and b_i = G_i q_ddot_free +
-  // curvature_i (a redundant stop carries nothing).
+  // curvature_i (a redundant stop carries nothing); the solve's quantities are written in `out`
+  // (its M and f are not). Not inlined: kept out of the right-hand side's code, where one stop
+  // held is the common case.
   [[gnu::noinline]] double held_forces(double t, const vector& y, const controls_now& u_now,
                                        const spd_solver<n, max_n>& solver, const coordinates& f, coordinates* q_ddot,
-                                       contact_forces* each, held_solution* solution) const {
+                                       contact_forces* each, held_solution& out) const {
     const std::size_t c = contact.count;
-    std::array<coordinates, max_complementarity_size> G, w;
-    std::array<double, max_complementarity_size * max_complementarity_size> A{};
-    contact_forces b{}, lambda{}, curvature{};
-    bool symmetric = true;
+    auto &G = out.G, &w = out.w;
+    contact_forces b{};
+    out.symmetric = true;
     G[0] = w[0] = zero_coordinates();  // (c >= 2)
     for (std::size_t i = 0; i < c; ++i) {
       G[i] = zero_coordinates();
       model.guard_gradient(contact.events[i], t, y.data(), u_now.value.data(), p.data(), G[i].data());
       w[i] = new_coordinates();
     }
-    coordinates free = new_coordinates();
-    solver.solve(f, G[0], free, w[0]);
+    out.free = new_coordinates();
+    solver.solve(f, G[0], out.free, w[0]);
     for (std::size_t i = 1; i < c; i += 2)
       if (i + 1 < c)
         solver.solve(G[i], G[i + 1], w[i], w[i + 1]);
@@ -530,31 +521,22 @@ struct lagrangian_system : model_access<Model> {
         w[i] = solver.solve(G[i]);
     for (std::size_t i = 0; i < c; ++i) {
       w[i] = stop_direction(contact.events[i], t, y, G[i], w[i]);
-      symmetric = symmetric && !reset_law(contact.events[i]);
-      curvature[i] = model.guard_curvature(contact.events[i], t, y.data(), u_now.value.data(), p.data(),
-                                           u_now.rate.data(), u_now.acceleration.data());
-      b[i] = ordered_dot(G[i], free) + curvature[i];
+      out.symmetric = out.symmetric && !reset_law(contact.events[i]);
+      out.curvature[i] = model.guard_curvature(contact.events[i], t, y.data(), u_now.value.data(), p.data(),
+                                               u_now.rate.data(), u_now.acceleration.data());
+      b[i] = ordered_dot(G[i], out.free) + out.curvature[i];
     }
     for (std::size_t i = 0; i < c; ++i)
-      for (std::size_t j = 0; j < c; ++j) A[i + c * j] = ordered_dot(G[i], w[j]);
-    solve_held(A.data(), b.data(), static_cast<int>(c), lambda.data(), symmetric);
-    coordinates acc = free;
+      for (std::size_t j = 0; j < c; ++j) out.A[i + c * j] = ordered_dot(G[i], w[j]);
+    solve_held(out.A.data(), b.data(), static_cast<int>(c), out.lambda.data(), out.symmetric);
+    coordinates acc = out.free;
     double sum = 0;
     for (std::size_t i = 0; i < c; ++i) {
-      acc += lambda[i] * w[i];
-      sum += lambda[i];
+      acc += out.lambda[i] * w[i];
+      sum += out.lambda[i];
     }
     if (q_ddot) *q_ddot = acc;
-    if (each) *each = lambda;
-    if (solution) {
-      solution->free = free;
-      solution->G = G;
-      solution->w = w;
-      solution->A = A;
-      solution->lambda = lambda;
-      solution->curvature = curvature;
-      solution->symmetric = symmetric;
-    }
+    if (each) *each = out.lambda;
     return sum;
   }
 

@@ -100,12 +100,12 @@ class guard_geometry {
   }
 
   // dy/dt in contact and the held forces, from one solve (what s_(t, y, dy) computes in contact).
-  void held_motion(double t, const vector& y, vector& dy, typename system_t::held_solution& forces) const {
+  void held_motion(double t, const vector& y, vector& dy, typename system_t::held_solution& held) const {
     const int m = s_.coordinate_count();
     dy = s_.zero_state();
     leading<n>(dy, m) = trailing<n>(y, m);
     coordinates q_ddot = s_.zero_coordinates();
-    s_.contact_force(t, y, &q_ddot, nullptr, &forces);
+    s_.contact_force(t, y, &q_ddot, nullptr, &held);
     trailing<n>(dy, m) = q_ddot;
   }
 
